@@ -1,0 +1,240 @@
+"""Kinematics of the planar PUMA: the seed's DH chain (A1-A3) and the task frame.
+
+Two frames (see ``docs/frames.png`` and the README):
+
+* **DH frame** of the seed (A1): x forward, y *down*; F(q) = (x, y, theta) with
+  theta = q1 + q2 + q3 - pi/2 (A2), Jacobian ``jacobian_dh`` (A3).
+* **Task frame** (the simulator's, used everywhere else): x forward, y *up*,
+  alpha = q1 + q2 + q3 (0 = tool pointing up). x_task = x_DH, y_task = -y_DH,
+  alpha = theta + pi/2, J_task = diag(1, -1, 1) J_DH.
+
+All functions take q of shape (3,) or a batch (..., 3) [rad] and link lengths that default to
+the model's (``puma_env.model.default_link_lengths()``).
+
+Singularities (A4) are judged on the *translational* Jacobian (the x-y rows, as the sheet asks):
+``classify`` says ``singular`` when its smallest singular value is below ``SINGULAR_SIGMA``
+(1e-9 m/rad, numerically zero) and ``near singular`` below ``NEAR_SINGULAR_SIGMA`` (0.01 m/rad: a
+joint speed of 1 rad/s moves the tip by less than 1 cm/s in the weakest direction). Note that the
+full 3x3 Jacobian (with alpha) is exactly singular at both the seed's singular
+(pi/2, -pi/2, 0) and near-singular (0, pi/2, 0.01) configurations: its determinant is
+L1 L2 cos(q2), which vanishes at q2 = +-pi/2 whatever q3 is.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Literal
+
+import numpy as np
+
+from puma_env.model import LinkLengths, default_link_lengths
+
+SINGULAR_SIGMA = 1e-9  # m/rad
+NEAR_SINGULAR_SIGMA = 0.01  # m/rad
+
+Elbow = Literal["down", "up"]
+
+
+class Singularity(str, Enum):
+    REGULAR = "regular"
+    NEAR_SINGULAR = "near singular"
+    SINGULAR = "singular"
+
+
+def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[float, float, float]:
+    if lengths is None:
+        return tuple(default_link_lengths())  # type: ignore[return-value]
+    l1, l2, l3 = (float(v) for v in lengths)
+    return l1, l2, l3
+
+
+def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (..., 3), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr!r}")
+    return arr
+
+
+# --- the seed's DH chain (A1-A3) -------------------------------------------------------------
+
+
+def _dh(theta: np.ndarray, a: float) -> np.ndarray:
+    """Craig's modified DH transform with alpha = 0 and d = 0 (A1), batched over theta."""
+    c, s = np.cos(theta), np.sin(theta)
+    t = np.zeros((*theta.shape, 4, 4))
+    t[..., 0, 0], t[..., 0, 1], t[..., 0, 3] = c, -s, a
+    t[..., 1, 0], t[..., 1, 1] = s, c
+    t[..., 2, 2] = t[..., 3, 3] = 1.0
+    return t
+
+
+def dh_transforms(q, lengths=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The seed's adjacent transforms 0->1, 1->2, 2->3, 3->E (A1), each of shape (..., 4, 4)."""
+    q = _as_vec3(q, "q")
+    l1, l2, l3 = _lengths(lengths)
+    zero = np.zeros(q.shape[:-1])
+    return (
+        _dh(q[..., 0], 0.0),
+        _dh(q[..., 1] - np.pi / 2, l1),
+        _dh(q[..., 2], l2),
+        _dh(zero, l3),
+    )
+
+
+def base_to_tool(q, lengths=None) -> np.ndarray:
+    """0->E, the product of the four A1 transforms, shape (..., 4, 4)."""
+    t01, t12, t23, t3e = dh_transforms(q, lengths)
+    return t01 @ t12 @ t23 @ t3e
+
+
+def forward_dh(q, lengths=None) -> np.ndarray:
+    """The seed's F(q) = (x, y, theta) in the DH frame (A2)."""
+    q = _as_vec3(q, "q")
+    l1, l2, l3 = _lengths(lengths)
+    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
+    x = np.cos(q1) * l1 + np.sin(q12) * l2 + np.sin(q123) * l3
+    y = np.sin(q1) * l1 - np.cos(q12) * l2 - np.cos(q123) * l3
+    return np.stack([x, y, q123 - np.pi / 2], axis=-1)
+
+
+def jacobian_dh(q, lengths=None) -> np.ndarray:
+    """dF/dq of the seed's F (A3), shape (..., 3, 3)."""
+    return _TASK_TO_DH[:, None] * jacobian(q, lengths)
+
+
+_TASK_TO_DH = np.array([1.0, -1.0, 1.0])  # diag(1, -1, 1) maps task rows to DH rows and back
+
+
+# --- the task frame ---------------------------------------------------------------------------
+
+
+def forward(q, lengths=None) -> np.ndarray:
+    """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
+    q = _as_vec3(q, "q")
+    l1, l2, l3 = _lengths(lengths)
+    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
+    x = l1 * np.cos(q1) + l2 * np.sin(q12) + l3 * np.sin(q123)
+    y = -l1 * np.sin(q1) + l2 * np.cos(q12) + l3 * np.cos(q123)
+    return np.stack([x, y, q123], axis=-1)
+
+
+def jacobian(q, lengths=None) -> np.ndarray:
+    """d(x, y, alpha)/dq in the task frame, shape (..., 3, 3)."""
+    q = _as_vec3(q, "q")
+    l1, l2, l3 = _lengths(lengths)
+    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
+    s1, c1 = np.sin(q1), np.cos(q1)
+    s12, c12 = np.sin(q12), np.cos(q12)
+    s123, c123 = np.sin(q123), np.cos(q123)
+    jac = np.empty((*q.shape[:-1], 3, 3))
+    jac[..., 0, 2] = l3 * c123
+    jac[..., 0, 1] = l2 * c12 + jac[..., 0, 2]
+    jac[..., 0, 0] = -l1 * s1 + jac[..., 0, 1]
+    jac[..., 1, 2] = -l3 * s123
+    jac[..., 1, 1] = -l2 * s12 + jac[..., 1, 2]
+    jac[..., 1, 0] = -l1 * c1 + jac[..., 1, 1]
+    jac[..., 2, :] = 1.0
+    return jac
+
+
+def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
+    """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
+    velocity-product acceleration that operational space control cancels."""
+    q = _as_vec3(q, "q")
+    dq = _as_vec3(dq, "dq")
+    l1, l2, l3 = _lengths(lengths)
+    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
+    w1, w12, w123 = dq[..., 0], dq[..., 0] + dq[..., 1], dq.sum(axis=-1)
+    s1, c1 = np.sin(q1), np.cos(q1)
+    s12, c12 = np.sin(q12), np.cos(q12)
+    s123, c123 = np.sin(q123), np.cos(q123)
+    jd = np.zeros((*np.broadcast_shapes(q.shape, dq.shape)[:-1], 3, 3))
+    jd[..., 0, 2] = -l3 * s123 * w123
+    jd[..., 0, 1] = -l2 * s12 * w12 + jd[..., 0, 2]
+    jd[..., 0, 0] = -l1 * c1 * w1 + jd[..., 0, 1]
+    jd[..., 1, 2] = -l3 * c123 * w123
+    jd[..., 1, 1] = -l2 * c12 * w12 + jd[..., 1, 2]
+    jd[..., 1, 0] = l1 * s1 * w1 + jd[..., 1, 1]
+    return jd
+
+
+def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
+    """Closed-form inverse kinematics of a task pose (x, y, alpha) [m, m, rad].
+
+    ``elbow="down"`` is the branch of the lab's approach configuration q = (0.096, 0.967, -1.061)
+    (q2 < pi/2: the elbow lies below the line from shoulder to wrist); ``"up"`` the other one
+    (q2 > pi/2). Raises ``ValueError`` saying by how many millimetres a target is out of reach.
+    """
+    if elbow not in ("down", "up"):
+        raise ValueError(f"elbow must be 'down' or 'up', got {elbow!r}")
+    pose = _as_vec3(x, "x")
+    l1, l2, l3 = _lengths(lengths)
+    alpha = pose[..., 2]
+    wx = pose[..., 0] - l3 * np.sin(alpha)
+    wy = pose[..., 1] - l3 * np.cos(alpha)
+    r = np.hypot(wx, wy)
+    excess = np.maximum(r - (l1 + l2), abs(l1 - l2) - r)
+    if np.any(excess > 1e-12):
+        # Name only the worst target: a whole path in the message would bury the number.
+        flat = int(np.argmax(excess))
+        worst = float(excess.flat[flat])
+        where = (
+            ""
+            if excess.ndim == 0
+            else f" (batch index {tuple(int(i) for i in np.unravel_index(flat, excess.shape))})"
+        )
+        raise ValueError(
+            f"target {pose.reshape(-1, 3)[flat].tolist()}{where} is out of reach by {worst * 1e3:.3f} mm "
+            f"(wrist distance must lie in [{abs(l1 - l2):.4f}, {l1 + l2:.4f}] m)"
+        )
+    cos_elbow = np.clip((r**2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0, 1.0)
+    # theta2 is the forearm's angle relative to the upper arm, counter-clockwise: pi/2 - q2.
+    theta2 = np.arccos(cos_elbow) * (1.0 if elbow == "down" else -1.0)
+    phi1 = np.arctan2(wy, wx) - np.arctan2(l2 * np.sin(theta2), l1 + l2 * np.cos(theta2))
+    q1 = -phi1
+    q2 = np.pi / 2 - theta2
+    q3 = alpha - q1 - q2
+    return np.stack([q1, q2, q3], axis=-1)
+
+
+# --- singularities (A4) -----------------------------------------------------------------------
+
+
+def _translational_singular_values(q, lengths=None) -> np.ndarray:
+    return np.linalg.svd(jacobian(q, lengths)[..., :2, :], compute_uv=False)
+
+
+def manipulability(q, lengths=None) -> np.ndarray | float:
+    """Yoshikawa's measure sqrt(det(J_t J_t^T)) of the translational Jacobian [m^2/rad^2]."""
+    sv = _translational_singular_values(q, lengths)
+    out = sv[..., 0] * sv[..., 1]
+    return float(out) if out.ndim == 0 else out
+
+
+def condition_number(q, lengths=None) -> np.ndarray | float:
+    """sigma_max / sigma_min of the translational Jacobian (inf when singular)."""
+    sv = _translational_singular_values(q, lengths)
+    with np.errstate(divide="ignore"):
+        out = np.where(sv[..., 1] > 0, sv[..., 0] / np.where(sv[..., 1] > 0, sv[..., 1], 1.0), np.inf)
+    return float(out) if out.ndim == 0 else out
+
+
+def min_singular_value(q, lengths=None) -> np.ndarray | float:
+    """Smallest singular value of the translational Jacobian [m/rad]."""
+    out = _translational_singular_values(q, lengths)[..., 1]
+    return float(out) if out.ndim == 0 else out
+
+
+def classify(q, lengths=None) -> Singularity:
+    """regular / near singular / singular for one configuration (thresholds in the module doc)."""
+    q = _as_vec3(q, "q")
+    if q.shape != (3,):
+        raise ValueError(f"classify takes one configuration of shape (3,), got shape {q.shape}")
+    sigma = min_singular_value(q, lengths)
+    if sigma < SINGULAR_SIGMA:
+        return Singularity.SINGULAR
+    if sigma < NEAR_SINGULAR_SIGMA:
+        return Singularity.NEAR_SINGULAR
+    return Singularity.REGULAR

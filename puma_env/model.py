@@ -1,0 +1,144 @@
+"""The MuJoCo plant: load the planar PUMA and edit it (link lengths, friction, payload).
+
+``assets/puma_planar.xml`` is the single source of truth of the plant. Everything else (torque
+limits, link lengths, nominal friction) is read back from a compiled model, never typed again.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from pathlib import Path
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+MODEL_XML = Path(__file__).parent / "assets" / "puma_planar.xml"
+JOINT_NAMES = ("q1", "q2", "q3")
+TIP_SITE = "tip"
+PAYLOAD_BODY = "payload"
+TARGET_BODY = "target"
+
+
+class LinkLengths(NamedTuple):
+    """Planar link lengths [m]: shoulder-elbow, elbow-wrist, wrist-tool tip."""
+
+    l1: float
+    l2: float
+    l3: float
+
+
+def _check_nonnegative(name: str, value: float) -> float:
+    value = float(value)
+    if not np.isfinite(value) or value < 0.0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return value
+
+
+def load_model(
+    link_lengths: LinkLengths | tuple[float, float, float] | None = None,
+    friction_scale: float = 1.0,
+    payload: float = 0.0,
+    path_points: np.ndarray | None = None,
+) -> mujoco.MjModel:
+    """Compile the planar PUMA.
+
+    Args:
+        link_lengths: (L1, L2, L3) [m]; None keeps the XML's (0.4115, 0.4331, 0.16). Only the
+            geometry moves; masses and inertias stay those of the XML.
+        friction_scale: factor on the XML's viscous damping and Coulomb frictionloss; 0 turns
+            friction off, 1.5 is 50 % above nominal.
+        payload: extra point mass at the tool tip [kg] (not in the controllers' nominal model).
+        path_points: optional (n, 2) task-frame points (x, y) [m] drawn as small visual-only
+            spheres (the desired path in renderings); they have no mass and no contacts.
+    """
+    friction_scale = _check_nonnegative("friction_scale", friction_scale)
+    payload = _check_nonnegative("payload", payload)
+    spec = mujoco.MjSpec.from_file(str(MODEL_XML))
+    if link_lengths is not None:
+        lengths = np.asarray(link_lengths, dtype=float)
+        if lengths.shape != (3,) or not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
+            raise ValueError(f"link_lengths must be three finite lengths > 0 [m], got {link_lengths!r}")
+        l1, l2, l3 = lengths
+        spec.body("forearm").pos = [l1, 0.0, 0.0]
+        spec.body("wrist").pos = [0.0, 0.0, l2]
+        spec.site(TIP_SITE).pos = [0.0, 0.0, l3]
+        spec.body(PAYLOAD_BODY).pos = [0.0, 0.0, l3]
+        spec.geom("upper_arm").fromto = [0.0, 0.0, 0.0, l1, 0.0, 0.0]
+        spec.geom("forearm").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, l2]
+        spec.geom("tool").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, l3]
+    for name in JOINT_NAMES:
+        joint = spec.joint(name)
+        joint.damping = [d * friction_scale for d in np.atleast_1d(joint.damping)]
+        joint.frictionloss = joint.frictionloss * friction_scale
+    if payload > 0.0:
+        body = spec.body(PAYLOAD_BODY)
+        body.mass = payload
+        # A small sphere's inertia keeps the compiler happy; a point mass in all but name.
+        body.inertia = [2.0 / 5.0 * payload * 0.02**2] * 3
+    if path_points is not None:
+        points = np.asarray(path_points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 2 or not np.all(np.isfinite(points)):
+            raise ValueError(f"path_points must be a finite (n, 2) array, got shape {points.shape}")
+        world = spec.worldbody
+        for x, y in points:
+            world.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[0.004, 0.0, 0.0],
+                pos=[x, -0.01, y],
+                rgba=[0.1, 0.6, 0.2, 0.6],
+                contype=0,
+                conaffinity=0,
+                group=1,
+            )
+    return spec.compile()
+
+
+@cache
+def _nominal_model() -> mujoco.MjModel:
+    return load_model()
+
+
+def torque_limits(model: mujoco.MjModel | None = None) -> np.ndarray:
+    """The actuators' torque limits [Nm], read from ``actuator_ctrlrange`` (a fresh copy)."""
+    model = _nominal_model() if model is None else model
+    return model.actuator_ctrlrange[:, 1].copy()
+
+
+def link_lengths(model: mujoco.MjModel | None = None) -> LinkLengths:
+    """(L1, L2, L3) [m] of a compiled model, from its body and site positions."""
+    model = _nominal_model() if model is None else model
+    l1 = float(np.linalg.norm(model.body("forearm").pos))
+    l2 = float(np.linalg.norm(model.body("wrist").pos))
+    l3 = float(np.linalg.norm(model.site(TIP_SITE).pos))
+    return LinkLengths(l1, l2, l3)
+
+
+def default_link_lengths() -> LinkLengths:
+    return link_lengths(_nominal_model())
+
+
+def joint_ranges(model: mujoco.MjModel | None = None) -> np.ndarray:
+    """(3, 2) joint ranges [rad] (a fresh copy)."""
+    model = _nominal_model() if model is None else model
+    return model.jnt_range.copy()
+
+
+def nominal_friction(model: mujoco.MjModel | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(viscous [Nm s/rad], Coulomb [Nm]) per joint of a compiled model (fresh copies)."""
+    model = _nominal_model() if model is None else model
+    return model.dof_damping.copy(), model.dof_frictionloss.copy()
+
+
+def set_payload(model: mujoco.MjModel, mass: float) -> None:
+    """Change the tool-tip point mass of a compiled model in place [kg] (domain randomization)."""
+    mass = _check_nonnegative("payload", mass)
+    body = model.body(PAYLOAD_BODY)
+    body.mass[:] = mass
+    body.inertia[:] = 2.0 / 5.0 * mass * 0.02**2
+
+
+def set_friction(model: mujoco.MjModel, viscous: np.ndarray, coulomb: np.ndarray) -> None:
+    """Set per-joint viscous damping and Coulomb frictionloss of a compiled model in place."""
+    model.dof_damping[:] = viscous
+    model.dof_frictionloss[:] = coulomb

@@ -1,0 +1,253 @@
+"""PumaTrack-v0: API conformance, determinism, bad input, episode end, docs vs code."""
+
+from __future__ import annotations
+
+import inspect
+import re
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import puma_env
+from puma_env.env import OBS_SIZE, PumaTrackEnv, RewardWeights
+
+
+def make(**kwargs) -> PumaTrackEnv:
+    return gym.make(puma_env.ENV_ID, **kwargs).unwrapped
+
+
+def test_gymnasium_check_env_with_rendering():
+    from gymnasium.utils.env_checker import check_env
+
+    # Built directly (no spec), so the checker renders rgb_array only: "human" needs a display.
+    env = PumaTrackEnv(render_mode="rgb_array", width=160, height=120)
+    with pytest.warns(UserWarning, match="not having a spec"):
+        check_env(env, skip_render_check=False)
+    env.close()
+
+
+def test_sb3_check_env():
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(PumaTrackEnv(), warn=True)
+
+
+def test_make_without_import_registers():
+    code = "import gymnasium as gym; e = gym.make('puma_env:PumaTrack-v0'); print(e.reset(seed=0)[0].shape)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == f"({OBS_SIZE},)"
+
+
+def rollout(env: PumaTrackEnv, seed: int, steps: int) -> list[np.ndarray]:
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rng = np.random.default_rng(123)
+    for _ in range(steps):
+        obs, *_ = env.step(rng.uniform(-0.2, 0.2, 3))
+        out.append(obs)
+    return out
+
+
+def test_same_seed_same_rollout_bit_for_bit():
+    kwargs = dict(torque_noise_scale=0.01, observation_noise_scale=0.01, payload_range=(0.0, 2.0))
+    a = rollout(make(**kwargs), seed=7, steps=50)
+    b = rollout(make(**kwargs), seed=7, steps=50)
+    c = rollout(make(**kwargs), seed=8, steps=50)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not np.array_equal(a[-1], c[-1])
+
+
+def test_observations_finite_and_not_shared():
+    env = make()
+    obs0, info0 = env.reset(seed=0)
+    obs1, _, _, _, info1 = env.step(np.zeros(3, np.float32))
+    assert obs0.shape == (OBS_SIZE,) and np.isfinite(obs0).all() and np.isfinite(obs1).all()
+    assert not np.shares_memory(obs0, obs1)
+    assert not np.shares_memory(info0["q"], info1["q"])
+    assert not np.shares_memory(info1["q"], env.data.qpos)
+    kept = obs1.copy()
+    obs1[:] = 1e9  # mutating what the env returned must not change the env
+    obs2, *_ = env.step(np.zeros(3, np.float32))
+    assert np.isfinite(obs2).all() and np.abs(obs2 - kept).max() < 1.0
+
+
+def test_reward_is_sum_of_terms_and_info_keys():
+    env = make()
+    env.reset(seed=1)
+    for a in ([0.1, -0.2, 0.3], [2.0, -3.0, 0.0]):
+        _, reward, _, _, info = env.step(np.asarray(a, np.float32))
+        assert reward == pytest.approx(
+            info["reward_position"] + info["reward_orientation"] + info["reward_effort"]
+        )
+        assert info["reward_effort"] == pytest.approx(
+            -0.001 * float(np.sum(np.clip(a, -1, 1) ** 2)), rel=1e-6
+        )
+    for key in ("time", "q", "dq", "x", "x_desired", "position_error", "orientation_error", "torque",
+                "saturated", "clipped_actions", "termination_reason"):  # fmt: skip
+        assert key in info
+    assert info["clipped_actions"] == 2
+    np.testing.assert_allclose(info["torque"], [156.4, -89.4, 0.0])
+    np.testing.assert_array_equal(info["saturated"], [True, True, False])
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [([np.nan, 0, 0], "action must be finite"), ([0, np.inf, 0], "action must be finite"),
+     ([0, 0], r"action must have shape \(3,\), got shape \(2,\)"), (np.zeros((1, 3)), "got shape \\(1, 3\\)")],
+)  # fmt: skip
+def test_bad_action_raises_and_leaves_state(action, message):
+    env = make()
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    qpos, qvel, time = env.data.qpos.copy(), env.data.qvel.copy(), env.data.time
+    with pytest.raises(ValueError, match=message):
+        env.step(np.asarray(action, dtype=float))
+    assert np.array_equal(env.data.qpos, qpos) and np.array_equal(env.data.qvel, qvel)
+    assert env.data.time == time
+
+
+def test_truncates_at_trajectory_end():
+    env = make(max_position_error=100.0, reset_noise_scale=0.0)
+    env.reset(seed=0)
+    steps, truncated, terminated = 0, False, False
+    while not (truncated or terminated):
+        _, _, terminated, truncated, info = env.step(np.zeros(3))
+        steps += 1
+    assert truncated and not terminated and steps == 2000
+    assert info["time"] == pytest.approx(20.0)
+
+
+def test_terminates_on_position_error_with_reason():
+    env = make(max_position_error=0.05)
+    env.reset(seed=0)
+    for _ in range(2000):
+        _, _, terminated, truncated, info = env.step(np.zeros(3))  # no torque: the arm falls
+        if terminated or truncated:
+            break
+    assert terminated and info["termination_reason"] == "position_error"
+    assert info["position_error"] > 0.05
+
+
+def test_unstable_simulation_terminates_with_finite_observation():
+    env = make()
+    env.reset(seed=0)
+    obs_before, *_ = env.step(np.zeros(3))
+    env.data.qvel[:] = 1e300  # blow the state up behind the env's back
+    obs, reward, terminated, _, info = env.step(np.zeros(3))
+    assert terminated and info["termination_reason"] == "unstable"
+    assert np.isfinite(obs).all() and np.isfinite(reward)
+    np.testing.assert_array_equal(obs, obs_before)
+
+
+def test_control_rate_arguments():
+    assert make(frame_skip=1).dt == pytest.approx(0.001)
+    env = make(control_dt=0.02)
+    assert env.frame_skip == 20 and env.metadata["render_fps"] == 50
+    with pytest.raises(ValueError, match="whole multiple of the physics step"):
+        make(control_dt=0.0105)
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="frame_skip must be a whole number >= 1"):
+            make(frame_skip=bad)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"payload": -1.0}, "payload must be a finite number >= 0"),
+     ({"friction_scale": float("nan")}, "friction_scale"),
+     ({"max_position_error": 0.0}, "max_position_error must be a finite number > 0"),
+     ({"action_mode": "torques"}, r"action_mode must be one of \['torque', 'residual'\], got 'torques'"),
+     ({"action_mode": "residual"}, "needs residual_controller"),
+     ({"reward_weights": {"positon": 1.0}}, r"unknown reward weight\(s\) \['positon'\]"),
+     ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high"),
+     ({"trajectory": "circel"}, "circel"),
+     ({"render_mode": "video"}, "render_mode must be None or one of")],
+)  # fmt: skip
+def test_bad_arguments(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        PumaTrackEnv(**kwargs)
+
+
+class ConstantController:
+    def __init__(self, tau):
+        self.tau = np.asarray(tau, float)
+        self.trajectory = None
+
+    def reset(self, trajectory):
+        self.trajectory = trajectory
+
+    def __call__(self, t, q, dq):
+        return self.tau.copy()
+
+
+def test_residual_mode_zero_action_applies_base_torque():
+    base = ConstantController([10.0, -5.0, 1.0])
+    env = make(action_mode="residual", residual_controller=base, residual_scale=0.1)
+    env.reset(seed=0)
+    assert base.trajectory is env.trajectory
+    _, _, _, _, info = env.step(np.zeros(3))
+    np.testing.assert_array_equal(info["torque"], [10.0, -5.0, 1.0])
+    _, _, _, _, info = env.step(np.ones(3))
+    np.testing.assert_allclose(info["torque"], base.tau + 0.1 * env.torque_limits)
+
+
+def test_domain_randomization_draws_per_episode():
+    env = make(payload_range=(0.5, 2.0), friction_scale_range=(1.0, 1.5))
+    seen = set()
+    for seed in range(4):
+        _, info = env.reset(seed=seed)
+        assert 0.5 <= info["payload"] <= 2.0 and 1.0 <= info["friction_scale"] <= 1.5
+        assert env.model.body("payload").mass[0] == pytest.approx(info["payload"])
+        seen.add(round(info["payload"], 6))
+    assert len(seen) == 4
+
+
+def test_rgb_render_shows_the_arm():
+    env = make(render_mode="rgb_array", width=200, height=150)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (150, 200, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5.0
+    env.close()
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_make_vec(mode):
+    envs = gym.make_vec(puma_env.ENV_ID, num_envs=2, vectorization_mode=mode)
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, OBS_SIZE)
+    obs, reward, *_ = envs.step(np.zeros((2, 3), np.float32))
+    assert np.isfinite(obs).all() and reward.shape == (2,)
+    envs.close()
+
+
+def test_sb3_dummy_vec_env():
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = DummyVecEnv([lambda: gym.make(puma_env.ENV_ID)] * 2)
+    obs = venv.reset()
+    obs, _reward, _done, infos = venv.step(np.zeros((2, 3), np.float32))
+    assert obs.shape == (2, OBS_SIZE) and len(infos) == 2
+
+
+def _doc_table(doc: str, heading: str) -> dict[str, str]:
+    section = doc.split(f"## {heading}")[1].split("## ")[0]
+    rows = re.findall(r"^\s*\| (\w+) \| ([^|]+) \|", section, flags=re.M)
+    return {name: default.strip() for name, default in rows if name != "argument"}
+
+
+def test_docstring_arguments_match_signature():
+    table = _doc_table(PumaTrackEnv.__doc__, "Arguments")
+    params = {k: v for k, v in inspect.signature(PumaTrackEnv.__init__).parameters.items() if k != "self"}
+    assert list(table) == list(params)
+    for name, p in params.items():
+        assert table[name] == repr(p.default), name
+
+
+def test_docstring_reward_defaults_match_code():
+    w = RewardWeights()
+    doc = PumaTrackEnv.__doc__
+    assert f"tanh(|e_xy| / {w.position_scale} m)" in doc
+    assert f"minus ``{w.orientation} |e_alpha|``" in doc and f"minus ``{w.effort} |a|²``" in doc
