@@ -283,7 +283,7 @@ class PumaTrackEnv(gym.Env):
         if isinstance(trajectory, str):
             return preset(trajectory)
         if isinstance(trajectory, Mapping):
-            return trajectory_from_config(trajectory)
+            return trajectory_from_config(trajectory, check=False)  # checked on the plant below
         if hasattr(trajectory, "sample") and hasattr(trajectory, "duration"):
             return trajectory
         raise ValueError(

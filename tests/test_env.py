@@ -131,7 +131,8 @@ def test_terminates_on_position_error_with_reason():
     assert info["position_error"] > 0.05
 
 
-def test_unstable_simulation_terminates_with_finite_observation():
+def test_unstable_simulation_terminates_with_finite_observation(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     env = make()
     env.reset(seed=0)
     obs_before, *_ = env.step(np.zeros(3))

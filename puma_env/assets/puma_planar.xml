@@ -44,7 +44,7 @@
   </default>
 
   <worldbody>
-    <camera name="side" pos="0.45 -2.4 0.25" xyaxes="1 0 0 0 0 1" fovy="45"/>
+    <camera name="side" pos="0.45 -1.9 0.3" xyaxes="1 0 0 0 0 1" fovy="45"/>
     <geom name="pedestal" type="box" pos="0 0.08 -0.45" size="0.08 0.05 0.42" material="joint"/>
     <geom name="backdrop" type="plane" pos="0.45 0.25 0.2" zaxis="0 -1 0" size="1.4 1.0 0.01"
           rgba="0.96 0.96 0.96 1"/>

@@ -1,0 +1,98 @@
+"""What every trajectory is: a duration, a space, and ``sample(t) -> (p, dp, ddp)``.
+
+Time convention shared by all trajectories: t runs over [0, duration]; before 0 a trajectory holds
+its start point, after ``duration`` its end point, both with zero velocity and acceleration (so a
+controller that keeps running after the end sees a fixed set point, and one that starts early
+sees the robot's start). Inside the interval the values are the trajectory's own, even at t = 0
+where some of them (the C1 circle) already move.
+
+``sample`` takes a scalar (returns three arrays of shape (3,)) or an array of times (returns
+three arrays of shape (len(t), 3)). The scalar path is the hot one (the env calls it once per
+control step), so each class implements it with ``math`` on floats and builds one small array.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Protocol, runtime_checkable
+
+import numpy as np
+
+Space = Literal["joint", "task"]
+Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+@runtime_checkable
+class Trajectory(Protocol):
+    """A joint-space (q1, q2, q3) [rad] or task-space (x, y, alpha) [m, m, rad] trajectory."""
+
+    @property
+    def duration(self) -> float: ...
+
+    @property
+    def space(self) -> Space: ...
+
+    def sample(self, t: float | np.ndarray) -> Samples: ...
+
+
+def scalar_time(t: float | np.ndarray) -> float | None:
+    """t as a float when it is a scalar (None for an array); raises on a non-finite time."""
+    if isinstance(t, (float, int)):  # a tuple: faster than a union here
+        value = float(t)
+    else:
+        arr = np.asarray(t, dtype=float)
+        if arr.ndim != 0:
+            return None
+        value = float(arr)
+    if not math.isfinite(value):
+        raise ValueError(f"time t must be finite, got {value!r}")
+    return value
+
+
+def time_array(t: float | np.ndarray) -> np.ndarray:
+    """A 1-d float array of times; raises on non-finite entries or more than one dimension."""
+    arr = np.asarray(t, dtype=float)
+    if arr.ndim != 1:
+        raise ValueError(f"times must be a scalar or a 1-d array, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"times must be finite, got {arr[~np.isfinite(arr)][:3].tolist()} among them")
+    return arr
+
+
+def hold_outside(t: np.ndarray, duration: float, dp: np.ndarray, ddp: np.ndarray) -> None:
+    """Zero the velocity and acceleration rows of samples taken outside [0, duration], in place
+    (their positions come from the clamped time, i.e. the start or the end point)."""
+    outside = (t < 0.0) | (t > duration)
+    if np.any(outside):
+        dp[outside] = 0.0
+        ddp[outside] = 0.0
+
+
+def as_point(value: object, size: int, name: str) -> tuple[float, ...]:
+    """A finite point of ``size`` coordinates as a tuple of floats (hashable, comparable)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+def as_positive(value: object, name: str, unit: str) -> float:
+    """A finite number > 0 as a float."""
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number > 0 [{unit}], got {value!r}") from None
+    if not math.isfinite(out) or out <= 0.0:
+        raise ValueError(f"{name} must be a finite number > 0 [{unit}], got {value!r}")
+    return out
+
+
+def as_finite(value: object, name: str, unit: str) -> float:
+    """A finite number as a float."""
+    try:
+        out = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number [{unit}], got {value!r}") from None
+    if not math.isfinite(out):
+        raise ValueError(f"{name} must be finite [{unit}], got {value!r}")
+    return out

@@ -1,0 +1,238 @@
+"""Can the arm follow a trajectory? Reach, singularity, joint ranges and torques along it.
+
+Sampled every ``dt`` from 0 to the duration (both included). Per sample:
+
+* reach margin [m]: with the orientation alpha fixed, the wrist centre x - L3 (sin alpha,
+  cos alpha) must lie at a distance r from the shoulder in [|L1 - L2|, L1 + L2]; the margin is
+  min(L1 + L2 - r, r - |L1 - L2|), negative out of reach (such samples skip IK and count as
+  infeasible);
+* sigma [m/rad]: the smallest singular value of the translational Jacobian at the IK solution
+  (``kinematics.min_singular_value``), infeasible below ``sigma_threshold`` (task trajectories
+  only: a joint trajectory never inverts J). With alpha fixed, the full 3x3 Jacobian is singular
+  exactly on the reach's edge (the wrist stretched or folded), so the reach margin measures that
+  singularity; sigma only vanishes when the whole arm, tool included, is collinear;
+* joint margins [rad]: distance of each q_i to the model's joint range, negative outside;
+* torques [Nm]: inverse dynamics (``mujoco.mj_inverse``, so gravity, inertia, Coriolis and the
+  model's viscous and Coulomb friction; joint-limit forces left out) at q from IK,
+  dq = J^-1 dx, ddq = J^-1 (ddx - Jdot dq), against the actuators' limits.
+
+For a joint trajectory q, dq, ddq come from the trajectory itself (no IK); its reach margin is that
+of its forward kinematics (never negative; zero where the arm is stretched or folded).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from puma_env import kinematics
+from puma_env.kinematics import NEAR_SINGULAR_SIGMA, Elbow
+from puma_env.model import LinkLengths, joint_ranges, link_lengths, load_model, torque_limits
+from puma_env.trajectories.base import Space, Trajectory, as_finite, as_positive
+
+_REACH_TOL = 1e-12  # m, the tolerance of kinematics.inverse
+_DET_TOL = 1e-12  # |det J| below this: J^-1 undefined, torques unknown
+
+
+@dataclass(frozen=True)
+class Extreme:
+    """The worst value of a quantity along the trajectory, when it occurs and for which joint."""
+
+    value: float
+    time: float  # s
+    joint: int | None = None  # 0-based joint index (0 is q1), where the quantity is per joint
+
+
+_NONE = Extreme(math.nan, math.nan)
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityReport:
+    """Result of ``check_feasible``; ``problems`` holds one message per violated criterion."""
+
+    ok: bool
+    problems: tuple[str, ...]
+    space: Space
+    min_reach_margin: Extreme  # m
+    min_sigma: Extreme  # m/rad
+    min_joint_margin: Extreme  # rad
+    max_torque_ratio: Extreme  # |tau_i| / limit_i
+    max_abs_torque: Extreme  # Nm, the joint and time of max_torque_ratio
+    times: np.ndarray  # (n,) s
+    reach_margin: np.ndarray  # (n,) m
+    sigma: np.ndarray  # (n,) m/rad, NaN out of reach
+    joint_margin: np.ndarray  # (n, 3) rad, NaN out of reach
+    torque: np.ndarray  # (n, 3) Nm, NaN out of reach or singular
+    torque_limits: np.ndarray  # (3,) Nm
+    sigma_threshold: float  # m/rad
+
+    def raise_if_infeasible(self) -> None:
+        """Raise ``ValueError`` listing every problem (time and amount) when not ``ok``."""
+        if not self.ok:
+            raise ValueError("infeasible trajectory: " + "; ".join(self.problems))
+
+    def summary(self) -> str:
+        """One line: the worst values and where they occur."""
+        r, s, j, tq = self.min_reach_margin, self.min_sigma, self.min_joint_margin, self.max_torque_ratio
+        return (
+            f"{'ok' if self.ok else 'INFEASIBLE'}: reach margin {r.value * 1e3:.1f} mm (t={r.time:.2f} s), "
+            f"sigma_min {s.value:.4f} m/rad (t={s.time:.2f} s), joint margin {j.value:.3f} rad "
+            f"(t={j.time:.2f} s), torque {tq.value * 100:.1f} % of the limit (t={tq.time:.2f} s)"
+        )
+
+
+def sample_times(duration: float, dt: float) -> np.ndarray:
+    """0, dt, 2 dt, ... and the duration itself."""
+    n = math.floor(duration / dt + 1e-9) + 1
+    times = np.arange(n) * dt
+    if times[-1] < duration - 1e-9:
+        times = np.append(times, duration)
+    return np.minimum(times, duration)
+
+
+def _reach_margin(poses: np.ndarray, lengths: LinkLengths) -> np.ndarray:
+    l1, l2, l3 = lengths
+    alpha = poses[:, 2]
+    r = np.hypot(poses[:, 0] - l3 * np.sin(alpha), poses[:, 1] - l3 * np.cos(alpha))
+    return np.minimum(l1 + l2 - r, r - abs(l1 - l2))
+
+
+def _joint_motion(
+    trajectory: Trajectory, times: np.ndarray, elbow: Elbow, lengths: LinkLengths
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(reach margin, reachable mask, q, dq, ddq) with NaN rows where unreachable or singular."""
+    p, dp, ddp = trajectory.sample(times)
+    n = times.shape[0]
+    if trajectory.space == "joint":
+        return _reach_margin(kinematics.forward(p, lengths), lengths), np.ones(n, bool), p, dp, ddp
+    margin = _reach_margin(p, lengths)
+    reachable = margin >= -_REACH_TOL
+    q, dq, ddq = np.full((n, 3), np.nan), np.full((n, 3), np.nan), np.full((n, 3), np.nan)
+    if np.any(reachable):
+        q[reachable] = kinematics.inverse(p[reachable], elbow, lengths)
+    jac = kinematics.jacobian(np.where(reachable[:, None], q, 0.0), lengths)
+    regular = reachable & (np.abs(np.linalg.det(jac)) > _DET_TOL)
+    if np.any(regular):
+        j = jac[regular]
+        dq[regular] = np.linalg.solve(j, dp[regular][:, :, None])[:, :, 0]
+        jd = kinematics.jacobian_dot(q[regular], dq[regular], lengths)
+        rhs = ddp[regular] - np.einsum("nij,nj->ni", jd, dq[regular])
+        ddq[regular] = np.linalg.solve(j, rhs[:, :, None])[:, :, 0]
+    return margin, reachable, q, dq, ddq
+
+
+def _torques(model: mujoco.MjModel, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    # A copy without joint-limit constraints: outside its range a joint's limit force would count as
+    # torque the motors must supply (joint ranges are checked on their own); friction stays in.
+    model = copy.copy(model)
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_LIMIT
+    data = mujoco.MjData(model)
+    out = np.full(q.shape, np.nan)
+    for k in np.flatnonzero(np.all(np.isfinite(ddq), axis=1)):
+        data.qpos[:], data.qvel[:], data.qacc[:] = q[k], dq[k], ddq[k]
+        mujoco.mj_inverse(model, data)
+        out[k] = data.qfrc_inverse
+    return out
+
+
+def _argmin(values: np.ndarray, times: np.ndarray) -> Extreme:
+    """The smallest finite entry of a (n,) or (n, 3) array with its time (and joint)."""
+    finite = np.where(np.isfinite(values), values, np.inf)
+    if not np.any(np.isfinite(values)):
+        return _NONE
+    k = int(np.argmin(finite))
+    if values.ndim == 1:
+        return Extreme(float(values[k]), float(times[k]))
+    row, col = divmod(k, values.shape[1])
+    return Extreme(float(values[row, col]), float(times[row]), col)
+
+
+def check_feasible(
+    trajectory: Trajectory,
+    model: mujoco.MjModel | None = None,
+    dt: float = 0.01,
+    elbow: Elbow = "down",
+    sigma_threshold: float = NEAR_SINGULAR_SIGMA,
+) -> FeasibilityReport:
+    """Sample ``trajectory`` every ``dt`` [s] and check it on ``model`` (default
+    ``puma_env.model.load_model()``), IK on the ``elbow`` branch (the lab's is "down")."""
+    dt = as_positive(dt, "dt", "s")
+    sigma_threshold = as_finite(sigma_threshold, "sigma_threshold", "m/rad")
+    if elbow not in ("down", "up"):
+        raise ValueError(f"elbow must be 'down' or 'up', got {elbow!r}")
+    if trajectory.space not in ("joint", "task"):
+        raise ValueError(f"trajectory.space must be 'joint' or 'task', got {trajectory.space!r}")
+    model = load_model() if model is None else model
+    lengths = link_lengths(model)
+    ranges, limits = joint_ranges(model), torque_limits(model)
+    times = sample_times(float(trajectory.duration), dt)
+    margin, reachable, q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths)
+    sigma = np.full(times.shape, np.nan)
+    sigma[reachable] = kinematics.min_singular_value(q[reachable], lengths)
+    joint_margin = np.minimum(q - ranges[:, 0], ranges[:, 1] - q)
+    torque = _torques(model, q, dq, ddq)
+    ratio = np.abs(torque) / limits
+
+    reach_ext, sigma_ext = _argmin(margin, times), _argmin(sigma, times)
+    joint_ext = _argmin(joint_margin, times)
+    if np.any(np.isfinite(ratio)):
+        row, col = divmod(int(np.argmax(np.where(np.isfinite(ratio), ratio, -np.inf))), 3)
+        ratio_ext = Extreme(float(ratio[row, col]), float(times[row]), col)
+        torque_ext = Extreme(float(abs(torque[row, col])), float(times[row]), col)
+    else:
+        ratio_ext = torque_ext = _NONE
+
+    problems: list[str] = []
+    if not np.all(reachable):
+        l1, l2, _ = lengths
+        first = float(times[np.flatnonzero(~reachable)[0]])
+        problems.append(
+            f"out of reach at t={reach_ext.time:.2f} s by {-reach_ext.value * 1e3:.1f} mm "
+            f"({int(np.sum(~reachable))} of {times.size} samples, the first at t={first:.2f} s; the wrist "
+            f"must stay {abs(l1 - l2):.4f} to {l1 + l2:.4f} m from the shoulder)"
+        )
+    # A joint trajectory never inverts J, so only a task trajectory fails near a singularity (the
+    # lab's B1 passes through the stretched arm, q2 = pi/2, at its via point).
+    if trajectory.space == "task" and sigma_ext.value < sigma_threshold:
+        problems.append(
+            f"near a singularity at t={sigma_ext.time:.2f} s: smallest singular value "
+            f"{sigma_ext.value:.4g} m/rad < {sigma_threshold:g} m/rad"
+        )
+    if joint_ext.joint is not None and joint_ext.value < 0.0:
+        lo, hi = ranges[joint_ext.joint]
+        problems.append(
+            f"joint {joint_ext.joint + 1} leaves its range [{lo:.4f}, {hi:.4f}] rad "
+            f"at t={joint_ext.time:.2f} s by {-joint_ext.value:.4f} rad"
+        )
+    singular = reachable & ~np.all(np.isfinite(torque), axis=1)
+    if np.any(singular):
+        first = float(times[np.flatnonzero(singular)[0]])
+        problems.append(f"singular at t={first:.2f} s: the joint velocities are unbounded")
+    if ratio_ext.joint is not None and ratio_ext.value > 1.0:
+        problems.append(
+            f"torque of joint {ratio_ext.joint + 1} needs {torque_ext.value:.1f} Nm "
+            f"at t={ratio_ext.time:.2f} s, limit {limits[ratio_ext.joint]:.1f} Nm"
+        )
+    for arr in (times, margin, sigma, joint_margin, torque, limits):
+        arr.setflags(write=False)
+    return FeasibilityReport(
+        ok=not problems,
+        problems=tuple(problems),
+        space=trajectory.space,
+        min_reach_margin=reach_ext,
+        min_sigma=sigma_ext,
+        min_joint_margin=joint_ext,
+        max_torque_ratio=ratio_ext,
+        max_abs_torque=torque_ext,
+        times=times,
+        reach_margin=margin,
+        sigma=sigma,
+        joint_margin=joint_margin,
+        torque=torque,
+        torque_limits=limits,
+        sigma_threshold=sigma_threshold,
+    )

@@ -1,0 +1,144 @@
+"""check_feasible: reach, singularity, joint ranges and inverse-dynamics torques along a trajectory."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from puma_env import kinematics
+from puma_env import trajectories as tr
+from puma_env.model import joint_ranges, link_lengths, load_model, torque_limits
+
+L1, L2, L3 = link_lengths()
+
+
+def test_rejects_a_circle_out_of_reach_with_time_and_amount():
+    report = tr.check_feasible(tr.Circle(center=(0.6, 0.35), radius=0.5))
+    assert not report.ok
+    # The wrist circle (tool upright): centre (0.6, 0.35 - L3), radius 0.5; its far point overshoots.
+    worst = math.hypot(0.6, 0.35 - L3) + 0.5 - (L1 + L2)
+    assert -report.min_reach_margin.value == pytest.approx(worst, abs=2e-4)
+    beta = math.atan2(0.35 - L3, 0.6)  # direction of the far point, reached at t = beta / omega
+    assert report.min_reach_margin.time == pytest.approx(beta / (2 * math.pi / 5), abs=0.011)
+    message = f"out of reach at t={report.min_reach_margin.time:.2f} s by {worst * 1e3:.1f} mm"
+    assert message in report.problems[0]
+    assert np.all(np.isnan(report.torque[report.reach_margin < 0]))
+    with pytest.raises(ValueError, match=r"out of reach at t=0\.24 s by 28\d\.\d mm"):
+        report.raise_if_infeasible()
+
+
+def test_accepts_the_lab_circle_and_blended_circles():
+    for name in ("circle", "blended_circles"):
+        report = tr.check_feasible(tr.preset(name))
+        assert report.ok, report.problems
+        report.raise_if_infeasible()
+        # the far point of the wrist circle: L1 + L2 - (|c_wrist| + r), with c_wrist = (0.6, 0.35 - L3)
+        expected = L1 + L2 - (math.hypot(0.6, 0.35 - L3) + 0.2)
+        assert report.min_reach_margin.value == pytest.approx(expected, abs=1e-4)
+        assert report.min_sigma.value > kinematics.NEAR_SINGULAR_SIGMA
+        assert report.min_joint_margin.value > 0.0
+        assert 0.0 < report.max_torque_ratio.value < 1.0
+
+
+@pytest.mark.parametrize("name", tr.PRESET_NAMES + tr.JOINT_PRESET_NAMES)
+def test_every_preset_is_feasible(name):
+    report = tr.check_feasible(tr.preset(name))
+    assert report.ok, report.problems
+    assert report.times[0] == 0.0 and report.times[-1] == pytest.approx(tr.preset(name).duration)
+    assert np.all(np.isfinite(report.torque)) and np.all(report.reach_margin >= -1e-12)
+    assert report.max_abs_torque.value == pytest.approx(
+        report.max_torque_ratio.value * torque_limits()[report.max_torque_ratio.joint]
+    )
+
+
+def test_b1_passes_a_singular_configuration_yet_is_feasible_in_joint_space():
+    report = tr.check_feasible(tr.lab_via_point_spline())
+    # q_b = (-pi/4, pi/2, 0) stretches the arm: the wrist is on the edge of the reach
+    assert report.min_sigma.value < 1e-9 and report.min_sigma.time == pytest.approx(2.5)
+    assert abs(report.min_reach_margin.value) < 1e-12
+    assert report.ok
+
+
+def test_torques_equal_the_gravity_load_for_a_hold():
+    q = np.array(tr.APPROACH_CONFIGURATION)
+    hold = tr.min_duration_spline(q, q)
+    report = tr.check_feasible(hold)
+    model = load_model()
+    data = mujoco.MjData(model)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(report.torque[0], data.qfrc_bias, atol=1e-9)  # at rest: gravity only
+
+
+def test_torques_of_a_task_trajectory_match_the_joint_motion():
+    # Independent route: IK by finite differences of the joint path instead of J^-1.
+    circle = tr.preset("circle")
+    report = tr.check_feasible(circle, dt=0.5)
+    model = load_model()
+    data = mujoco.MjData(model)
+    h = 1e-4
+    for k, t in enumerate(report.times[1:-1], start=1):
+        q_m, q_0, q_p = (kinematics.inverse(circle.sample(s)[0]) for s in (t - h, t, t + h))
+        data.qpos[:], data.qvel[:], data.qacc[:] = q_0, (q_p - q_m) / (2 * h), (q_p - 2 * q_0 + q_m) / h**2
+        mujoco.mj_inverse(model, data)
+        np.testing.assert_allclose(report.torque[k], data.qfrc_inverse, atol=2e-2)
+
+
+def test_rejects_too_much_torque():
+    fast = tr.Circle(angular_velocity=6.0)  # about a turn per second
+    report = tr.check_feasible(fast)
+    assert not report.ok and report.max_torque_ratio.value > 1.0
+    worst = report.max_abs_torque
+    with pytest.raises(ValueError, match=rf"torque of joint {worst.joint + 1} needs {worst.value:.1f} Nm at t="):
+        report.raise_if_infeasible()
+    assert f"limit {torque_limits()[worst.joint]:.1f} Nm" in report.problems[-1]
+
+
+def test_a_heavier_payload_needs_more_torque():
+    circle = tr.preset("circle")
+    light = tr.check_feasible(circle)
+    heavy = tr.check_feasible(circle, model=load_model(payload=5.0))
+    assert heavy.max_torque_ratio.value > light.max_torque_ratio.value
+
+
+def test_rejects_leaving_a_joint_range():
+    hi = joint_ranges()[2, 1]
+    move = tr.min_duration_spline((0, 0, 0), (0, 0, hi + 0.2))
+    report = tr.check_feasible(move)
+    assert not report.ok
+    assert report.min_joint_margin.joint == 2 and report.min_joint_margin.value == pytest.approx(-0.2, abs=1e-3)
+    with pytest.raises(ValueError, match=r"joint 3 leaves its range \[-1\.7453, 1\.7453\] rad at t=.* by 0\.2"):
+        report.raise_if_infeasible()
+    # joint-limit forces are not counted as motor torque
+    assert report.max_torque_ratio.value < 1.0
+
+
+def test_rejects_a_path_near_a_singularity():
+    # the tool pointing forward (alpha = pi/2) on the x axis, out to 0.1 mm short of the full
+    # stretch L1 + L2 + L3: the whole arm becomes collinear, the translational sigma -> 0
+    end = L1 + L2 + L3 - 1e-4
+    report = tr.check_feasible(tr.PolylinePath(((0.9, 0.0), (end, 0.0)), orientation=math.pi / 2))
+    assert not report.ok and report.min_sigma.value < kinematics.NEAR_SINGULAR_SIGMA
+    assert report.min_sigma.time == pytest.approx(report.times[-1])
+    assert any(p.startswith(f"near a singularity at t={report.times[-1]:.2f} s") for p in report.problems)
+
+
+def test_report_arrays_are_read_only_and_inputs_validated():
+    report = tr.check_feasible(tr.preset("line"), dt=0.1)
+    with pytest.raises(ValueError):
+        report.torque[0, 0] = 1.0
+    np.testing.assert_array_equal(report.times, tr.sample_times(tr.preset("line").duration, 0.1))
+    with pytest.raises(ValueError, match="dt"):
+        tr.check_feasible(tr.preset("line"), dt=0.0)
+    with pytest.raises(ValueError, match="elbow"):
+        tr.check_feasible(tr.preset("line"), elbow="left")
+    assert "ok" in report.summary()
+
+
+def test_sample_times_include_both_ends():
+    np.testing.assert_allclose(tr.sample_times(0.25, 0.1), [0.0, 0.1, 0.2, 0.25])
+    np.testing.assert_allclose(tr.sample_times(0.3, 0.1), [0.0, 0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(tr.sample_times(0.0, 0.01), [0.0])
