@@ -114,7 +114,9 @@ def link_lengths(model: mujoco.MjModel | None = None) -> LinkLengths:
     return LinkLengths(l1, l2, l3)
 
 
+@cache
 def default_link_lengths() -> LinkLengths:
+    """The XML's (L1, L2, L3) [m]; cached, as every kinematics call without lengths reads it."""
     return link_lengths(_nominal_model())
 
 

@@ -1,0 +1,51 @@
+"""Analytic controllers of the planar PUMA: operational space control (OSC), the sheet's
+Jacobian-transpose law and joint-space splines with PD, all on the controllers' own nominal model.
+
+Drive one in the env like this::
+
+    obs, info = env.reset(seed=s); ctrl.reset(env.unwrapped.trajectory)
+    tau = ctrl(info["time"], info["q"], info["dq"])
+    env.step(torques_to_action(tau, env.unwrapped.torque_limits))
+"""
+
+from controllers.base import TorqueController, torques_to_action
+from controllers.config import (
+    CONFIG_TYPES,
+    SEED_KP,
+    SEED_KV,
+    ControllerConfig,
+    JTConfig,
+    OSCConfig,
+    SplinePDConfig,
+    load_controller_config,
+)
+from controllers.factory import CONFIG_DIR, CONTROLLER_NAMES, ControllerName, make_controller
+from controllers.jacobian_transpose import JacobianTransposeController
+from controllers.nominal import DEFAULT_FRICTION_SMOOTHING, NominalModel
+from controllers.osc import DampedInverse, OperationalSpaceController, wrap_angle
+from controllers.spline_pd import JointSplineController, task_to_joint_spline
+
+__all__ = [
+    "CONFIG_DIR",
+    "CONFIG_TYPES",
+    "CONTROLLER_NAMES",
+    "DEFAULT_FRICTION_SMOOTHING",
+    "SEED_KP",
+    "SEED_KV",
+    "ControllerConfig",
+    "ControllerName",
+    "DampedInverse",
+    "JTConfig",
+    "JacobianTransposeController",
+    "JointSplineController",
+    "NominalModel",
+    "OSCConfig",
+    "OperationalSpaceController",
+    "SplinePDConfig",
+    "TorqueController",
+    "load_controller_config",
+    "make_controller",
+    "task_to_joint_spline",
+    "torques_to_action",
+    "wrap_angle",
+]

@@ -1,0 +1,188 @@
+"""Typed, frozen controller configurations and their YAML loader.
+
+A YAML file (or mapping) holds ``type`` (``osc``, ``jacobian_transpose`` or ``spline_pd``) and any of
+that class's fields; missing fields keep their defaults. Unknown keys and bad values raise
+``ValueError`` naming the key and what is valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import yaml
+
+from controllers.nominal import DEFAULT_FRICTION_SMOOTHING
+from puma_env.kinematics import Elbow
+
+Gains = tuple[float, float, float]
+
+# The seed's tuned task-space gains (C3, Table 3), per task axis (x, y, alpha).
+SEED_KP: Gains = (2500.0, 1500.0, 400.0)
+SEED_KV: Gains = (20.0, 100.0, 40.0)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _gains(value: object, name: str, unit: str) -> Gains:
+    valid = f"a list of 3 finite numbers >= 0 [{unit}]"
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
+        raise ValueError(f"{name} must be {valid}, got {value!r}")
+    items = list(value)  # type: ignore[call-overload]
+    if len(items) != 3:
+        raise ValueError(f"{name} must be {valid}, got {len(items)} values: {value!r}")
+    for item in items:
+        if not _is_number(item) or not math.isfinite(item):
+            raise ValueError(f"{name} must be {valid}, got {value!r}")
+        if item < 0:
+            raise ValueError(f"{name} must be {valid}; negative gain {item!r} in {value!r}")
+    return (float(items[0]), float(items[1]), float(items[2]))
+
+
+def _positive(value: object, name: str, unit: str) -> float:
+    if not _is_number(value) or not math.isfinite(value) or value <= 0:  # type: ignore[arg-type]
+        raise ValueError(f"{name} must be a finite number > 0 [{unit}], got {value!r}")
+    return float(value)  # type: ignore[arg-type]
+
+
+def _flag(value: object, name: str) -> bool:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {value!r}")
+    return value
+
+
+def _set(obj: object, name: str, value: object) -> None:
+    object.__setattr__(obj, name, value)  # normalizing inside a frozen dataclass
+
+
+@dataclass(frozen=True)
+class OSCConfig:
+    """Inertia-decoupled operational space control (seed C2/C3 with the full model).
+
+    kp: stiffness per task axis (x, y, alpha) [1/s^2] (an acceleration per unit error).
+    kv: damping per task axis [1/s].
+    friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
+    singularity_damping: eigenvalue floor eps of the task-space inverse inertia J M^-1 J^T [1/kg;
+        1/(kg m^2) on the alpha axis, SI numbers compared as they are]. Eigenvalues >= eps are
+        inverted exactly; below, sigma is replaced by sigma / eps^2 (damping lambda^2 = eps^2 - sigma^2),
+        which is continuous at eps and bounds the task inertia by 1/eps. Along C4 the smallest
+        eigenvalue is 2.5e-3, so the default 1e-4 never damps the lab's tasks.
+    friction_smoothing: speed eps [rad/s] in coulomb * tanh(dq / eps).
+    """
+
+    kp: Gains = SEED_KP
+    kv: Gains = SEED_KV
+    friction_compensation: bool = False
+    singularity_damping: float = 1e-4
+    friction_smoothing: float = DEFAULT_FRICTION_SMOOTHING
+
+    def __post_init__(self) -> None:
+        _set(self, "kp", _gains(self.kp, "kp", "1/s^2"))
+        _set(self, "kv", _gains(self.kv, "kv", "1/s"))
+        _flag(self.friction_compensation, "friction_compensation")
+        _set(self, "singularity_damping", _positive(self.singularity_damping, "singularity_damping", "1/kg"))
+        _set(self, "friction_smoothing", _positive(self.friction_smoothing, "friction_smoothing", "rad/s"))
+
+
+@dataclass(frozen=True)
+class JTConfig:
+    """The sheet's Jacobian-transpose law (C2): tau = J^T (kp e + kv de) + G(q).
+
+    kp: task stiffness per axis (x, y, alpha) [N/m, N/m, Nm/rad]; kv: task damping
+    [N s/m, N s/m, Nm s/rad]. Defaults: the seed's Table 3 numbers, as the sheet uses them.
+    """
+
+    kp: Gains = SEED_KP
+    kv: Gains = SEED_KV
+
+    def __post_init__(self) -> None:
+        _set(self, "kp", _gains(self.kp, "kp", "N/m, N/m, Nm/rad"))
+        _set(self, "kv", _gains(self.kv, "kv", "N s/m, N s/m, Nm s/rad"))
+
+
+@dataclass(frozen=True)
+class SplinePDConfig:
+    """Joint-space PD with gravity compensation along a cubic spline (B2).
+
+    kp [Nm/rad], kv [Nm s/rad] per joint. The defaults are chosen for the 100 Hz loop with the
+    torque held for 10 ms: the loop linearized at the lab's configurations (M_ii = 6.6-8.4, 1.46,
+    0.19 kg m^2 with the armature; plant viscous friction included) has discrete poles of modulus
+    <= 0.83 and an equivalent damping ratio >= 0.64; kv dt / M_ii <= 0.45, 0.75, 0.83 stays well
+    below the stability bound 2, and the Coulomb dead band coulomb / kp is 0.42, 0.40, 0.20 mrad.
+    knot_spacing: largest time between the inverse-kinematics knots of a task-space path [s];
+        with exact knot velocities, 0.1 s interpolates C4 to 2e-5 rad per joint (1.5 um at the tip).
+    elbow: inverse-kinematics branch for task-space paths ("down" is the lab's).
+    """
+
+    kp: Gains = (6000.0, 3000.0, 500.0)
+    kv: Gains = (300.0, 110.0, 16.0)
+    knot_spacing: float = 0.1
+    elbow: Elbow = "down"
+
+    def __post_init__(self) -> None:
+        _set(self, "kp", _gains(self.kp, "kp", "Nm/rad"))
+        _set(self, "kv", _gains(self.kv, "kv", "Nm s/rad"))
+        _set(self, "knot_spacing", _positive(self.knot_spacing, "knot_spacing", "s"))
+        if self.elbow not in ("down", "up"):
+            raise ValueError(f"elbow must be 'down' or 'up', got {self.elbow!r}")
+
+
+ControllerConfig = OSCConfig | JTConfig | SplinePDConfig
+ConfigType = Literal["osc", "jacobian_transpose", "spline_pd"]
+CONFIG_TYPES: dict[ConfigType, type[OSCConfig] | type[JTConfig] | type[SplinePDConfig]] = {
+    "osc": OSCConfig,
+    "jacobian_transpose": JTConfig,
+    "spline_pd": SplinePDConfig,
+}
+
+
+def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str, object]) -> ControllerConfig:
+    """Build a config from a YAML file or a mapping whose ``type`` key selects the class."""
+    if isinstance(path_or_mapping, Mapping):
+        raw: object = dict(path_or_mapping)
+        source = "controller config"
+    else:
+        path = Path(path_or_mapping)
+        if not path.is_file():
+            raise ValueError(f"controller config file {str(path)!r} does not exist")
+        with path.open(encoding="utf-8") as stream:
+            raw = yaml.safe_load(stream)
+        source = str(path)
+    if not isinstance(raw, dict):
+        raise ValueError(f"{source} must be a mapping with a 'type' key, got {raw!r}")
+    kind = raw.get("type")
+    if not isinstance(kind, str) or kind not in CONFIG_TYPES:
+        raise ValueError(f"{source}: 'type' must be one of {sorted(CONFIG_TYPES)}, got {kind!r}")
+    cls = CONFIG_TYPES[kind]
+    fields = {f.name for f in dataclasses.fields(cls)}
+    for key in raw:
+        if key != "type" and key not in fields:
+            raise ValueError(
+                f"{source}: unknown key {key!r} for type {kind!r}; valid keys: {sorted(fields | {'type'})}"
+            )
+    values = {key: value for key, value in raw.items() if key != "type"}
+    try:
+        return cls(**values)
+    except ValueError as error:
+        raise ValueError(f"{source}: {error}") from None
+
+
+__all__ = [
+    "CONFIG_TYPES",
+    "SEED_KP",
+    "SEED_KV",
+    "ConfigType",
+    "ControllerConfig",
+    "JTConfig",
+    "OSCConfig",
+    "SplinePDConfig",
+    "load_controller_config",
+]

@@ -1,0 +1,29 @@
+"""Controllers by name, from the YAML files in the repository's ``configs/controllers``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal, get_args
+
+from controllers.config import JTConfig, OSCConfig, load_controller_config
+from controllers.jacobian_transpose import JacobianTransposeController
+from controllers.osc import OperationalSpaceController
+from controllers.spline_pd import JointSplineController
+
+ControllerName = Literal["osc", "osc_friction", "jacobian_transpose", "spline_pd"]
+CONTROLLER_NAMES: tuple[str, ...] = get_args(ControllerName)
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "controllers"
+Controller = OperationalSpaceController | JacobianTransposeController | JointSplineController
+
+
+def make_controller(name: ControllerName, config_dir: str | Path | None = None) -> Controller:
+    """The controller ``name`` built from ``<config_dir>/<name>.yaml`` (default: ``CONFIG_DIR``)."""
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLER_NAMES)}")
+    directory = CONFIG_DIR if config_dir is None else Path(config_dir)
+    config = load_controller_config(directory / f"{name}.yaml")
+    if isinstance(config, OSCConfig):
+        return OperationalSpaceController(config)
+    if isinstance(config, JTConfig):
+        return JacobianTransposeController(config)
+    return JointSplineController(config)

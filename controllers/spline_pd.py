@@ -1,0 +1,141 @@
+"""Joint-space PD with gravity compensation along a cubic spline (the sheet's B2):
+
+    tau = -kp (q - q_d) - kv (dq - dq_d) + G(q)
+
+After the spline's duration it holds the goal (the trajectory then gives q_d = q(t_f), dq_d = 0).
+A task-space trajectory is first converted to joint space: inverse kinematics (elbow "down", the
+lab's branch) at knots at most ``SplinePDConfig.knot_spacing`` apart, joint velocities
+dq = J^-1 dx_d at the knots, and a Hermite cubic per interval (``CubicSegment.from_boundary``, the
+seed's B1 formulas), which matches position and velocity at every knot exactly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from controllers.base import TorqueClip, Trajectory, as_state, check_trajectory
+from controllers.config import SplinePDConfig
+from controllers.nominal import NominalModel
+from puma_env.kinematics import Elbow, inverse, jacobian
+from puma_env.model import LinkLengths
+from puma_env.trajectories import CubicSegment, JointSpline, min_duration_spline
+
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+_SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
+
+
+def task_to_joint_spline(
+    trajectory: Trajectory,
+    knot_spacing: float,
+    elbow: Elbow = "down",
+    lengths: LinkLengths | tuple[float, float, float] | None = None,
+) -> JointSpline:
+    """A joint-space spline through the inverse kinematics of a task-space trajectory.
+
+    Knots are evenly spaced over [0, duration], at most ``knot_spacing`` [s] apart. Raises
+    ``ValueError`` if a knot is out of reach or at a singular configuration.
+    """
+    duration = check_trajectory(trajectory, ("task",), "task_to_joint_spline")
+    if not math.isfinite(knot_spacing) or knot_spacing <= 0:
+        raise ValueError(f"knot_spacing must be a finite time > 0 [s], got {knot_spacing!r}")
+    intervals = max(1, math.ceil(duration / knot_spacing - 1e-9))
+    times = np.linspace(0.0, duration, intervals + 1)
+    poses, velocities, _ = trajectory.sample(times)
+    q = np.unwrap(inverse(poses, elbow=elbow, lengths=lengths), axis=0)  # arctan2 may jump by 2 pi
+    jac = jacobian(q, lengths)
+    det = np.linalg.det(jac)
+    if np.any(np.abs(det) < _SINGULAR_DET):
+        k = int(np.argmin(np.abs(det)))
+        raise ValueError(
+            f"the path passes a singular configuration at t = {times[k]:.3f} s (q = {q[k].round(4).tolist()}), "
+            "where joint velocities are undefined"
+        )
+    dq = np.linalg.solve(jac, velocities[..., None])[..., 0]
+    if duration == 0.0:
+        return JointSpline((CubicSegment(q[0], _ZERO3, _ZERO3, _ZERO3, 0.0, 0.0),))
+    return JointSpline(
+        tuple(
+            CubicSegment.from_boundary(q[k], q[k + 1], dq[k], dq[k + 1], times[k], times[k + 1])
+            for k in range(intervals)
+        )
+    )
+
+
+class JointSplineController:
+    """Joint PD + G(q) along a joint-space cubic spline (see the module doc).
+
+    Args:
+        config: joint gains, knot spacing, elbow branch (``SplinePDConfig``).
+        nominal: the controller's own model (for G); None builds ``NominalModel()``.
+    """
+
+    def __init__(self, config: SplinePDConfig = SplinePDConfig(), nominal: NominalModel | None = None) -> None:  # noqa: B008 (frozen)
+        if not isinstance(config, SplinePDConfig):
+            raise ValueError(f"config must be a SplinePDConfig, got {type(config).__name__}")
+        self.config = config
+        self.nominal = NominalModel() if nominal is None else nominal
+        self.torque_limits = self.nominal.torque_limits.copy()
+        self._clip = TorqueClip(self.torque_limits)
+        self._kp = config.kp
+        self._kv = config.kv
+        self.trajectory: Trajectory | None = None  # what reset was given
+        self.joint_trajectory: Trajectory | None = None  # what is tracked (the same if joint-space)
+
+    @classmethod
+    def for_move(
+        cls,
+        q0: np.ndarray,
+        qf: np.ndarray,
+        config: SplinePDConfig = SplinePDConfig(),  # noqa: B008 (frozen)
+        dq_max: np.ndarray | None = None,
+        ddq_max: np.ndarray | None = None,
+        nominal: NominalModel | None = None,
+    ) -> JointSplineController:
+        """B2: a controller already reset on the minimum-duration cubic from q0 to qf [rad] within
+        dq_max [rad/s] and ddq_max [rad/s^2] (``min_duration_spline``'s defaults when None). The
+        B2c move is ``for_move(np.zeros(3), APPROACH_CONFIGURATION)``."""
+        controller = cls(config, nominal)
+        controller.reset(min_duration_spline(q0, qf, dq_max, ddq_max))
+        return controller
+
+    @property
+    def saturated(self) -> np.ndarray:
+        """bool[3] of the last call: where the unclipped torque exceeded the limit."""
+        return self._clip.saturated
+
+    def reset(self, trajectory: Trajectory) -> None:
+        check_trajectory(trajectory, ("joint", "task"), type(self).__name__)
+        if trajectory.space == "task":
+            joint = task_to_joint_spline(
+                trajectory, self.config.knot_spacing, self.config.elbow, self.nominal.link_lengths
+            )
+        else:
+            joint = trajectory
+        self.trajectory = trajectory
+        self.joint_trajectory = joint
+        self._clip.saturated = np.zeros(3, dtype=bool)
+
+    def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Joint torques [Nm] at time t [s] and state q [rad], dq [rad/s], clipped to the limits."""
+        t, q, dq = as_state(t, q, dq)
+        if self.joint_trajectory is None:
+            raise RuntimeError("call JointSplineController.reset(trajectory) first")
+        qd, dqd, _ = self.joint_trajectory.sample(t)
+        self.nominal.update(q, _ZERO3, inertia=False)  # zero velocity: the bias is G(q)
+        g0, g1, g2 = self.nominal.qfrc_bias.tolist()
+        q0, q1, q2 = q.tolist()
+        w0, w1, w2 = dq.tolist()
+        r0, r1, r2 = qd.tolist()
+        v0, v1, v2 = dqd.tolist()
+        (kp0, kp1, kp2), (kv0, kv1, kv2) = self._kp, self._kv
+        return self._clip(
+            t,
+            q,
+            dq,
+            kp0 * (r0 - q0) + kv0 * (v0 - w0) + g0,
+            kp1 * (r1 - q1) + kv1 * (v1 - w1) + g1,
+            kp2 * (r2 - q2) + kv2 * (v2 - w2) + g2,
+        )

@@ -1,0 +1,361 @@
+"""puma-train: smoke run, reload, reproducibility, resume, interrupt, config validation, residual mode.
+
+Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a few hundred steps).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from dataclasses import fields, replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import BaseCallback
+
+from train.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
+from train.cli import main
+from train.config import (
+    ACTIVATIONS,
+    EnvConfig,
+    SACConfig,
+    TrainConfig,
+    dump_config,
+    from_mapping,
+    load_config,
+    reference,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "configs" / "sac_smoke.yaml"
+
+
+def smoke_config(out: Path, *overrides: str) -> TrainConfig:
+    return load_config(SMOKE, overrides, out_dir=str(out))
+
+
+def write_yaml(path: Path, data: object) -> Path:
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("smoke") / "run"
+    assert main([str(SMOKE), "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+# --- a whole run -----------------------------------------------------------------------------------
+
+
+def test_smoke_run_writes_every_file(smoke_run: Path) -> None:
+    paths = RunPaths(smoke_run)
+    for path in (paths.model, paths.config, paths.eval_csv, paths.learning_curve, paths.best_model):
+        assert path.is_file(), path
+    assert paths.learning_curve.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(smoke_run.rglob(".*.tmp*")), "a temporary file was left behind"
+    # the resolved config reads back to the config the run was started with
+    assert load_config(paths.config) == smoke_config(smoke_run)
+    with paths.eval_csv.open(encoding="utf-8") as stream:
+        assert stream.readline().strip().split(",") == list(EVAL_COLUMNS)
+    rows = read_eval_rows(paths.eval_csv)
+    assert [r.timesteps for r in rows] == [150, 300]  # eval_freq 150, total 300
+    for row in rows:
+        assert 1 <= row.mean_length <= 100  # a 1 s episode at 100 Hz
+        assert 0 < row.tracking_rms_mm <= row.max_error_mm
+        assert np.isfinite(row.mean_return)
+    # checkpoints every 150 steps, the replay buffer of the latest one only
+    names = sorted(p.name for p in paths.checkpoints.iterdir())
+    assert names == ["sac_150_steps.zip", "sac_300_steps.zip", "sac_replay_buffer_300_steps.pkl"]
+
+
+def test_smoke_model_reloads_and_predicts(smoke_run: Path) -> None:
+    import gymnasium as gym
+
+    import puma_env
+
+    model = SAC.load(RunPaths(smoke_run).model, device="cpu")
+    assert model.num_timesteps == 300
+    env = gym.make(puma_env.ENV_ID, trajectory={"type": "circle", "turns": 0.2})
+    obs, _ = env.reset(seed=1)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (3,)
+    assert np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1.0)
+    env.step(action)
+
+
+def test_tracking_error_goes_to_tensorboard(smoke_run: Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (events,) = (RunPaths(smoke_run).tensorboard / "SAC_1").glob("events.out.tfevents.*")
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    logged = {e.step: e.value for e in accumulator.Scalars("eval/tracking_rms_mm")}
+    rows = read_eval_rows(RunPaths(smoke_run).eval_csv)
+    assert logged == pytest.approx({r.timesteps: r.tracking_rms_mm for r in rows})
+
+
+def test_same_seed_reproduces_the_run(smoke_run: Path, tmp_path: Path) -> None:
+    from train.sac import train
+
+    result = train(smoke_config(tmp_path / "again"), verbose=0)
+    assert result.num_timesteps == 300 and not result.interrupted
+    again = RunPaths(tmp_path / "again")
+    assert again.eval_csv.read_text() == RunPaths(smoke_run).eval_csv.read_text()
+    first = SAC.load(RunPaths(smoke_run).model, device="cpu").policy.state_dict()
+    second = SAC.load(again.model, device="cpu").policy.state_dict()
+    assert all(np.array_equal(first[k].numpy(), second[k].numpy()) for k in first)
+
+
+def test_subproc_envs_give_the_rows_of_dummy_envs(tmp_path: Path) -> None:
+    from train.sac import train
+
+    for kind in ("dummy", "subproc"):
+        config = smoke_config(tmp_path / kind, "n_envs=2", f"vec_env={kind}", "total_steps=150")
+        assert train(config, verbose=0).num_timesteps == 150
+    rows = RunPaths(tmp_path / "dummy").eval_csv.read_text()
+    assert rows.count("\n") == 2  # header and the evaluation at 150 steps
+    assert RunPaths(tmp_path / "subproc").eval_csv.read_text() == rows
+
+
+def test_resume_continues_the_step_count(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main([str(SMOKE), "--out", str(out), "--set", "total_steps=200", "-q"]) == 0
+    paths = RunPaths(out)
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 200
+    assert latest_checkpoint(paths).steps == 200  # the final checkpoint, for a later --resume
+
+    assert main([str(SMOKE), "--out", str(out), "--set", "total_steps=400", "--resume", "-q"]) == 0
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 400
+    checkpoints = sorted(int(p.name.split("_")[1]) for p in paths.checkpoints.glob("sac_*_steps.zip"))
+    assert checkpoints == [150, 200, 300, 400]  # every 150 env steps counted from 0, plus the run ends
+    assert [p.name for p in paths.checkpoints.glob("*.pkl")] == ["sac_replay_buffer_400_steps.pkl"]
+    assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [150, 300]
+    assert [p.name for p in paths.tensorboard.iterdir()] == ["SAC_1"]  # the same TensorBoard run
+    assert load_config(paths.config).total_steps == 400
+
+
+def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(smoke_run: Path) -> None:
+    from train.sac import Trainer
+
+    with pytest.raises(ValueError, match=r"sac\.gamma \(0\.98 -> 0\.9\)"):
+        Trainer(smoke_config(smoke_run, "sac.gamma=0.9"), resume=True)
+    with pytest.raises(ValueError, match=r"already holds a run .*pass --resume"):
+        Trainer(smoke_config(smoke_run))
+
+
+def test_resume_without_checkpoint_fails(tmp_path: Path) -> None:
+    from train.sac import Trainer
+
+    with pytest.raises(ValueError, match="--resume: no checkpoint"):
+        Trainer(smoke_config(tmp_path / "empty"), resume=True)
+
+
+class _TerminateAt(BaseCallback):
+    """Sends this process SIGTERM (what Ctrl-C does via SIGINT) at a given step count."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = steps
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps == self.steps:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return True
+
+
+def test_interrupt_saves_a_checkpoint_with_the_step_count(tmp_path: Path) -> None:
+    from train.sac import Trainer
+
+    trainer = Trainer(smoke_config(tmp_path / "run"), verbose=0)
+    trainer.callbacks.callbacks.append(_TerminateAt(120))
+    trainer.callbacks.callbacks[-1].init_callback(trainer.model)
+    try:
+        result = trainer.run()
+    finally:
+        trainer.close()
+    assert result.interrupted and result.num_timesteps == 120
+    paths = RunPaths(tmp_path / "run")
+    checkpoint = latest_checkpoint(paths)
+    assert checkpoint.steps == 120 and checkpoint.replay_buffer is not None
+    assert not paths.model.exists()  # the run did not finish: no final model
+    assert SAC.load(checkpoint.model, device="cpu").num_timesteps == 120
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is restored
+
+
+# --- config validation -----------------------------------------------------------------------------
+
+
+def test_shipped_configs_are_valid() -> None:
+    torque = load_config(ROOT / "configs" / "sac_torque.yaml")
+    residual = load_config(ROOT / "configs" / "sac_residual.yaml")
+    assert torque.env.action_mode == "torque" and torque.sac.gamma == 0.98
+    assert residual.env.action_mode == "residual" and residual.env.payload_range == (0.0, 2.0)
+    assert residual.sac == torque.sac
+    assert torque.out_dir != residual.out_dir
+    for config in (torque, residual):
+        assert from_mapping(TrainConfig, yaml.safe_load(dump_config(config))) == config
+
+
+def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
+    path = write_yaml(tmp_path / "c.yaml", {"sac": {"learning_rat": 1.0e-4}})
+    valid = ", ".join(f.name for f in fields(SACConfig))
+    with pytest.raises(ValueError) as error:
+        load_config(path)
+    assert str(error.value) == f"unknown config key 'sac.learning_rat'; valid keys at 'sac': {valid}"
+
+    with pytest.raises(ValueError) as error:
+        load_config(SMOKE, ["env.reward_weights.positon=2"])
+    assert str(error.value) == (
+        "unknown config key 'env.reward_weights.positon'; valid keys at 'env.reward_weights': "
+        "position, position_scale, orientation, effort"
+    )
+    with pytest.raises(ValueError) as error:
+        load_config(write_yaml(tmp_path / "top.yaml", {"total_step": 5}))
+    valid_top = ", ".join(f.name for f in fields(TrainConfig))
+    assert str(error.value) == f"unknown config key 'total_step'; valid keys at the top level: {valid_top}"
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("sac.batch_size=big", "sac.batch_size: expected an integer, got 'big'"),
+        ("sac.batch_size=64.0", "sac.batch_size: expected an integer, got 64.0"),
+        ("total_steps=-5", "total_steps: expected an integer >= 1, got -5"),
+        ("sac.learning_rate=fast", "sac.learning_rate: expected a finite number, got 'fast'"),
+        ("sac.gamma=1.5", "sac.gamma: expected a number in [0, 1), got 1.5"),
+        ("save_replay_buffer=1", "save_replay_buffer: expected true or false, got 1"),
+        ("vec_env=threads", "vec_env: expected one of 'dummy', 'subproc', got 'threads'"),
+        (
+            "sac.policy_kwargs.activation=sigmoid",
+            "sac.policy_kwargs.activation: expected one of "
+            + ", ".join(repr(a) for a in ACTIVATIONS)
+            + ", got 'sigmoid'",
+        ),
+        ("sac.policy_kwargs.net_arch=[16,0]", "sac.policy_kwargs.net_arch: expected a non-empty list"),
+        ("sac.policy_kwargs.net_arch=16", "sac.policy_kwargs.net_arch: expected a list of integers, got 16"),
+        ("sac.ent_coef=auto_x", "sac.ent_coef: expected a number > 0, 'auto' or 'auto_<initial value > 0>'"),
+        ("env.payload_range=[2.0,1.0]", "env.payload_range: expected a pair [low, high] with 0 <= low <= high"),
+        ("env.action_mode=position", "env.action_mode: expected one of 'torque', 'residual', got 'position'"),
+        ("env.trajectory=spiral", "env.trajectory: expected a preset name, one of ['circle'"),
+        ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
+        ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
+        ("sac=3", "sac: expected a mapping with keys ['learning_rate'"),
+    ],
+)
+def test_wrong_values_are_named(override: str, message: str) -> None:
+    with pytest.raises(ValueError) as error:
+        load_config(SMOKE, [override])
+    assert str(error.value).startswith(message), str(error.value)
+
+
+def test_numeric_strings_and_overrides_are_parsed() -> None:
+    overrides = ["sac.learning_rate=1e-4", "sac.policy_kwargs.net_arch=[8, 8, 8]", "env.payload_range=[0, 2]",
+                 "sac.ent_coef=auto_0.1", "env.payload_range=null"]  # fmt: skip
+    config = load_config(SMOKE, overrides)
+    assert config.sac.learning_rate == 1e-4
+    assert config.sac.policy_kwargs.net_arch == (8, 8, 8)
+    assert config.sac.ent_coef == "auto_0.1"
+    assert config.env.payload_range is None  # the later override wins
+    assert config.sac.buffer_size == 1000  # untouched keys keep the file's value
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("sac.learning_rate", "--set expects KEY.PATH=VALUE"),
+        ("=3", "--set expects KEY.PATH=VALUE"),
+        ("sac..gamma=0.9", "--set expects KEY.PATH=VALUE"),
+        ("total_steps.more=1", "--set total_steps.more: 'total_steps' holds 300, not a section"),
+        ("sac.gamma=[0.9", "--set sac.gamma: the value '[0.9' is not valid YAML"),
+    ],
+)
+def test_bad_override_syntax(override: str, message: str) -> None:
+    with pytest.raises(ValueError) as error:
+        load_config(SMOKE, [override])
+    assert str(error.value).startswith(message), str(error.value)
+
+
+def test_frozen_configs_validate_when_built_directly() -> None:
+    with pytest.raises(ValueError, match=r"^tau: expected a number in \(0, 1\], got 0.0$"):
+        SACConfig(tau=0.0)
+    with pytest.raises(ValueError, match=r"^frame_skip: expected an integer >= 1, got 0$"):
+        EnvConfig(frame_skip=0)
+    config = TrainConfig()
+    with pytest.raises(AttributeError):
+        config.seed = 1  # type: ignore[misc]
+    assert replace(config, seed=3).seed == 3
+
+
+# --- the CLI ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--set", "sac.learning_rat=1e-4"], "unknown config key 'sac.learning_rat'; valid keys at 'sac': "),
+        (["--set", "total_steps=-1"], "total_steps: expected an integer >= 1, got -1"),
+        (["--set", "nonsense"], "--set expects KEY.PATH=VALUE"),
+    ],
+)
+def test_cli_reports_a_bad_config_in_one_line(argv, needle, capsys, tmp_path: Path) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "never"), *argv])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("puma-train: error: ")
+    assert needle in err and "Traceback" not in err
+    assert not (tmp_path / "never").exists()  # nothing was started
+
+
+def test_cli_reports_a_missing_or_broken_file(capsys, tmp_path: Path) -> None:
+    for path, needle in ((tmp_path / "missing.yaml", "cannot read config file"),
+                         (tmp_path / "broken.yaml", "is not valid YAML")):  # fmt: skip
+        if path.name == "broken.yaml":
+            path.write_text("sac: [1, 2\n", encoding="utf-8")
+        with pytest.raises(SystemExit) as exit_:
+            main([str(path)])
+        assert exit_.value.code == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and needle in err
+
+
+def test_cli_help_explains_every_key(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["--help"])
+    assert exit_.value.code == 0
+    out = " ".join(capsys.readouterr().out.split())
+    for option in ("--set", "--out", "--resume", "--check"):
+        assert option in out
+    for line in reference():
+        assert line.split(" ")[0] in out
+
+
+def test_cli_check_prints_the_resolved_config(capsys) -> None:
+    assert main([str(SMOKE), "--check", "--set", "seed=7"]) == 0
+    printed = yaml.safe_load(capsys.readouterr().out)
+    assert printed["seed"] == 7 and printed["sac"]["policy_kwargs"]["net_arch"] == [16, 16]
+
+
+# --- residual mode -----------------------------------------------------------------------------------
+
+
+def test_residual_zero_action_gives_exactly_the_osc_torques() -> None:
+    import controllers
+    from train.sac import EnvFactory
+
+    env = EnvFactory(EnvConfig(action_mode="residual", residual_controller="osc", payload_range=(0.0, 2.0)))()
+    assert isinstance(env.unwrapped.residual_controller, controllers.OperationalSpaceController)
+    osc = controllers.make_controller("osc")
+    _, info = env.reset(seed=3)
+    osc.reset(env.unwrapped.trajectory)
+    for _ in range(100):
+        expected = osc(info["time"], info["q"], info["dq"])
+        _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        np.testing.assert_array_equal(info["torque"], expected)
+        assert not (terminated or truncated)
+    assert info["position_error"] < 0.01  # the OSC tracks, so the comparison covers real torques

@@ -1,0 +1,224 @@
+"""Files of a training run: atomic writes, checkpoints, the evaluation CSV and the learning curve.
+
+Layout of an output folder::
+
+    config.yaml                      the resolved config
+    model.zip                        the final model (SB3 ``SAC.save``)
+    eval.csv                         one row per evaluation (``EVAL_COLUMNS``)
+    learning_curve.png               tracking RMS [mm] (log) and episode length vs steps
+    best/best_model.zip              the model of the evaluation with the highest return
+    checkpoints/sac_<N>_steps.zip    checkpoints, N = env steps
+    checkpoints/sac_replay_buffer_<N>_steps.pkl   the replay buffer of the latest checkpoint only
+    tb/SAC_<k>/                      TensorBoard logs
+
+Every model, buffer, config and figure is written to a temporary name in its folder and then
+moved over the final name with ``os.replace``, so an interrupted run never leaves a partial file
+under a final name (only a stray ``.<name>.*.tmp*`` file at worst).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import re
+import secrets
+from collections.abc import Callable
+from dataclasses import astuple, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+CHECKPOINT_PREFIX = "sac"
+_CHECKPOINT_RE = re.compile(rf"^{CHECKPOINT_PREFIX}_(\d+)_steps\.zip$")
+
+
+@dataclass(frozen=True)
+class RunPaths:
+    """The files of one output folder (see the module docstring)."""
+
+    root: Path
+
+    @property
+    def config(self) -> Path:
+        return self.root / "config.yaml"
+
+    @property
+    def model(self) -> Path:
+        return self.root / "model.zip"
+
+    @property
+    def eval_csv(self) -> Path:
+        return self.root / "eval.csv"
+
+    @property
+    def learning_curve(self) -> Path:
+        return self.root / "learning_curve.png"
+
+    @property
+    def best_model(self) -> Path:
+        return self.root / "best" / "best_model.zip"
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.root / "checkpoints"
+
+    @property
+    def tensorboard(self) -> Path:
+        return self.root / "tb"
+
+    def checkpoint(self, steps: int) -> Path:
+        return self.checkpoints / f"{CHECKPOINT_PREFIX}_{steps}_steps.zip"
+
+    def replay_buffer(self, steps: int) -> Path:
+        return self.checkpoints / f"{CHECKPOINT_PREFIX}_replay_buffer_{steps}_steps.pkl"
+
+
+def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
+    """Call ``write(tmp)`` for a temporary file next to ``path``, then move it to ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # A fresh name (not mkstemp: its 0600 mode would stick to the final file); the real suffix
+    # last, since SB3 and matplotlib pick the format from it.
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
+    try:
+        write(tmp)
+        with tmp.open("rb") as stream:
+            os.fsync(stream.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def save_model(model: Any, path: Path) -> Path:
+    """``model.save`` (SB3) to ``path`` atomically."""
+    return atomic_write(path, lambda tmp: model.save(tmp))
+
+
+def save_checkpoint(model: Any, paths: RunPaths, replay_buffer: bool) -> Path:
+    """Checkpoint ``model`` at its step count; with ``replay_buffer`` also its buffer, dropping older ones."""
+    steps = int(model.num_timesteps)
+    checkpoint = save_model(model, paths.checkpoint(steps))
+    if replay_buffer and getattr(model, "replay_buffer", None) is not None:
+        kept = atomic_write(paths.replay_buffer(steps), lambda tmp: model.save_replay_buffer(tmp))
+        # A buffer is as large as the run's memory (100s of MB): keep only the newest.
+        for old in paths.checkpoints.glob(f"{CHECKPOINT_PREFIX}_replay_buffer_*_steps.pkl"):
+            if old != kept:
+                old.unlink(missing_ok=True)
+    return checkpoint
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    steps: int
+    model: Path
+    replay_buffer: Path | None
+
+
+def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
+    """The checkpoint with the highest step count in ``paths.checkpoints`` (None if there is none)."""
+    found = []
+    if paths.checkpoints.is_dir():
+        for entry in paths.checkpoints.iterdir():
+            match = _CHECKPOINT_RE.match(entry.name)
+            if match:
+                found.append((int(match.group(1)), entry))
+    if not found:
+        return None
+    steps, model = max(found)
+    buffer = paths.replay_buffer(steps)
+    return Checkpoint(steps, model, buffer if buffer.is_file() else None)
+
+
+# --- evaluation CSV --------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class EvalRow:
+    """One evaluation: env steps so far, mean return and length of the episodes, and the mean over
+    the episodes of each one's position RMS [mm] (over the steps it survived) and the largest error."""
+
+    timesteps: int
+    mean_return: float
+    mean_length: float
+    tracking_rms_mm: float
+    max_error_mm: float
+
+
+EVAL_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(EvalRow))
+
+
+def _cells(row: EvalRow) -> list[str]:
+    return [repr(v) if isinstance(v, float) else str(v) for v in astuple(row)]
+
+
+def append_eval_row(path: Path, row: EvalRow) -> None:
+    """Append one row (header first if the file is new), flushed to disk before returning."""
+    new = not path.is_file() or path.stat().st_size == 0
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("a", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        if new:
+            writer.writerow(EVAL_COLUMNS)
+        writer.writerow(_cells(row))
+        stream.flush()
+        os.fsync(stream.fileno())
+
+
+def read_eval_rows(path: Path) -> list[EvalRow]:
+    """The rows of an evaluation CSV (empty if it does not exist)."""
+    if not path.is_file():
+        return []
+    with path.open(newline="", encoding="utf-8") as stream:
+        reader = csv.DictReader(stream)
+        if reader.fieldnames is not None and tuple(reader.fieldnames) != EVAL_COLUMNS:
+            raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {reader.fieldnames}")
+        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in EVAL_COLUMNS[1:])) for r in reader]
+
+
+def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:
+    """Rewrite an evaluation CSV atomically with ``rows``."""
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="", encoding="utf-8") as stream:
+            writer = csv.writer(stream)
+            writer.writerow(EVAL_COLUMNS)
+            writer.writerows(_cells(row) for row in rows)
+
+    atomic_write(path, write)
+
+
+# --- learning curve --------------------------------------------------------------------------------
+
+
+def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Path:
+    """Tracking RMS [mm] (log scale) and episode length vs env steps, as a PNG written atomically."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure  # no pyplot: no global figure state
+
+    fig = Figure(figsize=(7.0, 5.0), layout="constrained")
+    ax_rms, ax_len = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    steps = [r.timesteps for r in rows]
+    rms = [r.tracking_rms_mm for r in rows]
+    positive = [v for v in rms if v > 0 and math.isfinite(v)]
+    ax_rms.plot(steps, rms, "o-", label="position RMS")
+    ax_rms.plot(steps, [r.max_error_mm for r in rows], "x:", color="gray", label="max error")
+    if positive:
+        ax_rms.set_yscale("log")
+    ax_rms.set_ylabel("tracking error [mm]")
+    ax_rms.grid(True, which="both", alpha=0.3)
+    ax_rms.legend(loc="upper right")
+    ax_rms.set_title(title or f"{path.parent.name}: SAC evaluations (deterministic policy)")
+    ax_len.plot(steps, [r.mean_length for r in rows], "o-", color="C1")
+    ax_len.set_ylabel("episode length\n[steps]")
+    ax_len.set_xlabel("env steps")
+    ax_len.grid(True, alpha=0.3)
+    if not rows:
+        ax_rms.text(0.5, 0.5, "no evaluation yet", transform=ax_rms.transAxes, ha="center")
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=100, format="png"))

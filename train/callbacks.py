@@ -1,0 +1,136 @@
+"""SB3 callbacks of ``puma-train``: evaluation with the tracking error, atomic checkpoints.
+
+Both count their period in env steps from the model's step count, so a resumed run evaluates
+and checkpoints at the same steps as an uninterrupted one (SB3's own callbacks count calls since
+the current ``learn``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections import defaultdict
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.vec_env import VecEnv
+
+from train.artifacts import (
+    EvalRow,
+    RunPaths,
+    append_eval_row,
+    plot_learning_curve,
+    read_eval_rows,
+    save_checkpoint,
+    save_model,
+)
+
+
+def _calls_per_period(steps: int, n_envs: int) -> int:
+    return max(steps // n_envs, 1)
+
+
+class TrackingEvalCallback(EvalCallback):
+    """SB3's ``EvalCallback`` (deterministic policy) that also measures the tracking error.
+
+    During each evaluation it collects ``info["position_error"]`` of every step; it logs
+    ``eval/tracking_rms_mm`` and ``eval/max_error_mm`` next to SB3's ``eval/mean_reward`` (same
+    TensorBoard step), appends an ``EvalRow`` to ``eval.csv``, redraws the learning curve and keeps
+    the model of the best mean return in ``best/best_model.zip`` (saved atomically, which SB3's
+    own best-model save is not). ``tracking_rms_mm`` is the mean over the evaluation episodes of
+    each one's RMS position error over the steps it survived; read it with ``mean_length``.
+    """
+
+    def __init__(self, eval_env: VecEnv, paths: RunPaths, eval_freq: int, n_envs: int,
+                 n_eval_episodes: int, verbose: int = 1) -> None:  # fmt: skip
+        super().__init__(
+            eval_env,
+            n_eval_episodes=n_eval_episodes,
+            eval_freq=_calls_per_period(eval_freq, n_envs),
+            log_path=None,
+            best_model_save_path=None,  # saved atomically below
+            deterministic=True,
+            verbose=0,
+        )
+        self.paths = paths
+        self.print_summary = verbose >= 1
+        self._errors: dict[int, list[float]] = defaultdict(list)
+        self._episode_rms: list[float] = []
+        self._episode_max: list[float] = []
+        self._episode_length: list[int] = []
+
+    def _init_callback(self) -> None:
+        with warnings.catch_warnings():
+            # A SubprocVecEnv for training and a DummyVecEnv for evaluation is intended.
+            warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
+            super()._init_callback()
+        self.n_calls = self.model.num_timesteps // self.model.n_envs
+        # A resumed run keeps the best return evaluated before it.
+        returns = [row.mean_return for row in read_eval_rows(self.paths.eval_csv)]
+        if returns and self.paths.best_model.is_file():
+            self.best_mean_reward = max(returns)
+
+    def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        super()._log_success_callback(locals_, globals_)
+        errors = self._errors[locals_["i"]]
+        errors.append(float(locals_["info"]["position_error"]))
+        if locals_["done"]:
+            e = np.asarray(errors)
+            self._episode_rms.append(float(np.sqrt(np.mean(e**2))))
+            self._episode_max.append(float(e.max()))
+            self._episode_length.append(len(e))
+            errors.clear()
+            # Recorded here, inside the evaluation, so SB3's dump at its end writes them with
+            # eval/mean_reward; the last episode's call leaves the mean over all of them.
+            self.logger.record("eval/tracking_rms_mm", 1e3 * float(np.mean(self._episode_rms)))
+            self.logger.record("eval/max_error_mm", 1e3 * float(np.max(self._episode_max)))
+
+    def _on_step(self) -> bool:
+        evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+        if not evaluating:
+            return super()._on_step()
+        self._errors.clear()
+        self._episode_rms, self._episode_max, self._episode_length = [], [], []
+        previous_best = self.best_mean_reward
+        continue_training = super()._on_step()
+        row = EvalRow(
+            timesteps=int(self.num_timesteps),
+            mean_return=float(self.last_mean_reward),
+            mean_length=float(np.mean(self._episode_length)),
+            tracking_rms_mm=1e3 * float(np.mean(self._episode_rms)),
+            max_error_mm=1e3 * float(np.max(self._episode_max)),
+        )
+        append_eval_row(self.paths.eval_csv, row)
+        plot_learning_curve(read_eval_rows(self.paths.eval_csv), self.paths.learning_curve)
+        best = self.best_mean_reward > previous_best
+        if best:
+            save_model(self.model, self.paths.best_model)
+        if self.print_summary:
+            print(
+                f"eval at {row.timesteps} steps: return {row.mean_return:.1f}, length {row.mean_length:.0f}, "
+                f"tracking RMS {row.tracking_rms_mm:.2f} mm, max {row.max_error_mm:.1f} mm"
+                + (" (new best)" if best else ""),
+                flush=True,
+            )
+        return continue_training
+
+
+class AtomicCheckpointCallback(CheckpointCallback):
+    """SB3's ``CheckpointCallback`` with atomic saves, periods in env steps, one replay buffer kept."""
+
+    def __init__(self, paths: RunPaths, checkpoint_freq: int, n_envs: int, save_replay_buffer: bool) -> None:
+        super().__init__(
+            save_freq=_calls_per_period(checkpoint_freq, n_envs),
+            save_path=str(paths.checkpoints),
+            save_replay_buffer=save_replay_buffer,
+        )
+        self.paths = paths
+
+    def _init_callback(self) -> None:
+        super()._init_callback()
+        self.n_calls = self.model.num_timesteps // self.model.n_envs
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq == 0:
+            save_checkpoint(self.model, self.paths, self.save_replay_buffer)
+        return True

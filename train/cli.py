@@ -1,0 +1,102 @@
+"""``puma-train``: train SB3 SAC on ``PumaTrack-v0`` from a YAML config (also ``python -m train``).
+
+    puma-train configs/sac_torque.yaml [--set sac.learning_rate=1e-4 ...] [--out DIR] [--resume]
+
+A bad config (unknown key, wrong value, bad ``--set``) or an output folder that already holds a
+run is reported as one line on stderr with exit status 2, before anything is trained. Ctrl-C
+saves a checkpoint and exits with status 130; ``--resume`` continues from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from train.config import dump_config, load_config, reference
+
+_EPILOG = """\
+config keys (YAML; nested sections as mappings, --set with dotted paths):
+{keys}
+
+output folder: config.yaml (resolved config), model.zip (final model), eval.csv
+(timesteps, mean_return, mean_length, tracking_rms_mm, max_error_mm per evaluation),
+learning_curve.png, best/best_model.zip (best evaluated return), checkpoints/, tb/ (TensorBoard:
+tensorboard --logdir DIR/tb).
+
+examples:
+  puma-train configs/sac_torque.yaml
+  puma-train configs/sac_torque.yaml --set total_steps=3000 --set sac.learning_rate=1e-4 --out /tmp/try
+  puma-train configs/sac_torque.yaml --set total_steps=200000 --resume
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="puma-train",
+        description="Train Soft Actor-Critic (stable-baselines3) on PumaTrack-v0 from a YAML config.",
+        epilog=_EPILOG.format(keys="\n".join(f"  {line}" for line in reference())),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("config", help="YAML config file, e.g. configs/sac_torque.yaml")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY.PATH=VALUE",
+        help="override one config key (repeatable); VALUE is read as YAML, e.g. --set sac.learning_rate=1e-4 "
+        "--set sac.policy_kwargs.net_arch=[64,64] --set env.payload_range=null",
+    )
+    parser.add_argument("--out", metavar="DIR", help="output folder (overrides out_dir of the config)")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in the output folder from its latest checkpoint (and replay buffer, if saved) "
+        "up to total_steps, keeping the step count; env, sac, seed and n_envs must not change",
+    )
+    parser.add_argument(
+        "--check", action="store_true", help="only validate the config, print it resolved (YAML) and exit"
+    )
+    parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
+    return parser
+
+
+def _fail(error: Exception) -> NoReturn:
+    message = " ".join(str(error).split())  # one line, whatever the message held
+    print(f"puma-train: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns 0 when done, 130 when interrupted; exits 2 on a bad config."""
+    args = build_parser().parse_args(argv)
+    try:
+        config = load_config(args.config, args.overrides, args.out)
+    except ValueError as error:
+        _fail(error)
+    if args.check:
+        print(dump_config(config), end="")
+        return 0
+
+    from train.sac import Trainer  # torch and SB3 load only once the config is valid
+
+    try:
+        trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
+    except ValueError as error:
+        _fail(error)
+    try:
+        result = trainer.run()
+    finally:
+        trainer.close()
+    state = "interrupted" if result.interrupted else "done"
+    print(
+        f"puma-train: {state} at {result.num_timesteps} steps ({result.steps_trained} in this run, "
+        f"{result.steps_per_second:.0f} steps/s); output in {result.out_dir}",
+        flush=True,
+    )
+    if result.interrupted:
+        print(f"puma-train: continue with: puma-train {args.config} --out {result.out_dir} --resume", flush=True)
+        return 130
+    return 0

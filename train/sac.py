@@ -1,0 +1,284 @@
+"""SB3 ``SAC`` on ``PumaTrack-v0`` from a ``TrainConfig``: the engine behind ``puma-train``.
+
+``Trainer(config, resume)`` validates and builds everything (envs, model, callbacks) and raises
+``ValueError`` for a bad config or output folder before any step is trained; ``Trainer.run()``
+trains up to ``config.total_steps`` env steps and writes the files of ``train.artifacts``.
+
+Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the step count
+(``checkpoints/sac_<N>_steps.zip``, plus the replay buffer if configured) and returns with
+``interrupted=True``. ``resume=True`` loads the latest checkpoint, its replay buffer if saved, and
+continues with ``reset_num_timesteps=False``, so the step count, the evaluation steps and the
+TensorBoard run continue where they stopped. Evaluation rows after the checkpoint (from a run
+killed without the interrupt save) are dropped first.
+
+Reproducibility (CPU, checked by ``tests/test_train.py``): torch runs single-threaded
+(``torch.set_num_threads(1)``, also the fastest on the 2 shared cores) and ``SAC(seed=...)``
+seeds Python, NumPy, torch, the action space and the training envs (env i gets ``seed + i``); the
+evaluation env gets ``seed + 10000``. Two runs with the same config and seed on the same machine
+and library versions give bit-for-bit identical evaluation rows and weights, and ``vec_env:
+subproc`` gives the same rows as ``dummy`` for the same ``n_envs`` (the stepping order is fixed);
+``torch.use_deterministic_algorithms`` is not needed for that on the CPU. Not covered: other
+torch/SB3/MuJoCo versions or CPUs (float kernels may round differently), ``device: cuda``, and a
+different ``n_envs``. A resumed run is reproducible given the same checkpoint (it reseeds with
+``seed + steps``) but differs from the uninterrupted run: checkpoints do not store RNG states.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import gymnasium as gym
+import torch
+from stable_baselines3 import SAC
+from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from torch import nn
+
+from train.artifacts import (
+    Checkpoint,
+    RunPaths,
+    atomic_write_text,
+    latest_checkpoint,
+    plot_learning_curve,
+    read_eval_rows,
+    save_checkpoint,
+    save_model,
+    write_eval_rows,
+)
+from train.callbacks import AtomicCheckpointCallback, TrackingEvalCallback
+from train.config import EnvConfig, SACConfig, TrainConfig, dump_config, load_config, to_dict
+
+EVAL_SEED_OFFSET = 10_000
+TB_LOG_NAME = "SAC"
+
+ACTIVATION_FUNCTIONS: Mapping[str, type[nn.Module]] = MappingProxyType(
+    {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU, "silu": nn.SiLU}
+)
+
+# Settings a resumed run must share with the run it continues (the rest may change, e.g. total_steps).
+_FIXED_ON_RESUME = ("env", "sac", "seed", "n_envs")
+
+
+def env_kwargs(env: EnvConfig) -> dict[str, Any]:
+    """``gym.make("PumaTrack-v0", **env_kwargs(cfg))`` arguments; residual mode gets a new controller."""
+    kwargs: dict[str, Any] = {
+        "trajectory": env.trajectory,
+        "frame_skip": env.frame_skip,
+        "friction_scale": env.friction_scale,
+        "payload": env.payload,
+        "torque_noise_scale": env.torque_noise_scale,
+        "observation_noise_scale": env.observation_noise_scale,
+        "reward_weights": env.reward_weights,
+        "reset_noise_scale": env.reset_noise_scale,
+        "max_position_error": env.max_position_error,
+        "action_mode": env.action_mode,
+        "residual_scale": env.residual_scale,
+        "payload_range": env.payload_range,
+        "friction_scale_range": env.friction_scale_range,
+    }
+    if env.action_mode == "residual":
+        from controllers import make_controller
+
+        kwargs["residual_controller"] = make_controller(env.residual_controller)
+    return kwargs
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """Picklable env constructor for the vectorized envs (a SubprocVecEnv worker calls it)."""
+
+    env: EnvConfig
+
+    def __call__(self) -> gym.Env:
+        import puma_env  # registers PumaTrack-v0 in a fresh worker process
+
+        return Monitor(gym.make(puma_env.ENV_ID, **env_kwargs(self.env)))
+
+
+def make_vec_env(config: TrainConfig) -> VecEnv:
+    factories = [EnvFactory(config.env) for _ in range(config.n_envs)]
+    if config.vec_env == "subproc":
+        return SubprocVecEnv(factories)
+    return DummyVecEnv(factories)
+
+
+def sac_kwargs(sac: SACConfig) -> dict[str, Any]:
+    """``SAC(...)`` keyword arguments of the hyperparameters."""
+    return {
+        "learning_rate": sac.learning_rate,
+        "buffer_size": sac.buffer_size,
+        "learning_starts": sac.learning_starts,
+        "batch_size": sac.batch_size,
+        "tau": sac.tau,
+        "gamma": sac.gamma,
+        "train_freq": sac.train_freq,
+        "gradient_steps": sac.gradient_steps,
+        "ent_coef": sac.ent_coef,
+        "policy_kwargs": {
+            "net_arch": list(sac.policy_kwargs.net_arch),
+            "activation_fn": ACTIVATION_FUNCTIONS[sac.policy_kwargs.activation],
+        },
+    }
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    out_dir: Path
+    num_timesteps: int  # the model's step count at the end
+    steps_trained: int  # env steps taken by this run (after a resume: since the checkpoint)
+    seconds: float
+    interrupted: bool
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.steps_trained / self.seconds if self.seconds > 0 else 0.0
+
+
+def _differences(old: Any, new: Any, path: str) -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        keys = list(dict.fromkeys([*old, *new]))
+        return [d for k in keys for d in _differences(old.get(k), new.get(k), f"{path}.{k}")]
+    return [] if old == new else [f"{path} ({old!r} -> {new!r})"]
+
+
+def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+class Trainer:
+    """A prepared ``puma-train`` run; the constructor raises ``ValueError`` before any training."""
+
+    def __init__(self, config: TrainConfig, resume: bool = False, verbose: int = 1) -> None:
+        self.config = config
+        self.paths = RunPaths(Path(config.out_dir))
+        self.verbose = verbose
+        self.resumed_from = self._check_out_dir(resume)
+        torch.set_num_threads(1)  # 2 cores shared with the env and other jobs; also deterministic
+        try:
+            self.env = make_vec_env(config)
+        except ValueError as error:
+            raise ValueError(f"env: {error}") from None
+        try:
+            self.eval_env = DummyVecEnv([EnvFactory(config.env)])
+            self.eval_env.seed(config.seed + EVAL_SEED_OFFSET)
+            self.model = self._make_model()
+        except BaseException:
+            self.close()
+            raise
+        atomic_write_text(self.paths.config, dump_config(config))
+        self.callbacks = CallbackList(
+            [
+                AtomicCheckpointCallback(self.paths, config.checkpoint_freq, config.n_envs, config.save_replay_buffer),
+                TrackingEvalCallback(
+                    self.eval_env, self.paths, config.eval_freq, config.n_envs, config.n_eval_episodes, verbose
+                ),
+            ]
+        )
+
+    def _check_out_dir(self, resume: bool) -> Checkpoint | None:
+        paths = self.paths
+        checkpoint = latest_checkpoint(paths)
+        if not resume:
+            existing = [p.name for p in (paths.model, paths.eval_csv) if p.exists()]
+            if checkpoint is not None:
+                existing.append(f"checkpoints/{checkpoint.model.name}")
+            if existing:
+                raise ValueError(
+                    f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)}); "
+                    "pass --resume to continue it or --out DIR for a new one"
+                )
+            return None
+        if checkpoint is None:
+            raise ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
+        if paths.config.is_file():
+            saved = to_dict(load_config(paths.config))
+            new = to_dict(self.config)
+            changed = [d for key in _FIXED_ON_RESUME for d in _differences(saved[key], new[key], key)]
+            if changed:
+                raise ValueError(
+                    f"--resume: the config differs from the run in {str(paths.root)!r} in {'; '.join(changed)}; "
+                    f"only settings outside {list(_FIXED_ON_RESUME)} may change"
+                )
+        rows = read_eval_rows(paths.eval_csv)
+        if any(row.timesteps > checkpoint.steps for row in rows):
+            write_eval_rows(paths.eval_csv, [row for row in rows if row.timesteps <= checkpoint.steps])
+        return checkpoint
+
+    def _make_model(self) -> SAC:
+        config = self.config
+        checkpoint = self.resumed_from
+        if checkpoint is None:
+            return SAC(
+                "MlpPolicy",
+                self.env,
+                tensorboard_log=str(self.paths.tensorboard),
+                seed=config.seed,
+                device=config.device,
+                verbose=0,
+                **sac_kwargs(config.sac),
+            )
+        model = SAC.load(
+            checkpoint.model, env=self.env, device=config.device, tensorboard_log=str(self.paths.tensorboard)
+        )
+        if checkpoint.replay_buffer is not None:
+            model.load_replay_buffer(checkpoint.replay_buffer)
+        # SAC.load reseeded with the original seed; continue with a fresh, still reproducible stream.
+        model.set_random_seed(config.seed + checkpoint.steps)
+        return model
+
+    def run(self) -> TrainResult:
+        """Train up to ``total_steps``; on Ctrl-C save a checkpoint and return ``interrupted=True``."""
+        config, model, paths = self.config, self.model, self.paths
+        start = int(model.num_timesteps)
+        remaining = config.total_steps - start
+        interrupted = False
+        in_main_thread = threading.current_thread() is threading.main_thread()
+        previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt) if in_main_thread else None
+        began = time.perf_counter()
+        try:
+            if remaining > 0:
+                model.learn(
+                    total_timesteps=remaining,
+                    callback=self.callbacks,
+                    progress_bar=config.progress_bar,
+                    reset_num_timesteps=self.resumed_from is None,
+                    tb_log_name=TB_LOG_NAME,
+                )
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            if in_main_thread:  # None: a handler not set from Python, restore the default
+                signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+        seconds = time.perf_counter() - began
+        latest = latest_checkpoint(paths)
+        if latest is None or latest.steps != model.num_timesteps:
+            save_checkpoint(model, paths, config.save_replay_buffer)
+        if not interrupted:
+            save_model(model, paths.model)
+        plot_learning_curve(read_eval_rows(paths.eval_csv), paths.learning_curve)
+        return TrainResult(paths.root, int(model.num_timesteps), int(model.num_timesteps) - start, seconds, interrupted)
+
+    def close(self) -> None:
+        for env in (getattr(self, "env", None), getattr(self, "eval_env", None)):
+            if env is None:
+                continue
+            with contextlib.suppress(BrokenPipeError, EOFError, ConnectionError):  # workers gone after Ctrl-C
+                env.close()
+
+
+def train(config: TrainConfig, resume: bool = False, verbose: int = 1) -> TrainResult:
+    """Prepare and run a training; ``ValueError`` for a bad config before anything is trained."""
+    trainer = Trainer(config, resume=resume, verbose=verbose)
+    try:
+        return trainer.run()
+    finally:
+        trainer.close()
