@@ -1,0 +1,301 @@
+"""The lab report's figures (and one comparison figure), each function writing one PNG atomically.
+
+| file | reproduces | data |
+|------|------------|------|
+| b1_joint_angles.png | seed Fig. 2 (B1): q(t) of the via-point spline q_a -> q_b -> q_c | the spline itself |
+| b2c_move.png | B2c: tau, q and q_d of the spline-PD move 0 -> (0.096, 0.967, -1.061) | plant run |
+| c1_circle.png | seed Figs. 3-8 (C3): tau, q, x & x_d, e, alpha, x-y plane over one C1 circle, OSC | env run |
+| c4_beta.png | seed Fig. 9 (C4): beta and beta-dot of the blend profile | the profile |
+| c3_kp_sweep.png | C3 "how does the error change with kp": RMS / max error vs a factor on kp | env runs |
+| comparison.png | all evaluated controllers on one scenario: x-y paths and position error | env runs |
+
+Plotting only: the closed-loop runs are made by ``train.evaluate`` and passed in.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, B1_TIMES, BlendProfile, via_point_spline
+from train.scenarios import Scenario
+from train.scorecard import EpisodeLog, atomic_write_bytes
+
+JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
+DPI = 110
+
+
+@dataclass(frozen=True, eq=False)
+class JointMoveLog:
+    """A joint-space run on the plant (B2c): n samples at the control rate, the reset state first."""
+
+    t: np.ndarray  # (n,) s
+    q: np.ndarray  # (n, 3) rad
+    q_desired: np.ndarray  # (n, 3) rad
+    torque: np.ndarray  # (n, 3) Nm, applied from t[k] to t[k+1]
+    move_duration: float  # s, t_f of the spline
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One closed-loop run of the kp sweep."""
+
+    scale: float  # s: kp = s * kp_seed, kv = sqrt(s) * kv_seed
+    rms_mm: float
+    max_mm: float
+    saturated_fraction: float
+    terminated: bool
+    steps: int
+
+
+@dataclass(frozen=True)
+class KpSweep:
+    """C3's sweep: per (scenario, controller) the runs over the scales; kp, kv: the seed's gains."""
+
+    kp: tuple[float, ...]
+    kv: tuple[float, ...]
+    results: Mapping[tuple[str, str], Sequence[SweepPoint]]
+
+
+def _save(fig: Figure, path: str | Path) -> Path:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=DPI)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def b1_joint_angles(path: str | Path) -> Path:
+    """Seed Fig. 2: the B1 via-point spline through q_a (0 s), q_b (2.5 s), q_c (5 s)."""
+    spline = via_point_spline(B1_POINTS, B1_TIMES)
+    t = np.linspace(0.0, spline.duration, 501)
+    q, dq, _ = spline.sample(t)
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    ax_q, ax_dq = fig.subplots(2, 1, sharex=True)
+    points = np.asarray(B1_POINTS)
+    for j in range(3):
+        ax_q.plot(t, q[:, j], color=JOINT_COLORS[j], label=f"$q_{j + 1}$")
+        ax_q.plot(B1_TIMES, points[:, j], "o", color=JOINT_COLORS[j], ms=5)
+        ax_dq.plot(t, dq[:, j], color=JOINT_COLORS[j], label=rf"$\dot q_{j + 1}$")
+    for tv, name in zip(B1_TIMES, ("$q_a$", "$q_b$", "$q_c$"), strict=True):
+        ax_q.axvline(tv, color="0.8", lw=0.8, zorder=0)
+        ax_q.annotate(name, (tv, 1.02), xycoords=("data", "axes fraction"), ha="center", fontsize=9)
+    ax_q.set_ylabel("joint angle q [rad]")
+    ax_q.set_yticks(np.arange(-2, 3) * math.pi / 4, [r"$-\pi/2$", r"$-\pi/4$", "0", r"$\pi/4$", r"$\pi/2$"])
+    ax_dq.set_ylabel(r"joint velocity $\dot q$ [rad/s]")
+    ax_dq.set_xlabel("time t [s]")
+    for ax in (ax_q, ax_dq):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower left", fontsize=8)
+    fig.suptitle("Seed Fig. 2 (B1): joint configuration q over time, cubic splines via $q_b$ at 2.5 s")
+    return _save(fig, path)
+
+
+def b2c_move(log: JointMoveLog, path: str | Path) -> Path:
+    """B2c: torque, q and q_d, and q - q_d of the spline-PD move from zero to the approach configuration."""
+    fig = Figure(figsize=(8, 8), layout="constrained")
+    ax_tau, ax_q, ax_e = fig.subplots(3, 1, sharex=True, height_ratios=(1.2, 1.2, 0.8))
+    for j in range(3):
+        color = JOINT_COLORS[j]
+        ax_tau.step(log.t, log.torque[:, j], where="post", color=color, label=rf"$\tau_{j + 1}$")
+        ax_q.plot(log.t, log.q[:, j], color=color, lw=2.5, alpha=0.5, label=f"$q_{j + 1}$")
+        ax_e.plot(log.t, 1e3 * (log.q[:, j] - log.q_desired[:, j]), color=color, label=f"joint {j + 1}")
+    for j in range(3):
+        ax_q.plot(log.t, log.q_desired[:, j], "--", color="k", lw=0.9, label="$q_d$" if j == 0 else None)
+    for ax in (ax_tau, ax_q, ax_e):
+        ax.axvline(log.move_duration, color="0.5", lw=0.8, ls=":")
+        ax.grid(alpha=0.3)
+    ax_tau.annotate(
+        f" $t_f$ = {log.move_duration:.2f} s: hold", (log.move_duration, 0.95), xycoords=("data", "axes fraction"),
+        fontsize=8, va="top",
+    )  # fmt: skip
+    ax_tau.set_ylabel(r"applied torque $\tau$ [Nm]")
+    ax_tau.legend(loc="center right", fontsize=8)
+    ax_q.set_ylabel("joint angle [rad]")
+    ax_q.legend(loc="upper left", fontsize=8, ncol=4)
+    ax_e.set_ylabel("q − $q_d$ [mrad]")
+    ax_e.set_xlabel("time t [s]")
+    ax_e.legend(loc="lower right", fontsize=8, ncol=3)
+    final = np.abs(log.q[-1] - log.q_desired[-1]).max() * 1e3
+    goal = ", ".join(f"{v:g}" for v in APPROACH_CONFIGURATION)
+    fig.suptitle(
+        f"B2c: spline-PD move q = 0 → $q_d$ = ({goal}) rad on the plant\n"
+        f"min-duration cubic, PD + gravity compensation at 100 Hz; final |q − $q_d$| = {final:.2f} mrad"
+    )
+    return _save(fig, path)
+
+
+def c1_circle(log: EpisodeLog, path: str | Path) -> Path:
+    """Seed Figs. 3-8 over one C1 circle: tau, q, x & x_d, e = x - x_d, alpha, the x-y plane."""
+    t = log.t
+    fig = Figure(figsize=(13, 8.5), layout="constrained")
+    axes = fig.subplots(2, 3)
+    ax_tau, ax_q, ax_x = axes[0]
+    ax_e, ax_alpha, ax_xy = axes[1]
+    for j in range(3):
+        ax_tau.plot(t, log.torque[:, j], color=JOINT_COLORS[j], label=rf"$\tau_{j + 1}$")
+        ax_q.plot(t, log.q[:, j], color=JOINT_COLORS[j], label=f"$q_{j + 1}$")
+        sat = log.saturated[:, j]
+        if sat.any():
+            ax_tau.plot(t[sat], log.torque[sat, j], "x", color="k", ms=5, label=f"joint {j + 1} at its limit")
+    ax_tau.set(title=r"Fig. 4: torque $\tau$", ylabel="applied torque [Nm]")
+    ax_q.set(title="joint angles q", ylabel="q [rad]")
+    for k, name in enumerate(("x", "y")):
+        ax_x.plot(t, log.x[:, k], color=JOINT_COLORS[k], label=f"{name} (actual)")
+    for k in range(2):
+        ax_x.plot(t, log.x_desired[:, k], "--", color="k", lw=0.9, label="$x_d$, $y_d$ (desired)" if k == 0 else None)
+    ax_x.set(title="Fig. 6: position x and desired $x_d$", ylabel="task position [m]")
+    ax_x.legend(fontsize=8)
+    e = log.x - log.x_desired
+    e_alpha = (e[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    ax_e.plot(t, 1e3 * e[:, 0], color=JOINT_COLORS[0], label="$e_x$ [mm]")
+    ax_e.plot(t, 1e3 * e[:, 1], color=JOINT_COLORS[1], label="$e_y$ [mm]")
+    ax_e.plot(t, 1e3 * e_alpha, color=JOINT_COLORS[2], label=r"$e_\alpha$ [mrad]")
+    ax_e.set(title="Fig. 3: error $e = x - x_d$", ylabel="error [mm, mrad]")
+    ax_alpha.plot(t, 1e3 * log.x[:, 2], color="tab:purple", label=r"$\alpha$")
+    ax_alpha.plot(t, 1e3 * log.x_desired[:, 2], "--", color="k", lw=0.9, label=r"$\alpha_d$")
+    ax_alpha.set(title=r"Fig. 5: tool angle $\alpha$ (seed's $\theta$)", ylabel=r"$\alpha$ [mrad]")
+    for ax in (ax_tau, ax_q, ax_e, ax_alpha):
+        ax.legend(fontsize=8, loc="best")
+    for ax in (ax_tau, ax_q, ax_x, ax_e, ax_alpha):
+        ax.set_xlabel("time t [s]")
+        ax.grid(alpha=0.3)
+    ax_xy.plot(log.x_desired[:, 0], log.x_desired[:, 1], "--", color="k", lw=1.5, label="desired $x_d$")
+    ax_xy.plot(log.x[:, 0], log.x[:, 1], color="tab:red", lw=1, label="actual x")
+    ax_xy.plot(*log.x_desired[0, :2], "ko", ms=4)
+    ax_xy.set(title="Figs. 7-8: x and $x_d$ in the plane", xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax_xy.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 0.12))
+    ax_xy.grid(alpha=0.3)
+    _zoom_start(ax_xy, [log], colors=["tab:red"])
+    rms = 1e3 * math.sqrt(float(np.mean(log.position_error**2)))
+    fig.suptitle(
+        f"Seed Figs. 3-8 (C3): one C1 circle with {log.controller} (seed gains, 100 Hz), scenario "
+        f"{log.scenario}, seed {log.seed}: position RMS {rms:.2f} mm, max {1e3 * log.position_error.max():.2f} mm"
+    )
+    return _save(fig, path)
+
+
+def _zoom_start(ax, logs: Sequence[EpisodeLog], colors: Sequence[str], half_width: float = 0.01) -> None:
+    """An inset magnifying +-half_width [m] around the start point, where the errors are largest."""
+    x0, y0 = logs[0].x_desired[0, :2]
+    inset = ax.inset_axes((0.3, 0.4, 0.4, 0.4))  # inside the circle, clear of the path
+    inset.plot(logs[0].x_desired[:, 0], logs[0].x_desired[:, 1], "--", color="k", lw=1.2)
+    for log, color in zip(logs, colors, strict=True):
+        inset.plot(log.x[:, 0], log.x[:, 1], color=color, lw=0.9)
+    inset.set_xlim(x0 - half_width, x0 + half_width)
+    inset.set_ylim(y0 - half_width, y0 + half_width)
+    inset.set_aspect("equal")
+    inset.tick_params(labelsize=6)
+    inset.locator_params(nbins=3)
+    inset.set_title(f"zoom: the start, ±{1e3 * half_width:g} mm", fontsize=7)
+    ax.indicate_inset_zoom(inset, edgecolor="0.4")
+
+
+def c4_beta(path: str | Path, profile: BlendProfile | None = None) -> Path:
+    """Seed Fig. 9: beta(t) and beta-dot(t) of the C4 parabolic-blend profile."""
+    profile = BlendProfile() if profile is None else profile
+    t = np.linspace(0.0, profile.duration, 2001)
+    beta, rate = profile.beta(t), profile.beta_dot(t)
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    ax_b, ax_r = fig.subplots(2, 1, sharex=True)
+    ax_b.plot(t, beta / math.pi, color="tab:blue")
+    ax_b.set_ylabel(r"path angle $\beta$ [$\pi$ rad]")
+    ax_r.plot(t, rate, color="tab:red")
+    ax_r.set_ylabel(r"path rate $\dot\beta$ [rad/s]")
+    ax_r.set_xlabel("time t [s]")
+    tb, total = profile.blend_time, profile.duration
+    for ax in (ax_b, ax_r):
+        for edge in (tb, total - tb):
+            ax.axvline(edge, color="0.6", lw=0.8, ls=":")
+        ax.grid(alpha=0.3)
+    phases = ((0, tb, "accelerate", 0.92), (tb, total - tb, "cruise", 0.92), (total - tb, total, "decelerate", 0.08))
+    for x0, x1, label, height in phases:
+        ax_b.annotate(label, ((x0 + x1) / 2, height), xycoords=("data", "axes fraction"), ha="center", fontsize=9)
+    ax_r.axhline(profile.max_rate, color="0.6", lw=0.8, ls="--")
+    ax_r.annotate(
+        rf"$\dot\beta_{{max}} = 2\pi/5$ = {profile.max_rate:.3f} rad/s", (total / 2, profile.max_rate),
+        xytext=(0, -4), textcoords="offset points", fontsize=8, va="top", ha="center",
+    )  # fmt: skip
+    fig.suptitle(
+        rf"Seed Fig. 9 (C4): $\beta$ and $\dot\beta$ of {profile.turns:g} blended circles, "
+        rf"$|\ddot\beta| \leq 2\pi/25$ rad/s², blends of {tb:g} s"
+    )
+    return _save(fig, path)
+
+
+def c3_kp_sweep(sweep: KpSweep, path: str | Path) -> Path:
+    """C3: RMS and max position error against a factor s on the seed's kp (kv scaled by sqrt(s)),
+    one panel per scenario; a run the env terminated (error > 0.3 m) is marked and labelled."""
+    scenarios = list(dict.fromkeys(scenario for scenario, _ in sweep.results))
+    fig = Figure(figsize=(6.5 * len(scenarios), 5.5), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(scenarios), sharey=True))
+    colors = {"osc": "tab:blue", "osc_friction": "tab:green"}
+    for ax, scenario in zip(axes, scenarios, strict=True):
+        notes: list[str] = []
+        for (name_scenario, name), points in sweep.results.items():
+            if name_scenario != scenario:
+                continue
+            color = colors.get(name, "tab:red")
+            scales = np.array([p.scale for p in points])
+            ax.plot(scales, [p.rms_mm for p in points], "o-", color=color, label=f"{name}: RMS")
+            ax.plot(scales, [p.max_mm for p in points], "s--", color=color, alpha=0.6, label=f"{name}: max")
+            ended = [p for p in points if p.terminated]
+            ax.plot([p.scale for p in ended], [p.max_mm for p in ended], "x", color="k", ms=10, mew=2)
+            if ended:
+                notes.append(f"{name} " + ", ".join(f"×{p.scale:g} (step {p.steps})" for p in ended))
+            if name == "osc":
+                ref = min(points, key=lambda p: abs(math.log(p.scale)))  # the point nearest s = 1
+                ideal = ref.rms_mm * ref.scale / scales  # error proportional to 1/kp
+                ax.plot(scales, ideal, ":", color="0.5", lw=1, label=f"∝ 1/kp (through osc at s = {ref.scale:g})")
+        ax.set_xscale("log", base=2)
+        ax.set_yscale("log")
+        ax.set_xticks(scales, [f"×{v:g}" for v in scales])
+        ax.set_xlabel("factor s on the seed's kp (kv × √s: same damping ratio)")
+        ended_text = "; ".join(notes) if notes else "none"
+        ax.set_title(f"scenario {scenario}\nterminated (×): {ended_text}", fontsize=10)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8, loc="upper left")
+    axes[0].set_ylabel("position error [mm] (log)")
+    kp = "/".join(f"{v:g}" for v in sweep.kp)
+    kv = "/".join(f"{v:g}" for v in sweep.kv)
+    fig.suptitle(
+        f"C3: how the error changes with kp (OSC, 100 Hz control); s = 1 is the seed's Table 3: kp = {kp}, "
+        f"kv = {kv}\n× = ended by the env at an error > 0.3 m: the 100 Hz sampled loop went unstable"
+    )
+    return _save(fig, path)
+
+
+def comparison(logs: Sequence[EpisodeLog], scenario: Scenario, path: str | Path) -> Path:
+    """All controllers on one scenario: x-y paths against the desired one, error over time (log)."""
+    if not logs:
+        raise ValueError("comparison needs at least one episode log")
+    fig = Figure(figsize=(13, 5.5), layout="constrained")
+    ax_xy, ax_e = fig.subplots(1, 2, width_ratios=(1, 1.4))
+    desired = logs[0].x_desired
+    ax_xy.plot(desired[:, 0], desired[:, 1], "--", color="k", lw=1.5, label="desired", zorder=5)
+    for k, log in enumerate(logs):
+        color = f"C{k}"
+        rms = 1e3 * math.sqrt(float(np.mean(log.position_error**2)))
+        label = f"{log.controller} (RMS {rms:.3g} mm)" + (" terminated" if log.terminated else "")
+        ax_xy.plot(log.x[:, 0], log.x[:, 1], color=color, lw=1, label=label)
+        ax_e.semilogy(log.t, np.maximum(1e3 * log.position_error, 1e-4), color=color, lw=0.9, label=log.controller)
+    ax_xy.set(xlabel="x [m]", ylabel="y [m]", aspect="equal", title="tool-tip path in the x-y plane")
+    ax_xy.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)  # below: the path stays clear
+    ax_xy.grid(alpha=0.3)
+    _zoom_start(ax_xy, logs, colors=[f"C{k}" for k in range(len(logs))])
+    ax_e.set(
+        xlabel="time t [s]",
+        ylabel="position error |x − $x_d$| [mm] (log)",
+        title="position error over time (colours as in the legend on the left)",
+    )
+    ax_e.grid(alpha=0.3, which="both")
+    fig.suptitle(f"Controllers compared on '{scenario.name}': {scenario.description} (seed {logs[0].seed})")
+    return _save(fig, path)

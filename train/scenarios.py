@@ -1,0 +1,102 @@
+"""Named evaluation scenarios: each one is a set of ``PumaTrack-v0`` keyword arguments.
+
+The plant changes (payload, friction, torque noise) are the plant's only: every analytic controller
+keeps its own nominal model (``puma_env.model.load_model()``), so a scenario that changes the plant
+is a real model mismatch for it.
+
+| name | task | plant |
+|------|------|-------|
+| nominal | C4: three blended circles, 20 s | nominal |
+| circle | C1: one circle in 5 s, starting with a velocity jump | nominal |
+| payload | C4 | +1 kg point mass at the tool tip |
+| friction | C4 | viscous and Coulomb friction 1.5 x nominal |
+| torque_noise | C4 | C5b: Gaussian torque noise, std 2 % of each joint's limit, every control step |
+| line | C5: the C1 circle's horizontal diameter, back and forth | nominal |
+| square | C5: the square inscribed in the C1 circle | nominal |
+| word | C5: "PUMA" in block capitals | nominal |
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+# C5b "added torque errors and noise": 2 % of the limits is 3.1, 1.8 and 0.4 Nm of white noise per
+# 10 ms control step, of the order of the friction the plain OSC does not model.
+TORQUE_NOISE_SCALE = 0.02
+PAYLOAD_KG = 1.0
+FRICTION_SCALE = 1.5
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named env configuration. ``env_kwargs`` is read-only; ``make_kwargs()`` returns a copy."""
+
+    name: str
+    description: str
+    env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "env_kwargs", MappingProxyType(dict(self.env_kwargs)))
+
+    def make_kwargs(self) -> dict[str, Any]:
+        return dict(self.env_kwargs)
+
+
+SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
+    {
+        s.name: s
+        for s in (
+            Scenario("nominal", "C4: three blended circles in 20 s, nominal plant", {"trajectory": "blended_circles"}),
+            Scenario(
+                "circle",
+                "C1: one circle in 5 s; starts with a velocity jump (full speed at t = 0)",
+                {"trajectory": "circle"},
+            ),
+            Scenario(
+                "payload",
+                f"C4 with +{PAYLOAD_KG:g} kg at the tool tip (not in the controllers' model)",
+                {"trajectory": "blended_circles", "payload": PAYLOAD_KG},
+            ),
+            Scenario(
+                "friction",
+                f"C4 with plant friction {FRICTION_SCALE:g} x nominal (viscous and Coulomb)",
+                {"trajectory": "blended_circles", "friction_scale": FRICTION_SCALE},
+            ),
+            Scenario(
+                "torque_noise",
+                f"C5b: C4 with Gaussian torque noise, std {TORQUE_NOISE_SCALE:.0%} of each joint's limit",
+                {"trajectory": "blended_circles", "torque_noise_scale": TORQUE_NOISE_SCALE},
+            ),
+            Scenario(
+                "line",
+                "C5: the circle's horizontal diameter, (0.8, 0.35) -> (0.4, 0.35) and back",
+                {"trajectory": "line"},
+            ),
+            Scenario("square", "C5: the square inscribed in the C1 circle (a polygon)", {"trajectory": "square"}),
+            Scenario("word", "C5: 'PUMA' in block capitals (letters)", {"trajectory": "word"}),
+        )
+    }
+)
+SCENARIO_NAMES: tuple[str, ...] = tuple(SCENARIOS)
+
+# The default run: about 20 s for the four baselines on a 2-core machine, plus about 8 s per SAC
+# policy (model.predict is the slow part); line and word add little that square does not show.
+DEFAULT_SCENARIOS: tuple[str, ...] = ("nominal", "circle", "payload", "friction", "torque_noise", "square")
+
+
+def get_scenario(name: str) -> Scenario:
+    try:
+        return SCENARIOS[name]
+    except KeyError:
+        raise ValueError(f"unknown scenario {name!r}; valid: {', '.join(SCENARIO_NAMES)}") from None
+
+
+def get_scenarios(names: Sequence[str]) -> tuple[Scenario, ...]:
+    """The scenarios of ``names`` in order; one error naming every unknown name."""
+    unknown = [n for n in names if n not in SCENARIOS]
+    if unknown:
+        raise ValueError(f"unknown scenario(s) {', '.join(unknown)}; valid: {', '.join(SCENARIO_NAMES)}")
+    return tuple(SCENARIOS[n] for n in names)

@@ -1,0 +1,253 @@
+"""Episode logs, the scorecard's metrics, and its JSON / CSV / Markdown writers (all atomic).
+
+Metrics of one episode (``compute_metrics``), over the n env steps the episode actually ran. Every
+per-step value is the one the env reports in ``info`` *after* that step; the reset state is not
+counted (it is where the trajectory starts, by construction almost error-free, and no torque has
+been applied yet):
+
+| key | definition |
+|-----|------------|
+| rms_position_error_mm | sqrt(mean_k e_k^2) with e_k = ``info["position_error"]`` (x-y distance), in mm |
+| max_position_error_mm | max_k e_k, in mm |
+| rms_orientation_error_mrad | sqrt(mean_k a_k^2) with a_k = ``info["orientation_error"]`` (wrapped abs.), mrad |
+| saturated_fraction | fraction of steps in which any joint's commanded torque reached its limit |
+| rms_torque_nm | sqrt(mean over steps and joints of tau_kj^2), tau = ``info["torque"]`` (applied), Nm |
+| rms_torque_j1_nm .. j3_nm | the same per joint |
+| torque_variation_nm | sum_{k=1}^{n-1} sum_j abs(tau_kj - tau_(k-1)j): the total variation of the applied torque |
+|                     | between consecutive steps, summed over the joints (the jump from zero to the |
+|                     | first torque is not counted), Nm |
+| return | sum_k r_k of the env's rewards |
+| terminated | True if the env terminated the episode early (``termination_reason`` says why) |
+| steps | n |
+| wall_s | wall-clock time of the episode (reset + steps, controller included), s |
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+REQUIRED_KEYS: tuple[str, ...] = (
+    "controller",
+    "scenario",
+    "seed",
+    "rms_position_error_mm",
+    "max_position_error_mm",
+    "rms_orientation_error_mrad",
+    "saturated_fraction",
+    "rms_torque_nm",
+    "torque_variation_nm",
+    "return",
+    "terminated",
+    "steps",
+    "wall_s",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class EpisodeLog:
+    """Per-step arrays of one episode (n steps; row k is the info after step k+1)."""
+
+    controller: str
+    scenario: str
+    seed: int
+    t: np.ndarray  # (n,) s
+    q: np.ndarray  # (n, 3) rad
+    dq: np.ndarray  # (n, 3) rad/s
+    x: np.ndarray  # (n, 3) task pose (x, y, alpha) [m, m, rad]
+    x_desired: np.ndarray  # (n, 3)
+    torque: np.ndarray  # (n, 3) Nm applied
+    saturated: np.ndarray  # (n, 3) bool
+    position_error: np.ndarray  # (n,) m
+    orientation_error: np.ndarray  # (n,) rad
+    reward: np.ndarray  # (n,)
+    terminated: bool
+    termination_reason: str | None
+    wall_s: float
+
+    @property
+    def steps(self) -> int:
+        return int(self.t.shape[0])
+
+
+def compute_metrics(
+    position_error: np.ndarray,
+    orientation_error: np.ndarray,
+    torque: np.ndarray,
+    saturated: np.ndarray,
+    reward: np.ndarray,
+) -> dict[str, float]:
+    """The numeric metrics of the module docstring from per-step arrays (n >= 1 steps)."""
+    e = np.asarray(position_error, dtype=float)
+    a = np.asarray(orientation_error, dtype=float)
+    tau = np.asarray(torque, dtype=float)
+    sat = np.asarray(saturated, dtype=bool)
+    r = np.asarray(reward, dtype=float)
+    n = e.shape[0]
+    if n < 1:
+        raise ValueError("an episode needs at least one step to be scored, got 0")
+    if a.shape != (n,) or r.shape != (n,) or tau.shape != (n, 3) or sat.shape != (n, 3):
+        raise ValueError(
+            f"per-step arrays must have n = {n} rows (torque and saturated (n, 3)), got orientation "
+            f"{a.shape}, torque {tau.shape}, saturated {sat.shape}, reward {r.shape}"
+        )
+    out = {
+        "rms_position_error_mm": 1e3 * math.sqrt(float(np.mean(e**2))),
+        "max_position_error_mm": 1e3 * float(np.max(e)),
+        "rms_orientation_error_mrad": 1e3 * math.sqrt(float(np.mean(a**2))),
+        "saturated_fraction": float(np.mean(np.any(sat, axis=1))),
+        "rms_torque_nm": math.sqrt(float(np.mean(tau**2))),
+    }
+    for j in range(3):
+        out[f"rms_torque_j{j + 1}_nm"] = math.sqrt(float(np.mean(tau[:, j] ** 2)))
+    out["torque_variation_nm"] = float(np.sum(np.abs(np.diff(tau, axis=0))))
+    out["return"] = float(np.sum(r))
+    return out
+
+
+def episode_record(log: EpisodeLog) -> dict[str, Any]:
+    """One scorecard record: identification, metrics, episode end and timing (JSON-ready)."""
+    record: dict[str, Any] = {"controller": log.controller, "scenario": log.scenario, "seed": int(log.seed)}
+    record.update(compute_metrics(log.position_error, log.orientation_error, log.torque, log.saturated, log.reward))
+    record.update(
+        terminated=bool(log.terminated),
+        termination_reason=log.termination_reason,
+        steps=log.steps,
+        duration_s=float(log.t[-1]),
+        wall_s=float(log.wall_s),
+    )
+    return record
+
+
+# --- atomic files -----------------------------------------------------------------------------
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``:
+    a reader sees the old file or the complete new one, never a half-written one."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual mode
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+# --- formats ----------------------------------------------------------------------------------
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None  # JSON has no NaN/inf
+    return value
+
+
+def to_json(records: Sequence[Mapping[str, Any]]) -> str:
+    return json.dumps([{k: _jsonable(v) for k, v in r.items()} for r in records], indent=2) + "\n"
+
+
+def _columns(records: Iterable[Mapping[str, Any]]) -> list[str]:
+    columns = list(REQUIRED_KEYS)
+    for r in records:
+        columns.extend(k for k in r if k not in columns)
+    return columns
+
+
+def to_csv(records: Sequence[Mapping[str, Any]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=_columns(records), lineterminator="\n")
+    writer.writeheader()
+    for r in records:
+        writer.writerow({k: _jsonable(v) for k, v in r.items()})
+    return buffer.getvalue()
+
+
+# (header, record key, scale, format) of the Markdown table; every value is a mean over seeds.
+_TABLE: tuple[tuple[str, str, float, str], ...] = (
+    ("RMS pos [mm]", "rms_position_error_mm", 1.0, "{:.3f}"),
+    ("max pos [mm]", "max_position_error_mm", 1.0, "{:.3f}"),
+    ("RMS ori [mrad]", "rms_orientation_error_mrad", 1.0, "{:.3f}"),
+    ("saturated [%]", "saturated_fraction", 100.0, "{:.1f}"),
+    ("RMS τ [Nm]", "rms_torque_nm", 1.0, "{:.2f}"),
+    ("Σ\\|Δτ\\| [Nm]", "torque_variation_nm", 1.0, "{:.0f}"),  # escaped pipes: one Markdown cell
+    ("return", "return", 1.0, "{:.1f}"),
+    ("steps", "steps", 1.0, "{:.0f}"),
+    ("wall [s]", "wall_s", 1.0, "{:.2f}"),
+)
+
+
+def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Mean over seeds per (controller, scenario), in first-seen order; ``terminated`` becomes a
+    count and ``seeds`` the number of seeds."""
+    groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
+    for r in records:
+        groups.setdefault((r["controller"], r["scenario"]), []).append(r)
+    rows = []
+    for (controller, scenario), group in groups.items():
+        row: dict[str, Any] = {"controller": controller, "scenario": scenario, "seeds": len(group)}
+        for _, key, _, _ in _TABLE:
+            row[key] = float(np.mean([float(r[key]) for r in group]))
+        row["terminated"] = sum(bool(r["terminated"]) for r in group)
+        rows.append(row)
+    return rows
+
+
+def to_markdown(records: Sequence[Mapping[str, Any]]) -> str:
+    """The scorecard as a Markdown table: one row per controller x scenario, means over seeds."""
+    header = ["controller", "scenario", "seeds", *(h for h, _, _, _ in _TABLE), "terminated"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] * 3 + ["---:"] * (len(header) - 3)) + "|"]
+    for row in summarize(records):
+        cells = [row["controller"], row["scenario"], str(row["seeds"])]
+        cells += [fmt.format(row[key] * scale) for _, key, scale, fmt in _TABLE]
+        cells.append(f"{row['terminated']}/{row['seeds']}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+MARKDOWN_NOTE = """
+Means over seeds per controller and scenario. Errors are measured after every env step (the reset
+state is not counted): position = x-y distance of the tool tip from x_d, orientation = |alpha - alpha_d|.
+saturated = share of steps with a joint at its torque limit; RMS τ over steps and joints of the
+applied torque; Σ|Δτ| = sum over consecutive steps and joints of |τ_k - τ_(k-1)|; return = sum of the
+env's rewards; terminated = episodes ended early out of all seeds; wall = reset + steps per episode.
+"""
+
+
+def write_scorecard(out: str | os.PathLike[str], records: Sequence[Mapping[str, Any]]) -> dict[str, Path]:
+    """scorecard.json, scorecard.csv and scorecard.md in ``out``, each written atomically."""
+    folder = Path(out)
+    return {
+        "json": atomic_write_text(folder / "scorecard.json", to_json(records)),
+        "csv": atomic_write_text(folder / "scorecard.csv", to_csv(records)),
+        "md": atomic_write_text(folder / "scorecard.md", to_markdown(records) + MARKDOWN_NOTE),
+    }
