@@ -204,11 +204,16 @@ def draw_frames(path: str | os.PathLike[str], lengths: LinkLengths | None = None
         fontsize=11,
     )
 
+    return _write_atomically(path, lambda tmp: fig.savefig(tmp, format="png"))
+
+
+def _write_atomically(path: Path, write) -> Path:
+    """Write through ``write(file)`` to a temporary file in the same folder, then ``os.replace``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as tmp:
-            fig.savefig(tmp, format="png")
+            write(tmp)
         os.chmod(tmp_name, 0o644)  # mkstemp's 0600 would make the picture private
         os.replace(tmp_name, path)
     except BaseException:
@@ -217,11 +222,32 @@ def draw_frames(path: str | os.PathLike[str], lengths: LinkLengths | None = None
     return path
 
 
+def render_start_frame(path: str | os.PathLike[str], trajectory: str = "blended_circles") -> Path:
+    """Render ``PumaTrack-v0`` (rgb_array, the fixed side camera) at the start of an episode: the
+    arm on the trajectory's first point, the desired path drawn and the target marked. Needs an
+    OpenGL backend (``MUJOCO_GL=egl`` on a headless machine)."""
+    import gymnasium as gym
+    from matplotlib.image import imsave
+
+    from puma_env import ENV_ID
+
+    env = gym.make(ENV_ID, trajectory=trajectory, render_mode="rgb_array")
+    try:
+        env.reset(seed=0)
+        frame = env.render()
+    finally:
+        env.close()
+    return _write_atomically(Path(path), lambda tmp: imsave(tmp, frame, format="png"))
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("path", nargs="?", default="docs/frames.png", help="PNG to write")
+    parser.add_argument(
+        "--render", action="store_true", help="write a rendered env frame (MuJoCo camera) instead of the frames figure"
+    )
     args = parser.parse_args(argv)
-    print(draw_frames(args.path))
+    print(render_start_frame(args.path) if args.render else draw_frames(args.path))
 
 
 if __name__ == "__main__":

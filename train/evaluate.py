@@ -21,16 +21,12 @@ training config are not used.
 
 from __future__ import annotations
 
-import os
-import sys
-
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"  # headless rendering for --video; must precede `import mujoco`
-
 import argparse
 import contextlib
 import importlib.util
 import math
+import os
+import sys
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -426,6 +422,9 @@ def write_video(path: Path, spec: ControllerSpec, scenario: Scenario, seed: int,
     import imageio.v3 as iio
 
     suffix = check_video_path(path)
+    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
+        # MuJoCo's default (GLFW) needs a display; choosing a backend is the caller's call.
+        raise UsageError(f"--video {path}: no display; on a headless machine run with MUJOCO_GL=egl (or osmesa)")
     frames: list[np.ndarray] = []
     probe = gym.make(puma_env.ENV_ID, **env_kwargs(spec, scenario))
     control_rate = 1.0 / probe.unwrapped.dt
