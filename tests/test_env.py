@@ -252,3 +252,14 @@ def test_docstring_reward_defaults_match_code():
     doc = PumaTrackEnv.__doc__
     assert f"tanh(|e_xy| / {w.position_scale} m)" in doc
     assert f"minus ``{w.orientation} |e_alpha|``" in doc and f"minus ``{w.effort} |a|²``" in doc
+
+
+def test_readme_observation_table_matches_docstring():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = PumaTrackEnv.__doc__.split("## Observation space")[1].split("## Rewards")[0]
+    rows = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
+    assert len(rows) == 2 + 11
+    for row in rows:
+        assert row in readme, row
