@@ -34,11 +34,16 @@ def torques_to_action(tau: np.ndarray, torque_limits: np.ndarray) -> np.ndarray:
     """Joint torques [Nm] -> the env's normalized action tau / limit, float32, clipped to [-1, 1]."""
     tau = np.asarray(tau, dtype=float)
     limits = np.asarray(torque_limits, dtype=float)
-    if tau.shape != (3,) or not np.all(np.isfinite(tau)):
+    t = tau.tolist() if tau.shape == (3,) else None
+    if t is None or not (math.isfinite(t[0]) and math.isfinite(t[1]) and math.isfinite(t[2])):
         raise ValueError(f"tau must be 3 finite torques [Nm], got {tau!r}")
-    if limits.shape != (3,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
+    lim = limits.tolist() if limits.shape == (3,) else None
+    if lim is None or not all(math.isfinite(v) and v > 0 for v in lim):
         raise ValueError(f"torque_limits must be 3 finite limits > 0 [Nm], got {limits!r}")
-    return np.clip(tau / limits, -1.0, 1.0).astype(np.float32)
+    # Python floats: the same IEEE division and clip as numpy's, at a tenth of the per-call cost
+    # (numpy's overhead on 3-vectors was a fifth of the closed loop's time, benchmarks/RESULTS.md).
+    r0, r1, r2 = t[0] / lim[0], t[1] / lim[1], t[2] / lim[2]
+    return np.array((min(1.0, max(-1.0, r0)), min(1.0, max(-1.0, r1)), min(1.0, max(-1.0, r2))), dtype=np.float32)
 
 
 def check_trajectory(trajectory: Trajectory, spaces: tuple[Space, ...], owner: str) -> float:

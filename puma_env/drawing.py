@@ -121,9 +121,7 @@ def _draw_arm(ax: Axes, q: np.ndarray, lengths: LinkLengths, title: str, alpha_e
         ghost = 0.6
         end = wrist + lengths.l3 * np.array([np.sin(alpha + ghost), np.cos(alpha + ghost)])
         ax.plot([wrist[0], end[0]], [wrist[1], end[1]], color=_TOOL, lw=3, alpha=0.3, ls="--")
-        ax.add_patch(
-            Arc(wrist, 0.26, 0.26, theta1=tool_deg - np.degrees(ghost), theta2=tool_deg, color=_TASK)
-        )
+        ax.add_patch(Arc(wrist, 0.26, 0.26, theta1=tool_deg - np.degrees(ghost), theta2=tool_deg, color=_TASK))
         ax.text(
             end[0] + 0.01,
             end[1] + 0.04,
@@ -180,9 +178,7 @@ def draw_frames(path: str | os.PathLike[str], lengths: LinkLengths | None = None
     FigureCanvasAgg(fig)
     left, right = fig.subplots(1, 2)
     _draw_arm(left, np.array(Q_ZERO), lengths, "zero configuration: tip at (L1, L2 + L3)", True)
-    _draw_arm(
-        right, np.array(Q_APPROACH), lengths, "the lab's approach configuration (B2c), elbow 'down'", False
-    )
+    _draw_arm(right, np.array(Q_APPROACH), lengths, "the lab's approach configuration (B2c), elbow 'down'", False)
     right.add_patch(Circle(C1_CENTRE, C1_RADIUS, fill=False, ls="--", color="#33994d", lw=1.2, zorder=1))
     right.plot(C1_CENTRE[0] + C1_RADIUS, C1_CENTRE[1], "s", color="#33994d", ms=6, zorder=1)
     right.text(

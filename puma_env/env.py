@@ -45,6 +45,33 @@ _UNSTABLE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQPOS,
 )
+_isfinite = math.isfinite
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _is_pure(trajectory: Any) -> bool:
+    """True for the trajectories of ``puma_env.trajectories``: frozen dataclasses whose ``sample`` is
+    a function of t alone (a user's object may keep state, so its samples are never memoized)."""
+    cls = type(trajectory)
+    params = getattr(cls, "__dataclass_params__", None)
+    return bool(params is not None and params.frozen and cls.__module__.startswith("puma_env.trajectories."))
+
+
+def _idle_stages(model: mujoco.MjModel) -> int:
+    """MuJoCo disable flags for pipeline stages that cannot change a number of this model, each
+    about 10 % of an ``mj_step`` of the plant (benchmarks/RESULTS.md):
+
+    * contacts, when no geom pair can collide (no explicit pairs, no flexes, and every contype or
+      every conaffinity 0, as in the plant): collision detection always finds nothing;
+    * constraint islands, when the model is a single kinematic tree: every constraint then acts on
+      that one tree, the only possible island is the whole problem, and discovering it is pure cost.
+    """
+    flags = 0
+    if not (model.npair or model.nflex) and (not model.geom_contype.any() or not model.geom_conaffinity.any()):
+        flags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    if model.ntree == 1:
+        flags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    return int(flags)
 
 
 class ResidualBase(Protocol):
@@ -237,8 +264,7 @@ class PumaTrackEnv(gym.Env):
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}, got {action_mode!r}")
         if action_mode == "residual" and residual_controller is None:
             raise ValueError(
-                "action_mode='residual' needs residual_controller, e.g. "
-                "controllers.OperationalSpaceController()"
+                "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"
             )
         self.action_mode: ActionMode = action_mode
         self.residual_controller = residual_controller
@@ -251,7 +277,10 @@ class PumaTrackEnv(gym.Env):
             times = np.linspace(0.0, self.trajectory.duration, 240)
             path = self.trajectory.sample(times)[0][:, :2]
         self.model = load_model(friction_scale=self.friction_scale, payload=self.payload, path_points=path)
+        self.model.opt.disableflags |= _idle_stages(self.model)
         self.data = mujoco.MjData(self.model)
+        # Views into the data (each attribute access builds a new view, ~0.3 us); data is never replaced.
+        self._qpos, self._qvel, self._ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
         physics_dt = self.model.opt.timestep
         self.frame_skip = self._frame_skip(frame_skip, control_dt, physics_dt)
         self.dt = self.frame_skip * physics_dt
@@ -265,6 +294,14 @@ class PumaTrackEnv(gym.Env):
         self._residual_limits = self.residual_scale * self.torque_limits
         self._target_mocap = self.model.body(TARGET_BODY).mocapid[0]
         self._tip_site = self.model.site(TIP_SITE).id
+        # Hot-path constants: Python floats (cheaper than numpy on 3-vectors) and a live view of
+        # the bad-qpos/qvel/qacc warning counters (reading the three structs costs ~8 us).
+        self._residual_limit_values = tuple(self._residual_limits.tolist())
+        self._lengths_values = tuple(float(v) for v in self._lengths)
+        indices = sorted(int(w) for w in _UNSTABLE_WARNINGS)
+        if indices != list(range(indices[0], indices[0] + len(indices))):
+            raise RuntimeError(f"MuJoCo's unstable-state warnings are not contiguous: {indices}")
+        self._warning_numbers = self.data.warning.number[indices[0] : indices[-1] + 1]
 
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
@@ -275,6 +312,8 @@ class PumaTrackEnv(gym.Env):
         self._episode_friction = self.friction_scale
         self._last_obs = np.zeros(OBS_SIZE)
         self._last_info: dict[str, Any] = {}
+        self._desired_memo: tuple[Any, dict[float, tuple[float, ...]] | None] | None = None  # see _desired
+        self._start: tuple[bytes, np.ndarray] | None = None  # (x0, its IK), see _start_configuration
 
     # --- construction helpers -----------------------------------------------------------------
 
@@ -321,128 +360,199 @@ class PumaTrackEnv(gym.Env):
             set_friction(m, viscous * self._episode_friction, coulomb * self._episode_friction)
 
         mujoco.mj_resetData(m, d)
-        x0 = self.trajectory.sample(0.0)[0]
-        q0 = kinematics.inverse(x0, elbow="down", lengths=self._lengths)
+        q0 = self._start_configuration(self.trajectory.sample(0.0)[0])
         noise = self.reset_noise_scale
-        d.qpos[:] = q0 + rng.uniform(-noise, noise, 3)
-        d.qvel[:] = rng.uniform(-noise, noise, 3)
+        perturbation = rng.uniform(-noise, noise, 6)  # the same stream as two draws of 3: q, then dq
+        self._qpos[:] = q0 + perturbation[:3]
+        self._qvel[:] = perturbation[3:]
         mujoco.mj_forward(m, d)
         self._warnings = self._warning_count()
         self._steps = 0
         self._episode_clipped = 0
         if self.residual_controller is not None:
             self.residual_controller.reset(self.trajectory)
-        zero = np.zeros(3)
-        obs, info = self._observe(np.zeros(3), zero, np.zeros(3, dtype=bool), 0)
+        obs, info, _ = self._observe(0.0, 0.0, 0.0, np.zeros(3), np.zeros(3, dtype=bool), 0)
         info["termination_reason"] = None
-        self._last_obs, self._last_info = obs, info
+        self._last_info = info
         if self.render_mode == "human":
             self.render()
-        return obs.copy(), info
+        return obs, info
+
+    def _start_configuration(self, x0: np.ndarray) -> np.ndarray:
+        """The inverse kinematics of the start pose x0, cached: it is the same every episode and
+        costs about half of a reset. A changed x0 (e.g. a new trajectory) recomputes it."""
+        key = np.asarray(x0, dtype=float).tobytes()  # exact: -0.0 and 0.0 differ
+        if self._start is None or self._start[0] != key:
+            self._start = (key, kinematics.inverse(x0, elbow="down", lengths=self._lengths))
+        return self._start[1]
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got shape {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        clipped = np.clip(a, -1.0, 1.0)
-        n_clipped = int(np.count_nonzero(clipped != a))
-        self._episode_clipped += n_clipped
-        m, d = self.model, self.data
-        limits = self.torque_limits
-        if self.action_mode == "residual":
-            base = self.residual_controller(float(d.time), d.qpos.copy(), d.qvel.copy())
-            command = base + clipped * self._residual_limits
+        # The per-step path works on Python floats: numpy calls on 3-vectors cost more than the
+        # arithmetic. Each operation is the one numpy did elementwise, so every number is the same.
+        if action.__class__ is np.ndarray and action.shape == (3,) and action.dtype.char in "fd":
+            a0, a1, a2 = action.tolist()  # float32/64 -> Python floats, exact (no float64 copy needed)
         else:
-            command = clipped * limits
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (3,):
+                raise ValueError(f"action must have shape (3,), got shape {a.shape}")
+            a0, a1, a2 = a.tolist()
+        if not (_isfinite(a0) and _isfinite(a1) and _isfinite(a2)):
+            raise ValueError(f"action must be finite, got {[a0, a1, a2]}")
+        c0 = 1.0 if a0 > 1.0 else -1.0 if a0 < -1.0 else a0
+        c1 = 1.0 if a1 > 1.0 else -1.0 if a1 < -1.0 else a1
+        c2 = 1.0 if a2 > 1.0 else -1.0 if a2 < -1.0 else a2
+        n_clipped = (c0 != a0) + (c1 != a1) + (c2 != a2)
+        self._episode_clipped += n_clipped
+        lim0, lim1, lim2 = self.torque_limits.tolist()
+        if self.action_mode == "residual":
+            base = np.asarray(
+                self.residual_controller(float(self.data.time), self._qpos.copy(), self._qvel.copy()), dtype=np.float64
+            )
+            if base.shape != (3,):
+                raise ValueError(f"residual_controller must return 3 joint torques [Nm], got shape {base.shape}")
+            b0, b1, b2 = base.tolist()
+            r0, r1, r2 = self._residual_limit_values
+            u0, u1, u2 = b0 + c0 * r0, b1 + c1 * r1, b2 + c2 * r2
+        else:
+            u0, u1, u2 = c0 * lim0, c1 * lim1, c2 * lim2
         if self.torque_noise_scale > 0.0:
-            command = command + self.np_random.normal(0.0, self.torque_noise_scale, 3) * limits
-        saturated = np.abs(command) >= limits
-        torque = np.clip(command, -limits, limits)
-        d.ctrl[:] = torque
-        mujoco.mj_step(m, d, nstep=self.frame_skip)
+            n0, n1, n2 = self.np_random.normal(0.0, self.torque_noise_scale, 3).tolist()
+            u0, u1, u2 = u0 + n0 * lim0, u1 + n1 * lim1, u2 + n2 * lim2
+        saturated = np.array((abs(u0) >= lim0, abs(u1) >= lim1, abs(u2) >= lim2))
+        ctrl = self._ctrl
+        ctrl[0] = lim0 if u0 > lim0 else -lim0 if u0 < -lim0 else u0
+        ctrl[1] = lim1 if u1 > lim1 else -lim1 if u1 < -lim1 else u1
+        ctrl[2] = lim2 if u2 > lim2 else -lim2 if u2 < -lim2 else u2
+        torque = ctrl.copy()  # MuJoCo reads ctrl but never writes it
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         self._steps += 1
 
+        q = self._qpos.tolist()
+        w = self._qvel.tolist()
         if self._warning_count() != self._warnings or not (
-            np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
-        ):
+            _isfinite(q[0]) and _isfinite(q[1]) and _isfinite(q[2])
+            and _isfinite(w[0]) and _isfinite(w[1]) and _isfinite(w[2])
+        ):  # fmt: skip
             # MuJoCo has reset or corrupted the state: end the episode on the last finite observation.
             info = dict(self._last_info)
-            info.update(termination_reason="unstable", torque=torque.copy(), saturated=saturated)
-            return self._last_obs.copy(), 0.0, True, False, info
+            info.update(termination_reason="unstable", torque=torque, saturated=saturated)
+            return np.array(self._last_obs), 0.0, True, False, info
 
-        obs, info = self._observe(clipped, torque, saturated, n_clipped)
-        reward = info["reward_position"] + info["reward_orientation"] + info["reward_effort"]
+        obs, info, reward = self._observe(c0, c1, c2, torque, saturated, n_clipped, q, w)
         terminated = info["position_error"] > self.max_position_error
         info["termination_reason"] = "position_error" if terminated else None
         truncated = self._steps >= self._max_steps and not terminated
-        self._last_obs, self._last_info = obs, info
+        self._last_info = info
         if self.render_mode == "human":
             self.render()
-        return obs.copy(), float(reward), bool(terminated), bool(truncated), info
+        return obs, reward, terminated, truncated, info
 
     # --- observation, reward, info ------------------------------------------------------------
 
-    def _warning_count(self) -> int:
-        return sum(self.data.warning[w].number for w in _UNSTABLE_WARNINGS)
+    def _desired(self, t: float) -> tuple[float, ...]:
+        """(x_d, y_d, alpha_d, dx_d, dy_d, dalpha_d, ddx_d, ddy_d, ddalpha_d) at t, as floats.
 
-    def _observe(self, action, torque, saturated, n_clipped):
-        d = self.data
-        t = float(d.time)
-        q1, q2, q3 = d.qpos
-        w1, w2, w3 = d.qvel
-        l1, l2, l3 = self._lengths
-        s1, c1 = math.sin(q1), math.cos(q1)
-        s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
-        s123, c123 = math.sin(q1 + q2 + q3), math.cos(q1 + q2 + q3)
-        w12, w123 = w1 + w2, w1 + w2 + w3
+        The control instants are the same every episode (MuJoCo accumulates the same time steps
+        from 0), so for the package's own trajectories (frozen dataclasses, pure functions of t)
+        the samples are memoized per trajectory: after the first episode a step looks them up
+        instead of calling ``sample`` (~5 us). At most one episode of instants is kept.
+        """
+        trajectory = self.trajectory
+        memo = self._desired_memo
+        if memo is None or memo[0] is not trajectory:
+            memo = self._desired_memo = (trajectory, {} if _is_pure(trajectory) else None)
+        table = memo[1]
+        if table is not None:
+            hit = table.get(t)
+            if hit is not None:
+                return hit
+        p_d, v_d, a_d = trajectory.sample(t)
+        value = (
+            *np.asarray(p_d, dtype=float).tolist(),
+            *np.asarray(v_d, dtype=float).tolist(),
+            *np.asarray(a_d, dtype=float).tolist(),
+        )
+        if table is not None and len(table) <= self._max_steps:
+            table[t] = value
+        return value
+
+    def _warning_count(self) -> int:
+        n = self._warning_numbers.tolist()
+        return n[0] + n[1] + n[2]
+
+    def _observe(self, act0, act1, act2, torque, saturated, n_clipped, q=None, w=None):
+        """(observation, info, reward) of the current state; (act0, act1, act2) is the clipped
+        action, q and w the state as lists of floats when the caller has them already. Keeps the
+        observation's values in ``_last_obs`` (for the unstable case), so the returned array is the
+        caller's own."""
+        t = self.data.time
+        q1, q2, q3 = self._qpos.tolist() if q is None else q
+        w1, w2, w3 = self._qvel.tolist() if w is None else w
+        l1, l2, l3 = self._lengths_values
+        sin, cos = math.sin, math.cos
+        s1, c1 = sin(q1), cos(q1)
+        q12 = q1 + q2
+        s12, c12 = sin(q12), cos(q12)
+        alpha = q12 + q3
+        s123, c123 = sin(alpha), cos(alpha)
+        w12 = w1 + w2
+        w123 = w12 + w3
         x = l1 * c1 + l2 * s12 + l3 * s123
         y = -l1 * s1 + l2 * c12 + l3 * c123
-        alpha = q1 + q2 + q3
         dx = -l1 * s1 * w1 + l2 * c12 * w12 + l3 * c123 * w123
         dy = -l1 * c1 * w1 - l2 * s12 * w12 - l3 * s123 * w123
-        p_d, v_d, a_d = self.trajectory.sample(t)
-        ex, ey = x - p_d[0], y - p_d[1]
-        ealpha = (alpha - p_d[2] + math.pi) % (2 * math.pi) - math.pi
-        evx, evy, evalpha = dx - v_d[0], dy - v_d[1], w123 - v_d[2]
+        pd0, pd1, pd2, vd0, vd1, vd2, ad0, ad1, ad2 = self._desired(t)
+        x_desired = np.array((pd0, pd1, pd2))
+        ex, ey = x - pd0, y - pd1
+        ealpha = (alpha - pd2 + math.pi) % (2 * math.pi) - math.pi
+        evx, evy, evalpha = dx - vd0, dy - vd1, w123 - vd2
         pos_err = math.hypot(ex, ey)
+        ori_err = abs(ealpha)
 
-        w = self.reward_weights
-        r_pos = w.position * (1.0 - math.tanh(pos_err / w.position_scale))
-        r_ori = -w.orientation * abs(ealpha)
-        r_eff = -w.effort * float(action @ action)
+        rw = self.reward_weights
+        r_pos = rw.position * (1.0 - math.tanh(pos_err / rw.position_scale))
+        r_ori = -rw.orientation * ori_err
+        r_eff = -rw.effort * (act0 * act0 + act1 * act1 + act2 * act2)
 
         ps, es, vs, clip = POSITION_OBS_SCALE, POSITION_ERROR_OBS_SCALE, VELOCITY_ERROR_OBS_SCALE, ERROR_OBS_CLIP
+        jv, tv, ta = JOINT_VELOCITY_OBS_SCALE, TASK_VELOCITY_OBS_SCALE, TASK_ACCELERATION_OBS_SCALE
         ox, oy = OBS_ORIGIN
-        time_left = max(0.0, 1.0 - t / self.trajectory.duration)
-        obs = np.array(
-            [
-                math.sin(q1), math.sin(q2), math.sin(q3),
-                math.cos(q1), math.cos(q2), math.cos(q3),
-                JOINT_VELOCITY_OBS_SCALE * w1, JOINT_VELOCITY_OBS_SCALE * w2, JOINT_VELOCITY_OBS_SCALE * w3,
-                ps * (x - ox), ps * (y - oy), alpha,
-                TASK_VELOCITY_OBS_SCALE * dx, TASK_VELOCITY_OBS_SCALE * dy, TASK_VELOCITY_OBS_SCALE * w123,
-                ps * (p_d[0] - ox), ps * (p_d[1] - oy), p_d[2],
-                TASK_VELOCITY_OBS_SCALE * v_d[0], TASK_VELOCITY_OBS_SCALE * v_d[1], TASK_VELOCITY_OBS_SCALE * v_d[2],
-                TASK_ACCELERATION_OBS_SCALE * a_d[0], TASK_ACCELERATION_OBS_SCALE * a_d[1],
-                TASK_ACCELERATION_OBS_SCALE * a_d[2],
-                min(clip, max(-clip, es * ex)), min(clip, max(-clip, es * ey)), min(clip, max(-clip, es * ealpha)),
-                min(clip, max(-clip, vs * evx)), min(clip, max(-clip, vs * evy)), min(clip, max(-clip, vs * evalpha)),
-                time_left,
-            ]
+        time_left = 1.0 - t / self.trajectory.duration
+        if not time_left > 0.0:  # max(0.0, .) without the call; also maps -0.0 to 0.0 as max did
+            time_left = 0.0
+        e0, e1, e2, e3, e4, e5 = es * ex, es * ey, es * ealpha, vs * evx, vs * evy, vs * evalpha
+        # The clips below are min(clip, max(-clip, e)) spelled out (also for a NaN: -clip).
+        values = (
+            s1, sin(q2), sin(q3),
+            c1, cos(q2), cos(q3),
+            jv * w1, jv * w2, jv * w3,
+            ps * (x - ox), ps * (y - oy), alpha,
+            tv * dx, tv * dy, tv * w123,
+            ps * (pd0 - ox), ps * (pd1 - oy), pd2,
+            tv * vd0, tv * vd1, tv * vd2,
+            ta * ad0, ta * ad1, ta * ad2,
+            (e0 if e0 < clip else clip) if e0 > -clip else -clip,
+            (e1 if e1 < clip else clip) if e1 > -clip else -clip,
+            (e2 if e2 < clip else clip) if e2 > -clip else -clip,
+            (e3 if e3 < clip else clip) if e3 > -clip else -clip,
+            (e4 if e4 < clip else clip) if e4 > -clip else -clip,
+            (e5 if e5 < clip else clip) if e5 > -clip else -clip,
+            time_left,
         )  # fmt: skip
+        obs = np.array(values)
         if self.observation_noise_scale > 0.0:
             obs += self.np_random.normal(0.0, self.observation_noise_scale, OBS_SIZE)
+            values = obs.copy()
+        self._last_obs = values
         info = {
             "time": t,
-            "q": d.qpos.copy(),
-            "dq": d.qvel.copy(),
-            "x": np.array([x, y, alpha]),
-            "x_desired": np.array(p_d, dtype=float),
+            "q": self._qpos.copy(),
+            "dq": self._qvel.copy(),
+            "x": np.array((x, y, alpha)),
+            "x_desired": x_desired,
             "position_error": pos_err,
-            "orientation_error": abs(ealpha),
-            "torque": np.array(torque, dtype=float),
+            "orientation_error": ori_err,
+            "torque": torque,
             "saturated": saturated,
             "clipped_actions": n_clipped,
             "reward_position": r_pos,
@@ -451,7 +561,7 @@ class PumaTrackEnv(gym.Env):
             "payload": self._episode_payload,
             "friction_scale": self._episode_friction,
         }
-        return obs, info
+        return obs, info, r_pos + r_ori + r_eff
 
     # --- rendering ----------------------------------------------------------------------------
 
@@ -466,7 +576,7 @@ class PumaTrackEnv(gym.Env):
                 self.model, self.data, width=self._width, height=self._height, camera_name="side"
             )
         x_d = self.trajectory.sample(float(self.data.time))[0]
-        self.data.mocap_pos[self._target_mocap] = (x_d[0], 0.0, x_d[1])
+        self.data.mocap_pos[self._target_mocap] = (x_d[0], -0.04, x_d[1])  # in front of the arm
         mujoco.mj_kinematics(self.model, self.data)  # place the marker; the state is untouched
         return self._renderer.render(self.render_mode)
 

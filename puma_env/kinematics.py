@@ -181,9 +181,7 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
         flat = int(np.argmax(excess))
         worst = float(excess.flat[flat])
         where = (
-            ""
-            if excess.ndim == 0
-            else f" (batch index {tuple(int(i) for i in np.unravel_index(flat, excess.shape))})"
+            "" if excess.ndim == 0 else f" (batch index {tuple(int(i) for i in np.unravel_index(flat, excess.shape))})"
         )
         raise ValueError(
             f"target {pose.reshape(-1, 3)[flat].tolist()}{where} is out of reach by {worst * 1e3:.3f} mm "

@@ -79,12 +79,8 @@ def test_reward_is_sum_of_terms_and_info_keys():
     env.reset(seed=1)
     for a in ([0.1, -0.2, 0.3], [2.0, -3.0, 0.0]):
         _, reward, _, _, info = env.step(np.asarray(a, np.float32))
-        assert reward == pytest.approx(
-            info["reward_position"] + info["reward_orientation"] + info["reward_effort"]
-        )
-        assert info["reward_effort"] == pytest.approx(
-            -0.001 * float(np.sum(np.clip(a, -1, 1) ** 2)), rel=1e-6
-        )
+        assert reward == pytest.approx(info["reward_position"] + info["reward_orientation"] + info["reward_effort"])
+        assert info["reward_effort"] == pytest.approx(-0.001 * float(np.sum(np.clip(a, -1, 1) ** 2)), rel=1e-6)
     for key in ("time", "q", "dq", "x", "x_desired", "position_error", "orientation_error", "torque",
                 "saturated", "clipped_actions", "termination_reason"):  # fmt: skip
         assert key in info

@@ -107,9 +107,7 @@ def test_seed_a2_a3_formulas() -> None:
 def test_task_frame_is_the_dh_frame_with_y_flipped() -> None:
     qs = _random_q(np.random.default_rng(3), 25)
     flip = np.diag([1.0, -1.0, 1.0])
-    np.testing.assert_allclose(
-        kin.forward(qs), kin.forward_dh(qs) @ flip + [0, 0, np.pi / 2], rtol=0, atol=1e-12
-    )
+    np.testing.assert_allclose(kin.forward(qs), kin.forward_dh(qs) @ flip + [0, 0, np.pi / 2], rtol=0, atol=1e-12)
     np.testing.assert_allclose(kin.jacobian(qs), flip @ kin.jacobian_dh(qs), rtol=0, atol=1e-12)
     # At q = 0 the upper arm is horizontal and forearm and tool point up.
     np.testing.assert_allclose(kin.forward(np.zeros(3)), [L1, L2 + L3, 0.0], rtol=0, atol=1e-15)
@@ -145,9 +143,7 @@ def test_forward_and_jacobian_match_mujoco() -> None:
 def test_jacobian_matches_central_differences() -> None:
     h = 1e-6
     for q in _random_q(np.random.default_rng(5), 30):
-        numeric = np.stack(
-            [(kin.forward(q + h * e) - kin.forward(q - h * e)) / (2 * h) for e in np.eye(3)], axis=-1
-        )
+        numeric = np.stack([(kin.forward(q + h * e) - kin.forward(q - h * e)) / (2 * h) for e in np.eye(3)], axis=-1)
         np.testing.assert_allclose(kin.jacobian(q), numeric, rtol=0, atol=1e-8)
 
 

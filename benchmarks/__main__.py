@@ -1,0 +1,91 @@
+"""``python -m benchmarks [--quick] [--soak-steps N] [--json PATH]``: run every benchmark, print the
+table, write the JSON (atomically)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"  # headless; must precede `import mujoco`
+
+from benchmarks.config import FULL, QUICK, BenchConfig
+from benchmarks.report import evaluate_targets, load_average, machine, missing_figures, table, write_json
+
+DEFAULT_JSON = Path(__file__).resolve().parent / "results.json"
+
+
+def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr) -> dict[str, Any]:
+    """Every benchmark in one process (the memory one in a child), in a fixed order."""
+    from benchmarks.closed_loop import closed_loop
+    from benchmarks.memory import memory
+    from benchmarks.physics import ceiling, env_step
+    from benchmarks.training import training
+    from benchmarks.vector import vector
+
+    results: dict[str, Any] = {
+        "meta": {
+            "mode": mode,
+            "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "load_average_start": load_average(),
+            "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(cfg).items()},
+            "machine": machine(),
+        }
+    }
+    sections = (
+        ("ceiling", ceiling),
+        ("env_step", env_step),
+        ("closed_loop", closed_loop),
+        ("vector", vector),
+        ("training", training),
+        ("memory", memory),
+    )
+    for name, fn in sections:
+        t0 = time.perf_counter()
+        print(f"[benchmarks] {name} ...", file=log, flush=True)
+        results[name] = fn(cfg)
+        print(f"[benchmarks] {name} done in {time.perf_counter() - t0:.1f} s", file=log, flush=True)
+    step_us = results["env_step"]
+    training_results = results["training"]
+    for env in ("pumatrack", "reacher"):
+        # Fraction of SAC's learning-phase time that is env.step (the env's own step time, measured above).
+        training_results[f"{env}_env_share"] = (
+            training_results[f"{env}_learning_steps_per_s"] * step_us[f"{env}_us_per_step"] * 1e-6
+        )
+    results["meta"]["load_average_end"] = load_average()
+    results["meta"]["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    results["targets"] = evaluate_targets(results)
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="tiny sizes (seconds in all), for the test suite")
+    parser.add_argument(
+        "--soak-steps", type=int, default=None, help=f"steps of the RSS soak (default {FULL.soak_steps:,} in full mode)"
+    )
+    parser.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"output file (default {DEFAULT_JSON})")
+    args = parser.parse_args(argv)
+    cfg = QUICK if args.quick else FULL
+    if args.soak_steps is not None:
+        if args.soak_steps < 1:
+            parser.error(f"--soak-steps must be a whole number >= 1, got {args.soak_steps}")
+        cfg = cfg.with_soak_steps(args.soak_steps)
+    results = run(cfg, "quick" if args.quick else "full")
+    write_json(args.json, results)
+    print(table(results))
+    print(f"\nwritten to {args.json}")
+    missing = missing_figures(results)
+    if missing:
+        print(f"missing figures: {', '.join(missing)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

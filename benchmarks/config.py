@@ -1,0 +1,66 @@
+"""How long each benchmark runs: the full run and the test suite's quick run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """Sizes of the timed blocks. A rate is the median over ``repeats`` blocks of ``*_steps`` steps,
+    measured after ``warmup_steps`` untimed steps."""
+
+    repeats: int = 11
+    warmup_steps: int = 2000
+    ceiling_steps: int = 20000  # physics steps per block (single mj_step calls)
+    env_steps: int = 4000  # env steps per block (PumaTrack-v0 and Reacher-v5 alike)
+    closed_loop_episodes: int = 3  # full 20 s `nominal` episodes per controller
+    vector_steps: int = 1500  # vector steps per block (each steps num_envs envs)
+    vector_repeats: int = 7
+    vector_num_envs: tuple[int, ...] = (1, 2, 4)
+    sac_total_steps: int = 2000
+    sac_learning_starts: int = 500
+    sac_runs: int = 2  # per env, alternating PumaTrack / Reacher
+    rollout_steps: int = 100_000  # the peak-RSS rollout
+    soak_steps: int = 1_000_000  # the RSS-drift soak
+    soak_samples: int = 11  # RSS readings spread over the soak (the first after the warm-up)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "vector_num_envs":
+                if not value or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in value):
+                    raise ValueError(f"vector_num_envs must be whole numbers >= 1, got {value!r}")
+                continue
+            minimum = 0 if f.name in ("warmup_steps", "seed") else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+                raise ValueError(f"{f.name} must be a whole number >= {minimum}, got {value!r}")
+        if self.sac_learning_starts >= self.sac_total_steps:
+            raise ValueError(
+                f"sac_learning_starts must be below sac_total_steps ({self.sac_total_steps}), "
+                f"got {self.sac_learning_starts}"
+            )
+        if self.soak_samples < 2:
+            raise ValueError(f"soak_samples must be >= 2 (start and end), got {self.soak_samples}")
+
+    def with_soak_steps(self, steps: int) -> BenchConfig:
+        return replace(self, soak_steps=steps)
+
+
+FULL = BenchConfig()
+QUICK = BenchConfig(
+    repeats=3,
+    warmup_steps=100,
+    ceiling_steps=2000,
+    env_steps=300,
+    closed_loop_episodes=1,
+    vector_steps=100,
+    vector_repeats=2,
+    sac_total_steps=200,
+    sac_learning_starts=100,
+    sac_runs=1,
+    rollout_steps=2000,
+    soak_steps=3000,
+    soak_samples=3,
+)

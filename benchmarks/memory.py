@@ -1,0 +1,144 @@
+"""Memory: the peak RSS of a long rollout and the RSS drift over a longer soak, in a fresh Python
+process (so that nothing else this run has loaded, e.g. torch, counts).
+
+The child warms the env up, reads its RSS (``/proc/self/statm``), resets the kernel's RSS high-water
+mark (``/proc/self/clear_refs``), runs the rollout (uniform random actions, resets at episode ends)
+and reads the peak (``VmHWM`` of ``/proc/self/status``: the peak of this process's own memory;
+``ru_maxrss`` is also reported, but Linux carries it over from the parent across ``exec``, so it
+shows the benchmark parent's peak when that was larger). Then it runs the soak and reads the RSS at
+evenly spaced points. Run the child directly with ``python -m benchmarks.memory --rollout-steps N
+--soak-steps M``; it prints JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+from typing import Any
+
+from benchmarks.config import BenchConfig
+
+_PAGE = os.sysconf("SC_PAGE_SIZE")
+_MB = 1024.0 * 1024.0
+ACTION_CHUNK = 4096  # pre-drawn actions, reused cyclically
+
+
+def rss_mb() -> float:
+    """Resident set size now [MiB]."""
+    with open("/proc/self/statm", encoding="ascii") as f:
+        return int(f.read().split()[1]) * _PAGE / _MB
+
+
+def ru_maxrss_mb() -> float:
+    """``getrusage`` peak resident set size [MiB] (Linux reports ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def peak_rss_mb() -> float:
+    """Peak resident set size of this process's memory [MiB] (VmHWM)."""
+    with open("/proc/self/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    raise RuntimeError("/proc/self/status has no VmHWM line")
+
+
+def reset_peak_rss() -> bool:
+    """Reset the VmHWM high-water mark to the current RSS (Linux >= 4.0); False when not allowed."""
+    try:
+        with open("/proc/self/clear_refs", "w", encoding="ascii") as f:
+            f.write("5")
+    except OSError:
+        return False
+    return True
+
+
+def _rollout(env: Any, actions: Any, steps: int, marks: set[int] | None = None) -> list[tuple[int, float]]:
+    step, reset = env.step, env.reset
+    n = len(actions)
+    readings = []
+    for i in range(steps):
+        _, _, terminated, truncated, _ = step(actions[i % n])
+        if terminated or truncated:
+            reset()
+        if marks is not None and i + 1 in marks:
+            readings.append((i + 1, rss_mb()))
+    return readings
+
+
+def measure(rollout_steps: int, soak_steps: int, samples: int, warmup_steps: int, seed: int) -> dict[str, Any]:
+    """Run in the child: the figures of the module docstring."""
+    import gymnasium as gym
+
+    import puma_env
+    from benchmarks.timing import random_actions
+
+    env = gym.make(puma_env.ENV_ID)
+    env.reset(seed=seed)
+    actions = random_actions(env.action_space.low, env.action_space.high, ACTION_CHUNK, seed)
+    _rollout(env, actions, warmup_steps)
+    baseline_rss = rss_mb()
+    peak_reset = reset_peak_rss()
+    baseline_peak = peak_rss_mb()
+    _rollout(env, actions, rollout_steps)
+    peak = peak_rss_mb()
+    marks = {round(k * soak_steps / (samples - 1)) for k in range(1, samples)}
+    start = rss_mb()
+    readings = [(0, start), *_rollout(env, actions, soak_steps, marks)]
+    end = readings[-1][1]
+    values = [r for _, r in readings]
+    return {
+        "rollout_steps": rollout_steps,
+        "rss_after_warmup_mb": baseline_rss,
+        "peak_rss_before_rollout_mb": baseline_peak,
+        "peak_rss_mb": peak,
+        "peak_rss_growth_in_rollout_mb": peak - baseline_peak,
+        "peak_reset_before_rollout": peak_reset,
+        "ru_maxrss_mb": ru_maxrss_mb(),
+        "soak_steps": soak_steps,
+        "soak_rss_start_mb": start,
+        "soak_rss_end_mb": end,
+        "soak_rss_change_mb": end - start,
+        "soak_rss_range_mb": max(values) - min(values),
+        "soak_rss_readings_mb": [[k, r] for k, r in readings],
+    }
+
+
+def memory(cfg: BenchConfig) -> dict[str, Any]:
+    """Run ``measure`` in a fresh interpreter and return its figures."""
+    cmd = [
+        sys.executable, "-m", "benchmarks.memory",
+        "--rollout-steps", str(cfg.rollout_steps),
+        "--soak-steps", str(cfg.soak_steps),
+        "--samples", str(cfg.soak_samples),
+        "--warmup-steps", str(cfg.warmup_steps),
+        "--seed", str(cfg.seed),
+    ]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        raise RuntimeError(f"the memory benchmark's child failed ({out.returncode}):\n{out.stderr}")
+    return json.loads(out.stdout)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.memory", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rollout-steps", type=int, required=True)
+    parser.add_argument("--soak-steps", type=int, required=True)
+    parser.add_argument("--samples", type=int, default=11)
+    parser.add_argument("--warmup-steps", type=int, default=2000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    for name in ("rollout_steps", "soak_steps", "warmup_steps"):
+        if getattr(args, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    if args.samples < 2:
+        parser.error(f"--samples must be >= 2, got {args.samples}")
+    print(json.dumps(measure(args.rollout_steps, args.soak_steps, args.samples, args.warmup_steps, args.seed)))
+
+
+if __name__ == "__main__":
+    main()

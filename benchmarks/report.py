@@ -1,0 +1,246 @@
+"""The figures, the targets of issue 6, the machine, the printed table and the JSON file."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Literal
+
+# Every figure a run produces, as a dotted path into the results (the quick-mode test checks them).
+FIGURES: tuple[str, ...] = (
+    "ceiling.plant_mj_step_per_s",
+    "ceiling.plant_nstep10_physics_steps_per_s",
+    "ceiling.env_model_mj_step_per_s",
+    "ceiling.env_model_nstep10_physics_steps_per_s",
+    "ceiling.reacher_mj_step_per_s",
+    "env_step.pumatrack_steps_per_s",
+    "env_step.pumatrack_unwrapped_steps_per_s",
+    "env_step.reacher_steps_per_s",
+    "env_step.ratio_pumatrack_over_reacher",
+    "env_step.pumatrack_us_per_step",
+    "env_step.pumatrack_mj_step_us_per_step",
+    "env_step.pumatrack_mj_step_plant_flags_us_per_step",
+    "env_step.pumatrack_overhead_share",
+    "env_step.wrapper_us_per_step",
+    "env_step.reacher_us_per_step",
+    "env_step.reacher_mj_step_us_per_step",
+    "env_step.reacher_overhead_share",
+    "closed_loop.osc.real_time_factor",
+    "closed_loop.osc.controller_us_per_step",
+    "closed_loop.osc.torques_to_action_us_per_step",
+    "closed_loop.osc.env_step_us_per_step",
+    "closed_loop.osc.mj_step_us_per_step",
+    "closed_loop.osc.rms_position_error_mm",
+    "closed_loop.spline_pd.real_time_factor",
+    "closed_loop.spline_pd.controller_us_per_step",
+    "closed_loop.spline_pd.torques_to_action_us_per_step",
+    "closed_loop.spline_pd.env_step_us_per_step",
+    "closed_loop.spline_pd.mj_step_us_per_step",
+    "closed_loop.spline_pd.rms_position_error_mm",
+    "vector.single_steps_per_s",
+    "vector.sync.1",
+    "vector.sync.2",
+    "vector.sync.4",
+    "vector.async.1",
+    "vector.async.2",
+    "vector.async.4",
+    "vector.async2_over_single",
+    "training.pumatrack_steps_per_s",
+    "training.pumatrack_learning_steps_per_s",
+    "training.reacher_steps_per_s",
+    "training.reacher_learning_steps_per_s",
+    "training.ratio_pumatrack_over_reacher",
+    "training.pumatrack_gradient_steps_per_s",
+    "training.reacher_gradient_steps_per_s",
+    "training.gradient_ratio_pumatrack_over_reacher",
+    "training.pumatrack_env_share",
+    "training.reacher_env_share",
+    "memory.peak_rss_mb",
+    "memory.peak_rss_growth_in_rollout_mb",
+    "memory.soak_rss_start_mb",
+    "memory.soak_rss_end_mb",
+    "memory.soak_rss_change_mb",
+)
+
+SOAK_NOISE_MB = 1.0  # RSS changes below this are allocator noise (a few pages of arena slack)
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target of issue 6: ``figure`` compared with ``threshold`` by ``op``."""
+
+    name: str
+    figure: str
+    op: Literal[">=", "<="]
+    threshold: float
+
+    def met(self, value: float) -> bool:
+        return value >= self.threshold if self.op == ">=" else value <= self.threshold
+
+
+TARGETS: tuple[Target, ...] = (
+    Target("env.step >= 1.0 x Reacher-v5", "env_step.ratio_pumatrack_over_reacher", ">=", 1.0),
+    Target("env overhead <= 50 % of step time", "env_step.pumatrack_overhead_share", "<=", 0.5),
+    Target("OSC closed loop >= 100 x real time", "closed_loop.osc.real_time_factor", ">=", 100.0),
+    Target("SAC on PumaTrack >= 0.95 x SAC on Reacher", "training.ratio_pumatrack_over_reacher", ">=", 0.95),
+    Target("async 2 envs >= 1.6 x one env", "vector.async2_over_single", ">=", 1.6),
+    Target(f"soak RSS change <= {SOAK_NOISE_MB:g} MiB", "memory.soak_rss_change_mb", "<=", SOAK_NOISE_MB),
+)
+
+
+def lookup(results: Mapping[str, Any], path: str) -> Any:
+    """The value at a dotted path (KeyError when missing)."""
+    value: Any = results
+    for part in path.split("."):
+        value = value[part]
+    return value
+
+
+def missing_figures(results: Mapping[str, Any]) -> list[str]:
+    """Figures that are absent or not a finite number."""
+    missing = []
+    for path in FIGURES:
+        try:
+            value = lookup(results, path)
+        except (KeyError, TypeError):
+            missing.append(path)
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            missing.append(path)
+    return missing
+
+
+def evaluate_targets(results: Mapping[str, Any]) -> list[dict[str, Any]]:
+    out = []
+    for target in TARGETS:
+        value = float(lookup(results, target.figure))
+        out.append(
+            {"target": target.name, "figure": target.figure, "value": value, "op": target.op,
+             "threshold": target.threshold, "met": target.met(value)}
+        )  # fmt: skip
+    return out
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _version(package: str) -> str:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def machine() -> dict[str, Any]:
+    """The machine and the software versions."""
+    return {
+        "nproc": len(os.sched_getaffinity(0)),
+        "cpu_model": _cpu_model(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        **{p: _version(p) for p in ("mujoco", "gymnasium", "numpy", "torch", "stable-baselines3")},
+    }
+
+
+def load_average() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def write_json(path: Path, results: Mapping[str, Any]) -> None:
+    """Write atomically: a temp file in the same folder, then ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            json.dump(results, f, indent=2, sort_keys=False)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# Rows of the printed table: (label, figure, unit, format).
+_ROWS: tuple[tuple[str, str, str, str], ...] = (
+    ("mj_step, plant (load_model())", "ceiling.plant_mj_step_per_s", "steps/s", "{:,.0f}"),
+    ("mj_step nstep=10, plant", "ceiling.plant_nstep10_physics_steps_per_s", "physics steps/s", "{:,.0f}"),
+    ("mj_step, env's model", "ceiling.env_model_mj_step_per_s", "steps/s", "{:,.0f}"),
+    ("mj_step nstep=10, env's model", "ceiling.env_model_nstep10_physics_steps_per_s", "physics steps/s", "{:,.0f}"),
+    ("mj_step, Reacher-v5's model", "ceiling.reacher_mj_step_per_s", "steps/s", "{:,.0f}"),
+    ("PumaTrack-v0 env.step (gym.make)", "env_step.pumatrack_steps_per_s", "steps/s", "{:,.0f}"),
+    ("PumaTrack-v0 unwrapped", "env_step.pumatrack_unwrapped_steps_per_s", "steps/s", "{:,.0f}"),
+    ("Reacher-v5 env.step (gym.make)", "env_step.reacher_steps_per_s", "steps/s", "{:,.0f}"),
+    ("PumaTrack / Reacher", "env_step.ratio_pumatrack_over_reacher", "x", "{:.3f}"),
+    ("PumaTrack step", "env_step.pumatrack_us_per_step", "us", "{:.1f}"),
+    ("  of which mj_step(nstep=10)", "env_step.pumatrack_mj_step_us_per_step", "us", "{:.1f}"),
+    ("  (same physics, plant's flags)", "env_step.pumatrack_mj_step_plant_flags_us_per_step", "us", "{:.1f}"),
+    ("  of which Gymnasium wrappers", "env_step.wrapper_us_per_step", "us", "{:.1f}"),
+    ("PumaTrack overhead share", "env_step.pumatrack_overhead_share", "", "{:.1%}"),
+    ("Reacher step", "env_step.reacher_us_per_step", "us", "{:.1f}"),
+    ("  of which mj_step(nstep=2)", "env_step.reacher_mj_step_us_per_step", "us", "{:.1f}"),
+    ("Reacher overhead share", "env_step.reacher_overhead_share", "", "{:.1%}"),
+    ("OSC nominal episode", "closed_loop.osc.real_time_factor", "x real time", "{:.1f}"),
+    ("  controller call", "closed_loop.osc.controller_us_per_step", "us/step", "{:.1f}"),
+    ("  torques_to_action", "closed_loop.osc.torques_to_action_us_per_step", "us/step", "{:.1f}"),
+    ("  env.step", "closed_loop.osc.env_step_us_per_step", "us/step", "{:.1f}"),
+    ("  of which mj_step", "closed_loop.osc.mj_step_us_per_step", "us/step", "{:.1f}"),
+    ("  position RMS", "closed_loop.osc.rms_position_error_mm", "mm", "{:.3f}"),
+    ("spline-PD nominal episode", "closed_loop.spline_pd.real_time_factor", "x real time", "{:.1f}"),
+    ("  controller call", "closed_loop.spline_pd.controller_us_per_step", "us/step", "{:.1f}"),
+    ("  torques_to_action", "closed_loop.spline_pd.torques_to_action_us_per_step", "us/step", "{:.1f}"),
+    ("  env.step", "closed_loop.spline_pd.env_step_us_per_step", "us/step", "{:.1f}"),
+    ("  position RMS", "closed_loop.spline_pd.rms_position_error_mm", "mm", "{:.3f}"),
+    ("single env (vector rounds)", "vector.single_steps_per_s", "steps/s", "{:,.0f}"),
+    ("sync x1", "vector.sync.1", "steps/s", "{:,.0f}"),
+    ("sync x2", "vector.sync.2", "steps/s", "{:,.0f}"),
+    ("sync x4", "vector.sync.4", "steps/s", "{:,.0f}"),
+    ("async x1", "vector.async.1", "steps/s", "{:,.0f}"),
+    ("async x2", "vector.async.2", "steps/s", "{:,.0f}"),
+    ("async x4", "vector.async.4", "steps/s", "{:,.0f}"),
+    ("async x2 / single env", "vector.async2_over_single", "x", "{:.2f}"),
+    ("SAC PumaTrack (whole run)", "training.pumatrack_steps_per_s", "steps/s", "{:.1f}"),
+    ("SAC PumaTrack (learning)", "training.pumatrack_learning_steps_per_s", "steps/s", "{:.1f}"),
+    ("SAC Reacher (whole run)", "training.reacher_steps_per_s", "steps/s", "{:.1f}"),
+    ("SAC Reacher (learning)", "training.reacher_learning_steps_per_s", "steps/s", "{:.1f}"),
+    ("SAC PumaTrack / Reacher (learning)", "training.ratio_pumatrack_over_reacher", "x", "{:.3f}"),
+    ("  learner alone, PumaTrack", "training.pumatrack_gradient_steps_per_s", "gradient steps/s", "{:.1f}"),
+    ("  learner alone, Reacher", "training.reacher_gradient_steps_per_s", "gradient steps/s", "{:.1f}"),
+    ("  learner alone, PumaTrack / Reacher", "training.gradient_ratio_pumatrack_over_reacher", "x", "{:.3f}"),
+    ("  env share of SAC time, PumaTrack", "training.pumatrack_env_share", "", "{:.1%}"),
+    ("  env share of SAC time, Reacher", "training.reacher_env_share", "", "{:.1%}"),
+    ("peak RSS, rollout", "memory.peak_rss_mb", "MiB", "{:.1f}"),
+    ("  peak growth during the rollout", "memory.peak_rss_growth_in_rollout_mb", "MiB", "{:.2f}"),
+    ("soak RSS start", "memory.soak_rss_start_mb", "MiB", "{:.2f}"),
+    ("soak RSS end", "memory.soak_rss_end_mb", "MiB", "{:.2f}"),
+    ("soak RSS change", "memory.soak_rss_change_mb", "MiB", "{:+.2f}"),
+)
+
+
+def table(results: Mapping[str, Any]) -> str:
+    """Markdown table of every figure, then the targets."""
+    lines = ["| figure | value | unit |", "|---|---:|---|"]
+    for label, path, unit, fmt in _ROWS:
+        try:
+            value = fmt.format(lookup(results, path))
+        except (KeyError, TypeError):
+            value = "missing"
+        lines.append(f"| {label} | {value} | {unit} |")
+    lines += ["", "| target | value | met |", "|---|---:|---|"]
+    for t in results.get("targets", []):
+        lines.append(f"| {t['target']} | {t['value']:.3g} | {'yes' if t['met'] else 'NO'} |")
+    return "\n".join(lines)

@@ -1,0 +1,64 @@
+"""Timed blocks: each benchmark figure is a median over repeated blocks, and figures that are
+compared are measured in interleaved rounds so that a load change hits both alike."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections.abc import Callable, Mapping, Sequence
+
+import mujoco
+import numpy as np
+
+Block = Callable[[], float]  # runs one block, returns the seconds it timed (setup excluded)
+
+
+def interleaved(blocks: Mapping[str, Block], repeats: int) -> dict[str, list[float]]:
+    """Run every block once per round for ``repeats`` rounds; the order rotates from round to round
+    so that no block always runs first. Returns the timed seconds per block name, one per round."""
+    names = list(blocks)
+    seconds: dict[str, list[float]] = {name: [] for name in names}
+    for r in range(repeats):
+        k = r % len(names)
+        for name in names[k:] + names[:k]:
+            seconds[name].append(blocks[name]())
+    return seconds
+
+
+def median_rate(count: int, seconds: Sequence[float]) -> float:
+    """Items per second of the median block."""
+    return count / statistics.median(seconds)
+
+
+def median_ratio(numerator: Sequence[float], denominator: Sequence[float]) -> float:
+    """The median over rounds of numerator[i] / denominator[i] (e.g. two blocks' times)."""
+    return statistics.median(a / b for a, b in zip(numerator, denominator, strict=True))
+
+
+def timed(fn: Callable[[], object]) -> float:
+    """Seconds one call of ``fn`` takes."""
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
+
+
+def random_actions(space_low: np.ndarray, space_high: np.ndarray, count: int, seed: int) -> np.ndarray:
+    """``count`` uniform actions drawn up front (float32, as a Box space samples), so that the timed
+    loop does not time the random number generator."""
+    rng = np.random.default_rng(seed)
+    low, high = np.asarray(space_low, dtype=np.float64), np.asarray(space_high, dtype=np.float64)
+    return rng.uniform(low, high, (count, *low.shape)).astype(np.float32)
+
+
+class PhysicsState:
+    """A full integration state of an ``MjData`` (time, qpos, qvel, act, warm start, ctrl, ...),
+    to restart the physics from exactly the same point."""
+
+    SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        self.state = np.empty(mujoco.mj_stateSize(model, self.SPEC))
+        mujoco.mj_getState(model, data, self.state, self.SPEC)
+
+    def restore(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        mujoco.mj_setState(model, data, self.state, self.SPEC)

@@ -1,0 +1,90 @@
+"""The benchmark entry point: its quick mode produces every figure and valid JSON (never a speed)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+# benchmarks/ is a tool of the repository, not an installed package: pytest's pythonpath = ["."]
+from benchmarks.config import QUICK, BenchConfig
+from benchmarks.report import FIGURES, TARGETS, lookup, missing_figures, write_json
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def quick_results(tmp_path_factory) -> tuple[dict, str]:
+    path = tmp_path_factory.mktemp("bench") / "results.json"
+    out = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--quick", "--soak-steps", "500", "--json", str(path)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert not list(path.parent.glob(".*.tmp")), "the atomic write left its temp file behind"
+    return json.loads(path.read_text()), out.stdout
+
+
+def test_quick_mode_produces_every_figure(quick_results):
+    results, stdout = quick_results
+    assert missing_figures(results) == []
+    for figure in FIGURES:
+        value = lookup(results, figure)
+        assert isinstance(value, (int, float)) and math.isfinite(value), figure
+    assert results["meta"]["mode"] == "quick"
+    assert results["memory"]["soak_steps"] == 500
+    assert "| PumaTrack / Reacher |" in stdout
+
+
+def test_quick_mode_reports_every_target_and_the_machine(quick_results):
+    results, _ = quick_results
+    assert [t["target"] for t in results["targets"]] == [t.name for t in TARGETS]
+    assert all(isinstance(t["met"], bool) for t in results["targets"])
+    machine = results["meta"]["machine"]
+    assert machine["nproc"] >= 1 and machine["cpu_model"]
+    for package in ("python", "mujoco", "gymnasium", "numpy", "torch"):
+        assert machine[package]
+
+
+def test_replays_reproduce_the_timed_physics(quick_results):
+    # The overhead figures compare the env with a replay of its own physics; the replay must be exact.
+    results, _ = quick_results
+    assert results["env_step"]["replay_exact"] is True
+    assert results["env_step"]["env_flags_exact"] is True  # the env's skipped stages change no number
+    assert all(results["closed_loop"][c]["replay_exact"] is True for c in ("osc", "spline_pd"))
+
+
+def test_bad_soak_steps_is_a_usage_error():
+    out = subprocess.run(
+        [sys.executable, "-m", "benchmarks", "--soak-steps", "0"], cwd=REPO, capture_output=True, text=True, check=False
+    )
+    assert out.returncode == 2 and "--soak-steps must be a whole number >= 1, got 0" in out.stderr
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [({"repeats": 0}, "repeats must be a whole number >= 1, got 0"),
+     ({"sac_learning_starts": 300}, "sac_learning_starts must be below sac_total_steps"),
+     ({"vector_num_envs": (1, 0)}, "vector_num_envs must be whole numbers >= 1"),
+     ({"soak_samples": 1}, "soak_samples must be >= 2")],
+)  # fmt: skip
+def test_config_validation(changes, message):
+    fields = {**vars(QUICK), **changes}
+    with pytest.raises(ValueError, match=message):
+        BenchConfig(**fields)
+
+
+def test_write_json_replaces_atomically(tmp_path):
+    path = tmp_path / "out" / "r.json"
+    write_json(path, {"a": 1})
+    write_json(path, {"a": 2})
+    assert json.loads(path.read_text()) == {"a": 2}
+    assert [p.name for p in path.parent.iterdir()] == ["r.json"]
