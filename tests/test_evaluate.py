@@ -208,3 +208,12 @@ def test_a_sac_model_runs_in_its_action_mode(tmp_path, capsys):
     assert sac["scenario"] == "circle" and sac["steps"] == 500 and not sac["terminated"]
     # OSC does the work, the residual is at most 5 % of the limits: the error stays that of OSC's order
     assert sac["rms_position_error_mm"] < 10 * records["osc"]["rms_position_error_mm"]
+
+
+def test_video_without_display_is_a_usage_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    argv = ["--controllers", "osc", "--scenarios", "circle", "--video", str(tmp_path / "v.gif")]
+    assert evaluate.main([*argv, "--out", str(tmp_path / "never")]) == 2
+    assert "no display; on a headless machine run with MUJOCO_GL=egl" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()

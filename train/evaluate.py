@@ -414,6 +414,9 @@ def check_video_path(path: Path) -> str:
         raise UsageError(f"--video {path}: needs imageio (pip install 'puma-env[plot]')")
     if suffix == ".mp4" and not any(importlib.util.find_spec(m) for m in ("imageio_ffmpeg", "av")):
         raise UsageError(f"--video {path}: MP4 needs imageio-ffmpeg or av (pip install imageio-ffmpeg); .gif works")
+    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
+        # MuJoCo's default (GLFW) needs a display; choosing a backend is the caller's call.
+        raise UsageError(f"--video {path}: no display; on a headless machine run with MUJOCO_GL=egl (or osmesa)")
     return suffix
 
 
@@ -422,9 +425,6 @@ def write_video(path: Path, spec: ControllerSpec, scenario: Scenario, seed: int,
     import imageio.v3 as iio
 
     suffix = check_video_path(path)
-    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
-        # MuJoCo's default (GLFW) needs a display; choosing a backend is the caller's call.
-        raise UsageError(f"--video {path}: no display; on a headless machine run with MUJOCO_GL=egl (or osmesa)")
     frames: list[np.ndarray] = []
     probe = gym.make(puma_env.ENV_ID, **env_kwargs(spec, scenario))
     control_rate = 1.0 / probe.unwrapped.dt
