@@ -327,3 +327,9 @@ def test_jacobian_dot_validates_both_arguments() -> None:
 def test_classify_takes_one_configuration() -> None:
     with pytest.raises(ValueError, match=re.escape("got shape (2, 3)")):
         kin.classify(np.zeros((2, 3)))
+
+
+@pytest.mark.parametrize("bad", [(0.4, 0.4), (0.4, -0.4, 0.16), (0.4, float("nan"), 0.16)])
+def test_bad_link_lengths_raise(bad):
+    with pytest.raises(ValueError, match=r"lengths must be three finite link lengths > 0 \[m\]"):
+        kin.forward(np.zeros(3), lengths=bad)
