@@ -45,8 +45,8 @@ def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[
     if lengths is None:
         return tuple(default_link_lengths())  # type: ignore[return-value]
     values = np.asarray(lengths, dtype=float)
-    if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise ValueError(f"lengths must be three finite link lengths > 0 [m] (L1, L2, L3), got {lengths!r}")
+    if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0):
+        raise ValueError(f"lengths must be three finite link lengths >= 0 [m] (L1, L2, L3), got {lengths!r}")
     l1, l2, l3 = values.tolist()
     return l1, l2, l3
 

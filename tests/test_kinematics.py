@@ -331,5 +331,5 @@ def test_classify_takes_one_configuration() -> None:
 
 @pytest.mark.parametrize("bad", [(0.4, 0.4), (0.4, -0.4, 0.16), (0.4, float("nan"), 0.16)])
 def test_bad_link_lengths_raise(bad):
-    with pytest.raises(ValueError, match=r"lengths must be three finite link lengths > 0 \[m\]"):
+    with pytest.raises(ValueError, match=r"lengths must be three finite link lengths >= 0 \[m\]"):
         kin.forward(np.zeros(3), lengths=bad)
