@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import TorqueClip, Trajectory, as_state, check_trajectory
+from controllers.base import Trajectory, as_state
+from controllers.common import NominalModelController
 from controllers.config import JTConfig
 from controllers.nominal import NominalModel
 from controllers.osc import wrap_angle
@@ -23,7 +24,7 @@ _ZERO3.setflags(write=False)
 _ZERO_VELOCITY = (0.0, 0.0, 0.0)
 
 
-class JacobianTransposeController:
+class JacobianTransposeController(NominalModelController):
     """tau = J^T (Kp e + Kv de) + G(q) along a task-space trajectory.
 
     Args:
@@ -32,26 +33,11 @@ class JacobianTransposeController:
     """
 
     def __init__(self, config: JTConfig = JTConfig(), nominal: NominalModel | None = None) -> None:  # noqa: B008 (frozen)
-        if not isinstance(config, JTConfig):
-            raise ValueError(f"config must be a JTConfig, got {type(config).__name__}")
-        self.config = config
-        self.nominal = NominalModel() if nominal is None else nominal
-        self.torque_limits = self.nominal.torque_limits.copy()
-        self._clip = TorqueClip(self.torque_limits)
-        self._kp = config.kp
-        self._kv = config.kv
+        super().__init__(config, JTConfig, nominal)
         self._lengths = tuple(self.nominal.link_lengths)
-        self.trajectory: Trajectory | None = None
-
-    @property
-    def saturated(self) -> np.ndarray:
-        """bool[3] of the last call: where the unclipped torque exceeded the limit."""
-        return self._clip.saturated
 
     def reset(self, trajectory: Trajectory) -> None:
-        check_trajectory(trajectory, ("task",), type(self).__name__)
-        self.trajectory = trajectory
-        self._clip.saturated = np.zeros(3, dtype=bool)
+        self._start(trajectory, ("task",))
 
     def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint torques [Nm] at time t [s] and state q [rad], dq [rad/s], clipped to the limits."""

@@ -28,7 +28,8 @@ import math
 import mujoco
 import numpy as np
 
-from controllers.base import TorqueClip, Trajectory, as_state, check_trajectory
+from controllers.base import Trajectory, as_state
+from controllers.common import NominalModelController
 from controllers.config import OSCConfig
 from controllers.nominal import NominalModel
 from controllers.planar import jacobian_matrix, task_terms
@@ -74,7 +75,7 @@ class DampedInverse:
         return (self._vecs * gains) @ self._vecs.T
 
 
-class OperationalSpaceController:
+class OperationalSpaceController(NominalModelController):
     """OSC of (x, y, alpha) along a task-space trajectory (see the module doc for the law).
 
     Args:
@@ -83,33 +84,18 @@ class OperationalSpaceController:
     """
 
     def __init__(self, config: OSCConfig = OSCConfig(), nominal: NominalModel | None = None) -> None:  # noqa: B008 (frozen)
-        if not isinstance(config, OSCConfig):
-            raise ValueError(f"config must be an OSCConfig, got {type(config).__name__}")
-        self.config = config
-        self.nominal = NominalModel() if nominal is None else nominal
-        self.torque_limits = self.nominal.torque_limits.copy()
-        self._clip = TorqueClip(self.torque_limits)
+        super().__init__(config, OSCConfig, nominal)
         self._inverse = DampedInverse(config.singularity_damping)
         # Python floats for the per-call arithmetic.
-        self._kp = config.kp
-        self._kv = config.kv
         self._floor = config.singularity_damping
         self._lengths = tuple(self.nominal.link_lengths)
         self._friction = config.friction_compensation
         self._viscous = tuple(self.nominal.viscous.tolist())
         self._coulomb = tuple(self.nominal.coulomb.tolist())
         self._inv_smoothing = 1.0 / config.friction_smoothing
-        self.trajectory: Trajectory | None = None
-
-    @property
-    def saturated(self) -> np.ndarray:
-        """bool[3] of the last call: where the unclipped torque exceeded the limit."""
-        return self._clip.saturated
 
     def reset(self, trajectory: Trajectory) -> None:
-        check_trajectory(trajectory, ("task",), type(self).__name__)
-        self.trajectory = trajectory
-        self._clip.saturated = np.zeros(3, dtype=bool)
+        self._start(trajectory, ("task",))
 
     def task_inertia(self, q: np.ndarray) -> np.ndarray:
         """The (damped) task-space inertia Lambda(q) this controller uses [kg; kg m^2 on alpha]."""

@@ -15,7 +15,8 @@ import math
 
 import numpy as np
 
-from controllers.base import TorqueClip, Trajectory, as_state, check_trajectory
+from controllers.base import Trajectory, as_state, check_trajectory
+from controllers.common import NominalModelController
 from controllers.config import SplinePDConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian
@@ -64,7 +65,7 @@ def task_to_joint_spline(
     )
 
 
-class JointSplineController:
+class JointSplineController(NominalModelController):
     """Joint PD + G(q) along a joint-space cubic spline (see the module doc).
 
     Args:
@@ -73,15 +74,7 @@ class JointSplineController:
     """
 
     def __init__(self, config: SplinePDConfig = SplinePDConfig(), nominal: NominalModel | None = None) -> None:  # noqa: B008 (frozen)
-        if not isinstance(config, SplinePDConfig):
-            raise ValueError(f"config must be a SplinePDConfig, got {type(config).__name__}")
-        self.config = config
-        self.nominal = NominalModel() if nominal is None else nominal
-        self.torque_limits = self.nominal.torque_limits.copy()
-        self._clip = TorqueClip(self.torque_limits)
-        self._kp = config.kp
-        self._kv = config.kv
-        self.trajectory: Trajectory | None = None  # what reset was given
+        super().__init__(config, SplinePDConfig, nominal)  # self.trajectory: what reset was given
         self.joint_trajectory: Trajectory | None = None  # what is tracked (the same if joint-space)
 
     @classmethod
@@ -101,22 +94,16 @@ class JointSplineController:
         controller.reset(min_duration_spline(q0, qf, dq_max, ddq_max))
         return controller
 
-    @property
-    def saturated(self) -> np.ndarray:
-        """bool[3] of the last call: where the unclipped torque exceeded the limit."""
-        return self._clip.saturated
-
     def reset(self, trajectory: Trajectory) -> None:
-        check_trajectory(trajectory, ("joint", "task"), type(self).__name__)
+        self.joint_trajectory = None  # until the new one is built
+        self._start(trajectory, ("joint", "task"))
         if trajectory.space == "task":
             joint = task_to_joint_spline(
                 trajectory, self.config.knot_spacing, self.config.elbow, self.nominal.link_lengths
             )
         else:
             joint = trajectory
-        self.trajectory = trajectory
         self.joint_trajectory = joint
-        self._clip.saturated = np.zeros(3, dtype=bool)
 
     def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint torques [Nm] at time t [s] and state q [rad], dq [rad/s], clipped to the limits."""
