@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.base import Space, TorqueClip, Trajectory, check_trajectory
+from controllers.base import Space, TorqueClip, Trajectory, as_state, check_trajectory
 from controllers.nominal import NominalModel
 
 
@@ -30,6 +30,13 @@ class NominalModelController:
     def saturated(self) -> np.ndarray:
         """bool[3] of the last call: where the unclipped torque exceeded the limit."""
         return self._clip.saturated
+
+    def _state(self, t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """The checked call arguments, once ``reset`` has given a trajectory."""
+        state = as_state(t, q, dq)
+        if self.trajectory is None:
+            raise RuntimeError(f"call {type(self).__name__}.reset(trajectory) first")
+        return state
 
     def _start(self, trajectory: Trajectory, spaces: tuple[Space, ...]) -> None:
         """Check and take a new trajectory; clear the saturation flags."""

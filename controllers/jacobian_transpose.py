@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from controllers.base import Trajectory, as_state
+from controllers.base import Trajectory
 from controllers.common import NominalModelController
 from controllers.config import JTConfig
 from controllers.nominal import NominalModel
@@ -41,9 +41,7 @@ class JacobianTransposeController(NominalModelController):
 
     def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint torques [Nm] at time t [s] and state q [rad], dq [rad/s], clipped to the limits."""
-        t, q, dq = as_state(t, q, dq)
-        if self.trajectory is None:
-            raise RuntimeError("call JacobianTransposeController.reset(trajectory) first")
+        t, q, dq = self._state(t, q, dq)
         xd, dxd, _ = self.trajectory.sample(t)
         nominal = self.nominal
         nominal.update(q, _ZERO3, inertia=False)  # zero velocity: the bias is G(q)

@@ -28,7 +28,7 @@ import math
 import mujoco
 import numpy as np
 
-from controllers.base import Trajectory, as_state
+from controllers.base import Trajectory
 from controllers.common import NominalModelController
 from controllers.config import OSCConfig
 from controllers.nominal import NominalModel
@@ -108,9 +108,7 @@ class OperationalSpaceController(NominalModelController):
 
     def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Joint torques [Nm] at time t [s] and state q [rad], dq [rad/s], clipped to the limits."""
-        t, q, dq = as_state(t, q, dq)
-        if self.trajectory is None:
-            raise RuntimeError("call OperationalSpaceController.reset(trajectory) first")
+        t, q, dq = self._state(t, q, dq)
         xd, dxd, ddxd = self.trajectory.sample(t)
         nominal = self.nominal
         nominal.update(q, dq, inertia=True)

@@ -59,6 +59,17 @@ def time_array(t: float | np.ndarray) -> np.ndarray:
     return arr
 
 
+class SplitSampling:
+    """``sample(t)`` for trajectories with a scalar fast path ``_sample_scalar(t: float)`` and a
+    vectorized ``_sample_array(t: ndarray)``: picks one by the type of t."""
+
+    def sample(self, t: float | np.ndarray) -> Samples:
+        ts = scalar_time(t)
+        if ts is not None:
+            return self._sample_scalar(ts)  # type: ignore[attr-defined]
+        return self._sample_array(time_array(t))  # type: ignore[attr-defined]
+
+
 def hold_outside(t: np.ndarray, duration: float, dp: np.ndarray, ddp: np.ndarray) -> None:
     """Zero the velocity and acceleration rows of samples taken outside [0, duration], in place
     (their positions come from the clamped time, i.e. the start or the end point)."""

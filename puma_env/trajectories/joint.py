@@ -25,7 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from puma_env.trajectories.base import Samples, Space, hold_outside, scalar_time, time_array
+from puma_env.trajectories.base import Samples, Space, SplitSampling, hold_outside
 
 DEFAULT_DQ_MAX = (1.0, 1.0, 2.0)  # rad/s
 DEFAULT_DDQ_MAX = (2.0, 2.0, 4.0)  # rad/s^2
@@ -98,7 +98,7 @@ def _basis(tau: float) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class JointSpline:
+class JointSpline(SplitSampling):
     """Contiguous cubic segments from t = 0 to ``duration`` (a joint-space trajectory)."""
 
     segments: tuple[CubicSegment, ...]
@@ -127,12 +127,6 @@ class JointSpline:
 
     def _index(self, t: float) -> int:
         return max(bisect.bisect_right(self._starts, t) - 1, 0)
-
-    def sample(self, t: float | np.ndarray) -> Samples:
-        ts = scalar_time(t)
-        if ts is not None:
-            return self._sample_scalar(ts)
-        return self._sample_array(time_array(t))
 
     def _sample_scalar(self, t: float) -> Samples:
         tc = 0.0 if t < 0.0 else (self.duration if t > self.duration else t)

@@ -24,12 +24,11 @@ import numpy as np
 from puma_env.trajectories.base import (
     Samples,
     Space,
+    SplitSampling,
     as_finite,
     as_point,
     as_positive,
     hold_outside,
-    scalar_time,
-    time_array,
 )
 
 DEFAULT_MAX_SPEED = 0.2  # m/s
@@ -44,7 +43,7 @@ def segment_duration(length: float, max_speed: float, max_accel: float) -> float
 
 
 @dataclass(frozen=True)
-class PolylinePath:
+class PolylinePath(SplitSampling):
     """Straight segments through ``points`` (x, y) [m], stopping at each one, alpha fixed."""
 
     points: tuple[tuple[float, float], ...]
@@ -83,12 +82,6 @@ class PolylinePath:
         object.__setattr__(self, "duration", t)
         object.__setattr__(self, "_starts", tuple(starts))
         object.__setattr__(self, "_segments", tuple(segments))
-
-    def sample(self, t: float | np.ndarray) -> Samples:
-        ts = scalar_time(t)
-        if ts is not None:
-            return self._sample_scalar(ts)
-        return self._sample_array(time_array(t))
 
     def _sample_scalar(self, t: float) -> Samples:
         alpha = self.orientation

@@ -59,6 +59,13 @@ def _array(
     return p, dp, ddp
 
 
+def _check_geometry(circle: Circle | BlendedCircle) -> None:
+    """Validate and normalize the fields both circles share (frozen: set through object)."""
+    object.__setattr__(circle, "center", as_point(circle.center, 2, "center"))
+    object.__setattr__(circle, "radius", as_positive(circle.radius, "radius", "m"))
+    object.__setattr__(circle, "start_angle", as_finite(circle.start_angle, "start_angle", "rad"))
+
+
 @dataclass(frozen=True)
 class Circle:
     """C1: beta = start_angle + angular_velocity t (the sign is the direction; + is counter-clockwise
@@ -74,9 +81,7 @@ class Circle:
     duration: float = field(init=False, compare=False)  # s
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", as_point(self.center, 2, "center"))
-        object.__setattr__(self, "radius", as_positive(self.radius, "radius", "m"))
-        object.__setattr__(self, "start_angle", as_finite(self.start_angle, "start_angle", "rad"))
+        _check_geometry(self)
         omega = as_finite(self.angular_velocity, "angular_velocity", "rad/s")
         if omega == 0.0:
             raise ValueError("angular_velocity must be nonzero [rad/s] (its sign is the direction), got 0")
@@ -118,9 +123,7 @@ class BlendedCircle:
     duration: float = field(init=False, compare=False)  # s
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", as_point(self.center, 2, "center"))
-        object.__setattr__(self, "radius", as_positive(self.radius, "radius", "m"))
-        object.__setattr__(self, "start_angle", as_finite(self.start_angle, "start_angle", "rad"))
+        _check_geometry(self)
         if self.direction not in (1, -1):
             raise ValueError(f"direction must be 1 (ccw) or -1 (clockwise), got {self.direction!r}")
         object.__setattr__(self, "direction", int(self.direction))
