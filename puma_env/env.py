@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Literal, Protocol
 
 import gymnasium as gym
@@ -23,7 +22,9 @@ from puma_env.model import (
     set_payload,
     torque_limits,
 )
+from puma_env.rewards import RewardWeights, reward_terms
 from puma_env.trajectories import check_feasible, preset, trajectory_from_config
+from puma_env.trajectories.sampler import PathDistribution, PathSampler
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
@@ -39,6 +40,8 @@ POSITION_ERROR_OBS_SCALE = 50.0  # 1/m, clipped to +-ERROR_OBS_CLIP
 VELOCITY_ERROR_OBS_SCALE = 5.0  # s/m, clipped to +-ERROR_OBS_CLIP
 ERROR_OBS_CLIP = 5.0
 OBS_SIZE = 31
+PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
+RANDOM_TRAJECTORY = "random"  # trajectory argument: a new sampled path every reset
 
 _UNSTABLE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -82,37 +85,6 @@ class ResidualBase(Protocol):
     def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
 
 
-@dataclass(frozen=True)
-class RewardWeights:
-    """reward = position + orientation + effort, each a named term in ``info``:
-
-    * ``reward_position = position * (1 - tanh(|e_xy| / position_scale))`` (bounded, in [0, position])
-    * ``reward_orientation = -orientation * |e_alpha|``
-    * ``reward_effort = -effort * |a|^2`` (a: the clipped action)
-    """
-
-    position: float = 1.0
-    position_scale: float = 0.05  # m
-    orientation: float = 0.1  # 1/rad
-    effort: float = 0.001
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"reward weight {f.name} must be a finite number >= 0, got {value!r}")
-        if self.position_scale <= 0:
-            raise ValueError(f"reward weight position_scale must be > 0 [m], got {self.position_scale!r}")
-
-    @classmethod
-    def from_mapping(cls, mapping: Mapping[str, float]) -> RewardWeights:
-        valid = [f.name for f in fields(cls)]
-        unknown = sorted(set(mapping) - set(valid))
-        if unknown:
-            raise ValueError(f"unknown reward weight(s) {unknown}; valid: {valid}")
-        return cls(**dict(mapping))
-
-
 def _check_range(name: str, value: tuple[float, float] | None) -> tuple[float, float] | None:
     if value is None:
         return None
@@ -151,7 +123,7 @@ class PumaTrackEnv(gym.Env):
 
     ## Observation space
 
-    ``Box(-inf, inf, (31,), float64)``, always finite:
+    ``Box(-inf, inf, (31,), float64)``, always finite; ``(34,)`` with ``observe_previous_action=True``:
 
     | index | observation | scale |
     |-------|-------------|-------|
@@ -166,12 +138,21 @@ class PumaTrackEnv(gym.Env):
     | 24-26 | pose error x - x_d, y - y_d [m], alpha - alpha_d [rad] | 50, 50, 50, clipped to ±5 |
     | 27-29 | velocity error [m/s, rad/s] | 5, clipped to ±5 |
     | 30    | time left, 1 - t / duration | 1 |
+    | 31-33 | previous action (only with observe_previous_action=True) | 1 |
 
     ## Rewards
 
-    ``reward = reward_position + reward_orientation + reward_effort`` (see ``RewardWeights``):
-    ``1 - tanh(|e_xy| / 0.05 m)`` minus ``0.1 |e_alpha|`` minus ``0.001 |a|²`` by default. The terms
-    are in ``info``. Each step the reward lies in [-0.1 pi - 0.003, 1].
+    ``reward = reward_position + reward_orientation + reward_effort + reward_smoothness``
+    (``puma_env.rewards``; a the clipped action, a_prev the previous step's, zero after a reset):
+
+    | term | formula | default weights |
+    |------|---------|-----------------|
+    | reward_position | position (1 - tanh(abs(e_xy) / position_scale)) | 1.0, 0.05 m |
+    | reward_orientation | orientation (1 - tanh(abs(e_alpha) / orientation_scale)) | 1.0, 0.3125 rad |
+    | reward_effort | -effort sum(a²) | 0.001 |
+    | reward_smoothness | -smoothness sum((a - a_prev)²) | 1.0 |
+
+    The terms are in ``info``. Each step the reward lies in ``RewardWeights().bounds`` ([-12.003, 2]).
 
     ## Starting state
 
@@ -180,7 +161,8 @@ class PumaTrackEnv(gym.Env):
 
     ## Episode end
 
-    Truncation at the trajectory's end (2000 steps for ``blended_circles`` at 100 Hz). Termination
+    Truncation at the trajectory's end (2000 steps for ``blended_circles`` at 100 Hz; each sampled
+    path's own duration with ``trajectory="random"``). Termination
     when the position error exceeds ``max_position_error`` or the simulation becomes unstable
     (a MuJoCo bad-qacc/qvel/qpos warning); ``info["termination_reason"]`` says which
     (``"position_error"``, ``"unstable"``). A NaN never leaves the env.
@@ -190,14 +172,22 @@ class PumaTrackEnv(gym.Env):
     ``time`` [s], ``q``, ``dq``, ``x``, ``x_desired`` (x, y, alpha), ``position_error`` [m],
     ``orientation_error`` [rad], ``torque`` [Nm applied], ``saturated`` (bool per joint: the
     commanded torque reached the limit), ``clipped_actions``, ``reward_position``,
-    ``reward_orientation``, ``reward_effort``, ``payload`` [kg], ``friction_scale``,
-    ``termination_reason``.
+    ``reward_orientation``, ``reward_effort``, ``reward_smoothness``, ``payload`` [kg],
+    ``friction_scale``, ``termination_reason``.
+
+    ## Tasks
+
+    ``trajectory="random"`` draws a new feasible path at every ``reset`` from the env's seeded RNG
+    (``puma_env.trajectories.sampler``: circles, blended circles, polylines of 3-6 points and words,
+    5-20 s, tool angle in [-0.5, 0.5] rad); a ``PathDistribution`` instead of "random" draws from
+    its own ranges. ``env.unwrapped.trajectory`` is the episode's path. Before the first reset it
+    is a fixed draw.
 
     ## Arguments
 
     | argument | default | meaning |
     |----------|---------|---------|
-    | trajectory | 'blended_circles' | preset name, config mapping or trajectory object |
+    | trajectory | 'blended_circles' | preset name, 'random', PathDistribution, config mapping or trajectory object |
     | frame_skip | 10 | physics steps (1 ms) per env step |
     | control_dt | None | control step [s] instead of frame_skip; a whole multiple of 1 ms |
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
@@ -212,6 +202,7 @@ class PumaTrackEnv(gym.Env):
     | residual_scale | 0.1 | residual action range, fraction of the limits |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
+    | observe_previous_action | False | append the previous clipped action to the observation |
     | render_mode | None | None, "human" or "rgb_array" |
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
@@ -236,11 +227,16 @@ class PumaTrackEnv(gym.Env):
         residual_scale: float = 0.1,
         payload_range: tuple[float, float] | None = None,
         friction_scale_range: tuple[float, float] | None = None,
+        observe_previous_action: bool = False,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
     ) -> None:
-        self.trajectory = self._make_trajectory(trajectory)
+        # A sampled task (``trajectory="random"`` or a PathDistribution) starts from a fixed path
+        # drawn below; every reset draws a new one from the env's RNG.
+        self._sampler: PathSampler | None = None
+        sampled = trajectory == RANDOM_TRAJECTORY or isinstance(trajectory, PathDistribution)
+        self.trajectory = preset("blended_circles") if sampled else self._make_trajectory(trajectory)
         if self.trajectory.space != "task":
             raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {self.trajectory.space!r} one")
         self.friction_scale = _check_scalar("friction_scale", friction_scale)
@@ -271,9 +267,12 @@ class PumaTrackEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
+        if not isinstance(observe_previous_action, bool):
+            raise ValueError(f"observe_previous_action must be True or False, got {observe_previous_action!r}")
+        self.observe_previous_action = observe_previous_action
 
         path = None
-        if render_mode is not None:
+        if render_mode is not None and not sampled:
             times = np.linspace(0.0, self.trajectory.duration, 240)
             path = self.trajectory.sample(times)[0][:, :2]
         self.model = load_model(friction_scale=self.friction_scale, payload=self.payload, path_points=path)
@@ -285,6 +284,10 @@ class PumaTrackEnv(gym.Env):
         self.frame_skip = self._frame_skip(frame_skip, control_dt, physics_dt)
         self.dt = self.frame_skip * physics_dt
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        if sampled:
+            dist = trajectory if isinstance(trajectory, PathDistribution) else None
+            self._sampler = PathSampler(self.model, dist)
+            self.trajectory = self._sampler(np.random.default_rng(0))
         check_feasible(self.trajectory, self.model).raise_if_infeasible()
 
         self.torque_limits = torque_limits(self.model)
@@ -304,13 +307,15 @@ class PumaTrackEnv(gym.Env):
         self._warning_numbers = self.data.warning.number[indices[0] : indices[-1] + 1]
 
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
+        obs_size = PREVIOUS_ACTION_OBS_SIZE if observe_previous_action else OBS_SIZE
+        self.observation_space = spaces.Box(-np.inf, np.inf, (obs_size,), np.float64)
         self._renderer = None
         self._width, self._height = int(width), int(height)
         self._steps = 0
         self._episode_payload = self.payload
         self._episode_friction = self.friction_scale
-        self._last_obs = np.zeros(OBS_SIZE)
+        self._last_obs = np.zeros(obs_size)
+        self._previous_action = (0.0, 0.0, 0.0)  # the clipped action of the last step
         self._last_info: dict[str, Any] = {}
         self._desired_memo: tuple[Any, dict[float, tuple[float, ...]] | None] | None = None  # see _desired
         self._start: tuple[bytes, np.ndarray] | None = None  # (x0, its IK), see _start_configuration
@@ -349,6 +354,9 @@ class PumaTrackEnv(gym.Env):
         super().reset(seed=seed)
         rng = self.np_random
         m, d = self.model, self.data
+        if self._sampler is not None:
+            self.trajectory = self._sampler(rng)
+            self._max_steps = round(self.trajectory.duration / self.dt)
         self._episode_payload = self.payload
         if self.payload_range is not None:
             self._episode_payload = float(rng.uniform(*self.payload_range))
@@ -369,6 +377,7 @@ class PumaTrackEnv(gym.Env):
         self._warnings = self._warning_count()
         self._steps = 0
         self._episode_clipped = 0
+        self._previous_action = (0.0, 0.0, 0.0)
         if self.residual_controller is not None:
             self.residual_controller.reset(self.trajectory)
         obs, info, _ = self._observe(0.0, 0.0, 0.0, np.zeros(3), np.zeros(3, dtype=bool), 0)
@@ -509,10 +518,9 @@ class PumaTrackEnv(gym.Env):
         pos_err = math.hypot(ex, ey)
         ori_err = abs(ealpha)
 
-        rw = self.reward_weights
-        r_pos = rw.position * (1.0 - math.tanh(pos_err / rw.position_scale))
-        r_ori = -rw.orientation * ori_err
-        r_eff = -rw.effort * (act0 * act0 + act1 * act1 + act2 * act2)
+        action = (act0, act1, act2)
+        terms = reward_terms(self.reward_weights, pos_err, ori_err, action, self._previous_action)
+        self._previous_action = action
 
         ps, es, vs, clip = POSITION_OBS_SCALE, POSITION_ERROR_OBS_SCALE, VELOCITY_ERROR_OBS_SCALE, ERROR_OBS_CLIP
         jv, tv, ta = JOINT_VELOCITY_OBS_SCALE, TASK_VELOCITY_OBS_SCALE, TASK_ACCELERATION_OBS_SCALE
@@ -539,9 +547,11 @@ class PumaTrackEnv(gym.Env):
             (e5 if e5 < clip else clip) if e5 > -clip else -clip,
             time_left,
         )  # fmt: skip
+        if self.observe_previous_action:
+            values += action
         obs = np.array(values)
         if self.observation_noise_scale > 0.0:
-            obs += self.np_random.normal(0.0, self.observation_noise_scale, OBS_SIZE)
+            obs += self.np_random.normal(0.0, self.observation_noise_scale, obs.shape[0])
             values = obs.copy()
         self._last_obs = values
         info = {
@@ -555,13 +565,11 @@ class PumaTrackEnv(gym.Env):
             "torque": torque,
             "saturated": saturated,
             "clipped_actions": n_clipped,
-            "reward_position": r_pos,
-            "reward_orientation": r_ori,
-            "reward_effort": r_eff,
+            **terms,
             "payload": self._episode_payload,
             "friction_scale": self._episode_friction,
         }
-        return obs, info, r_pos + r_ori + r_eff
+        return obs, info, sum(terms.values())
 
     # --- rendering ----------------------------------------------------------------------------
 

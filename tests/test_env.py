@@ -79,7 +79,8 @@ def test_reward_is_sum_of_terms_and_info_keys():
     env.reset(seed=1)
     for a in ([0.1, -0.2, 0.3], [2.0, -3.0, 0.0]):
         _, reward, _, _, info = env.step(np.asarray(a, np.float32))
-        assert reward == pytest.approx(info["reward_position"] + info["reward_orientation"] + info["reward_effort"])
+        terms = ("reward_position", "reward_orientation", "reward_effort", "reward_smoothness")
+        assert reward == pytest.approx(sum(info[k] for k in terms))
         assert info["reward_effort"] == pytest.approx(-0.001 * float(np.sum(np.clip(a, -1, 1) ** 2)), rel=1e-6)
     for key in ("time", "q", "dq", "x", "x_desired", "position_error", "orientation_error", "torque",
                 "saturated", "clipped_actions", "termination_reason"):  # fmt: skip
@@ -243,11 +244,19 @@ def test_docstring_arguments_match_signature():
         assert table[name] == repr(p.default), name
 
 
-def test_docstring_reward_defaults_match_code():
+def test_docstring_reward_table_matches_code():
+    from puma_env.rewards import REWARD_TERMS
+
     w = RewardWeights()
-    doc = PumaTrackEnv.__doc__
-    assert f"tanh(|e_xy| / {w.position_scale} m)" in doc
-    assert f"minus ``{w.orientation} |e_alpha|``" in doc and f"minus ``{w.effort} |a|²``" in doc
+    section = PumaTrackEnv.__doc__.split("## Rewards")[1].split("## ")[0]
+    rows = dict(re.findall(r"^\s*\| (reward_\w+) \| [^|]+ \| ([^|]+) \|", section, flags=re.M))
+    assert tuple(rows) == REWARD_TERMS
+    assert rows["reward_position"].strip() == f"{w.position}, {w.position_scale} m"
+    assert rows["reward_orientation"].strip() == f"{w.orientation}, {w.orientation_scale} rad"
+    assert rows["reward_effort"].strip() == f"{w.effort}"
+    assert rows["reward_smoothness"].strip() == f"{w.smoothness}"
+    low, high = w.bounds
+    assert f"``RewardWeights().bounds`` ([{low}, {high:g}])" in section
 
 
 def test_readme_observation_table_matches_docstring():
@@ -256,6 +265,6 @@ def test_readme_observation_table_matches_docstring():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     section = PumaTrackEnv.__doc__.split("## Observation space")[1].split("## Rewards")[0]
     rows = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
-    assert len(rows) == 2 + 11
+    assert len(rows) == 2 + 12
     for row in rows:
         assert row in readme, row

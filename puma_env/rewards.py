@@ -1,0 +1,93 @@
+"""The reward of ``PumaTrack-v0``: named terms for the whole pose, the effort and smooth actions.
+
+Per step, with e_xy the tip's position error [m], e_alpha the tool angle's error [rad], a the
+clipped action and a_prev the clipped action of the previous step (zero after a reset)::
+
+    reward_position    =  position    * (1 - tanh(|e_xy|    / position_scale))     in [0, position]
+    reward_orientation =  orientation * (1 - tanh(|e_alpha| / orientation_scale))  in [0, orientation]
+    reward_effort      = -effort      * |a|^2                                      in [-3 effort, 0]
+    reward_smoothness  = -smoothness  * |a - a_prev|^2                             in [-12 smoothness, 0]
+
+Position and orientation share one bounded, sloped form: positive (so ending an episode early
+never pays), steepest at zero error (a gradient at sub-millimetre errors) and still sloped far from
+the path. The default ``orientation_scale`` is ``position_scale`` divided by the tool length L3 =
+0.16 m: a tool-angle error then costs what the same displacement of the tool's far end would.
+The default ``smoothness`` makes the step-to-step action change of a policy as rough as the first
+shipped one (Sigma|delta tau| 30x OSC's) cost about a tenth of the reward, and OSC's own change a
+ten-thousandth: ``python -m train.reward_terms`` measures both (every term, per step, for OSC and any
+policy on C4 and the test set).
+
+``reward_terms`` works on floats and on arrays with a leading env axis alike.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+TOOL_LENGTH = 0.16  # m, L3 of puma560.prm (the plant's tool link)
+REWARD_TERMS: tuple[str, ...] = ("reward_position", "reward_orientation", "reward_effort", "reward_smoothness")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """The weights and scales of the reward terms (see the module docstring for the formulas)."""
+
+    position: float = 1.0
+    position_scale: float = 0.05  # m
+    orientation: float = 1.0
+    orientation_scale: float = 0.3125  # rad, position_scale / TOOL_LENGTH
+    effort: float = 0.001
+    smoothness: float = 1.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"reward weight {f.name} must be a finite number >= 0, got {value!r}")
+        if self.position_scale <= 0:
+            raise ValueError(f"reward weight position_scale must be > 0 [m], got {self.position_scale!r}")
+        if self.orientation_scale <= 0:
+            raise ValueError(f"reward weight orientation_scale must be > 0 [rad], got {self.orientation_scale!r}")
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, float]) -> RewardWeights:
+        valid = [f.name for f in fields(cls)]
+        unknown = sorted(set(mapping) - set(valid))
+        if unknown:
+            raise ValueError(f"unknown reward weight(s) {unknown}; valid: {valid}")
+        return cls(**dict(mapping))
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """(lowest, highest) reward of one step (actions in [-1, 1]^3)."""
+        return -3.0 * self.effort - 12.0 * self.smoothness, self.position + self.orientation
+
+
+def reward_terms(
+    weights: RewardWeights, position_error: Any, orientation_error: Any, action: Any, previous_action: Any
+) -> dict[str, Any]:
+    """The four named terms (``REWARD_TERMS``): floats for one env (errors as floats, actions as
+    3 numbers), arrays of shape (N,) for errors of shape (N,) and actions of shape (N, 3)."""
+    w = weights
+    if np.ndim(position_error) == 0:  # one env: math on floats, cheaper than numpy on 3-vectors
+        a0, a1, a2 = (float(v) for v in action)
+        d0, d1, d2 = a0 - previous_action[0], a1 - previous_action[1], a2 - previous_action[2]
+        return {
+            "reward_position": w.position * (1.0 - math.tanh(abs(position_error) / w.position_scale)),
+            "reward_orientation": w.orientation * (1.0 - math.tanh(abs(orientation_error) / w.orientation_scale)),
+            "reward_effort": -w.effort * (a0 * a0 + a1 * a1 + a2 * a2),
+            "reward_smoothness": -w.smoothness * (d0 * d0 + d1 * d1 + d2 * d2),
+        }
+    a = np.asarray(action, dtype=float)
+    change = a - np.asarray(previous_action, dtype=float)
+    return {
+        "reward_position": w.position * (1.0 - np.tanh(np.abs(position_error) / w.position_scale)),
+        "reward_orientation": w.orientation * (1.0 - np.tanh(np.abs(orientation_error) / w.orientation_scale)),
+        "reward_effort": -w.effort * np.sum(a * a, axis=-1),
+        "reward_smoothness": -w.smoothness * np.sum(change * change, axis=-1),
+    }

@@ -1,0 +1,87 @@
+"""Fixed sets of sampled paths: the test set of ``puma-eval``'s ``unseen_paths`` and the
+validation set of ``puma-train``'s evaluations.
+
+A path set is a YAML file with ``seed``, ``count`` and ``paths`` (a list of ``trajectory_from_config``
+mappings) drawn by ``puma_env.trajectories.sampler.sample_path`` from ``numpy.random.default_rng(seed)``
+on the nominal plant. The files ship the drawn paths themselves, so a set stays the same when the
+sampler changes. Their seeds are never a training seed: a training env draws its paths from the env
+RNG seeded with ``seed + env index`` (seeds 0-99 in the shipped configs) and its evaluation env
+walks the validation set.
+
+    python -m train.path_sets configs/paths/test.yaml --seed 900001 --count 24
+    python -m train.path_sets configs/paths/validation.yaml --seed 900002 --count 6
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from puma_env.trajectories import Trajectory, trajectory_from_config
+from puma_env.trajectories.sampler import sample_path
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "paths"
+TEST_SET = CONFIG_DIR / "test.yaml"
+VALIDATION_SET = CONFIG_DIR / "validation.yaml"
+
+
+def draw_path_set(seed: int, count: int) -> list[dict[str, Any]]:
+    """``count`` feasible path configs from ``default_rng(seed)`` on the nominal plant."""
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    rng = np.random.default_rng(seed)
+    return [sample_path(rng)[1] for _ in range(count)]
+
+
+def load_path_set(path: str | Path = TEST_SET) -> tuple[dict[str, Any], ...]:
+    """The path configs of a path-set file, each checked by ``trajectory_from_config``."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise ValueError(f"cannot read path set {str(path)!r}: {error.strerror or error}") from None
+    paths = data.get("paths") if isinstance(data, Mapping) else None
+    if not isinstance(paths, list) or not paths:
+        raise ValueError(f"{path}: a path set needs a non-empty list 'paths' of trajectory configs")
+    for k, config in enumerate(paths):
+        try:
+            trajectory_from_config(config)
+        except ValueError as error:
+            raise ValueError(f"{path}: paths[{k}]: {error}") from None
+    return tuple(paths)
+
+
+def load_trajectories(path: str | Path = TEST_SET) -> tuple[Trajectory, ...]:
+    return tuple(trajectory_from_config(c, check=False) for c in load_path_set(path))
+
+
+def _header(seed: int, count: int, out: Path) -> str:
+    return (
+        f"# {count} feasible paths drawn by puma_env.trajectories.sampler from default_rng({seed}), a seed\n"
+        "# no training uses. Written by:\n"
+        f"#   python -m train.path_sets {out.as_posix()} --seed {seed} --count {count}\n"
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m train.path_sets", description=__doc__.split("\n\n")[0])
+    parser.add_argument("out", type=Path, help="YAML file to write")
+    parser.add_argument("--seed", type=int, required=True)
+    parser.add_argument("--count", type=int, required=True)
+    args = parser.parse_args(argv)
+    paths = draw_path_set(args.seed, args.count)
+    body = yaml.safe_dump({"seed": args.seed, "count": args.count, "paths": paths}, sort_keys=False,
+                          default_flow_style=None)  # fmt: skip
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(_header(args.seed, args.count, args.out) + body, encoding="utf-8")
+    print(f"wrote {args.count} paths to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
