@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from train import evaluate
+from train import episodes, evaluate
+from train import specs as controller_specs
 from train.scenarios import SCENARIO_NAMES, SCENARIOS, Scenario
-from train.scorecard import REQUIRED_KEYS, atomic_write_text, compute_metrics, to_markdown
+from train.scorecard import REQUIRED_KEYS, atomic_write_text, compute_metrics, episode_record, to_markdown
 
 FIGURES = ("b1_joint_angles.png", "b2c_move.png", "c1_circle.png", "c4_beta.png", "c3_kp_sweep.png", "comparison.png")
 
@@ -92,7 +93,7 @@ def test_help_lists_the_names(capsys):
         evaluate.main(["--help"])
     assert exit_info.value.code == 0
     text = capsys.readouterr().out
-    for name in (*evaluate.BASELINES, *SCENARIO_NAMES, "--controllers", "--video", "--json", "--sac"):
+    for name in (*controller_specs.BASELINES, *SCENARIO_NAMES, "--controllers", "--video", "--json", "--sac"):
         assert name in text
 
 
@@ -159,18 +160,18 @@ def test_residual_policy_config_is_merged_under_the_scenario(tmp_path):
     (folder / "config.yaml").write_text(
         "env:\n  action_mode: residual\n  residual_controller: osc\n  residual_scale: 0.2\n  payload_range: [0, 2]\n"
     )
-    spec = evaluate.sac_spec(folder / "model.zip")
+    spec = controller_specs.sac_spec(folder / "model.zip")
     assert spec.name == "sac_residual" and spec.kind == "sac" and spec.action_mode == "residual"
-    kwargs = evaluate.env_kwargs(spec, SCENARIOS["payload"])
+    kwargs = episodes.env_kwargs(spec, SCENARIOS["payload"])
     assert kwargs["payload"] == 1.0 and kwargs["residual_scale"] == 0.2 and "payload_range" not in kwargs
     assert type(kwargs["residual_controller"]).__name__ == "OperationalSpaceController"
-    assert [s.name for s in evaluate.discover_policies(tmp_path)[0]] == ["sac_residual"]
-    assert evaluate.discover_policies(tmp_path / "absent") == ([], [])
+    assert [s.name for s in controller_specs.discover_policies(tmp_path)[0]] == ["sac_residual"]
+    assert controller_specs.discover_policies(tmp_path / "absent") == ([], [])
     broken = tmp_path / "sac_broken"
     broken.mkdir()
     (broken / "model.zip").write_bytes(b"")
     (broken / "config.yaml").write_text("env:\n  action_mode: sideways\n")
-    specs, notes = evaluate.discover_policies(tmp_path)
+    specs, notes = controller_specs.discover_policies(tmp_path)
     assert [s.name for s in specs] == ["sac_residual"] and "skipping policy sac_broken" in notes[0]
 
 
@@ -179,10 +180,8 @@ def test_payload_is_a_real_mismatch_for_osc():
     short = {"trajectory": {"type": "blended_circle", "turns": 0.25}}
     nominal = Scenario("short", "a quarter turn of C4", short)
     loaded = Scenario("short_payload", "the same with +1 kg", {**short, "payload": 1.0})
-    spec = evaluate.ControllerSpec("osc")
-    rms = [
-        evaluate.episode_record(evaluate.run_episode(spec, s, 0))["rms_position_error_mm"] for s in (nominal, loaded)
-    ]
+    spec = controller_specs.ControllerSpec("osc")
+    rms = [episode_record(episodes.run_episode(spec, s, 0))["rms_position_error_mm"] for s in (nominal, loaded)]
     assert rms[1] > 1.2 * rms[0]
 
 

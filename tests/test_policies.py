@@ -7,18 +7,19 @@ import pytest
 import yaml
 
 from puma_env.model import torque_limits
-from train import evaluate
+from train import episodes
+from train import specs as controller_specs
 from train.scenarios import get_scenario
 
-SHIPPED = evaluate.SHIPPED_POLICIES
+SHIPPED = controller_specs.SHIPPED_POLICIES
 
 
 def test_both_policies_are_shipped_with_config_and_eval_csv():
-    specs, notes = evaluate.discover_policies()
+    specs, notes = controller_specs.discover_policies()
     assert notes == []
     assert sorted(s.name for s in specs) == sorted(SHIPPED)
     for name in SHIPPED:
-        folder = evaluate.POLICIES_DIR / name
+        folder = controller_specs.POLICIES_DIR / name
         assert (folder / "model.zip").stat().st_size < 5_000_000  # a few MB at most
         config = yaml.safe_load((folder / "config.yaml").read_text())
         assert config["env"]["action_mode"] == ("residual" if "residual" in name else "torque")
@@ -31,9 +32,9 @@ def test_shipped_policy_runs_a_full_episode(name):
     import torch
 
     torch.set_num_threads(1)
-    spec = evaluate.sac_spec(evaluate.POLICIES_DIR / name / "model.zip")
-    model = evaluate.load_sac(spec)
-    log = evaluate.run_episode(spec, get_scenario("nominal"), seed=0, model=model)
+    spec = controller_specs.sac_spec(controller_specs.POLICIES_DIR / name / "model.zip")
+    model = controller_specs.load_sac(spec)
+    log = episodes.run_episode(spec, get_scenario("nominal"), seed=0, model=model)
     assert not log.terminated and log.steps == 2000
     for values in (log.q, log.dq, log.x, log.torque, log.position_error, log.reward):
         assert np.isfinite(values).all()

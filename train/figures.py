@@ -9,7 +9,7 @@
 | c3_kp_sweep.png | C3 "how does the error change with kp": RMS / max error vs a factor on kp | env runs |
 | comparison.png | all evaluated controllers on one scenario: x-y paths and position error | env runs |
 
-Plotting only: the closed-loop runs are made by ``train.evaluate`` and passed in.
+Plotting only: the closed-loop runs are made by ``train.episodes`` and ``train.figure_runs`` and passed in.
 """
 
 from __future__ import annotations

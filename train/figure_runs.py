@@ -1,0 +1,111 @@
+"""The closed-loop runs behind the seed's figures (B2c, the C3 kp sweep) and drawing them all.
+
+Plotting itself is ``train.figures``; the scorecard's episodes are reused where a figure needs one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from controllers import OperationalSpaceController, make_controller
+from puma_env.model import load_model
+from train.episodes import run_episode
+from train.scenarios import Scenario, get_scenario
+from train.scorecard import EpisodeLog, episode_record
+from train.specs import ControllerSpec
+
+KP_SCALES: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
+KP_SWEEP_SCENARIOS: tuple[str, ...] = ("circle", "nominal")
+
+
+def simulate_b2c(hold: float = 1.0, frame_skip: int = 10) -> Any:
+    """B2c on the plant (no env: a joint-space move): spline-PD from q = 0 to the approach
+    configuration, the controller at 1 / (frame_skip ms), for the move's duration plus ``hold`` s."""
+    from puma_env.trajectories import APPROACH_CONFIGURATION, min_duration_spline
+    from train.figures import JointMoveLog
+
+    model = load_model()
+    data = mujoco.MjData(model)
+    trajectory = min_duration_spline(np.zeros(3), APPROACH_CONFIGURATION)
+    ctrl = make_controller("spline_pd")
+    ctrl.reset(trajectory)
+    n = round((trajectory.duration + hold) / (frame_skip * model.opt.timestep))
+    t, q, q_d, tau = np.empty(n + 1), np.empty((n + 1, 3)), np.empty((n + 1, 3)), np.zeros((n + 1, 3))
+    for k in range(n + 1):
+        t[k], q[k] = data.time, data.qpos
+        q_d[k] = trajectory.sample(float(data.time))[0]
+        if k == n:
+            tau[k] = tau[k - 1]
+            break
+        tau[k] = ctrl(float(data.time), data.qpos.copy(), data.qvel.copy())
+        data.ctrl[:] = tau[k]
+        mujoco.mj_step(model, data, nstep=frame_skip)
+    return JointMoveLog(t=t, q=q, q_desired=q_d, torque=tau, move_duration=trajectory.duration)
+
+
+def run_kp_sweep(
+    seed: int = 0, scales: Sequence[float] = KP_SCALES, scenarios: Sequence[str] = KP_SWEEP_SCENARIOS
+) -> Any:
+    """C3 "how does the error change with kp": OSC with s * kp and sqrt(s) * kv (the damping ratio
+    of each decoupled axis stays that of the seed's gains), with and without friction compensation,
+    on the C1 circle (the seed's task, with its velocity jump) and on C4 (no jump)."""
+    from train.figures import KpSweep, SweepPoint
+
+    base = make_controller("osc").config
+    results: dict[tuple[str, str], tuple[SweepPoint, ...]] = {}
+    for scenario in scenarios:
+        for name in ("osc", "osc_friction"):
+            config = make_controller(name).config
+            points = []
+            for s in scales:
+                kp, kv = s * np.asarray(config.kp), math.sqrt(s) * np.asarray(config.kv)
+                ctrl = OperationalSpaceController(replace(config, kp=tuple(kp), kv=tuple(kv)))
+                log = run_episode(ControllerSpec(name), get_scenario(scenario), seed, controller=ctrl)
+                r = episode_record(log)
+                points.append(
+                    SweepPoint(
+                        scale=float(s),
+                        rms_mm=r["rms_position_error_mm"],
+                        max_mm=r["max_position_error_mm"],
+                        saturated_fraction=r["saturated_fraction"],
+                        terminated=r["terminated"],
+                        steps=r["steps"],
+                    )
+                )
+            results[(scenario, name)] = tuple(points)
+    return KpSweep(kp=tuple(base.kp), kv=tuple(base.kv), results=results)
+
+
+def draw_figures(
+    out: Path,
+    specs: Sequence[ControllerSpec],
+    scenarios: Sequence[Scenario],
+    seed: int,
+    logs: Mapping[tuple[str, str, int], EpisodeLog],
+) -> list[Path]:
+    """The seed's figures and the comparison, as PNGs in ``out``; reuses the evaluation's episodes."""
+    from train import figures
+
+    paths = [figures.b1_joint_angles(out / "b1_joint_angles.png")]
+    paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))
+    c1 = logs.get(("osc", "circle", seed))
+    if c1 is None:  # OSC on C1 was not part of the evaluation
+        c1 = run_episode(ControllerSpec("osc"), get_scenario("circle"), seed)
+    paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
+    paths.append(figures.c4_beta(out / "c4_beta.png"))
+    paths.append(figures.c3_kp_sweep(run_kp_sweep(seed), out / "c3_kp_sweep.png"))
+    names = [s.name for s in scenarios]
+    compared = "nominal" if "nominal" in names else names[0]
+    paths.append(
+        figures.comparison(
+            [logs[(s.name, compared, seed)] for s in specs], get_scenario(compared), out / "comparison.png"
+        )
+    )
+    return paths

@@ -1,0 +1,125 @@
+"""The controllers ``puma-eval`` runs, by name: the analytic baselines and SAC policies.
+
+SAC policies: ``policies/<name>/model.zip`` in the repository (shipped ones) and any ``--sac PATH``
+(named after the model's folder). A ``config.yaml`` beside the model (the resolved training config)
+gives the action mode: ``env.action_mode``, and for ``residual`` ``env.residual_controller`` and
+``env.residual_scale``; also the control rate (``env.frame_skip`` / ``env.control_dt``) the policy
+was trained at. Everything else comes from the scenario (trajectory, payload, friction, noise,
+reward), so that every controller is scored on the same plant; domain-randomization ranges of the
+training config are not used.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Literal
+
+import train
+
+BASELINES: tuple[str, ...] = ("osc", "osc_friction", "jacobian_transpose", "spline_pd")
+POLICIES_DIR = Path(train.__file__).resolve().parents[1] / "policies"
+SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
+ActionMode = Literal["torque", "residual"]
+Kind = Literal["analytic", "sac"]
+# Keys of a policy's training config (``env`` section) that define how the policy acts; the
+# scenario defines everything else.
+_POLICY_ENV_KEYS = ("action_mode", "residual_controller", "residual_scale", "frame_skip", "control_dt")
+
+
+class UsageError(ValueError):
+    """A bad command line: reported on one line, exit code 2."""
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller by name: an analytic baseline (``controllers.make_controller(name)``) or a SAC
+    model with the env settings it acts under (``env_overrides``: action mode, control rate)."""
+
+    name: str
+    kind: Kind = "analytic"
+    path: Path | None = None
+    env_overrides: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "env_overrides", MappingProxyType(dict(self.env_overrides)))
+
+    @property
+    def action_mode(self) -> ActionMode:
+        return self.env_overrides.get("action_mode", "torque")
+
+    def describe(self) -> str:
+        if self.kind == "analytic":
+            return self.name
+        mode = self.action_mode
+        if mode == "residual":
+            base = self.env_overrides.get("residual_controller", "osc")
+            mode += f" on {base}, scale {self.env_overrides.get('residual_scale', 0.1)}"
+        return f"{self.name} (SAC, {mode}, {self.path})"
+
+
+def sb3_available() -> bool:
+    return importlib.util.find_spec("stable_baselines3") is not None
+
+
+def _read_policy_config(model_path: Path) -> dict[str, Any]:
+    """The ``env`` overrides from ``config.yaml`` beside a model, or in the run folder above a
+    ``best/`` or ``checkpoints/`` model of ``puma-train``; empty when there is none (torque mode)."""
+    config_path = model_path.parent / "config.yaml"
+    if not config_path.is_file() and model_path.parent.name in ("best", "checkpoints"):
+        config_path = model_path.parent.parent / "config.yaml"
+    if not config_path.is_file():
+        return {}
+    import yaml
+
+    try:
+        config = yaml.safe_load(config_path.read_text()) or {}
+    except yaml.YAMLError as error:
+        raise UsageError(f"{config_path}: not valid YAML ({error})") from None
+    env = config.get("env", {}) if isinstance(config, Mapping) else {}
+    if not isinstance(env, Mapping):
+        raise UsageError(f"{config_path}: 'env' must be a mapping, got {type(env).__name__}")
+    overrides = {k: env[k] for k in _POLICY_ENV_KEYS if env.get(k) is not None}
+    mode = overrides.get("action_mode", "torque")
+    if mode not in ("torque", "residual"):
+        raise UsageError(f"{config_path}: env.action_mode must be 'torque' or 'residual', got {mode!r}")
+    if mode == "residual":
+        overrides.setdefault("residual_controller", "osc")
+        base = overrides["residual_controller"]
+        if base not in BASELINES:
+            raise UsageError(f"{config_path}: env.residual_controller {base!r} is not one of {', '.join(BASELINES)}")
+    else:  # a torque-mode policy ignores any residual settings
+        overrides.pop("residual_controller", None)
+        overrides.pop("residual_scale", None)
+    return overrides
+
+
+def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
+    """A SAC model.zip as a controller; its name defaults to the model's folder name."""
+    path = Path(model_path).expanduser().resolve()
+    if not path.is_file():
+        raise UsageError(f"--sac {model_path}: no such model file (expected a SB3 model.zip)")
+    return ControllerSpec(name or path.parent.name, "sac", path, _read_policy_config(path))
+
+
+def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec], list[str]]:
+    """The shipped policies ``folder/<name>/model.zip`` (none when the folder does not exist), and
+    one note per policy skipped for an unreadable config.yaml."""
+    specs, notes = [], []
+    if folder.is_dir():
+        for path in sorted(folder.glob("*/model.zip")):
+            try:
+                specs.append(sac_spec(path))
+            except (UsageError, OSError) as error:
+                notes.append(f"skipping policy {path.parent.name}: {error}")
+    return specs, notes
+
+
+def load_sac(spec: ControllerSpec) -> Any:
+    from stable_baselines3 import SAC
+
+    return SAC.load(str(spec.path), device="cpu")

@@ -1,0 +1,59 @@
+"""``puma-eval --video``: a GIF (or MP4) of one rollout, rendered offscreen."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import puma_env
+from train.episodes import env_kwargs, run_episode
+from train.scenarios import Scenario
+from train.scorecard import atomic_write_bytes
+from train.specs import ControllerSpec, UsageError
+
+VIDEO_FPS = 25
+VIDEO_SIZE = (320, 240)
+
+
+def check_video_path(path: Path) -> str:
+    """The video's suffix (.gif or .mp4), or UsageError when it cannot be written."""
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise UsageError(f"--video {path}: the file must end in .gif or .mp4")
+    if importlib.util.find_spec("imageio") is None:
+        raise UsageError(f"--video {path}: needs imageio (pip install 'puma-env[plot]')")
+    if suffix == ".mp4" and not any(importlib.util.find_spec(m) for m in ("imageio_ffmpeg", "av")):
+        raise UsageError(f"--video {path}: MP4 needs imageio-ffmpeg or av (pip install imageio-ffmpeg); .gif works")
+    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
+        # MuJoCo's default (GLFW) needs a display; choosing a backend is the caller's call.
+        raise UsageError(f"--video {path}: no display; on a headless machine run with MUJOCO_GL=egl (or osmesa)")
+    return suffix
+
+
+def write_video(path: Path, spec: ControllerSpec, scenario: Scenario, seed: int, model: Any = None) -> Path:
+    """A GIF (or MP4, when imageio has an ffmpeg backend) of one rollout at 25 fps, 320 x 240."""
+    import imageio.v3 as iio
+
+    suffix = check_video_path(path)
+    frames: list[np.ndarray] = []
+    probe = gym.make(puma_env.ENV_ID, **env_kwargs(spec, scenario))
+    control_rate = 1.0 / probe.unwrapped.dt
+    probe.close()
+    every = max(1, round(control_rate / VIDEO_FPS))
+    run_episode(spec, scenario, seed, model=model, frames=frames, frame_every=every, frame_size=VIDEO_SIZE)
+    if suffix == ".gif":
+        # duration per frame in ms; loop=0 repeats forever
+        data = iio.imwrite("<bytes>", np.stack(frames), extension=".gif", duration=1000 / VIDEO_FPS, loop=0)
+    else:
+        try:
+            data = iio.imwrite("<bytes>", np.stack(frames), extension=".mp4", fps=VIDEO_FPS)
+        except Exception as error:  # imageio raises various types when no ffmpeg/pyav backend is installed
+            raise UsageError(
+                f"--video {path}: cannot write MP4 ({error}); install imageio-ffmpeg or use .gif"
+            ) from None
+    return atomic_write_bytes(path, data)
