@@ -12,10 +12,12 @@ Position and orientation share one bounded, sloped form: positive (so ending an 
 never pays), steepest at zero error (a gradient at sub-millimetre errors) and still sloped far from
 the path. The default ``orientation_scale`` is ``position_scale`` divided by the tool length L3 =
 0.16 m: a tool-angle error then costs what the same displacement of the tool's far end would.
-The default ``smoothness`` makes the step-to-step action change of a policy as rough as the first
-shipped one (Sigma|delta tau| 30x OSC's) cost about a tenth of the reward, and OSC's own change a
-ten-thousandth: ``python -m train.reward_terms`` measures both (every term, per step, for OSC and any
-policy on C4 and the test set).
+The default ``smoothness`` makes the step-to-step torque change of a policy as rough as the first
+shipped torque-mode one (Sigma|delta tau| 30x OSC's) cost 0.09-0.14 per step, a tenth of the
+position term, and OSC's own change 4e-5-5e-5; that policy's 160-390 mrad tool-angle error costs
+0.44-0.53 per step of the orientation term, OSC's 2-3 mrad 0.005-0.008. ``python -m
+train.reward_terms`` measures these (every term per step, for OSC and the shipped policies, on C4
+and the test set).
 
 ``reward_terms`` works on floats and on arrays with a leading env axis alike.
 """

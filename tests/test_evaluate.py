@@ -140,7 +140,24 @@ def test_markdown_means_over_seeds():
         for s, v, t in ((0, 1.0, False), (1, 2.0, True))
     ]
     line = to_markdown(records).splitlines()[2]
-    assert line.startswith("| osc | nominal | 2 | 1.500 |") and line.endswith("| 1/2 |")
+    assert line.startswith("| osc | nominal | 2 | 1.500 |") and line.endswith("| 1/2 | – |")
+
+
+def test_path_set_row_is_the_mean_and_the_worst_path():
+    from train.scorecard import path_set_record
+
+    base = {k: 0.0 for k in REQUIRED_KEYS[3:]}
+    paths = [
+        {**base, "controller": "osc", "scenario": "unseen_paths", "seed": 0, "rms_position_error_mm": v,
+         "terminated": t, "termination_reason": "position_error" if t else None}
+        for v, t in ((1.0, False), (4.0, True), (1.0, False))
+    ]  # fmt: skip
+    record = path_set_record(paths)
+    assert record["rms_position_error_mm"] == 2.0 and record["worst_rms_position_error_mm"] == 4.0
+    assert record["worst_path"] == 1 and record["paths"] == 3
+    assert record["terminated"] and record["terminated_paths"] == 1
+    line = to_markdown([record]).splitlines()[2]
+    assert line.startswith("| osc | unseen_paths | 1 | 2.000 |") and line.endswith("| 1/1 | 4.000 |")
 
 
 def test_scenarios_are_frozen_env_configs():

@@ -212,7 +212,7 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         load_config(SMOKE, ["env.reward_weights.positon=2"])
     assert str(error.value) == (
         "unknown config key 'env.reward_weights.positon'; valid keys at 'env.reward_weights': "
-        "position, position_scale, orientation, effort"
+        "position, position_scale, orientation, orientation_scale, effort, smoothness"
     )
     with pytest.raises(ValueError) as error:
         load_config(write_yaml(tmp_path / "top.yaml", {"total_step": 5}))

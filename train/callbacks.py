@@ -42,7 +42,7 @@ class TrackingEvalCallback(EvalCallback):
     """
 
     def __init__(self, eval_env: VecEnv, paths: RunPaths, eval_freq: int, n_envs: int,
-                 n_eval_episodes: int, verbose: int = 1) -> None:  # fmt: skip
+                 n_eval_episodes: int, verbose: int = 1, reseed: int | None = None) -> None:  # fmt: skip
         super().__init__(
             eval_env,
             n_eval_episodes=n_eval_episodes,
@@ -53,6 +53,7 @@ class TrackingEvalCallback(EvalCallback):
             verbose=0,
         )
         self.paths = paths
+        self.reseed = reseed  # reseed the eval env before each evaluation: the same episodes every time
         self.print_summary = verbose >= 1
         self._errors: dict[int, list[float]] = defaultdict(list)
         self._episode_rms: list[float] = []
@@ -91,6 +92,8 @@ class TrackingEvalCallback(EvalCallback):
             return super()._on_step()
         self._errors.clear()
         self._episode_rms, self._episode_max, self._episode_length = [], [], []
+        if self.reseed is not None:
+            self.eval_env.seed(self.reseed)
         previous_best = self.best_mean_reward
         continue_training = super()._on_step()
         row = EvalRow(

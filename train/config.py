@@ -37,7 +37,9 @@ from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
 import yaml
 
-from puma_env.env import RewardWeights
+from puma_env.env import RANDOM_TRAJECTORY
+from puma_env.rewards import RewardWeights
+from train.algorithms import AlgorithmName
 
 ActionMode = Literal["torque", "residual"]
 ResidualControllerName = Literal["osc", "osc_friction"]
@@ -70,7 +72,8 @@ class EnvConfig:
 
     ``residual_controller`` names the base controller of residual mode, built with
     ``controllers.make_controller``; it is ignored in torque mode. ``trajectory`` is a preset name
-    (``puma_env.trajectories.PRESET_NAMES``) or a mapping for ``trajectory_from_config``.
+    (``puma_env.trajectories.PRESET_NAMES``), ``"random"`` (a new sampled path every episode: the
+    task distribution) or a mapping for ``trajectory_from_config``.
     """
 
     trajectory: str | dict[str, Any] = "blended_circles"
@@ -87,6 +90,7 @@ class EnvConfig:
     residual_controller: ResidualControllerName = "osc"
     payload_range: tuple[float, float] | None = None  # kg
     friction_scale_range: tuple[float, float] | None = None
+    observe_previous_action: bool = False
 
     def __post_init__(self) -> None:
         _at_least("frame_skip", self.frame_skip, 1)
@@ -103,8 +107,9 @@ class EnvConfig:
         from puma_env.trajectories import PRESET_NAMES, trajectory_from_config
 
         if isinstance(self.trajectory, str):
-            if self.trajectory not in PRESET_NAMES:
-                _fail("trajectory", f"a preset name, one of {list(PRESET_NAMES)}, or a mapping", self.trajectory)
+            if self.trajectory not in (*PRESET_NAMES, RANDOM_TRAJECTORY):
+                names = [*PRESET_NAMES, RANDOM_TRAJECTORY]
+                _fail("trajectory", f"a preset name, one of {names}, or a mapping", self.trajectory)
             return
         # A frozen config must not share a mutable mapping with its caller.
         object.__setattr__(self, "trajectory", copy.deepcopy(self.trajectory))
@@ -181,8 +186,11 @@ class SACConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """A whole ``puma-train`` run. Frequencies count env steps (summed over the ``n_envs`` envs)."""
+    """A whole ``puma-train`` run. Frequencies count env steps (summed over the ``n_envs`` envs).
+    ``algorithm`` picks SB3's SAC or sb3-contrib's TQC or CrossQ (``train.algorithms``); the ``sac``
+    section holds the hyperparameters all three share (CrossQ ignores ``tau``: it has no target net)."""
 
+    algorithm: AlgorithmName = "sac"
     env: EnvConfig = field(default_factory=EnvConfig)
     sac: SACConfig = field(default_factory=SACConfig)
     total_steps: int = 150_000

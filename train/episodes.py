@@ -21,7 +21,7 @@ import numpy as np
 import puma_env
 from controllers import make_controller, torques_to_action
 from train.scenarios import Scenario
-from train.scorecard import EpisodeLog, episode_record
+from train.scorecard import EpisodeLog, episode_record, path_set_record
 from train.specs import ControllerSpec, load_sac
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
@@ -169,9 +169,16 @@ def evaluate(
             for scenario in scenarios:
                 for seed in seeds:
                     bar.begin(f"{spec.name} {scenario.name} seed {seed}")
-                    log = run_episode(spec, scenario, seed, model=models.get(spec.name))
+                    paths = scenario.path_scenarios()
+                    if paths:  # a path set: one episode per path, one row; the worst path's log kept
+                        path_logs = [run_episode(spec, p, seed, model=models.get(spec.name)) for p in paths]
+                        record = path_set_record([episode_record(log) for log in path_logs])
+                        log = path_logs[record["worst_path"]]
+                    else:
+                        log = run_episode(spec, scenario, seed, model=models.get(spec.name))
+                        record = episode_record(log)
                     logs[(spec.name, scenario.name, seed)] = log
-                    records.append(episode_record(log))
+                    records.append(record)
                     bar.update()
     finally:
         bar.close()

@@ -37,12 +37,13 @@ from typing import Any
 
 import gymnasium as gym
 import torch
-from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from torch import nn
 
+from puma_env.env import RANDOM_TRAJECTORY
+from train.algorithms import algorithm_class
 from train.artifacts import (
     Checkpoint,
     RunPaths,
@@ -58,6 +59,7 @@ from train.callbacks import AtomicCheckpointCallback, TrackingEvalCallback
 from train.config import EnvConfig, SACConfig, TrainConfig, dump_config, load_config, to_dict
 
 EVAL_SEED_OFFSET = 10_000
+VALIDATION_SEED = 900_002  # the validation paths: a seed no training env and not the test set uses
 TB_LOG_NAME = "SAC"
 
 ACTIVATION_FUNCTIONS: Mapping[str, type[nn.Module]] = MappingProxyType(
@@ -65,7 +67,7 @@ ACTIVATION_FUNCTIONS: Mapping[str, type[nn.Module]] = MappingProxyType(
 )
 
 # Settings a resumed run must share with the run it continues (the rest may change, e.g. total_steps).
-_FIXED_ON_RESUME = ("env", "sac", "seed", "n_envs")
+_FIXED_ON_RESUME = ("algorithm", "env", "sac", "seed", "n_envs")
 
 
 def env_kwargs(env: EnvConfig) -> dict[str, Any]:
@@ -84,6 +86,7 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
         "residual_scale": env.residual_scale,
         "payload_range": env.payload_range,
         "friction_scale_range": env.friction_scale_range,
+        "observe_previous_action": env.observe_previous_action,
     }
     if env.action_mode == "residual":
         from controllers import make_controller
@@ -111,9 +114,9 @@ def make_vec_env(config: TrainConfig) -> VecEnv:
     return DummyVecEnv(factories)
 
 
-def sac_kwargs(sac: SACConfig) -> dict[str, Any]:
-    """``SAC(...)`` keyword arguments of the hyperparameters."""
-    return {
+def sac_kwargs(sac: SACConfig, algorithm: str = "sac") -> dict[str, Any]:
+    """``SAC(...)`` (or TQC, CrossQ) keyword arguments of the hyperparameters."""
+    kwargs = {
         "learning_rate": sac.learning_rate,
         "buffer_size": sac.buffer_size,
         "learning_starts": sac.learning_starts,
@@ -128,6 +131,9 @@ def sac_kwargs(sac: SACConfig) -> dict[str, Any]:
             "activation_fn": ACTIVATION_FUNCTIONS[sac.policy_kwargs.activation],
         },
     }
+    if algorithm == "crossq":
+        del kwargs["tau"]  # no target network
+    return kwargs
 
 
 @dataclass(frozen=True)
@@ -169,7 +175,11 @@ class Trainer:
             raise ValueError(f"env: {error}") from None
         try:
             self.eval_env = DummyVecEnv([EnvFactory(config.env)])
-            self.eval_env.seed(config.seed + EVAL_SEED_OFFSET)
+            # On the task distribution every evaluation walks the same validation paths (the first
+            # n_eval_episodes of the env seeded with VALIDATION_SEED), never training paths.
+            sampled = config.env.trajectory == RANDOM_TRAJECTORY
+            eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
+            self.eval_env.seed(eval_seed)
             self.model = self._make_model()
         except BaseException:
             self.close()
@@ -179,7 +189,8 @@ class Trainer:
             [
                 AtomicCheckpointCallback(self.paths, config.checkpoint_freq, config.n_envs, config.save_replay_buffer),
                 TrackingEvalCallback(
-                    self.eval_env, self.paths, config.eval_freq, config.n_envs, config.n_eval_episodes, verbose
+                    self.eval_env, self.paths, config.eval_freq, config.n_envs, config.n_eval_episodes, verbose,
+                    reseed=eval_seed if sampled else None,
                 ),
             ]
         )
@@ -213,20 +224,21 @@ class Trainer:
             write_eval_rows(paths.eval_csv, [row for row in rows if row.timesteps <= checkpoint.steps])
         return checkpoint
 
-    def _make_model(self) -> SAC:
+    def _make_model(self) -> Any:
         config = self.config
         checkpoint = self.resumed_from
+        algorithm = algorithm_class(config.algorithm)
         if checkpoint is None:
-            return SAC(
+            return algorithm(
                 "MlpPolicy",
                 self.env,
                 tensorboard_log=str(self.paths.tensorboard),
                 seed=config.seed,
                 device=config.device,
                 verbose=0,
-                **sac_kwargs(config.sac),
+                **sac_kwargs(config.sac, config.algorithm),
             )
-        model = SAC.load(
+        model = algorithm.load(
             checkpoint.model, env=self.env, device=config.device, tensorboard_log=str(self.paths.tensorboard)
         )
         if checkpoint.replay_buffer is not None:

@@ -14,14 +14,22 @@ is a real model mismatch for it.
 | line | C5: the C1 circle's horizontal diameter, back and forth | nominal |
 | square | C5: the square inscribed in the C1 circle | nominal |
 | word | C5: "PUMA" in block capitals | nominal |
+| unseen_paths | every path of the test set ``configs/paths/test.yaml`` (24 sampled paths no training sees) | nominal |
+
+A scenario with a ``path_set`` runs one episode per path of the set (the path as the trajectory,
+the other kwargs the scenario's) and scores the set as one row: the mean of every metric over the
+paths, and the worst path (``train.scorecard.path_set_record``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
+
+from train.path_sets import TEST_SET, load_path_set
 
 # C5b "added torque errors and noise": 2 % of the limits is 3.1, 1.8 and 0.4 Nm of white noise per
 # 10 ms control step, of the order of the friction the plain OSC does not model.
@@ -37,12 +45,22 @@ class Scenario:
     name: str
     description: str
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    path_set: Path | None = None  # a path-set file (``train.path_sets``): one episode per path
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "env_kwargs", MappingProxyType(dict(self.env_kwargs)))
 
     def make_kwargs(self) -> dict[str, Any]:
         return dict(self.env_kwargs)
+
+    def path_scenarios(self) -> tuple[Scenario, ...]:
+        """One scenario per path of the set (the path as ``trajectory``); empty without a set."""
+        if self.path_set is None:
+            return ()
+        return tuple(
+            Scenario(self.name, self.description, {**self.env_kwargs, "trajectory": config})
+            for config in load_path_set(self.path_set)
+        )
 
 
 SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
@@ -77,6 +95,11 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
             ),
             Scenario("square", "C5: the square inscribed in the C1 circle (a polygon)", {"trajectory": "square"}),
             Scenario("word", "C5: 'PUMA' in block capitals (letters)", {"trajectory": "word"}),
+            Scenario(
+                "unseen_paths",
+                "the test set: 24 sampled paths (circles, blended circles, polylines, words) no training sees",
+                path_set=TEST_SET,
+            ),
         )
     }
 )
@@ -84,7 +107,9 @@ SCENARIO_NAMES: tuple[str, ...] = tuple(SCENARIOS)
 
 # The default run: about 20 s for the four baselines on a 2-core machine, plus about 8 s per SAC
 # policy (model.predict is the slow part); line and word add little that square does not show.
-DEFAULT_SCENARIOS: tuple[str, ...] = ("nominal", "circle", "payload", "friction", "torque_noise", "square")
+DEFAULT_SCENARIOS: tuple[str, ...] = (
+    "nominal", "circle", "payload", "friction", "torque_noise", "square", "unseen_paths"
+)  # fmt: skip
 
 
 def get_scenario(name: str) -> Scenario:

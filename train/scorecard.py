@@ -20,6 +20,12 @@ been applied yet):
 | terminated | True if the env terminated the episode early (``termination_reason`` says why) |
 | steps | n |
 | wall_s | wall-clock time of the episode (reset + steps, controller included), s |
+
+A path set (the ``unseen_paths`` scenario) is one record per controller and seed
+(``path_set_record``): the mean over its paths of every metric above (``steps``: the mean episode
+length), ``terminated`` when any path's episode was, ``terminated_paths`` their count, ``paths`` the
+number of paths, ``worst_path`` the index of the path with the largest RMS position error and
+``worst_`` + each error metric that path's value.
 """
 
 from __future__ import annotations
@@ -129,6 +135,31 @@ def episode_record(log: EpisodeLog) -> dict[str, Any]:
     return record
 
 
+_WORST_KEYS = ("rms_position_error_mm", "max_position_error_mm", "rms_orientation_error_mrad", "torque_variation_nm")
+
+
+def path_set_record(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One record of a path set from the per-path records of one controller and seed."""
+    if not records:
+        raise ValueError("a path set needs at least one path record, got none")
+    first = records[0]
+    out: dict[str, Any] = {"controller": first["controller"], "scenario": first["scenario"], "seed": first["seed"]}
+    for key, value in first.items():
+        if key not in out and isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = float(np.mean([float(r[key]) for r in records]))
+    worst = int(np.argmax([float(r["rms_position_error_mm"]) for r in records]))
+    ended = [r for r in records if r["terminated"]]
+    out.update(
+        terminated=bool(ended),
+        termination_reason=ended[0]["termination_reason"] if ended else None,
+        terminated_paths=len(ended),
+        paths=len(records),
+        worst_path=worst,
+        **{f"worst_{k}": float(records[worst][k]) for k in _WORST_KEYS},
+    )
+    return out
+
+
 # --- atomic files -----------------------------------------------------------------------------
 
 
@@ -218,18 +249,22 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         for _, key, _, _ in _TABLE:
             row[key] = float(np.mean([float(r[key]) for r in group]))
         row["terminated"] = sum(bool(r["terminated"]) for r in group)
+        worst = [float(r["worst_rms_position_error_mm"]) for r in group if "worst_rms_position_error_mm" in r]
+        row["worst_rms_position_error_mm"] = max(worst) if worst else None
         rows.append(row)
     return rows
 
 
 def to_markdown(records: Sequence[Mapping[str, Any]]) -> str:
     """The scorecard as a Markdown table: one row per controller x scenario, means over seeds."""
-    header = ["controller", "scenario", "seeds", *(h for h, _, _, _ in _TABLE), "terminated"]
+    header = ["controller", "scenario", "seeds", *(h for h, _, _, _ in _TABLE), "terminated", "worst path RMS [mm]"]
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] * 3 + ["---:"] * (len(header) - 3)) + "|"]
     for row in summarize(records):
         cells = [row["controller"], row["scenario"], str(row["seeds"])]
         cells += [fmt.format(row[key] * scale) for _, key, scale, fmt in _TABLE]
         cells.append(f"{row['terminated']}/{row['seeds']}")
+        worst = row["worst_rms_position_error_mm"]
+        cells.append("–" if worst is None else f"{worst:.3f}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -240,6 +275,8 @@ state is not counted): position = x-y distance of the tool tip from x_d, orienta
 saturated = share of steps with a joint at its torque limit; RMS τ over steps and joints of the
 applied torque; Σ|Δτ| = sum over consecutive steps and joints of |τ_k - τ_(k-1)|; return = sum of the
 env's rewards; terminated = episodes ended early out of all seeds; wall = reset + steps per episode.
+A path set (unseen_paths) is one row per seed: means over its paths (terminated: any path ended
+early), and the worst path's RMS position error (the largest over seeds).
 """
 
 

@@ -20,6 +20,7 @@ from types import MappingProxyType
 from typing import Any, Literal
 
 import train
+from train.algorithms import ALGORITHM_NAMES, algorithm_class
 
 BASELINES: tuple[str, ...] = ("osc", "osc_friction", "jacobian_transpose", "spline_pd")
 POLICIES_DIR = Path(train.__file__).resolve().parents[1] / "policies"
@@ -28,7 +29,9 @@ ActionMode = Literal["torque", "residual"]
 Kind = Literal["analytic", "sac"]
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the
 # scenario defines everything else.
-_POLICY_ENV_KEYS = ("action_mode", "residual_controller", "residual_scale", "frame_skip", "control_dt")
+_POLICY_ENV_KEYS = (
+    "action_mode", "residual_controller", "residual_scale", "frame_skip", "control_dt", "observe_previous_action"
+)  # fmt: skip
 
 
 class UsageError(ValueError):
@@ -44,6 +47,7 @@ class ControllerSpec:
     kind: Kind = "analytic"
     path: Path | None = None
     env_overrides: Mapping[str, Any] = field(default_factory=dict)
+    algorithm: str = "sac"  # the SB3 class of a learned policy (``train.algorithms``)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "env_overrides", MappingProxyType(dict(self.env_overrides)))
@@ -66,14 +70,15 @@ def sb3_available() -> bool:
     return importlib.util.find_spec("stable_baselines3") is not None
 
 
-def _read_policy_config(model_path: Path) -> dict[str, Any]:
-    """The ``env`` overrides from ``config.yaml`` beside a model, or in the run folder above a
-    ``best/`` or ``checkpoints/`` model of ``puma-train``; empty when there is none (torque mode)."""
+def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str]:
+    """The ``env`` overrides and the algorithm from ``config.yaml`` beside a model, or in the run
+    folder above a ``best/`` or ``checkpoints/`` model of ``puma-train``; ({}, "sac") when there is
+    none (torque mode)."""
     config_path = model_path.parent / "config.yaml"
     if not config_path.is_file() and model_path.parent.name in ("best", "checkpoints"):
         config_path = model_path.parent.parent / "config.yaml"
     if not config_path.is_file():
-        return {}
+        return {}, "sac"
     import yaml
 
     try:
@@ -95,7 +100,10 @@ def _read_policy_config(model_path: Path) -> dict[str, Any]:
     else:  # a torque-mode policy ignores any residual settings
         overrides.pop("residual_controller", None)
         overrides.pop("residual_scale", None)
-    return overrides
+    algorithm = config.get("algorithm", "sac") if isinstance(config, Mapping) else "sac"
+    if algorithm not in ALGORITHM_NAMES:
+        raise UsageError(f"{config_path}: algorithm must be one of {', '.join(ALGORITHM_NAMES)}, got {algorithm!r}")
+    return overrides, algorithm
 
 
 def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
@@ -103,7 +111,8 @@ def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> Con
     path = Path(model_path).expanduser().resolve()
     if not path.is_file():
         raise UsageError(f"--sac {model_path}: no such model file (expected a SB3 model.zip)")
-    return ControllerSpec(name or path.parent.name, "sac", path, _read_policy_config(path))
+    overrides, algorithm = _read_policy_config(path)
+    return ControllerSpec(name or path.parent.name, "sac", path, overrides, algorithm)
 
 
 def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec], list[str]]:
@@ -120,6 +129,4 @@ def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec]
 
 
 def load_sac(spec: ControllerSpec) -> Any:
-    from stable_baselines3 import SAC
-
-    return SAC.load(str(spec.path), device="cpu")
+    return algorithm_class(spec.algorithm).load(str(spec.path), device="cpu")

@@ -1,0 +1,173 @@
+"""The task distribution: sampled paths, the random-task env, the reward terms, the path sets."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import puma_env
+from puma_env.env import OBS_SIZE, PREVIOUS_ACTION_OBS_SIZE, PumaTrackEnv
+from puma_env.model import load_model
+from puma_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
+from puma_env.trajectories import check_feasible, trajectory_from_config
+from puma_env.trajectories.sampler import PATH_KINDS, PathDistribution, draw_path_config, sample_path
+from train.path_sets import TEST_SET, load_path_set
+
+
+def test_sampled_paths_are_feasible_in_range_and_of_every_kind():
+    rng = np.random.default_rng(5)
+    model = load_model()
+    kinds = set()
+    for _ in range(40):
+        trajectory, config = sample_path(rng, model)
+        kinds.add(config["type"])
+        assert 5.0 - 1e-9 <= trajectory.duration <= 20.0 + 1e-9
+        assert check_feasible(trajectory, model).ok
+        assert -0.5 <= trajectory.sample(0.0)[0][2] <= 0.5  # the tool angle alpha_d
+        again = trajectory_from_config(config)  # the config rebuilds the same path
+        t = np.linspace(0.0, trajectory.duration, 50)
+        np.testing.assert_array_equal(again.sample(t)[0], trajectory.sample(t)[0])
+    assert kinds == set(PATH_KINDS)
+
+
+def test_polylines_have_3_to_6_points_and_words_1_to_4_letters():
+    rng = np.random.default_rng(11)
+    seen = {"polyline": [], "word": []}
+    for _ in range(300):
+        config = draw_path_config(rng)
+        if config is not None and config["type"] in seen:
+            seen[config["type"]].append(len(config["points"]) if config["type"] == "polyline" else len(config["text"]))
+    assert set(seen["polyline"]) == {3, 4, 5, 6}
+    assert set(seen["word"]) == {1, 2, 3, 4}
+
+
+def test_same_generator_state_same_path():
+    a = np.random.default_rng(3)
+    b = np.random.default_rng(3)
+    for _ in range(5):
+        assert sample_path(a)[1] == sample_path(b)[1]
+    assert sample_path(np.random.default_rng(4))[1] != sample_path(np.random.default_rng(3))[1]
+
+
+def test_unreachable_distribution_gives_a_clear_error_after_max_tries():
+    far = PathDistribution(weights=(0, 1, 0, 0), center_x=(1.5, 1.6), max_tries=5)
+    with pytest.raises(ValueError, match=r"no feasible path in 5 draws .*out of reach"):
+        sample_path(np.random.default_rng(0), dist=far)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"duration": (0.0, 5.0)}, "duration must be a pair"),
+        ({"weights": (0, 0, 0, 0)}, "weights must be 4 numbers"),
+        ({"points": (1, 3)}, "points must be a pair of integers 2 <="),
+        ({"max_tries": 0}, "max_tries must be an integer >= 1"),
+    ],
+)
+def test_bad_distribution_is_rejected(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        PathDistribution(**kwargs)
+
+
+def test_sample_path_rejects_a_non_generator():
+    with pytest.raises(ValueError, match=r"numpy\.random\.Generator"):
+        sample_path(np.random.RandomState(0))  # type: ignore[arg-type]
+
+
+def _episode_length(env: PumaTrackEnv, seed: int | None = None) -> tuple[int, float]:
+    env.reset(seed=seed)
+    steps, done = 0, False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(np.zeros(3))
+        steps += 1
+        done = terminated or truncated
+    assert truncated and not terminated
+    return steps, env.trajectory.duration
+
+
+def test_random_env_draws_a_new_path_per_reset_from_its_seed_and_truncates_at_its_end():
+    env = gym.make(puma_env.ENV_ID, trajectory="random", max_position_error=10.0).unwrapped
+    env.reset(seed=1)
+    first = env.trajectory
+    env.reset()
+    assert env.trajectory != first
+    env.reset(seed=1)
+    assert env.trajectory == first  # the env's seeded RNG decides the paths
+    steps, duration = _episode_length(env, seed=2)
+    assert steps == round(duration / env.dt)
+
+
+def test_random_env_passes_both_env_checkers():
+    from gymnasium.utils.env_checker import check_env as gym_check
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    with pytest.warns(UserWarning, match="not having a spec"):
+        gym_check(PumaTrackEnv(trajectory="random", observe_previous_action=True))
+    sb3_check(PumaTrackEnv(trajectory="random"), warn=True)
+
+
+def test_previous_action_observation_is_opt_in():
+    plain = PumaTrackEnv(trajectory="random")
+    extended = PumaTrackEnv(trajectory="random", observe_previous_action=True)
+    assert plain.observation_space.shape == (OBS_SIZE,) == (31,)
+    assert extended.observation_space.shape == (PREVIOUS_ACTION_OBS_SIZE,) == (34,)
+    obs, _ = extended.reset(seed=0)
+    np.testing.assert_array_equal(obs[31:], 0.0)
+    plain_obs, _ = plain.reset(seed=0)
+    np.testing.assert_array_equal(obs[:31], plain_obs)
+    obs, *_ = extended.step(np.array([0.5, -2.0, 0.25]))
+    np.testing.assert_array_equal(obs[31:], [0.5, -1.0, 0.25])  # the clipped action
+    with pytest.raises(ValueError, match="observe_previous_action must be True or False"):
+        PumaTrackEnv(observe_previous_action=1)  # type: ignore[arg-type]
+
+
+def test_reward_terms_equal_their_documented_formulas():
+    w = RewardWeights(position=0.7, position_scale=0.02, orientation=0.4, orientation_scale=0.1, effort=0.01,
+                      smoothness=0.3)  # fmt: skip
+    env = PumaTrackEnv(trajectory="random", reward_weights=w)
+    env.reset(seed=4)
+    previous = np.zeros(3)
+    for action in ([0.2, -0.1, 0.05], [0.9, 3.0, -0.4], [0.0, 0.0, 0.0]):
+        _, reward, _, _, info = env.step(np.asarray(action))
+        a = np.clip(action, -1.0, 1.0)
+        expected = {
+            "reward_position": 0.7 * (1 - math.tanh(info["position_error"] / 0.02)),
+            "reward_orientation": 0.4 * (1 - math.tanh(info["orientation_error"] / 0.1)),
+            "reward_effort": -0.01 * float(np.sum(a**2)),
+            "reward_smoothness": -0.3 * float(np.sum((a - previous) ** 2)),
+        }
+        for key, value in expected.items():
+            assert info[key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+        assert reward == pytest.approx(sum(expected.values()), rel=1e-12)
+        previous = a
+    low, high = w.bounds
+    assert (low, high) == (-3 * 0.01 - 12 * 0.3, 1.1)
+
+
+def test_reward_terms_batched_equal_one_env_each():
+    w = RewardWeights()
+    rng = np.random.default_rng(0)
+    e, ea = rng.uniform(0, 0.1, 4), rng.uniform(0, 1, 4)
+    a, ap = rng.uniform(-1, 1, (4, 3)), rng.uniform(-1, 1, (4, 3))
+    batch = reward_terms(w, e, ea, a, ap)
+    assert tuple(batch) == REWARD_TERMS
+    for i in range(4):
+        one = reward_terms(w, float(e[i]), float(ea[i]), a[i].tolist(), ap[i].tolist())
+        for key in REWARD_TERMS:
+            assert batch[key][i] == pytest.approx(one[key], rel=1e-12, abs=1e-15)
+
+
+def test_reward_weights_reject_bad_values():
+    with pytest.raises(ValueError, match="orientation_scale must be > 0"):
+        RewardWeights(orientation_scale=0.0)
+    with pytest.raises(ValueError, match="smoothness must be a finite number >= 0"):
+        RewardWeights(smoothness=-1.0)
+
+
+def test_shipped_test_set_has_at_least_20_feasible_paths():
+    paths = load_path_set(TEST_SET)
+    assert len(paths) >= 20
+    assert {p["type"] for p in paths} == set(PATH_KINDS)

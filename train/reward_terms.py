@@ -1,0 +1,59 @@
+"""What each reward term costs per step, for given controllers on C4 and the test set.
+
+    python -m train.reward_terms [--controllers osc sac_torque ...]
+
+Runs each controller (``puma-eval`` names: the baselines and shipped policies) on ``nominal`` (C4)
+and on every path of the test set, and prints the mean per step of each term of
+``puma_env.rewards`` under the default ``RewardWeights``, evaluated on the logged errors and on
+the applied torque as the action (a = tau / limits, so the smoothness term measures how rough the
+applied torque is, in every action mode). This is the measurement behind the default weights.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+
+import numpy as np
+
+from puma_env.model import load_model, torque_limits
+from puma_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
+from train.episodes import run_episode
+from train.scenarios import get_scenarios
+from train.scorecard import EpisodeLog
+from train.specs import ControllerSpec, discover_policies, load_sac
+
+
+def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
+    """Per-step means of the reward terms of one episode, the applied torque as the action."""
+    a = log.torque / torque_limits(load_model())
+    previous = np.vstack([a[:1], a[:-1]])  # the first step's change is not counted (as Sigma|dtau|)
+    terms = reward_terms(weights, log.position_error, log.orientation_error, a, previous)
+    return {k: float(np.mean(v)) for k, v in terms.items()}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m train.reward_terms", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--controllers", nargs="+", default=["osc", "sac_torque", "sac_residual"])
+    args = parser.parse_args(argv)
+    policies = {s.name: s for s in discover_policies()[0]}
+    specs = [policies.get(name, ControllerSpec(name)) for name in args.controllers]
+    weights = RewardWeights()
+    print(f"mean per step under {weights}")
+    print("| controller | scenario | " + " | ".join(REWARD_TERMS) + " | Σ\\|Δτ\\| per step [Nm] |")
+    print("|---|---|" + "---:|" * (len(REWARD_TERMS) + 1))
+    models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
+    for scenario in get_scenarios(["nominal", "unseen_paths"]):
+        runs = scenario.path_scenarios() or (scenario,)
+        for spec in specs:
+            logs = [run_episode(spec, run, 0, model=models.get(spec.name)) for run in runs]
+            means = [mean_terms(log, weights) for log in logs]
+            row = {k: np.mean([m[k] for m in means]) for k in REWARD_TERMS}
+            dtau = np.mean([np.sum(np.abs(np.diff(log.torque, axis=0))) / max(log.steps - 1, 1) for log in logs])
+            cells = " | ".join(f"{row[k]:.4g}" for k in REWARD_TERMS)
+            print(f"| {spec.name} | {scenario.name} | {cells} | {dtau:.3g} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
