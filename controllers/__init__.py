@@ -1,5 +1,6 @@
 """Analytic controllers of the planar PUMA: operational space control (OSC), the sheet's
-Jacobian-transpose law and joint-space splines with PD, all on the controllers' own nominal model.
+Jacobian-transpose law and joint-space splines with PD, all on the controllers' own nominal model,
+over a batch of N envs (q, dq of shape (N, 3); one env's (3,) works too).
 
 Drive one in the env like this::
 
@@ -22,7 +23,7 @@ from controllers.config import (
 from controllers.factory import CONFIG_DIR, CONTROLLER_NAMES, ControllerName, make_controller
 from controllers.jacobian_transpose import JacobianTransposeController
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING, NominalModel
-from controllers.osc import DampedInverse, OperationalSpaceController, wrap_angle
+from controllers.osc import OperationalSpaceController, damped_inverse, floored_inverse, wrap_angle
 from controllers.spline_pd import JointSplineController, task_to_joint_spline
 
 __all__ = [
@@ -34,7 +35,6 @@ __all__ = [
     "SEED_KV",
     "ControllerConfig",
     "ControllerName",
-    "DampedInverse",
     "JTConfig",
     "JacobianTransposeController",
     "JointSplineController",
@@ -43,6 +43,8 @@ __all__ = [
     "OperationalSpaceController",
     "SplinePDConfig",
     "TorqueController",
+    "damped_inverse",
+    "floored_inverse",
     "load_controller_config",
     "make_controller",
     "task_to_joint_spline",

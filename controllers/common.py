@@ -1,19 +1,79 @@
-"""What every controller here shares: its own nominal model, the torque clip and the saturation
-flags of the last call."""
+"""What every controller here shares: its own nominal model, the trajectories of a batch of envs,
+the call's shape checks, the torque clip and the saturation flags of the last call."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any
 
 import numpy as np
 
-from controllers.base import Space, TorqueClip, Trajectory, as_state, check_trajectory
+from controllers.base import Space, Trajectory, check_trajectory, clip_torques, raise_non_finite
 from controllers.nominal import NominalModel
+from puma_env.trajectories.base import Samples
+
+
+def _key(trajectory: Trajectory) -> Hashable:
+    """Equal frozen trajectories share a key (so they are sampled once); others go by identity."""
+    try:
+        hash(trajectory)
+    except TypeError:
+        return ("id", id(trajectory))
+    return trajectory
+
+
+class TrajectoryBatch:
+    """The trajectories of N envs. ``track`` maps a given trajectory to the one a controller
+    follows (the identity, or a joint spline of a task path); envs whose trajectories are equal
+    share one tracked trajectory, built once and sampled in one call per control step."""
+
+    def __init__(self, given: Sequence[Trajectory], track: Callable[[Trajectory], Trajectory]) -> None:
+        self._track = track
+        self.given: list[Trajectory] = list(given)
+        self.tracked: list[Trajectory] = [None] * len(given)  # type: ignore[list-item]
+        self.replace(np.arange(len(given)), given)
+
+    def replace(self, env_ids: np.ndarray, given: Sequence[Trajectory]) -> None:
+        known = {_key(g): tracked for g, tracked in zip(self.given, self.tracked, strict=True) if tracked is not None}
+        for env, trajectory in zip(env_ids.tolist(), given, strict=True):
+            key = _key(trajectory)
+            if key not in known:
+                known[key] = self._track(trajectory)
+            self.given[env], self.tracked[env] = trajectory, known[key]
+        groups: dict[int, tuple[Trajectory, list[int]]] = {}
+        for env, tracked in enumerate(self.tracked):
+            groups.setdefault(id(tracked), (tracked, []))[1].append(env)
+        self._groups = [(tracked, np.array(envs)) for tracked, envs in groups.values()]
+
+    def sample(self, t: np.ndarray) -> Samples:
+        """Desired (p, dp, ddp), each (N, 3), at each env's time t (N,) [s]."""
+        if len(self._groups) == 1 and np.all(t == t[0]):
+            p, dp, ddp = self._groups[0][0].sample(float(t[0]))  # the common case: one path, one time
+            return tuple(np.broadcast_to(v, (len(t), 3)) for v in (p, dp, ddp))  # type: ignore[return-value]
+        out = np.empty((3, len(t), 3))
+        for tracked, envs in self._groups:
+            times = t[envs]
+            samples = tracked.sample(float(times[0])) if np.all(times == times[0]) else tracked.sample(times)
+            for k in range(3):
+                out[k, envs] = samples[k]
+        return out[0], out[1], out[2]
+
+
+def _env_ids(env_ids: Sequence[int] | np.ndarray, size: int, owner: str) -> np.ndarray:
+    ids = np.asarray(env_ids)
+    if ids.ndim != 1 or not np.issubdtype(ids.dtype, np.integer) or np.any((ids < 0) | (ids >= size)):
+        raise ValueError(f"{owner}.reset: env_ids must be a 1-d sequence of ints in [0, {size}), got {env_ids!r}")
+    if len(np.unique(ids)) != len(ids):
+        raise ValueError(f"{owner}.reset: env_ids must not repeat, got {env_ids!r}")
+    return ids
 
 
 class NominalModelController:
-    """Base of the analytic controllers: ``config`` of type ``config_type`` (with ``kp``, ``kv``),
-    dynamics from ``nominal`` (None builds ``NominalModel()``, the nominal parameters)."""
+    """Base of the analytic controllers over a batch of N envs: ``config`` of type ``config_type``
+    (with ``kp``, ``kv``), dynamics from ``nominal`` (None builds ``NominalModel()``, the nominal
+    parameters). Subclasses give ``_law(t, q, dq, desired)`` -> unclipped torques (N, 3)."""
+
+    spaces: tuple[Space, ...] = ("task",)
 
     def __init__(self, config: Any, config_type: type, nominal: NominalModel | None) -> None:
         if not isinstance(config, config_type):
@@ -21,25 +81,111 @@ class NominalModelController:
         self.config = config
         self.nominal = NominalModel() if nominal is None else nominal
         self.torque_limits = self.nominal.torque_limits.copy()
-        self._clip = TorqueClip(self.torque_limits)
-        self._kp = config.kp
-        self._kv = config.kv
-        self.trajectory: Trajectory | None = None
+        self.kp = np.array(config.kp)
+        self.kv = np.array(config.kv)
+        self._batch: TrajectoryBatch | None = None
+        self._saturated = np.zeros((1, 3), dtype=bool)
+        self._single = True
+
+    # --- the batch ---
+
+    @property
+    def num_envs(self) -> int:
+        """N of the last ``reset`` (0 before the first)."""
+        return 0 if self._batch is None else len(self._batch.given)
+
+    @property
+    def trajectories(self) -> tuple[Trajectory, ...]:
+        """The trajectories ``reset`` was given, one per env."""
+        return () if self._batch is None else tuple(self._batch.given)
+
+    @property
+    def trajectory(self) -> Trajectory | None:
+        """The trajectory of a batch of one (None before ``reset``)."""
+        return None if self._batch is None else self._one(self._batch.given)
+
+    def _one(self, items: list[Trajectory]) -> Trajectory:
+        if len(items) != 1:
+            raise ValueError(f"{type(self).__name__} runs {len(items)} envs; use .trajectories")
+        return items[0]
 
     @property
     def saturated(self) -> np.ndarray:
-        """bool[3] of the last call: where the unclipped torque exceeded the limit."""
-        return self._clip.saturated
+        """bool (N, 3) (or (3,) after a call on (3,) states) of the last call: where the unclipped
+        torque exceeded the limit."""
+        return self._saturated[0] if self._single else self._saturated
 
-    def _state(self, t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        """The checked call arguments, once ``reset`` has given a trajectory."""
-        state = as_state(t, q, dq)
-        if self.trajectory is None:
+    def _track(self, trajectory: Trajectory) -> Trajectory:
+        """The trajectory this controller follows for a given one (itself, here)."""
+        return trajectory
+
+    def _reset_state(self, env_ids: np.ndarray) -> None:
+        """Clear any internal state of ``env_ids`` (an observer's estimate); nothing here."""
+
+    def reset(
+        self, trajectories: Trajectory | Sequence[Trajectory], env_ids: Sequence[int] | np.ndarray | None = None
+    ) -> None:
+        """(Re)start the batch on ``trajectories`` (one per env; a single one is a batch of one), or,
+        with ``env_ids``, only those envs (``trajectories[k]``, or the single one, is env_ids[k]'s)."""
+        owner = type(self).__name__
+        one = hasattr(trajectories, "sample")
+        given = [trajectories] if one else list(trajectories)  # type: ignore[arg-type]
+        for trajectory in given:
+            check_trajectory(trajectory, self.spaces, owner)
+        if env_ids is None:
+            if not given:
+                raise ValueError(f"{owner}.reset needs at least one trajectory")
+            self._batch = TrajectoryBatch(given, self._track)
+            self._saturated = np.zeros((len(given), 3), dtype=bool)
+            self._reset_state(np.arange(len(given)))
+            return
+        if self._batch is None:
+            raise RuntimeError(f"call {owner}.reset(trajectories) without env_ids first")
+        ids = _env_ids(env_ids, self.num_envs, owner)
+        if one:
+            given = given * len(ids)
+        if len(given) != len(ids):
+            raise ValueError(f"{owner}.reset: {len(given)} trajectories for {len(ids)} env_ids")
+        self._batch.replace(ids, given)
+        self._saturated[ids] = False
+        self._reset_state(ids)
+
+    # --- the call ---
+
+    def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
+        raise NotImplementedError
+
+    def _commanded(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> None:
+        """Called with the clipped torques a call returns (an observer integrates them)."""
+
+    def _states(self, t: Any, q: Any, dq: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """t (N,), q and dq (N, 3), checked; remembers whether the call was on one (3,) state."""
+        if self._batch is None:
             raise RuntimeError(f"call {type(self).__name__}.reset(trajectory) first")
-        return state
+        n = self.num_envs
+        q, dq, t = np.asarray(q, dtype=float), np.asarray(dq, dtype=float), np.asarray(t, dtype=float)
+        single = q.shape == (3,) and n == 1
+        shape = "(3,)" if n == 1 else f"(N, 3) = ({n}, 3)"
+        for name, value, unit in (("q", q, "rad"), ("dq", dq, "rad/s")):
+            if value.shape != (n, 3) and not (single and value.shape == (3,)):
+                raise ValueError(f"{name} must have shape {shape} [{unit}], got shape {value.shape}")
+        if t.shape not in ((), (n,)) and not (n == 1 and t.shape == (1,)):
+            raise ValueError(f"t must be a float or an array of shape ({n},) [s], got shape {t.shape}")
+        t, q, dq = np.broadcast_to(t, (n,)), q.reshape(n, 3), dq.reshape(n, 3)
+        finite = np.isfinite(t) & np.isfinite(q).all(axis=1) & np.isfinite(dq).all(axis=1)
+        if not finite.all():
+            raise_non_finite(t, q, dq, int(np.argmin(finite)), single)
+        self._single = single
+        return t, q, dq
 
-    def _start(self, trajectory: Trajectory, spaces: tuple[Space, ...]) -> None:
-        """Check and take a new trajectory; clear the saturation flags."""
-        check_trajectory(trajectory, spaces, type(self).__name__)
-        self.trajectory = trajectory
-        self._clip.saturated = np.zeros(3, dtype=bool)
+    def __call__(self, t: float | np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Joint torques [Nm] at times t [s] and states q [rad], dq [rad/s] of shape (N, 3), or (3,)
+        for a batch of one, clipped to the limits."""
+        t, q, dq = self._states(t, q, dq)
+        desired = self._batch.sample(t)  # type: ignore[union-attr]
+        raw = self._law(t, q, dq, desired)
+        if not np.all(np.isfinite(raw)):
+            raise_non_finite(t, q, dq, int(np.argmin(np.isfinite(raw).all(axis=1))), self._single, raw)
+        tau, self._saturated = clip_torques(raw, self.torque_limits)
+        self._commanded(t, q, dq, tau)
+        return tau[0] if self._single else tau

@@ -1,14 +1,24 @@
-"""The controllers' own model of the arm: nominal parameters, its own scratch ``MjData``.
+"""The controllers' own model of the arm: the planar chain's rigid-body dynamics over a batch.
 
 Controllers compute M, Coriolis, gravity and friction from this model and never from the plant's
 data, so a payload or friction change in the plant is a real mismatch.
 
-The lean pipeline ``update`` runs only the MuJoCo stages the terms need (about 7 us):
-``mj_kinematics`` -> ``mj_comPos`` (-> ``mj_crb`` + ``mj_fullM`` for the dense inertia, armature
-included) -> ``mj_comVel`` -> ``mj_rne`` with ``flg_acc=0``, which is Coriolis + centrifugal + gravity,
-the same numbers as ``mj_forward``'s ``qfrc_bias`` at about half the cost (``mj_forward`` also runs
-collision, constraints, actuation and passive forces). The task-frame kinematics are in
-``controllers.planar`` (the formulas of ``puma_env.kinematics``) with this model's link lengths.
+Every parameter is read from a compiled ``MjModel`` (the XML stays the single source of truth):
+masses, centres of mass, the inertias about the hinge axis, armature, gravity, friction. With all
+hinges about the world y axis the arm is a planar chain, and the textbook dynamics are, per body b
+of mass m_b, inertia I_b about its centre of mass, centre-of-mass Jacobian J_b (2 x 3, in the x-z
+plane) and angular-velocity row u_b (ones up to the body's joint):
+
+    M(q)          = sum_b m_b J_b^T J_b + I_b u_b^T u_b + diag(armature)
+    C(q, dq) dq   = sum_b m_b J_b^T (J-dot_b dq)
+    G(q)          = -sum_b m_b J_b^T g
+
+Body b's centre of mass is a sum of segment vectors e_j = R(phi_j) d_j, one per joint j up to its
+own, with phi = cumsum(q) the links' absolute angles and d_j the segment in joint j's frame (the
+next joint's anchor, or the centre of mass itself). So J_b's column k is sum_{j >= k} dR/dphi d_j
+and J-dot_b dq = -sum_j (dphi_j)^2 e_j, the centripetal accelerations. Tests check M and the bias
+against MuJoCo's ``mj_fullM`` and ``mj_rne`` to 1e-12. ``python -m benchmarks.nominal_model``
+compares the cost with one MuJoCo evaluation per env.
 """
 
 from __future__ import annotations
@@ -24,23 +34,27 @@ from puma_env.model import link_lengths as model_link_lengths
 
 DEFAULT_FRICTION_SMOOTHING = 0.01  # rad/s: tanh(dq / eps) reaches 76 % of the Coulomb level at eps
 
-_ZERO3 = np.zeros(3)
-_ZERO3.setflags(write=False)
+_HINGE_AXIS = np.array([0.0, 1.0, 0.0])  # every joint turns about world +y: the arm moves in x-z
 
 
-def _vec3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
+def _batch3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be 3 finite values [{unit}], got {value!r}")
+    if arr.ndim == 0 or arr.shape[-1] != 3 or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite with shape (3,) or (N, 3) [{unit}], got {value!r}")
     return arr
 
 
+def _rotate(c: np.ndarray, s: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(x, z) of R(phi) d for a hinge about +y: x' = c x + s z, z' = -s x + c z."""
+    return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
+
+
 class NominalModel:
-    """Nominal dynamics of the planar PUMA at a given (q, dq).
+    """Nominal dynamics of the planar PUMA at (q, dq) of shape (3,) or (N, 3).
 
     Args:
-        model: the model to use; None loads ``puma_env.model.load_model()`` (nominal parameters).
-            A passed model is copied, so later in-place edits of it (``set_payload`` in a
+        model: the model to read; None loads ``puma_env.model.load_model()`` (nominal parameters).
+            Its numbers are copied, so later in-place edits of it (``set_payload`` in a
             domain-randomized plant) do not reach the controller.
     """
 
@@ -53,55 +67,93 @@ class NominalModel:
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE) < 0:
             raise ValueError(f"the nominal model has no site {TIP_SITE!r}")
         self.model = model
-        self.data = mujoco.MjData(model)
         self.torque_limits = torque_limits(model)
         self.link_lengths: LinkLengths = model_link_lengths(model)
         self.viscous, self.coulomb = nominal_friction(model)
-        # Views into the scratch data and preallocated outputs for the per-call path.
-        self._qpos = self.data.qpos
-        self._qvel = self.data.qvel
-        self.mass = np.zeros((3, 3))  # after update(inertia=True): dense M [kg m^2]
-        self.qfrc_bias = np.zeros(3)  # after update: C(q, dq) dq + G(q) [Nm]
+        self.armature = model.dof_armature.copy()
+        self._read_chain(model)
 
-    def update(self, q: np.ndarray, dq: np.ndarray, *, inertia: bool) -> None:
-        """Evaluate the model at (q, dq) into ``qfrc_bias`` (and ``mass``): buffers that the next
-        call overwrites. ``dq = 0`` gives gravity alone. Inputs are trusted (the controllers check
-        them); the accessors below validate."""
-        m, d = self.model, self.data
-        self._qpos[:] = q
-        self._qvel[:] = dq
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        if inertia:
-            mujoco.mj_crb(m, d)
-            mujoco.mj_fullM(m, d, self.mass)
-        mujoco.mj_comVel(m, d)
-        mujoco.mj_rne(m, d, 0, self.qfrc_bias)
+    def _read_chain(self, model: mujoco.MjModel) -> None:
+        """Segment vectors, masses and axis inertias of the chain, from the model at q = 0."""
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        hinges = model.jnt_type == mujoco.mjtJoint.mjJNT_HINGE
+        if not hinges.all() or not np.allclose(data.xaxis, _HINGE_AXIS, atol=1e-12):
+            raise ValueError(
+                f"the nominal model must be a chain of hinges about world y, got axes {data.xaxis.tolist()}"
+            )
+        joint_of_body = np.full(model.nbody, -1)  # the last joint between a body and the world
+        for body in range(1, model.nbody):
+            own = np.flatnonzero(model.jnt_bodyid == body)
+            joint_of_body[body] = own[-1] if own.size else joint_of_body[model.body_parentid[body]]
+        for joint in range(model.njnt):
+            body = model.jnt_bodyid[joint]
+            if joint_of_body[model.body_parentid[body]] != joint - 1 or np.sum(model.jnt_bodyid == body) != 1:
+                raise ValueError("the nominal model's joints must form one serial chain q1 -> q2 -> q3")
+        bodies = [b for b in range(1, model.nbody) if joint_of_body[b] >= 0 and model.body_mass[b] > 0]
+        plane = [0, 2]  # world x and z
+        anchors = data.xanchor[:, plane]
+        # d[b, j]: the segment of body b's centre of mass along joint j (zero beyond its own joint).
+        segments = np.zeros((len(bodies), 3, 2))
+        for row, body in enumerate(bodies):
+            last = joint_of_body[body]
+            segments[row, :last] = anchors[1 : last + 1] - anchors[:last]
+            segments[row, last] = data.xipos[body, plane] - anchors[last]
+        self._segments = segments
+        self._row_masses = np.tile(model.body_mass[bodies], 2)  # one per row of the stacked x, z Jacobians
+        # Inertia about the hinge axis through the centre of mass: a^T R diag(I) R^T a.
+        axis_in_inertia_frame = np.einsum("bji,j->bi", data.ximat[bodies].reshape(-1, 3, 3), _HINGE_AXIS)
+        axis_inertia = np.einsum("bi,bi->b", model.body_inertia[bodies] * axis_in_inertia_frame, axis_in_inertia_frame)
+        moves = np.arange(3)[None, :] <= joint_of_body[bodies][:, None]  # u_b: joints that turn body b
+        # The rotational part is constant in the plane: sum_b I_b u_b^T u_b + diag(armature).
+        self._rotational_inertia = np.einsum("b,bi,bj->ij", axis_inertia, moves, moves) + np.diag(self.armature)
+        self._gravity = model.opt.gravity[plane].copy()
+
+    def com_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """x and z rows of every body's centre-of-mass Jacobian, shape (..., bodies, 3), and the
+        segment vectors e_j (x and z parts, shape (..., bodies, 3))."""
+        phi = np.cumsum(q, axis=-1)[..., None, :]  # absolute link angles, broadcast over bodies
+        ex, ez = _rotate(np.cos(phi), np.sin(phi), self._segments)
+        # dR/dphi d = (e_z, -e_x); column k sums the segments of joints j >= k.
+        jac_x = np.flip(np.cumsum(np.flip(ez, -1), -1), -1)
+        jac_z = -np.flip(np.cumsum(np.flip(ex, -1), -1), -1)
+        return jac_x, jac_z, ex, ez
+
+    def dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """M(q) [kg m^2], shape (..., 3, 3), and the bias C(q, dq) dq + G(q) [Nm], shape (..., 3).
+        Inputs are trusted (the controllers check them); the accessors below validate."""
+        jac_x, jac_z, ex, ez = self.com_jacobians(q)
+        jac = np.concatenate([jac_x, jac_z], axis=-2)  # (..., 2 bodies, 3): x rows, then z rows
+        omega_sq = np.cumsum(dq, axis=-1)[..., None, :] ** 2  # absolute link speeds squared
+        # J-dot dq - g per body and axis: the centripetal accelerations minus gravity.
+        accel_x = -(omega_sq * ex).sum(-1) - self._gravity[0]
+        accel_z = -(omega_sq * ez).sum(-1) - self._gravity[1]
+        accel = np.concatenate([accel_x, accel_z], axis=-1)
+        jac_t = jac.swapaxes(-1, -2)
+        mass = jac_t @ (self._row_masses[:, None] * jac) + self._rotational_inertia
+        bias = (jac_t @ (self._row_masses * accel)[..., None])[..., 0]
+        return mass, bias
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Dense joint-space inertia M(q) [kg m^2], armature included (a fresh array)."""
-        q = _vec3(q, "q", "rad")
-        self.update(q, _ZERO3, inertia=True)
-        return self.mass.copy()
+        """Joint-space inertia M(q) [kg m^2], armature included, shape (..., 3, 3)."""
+        q = _batch3(q, "q", "rad")
+        return self.dynamics(q, np.zeros_like(q))[0]
 
     def bias(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Coriolis, centrifugal and gravity torques C(q, dq) dq + G(q) [Nm]."""
-        q, dq = _vec3(q, "q", "rad"), _vec3(dq, "dq", "rad/s")
-        self.update(q, dq, inertia=False)
-        return self.qfrc_bias.copy()
+        """Coriolis, centrifugal and gravity torques C(q, dq) dq + G(q) [Nm], shape (..., 3)."""
+        return self.dynamics(_batch3(q, "q", "rad"), _batch3(dq, "dq", "rad/s"))[1]
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torques G(q) [Nm] (the bias at zero velocity)."""
-        q = _vec3(q, "q", "rad")
-        self.update(q, _ZERO3, inertia=False)
-        return self.qfrc_bias.copy()
+        q = _batch3(q, "q", "rad")
+        return self.dynamics(q, np.zeros_like(q))[1]
 
     def friction(self, dq: np.ndarray, smoothing: float = DEFAULT_FRICTION_SMOOTHING) -> np.ndarray:
         """Nominal friction torque viscous * dq + coulomb * tanh(dq / smoothing) [Nm].
 
         ``smoothing`` [rad/s] replaces sign(dq), which would chatter around zero velocity.
         """
-        dq = _vec3(dq, "dq", "rad/s")
+        dq = _batch3(dq, "dq", "rad/s")
         if not math.isfinite(smoothing) or smoothing <= 0:
             raise ValueError(f"smoothing must be a finite speed > 0 [rad/s], got {smoothing!r}")
         return self.viscous * dq + self.coulomb * np.tanh(dq / smoothing)

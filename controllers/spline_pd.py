@@ -2,6 +2,7 @@
 
     tau = -kp (q - q_d) - kv (dq - dq_d) + G(q)
 
+over a batch of N envs.
 After the spline's duration it holds the goal (the trajectory then gives q_d = q(t_f), dq_d = 0).
 A task-space trajectory is first converted to joint space: inverse kinematics (elbow "down", the
 lab's branch) at knots at most ``SplinePDConfig.knot_spacing`` apart, joint velocities
@@ -15,13 +16,14 @@ import math
 
 import numpy as np
 
-from controllers.base import Trajectory, as_state, check_trajectory
+from controllers.base import Trajectory, check_trajectory
 from controllers.common import NominalModelController
 from controllers.config import SplinePDConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian
 from puma_env.model import LinkLengths
 from puma_env.trajectories import CubicSegment, JointSpline, min_duration_spline
+from puma_env.trajectories.base import Samples
 
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
@@ -66,16 +68,17 @@ def task_to_joint_spline(
 
 
 class JointSplineController(NominalModelController):
-    """Joint PD + G(q) along a joint-space cubic spline (see the module doc).
+    """Joint PD + G(q) along joint-space cubic splines, over a batch of N envs (see the module doc).
 
     Args:
         config: joint gains, knot spacing, elbow branch (``SplinePDConfig``).
         nominal: the controller's own model (for G); None builds ``NominalModel()``.
     """
 
+    spaces = ("joint", "task")
+
     def __init__(self, config: SplinePDConfig = SplinePDConfig(), nominal: NominalModel | None = None) -> None:  # noqa: B008 (frozen)
-        super().__init__(config, SplinePDConfig, nominal)  # self.trajectory: what reset was given
-        self.joint_trajectory: Trajectory | None = None  # what is tracked (the same if joint-space)
+        super().__init__(config, SplinePDConfig, nominal)
 
     @classmethod
     def for_move(
@@ -94,35 +97,23 @@ class JointSplineController(NominalModelController):
         controller.reset(min_duration_spline(q0, qf, dq_max, ddq_max))
         return controller
 
-    def reset(self, trajectory: Trajectory) -> None:
-        self.joint_trajectory = None  # until the new one is built
-        self._start(trajectory, ("joint", "task"))
-        if trajectory.space == "task":
-            joint = task_to_joint_spline(
-                trajectory, self.config.knot_spacing, self.config.elbow, self.nominal.link_lengths
-            )
-        else:
-            joint = trajectory
-        self.joint_trajectory = joint
+    def _track(self, trajectory: Trajectory) -> Trajectory:
+        """A task-space path becomes a joint spline (built once per distinct path)."""
+        if trajectory.space != "task":
+            return trajectory
+        return task_to_joint_spline(trajectory, self.config.knot_spacing, self.config.elbow, self.nominal.link_lengths)
 
-    def __call__(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Joint torques [Nm] at time t [s] and state q [rad], dq [rad/s], clipped to the limits."""
-        t, q, dq = as_state(t, q, dq)
-        if self.joint_trajectory is None:
-            raise RuntimeError("call JointSplineController.reset(trajectory) first")
-        qd, dqd, _ = self.joint_trajectory.sample(t)
-        self.nominal.update(q, _ZERO3, inertia=False)  # zero velocity: the bias is G(q)
-        g0, g1, g2 = self.nominal.qfrc_bias.tolist()
-        q0, q1, q2 = q.tolist()
-        w0, w1, w2 = dq.tolist()
-        r0, r1, r2 = qd.tolist()
-        v0, v1, v2 = dqd.tolist()
-        (kp0, kp1, kp2), (kv0, kv1, kv2) = self._kp, self._kv
-        return self._clip(
-            t,
-            q,
-            dq,
-            kp0 * (r0 - q0) + kv0 * (v0 - w0) + g0,
-            kp1 * (r1 - q1) + kv1 * (v1 - w1) + g1,
-            kp2 * (r2 - q2) + kv2 * (v2 - w2) + g2,
-        )
+    @property
+    def joint_trajectories(self) -> tuple[Trajectory, ...]:
+        """What each env tracks (the given trajectory if joint-space)."""
+        return () if self._batch is None else tuple(self._batch.tracked)
+
+    @property
+    def joint_trajectory(self) -> Trajectory | None:
+        """What a batch of one tracks (None before ``reset``)."""
+        return None if self._batch is None else self._one(self._batch.tracked)
+
+    def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
+        q_d, dq_d, _ = desired
+        gravity = self.nominal.dynamics(q, np.zeros_like(dq))[1]
+        return -self.kp * (q - q_d) - self.kv * (dq - dq_d) + gravity

@@ -23,13 +23,15 @@ from controllers import (
     OSCConfig,
     SplinePDConfig,
     TorqueController,
+    damped_inverse,
+    floored_inverse,
     load_controller_config,
     make_controller,
     task_to_joint_spline,
     torques_to_action,
 )
-from controllers.planar import task_terms
 from puma_env import kinematics
+from puma_env import model as puma_model
 from puma_env.model import load_model, set_payload, torque_limits
 from puma_env.trajectories import (
     APPROACH_CONFIGURATION,
@@ -149,7 +151,7 @@ def rms(values: np.ndarray) -> float:
     return float(np.sqrt(np.mean(values**2)))
 
 
-# --- the nominal model and the scalar kinematics ----------------------------------------------
+# --- the nominal model and the kinematics it shares with the env -----------------------------
 
 
 def test_nominal_model_matches_mj_forward():
@@ -168,16 +170,57 @@ def test_nominal_model_matches_mj_forward():
     np.testing.assert_allclose(nominal.friction(dq), expected, rtol=1e-12)
 
 
-def test_task_terms_match_kinematics():
+@pytest.mark.parametrize("payload", [0.0, 1.7])
+def test_batched_dynamics_match_mj_fullm_and_mj_rne(payload):
+    """The numpy chain over a batch against MuJoCo's own M and bias, env by env (a payload is one
+    more body of the chain: a model that has one gets it right too)."""
+    model = load_model(payload=payload)
+    nominal = NominalModel(model)
+    rng = np.random.default_rng(11)
+    q, dq = rng.uniform(-2.0, 2.0, (16, 3)), rng.uniform(-4.0, 4.0, (16, 3))
+    mass, bias = nominal.dynamics(q, dq)
+    assert mass.shape == (16, 3, 3) and bias.shape == (16, 3)
+    data = mujoco.MjData(model)
+    for k in range(16):
+        data.qpos[:], data.qvel[:] = q[k], dq[k]
+        mujoco.mj_forward(model, data)
+        expected = np.zeros((3, 3))
+        mujoco.mj_fullM(model, data, expected)
+        rne = np.zeros(3)
+        mujoco.mj_rne(model, data, 0, rne)
+        np.testing.assert_allclose(mass[k], expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(bias[k], rne, rtol=0, atol=1e-12)
+
+
+def test_nominal_model_rejects_a_non_planar_chain():
+    spec = mujoco.MjSpec.from_file(str(puma_model.MODEL_XML))
+    spec.joint("q2").axis = [0.0, 0.0, 1.0]
+    with pytest.raises(ValueError, match=re.escape("must be a chain of hinges about world y")):
+        NominalModel(spec.compile())
+
+
+def test_jacobians_match_finite_differences():
+    """J = dx/dq and J-dot of ``puma_env.kinematics`` (what the controllers use), and the nominal
+    model's centre-of-mass Jacobians, against central differences over a batch."""
     rng = np.random.default_rng(1)
-    lengths = tuple(kinematics.default_link_lengths())
-    for _ in range(10):
-        q, dq = rng.uniform(-2.0, 2.0, 3), rng.uniform(-3.0, 3.0, 3)
-        terms = task_terms(q.tolist(), dq.tolist(), lengths)
-        np.testing.assert_allclose([terms.x, terms.y, terms.alpha], kinematics.forward(q), atol=1e-14)
-        np.testing.assert_allclose([terms.jx, terms.jy], kinematics.jacobian(q)[:2], atol=1e-14)
-        jdq = kinematics.jacobian_dot(q, dq) @ dq
-        np.testing.assert_allclose([terms.jdot_dq_x, terms.jdot_dq_y, 0.0], jdq, atol=1e-13)
+    q, dq = rng.uniform(-2.0, 2.0, (8, 3)), rng.uniform(-3.0, 3.0, (8, 3))
+    h = 1e-6
+    steps = h * np.eye(3)
+    fd_jac = np.stack(
+        [(kinematics.forward(q + steps[k]) - kinematics.forward(q - steps[k])) / (2 * h) for k in range(3)], axis=-1
+    )
+    np.testing.assert_allclose(kinematics.jacobian(q), fd_jac, atol=1e-8)
+    fd_jdot = (kinematics.jacobian(q + h * dq) - kinematics.jacobian(q - h * dq)) / (2 * h)
+    np.testing.assert_allclose(kinematics.jacobian_dot(q, dq), fd_jdot, atol=1e-7)
+    nominal = NominalModel()
+
+    def centres(qs):
+        _, _, ex, ez = nominal.com_jacobians(qs)
+        return np.stack([ex.sum(-1), ez.sum(-1)], axis=-1)  # (..., bodies, 2)
+
+    jac_x, jac_z, _, _ = nominal.com_jacobians(q)
+    fd_com = np.stack([(centres(q + steps[k]) - centres(q - steps[k])) / (2 * h) for k in range(3)], axis=-1)
+    np.testing.assert_allclose(np.stack([jac_x, jac_z], axis=-2), fd_com, atol=1e-8)
 
 
 # --- OSC ----------------------------------------------------------------------------------------
@@ -206,9 +249,8 @@ def test_task_inertia_is_the_exact_inverse_away_from_singularities(circles):
         assert np.linalg.norm(lam - exact) <= 1e-9 * np.linalg.norm(exact)
 
 
-def test_damped_path_agrees_with_fast_path_and_stays_finite_at_a_singularity(circles):
-    # A floor just below the smallest eigenvalue keeps Lambda exact but fails the cheap trace
-    # certificate, so this controller takes the eigen-decomposition path: same torque.
+def test_damping_leaves_regular_poses_alone_and_stays_finite_at_a_singularity(circles):
+    # A floor just below the smallest eigenvalue keeps Lambda exact: the same torque as the default.
     t, q, dq = states_near(circles, [6.3], np.random.default_rng(3))[0]
     mass, _, _, jac = mujoco_terms(q, dq)
     smallest = np.linalg.eigvalsh(jac @ np.linalg.solve(mass, jac.T))[0]
@@ -228,6 +270,21 @@ def test_damped_path_agrees_with_fast_path_and_stays_finite_at_a_singularity(cir
     ctrl.reset(Fixed(tuple(kinematics.forward(singular) + np.array([0.01, 0.01, 0.0]))))
     tau = ctrl(0.0, singular, np.array([0.1, -0.1, 0.05]))
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= torque_limits())
+
+
+def test_floored_inverse_is_the_damped_inverse_on_every_matrix():
+    """The certified plain inverse and the eigen-decomposition agree, whichever path a matrix takes:
+    eigenvalues well above, just above, below the floor, and zero (singular)."""
+    rng = np.random.default_rng(8)
+    floor = 1e-4
+    spectra = [(0.5, 0.1, 0.01), (1.0, 0.5, 1.001 * floor), (0.3, 0.2, 0.999 * floor), (0.2, 1e-6, 0.0)]
+    spectra.append((2.0, 1.0, 2.5e-3))
+    rotations = np.linalg.qr(rng.normal(size=(len(spectra), 3, 3)))[0]
+    a = rotations @ (np.array(spectra)[:, :, None] * rotations.swapaxes(-1, -2))
+    expected = np.linalg.inv(a[[0, 1, 4]])
+    np.testing.assert_allclose(floored_inverse(a, floor)[[0, 1, 4]], expected, rtol=1e-9)
+    np.testing.assert_allclose(floored_inverse(a, floor), damped_inverse(a, floor), rtol=1e-9, atol=1e-6)
+    assert np.linalg.eigvalsh(floored_inverse(a, floor)).max() <= 1 / floor * (1 + 1e-9)
 
 
 def test_osc_tracks_blended_circles_and_friction_compensation_helps(circles):
@@ -405,6 +462,99 @@ def test_controllers_never_touch_the_plant(circles):
         np.testing.assert_array_equal(first(t, data.qpos, data.qvel), second(t, data.qpos, data.qvel))
     for name, value in snapshot.items():
         np.testing.assert_array_equal(getattr(data, name), value)
+
+
+# --- the batch ----------------------------------------------------------------------------------
+
+
+def batch_controllers():
+    return [
+        OperationalSpaceController(),
+        OperationalSpaceController(OSCConfig(friction_compensation=True)),
+        JacobianTransposeController(),
+        JointSplineController(),
+    ]
+
+
+def test_a_batch_equals_its_envs_one_by_one(circles):
+    """(N, 3) states of envs on different paths and times give the rows of N single-env calls."""
+    circle = preset("circle")
+    trajectories = [circles, circle, circles, preset("blended_circles"), circle]
+    times = np.array([0.7, 1.2, 6.3, 12.0, 3.3])
+    rng = np.random.default_rng(7)
+    states = [states_near(traj, [t], rng)[0] for traj, t in zip(trajectories, times, strict=True)]
+    q = np.array([s[1] for s in states])
+    dq = np.array([s[2] for s in states])
+    for batched, single in zip(batch_controllers(), batch_controllers(), strict=True):
+        batched.reset(trajectories)
+        tau = batched(times, q, dq)
+        assert tau.shape == (5, 3) and batched.saturated.shape == (5, 3)
+        for k in range(5):
+            single.reset(trajectories[k])
+            np.testing.assert_allclose(tau[k], single(times[k], q[k], dq[k]), rtol=1e-12, atol=1e-10)
+            assert single(times[k], q[k][None], dq[k][None]).shape == (1, 3)  # (1, 3) stays (1, 3)
+        # One time for all: the same torques as the array of equal times.
+        np.testing.assert_allclose(batched(2.0, q, dq), batched(np.full(5, 2.0), q, dq), rtol=0, atol=0)
+
+
+def test_reset_of_some_envs(circles):
+    circle = preset("circle")
+    ctrl = JointSplineController()
+    ctrl.reset([circles, circles, circles])
+    # Equal paths share one joint spline, built once.
+    assert ctrl.joint_trajectories[0] is ctrl.joint_trajectories[2]
+    ctrl.reset(circle, env_ids=[1])
+    assert ctrl.trajectories == (circles, circle, circles)
+    assert ctrl.joint_trajectories[0] is ctrl.joint_trajectories[2] is not ctrl.joint_trajectories[1]
+    q = np.tile(kinematics.inverse(circle.sample(0.0)[0]), (3, 1))
+    single = JointSplineController()
+    single.reset(circle)
+    np.testing.assert_allclose(ctrl(0.0, q, np.zeros((3, 3)))[1], single(0.0, q[1], np.zeros(3)), atol=1e-12)
+    with pytest.raises(ValueError, match=re.escape("env_ids must be a 1-d sequence of ints in [0, 3), got [3]")):
+        ctrl.reset(circle, env_ids=[3])
+    with pytest.raises(ValueError, match=re.escape("env_ids must not repeat, got [0, 0]")):
+        ctrl.reset(circle, env_ids=[0, 0])
+    with pytest.raises(ValueError, match=re.escape("3 trajectories for 2 env_ids")):
+        ctrl.reset([circle, circle, circle], env_ids=[0, 1])
+    with pytest.raises(RuntimeError, match=re.escape("reset(trajectories) without env_ids first")):
+        JointSplineController().reset(circle, env_ids=[0])
+
+
+def test_batch_inputs_are_checked(circles):
+    ctrl = OperationalSpaceController()
+    ctrl.reset([circles] * 4)
+    q = np.tile(kinematics.inverse(circles.sample(0.0)[0]), (4, 1))
+    with pytest.raises(ValueError, match=re.escape("q must have shape (N, 3) = (4, 3) [rad], got shape (3,)")):
+        ctrl(0.0, q[0], np.zeros(3))
+    with pytest.raises(ValueError, match=re.escape("t must be a float or an array of shape (4,) [s], got shape (2,)")):
+        ctrl(np.zeros(2), q, np.zeros((4, 3)))
+    dq = np.zeros((4, 3))
+    dq[2, 1] = np.inf
+    with pytest.raises(ValueError, match=re.escape("dq must be finite [rad/s] (env 2), got array([ 0., inf,  0.])")):
+        ctrl(0.0, q, dq)
+    with pytest.raises(ValueError, match=re.escape("t must be finite [s] (env 1), got nan")):
+        ctrl(np.array([0.0, np.nan, 0.0, 0.0]), q, np.zeros((4, 3)))
+
+
+def test_a_batch_through_a_singular_pose_stays_finite_and_within_limits(circles):
+    singular = np.array([math.pi / 2, -math.pi / 2, 0.0])  # the seed's A4 ii)
+    near = np.array([0.0, math.pi / 2, 0.01])  # A4 iii)
+    q = np.stack([singular, near, kinematics.inverse(circles.sample(1.0)[0])])
+    dq = np.array([[0.1, -0.1, 0.05], [0.0, 0.2, 0.0], [0.0, 0.0, 0.0]])
+    for ctrl in batch_controllers():
+        ctrl.reset([circles] * 3)
+        tau = ctrl(np.array([1.0, 1.0, 1.0]), q, dq)
+        assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= torque_limits())
+    lam = OperationalSpaceController().task_inertia(q)
+    assert lam.shape == (3, 3, 3) and np.linalg.eigvalsh(lam).max() <= 1e4 * (1 + 1e-9)
+
+
+def test_torques_to_action_on_a_batch():
+    limits = torque_limits()
+    tau = np.array([[78.2, -200.0, 20.1], [0.0, 44.7, -10.05]])
+    np.testing.assert_allclose(torques_to_action(tau, limits), [[0.5, -1.0, 1.0], [0.0, 0.5, -0.5]], rtol=1e-7)
+    with pytest.raises(ValueError, match=re.escape("tau must be 3 finite torques [Nm]")):
+        torques_to_action(np.array([[0.0, np.nan, 0.0]]), limits)
 
 
 # --- configs ------------------------------------------------------------------------------------
