@@ -1,4 +1,4 @@
-"""Controllers by name, from the YAML files in the repository's ``configs/controllers``."""
+"""Controllers by name, from the YAML files of ``configs/controllers`` (shipped with the package)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ from controllers.config import JTConfig, OSCConfig, load_controller_config
 from controllers.jacobian_transpose import JacobianTransposeController
 from controllers.osc import OperationalSpaceController
 from controllers.spline_pd import JointSplineController
+from puma_env.resources import configs_dir
 
 ControllerName = Literal["osc", "osc_friction", "jacobian_transpose", "spline_pd"]
 CONTROLLER_NAMES: tuple[str, ...] = get_args(ControllerName)
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "controllers"
+CONFIG_DIR = configs_dir() / "controllers"
 Controller = OperationalSpaceController | JacobianTransposeController | JointSplineController
 
 

@@ -1,6 +1,7 @@
 """``puma-train``: train SB3 SAC on ``PumaTrack-v0`` from a YAML config (also ``python -m train``).
 
     puma-train configs/sac_torque.yaml [--set sac.learning_rate=1e-4 ...] [--out DIR] [--resume]
+    puma-train sac_torque ...    (a config shipped with the package, by name: from any folder)
 
 A bad config (unknown key, wrong value, bad ``--set``) or an output folder that already holds a
 run is reported as one line on stderr with exit status 2, before anything is trained. Ctrl-C
@@ -12,8 +13,10 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import NoReturn
 
+from puma_env.resources import configs_dir
 from train.config import dump_config, load_config, reference
 
 _EPILOG = """\
@@ -39,7 +42,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=_EPILOG.format(keys="\n".join(f"  {line}" for line in reference())),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("config", help="YAML config file, e.g. configs/sac_torque.yaml")
+    parser.add_argument(
+        "config",
+        help="YAML config file, e.g. configs/sac_torque.yaml, or the name of a shipped one: "
+        + ", ".join(shipped_configs()),
+    )
     parser.add_argument(
         "--set",
         dest="overrides",
@@ -63,6 +70,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def shipped_configs() -> list[str]:
+    """The training configs shipped with the package (``configs/sac_*.yaml``), by name."""
+    return sorted(p.stem for p in configs_dir().glob("sac_*.yaml"))
+
+
+def config_path(arg: str) -> Path:
+    """``arg`` as a file when it is one, else the shipped config of that name (when there is one)."""
+    path = Path(arg)
+    if path.exists() or path.suffix:
+        return path
+    if arg in shipped_configs():
+        return configs_dir() / f"{arg}.yaml"
+    raise ValueError(f"config {arg!r} is neither a file nor a shipped config ({', '.join(shipped_configs())})")
+
+
 def _fail(error: Exception) -> NoReturn:
     message = " ".join(str(error).split())  # one line, whatever the message held
     print(f"puma-train: error: {message}", file=sys.stderr)
@@ -73,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns 0 when done, 130 when interrupted; exits 2 on a bad config."""
     args = build_parser().parse_args(argv)
     try:
-        config = load_config(args.config, args.overrides, args.out)
+        config = load_config(config_path(args.config), args.overrides, args.out)
     except ValueError as error:
         _fail(error)
     if args.check:

@@ -1,6 +1,6 @@
 """The controllers ``puma-eval`` runs, by name: the analytic baselines and SAC policies.
 
-SAC policies: ``policies/<name>/model.zip`` in the repository (shipped ones) and any ``--sac PATH``
+SAC policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``) and any ``--sac PATH``
 (named after the model's folder). A ``config.yaml`` beside the model (the resolved training config)
 gives the action mode: ``env.action_mode``, and for ``residual`` ``env.residual_controller`` and
 ``env.residual_scale``; also the control rate (``env.frame_skip`` / ``env.control_dt``) the policy
@@ -19,10 +19,10 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
 
-import train
+from puma_env.resources import policies_dir
 
 BASELINES: tuple[str, ...] = ("osc", "osc_friction", "jacobian_transpose", "spline_pd")
-POLICIES_DIR = Path(train.__file__).resolve().parents[1] / "policies"
+POLICIES_DIR = policies_dir()
 SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
 ActionMode = Literal["torque", "residual"]
 Kind = Literal["analytic", "sac"]

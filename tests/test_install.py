@@ -1,0 +1,105 @@
+"""Install anywhere: configs and policies are package data, and a wheel works outside the checkout.
+
+The wheel test builds the wheel, installs it into a fresh venv and runs ``puma-eval``,
+``puma-train --help`` and ``make_controller`` in an empty folder. It needs a package index (or a
+pip cache) and about a minute, so it runs when ``PUMA_ENV_TEST_WHEEL=1`` (CI sets it).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import venv
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from puma_env.resources import configs_dir, data_dir, policies_dir
+
+REPO = Path(__file__).resolve().parents[1]
+# What a source tree may hold that is not part of the package build.
+_NOT_SOURCE = shutil.ignore_patterns(
+    ".git", ".venv*", "venv", "runs", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache", ".ruff_cache"
+)
+
+
+def _files(root: Path) -> set[str]:
+    return {p.relative_to(root).as_posix() for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+
+
+def test_package_data_is_the_repository_folders():
+    """One copy: puma_env/data/configs and /policies are the repository's configs/ and policies/."""
+    assert configs_dir() == (REPO / "configs").resolve()
+    assert policies_dir() == (REPO / "policies").resolve()
+    assert (data_dir() / "configs" / "controllers" / "osc.yaml").read_text() == (
+        REPO / "configs" / "controllers" / "osc.yaml"
+    ).read_text()
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    """The wheel, built from a copy of the source tree (the checkout gets no build/ folder)."""
+    if os.environ.get("PUMA_ENV_TEST_WHEEL") != "1":
+        pytest.skip("set PUMA_ENV_TEST_WHEEL=1 to build and install the wheel (needs a package index; CI does)")
+    root = tmp_path_factory.mktemp("wheel")
+    source = root / "src"
+    shutil.copytree(REPO, source, symlinks=True, ignore=_NOT_SOURCE)
+    cmd = [sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(root / "dist"), str(source)]
+    subprocess.run(cmd, check=True, capture_output=True, timeout=300)
+    (path,) = (root / "dist").glob("puma_env-*.whl")
+    return path
+
+
+def test_wheel_holds_every_config_and_policy_file(wheel):
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for folder in ("configs", "policies"):
+        expected = {f"puma_env/data/{folder}/{name}" for name in _files(REPO / folder)}
+        assert expected and expected <= names, sorted(expected - names)
+    assert "puma_env/assets/puma_planar.xml" in names
+
+
+def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
+    """A fresh venv with the wheel (core dependencies only): the CLIs and make_controller work in an
+    empty folder, and read the installed package, not this checkout."""
+    env_dir = tmp_path / "venv"
+    venv.create(env_dir, with_pip=True)
+    bin_dir = env_dir / "bin"
+    subprocess.run([bin_dir / "python", "-m", "pip", "install", "-q", str(wheel)], check=True, timeout=600)
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    env["PATH"] = f"{bin_dir}{os.pathsep}{env['PATH']}"
+
+    def run(*cmd: str) -> str:
+        proc = subprocess.run(cmd, cwd=empty, env=env, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        return proc.stdout
+
+    code = (
+        "import puma_env, controllers; from controllers import make_controller; "
+        "print(puma_env.__file__); print(type(make_controller('osc')).__name__)"
+    )
+    where, name = run("python", "-c", code).split()
+    assert Path(where).is_relative_to(env_dir) and name == "OperationalSpaceController"
+    assert "shipped one: sac_residual, sac_smoke, sac_torque" in " ".join(run("puma-train", "--help").split())
+    assert "SAC policies: sac_residual, sac_torque" in run("puma-eval", "--help")
+    argv = ["--controllers", "osc", "--scenarios", "circle", "--json", "--no-figures", "--no-progress", "--out", "out"]
+    (record,) = json.loads(run("puma-eval", *argv))
+    assert record["controller"] == "osc" and record["steps"] == 500 and not record["terminated"]
+    assert sorted(p.name for p in empty.iterdir()) == ["out"]
+
+
+def test_puma_train_takes_a_shipped_config_by_name(tmp_path, monkeypatch):
+    from train.cli import config_path, shipped_configs
+
+    monkeypatch.chdir(tmp_path)  # no configs/ folder here
+    assert {"sac_torque", "sac_residual", "sac_smoke"} <= set(shipped_configs())
+    assert config_path("sac_smoke") == configs_dir() / "sac_smoke.yaml"
+    (tmp_path / "sac_smoke").write_text("total_steps: 10\n")  # a file of that name wins
+    assert config_path("sac_smoke") == Path("sac_smoke")
+    with pytest.raises(ValueError, match=r"'sac_nope' is neither a file nor a shipped config \(sac_residual, "):
+        config_path("sac_nope")
