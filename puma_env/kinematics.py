@@ -18,6 +18,10 @@ joint speed of 1 rad/s moves the tip by less than 1 cm/s in the weakest directio
 full 3x3 Jacobian (with alpha) is exactly singular at both the seed's singular
 (pi/2, -pi/2, 0) and near-singular (0, pi/2, 0.01) configurations: its determinant is
 L1 L2 cos(q2), which vanishes at q2 = +-pi/2 whatever q3 is.
+
+The ``*_puma`` functions are the same maps for the PUMA 560's own planar geometry (the course
+simulator's, ``puma_env.puma560.PUMA560``: upper arm a2, forearm offset a3 turning with the elbow,
+forearm d4, tool l3), which the seed's chain approximates with L1 = a2 + a3.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ from typing import Literal
 import numpy as np
 
 from puma_env.model import LinkLengths, default_link_lengths
+from puma_env.puma560 import PUMA560, PumaGeometry
 
 SINGULAR_SIGMA = 1e-9  # m/rad
 NEAR_SINGULAR_SIGMA = 0.01  # m/rad
@@ -239,3 +244,48 @@ def classify(q, lengths=None) -> Singularity:
     if sigma < NEAR_SINGULAR_SIGMA:
         return Singularity.NEAR_SINGULAR
     return Singularity.REGULAR
+
+
+# --- the PUMA 560's own planar geometry (the course simulator's) -------------------------------
+#
+# x = a2 c1 + a3 c12 + d4 s12 + l3 s123,  y = -a2 s1 - a3 s12 + d4 c12 + l3 c123,  alpha = q1 + q2 + q3.
+# The forearm offset a3 turns with the elbow, so the forearm is a link of length hypot(a3, d4) turned
+# by delta = atan2(a3, d4) from the elbow angle: this is the seed's chain with lengths
+# (a2, hypot(a3, d4), l3) at joint angles q + (0, delta, -delta). The seed's L1 = a2 + a3 folds the
+# offset into the upper arm, which is exact only at q2 = 0.
+
+
+def puma_chain(geometry: PumaGeometry = PUMA560) -> tuple[LinkLengths, np.ndarray]:
+    """(lengths, joint offset) of the seed-form chain equal to ``geometry``: forward_puma(q) is
+    forward(q + offset, lengths)."""
+    values = np.asarray(geometry, dtype=float)
+    if values.shape != (4,) or not np.all(np.isfinite(values)) or values[0] < 0 or values[2] <= 0 or values[3] < 0:
+        raise ValueError(f"geometry must be finite (a2 >= 0, a3, d4 > 0, l3 >= 0) [m], got {geometry!r}")
+    a2, a3, d4, l3 = values.tolist()
+    delta = float(np.arctan2(a3, d4))
+    return LinkLengths(a2, float(np.hypot(a3, d4)), l3), np.array([0.0, delta, -delta])
+
+
+def forward_puma(q, geometry: PumaGeometry = PUMA560) -> np.ndarray:
+    """Tool-tip pose (x, y, alpha) in the task frame of the PUMA geometry [m, m, rad]."""
+    lengths, offset = puma_chain(geometry)
+    return forward(_as_vec3(q, "q") + offset, lengths)
+
+
+def jacobian_puma(q, geometry: PumaGeometry = PUMA560) -> np.ndarray:
+    """d(x, y, alpha)/dq of ``forward_puma``, shape (..., 3, 3)."""
+    lengths, offset = puma_chain(geometry)
+    return jacobian(_as_vec3(q, "q") + offset, lengths)
+
+
+def jacobian_dot_puma(q, dq, geometry: PumaGeometry = PUMA560) -> np.ndarray:
+    """dJ/dt of ``jacobian_puma`` for joint velocities dq [rad/s], shape (..., 3, 3)."""
+    lengths, offset = puma_chain(geometry)
+    return jacobian_dot(_as_vec3(q, "q") + offset, dq, lengths)
+
+
+def inverse_puma(x, elbow: Elbow = "down", geometry: PumaGeometry = PUMA560) -> np.ndarray:
+    """Closed-form inverse of ``forward_puma``; the branches and errors are those of ``inverse``
+    ("down": the forearm's angle from the upper arm's normal, q2 + delta, below pi/2)."""
+    lengths, offset = puma_chain(geometry)
+    return inverse(x, elbow=elbow, lengths=lengths) - offset

@@ -6,18 +6,45 @@ limits, link lengths, nominal friction) is read back from a compiled model, neve
 
 from __future__ import annotations
 
+from enum import Enum
 from functools import cache
 from pathlib import Path
-from typing import NamedTuple
+from typing import Literal, NamedTuple
 
 import mujoco
 import numpy as np
+
+from puma_env.puma560 import pumasim_spec
 
 MODEL_XML = Path(__file__).parent / "assets" / "puma_planar.xml"
 JOINT_NAMES = ("q1", "q2", "q3")
 TIP_SITE = "tip"
 PAYLOAD_BODY = "payload"
 TARGET_BODY = "target"
+
+
+class Plant(str, Enum):
+    """Which plant ``load_model`` compiles.
+
+    * ``default``: ``assets/puma_planar.xml``, the seed's planar chain (L1 = 0.4115 m) with the
+      ``puma560.prm`` links lumped into three bodies (``puma_env.provenance``).
+    * ``pumasim``: the course simulator's arm: the PUMA 560's own planar geometry and unlumped
+      links (``puma_env.puma560``); joint armature and friction as the default's.
+    """
+
+    DEFAULT = "default"
+    PUMASIM = "pumasim"
+
+
+PlantName = Plant | Literal["default", "pumasim"]
+
+
+def as_plant(plant: PlantName) -> Plant:
+    """``plant`` as a ``Plant``; a clear error for anything else."""
+    try:
+        return Plant(plant)
+    except ValueError:
+        raise ValueError(f"plant must be one of {[p.value for p in Plant]}, got {plant!r}") from None
 
 
 class LinkLengths(NamedTuple):
@@ -40,21 +67,32 @@ def load_model(
     friction_scale: float = 1.0,
     payload: float = 0.0,
     path_points: np.ndarray | None = None,
+    plant: PlantName = Plant.DEFAULT,
 ) -> mujoco.MjModel:
     """Compile the planar PUMA.
 
     Args:
         link_lengths: (L1, L2, L3) [m]; None keeps the XML's (0.4115, 0.4331, 0.16). Only the
-            geometry moves; masses and inertias stay those of the XML.
+            geometry moves; masses and inertias stay those of the XML. The ``pumasim`` plant has
+            the PUMA's own geometry and takes None only.
         friction_scale: factor on the XML's viscous damping and Coulomb frictionloss; 0 turns
             friction off, 1.5 is 50 % above nominal.
         payload: extra point mass at the tool tip [kg] (not in the controllers' nominal model).
         path_points: optional (n, 2) task-frame points (x, y) [m] drawn as small visual-only
             spheres (the desired path in renderings); they have no mass and no contacts.
+        plant: ``"default"`` or ``"pumasim"`` (see ``Plant``).
     """
+    plant = as_plant(plant)
     friction_scale = _check_nonnegative("friction_scale", friction_scale)
     payload = _check_nonnegative("payload", payload)
-    spec = mujoco.MjSpec.from_file(str(MODEL_XML))
+    if plant is Plant.PUMASIM:
+        if link_lengths is not None:
+            raise ValueError(
+                f"the pumasim plant has the PUMA 560's own geometry; link_lengths must be None, got {link_lengths!r}"
+            )
+        spec = pumasim_spec(str(MODEL_XML))
+    else:
+        spec = mujoco.MjSpec.from_file(str(MODEL_XML))
     if link_lengths is not None:
         lengths = np.asarray(link_lengths, dtype=float)
         if lengths.shape != (3,) or not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
