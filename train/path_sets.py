@@ -22,10 +22,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from puma_env.resources import configs_dir
 from puma_env.trajectories import Trajectory, trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs" / "paths"
+CONFIG_DIR = configs_dir() / "paths"
 TEST_SET = CONFIG_DIR / "test.yaml"
 VALIDATION_SET = CONFIG_DIR / "validation.yaml"
 
