@@ -1,13 +1,16 @@
-# SAC in torque mode on the default task (C4, three blended circles, 20 s = 2000 steps at 100 Hz).
-# The setup the prototype learned with (shared/reference/measurements.md, 3rd row): reward
-# 1 - tanh(|e|/0.05) - 0.1|e_alpha| - 0.001|a|^2 and the scaled observation (the env's defaults),
-# gamma 0.98, otherwise SB3's defaults with the buffer bounded to 300k transitions.
-# About 30 min at ~85 steps/s: puma-train configs/sac_torque.yaml
+# SAC in torque mode on the task distribution: a new sampled path every episode (circles, blended
+# circles, polylines, words; 5-20 s; tool angle within +-0.5 rad), the reward's default terms
+# (position, orientation, effort, smoothness) and the previous action in the observation.
+# Evaluations walk 6 validation paths (never training paths, never the test set).
+# puma-train configs/sac_torque.yaml --seeds 0 1 2
+algorithm: sac
 env:
-  trajectory: blended_circles
+  trajectory: random
   frame_skip: 10
   action_mode: torque
-  reward_weights: {position: 1.0, position_scale: 0.05, orientation: 0.1, effort: 0.001}
+  observe_previous_action: true
+  reward_weights: {position: 1.0, position_scale: 0.05, orientation: 1.0, orientation_scale: 0.3125,
+                   effort: 0.001, smoothness: 1.0}
   reset_noise_scale: 0.001
   max_position_error: 0.3
 sac:
@@ -21,14 +24,14 @@ sac:
   gradient_steps: 1
   ent_coef: auto
   policy_kwargs: {net_arch: [256, 256], activation: relu}
-total_steps: 150000
+total_steps: 100000
 seed: 0
 n_envs: 1
 vec_env: dummy
-eval_freq: 10000
-n_eval_episodes: 1  # the task is deterministic apart from the reset noise
+eval_freq: 5000
+n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
 out_dir: runs/sac_torque
 device: cpu
-progress_bar: true
+progress_bar: false

@@ -5,9 +5,10 @@ Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a f
 
 from __future__ import annotations
 
+import math
 import os
 import signal
-from dataclasses import fields, replace
+from dataclasses import astuple, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -99,13 +100,18 @@ def test_tracking_error_goes_to_tensorboard(smoke_run: Path) -> None:
     assert logged == pytest.approx({r.timesteps: r.tracking_rms_mm for r in rows})
 
 
+def _rows_but_wall_time(path: Path) -> list[tuple]:
+    """The evaluation rows bit for bit, without the wall time (which no two runs share)."""
+    return [(*astuple(row)[:-1],) for row in read_eval_rows(path)]
+
+
 def test_same_seed_reproduces_the_run(smoke_run: Path, tmp_path: Path) -> None:
     from train.sac import train
 
     result = train(smoke_config(tmp_path / "again"), verbose=0)
     assert result.num_timesteps == 300 and not result.interrupted
     again = RunPaths(tmp_path / "again")
-    assert again.eval_csv.read_text() == RunPaths(smoke_run).eval_csv.read_text()
+    assert _rows_but_wall_time(again.eval_csv) == _rows_but_wall_time(RunPaths(smoke_run).eval_csv)
     first = SAC.load(RunPaths(smoke_run).model, device="cpu").policy.state_dict()
     second = SAC.load(again.model, device="cpu").policy.state_dict()
     assert all(np.array_equal(first[k].numpy(), second[k].numpy()) for k in first)
@@ -117,9 +123,9 @@ def test_subproc_envs_give_the_rows_of_dummy_envs(tmp_path: Path) -> None:
     for kind in ("dummy", "subproc"):
         config = smoke_config(tmp_path / kind, "n_envs=2", f"vec_env={kind}", "total_steps=150")
         assert train(config, verbose=0).num_timesteps == 150
-    rows = RunPaths(tmp_path / "dummy").eval_csv.read_text()
-    assert rows.count("\n") == 2  # header and the evaluation at 150 steps
-    assert RunPaths(tmp_path / "subproc").eval_csv.read_text() == rows
+    rows = _rows_but_wall_time(RunPaths(tmp_path / "dummy").eval_csv)
+    assert len(rows) == 1  # the evaluation at 150 steps
+    assert _rows_but_wall_time(RunPaths(tmp_path / "subproc").eval_csv) == rows
 
 
 def test_resume_continues_the_step_count(tmp_path: Path) -> None:
@@ -359,3 +365,26 @@ def test_residual_zero_action_gives_exactly_the_osc_torques() -> None:
         np.testing.assert_array_equal(info["torque"], expected)
         assert not (terminated or truncated)
     assert info["position_error"] < 0.01  # the OSC tracks, so the comparison covers real torques
+
+
+def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "multi"
+    overrides = ["--set", "env.trajectory=random", "--set", "env.observe_previous_action=true",
+                 "--set", "total_steps=200", "--set", "eval_freq=100"]  # fmt: skip
+    assert main([str(SMOKE), "--out", str(out), *overrides, "--seeds", "3", "4", "--jobs", "2"]) == 0
+    for seed in (3, 4):
+        paths = RunPaths(out / f"seed_{seed}")
+        assert paths.model.is_file() and (paths.root / "train.log").is_file()
+        assert load_config(paths.config).seed == seed
+        rows = read_eval_rows(paths.eval_csv)
+        assert [r.timesteps for r in rows] == [100, 200] and all(math.isfinite(r.wall_s) for r in rows)
+    first = read_eval_rows(RunPaths(out / "seed_3").eval_csv)
+    assert first[0].mean_return != read_eval_rows(RunPaths(out / "seed_4").eval_csv)[0].mean_return
+    assert "seed 4 done" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("seeds", [["1", "1"], ["-1"]])
+def test_bad_seeds_are_rejected(tmp_path: Path, seeds, capsys) -> None:
+    with pytest.raises(SystemExit) as error:
+        main([str(SMOKE), "--out", str(tmp_path / "x"), "--seeds", *seeds])
+    assert error.value.code == 2 and "--seeds must" in capsys.readouterr().err

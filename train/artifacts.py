@@ -139,17 +139,25 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
 
 @dataclass(frozen=True)
 class EvalRow:
-    """One evaluation: env steps so far, mean return and length of the episodes, and the mean over
-    the episodes of each one's position RMS [mm] (over the steps it survived) and the largest error."""
+    """One evaluation: env steps so far, mean return and length of the episodes, the mean over
+    the episodes of each one's position RMS [mm] (over the steps it survived), the largest error,
+    the mean of each one's orientation RMS [mrad] and torque variation Sigma|delta tau| [Nm] (as
+    ``puma-eval`` defines it), and the training's wall time [s] when the evaluation began (in the
+    run that wrote the row: a resumed run counts from its own start). Files of the first five
+    columns read with NaN in the other three."""
 
     timesteps: int
     mean_return: float
     mean_length: float
     tracking_rms_mm: float
     max_error_mm: float
+    orientation_rms_mrad: float = math.nan
+    torque_variation_nm: float = math.nan
+    wall_s: float = math.nan
 
 
 EVAL_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(EvalRow))
+_FIRST_EVAL_COLUMNS = EVAL_COLUMNS[:5]  # the columns of older files
 
 
 def _cells(row: EvalRow) -> list[str]:
@@ -175,9 +183,10 @@ def read_eval_rows(path: Path) -> list[EvalRow]:
         return []
     with path.open(newline="", encoding="utf-8") as stream:
         reader = csv.DictReader(stream)
-        if reader.fieldnames is not None and tuple(reader.fieldnames) != EVAL_COLUMNS:
+        names = tuple(reader.fieldnames or ())
+        if names and names not in (EVAL_COLUMNS, _FIRST_EVAL_COLUMNS):
             raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {reader.fieldnames}")
-        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in EVAL_COLUMNS[1:])) for r in reader]
+        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in names[1:])) for r in reader]
 
 
 def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:

@@ -7,6 +7,7 @@ the current ``learn``).
 
 from __future__ import annotations
 
+import time
 import warnings
 from collections import defaultdict
 from typing import Any
@@ -59,6 +60,9 @@ class TrackingEvalCallback(EvalCallback):
         self._episode_rms: list[float] = []
         self._episode_max: list[float] = []
         self._episode_length: list[int] = []
+        self._episode_orientation: list[float] = []
+        self._episode_variation: list[float] = []
+        self._began = time.perf_counter()
 
     def _init_callback(self) -> None:
         with warnings.catch_warnings():
@@ -66,6 +70,7 @@ class TrackingEvalCallback(EvalCallback):
             warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
             super()._init_callback()
         self.n_calls = self.model.num_timesteps // self.model.n_envs
+        self._began = time.perf_counter()  # the wall time of eval rows counts from here
         # A resumed run keeps the best return evaluated before it.
         returns = [row.mean_return for row in read_eval_rows(self.paths.eval_csv)]
         if returns and self.paths.best_model.is_file():
@@ -73,13 +78,17 @@ class TrackingEvalCallback(EvalCallback):
 
     def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
         super()._log_success_callback(locals_, globals_)
+        info = locals_["info"]
         errors = self._errors[locals_["i"]]
-        errors.append(float(locals_["info"]["position_error"]))
+        errors.append((float(info["position_error"]), float(info["orientation_error"]), *info["torque"]))
         if locals_["done"]:
-            e = np.asarray(errors)
+            steps = np.asarray(errors)
+            e = steps[:, 0]
             self._episode_rms.append(float(np.sqrt(np.mean(e**2))))
             self._episode_max.append(float(e.max()))
             self._episode_length.append(len(e))
+            self._episode_orientation.append(float(np.sqrt(np.mean(steps[:, 1] ** 2))))
+            self._episode_variation.append(float(np.sum(np.abs(np.diff(steps[:, 2:], axis=0)))))
             errors.clear()
             # Recorded here, inside the evaluation, so SB3's dump at its end writes them with
             # eval/mean_reward; the last episode's call leaves the mean over all of them.
@@ -92,6 +101,8 @@ class TrackingEvalCallback(EvalCallback):
             return super()._on_step()
         self._errors.clear()
         self._episode_rms, self._episode_max, self._episode_length = [], [], []
+        self._episode_orientation, self._episode_variation = [], []
+        wall = time.perf_counter() - self._began
         if self.reseed is not None:
             self.eval_env.seed(self.reseed)
         previous_best = self.best_mean_reward
@@ -102,6 +113,9 @@ class TrackingEvalCallback(EvalCallback):
             mean_length=float(np.mean(self._episode_length)),
             tracking_rms_mm=1e3 * float(np.mean(self._episode_rms)),
             max_error_mm=1e3 * float(np.max(self._episode_max)),
+            orientation_rms_mrad=1e3 * float(np.mean(self._episode_orientation)),
+            torque_variation_nm=float(np.mean(self._episode_variation)),
+            wall_s=wall,
         )
         append_eval_row(self.paths.eval_csv, row)
         plot_learning_curve(read_eval_rows(self.paths.eval_csv), self.paths.learning_curve)
@@ -111,7 +125,9 @@ class TrackingEvalCallback(EvalCallback):
         if self.print_summary:
             print(
                 f"eval at {row.timesteps} steps: return {row.mean_return:.1f}, length {row.mean_length:.0f}, "
-                f"tracking RMS {row.tracking_rms_mm:.2f} mm, max {row.max_error_mm:.1f} mm"
+                f"tracking RMS {row.tracking_rms_mm:.2f} mm, max {row.max_error_mm:.1f} mm, "
+                f"orientation {row.orientation_rms_mrad:.1f} mrad, Σ|Δτ| {row.torque_variation_nm:.0f} Nm, "
+                f"{row.wall_s:.0f} s"
                 + (" (new best)" if best else ""),
                 flush=True,
             )

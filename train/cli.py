@@ -1,6 +1,7 @@
 """``puma-train``: train SB3 SAC on ``PumaTrack-v0`` from a YAML config (also ``python -m train``).
 
     puma-train configs/sac_torque.yaml [--set sac.learning_rate=1e-4 ...] [--out DIR] [--resume]
+    puma-train configs/sac_torque.yaml --seeds 0 1 2 [--jobs 2]   (DIR/seed_0, DIR/seed_1, ...)
     puma-train sac_torque ...    (a config shipped with the package, by name: from any folder)
 
 A bad config (unknown key, wrong value, bad ``--set``) or an output folder that already holds a
@@ -28,8 +29,12 @@ output folder: config.yaml (resolved config), model.zip (final model), eval.csv
 learning_curve.png, best/best_model.zip (best evaluated return), checkpoints/, tb/ (TensorBoard:
 tensorboard --logdir DIR/tb).
 
+With --seeds, each seed is its own run in DIR/seed_<S> (the files above, plus train.log), at most
+--jobs at a time.
+
 examples:
   puma-train configs/sac_torque.yaml
+  puma-train configs/sac_torque.yaml --seeds 0 1 2
   puma-train configs/sac_torque.yaml --set total_steps=3000 --set sac.learning_rate=1e-4 --out /tmp/try
   puma-train configs/sac_torque.yaml --set total_steps=200000 --resume
 """
@@ -66,6 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check", action="store_true", help="only validate the config, print it resolved (YAML) and exit"
     )
+    parser.add_argument(
+        "--seeds", type=int, nargs="+", metavar="S", help="train one run per seed, in OUT/seed_<S> (overrides seed)"
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="with --seeds: runs at once (default 2, one per core)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
     return parser
 
@@ -101,6 +110,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.check:
         print(dump_config(config), end="")
         return 0
+    if args.seeds is not None:
+        from train.seeds import run_seeds, seed_runs
+
+        try:
+            runs = seed_runs(config.out_dir, args.seeds)
+            if args.jobs < 1:
+                raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+        except ValueError as error:
+            _fail(error)
+        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs)
 
     from train.sac import Trainer  # torch and SB3 load only once the config is valid
 
