@@ -1,17 +1,24 @@
-# Residual SAC: torque = OSC (seed gains, no friction model) + action * 10 % of the limits,
-# trained with a payload of 0-2 kg drawn per episode; the same SAC as configs/sac_torque.yaml
-# except the reward's position scale: OSC already tracks to ~1 mm, where 1 - tanh(|e| / 0.05 m) is
-# flat; a 5 mm scale gives the residual a gradient at sub-millimetre errors (a first run with
-# 0.05 m reached 0.43 mm after 40k steps, this one 0.33 mm after 20k).
-# puma-train configs/sac_residual.yaml
+# Residual SAC on the task distribution: torque = OSC (seed gains, no friction model) + action x 10 %
+# of the limits, a payload of 0-2 kg drawn per episode, a new sampled path every episode, the
+# previous action in the observation. Evaluations walk 6 validation paths (never the test set).
+# OSC alone tracks to ~0.3-0.5 mm and 2-3 mrad, where the torque-mode scales (0.05 m, 0.3125 rad)
+# are flat: the scales here are ten times finer (0.005 m, and 0.005 m / L3 = 0.03125 rad), so the
+# residual gets a gradient at sub-millimetre errors. The smoothness weight is per residual action
+# (a change of 1 is 10 % of the limits): 0.1 here makes a residual as rough as the first shipped
+# one (Sigma|delta tau| 30x OSC's) cost about 0.2 per step (python -m train.reward_terms measures
+# the torque-normalized terms; x 100 in residual units).
+# puma-train configs/sac_residual.yaml --seeds 0 1 2
+algorithm: sac
 env:
-  trajectory: blended_circles
+  trajectory: random
   frame_skip: 10
   action_mode: residual
   residual_controller: osc
   residual_scale: 0.1
   payload_range: [0.0, 2.0]
-  reward_weights: {position: 1.0, position_scale: 0.005, orientation: 0.1, effort: 0.001}
+  observe_previous_action: true
+  reward_weights: {position: 1.0, position_scale: 0.005, orientation: 1.0, orientation_scale: 0.03125,
+                   effort: 0.001, smoothness: 0.1}
   reset_noise_scale: 0.001
   max_position_error: 0.3
 sac:
@@ -29,10 +36,10 @@ total_steps: 100000
 seed: 0
 n_envs: 1
 vec_env: dummy
-eval_freq: 10000
-n_eval_episodes: 1
+eval_freq: 5000
+n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_residual_fine
+out_dir: runs/sac_residual
 device: cpu
-progress_bar: true
+progress_bar: false

@@ -388,3 +388,14 @@ def test_bad_seeds_are_rejected(tmp_path: Path, seeds, capsys) -> None:
     with pytest.raises(SystemExit) as error:
         main([str(SMOKE), "--out", str(tmp_path / "x"), "--seeds", *seeds])
     assert error.value.code == 2 and "--seeds must" in capsys.readouterr().err
+
+
+def test_max_minutes_ends_the_run_as_finished(tmp_path: Path) -> None:
+    from train.sac import train
+
+    config = replace(load_config(SMOKE, out_dir=str(tmp_path / "short")), max_minutes=1e-6, progress_bar=False)
+    result = train(config, verbose=0)
+    assert result.time_limited and not result.interrupted and result.num_timesteps < config.total_steps
+    assert RunPaths(tmp_path / "short").model.is_file()
+    with pytest.raises(ValueError, match="max_minutes: expected a number > 0 or null"):
+        replace(config, max_minutes=0.0)

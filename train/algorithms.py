@@ -2,7 +2,7 @@
 
 All three share SAC's constructor arguments (``train.sac.sac_kwargs``); TQC adds truncated quantile
 critics, CrossQ drops the target network and batch-normalizes its critics. ``python -m
-benchmarks.algorithms`` measured the wall time each takes to reach a tracking target here.
+train.time_to_target RUN_DIR ...`` compares the wall time runs took to reach a tracking target.
 """
 
 from __future__ import annotations

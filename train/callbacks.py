@@ -13,7 +13,7 @@ from collections import defaultdict
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
 from train.artifacts import (
@@ -152,4 +152,24 @@ class AtomicCheckpointCallback(CheckpointCallback):
     def _on_step(self) -> bool:
         if self.n_calls % self.save_freq == 0:
             save_checkpoint(self.model, self.paths, self.save_replay_buffer)
+        return True
+
+
+class WallTimeLimit(BaseCallback):
+    """Ends the training (SB3: ``_on_step`` returns False) once ``minutes`` of wall time have passed
+    since ``learn`` began; ``stopped`` tells whether it did."""
+
+    def __init__(self, minutes: float) -> None:
+        super().__init__()
+        self.seconds = 60.0 * minutes
+        self.stopped = False
+        self._began = time.perf_counter()
+
+    def _on_training_start(self) -> None:
+        self._began = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        if time.perf_counter() - self._began >= self.seconds:
+            self.stopped = True
+            return False
         return True

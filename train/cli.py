@@ -132,6 +132,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         trainer.close()
     state = "interrupted" if result.interrupted else "done"
+    if result.time_limited:
+        state += f" (max_minutes = {config.max_minutes:g} reached)"
     print(
         f"puma-train: {state} at {result.num_timesteps} steps ({result.steps_trained} in this run, "
         f"{result.steps_per_second:.0f} steps/s); output in {result.out_dir}",

@@ -188,7 +188,9 @@ class SACConfig:
 class TrainConfig:
     """A whole ``puma-train`` run. Frequencies count env steps (summed over the ``n_envs`` envs).
     ``algorithm`` picks SB3's SAC or sb3-contrib's TQC or CrossQ (``train.algorithms``); the ``sac``
-    section holds the hyperparameters all three share (CrossQ ignores ``tau``: it has no target net)."""
+    section holds the hyperparameters all three share (CrossQ ignores ``tau``: it has no target net).
+    ``max_minutes`` ends the training early, as a finished run, once that much wall time has passed
+    (a budget on a shared machine; ``total_steps`` stays the step budget)."""
 
     algorithm: AlgorithmName = "sac"
     env: EnvConfig = field(default_factory=EnvConfig)
@@ -204,8 +206,11 @@ class TrainConfig:
     out_dir: str = "runs/sac"
     device: Device = "cpu"
     progress_bar: bool = True
+    max_minutes: float | None = None
 
     def __post_init__(self) -> None:
+        if self.max_minutes is not None and not self.max_minutes > 0:
+            _fail("max_minutes", "a number > 0 or null", self.max_minutes)
         for name in ("total_steps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
             _at_least(name, getattr(self, name), 1)
         _at_least("seed", self.seed, 0)

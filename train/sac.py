@@ -55,7 +55,7 @@ from train.artifacts import (
     save_model,
     write_eval_rows,
 )
-from train.callbacks import AtomicCheckpointCallback, TrackingEvalCallback
+from train.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
 from train.config import EnvConfig, SACConfig, TrainConfig, dump_config, load_config, to_dict
 
 EVAL_SEED_OFFSET = 10_000
@@ -143,6 +143,7 @@ class TrainResult:
     steps_trained: int  # env steps taken by this run (after a resume: since the checkpoint)
     seconds: float
     interrupted: bool
+    time_limited: bool = False  # ended by max_minutes before total_steps
 
     @property
     def steps_per_second(self) -> float:
@@ -185,8 +186,10 @@ class Trainer:
             self.close()
             raise
         atomic_write_text(self.paths.config, dump_config(config))
+        self.time_limit = WallTimeLimit(config.max_minutes) if config.max_minutes is not None else None
         self.callbacks = CallbackList(
             [
+                *([self.time_limit] if self.time_limit is not None else []),
                 AtomicCheckpointCallback(self.paths, config.checkpoint_freq, config.n_envs, config.save_replay_buffer),
                 TrackingEvalCallback(
                     self.eval_env, self.paths, config.eval_freq, config.n_envs, config.n_eval_episodes, verbose,
@@ -277,7 +280,9 @@ class Trainer:
         if not interrupted:
             save_model(model, paths.model)
         plot_learning_curve(read_eval_rows(paths.eval_csv), paths.learning_curve)
-        return TrainResult(paths.root, int(model.num_timesteps), int(model.num_timesteps) - start, seconds, interrupted)
+        limited = self.time_limit is not None and self.time_limit.stopped
+        steps = int(model.num_timesteps)
+        return TrainResult(paths.root, steps, steps - start, seconds, interrupted, limited)
 
     def close(self) -> None:
         for env in (getattr(self, "env", None), getattr(self, "eval_env", None)):
