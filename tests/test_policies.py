@@ -39,3 +39,28 @@ def test_shipped_policy_runs_a_full_episode(name):
     for values in (log.q, log.dq, log.x, log.torque, log.position_error, log.reward):
         assert np.isfinite(values).all()
     assert np.all(np.abs(log.torque) <= torque_limits() + 1e-12)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_policy_runs_every_test_set_path_with_finite_outputs(name):
+    """The first 3 s of each of the 24 unseen paths (a whole pass is ``puma-eval --scenarios unseen_paths``)."""
+    import gymnasium as gym
+    import torch
+
+    import puma_env
+
+    torch.set_num_threads(1)
+    spec = controller_specs.sac_spec(controller_specs.POLICIES_DIR / name / "model.zip")
+    model = controller_specs.load_sac(spec)
+    paths = get_scenario("unseen_paths").path_scenarios()
+    assert len(paths) >= 20
+    for scenario in paths:
+        env = gym.make(puma_env.ENV_ID, **episodes.env_kwargs(spec, scenario))
+        obs, _ = env.reset(seed=0)
+        for _ in range(300):
+            obs, reward, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])
+            assert np.isfinite(obs).all() and np.isfinite(reward) and np.isfinite(info["torque"]).all()
+            assert not terminated
+            if truncated:
+                break
+        env.close()

@@ -1,15 +1,13 @@
-"""Fixed sets of sampled paths: the test set of ``puma-eval``'s ``unseen_paths`` and the
-validation set of ``puma-train``'s evaluations.
+"""Fixed sets of sampled paths: the test set of ``puma-eval``'s ``unseen_paths``.
 
 A path set is a YAML file with ``seed``, ``count`` and ``paths`` (a list of ``trajectory_from_config``
 mappings) drawn by ``puma_env.trajectories.sampler.sample_path`` from ``numpy.random.default_rng(seed)``
 on the nominal plant. The files ship the drawn paths themselves, so a set stays the same when the
 sampler changes. Their seeds are never a training seed: a training env draws its paths from the env
 RNG seeded with ``seed + env index`` (seeds 0-99 in the shipped configs) and its evaluation env
-walks the validation set.
+draws its validation paths from the env RNG seeded with ``train.sac.VALIDATION_SEED`` (900002).
 
     python -m train.path_sets configs/paths/test.yaml --seed 900001 --count 24
-    python -m train.path_sets configs/paths/validation.yaml --seed 900002 --count 6
 """
 
 from __future__ import annotations
@@ -28,7 +26,6 @@ from puma_env.trajectories.sampler import sample_path
 
 CONFIG_DIR = configs_dir() / "paths"
 TEST_SET = CONFIG_DIR / "test.yaml"
-VALIDATION_SET = CONFIG_DIR / "validation.yaml"
 
 
 def draw_path_set(seed: int, count: int) -> list[dict[str, Any]]:

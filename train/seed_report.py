@@ -1,0 +1,124 @@
+"""Every seed of the shipped learned policies against the targets: ``python -m train.seed_report``.
+
+    python -m train.seed_report [POLICY_DIR ...] [--out DIR]
+
+A policy folder (default: the shipped ``sac_torque`` and ``sac_residual``) keeps each training seed
+in ``seeds/seed_<S>/`` (``model.zip``, ``config.yaml``, ``eval.csv``, ``learning_curve.png``). Each
+seed and OSC run on ``nominal`` (C4), ``payload`` (+1 kg) and ``unseen_paths`` (the test set), seed
+0, as ``puma-eval`` runs them; the table gives each seed, the mean ± std and the median over seeds,
+next to OSC and the targets. Σ|Δτ| is a ratio to OSC's on the same scenario (on the test set: the
+ratio of the means over its paths). ``terminated`` counts the episodes that ended early over the
+three scenarios (the test set counts one per path). ``--out`` also writes the records as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from train.episodes import evaluate
+from train.scenarios import get_scenarios
+from train.scorecard import to_json
+from train.specs import POLICIES_DIR, SHIPPED_POLICIES, ControllerSpec, sac_spec
+
+SCENARIOS = ("nominal", "payload", "unseen_paths")
+# (column, target for torque mode, target for residual mode); None: no target. "osc" means "<= OSC's".
+TARGETS: dict[str, tuple[str, str]] = {
+    "C4 RMS [mm]": ("≤ 0.5", "≤ 0.03"),
+    "test set mean RMS [mm]": ("≤ 1.0", "≤ 0.1"),
+    "test set worst RMS [mm]": ("–", "–"),
+    "C4 orientation [mrad]": ("≤ 10", "≤ OSC's"),
+    "test set orientation [mrad]": ("≤ 10", "≤ OSC's"),
+    "C4 Σ|Δτ| / OSC": ("≤ 3", "≤ 3"),
+    "test set Σ|Δτ| / OSC": ("≤ 3", "≤ 3"),
+    "payload RMS [mm]": ("–", "≤ 0.02"),
+    "terminated": ("0", "0"),
+}
+
+
+def seed_specs(folder: Path) -> list[ControllerSpec]:
+    """One spec per ``seeds/seed_<S>/model.zip`` of a policy folder, named ``<policy>/seed_<S>``."""
+    models = sorted((folder / "seeds").glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
+    if not models:
+        raise ValueError(f"{folder}: no seeds/seed_<S>/model.zip")
+    return [sac_spec(m, f"{folder.name}/{m.parent.name}") for m in models]
+
+
+def _by_scenario(records: Sequence[Mapping[str, Any]], name: str) -> dict[str, Mapping[str, Any]]:
+    return {r["scenario"]: r for r in records if r["controller"] == name}
+
+
+def columns(runs: Mapping[str, Mapping[str, Any]], osc: Mapping[str, Mapping[str, Any]]) -> dict[str, float]:
+    """The table's values for one controller from its records per scenario."""
+    nominal, payload, paths = runs["nominal"], runs["payload"], runs["unseen_paths"]
+    terminated = sum(bool(r["terminated"]) for r in (nominal, payload)) + int(paths["terminated_paths"])
+    return {
+        "C4 RMS [mm]": nominal["rms_position_error_mm"],
+        "test set mean RMS [mm]": paths["rms_position_error_mm"],
+        "test set worst RMS [mm]": paths["worst_rms_position_error_mm"],
+        "C4 orientation [mrad]": nominal["rms_orientation_error_mrad"],
+        "test set orientation [mrad]": paths["rms_orientation_error_mrad"],
+        "C4 Σ|Δτ| / OSC": nominal["torque_variation_nm"] / osc["nominal"]["torque_variation_nm"],
+        "test set Σ|Δτ| / OSC": paths["torque_variation_nm"] / osc["unseen_paths"]["torque_variation_nm"],
+        "payload RMS [mm]": payload["rms_position_error_mm"],
+        "terminated": float(terminated),
+    }
+
+
+def _cell(value: float, key: str) -> str:
+    if key == "terminated":
+        return f"{value:.0f}"
+    return f"{value:.3f}" if abs(value) < 10 else f"{value:.1f}"
+
+
+def report(folder: Path, records: Sequence[Mapping[str, Any]], specs: Sequence[ControllerSpec]) -> str:
+    osc = _by_scenario(records, "osc")
+    per_seed = {s.name: columns(_by_scenario(records, s.name), osc) for s in specs}
+    residual = specs[0].action_mode == "residual"
+    keys = list(TARGETS)
+    head = "| " + " | ".join(["", *(k.replace("|", "\\|") for k in keys)]) + " |"
+    lines = [f"### {folder.name}", "", head, "|---|" + "---:|" * len(keys)]
+    lines.append("| target | " + " | ".join(TARGETS[k][1 if residual else 0] for k in keys) + " |")
+    for name, values in per_seed.items():
+        lines.append(f"| {name.split('/')[-1]} | " + " | ".join(_cell(values[k], k) for k in keys) + " |")
+    for label, stat in (("mean ± std", None), ("median", statistics.median)):
+        cells = []
+        for k in keys:
+            column = [v[k] for v in per_seed.values()]
+            if stat is None:
+                std = statistics.stdev(column) if len(column) > 1 else 0.0
+                cells.append(f"{_cell(statistics.fmean(column), k)} ± {_cell(std, k)}")
+            else:
+                cells.append(_cell(stat(column), k))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    osc_values = columns(osc, osc)
+    lines.append("| OSC | " + " | ".join(_cell(osc_values[k], k) for k in keys) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m train.seed_report", description=__doc__.split("\n\n")[0])
+    parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in SHIPPED_POLICIES])
+    parser.add_argument("--out", type=Path, help="folder for seed_report.json and seed_report.md")
+    args = parser.parse_args(argv)
+    scenarios = get_scenarios(SCENARIOS)
+    texts, all_records = [], []
+    for folder in args.policies:
+        specs = seed_specs(folder)
+        records, _ = evaluate([ControllerSpec("osc"), *specs], scenarios, [0], progress=False)
+        all_records += records
+        texts.append(report(folder, records, specs))
+        print(texts[-1], flush=True)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "seed_report.json").write_text(to_json(all_records), encoding="utf-8")
+        (args.out / "seed_report.md").write_text("\n".join(texts), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
