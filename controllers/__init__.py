@@ -17,12 +17,14 @@ from controllers.config import (
     ControllerConfig,
     JTConfig,
     OSCConfig,
+    OSCObserverConfig,
     SplinePDConfig,
     load_controller_config,
 )
 from controllers.factory import CONFIG_DIR, CONTROLLER_NAMES, ControllerName, make_controller
 from controllers.jacobian_transpose import JacobianTransposeController
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING, NominalModel
+from controllers.observer import MomentumObserver, ObserverOSC
 from controllers.osc import OperationalSpaceController, damped_inverse, floored_inverse, wrap_angle
 from controllers.spline_pd import JointSplineController, task_to_joint_spline
 
@@ -38,8 +40,11 @@ __all__ = [
     "JTConfig",
     "JacobianTransposeController",
     "JointSplineController",
+    "MomentumObserver",
     "NominalModel",
     "OSCConfig",
+    "OSCObserverConfig",
+    "ObserverOSC",
     "OperationalSpaceController",
     "SplinePDConfig",
     "TorqueController",

@@ -1,7 +1,7 @@
 """Typed, frozen controller configurations and their YAML loader.
 
-A YAML file (or mapping) holds ``type`` (``osc``, ``jacobian_transpose`` or ``spline_pd``) and any of
-that class's fields; missing fields keep their defaults. Unknown keys and bad values raise
+A YAML file (or mapping) holds ``type`` (``osc``, ``osc_observer``, ``jacobian_transpose`` or
+``spline_pd``) and any of that class's fields; missing fields keep their defaults. Unknown keys and bad values raise
 ``ValueError`` naming the key and what is valid.
 """
 
@@ -92,6 +92,45 @@ class OSCConfig:
         _set(self, "friction_smoothing", _positive(self.friction_smoothing, "friction_smoothing", "rad/s"))
 
 
+# The observer OSC's damping: critical (kv = 2 sqrt(kp)) on x, the seed's on y and alpha. The seed's
+# kv_x = 20 (damping ratio 0.2) cannot carry a disturbance observer under an inertia mismatch: the
+# observer cancels the mismatch's inertial torque with a lag, which acts as negative damping of up
+# to about mismatch x omega_n / 2 (omega_n = 50 rad/s on x), and +1 kg at the tip already makes that
+# loop oscillate and grow. ``python -m benchmarks.observer_variants`` shows both.
+OBSERVER_KV: Gains = (100.0, 100.0, 40.0)
+
+
+@dataclass(frozen=True)
+class OSCObserverConfig(OSCConfig):
+    """OSC (all of ``OSCConfig``; kv defaults to ``OBSERVER_KV``, friction compensation on) with a
+    generalized-momentum disturbance observer.
+
+    observer_gain: the observer's bandwidth K_O [1/s]: the estimate follows a step of the
+        unmodelled torque with time constant 1 / K_O (at 100 Hz, 1 - exp(-K_O dt) of the way per step).
+    observer_order: 1 (the first-order observer) or 2 (the estimate and its rate, a double pole at
+        -K_O: no lag behind a disturbance that changes at a steady rate).
+    observer_lookahead: time [s] the second-order estimate is extrapolated by its rate, from the
+        middle of the last control step (what the momentum balance measures) towards the step the
+        torque is held for; ignored at order 1.
+    """
+
+    kv: Gains = OBSERVER_KV
+    friction_compensation: bool = True
+    observer_gain: float = 100.0
+    observer_order: Literal[1, 2] = 1
+    observer_lookahead: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _set(self, "observer_gain", _positive(self.observer_gain, "observer_gain", "1/s"))
+        if self.observer_order not in (1, 2) or isinstance(self.observer_order, bool):
+            raise ValueError(f"observer_order must be 1 or 2, got {self.observer_order!r}")
+        lookahead = self.observer_lookahead
+        if not _is_number(lookahead) or not math.isfinite(lookahead) or lookahead < 0:
+            raise ValueError(f"observer_lookahead must be a finite number >= 0 [s], got {lookahead!r}")
+        _set(self, "observer_lookahead", float(lookahead))
+
+
 @dataclass(frozen=True)
 class JTConfig:
     """The sheet's Jacobian-transpose law (C2): tau = J^T (kp e + kv de) + G(q).
@@ -135,10 +174,11 @@ class SplinePDConfig:
             raise ValueError(f"elbow must be 'down' or 'up', got {self.elbow!r}")
 
 
-ControllerConfig = OSCConfig | JTConfig | SplinePDConfig
-ConfigType = Literal["osc", "jacobian_transpose", "spline_pd"]
-CONFIG_TYPES: dict[ConfigType, type[OSCConfig] | type[JTConfig] | type[SplinePDConfig]] = {
+ControllerConfig = OSCConfig | OSCObserverConfig | JTConfig | SplinePDConfig
+ConfigType = Literal["osc", "osc_observer", "jacobian_transpose", "spline_pd"]
+CONFIG_TYPES: dict[ConfigType, type[ControllerConfig]] = {
     "osc": OSCConfig,
+    "osc_observer": OSCObserverConfig,
     "jacobian_transpose": JTConfig,
     "spline_pd": SplinePDConfig,
 }
@@ -177,12 +217,14 @@ def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str
 
 __all__ = [
     "CONFIG_TYPES",
+    "OBSERVER_KV",
     "SEED_KP",
     "SEED_KV",
     "ConfigType",
     "ControllerConfig",
     "JTConfig",
     "OSCConfig",
+    "OSCObserverConfig",
     "SplinePDConfig",
     "load_controller_config",
 ]

@@ -134,6 +134,17 @@ class NominalModel:
         bias = (jac_t @ (self._row_masses * accel)[..., None])[..., 0]
         return mass, bias
 
+    def mass_matrix_rate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """dM/dt = sum_b m_b (J-dot_b^T J_b + J_b^T J-dot_b) [kg m^2/s] at (q, dq), shape (..., 3, 3),
+        with J-dot_b's column k = -sum_{j >= k} dphi_j e_j. A momentum observer needs it for
+        C(q, dq)^T dq = dM/dt dq - C(q, dq) dq."""
+        jac_x, jac_z, ex, ez = self.com_jacobians(q)
+        omega = np.cumsum(dq, axis=-1)[..., None, :]
+        jac = np.concatenate([jac_x, jac_z], axis=-2)
+        jac_dot = -np.flip(np.cumsum(np.flip(np.concatenate([omega * ex, omega * ez], axis=-2), -1), -1), -1)
+        weighted = jac_dot.swapaxes(-1, -2) @ (self._row_masses[:, None] * jac)
+        return weighted + weighted.swapaxes(-1, -2)
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """Joint-space inertia M(q) [kg m^2], armature included, shape (..., 3, 3)."""
         q = _batch3(q, "q", "rad")

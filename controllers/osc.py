@@ -63,8 +63,10 @@ class OperationalSpaceController(NominalModelController):
         nominal: the controller's own model; None builds ``NominalModel()`` (nominal parameters).
     """
 
+    config_type: type[OSCConfig] = OSCConfig
+
     def __init__(self, config: OSCConfig = OSCConfig(), nominal: NominalModel | None = None) -> None:  # noqa: B008 (frozen)
-        super().__init__(config, OSCConfig, nominal)
+        super().__init__(config, self.config_type, nominal)
 
     def _task_inertia(self, jac: np.ndarray, mass: np.ndarray) -> np.ndarray:
         """The damped Lambda = (J M^-1 J^T)^-1 (see the module doc)."""
@@ -95,8 +97,14 @@ class OperationalSpaceController(NominalModelController):
         return ddx_d + self.kv * error_rate + self.kp * error - jdot_dq, jac
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
-        accel, jac = self.task_acceleration(q, dq, desired)
         mass, bias = self.nominal.dynamics(q, dq)
+        return self._osc_torque(q, dq, desired, mass, bias)
+
+    def _osc_torque(
+        self, q: np.ndarray, dq: np.ndarray, desired: Samples, mass: np.ndarray, bias: np.ndarray
+    ) -> np.ndarray:
+        """tau = J^T Lambda a + C dq + G [+ f(dq)] with M and C dq + G (``bias``) given."""
+        accel, jac = self.task_acceleration(q, dq, desired)
         force = (self._task_inertia(jac, mass) @ accel[..., None])[..., 0]  # Lambda a, the task force
         tau = (jac.swapaxes(-1, -2) @ force[..., None])[..., 0] + bias
         if self.config.friction_compensation:

@@ -19,8 +19,10 @@ from controllers import (
     JointSplineController,
     JTConfig,
     NominalModel,
+    ObserverOSC,
     OperationalSpaceController,
     OSCConfig,
+    OSCObserverConfig,
     SplinePDConfig,
     TorqueController,
     damped_inverse,
@@ -564,6 +566,7 @@ def test_shipped_configs_load():
     assert sorted(p.stem for p in CONFIG_DIR.glob("*.yaml")) == sorted(CONTROLLER_NAMES)
     assert load_controller_config(CONFIG_DIR / "osc.yaml") == OSCConfig()
     assert load_controller_config(CONFIG_DIR / "osc_friction.yaml") == OSCConfig(friction_compensation=True)
+    assert load_controller_config(CONFIG_DIR / "osc_observer.yaml") == OSCObserverConfig()
     assert load_controller_config(CONFIG_DIR / "jacobian_transpose.yaml") == JTConfig()
     assert load_controller_config(CONFIG_DIR / "spline_pd.yaml") == SplinePDConfig()
     assert OSCConfig().kp == SEED_KP and OSCConfig().kv == SEED_KV
@@ -572,6 +575,7 @@ def test_shipped_configs_load():
     assert kinds == {
         "osc": OperationalSpaceController,
         "osc_friction": OperationalSpaceController,
+        "osc_observer": ObserverOSC,
         "jacobian_transpose": JacobianTransposeController,
         "spline_pd": JointSplineController,
     }
@@ -585,7 +589,9 @@ def test_make_controller_from_another_directory(tmp_path: Path):
         make_controller("spline_pd", config_dir=tmp_path)
     with pytest.raises(
         ValueError,
-        match=re.escape("unknown controller 'pid'; valid: osc, osc_friction, jacobian_transpose, spline_pd"),
+        match=re.escape(
+            "unknown controller 'pid'; valid: osc, osc_friction, osc_observer, jacobian_transpose, spline_pd"
+        ),
     ):
         make_controller("pid")  # type: ignore[arg-type]
 
@@ -600,7 +606,8 @@ def test_make_controller_from_another_directory(tmp_path: Path):
         ),
         (
             {"type": "pid"},
-            "controller config: 'type' must be one of ['jacobian_transpose', 'osc', 'spline_pd'], got 'pid'",
+            "controller config: 'type' must be one of ['jacobian_transpose', 'osc', 'osc_observer', 'spline_pd'], "
+            "got 'pid'",
         ),
         (
             {"type": "osc", "kp": [1, 2]},

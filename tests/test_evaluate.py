@@ -75,7 +75,7 @@ def test_json_stdout_is_only_json(tmp_path, capsys):
     [
         (
             ["--controllers", "osc,pid"],
-            "unknown controller(s) pid; valid: osc, osc_friction, jacobian_transpose, spline_pd",
+            "unknown controller(s) pid; valid: osc, osc_friction, osc_observer, jacobian_transpose, spline_pd",
         ),
         (["--scenarios", "moon"], f"unknown scenario(s) moon; valid: {', '.join(SCENARIO_NAMES)}, all"),
         (["--video", "x.avi"], "the file must end in .gif or .mp4"),

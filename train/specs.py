@@ -21,7 +21,7 @@ from typing import Any, Literal
 
 from puma_env.resources import policies_dir
 
-BASELINES: tuple[str, ...] = ("osc", "osc_friction", "jacobian_transpose", "spline_pd")
+BASELINES: tuple[str, ...] = ("osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd")
 POLICIES_DIR = policies_dir()
 SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
 ActionMode = Literal["torque", "residual"]

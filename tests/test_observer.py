@@ -1,0 +1,201 @@
+"""The disturbance-observer OSC: the sampled momentum observer against known disturbances, its
+estimate at zero with a perfect model, torque limits, reset, batch, config."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pytest
+
+from controllers import (
+    CONFIG_DIR,
+    MomentumObserver,
+    ObserverOSC,
+    OSCObserverConfig,
+    load_controller_config,
+    make_controller,
+)
+from puma_env import kinematics
+from puma_env.model import load_model, torque_limits
+from puma_env.trajectories import APPROACH_CONFIGURATION, preset
+
+FRAME_SKIP = 10  # 1 ms physics, 100 Hz control
+GRAVITY = 9.81  # m/s^2, the model's
+
+
+@dataclass(frozen=True)
+class Fixed:
+    """A task trajectory that sits at one pose."""
+
+    pose: tuple[float, float, float]
+    duration: float = 1.0
+    space: str = "task"
+
+    def sample(self, t):
+        shape = (*np.shape(t), 3)
+        return np.broadcast_to(self.pose, shape).copy(), np.zeros(shape), np.zeros(shape)
+
+
+def closed_loop(ctrl, trajectory, q0, plant, steps):
+    """Run ``ctrl`` on ``plant`` (plain MuJoCo) from rest at q0: per step the time after the call,
+    the torque, the estimate after the call and the state."""
+    data = mujoco.MjData(plant)
+    data.qpos[:] = q0
+    mujoco.mj_forward(plant, data)
+    ctrl.reset(trajectory)
+    out = {"t": [], "tau": [], "estimate": [], "q": [], "saturated": []}
+    for _ in range(steps):
+        out["t"].append(data.time)
+        tau = ctrl(data.time, data.qpos.copy(), data.qvel.copy())
+        out["tau"].append(tau)
+        out["estimate"].append(ctrl.disturbance_estimate)
+        out["saturated"].append(ctrl.saturated.copy())
+        data.ctrl[:] = tau
+        mujoco.mj_step(plant, data, nstep=FRAME_SKIP)
+        out["q"].append(data.qpos.copy())
+    return {k: np.array(v) for k, v in out.items()}
+
+
+# --- the sampled observer on its own ------------------------------------------------------------
+
+
+def test_first_order_estimate_is_the_sampled_low_pass_of_a_constant_disturbance():
+    """dp/dt = tau + d with tau = beta = 0: the estimate after n steps is d (1 - exp(-K n dt))."""
+    d = np.array([[3.0, -1.5, 0.25]])
+    gain, dt = 30.0, 0.01
+    observer = MomentumObserver(1, gain)
+    observer.reset(np.array([0]))
+    for k in range(40):
+        t = k * dt
+        estimate = observer.update(np.array([t]), d * t, np.zeros((1, 3)))
+        observer.record(np.zeros((1, 3)))
+        np.testing.assert_allclose(estimate, d * (1.0 - math.exp(-gain * dt) ** k), rtol=1e-12, atol=1e-12)
+
+
+def test_second_order_estimate_follows_a_ramp_without_lag():
+    """A disturbance d(t) = a t: the first-order estimate lags by a / K, the second-order one not."""
+    a, gain, dt = np.array([[2.0, -1.0, 0.5]]), 30.0, 0.01
+    first, second = MomentumObserver(1, gain, 1), MomentumObserver(1, gain, 2)
+    for k in range(300):
+        t = np.array([k * dt])
+        momentum = 0.5 * a * t[0] ** 2  # p = int d dt
+        first.update(t, momentum, np.zeros((1, 3)))
+        second.update(t, momentum, np.zeros((1, 3)))
+    mean_of_last_step = a * (t[0] - dt / 2)  # what the momentum balance of one step measures
+    assert np.abs(second.estimate - mean_of_last_step).max() < 1e-9
+    lag = np.abs(first.estimate - mean_of_last_step).max()
+    assert lag > 0.5 * np.abs(a).max() / gain  # of the order of a / K for the first order
+
+
+def test_observer_checks_time_and_arguments():
+    observer = MomentumObserver(2, 30.0)
+    observer.update(np.array([0.5, 0.5]), np.zeros((2, 3)), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=re.escape("time went back from 0.5 to 0.4 s in env 1")):
+        observer.update(np.array([0.6, 0.4]), np.zeros((2, 3)), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=re.escape("gain must be a finite number > 0 [1/s], got 0.0")):
+        MomentumObserver(1, 0.0)
+    with pytest.raises(ValueError, match=re.escape("order must be 1 or 2, got 3")):
+        MomentumObserver(1, 30.0, 3)
+
+
+# --- the controller on the plant ----------------------------------------------------------------
+
+
+def test_estimate_converges_to_a_payload_gravity_torque():
+    """An unmodelled point mass m at the tool tip at rest: its gravity torque is -m g (dy_tip/dq),
+    the y row of the seed's Jacobian (A3). The estimate is within 1 % of it after 0.1 s (ten
+    control steps; a step of 1/K_O = 0.01 s, the rest is the arm settling back), and the
+    arm holds the pose (friction off in plant and model: the payload is the only disturbance)."""
+    payload = 1.0
+    q_star = np.array(APPROACH_CONFIGURATION)
+    expected = -payload * GRAVITY * kinematics.jacobian(q_star)[1]
+    plant = load_model(payload=payload, friction_scale=0.0)
+    ctrl = ObserverOSC(OSCObserverConfig(friction_compensation=False))
+    run = closed_loop(ctrl, Fixed(tuple(kinematics.forward(q_star))), q_star, plant, 100)
+    after = run["t"] >= 0.1 - 1e-9
+    error = np.abs(run["estimate"][after] - expected).max(axis=1)
+    assert error.max() <= 0.01 * np.abs(expected).max()
+    assert np.abs(run["estimate"][0]).max() == 0.0  # no estimate before one step is measured
+    np.testing.assert_allclose(run["q"][-1], q_star, atol=1e-6)
+
+
+def test_estimate_stays_zero_with_a_perfect_model_and_no_disturbance():
+    """The nominal plant at rest on its set point: the law commands G(q), nothing moves, and the
+    estimate stays at zero to numerical precision."""
+    q_star = np.array([0.3, 0.8, -0.6])
+    ctrl = make_controller("osc_observer")
+    run = closed_loop(ctrl, Fixed(tuple(kinematics.forward(q_star))), q_star, load_model(), 200)
+    assert np.abs(run["estimate"]).max() < 1e-12
+    np.testing.assert_allclose(run["tau"][-1], ctrl.nominal.gravity(q_star), atol=1e-9)
+
+
+def test_torques_never_exceed_the_limits():
+    """A far set point with a 3 kg unmodelled payload: the law saturates, the returned torque never
+    leaves the limits, and the observer (fed the clipped torque) stays finite."""
+    far = Fixed(tuple(kinematics.forward(np.array([0.8, -0.5, 1.2]))))
+    run = closed_loop(make_controller("osc_observer"), far, np.zeros(3), load_model(payload=3.0), 150)
+    limits = torque_limits()
+    assert np.all(np.abs(run["tau"]) <= limits)
+    assert run["saturated"].any()
+    saturated = run["saturated"]
+    np.testing.assert_array_equal(np.abs(run["tau"][saturated]), np.broadcast_to(limits, saturated.shape)[saturated])
+    assert np.all(np.isfinite(run["estimate"]))
+
+
+# --- batch and reset ----------------------------------------------------------------------------
+
+
+def test_batch_equals_single_envs_and_reset_clears_the_estimate():
+    circles = preset("blended_circles")
+    rng = np.random.default_rng(3)
+    q0 = kinematics.inverse(circles.sample(0.0)[0])
+    qs = q0 + rng.normal(0.0, 1e-3, (30, 2, 3))
+    dqs = rng.normal(0.0, 0.05, (30, 2, 3))
+    batch = make_controller("osc_observer")
+    batch.reset([circles, circles])
+    singles = [make_controller("osc_observer"), make_controller("osc_observer")]
+    for single in singles:
+        single.reset(circles)
+    for k in range(30):
+        tau = batch(k * 0.01, qs[k], dqs[k])
+        for env, single in enumerate(singles):
+            np.testing.assert_allclose(tau[env], single(k * 0.01, qs[k, env], dqs[k, env]), rtol=1e-12, atol=1e-9)
+    estimate = batch.disturbance_estimate
+    assert np.abs(estimate).min(axis=1).max() > 0.0
+    batch.reset(circles, env_ids=[1])
+    np.testing.assert_array_equal(batch.disturbance_estimate[0], estimate[0])
+    np.testing.assert_array_equal(batch.disturbance_estimate[1], np.zeros(3))
+    batch(np.array([0.30, 0.0]), qs[0], dqs[0])  # env 0 goes on, env 1 restarts at t = 0
+    np.testing.assert_array_equal(batch.disturbance_estimate[1], np.zeros(3))  # one sample: no estimate yet
+    batch.reset([circles, circles])
+    np.testing.assert_array_equal(batch.disturbance_estimate, np.zeros((2, 3)))
+
+
+def test_time_going_back_without_reset_is_an_error():
+    ctrl = make_controller("osc_observer")
+    circles = preset("blended_circles")
+    ctrl.reset(circles)
+    q0 = kinematics.inverse(circles.sample(0.0)[0])
+    ctrl(0.5, q0, np.zeros(3))
+    with pytest.raises(ValueError, match=re.escape("time went back from 0.5 to 0.2 s in env 0")):
+        ctrl(0.2, q0, np.zeros(3))
+
+
+# --- config -------------------------------------------------------------------------------------
+
+
+def test_shipped_config_and_errors():
+    config = load_controller_config(CONFIG_DIR / "osc_observer.yaml")
+    assert config == OSCObserverConfig()
+    assert config.friction_compensation and config.observer_gain == 100.0 and config.kv == (100.0, 100.0, 40.0)
+    assert type(make_controller("osc_observer")) is ObserverOSC
+    with pytest.raises(ValueError, match=re.escape("observer_order must be 1 or 2, got 3")):
+        load_controller_config({"type": "osc_observer", "observer_order": 3})
+    with pytest.raises(ValueError, match=re.escape("observer_gain must be a finite number > 0 [1/s], got -1")):
+        load_controller_config({"type": "osc_observer", "observer_gain": -1})
+    with pytest.raises(ValueError, match=re.escape("observer_lookahead must be a finite number >= 0 [s], got -0.01")):
+        load_controller_config({"type": "osc_observer", "observer_lookahead": -0.01})
