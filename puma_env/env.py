@@ -23,6 +23,7 @@ from puma_env.model import (
     set_payload,
     torque_limits,
 )
+from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.trajectories import check_feasible, preset, trajectory_from_config
 
 ActionMode = Literal["torque", "residual"]
@@ -270,6 +271,7 @@ class PumaTrackEnv(gym.Env):
         self.residual_controller = residual_controller
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        check_render_mode(render_mode)  # no display or GL backend: a clear error now, not a crash later
         self.render_mode = render_mode
 
         path = None
@@ -570,9 +572,7 @@ class PumaTrackEnv(gym.Env):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
         if self._renderer is None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-
-            self._renderer = MujocoRenderer(
+            self._renderer = CheckedRenderer(
                 self.model, self.data, width=self._width, height=self._height, camera_name="side"
             )
         x_d = self.trajectory.sample(float(self.data.time))[0]

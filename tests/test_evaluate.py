@@ -214,5 +214,6 @@ def test_video_without_display_is_a_usage_error(tmp_path, monkeypatch, capsys):
     monkeypatch.delenv("DISPLAY", raising=False)
     argv = ["--controllers", "osc", "--scenarios", "circle", "--video", str(tmp_path / "v.gif")]
     assert evaluate.main([*argv, "--out", str(tmp_path / "never")]) == 2
-    assert "no display; on a headless machine run with MUJOCO_GL=egl" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "has no OpenGL backend" in err and "set MUJOCO_GL=egl (or osmesa)" in err and err.count("\n") == 1
     assert not (tmp_path / "never").exists()

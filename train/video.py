@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib.util
-import os
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 import puma_env
+from puma_env.rendering import RenderingUnavailable, check_render_mode
 from train.episodes import env_kwargs, run_episode
 from train.scenarios import Scenario
 from train.scorecard import atomic_write_bytes
@@ -29,9 +29,10 @@ def check_video_path(path: Path) -> str:
         raise UsageError(f"--video {path}: needs imageio (pip install 'puma-env[plot]')")
     if suffix == ".mp4" and not any(importlib.util.find_spec(m) for m in ("imageio_ffmpeg", "av")):
         raise UsageError(f"--video {path}: MP4 needs imageio-ffmpeg or av (pip install imageio-ffmpeg); .gif works")
-    if not os.environ.get("MUJOCO_GL") and not os.environ.get("DISPLAY"):
-        # MuJoCo's default (GLFW) needs a display; choosing a backend is the caller's call.
-        raise UsageError(f"--video {path}: no display; on a headless machine run with MUJOCO_GL=egl (or osmesa)")
+    try:  # choosing a backend (MUJOCO_GL) is the caller's call
+        check_render_mode("rgb_array")
+    except RenderingUnavailable as error:
+        raise UsageError(f"--video {path}: {error}") from None
     return suffix
 
 

@@ -1,0 +1,128 @@
+"""Rendering fails with a clear error, never with a process abort; ``human`` works under Xvfb.
+
+Every case runs in a subprocess with its own environment variables: MuJoCo reads ``MUJOCO_GL``
+when it is imported, and a failure that aborts must not take pytest down with it.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+# A display number with no server behind it (no X socket of that number).
+UNUSED_DISPLAY = next(f":{n}" for n in range(7357, 7457) if not Path(f"/tmp/.X11-unix/X{n}").exists())
+
+RENDER = """
+import os, sys
+import glfw
+
+glfw_inits = []  # every use of GLFW starts with glfw.init(): count the calls
+_init = glfw.init
+glfw.init = lambda: glfw_inits.append(1) or _init()
+
+import gymnasium as gym
+import puma_env
+from puma_env.rendering import RenderingUnavailable
+
+mode = sys.argv[1]
+try:
+    env = gym.make("PumaTrack-v0", render_mode=mode, width=64, height=48)
+    env.reset(seed=0)
+    frame = env.render()
+    for _ in range(3):
+        env.step(env.action_space.sample() * 0)
+    env.close()
+except RenderingUnavailable as error:
+    print("glfw.init calls:", len(glfw_inits))
+    print(error)
+    sys.exit(3)
+print("frame:", None if frame is None else frame.shape)
+"""
+
+
+def run(mode: str, env_vars: dict[str, str | None], prefix: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "MUJOCO_GL")}
+    env.update({k: v for k, v in env_vars.items() if v is not None})
+    env["PYTHONPATH"] = str(REPO)
+    cmd = [*prefix, sys.executable, "-c", textwrap.dedent(RENDER), mode]
+    return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+
+
+def one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+@pytest.mark.parametrize("backend", [None, "egl", "osmesa"])
+def test_human_without_display_raises_before_any_glfw_call(backend):
+    proc = run("human", {"MUJOCO_GL": backend})
+    assert proc.returncode == 3, proc.stderr  # our error; an abort would be -6 (SIGABRT)
+    out = one_line(proc.stdout)
+    assert out.startswith("glfw.init calls: 0")  # refused when the env is made, before any GLFW call
+    assert "render_mode='human' opens a window and needs a display, but DISPLAY is not set" in out
+    assert "MUJOCO_GL" in out and "render_mode='rgb_array' and MUJOCO_GL=egl (or osmesa)" in out
+
+
+@pytest.mark.parametrize("backend", [None, "glfw"])
+def test_rgb_array_without_display_or_headless_backend_names_mujoco_gl_egl(backend):
+    proc = run("rgb_array", {"MUJOCO_GL": backend})
+    assert proc.returncode == 3, proc.stderr
+    out = one_line(proc.stdout)
+    assert out.startswith("glfw.init calls: 0")
+    assert "render_mode='rgb_array' has no OpenGL backend" in out and "DISPLAY is not set" in out
+    assert "set MUJOCO_GL=egl (or osmesa)" in out
+
+
+def test_a_display_without_a_server_is_an_error_not_an_abort():
+    human = run("human", {"DISPLAY": UNUSED_DISPLAY})
+    assert human.returncode == 3, human.stderr
+    assert f"cannot open a window on the display (DISPLAY='{UNUSED_DISPLAY}')" in one_line(human.stdout)
+    offscreen = run("rgb_array", {"DISPLAY": UNUSED_DISPLAY})
+    assert offscreen.returncode == 3, offscreen.stderr
+    out = one_line(offscreen.stdout)
+    assert "render_mode='rgb_array': the OpenGL backend failed" in out and "set MUJOCO_GL=egl (or osmesa)" in out
+
+
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is not None, reason="OSMesa is installed here: it works")
+def test_osmesa_without_its_library_is_an_error_naming_the_backend():
+    proc = run("rgb_array", {"MUJOCO_GL": "osmesa"})
+    assert proc.returncode == 3, proc.stderr
+    out = one_line(proc.stdout)
+    assert "the OpenGL backend failed (MUJOCO_GL=osmesa" in out and "libosmesa6" in out
+
+
+def test_egl_renders_without_display():
+    proc = run("rgb_array", {"MUJOCO_GL": "egl"})
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "frame: (48, 64, 3)" in proc.stdout
+
+
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="Xvfb is not installed (Debian: apt-get install xvfb)")
+@pytest.mark.parametrize("backend", [None, "egl"])
+def test_human_opens_the_viewer_under_xvfb(backend):
+    proc = run("human", {"MUJOCO_GL": backend}, prefix=("xvfb-run", "-a", "-s", "-screen 0 640x480x24"))
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "frame: None" in proc.stdout  # human mode draws into the window and returns nothing
+
+
+def test_the_library_sets_no_environment_variable():
+    code = """
+        import os, mujoco, gymnasium as gym
+        before = dict(os.environ)
+        import puma_env, controllers, train.evaluate
+        env = gym.make("PumaTrack-v0", render_mode="rgb_array", width=32, height=24)
+        env.reset(seed=0)
+        env.render()
+        env.close()
+        print(dict(os.environ) == before)
+    """
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(REPO)}
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True)
+    assert proc.stdout.strip() == "True", proc.stderr
