@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterator, Sequence
 from datetime import datetime
 from pathlib import Path
 
+from train.custom_scenarios import PlantOptions, compose
 from train.episodes import evaluate
 from train.figure_runs import draw_figures
 from train.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENARIOS, Scenario
@@ -93,6 +94,23 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         help="also write a .gif (or .mp4 with an ffmpeg backend) of OSC (else the first controller) "
         "on the first scenario, 25 fps, 320x240 (software rendering: about 0.1 s per frame, "
         "so 20 s of C4 take about a minute)",
+    )
+    parser.add_argument(
+        "--trajectory",
+        action="append",
+        default=[],
+        metavar="PATH_OR_PRESET",
+        help="also score this trajectory (repeatable): a config file in the configs/trajectories/*.yaml format "
+        "or a task-space preset name; the row is named after it; with no --scenarios only these run",
+    )
+    plant = parser.add_argument_group("plant (applies to every scenario of the run; its name says so)")
+    plant.add_argument("--payload", type=float, metavar="KG", help="point mass at the tool tip [kg]")
+    plant.add_argument("--friction-scale", type=float, metavar="S", help="plant friction x S (viscous and Coulomb)")
+    plant.add_argument(
+        "--torque-noise",
+        type=float,
+        metavar="STD",
+        help="Gaussian torque noise, std as a fraction of each joint's limit (the torque_noise scenario: 0.02)",
     )
     parser.add_argument("--json", action="store_true", help="print the scorecard as JSON on stdout (only JSON)")
     parser.add_argument("--no-figures", action="store_true", help="skip the figures (faster)")
@@ -172,7 +190,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         extra = [sac_spec(p) for p in args.sac]
         specs, notes = select_controllers(_names(args.controllers), shipped, extra, sb3_available())
-        scenarios = select_scenarios(_names(args.scenarios))
+        plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
+        named = [] if args.trajectory and args.scenarios is None else select_scenarios(_names(args.scenarios))
+        scenarios = compose(named, args.trajectory, plant)
         if args.n_seeds is not None and args.n_seeds < 1:
             raise UsageError(f"--n-seeds must be >= 1, got {args.n_seeds}")
         seeds = list(range(args.n_seeds)) if args.n_seeds else list(dict.fromkeys(args.seeds or [0]))

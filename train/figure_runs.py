@@ -101,11 +101,8 @@ def draw_figures(
     paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
     paths.append(figures.c4_beta(out / "c4_beta.png"))
     paths.append(figures.c3_kp_sweep(run_kp_sweep(seed), out / "c3_kp_sweep.png"))
-    names = [s.name for s in scenarios]
-    compared = "nominal" if "nominal" in names else names[0]
+    compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
     paths.append(
-        figures.comparison(
-            [logs[(s.name, compared, seed)] for s in specs], get_scenario(compared), out / "comparison.png"
-        )
+        figures.comparison([logs[(s.name, compared.name, seed)] for s in specs], compared, out / "comparison.png")
     )
     return paths

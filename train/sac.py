@@ -189,7 +189,12 @@ class Trainer:
             [
                 AtomicCheckpointCallback(self.paths, config.checkpoint_freq, config.n_envs, config.save_replay_buffer),
                 TrackingEvalCallback(
-                    self.eval_env, self.paths, config.eval_freq, config.n_envs, config.n_eval_episodes, verbose,
+                    self.eval_env,
+                    self.paths,
+                    config.eval_freq,
+                    config.n_envs,
+                    config.n_eval_episodes,
+                    verbose,
                     reseed=eval_seed if sampled else None,
                 ),
             ]

@@ -1,0 +1,83 @@
+"""puma-eval --trajectory (files and presets) with the plant options; infeasible paths refused."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+from puma_env.trajectories import PRESET_NAMES, check_feasible, trajectory_from_config
+from train import evaluate
+from train.episodes import run_episode
+from train.scenarios import Scenario
+from train.scorecard import episode_record
+from train.specs import ControllerSpec
+
+TRIANGLE = {"type": "polygon", "sides": 3, "radius": 0.1, "center": [0.6, 0.3]}
+
+
+def run_json(argv: list[str], tmp_path, capsys) -> list[dict]:
+    code = evaluate.main([*argv, "--json", "--no-figures", "--no-progress", "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    return json.loads(captured.out)
+
+
+def test_a_trajectory_file_and_a_preset_on_a_changed_plant(tmp_path, capsys):
+    path = tmp_path / "triangle.yaml"
+    path.write_text(yaml.safe_dump(TRIANGLE))
+    plant = ["--payload", "0.5", "--friction-scale", "1.2", "--torque-noise", "0.01"]
+    argv = ["--controllers", "osc", "--trajectory", str(path), "--trajectory", "line", *plant]
+    records = run_json(argv, tmp_path, capsys)
+    label = "payload 0.5 kg, friction x1.2, torque noise 0.01"
+    assert [r["scenario"] for r in records] == [f"{path} [{label}]", f"line [{label}]"]  # only these run
+    # The row is the episode of the env made with that trajectory and plant, nothing else.
+    kwargs = {"payload": 0.5, "friction_scale": 1.2, "torque_noise_scale": 0.01}
+    for record, trajectory in zip(records, (TRIANGLE, "line"), strict=True):
+        log = run_episode(ControllerSpec("osc"), Scenario("same", "", {"trajectory": trajectory, **kwargs}), 0)
+        assert record["rms_position_error_mm"] == episode_record(log)["rms_position_error_mm"]
+        assert record["steps"] == log.steps
+
+
+def test_named_scenarios_and_trajectories_run_together(tmp_path, capsys):
+    records = run_json(["--controllers", "osc", "--scenarios", "circle", "--trajectory", "line"], tmp_path, capsys)
+    assert [r["scenario"] for r in records] == ["circle", "line"]
+
+
+def test_an_infeasible_path_is_refused_with_check_feasibles_message(tmp_path, capsys):
+    config = {"type": "circle", "radius": 0.5}
+    path = tmp_path / "big.yaml"
+    path.write_text(yaml.safe_dump(config))
+    expected = "infeasible trajectory: " + "; ".join(check_feasible(trajectory_from_config(config, False)).problems)
+    out = tmp_path / "never"
+    assert evaluate.main(["--trajectory", "square", "--trajectory", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"puma-eval: error: --trajectory {path}: {expected}\n"
+    assert not out.exists()  # nothing ran, nothing written
+
+
+def test_a_path_infeasible_on_the_chosen_plant_is_refused(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert evaluate.main(["--trajectory", "word", "--payload", "40", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("puma-eval: error: scenario 'word [payload 40 kg]': infeasible trajectory: torque of joint")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--trajectory", "moon"], f"--trajectory moon: neither a trajectory config file (.yaml) nor a preset "
+         f"({', '.join(PRESET_NAMES)})"),
+        (["--trajectory", "absent.yaml"], "--trajectory absent.yaml: cannot read it (No such file or directory)"),
+        (["--trajectory", "word", "--scenarios", "word"], "scenario(s) word given twice"),
+        (["--payload", "-1"], "--payload must be a finite number >= 0, got -1.0"),
+        (["--friction-scale", "nan"], "--friction-scale must be a finite number >= 0, got nan"),
+    ],
+)  # fmt: skip
+def test_bad_trajectory_arguments_exit_2(argv, message, tmp_path, capsys):
+    assert evaluate.main([*argv, "--out", str(tmp_path / "never")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+    assert not (tmp_path / "never").exists()
