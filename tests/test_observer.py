@@ -199,3 +199,19 @@ def test_shipped_config_and_errors():
         load_controller_config({"type": "osc_observer", "observer_gain": -1})
     with pytest.raises(ValueError, match=re.escape("observer_lookahead must be a finite number >= 0 [s], got -0.01")):
         load_controller_config({"type": "osc_observer", "observer_lookahead": -0.01})
+
+
+def test_the_variant_table_names_the_shipped_controllers():
+    """``python -m benchmarks.observer_variants``: its reference rows are the shipped configs."""
+    from benchmarks.observer_variants import VARIANTS, controller
+
+    def build(name):
+        return controller(*VARIANTS[name])
+
+    assert build("osc (seed gains)").config == make_controller("osc").config
+    assert build("osc_friction (seed gains)").config == make_controller("osc_friction").config
+    assert build("shipped: K 100 + friction model, kv_x 100").config == make_controller("osc_observer").config
+    first_try = build("first try: K 30, seed gains").config
+    assert (
+        first_try.observer_gain == 30.0 and not first_try.friction_compensation and first_try.kv == (20.0, 100.0, 40.0)
+    )

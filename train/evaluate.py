@@ -1,6 +1,6 @@
 """``puma-eval``: run controllers x scenarios x seeds on ``PumaTrack-v0`` and score them.
 
-With no arguments: the four analytic baselines (and any shipped SAC policy) on the default
+With no arguments: the five analytic baselines (and any shipped SAC policy) on the default
 scenarios, one seed; prints the scorecard (Markdown) and writes scorecard.json / .csv / .md and the
 seed's figures to a fresh folder ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
