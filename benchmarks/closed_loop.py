@@ -37,8 +37,7 @@ def _episode(env: gym.Env, ctrl: Any, seed: int, record: bool) -> dict[str, Any]
     _, info = env.reset(seed=seed)
     ctrl.reset(env.unwrapped.trajectory)
     states, taus, actions, controls, errors = [], [], [], [], []
-    data = env.unwrapped.data
-    start = PhysicsState(env.unwrapped.model, data) if record else None
+    start = PhysicsState(env.unwrapped.model, env.unwrapped.data) if record else None
     while True:
         if record:
             states.append((info["time"], info["q"], info["dq"]))
@@ -48,7 +47,7 @@ def _episode(env: gym.Env, ctrl: Any, seed: int, record: bool) -> dict[str, Any]
         if record:
             taus.append(tau)
             actions.append(action)
-            controls.append(data.ctrl.copy())
+            controls.append(info["torque"].copy())  # the applied (clipped) torque
             errors.append(info["position_error"])
         if terminated or truncated:
             break
@@ -56,7 +55,7 @@ def _episode(env: gym.Env, ctrl: Any, seed: int, record: bool) -> dict[str, Any]
     out: dict[str, Any] = {"wall": wall, "sim_time": info["time"], "terminated": bool(terminated)}
     if record:
         out.update(states=states, taus=taus, actions=actions, errors=errors)
-        out["segment"] = _Segment(start, controls, data.qpos.copy())
+        out["segment"] = _Segment(start, controls, env.unwrapped.data.qpos.copy())
     return out
 
 

@@ -116,17 +116,16 @@ def _env_block(env: gym.Env, actions: np.ndarray, seed: int):
 def _record(env: gym.Env, actions: np.ndarray, seed: int) -> list[_Segment]:
     """The controls the env applies in one block, per episode (what ``_env_block`` replays)."""
     u = env.unwrapped
-    model, data = u.model, u.data
     env.reset(seed=seed)
-    segments = [_Segment(PhysicsState(model, data), [])]
+    segments = [_Segment(PhysicsState(u.model, u.data), [])]
     for a in actions:
-        _, _, terminated, truncated, _ = env.step(a)
-        segments[-1].controls.append(data.ctrl.copy())
+        _, _, terminated, truncated, info = env.step(a)
+        segments[-1].controls.append(np.asarray(info.get("torque", u.data.ctrl)).copy())
         if terminated or truncated:
-            segments[-1].final_qpos = data.qpos.copy()
+            segments[-1].final_qpos = u.data.qpos.copy()
             env.reset()
-            segments.append(_Segment(PhysicsState(model, data), []))
-    segments[-1].final_qpos = data.qpos.copy()
+            segments.append(_Segment(PhysicsState(u.model, u.data), []))
+    segments[-1].final_qpos = u.data.qpos.copy()
     return segments
 
 

@@ -11,6 +11,8 @@ ENV_ID = "PumaTrack-v0"
 
 if ENV_ID not in registry:
     # The episode length comes from the trajectory (truncation inside the env), so no TimeLimit.
-    register(id=ENV_ID, entry_point="puma_env.env:PumaTrackEnv")
+    register(
+        id=ENV_ID, entry_point="puma_env.env:PumaTrackEnv", vector_entry_point="puma_env.vector:PumaTrackVectorEnv"
+    )
 
 __all__ = ["ENV_ID", "__version__"]

@@ -142,6 +142,24 @@ def jacobian(q, lengths=None) -> np.ndarray:
     return jac
 
 
+def forward_and_velocity(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray]:
+    """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
+    of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step)."""
+    q = _as_vec3(q, "q")
+    dq = _as_vec3(dq, "dq")
+    l1, l2, l3 = _lengths(lengths)
+    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
+    w1, w12, w123 = dq[..., 0], dq[..., 0] + dq[..., 1], dq.sum(axis=-1)
+    s1, c1 = np.sin(q1), np.cos(q1)
+    s12, c12 = np.sin(q12), np.cos(q12)
+    s123, c123 = np.sin(q123), np.cos(q123)
+    x = l1 * c1 + l2 * s12 + l3 * s123
+    y = -l1 * s1 + l2 * c12 + l3 * c123
+    dx = -l1 * s1 * w1 + l2 * c12 * w12 + l3 * c123 * w123
+    dy = -l1 * c1 * w1 - l2 * s12 * w12 - l3 * s123 * w123
+    return np.stack([x, y, q123], axis=-1), np.stack([dx, dy, w123], axis=-1)
+
+
 def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
     velocity-product acceleration that operational space control cancels."""

@@ -132,7 +132,7 @@ def test_unstable_simulation_terminates_with_finite_observation(tmp_path, monkey
     env = make()
     env.reset(seed=0)
     obs_before, *_ = env.step(np.zeros(3))
-    env.data.qvel[:] = 1e300  # blow the state up behind the env's back
+    env.core.plants.qvel[0] = 1e300  # blow the state up behind the env's back
     obs, reward, terminated, _, info = env.step(np.zeros(3))
     assert terminated and info["termination_reason"] == "unstable"
     assert np.isfinite(obs).all() and np.isfinite(reward)

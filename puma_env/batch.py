@@ -1,0 +1,123 @@
+"""N plants stepped together: one ``mujoco.rollout`` call per control step for the whole batch.
+
+The state of env i is row i of ``state`` (MuJoCo's ``mjSTATE_FULLPHYSICS`` vector: time, qpos,
+qvel, ...). A control step holds each env's torque for ``frame_skip`` physics steps (zero-order
+hold) in a persistent thread pool (``mujoco.rollout.Rollout``) with one thread per core.
+
+Instability: when a physics step meets a bad qpos, qvel or qacc, MuJoCo warns, resets that env's
+data (time back to 0, then one step) and the rollout repeats that state for the remaining steps
+(measured: the ten output times of a diverging row read 0.001 each). So a row whose physics
+time did not advance by ``frame_skip`` steps, or whose state is not finite, went unstable; it keeps
+its state from before the step. (A reset in the first physics step of an episode with
+``frame_skip = 1`` cannot be told by time alone; the env's reset states are finite and nearly at
+rest, where bounded torques cannot make MuJoCo's step diverge.)
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def machine_cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0))
+
+
+class PlantBatch:
+    """The physics of N plants, each row its own ``MjModel`` (the same object where they agree).
+
+    Args:
+        models: one model per env, all of one size signature (the same XML).
+        frame_skip: physics steps per control step.
+        nthread: threads of the rollout pool; None = the machine's cores (none for one env).
+    """
+
+    def __init__(self, models: Sequence[mujoco.MjModel], frame_skip: int, nthread: int | None = None) -> None:
+        self.models = list(models)
+        n = len(self.models)
+        if n < 1:
+            raise ValueError(f"a batch needs at least one env, got {n}")
+        model = self.models[0]
+        self.frame_skip = int(frame_skip)
+        self.timestep = float(model.opt.timestep)
+        nstate = mujoco.mj_stateSize(model, STATE_SPEC)
+        self.nq, self.nv, self.nu = model.nq, model.nv, model.nu
+        threads = (machine_cores() if nthread is None else int(nthread)) if n > 1 else 0
+        self.nthread = threads
+        self._pool = mujoco.rollout.Rollout(nthread=threads)
+        self._datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
+        self._scratch = {id(m): mujoco.MjData(m) for m in self.models}  # for writing states
+        self.state = np.zeros((n, nstate))
+        for i in range(n):
+            self._write_row(i, np.asarray(model.qpos0), np.zeros(self.nv))
+        self._control = np.zeros((n, self.frame_skip, self.nu))
+        self._out = np.zeros((n, self.frame_skip, nstate))
+        self._sensor = np.zeros((n, self.frame_skip, model.nsensordata))
+
+    @property
+    def num_envs(self) -> int:
+        return self.state.shape[0]
+
+    @property
+    def time(self) -> np.ndarray:
+        """(N,) physics time [s] (a view)."""
+        return self.state[:, 0]
+
+    @property
+    def qpos(self) -> np.ndarray:
+        """(N, nq) joint angles [rad] (a view)."""
+        return self.state[:, 1 : 1 + self.nq]
+
+    @property
+    def qvel(self) -> np.ndarray:
+        """(N, nv) joint velocities [rad/s] (a view)."""
+        return self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
+
+    def _write_row(self, i: int, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        model = self.models[i]
+        data = self._scratch[id(model)]
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = qpos
+        data.qvel[:] = qvel
+        mujoco.mj_getState(model, data, self.state[i], STATE_SPEC)
+
+    def reset_rows(self, env_ids: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Put envs ``env_ids`` at time 0 in (qpos, qvel), shapes (k, nq), (k, nv)."""
+        for row, i in enumerate(env_ids.tolist()):
+            self._write_row(i, qpos[row], qvel[row])
+
+    def step(self, ctrl: np.ndarray) -> np.ndarray:
+        """Hold ``ctrl`` (N, nu) for ``frame_skip`` physics steps in every env; returns the (N,)
+        bool mask of the envs that went unstable (their state is left as before the step)."""
+        self._control[:] = ctrl[:, None, :]
+        self._pool.rollout(
+            self.models,
+            self._datas,
+            self.state,
+            self._control,
+            skip_checks=True,
+            nstep=self.frame_skip,
+            state=self._out,
+            sensordata=self._sensor,
+        )
+        final = self._out[:, -1]
+        # MuJoCo's reset puts time back to 0 (+ one step); a regular control step adds frame_skip steps.
+        advanced = final[:, 0] > self.state[:, 0] + (self.frame_skip - 0.5) * self.timestep
+        unstable = ~(advanced & np.all(np.isfinite(final), axis=1))
+        if unstable.any():
+            self.state[~unstable] = final[~unstable]
+        else:
+            self.state[:] = final
+        return unstable
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None  # type: ignore[assignment]

@@ -1,0 +1,300 @@
+"""The tracking task over a batch of N plants: actions in; observations, rewards, flags, info out.
+
+Everything is an array with a leading env axis. ``PumaTrackEnv`` is this core with N = 1,
+``PumaTrackVectorEnv`` and ``PumaTrackSB3VecEnv`` are its batch faces; each face owns the
+autoreset rule its API prescribes and hands the core one NumPy generator per env.
+
+Per episode and env, in this order, from the env's generator: the payload draw, the friction draw
+(each when its range is set), the start perturbation (six uniforms: q, then dq); per step the
+torque noise (3 normals), then the observation noise (31 normals), each when its scale is > 0.
+The desired states of an episode are sampled once, at the control instants (the physics times
+MuJoCo reaches, summed the same way), so a step looks them up for all envs at once.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from puma_env import kinematics
+from puma_env.batch import PlantBatch
+from puma_env.model import link_lengths, set_friction, set_payload, torque_limits
+from puma_env.observation import OBS_SIZE, observe, track
+from puma_env.options import EnvOptions
+from puma_env.reward import REWARD_TERMS, reward_terms
+
+Info = dict[str, np.ndarray]
+
+
+@dataclass(frozen=True)
+class EpisodePlan:
+    """A trajectory prepared for episodes: its desired states at the control instants 0 .. K+1
+    (K = ``max_steps``; instant K+1 lies past the end, where the trajectory holds its end point at
+    rest, so it stands for every later instant) and the start configuration."""
+
+    trajectory: Any
+    desired: np.ndarray  # (K + 2, 9): x_d, dx_d, ddx_d
+    max_steps: int
+    duration: float  # s
+    q0: np.ndarray  # (3,) elbow-down inverse kinematics of the first pose [rad]
+
+
+def check_actions(actions: Any, num_envs: int) -> np.ndarray:
+    """The (N, 3) float64 action batch; ValueError naming the first bad env and its value."""
+    a = np.asarray(actions, dtype=np.float64)
+    if a.shape != (num_envs, 3):
+        raise ValueError(f"actions must have shape ({num_envs}, 3), got shape {a.shape}")
+    finite = np.isfinite(a).all(axis=1)
+    if not finite.all():
+        i = int(np.argmin(finite))
+        raise ValueError(f"action must be finite, got {a[i].tolist()} (env {i})")
+    return a
+
+
+class TrackingCore:
+    """N envs tracking their trajectories (see the module doc).
+
+    Args:
+        options: the validated arguments.
+        trajectories: one task-space trajectory per env (the same object may repeat).
+        model: the plant; each env gets its own copy when the plant is randomized per episode.
+        frame_skip: physics steps per control step.
+        nominal_friction: (viscous, Coulomb) per joint that ``friction_scale_range`` scales.
+        single: True for the single env's face: the residual controller is called with one
+            env's float t and (3,) q, dq, and reset with one trajectory.
+    """
+
+    def __init__(
+        self,
+        options: EnvOptions,
+        trajectories: Sequence[Any],
+        model: mujoco.MjModel,
+        frame_skip: int,
+        nominal_friction: tuple[np.ndarray, np.ndarray],
+        single: bool = False,
+        nthread: int | None = None,
+    ) -> None:
+        n = len(trajectories)
+        self.options = options
+        self.num_envs = n
+        self.single = single
+        models = [copy.copy(model) for _ in range(n)] if options.randomized else [model] * n
+        self.plants = PlantBatch(models, frame_skip, nthread)
+        self.dt = frame_skip * self.plants.timestep
+        self.torque_limits = torque_limits(model)
+        self.lengths = link_lengths(model)
+        self._nominal_friction = nominal_friction
+        self._plans = {id(t): self.plan(t) for t in trajectories}
+        self.trajectories = list(trajectories)
+        self.rngs = [np.random.default_rng() for _ in range(n)]  # the faces seed them
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.max_steps = np.zeros(n, dtype=np.int64)
+        self.duration = np.ones(n)
+        self.payload = np.full(n, options.payload)
+        self.friction_scale = np.full(n, options.friction_scale)
+        self._desired = np.zeros((n, 2, 9))
+        self._all = np.arange(n)
+        self._last_obs = np.zeros((n, OBS_SIZE))
+        self._last_info: Info = {}
+
+    @property
+    def models(self) -> list[mujoco.MjModel]:
+        return self.plants.models
+
+    # --- episodes -----------------------------------------------------------------------------
+
+    def plan(self, trajectory: Any) -> EpisodePlan:
+        """Sample ``trajectory`` at this batch's control instants."""
+        duration = float(trajectory.duration)
+        max_steps = round(duration / self.dt)
+        skip = self.plants.frame_skip
+        physics_times = np.add.accumulate(np.full((max_steps + 1) * skip, self.plants.timestep))
+        times = np.concatenate(([0.0], physics_times[skip - 1 :: skip]))
+        p, v, a = (np.asarray(s, dtype=np.float64) for s in trajectory.sample(times))
+        desired = np.concatenate((p, v, a), axis=1)
+        q0 = kinematics.inverse(p[0], elbow="down", lengths=self.lengths)
+        return EpisodePlan(trajectory, desired, max_steps, duration, q0)
+
+    def _episode_plan(self, i: int) -> EpisodePlan:
+        trajectory = self.trajectories[i]
+        plan = self._plans.get(id(trajectory))
+        return plan if plan is not None and plan.trajectory is trajectory else self.plan(trajectory)
+
+    def _set_desired(self, i: int, desired: np.ndarray) -> None:
+        """Row i of the (N, L, 9) table, padded with its last instant (the end point at rest)."""
+        length = self._desired.shape[1]
+        if desired.shape[0] > length:  # a longer episode: pad every row to the new length
+            pad = np.repeat(self._desired[:, -1:], desired.shape[0] - length, axis=1)
+            self._desired = np.concatenate((self._desired, pad), axis=1)
+            length = desired.shape[0]
+        self._desired[i, : desired.shape[0]] = desired
+        self._desired[i, desired.shape[0] :] = desired[-1]
+
+    def reset(self, env_ids: np.ndarray | None = None) -> tuple[np.ndarray, Info]:
+        """Start new episodes in ``env_ids`` (None: all); returns their observations and info."""
+        ids = self._all if env_ids is None else np.asarray(env_ids, dtype=np.intp)
+        opts = self.options
+        qpos, qvel = np.zeros((len(ids), 3)), np.zeros((len(ids), 3))
+        for row, i in enumerate(ids.tolist()):
+            rng, model = self.rngs[i], self.models[i]
+            if opts.payload_range is not None:
+                self.payload[i] = rng.uniform(*opts.payload_range)
+                set_payload(model, self.payload[i])
+            if opts.friction_scale_range is not None:
+                self.friction_scale[i] = scale = rng.uniform(*opts.friction_scale_range)
+                viscous, coulomb = self._nominal_friction
+                set_friction(model, viscous * scale, coulomb * scale)
+            plan = self._episode_plan(i)
+            self.max_steps[i], self.duration[i] = plan.max_steps, plan.duration
+            self._set_desired(i, plan.desired)
+            noise = opts.reset_noise_scale
+            perturbation = rng.uniform(-noise, noise, 6)  # q, then dq
+            qpos[row] = plan.q0 + perturbation[:3]
+            qvel[row] = perturbation[3:]
+        self.plants.reset_rows(ids, qpos, qvel)
+        self.steps[ids] = 0
+        controller = opts.residual_controller
+        if controller is not None:
+            if self.single:
+                controller.reset(self.trajectories[0])
+            elif env_ids is None:
+                controller.reset(list(self.trajectories), None)
+            else:
+                controller.reset([self.trajectories[i] for i in ids.tolist()], ids)
+        k = len(ids)
+        zeros = np.zeros((k, 3))
+        no_flags = np.zeros((k, 3), dtype=bool)
+        obs, info, _ = self._observe(ids, zeros, zeros.copy(), no_flags, np.zeros(k, np.int64), np.ones(k, bool))
+        info["termination_reason"] = np.full(k, None, dtype=object)
+        self._remember(ids, obs, info)
+        return obs, info
+
+    # --- steps --------------------------------------------------------------------------------
+
+    def step(self, actions: Any, active: np.ndarray | None = None):
+        """One control step of every env; ``active`` (N,) bool marks the envs whose result counts
+        (the others are about to be reset: their generators are left untouched).
+
+        Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
+        n, opts, limits = self.num_envs, self.options, self.torque_limits
+        given = check_actions(actions, n)
+        action = np.clip(given, -1.0, 1.0)
+        n_clipped = np.count_nonzero(action != given, axis=1)
+        active_ids = self._all if active is None else np.flatnonzero(active)
+        if opts.action_mode == "residual":
+            command = self._base_torque() + action * (opts.residual_scale * limits)
+        else:
+            command = action * limits
+        if opts.torque_noise_scale > 0.0:
+            command = command + self._normal(active_ids, 3, opts.torque_noise_scale) * limits
+        saturated = np.abs(command) >= limits
+        torque = np.clip(command, -limits, limits)
+        unstable = self.plants.step(torque)
+        self.steps += 1
+        noisy = ~unstable if active is None else active & ~unstable
+        obs, info, reward = self._observe(slice(None), action, torque, saturated, n_clipped, noisy)
+        off_track = info["position_error"] > opts.max_position_error
+        terminated = off_track | unstable
+        truncated = (self.steps >= self.max_steps) & ~terminated
+        if unstable.any():  # end those episodes on their last finite observation
+            obs[unstable] = self._last_obs[unstable]
+            reward[unstable] = 0.0
+            for key, value in self._last_info.items():
+                if key not in ("torque", "saturated", "termination_reason"):
+                    info[key][unstable] = value[unstable]
+        reason = np.full(n, None, dtype=object)
+        reason[off_track] = "position_error"
+        reason[unstable] = "unstable"
+        info["termination_reason"] = reason
+        self._last_obs, self._last_info = obs, info  # the faces hand out copies
+        return obs, reward, terminated, truncated, info
+
+    def _base_torque(self) -> np.ndarray:
+        """The residual controller's torque (N, 3) [Nm] at the current states."""
+        plants, controller = self.plants, self.options.residual_controller
+        assert controller is not None  # guaranteed by EnvOptions for residual mode
+        if self.single:
+            tau = np.asarray(controller(float(plants.time[0]), plants.qpos[0].copy(), plants.qvel[0].copy()), float)
+            if tau.shape != (3,):
+                raise ValueError(f"residual_controller must return 3 joint torques [Nm], got shape {tau.shape}")
+            tau = tau[None]
+        else:
+            tau = np.asarray(controller(plants.time.copy(), plants.qpos.copy(), plants.qvel.copy()), float)
+            if tau.shape != (self.num_envs, 3):
+                raise ValueError(
+                    f"residual_controller must return ({self.num_envs}, 3) joint torques [Nm], got shape {tau.shape}"
+                )
+        finite = np.isfinite(tau).all(axis=1)
+        if not finite.all():
+            i = int(np.argmin(finite))
+            raise ValueError(f"residual_controller returned non-finite torques {tau[i].tolist()} [Nm] (env {i})")
+        return tau
+
+    def _normal(self, env_ids: np.ndarray, size: int, scale: float) -> np.ndarray:
+        """(N, size) Gaussian noise, drawn from each listed env's generator (zero elsewhere)."""
+        out = np.zeros((self.num_envs, size))
+        for i in env_ids.tolist():
+            out[i] = self.rngs[i].normal(0.0, scale, size)
+        return out
+
+    # --- observation, reward, info --------------------------------------------------------------
+
+    def _observe(self, ids, action, torque, saturated, n_clipped, noisy):
+        """(obs, info, reward) of envs ``ids`` (an index array, or ``slice(None)`` for all), the
+        other arguments being their rows; the rows where ``noisy`` (bool) is set get observation
+        noise."""
+        plants = self.plants
+        q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
+        rows = self._all if isinstance(ids, slice) else ids
+        desired = self._desired[rows, np.minimum(self.steps[rows], self._desired.shape[1] - 1)]
+        tracking = track(q, dq, desired, self.lengths)
+        time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
+        obs = observe(q, dq, desired, tracking, time_left)
+        scale = self.options.observation_noise_scale
+        if scale > 0.0:
+            for row in np.flatnonzero(noisy).tolist():
+                env = row if isinstance(ids, slice) else int(ids[row])
+                obs[row] += self.rngs[env].normal(0.0, scale, OBS_SIZE)
+        terms = reward_terms(self.options.reward_weights, tracking.position_error, tracking.orientation_error, action)
+        reward = terms[REWARD_TERMS[0]].copy()
+        for name in REWARD_TERMS[1:]:
+            reward += terms[name]
+        info: Info = {
+            "time": t,
+            "q": q,
+            "dq": dq,
+            "x": tracking.x,
+            "x_desired": desired[:, :3].copy(),
+            "position_error": tracking.position_error,
+            "orientation_error": tracking.orientation_error,
+            "torque": torque,
+            "saturated": saturated,
+            "clipped_actions": n_clipped,
+            **terms,
+            "payload": self.payload[ids].copy(),
+            "friction_scale": self.friction_scale[ids].copy(),
+        }
+        return obs, info, reward
+
+    def _remember(self, ids: np.ndarray, obs: np.ndarray, info: Info) -> None:
+        """Keep the rows ``ids`` of what was returned (for an unstable next step)."""
+        if len(ids) == self.num_envs and np.array_equal(ids, self._all):
+            self._last_obs, self._last_info = obs, info  # the faces hand out copies
+            return
+        self._last_obs[ids] = obs
+        if not self._last_info:  # a partial reset before any full one
+            self._last_info = {k: np.zeros((self.num_envs, *v.shape[1:]), v.dtype) for k, v in info.items()}
+        for key, value in info.items():
+            self._last_info[key][ids] = value
+
+    def latest(self) -> tuple[np.ndarray, Info]:
+        """Copies of the last observation and info of every env (what each last returned)."""
+        return self._last_obs.copy(), {key: value.copy() for key, value in self._last_info.items()}
+
+    def close(self) -> None:
+        self.plants.close()

@@ -1,0 +1,148 @@
+"""The env's arguments, validated once: what the single env and the vector env share."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol
+
+import numpy as np
+
+from puma_env.reward import RewardWeights
+from puma_env.trajectories import preset, trajectory_from_config
+
+ActionMode = Literal["torque", "residual"]
+ACTION_MODES: tuple[str, ...] = ("torque", "residual")
+
+
+class ResidualBase(Protocol):
+    """What residual mode needs of a controller (``controllers.OperationalSpaceController`` is one).
+
+    Over a batch of N envs: ``reset(trajectories, env_ids)`` at every (auto)reset and
+    ``controller(t, q, dq) -> tau`` with t (N,) [s], q and dq (N, 3), tau (N, 3) [Nm]. The single
+    env calls ``reset(trajectory)`` and ``controller(t, q, dq)`` with a float t and (3,) arrays.
+    """
+
+    def reset(self, trajectories: Any, env_ids: Any = None) -> None: ...
+
+    def __call__(self, t: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
+
+
+def check_range(name: str, value: tuple[float, float] | None) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
+        raise ValueError(f"{name} must be a pair 0 <= low <= high of finite numbers, got {value!r}")
+    return lo, hi
+
+
+def check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value < minimum or (strict and value == minimum):
+        bound = ">" if strict else ">="
+        raise ValueError(f"{name} must be a finite number {bound} {minimum}, got {value!r}")
+    return value
+
+
+def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: float) -> int:
+    """Physics steps per env step, from ``frame_skip`` or (when given) ``control_dt`` [s]."""
+    if control_dt is not None:
+        control_dt = check_scalar("control_dt", control_dt, strict=True)
+        ratio = control_dt / physics_dt
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
+            )
+        return round(ratio)
+    if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
+        raise ValueError(f"frame_skip must be a whole number >= 1, got {frame_skip!r}")
+    return int(frame_skip)
+
+
+def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
+    """A preset name, a config mapping or a trajectory object -> a task-space trajectory object."""
+    if isinstance(trajectory, str):
+        out = preset(trajectory)
+    elif isinstance(trajectory, Mapping):
+        out = trajectory_from_config(trajectory, check=False)  # checked on the plant by the env
+    elif hasattr(trajectory, "sample") and hasattr(trajectory, "duration"):
+        out = trajectory
+    else:
+        raise ValueError(
+            f"trajectory must be a preset name, a config mapping or a trajectory object, got {trajectory!r}"
+        )
+    if out.space != "task":
+        raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {out.space!r} one")
+    return out
+
+
+def make_trajectories(trajectory: Any, num_envs: int) -> list[Any]:
+    """One trajectory per env: a single spec shared by all, or a sequence (list or tuple) of
+    ``num_envs`` specs. Identical specs give one shared (immutable) object."""
+    if isinstance(trajectory, (list, tuple)):
+        if len(trajectory) != num_envs:
+            raise ValueError(f"trajectory: got a sequence of {len(trajectory)} for num_envs={num_envs}")
+        return [make_trajectory(t) for t in trajectory]
+    shared = make_trajectory(trajectory)
+    return [shared] * num_envs
+
+
+@dataclass(frozen=True)
+class EnvOptions:
+    """The validated physics-and-task arguments of ``PumaTrack-v0`` (see its docstring table)."""
+
+    friction_scale: float = 1.0
+    payload: float = 0.0
+    torque_noise_scale: float = 0.0
+    observation_noise_scale: float = 0.0
+    reward_weights: RewardWeights = RewardWeights()  # noqa: RUF009 (frozen, so shared safely)
+    reset_noise_scale: float = 1e-3
+    max_position_error: float = 0.3
+    action_mode: ActionMode = "torque"
+    residual_controller: ResidualBase | None = None
+    residual_scale: float = 0.1
+    payload_range: tuple[float, float] | None = None
+    friction_scale_range: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        for name in ("friction_scale", "payload", "torque_noise_scale", "observation_noise_scale",
+                     "reset_noise_scale", "residual_scale"):  # fmt: skip
+            set_(self, name, check_scalar(name, getattr(self, name)))
+        set_(self, "max_position_error", check_scalar("max_position_error", self.max_position_error, strict=True))
+        set_(self, "payload_range", check_range("payload_range", self.payload_range))
+        set_(self, "friction_scale_range", check_range("friction_scale_range", self.friction_scale_range))
+        weights = self.reward_weights
+        if weights is None:
+            weights = RewardWeights()
+        elif isinstance(weights, Mapping):
+            weights = RewardWeights.from_mapping(weights)
+        elif not isinstance(weights, RewardWeights):
+            raise ValueError(f"reward_weights must be a RewardWeights, a mapping or None, got {weights!r}")
+        set_(self, "reward_weights", weights)
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}, got {self.action_mode!r}")
+        if self.action_mode == "residual" and self.residual_controller is None:
+            raise ValueError(
+                "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"
+            )
+
+    @property
+    def randomized(self) -> bool:
+        """True when each episode draws its own plant (each env then needs its own model)."""
+        return self.payload_range is not None or self.friction_scale_range is not None
+
+
+def env_ids_array(env_ids: Sequence[int] | np.ndarray, num_envs: int) -> np.ndarray:
+    """Env indices as an int array, each in [0, num_envs)."""
+    ids = np.asarray(env_ids, dtype=np.intp).reshape(-1)
+    if ids.size and (ids.min() < 0 or ids.max() >= num_envs):
+        raise ValueError(f"env_ids must lie in [0, {num_envs}), got {ids.tolist()}")
+    return ids

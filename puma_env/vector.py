@@ -1,0 +1,168 @@
+"""``PumaTrack-v0`` over N envs in one batch: a native ``gymnasium.vector.VectorEnv``.
+
+    envs = gym.make_vec("PumaTrack-v0", num_envs=64, vectorization_mode="vector_entry_point")
+
+Each control step is one ``mujoco.rollout`` call for all envs (``puma_env.batch``). Env i behaves
+exactly as a single ``PumaTrack-v0`` reset with seed ``seed + i`` (``reset(seed=seed)``; a list
+gives each env its own seed, as Gymnasium's ``SyncVectorEnv`` does). Autoreset follows
+Gymnasium 1.x's default ``NEXT_STEP`` mode: the step that ends an episode returns its last
+observation; the next ``step`` resets that env (its action is ignored) and returns the reset
+observation with reward 0 and both flags False.
+
+``info`` is batched: every key of the single env's info as an array with a leading env axis
+(``termination_reason`` an object array of None / "position_error" / "unstable"), each with
+Gymnasium's ``_key`` mask (all True: every env reports every key every step).
+
+Arguments: ``num_envs`` and those of ``PumaTrackEnv``, with two extensions: ``trajectory`` may be a
+list of ``num_envs`` trajectories (env i tracks the i-th), and ``residual_controller`` must work
+over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
+arrays). Rendering is the single env's (``render_mode`` must be None here).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from puma_env.core import TrackingCore
+from puma_env.env import env_model
+from puma_env.model import load_model, nominal_friction
+from puma_env.observation import OBS_SIZE
+from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_trajectories, resolve_frame_skip
+from puma_env.reward import RewardWeights
+from puma_env.trajectories import check_feasible
+
+
+def batched_info(info: Mapping[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
+    """Copies of the core's info with Gymnasium's ``_key`` masks (one shared mask: the envs
+    reported)."""
+    out: dict[str, Any] = {key: value.copy() for key, value in info.items()}
+    for key in info:
+        out[f"_{key}"] = mask
+    return out
+
+
+def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[int | None]:
+    """Per-env seeds: ``seed + i`` for an int, the list itself, or None for all."""
+    if seed is None:
+        return [None] * num_envs
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        return [int(seed) + i for i in range(num_envs)]
+    seeds = list(seed)
+    if len(seeds) != num_envs:
+        raise ValueError(f"seed: a list of seeds must have num_envs={num_envs} entries, got {len(seeds)}")
+    return seeds
+
+
+class PumaTrackVectorEnv(VectorEnv):
+    """N planar PUMAs tracking their trajectories in one batch (see the module doc)."""
+
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        trajectory: str | Mapping[str, Any] | Any = "blended_circles",
+        frame_skip: int = 10,
+        control_dt: float | None = None,
+        friction_scale: float = 1.0,
+        payload: float = 0.0,
+        torque_noise_scale: float = 0.0,
+        observation_noise_scale: float = 0.0,
+        reward_weights: RewardWeights | Mapping[str, float] | None = None,
+        reset_noise_scale: float = 1e-3,
+        max_position_error: float = 0.3,
+        action_mode: ActionMode = "torque",
+        residual_controller: ResidualBase | None = None,
+        residual_scale: float = 0.1,
+        payload_range: tuple[float, float] | None = None,
+        friction_scale_range: tuple[float, float] | None = None,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError(
+                f"render_mode must be None for the vector env (render a single PumaTrack-v0), got {render_mode!r}"
+            )
+        self.num_envs = n = int(num_envs)
+        self.trajectories = make_trajectories(trajectory, n)
+        self.options = EnvOptions(
+            friction_scale=friction_scale,
+            payload=payload,
+            torque_noise_scale=torque_noise_scale,
+            observation_noise_scale=observation_noise_scale,
+            reward_weights=reward_weights,  # type: ignore[arg-type]  (validated and converted)
+            reset_noise_scale=reset_noise_scale,
+            max_position_error=max_position_error,
+            action_mode=action_mode,
+            residual_controller=residual_controller,
+            residual_scale=residual_scale,
+            payload_range=payload_range,
+            friction_scale_range=friction_scale_range,
+        )
+        model = env_model(self.options.friction_scale, self.options.payload)
+        self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
+        self.dt = self.frame_skip * model.opt.timestep
+        for trajectory_object in {id(t): t for t in self.trajectories}.values():
+            check_feasible(trajectory_object, model).raise_if_infeasible()
+        self.core = TrackingCore(
+            self.options, self.trajectories, model, self.frame_skip, nominal_friction(load_model())
+        )
+        self.torque_limits = self.core.torque_limits
+        self.render_mode = None
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
+        self.action_space = batch_space(self.single_action_space, n)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self._autoreset = np.zeros(n, dtype=bool)
+
+    def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None):
+        """Reset all envs, or those of ``options["reset_mask"]`` (a bool array (N,))."""
+        n = self.num_envs
+        seeds = env_seeds(seed, n)
+        if seed is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
+        ids: np.ndarray | None = None
+        if options is not None and "reset_mask" in options:
+            mask = np.asarray(options["reset_mask"])
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool array of shape ({n},) with a True, got {mask!r}"
+                )
+            ids = np.flatnonzero(mask)
+        for i in range(n) if ids is None else ids.tolist():
+            if seeds[i] is not None:
+                self.core.rngs[i] = seeding.np_random(seeds[i])[0]
+        obs, info = self.core.reset(ids)
+        if ids is None:
+            self._autoreset[:] = False
+            return obs.copy(), batched_info(info, np.ones(n, dtype=bool))
+        self._autoreset[ids] = False
+        full_obs, full_info = self.core.latest()  # the other envs keep their last observation
+        return full_obs, batched_info(full_info, mask)
+
+    def step(self, actions: Any):
+        restart = np.flatnonzero(self._autoreset)
+        obs, reward, terminated, truncated, info = self.core.step(actions, active=~self._autoreset)
+        if restart.size:
+            obs[restart], restart_info = self.core.reset(restart)
+            reward[restart] = 0.0
+            terminated[restart] = truncated[restart] = False
+            for key, value in restart_info.items():
+                info[key][restart] = value
+        self._autoreset = terminated | truncated
+        every_env = np.ones(self.num_envs, dtype=bool)
+        return obs.copy(), reward, terminated, truncated, batched_info(info, every_env)
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self.core.close()
