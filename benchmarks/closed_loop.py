@@ -87,7 +87,9 @@ def _breakdown(env: gym.Env, name: str, rec: dict[str, Any], seed: int, repeats:
             step(a)
 
     n = len(rec["actions"])
-    physics_block, exact = _replay_block(env.unwrapped.model, env.unwrapped.frame_skip, [rec["segment"]])
+    physics_block, exact = _replay_block(
+        env.unwrapped.model, env.unwrapped.frame_skip, [rec["segment"]], cold_start=True
+    )
     physics = float(np.median([physics_block() for _ in range(repeats)]))
     return {
         "controller_us_per_step": _per_call_us(controller_pass, [()], repeats) / n,

@@ -129,9 +129,12 @@ def _record(env: gym.Env, actions: np.ndarray, seed: int) -> list[_Segment]:
     return segments
 
 
-def _replay_block(model: mujoco.MjModel, frame_skip: int, segments: list[_Segment]):
-    """Times only ``ctrl`` writes and ``mj_step(nstep=frame_skip)``; state restores are untimed."""
+def _replay_block(model: mujoco.MjModel, frame_skip: int, segments: list[_Segment], cold_start: bool = False):
+    """Times only ``ctrl`` writes and ``mj_step(nstep=frame_skip)``; state restores are untimed.
+    ``cold_start``: each control step starts the constraint solver from zero acceleration, as
+    ``mujoco.rollout`` (the env's physics) does."""
     data = mujoco.MjData(model)
+    warmstart = data.qacc_warmstart
     step = mujoco.mj_step
     exact = [True]
 
@@ -143,6 +146,8 @@ def _replay_block(model: mujoco.MjModel, frame_skip: int, segments: list[_Segmen
             t0 = time.perf_counter()
             for u in seg.controls:
                 ctrl[:] = u
+                if cold_start:
+                    warmstart[:] = 0.0
                 step(model, data, nstep=frame_skip)
             total += time.perf_counter() - t0
             exact[0] = exact[0] and bool(np.array_equal(data.qpos, seg.final_qpos))
@@ -167,10 +172,14 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
     }
     puma_segments = _record(puma, puma_actions, seed)
     reacher_segments = _record(reacher, reacher_actions, seed)
-    blocks["puma_mj_step"], puma_exact = _replay_block(puma.unwrapped.model, puma.unwrapped.frame_skip, puma_segments)
+    blocks["puma_mj_step"], puma_exact = _replay_block(
+        puma.unwrapped.model, puma.unwrapped.frame_skip, puma_segments, cold_start=True
+    )
     plant = copy.copy(puma.unwrapped.model)
     plant.opt.disableflags = load_model().opt.disableflags
-    blocks["puma_mj_step_plant"], plant_exact = _replay_block(plant, puma.unwrapped.frame_skip, puma_segments)
+    blocks["puma_mj_step_plant"], plant_exact = _replay_block(
+        plant, puma.unwrapped.frame_skip, puma_segments, cold_start=True
+    )
     blocks["reacher_mj_step"], reacher_exact = _replay_block(
         reacher.unwrapped.model, reacher.unwrapped.frame_skip, reacher_segments
     )
