@@ -111,15 +111,16 @@ def test_same_seed_reproduces_the_run(smoke_run: Path, tmp_path: Path) -> None:
     assert all(np.array_equal(first[k].numpy(), second[k].numpy()) for k in first)
 
 
-def test_subproc_envs_give_the_rows_of_dummy_envs(tmp_path: Path) -> None:
+def test_subproc_and_native_envs_give_the_rows_of_dummy_envs(tmp_path: Path) -> None:
     from train.sac import train
 
-    for kind in ("dummy", "subproc"):
+    for kind in ("dummy", "subproc", "native"):
         config = smoke_config(tmp_path / kind, "n_envs=2", f"vec_env={kind}", "total_steps=150")
         assert train(config, verbose=0).num_timesteps == 150
     rows = RunPaths(tmp_path / "dummy").eval_csv.read_text()
     assert rows.count("\n") == 2  # header and the evaluation at 150 steps
     assert RunPaths(tmp_path / "subproc").eval_csv.read_text() == rows
+    assert RunPaths(tmp_path / "native").eval_csv.read_text() == rows
 
 
 def test_resume_continues_the_step_count(tmp_path: Path) -> None:
@@ -229,7 +230,7 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         ("sac.learning_rate=fast", "sac.learning_rate: expected a finite number, got 'fast'"),
         ("sac.gamma=1.5", "sac.gamma: expected a number in [0, 1), got 1.5"),
         ("save_replay_buffer=1", "save_replay_buffer: expected true or false, got 1"),
-        ("vec_env=threads", "vec_env: expected one of 'dummy', 'subproc', got 'threads'"),
+        ("vec_env=threads", "vec_env: expected one of 'native', 'dummy', 'subproc', got 'threads'"),
         (
             "sac.policy_kwargs.activation=sigmoid",
             "sac.policy_kwargs.activation: expected one of "

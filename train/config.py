@@ -42,7 +42,7 @@ from puma_env.env import RewardWeights
 ActionMode = Literal["torque", "residual"]
 ResidualControllerName = Literal["osc", "osc_friction"]
 Activation = Literal["relu", "tanh", "elu", "leaky_relu", "gelu", "silu"]
-VecEnvKind = Literal["dummy", "subproc"]
+VecEnvKind = Literal["native", "dummy", "subproc"]
 Device = Literal["cpu", "cuda", "auto"]
 
 ACTIVATIONS: tuple[str, ...] = get_args(Activation)
@@ -188,7 +188,7 @@ class TrainConfig:
     total_steps: int = 150_000
     seed: int = 0
     n_envs: int = 1
-    vec_env: VecEnvKind = "dummy"
+    vec_env: VecEnvKind = "native"
     eval_freq: int = 10_000
     n_eval_episodes: int = 1
     checkpoint_freq: int = 25_000

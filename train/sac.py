@@ -15,8 +15,9 @@ Reproducibility (CPU, checked by ``tests/test_train.py``): torch runs single-thr
 (``torch.set_num_threads(1)``, also the fastest on the 2 shared cores) and ``SAC(seed=...)``
 seeds Python, NumPy, torch, the action space and the training envs (env i gets ``seed + i``); the
 evaluation env gets ``seed + 10000``. Two runs with the same config and seed on the same machine
-and library versions give bit-for-bit identical evaluation rows and weights, and ``vec_env:
-subproc`` gives the same rows as ``dummy`` for the same ``n_envs`` (the stepping order is fixed);
+and library versions give bit-for-bit identical evaluation rows and weights, and ``vec_env``
+``native`` (the default: one batch) and ``subproc`` give the same rows as ``dummy`` for the same
+``n_envs`` (env i is the same env, step for step, in all three);
 ``torch.use_deterministic_algorithms`` is not needed for that on the CPU. Not covered: other
 torch/SB3/MuJoCo versions or CPUs (float kernels may round differently), ``device: cuda``, and a
 different ``n_envs``. A resumed run is reproducible given the same checkpoint (it reseeds with
@@ -40,7 +41,7 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 from torch import nn
 
 from train.artifacts import (
@@ -105,6 +106,13 @@ class EnvFactory:
 
 
 def make_vec_env(config: TrainConfig) -> VecEnv:
+    """The training envs: ``native`` steps all ``n_envs`` as one batch (``puma_env.sb3``); ``dummy``
+    and ``subproc`` are SB3's loop and processes over single envs (the same rows, step for step)."""
+    if config.vec_env == "native":
+        from puma_env.sb3 import PumaTrackSB3VecEnv
+        from puma_env.vector import PumaTrackVectorEnv
+
+        return VecMonitor(PumaTrackSB3VecEnv(PumaTrackVectorEnv(config.n_envs, **env_kwargs(config.env))))
     factories = [EnvFactory(config.env) for _ in range(config.n_envs)]
     if config.vec_env == "subproc":
         return SubprocVecEnv(factories)

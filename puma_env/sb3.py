@@ -1,0 +1,91 @@
+"""Stable-Baselines3's ``VecEnv`` over the native batch: SB3 trains on N envs stepped as one.
+
+    from puma_env.sb3 import PumaTrackSB3VecEnv
+    venv = PumaTrackSB3VecEnv(PumaTrackVectorEnv(num_envs=8))
+    model = SAC("MlpPolicy", VecMonitor(venv))
+
+SB3's conventions, as its ``DummyVecEnv`` keeps them: an env whose episode ends is reset in the
+same step; its last observation is ``infos[i]["terminal_observation"]`` and
+``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time; ``seed(s)`` seeds
+env i with s + i at the next ``reset()``. Env i then equals a ``DummyVecEnv`` of single
+``PumaTrack-v0`` envs, step for step. Requires stable-baselines3 (the ``train`` extra).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.utils import seeding
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
+
+from puma_env.env import scalar_info
+from puma_env.vector import PumaTrackVectorEnv
+
+
+class PumaTrackSB3VecEnv(VecEnv):
+    """SB3 face of a ``PumaTrackVectorEnv`` (its batch and arguments; its autoreset is not used)."""
+
+    def __init__(self, vector_env: PumaTrackVectorEnv) -> None:
+        venv = getattr(vector_env, "unwrapped", vector_env)
+        if not isinstance(venv, PumaTrackVectorEnv):
+            raise ValueError(f"PumaTrackSB3VecEnv wraps a PumaTrackVectorEnv, got {type(vector_env).__name__}")
+        self.venv = venv
+        self.core = venv.core
+        self._actions: np.ndarray | None = None
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+
+    def reset(self) -> np.ndarray:
+        for i, seed in enumerate(self._seeds):
+            if seed is not None:
+                self.core.rngs[i] = seeding.np_random(seed)[0]
+        obs, info = self.core.reset()
+        self.reset_infos = [scalar_info(info, i) for i in range(self.num_envs)]
+        self._reset_seeds()
+        self._reset_options()
+        return obs.copy()
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() without step_async(actions)")
+        obs, reward, terminated, truncated, info = self.core.step(self._actions)
+        self._actions = None
+        obs = obs.copy()
+        dones = terminated | truncated
+        infos = [scalar_info(info, i) for i in range(self.num_envs)]
+        for i, env_info in enumerate(infos):
+            env_info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        ended = np.flatnonzero(dones)
+        if ended.size:
+            for i in ended.tolist():
+                infos[i]["terminal_observation"] = obs[i].copy()
+            obs[ended], reset_info = self.core.reset(ended)
+            for row, i in enumerate(ended.tolist()):
+                self.reset_infos[i] = scalar_info(reset_info, row)
+        return obs, reward.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    # --- attributes: every env shares the vector env's arguments --------------------------------
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self.venv, attr_name) if attr_name != "render_mode" else None
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise AttributeError(f"the envs of a PumaTrackSB3VecEnv share their arguments; cannot set {attr_name!r}")
+
+    def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any):
+        raise AttributeError(f"PumaTrackSB3VecEnv has no per-env methods (asked for {method_name!r})")
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None for _ in range(self.num_envs)]

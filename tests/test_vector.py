@@ -1,0 +1,227 @@
+"""The native vector env and the SB3 adapter: env i equals a single PumaTrack-v0 seeded s + i."""
+
+from __future__ import annotations
+
+import inspect
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import puma_env
+from puma_env.env import PumaTrackEnv
+from puma_env.vector import PumaTrackVectorEnv
+
+NOISY = {"torque_noise_scale": 0.01, "observation_noise_scale": 0.01, "payload_range": (0.0, 1.0),
+         "friction_scale_range": (0.8, 1.2)}  # fmt: skip
+
+
+def make_vec(num_envs: int, **kwargs) -> PumaTrackVectorEnv:
+    return gym.make_vec(puma_env.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+
+
+def assert_same_step(single: tuple, batch: tuple, i: int) -> None:
+    obs, reward, terminated, truncated, info = single
+    b_obs, b_reward, b_terminated, b_truncated, b_info = batch
+    np.testing.assert_allclose(b_obs[i], obs, rtol=0, atol=1e-12)
+    assert abs(b_reward[i] - reward) <= 1e-12
+    assert (b_terminated[i], b_truncated[i]) == (terminated, truncated)
+    for key, value in info.items():
+        if key == "termination_reason":
+            assert b_info[key][i] == value
+        else:
+            np.testing.assert_allclose(b_info[key][i], value, rtol=0, atol=1e-12, err_msg=key)
+        assert b_info[f"_{key}"][i]
+
+
+def run_against_singles(kwargs: dict, num_envs: int, seed: int, actions: np.ndarray) -> int:
+    """Step the vector env and num_envs single envs side by side (the singles reset themselves as
+    the vector env's next-step autoreset does); returns how many autoresets happened."""
+    vec = make_vec(num_envs, **kwargs)
+    singles = [gym.make(puma_env.ENV_ID, **kwargs) for _ in range(num_envs)]
+    b_obs, b_info = vec.reset(seed=seed)
+    for i, env in enumerate(singles):
+        obs, info = env.reset(seed=seed + i)
+        assert_same_step((obs, 0.0, False, False, info), (b_obs, np.zeros(num_envs), [False] * num_envs,
+                         [False] * num_envs, b_info), i)  # fmt: skip
+    ended, resets = np.zeros(num_envs, bool), 0
+    for a in actions:
+        batch = vec.step(a)
+        for i, env in enumerate(singles):
+            if ended[i]:
+                obs, info = env.reset()
+                single = (obs, 0.0, False, False, info)
+                resets += 1
+            else:
+                single = env.step(a[i])
+            assert_same_step(single, batch, i)
+        ended = batch[2] | batch[3]
+    vec.close()
+    return resets
+
+
+def test_make_vec_returns_the_native_vector_env():
+    vec = make_vec(3)
+    assert isinstance(vec, PumaTrackVectorEnv)
+    assert vec.num_envs == 3 and vec.observation_space.shape == (3, 31) and vec.action_space.shape == (3, 3)
+    assert vec.metadata["autoreset_mode"] is gym.vector.AutoresetMode.NEXT_STEP
+    assert vec.core.plants.nthread >= 1
+    vec.close()
+
+
+def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets():
+    actions = np.random.default_rng(0).uniform(-1.0, 1.0, (150, 4, 3)).astype(np.float32)
+    resets = run_against_singles(NOISY, num_envs=4, seed=11, actions=actions)
+    assert resets >= 8  # random torques leave the path within about 30 steps
+
+
+def test_whole_episode_truncation_and_autoreset_in_residual_mode():
+    from controllers import OperationalSpaceController
+
+    kwargs = {"trajectory": "circle", "action_mode": "residual", "torque_noise_scale": 0.005}
+    vec = make_vec(2, residual_controller=OperationalSpaceController(), **kwargs)
+    singles = [gym.make(puma_env.ENV_ID, residual_controller=OperationalSpaceController(), **kwargs) for _ in range(2)]
+    b_obs, _ = vec.reset(seed=3)
+    for i, env in enumerate(singles):
+        np.testing.assert_allclose(env.reset(seed=3 + i)[0], b_obs[i], rtol=0, atol=1e-12)
+    steps = singles[0].unwrapped.core.max_steps[0]
+    zero = np.zeros((2, 3), np.float32)
+    ended = np.zeros(2, bool)
+    for k in range(steps + 3):
+        batch = vec.step(zero)
+        for i, env in enumerate(singles):
+            if ended[i]:
+                obs, info = env.reset()
+                single = (obs, 0.0, False, False, info)
+            else:
+                single = env.step(zero[i])
+            assert_same_step(single, batch, i)
+        if k == steps - 1:
+            assert batch[3].all() and not batch[2].any()  # both episodes ran to the end
+        ended = batch[2] | batch[3]
+    vec.close()
+
+
+def test_each_env_may_track_its_own_trajectory():
+    vec = make_vec(2, trajectory=["circle", "blended_circles"])
+    _, info = vec.reset(seed=0)
+    assert not np.allclose(vec.core.duration[0], vec.core.duration[1])
+    for _ in range(3):
+        _, _, _, _, info = vec.step(np.zeros((2, 3), np.float32))
+    single = gym.make(puma_env.ENV_ID, trajectory="blended_circles")
+    single.reset(seed=1)
+    for _ in range(3):
+        *_, single_info = single.step(np.zeros(3, np.float32))
+    np.testing.assert_allclose(info["x_desired"][1], single_info["x_desired"], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="a sequence of 3 for num_envs=2"):
+        make_vec(2, trajectory=["circle"] * 3)
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [(np.zeros((2, 3)), r"actions must have shape \(3, 3\), got shape \(2, 3\)"),
+     (np.array([[0, 0, 0], [0, 0, 0], [0, np.nan, 0]]), r"action must be finite, got \[0.0, nan, 0.0\] \(env 2\)"),
+     (np.array([[0, 0, 0], [np.inf, 0, 0], [0, 0, 0]]), r"got \[inf, 0.0, 0.0\] \(env 1\)")],
+)  # fmt: skip
+def test_bad_action_batch_raises_naming_the_env_and_steps_no_env(action, message):
+    vec = make_vec(3)
+    vec.reset(seed=0)
+    vec.step(np.zeros((3, 3), np.float32))
+    state = vec.core.plants.state.copy()
+    with pytest.raises(ValueError, match=message):
+        vec.step(action)
+    np.testing.assert_array_equal(vec.core.plants.state, state)
+
+
+def test_unstable_env_terminates_alone(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
+    vec = make_vec(3)
+    vec.reset(seed=0)
+    before, *_ = vec.step(np.zeros((3, 3), np.float32))
+    vec.core.plants.qvel[1] = 1e300
+    obs, reward, terminated, truncated, info = vec.step(np.zeros((3, 3), np.float32))
+    assert terminated.tolist() == [False, True, False] and not truncated.any()
+    assert info["termination_reason"].tolist() == [None, "unstable", None]
+    assert np.isfinite(obs).all() and np.isfinite(reward).all()
+    np.testing.assert_array_equal(obs[1], before[1])
+    assert info["time"][0] == info["time"][2] > info["time"][1]
+    obs, _, terminated, _, info = vec.step(np.zeros((3, 3), np.float32))  # env 1 autoresets
+    assert not terminated.any() and info["time"][1] == 0.0 and np.isfinite(obs).all()
+
+
+def test_gymnasium_vector_checks():
+    from gymnasium.utils.env_checker import data_equivalence
+    from gymnasium.wrappers.vector import RecordEpisodeStatistics
+
+    a, b = make_vec(2, **NOISY), make_vec(2, **NOISY)
+    obs_a, info_a = a.reset(seed=5)
+    obs_b, info_b = b.reset(seed=5)
+    assert data_equivalence((obs_a, info_a), (obs_b, info_b), exact=True)
+    assert a.observation_space.contains(obs_a)
+    a.action_space.seed(0)
+    actions = [a.action_space.sample() for _ in range(40)]
+    for act in actions:  # same seed, same actions: the same results, fresh arrays every step
+        step_a, step_b = a.step(act), b.step(act)
+        assert data_equivalence(step_a, step_b, exact=True)
+        assert not np.shares_memory(step_a[0], obs_a)
+        obs_a = step_a[0]
+        assert a.observation_space.contains(obs_a)
+    c = make_vec(2, **NOISY)
+    assert not np.array_equal(c.reset(seed=6)[0], a.reset(seed=5)[0])
+    stats = RecordEpisodeStatistics(make_vec(2))
+    stats.reset(seed=0)
+    for _ in range(80):
+        stats.step(np.ones((2, 3), np.float32))
+    assert len(stats.return_queue) >= 2  # episodes ended and were counted
+
+
+def test_reset_mask_resets_only_the_masked_envs():
+    vec = make_vec(3)
+    vec.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = vec.step(np.zeros((3, 3), np.float32))
+    new_obs, info = vec.reset(seed=[None, 7, None], options={"reset_mask": np.array([False, True, False])})
+    np.testing.assert_array_equal(new_obs[[0, 2]], obs[[0, 2]])
+    assert info["time"][1] == 0.0 and info["_time"].tolist() == [False, True, False]
+    np.testing.assert_allclose(new_obs[1], gym.make(puma_env.ENV_ID).reset(seed=7)[0], rtol=0, atol=1e-12)
+
+
+def test_vector_env_takes_the_single_env_arguments():
+    single = list(inspect.signature(PumaTrackEnv.__init__).parameters.items())[1:]
+    vector = list(inspect.signature(PumaTrackVectorEnv.__init__).parameters.items())[2:]
+    assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector]
+    with pytest.raises(ValueError, match="num_envs must be a whole number >= 1, got 0"):
+        make_vec(0)
+    with pytest.raises(ValueError, match="render_mode must be None for the vector env"):
+        make_vec(2, render_mode="rgb_array")
+
+
+def test_sb3_adapter_equals_dummy_vec_env_and_trains():
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
+    from puma_env.sb3 import PumaTrackSB3VecEnv
+
+    native = PumaTrackSB3VecEnv(PumaTrackVectorEnv(num_envs=3, **NOISY))
+    dummy = DummyVecEnv([lambda: gym.make(puma_env.ENV_ID, **NOISY)] * 3)
+    native.seed(4)
+    dummy.seed(4)
+    np.testing.assert_allclose(native.reset(), dummy.reset(), rtol=0, atol=1e-12)
+    actions = np.random.default_rng(1).uniform(-1, 1, (80, 3, 3)).astype(np.float32)
+    done_seen = 0
+    for a in actions:
+        n_obs, n_rew, n_done, n_infos = native.step(a)
+        d_obs, d_rew, d_done, d_infos = dummy.step(a)
+        np.testing.assert_allclose(n_obs, d_obs, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(n_rew, d_rew)
+        np.testing.assert_array_equal(n_done, d_done)
+        for n_info, d_info in zip(n_infos, d_infos, strict=True):
+            assert n_info["TimeLimit.truncated"] == d_info["TimeLimit.truncated"]
+            if "terminal_observation" in d_info:
+                np.testing.assert_allclose(n_info["terminal_observation"], d_info["terminal_observation"], atol=1e-12)
+                done_seen += 1
+    assert done_seen >= 3
+    model = SAC("MlpPolicy", VecMonitor(native), learning_starts=50, batch_size=32, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [16, 16]})  # fmt: skip
+    model.learn(total_timesteps=120)
+    assert model.num_timesteps >= 120
