@@ -4,9 +4,10 @@ Everything is an array with a leading env axis. ``PumaTrackEnv`` is this core wi
 ``PumaTrackVectorEnv`` and ``PumaTrackSB3VecEnv`` are its batch faces; each face owns the
 autoreset rule its API prescribes and hands the core one NumPy generator per env.
 
-Per episode and env, in this order, from the env's generator: the payload draw, the friction draw
-(each when its range is set), the start perturbation (six uniforms: q, then dq); per step the
-torque noise (3 normals), then the observation noise (31 normals), each when its scale is > 0.
+Per episode and env, in this order, from the env's generator: the path (a sampled task), the
+payload draw, the friction draw (each when its range is set), the start perturbation (six
+uniforms: q, then dq); per step the torque noise (3 normals), then the observation noise (one
+normal per entry), each when its scale is > 0.
 The desired states of an episode are sampled once, at the control instants (the physics times
 MuJoCo reaches, summed the same way), so a step looks them up for all envs at once.
 """
@@ -26,7 +27,8 @@ from puma_env.batch import PlantBatch
 from puma_env.model import link_lengths, set_friction, set_payload, torque_limits
 from puma_env.observation import OBS_SIZE, observe, track
 from puma_env.options import EnvOptions
-from puma_env.reward import REWARD_TERMS, reward_terms
+from puma_env.rewards import REWARD_TERMS, reward_terms
+from puma_env.trajectories.sampler import PathSampler
 
 Info = dict[str, np.ndarray]
 
@@ -61,7 +63,9 @@ class TrackingCore:
 
     Args:
         options: the validated arguments.
-        trajectories: one task-space trajectory per env (the same object may repeat).
+        tasks: per env a task-space trajectory, or a ``PathSampler`` that draws the env's path at
+            every reset (the same object may repeat). Before the first reset a sampled env holds
+            the sampler's draw from ``default_rng(0)``.
         model: the plant; each env gets its own copy when the plant is randomized per episode.
         frame_skip: physics steps per control step.
         nominal_friction: (viscous, Coulomb) per joint that ``friction_scale_range`` scales.
@@ -72,14 +76,14 @@ class TrackingCore:
     def __init__(
         self,
         options: EnvOptions,
-        trajectories: Sequence[Any],
+        tasks: Sequence[Any],
         model: mujoco.MjModel,
         frame_skip: int,
         nominal_friction: tuple[np.ndarray, np.ndarray],
         single: bool = False,
         nthread: int | None = None,
     ) -> None:
-        n = len(trajectories)
+        n = len(tasks)
         self.options = options
         self.num_envs = n
         self.single = single
@@ -89,8 +93,10 @@ class TrackingCore:
         self.torque_limits = torque_limits(model)
         self.lengths = link_lengths(model)
         self._nominal_friction = nominal_friction
-        self._plans = {id(t): self.plan(t) for t in trajectories}
-        self.trajectories = list(trajectories)
+        self.samplers = [task if isinstance(task, PathSampler) else None for task in tasks]
+        first = {id(s): s(np.random.default_rng(0)) for s in self.samplers if s is not None}
+        self.trajectories = [task if s is None else first[id(s)] for task, s in zip(tasks, self.samplers, strict=True)]
+        self._plans = {id(t): self.plan(t) for t in self.trajectories}  # the fixed paths, planned once
         self.rngs = [np.random.default_rng() for _ in range(n)]  # the faces seed them
         self.steps = np.zeros(n, dtype=np.int64)
         self.max_steps = np.zeros(n, dtype=np.int64)
@@ -99,7 +105,9 @@ class TrackingCore:
         self.friction_scale = np.full(n, options.friction_scale)
         self._desired = np.zeros((n, 2, 9))
         self._all = np.arange(n)
-        self._last_obs = np.zeros((n, OBS_SIZE))
+        self.previous_action = np.zeros((n, 3))  # the clipped action of the last step, 0 after a reset
+        self.obs_size = OBS_SIZE + 3 if options.observe_previous_action else OBS_SIZE
+        self._last_obs = np.zeros((n, self.obs_size))
         self._last_info: Info = {}
 
     @property
@@ -141,7 +149,9 @@ class TrackingCore:
         opts = self.options
         qpos, qvel = np.zeros((len(ids), 3)), np.zeros((len(ids), 3))
         for row, i in enumerate(ids.tolist()):
-            rng, model = self.rngs[i], self.models[i]
+            rng, model, sampler = self.rngs[i], self.models[i], self.samplers[i]
+            if sampler is not None:
+                self.trajectories[i] = sampler(rng)
             if opts.payload_range is not None:
                 self.payload[i] = rng.uniform(*opts.payload_range)
                 set_payload(model, self.payload[i])
@@ -158,6 +168,7 @@ class TrackingCore:
             qvel[row] = perturbation[3:]
         self.plants.reset_rows(ids, qpos, qvel)
         self.steps[ids] = 0
+        self.previous_action[ids] = 0.0
         controller = opts.residual_controller
         if controller is not None:
             if self.single:
@@ -255,12 +266,16 @@ class TrackingCore:
         tracking = track(q, dq, desired, self.lengths)
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
         obs = observe(q, dq, desired, tracking, time_left)
+        if self.options.observe_previous_action:
+            obs = np.concatenate((obs, action), axis=1)
         scale = self.options.observation_noise_scale
         if scale > 0.0:
             for row in np.flatnonzero(noisy).tolist():
                 env = row if isinstance(ids, slice) else int(ids[row])
-                obs[row] += self.rngs[env].normal(0.0, scale, OBS_SIZE)
-        terms = reward_terms(self.options.reward_weights, tracking.position_error, tracking.orientation_error, action)
+                obs[row] += self.rngs[env].normal(0.0, scale, self.obs_size)
+        weights, previous = self.options.reward_weights, self.previous_action[ids]
+        terms = reward_terms(weights, tracking.position_error, tracking.orientation_error, action, previous)
+        self.previous_action[ids] = action
         reward = terms[REWARD_TERMS[0]].copy()
         for name in REWARD_TERMS[1:]:
             reward += terms[name]

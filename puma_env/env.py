@@ -21,16 +21,32 @@ from puma_env.model import TARGET_BODY, load_model, nominal_friction
 from puma_env.observation import OBS_SIZE
 from puma_env.options import (
     ACTION_MODES,
+    RANDOM_TRAJECTORY,
     ActionMode,
     EnvOptions,
     ResidualBase,
-    make_trajectory,
+    is_sampled,
+    make_task,
     resolve_frame_skip,
 )
-from puma_env.reward import RewardWeights
+from puma_env.rendering import CheckedRenderer, check_render_mode
+from puma_env.rewards import RewardWeights
 from puma_env.trajectories import check_feasible
+from puma_env.trajectories.sampler import PathDistribution
 
-__all__ = ["ACTION_MODES", "OBS_SIZE", "ActionMode", "PumaTrackEnv", "ResidualBase", "RewardWeights"]
+PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
+
+__all__ = [
+    "ACTION_MODES",
+    "OBS_SIZE",
+    "PREVIOUS_ACTION_OBS_SIZE",
+    "RANDOM_TRAJECTORY",
+    "ActionMode",
+    "PathDistribution",
+    "PumaTrackEnv",
+    "ResidualBase",
+    "RewardWeights",
+]
 
 
 def idle_stages(model: mujoco.MjModel) -> int:
@@ -79,7 +95,7 @@ class PumaTrackEnv(gym.Env):
 
     ## Observation space
 
-    ``Box(-inf, inf, (31,), float64)``, always finite:
+    ``Box(-inf, inf, (31,), float64)``, always finite; ``(34,)`` with ``observe_previous_action=True``:
 
     | index | observation | scale |
     |-------|-------------|-------|
@@ -94,12 +110,21 @@ class PumaTrackEnv(gym.Env):
     | 24-26 | pose error x - x_d, y - y_d [m], alpha - alpha_d [rad] | 50, 50, 50, clipped to ±5 |
     | 27-29 | velocity error [m/s, rad/s] | 5, clipped to ±5 |
     | 30    | time left, 1 - t / duration | 1 |
+    | 31-33 | previous action (only with observe_previous_action=True) | 1 |
 
     ## Rewards
 
-    ``reward = reward_position + reward_orientation + reward_effort`` (see ``RewardWeights``):
-    ``1 - tanh(|e_xy| / 0.05 m)`` minus ``0.1 |e_alpha|`` minus ``0.001 |a|²`` by default. The terms
-    are in ``info``. Each step the reward lies in [-0.1 pi - 0.003, 1].
+    ``reward = reward_position + reward_orientation + reward_effort + reward_smoothness``
+    (``puma_env.rewards``; a the clipped action, a_prev the previous step's, zero after a reset):
+
+    | term | formula | default weights |
+    |------|---------|-----------------|
+    | reward_position | position (1 - tanh(abs(e_xy) / position_scale)) | 1.0, 0.05 m |
+    | reward_orientation | orientation (1 - tanh(abs(e_alpha) / orientation_scale)) | 1.0, 0.3125 rad |
+    | reward_effort | -effort sum(a²) | 0.001 |
+    | reward_smoothness | -smoothness sum((a - a_prev)²) | 1.0 |
+
+    The terms are in ``info``. Each step the reward lies in ``RewardWeights().bounds`` ([-12.003, 2]).
 
     ## Starting state
 
@@ -108,7 +133,8 @@ class PumaTrackEnv(gym.Env):
 
     ## Episode end
 
-    Truncation at the trajectory's end (2000 steps for ``blended_circles`` at 100 Hz). Termination
+    Truncation at the trajectory's end (2000 steps for ``blended_circles`` at 100 Hz; each sampled
+    path's own duration with ``trajectory="random"``). Termination
     when the position error exceeds ``max_position_error`` or the simulation becomes unstable
     (a MuJoCo bad-qacc/qvel/qpos warning); ``info["termination_reason"]`` says which
     (``"position_error"``, ``"unstable"``). A NaN never leaves the env.
@@ -118,14 +144,22 @@ class PumaTrackEnv(gym.Env):
     ``time`` [s], ``q``, ``dq``, ``x``, ``x_desired`` (x, y, alpha), ``position_error`` [m],
     ``orientation_error`` [rad], ``torque`` [Nm applied], ``saturated`` (bool per joint: the
     commanded torque reached the limit), ``clipped_actions``, ``reward_position``,
-    ``reward_orientation``, ``reward_effort``, ``payload`` [kg], ``friction_scale``,
-    ``termination_reason``.
+    ``reward_orientation``, ``reward_effort``, ``reward_smoothness``, ``payload`` [kg],
+    ``friction_scale``, ``termination_reason``.
+
+    ## Tasks
+
+    ``trajectory="random"`` draws a new feasible path at every ``reset`` from the env's seeded RNG
+    (``puma_env.trajectories.sampler``: circles, blended circles, polylines of 3-6 points and words,
+    5-20 s, tool angle in [-0.5, 0.5] rad); a ``PathDistribution`` instead of "random" draws from
+    its own ranges. ``env.unwrapped.trajectory`` is the episode's path. Before the first reset it
+    is a fixed draw.
 
     ## Arguments
 
     | argument | default | meaning |
     |----------|---------|---------|
-    | trajectory | 'blended_circles' | preset name, config mapping or trajectory object |
+    | trajectory | 'blended_circles' | preset name, 'random', PathDistribution, config mapping or trajectory object |
     | frame_skip | 10 | physics steps (1 ms) per env step |
     | control_dt | None | control step [s] instead of frame_skip; a whole multiple of 1 ms |
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
@@ -140,6 +174,7 @@ class PumaTrackEnv(gym.Env):
     | residual_scale | 0.1 | residual action range, fraction of the limits |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
+    | observe_previous_action | False | append the previous clipped action to the observation |
     | render_mode | None | None, "human" or "rgb_array" |
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
@@ -164,11 +199,13 @@ class PumaTrackEnv(gym.Env):
         residual_scale: float = 0.1,
         payload_range: tuple[float, float] | None = None,
         friction_scale_range: tuple[float, float] | None = None,
+        observe_previous_action: bool = False,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
     ) -> None:
-        self.trajectory = make_trajectory(trajectory)
+        sampled = is_sampled(trajectory)
+        fixed = None if sampled else make_task(trajectory, None)
         self.options = EnvOptions(
             friction_scale=friction_scale,
             payload=payload,
@@ -182,31 +219,40 @@ class PumaTrackEnv(gym.Env):
             residual_scale=residual_scale,
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,
+            observe_previous_action=observe_previous_action,
         )
         for field in fields(EnvOptions):  # the validated arguments as attributes (env.payload, ...)
             setattr(self, field.name, getattr(self.options, field.name))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        check_render_mode(render_mode)  # no display or GL backend: a clear error now, not a crash later
         self.render_mode = render_mode
         path = None
-        if render_mode is not None:
-            times = np.linspace(0.0, self.trajectory.duration, 240)
-            path = self.trajectory.sample(times)[0][:, :2]
+        if render_mode is not None and not sampled:
+            times = np.linspace(0.0, fixed.duration, 240)
+            path = fixed.sample(times)[0][:, :2]
         model = env_model(self.options.friction_scale, self.options.payload, path)
         self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
         self.dt = self.frame_skip * model.opt.timestep
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
-        check_feasible(self.trajectory, model).raise_if_infeasible()
+        if fixed is not None:
+            check_feasible(fixed, model).raise_if_infeasible()
+        task = make_task(trajectory, model) if sampled else fixed
         self.core = TrackingCore(
-            self.options, [self.trajectory], model, self.frame_skip, nominal_friction(load_model()), single=True
+            self.options, [task], model, self.frame_skip, nominal_friction(load_model()), single=True
         )
         self.torque_limits = self.core.torque_limits
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)
         self._renderer = None
         self._width, self._height = int(width), int(height)
         self._data: mujoco.MjData | None = None
         self._target_mocap = model.body(TARGET_BODY).mocapid[0]
+
+    @property
+    def trajectory(self) -> Any:
+        """The episode's path (with a sampled task: this episode's draw)."""
+        return self.core.trajectories[0]
 
     @property
     def model(self) -> mujoco.MjModel:
@@ -250,10 +296,8 @@ class PumaTrackEnv(gym.Env):
             return None
         data = self.data
         if self._renderer is None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-
             size = {"width": self._width, "height": self._height}
-            self._renderer = MujocoRenderer(self.model, data, camera_name="side", **size)
+            self._renderer = CheckedRenderer(self.model, data, camera_name="side", **size)
         x_d = self.trajectory.sample(float(data.time))[0]
         data.mocap_pos[self._target_mocap] = (x_d[0], -0.04, x_d[1])  # in front of the arm
         mujoco.mj_kinematics(self.model, data)  # place the marker

@@ -9,11 +9,13 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
-from puma_env.reward import RewardWeights
+from puma_env.rewards import RewardWeights
 from puma_env.trajectories import preset, trajectory_from_config
+from puma_env.trajectories.sampler import PathDistribution, PathSampler
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
+RANDOM_TRAJECTORY = "random"  # trajectory argument: a new sampled path every reset
 
 
 class ResidualBase(Protocol):
@@ -83,14 +85,26 @@ def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
     return out
 
 
-def make_trajectories(trajectory: Any, num_envs: int) -> list[Any]:
-    """One trajectory per env: a single spec shared by all, or a sequence (list or tuple) of
-    ``num_envs`` specs. Identical specs give one shared (immutable) object."""
+def is_sampled(trajectory: Any) -> bool:
+    """A task drawn anew every episode: ``"random"`` or a ``PathDistribution``."""
+    return isinstance(trajectory, PathDistribution) or (isinstance(trajectory, str) and trajectory == RANDOM_TRAJECTORY)
+
+
+def make_task(trajectory: Any, model: Any) -> Any:
+    """A trajectory object, or for a sampled task a ``PathSampler`` of feasible paths on ``model``."""
+    if is_sampled(trajectory):
+        return PathSampler(model, trajectory if isinstance(trajectory, PathDistribution) else None)
+    return make_trajectory(trajectory)
+
+
+def make_tasks(trajectory: Any, num_envs: int, model: Any) -> list[Any]:
+    """One task per env (``make_task``): a single spec shared by all, or a sequence (list or
+    tuple) of ``num_envs`` specs."""
     if isinstance(trajectory, (list, tuple)):
         if len(trajectory) != num_envs:
             raise ValueError(f"trajectory: got a sequence of {len(trajectory)} for num_envs={num_envs}")
-        return [make_trajectory(t) for t in trajectory]
-    shared = make_trajectory(trajectory)
+        return [make_task(t, model) for t in trajectory]
+    shared = make_task(trajectory, model)
     return [shared] * num_envs
 
 
@@ -110,6 +124,7 @@ class EnvOptions:
     residual_scale: float = 0.1
     payload_range: tuple[float, float] | None = None
     friction_scale_range: tuple[float, float] | None = None
+    observe_previous_action: bool = False
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -127,6 +142,8 @@ class EnvOptions:
         elif not isinstance(weights, RewardWeights):
             raise ValueError(f"reward_weights must be a RewardWeights, a mapping or None, got {weights!r}")
         set_(self, "reward_weights", weights)
+        if not isinstance(self.observe_previous_action, bool):
+            raise ValueError(f"observe_previous_action must be True or False, got {self.observe_previous_action!r}")
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}, got {self.action_mode!r}")
         if self.action_mode == "residual" and self.residual_controller is None:

@@ -33,10 +33,10 @@ from gymnasium.vector.utils import batch_space
 from puma_env.core import TrackingCore
 from puma_env.env import env_model
 from puma_env.model import load_model, nominal_friction
-from puma_env.observation import OBS_SIZE
-from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_trajectories, resolve_frame_skip
-from puma_env.reward import RewardWeights
+from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_tasks, resolve_frame_skip
+from puma_env.rewards import RewardWeights
 from puma_env.trajectories import check_feasible
+from puma_env.trajectories.sampler import PathSampler
 
 
 def batched_info(info: Mapping[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
@@ -83,6 +83,7 @@ class PumaTrackVectorEnv(VectorEnv):
         residual_scale: float = 0.1,
         payload_range: tuple[float, float] | None = None,
         friction_scale_range: tuple[float, float] | None = None,
+        observe_previous_action: bool = False,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -94,7 +95,6 @@ class PumaTrackVectorEnv(VectorEnv):
                 f"render_mode must be None for the vector env (render a single PumaTrack-v0), got {render_mode!r}"
             )
         self.num_envs = n = int(num_envs)
-        self.trajectories = make_trajectories(trajectory, n)
         self.options = EnvOptions(
             friction_scale=friction_scale,
             payload=payload,
@@ -108,20 +108,21 @@ class PumaTrackVectorEnv(VectorEnv):
             residual_scale=residual_scale,
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,
+            observe_previous_action=observe_previous_action,
         )
         model = env_model(self.options.friction_scale, self.options.payload)
         self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
         self.dt = self.frame_skip * model.opt.timestep
-        for trajectory_object in {id(t): t for t in self.trajectories}.values():
-            check_feasible(trajectory_object, model).raise_if_infeasible()
-        self.core = TrackingCore(
-            self.options, self.trajectories, model, self.frame_skip, nominal_friction(load_model())
-        )
+        tasks = make_tasks(trajectory, n, model)
+        for task in {id(t): t for t in tasks}.values():
+            if not isinstance(task, PathSampler):  # sampled paths are feasible by construction
+                check_feasible(task, model).raise_if_infeasible()
+        self.core = TrackingCore(self.options, tasks, model, self.frame_skip, nominal_friction(load_model()))
         self.torque_limits = self.core.torque_limits
         self.render_mode = None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float64)
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._autoreset = np.zeros(n, dtype=bool)
@@ -163,6 +164,11 @@ class PumaTrackVectorEnv(VectorEnv):
         self._autoreset = terminated | truncated
         every_env = np.ones(self.num_envs, dtype=bool)
         return obs.copy(), reward, terminated, truncated, batched_info(info, every_env)
+
+    @property
+    def trajectories(self) -> list[Any]:
+        """Each env's current path."""
+        return list(self.core.trajectories)
 
     def close_extras(self, **kwargs: Any) -> None:
         self.core.close()
