@@ -16,6 +16,9 @@ from puma_env import kinematics
 from puma_env.model import (
     TARGET_BODY,
     TIP_SITE,
+    PlantName,
+    as_plant,
+    joint_offsets,
     link_lengths,
     load_model,
     nominal_friction,
@@ -138,7 +141,7 @@ def _check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = 
 class PumaTrackEnv(gym.Env):
     """A torque-controlled planar PUMA 560 tracking an operational-space trajectory.
 
-    The plant is ``puma_env.model.load_model`` (1 ms physics); one env step holds the torque for
+    The plant is ``puma_env.model.load_model(plant=plant)`` (1 ms physics); one env step holds the torque for
     ``frame_skip`` physics steps. The task frame is x forward, y up, alpha = q1 + q2 + q3.
 
     ## Action space
@@ -215,6 +218,7 @@ class PumaTrackEnv(gym.Env):
     | render_mode | None | None, "human" or "rgb_array" |
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
+    | plant | 'default' | "default" (seed chain) or "pumasim" (the course simulator), ``puma_env.model.Plant`` |
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -239,7 +243,9 @@ class PumaTrackEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
+        plant: PlantName = "default",
     ) -> None:
+        self.plant = as_plant(plant)
         self.trajectory = self._make_trajectory(trajectory)
         if self.trajectory.space != "task":
             raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {self.trajectory.space!r} one")
@@ -276,7 +282,9 @@ class PumaTrackEnv(gym.Env):
         if render_mode is not None:
             times = np.linspace(0.0, self.trajectory.duration, 240)
             path = self.trajectory.sample(times)[0][:, :2]
-        self.model = load_model(friction_scale=self.friction_scale, payload=self.payload, path_points=path)
+        self.model = load_model(
+            friction_scale=self.friction_scale, payload=self.payload, path_points=path, plant=self.plant
+        )
         self.model.opt.disableflags |= _idle_stages(self.model)
         self.data = mujoco.MjData(self.model)
         # Views into the data (each attribute access builds a new view, ~0.3 us); data is never replaced.
@@ -289,7 +297,10 @@ class PumaTrackEnv(gym.Env):
 
         self.torque_limits = torque_limits(self.model)
         self._lengths = link_lengths(self.model)
-        self._nominal_friction = nominal_friction(load_model())
+        self._nominal_friction = nominal_friction(load_model(plant=self.plant))
+        # The tip is forward(q + offsets, lengths): the pumasim plant's forearm offset turns the elbow.
+        self._joint_offsets = joint_offsets(self.model)
+        self._elbow_offset = float(self._joint_offsets[1])
         self._max_steps = round(self.trajectory.duration / self.dt)
         self._residual_limits = self.residual_scale * self.torque_limits
         self._target_mocap = self.model.body(TARGET_BODY).mocapid[0]
@@ -383,7 +394,8 @@ class PumaTrackEnv(gym.Env):
         costs about half of a reset. A changed x0 (e.g. a new trajectory) recomputes it."""
         key = np.asarray(x0, dtype=float).tobytes()  # exact: -0.0 and 0.0 differ
         if self._start is None or self._start[0] != key:
-            self._start = (key, kinematics.inverse(x0, elbow="down", lengths=self._lengths))
+            chain = kinematics.inverse(x0, elbow="down", lengths=self._lengths)
+            self._start = (key, chain - self._joint_offsets)
         return self._start[1]
 
     def step(self, action):
@@ -491,9 +503,9 @@ class PumaTrackEnv(gym.Env):
         l1, l2, l3 = self._lengths_values
         sin, cos = math.sin, math.cos
         s1, c1 = sin(q1), cos(q1)
-        q12 = q1 + q2
+        q12 = q1 + q2 + self._elbow_offset
         s12, c12 = sin(q12), cos(q12)
-        alpha = q12 + q3
+        alpha = q12 + q3 - self._elbow_offset
         s123, c123 = sin(alpha), cos(alpha)
         w12 = w1 + w2
         w123 = w12 + w3

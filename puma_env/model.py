@@ -28,8 +28,9 @@ class Plant(str, Enum):
 
     * ``default``: ``assets/puma_planar.xml``, the seed's planar chain (L1 = 0.4115 m) with the
       ``puma560.prm`` links lumped into three bodies (``puma_env.provenance``).
-    * ``pumasim``: the course simulator's arm: the PUMA 560's own planar geometry and unlumped
-      links (``puma_env.puma560``); joint armature and friction as the default's.
+    * ``pumasim``: the course simulator, as its sample log shows it: the PUMA 560's own planar
+      geometry and unlumped links (``puma_env.puma560``), the motor inertias on the links they
+      drive, and the friction fitted to the log (``puma_env.puma560.PUMASIM_JOINTS``).
     """
 
     DEFAULT = "default"
@@ -135,6 +136,16 @@ def load_model(
 @cache
 def _nominal_model() -> mujoco.MjModel:
     return load_model()
+
+
+def joint_offsets(model: mujoco.MjModel | None = None) -> np.ndarray:
+    """(0, delta, -delta) [rad]: the tip of a compiled model is ``kinematics.forward(q + offsets,
+    link_lengths(model))``. delta = atan2(a3, d4) turns the forearm to the wrist centre when the wrist
+    sits off the forearm's axis (the PUMA's a3 offset); 0 for the default plant."""
+    model = _nominal_model() if model is None else model
+    wrist = model.body("wrist").pos
+    delta = float(np.arctan2(wrist[0], wrist[2]))
+    return np.array([0.0, delta, -delta])
 
 
 def torque_limits(model: mujoco.MjModel | None = None) -> np.ndarray:

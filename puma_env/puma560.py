@@ -21,6 +21,7 @@ never moves in the planar mode and has no row here.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import Enum
 from typing import NamedTuple
 
 import mujoco
@@ -89,6 +90,48 @@ TOOL_TIP = 0.06 + 0.1  # m along z6
 PLANAR_JOINTS = (2, 3, 5)  # PUMA joints of planar q1, q2, q3; joints 1, 4, 6 are frozen at 0
 
 
+class MotorInertia(str, Enum):
+    """How a motor's inertia (``puma560.prm``'s Imotor, already reflected to the joint) moves.
+
+    * ``armature``: a rotor turning with the joint's own angle (MuJoCo joint ``armature``): it adds
+      to the joint's diagonal entry of the mass matrix only. The default plant's reading.
+    * ``link``: a rotor rigid with the link it drives, turning with the link's absolute angle: it
+      adds to that link's own inertia about the joint axis, so it couples into every joint below it
+      (M_jk gains Imotor_i for all j, k <= i). The course simulator's, as its log shows.
+    """
+
+    ARMATURE = "armature"
+    LINK = "link"
+
+
+@dataclass(frozen=True)
+class JointModel:
+    """Per planar joint: motor inertia [kg m^2] and where it acts, viscous friction [Nm s/rad]
+    (MuJoCo ``damping``), Coulomb friction [Nm] (MuJoCo ``frictionloss``, one level for sticking
+    and sliding)."""
+
+    motor_inertia: tuple[float, float, float]
+    placement: MotorInertia
+    viscous: tuple[float, float, float]
+    coulomb: tuple[float, float, float]
+    extra_inertia: tuple[float, float, float] = (0.0, 0.0, 0.0)  # kg m^2 on each link's axis
+
+
+# The course simulator's joints as its step log determines them: the prm's motor inertias, applied
+# on the links; viscous and Coulomb friction and an extra inertia on the upper arm fitted to the log's
+# rise (equation error: tau - M(q) ddq - G(q) against dq and sign(dq)), checked on its settling:
+# ``python -m benchmarks.pumasim fit`` computes these numbers (a test keeps the two equal).
+PUMASIM_JOINTS = JointModel(
+    motor_inertia=(4.710, 0.830, 0.179),
+    placement=MotorInertia.LINK,
+    viscous=(20.63, 11.21, 0.898),
+    coulomb=(8.21, 2.174, 0.238),
+    extra_inertia=(0.583, 0.0, 0.0),
+)
+PLANAR_BODIES = ("upper_arm", "forearm", "wrist")
+PLANAR_JOINT_NAMES = ("q1", "q2", "q3")
+
+
 def _physical(inertia: tuple[float, float, float]) -> list[float]:
     """Link 3's row breaks the triangle inequality of principal moments (0.192 + 0.0154 < 0.212),
     which MuJoCo rejects. Joints 2, 3, 5 are parallel to every link's z, so only Izz moves the planar
@@ -149,14 +192,15 @@ def planar_mass_and_gravity(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.nd
     return full[np.ix_(dofs, dofs)], data.qfrc_bias[dofs].copy()
 
 
-def pumasim_spec(xml_path: str) -> mujoco.MjSpec:
-    """The default plant's MJCF (``xml_path``) with the PUMA's own planar geometry and links.
+def pumasim_spec(xml_path: str, joints: JointModel = PUMASIM_JOINTS) -> mujoco.MjSpec:
+    """The default plant's MJCF (``xml_path``) with the PUMA's own planar geometry and links, and
+    ``joints``' motor inertia and friction.
 
     Every planar body frame is the PUMA link frame turned so that (DH x, y, z) = (world x, -z, y) at
     q = 0; links 4, 6 and the gripper ride, without a joint, on the body they are rigid with.
-    Joint armature and friction stay the XML's; ``puma_env.model`` sets the plant's values.
     """
     spec = mujoco.MjSpec.from_file(xml_path)
+    spec.modelname = "puma560_pumasim"
     g = PUMA560
     upper, fore, wrist = spec.body("upper_arm"), spec.body("forearm"), spec.body("wrist")
     fore.pos = [g.a2, 0.0, 0.0]
@@ -185,4 +229,26 @@ def pumasim_spec(xml_path: str) -> mujoco.MjSpec:
     # Link 6 and the gripper: DH z along the tool (body z), symmetric about it.
     for link in (LINKS[6], GRIPPER):
         place(wrist.add_body(name=link.name), link, np.eye(3))
+    set_joints(spec, joints)
     return spec
+
+
+def set_joints(spec: mujoco.MjSpec, joints: JointModel) -> None:
+    """Put ``joints``' motor inertia and friction on a planar spec (its bodies' inertias grow by the
+    on-link rotors and the extra inertia; an isotropic addition keeps every body physical)."""
+    for body_name, joint_name, motor, extra, viscous, coulomb in zip(
+        PLANAR_BODIES,
+        PLANAR_JOINT_NAMES,
+        joints.motor_inertia,
+        joints.extra_inertia,
+        joints.viscous,
+        joints.coulomb,
+        strict=True,
+    ):
+        joint = spec.joint(joint_name)
+        on_link = extra + (motor if joints.placement is MotorInertia.LINK else 0.0)
+        joint.armature = motor if joints.placement is MotorInertia.ARMATURE else 0.0
+        body = spec.body(body_name)
+        body.inertia = list(np.asarray(body.inertia) + on_link)
+        joint.damping = [viscous, *list(np.atleast_1d(joint.damping)[1:])]
+        joint.frictionloss = coulomb

@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
+import re
+
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
 
+import puma_env  # noqa: F401  (registers PumaTrack-v0)
+from benchmarks.pumasim import checks
+from benchmarks.pumasim.fit import fit_joints, fit_rows
 from benchmarks.pumasim.log import load_log
+from benchmarks.pumasim.replay import Law, replay
 from puma_env import kinematics as kin
 from puma_env import model as pm
 from puma_env import puma560
+from puma_env.puma560 import PUMASIM_JOINTS
 
 PRINT_QUANTUM = 1e-6  # the log prints six decimals
 
@@ -79,3 +87,87 @@ def test_puma_inverse_round_trip(elbow) -> None:
 def test_bad_geometry_names_the_value() -> None:
     with pytest.raises(ValueError, match="d4 > 0"):
         kin.forward_puma(np.zeros(3), geometry=puma560.PumaGeometry(0.4318, -0.0203, 0.0, 0.16))
+
+
+# --- the plant option ---------------------------------------------------------------------------
+
+
+def test_pumasim_links_are_the_frozen_full_chain() -> None:
+    """Rigid-body M and G of the pumasim plant equal the 6-link chain's (joints 1, 4, 6 frozen) over
+    200 configurations; the default plant's lumping and seed chain differ from it."""
+    comparison = checks.mass_matrix_comparison()
+    dm, dg = comparison["pumasim plant"]
+    assert dm < 1e-12 and dg < 1e-11
+    dm_default, dg_default = comparison["default plant (lumped, seed chain)"]
+    assert dm_default > 0.05 and dg_default > 1.0
+
+
+def test_log_torques_are_pd_plus_the_pumasim_gravity() -> None:
+    """tau = 400 (q_d - q) - 40 dq + G(q): to the log's printing (kp x 5e-7 rad = 2e-4 Nm)."""
+    pumasim_rms, _ = checks.torque_residuals(pm.load_model(plant="pumasim"), coriolis=False, free_gains=False)
+    default_rms, _ = checks.torque_residuals(pm.load_model(), coriolis=False, free_gains=False)
+    assert np.all(pumasim_rms < 1e-3)
+    assert np.all(default_rms[:2] > 0.3)
+
+
+def test_step_replay_on_the_pumasim_plant_within_2_mrad() -> None:
+    plant = pm.load_model(plant="pumasim")
+    result = replay(plant, Law(plant))
+    for name, window in result.windows().items():
+        assert np.all(result.rms(window) <= 2e-3), (name, result.rms(window))
+    default = pm.load_model()
+    assert replay(default, Law(default, coriolis=True)).rms()[0] > 0.02
+
+
+def test_plant_joints_are_the_fit_on_the_rise() -> None:
+    joints, _ = fit_joints()
+    for fitted, stored in (
+        (joints.viscous, PUMASIM_JOINTS.viscous),
+        (joints.coulomb, PUMASIM_JOINTS.coulomb),
+        (joints.extra_inertia, PUMASIM_JOINTS.extra_inertia),
+    ):
+        np.testing.assert_allclose(stored, fitted, rtol=2e-3, atol=1e-3)
+    log = load_log()
+    rows = fit_rows(log)
+    assert rows.max() + 1 < log.step_index + round(0.26 / log.control_period)  # the settling is held back
+
+
+def test_pumasim_plant_options() -> None:
+    plant = pm.load_model(plant=pm.Plant.PUMASIM)
+    np.testing.assert_allclose(plant.dof_damping, PUMASIM_JOINTS.viscous)
+    np.testing.assert_allclose(plant.dof_frictionloss, PUMASIM_JOINTS.coulomb)
+    half = pm.load_model(plant="pumasim", friction_scale=0.5, payload=1.0)
+    np.testing.assert_allclose(half.dof_damping, 0.5 * plant.dof_damping)
+    assert half.body(pm.PAYLOAD_BODY).mass[0] == 1.0
+    np.testing.assert_allclose(pm.joint_offsets(pm.load_model()), 0.0)
+    lengths, offset = kin.puma_chain()
+    np.testing.assert_allclose(pm.joint_offsets(plant), offset, atol=1e-15)
+    np.testing.assert_allclose(pm.link_lengths(plant), lengths, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("options", "shown"),
+    [({"plant": "bogus"}, "'bogus'"), ({"plant": "pumasim", "link_lengths": (0.4, 0.4, 0.1)}, "(0.4, 0.4, 0.1)")],
+)
+def test_bad_plant_options_raise_with_the_value(options, shown) -> None:
+    with pytest.raises(ValueError, match=re.escape(shown)):
+        pm.load_model(**options)
+
+
+@pytest.mark.parametrize("plant", ["default", "pumasim"])
+def test_env_observes_the_plants_own_tip(plant) -> None:
+    env = gym.make("PumaTrack-v0", plant=plant, trajectory="circle").unwrapped
+    _, info = env.reset(seed=0)
+    assert np.linalg.norm(info["x"][:2] - info["x_desired"][:2]) < 5e-3  # starts on the path (IK of the plant)
+    for _ in range(5):
+        _, _, _, _, info = env.step(np.array([0.02, -0.01, 0.0]))
+    data = mujoco.MjData(env.model)
+    data.qpos[:] = info["q"]
+    mujoco.mj_kinematics(env.model, data)  # mj_step leaves the site where the step began
+    np.testing.assert_allclose(info["x"][:2], data.site(pm.TIP_SITE).xpos[[0, 2]], atol=1e-12)
+    np.testing.assert_allclose(info["x"][2], env.data.qpos.sum(), atol=1e-12)
+
+
+def test_env_rejects_an_unknown_plant() -> None:
+    with pytest.raises(ValueError, match="'seed'"):
+        gym.make("PumaTrack-v0", plant="seed")

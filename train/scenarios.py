@@ -14,6 +14,10 @@ is a real model mismatch for it.
 | line | C5: the C1 circle's horizontal diameter, back and forth | nominal |
 | square | C5: the square inscribed in the C1 circle | nominal |
 | word | C5: "PUMA" in block capitals | nominal |
+| pumasim | C4 | the course simulator (``plant="pumasim"``): PUMA geometry, its motor inertia and friction |
+
+``pumasim`` is the real lab's situation: the controllers' model is the seed's chain and lumped links,
+the plant the course simulator (``benchmarks/pumasim``), a kinematic and a dynamic mismatch at once.
 """
 
 from __future__ import annotations
@@ -77,6 +81,11 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
             ),
             Scenario("square", "C5: the square inscribed in the C1 circle (a polygon)", {"trajectory": "square"}),
             Scenario("word", "C5: 'PUMA' in block capitals (letters)", {"trajectory": "word"}),
+            Scenario(
+                "pumasim",
+                "C4 on the course simulator's plant (PUMA geometry with the a3 offset, its motor inertia and friction)",
+                {"trajectory": "blended_circles", "plant": "pumasim"},
+            ),
         )
     }
 )

@@ -31,7 +31,7 @@ import numpy as np
 
 from puma_env import kinematics
 from puma_env.kinematics import NEAR_SINGULAR_SIGMA, Elbow
-from puma_env.model import LinkLengths, joint_ranges, link_lengths, load_model, torque_limits
+from puma_env.model import LinkLengths, joint_offsets, joint_ranges, link_lengths, load_model, torque_limits
 from puma_env.trajectories.base import Space, Trajectory, as_finite, as_positive
 
 _REACH_TOL = 1e-12  # m, the tolerance of kinematics.inverse
@@ -102,12 +102,14 @@ def _reach_margin(poses: np.ndarray, lengths: LinkLengths) -> np.ndarray:
 
 
 def _joint_motion(
-    trajectory: Trajectory, times: np.ndarray, elbow: Elbow, lengths: LinkLengths
+    trajectory: Trajectory, times: np.ndarray, elbow: Elbow, lengths: LinkLengths, offsets: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(reach margin, reachable mask, q, dq, ddq) with NaN rows where unreachable or singular."""
+    """(reach margin, reachable mask, q, dq, ddq) with NaN rows where unreachable or singular; q are
+    the chain's angles (the plant's q + ``offsets``)."""
     p, dp, ddp = trajectory.sample(times)
     n = times.shape[0]
     if trajectory.space == "joint":
+        p = p + offsets
         return _reach_margin(kinematics.forward(p, lengths), lengths), np.ones(n, bool), p, dp, ddp
     margin = _reach_margin(p, lengths)
     reachable = margin >= -_REACH_TOL
@@ -170,9 +172,12 @@ def check_feasible(
     lengths = link_lengths(model)
     ranges, limits = joint_ranges(model), torque_limits(model)
     times = sample_times(float(trajectory.duration), dt)
-    margin, reachable, q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths)
+    # The chain's angles are the plant's q + offsets (the forearm offset: 0 unless pumasim).
+    offsets = joint_offsets(model)
+    margin, reachable, chain_q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths, offsets)
+    q = chain_q - offsets
     sigma = np.full(times.shape, np.nan)
-    sigma[reachable] = kinematics.min_singular_value(q[reachable], lengths)
+    sigma[reachable] = kinematics.min_singular_value(chain_q[reachable], lengths)
     joint_margin = np.minimum(q - ranges[:, 0], ranges[:, 1] - q)
     torque = _torques(model, q, dq, ddq)
     ratio = np.abs(torque) / limits

@@ -1,0 +1,168 @@
+"""``python -m benchmarks.pumasim COMMAND``: the course simulator's log against this project's plants.
+
+Commands (each prints what it measures; README.md next to this file quotes the output):
+
+* ``geometry``: the log's tip from its q, with the PUMA geometry, the seed chain, a free fit.
+* ``torques``: how well PD + bias (with each plant's G, with and without C dq) explains the logged torque.
+* ``mass-matrix``: the plants' M and G against the full 6-link chain with joints 1, 4, 6 frozen.
+* ``fit``: the equation-error fit of the simulator's joints on the rise (and ``--replay-fit``, the
+  output-error fit for comparison); the replay of each fit, rise and held-back settling.
+* ``replay``: the step replay's RMS q error per joint for the default plant, the pumasim plant and
+  the candidate causes one at a time (motor inertia placement, friction, torque delay, integrator).
+* ``figure PATH``: q(t) of the log, the default plant and the pumasim plant (PNG).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+
+from benchmarks.pumasim import checks
+from benchmarks.pumasim.fit import fit_joints, pumasim_plant, replay_fit
+from benchmarks.pumasim.log import load_log
+from benchmarks.pumasim.replay import Law, Replay, replay
+from puma_env.model import Plant, load_model
+from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
+from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia
+
+
+def _mrad(values: np.ndarray) -> str:
+    return " / ".join(f"{v * 1e3:5.2f}" for v in values)
+
+
+def _replay_row(name: str, result: Replay) -> str:
+    w = result.windows()
+    cells = [_mrad(result.rms(w[key])) for key in ("rise (fit)", "settling (held back)", "all")]
+    worst = _mrad(np.max(np.abs(result.q - result.log_q), axis=0))
+    return f"| {name} | " + " | ".join(cells) + f" | {worst} |"
+
+
+def _replay_header() -> str:
+    return (
+        "| plant / law | RMS rise 0-0.25 s [mrad] | RMS settling 0.25-0.8 s (held back) | RMS all | max |\n"
+        "|---|---|---|---|---|"
+    )
+
+
+def cmd_geometry(_: argparse.Namespace) -> None:
+    for name, value in checks.geometry_residuals().items():
+        print(f"{name:28s} {value:.3g}" + (" m" if not name.startswith("  ") else ""))
+
+
+def cmd_torques(_: argparse.Namespace) -> None:
+    print("| bias model | law | gains | RMS residual per joint [Nm] | kp / kv per joint |\n|---|---|---|---|---|")
+    for plant in (Plant.DEFAULT, Plant.PUMASIM):
+        model = load_model(plant=plant)
+        for coriolis in (False, True):
+            for free in (False, True):
+                rms, gains = checks.torque_residuals(model, coriolis, free)
+                law = "PD + C dq + G" if coriolis else "PD + G"
+                fit = "fitted" if free else "400 / 40"
+                g = ", ".join(f"{kp:.1f}/{kv:.2f}" for kp, kv in gains)
+                print(f"| {plant.value} | {law} | {fit} | {' / '.join(f'{v:.4f}' for v in rms)} | {g} |")
+
+
+def cmd_mass_matrix(_: argparse.Namespace) -> None:
+    print("worst difference over 200 configurations in the joint ranges and the log's two rest poses:")
+    for name, (dm, dg) in checks.mass_matrix_comparison().items():
+        print(f"  {name}: |dM| {dm:.3g} kg m^2" + ("" if np.isnan(dg) else f", |dG| {dg:.3g} Nm"))
+    np.set_printoptions(precision=4, suppress=True)
+    q = load_log().q[0]
+    print(f"at the log's start q = {q}:")
+    for name, m in checks.mass_matrices_at(q).items():
+        print(f"  {name}:\n{m}")
+
+
+def cmd_fit(args: argparse.Namespace) -> None:
+    extra = (0, 1, 2) if args.extra_all else (0,)
+    joints, stats = fit_joints(extra_joints=extra)
+    print(f"equation-error fit on the rise (extra inertia on joints {[j + 1 for j in extra]}):")
+    for j in range(3):
+        se = stats["stderr"][j]
+        line = f"  joint {j + 1}: viscous {joints.viscous[j]:.3f} ± {se[0]:.3f} Nm s/rad, "
+        line += f"Coulomb {joints.coulomb[j]:.3f} ± {se[1]:.3f} Nm"
+        if j in extra:
+            line += f", extra inertia {joints.extra_inertia[j]:.3f} ± {se[2]:.3f} kg m^2"
+        print(line + f"; residual RMS {stats['rms'][j]:.3f} Nm")
+    law = Law(load_model(plant=Plant.PUMASIM))
+    print(_replay_header())
+    print(_replay_row("the fit above", replay(pumasim_plant(joints), law)))
+    print(_replay_row("PUMASIM_JOINTS (the plant)", replay(load_model(plant=Plant.PUMASIM), law)))
+    if args.replay_fit:
+        output = replay_fit(joints)
+        print(
+            "output-error fit on the rise: viscous "
+            + ", ".join(f"{v:.3f}" for v in output.viscous)
+            + "; Coulomb "
+            + ", ".join(f"{v:.3f}" for v in output.coulomb)
+            + f"; extra inertia {output.extra_inertia[0]:.3f}"
+        )
+        print(_replay_row("output-error fit", replay(pumasim_plant(output), law)))
+
+
+def _variants() -> list[tuple[str, mujoco.MjModel, Law, dict]]:
+    default = load_model()
+    pumasim = load_model(plant=Plant.PUMASIM)
+    law_pumasim = Law(pumasim)
+    prm = replace(
+        PUMASIM_JOINTS, placement=MotorInertia.ARMATURE, viscous=VISCOUS, coulomb=COULOMB, extra_inertia=(0.0,) * 3
+    )
+    prm_link = replace(prm, placement=MotorInertia.LINK)
+    fitted_armature = replace(PUMASIM_JOINTS, placement=MotorInertia.ARMATURE)
+    no_extra = replace(PUMASIM_JOINTS, extra_inertia=(0.0,) * 3)
+    out = [
+        ("default, PD + C dq + G (default's)", default, Law(default, coriolis=True), {}),
+        ("default, PD + G (default's)", default, Law(default), {}),
+        ("default, PD + G (the log's)", default, law_pumasim, {}),
+        ("PUMA geometry and links; prm armature and friction", pumasim_plant(prm), law_pumasim, {}),
+        ("+ motor inertia on the links (prm friction)", pumasim_plant(prm_link), law_pumasim, {}),
+        ("fitted friction, motor inertia as armature", pumasim_plant(fitted_armature), law_pumasim, {}),
+        ("fitted friction, no extra inertia on joint 1", pumasim_plant(no_extra), law_pumasim, {}),
+        ("**pumasim plant** (motor on links, fitted friction)", pumasim, law_pumasim, {}),
+        ("pumasim, torque one period late", pumasim, law_pumasim, {"delay": 1}),
+        ("pumasim, 1 physics step per period", pumasim, law_pumasim, {"substeps": 1}),
+        ("pumasim, 10 physics steps per period", pumasim, law_pumasim, {"substeps": 10}),
+    ]
+    for name, integrator in (("Euler", mujoco.mjtIntegrator.mjINT_EULER), ("RK4", mujoco.mjtIntegrator.mjINT_RK4)):
+        model = load_model(plant=Plant.PUMASIM)
+        model.opt.integrator = integrator
+        out.append((f"pumasim, {name} integrator", model, law_pumasim, {}))
+    return out
+
+
+def cmd_replay(_: argparse.Namespace) -> None:
+    print(f"prm joints: motor inertia {MOTOR_INERTIA}, viscous {VISCOUS}, Coulomb {COULOMB}")
+    print(_replay_header())
+    for name, plant, law, options in _variants():
+        print(_replay_row(name, replay(plant, law, **options)))
+
+
+def cmd_figure(args: argparse.Namespace) -> None:
+    from benchmarks.pumasim.figure import draw_replay
+
+    print(draw_replay(args.path))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.pumasim", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("geometry").set_defaults(run=cmd_geometry)
+    sub.add_parser("torques").set_defaults(run=cmd_torques)
+    sub.add_parser("mass-matrix").set_defaults(run=cmd_mass_matrix)
+    fit = sub.add_parser("fit")
+    fit.add_argument("--extra-all", action="store_true", help="an extra inertia on every joint, not on joint 1 only")
+    fit.add_argument("--replay-fit", action="store_true", help="also the output-error fit (a few seconds)")
+    fit.set_defaults(run=cmd_fit)
+    sub.add_parser("replay").set_defaults(run=cmd_replay)
+    figure = sub.add_parser("figure")
+    figure.add_argument("path", help="PNG to write, e.g. docs/pumasim_replay.png")
+    figure.set_defaults(run=cmd_figure)
+    args = parser.parse_args(argv)
+    args.run(args)
+
+
+if __name__ == "__main__":
+    main()

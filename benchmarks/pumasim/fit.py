@@ -1,0 +1,123 @@
+"""What the log determines about the simulator's joints: an equation-error least-squares fit.
+
+With the log's q, dq and applied torque, and the acceleration as the forward difference of its dq
+(the simulator's step from row i to i + 1), every row of the move gives, per joint j,
+
+    tau_j - [M(q) ddq]_j - C_j(q, dq) dq - G_j(q) = b_j dq_j + f_j sign(dq_j) (+ I_j ddq_j)
+
+with M, C, G of the PUMA chain with the motor inertias on their links (``MotorInertia.LINK``): a
+linear least-squares problem in viscous b, Coulomb f and an extra inertia I (on joint 1 only: joints
+2 and 3 need none, ``python -m benchmarks.pumasim fit --extra-all`` shows it). Rows where the joint
+is at rest (dq_j = 0: the joint sticks, its friction is anywhere below the Coulomb level) are left
+out. The fit uses the rise (the first ``RISE_DURATION`` s after the step) only; the replay of the
+settling that follows is the check.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+from scipy.optimize import least_squares
+
+from benchmarks.pumasim.log import StepLog, load_log
+from benchmarks.pumasim.replay import RISE_DURATION, Law, replay
+from puma_env.model import MODEL_XML, Plant, load_model
+from puma_env.puma560 import PUMASIM_JOINTS, JointModel, MotorInertia, pumasim_spec
+
+FRICTIONLESS = JointModel(
+    motor_inertia=PUMASIM_JOINTS.motor_inertia,
+    placement=MotorInertia.LINK,
+    viscous=(0.0, 0.0, 0.0),
+    coulomb=(0.0, 0.0, 0.0),
+)
+
+
+def pumasim_plant(joints: JointModel) -> mujoco.MjModel:
+    return pumasim_spec(str(MODEL_XML), joints).compile()
+
+
+def fit_rows(log: StepLog, duration: float = RISE_DURATION) -> np.ndarray:
+    """The rows of the first ``duration`` seconds of the move (the step row included)."""
+    k = log.step_index
+    return np.arange(k, k + round(duration / log.control_period))
+
+
+def equation_error(log: StepLog, rows: np.ndarray, joints: JointModel = FRICTIONLESS) -> np.ndarray:
+    """tau - M ddq - C dq - G per row of ``rows`` on the plant of ``joints`` (friction-free), (n, 3)."""
+    model = pumasim_plant(replace(joints, viscous=(0.0,) * 3, coulomb=(0.0,) * 3))
+    data = mujoco.MjData(model)
+    ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
+    mass = np.zeros((3, 3))
+    out = np.empty((rows.size, 3))
+    for n, i in enumerate(rows):
+        data.qpos[:], data.qvel[:] = log.q[i], log.dq[i]
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, mass)
+        out[n] = log.torque[i] - data.qfrc_bias - mass @ ddq[n]
+    return out
+
+
+def fit_joints(
+    log: StepLog | None = None, duration: float = RISE_DURATION, extra_joints: tuple[int, ...] = (0,)
+) -> tuple[JointModel, dict[str, np.ndarray]]:
+    """Viscous, Coulomb (and extra inertia on ``extra_joints``) per joint by linear least squares on
+    the first ``duration`` s; also returns each joint's residual RMS [Nm] and the coefficients'
+    standard errors (from the residual variance)."""
+    log = load_log() if log is None else log
+    rows = fit_rows(log, duration)
+    residual = equation_error(log, rows)
+    ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
+    viscous, coulomb, extra = np.zeros(3), np.zeros(3), np.zeros(3)
+    rms, stderr = np.zeros(3), []
+    for j in range(3):
+        dq = log.dq[rows, j]
+        moving = dq != 0.0
+        columns = [dq, np.sign(dq)] + ([ddq[:, j]] if j in extra_joints else [])
+        a = np.column_stack(columns)[moving]
+        y = residual[moving, j]
+        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
+        r = y - a @ coef
+        dof = max(len(y) - a.shape[1], 1)
+        cov = np.linalg.inv(a.T @ a) * float(r @ r) / dof
+        viscous[j], coulomb[j] = coef[0], coef[1]
+        if j in extra_joints:
+            extra[j] = coef[2]
+        rms[j] = np.sqrt(np.mean(r**2))
+        stderr.append(np.sqrt(np.diag(cov)))
+    joints = JointModel(
+        motor_inertia=PUMASIM_JOINTS.motor_inertia,
+        placement=MotorInertia.LINK,
+        viscous=tuple(float(v) for v in viscous),
+        coulomb=tuple(float(v) for v in coulomb),
+        extra_inertia=tuple(float(v) for v in extra),
+    )
+    return joints, {"rms": rms, "stderr": np.array(stderr, dtype=object)}
+
+
+def replay_fit(x0: JointModel, log: StepLog | None = None, duration: float = RISE_DURATION) -> JointModel:
+    """The output-error alternative: viscous, Coulomb and joint 1's extra inertia that minimise the
+    replay's q error on the first ``duration`` s (``scipy.optimize.least_squares``, from ``x0``)."""
+    log = load_log() if log is None else log
+    law = Law(load_model(plant=Plant.PUMASIM))
+    base = pumasim_plant(replace(x0, extra_inertia=(0.0, 0.0, 0.0)))
+    upper = base.body("upper_arm").id
+    inertia0 = base.body_inertia[upper].copy()
+    n = round(duration / log.control_period)
+
+    def plant(x: np.ndarray) -> mujoco.MjModel:
+        model = base.__copy__()
+        model.dof_damping[:], model.dof_frictionloss[:] = x[0:3], x[3:6]
+        model.body_inertia[upper] = inertia0 + x[6]
+        return model
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        result = replay(plant(x), law, log, duration=duration)
+        return (result.q - result.log_q)[:n].ravel() * 1e3  # mrad
+
+    x = np.array([*x0.viscous, *x0.coulomb, x0.extra_inertia[0]])
+    upper_bounds = np.array([100.0, 50.0, 5.0, 30.0, 10.0, 2.0, 5.0])
+    solution = least_squares(residual, x, bounds=(np.zeros(7), upper_bounds), x_scale=np.maximum(np.abs(x), 0.1))
+    s = solution.x
+    return replace(x0, viscous=tuple(s[0:3]), coulomb=tuple(s[3:6]), extra_inertia=(float(s[6]), 0.0, 0.0))
