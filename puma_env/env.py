@@ -25,6 +25,7 @@ from puma_env.model import (
     set_payload,
     torque_limits,
 )
+from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights, reward_terms
 from puma_env.trajectories import check_feasible, preset, trajectory_from_config
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
@@ -272,6 +273,7 @@ class PumaTrackEnv(gym.Env):
         self.residual_controller = residual_controller
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        check_render_mode(render_mode)  # no display or GL backend: a clear error now, not a crash later
         self.render_mode = render_mode
         if not isinstance(observe_previous_action, bool):
             raise ValueError(f"observe_previous_action must be True or False, got {observe_previous_action!r}")
@@ -590,9 +592,7 @@ class PumaTrackEnv(gym.Env):
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
         if self._renderer is None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-
-            self._renderer = MujocoRenderer(
+            self._renderer = CheckedRenderer(
                 self.model, self.data, width=self._width, height=self._height, camera_name="side"
             )
         x_d = self.trajectory.sample(float(self.data.time))[0]
