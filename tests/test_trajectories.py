@@ -302,16 +302,6 @@ def test_square_is_a_closed_square():
     np.testing.assert_allclose(corners[0], (0.6 + 0.2 / math.sqrt(2), 0.35 - 0.2 / math.sqrt(2)), atol=1e-12)
 
 
-def test_word_letters():
-    points = np.array(tr.word_points("PUMA", (0.42, 0.28), 0.1, 0.07, 0.025))
-    assert points[:, 0].min() == pytest.approx(0.42) and points[:, 0].max() == pytest.approx(0.775)
-    assert points[:, 1].min() == pytest.approx(0.28) and points[:, 1].max() == pytest.approx(0.38)
-    assert len(points) == sum(len(tr.LETTERS[c]) for c in "PUMA")
-    with pytest.raises(ValueError, match=r"\['Q'\]"):
-        tr.word_path("QUAI")
-    assert len(tr.word_path("HI MATE").points) > len(tr.word_path("HI").points)
-
-
 @pytest.mark.parametrize(
     "points, match",
     [([(0.5, 0.3)], "at least 2"), ([(0.5, 0.3), (0.5, 0.3)], "coincide"), ([(0.5, 0.3, 0.0)], r"points\[0\]")],

@@ -13,7 +13,7 @@ is a real model mismatch for it.
 | torque_noise | C4 | C5b: Gaussian torque noise, std 2 % of each joint's limit, every control step |
 | line | C5: the C1 circle's horizontal diameter, back and forth | nominal |
 | square | C5: the square inscribed in the C1 circle | nominal |
-| word | C5: "PUMA" in block capitals | nominal |
+| word | C5: "PUMA" in a single-stroke (Hershey) font | nominal |
 | unseen_paths | every path of the test set ``configs/paths/test.yaml`` (24 sampled paths no training sees) | nominal |
 
 A scenario with a ``path_set`` runs one episode per path of the set (the path as the trajectory,
@@ -94,7 +94,7 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
                 {"trajectory": "line"},
             ),
             Scenario("square", "C5: the square inscribed in the C1 circle (a polygon)", {"trajectory": "square"}),
-            Scenario("word", "C5: 'PUMA' in block capitals (letters)", {"trajectory": "word"}),
+            Scenario("word", "C5: 'PUMA' in a single-stroke (Hershey) font", {"trajectory": "word"}),
             Scenario(
                 "unseen_paths",
                 "the test set: 24 sampled paths (circles, blended circles, polylines, words) no training sees",

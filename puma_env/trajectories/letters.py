@@ -1,74 +1,106 @@
-"""C5's letters: block capitals as single-stroke polylines, chained into a word.
+"""C5's words: any printable ASCII text in a single-stroke font, as one polyline path.
 
-Each letter is one polyline in a unit box (u right, v up, both in [0, 1]), retracing a stroke where
-a pen-up would be needed (the tool cannot lift off the plane's path). Consecutive letters are
-joined by a straight move from one letter's last point to the next one's first, which is drawn too.
-The default word "PUMA" (letters 0.1 m high, 0.07 m wide, 0.025 m apart, from (0.42, 0.28)) spans
-x in [0.42, 0.775] m and y in [0.28, 0.38] m, inside the reach of the upright tool with margin.
+The glyphs are the Hershey "futural" font (Futura light: simplex strokes, the engravers' and plotters'
+classic) from the ``hershey-fonts`` package. A glyph is a few strokes in font units (21 units from
+the baseline to the top of the capitals, y down); here they are scaled so that the capitals are
+``height`` metres high, with the baseline of the text through ``origin``. The tool cannot lift off
+the plane's path, so every move between strokes (within a letter and from one letter to the next)
+is a straight segment of the path, drawn too. Descenders (g, j, p, q, y) and some punctuation reach
+below the baseline, by at most 7/21 of ``height``.
+
+Letters keep the font's own widths, unless ``width`` gives every character the same box (the
+glyph scaled horizontally to it). ``spacing`` adds a gap after every character.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+import string
+from collections.abc import Mapping, Sequence
+from functools import cache
 from types import MappingProxyType
 
 from puma_env.trajectories.base import as_point, as_positive
 from puma_env.trajectories.paths import DEFAULT_MAX_ACCEL, DEFAULT_MAX_SPEED, PolylinePath
 
-Stroke = tuple[tuple[float, float], ...]
+FONT = "futural"
+PRINTABLE = "".join(c for c in string.printable if c == " " or not c.isspace())
+LETTERS = string.ascii_uppercase  # the capitals: what random words are drawn from
+Point = tuple[float, float]
+# A glyph: its strokes (u right, v up, in units of the capital height, from its box's left edge on
+# the baseline) and its advance width (same units).
+Glyph = tuple[tuple[tuple[Point, ...], ...], float]
 
-LETTERS: MappingProxyType[str, Stroke] = MappingProxyType(
-    {
-        "A": ((0, 0), (0.5, 1), (1, 0), (0.75, 0.5), (0.25, 0.5)),
-        "E": ((1, 0), (0, 0), (0, 0.5), (0.7, 0.5), (0, 0.5), (0, 1), (1, 1)),
-        "F": ((0, 0), (0, 0.5), (0.7, 0.5), (0, 0.5), (0, 1), (1, 1)),
-        "H": ((0, 1), (0, 0), (0, 0.5), (1, 0.5), (1, 1), (1, 0)),
-        "I": ((0.5, 0), (0.5, 1)),
-        "L": ((0, 1), (0, 0), (1, 0)),
-        "M": ((0, 0), (0, 1), (0.5, 0.5), (1, 1), (1, 0)),
-        "N": ((0, 0), (0, 1), (1, 0), (1, 1)),
-        "P": ((0, 0), (0, 1), (1, 1), (1, 0.5), (0, 0.5)),
-        "T": ((0.5, 0), (0.5, 1), (0, 1), (1, 1)),
-        "U": ((0, 1), (0, 0), (1, 0), (1, 1)),
-        "V": ((0, 1), (0.5, 0), (1, 1)),
-        "W": ((0, 1), (0.25, 0), (0.5, 0.6), (0.75, 0), (1, 1)),
-        "Z": ((0, 1), (1, 1), (0, 0), (1, 0)),
-    }
-)
+
+@cache
+def glyphs(font: str = FONT) -> Mapping[str, Glyph]:
+    """The printable ASCII characters (``string.printable`` less whitespace other than space) the
+    Hershey font ``font`` draws, normalized to a capital height of 1."""
+    from HersheyFonts import HersheyFonts
+
+    hershey = HersheyFonts()
+    hershey.load_default_font(font)
+    options = hershey.render_options
+    top, base = float(options.cap_line), float(options.base_line)
+    scale = 1.0 / (base - top)
+    table: dict[str, Glyph] = {}
+    for char, glyph in hershey.all_glyphs.items():
+        if char not in PRINTABLE:
+            continue
+        strokes = tuple(
+            tuple(((x - glyph.left_offset) * scale, (base - y) * scale) for x, y in stroke) for stroke in glyph.strokes
+        )
+        table[char] = (strokes, glyph.char_width * scale)
+    return MappingProxyType(table)
+
+
+def drawable(font: str = FONT) -> str:
+    """The characters ``font`` can write, in ASCII order."""
+    return "".join(sorted(glyphs(font)))
 
 
 def word_points(
-    text: str, origin: Sequence[float], height: float, width: float, spacing: float
-) -> tuple[tuple[float, float], ...]:
-    """The polyline of ``text`` [m]: letter k's box has its lower left corner at
-    origin + (k (width + spacing), 0); a space leaves a box empty."""
+    text: str, origin: Sequence[float], height: float, width: float | None = None, spacing: float = 0.0
+) -> tuple[Point, ...]:
+    """The polyline of ``text`` [m]: strokes in writing order joined by straight moves, the text's
+    baseline starting at ``origin``, capitals ``height`` high; ``width``: every character's box [m]
+    (default: the font's own widths); ``spacing``: extra gap after each character [m]."""
     if not isinstance(text, str) or not text.strip():
-        raise ValueError(f"text must be a non-empty string of letters, got {text!r}")
-    unknown = sorted({c for c in text.upper() if c != " " and c not in LETTERS})
+        raise ValueError(f"text must be a non-empty string of printable ASCII characters, got {text!r}")
+    table = glyphs()
+    unknown = sorted(set(text) - set(table))
     if unknown:
-        raise ValueError(f"letters {unknown} have no stroke; available: {''.join(sorted(LETTERS))} and space")
+        raise ValueError(f"characters {unknown} are not in the font {FONT!r}; it draws: {drawable()!r}")
     x0, y0 = as_point(origin, 2, "origin")
     h = as_positive(height, "height", "m")
-    w = as_positive(width, "width", "m")
-    gap = as_positive(spacing, "spacing", "m")
-    points: list[tuple[float, float]] = []
-    for k, char in enumerate(text.upper()):
-        if char == " ":
-            continue
-        left = x0 + k * (w + gap)
-        points.extend((left + u * w, y0 + v * h) for u, v in LETTERS[char])
+    box = None if width is None else as_positive(width, "width", "m")
+    gap = float(spacing)
+    if not (math.isfinite(gap) and gap >= 0.0):
+        raise ValueError(f"spacing must be a finite number >= 0 [m], got {spacing!r}")
+    points: list[Point] = []
+    left = x0
+    for char in text:
+        strokes, advance = table[char]
+        sx = h if box is None or advance == 0.0 else box / advance
+        for stroke in strokes:
+            for u, v in stroke:
+                p = (left + u * sx, y0 + v * h)
+                if not points or p != points[-1]:  # a stroke that starts where the last one ended
+                    points.append(p)
+        left += (advance * h if box is None else box) + gap
     return tuple(points)
 
 
 def word_path(
     text: str = "PUMA",
-    origin: Sequence[float] = (0.42, 0.28),
+    origin: Sequence[float] = (0.38, 0.28),
     height: float = 0.1,
-    width: float = 0.07,
-    spacing: float = 0.025,
+    width: float | None = None,
+    spacing: float = 0.0,
     orientation: float = 0.0,
     max_speed: float = DEFAULT_MAX_SPEED,
     max_accel: float = DEFAULT_MAX_ACCEL,
 ) -> PolylinePath:
-    """``text`` written in block capitals (``LETTERS``) as one polyline path."""
+    """``text`` written in the Hershey font (``word_points``) as one polyline path, stopping at
+    every vertex."""
     return PolylinePath(word_points(text, origin, height, width, spacing), orientation, max_speed, max_accel)

@@ -13,7 +13,7 @@ blended_circle  C4 form: as the circle, plus a blend time (the rate's ramp at ea
                 the duration); turns and rate acceleration follow from the duration.
 polyline        3 to 6 points in the region (consecutive points at least ``min_segment`` apart),
                 rest to rest at each point (``PolylinePath``).
-word            1 to 4 random letters of ``LETTERS`` (block capitals), letter height drawn, width
+word            1 to 4 random capitals (``LETTERS``, the Hershey font's), letter height drawn, width
                 0.5-0.8 of it, placed at random inside the region.
 ==============  ===================================================================================
 
