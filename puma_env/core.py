@@ -24,7 +24,7 @@ import numpy as np
 
 from puma_env import kinematics
 from puma_env.batch import PlantBatch
-from puma_env.model import link_lengths, set_friction, set_payload, torque_limits
+from puma_env.model import joint_offsets, link_lengths, set_friction, set_payload, torque_limits
 from puma_env.observation import OBS_SIZE, observe, track
 from puma_env.options import EnvOptions
 from puma_env.rewards import REWARD_TERMS, reward_terms
@@ -92,6 +92,8 @@ class TrackingCore:
         self.dt = frame_skip * self.plants.timestep
         self.torque_limits = torque_limits(model)
         self.lengths = link_lengths(model)
+        # The tip is forward(q + joint_offsets, lengths): the pumasim plant's forearm offset turns the elbow.
+        self.joint_offsets = joint_offsets(model)
         self._nominal_friction = nominal_friction
         self.samplers = [task if isinstance(task, PathSampler) else None for task in tasks]
         first = {id(s): s(np.random.default_rng(0)) for s in self.samplers if s is not None}
@@ -125,7 +127,7 @@ class TrackingCore:
         times = np.concatenate(([0.0], physics_times[skip - 1 :: skip]))
         p, v, a = (np.asarray(s, dtype=np.float64) for s in trajectory.sample(times))
         desired = np.concatenate((p, v, a), axis=1)
-        q0 = kinematics.inverse(p[0], elbow="down", lengths=self.lengths)
+        q0 = kinematics.inverse(p[0], elbow="down", lengths=self.lengths) - self.joint_offsets
         return EpisodePlan(trajectory, desired, max_steps, duration, q0)
 
     def _episode_plan(self, i: int) -> EpisodePlan:
@@ -263,7 +265,7 @@ class TrackingCore:
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
         rows = self._all if isinstance(ids, slice) else ids
         desired = self._desired[rows, np.minimum(self.steps[rows], self._desired.shape[1] - 1)]
-        tracking = track(q, dq, desired, self.lengths)
+        tracking = track(q + self.joint_offsets, dq, desired, self.lengths)
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
         obs = observe(q, dq, desired, tracking, time_left)
         if self.options.observe_previous_action:

@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
-from puma_env.model import TARGET_BODY, load_model, nominal_friction
+from puma_env.model import TARGET_BODY, PlantName, as_plant, load_model, nominal_friction
 from puma_env.observation import OBS_SIZE
 from puma_env.options import (
     ACTION_MODES,
@@ -66,9 +66,11 @@ def idle_stages(model: mujoco.MjModel) -> int:
     return int(flags)
 
 
-def env_model(friction_scale: float, payload: float, path_points: np.ndarray | None = None) -> mujoco.MjModel:
+def env_model(
+    friction_scale: float, payload: float, plant: PlantName, path_points: np.ndarray | None = None
+) -> mujoco.MjModel:
     """The plant as the env simulates it (idle pipeline stages off)."""
-    model = load_model(friction_scale=friction_scale, payload=payload, path_points=path_points)
+    model = load_model(friction_scale=friction_scale, payload=payload, path_points=path_points, plant=plant)
     model.opt.disableflags |= idle_stages(model)
     return model
 
@@ -82,7 +84,7 @@ def scalar_info(info: Mapping[str, np.ndarray], i: int = 0) -> dict[str, Any]:
 class PumaTrackEnv(gym.Env):
     """A torque-controlled planar PUMA 560 tracking an operational-space trajectory.
 
-    The plant is ``puma_env.model.load_model`` (1 ms physics); one env step holds the torque for
+    The plant is ``puma_env.model.load_model(plant=plant)`` (1 ms physics); one env step holds the torque for
     ``frame_skip`` physics steps. The task frame is x forward, y up, alpha = q1 + q2 + q3.
 
     ## Action space
@@ -178,6 +180,7 @@ class PumaTrackEnv(gym.Env):
     | render_mode | None | None, "human" or "rgb_array" |
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
+    | plant | 'default' | "default" (seed chain) or "pumasim" (the course simulator), ``puma_env.model.Plant`` |
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -203,7 +206,9 @@ class PumaTrackEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
+        plant: PlantName = "default",
     ) -> None:
+        self.plant = as_plant(plant)
         sampled = is_sampled(trajectory)
         fixed = None if sampled else make_task(trajectory, None)
         self.options = EnvOptions(
@@ -231,7 +236,7 @@ class PumaTrackEnv(gym.Env):
         if render_mode is not None and not sampled:
             times = np.linspace(0.0, fixed.duration, 240)
             path = fixed.sample(times)[0][:, :2]
-        model = env_model(self.options.friction_scale, self.options.payload, path)
+        model = env_model(self.options.friction_scale, self.options.payload, self.plant, path)
         self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
         self.dt = self.frame_skip * model.opt.timestep
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
@@ -239,7 +244,7 @@ class PumaTrackEnv(gym.Env):
             check_feasible(fixed, model).raise_if_infeasible()
         task = make_task(trajectory, model) if sampled else fixed
         self.core = TrackingCore(
-            self.options, [task], model, self.frame_skip, nominal_friction(load_model()), single=True
+            self.options, [task], model, self.frame_skip, nominal_friction(load_model(plant=self.plant)), single=True
         )
         self.torque_limits = self.core.torque_limits
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)

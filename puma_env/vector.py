@@ -32,7 +32,7 @@ from gymnasium.vector.utils import batch_space
 
 from puma_env.core import TrackingCore
 from puma_env.env import env_model
-from puma_env.model import load_model, nominal_friction
+from puma_env.model import PlantName, as_plant, load_model, nominal_friction
 from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_tasks, resolve_frame_skip
 from puma_env.rewards import RewardWeights
 from puma_env.trajectories import check_feasible
@@ -87,6 +87,7 @@ class PumaTrackVectorEnv(VectorEnv):
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
+        plant: PlantName = "default",
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
@@ -110,14 +111,17 @@ class PumaTrackVectorEnv(VectorEnv):
             friction_scale_range=friction_scale_range,
             observe_previous_action=observe_previous_action,
         )
-        model = env_model(self.options.friction_scale, self.options.payload)
+        self.plant = as_plant(plant)
+        model = env_model(self.options.friction_scale, self.options.payload, self.plant)
         self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
         self.dt = self.frame_skip * model.opt.timestep
         tasks = make_tasks(trajectory, n, model)
         for task in {id(t): t for t in tasks}.values():
             if not isinstance(task, PathSampler):  # sampled paths are feasible by construction
                 check_feasible(task, model).raise_if_infeasible()
-        self.core = TrackingCore(self.options, tasks, model, self.frame_skip, nominal_friction(load_model()))
+        self.core = TrackingCore(
+            self.options, tasks, model, self.frame_skip, nominal_friction(load_model(plant=self.plant))
+        )
         self.torque_limits = self.core.torque_limits
         self.render_mode = None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}

@@ -13,12 +13,16 @@ is a real model mismatch for it.
 | torque_noise | C4 | C5b: Gaussian torque noise, std 2 % of each joint's limit, every control step |
 | line | C5: the C1 circle's horizontal diameter, back and forth | nominal |
 | square | C5: the square inscribed in the C1 circle | nominal |
-| word | C5: "PUMA" in block capitals | nominal |
+| word | C5: "PUMA" in a single-stroke (Hershey) font | nominal |
 | unseen_paths | every path of the test set ``configs/paths/test.yaml`` (24 sampled paths no training sees) | nominal |
+| pumasim | C4 | the course simulator (``plant="pumasim"``): PUMA geometry, its motor inertia and friction |
 
 A scenario with a ``path_set`` runs one episode per path of the set (the path as the trajectory,
 the other kwargs the scenario's) and scores the set as one row: the mean of every metric over the
 paths, and the worst path (``train.scorecard.path_set_record``).
+
+``pumasim`` is the real lab's situation: the controllers' model is the seed's chain and lumped links,
+the plant the course simulator (``benchmarks/pumasim``), a kinematic and a dynamic mismatch at once.
 """
 
 from __future__ import annotations
@@ -94,11 +98,16 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
                 {"trajectory": "line"},
             ),
             Scenario("square", "C5: the square inscribed in the C1 circle (a polygon)", {"trajectory": "square"}),
-            Scenario("word", "C5: 'PUMA' in block capitals (letters)", {"trajectory": "word"}),
+            Scenario("word", "C5: 'PUMA' in a single-stroke (Hershey) font", {"trajectory": "word"}),
             Scenario(
                 "unseen_paths",
                 "the test set: 24 sampled paths (circles, blended circles, polylines, words) no training sees",
                 path_set=TEST_SET,
+            ),
+            Scenario(
+                "pumasim",
+                "C4 on the course simulator's plant (PUMA geometry with the a3 offset, its motor inertia and friction)",
+                {"trajectory": "blended_circles", "plant": "pumasim"},
             ),
         )
     }
