@@ -15,9 +15,10 @@ class BenchConfig:
     ceiling_steps: int = 20000  # physics steps per block (single mj_step calls)
     env_steps: int = 4000  # env steps per block (PumaTrack-v0 and Reacher-v5 alike)
     closed_loop_episodes: int = 3  # full 20 s `nominal` episodes per controller
-    vector_steps: int = 1500  # vector steps per block (each steps num_envs envs)
+    vector_steps: int = 300  # vector steps per block (each steps batch_num_envs envs)
     vector_repeats: int = 7
-    vector_num_envs: tuple[int, ...] = (1, 2, 4)
+    batch_num_envs: int = 64  # the vector env's N (and EnvPool's)
+    closed_loop_num_envs: int = 64  # seeds of C4 in the batched OSC closed loop
     sac_total_steps: int = 2000
     sac_learning_starts: int = 500
     sac_runs: int = 2  # per env, alternating PumaTrack / Reacher
@@ -29,10 +30,6 @@ class BenchConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "vector_num_envs":
-                if not value or any(isinstance(n, bool) or not isinstance(n, int) or n < 1 for n in value):
-                    raise ValueError(f"vector_num_envs must be whole numbers >= 1, got {value!r}")
-                continue
             minimum = 0 if f.name in ("warmup_steps", "seed") else 1
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise ValueError(f"{f.name} must be a whole number >= {minimum}, got {value!r}")
@@ -55,8 +52,10 @@ QUICK = BenchConfig(
     ceiling_steps=2000,
     env_steps=300,
     closed_loop_episodes=1,
-    vector_steps=100,
+    vector_steps=20,
     vector_repeats=2,
+    batch_num_envs=8,
+    closed_loop_num_envs=4,
     sac_total_steps=200,
     sac_learning_starts=100,
     sac_runs=1,

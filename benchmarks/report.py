@@ -1,4 +1,4 @@
-"""The figures, the targets of issue 6, the machine, the printed table and the JSON file."""
+"""The figures, the targets, the machine, the printed table and the JSON file."""
 
 from __future__ import annotations
 
@@ -44,14 +44,14 @@ FIGURES: tuple[str, ...] = (
     "closed_loop.spline_pd.env_step_us_per_step",
     "closed_loop.spline_pd.mj_step_us_per_step",
     "closed_loop.spline_pd.rms_position_error_mm",
+    "vector.ceiling_steps_per_s",
+    "vector.vector_steps_per_s",
     "vector.single_steps_per_s",
-    "vector.sync.1",
-    "vector.sync.2",
-    "vector.sync.4",
-    "vector.async.1",
-    "vector.async.2",
-    "vector.async.4",
-    "vector.async2_over_single",
+    "vector.reacher_steps_per_s",
+    "vector.vector_over_ceiling",
+    "vector.vector_over_single",
+    "vector.single_over_reacher",
+    "vector.osc_closed_loop.real_time_factor",
     "training.pumatrack_steps_per_s",
     "training.pumatrack_learning_steps_per_s",
     "training.reacher_steps_per_s",
@@ -74,7 +74,7 @@ SOAK_NOISE_MB = 1.0  # RSS changes below this are allocator noise (a few pages o
 
 @dataclass(frozen=True)
 class Target:
-    """A target of issue 6: ``figure`` compared with ``threshold`` by ``op``."""
+    """A target: ``figure`` compared with ``threshold`` by ``op``."""
 
     name: str
     figure: str
@@ -85,12 +85,21 @@ class Target:
         return value >= self.threshold if self.op == ">=" else value <= self.threshold
 
 
+# EnvPool's figures, reported beside ours when envpool is installed (an optional extra).
+OPTIONAL_FIGURES: tuple[str, ...] = (
+    "vector.envpool_steps_per_s",
+    "vector.envpool_ceiling_steps_per_s",
+    "vector.envpool_over_ceiling",
+)
+
 TARGETS: tuple[Target, ...] = (
-    Target("env.step >= 1.0 x Reacher-v5", "env_step.ratio_pumatrack_over_reacher", ">=", 1.0),
-    Target("env overhead <= 50 % of step time", "env_step.pumatrack_overhead_share", "<=", 0.5),
-    Target("OSC closed loop >= 100 x real time", "closed_loop.osc.real_time_factor", ">=", 100.0),
+    Target("vector env N=64 / rollout ceiling >= 0.8", "vector.vector_over_ceiling", ">=", 0.8),
+    Target("vector env N=64 / single env >= 2.0", "vector.vector_over_single", ">=", 2.0),
+    Target("single env / Reacher-v5 >= 0.6", "vector.single_over_reacher", ">=", 0.6),
+    Target(
+        "OSC closed loop, 64 seeds of C4, >= 500 x real time", "vector.osc_closed_loop.real_time_factor", ">=", 500.0
+    ),
     Target("SAC on PumaTrack >= 0.95 x SAC on Reacher", "training.ratio_pumatrack_over_reacher", ">=", 0.95),
-    Target("async 2 envs >= 1.6 x one env", "vector.async2_over_single", ">=", 1.6),
     Target(f"soak RSS change <= {SOAK_NOISE_MB:g} MiB", "memory.soak_rss_change_mb", "<=", SOAK_NOISE_MB),
 )
 
@@ -205,14 +214,17 @@ _ROWS: tuple[tuple[str, str, str, str], ...] = (
     ("  torques_to_action", "closed_loop.spline_pd.torques_to_action_us_per_step", "us/step", "{:.1f}"),
     ("  env.step", "closed_loop.spline_pd.env_step_us_per_step", "us/step", "{:.1f}"),
     ("  position RMS", "closed_loop.spline_pd.rms_position_error_mm", "mm", "{:.3f}"),
-    ("single env (vector rounds)", "vector.single_steps_per_s", "steps/s", "{:,.0f}"),
-    ("sync x1", "vector.sync.1", "steps/s", "{:,.0f}"),
-    ("sync x2", "vector.sync.2", "steps/s", "{:,.0f}"),
-    ("sync x4", "vector.sync.4", "steps/s", "{:,.0f}"),
-    ("async x1", "vector.async.1", "steps/s", "{:,.0f}"),
-    ("async x2", "vector.async.2", "steps/s", "{:,.0f}"),
-    ("async x4", "vector.async.4", "steps/s", "{:,.0f}"),
-    ("async x2 / single env", "vector.async2_over_single", "x", "{:.2f}"),
+    ("mujoco.rollout ceiling, N plants (batch rounds)", "vector.ceiling_steps_per_s", "env steps/s", "{:,.0f}"),
+    ("vector env, N envs", "vector.vector_steps_per_s", "env steps/s", "{:,.0f}"),
+    ("single env (batch rounds)", "vector.single_steps_per_s", "steps/s", "{:,.0f}"),
+    ("Reacher-v5 (batch rounds)", "vector.reacher_steps_per_s", "steps/s", "{:,.0f}"),
+    ("vector env / rollout ceiling", "vector.vector_over_ceiling", "x", "{:.3f}"),
+    ("vector env / single env", "vector.vector_over_single", "x", "{:.2f}"),
+    ("single env / Reacher-v5", "vector.single_over_reacher", "x", "{:.3f}"),
+    ("OSC closed loop over N seeds of C4", "vector.osc_closed_loop.real_time_factor", "x real time", "{:.1f}"),
+    ("EnvPool Reacher-v5, N envs", "vector.envpool_steps_per_s", "env steps/s", "{:,.0f}"),
+    ("  its ceiling (cores x mj_step / frame_skip)", "vector.envpool_ceiling_steps_per_s", "env steps/s", "{:,.0f}"),
+    ("  EnvPool / its ceiling", "vector.envpool_over_ceiling", "x", "{:.3f}"),
     ("SAC PumaTrack (whole run)", "training.pumatrack_steps_per_s", "steps/s", "{:.1f}"),
     ("SAC PumaTrack (learning)", "training.pumatrack_learning_steps_per_s", "steps/s", "{:.1f}"),
     ("SAC Reacher (whole run)", "training.reacher_steps_per_s", "steps/s", "{:.1f}"),

@@ -1,57 +1,187 @@
-"""Vector envs: ``gym.make_vec`` sync and async with 1, 2 and 4 copies of ``PumaTrack-v0``, total env
-steps per second, next to a plain single env measured in the same rounds."""
+"""The batched core: the vector env against its physics ceiling and against the single env, the
+single env against Reacher-v5, the OSC closed loop over a batch of seeds, and EnvPool beside them.
+
+All blocks of a section run in interleaved rounds (``benchmarks.timing``); a ratio is the median of
+the per-round ratios of the two rates.
+
+* ceiling: ``mujoco.rollout`` alone on the vector env's own N plants with its thread pool (one
+  persistent ``Rollout``, threads = cores), ``frame_skip`` steps of a zero-order hold per call,
+  from the C4 start with gravity-holding torques: N env steps per call, no Python around it.
+* vector: ``gym.make_vec("PumaTrack-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+  with pre-drawn uniform random actions (episodes end on the position-error bound after about 30
+  steps: autoresets included).
+* single: ``gym.make("PumaTrack-v0")`` and ``gym.make("Reacher-v5")``, the same kind of actions,
+  resets included.
+* OSC closed loop: N seeds of C4 in the vector env, the batched ``OperationalSpaceController``
+  through ``torques_to_action``, until every episode has ended; simulated time summed over the envs
+  over the wall time of reset plus steps.
+* EnvPool (when installed): ``envpool.make_gymnasium("Reacher-v5", num_envs=N)`` with random
+  actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip.
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from typing import Any
 
 import gymnasium as gym
+import mujoco
+import mujoco.rollout
+import numpy as np
 
 import puma_env
 from benchmarks.config import BenchConfig
-from benchmarks.physics import _env_block
-from benchmarks.timing import interleaved, median_rate, random_actions
+from benchmarks.physics import REACHER_ID, _env_block, _hold_state
+from benchmarks.timing import interleaved, random_actions
+from controllers import OperationalSpaceController, torques_to_action
+from puma_env.batch import STATE_SPEC, machine_cores
 
-MODES = ("sync", "async")
+
+def make_vec(num_envs: int, **kwargs: Any) -> Any:
+    return gym.make_vec(puma_env.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
 
 
-def _vector_block(envs: gym.vector.VectorEnv, actions: Any):
+def _ceiling_block(venv: Any, calls: int):
+    """``calls`` rollouts of the vector env's plants, as its step does them, without the env."""
+    plants = venv.core.plants
+    model = plants.models[0]
+    hold = _hold_state(model)
+    n, skip = plants.num_envs, plants.frame_skip
+    state = np.empty((n, mujoco.mj_stateSize(model, STATE_SPEC)))
+    mujoco.mj_getState(model, hold, state[0], STATE_SPEC)
+    state[:] = state[0]
+    control = np.tile(hold.ctrl, (n, skip, 1))
+    out = np.empty((n, skip, state.shape[1]))
+    sensor = np.empty((n, skip, model.nsensordata))
+    pool = mujoco.rollout.Rollout(nthread=plants.nthread)
+    datas = [mujoco.MjData(model) for _ in range(max(plants.nthread, 1))]
+
     def block() -> float:
-        step = envs.step
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            pool.rollout(
+                plants.models, datas, state, control, skip_checks=True, nstep=skip, state=out, sensordata=sensor
+            )
+        return time.perf_counter() - t0
+
+    return block, pool
+
+
+def _vector_block(venv: Any, actions: np.ndarray, seed: int):
+    def block() -> float:
+        venv.reset(seed=seed)
+        step = venv.step
         t0 = time.perf_counter()
         for a in actions:
-            step(a)  # sub-envs reset themselves at episode ends (next-step autoreset)
+            step(a)  # next-step autoreset inside
         return time.perf_counter() - t0
 
     return block
 
 
+def _reacher_ceiling(cfg: BenchConfig) -> float:
+    """Reacher-v5 env steps per second that ``machine_cores()`` cores of ``mj_step`` allow."""
+    reacher = gym.make(REACHER_ID).unwrapped
+    reacher.reset(seed=cfg.seed)
+    model, data = reacher.model, reacher.data
+    rates = []
+    for _ in range(cfg.repeats):
+        t0 = time.perf_counter()
+        for _ in range(cfg.ceiling_steps):
+            mujoco.mj_step(model, data)
+        rates.append(cfg.ceiling_steps / (time.perf_counter() - t0))
+    return machine_cores() * float(np.median(rates)) / reacher.frame_skip
+
+
+def _envpool_block(cfg: BenchConfig, n: int):
+    import envpool
+
+    pool = envpool.make_gymnasium(REACHER_ID, num_envs=n, seed=cfg.seed)
+    space = pool.action_space  # one env's
+    actions = random_actions(space.low, space.high, cfg.vector_steps * n, cfg.seed).reshape(cfg.vector_steps, n, -1)
+
+    def block() -> float:
+        pool.reset()
+        t0 = time.perf_counter()
+        for a in actions:
+            pool.step(a)
+        return time.perf_counter() - t0
+
+    return block
+
+
+def _closed_loop(cfg: BenchConfig, n: int) -> dict[str, Any]:
+    """OSC over n seeds of C4 in one vector env: real-time factor and completion."""
+    venv = make_vec(n, trajectory="blended_circles")
+    ctrl = OperationalSpaceController()
+    limits = venv.unwrapped.torque_limits
+    factors, completed = [], True
+    for episode in range(cfg.closed_loop_episodes + 1):  # the first is the warm-up
+        t0 = time.perf_counter()
+        _, info = venv.reset(seed=cfg.seed + episode * n)
+        ctrl.reset(venv.unwrapped.trajectories)
+        ended = np.zeros(n, dtype=bool)
+        sim_time = np.zeros(n)
+        while not ended.all():
+            action = torques_to_action(ctrl(info["time"], info["q"], info["dq"]), limits)
+            _, _, terminated, truncated, info = venv.step(action)
+            done = (terminated | truncated) & ~ended
+            sim_time[done] = info["time"][done]
+            completed = completed and not terminated[done].any()
+            ended |= done
+        if episode:
+            factors.append(float(sim_time.sum()) / (time.perf_counter() - t0))
+    venv.close()
+    return {"real_time_factor": float(np.median(factors)), "num_envs": n, "completed": completed}
+
+
 def vector(cfg: BenchConfig) -> dict[str, Any]:
-    """Total steps per second per (mode, num_envs), the single env, and async(2) over the single env."""
+    """The figures of the module doc."""
+    n = cfg.batch_num_envs
+    venv = make_vec(n)
+    ceiling, pool = _ceiling_block(venv, cfg.vector_steps)
+    space = venv.action_space
     single = gym.make(puma_env.ENV_ID)
-    space = single.action_space
-    blocks = {"single": _env_block(single, random_actions(space.low, space.high, cfg.vector_steps, cfg.seed), cfg.seed)}
-    opened = []
-    for mode in MODES:
-        for n in cfg.vector_num_envs:
-            envs = gym.make_vec(puma_env.ENV_ID, num_envs=n, vectorization_mode=mode)
-            envs.reset(seed=cfg.seed)
-            opened.append(envs)
-            low, high = envs.action_space.low, envs.action_space.high
-            blocks[f"{mode}_{n}"] = _vector_block(envs, random_actions(low, high, cfg.vector_steps, cfg.seed))
-    try:
-        for block in blocks.values():  # warm-up (async: the workers' first steps)
-            block()
-        seconds = interleaved(blocks, cfg.vector_repeats)
-    finally:
-        for envs in opened:
-            envs.close()
-    rates: dict[str, Any] = {"single_steps_per_s": median_rate(cfg.vector_steps, seconds["single"])}
-    for mode in MODES:
-        rates[mode] = {str(n): median_rate(cfg.vector_steps * n, seconds[f"{mode}_{n}"]) for n in cfg.vector_num_envs}
-    if 2 in cfg.vector_num_envs:
-        rates["async2_over_single"] = rates["async"]["2"] / rates["single_steps_per_s"]
-        if 1 in cfg.vector_num_envs:
-            rates["async2_over_async1"] = rates["async"]["2"] / rates["async"]["1"]
-    return rates
+    reacher = gym.make(REACHER_ID)
+
+    def env_actions(env: gym.Env) -> np.ndarray:
+        return random_actions(env.action_space.low, env.action_space.high, cfg.env_steps, cfg.seed)
+
+    vector_actions = random_actions(space.low, space.high, cfg.vector_steps, cfg.seed)
+    blocks = {
+        "ceiling": ceiling,
+        "vector": _vector_block(venv, vector_actions, cfg.seed),
+        "single": _env_block(single, env_actions(single), cfg.seed),
+        "reacher": _env_block(reacher, env_actions(reacher), cfg.seed),
+    }
+    counts = {"ceiling": cfg.vector_steps * n, "vector": cfg.vector_steps * n}
+    counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
+    has_envpool = importlib.util.find_spec("envpool") is not None
+    if has_envpool:
+        blocks["envpool"] = _envpool_block(cfg, n)
+        counts["envpool"] = cfg.vector_steps * n
+    for block in blocks.values():  # warm-up
+        block()
+    seconds = interleaved(blocks, cfg.vector_repeats)
+    pool.close()
+    venv.close()
+    rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks}
+
+    def ratio(a: str, b: str) -> float:
+        return float(np.median([x / y for x, y in zip(rates[a], rates[b], strict=True)]))
+
+    out: dict[str, Any] = {
+        "num_envs": n,
+        "threads": venv.unwrapped.core.plants.nthread,
+        **{f"{name}_steps_per_s": float(np.median(r)) for name, r in rates.items()},
+        "vector_over_ceiling": ratio("vector", "ceiling"),
+        "vector_over_single": ratio("vector", "single"),
+        "single_over_reacher": ratio("single", "reacher"),
+        "osc_closed_loop": _closed_loop(cfg, cfg.closed_loop_num_envs),
+        "envpool_installed": has_envpool,
+    }
+    if has_envpool:
+        out["envpool_ceiling_steps_per_s"] = _reacher_ceiling(cfg)
+        out["envpool_over_ceiling"] = out["envpool_steps_per_s"] / out["envpool_ceiling_steps_per_s"]
+    return out

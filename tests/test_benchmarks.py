@@ -73,7 +73,7 @@ def test_bad_soak_steps_is_a_usage_error():
     ("changes", "message"),
     [({"repeats": 0}, "repeats must be a whole number >= 1, got 0"),
      ({"sac_learning_starts": 300}, "sac_learning_starts must be below sac_total_steps"),
-     ({"vector_num_envs": (1, 0)}, "vector_num_envs must be whole numbers >= 1"),
+     ({"batch_num_envs": 0}, "batch_num_envs must be a whole number >= 1, got 0"),
      ({"soak_samples": 1}, "soak_samples must be >= 2")],
 )  # fmt: skip
 def test_config_validation(changes, message):

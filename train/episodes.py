@@ -5,6 +5,12 @@ step the controller's torque ``ctrl(info["time"], info["q"], info["dq"])`` as th
 (SAC: ``model.predict(obs, deterministic=True)``) until the env terminates or truncates. The
 metrics (``train.scorecard``) use the info of every step, not the reset state; ``wall_s`` times
 reset and steps (not the env's construction).
+
+``evaluate`` runs all seeds of a scenario, and every path of a path set, as one batch
+(``run_batch``: a ``PumaTrackVectorEnv`` with one env per (seed, path), the controller or policy
+called once per step on the whole batch). Env i of the batch is the single env reset with its
+seed, step for step, so each episode is the one ``run_episode`` runs; an episode's ``wall_s`` is
+the batch's wall time divided by the batch size.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import numpy as np
 
 import puma_env
 from controllers import make_controller, torques_to_action
+from puma_env.vector import PumaTrackVectorEnv
 from train.scenarios import Scenario
 from train.scorecard import EpisodeLog, episode_record, path_set_record
 from train.specs import ControllerSpec, load_sac
@@ -126,6 +133,63 @@ def run_episode(
     )
 
 
+_LOGGED = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
+
+
+def run_batch(spec: ControllerSpec, scenarios: Sequence[Scenario], seeds: Sequence[int], model: Any = None):
+    """One episode per (scenario, seed), all in one vector env; ``scenarios`` differ in their
+    trajectory only (a scenario's paths). Returns ``logs[k][j]``: scenario k, seed seeds[j]."""
+    if spec.kind == "sac" and model is None:
+        raise ValueError(f"controller {spec.name!r} is a SAC policy: pass its loaded model")
+    pairs = [(scenario, int(seed)) for scenario in scenarios for seed in seeds]
+    kwargs = env_kwargs(spec, scenarios[0])
+    kwargs["trajectory"] = [scenario.env_kwargs.get("trajectory", "blended_circles") for scenario, _ in pairs]
+    venv = PumaTrackVectorEnv(num_envs=len(pairs), **kwargs)
+    n = venv.num_envs
+    try:
+        ctrl = make_controller(spec.name) if spec.kind == "analytic" else None
+        start = time.perf_counter()
+        obs, info = venv.reset(seed=[seed for _, seed in pairs])
+        if ctrl is not None:
+            ctrl.reset(venv.trajectories)
+        steps: dict[str, list[np.ndarray]] = {k: [] for k in _LOGGED}
+        rewards: list[np.ndarray] = []
+        length = np.zeros(n, dtype=np.int64)
+        terminated = np.zeros(n, dtype=bool)
+        reason = np.full(n, None, dtype=object)
+        while not length.all():
+            if ctrl is not None:
+                action = torques_to_action(ctrl(info["time"], info["q"], info["dq"]), venv.torque_limits)
+            else:
+                action = model.predict(obs, deterministic=True)[0]
+            obs, reward, term, trunc, info = venv.step(action)
+            for k in _LOGGED:
+                steps[k].append(info[k])
+            rewards.append(reward)
+            ended = (term | trunc) & (length == 0)
+            length[ended] = len(rewards)
+            terminated[ended], reason[ended] = term[ended], info["termination_reason"][ended]
+        wall = (time.perf_counter() - start) / n
+    finally:
+        venv.close()
+    arrays = {k: np.stack(v, axis=1) for k, v in steps.items()}  # (n, steps, ...)
+    reward_array = np.stack(rewards, axis=1)
+    logs = []
+    for i, (scenario, seed) in enumerate(pairs):
+        m = int(length[i])
+        logs.append(
+            EpisodeLog(
+                controller=spec.name, scenario=scenario.name, seed=seed, t=arrays["time"][i, :m],
+                q=arrays["q"][i, :m], dq=arrays["dq"][i, :m], x=arrays["x"][i, :m],
+                x_desired=arrays["x_desired"][i, :m], torque=arrays["torque"][i, :m],
+                saturated=arrays["saturated"][i, :m].astype(bool), position_error=arrays["position_error"][i, :m],
+                orientation_error=arrays["orientation_error"][i, :m], reward=reward_array[i, :m],
+                terminated=bool(terminated[i]), termination_reason=reason[i], wall_s=wall,
+            )
+        )  # fmt: skip
+    return [logs[k * len(seeds) : (k + 1) * len(seeds)] for k in range(len(scenarios))]
+
+
 class _Progress:
     """tqdm on stderr when importable (shown after 2 s), else a plain line per run after 2 s."""
 
@@ -160,22 +224,23 @@ def evaluate(
     seeds: Sequence[int],
     progress: bool = True,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], EpisodeLog]]:
-    """Every (controller, scenario, seed) episode: the scorecard records and the logs."""
+    """Every (controller, scenario, seed) episode, one batch per (controller, scenario): the
+    scorecard records and the logs."""
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
     bar = _Progress(len(specs) * len(scenarios) * len(seeds), quiet=not progress)
     records, logs = [], {}
     try:
         for spec in specs:
             for scenario in scenarios:
-                for seed in seeds:
-                    bar.begin(f"{spec.name} {scenario.name} seed {seed}")
-                    paths = scenario.path_scenarios()
+                bar.begin(f"{spec.name} {scenario.name} seeds {', '.join(str(s) for s in seeds)}")
+                paths = scenario.path_scenarios()
+                batch = run_batch(spec, paths or (scenario,), seeds, model=models.get(spec.name))
+                for j, seed in enumerate(seeds):
                     if paths:  # a path set: one episode per path, one row; the worst path's log kept
-                        path_logs = [run_episode(spec, p, seed, model=models.get(spec.name)) for p in paths]
-                        record = path_set_record([episode_record(log) for log in path_logs])
-                        log = path_logs[record["worst_path"]]
+                        record = path_set_record([episode_record(path_logs[j]) for path_logs in batch])
+                        log = batch[record["worst_path"]][j]
                     else:
-                        log = run_episode(spec, scenario, seed, model=models.get(spec.name))
+                        log = batch[0][j]
                         record = episode_record(log)
                     logs[(spec.name, scenario.name, seed)] = log
                     records.append(record)
