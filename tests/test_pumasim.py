@@ -171,3 +171,13 @@ def test_env_observes_the_plants_own_tip(plant) -> None:
 def test_env_rejects_an_unknown_plant() -> None:
     with pytest.raises(ValueError, match="'seed'"):
         gym.make("PumaTrack-v0", plant="seed")
+
+
+def test_pumasim_scenario_runs_the_course_simulator() -> None:
+    from train.scenarios import SCENARIOS
+
+    kwargs = SCENARIOS["pumasim"].make_kwargs()
+    assert kwargs["plant"] == "pumasim"
+    env = gym.make("PumaTrack-v0", **kwargs).unwrapped
+    assert env.plant is pm.Plant.PUMASIM
+    np.testing.assert_allclose(env.model.dof_damping, PUMASIM_JOINTS.viscous)

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from benchmarks.pumasim import checks
-from benchmarks.pumasim.fit import fit_joints, pumasim_plant, replay_fit
+from benchmarks.pumasim.fit import fit_joints, holding_torques, pumasim_plant, replay_fit
 from benchmarks.pumasim.log import load_log
 from benchmarks.pumasim.replay import Law, Replay, replay
 from puma_env.model import Plant, load_model
@@ -87,6 +87,8 @@ def cmd_fit(args: argparse.Namespace) -> None:
         if j in extra:
             line += f", extra inertia {joints.extra_inertia[j]:.3f} ± {se[2]:.3f} kg m^2"
         print(line + f"; residual RMS {stats['rms'][j]:.3f} Nm")
+    hold = holding_torques(joints=joints)
+    print("largest friction torque holding a joint still after the step [Nm]: " + " / ".join(f"{v:.3f}" for v in hold))
     law = Law(load_model(plant=Plant.PUMASIM))
     print(_replay_header())
     print(_replay_row("the fit above", replay(pumasim_plant(joints), law)))

@@ -96,6 +96,18 @@ def fit_joints(
     return joints, {"rms": rms, "stderr": np.array(stderr, dtype=object)}
 
 
+def holding_torques(log: StepLog | None = None, joints: JointModel = PUMASIM_JOINTS) -> np.ndarray:
+    """Per joint, the largest |friction| that holds it still in the 0.8 s after the step: the
+    equation error of the rows where the joint's dq is 0 at this row and the next (it sticks) [Nm].
+    A sticking joint's friction can take any value up to the static level, so this is a lower bound
+    on that level."""
+    log = load_log() if log is None else log
+    rows = fit_rows(log, 0.8)
+    residual = equation_error(log, rows, joints)
+    stuck = (log.dq[rows] == 0.0) & (log.dq[rows + 1] == 0.0)
+    return np.array([np.max(np.abs(residual[stuck[:, j], j]), initial=0.0) for j in range(3)])
+
+
 def replay_fit(x0: JointModel, log: StepLog | None = None, duration: float = RISE_DURATION) -> JointModel:
     """The output-error alternative: viscous, Coulomb and joint 1's extra inertia that minimise the
     replay's q error on the first ``duration`` s (``scipy.optimize.least_squares``, from ``x0``)."""
