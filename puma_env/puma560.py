@@ -20,6 +20,7 @@ never moves in the planar mode and has no row here.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import Enum
 from typing import NamedTuple
@@ -192,9 +193,11 @@ def planar_mass_and_gravity(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.nd
     return full[np.ix_(dofs, dofs)], data.qfrc_bias[dofs].copy()
 
 
-def pumasim_spec(xml_path: str, joints: JointModel = PUMASIM_JOINTS) -> mujoco.MjSpec:
-    """The default plant's MJCF (``xml_path``) with the PUMA's own planar geometry and links, and
-    ``joints``' motor inertia and friction.
+def pumasim_spec(
+    xml_path: str, joints: JointModel = PUMASIM_JOINTS, links: Mapping[int, LinkRow] = LINKS
+) -> mujoco.MjSpec:
+    """The default plant's MJCF (``xml_path``) with the PUMA's own planar geometry and ``links``
+    (PUMA links 2-6 by joint number; the prm's by default), and ``joints``' motor inertia and friction.
 
     Every planar body frame is the PUMA link frame turned so that (DH x, y, z) = (world x, -z, y) at
     q = 0; links 4, 6 and the gripper ride, without a joint, on the body they are rigid with.
@@ -220,14 +223,14 @@ def pumasim_spec(xml_path: str, joints: JointModel = PUMASIM_JOINTS) -> mujoco.M
 
     # Links 2, 3, 5: DH (x, y, z) -> body (x, -z, y) (the hinge, DH z, is the world y axis).
     arm = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-    place(upper, LINKS[2], arm)
-    place(fore, LINKS[3], arm)
+    place(upper, links[2], arm)
+    place(fore, links[3], arm)
     # Link 4: its frame sits at the wrist centre, DH z along the forearm (body z).
     link4 = fore.add_body(name="puma_link4", pos=[g.a3, 0.0, g.d4])
-    place(link4, LINKS[4], np.eye(3))
-    place(wrist, LINKS[5], arm)
+    place(link4, links[4], np.eye(3))
+    place(wrist, links[5], arm)
     # Link 6 and the gripper: DH z along the tool (body z), symmetric about it.
-    for link in (LINKS[6], GRIPPER):
+    for link in (links[6], GRIPPER):
         place(wrist.add_body(name=link.name), link, np.eye(3))
     set_joints(spec, joints)
     return spec

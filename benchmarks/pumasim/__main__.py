@@ -24,9 +24,9 @@ from benchmarks.pumasim import checks
 from benchmarks.pumasim.fit import fit_joints, holding_torques, pumasim_plant, replay_fit
 from benchmarks.pumasim.log import load_log
 from benchmarks.pumasim.replay import Law, Replay, replay
-from puma_env.model import Plant, load_model
+from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
-from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia
+from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
 
 
 def _mrad(values: np.ndarray) -> str:
@@ -63,6 +63,11 @@ def cmd_torques(_: argparse.Namespace) -> None:
                 fit = "fitted" if free else "400 / 40"
                 g = ", ".join(f"{kp:.1f}/{kv:.2f}" for kp, kv in gains)
                 print(f"| {plant.value} | {law} | {fit} | {' / '.join(f'{v:.4f}' for v in rms)} | {g} |")
+    print("\nprm details the log's gravity sees (PD + G, 400 / 40, G of the pumasim links with one change):")
+    for name, links in checks.link_variants().items():
+        model = pumasim_spec(str(MODEL_XML), links=links).compile()
+        rms, _ = checks.torque_residuals(model, coriolis=False, free_gains=False)
+        print(f"  {name}: RMS residual {' / '.join(f'{v:.4f}' for v in rms)} Nm")
 
 
 def cmd_mass_matrix(_: argparse.Namespace) -> None:

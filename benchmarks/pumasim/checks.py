@@ -11,7 +11,7 @@ from benchmarks.pumasim.log import StepLog, load_log
 from benchmarks.pumasim.replay import KP, KV, REPLAY_DURATION, bias_torque
 from puma_env import kinematics
 from puma_env.model import MODEL_XML, load_model, torque_limits
-from puma_env.puma560 import PUMASIM_JOINTS, full_chain_spec, planar_mass_and_gravity, pumasim_spec
+from puma_env.puma560 import LINKS, PUMASIM_JOINTS, LinkRow, full_chain_spec, planar_mass_and_gravity, pumasim_spec
 
 SEED_LENGTHS = (0.4115, 0.4331, 0.16)
 
@@ -74,6 +74,20 @@ def torque_residuals(
         gains[j] = np.linalg.lstsq(a, y, rcond=None)[0] if free_gains else (KP, KV)
         rms[j] = np.sqrt(np.mean((y - a @ gains[j]) ** 2))
     return rms, gains
+
+
+def link_variants() -> dict[str, dict[int, LinkRow]]:
+    """The prm's links, and each with one detail that the default plant's lumping drops."""
+
+    def changed(joint: int, com: tuple[float, float, float]) -> dict[int, LinkRow]:
+        return {**LINKS, joint: replace(LINKS[joint], com=com)}
+
+    return {
+        "as in puma560.prm": dict(LINKS),
+        "link 4's com at the wrist centre (the default's lumping)": changed(4, (0.0, 0.0, 0.0)),
+        "link 2 without its 6 mm offset across the arm (the default's)": changed(2, (0.068, 0.0, -0.016)),
+        "link 3 without its 14 mm offset along the joint axis": changed(3, (0.0, -0.143, 0.0)),
+    }
 
 
 def mass_matrix(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
