@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from benchmarks.pumasim import checks
-from benchmarks.pumasim.fit import fit_joints, holding_torques, pumasim_plant, replay_fit
+from benchmarks.pumasim.fit import fit_joints, free_mass_fit, holding_torques, pumasim_plant, replay_fit
 from benchmarks.pumasim.log import load_log
 from benchmarks.pumasim.replay import Law, Replay, replay
 from puma_env.model import MODEL_XML, Plant, load_model
@@ -92,6 +92,10 @@ def cmd_fit(args: argparse.Namespace) -> None:
         if j in extra:
             line += f", extra inertia {joints.extra_inertia[j]:.3f} ± {se[2]:.3f} kg m^2"
         print(line + f"; residual RMS {stats['rms'][j]:.3f} Nm")
+    free = free_mass_fit()
+    print("model-free: a constant M row, viscous, Coulomb per joint fitted to the first 0.6 s:")
+    for j in range(3):
+        print(f"  joint {j + 1}: M row {np.round(free[j, :3], 3)}, viscous {free[j, 3]:.2f}, Coulomb {free[j, 4]:.2f}")
     hold = holding_torques(joints=joints)
     print("largest friction torque holding a joint still after the step [Nm]: " + " / ".join(f"{v:.3f}" for v in hold))
     law = Law(load_model(plant=Plant.PUMASIM))

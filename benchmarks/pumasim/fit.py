@@ -96,6 +96,33 @@ def fit_joints(
     return joints, {"rms": rms, "stderr": np.array(stderr, dtype=object)}
 
 
+def free_mass_fit(log: StepLog | None = None, duration: float = 0.6) -> np.ndarray:
+    """A model-free look at the inertia: per joint j, tau_j - C_j dq - G_j regressed on all three
+    accelerations, dq_j and sign(dq_j) over the moving rows of the first ``duration`` s: one row of a
+    constant 3 x 3 M (the arm moves by 0.19 rad at most) plus friction. Returns (3, 5): M row, viscous,
+    Coulomb per joint."""
+    log = load_log() if log is None else log
+    rows = fit_rows(log, duration)
+    no_motor = replace(FRICTIONLESS, motor_inertia=(0.0,) * 3)
+    # tau - C dq - G = the equation error of the plant without any inertia beyond the rigid links',
+    # plus M_rigid ddq: add it back so that the regression sees the whole M.
+    rigid = pumasim_plant(no_motor)
+    data = mujoco.MjData(rigid)
+    ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
+    target = np.empty((rows.size, 3))
+    for n, i in enumerate(rows):
+        data.qpos[:], data.qvel[:] = log.q[i], log.dq[i]
+        mujoco.mj_forward(rigid, data)
+        target[n] = log.torque[i] - data.qfrc_bias
+    out = np.empty((3, 5))
+    for j in range(3):
+        dq = log.dq[rows, j]
+        moving = dq != 0.0
+        a = np.column_stack([ddq, dq, np.sign(dq)])[moving]
+        out[j] = np.linalg.lstsq(a, target[moving, j], rcond=None)[0]
+    return out
+
+
 def holding_torques(log: StepLog | None = None, joints: JointModel = PUMASIM_JOINTS) -> np.ndarray:
     """Per joint, the largest |friction| that holds it still in the 0.8 s after the step: the
     equation error of the rows where the joint's dq is 0 at this row and the next (it sticks) [Nm].
