@@ -21,12 +21,12 @@ import mujoco
 import numpy as np
 
 from benchmarks.pumasim import checks
-from benchmarks.pumasim.fit import fit_joints, pumasim_plant, replay_fit
+from benchmarks.pumasim.fit import fit_joints, free_mass_fit, holding_torques, pumasim_plant, replay_fit
 from benchmarks.pumasim.log import load_log
 from benchmarks.pumasim.replay import Law, Replay, replay
-from puma_env.model import Plant, load_model
+from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
-from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia
+from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
 
 
 def _mrad(values: np.ndarray) -> str:
@@ -63,6 +63,11 @@ def cmd_torques(_: argparse.Namespace) -> None:
                 fit = "fitted" if free else "400 / 40"
                 g = ", ".join(f"{kp:.1f}/{kv:.2f}" for kp, kv in gains)
                 print(f"| {plant.value} | {law} | {fit} | {' / '.join(f'{v:.4f}' for v in rms)} | {g} |")
+    print("\nprm details the log's gravity sees (PD + G, 400 / 40, G of the pumasim links with one change):")
+    for name, links in checks.link_variants().items():
+        model = pumasim_spec(str(MODEL_XML), links=links).compile()
+        rms, _ = checks.torque_residuals(model, coriolis=False, free_gains=False)
+        print(f"  {name}: RMS residual {' / '.join(f'{v:.4f}' for v in rms)} Nm")
 
 
 def cmd_mass_matrix(_: argparse.Namespace) -> None:
@@ -87,6 +92,12 @@ def cmd_fit(args: argparse.Namespace) -> None:
         if j in extra:
             line += f", extra inertia {joints.extra_inertia[j]:.3f} ± {se[2]:.3f} kg m^2"
         print(line + f"; residual RMS {stats['rms'][j]:.3f} Nm")
+    free = free_mass_fit()
+    print("model-free: a constant M row, viscous, Coulomb per joint fitted to the first 0.6 s:")
+    for j in range(3):
+        print(f"  joint {j + 1}: M row {np.round(free[j, :3], 3)}, viscous {free[j, 3]:.2f}, Coulomb {free[j, 4]:.2f}")
+    hold = holding_torques(joints=joints)
+    print("largest friction torque holding a joint still after the step [Nm]: " + " / ".join(f"{v:.3f}" for v in hold))
     law = Law(load_model(plant=Plant.PUMASIM))
     print(_replay_header())
     print(_replay_row("the fit above", replay(pumasim_plant(joints), law)))
