@@ -69,13 +69,14 @@ class MomentumObserver:
 
     def update(self, t: np.ndarray, momentum: np.ndarray, beta: np.ndarray) -> np.ndarray:
         """Take the sample at times t (N,): momentum p = M dq and beta = C^T dq - G [- f] (N, 3).
-        Returns the torque to cancel over the next step [Nm], (N, 3)."""
+        Returns the torque to cancel over the next step [Nm], (N, 3). A time earlier than an env's
+        last sample (a vector env's autoreset) restarts that env's estimate; the same time again
+        replaces the last sample without a step."""
         dt = t - self._time
-        if np.any(dt < 0):
-            env = int(np.flatnonzero(dt < 0)[0])
-            raise ValueError(
-                f"time went back from {self._time[env]} to {t[env]} s in env {env}: reset the controller first"
-            )
+        restarted = dt < 0  # an autoreset nobody reported: that env's episode starts afresh
+        if np.any(restarted):
+            self.reset(np.flatnonzero(restarted))
+            dt = np.where(restarted, np.nan, dt)
         step = dt > 0  # nan (first sample) compares False: no update
         if np.any(step):
             h = dt[step][:, None]

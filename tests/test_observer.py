@@ -91,11 +91,7 @@ def test_second_order_estimate_follows_a_ramp_without_lag():
     assert lag > 0.5 * np.abs(a).max() / gain  # of the order of a / K for the first order
 
 
-def test_observer_checks_time_and_arguments():
-    observer = MomentumObserver(2, 30.0)
-    observer.update(np.array([0.5, 0.5]), np.zeros((2, 3)), np.zeros((2, 3)))
-    with pytest.raises(ValueError, match=re.escape("time went back from 0.5 to 0.4 s in env 1")):
-        observer.update(np.array([0.6, 0.4]), np.zeros((2, 3)), np.zeros((2, 3)))
+def test_observer_checks_its_arguments():
     with pytest.raises(ValueError, match=re.escape("gain must be a finite number > 0 [1/s], got 0.0")):
         MomentumObserver(1, 0.0)
     with pytest.raises(ValueError, match=re.escape("order must be 1 or 2, got 3")):
@@ -175,14 +171,19 @@ def test_batch_equals_single_envs_and_reset_clears_the_estimate():
     np.testing.assert_array_equal(batch.disturbance_estimate, np.zeros((2, 3)))
 
 
-def test_time_going_back_without_reset_is_an_error():
+def test_time_going_back_restarts_the_estimate():
+    """A vector env's autoreset that nobody reported: the env's time jumps back, and its estimate
+    starts afresh instead of differencing two episodes' momenta."""
     ctrl = make_controller("osc_observer")
     circles = preset("blended_circles")
-    ctrl.reset(circles)
-    q0 = kinematics.inverse(circles.sample(0.0)[0])
-    ctrl(0.5, q0, np.zeros(3))
-    with pytest.raises(ValueError, match=re.escape("time went back from 0.5 to 0.2 s in env 0")):
-        ctrl(0.2, q0, np.zeros(3))
+    ctrl.reset([circles, circles])
+    q0 = np.tile(kinematics.inverse(circles.sample(0.0)[0]), (2, 1))
+    for k in range(5):
+        ctrl(k * 0.01, q0, np.full((2, 3), 0.01 * k))
+    assert np.all(np.abs(ctrl.disturbance_estimate) > 0)
+    ctrl(np.array([0.05, 0.0]), q0, np.zeros((2, 3)))
+    np.testing.assert_array_equal(ctrl.disturbance_estimate[1], np.zeros(3))
+    assert np.all(np.abs(ctrl.disturbance_estimate[0]) > 0)
 
 
 # --- config -------------------------------------------------------------------------------------
