@@ -70,21 +70,48 @@ def sb3_available() -> bool:
     return importlib.util.find_spec("stable_baselines3") is not None
 
 
-def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str]:
-    """The ``env`` overrides and the algorithm from ``config.yaml`` beside a model, or in the run
-    folder above a ``best/`` or ``checkpoints/`` model of ``puma-train``; ({}, "sac") when there is
-    none (torque mode)."""
+def _zoo_yaml(path: Path) -> Any:
+    """An RL Zoo ``args.yml`` (``yaml.dump`` of an ``OrderedDict``), read without running code."""
+    import yaml
+
+    class ZooLoader(yaml.SafeLoader):
+        pass
+
+    def ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
+        (pairs,) = loader.construct_sequence(node, deep=True)  # type: ignore[arg-type]
+        return dict(pairs)
+
+    ZooLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+    return yaml.load(path.read_text(), Loader=ZooLoader)
+
+
+def _policy_config(model_path: Path) -> tuple[Path | None, Any]:
+    """The training config of a model: ``config.yaml`` beside it (``puma-train``), or in the run
+    folder above a ``best/`` or ``checkpoints/`` model; else an RL Zoo run's ``<env id>/args.yml``
+    beside it, as ``{"algorithm": algo, "env": env_kwargs}``; (None, {}) when there is none."""
+    import yaml
+
     config_path = model_path.parent / "config.yaml"
     if not config_path.is_file() and model_path.parent.name in ("best", "checkpoints"):
         config_path = model_path.parent.parent / "config.yaml"
-    if not config_path.is_file():
-        return {}, "sac"
-    import yaml
-
     try:
-        config = yaml.safe_load(config_path.read_text()) or {}
+        if config_path.is_file():
+            return config_path, yaml.safe_load(config_path.read_text()) or {}
+        for args_path in sorted(model_path.parent.glob("*/args.yml")):
+            args = _zoo_yaml(args_path)
+            if isinstance(args, Mapping) and "algo" in args:
+                return args_path, {"algorithm": args["algo"], "env": args.get("env_kwargs") or {}}
     except yaml.YAMLError as error:
-        raise UsageError(f"{config_path}: not valid YAML ({error})") from None
+        raise UsageError(f"{config_path}: not valid YAML ({' '.join(str(error).split())})") from None
+    return None, {}
+
+
+def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str]:
+    """The ``env`` overrides and the algorithm of a model's training config (``_policy_config``);
+    ({}, "sac") when there is none (torque mode)."""
+    config_path, config = _policy_config(model_path)
+    if config_path is None:
+        return {}, "sac"
     env = config.get("env", {}) if isinstance(config, Mapping) else {}
     if not isinstance(env, Mapping):
         raise UsageError(f"{config_path}: 'env' must be a mapping, got {type(env).__name__}")
