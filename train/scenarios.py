@@ -15,10 +15,14 @@ is a real model mismatch for it.
 | square | C5: the square inscribed in the C1 circle | nominal |
 | word | C5: "PUMA" in a single-stroke (Hershey) font | nominal |
 | unseen_paths | every path of the test set ``configs/paths/test.yaml`` (24 sampled paths no training sees) | nominal |
+| pumasim | C4 | the course simulator (``plant="pumasim"``): PUMA geometry, its motor inertia and friction |
 
 A scenario with a ``path_set`` runs one episode per path of the set (the path as the trajectory,
 the other kwargs the scenario's) and scores the set as one row: the mean of every metric over the
 paths, and the worst path (``train.scorecard.path_set_record``).
+
+``pumasim`` is the real lab's situation: the controllers' model is the seed's chain and lumped links,
+the plant the course simulator (``benchmarks/pumasim``), a kinematic and a dynamic mismatch at once.
 """
 
 from __future__ import annotations
@@ -99,6 +103,11 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
                 "unseen_paths",
                 "the test set: 24 sampled paths (circles, blended circles, polylines, words) no training sees",
                 path_set=TEST_SET,
+            ),
+            Scenario(
+                "pumasim",
+                "C4 on the course simulator's plant (PUMA geometry with the a3 offset, its motor inertia and friction)",
+                {"trajectory": "blended_circles", "plant": "pumasim"},
             ),
         )
     }
