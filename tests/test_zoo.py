@@ -66,7 +66,7 @@ def test_two_tuning_workers_share_one_sqlite_study(tmp_path):
     subprocess.run([Path(sys.executable).parent / create[0], *create[1:]], check=True, capture_output=True)
     tune = ["--algo", "sac", "-conf", str(ZOO / "sac.yml"), "-optimize", "--storage", storage, "--study-name", "puma"]
     tune += ["--n-trials", "1", "-n", "200", "--n-evaluations", "1", "--eval-episodes", "1", "--no-optim-plots"]
-    tune += ["-params", "learning_starts:50", "--verbose", "0"]
+    tune += ["-params", "learning_starts:150", "--verbose", "0"]  # 50 gradient steps: the plumbing, fast
     workers = [zoo(*tune, "--seed", str(seed), cwd=tmp_path) for seed in (1, 2)]  # both at once
     for worker in workers:
         finish(worker)
