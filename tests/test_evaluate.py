@@ -75,7 +75,7 @@ def test_json_stdout_is_only_json(tmp_path, capsys):
     [
         (
             ["--controllers", "osc,pid"],
-            "unknown controller(s) pid; valid: osc, osc_friction, jacobian_transpose, spline_pd",
+            "unknown controller(s) pid; valid: osc, osc_friction, osc_observer, jacobian_transpose, spline_pd",
         ),
         (["--scenarios", "moon"], f"unknown scenario(s) moon; valid: {', '.join(SCENARIO_NAMES)}, all"),
         (["--video", "x.avi"], "the file must end in .gif or .mp4"),
@@ -231,5 +231,6 @@ def test_video_without_display_is_a_usage_error(tmp_path, monkeypatch, capsys):
     monkeypatch.delenv("DISPLAY", raising=False)
     argv = ["--controllers", "osc", "--scenarios", "circle", "--video", str(tmp_path / "v.gif")]
     assert evaluate.main([*argv, "--out", str(tmp_path / "never")]) == 2
-    assert "no display; on a headless machine run with MUJOCO_GL=egl" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "has no OpenGL backend" in err and "set MUJOCO_GL=egl (or osmesa)" in err and err.count("\n") == 1
     assert not (tmp_path / "never").exists()
