@@ -1,0 +1,42 @@
+"""The per-seed report of the learned policies: each seed, mean ± std, median, OSC, targets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from train.seed_report import columns, report
+from train.specs import ControllerSpec
+
+
+def _records(name: str, rms: float, variation: float, terminated_paths: int = 0) -> list[dict]:
+    base = {"controller": name, "seed": 0, "rms_orientation_error_mrad": 2.0, "terminated": False}
+    return [
+        {**base, "scenario": "nominal", "rms_position_error_mm": rms, "torque_variation_nm": variation},
+        {**base, "scenario": "payload", "rms_position_error_mm": 2 * rms, "torque_variation_nm": variation},
+        {**base, "scenario": "unseen_paths", "rms_position_error_mm": 3 * rms, "torque_variation_nm": variation / 2,
+         "worst_rms_position_error_mm": 5 * rms, "terminated_paths": terminated_paths,
+         "terminated": bool(terminated_paths)},
+    ]  # fmt: skip
+
+
+def test_columns_are_ratios_to_osc_and_count_terminated_paths():
+    by = {r["scenario"]: r for r in _records("a", 1.0, 1800.0, terminated_paths=2)}
+    osc = {r["scenario"]: r for r in _records("osc", 0.5, 900.0)}
+    values = columns(by, osc)
+    assert values["C4 RMS [mm]"] == 1.0 and values["test set mean RMS [mm]"] == 3.0
+    assert values["test set worst RMS [mm]"] == 5.0 and values["payload RMS [mm]"] == 2.0
+    assert values["C4 Σ|Δτ| / OSC"] == 2.0 and values["test set Σ|Δτ| / OSC"] == 2.0
+    assert values["terminated"] == 2.0
+
+
+def test_report_has_every_seed_the_mean_std_median_and_osc():
+    specs = [ControllerSpec(f"sac_torque/seed_{s}", "sac", Path("m.zip")) for s in (0, 1, 2)]
+    records = _records("osc", 0.5, 900.0)
+    for spec, rms in zip(specs, (1.0, 2.0, 6.0), strict=True):
+        records += _records(spec.name, rms, 900.0)
+    text = report(Path("sac_torque"), records, specs)
+    lines = text.splitlines()
+    assert lines[4].startswith("| target | ≤ 0.5 | ≤ 1.0 |")
+    assert [line.split(" | ")[0] for line in lines[5:]] == ["| seed_0", "| seed_1", "| seed_2", "| mean ± std",
+                                                            "| median", "| OSC"]  # fmt: skip
+    assert lines[8].startswith("| mean ± std | 3.000 ± 2.646 |") and lines[9].startswith("| median | 2.000 |")
