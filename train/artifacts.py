@@ -205,14 +205,15 @@ def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:
 
 
 def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Path:
-    """Tracking RMS [mm] (log scale) and episode length vs env steps, as a PNG written atomically."""
+    """Tracking RMS [mm] (log scale), orientation RMS [mrad] (log scale, when recorded) and episode
+    length vs env steps, as a PNG written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure  # no pyplot: no global figure state
 
-    fig = Figure(figsize=(7.0, 5.0), layout="constrained")
-    ax_rms, ax_len = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    fig = Figure(figsize=(7.0, 6.5), layout="constrained")
+    ax_rms, ax_ori, ax_len = fig.subplots(3, 1, sharex=True, height_ratios=(2, 1.3, 1))
     steps = [r.timesteps for r in rows]
     rms = [r.tracking_rms_mm for r in rows]
     positive = [v for v in rms if v > 0 and math.isfinite(v)]
@@ -224,6 +225,12 @@ def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Pat
     ax_rms.grid(True, which="both", alpha=0.3)
     ax_rms.legend(loc="upper right")
     ax_rms.set_title(title or f"{path.parent.name}: SAC evaluations (deterministic policy)")
+    orientation = [r.orientation_rms_mrad for r in rows]
+    ax_ori.plot(steps, orientation, "o-", color="C2")
+    if any(v > 0 and math.isfinite(v) for v in orientation):
+        ax_ori.set_yscale("log")
+    ax_ori.set_ylabel("orientation RMS\n[mrad]")
+    ax_ori.grid(True, which="both", alpha=0.3)
     ax_len.plot(steps, [r.mean_length for r in rows], "o-", color="C1")
     ax_len.set_ylabel("episode length\n[steps]")
     ax_len.set_xlabel("env steps")

@@ -1,6 +1,7 @@
 """Every seed of the shipped learned policies against the targets: ``python -m train.seed_report``.
 
     python -m train.seed_report [POLICY_DIR ...] [--out DIR]
+    python -m train.seed_report [POLICY_DIR ...] --curves docs/sac_seeds.png
 
 A policy folder (default: the shipped ``sac_torque`` and ``sac_residual``) keeps each training seed
 in ``seeds/seed_<S>/`` (``model.zip``, ``config.yaml``, ``eval.csv``, ``learning_curve.png``). Each
@@ -99,11 +100,44 @@ def report(folder: Path, records: Sequence[Mapping[str, Any]], specs: Sequence[C
     return "\n".join(lines) + "\n"
 
 
+def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
+    """Every seed's validation position and orientation RMS against env steps, one column per policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from train.artifacts import atomic_write, read_eval_rows
+
+    fig = Figure(figsize=(5.0 * len(folders), 5.5), layout="constrained")
+    axes = fig.subplots(2, len(folders), sharex="col", squeeze=False)
+    for column, folder in enumerate(folders):
+        top, bottom = axes[0][column], axes[1][column]
+        for csv_path in sorted((folder / "seeds").glob("seed_*/eval.csv")):
+            rows = read_eval_rows(csv_path)
+            steps = [r.timesteps for r in rows]
+            top.plot(steps, [r.tracking_rms_mm for r in rows], "o-", ms=3, label=csv_path.parent.name)
+            bottom.plot(steps, [r.orientation_rms_mrad for r in rows], "o-", ms=3)
+        top.set_title(f"{folder.name}: validation paths (deterministic policy)")
+        top.set_ylabel("position RMS [mm]")
+        bottom.set_ylabel("orientation RMS [mrad]")
+        bottom.set_xlabel("env steps")
+        for ax in (top, bottom):
+            ax.set_yscale("log")
+            ax.grid(True, which="both", alpha=0.3)
+        top.legend(loc="upper right")
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m train.seed_report", description=__doc__.split("\n\n")[0])
     parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in SHIPPED_POLICIES])
     parser.add_argument("--out", type=Path, help="folder for seed_report.json and seed_report.md")
+    parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")
     args = parser.parse_args(argv)
+    if args.curves is not None:
+        print(f"wrote {plot_seed_curves(args.policies, args.curves)}")
+        return 0
     scenarios = get_scenarios(SCENARIOS)
     texts, all_records = [], []
     for folder in args.policies:
@@ -121,4 +155,3 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
-
