@@ -4,9 +4,10 @@ single env against Reacher-v5, the OSC closed loop over a batch of seeds, and En
 All blocks of a section run in interleaved rounds (``benchmarks.timing``); a ratio is the median of
 the per-round ratios of the two rates.
 
-* ceiling: ``mujoco.rollout`` alone on the vector env's own N plants with its thread pool (one
+* ceiling: ``mujoco.rollout`` alone on the vector env's own N plants with its thread count (one
   persistent ``Rollout``, threads = cores), ``frame_skip`` steps of a zero-order hold per call,
-  from the C4 start with gravity-holding torques: N env steps per call, no Python around it.
+  replaying the vector block below: each call starts from the states the env stepped from, with the
+  torques it applied (the same physics, without the env around it).
 * vector: ``gym.make_vec("PumaTrack-v0", num_envs=N, vectorization_mode="vector_entry_point")``
   with pre-drawn uniform random actions (episodes end on the position-error bound after about 30
   steps: autoresets included).
@@ -16,7 +17,8 @@ the per-round ratios of the two rates.
   through ``torques_to_action``, until every episode has ended; simulated time summed over the envs
   over the wall time of reset plus steps.
 * EnvPool (when installed): ``envpool.make_gymnasium("Reacher-v5", num_envs=N)`` with random
-  actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip.
+  actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip (timed
+  in the same rounds).
 """
 
 from __future__ import annotations
@@ -32,34 +34,36 @@ import numpy as np
 
 import puma_env
 from benchmarks.config import BenchConfig
-from benchmarks.physics import REACHER_ID, _env_block, _hold_state
+from benchmarks.physics import REACHER_ID, _env_block
 from benchmarks.timing import interleaved, random_actions
 from controllers import OperationalSpaceController, torques_to_action
-from puma_env.batch import STATE_SPEC, machine_cores
+from puma_env.batch import machine_cores
 
 
 def make_vec(num_envs: int, **kwargs: Any) -> Any:
     return gym.make_vec(puma_env.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
 
 
-def _ceiling_block(venv: Any, calls: int):
-    """``calls`` rollouts of the vector env's plants, as its step does them, without the env."""
-    plants = venv.core.plants
-    model = plants.models[0]
-    hold = _hold_state(model)
-    n, skip = plants.num_envs, plants.frame_skip
-    state = np.empty((n, mujoco.mj_stateSize(model, STATE_SPEC)))
-    mujoco.mj_getState(model, hold, state[0], STATE_SPEC)
-    state[:] = state[0]
-    control = np.tile(hold.ctrl, (n, skip, 1))
-    out = np.empty((n, skip, state.shape[1]))
-    sensor = np.empty((n, skip, model.nsensordata))
+def _ceiling_block(venv: Any, actions: np.ndarray, seed: int):
+    """``mujoco.rollout`` alone on the vector env's plants and thread count, replaying one block of
+    the env (``_vector_block``): from each step's recorded states with its recorded torques."""
+    plants = venv.unwrapped.core.plants
+    venv.reset(seed=seed)
+    states, controls = [], []
+    for a in actions:
+        states.append(plants.state.copy())
+        venv.step(a)
+        controls.append(np.repeat(plants.control[:, None, :], plants.frame_skip, axis=1))
+    model, skip = plants.models[0], plants.frame_skip
+    out = np.empty_like(np.repeat(states[0][:, None, :], skip, axis=1))
+    sensor = np.empty((plants.num_envs, skip, model.nsensordata))
     pool = mujoco.rollout.Rollout(nthread=plants.nthread)
     datas = [mujoco.MjData(model) for _ in range(max(plants.nthread, 1))]
+    steps = list(zip(states, controls, strict=True))
 
     def block() -> float:
         t0 = time.perf_counter()
-        for _ in range(calls):
+        for state, control in steps:
             pool.rollout(
                 plants.models, datas, state, control, skip_checks=True, nstep=skip, state=out, sensordata=sensor
             )
@@ -80,18 +84,19 @@ def _vector_block(venv: Any, actions: np.ndarray, seed: int):
     return block
 
 
-def _reacher_ceiling(cfg: BenchConfig) -> float:
-    """Reacher-v5 env steps per second that ``machine_cores()`` cores of ``mj_step`` allow."""
+def _reacher_mj_step_block(cfg: BenchConfig):
+    """``ceiling_steps`` single ``mj_step`` calls of Reacher-v5's model (EnvPool's ceiling)."""
     reacher = gym.make(REACHER_ID).unwrapped
     reacher.reset(seed=cfg.seed)
     model, data = reacher.model, reacher.data
-    rates = []
-    for _ in range(cfg.repeats):
+
+    def block() -> float:
         t0 = time.perf_counter()
         for _ in range(cfg.ceiling_steps):
             mujoco.mj_step(model, data)
-        rates.append(cfg.ceiling_steps / (time.perf_counter() - t0))
-    return machine_cores() * float(np.median(rates)) / reacher.frame_skip
+        return time.perf_counter() - t0
+
+    return block, reacher.frame_skip
 
 
 def _envpool_block(cfg: BenchConfig, n: int):
@@ -140,15 +145,15 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     """The figures of the module doc."""
     n = cfg.batch_num_envs
     venv = make_vec(n)
-    ceiling, pool = _ceiling_block(venv, cfg.vector_steps)
     space = venv.action_space
+    vector_actions = random_actions(space.low, space.high, cfg.vector_steps, cfg.seed)
+    ceiling, pool = _ceiling_block(venv, vector_actions, cfg.seed)
     single = gym.make(puma_env.ENV_ID)
     reacher = gym.make(REACHER_ID)
 
     def env_actions(env: gym.Env) -> np.ndarray:
         return random_actions(env.action_space.low, env.action_space.high, cfg.env_steps, cfg.seed)
 
-    vector_actions = random_actions(space.low, space.high, cfg.vector_steps, cfg.seed)
     blocks = {
         "ceiling": ceiling,
         "vector": _vector_block(venv, vector_actions, cfg.seed),
@@ -161,6 +166,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     if has_envpool:
         blocks["envpool"] = _envpool_block(cfg, n)
         counts["envpool"] = cfg.vector_steps * n
+        # EnvPool's ceiling: every core running Reacher's mj_step, frame_skip physics steps per env step.
+        blocks["envpool_ceiling"], reacher_skip = _reacher_mj_step_block(cfg)
+        counts["envpool_ceiling"] = machine_cores() * cfg.ceiling_steps / reacher_skip
     for block in blocks.values():  # warm-up
         block()
     seconds = interleaved(blocks, cfg.vector_repeats)
@@ -182,6 +190,5 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "envpool_installed": has_envpool,
     }
     if has_envpool:
-        out["envpool_ceiling_steps_per_s"] = _reacher_ceiling(cfg)
-        out["envpool_over_ceiling"] = out["envpool_steps_per_s"] / out["envpool_ceiling_steps_per_s"]
+        out["envpool_over_ceiling"] = ratio("envpool", "envpool_ceiling")
     return out

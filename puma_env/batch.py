@@ -53,10 +53,11 @@ class PlantBatch:
         self.nthread = threads
         self._pool = mujoco.rollout.Rollout(nthread=threads)
         self._datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
-        self._scratch = {id(m): mujoco.MjData(m) for m in self.models}  # for writing states
-        self.state = np.zeros((n, nstate))
-        for i in range(n):
-            self._write_row(i, np.asarray(model.qpos0), np.zeros(self.nv))
+        self._check_layout(model, nstate)
+        data = mujoco.MjData(model)
+        self._reset_state = np.zeros(nstate)  # time 0, qpos0, at rest (mj_resetData)
+        mujoco.mj_getState(model, data, self._reset_state, STATE_SPEC)
+        self.state = np.tile(self._reset_state, (n, 1))
         self._control = np.zeros((n, self.frame_skip, self.nu))
         self._out = np.zeros((n, self.frame_skip, nstate))
         self._sensor = np.zeros((n, self.frame_skip, model.nsensordata))
@@ -64,6 +65,11 @@ class PlantBatch:
     @property
     def num_envs(self) -> int:
         return self.state.shape[0]
+
+    @property
+    def control(self) -> np.ndarray:
+        """(N, nu) the torques the last step held [Nm] (a view)."""
+        return self._control[:, 0]
 
     @property
     def time(self) -> np.ndarray:
@@ -80,18 +86,24 @@ class PlantBatch:
         """(N, nv) joint velocities [rad/s] (a view)."""
         return self.state[:, 1 + self.nq : 1 + self.nq + self.nv]
 
-    def _write_row(self, i: int, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        model = self.models[i]
-        data = self._scratch[id(model)]
-        mujoco.mj_resetData(model, data)
-        data.qpos[:] = qpos
-        data.qvel[:] = qvel
-        mujoco.mj_getState(model, data, self.state[i], STATE_SPEC)
+    @staticmethod
+    def _check_layout(model: mujoco.MjModel, nstate: int) -> None:
+        """``time``, ``qpos``, ``qvel`` are views of the state rows: check MuJoCo's layout once."""
+        data = mujoco.MjData(model)
+        data.time, data.qpos[:], data.qvel[:] = 0.5, np.arange(1, model.nq + 1), -np.arange(1, model.nv + 1)
+        probe = np.zeros(nstate)
+        mujoco.mj_getState(model, data, probe, STATE_SPEC)
+        expected = np.concatenate(([0.5], data.qpos, data.qvel))
+        if not np.array_equal(probe[: 1 + model.nq + model.nv], expected):
+            raise RuntimeError("MuJoCo's full-physics state no longer starts with time, qpos, qvel")
 
     def reset_rows(self, env_ids: np.ndarray, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Put envs ``env_ids`` at time 0 in (qpos, qvel), shapes (k, nq), (k, nv)."""
-        for row, i in enumerate(env_ids.tolist()):
-            self._write_row(i, qpos[row], qvel[row])
+        """Put envs ``env_ids`` at time 0 in (qpos, qvel), shapes (k, nq), (k, nv), all else as
+        MuJoCo's reset leaves it."""
+        nq, nv = self.nq, self.nv
+        self.state[env_ids] = self._reset_state
+        self.state[env_ids, 1 : 1 + nq] = qpos
+        self.state[env_ids, 1 + nq : 1 + nq + nv] = qvel
 
     def step(self, ctrl: np.ndarray) -> np.ndarray:
         """Hold ``ctrl`` (N, nu) for ``frame_skip`` physics steps in every env; returns the (N,)

@@ -98,14 +98,21 @@ class TrackingCore:
         self.samplers = [task if isinstance(task, PathSampler) else None for task in tasks]
         first = {id(s): s(np.random.default_rng(0)) for s in self.samplers if s is not None}
         self.trajectories = [task if s is None else first[id(s)] for task, s in zip(tasks, self.samplers, strict=True)]
-        self._plans = {id(t): self.plan(t) for t in self.trajectories}  # the fixed paths, planned once
+        # Desired states: one table per fixed path (planned once), plus one per env with a sampled task.
+        fixed = list({id(t): t for t, s in zip(self.trajectories, self.samplers, strict=True) if s is None}.values())
+        self._fixed_slot = {id(t): k for k, t in enumerate(fixed)}
+        self._plans: list[EpisodePlan | None] = [self.plan(t) for t in fixed]
+        self._plans += [None] * (n if any(s is not None for s in self.samplers) else 0)
+        self._tables = np.zeros((len(self._plans), 2, 9))
+        for k, plan in enumerate(self._plans[: len(fixed)]):
+            self._write_table(k, plan.desired)  # type: ignore[union-attr]
+        self._slot = np.zeros(n, dtype=np.intp)  # env i's table
         self.rngs = [np.random.default_rng() for _ in range(n)]  # the faces seed them
         self.steps = np.zeros(n, dtype=np.int64)
         self.max_steps = np.zeros(n, dtype=np.int64)
         self.duration = np.ones(n)
         self.payload = np.full(n, options.payload)
         self.friction_scale = np.full(n, options.friction_scale)
-        self._desired = np.zeros((n, 2, 9))
         self._all = np.arange(n)
         self.previous_action = np.zeros((n, 3))  # the clipped action of the last step, 0 after a reset
         self.obs_size = OBS_SIZE + 3 if options.observe_previous_action else OBS_SIZE
@@ -131,19 +138,24 @@ class TrackingCore:
         return EpisodePlan(trajectory, desired, max_steps, duration, q0)
 
     def _episode_plan(self, i: int) -> EpisodePlan:
+        """Env i's plan for the episode starting now; points env i at its table."""
         trajectory = self.trajectories[i]
-        plan = self._plans.get(id(trajectory))
-        return plan if plan is not None and plan.trajectory is trajectory else self.plan(trajectory)
+        slot = self._fixed_slot.get(id(trajectory)) if self.samplers[i] is None else None
+        if slot is None:  # a sampled path: plan it into env i's own table
+            slot = len(self._fixed_slot) + i
+            self._plans[slot] = self.plan(trajectory)
+            self._write_table(slot, self._plans[slot].desired)  # type: ignore[union-attr]
+        self._slot[i] = slot
+        return self._plans[slot]  # type: ignore[return-value]
 
-    def _set_desired(self, i: int, desired: np.ndarray) -> None:
-        """Row i of the (N, L, 9) table, padded with its last instant (the end point at rest)."""
-        length = self._desired.shape[1]
-        if desired.shape[0] > length:  # a longer episode: pad every row to the new length
-            pad = np.repeat(self._desired[:, -1:], desired.shape[0] - length, axis=1)
-            self._desired = np.concatenate((self._desired, pad), axis=1)
-            length = desired.shape[0]
-        self._desired[i, : desired.shape[0]] = desired
-        self._desired[i, desired.shape[0] :] = desired[-1]
+    def _write_table(self, slot: int, desired: np.ndarray) -> None:
+        """Table ``slot`` of the (S, L, 9) tables, padded with its last instant (the end point at rest)."""
+        length = self._tables.shape[1]
+        if desired.shape[0] > length:  # a longer episode: pad every table to the new length
+            pad = np.repeat(self._tables[:, -1:], desired.shape[0] - length, axis=1)
+            self._tables = np.concatenate((self._tables, pad), axis=1)
+        self._tables[slot, : desired.shape[0]] = desired
+        self._tables[slot, desired.shape[0] :] = desired[-1]
 
     def reset(self, env_ids: np.ndarray | None = None) -> tuple[np.ndarray, Info]:
         """Start new episodes in ``env_ids`` (None: all); returns their observations and info."""
@@ -163,7 +175,6 @@ class TrackingCore:
                 set_friction(model, viscous * scale, coulomb * scale)
             plan = self._episode_plan(i)
             self.max_steps[i], self.duration[i] = plan.max_steps, plan.duration
-            self._set_desired(i, plan.desired)
             noise = opts.reset_noise_scale
             perturbation = rng.uniform(-noise, noise, 6)  # q, then dq
             qpos[row] = plan.q0 + perturbation[:3]
@@ -264,7 +275,7 @@ class TrackingCore:
         plants = self.plants
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
         rows = self._all if isinstance(ids, slice) else ids
-        desired = self._desired[rows, np.minimum(self.steps[rows], self._desired.shape[1] - 1)]
+        desired = self._tables[self._slot[rows], np.minimum(self.steps[rows], self._tables.shape[1] - 1)]
         tracking = track(q + self.joint_offsets, dq, desired, self.lengths)
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
         obs = observe(q, dq, desired, tracking, time_left)
