@@ -1,5 +1,5 @@
 # SAC in torque mode on the default task (C4, three blended circles, 20 s = 2000 steps at 100 Hz).
-# The setup the prototype learned with (shared/reference/measurements.md, 3rd row): reward
+# The setup policies/sac_torque was trained with (policies/README.md): reward
 # 1 - tanh(|e|/0.05) - 0.1|e_alpha| - 0.001|a|^2 and the scaled observation (the env's defaults),
 # gamma 0.98, otherwise SB3's defaults with the buffer bounded to 300k transitions.
 # About 30 min at ~85 steps/s: puma-train configs/sac_torque.yaml

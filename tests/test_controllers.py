@@ -294,7 +294,7 @@ def test_osc_tracks_blended_circles_and_friction_compensation_helps(circles):
         OperationalSpaceController(OSCConfig(friction_compensation=True)), circles, circles.duration, q0
     )
     assert rms(plain[:200]) <= 1e-3  # the first 2 s
-    assert rms(plain) <= 1e-3 and plain_saturated == 0  # the target on C4
+    assert rms(plain) <= 1e-3 and plain_saturated == 0  # the target on C4
     assert rms(comp) <= 0.05e-3 and comp_saturated == 0
     assert rms(comp) < 0.2 * rms(plain)
 

@@ -22,7 +22,7 @@ FIGURES = ("b1_joint_angles.png", "b2c_move.png", "c1_circle.png", "c4_beta.png"
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> tuple[Path, str]:
-    """The tiny budget of the issue, run once for the module (figures included)."""
+    """A tiny budget, run once for the module (figures included)."""
     out = tmp_path_factory.mktemp("eval") / "out"
     argv = ["--controllers", "osc", "spline_pd", "--scenarios", "circle", "--seeds", "0", "--out", str(out)]
     proc = subprocess.run([sys.executable, "-m", "train.evaluate", *argv], capture_output=True, text=True, timeout=120)

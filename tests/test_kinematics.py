@@ -182,7 +182,7 @@ def test_inverse_round_trip_on_both_branches() -> None:
 
 def test_inverse_of_the_lab_approach_configuration() -> None:
     pose = kin.forward(Q_APPROACH)
-    # assignment.md: the approach configuration lands at (0.788, 0.331), next to the C1 start.
+    # The WS 2020/21 sheet: the approach configuration lands at (0.788, 0.331), next to the C1 start.
     np.testing.assert_allclose(pose[:2], [0.788, 0.331], atol=1e-3)
     np.testing.assert_allclose(kin.inverse(pose, elbow="down"), Q_APPROACH, rtol=0, atol=1e-12)
     assert kin.inverse(pose, elbow="up")[1] > np.pi / 2
@@ -223,7 +223,7 @@ def test_out_of_reach_in_a_batch_names_the_worst() -> None:
 
 
 def test_out_of_reach_path_message_stays_short() -> None:
-    # assignment.md: with the flange only (L3 = 0.055) the C1 circle with upright tool is out of
+    # docs/provenance.md: with the flange only (L3 = 0.055) the C1 circle with upright tool is out of
     # reach by about 24 mm. The message names the worst point, not the whole path.
     beta = np.linspace(0.0, 2 * np.pi, 3601)
     circle = np.stack([0.6 + 0.2 * np.cos(beta), 0.35 + 0.2 * np.sin(beta), np.zeros_like(beta)], axis=-1)
@@ -333,3 +333,14 @@ def test_classify_takes_one_configuration() -> None:
 def test_bad_link_lengths_raise(bad):
     with pytest.raises(ValueError, match=r"lengths must be three finite link lengths >= 0 \[m\]"):
         kin.forward(np.zeros(3), lengths=bad)
+
+
+def test_the_c4_circle_keeps_det_j_away_from_zero() -> None:
+    """docs/provenance.md: on the lab's elbow-down branch the C1/C4 circle keeps |det J| =
+    L1 L2 |cos q2| >= 0.066, away from the singular q2 = +-pi/2."""
+    beta = np.linspace(0.0, 2 * np.pi, 3601)
+    circle = np.stack([0.6 + 0.2 * np.cos(beta), 0.35 + 0.2 * np.sin(beta), np.zeros_like(beta)], axis=-1)
+    q = kin.inverse(circle, elbow="down")
+    det = np.linalg.det(kin.jacobian(q))
+    np.testing.assert_allclose(np.abs(det), L1 * L2 * np.abs(np.cos(q[:, 1])), rtol=1e-9)
+    assert np.abs(det).min() >= 0.066

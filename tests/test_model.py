@@ -1,4 +1,4 @@
-"""The MuJoCo plant against the seed, assignment.md's puma560.prm rows and puma_env.provenance."""
+"""The MuJoCo plant against the seed, the course simulator's puma560.prm rows and puma_env.provenance."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def _gravity_torque(model: mujoco.MjModel, q: np.ndarray) -> np.ndarray:
 
 # --- the hand computation -----------------------------------------------------------------------
 
-# puma560.prm rows (assignment.md): masses [kg] and the centre of mass along each planar link [m].
+# The course simulator's puma560.prm rows: masses [kg] and the centre of mass along each planar link [m].
 M_UPPER, C_UPPER = 17.40, 0.068  # PUMA link 2
 M_FORE = 6.04 + 0.82  # PUMA links 3 and 4; link 4's com sits at the wrist, 0.4331 m from the elbow
 C_FORE = (6.04 * 0.143 + 0.82 * 0.4331) / M_FORE
@@ -92,7 +92,7 @@ def test_gravity_torque_matches_the_hand_computation(q: np.ndarray) -> None:
         assert mine[0] == pytest.approx(-G * (M_UPPER * C_UPPER + (M_FORE + M_WRIST) * L1), rel=0.01)
 
 
-# --- the seed's and assignment.md's numbers -----------------------------------------------------
+# --- the seed's and the course files' numbers -----------------------------------------------------
 
 
 def test_torque_limits_are_the_seed_table_1_values() -> None:
@@ -157,7 +157,7 @@ def test_joint_ranges_hold_the_lab_configurations_with_margin() -> None:
     q_a, q_b, q_c = (0.0, 0.0, 0.0), (-np.pi / 4, np.pi / 2, 0.0), (-np.pi / 2, np.pi / 4, 0.0)  # B1
     spline = _seed_b1_spline(np.linspace(0.0, 5.0, 501))
     np.testing.assert_allclose(spline[[0, 250, -1]], [q_a, q_b, q_c], atol=1e-12)
-    # measurements.md: the C4 circles stay inside this box on the lab's branch.
+    # The joint box the C4 circles sweep on the lab's branch, to two decimals (circle_q recomputes it).
     c4_low, c4_high = (-0.14, -0.51, -1.11), (0.94, 1.19, -0.09)
     # C1/C4 path recomputed: centre (0.6, 0.35), radius 0.2, tool upright, the lab's elbow branch.
     beta = np.linspace(0.0, 2 * np.pi, 361)
@@ -166,7 +166,7 @@ def test_joint_ranges_hold_the_lab_configurations_with_margin() -> None:
     configurations = np.vstack([spline, Q_APPROACH, c4_low, c4_high, circle_q])
     assert np.all(configurations >= ranges[:, 0] + margin), configurations.min(axis=0) - ranges[:, 0]
     assert np.all(configurations <= ranges[:, 1] - margin), ranges[:, 1] - configurations.max(axis=0)
-    # The recomputed circle lies inside measurements.md's box (to its two decimals).
+    # The recomputed circle lies inside that box (to its two decimals).
     assert np.all(circle_q.min(axis=0) >= np.array(c4_low) - 0.01)
     assert np.all(circle_q.max(axis=0) <= np.array(c4_high) + 0.01)
 
