@@ -81,10 +81,14 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
 
     code = (
         "import puma_env, controllers; from controllers import make_controller; "
-        "print(puma_env.__file__); print(type(make_controller('osc')).__name__)"
+        "from puma_env.trajectories import word_path; "
+        "print(puma_env.__file__); print(type(make_controller('osc')).__name__); print(word_path('Hi, 2!').duration)"
     )
-    where, name = run("python", "-c", code).split()
+    where, name, duration = run("python", "-c", code).split()
     assert Path(where).is_relative_to(env_dir) and name == "OperationalSpaceController"
+    from puma_env.trajectories import word_path
+
+    assert float(duration) == word_path("Hi, 2!").duration  # the font is a dependency of the wheel
     assert "shipped one: sac_residual, sac_smoke, sac_torque" in " ".join(run("puma-train", "--help").split())
     assert "SAC policies: sac_residual, sac_torque" in run("puma-eval", "--help")
     argv = ["--controllers", "osc", "--scenarios", "circle", "--json", "--no-figures", "--no-progress", "--out", "out"]
