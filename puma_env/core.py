@@ -160,6 +160,17 @@ class TrackingCore:
     def reset(self, env_ids: np.ndarray | None = None) -> tuple[np.ndarray, Info]:
         """Start new episodes in ``env_ids`` (None: all); returns their observations and info."""
         ids = self._all if env_ids is None else np.asarray(env_ids, dtype=np.intp)
+        self._start_episodes(ids, whole_batch=env_ids is None)
+        k = len(ids)
+        zeros = np.zeros((k, 3))
+        no_flags = np.zeros((k, 3), dtype=bool)
+        obs, info, _ = self._observe(ids, zeros, zeros.copy(), no_flags, np.zeros(k, np.int64), np.ones(k, bool))
+        info["termination_reason"] = np.full(k, None, dtype=object)
+        self._remember(ids, obs, info)
+        return obs, info
+
+    def _start_episodes(self, ids: np.ndarray, whole_batch: bool) -> None:
+        """The episode draws, plans and start states of envs ``ids``; the residual controller restarts them."""
         opts = self.options
         qpos, qvel = np.zeros((len(ids), 3)), np.zeros((len(ids), 3))
         for row, i in enumerate(ids.tolist()):
@@ -186,30 +197,25 @@ class TrackingCore:
         if controller is not None:
             if self.single:
                 controller.reset(self.trajectories[0])
-            elif env_ids is None:
+            elif whole_batch:
                 controller.reset(list(self.trajectories), None)
             else:
                 controller.reset([self.trajectories[i] for i in ids.tolist()], ids)
-        k = len(ids)
-        zeros = np.zeros((k, 3))
-        no_flags = np.zeros((k, 3), dtype=bool)
-        obs, info, _ = self._observe(ids, zeros, zeros.copy(), no_flags, np.zeros(k, np.int64), np.ones(k, bool))
-        info["termination_reason"] = np.full(k, None, dtype=object)
-        self._remember(ids, obs, info)
-        return obs, info
 
     # --- steps --------------------------------------------------------------------------------
 
-    def step(self, actions: Any, active: np.ndarray | None = None):
-        """One control step of every env; ``active`` (N,) bool marks the envs whose result counts
-        (the others are about to be reset: their generators are left untouched).
+    def step(self, actions: Any, restart: np.ndarray | None = None):
+        """One control step of every env. ``restart`` (N,) bool: envs that start a new episode
+        instead (Gymnasium's next-step autoreset): their actions are checked but not applied, and
+        they report the reset's observation and info with reward 0 and both flags False.
 
         Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
         n, opts, limits = self.num_envs, self.options, self.torque_limits
         given = check_actions(actions, n)
         action = np.clip(given, -1.0, 1.0)
         n_clipped = np.count_nonzero(action != given, axis=1)
-        active_ids = self._all if active is None else np.flatnonzero(active)
+        restarting = np.zeros(n, dtype=bool) if restart is None else np.asarray(restart, dtype=bool)
+        active_ids = np.flatnonzero(~restarting)
         if opts.action_mode == "residual":
             command = self._base_torque() + action * (opts.residual_scale * limits)
         else:
@@ -220,11 +226,15 @@ class TrackingCore:
         torque = np.clip(command, -limits, limits)
         unstable = self.plants.step(torque)
         self.steps += 1
-        noisy = ~unstable if active is None else active & ~unstable
-        obs, info, reward = self._observe(slice(None), action, torque, saturated, n_clipped, noisy)
-        off_track = info["position_error"] > opts.max_position_error
+        if restarting.any():  # their states are replaced: they report as after a reset
+            ids = np.flatnonzero(restarting)
+            self._start_episodes(ids, whole_batch=False)
+            action[ids], torque[ids], saturated[ids], n_clipped[ids], unstable[ids] = 0.0, 0.0, False, 0, False
+        obs, info, reward = self._observe(slice(None), action, torque, saturated, n_clipped, ~unstable)
+        off_track = (info["position_error"] > opts.max_position_error) & ~restarting
         terminated = off_track | unstable
-        truncated = (self.steps >= self.max_steps) & ~terminated
+        truncated = (self.steps >= self.max_steps) & ~terminated & ~restarting
+        reward[restarting] = 0.0
         if unstable.any():  # end those episodes on their last finite observation
             obs[unstable] = self._last_obs[unstable]
             reward[unstable] = 0.0

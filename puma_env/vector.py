@@ -157,14 +157,7 @@ class PumaTrackVectorEnv(VectorEnv):
         return full_obs, batched_info(full_info, mask)
 
     def step(self, actions: Any):
-        restart = np.flatnonzero(self._autoreset)
-        obs, reward, terminated, truncated, info = self.core.step(actions, active=~self._autoreset)
-        if restart.size:
-            obs[restart], restart_info = self.core.reset(restart)
-            reward[restart] = 0.0
-            terminated[restart] = truncated[restart] = False
-            for key, value in restart_info.items():
-                info[key][restart] = value
+        obs, reward, terminated, truncated, info = self.core.step(actions, restart=self._autoreset)
         self._autoreset = terminated | truncated
         every_env = np.ones(self.num_envs, dtype=bool)
         return obs.copy(), reward, terminated, truncated, batched_info(info, every_env)
