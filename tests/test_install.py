@@ -77,7 +77,7 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     def run(*cmd: str) -> str:
         proc = subprocess.run(cmd, cwd=empty, env=env, capture_output=True, text=True, timeout=300)
         assert proc.returncode == 0, proc.stderr
-        return proc.stdout
+        return proc.stdout + proc.stderr
 
     code = (
         "import puma_env, controllers; from controllers import make_controller; "
@@ -91,8 +91,10 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     assert float(duration) == word_path("Hi, 2!").duration  # the font is a dependency of the wheel
     assert "shipped one: sac_residual, sac_smoke, sac_torque" in " ".join(run("puma-train", "--help").split())
     assert "SAC policies: sac_residual, sac_torque" in run("puma-eval", "--help")
-    argv = ["--controllers", "osc", "--scenarios", "circle", "--json", "--no-figures", "--no-progress", "--out", "out"]
-    (record,) = json.loads(run("puma-eval", *argv))
+    # Core dependencies only: no matplotlib, so the figures are skipped with a note, not a traceback.
+    out = run("puma-eval", "--controllers", "osc", "--scenarios", "circle", "--no-progress", "--out", "out")
+    assert "matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures" in out
+    record = json.loads(Path(empty / "out" / "scorecard.json").read_text())[0]
     assert record["controller"] == "osc" and record["steps"] == 500 and not record["terminated"]
     assert sorted(p.name for p in empty.iterdir()) == ["out"]
 
@@ -107,3 +109,16 @@ def test_puma_train_takes_a_shipped_config_by_name(tmp_path, monkeypatch):
     assert config_path("sac_smoke") == Path("sac_smoke")
     with pytest.raises(ValueError, match=r"'sac_nope' is neither a file nor a shipped config \(sac_residual, "):
         config_path("sac_nope")
+
+
+def test_puma_eval_without_matplotlib_skips_the_figures_with_a_note(tmp_path, monkeypatch, capsys):
+    import importlib.util
+
+    from train import evaluate
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    out = tmp_path / "out"
+    assert evaluate.main(["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--out", str(out)]) == 0
+    assert "matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures" in capsys.readouterr().out
+    assert sorted(p.name for p in out.iterdir()) == ["scorecard.csv", "scorecard.json", "scorecard.md"]

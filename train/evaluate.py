@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -202,6 +203,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_video_path(args.video)
         if not specs:
             raise UsageError("no controller left to run")
+        figures = not args.no_figures
+        if figures and importlib.util.find_spec("matplotlib") is None:
+            notes.append("matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures")
+            figures = False
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2
@@ -221,7 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             torch.set_num_threads(1)  # one small MLP per step: threads only add overhead here
         records, logs = evaluate(specs, scenarios, seeds, progress=not args.no_progress)
         written = list(write_scorecard(out, records).values())
-        if not args.no_figures:
+        if figures:
             written += draw_figures(out, specs, scenarios, seeds[0], logs)
         if args.video is not None:
             video_spec = next((s for s in specs if s.name == "osc"), specs[0])
