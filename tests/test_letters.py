@@ -50,6 +50,8 @@ def test_capitals_stand_on_the_baseline_and_are_height_high():
     assert points[:, 1].min() == pytest.approx(0.3) and points[:, 1].max() == pytest.approx(0.35)
     descender = np.array(word_points("g", (0.4, 0.3), 0.05))
     assert descender[:, 1].min() < 0.3 - 0.01  # below the baseline
+    every = np.array(word_points(drawable().strip(), (0.0, 0.0), 21.0))  # in font units
+    assert every[:, 1].min() == pytest.approx(-7.0) and every[:, 1].max() == pytest.approx(25.0)  # the docstring
 
 
 def test_width_gives_every_character_the_same_box_and_spacing_a_gap():

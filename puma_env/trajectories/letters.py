@@ -6,7 +6,8 @@ the baseline to the top of the capitals, y down); here they are scaled so that t
 ``height`` metres high, with the baseline of the text through ``origin``. The tool cannot lift off
 the plane's path, so every move between strokes (within a letter and from one letter to the next)
 is a straight segment of the path, drawn too. Descenders (g, j, p, q, y) and some punctuation reach
-below the baseline, by at most 7/21 of ``height``.
+below the baseline, by at most 7/21 of ``height``; brackets and a few symbols reach 4/21 of it above
+the capitals.
 
 Letters keep the font's own widths, unless ``width`` gives every character the same box (the
 glyph scaled horizontally to it). ``spacing`` adds a gap after every character.
