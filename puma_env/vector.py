@@ -16,7 +16,8 @@ Gymnasium's ``_key`` mask (all True: every env reports every key every step).
 Arguments: ``num_envs`` and those of ``PumaTrackEnv``, with two extensions: ``trajectory`` may be a
 list of ``num_envs`` trajectories (env i tracks the i-th), and ``residual_controller`` must work
 over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
-arrays). Rendering is the single env's (``render_mode`` must be None here).
+arrays). ``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm and its
+target; the single env also draws its path).
 """
 
 from __future__ import annotations
@@ -24,16 +25,20 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
+import gymnasium as gym
+import mujoco
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
 from puma_env.env import env_model
-from puma_env.model import PlantName, as_plant, load_model, nominal_friction
+from puma_env.model import TARGET_BODY, PlantName, as_plant, load_model, nominal_friction
 from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_tasks, resolve_frame_skip
+from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
 from puma_env.trajectories import check_feasible
 from puma_env.trajectories.sampler import PathSampler
@@ -63,7 +68,7 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
 class PumaTrackVectorEnv(VectorEnv):
     """N planar PUMAs tracking their trajectories in one batch (see the module doc)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
 
     def __init__(
         self,
@@ -91,10 +96,9 @@ class PumaTrackVectorEnv(VectorEnv):
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
-        if render_mode is not None:
-            raise ValueError(
-                f"render_mode must be None for the vector env (render a single PumaTrack-v0), got {render_mode!r}"
-            )
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
+        check_render_mode(render_mode)  # no GL backend: a clear error now, not a crash later
         self.num_envs = n = int(num_envs)
         self.options = EnvOptions(
             friction_scale=friction_scale,
@@ -123,7 +127,10 @@ class PumaTrackVectorEnv(VectorEnv):
             self.options, tasks, model, self.frame_skip, nominal_friction(load_model(plant=self.plant))
         )
         self.torque_limits = self.core.torque_limits
-        self.render_mode = None
+        self.render_mode = render_mode
+        self._size = {"width": int(width), "height": int(height)}
+        self._renderer: CheckedRenderer | None = None
+        self._render_data: mujoco.MjData | None = None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)
@@ -167,5 +174,27 @@ class PumaTrackVectorEnv(VectorEnv):
         """Each env's current path."""
         return list(self.core.trajectories)
 
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One rgb_array frame per env (None without ``render_mode``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        model = self.core.models[0]  # every env's geometry (payloads are not drawn)
+        if self._renderer is None:
+            self._render_data = mujoco.MjData(model)
+            self._renderer = CheckedRenderer(model, self._render_data, camera_name="side", **self._size)
+        data, target = self._render_data, model.body(TARGET_BODY).mocapid[0]
+        frames = []
+        for i, trajectory in enumerate(self.core.trajectories):
+            mujoco.mj_setState(model, data, self.core.plants.state[i], STATE_SPEC)
+            x_d = trajectory.sample(float(data.time))[0]
+            data.mocap_pos[target] = (x_d[0], -0.04, x_d[1])  # in front of the arm
+            mujoco.mj_kinematics(model, data)
+            frames.append(self._renderer.render("rgb_array"))
+        return tuple(frames)
+
     def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
         self.core.close()

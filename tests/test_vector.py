@@ -193,8 +193,19 @@ def test_vector_env_takes_the_single_env_arguments():
     assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector]
     with pytest.raises(ValueError, match="num_envs must be a whole number >= 1, got 0"):
         make_vec(0)
-    with pytest.raises(ValueError, match="render_mode must be None for the vector env"):
-        make_vec(2, render_mode="rgb_array")
+    with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array' for the vector env, got 'human'"):
+        make_vec(2, render_mode="human")
+
+
+def test_rgb_render_gives_one_frame_per_env():
+    vec = make_vec(2, render_mode="rgb_array", width=160, height=120)
+    vec.reset(seed=0)
+    for _ in range(30):
+        vec.step(np.array([[1.0, 1.0, 1.0], [-1.0, -1.0, -1.0]], np.float32))
+    frames = vec.render()
+    assert len(frames) == 2 and all(f.shape == (120, 160, 3) and f.dtype == np.uint8 for f in frames)
+    assert frames[0].std() > 5.0 and not np.array_equal(frames[0], frames[1])  # two arms, two poses
+    vec.close()
 
 
 def test_sb3_adapter_equals_dummy_vec_env_and_trains():
