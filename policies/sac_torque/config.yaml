@@ -1,5 +1,6 @@
+algorithm: sac
 env:
-  trajectory: blended_circles
+  trajectory: random
   frame_skip: 10
   friction_scale: 1.0
   payload: 0.0
@@ -8,8 +9,10 @@ env:
   reward_weights:
     position: 1.0
     position_scale: 0.05
-    orientation: 0.1
+    orientation: 1.0
+    orientation_scale: 0.3125
     effort: 0.001
+    smoothness: 1.0
   reset_noise_scale: 0.001
   max_position_error: 0.3
   action_mode: torque
@@ -17,6 +20,7 @@ env:
   residual_controller: osc
   payload_range: null
   friction_scale_range: null
+  observe_previous_action: true
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -32,14 +36,15 @@ sac:
     - 256
     - 256
     activation: relu
-total_steps: 150000
+total_steps: 100000
 seed: 0
 n_envs: 1
 vec_env: dummy
-eval_freq: 10000
-n_eval_episodes: 1
+eval_freq: 5000
+n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque
+out_dir: runs/sac_torque/seed_0
 device: cpu
-progress_bar: true
+progress_bar: false
+max_minutes: 22.0

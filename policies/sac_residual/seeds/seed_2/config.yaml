@@ -1,0 +1,52 @@
+algorithm: sac
+env:
+  trajectory: random
+  frame_skip: 10
+  friction_scale: 1.0
+  payload: 0.0
+  torque_noise_scale: 0.0
+  observation_noise_scale: 0.0
+  reward_weights:
+    position: 1.0
+    position_scale: 0.005
+    orientation: 1.0
+    orientation_scale: 0.03125
+    effort: 0.001
+    smoothness: 0.1
+  reset_noise_scale: 0.001
+  max_position_error: 0.3
+  action_mode: residual
+  residual_scale: 0.1
+  residual_controller: osc
+  payload_range:
+  - 0.0
+  - 2.0
+  friction_scale_range: null
+  observe_previous_action: true
+sac:
+  learning_rate: 0.0003
+  buffer_size: 300000
+  learning_starts: 5000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.98
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs:
+    net_arch:
+    - 256
+    - 256
+    activation: relu
+total_steps: 100000
+seed: 2
+n_envs: 1
+vec_env: dummy
+eval_freq: 5000
+n_eval_episodes: 6
+checkpoint_freq: 25000
+save_replay_buffer: true
+out_dir: runs/sac_residual/seed_2
+device: cpu
+progress_bar: false
+max_minutes: 22.0
