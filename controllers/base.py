@@ -80,4 +80,4 @@ def raise_non_finite(
 
 def clip_torques(raw: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The torques clipped to +-limits [Nm], and where the unclipped torque exceeded them."""
-    return np.clip(raw, -limits, limits), np.abs(raw) > limits
+    return raw.clip(-limits, limits), np.abs(raw) > limits

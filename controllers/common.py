@@ -47,9 +47,9 @@ class TrajectoryBatch:
 
     def sample(self, t: np.ndarray) -> Samples:
         """Desired (p, dp, ddp), each (N, 3), at each env's time t (N,) [s]."""
-        if len(self._groups) == 1 and np.all(t == t[0]):
-            p, dp, ddp = self._groups[0][0].sample(float(t[0]))  # the common case: one path, one time
-            return tuple(np.broadcast_to(v, (len(t), 3)) for v in (p, dp, ddp))  # type: ignore[return-value]
+        if len(self._groups) == 1 and (t == t[0]).all():  # the common case: one path, one time
+            p, dp, ddp = (np.asarray(v, dtype=float)[None] for v in self._groups[0][0].sample(float(t[0])))
+            return p.repeat(len(t), axis=0), dp.repeat(len(t), axis=0), ddp.repeat(len(t), axis=0)
         out = np.empty((3, len(t), 3))
         for tracked, envs in self._groups:
             times = t[envs]
@@ -171,9 +171,10 @@ class NominalModelController:
                 raise ValueError(f"{name} must have shape {shape} [{unit}], got shape {value.shape}")
         if t.shape not in ((), (n,)) and not (n == 1 and t.shape == (1,)):
             raise ValueError(f"t must be a float or an array of shape ({n},) [s], got shape {t.shape}")
-        t, q, dq = np.broadcast_to(t, (n,)), q.reshape(n, 3), dq.reshape(n, 3)
-        finite = np.isfinite(t) & np.isfinite(q).all(axis=1) & np.isfinite(dq).all(axis=1)
-        if not finite.all():
+        t = t.reshape(n) if t.size == n else np.full(n, t)
+        q, dq = q.reshape(n, 3), dq.reshape(n, 3)
+        if not (np.isfinite(t).all() and np.isfinite(q).all() and np.isfinite(dq).all()):
+            finite = np.isfinite(t) & np.isfinite(q).all(axis=1) & np.isfinite(dq).all(axis=1)
             raise_non_finite(t, q, dq, int(np.argmin(finite)), single)
         self._single = single
         return t, q, dq
@@ -184,7 +185,7 @@ class NominalModelController:
         t, q, dq = self._states(t, q, dq)
         desired = self._batch.sample(t)  # type: ignore[union-attr]
         raw = self._law(t, q, dq, desired)
-        if not np.all(np.isfinite(raw)):
+        if not np.isfinite(raw).all():
             raise_non_finite(t, q, dq, int(np.argmin(np.isfinite(raw).all(axis=1))), self._single, raw)
         tau, self._saturated = clip_torques(raw, self.torque_limits)
         self._commanded(t, q, dq, tau)

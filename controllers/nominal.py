@@ -44,6 +44,11 @@ def _batch3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
     return arr
 
 
+def _suffix_sum(a: np.ndarray) -> np.ndarray:
+    """out[..., k] = sum_{j >= k} a[..., j] (the reversed cumulative sum along the last axis)."""
+    return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
+
+
 def _rotate(c: np.ndarray, s: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(x, z) of R(phi) d for a hinge about +y: x' = c x + s z, z' = -s x + c z."""
     return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
@@ -115,8 +120,8 @@ class NominalModel:
         phi = np.cumsum(q, axis=-1)[..., None, :]  # absolute link angles, broadcast over bodies
         ex, ez = _rotate(np.cos(phi), np.sin(phi), self._segments)
         # dR/dphi d = (e_z, -e_x); column k sums the segments of joints j >= k.
-        jac_x = np.flip(np.cumsum(np.flip(ez, -1), -1), -1)
-        jac_z = -np.flip(np.cumsum(np.flip(ex, -1), -1), -1)
+        jac_x = _suffix_sum(ez)
+        jac_z = -_suffix_sum(ex)
         return jac_x, jac_z, ex, ez
 
     def dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -141,7 +146,7 @@ class NominalModel:
         jac_x, jac_z, ex, ez = self.com_jacobians(q)
         omega = np.cumsum(dq, axis=-1)[..., None, :]
         jac = np.concatenate([jac_x, jac_z], axis=-2)
-        jac_dot = -np.flip(np.cumsum(np.flip(np.concatenate([omega * ex, omega * ez], axis=-2), -1), -1), -1)
+        jac_dot = -_suffix_sum(np.concatenate([omega * ex, omega * ez], axis=-2))
         weighted = jac_dot.swapaxes(-1, -2) @ (self._row_masses[:, None] * jac)
         return weighted + weighted.swapaxes(-1, -2)
 

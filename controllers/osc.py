@@ -44,8 +44,12 @@ def floored_inverse(a: np.ndarray, floor: float) -> np.ndarray:
     same: every eigenvalue is >= floor when floor * trace(a^-1) <= 1 (trace(a^-1) = sum 1/sigma_i
     >= 1/sigma_min). Only the other matrices (det(a) = prod sigma_i < floor^3 rules the inverse out
     at once) take the eigen-decomposition, which costs several times more on a batch."""
-    out = np.empty_like(a)
     exact = np.linalg.det(a) >= floor**3  # necessary for sigma_min >= floor
+    if exact.all():  # the common case, without the row selections below
+        inverse = np.linalg.inv(a)
+        if (floor * np.trace(inverse, axis1=-2, axis2=-1) <= 1.0).all():
+            return inverse
+    out = np.empty_like(a)
     inverse = np.linalg.inv(a[exact])
     certified = floor * np.trace(inverse, axis1=-2, axis2=-1) <= 1.0
     out[exact] = inverse  # rows that fail the certificate are overwritten below

@@ -122,7 +122,7 @@ class PlantBatch:
         final = self._out[:, -1]
         # MuJoCo's reset puts time back to 0 (+ one step); a regular control step adds frame_skip steps.
         advanced = final[:, 0] > self.state[:, 0] + (self.frame_skip - 0.5) * self.timestep
-        unstable = ~(advanced & np.all(np.isfinite(final), axis=1))
+        unstable = ~(advanced & np.isfinite(final).all(axis=1))
         if unstable.any():
             self.state[~unstable] = final[~unstable]
         else:

@@ -51,9 +51,8 @@ def check_actions(actions: Any, num_envs: int) -> np.ndarray:
     a = np.asarray(actions, dtype=np.float64)
     if a.shape != (num_envs, 3):
         raise ValueError(f"actions must have shape ({num_envs}, 3), got shape {a.shape}")
-    finite = np.isfinite(a).all(axis=1)
-    if not finite.all():
-        i = int(np.argmin(finite))
+    if not np.isfinite(a).all():
+        i = int(np.argmin(np.isfinite(a).all(axis=1)))
         raise ValueError(f"action must be finite, got {a[i].tolist()} (env {i})")
     return a
 
@@ -212,29 +211,33 @@ class TrackingCore:
         Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
         n, opts, limits = self.num_envs, self.options, self.torque_limits
         given = check_actions(actions, n)
-        action = np.clip(given, -1.0, 1.0)
-        n_clipped = np.count_nonzero(action != given, axis=1)
+        action = given.clip(-1.0, 1.0)
+        n_clipped = (action != given).sum(axis=1)
         restarting = np.zeros(n, dtype=bool) if restart is None else np.asarray(restart, dtype=bool)
-        active_ids = np.flatnonzero(~restarting)
+        restarts = restart is not None and bool(restarting.any())
         if opts.action_mode == "residual":
             command = self._base_torque() + action * (opts.residual_scale * limits)
         else:
             command = action * limits
         if opts.torque_noise_scale > 0.0:
-            command = command + self._normal(active_ids, 3, opts.torque_noise_scale) * limits
+            command = command + self._normal(np.flatnonzero(~restarting), 3, opts.torque_noise_scale) * limits
         saturated = np.abs(command) >= limits
-        torque = np.clip(command, -limits, limits)
+        torque = command.clip(-limits, limits)
         unstable = self.plants.step(torque)
         self.steps += 1
-        if restarting.any():  # their states are replaced: they report as after a reset
+        if restarts:  # their states are replaced: they report as after a reset
             ids = np.flatnonzero(restarting)
             self._start_episodes(ids, whole_batch=False)
             action[ids], torque[ids], saturated[ids], n_clipped[ids], unstable[ids] = 0.0, 0.0, False, 0, False
         obs, info, reward = self._observe(slice(None), action, torque, saturated, n_clipped, ~unstable)
-        off_track = (info["position_error"] > opts.max_position_error) & ~restarting
+        off_track = info["position_error"] > opts.max_position_error
+        truncated = self.steps >= self.max_steps
+        if restarts:
+            off_track &= ~restarting
+            truncated &= ~restarting
+            reward[restarting] = 0.0
         terminated = off_track | unstable
-        truncated = (self.steps >= self.max_steps) & ~terminated & ~restarting
-        reward[restarting] = 0.0
+        truncated &= ~terminated
         if unstable.any():  # end those episodes on their last finite observation
             obs[unstable] = self._last_obs[unstable]
             reward[unstable] = 0.0
@@ -284,8 +287,7 @@ class TrackingCore:
         noise."""
         plants = self.plants
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
-        rows = self._all if isinstance(ids, slice) else ids
-        desired = self._tables[self._slot[rows], np.minimum(self.steps[rows], self._tables.shape[1] - 1)]
+        desired = self._tables[self._slot[ids], np.minimum(self.steps[ids], self._tables.shape[1] - 1)]
         tracking = track(q + self.joint_offsets, dq, desired, self.lengths)
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
         obs = observe(q, dq, desired, tracking, time_left)

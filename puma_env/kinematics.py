@@ -26,6 +26,7 @@ forearm d4, tool l3), which the seed's chain approximates with L1 = a2 + a3.
 
 from __future__ import annotations
 
+import functools
 from enum import Enum
 from typing import Literal
 
@@ -46,9 +47,7 @@ class Singularity(str, Enum):
     SINGULAR = "singular"
 
 
-def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[float, float, float]:
-    if lengths is None:
-        return tuple(default_link_lengths())  # type: ignore[return-value]
+def _check_lengths(lengths: LinkLengths | tuple[float, float, float]) -> tuple[float, float, float]:
     values = np.asarray(lengths, dtype=float)
     if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0):
         raise ValueError(f"lengths must be three finite link lengths >= 0 [m] (L1, L2, L3), got {lengths!r}")
@@ -56,13 +55,33 @@ def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[
     return l1, l2, l3
 
 
+_check_lengths_once = functools.lru_cache(maxsize=64)(_check_lengths)  # per value of a hashable tuple
+
+
+def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[float, float, float]:
+    if lengths is None:
+        lengths = default_link_lengths()
+    try:
+        return _check_lengths_once(lengths)  # the model's LinkLengths: checked on the first call only
+    except TypeError:  # unhashable (an array, a list)
+        return _check_lengths(lengths)
+
+
 def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (..., 3), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite, got {arr!r}")
     return arr
+
+
+def _stack(*columns: np.ndarray) -> np.ndarray:
+    """``np.stack(columns, axis=-1)`` of equally shaped arrays, at a third of its cost on small batches."""
+    out = np.empty((*np.shape(columns[0]), len(columns)))
+    for k, column in enumerate(columns):
+        out[..., k] = column
+    return out
 
 
 # --- the seed's DH chain (A1-A3) -------------------------------------------------------------
@@ -104,7 +123,7 @@ def forward_dh(q, lengths=None) -> np.ndarray:
     q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
     x = np.cos(q1) * l1 + np.sin(q12) * l2 + np.sin(q123) * l3
     y = np.sin(q1) * l1 - np.cos(q12) * l2 - np.cos(q123) * l3
-    return np.stack([x, y, q123 - np.pi / 2], axis=-1)
+    return _stack(x, y, q123 - np.pi / 2)
 
 
 def jacobian_dh(q, lengths=None) -> np.ndarray:
@@ -125,7 +144,7 @@ def forward(q, lengths=None) -> np.ndarray:
     q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
     x = l1 * np.cos(q1) + l2 * np.sin(q12) + l3 * np.sin(q123)
     y = -l1 * np.sin(q1) + l2 * np.cos(q12) + l3 * np.cos(q123)
-    return np.stack([x, y, q123], axis=-1)
+    return _stack(x, y, q123)
 
 
 def jacobian(q, lengths=None) -> np.ndarray:
@@ -162,7 +181,7 @@ def forward_and_velocity(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray]:
     y = -l1 * s1 + l2 * c12 + l3 * c123
     dx = -l1 * s1 * w1 + l2 * c12 * w12 + l3 * c123 * w123
     dy = -l1 * c1 * w1 - l2 * s12 * w12 - l3 * s123 * w123
-    return np.stack([x, y, q123], axis=-1), np.stack([dx, dy, w123], axis=-1)
+    return _stack(x, y, q123), _stack(dx, dy, w123)
 
 
 def jacobian_dot(q, dq, lengths=None) -> np.ndarray:

@@ -76,5 +76,5 @@ def observe(
         axis=1,
     )  # fmt: skip
     obs = OBS_SCALE * (raw - OBS_OFFSET)
-    obs[:, ERROR_SLICE] = np.clip(obs[:, ERROR_SLICE], -ERROR_OBS_CLIP, ERROR_OBS_CLIP)
+    obs[:, ERROR_SLICE] = obs[:, ERROR_SLICE].clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP)
     return obs
