@@ -137,31 +137,37 @@ _TASK_TO_DH = np.array([1.0, -1.0, 1.0])  # diag(1, -1, 1) maps task rows to DH 
 # --- the task frame ---------------------------------------------------------------------------
 
 
+# Link k's vector in the task frame, from its absolute angle phi_k = q1 + ... + qk: the upper arm's is
+# L1 (cos phi_1, -sin phi_1), the others' Lk (sin phi_k, cos phi_k) (the seed's -pi/2 at joint 2, A1).
+_UPPER_ARM = np.array([True, False, False])
+
+
+def _link_vectors(phi: np.ndarray, lengths: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """x and y parts of the three link vectors, each (..., 3), at absolute link angles phi (..., 3).
+    The tip is their sum; d(x part)/dphi_k = y part and d(y part)/dphi_k = -x part."""
+    s, c = np.sin(phi), np.cos(phi)
+    return np.where(_UPPER_ARM, c, s) * lengths, np.where(_UPPER_ARM, -s, c) * lengths
+
+
+def _suffix_sum(a: np.ndarray) -> np.ndarray:
+    """out[..., k] = sum_{j >= k} a[..., j]: a joint moves every link from its own on."""
+    return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
+
+
 def forward(q, lengths=None) -> np.ndarray:
     """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
-    q = _as_vec3(q, "q")
-    l1, l2, l3 = _lengths(lengths)
-    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
-    x = l1 * np.cos(q1) + l2 * np.sin(q12) + l3 * np.sin(q123)
-    y = -l1 * np.sin(q1) + l2 * np.cos(q12) + l3 * np.cos(q123)
-    return _stack(x, y, q123)
+    phi = _as_vec3(q, "q").cumsum(axis=-1)  # q1, q1 + q2, q1 + q2 + q3
+    link_x, link_y = _link_vectors(phi, _lengths(lengths))
+    return _stack(link_x.sum(axis=-1), link_y.sum(axis=-1), phi[..., 2])
 
 
 def jacobian(q, lengths=None) -> np.ndarray:
     """d(x, y, alpha)/dq in the task frame, shape (..., 3, 3)."""
-    q = _as_vec3(q, "q")
-    l1, l2, l3 = _lengths(lengths)
-    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q12), np.cos(q12)
-    s123, c123 = np.sin(q123), np.cos(q123)
-    jac = np.empty((*q.shape[:-1], 3, 3))
-    jac[..., 0, 2] = l3 * c123
-    jac[..., 0, 1] = l2 * c12 + jac[..., 0, 2]
-    jac[..., 0, 0] = -l1 * s1 + jac[..., 0, 1]
-    jac[..., 1, 2] = -l3 * s123
-    jac[..., 1, 1] = -l2 * s12 + jac[..., 1, 2]
-    jac[..., 1, 0] = -l1 * c1 + jac[..., 1, 1]
+    phi = _as_vec3(q, "q").cumsum(axis=-1)
+    link_x, link_y = _link_vectors(phi, _lengths(lengths))
+    jac = np.empty((*phi.shape[:-1], 3, 3))
+    jac[..., 0, :] = _suffix_sum(link_y)
+    jac[..., 1, :] = -_suffix_sum(link_x)
     jac[..., 2, :] = 1.0
     return jac
 
@@ -169,39 +175,23 @@ def jacobian(q, lengths=None) -> np.ndarray:
 def forward_and_velocity(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray]:
     """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
     of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step)."""
-    q = _as_vec3(q, "q")
-    dq = _as_vec3(dq, "dq")
-    l1, l2, l3 = _lengths(lengths)
-    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
-    w1, w12, w123 = dq[..., 0], dq[..., 0] + dq[..., 1], dq.sum(axis=-1)
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q12), np.cos(q12)
-    s123, c123 = np.sin(q123), np.cos(q123)
-    x = l1 * c1 + l2 * s12 + l3 * s123
-    y = -l1 * s1 + l2 * c12 + l3 * c123
-    dx = -l1 * s1 * w1 + l2 * c12 * w12 + l3 * c123 * w123
-    dy = -l1 * c1 * w1 - l2 * s12 * w12 - l3 * s123 * w123
-    return _stack(x, y, q123), _stack(dx, dy, w123)
+    phi = _as_vec3(q, "q").cumsum(axis=-1)
+    omega = _as_vec3(dq, "dq").cumsum(axis=-1)  # absolute link rates
+    link_x, link_y = _link_vectors(phi, _lengths(lengths))
+    pose = _stack(link_x.sum(axis=-1), link_y.sum(axis=-1), phi[..., 2])
+    return pose, _stack((link_y * omega).sum(axis=-1), -(link_x * omega).sum(axis=-1), omega[..., 2])
 
 
 def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
     velocity-product acceleration that operational space control cancels."""
-    q = _as_vec3(q, "q")
-    dq = _as_vec3(dq, "dq")
-    l1, l2, l3 = _lengths(lengths)
-    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
-    w1, w12, w123 = dq[..., 0], dq[..., 0] + dq[..., 1], dq.sum(axis=-1)
-    s1, c1 = np.sin(q1), np.cos(q1)
-    s12, c12 = np.sin(q12), np.cos(q12)
-    s123, c123 = np.sin(q123), np.cos(q123)
-    jd = np.zeros((*np.broadcast_shapes(q.shape, dq.shape)[:-1], 3, 3))
-    jd[..., 0, 2] = -l3 * s123 * w123
-    jd[..., 0, 1] = -l2 * s12 * w12 + jd[..., 0, 2]
-    jd[..., 0, 0] = -l1 * c1 * w1 + jd[..., 0, 1]
-    jd[..., 1, 2] = -l3 * c123 * w123
-    jd[..., 1, 1] = -l2 * c12 * w12 + jd[..., 1, 2]
-    jd[..., 1, 0] = l1 * s1 * w1 + jd[..., 1, 1]
+    phi = _as_vec3(q, "q").cumsum(axis=-1)
+    omega = _as_vec3(dq, "dq").cumsum(axis=-1)
+    link_x, link_y = _link_vectors(phi, _lengths(lengths))
+    rate_x, rate_y = link_y * omega, -link_x * omega  # d(link vectors)/dt
+    jd = np.zeros((*rate_x.shape[:-1], 3, 3))
+    jd[..., 0, :] = _suffix_sum(rate_y)
+    jd[..., 1, :] = -_suffix_sum(rate_x)
     return jd
 
 
