@@ -91,10 +91,8 @@ class OperationalSpaceController(NominalModelController):
         """The commanded task acceleration ddx_d + Kv (dx_d - J dq) + Kp (x_d - x) - J-dot dq
         [m/s^2; rad/s^2 on alpha], shape (N, 3), and J (N, 3, 3)."""
         x_d, dx_d, ddx_d = desired
-        lengths = self.nominal.link_lengths
-        x = kinematics.forward(q, lengths)
-        jac = kinematics.jacobian(q, lengths)
-        jdot_dq = (kinematics.jacobian_dot(q, dq, lengths) @ dq[..., None])[..., 0]
+        x, jac, jac_dot = kinematics.forward_and_jacobians(q, dq, self.nominal.link_lengths)
+        jdot_dq = (jac_dot @ dq[..., None])[..., 0]
         error = x_d - x
         error[:, 2] = wrap_angle(error[:, 2])
         error_rate = dx_d - (jac @ dq[..., None])[..., 0]

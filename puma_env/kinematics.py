@@ -154,45 +154,65 @@ def _suffix_sum(a: np.ndarray) -> np.ndarray:
     return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
 
 
-def forward(q, lengths=None) -> np.ndarray:
-    """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
-    phi = _as_vec3(q, "q").cumsum(axis=-1)  # q1, q1 + q2, q1 + q2 + q3
-    link_x, link_y = _link_vectors(phi, _lengths(lengths))
+def _chain(q, lengths) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The absolute link angles phi = (q1, q1 + q2, q1 + q2 + q3) of checked q and the link vectors."""
+    phi = _as_vec3(q, "q").cumsum(axis=-1)
+    return (phi, *_link_vectors(phi, _lengths(lengths)))
+
+
+def _pose(phi: np.ndarray, link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray:
     return _stack(link_x.sum(axis=-1), link_y.sum(axis=-1), phi[..., 2])
 
 
-def jacobian(q, lengths=None) -> np.ndarray:
-    """d(x, y, alpha)/dq in the task frame, shape (..., 3, 3)."""
-    phi = _as_vec3(q, "q").cumsum(axis=-1)
-    link_x, link_y = _link_vectors(phi, _lengths(lengths))
-    jac = np.empty((*phi.shape[:-1], 3, 3))
+def _jacobian(link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray:
+    jac = np.empty((*link_x.shape[:-1], 3, 3))
     jac[..., 0, :] = _suffix_sum(link_y)
     jac[..., 1, :] = -_suffix_sum(link_x)
     jac[..., 2, :] = 1.0
     return jac
 
 
-def forward_and_velocity(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray]:
-    """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
-    of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step)."""
-    phi = _as_vec3(q, "q").cumsum(axis=-1)
-    omega = _as_vec3(dq, "dq").cumsum(axis=-1)  # absolute link rates
-    link_x, link_y = _link_vectors(phi, _lengths(lengths))
-    pose = _stack(link_x.sum(axis=-1), link_y.sum(axis=-1), phi[..., 2])
-    return pose, _stack((link_y * omega).sum(axis=-1), -(link_x * omega).sum(axis=-1), omega[..., 2])
-
-
-def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
-    """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
-    velocity-product acceleration that operational space control cancels."""
-    phi = _as_vec3(q, "q").cumsum(axis=-1)
-    omega = _as_vec3(dq, "dq").cumsum(axis=-1)
-    link_x, link_y = _link_vectors(phi, _lengths(lengths))
+def _jacobian_dot(link_x: np.ndarray, link_y: np.ndarray, omega: np.ndarray) -> np.ndarray:
     rate_x, rate_y = link_y * omega, -link_x * omega  # d(link vectors)/dt
     jd = np.zeros((*rate_x.shape[:-1], 3, 3))
     jd[..., 0, :] = _suffix_sum(rate_y)
     jd[..., 1, :] = -_suffix_sum(rate_x)
     return jd
+
+
+def forward(q, lengths=None) -> np.ndarray:
+    """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
+    return _pose(*_chain(q, lengths))
+
+
+def jacobian(q, lengths=None) -> np.ndarray:
+    """d(x, y, alpha)/dq in the task frame, shape (..., 3, 3)."""
+    _, link_x, link_y = _chain(q, lengths)
+    return _jacobian(link_x, link_y)
+
+
+def forward_and_velocity(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray]:
+    """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
+    of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step)."""
+    phi, link_x, link_y = _chain(q, lengths)
+    omega = _as_vec3(dq, "dq").cumsum(axis=-1)  # absolute link rates
+    velocity = _stack((link_y * omega).sum(axis=-1), -(link_x * omega).sum(axis=-1), omega[..., 2])
+    return _pose(phi, link_x, link_y), velocity
+
+
+def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
+    """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
+    velocity-product acceleration that operational space control cancels."""
+    _, link_x, link_y = _chain(q, lengths)
+    return _jacobian_dot(link_x, link_y, _as_vec3(dq, "dq").cumsum(axis=-1))
+
+
+def forward_and_jacobians(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``forward(q)``, ``jacobian(q)`` and ``jacobian_dot(q, dq)`` from one set of sines and
+    cosines (what operational space control needs every step)."""
+    phi, link_x, link_y = _chain(q, lengths)
+    omega = _as_vec3(dq, "dq").cumsum(axis=-1)
+    return _pose(phi, link_x, link_y), _jacobian(link_x, link_y), _jacobian_dot(link_x, link_y, omega)
 
 
 def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:

@@ -300,6 +300,20 @@ def test_batches_match_single_configurations() -> None:
     )
 
 
+def test_one_pass_functions_equal_the_separate_ones() -> None:
+    """``forward_and_jacobians`` and ``forward_and_velocity`` share the sines and cosines of one
+    pass: the same numbers as ``forward``, ``jacobian``, ``jacobian_dot``, bit for bit."""
+    rng = np.random.default_rng(11)
+    qs, dqs = _random_q(rng, 8), rng.uniform(-2.0, 2.0, size=(8, 3))
+    x, jac, jac_dot = kin.forward_and_jacobians(qs, dqs)
+    np.testing.assert_array_equal(x, kin.forward(qs))
+    np.testing.assert_array_equal(jac, kin.jacobian(qs))
+    np.testing.assert_array_equal(jac_dot, kin.jacobian_dot(qs, dqs))
+    pose, velocity = kin.forward_and_velocity(qs, dqs)
+    np.testing.assert_array_equal(pose, x)
+    np.testing.assert_allclose(velocity, (jac @ dqs[..., None])[..., 0], rtol=0, atol=1e-15)
+
+
 @pytest.mark.parametrize(
     "function", [kin.forward, kin.jacobian, kin.forward_dh, kin.jacobian_dh, kin.dh_transforms, kin.classify]
 )
@@ -329,7 +343,9 @@ def test_classify_takes_one_configuration() -> None:
         kin.classify(np.zeros((2, 3)))
 
 
-@pytest.mark.parametrize("bad", [(0.4, 0.4), (0.4, -0.4, 0.16), (0.4, float("nan"), 0.16)])
+@pytest.mark.parametrize(
+    "bad", [(0.4, 0.4), (0.4, -0.4, 0.16), (0.4, float("nan"), 0.16), [0.4, -0.4, 0.16], np.array([0.4, np.inf, 0.16])]
+)
 def test_bad_link_lengths_raise(bad):
     with pytest.raises(ValueError, match=r"lengths must be three finite link lengths >= 0 \[m\]"):
         kin.forward(np.zeros(3), lengths=bad)
