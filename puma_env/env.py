@@ -291,7 +291,7 @@ class PumaTrackEnv(gym.Env):
         obs, reward, terminated, truncated, info = self.core.step(a[None])
         if self.render_mode == "human":
             self.render()
-        return obs[0].copy(), float(reward[0]), bool(terminated[0]), bool(truncated[0]), scalar_info(info)
+        return obs[0].copy(), reward.item(0), terminated.item(0), truncated.item(0), scalar_info(info)
 
     # --- rendering ----------------------------------------------------------------------------
 
