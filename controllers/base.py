@@ -40,11 +40,11 @@ def torques_to_action(tau: np.ndarray, torque_limits: np.ndarray) -> np.ndarray:
     clipped to [-1, 1]."""
     tau = np.asarray(tau, dtype=float)
     limits = np.asarray(torque_limits, dtype=float)
-    if tau.ndim == 0 or tau.shape[-1] != 3 or not np.all(np.isfinite(tau)):
+    if tau.ndim == 0 or tau.shape[-1] != 3 or not np.isfinite(tau).all():
         raise ValueError(f"tau must be 3 finite torques [Nm], got {tau!r}")
-    if limits.shape != (3,) or not np.all(np.isfinite(limits)) or np.any(limits <= 0):
+    if limits.shape != (3,) or not np.isfinite(limits).all() or (limits <= 0).any():
         raise ValueError(f"torque_limits must be 3 finite limits > 0 [Nm], got {limits!r}")
-    return np.clip(tau / limits, -1.0, 1.0).astype(np.float32)
+    return (tau / limits).clip(-1.0, 1.0).astype(np.float32)
 
 
 def check_trajectory(trajectory: Trajectory, spaces: tuple[Space, ...], owner: str) -> float:
