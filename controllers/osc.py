@@ -44,8 +44,12 @@ def floored_inverse(a: np.ndarray, floor: float) -> np.ndarray:
     same: every eigenvalue is >= floor when floor * trace(a^-1) <= 1 (trace(a^-1) = sum 1/sigma_i
     >= 1/sigma_min). Only the other matrices (det(a) = prod sigma_i < floor^3 rules the inverse out
     at once) take the eigen-decomposition, which costs several times more on a batch."""
-    out = np.empty_like(a)
     exact = np.linalg.det(a) >= floor**3  # necessary for sigma_min >= floor
+    if exact.all():  # the common case, without the row selections below
+        inverse = np.linalg.inv(a)
+        if (floor * np.trace(inverse, axis1=-2, axis2=-1) <= 1.0).all():
+            return inverse
+    out = np.empty_like(a)
     inverse = np.linalg.inv(a[exact])
     certified = floor * np.trace(inverse, axis1=-2, axis2=-1) <= 1.0
     out[exact] = inverse  # rows that fail the certificate are overwritten below
@@ -87,10 +91,8 @@ class OperationalSpaceController(NominalModelController):
         """The commanded task acceleration ddx_d + Kv (dx_d - J dq) + Kp (x_d - x) - J-dot dq
         [m/s^2; rad/s^2 on alpha], shape (N, 3), and J (N, 3, 3)."""
         x_d, dx_d, ddx_d = desired
-        lengths = self.nominal.link_lengths
-        x = kinematics.forward(q, lengths)
-        jac = kinematics.jacobian(q, lengths)
-        jdot_dq = (kinematics.jacobian_dot(q, dq, lengths) @ dq[..., None])[..., 0]
+        x, jac, jac_dot = kinematics.forward_and_jacobians(q, dq, self.nominal.link_lengths)
+        jdot_dq = (jac_dot @ dq[..., None])[..., 0]
         error = x_d - x
         error[:, 2] = wrap_angle(error[:, 2])
         error_rate = dx_d - (jac @ dq[..., None])[..., 0]
