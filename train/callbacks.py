@@ -127,8 +127,7 @@ class TrackingEvalCallback(EvalCallback):
                 f"eval at {row.timesteps} steps: return {row.mean_return:.1f}, length {row.mean_length:.0f}, "
                 f"tracking RMS {row.tracking_rms_mm:.2f} mm, max {row.max_error_mm:.1f} mm, "
                 f"orientation {row.orientation_rms_mrad:.1f} mrad, Σ|Δτ| {row.torque_variation_nm:.0f} Nm, "
-                f"{row.wall_s:.0f} s"
-                + (" (new best)" if best else ""),
+                f"{row.wall_s:.0f} s" + (" (new best)" if best else ""),
                 flush=True,
             )
         return continue_training
