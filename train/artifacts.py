@@ -139,17 +139,25 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
 
 @dataclass(frozen=True)
 class EvalRow:
-    """One evaluation: env steps so far, mean return and length of the episodes, and the mean over
-    the episodes of each one's position RMS [mm] (over the steps it survived) and the largest error."""
+    """One evaluation: env steps so far, mean return and length of the episodes, the mean over
+    the episodes of each one's position RMS [mm] (over the steps it survived), the largest error,
+    the mean of each one's orientation RMS [mrad] and torque variation Sigma|delta tau| [Nm] (as
+    ``puma-eval`` defines it), and the training's wall time [s] when the evaluation began (in the
+    run that wrote the row: a resumed run counts from its own start). Files of the first five
+    columns read with NaN in the other three."""
 
     timesteps: int
     mean_return: float
     mean_length: float
     tracking_rms_mm: float
     max_error_mm: float
+    orientation_rms_mrad: float = math.nan
+    torque_variation_nm: float = math.nan
+    wall_s: float = math.nan
 
 
 EVAL_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(EvalRow))
+_FIRST_EVAL_COLUMNS = EVAL_COLUMNS[:5]  # the columns of older files
 
 
 def _cells(row: EvalRow) -> list[str]:
@@ -175,9 +183,10 @@ def read_eval_rows(path: Path) -> list[EvalRow]:
         return []
     with path.open(newline="", encoding="utf-8") as stream:
         reader = csv.DictReader(stream)
-        if reader.fieldnames is not None and tuple(reader.fieldnames) != EVAL_COLUMNS:
+        names = tuple(reader.fieldnames or ())
+        if names and names not in (EVAL_COLUMNS, _FIRST_EVAL_COLUMNS):
             raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {reader.fieldnames}")
-        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in EVAL_COLUMNS[1:])) for r in reader]
+        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in names[1:])) for r in reader]
 
 
 def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:
@@ -196,14 +205,15 @@ def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:
 
 
 def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Path:
-    """Tracking RMS [mm] (log scale) and episode length vs env steps, as a PNG written atomically."""
+    """Tracking RMS [mm] (log scale), orientation RMS [mrad] (log scale, when recorded) and episode
+    length vs env steps, as a PNG written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure  # no pyplot: no global figure state
 
-    fig = Figure(figsize=(7.0, 5.0), layout="constrained")
-    ax_rms, ax_len = fig.subplots(2, 1, sharex=True, height_ratios=(2, 1))
+    fig = Figure(figsize=(7.0, 6.5), layout="constrained")
+    ax_rms, ax_ori, ax_len = fig.subplots(3, 1, sharex=True, height_ratios=(2, 1.3, 1))
     steps = [r.timesteps for r in rows]
     rms = [r.tracking_rms_mm for r in rows]
     positive = [v for v in rms if v > 0 and math.isfinite(v)]
@@ -215,6 +225,12 @@ def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Pat
     ax_rms.grid(True, which="both", alpha=0.3)
     ax_rms.legend(loc="upper right")
     ax_rms.set_title(title or f"{path.parent.name}: SAC evaluations (deterministic policy)")
+    orientation = [r.orientation_rms_mrad for r in rows]
+    ax_ori.plot(steps, orientation, "o-", color="C2")
+    if any(v > 0 and math.isfinite(v) for v in orientation):
+        ax_ori.set_yscale("log")
+    ax_ori.set_ylabel("orientation RMS\n[mrad]")
+    ax_ori.grid(True, which="both", alpha=0.3)
     ax_len.plot(steps, [r.mean_length for r in rows], "o-", color="C1")
     ax_len.set_ylabel("episode length\n[steps]")
     ax_len.set_xlabel("env steps")
