@@ -60,17 +60,35 @@ def test_a_few_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsy
     assert records[1]["steps"] >= 1  # an untrained policy may leave the path and end early
 
 
-def test_two_tuning_workers_share_one_sqlite_study(tmp_path):
-    storage = f"sqlite:///{tmp_path / 'puma.db'}"
-    create = ["optuna", "create-study", "--storage", storage, "--study-name", "puma", "--direction", "maximize"]
+def two_workers_share_one_study(storage: str, study: str, cwd: Path) -> None:
+    """Create the study, then run two one-trial tuning workers at once on it; both must finish."""
+    create = ["optuna", "create-study", "--storage", storage, "--study-name", study, "--direction", "maximize"]
     subprocess.run([Path(sys.executable).parent / create[0], *create[1:]], check=True, capture_output=True)
-    tune = ["--algo", "sac", "-conf", str(ZOO / "sac.yml"), "-optimize", "--storage", storage, "--study-name", "puma"]
+    tune = ["--algo", "sac", "-conf", str(ZOO / "sac.yml"), "-optimize", "--storage", storage, "--study-name", study]
     tune += ["--n-trials", "1", "-n", "200", "--n-evaluations", "1", "--eval-episodes", "1", "--no-optim-plots"]
     tune += ["-params", "learning_starts:150", "--verbose", "0"]  # 50 gradient steps: the plumbing, fast
-    workers = [zoo(*tune, "--seed", str(seed), cwd=tmp_path) for seed in (1, 2)]  # both at once
+    workers = [zoo(*tune, "--seed", str(seed), cwd=cwd) for seed in (1, 2)]  # both at once
     for worker in workers:
         finish(worker)
-    trials = optuna.load_study(study_name="puma", storage=storage).trials
+    trials = optuna.load_study(study_name=study, storage=storage).trials
     assert sorted(t.number for t in trials) == [0, 1]
     assert all(t.state == optuna.trial.TrialState.COMPLETE and t.value is not None for t in trials)
-    assert len(list((tmp_path / "logs" / "sac").glob("report_PumaTrack-v0_*.csv"))) == 2  # pandas wrote each report
+    assert len(list((cwd / "logs" / "sac").glob("report_PumaTrack-v0_*.csv"))) == 2  # pandas wrote each report
+
+
+def test_two_tuning_workers_share_one_sqlite_study(tmp_path):
+    two_workers_share_one_study(f"sqlite:///{tmp_path / 'puma.db'}", "puma", tmp_path)
+
+
+@pytest.mark.skipif(
+    not os.environ.get("PUMA_ENV_TEST_STORAGE"),
+    reason="set PUMA_ENV_TEST_STORAGE to a database URL (e.g. postgresql+psycopg2://user@host/db) to tune on it",
+)
+def test_two_tuning_workers_share_one_database_study(tmp_path):
+    """The many-machine form: the same workers on a shared database server (a fresh study, deleted after)."""
+    storage = os.environ["PUMA_ENV_TEST_STORAGE"]
+    study = f"puma-test-{os.getpid()}-{tmp_path.name}"
+    try:
+        two_workers_share_one_study(storage, study, tmp_path)
+    finally:
+        optuna.delete_study(study_name=study, storage=storage)
