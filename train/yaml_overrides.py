@@ -1,0 +1,63 @@
+"""The raw YAML side of a ``puma-train`` config: reading the file and ``--set KEY.PATH=VALUE``
+overrides, before ``train.config`` validates the result into its typed dataclasses."""
+
+from __future__ import annotations
+
+import copy
+import re
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+_KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``"sac.learning_rate=1e-4"`` -> ``(["sac", "learning_rate"], "1e-4")`` (value by ``yaml.safe_load``)."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not _KEY_RE.match(key):
+        raise ValueError(f"--set expects KEY.PATH=VALUE (e.g. sac.learning_rate=1e-4), got {text!r}")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as error:
+        raise ValueError(f"--set {key}: the value {raw!r} is not valid YAML ({error})") from None
+    return key.split("."), value
+
+
+def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
+    """A copy of the raw config ``data`` with each ``KEY.PATH=VALUE`` override set."""
+    result: dict[str, Any] = copy.deepcopy(dict(data))
+    for text in overrides:
+        keys, value = parse_override(text)
+        node = result
+        for depth, key in enumerate(keys[:-1]):
+            child = node.get(key)
+            if child is None:
+                child = node[key] = {}
+            elif not isinstance(child, dict):
+                section = ".".join(keys[: depth + 1])
+                raise ValueError(f"--set {'.'.join(keys)}: '{section}' holds {child!r}, not a section")
+            node = child
+        node[keys[-1]] = value
+    return result
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """The raw mapping of a YAML config file (empty file: empty mapping)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise ValueError(f"cannot read config file {str(path)!r}: {error.strerror or error}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ValueError(f"config file {str(path)!r} is not valid YAML: {' '.join(str(error).split())}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ValueError(f"config file {str(path)!r}: expected a mapping at the top level, got {data!r}")
+    return data
