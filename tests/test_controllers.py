@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from stubs import Fixed
 
 from controllers import (
     CONFIG_DIR,
@@ -50,19 +50,6 @@ FRAME_SKIP = 10  # 1 ms physics, 100 Hz control, torque held for 10 ms
 @pytest.fixture(scope="module")
 def circles():
     return preset("blended_circles")
-
-
-@dataclass(frozen=True)
-class Fixed:
-    """A task trajectory that sits at one pose (for saturation tests)."""
-
-    pose: tuple[float, float, float]
-    duration: float = 1.0
-    space: str = "task"
-
-    def sample(self, t):
-        shape = (*np.shape(t), 3)
-        return np.broadcast_to(self.pose, shape).copy(), np.zeros(shape), np.zeros(shape)
 
 
 # --- references computed here from MuJoCo ---------------------------------------------------

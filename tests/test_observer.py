@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 import pytest
+from stubs import Fixed
 
 from controllers import (
     CONFIG_DIR,
@@ -25,19 +25,6 @@ from puma_env.trajectories import APPROACH_CONFIGURATION, preset
 
 FRAME_SKIP = 10  # 1 ms physics, 100 Hz control
 GRAVITY = 9.81  # m/s^2, the model's
-
-
-@dataclass(frozen=True)
-class Fixed:
-    """A task trajectory that sits at one pose."""
-
-    pose: tuple[float, float, float]
-    duration: float = 1.0
-    space: str = "task"
-
-    def sample(self, t):
-        shape = (*np.shape(t), 3)
-        return np.broadcast_to(self.pose, shape).copy(), np.zeros(shape), np.zeros(shape)
 
 
 def closed_loop(ctrl, trajectory, q0, plant, steps):
