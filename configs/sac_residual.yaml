@@ -1,19 +1,20 @@
-# Residual SAC on the task distribution: torque = OSC (seed gains, no friction model) + action x 10 %
-# of the limits, a payload of 0-2 kg drawn per episode, a new sampled path every episode, the
-# previous action in the observation. Evaluations walk 6 validation paths (never the test set).
-# OSC alone tracks to ~0.3-0.5 mm and 2-3 mrad, where the torque-mode scales (0.05 m, 0.3125 rad)
-# are flat: the scales here are ten times finer (0.005 m, and 0.005 m / L3 = 0.03125 rad), so the
-# residual gets a gradient at sub-millimetre errors. The smoothness weight is per residual action
-# (a change of 1 is 10 % of the limits): 0.1 here makes a residual as rough as the first shipped
-# one (Sigma|delta tau| 30x OSC's) cost about 0.2 per step (python -m train.reward_terms measures
-# the torque-normalized terms; x 100 in residual units).
+# Residual SAC on the task distribution: torque = OSC with the seed's gains and the MJCF's nominal
+# friction (osc_friction: 0.04 mm on C4) + action x 10 % of the limits. The actor's mean starts at
+# zero, so the policy starts as that OSC and training only has to improve on it. A payload of 0-2 kg
+# is drawn per episode, a new sampled path every episode, the previous action is observed.
+# Evaluations walk 6 validation paths (never the test set).
+# The reward scales are ten times finer than torque mode's (0.005 m, and 0.005 m / L3 = 0.03125
+# rad), so the residual gets a gradient at sub-millimetre errors. The smoothness weight is per
+# residual action (a change of 1 is 10 % of the limits): 0.1 here makes a residual as rough as the
+# first shipped one (Sigma|delta tau| 30x OSC's) cost about 0.2 per step (python -m
+# train.reward_terms measures the torque-normalized terms; x 100 in residual units).
 # puma-train configs/sac_residual.yaml --seeds 0 1 2
 algorithm: sac
 env:
   trajectory: random
   frame_skip: 10
   action_mode: residual
-  residual_controller: osc
+  residual_controller: osc_friction
   residual_scale: 0.1
   payload_range: [0.0, 2.0]
   observe_previous_action: true
@@ -31,7 +32,7 @@ sac:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
-  policy_kwargs: {net_arch: [256, 256], activation: relu}
+  policy_kwargs: {net_arch: [256, 256], activation: relu, zero_initial_mean: true}
 total_steps: 100000
 seed: 0
 n_envs: 1
@@ -43,4 +44,4 @@ save_replay_buffer: true
 out_dir: runs/sac_residual
 device: cpu
 progress_bar: false
-max_minutes: 22  # the budget per seed on the shared 2-core machine; total_steps is rarely reached there
+max_minutes: 29  # the budget per seed (at most 30) on the 2-core machine; total_steps is rarely reached there

@@ -119,10 +119,16 @@ class EnvConfig:
 
 @dataclass(frozen=True)
 class PolicyConfig:
-    """SB3 ``policy_kwargs``: hidden layer sizes of actor and critics, and their activation."""
+    """SB3 ``policy_kwargs``: hidden layer sizes of actor and critics, and their activation.
+
+    ``zero_initial_mean`` (not an SB3 argument) sets the actor's last layer, the action mean, to
+    zero at the start, so the deterministic policy starts at action 0: in residual mode, the base
+    controller alone.
+    """
 
     net_arch: tuple[int, ...] = (256, 256)
     activation: Activation = "relu"
+    zero_initial_mean: bool = False
 
     def __post_init__(self) -> None:
         if not self.net_arch or any(n < 1 for n in self.net_arch):

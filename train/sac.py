@@ -144,6 +144,13 @@ def sac_kwargs(sac: SACConfig, algorithm: str = "sac") -> dict[str, Any]:
     return kwargs
 
 
+def zero_action_mean(model: Any) -> None:
+    """Set the actor's mean layer to zero: the deterministic action is 0 until training moves it."""
+    with torch.no_grad():
+        model.actor.mu.weight.zero_()
+        model.actor.mu.bias.zero_()
+
+
 @dataclass(frozen=True)
 class TrainResult:
     out_dir: Path
@@ -245,7 +252,7 @@ class Trainer:
         checkpoint = self.resumed_from
         algorithm = algorithm_class(config.algorithm)
         if checkpoint is None:
-            return algorithm(
+            model = algorithm(
                 "MlpPolicy",
                 self.env,
                 tensorboard_log=str(self.paths.tensorboard),
@@ -254,6 +261,9 @@ class Trainer:
                 verbose=0,
                 **sac_kwargs(config.sac, config.algorithm),
             )
+            if config.sac.policy_kwargs.zero_initial_mean:
+                zero_action_mean(model)
+            return model
         model = algorithm.load(
             checkpoint.model, env=self.env, device=config.device, tensorboard_log=str(self.paths.tensorboard)
         )
