@@ -73,18 +73,9 @@ class RewardWeights:
 def reward_terms(
     weights: RewardWeights, position_error: Any, orientation_error: Any, action: Any, previous_action: Any
 ) -> dict[str, Any]:
-    """The four named terms (``REWARD_TERMS``): floats for one env (errors as floats, actions as
+    """The four named terms (``REWARD_TERMS``): numbers for one env (errors as numbers, actions as
     3 numbers), arrays of shape (N,) for errors of shape (N,) and actions of shape (N, 3)."""
     w = weights
-    if np.ndim(position_error) == 0:  # one env: math on floats, cheaper than numpy on 3-vectors
-        a0, a1, a2 = (float(v) for v in action)
-        d0, d1, d2 = a0 - previous_action[0], a1 - previous_action[1], a2 - previous_action[2]
-        return {
-            "reward_position": w.position * (1.0 - math.tanh(abs(position_error) / w.position_scale)),
-            "reward_orientation": w.orientation * (1.0 - math.tanh(abs(orientation_error) / w.orientation_scale)),
-            "reward_effort": -w.effort * (a0 * a0 + a1 * a1 + a2 * a2),
-            "reward_smoothness": -w.smoothness * (d0 * d0 + d1 * d1 + d2 * d2),
-        }
     a = np.asarray(action, dtype=float)
     change = a - np.asarray(previous_action, dtype=float)
     return {

@@ -5,6 +5,7 @@ Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a f
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import signal
@@ -202,7 +203,10 @@ def test_shipped_configs_are_valid() -> None:
     residual = load_config(ROOT / "configs" / "sac_residual.yaml")
     assert torque.env.action_mode == "torque" and torque.sac.gamma == 0.98
     assert residual.env.action_mode == "residual" and residual.env.payload_range == (0.0, 2.0)
-    assert residual.sac == torque.sac
+    # The same SAC, except that the residual policy starts at action 0 (the base controller alone).
+    assert residual.sac.policy_kwargs.zero_initial_mean and not torque.sac.policy_kwargs.zero_initial_mean
+    assert dataclasses.replace(residual.sac, policy_kwargs=torque.sac.policy_kwargs) == torque.sac
+    assert residual.env.residual_controller == "osc_friction"
     assert torque.out_dir != residual.out_dir
     for config in (torque, residual):
         assert from_mapping(TrainConfig, yaml.safe_load(dump_config(config))) == config
@@ -366,6 +370,21 @@ def test_residual_zero_action_gives_exactly_the_osc_torques() -> None:
         np.testing.assert_array_equal(info["torque"], expected)
         assert not (terminated or truncated)
     assert info["position_error"] < 0.01  # the OSC tracks, so the comparison covers real torques
+
+
+@pytest.mark.parametrize("zero_mean", [True, False])
+def test_zero_initial_mean_starts_the_policy_at_action_zero(tmp_path: Path, zero_mean: bool) -> None:
+    from train.sac import Trainer
+
+    trainer = Trainer(smoke_config(tmp_path / "run", f"sac.policy_kwargs.zero_initial_mean={zero_mean}"), verbose=0)
+    obs = np.random.default_rng(0).normal(size=(16, *trainer.env.observation_space.shape))
+    action, _ = trainer.model.predict(obs, deterministic=True)
+    trainer.env.close()
+    assert action.shape == (16, 3)
+    if zero_mean:
+        np.testing.assert_array_equal(action, 0.0)
+    else:
+        assert np.abs(action).max() > 1e-3  # SB3's own initialization: not zero
 
 
 def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, capsys) -> None:
