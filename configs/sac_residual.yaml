@@ -1,7 +1,10 @@
 # Residual SAC on the task distribution: torque = OSC with the seed's gains and the MJCF's nominal
 # friction (osc_friction: 0.04 mm on C4) + action x 10 % of the limits. The actor's mean starts at
 # zero, so the policy starts as that OSC and training only has to improve on it. A payload of 0-2 kg
-# is drawn per episode, a new sampled path every episode, the previous action is observed.
+# is drawn per episode, a new sampled path every episode. The observation adds the previous action
+# and the pose error's integral: the payload is not observed, and a policy that sees only the
+# present error learns one compensation for the average load (better at +1 kg, worse at 0 kg); the
+# integral lets it tell the loads apart.
 # Evaluations walk 6 validation paths (never the test set).
 # The reward scales are ten times finer than torque mode's (0.005 m, and 0.005 m / L3 = 0.03125
 # rad), so the residual gets a gradient at sub-millimetre errors. The smoothness weight is per
@@ -18,6 +21,7 @@ env:
   residual_scale: 0.1
   payload_range: [0.0, 2.0]
   observe_previous_action: true
+  observe_error_integral: true
   reward_weights: {position: 1.0, position_scale: 0.005, orientation: 1.0, orientation_scale: 0.03125,
                    effort: 0.001, smoothness: 0.1}
   reset_noise_scale: 0.001

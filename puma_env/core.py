@@ -25,7 +25,7 @@ import numpy as np
 from puma_env import kinematics
 from puma_env.batch import PlantBatch
 from puma_env.model import joint_offsets, link_lengths, set_friction, set_payload, torque_limits
-from puma_env.observation import OBS_SIZE, observe, track
+from puma_env.observation import OBS_SIZE, observe, observe_integral, track
 from puma_env.options import EnvOptions
 from puma_env.rewards import REWARD_TERMS, reward_terms
 from puma_env.trajectories.sampler import PathSampler
@@ -114,7 +114,9 @@ class TrackingCore:
         self.friction_scale = np.full(n, options.friction_scale)
         self._all = np.arange(n)
         self.previous_action = np.zeros((n, 3))  # the clipped action of the last step, 0 after a reset
-        self.obs_size = OBS_SIZE + 3 if options.observe_previous_action else OBS_SIZE
+        # The pose error summed over the episode's steps times dt [m s, rad s], 0 after a reset.
+        self.error_integral = np.zeros((n, 3))
+        self.obs_size = OBS_SIZE + 3 * (int(options.observe_previous_action) + int(options.observe_error_integral))
         self._last_obs = np.zeros((n, self.obs_size))
         self._last_info: Info = {}
 
@@ -192,6 +194,7 @@ class TrackingCore:
         self.plants.reset_rows(ids, qpos, qvel)
         self.steps[ids] = 0
         self.previous_action[ids] = 0.0
+        self.error_integral[ids] = 0.0
         controller = opts.residual_controller
         if controller is not None:
             if self.single:
@@ -229,7 +232,9 @@ class TrackingCore:
             ids = np.flatnonzero(restarting)
             self._start_episodes(ids, whole_batch=False)
             action[ids], torque[ids], saturated[ids], n_clipped[ids], unstable[ids] = 0.0, 0.0, False, 0, False
-        obs, info, reward = self._observe(slice(None), action, torque, saturated, n_clipped, ~unstable)
+        obs, info, reward = self._observe(
+            slice(None), action, torque, saturated, n_clipped, ~unstable, stepped=~restarting if restarts else True
+        )
         off_track = info["position_error"] > opts.max_position_error
         truncated = self.steps >= self.max_steps
         if restarts:
@@ -281,18 +286,24 @@ class TrackingCore:
 
     # --- observation, reward, info --------------------------------------------------------------
 
-    def _observe(self, ids, action, torque, saturated, n_clipped, noisy):
+    def _observe(self, ids, action, torque, saturated, n_clipped, noisy, stepped: np.ndarray | bool | None = None):
         """(obs, info, reward) of envs ``ids`` (an index array, or ``slice(None)`` for all), the
         other arguments being their rows; the rows where ``noisy`` (bool) is set get observation
-        noise."""
+        noise. After a step (``stepped``: True for all, or a bool mask of the rows that stepped)
+        the pose error enters the error integral; after a reset it does not."""
         plants = self.plants
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
         desired = self._tables[self._slot[ids], np.minimum(self.steps[ids], self._tables.shape[1] - 1)]
         tracking = track(q + self.joint_offsets, dq, desired, self.lengths)
+        if stepped is not None:
+            increment = tracking.pose_error * self.dt
+            self.error_integral[ids] += increment if stepped is True else increment * stepped[:, None]
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
         obs = observe(q, dq, desired, tracking, time_left)
         if self.options.observe_previous_action:
             obs = np.concatenate((obs, action), axis=1)
+        if self.options.observe_error_integral:
+            obs = np.concatenate((obs, observe_integral(self.error_integral[ids])), axis=1)
         scale = self.options.observation_noise_scale
         if scale > 0.0:
             for row in np.flatnonzero(noisy).tolist():

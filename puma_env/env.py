@@ -97,7 +97,8 @@ class PumaTrackEnv(gym.Env):
 
     ## Observation space
 
-    ``Box(-inf, inf, (31,), float64)``, always finite; ``(34,)`` with ``observe_previous_action=True``:
+    ``Box(-inf, inf, (31,), float64)``, always finite; 3 entries more with each of
+    ``observe_previous_action=True`` and ``observe_error_integral=True`` (in that order: 34 or 37):
 
     | index | observation | scale |
     |-------|-------------|-------|
@@ -113,6 +114,7 @@ class PumaTrackEnv(gym.Env):
     | 27-29 | velocity error [m/s, rad/s] | 5, clipped to ±5 |
     | 30    | time left, 1 - t / duration | 1 |
     | 31-33 | previous action (only with observe_previous_action=True) | 1 |
+    | 34-36 | pose error integral: sum of (x - x_d) dt [m s, rad s] (observe_error_integral) | 1000, clipped to ±5 |
 
     ## Rewards
 
@@ -177,6 +179,7 @@ class PumaTrackEnv(gym.Env):
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
     | observe_previous_action | False | append the previous clipped action to the observation |
+    | observe_error_integral | False | append the pose error's integral over the episode to the observation |
     | render_mode | None | None, "human" or "rgb_array" |
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
@@ -203,6 +206,7 @@ class PumaTrackEnv(gym.Env):
         payload_range: tuple[float, float] | None = None,
         friction_scale_range: tuple[float, float] | None = None,
         observe_previous_action: bool = False,
+        observe_error_integral: bool = False,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -225,6 +229,7 @@ class PumaTrackEnv(gym.Env):
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,
             observe_previous_action=observe_previous_action,
+            observe_error_integral=observe_error_integral,
         )
         for field in fields(EnvOptions):  # the validated arguments as attributes (env.payload, ...)
             setattr(self, field.name, getattr(self.options, field.name))

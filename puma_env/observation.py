@@ -19,6 +19,9 @@ POSITION_ERROR_OBS_SCALE = 50.0  # 1/m, clipped to +-ERROR_OBS_CLIP
 VELOCITY_ERROR_OBS_SCALE = 5.0  # s/m, clipped to +-ERROR_OBS_CLIP
 ERROR_OBS_CLIP = 5.0
 OBS_SIZE = 31
+# The pose error's integral over the episode (opt-in): 1 mm (or 1 mrad) held for 1 s reads 1, so
+# the sub-millimetre bias a payload leaves under OSC reads of order one within seconds.
+ERROR_INTEGRAL_OBS_SCALE = 1000.0  # 1/(m s), 1/(rad s); clipped to +-ERROR_OBS_CLIP
 
 # The table's scale and offset per entry: observation = scale * (raw - offset), errors clipped.
 _P, _V, _A = POSITION_OBS_SCALE, TASK_VELOCITY_OBS_SCALE, TASK_ACCELERATION_OBS_SCALE
@@ -78,3 +81,8 @@ def observe(
     obs = OBS_SCALE * (raw - OBS_OFFSET)
     obs[:, ERROR_SLICE] = obs[:, ERROR_SLICE].clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP)
     return obs
+
+
+def observe_integral(error_integral: np.ndarray) -> np.ndarray:
+    """The (N, 3) observed integral of the pose error (x - x_d, y - y_d, alpha - alpha_d) [m s, rad s]."""
+    return (ERROR_INTEGRAL_OBS_SCALE * error_integral).clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP)

@@ -125,6 +125,7 @@ class EnvOptions:
     payload_range: tuple[float, float] | None = None
     friction_scale_range: tuple[float, float] | None = None
     observe_previous_action: bool = False
+    observe_error_integral: bool = False
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -142,8 +143,9 @@ class EnvOptions:
         elif not isinstance(weights, RewardWeights):
             raise ValueError(f"reward_weights must be a RewardWeights, a mapping or None, got {weights!r}")
         set_(self, "reward_weights", weights)
-        if not isinstance(self.observe_previous_action, bool):
-            raise ValueError(f"observe_previous_action must be True or False, got {self.observe_previous_action!r}")
+        for name in ("observe_previous_action", "observe_error_integral"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}, got {self.action_mode!r}")
         if self.action_mode == "residual" and self.residual_controller is None:

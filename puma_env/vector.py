@@ -89,6 +89,7 @@ class PumaTrackVectorEnv(VectorEnv):
         payload_range: tuple[float, float] | None = None,
         friction_scale_range: tuple[float, float] | None = None,
         observe_previous_action: bool = False,
+        observe_error_integral: bool = False,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -114,6 +115,7 @@ class PumaTrackVectorEnv(VectorEnv):
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,
             observe_previous_action=observe_previous_action,
+            observe_error_integral=observe_error_integral,
         )
         self.plant = as_plant(plant)
         model = env_model(self.options.friction_scale, self.options.payload, self.plant)

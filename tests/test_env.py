@@ -265,6 +265,6 @@ def test_readme_observation_table_matches_docstring():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     section = PumaTrackEnv.__doc__.split("## Observation space")[1].split("## Rewards")[0]
     rows = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
-    assert len(rows) == 2 + 12
+    assert len(rows) == 2 + 13
     for row in rows:
         assert row in readme, row

@@ -124,6 +124,38 @@ def test_previous_action_observation_is_opt_in():
         PumaTrackEnv(observe_previous_action=1)  # type: ignore[arg-type]
 
 
+def test_error_integral_observation_sums_the_pose_error_and_restarts_at_zero():
+    from controllers import OperationalSpaceController
+    from puma_env.observation import ERROR_INTEGRAL_OBS_SCALE, wrap_angle
+
+    kwargs = {"trajectory": "random", "action_mode": "residual", "payload": 1.0}
+    env = PumaTrackEnv(residual_controller=OperationalSpaceController(), observe_error_integral=True, **kwargs)
+    both = PumaTrackEnv(
+        residual_controller=OperationalSpaceController(), observe_error_integral=True, observe_previous_action=True,
+        **kwargs,
+    )  # fmt: skip
+    assert env.observation_space.shape == (34,) and both.observation_space.shape == (37,)
+    for episode in range(2):  # the second episode starts from zero again
+        obs, info = env.reset(seed=episode)
+        obs_both, _ = both.reset(seed=episode)
+        np.testing.assert_array_equal(obs[31:], 0.0)
+        integral = np.zeros(3)
+        for _ in range(150):
+            obs, _, terminated, truncated, info = env.step(np.zeros(3))
+            obs_both, *_ = both.step(np.zeros(3))
+            error = info["x"] - info["x_desired"]
+            error[2] = wrap_angle(error[2])
+            integral += error * env.dt
+            assert not (terminated or truncated)
+        expected = np.clip(ERROR_INTEGRAL_OBS_SCALE * integral, -5.0, 5.0)
+        np.testing.assert_allclose(obs[31:], expected, rtol=1e-9, atol=1e-12)
+        np.testing.assert_array_equal(obs_both[34:], obs[31:])  # after the previous action
+        np.testing.assert_array_equal(obs_both[31:34], 0.0)
+        assert 0.05 < np.abs(expected[:2]).max() < 5.0  # the +1 kg bias reads of order one, unclipped
+    with pytest.raises(ValueError, match="observe_error_integral must be True or False"):
+        PumaTrackEnv(observe_error_integral="yes")  # type: ignore[arg-type]
+
+
 def test_reward_terms_equal_their_documented_formulas():
     w = RewardWeights(position=0.7, position_scale=0.02, orientation=0.4, orientation_scale=0.1, effort=0.01,
                       smoothness=0.3)  # fmt: skip

@@ -69,7 +69,9 @@ def test_make_vec_returns_the_native_vector_env():
     vec.close()
 
 
-@pytest.mark.parametrize("extra", [{}, {"trajectory": "random", "observe_previous_action": True}])
+@pytest.mark.parametrize(
+    "extra", [{}, {"trajectory": "random", "observe_previous_action": True, "observe_error_integral": True}]
+)
 def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets(extra):
     actions = np.random.default_rng(0).uniform(-1.0, 1.0, (150, 4, 3)).astype(np.float32)
     resets = run_against_singles({**NOISY, **extra}, num_envs=4, seed=11, actions=actions)

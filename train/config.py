@@ -89,6 +89,7 @@ class EnvConfig:
     payload_range: tuple[float, float] | None = None  # kg
     friction_scale_range: tuple[float, float] | None = None
     observe_previous_action: bool = False
+    observe_error_integral: bool = False
 
     def __post_init__(self) -> None:
         _at_least("frame_skip", self.frame_skip, 1)

@@ -88,6 +88,7 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
         "payload_range": env.payload_range,
         "friction_scale_range": env.friction_scale_range,
         "observe_previous_action": env.observe_previous_action,
+        "observe_error_integral": env.observe_error_integral,
     }
     if env.action_mode == "residual":
         from controllers import make_controller

@@ -30,7 +30,8 @@ Kind = Literal["analytic", "sac"]
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the
 # scenario defines everything else.
 _POLICY_ENV_KEYS = (
-    "action_mode", "residual_controller", "residual_scale", "frame_skip", "control_dt", "observe_previous_action"
+    "action_mode", "residual_controller", "residual_scale", "frame_skip", "control_dt", "observe_previous_action",
+    "observe_error_integral",
 )  # fmt: skip
 
 
