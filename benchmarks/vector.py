@@ -7,7 +7,10 @@ the per-round ratios of the two rates.
 * ceiling: ``mujoco.rollout`` alone on the vector env's own N plants with its thread count (one
   persistent ``Rollout``, threads = cores), ``frame_skip`` steps of a zero-order hold per call,
   replaying the vector block below: each call starts from the states the env stepped from, with the
-  torques it applied (the same physics, without the env around it).
+  torques it applied (the same physics, without the env around it). The same replay on one thread
+  (``Rollout(nthread=0)``: the calling thread steps every plant) gives the threads' speed-up, and
+  the ceiling in simulated time over wall time (``ceiling_real_time_factor``) is what no closed
+  loop on this machine can exceed.
 * vector: ``gym.make_vec("PumaTrack-v0", num_envs=N, vectorization_mode="vector_entry_point")``
   with pre-drawn uniform random actions (episodes end on the position-error bound after about 30
   steps: autoresets included).
@@ -44,9 +47,10 @@ def make_vec(num_envs: int, **kwargs: Any) -> Any:
     return gym.make_vec(puma_env.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
 
 
-def _ceiling_block(venv: Any, actions: np.ndarray, seed: int):
-    """``mujoco.rollout`` alone on the vector env's plants and thread count, replaying one block of
-    the env (``_vector_block``): from each step's recorded states with its recorded torques."""
+def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | None = None):
+    """``mujoco.rollout`` alone on the vector env's plants and thread count (or ``nthread``),
+    replaying one block of the env (``_vector_block``): from each step's recorded states with its
+    recorded torques."""
     plants = venv.unwrapped.core.plants
     venv.reset(seed=seed)
     states, controls = [], []
@@ -57,8 +61,9 @@ def _ceiling_block(venv: Any, actions: np.ndarray, seed: int):
     model, skip = plants.models[0], plants.frame_skip
     out = np.empty_like(np.repeat(states[0][:, None, :], skip, axis=1))
     sensor = np.empty((plants.num_envs, skip, model.nsensordata))
-    pool = mujoco.rollout.Rollout(nthread=plants.nthread)
-    datas = [mujoco.MjData(model) for _ in range(max(plants.nthread, 1))]
+    threads = plants.nthread if nthread is None else nthread
+    pool = mujoco.rollout.Rollout(nthread=threads)
+    datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
     steps = list(zip(states, controls, strict=True))
 
     def block() -> float:
@@ -148,6 +153,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     space = venv.action_space
     vector_actions = random_actions(space.low, space.high, cfg.vector_steps, cfg.seed)
     ceiling, pool = _ceiling_block(venv, vector_actions, cfg.seed)
+    serial, serial_pool = _ceiling_block(venv, vector_actions, cfg.seed, nthread=0)
     single = gym.make(puma_env.ENV_ID)
     reacher = gym.make(REACHER_ID)
 
@@ -156,11 +162,16 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
 
     blocks = {
         "ceiling": ceiling,
+        "ceiling_one_thread": serial,
         "vector": _vector_block(venv, vector_actions, cfg.seed),
         "single": _env_block(single, env_actions(single), cfg.seed),
         "reacher": _env_block(reacher, env_actions(reacher), cfg.seed),
     }
-    counts = {"ceiling": cfg.vector_steps * n, "vector": cfg.vector_steps * n}
+    counts = {
+        "ceiling": cfg.vector_steps * n,
+        "ceiling_one_thread": cfg.vector_steps * n,
+        "vector": cfg.vector_steps * n,
+    }
     counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
     has_envpool = importlib.util.find_spec("envpool") is not None
     if has_envpool:
@@ -173,6 +184,8 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         block()
     seconds = interleaved(blocks, cfg.vector_repeats)
     pool.close()
+    serial_pool.close()
+    dt = venv.unwrapped.dt
     venv.close()
     rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks}
 
@@ -183,6 +196,8 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "num_envs": n,
         "threads": venv.unwrapped.core.plants.nthread,
         **{f"{name}_steps_per_s": float(np.median(r)) for name, r in rates.items()},
+        "ceiling_thread_speedup": ratio("ceiling", "ceiling_one_thread"),
+        "ceiling_real_time_factor": float(np.median(rates["ceiling"])) * dt,
         "vector_over_ceiling": ratio("vector", "ceiling"),
         "vector_over_single": ratio("vector", "single"),
         "single_over_reacher": ratio("single", "reacher"),
