@@ -40,3 +40,18 @@ def test_report_has_every_seed_the_mean_std_median_and_osc():
     assert [line.split(" | ")[0] for line in lines[5:]] == ["| seed_0", "| seed_1", "| seed_2", "| mean ± std",
                                                             "| median", "| OSC"]  # fmt: skip
     assert lines[8].startswith("| mean ± std | 3.000 ± 2.646 |") and lines[9].startswith("| median | 2.000 |")
+
+
+def test_a_residual_policy_on_another_base_gets_the_base_alone_as_a_row():
+    overrides = {"action_mode": "residual", "residual_controller": "osc_friction"}
+    specs = [ControllerSpec(f"sac_residual/seed_{s}", "sac", Path("m.zip"), overrides) for s in (0, 1, 2)]
+    records = _records("osc", 0.5, 900.0) + _records("osc_friction", 0.04, 1300.0)
+    for spec in specs:
+        records += _records(spec.name, 0.1, 600.0)
+    lines = report(Path("sac_residual"), records, specs).splitlines()
+    assert lines[4].startswith("| target | ≤ 0.03 | ≤ 0.1 |")
+    assert lines[-2].startswith("| OSC | 0.500 |")
+    assert lines[-1].startswith("| osc_friction (the base alone) | 0.040 | 0.120 |")
+    plain = [ControllerSpec("sac_residual/seed_0", "sac", Path("m.zip"), {"action_mode": "residual"})]
+    assert report(Path("sac_residual"), _records("osc", 0.5, 900.0) + _records(plain[0].name, 0.1, 600.0),
+                  plain).splitlines()[-1].startswith("| OSC |")  # fmt: skip

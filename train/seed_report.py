@@ -7,7 +7,8 @@ A policy folder (default: the shipped ``sac_torque`` and ``sac_residual``) keeps
 in ``seeds/seed_<S>/`` (``model.zip``, ``config.yaml``, ``eval.csv``, ``learning_curve.png``). Each
 seed and OSC run on ``nominal`` (C4), ``payload`` (+1 kg) and ``unseen_paths`` (the test set), seed
 0, as ``puma-eval`` runs them; the table gives each seed, the mean ± std and the median over seeds,
-next to OSC and the targets. Σ|Δτ| is a ratio to OSC's on the same scenario (on the test set: the
+next to OSC (and a residual policy's base controller, when that is not the plain OSC) and the
+targets. Σ|Δτ| is a ratio to OSC's on the same scenario (on the test set: the
 ratio of the means over its paths). ``terminated`` counts the episodes that ended early over the
 three scenarios (the test set counts one per path). ``--out`` also writes the records as JSON.
 """
@@ -75,6 +76,15 @@ def _cell(value: float, key: str) -> str:
     return f"{value:.3f}" if abs(value) < 10 else f"{value:.1f}"
 
 
+def residual_base(specs: Sequence[ControllerSpec]) -> str | None:
+    """The base controller of residual policies, when it is not the plain OSC (one per folder)."""
+    bases = {s.env_overrides.get("residual_controller", "osc") for s in specs if s.action_mode == "residual"}
+    if len(bases) > 1:
+        raise ValueError(f"the seeds of one policy have different residual bases: {sorted(bases)}")
+    base = next(iter(bases), None)
+    return None if base in (None, "osc") else base
+
+
 def report(folder: Path, records: Sequence[Mapping[str, Any]], specs: Sequence[ControllerSpec]) -> str:
     osc = _by_scenario(records, "osc")
     per_seed = {s.name: columns(_by_scenario(records, s.name), osc) for s in specs}
@@ -97,6 +107,10 @@ def report(folder: Path, records: Sequence[Mapping[str, Any]], specs: Sequence[C
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     osc_values = columns(osc, osc)
     lines.append("| OSC | " + " | ".join(_cell(osc_values[k], k) for k in keys) + " |")
+    base = residual_base(specs)
+    if base is not None:
+        base_values = columns(_by_scenario(records, base), osc)
+        lines.append(f"| {base} (the base alone) | " + " | ".join(_cell(base_values[k], k) for k in keys) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -142,7 +156,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     texts, all_records = [], []
     for folder in args.policies:
         specs = seed_specs(folder)
-        records, _ = evaluate([ControllerSpec("osc"), *specs], scenarios, [0], progress=False)
+        base = residual_base(specs)
+        baselines = [ControllerSpec("osc")] + ([ControllerSpec(base)] if base is not None else [])
+        records, _ = evaluate([*baselines, *specs], scenarios, [0], progress=False)
         all_records += records
         texts.append(report(folder, records, specs))
         print(texts[-1], flush=True)
