@@ -87,11 +87,11 @@ class OperationalSpaceController(NominalModelController):
         jac = kinematics.jacobian(q, self.nominal.link_lengths)
         return self._task_inertia(jac, self.nominal.mass_matrix(q))
 
-    def task_acceleration(self, q: np.ndarray, dq: np.ndarray, desired: Samples) -> tuple[np.ndarray, np.ndarray]:
+    def _task_acceleration(self, q: np.ndarray, dq: np.ndarray, desired: Samples) -> tuple[np.ndarray, np.ndarray]:
         """The commanded task acceleration ddx_d + Kv (dx_d - J dq) + Kp (x_d - x) - J-dot dq
-        [m/s^2; rad/s^2 on alpha], shape (N, 3), and J (N, 3, 3)."""
+        [m/s^2; rad/s^2 on alpha], shape (N, 3), and J (N, 3, 3), at the states the call checked."""
         x_d, dx_d, ddx_d = desired
-        x, jac, jac_dot = kinematics.forward_and_jacobians(q, dq, self.nominal.link_lengths)
+        x, jac, jac_dot = kinematics.forward_and_jacobians(q, dq, self.nominal.link_lengths, check=False)
         jdot_dq = (jac_dot @ dq[..., None])[..., 0]
         error = x_d - x
         error[:, 2] = wrap_angle(error[:, 2])
@@ -106,7 +106,7 @@ class OperationalSpaceController(NominalModelController):
         self, q: np.ndarray, dq: np.ndarray, desired: Samples, mass: np.ndarray, bias: np.ndarray
     ) -> np.ndarray:
         """tau = J^T Lambda a + C dq + G [+ f(dq)] with M and C dq + G (``bias``) given."""
-        accel, jac = self.task_acceleration(q, dq, desired)
+        accel, jac = self._task_acceleration(q, dq, desired)
         force = (self._task_inertia(jac, mass) @ accel[..., None])[..., 0]  # Lambda a, the task force
         tau = (jac.swapaxes(-1, -2) @ force[..., None])[..., 0] + bias
         if self.config.friction_compensation:

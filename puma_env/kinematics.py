@@ -154,9 +154,10 @@ def _suffix_sum(a: np.ndarray) -> np.ndarray:
     return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
 
 
-def _chain(q, lengths) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The absolute link angles phi = (q1, q1 + q2, q1 + q2 + q3) of checked q and the link vectors."""
-    phi = _as_vec3(q, "q").cumsum(axis=-1)
+def _chain(q, lengths, check: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The absolute link angles phi = (q1, q1 + q2, q1 + q2 + q3) of q (checked unless ``check`` is
+    False) and the link vectors."""
+    phi = (_as_vec3(q, "q") if check else q).cumsum(axis=-1)
     return (phi, *_link_vectors(phi, _lengths(lengths)))
 
 
@@ -191,11 +192,12 @@ def jacobian(q, lengths=None) -> np.ndarray:
     return _jacobian(link_x, link_y)
 
 
-def forward_and_velocity(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray]:
+def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
-    of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step)."""
-    phi, link_x, link_y = _chain(q, lengths)
-    omega = _as_vec3(dq, "dq").cumsum(axis=-1)  # absolute link rates
+    of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step).
+    ``check=False`` skips the input checks, for finite (..., 3) float arrays the caller checked."""
+    phi, link_x, link_y = _chain(q, lengths, check)
+    omega = (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)  # absolute link rates
     velocity = _stack((link_y * omega).sum(axis=-1), -(link_x * omega).sum(axis=-1), omega[..., 2])
     return _pose(phi, link_x, link_y), velocity
 
@@ -207,11 +209,12 @@ def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     return _jacobian_dot(link_x, link_y, _as_vec3(dq, "dq").cumsum(axis=-1))
 
 
-def forward_and_jacobians(q, dq, lengths=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def forward_and_jacobians(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``forward(q)``, ``jacobian(q)`` and ``jacobian_dot(q, dq)`` from one set of sines and
-    cosines (what operational space control needs every step)."""
-    phi, link_x, link_y = _chain(q, lengths)
-    omega = _as_vec3(dq, "dq").cumsum(axis=-1)
+    cosines (what operational space control needs every step); ``check`` as in
+    ``forward_and_velocity``."""
+    phi, link_x, link_y = _chain(q, lengths, check)
+    omega = (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)
     return _pose(phi, link_x, link_y), _jacobian(link_x, link_y), _jacobian_dot(link_x, link_y, omega)
 
 

@@ -55,7 +55,7 @@ def wrap_angle(angle: np.ndarray) -> np.ndarray:
 def track(q: np.ndarray, dq: np.ndarray, desired: np.ndarray, lengths: LinkLengths) -> Tracking:
     """Tip pose and velocity by the task-frame kinematics, and their errors against ``desired``
     (N, 9): x_d, dx_d, ddx_d."""
-    x, dx = kinematics.forward_and_velocity(q, dq, lengths)
+    x, dx = kinematics.forward_and_velocity(q, dq, lengths, check=False)  # the plant's finite states
     pose_error = x - desired[:, 0:3]
     pose_error[:, 2] = wrap_angle(pose_error[:, 2])
     velocity_error = dx - desired[:, 3:6]
