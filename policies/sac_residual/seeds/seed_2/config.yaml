@@ -17,12 +17,13 @@ env:
   max_position_error: 0.3
   action_mode: residual
   residual_scale: 0.1
-  residual_controller: osc
+  residual_controller: osc_friction
   payload_range:
   - 0.0
   - 2.0
   friction_scale_range: null
   observe_previous_action: true
+  observe_error_integral: true
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -38,6 +39,7 @@ sac:
     - 256
     - 256
     activation: relu
+    zero_initial_mean: true
 total_steps: 100000
 seed: 2
 n_envs: 1
@@ -46,7 +48,7 @@ eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_residual/seed_2
+out_dir: /work/runs/r12/sac_residual/seed_2
 device: cpu
 progress_bar: false
-max_minutes: 22.0
+max_minutes: 29.0
