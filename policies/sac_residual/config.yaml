@@ -48,7 +48,7 @@ eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: /work/runs/r12/sac_residual/seed_0
+out_dir: runs/sac_residual/seed_0
 device: cpu
 progress_bar: false
 max_minutes: 29.0
