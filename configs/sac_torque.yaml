@@ -35,4 +35,4 @@ save_replay_buffer: true
 out_dir: runs/sac_torque
 device: cpu
 progress_bar: false
-max_minutes: 22  # the budget per seed on the shared 2-core machine; total_steps is rarely reached there
+max_minutes: 29  # the budget per seed (at most 30) on the 2-core machine; total_steps may end a run first

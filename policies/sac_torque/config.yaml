@@ -21,6 +21,7 @@ env:
   payload_range: null
   friction_scale_range: null
   observe_previous_action: true
+  observe_error_integral: false
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -36,15 +37,16 @@ sac:
     - 256
     - 256
     activation: relu
+    zero_initial_mean: false
 total_steps: 100000
-seed: 0
+seed: 1
 n_envs: 1
 vec_env: dummy
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque/seed_0
+out_dir: runs/sac_torque/seed_1
 device: cpu
 progress_bar: false
-max_minutes: 22.0
+max_minutes: 29.0

@@ -21,6 +21,7 @@ env:
   payload_range: null
   friction_scale_range: null
   observe_previous_action: true
+  observe_error_integral: false
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -36,6 +37,7 @@ sac:
     - 256
     - 256
     activation: relu
+    zero_initial_mean: false
 total_steps: 100000
 seed: 2
 n_envs: 1
@@ -47,4 +49,4 @@ save_replay_buffer: true
 out_dir: runs/sac_torque/seed_2
 device: cpu
 progress_bar: false
-max_minutes: 22.0
+max_minutes: 29.0
