@@ -29,6 +29,7 @@ import math
 import mujoco
 import numpy as np
 
+from puma_env.kinematics import suffix_sum
 from puma_env.model import TIP_SITE, LinkLengths, load_model, nominal_friction, torque_limits
 from puma_env.model import link_lengths as model_link_lengths
 
@@ -42,11 +43,6 @@ def _batch3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
     if arr.ndim == 0 or arr.shape[-1] != 3 or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite with shape (3,) or (N, 3) [{unit}], got {value!r}")
     return arr
-
-
-def _suffix_sum(a: np.ndarray) -> np.ndarray:
-    """out[..., k] = sum_{j >= k} a[..., j] (the reversed cumulative sum along the last axis)."""
-    return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
 
 
 def _rotate(c: np.ndarray, s: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -120,8 +116,8 @@ class NominalModel:
         phi = np.cumsum(q, axis=-1)[..., None, :]  # absolute link angles, broadcast over bodies
         ex, ez = _rotate(np.cos(phi), np.sin(phi), self._segments)
         # dR/dphi d = (e_z, -e_x); column k sums the segments of joints j >= k.
-        jac_x = _suffix_sum(ez)
-        jac_z = -_suffix_sum(ex)
+        jac_x = suffix_sum(ez)
+        jac_z = -suffix_sum(ex)
         return jac_x, jac_z, ex, ez
 
     def dynamics(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -146,7 +142,7 @@ class NominalModel:
         jac_x, jac_z, ex, ez = self.com_jacobians(q)
         omega = np.cumsum(dq, axis=-1)[..., None, :]
         jac = np.concatenate([jac_x, jac_z], axis=-2)
-        jac_dot = -_suffix_sum(np.concatenate([omega * ex, omega * ez], axis=-2))
+        jac_dot = -suffix_sum(np.concatenate([omega * ex, omega * ez], axis=-2))
         weighted = jac_dot.swapaxes(-1, -2) @ (self._row_masses[:, None] * jac)
         return weighted + weighted.swapaxes(-1, -2)
 

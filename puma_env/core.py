@@ -233,7 +233,7 @@ class TrackingCore:
             self._start_episodes(ids, whole_batch=False)
             action[ids], torque[ids], saturated[ids], n_clipped[ids], unstable[ids] = 0.0, 0.0, False, 0, False
         obs, info, reward = self._observe(
-            slice(None), action, torque, saturated, n_clipped, ~unstable, stepped=~restarting if restarts else True
+            slice(None), action, torque, saturated, n_clipped, ~unstable, stepped=~restarting
         )
         off_track = info["position_error"] > opts.max_position_error
         truncated = self.steps >= self.max_steps
@@ -286,18 +286,17 @@ class TrackingCore:
 
     # --- observation, reward, info --------------------------------------------------------------
 
-    def _observe(self, ids, action, torque, saturated, n_clipped, noisy, stepped: np.ndarray | bool | None = None):
+    def _observe(self, ids, action, torque, saturated, n_clipped, noisy, stepped: np.ndarray | None = None):
         """(obs, info, reward) of envs ``ids`` (an index array, or ``slice(None)`` for all), the
         other arguments being their rows; the rows where ``noisy`` (bool) is set get observation
-        noise. After a step (``stepped``: True for all, or a bool mask of the rows that stepped)
-        the pose error enters the error integral; after a reset it does not."""
+        noise. After a step (``stepped``: the bool mask of the rows that stepped, not restarted) the
+        pose error enters the error integral; after a reset (None) it does not."""
         plants = self.plants
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
         desired = self._tables[self._slot[ids], np.minimum(self.steps[ids], self._tables.shape[1] - 1)]
         tracking = track(q + self.joint_offsets, dq, desired, self.lengths)
         if stepped is not None:
-            increment = tracking.pose_error * self.dt
-            self.error_integral[ids] += increment if stepped is True else increment * stepped[:, None]
+            self.error_integral[ids] += tracking.pose_error * self.dt * stepped[:, None]
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
         obs = observe(q, dq, desired, tracking, time_left)
         if self.options.observe_previous_action:

@@ -149,8 +149,9 @@ def _link_vectors(phi: np.ndarray, lengths: tuple[float, float, float]) -> tuple
     return np.where(_UPPER_ARM, c, s) * lengths, np.where(_UPPER_ARM, -s, c) * lengths
 
 
-def _suffix_sum(a: np.ndarray) -> np.ndarray:
-    """out[..., k] = sum_{j >= k} a[..., j]: a joint moves every link from its own on."""
+def suffix_sum(a: np.ndarray) -> np.ndarray:
+    """out[..., k] = sum_{j >= k} a[..., j] along the last axis: joint k moves every link (and
+    centre of mass) from its own on, so a chain Jacobian's column k sums the terms of j >= k."""
     return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
 
 
@@ -167,8 +168,8 @@ def _pose(phi: np.ndarray, link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray
 
 def _jacobian(link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray:
     jac = np.empty((*link_x.shape[:-1], 3, 3))
-    jac[..., 0, :] = _suffix_sum(link_y)
-    jac[..., 1, :] = -_suffix_sum(link_x)
+    jac[..., 0, :] = suffix_sum(link_y)
+    jac[..., 1, :] = -suffix_sum(link_x)
     jac[..., 2, :] = 1.0
     return jac
 
@@ -176,8 +177,8 @@ def _jacobian(link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray:
 def _jacobian_dot(link_x: np.ndarray, link_y: np.ndarray, omega: np.ndarray) -> np.ndarray:
     rate_x, rate_y = link_y * omega, -link_x * omega  # d(link vectors)/dt
     jd = np.zeros((*rate_x.shape[:-1], 3, 3))
-    jd[..., 0, :] = _suffix_sum(rate_y)
-    jd[..., 1, :] = -_suffix_sum(rate_x)
+    jd[..., 0, :] = suffix_sum(rate_y)
+    jd[..., 1, :] = -suffix_sum(rate_x)
     return jd
 
 
