@@ -1,23 +1,24 @@
-# Residual SAC on the task distribution: torque = OSC with the seed's gains and the MJCF's nominal
-# friction (osc_friction: 0.04 mm on C4) + action x 10 % of the limits. The actor's mean starts at
-# zero, so the policy starts as that OSC and training only has to improve on it. A payload of 0-2 kg
-# is drawn per episode, a new sampled path every episode. The observation adds the previous action
-# and the pose error's integral: the payload is not observed, and a policy that sees only the
-# present error learns one compensation for the average load (better at +1 kg, worse at 0 kg); the
-# integral lets it tell the loads apart.
+# Residual SAC on the task distribution: torque = the momentum-observer OSC (osc_observer: the
+# seed's gains, the MJCF's nominal friction, a disturbance observer of bandwidth 100 1/s) + action x
+# 10 % of the limits. The observer does not see the residual: it estimates it with every other
+# torque its model lacks and cancels its slow part, so the residual acts above the observer's
+# bandwidth and a biased policy cannot drag the arm off the path. The actor's mean starts at zero,
+# so the policy starts as that controller and training only has to improve on it. A payload of
+# 0-2 kg is drawn per episode, a new sampled path every episode. The observation adds the previous
+# action and the pose error's integral.
 # Evaluations walk 6 validation paths (never the test set).
 # The reward scales are ten times finer than torque mode's (0.005 m, and 0.005 m / L3 = 0.03125
 # rad), so the residual gets a gradient at sub-millimetre errors. The smoothness weight is per
-# residual action (a change of 1 is 10 % of the limits): 0.1 here makes a residual as rough as the
-# first shipped one (Sigma|delta tau| 30x OSC's) cost about 0.2 per step (python -m
-# train.reward_terms measures the torque-normalized terms; x 100 in residual units).
+# residual action (a change of 1 is 10 % of the limits): 0.1 here makes a residual as rough as
+# Sigma|delta tau| 30x OSC's cost about 0.2 per step (python -m train.reward_terms measures the
+# torque-normalized terms; x 100 in residual units).
 # puma-train configs/sac_residual.yaml --seeds 0 1 2
 algorithm: sac
 env:
   trajectory: random
   frame_skip: 10
   action_mode: residual
-  residual_controller: osc_friction
+  residual_controller: osc_observer
   residual_scale: 0.1
   payload_range: [0.0, 2.0]
   observe_previous_action: true

@@ -206,7 +206,7 @@ def test_shipped_configs_are_valid() -> None:
     # The same SAC, except that the residual policy starts at action 0 (the base controller alone).
     assert residual.sac.policy_kwargs.zero_initial_mean and not torque.sac.policy_kwargs.zero_initial_mean
     assert dataclasses.replace(residual.sac, policy_kwargs=torque.sac.policy_kwargs) == torque.sac
-    assert residual.env.residual_controller == "osc_friction"
+    assert residual.env.residual_controller == "osc_observer"
     assert torque.out_dir != residual.out_dir
     for config in (torque, residual):
         assert from_mapping(TrainConfig, yaml.safe_load(dump_config(config))) == config

@@ -42,7 +42,7 @@ from train.algorithms import AlgorithmName
 from train.yaml_overrides import apply_overrides, read_yaml
 
 ActionMode = Literal["torque", "residual"]
-ResidualControllerName = Literal["osc", "osc_friction"]
+ResidualControllerName = Literal["osc", "osc_friction", "osc_observer"]
 Activation = Literal["relu", "tanh", "elu", "leaky_relu", "gelu", "silu"]
 VecEnvKind = Literal["native", "dummy", "subproc"]
 Device = Literal["cpu", "cuda", "auto"]
