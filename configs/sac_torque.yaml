@@ -1,6 +1,12 @@
 # SAC in torque mode on the task distribution: a new sampled path every episode (circles, blended
-# circles, polylines, words; 5-20 s; tool angle within +-0.5 rad), the reward's default terms
-# (position, orientation, effort, smoothness) and the previous action in the observation.
+# circles, polylines, words; 5-20 s; tool angle within +-0.5 rad), the reward's four terms
+# (position, orientation, effort, smoothness), and the previous action and the pose error's
+# integral in the observation (37 entries).
+# The position scale is 0.02 m (the reward's default 0.05 m): 1 - tanh(e / 0.02) is 2.5x steeper
+# at millimetre errors, and the orientation scale is that over the tool length (0.02 / 0.16 =
+# 0.125 rad). The integral lets the policy remove a steady offset (a gravity or friction torque
+# it has not learned exactly) as an integral controller would. With both, the validation error
+# after 20k steps was 1.45 mm against 4-5 mm at 25k steps without them (each run's eval.csv).
 # Evaluations walk 6 validation paths (never training paths, never the test set).
 # puma-train configs/sac_torque.yaml --seeds 0 1 2
 algorithm: sac
@@ -9,7 +15,8 @@ env:
   frame_skip: 10
   action_mode: torque
   observe_previous_action: true
-  reward_weights: {position: 1.0, position_scale: 0.05, orientation: 1.0, orientation_scale: 0.3125,
+  observe_error_integral: true
+  reward_weights: {position: 1.0, position_scale: 0.02, orientation: 1.0, orientation_scale: 0.125,
                    effort: 0.001, smoothness: 1.0}
   reset_noise_scale: 0.001
   max_position_error: 0.3

@@ -355,13 +355,14 @@ def test_cli_check_prints_the_resolved_config(capsys) -> None:
 # --- residual mode -----------------------------------------------------------------------------------
 
 
-def test_residual_zero_action_gives_exactly_the_osc_torques() -> None:
+@pytest.mark.parametrize("base", ["osc", "osc_friction", "osc_observer"])
+def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
     import controllers
     from train.sac import EnvFactory
 
-    env = EnvFactory(EnvConfig(action_mode="residual", residual_controller="osc", payload_range=(0.0, 2.0)))()
-    assert isinstance(env.unwrapped.residual_controller, controllers.OperationalSpaceController)
-    osc = controllers.make_controller("osc")
+    env = EnvFactory(EnvConfig(action_mode="residual", residual_controller=base, payload_range=(0.0, 2.0)))()
+    assert type(env.unwrapped.residual_controller) is type(controllers.make_controller(base))
+    osc = controllers.make_controller(base)  # the observer's state follows the same states
     _, info = env.reset(seed=3)
     osc.reset(env.unwrapped.trajectory)
     for _ in range(100):
