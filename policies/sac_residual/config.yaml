@@ -17,7 +17,7 @@ env:
   max_position_error: 0.3
   action_mode: residual
   residual_scale: 0.1
-  residual_controller: osc_friction
+  residual_controller: osc_observer
   payload_range:
   - 0.0
   - 2.0
