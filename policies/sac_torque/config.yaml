@@ -8,9 +8,9 @@ env:
   observation_noise_scale: 0.0
   reward_weights:
     position: 1.0
-    position_scale: 0.05
+    position_scale: 0.02
     orientation: 1.0
-    orientation_scale: 0.3125
+    orientation_scale: 0.125
     effort: 0.001
     smoothness: 1.0
   reset_noise_scale: 0.001
@@ -21,7 +21,7 @@ env:
   payload_range: null
   friction_scale_range: null
   observe_previous_action: true
-  observe_error_integral: false
+  observe_error_integral: true
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
@@ -39,14 +39,14 @@ sac:
     activation: relu
     zero_initial_mean: false
 total_steps: 100000
-seed: 1
+seed: 2
 n_envs: 1
 vec_env: dummy
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque/seed_1
+out_dir: runs/sac_torque/seed_2
 device: cpu
 progress_bar: false
 max_minutes: 29.0

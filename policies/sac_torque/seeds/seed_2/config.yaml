@@ -8,9 +8,9 @@ env:
   observation_noise_scale: 0.0
   reward_weights:
     position: 1.0
-    position_scale: 0.05
+    position_scale: 0.02
     orientation: 1.0
-    orientation_scale: 0.3125
+    orientation_scale: 0.125
     effort: 0.001
     smoothness: 1.0
   reset_noise_scale: 0.001
@@ -21,7 +21,7 @@ env:
   payload_range: null
   friction_scale_range: null
   observe_previous_action: true
-  observe_error_integral: false
+  observe_error_integral: true
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
