@@ -5,8 +5,10 @@
 # The position scale is 0.02 m (the reward's default 0.05 m): 1 - tanh(e / 0.02) is 2.5x steeper
 # at millimetre errors, and the orientation scale is that over the tool length (0.02 / 0.16 =
 # 0.125 rad). The integral lets the policy remove a steady offset (a gravity or friction torque
-# it has not learned exactly) as an integral controller would. With both, the validation error
-# after 20k steps was 1.45 mm against 4-5 mm at 25k steps without them (each run's eval.csv).
+# it has not learned exactly) as an integral controller would. With both, the shipped seeds'
+# validation error at 20k steps was 0.92-1.45 mm, against 3.8-7.0 mm for the seeds of the config
+# without them (policies/sac_torque/seeds/*/eval.csv; git show c895318:policies/sac_torque/seeds/
+# seed_0/eval.csv for the earlier ones).
 # Evaluations walk 6 validation paths (never training paths, never the test set).
 # puma-train configs/sac_torque.yaml --seeds 0 1 2
 algorithm: sac
