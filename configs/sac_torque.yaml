@@ -2,13 +2,15 @@
 # circles, polylines, words; 5-20 s; tool angle within +-0.5 rad), the reward's four terms
 # (position, orientation, effort, smoothness), and the previous action and the pose error's
 # integral in the observation (37 entries).
-# The position scale is 0.02 m (the reward's default 0.05 m): 1 - tanh(e / 0.02) is 2.5x steeper
-# at millimetre errors, and the orientation scale is that over the tool length (0.02 / 0.16 =
-# 0.125 rad). The integral lets the policy remove a steady offset (a gravity or friction torque
-# it has not learned exactly) as an integral controller would. With both, the shipped seeds'
-# validation error at 20k steps was 0.92-1.45 mm, against 3.8-7.0 mm for the seeds of the config
-# without them (policies/sac_torque/seeds/*/eval.csv; git show c895318:policies/sac_torque/seeds/
-# seed_0/eval.csv for the earlier ones).
+# The position scale is 0.01 m (the reward's default 0.05 m): 1 - tanh(e / 0.01) is 5x steeper at
+# millimetre errors, and the orientation scale is that over the tool length (0.01 / 0.16 = 0.0625
+# rad). The integral lets the policy remove a steady offset (a gravity or friction torque it has
+# not learned exactly) as an integral controller would. Seed 0's validation error at 20k steps
+# (each run's eval.csv): 6.97 mm with neither (default scales), 4.25 with the 0.02 m scale alone,
+# 2.43 with the integral alone, 1.45 with both at 0.02 m, 0.73 with both at 0.01 m (the README's
+# "The torque setup" has the commands).
+# 30k steps: at 0.02 m, 100k-step runs reached their level by 15-20k steps and stayed there
+# (git show f566efa:docs/sac_seeds.png), so the budget goes to seeds, not steps.
 # Evaluations walk 6 validation paths (never training paths, never the test set).
 # puma-train configs/sac_torque.yaml --seeds 0 1 2
 algorithm: sac
@@ -18,7 +20,7 @@ env:
   action_mode: torque
   observe_previous_action: true
   observe_error_integral: true
-  reward_weights: {position: 1.0, position_scale: 0.02, orientation: 1.0, orientation_scale: 0.125,
+  reward_weights: {position: 1.0, position_scale: 0.01, orientation: 1.0, orientation_scale: 0.0625,
                    effort: 0.001, smoothness: 1.0}
   reset_noise_scale: 0.001
   max_position_error: 0.3
@@ -33,7 +35,7 @@ sac:
   gradient_steps: 1
   ent_coef: auto
   policy_kwargs: {net_arch: [256, 256], activation: relu}
-total_steps: 100000
+total_steps: 30000
 seed: 0
 n_envs: 1
 vec_env: dummy

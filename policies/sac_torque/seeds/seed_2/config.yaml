@@ -8,9 +8,9 @@ env:
   observation_noise_scale: 0.0
   reward_weights:
     position: 1.0
-    position_scale: 0.02
+    position_scale: 0.01
     orientation: 1.0
-    orientation_scale: 0.125
+    orientation_scale: 0.0625
     effort: 0.001
     smoothness: 1.0
   reset_noise_scale: 0.001
@@ -38,7 +38,7 @@ sac:
     - 256
     activation: relu
     zero_initial_mean: false
-total_steps: 100000
+total_steps: 30000
 seed: 2
 n_envs: 1
 vec_env: dummy
