@@ -361,12 +361,12 @@ def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
     from train.sac import EnvFactory
 
     env = EnvFactory(EnvConfig(action_mode="residual", residual_controller=base, payload_range=(0.0, 2.0)))()
-    assert type(env.unwrapped.residual_controller) is type(controllers.make_controller(base))
-    osc = controllers.make_controller(base)  # the observer's state follows the same states
+    reference = controllers.make_controller(base)  # an observer's state follows the same states
+    assert type(env.unwrapped.residual_controller) is type(reference)
     _, info = env.reset(seed=3)
-    osc.reset(env.unwrapped.trajectory)
+    reference.reset(env.unwrapped.trajectory)
     for _ in range(100):
-        expected = osc(info["time"], info["q"], info["dq"])
+        expected = reference(info["time"], info["q"], info["dq"])
         _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
         np.testing.assert_array_equal(info["torque"], expected)
         assert not (terminated or truncated)
