@@ -298,7 +298,7 @@ class TrackingCore:
         if stepped is not None:
             self.error_integral[ids] += tracking.pose_error * self.dt * stepped[:, None]
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
-        obs = observe(q, dq, desired, tracking, time_left)
+        obs = observe(q, dq, desired, tracking, time_left, self.options.error_observation_gain)
         if self.options.observe_previous_action:
             obs = np.concatenate((obs, action), axis=1)
         if self.options.observe_error_integral:

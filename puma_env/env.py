@@ -110,11 +110,13 @@ class PumaTrackEnv(gym.Env):
     | 15-17 | desired pose: x_d - 0.6, y_d - 0.35 [m], alpha_d [rad] | 5, 5, 1 |
     | 18-20 | desired velocity [m/s, rad/s] | 2 |
     | 21-23 | desired acceleration [m/s², rad/s²] | 0.5 |
-    | 24-26 | pose error x - x_d, y - y_d [m], alpha - alpha_d [rad] | 50, 50, 50, clipped to ±5 |
-    | 27-29 | velocity error [m/s, rad/s] | 5, clipped to ±5 |
+    | 24-26 | pose error x - x_d, y - y_d [m], alpha - alpha_d [rad] | 50 g, 50 g, 50 g, clipped to ±5 |
+    | 27-29 | velocity error [m/s, rad/s] | 5 g, clipped to ±5 |
     | 30    | time left, 1 - t / duration | 1 |
     | 31-33 | previous action (only with observe_previous_action=True) | 1 |
     | 34-36 | pose error integral: sum of (x - x_d) dt [m s, rad s] (observe_error_integral) | 1000, clipped to ±5 |
+    g is ``error_observation_gain`` (1 by default): a larger g resolves finer errors and saturates
+    sooner (the pose error at 0.1 / g m or rad, the velocity error at 1 / g m/s or rad/s).
 
     ## Rewards
 
@@ -180,6 +182,7 @@ class PumaTrackEnv(gym.Env):
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
     | observe_previous_action | False | append the previous clipped action to the observation |
     | observe_error_integral | False | append the pose error's integral over the episode to the observation |
+    | error_observation_gain | 1.0 | g, the factor on the scales of the observed errors (24-29), before their clip |
     | render_mode | None | None, "human" or "rgb_array" |
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
@@ -207,6 +210,7 @@ class PumaTrackEnv(gym.Env):
         friction_scale_range: tuple[float, float] | None = None,
         observe_previous_action: bool = False,
         observe_error_integral: bool = False,
+        error_observation_gain: float = 1.0,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -230,6 +234,7 @@ class PumaTrackEnv(gym.Env):
             friction_scale_range=friction_scale_range,
             observe_previous_action=observe_previous_action,
             observe_error_integral=observe_error_integral,
+            error_observation_gain=error_observation_gain,
         )
         for field in fields(EnvOptions):  # the validated arguments as attributes (env.payload, ...)
             setattr(self, field.name, getattr(self.options, field.name))

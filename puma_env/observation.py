@@ -70,16 +70,22 @@ def track(q: np.ndarray, dq: np.ndarray, desired: np.ndarray, lengths: LinkLengt
 
 
 def observe(
-    q: np.ndarray, dq: np.ndarray, desired: np.ndarray, tracking: Tracking, time_left: np.ndarray
+    q: np.ndarray,
+    dq: np.ndarray,
+    desired: np.ndarray,
+    tracking: Tracking,
+    time_left: np.ndarray,
+    error_gain: float = 1.0,
 ) -> np.ndarray:
-    """The (N, 31) observation; ``time_left`` is 1 - t / duration, at least 0."""
+    """The (N, 31) observation; ``time_left`` is 1 - t / duration, at least 0; ``error_gain``
+    multiplies the scales of the pose and velocity errors before their clip."""
     raw = np.concatenate(
         (np.sin(q), np.cos(q), dq, tracking.x, tracking.dx, desired, tracking.pose_error, tracking.velocity_error,
          time_left[:, None]),
         axis=1,
     )  # fmt: skip
     obs = OBS_SCALE * (raw - OBS_OFFSET)
-    obs[:, ERROR_SLICE] = obs[:, ERROR_SLICE].clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP)
+    obs[:, ERROR_SLICE] = (error_gain * obs[:, ERROR_SLICE]).clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP)
     return obs
 
 

@@ -126,13 +126,15 @@ class EnvOptions:
     friction_scale_range: tuple[float, float] | None = None
     observe_previous_action: bool = False
     observe_error_integral: bool = False
+    error_observation_gain: float = 1.0
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         for name in ("friction_scale", "payload", "torque_noise_scale", "observation_noise_scale",
                      "reset_noise_scale", "residual_scale"):  # fmt: skip
             set_(self, name, check_scalar(name, getattr(self, name)))
-        set_(self, "max_position_error", check_scalar("max_position_error", self.max_position_error, strict=True))
+        for name in ("max_position_error", "error_observation_gain"):
+            set_(self, name, check_scalar(name, getattr(self, name), strict=True))
         set_(self, "payload_range", check_range("payload_range", self.payload_range))
         set_(self, "friction_scale_range", check_range("friction_scale_range", self.friction_scale_range))
         weights = self.reward_weights

@@ -90,6 +90,7 @@ class PumaTrackVectorEnv(VectorEnv):
         friction_scale_range: tuple[float, float] | None = None,
         observe_previous_action: bool = False,
         observe_error_integral: bool = False,
+        error_observation_gain: float = 1.0,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
@@ -116,6 +117,7 @@ class PumaTrackVectorEnv(VectorEnv):
             friction_scale_range=friction_scale_range,
             observe_previous_action=observe_previous_action,
             observe_error_integral=observe_error_integral,
+            error_observation_gain=error_observation_gain,
         )
         self.plant = as_plant(plant)
         model = env_model(self.options.friction_scale, self.options.payload, self.plant)

@@ -156,6 +156,34 @@ def test_error_integral_observation_sums_the_pose_error_and_restarts_at_zero():
         PumaTrackEnv(observe_error_integral="yes")  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize("gain", [0.5, 10.0])
+def test_error_observation_gain_scales_only_the_error_entries_before_their_clip(gain):
+    from controllers import OperationalSpaceController
+    from puma_env.observation import POSITION_ERROR_OBS_SCALE, wrap_angle
+
+    kwargs = {"trajectory": "random", "action_mode": "residual"}
+    plain = PumaTrackEnv(residual_controller=OperationalSpaceController(), **kwargs)
+    scaled = PumaTrackEnv(residual_controller=OperationalSpaceController(), error_observation_gain=gain, **kwargs)
+    plain.reset(seed=3)
+    scaled.reset(seed=3)
+    action = np.array([1.0, -1.0, 1.0])  # the largest residual: pulls the tip off the path by millimetres
+    for _ in range(40):
+        obs_plain, reward_plain, *_ = plain.step(action)
+        obs, reward, _, _, info = scaled.step(action)
+    np.testing.assert_array_equal(np.delete(obs, range(24, 30)), np.delete(obs_plain, range(24, 30)))
+    assert reward == reward_plain  # the same states: the gain changes what is observed, nothing else
+    assert np.abs(obs_plain[24:30]).max() < 5.0  # unclipped at gain 1, so the expected value is exact
+    np.testing.assert_allclose(obs[24:30], np.clip(gain * obs_plain[24:30], -5.0, 5.0), rtol=1e-12)
+    error = info["x"] - info["x_desired"]
+    error[2] = wrap_angle(error[2])
+    np.testing.assert_allclose(obs[24:27], np.clip(gain * POSITION_ERROR_OBS_SCALE * error, -5.0, 5.0), rtol=1e-9)
+    if gain > 1.0:
+        assert np.abs(obs[24:30]).max() == 5.0  # the larger gain saturates within these centimetres
+    for bad in (0.0, -1.0, float("nan"), "10"):
+        with pytest.raises(ValueError, match=r"error_observation_gain must be a (finite )?number"):
+            PumaTrackEnv(error_observation_gain=bad)  # type: ignore[arg-type]
+
+
 def test_reward_terms_equal_their_documented_formulas():
     w = RewardWeights(position=0.7, position_scale=0.02, orientation=0.4, orientation_scale=0.1, effort=0.01,
                       smoothness=0.3)  # fmt: skip

@@ -90,6 +90,7 @@ class EnvConfig:
     friction_scale_range: tuple[float, float] | None = None
     observe_previous_action: bool = False
     observe_error_integral: bool = False
+    error_observation_gain: float = 1.0
 
     def __post_init__(self) -> None:
         _at_least("frame_skip", self.frame_skip, 1)
@@ -98,6 +99,8 @@ class EnvConfig:
             _at_least(name, getattr(self, name), 0.0)
         if self.max_position_error <= 0:
             _fail("max_position_error", "a number > 0 [m]", self.max_position_error)
+        if self.error_observation_gain <= 0:
+            _fail("error_observation_gain", "a number > 0", self.error_observation_gain)
         _check_range("payload_range", self.payload_range)
         _check_range("friction_scale_range", self.friction_scale_range)
         self._check_trajectory()

@@ -89,6 +89,7 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
         "friction_scale_range": env.friction_scale_range,
         "observe_previous_action": env.observe_previous_action,
         "observe_error_integral": env.observe_error_integral,
+        "error_observation_gain": env.error_observation_gain,
     }
     if env.action_mode == "residual":
         from controllers import make_controller

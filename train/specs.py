@@ -31,7 +31,7 @@ Kind = Literal["analytic", "sac"]
 # scenario defines everything else.
 _POLICY_ENV_KEYS = (
     "action_mode", "residual_controller", "residual_scale", "frame_skip", "control_dt", "observe_previous_action",
-    "observe_error_integral",
+    "observe_error_integral", "error_observation_gain",
 )  # fmt: skip
 
 
