@@ -29,6 +29,7 @@ from train.config import (
     from_mapping,
     load_config,
     reference,
+    to_dict,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -256,6 +257,9 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
         ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
         ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
+        ("env.trajectory={distribution: {speed: [0.3, 0.1]}}", "env.trajectory: speed must be a pair of finite"),
+        ("env.trajectory={distribution: {sped: [0.1, 0.3]}}", "env.trajectory: unknown path distribution key(s)"),
+        ("env.trajectory={distribution: {speed: [0.1, 0.3]}, radius: 1}", "env.trajectory: expected {distribution:"),
         ("sac=3", "sac: expected a mapping with keys ['learning_rate'"),
     ],
 )
@@ -403,6 +407,27 @@ def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, c
     first = read_eval_rows(RunPaths(out / "seed_3").eval_csv)
     assert first[0].mean_return != read_eval_rows(RunPaths(out / "seed_4").eval_csv)[0].mean_return
     assert "seed 4 done" in capsys.readouterr().out
+
+
+def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:
+    from puma_env.trajectories.sampler import PathDistribution
+    from train.sac import Trainer
+
+    override = "env.trajectory={distribution: {speed: [0.28, 0.3], weights: [1, 0, 0, 0]}}"
+    config = smoke_config(tmp_path / "dist", override)
+    assert config.env.trajectory == {"distribution": {"speed": [0.28, 0.3], "weights": [1, 0, 0, 0]}}
+    assert load_config(write_yaml(tmp_path / "c.yaml", to_dict(config))).env == config.env  # a round trip
+    trainer = Trainer(config, verbose=0)
+    try:
+        env = trainer.eval_env.envs[0].unwrapped
+        assert env.core.samplers[0].dist == PathDistribution(speed=(0.28, 0.3), weights=(1, 0, 0, 0))
+        for seed in range(3):  # every episode a circle at the config's speed
+            env.reset(seed=seed)
+            trajectory = env.trajectory
+            speed = np.linalg.norm(trajectory.sample(trajectory.duration / 2)[1][:2])
+            assert 0.28 - 1e-9 <= speed <= 0.3 + 1e-9
+    finally:
+        trainer.close()
 
 
 @pytest.mark.parametrize("seeds", [["1", "1"], ["-1"]])

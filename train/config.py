@@ -64,6 +64,33 @@ def _check_range(name: str, value: tuple[float, float] | None) -> None:
         _fail(name, "a pair [low, high] with 0 <= low <= high", list(value))
 
 
+DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
+
+
+def path_distribution(trajectory: Mapping[str, Any]) -> Any:
+    """The ``PathDistribution`` of a ``{"distribution": {...}}`` trajectory config."""
+    from puma_env.trajectories.sampler import PathDistribution
+
+    extra = sorted(set(trajectory) - {DISTRIBUTION_KEY})
+    ranges = trajectory[DISTRIBUTION_KEY]
+    if extra or not isinstance(ranges, Mapping):
+        raise ValueError(f"expected {{distribution: {{<range>: [low, high], ...}}}}, got {trajectory!r}")
+    return PathDistribution.from_mapping(ranges)
+
+
+def env_trajectory(trajectory: str | Mapping[str, Any]) -> Any:
+    """The env's ``trajectory`` argument for a config's: a ``PathDistribution`` for a distribution
+    config, the name or mapping itself otherwise."""
+    if isinstance(trajectory, Mapping) and DISTRIBUTION_KEY in trajectory:
+        return path_distribution(trajectory)
+    return trajectory
+
+
+def is_sampled_config(trajectory: str | Mapping[str, Any]) -> bool:
+    """True when the config's env draws a new path every episode (the task distribution)."""
+    return trajectory == RANDOM_TRAJECTORY or (isinstance(trajectory, Mapping) and DISTRIBUTION_KEY in trajectory)
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """``PumaTrack-v0`` keyword arguments (see ``puma_env.env.PumaTrackEnv``).
@@ -71,7 +98,9 @@ class EnvConfig:
     ``residual_controller`` names the base controller of residual mode, built with
     ``controllers.make_controller``; it is ignored in torque mode. ``trajectory`` is a preset name
     (``puma_env.trajectories.PRESET_NAMES``), ``"random"`` (a new sampled path every episode: the
-    task distribution) or a mapping for ``trajectory_from_config``.
+    task distribution), ``{"distribution": {...}}`` (the same with some of
+    ``puma_env.trajectories.PathDistribution``'s ranges changed, e.g. ``{speed: [0.05, 0.3]}``) or
+    a mapping for ``trajectory_from_config``.
     """
 
     trajectory: str | dict[str, Any] = "blended_circles"
@@ -115,6 +144,12 @@ class EnvConfig:
             return
         # A frozen config must not share a mutable mapping with its caller.
         object.__setattr__(self, "trajectory", copy.deepcopy(self.trajectory))
+        if DISTRIBUTION_KEY in self.trajectory:
+            try:
+                path_distribution(self.trajectory)
+            except (ValueError, TypeError) as error:
+                raise ValueError(f"trajectory: {error}") from None
+            return
         try:
             trajectory_from_config(self.trajectory)
         except (ValueError, TypeError, KeyError) as error:

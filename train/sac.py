@@ -43,7 +43,6 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 from torch import nn
 
-from puma_env.env import RANDOM_TRAJECTORY
 from train.algorithms import algorithm_class
 from train.artifacts import (
     Checkpoint,
@@ -57,7 +56,16 @@ from train.artifacts import (
     write_eval_rows,
 )
 from train.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
-from train.config import EnvConfig, SACConfig, TrainConfig, dump_config, load_config, to_dict
+from train.config import (
+    EnvConfig,
+    SACConfig,
+    TrainConfig,
+    dump_config,
+    env_trajectory,
+    is_sampled_config,
+    load_config,
+    to_dict,
+)
 
 EVAL_SEED_OFFSET = 10_000
 VALIDATION_SEED = 900_002  # the validation paths: a seed no training env and not the test set uses
@@ -74,7 +82,7 @@ _FIXED_ON_RESUME = ("algorithm", "env", "sac", "seed", "n_envs")
 def env_kwargs(env: EnvConfig) -> dict[str, Any]:
     """``gym.make("PumaTrack-v0", **env_kwargs(cfg))`` arguments; residual mode gets a new controller."""
     kwargs: dict[str, Any] = {
-        "trajectory": env.trajectory,
+        "trajectory": env_trajectory(env.trajectory),
         "frame_skip": env.frame_skip,
         "friction_scale": env.friction_scale,
         "payload": env.payload,
@@ -195,7 +203,7 @@ class Trainer:
             self.eval_env = DummyVecEnv([EnvFactory(config.env)])
             # On the task distribution every evaluation walks the same validation paths (the first
             # n_eval_episodes of the env seeded with VALIDATION_SEED), never training paths.
-            sampled = config.env.trajectory == RANDOM_TRAJECTORY
+            sampled = is_sampled_config(config.env.trajectory)
             eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
             self.eval_env.seed(eval_seed)
             self.model = self._make_model()
