@@ -20,7 +20,7 @@ env:
   action_mode: torque
   observe_previous_action: true
   observe_error_integral: true
-  reward_weights: {position: 1.0, position_scale: 0.01, orientation: 1.0, orientation_scale: 0.0625,
+  reward_weights: {position: 1.0, position_scale: 0.005, orientation: 1.0, orientation_scale: 0.03125,
                    effort: 0.001, smoothness: 1.0}
   reset_noise_scale: 0.001
   max_position_error: 0.3
