@@ -23,8 +23,7 @@ env:
   payload_range: [0.0, 2.0]
   observe_previous_action: true
   observe_error_integral: true
-  error_observation_gain: 100.0
-  reward_weights: {position: 1.0, position_scale: 0.0005, orientation: 1.0, orientation_scale: 0.003125,
+  reward_weights: {position: 1.0, position_scale: 0.005, orientation: 1.0, orientation_scale: 0.03125,
                    effort: 0.001, smoothness: 0.1}
   reset_noise_scale: 0.001
   max_position_error: 0.3
@@ -39,7 +38,7 @@ sac:
   gradient_steps: 1
   ent_coef: auto
   policy_kwargs: {net_arch: [256, 256], activation: relu, zero_initial_mean: true}
-total_steps: 40000
+total_steps: 100000
 seed: 0
 n_envs: 1
 vec_env: dummy
