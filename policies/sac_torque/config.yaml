@@ -8,9 +8,9 @@ env:
   observation_noise_scale: 0.0
   reward_weights:
     position: 1.0
-    position_scale: 0.01
+    position_scale: 0.005
     orientation: 1.0
-    orientation_scale: 0.0625
+    orientation_scale: 0.03125
     effort: 0.001
     smoothness: 1.0
   reset_noise_scale: 0.001
@@ -39,14 +39,14 @@ sac:
     activation: relu
     zero_initial_mean: false
 total_steps: 30000
-seed: 2
+seed: 0
 n_envs: 1
 vec_env: dummy
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque/seed_2
+out_dir: runs/sac_torque/seed_0
 device: cpu
 progress_bar: false
 max_minutes: 29.0

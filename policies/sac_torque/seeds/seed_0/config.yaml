@@ -8,9 +8,9 @@ env:
   observation_noise_scale: 0.0
   reward_weights:
     position: 1.0
-    position_scale: 0.01
+    position_scale: 0.005
     orientation: 1.0
-    orientation_scale: 0.0625
+    orientation_scale: 0.03125
     effort: 0.001
     smoothness: 1.0
   reset_noise_scale: 0.001

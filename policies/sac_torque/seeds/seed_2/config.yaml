@@ -8,9 +8,9 @@ env:
   observation_noise_scale: 0.0
   reward_weights:
     position: 1.0
-    position_scale: 0.01
+    position_scale: 0.005
     orientation: 1.0
-    orientation_scale: 0.0625
+    orientation_scale: 0.03125
     effort: 0.001
     smoothness: 1.0
   reset_noise_scale: 0.001
@@ -22,6 +22,7 @@ env:
   friction_scale_range: null
   observe_previous_action: true
   observe_error_integral: true
+  error_observation_gain: 1.0
 sac:
   learning_rate: 0.0003
   buffer_size: 300000
