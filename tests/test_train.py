@@ -257,6 +257,7 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
         ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
         ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
+        ("sac.learning_rate_schedule=cosine", "sac.learning_rate_schedule: expected one of 'constant', 'linear', got"),
         ("env.trajectory={distribution: {speed: [0.3, 0.1]}}", "env.trajectory: speed must be a pair of finite"),
         ("env.trajectory={distribution: {sped: [0.1, 0.3]}}", "env.trajectory: unknown path distribution key(s)"),
         ("env.trajectory={distribution: {speed: [0.1, 0.3]}, radius: 1}", "env.trajectory: expected {distribution:"),
@@ -407,6 +408,24 @@ def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, c
     first = read_eval_rows(RunPaths(out / "seed_3").eval_csv)
     assert first[0].mean_return != read_eval_rows(RunPaths(out / "seed_4").eval_csv)[0].mean_return
     assert "seed 4 done" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("schedule", ["constant", "linear"])
+def test_the_learning_rate_schedule_is_sb3s_over_the_run(tmp_path: Path, schedule: str) -> None:
+    from train.sac import train
+
+    config = smoke_config(tmp_path / schedule, f"sac.learning_rate_schedule={schedule}", "sac.learning_rate=1e-3")
+    result = train(replace(config, progress_bar=False), verbose=0)
+    model = SAC.load(RunPaths(tmp_path / schedule).model, device="cpu")
+    rates = [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)]
+    expected = [1e-3, 1e-3, 1e-3] if schedule == "constant" else [1e-3, 5e-4, 0.0]
+    np.testing.assert_allclose(rates, expected, rtol=1e-12, atol=1e-15)
+    assert result.num_timesteps == config.total_steps
+    last = model.actor.optimizer.param_groups[0]["lr"]  # the rate of the run's last gradient step
+    if schedule == "constant":
+        assert last == 1e-3
+    else:
+        assert 0.0 <= last <= 1e-3 * 2 / config.total_steps  # decayed to (about) 0 at the end
 
 
 def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:

@@ -46,6 +46,7 @@ ResidualControllerName = Literal["osc", "osc_friction", "osc_observer"]
 Activation = Literal["relu", "tanh", "elu", "leaky_relu", "gelu", "silu"]
 VecEnvKind = Literal["native", "dummy", "subproc"]
 Device = Literal["cpu", "cuda", "auto"]
+LearningRateSchedule = Literal["constant", "linear"]
 
 ACTIVATIONS: tuple[str, ...] = get_args(Activation)
 
@@ -179,10 +180,13 @@ class SACConfig:
     """SB3 ``SAC`` hyperparameters (defaults: SB3's, except the buffer bounded to 300k for memory).
 
     ``ent_coef`` is a number > 0, ``"auto"`` or ``"auto_<initial value>"``; ``gradient_steps``
-    is >= 1 or -1 (as many as env steps were collected).
+    is >= 1 or -1 (as many as env steps were collected). ``learning_rate_schedule``: ``"constant"``
+    (SB3's default) or ``"linear"``, from ``learning_rate`` down to 0 at ``total_steps`` (SB3's
+    ``LinearSchedule`` on its progress, as RL Zoo's ``lin_<rate>``).
     """
 
     learning_rate: float = 3e-4
+    learning_rate_schedule: LearningRateSchedule = "constant"
     buffer_size: int = 300_000
     learning_starts: int = 100
     batch_size: int = 256

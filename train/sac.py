@@ -40,6 +40,7 @@ import gymnasium as gym
 import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 from torch import nn
 
@@ -135,7 +136,9 @@ def make_vec_env(config: TrainConfig) -> VecEnv:
 def sac_kwargs(sac: SACConfig, algorithm: str = "sac") -> dict[str, Any]:
     """``SAC(...)`` (or TQC, CrossQ) keyword arguments of the hyperparameters."""
     kwargs = {
-        "learning_rate": sac.learning_rate,
+        "learning_rate": sac.learning_rate
+        if sac.learning_rate_schedule == "constant"
+        else LinearSchedule(sac.learning_rate, 0.0, 1.0),
         "buffer_size": sac.buffer_size,
         "learning_starts": sac.learning_starts,
         "batch_size": sac.batch_size,
