@@ -129,7 +129,7 @@ class EnvConfig:
             _at_least(name, getattr(self, name), 0.0)
         if self.max_position_error <= 0:
             _fail("max_position_error", "a number > 0 [m]", self.max_position_error)
-        if self.error_observation_gain <= 0:
+        if self.error_observation_gain <= 0:  # non-finite numbers are refused when the config is read
             _fail("error_observation_gain", "a number > 0", self.error_observation_gain)
         _check_range("payload_range", self.payload_range)
         _check_range("friction_scale_range", self.friction_scale_range)
