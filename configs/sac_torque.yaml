@@ -2,20 +2,27 @@
 # circles, polylines, words; 5-20 s; tool angle within +-0.5 rad), the reward's four terms
 # (position, orientation, effort, smoothness), and the previous action and the pose error's
 # integral in the observation (37 entries).
+# The distribution is the env's ("random") with circles up to 0.3 m/s and 0.25 m radius (the
+# defaults: 0.25 m/s, 0.2 m), so that C4 (0.2 m at 0.25 m/s) lies inside it, not on its corner:
+# over 3 seeds, C4 0.78-0.96 mm RMS (median 0.78) against 0.61-1.04 (median 1.00) on the default
+# ranges, the test set 0.54-0.74 against 0.56-0.82 (python -m train.seed_report; the README's SAC
+# section).
 # The position scale is 0.005 m (the reward's default 0.05 m): 1 - tanh(e / 0.005) is 10x steeper at
 # millimetre errors, and the orientation scale is that over the tool length (0.005 / 0.16 = 0.03125
 # rad). The integral lets the policy remove a steady offset (a gravity or friction torque it has
 # not learned exactly) as an integral controller would. Seed 0's validation error at 20k steps
 # (each run's eval.csv): 6.97 mm with neither (default scales), 4.25 with the 0.02 m scale alone,
-# 2.43 with the integral alone, 1.45 with both at 0.02 m, 0.73 at 0.01 m, 0.56 at 0.005 m (this
-# config) and 0.69 at 0.0025 m (the README's "The torque setup" has the commands).
+# 2.43 with the integral alone, 1.45 with both at 0.02 m, 0.73 at 0.01 m, 0.56 at 0.005 m (these
+# scales, on the default ranges) and 0.69 at 0.0025 m (the README's "The torque setup" has the
+# commands).
 # 30k steps: at 0.02 m, 100k-step runs reached their level by 15-20k steps and stayed there
 # (git show f566efa:docs/sac_seeds.png), so the budget goes to seeds, not steps.
-# Evaluations walk 6 validation paths (never training paths, never the test set).
+# Evaluations walk 6 validation paths drawn from this distribution (never training paths, never
+# the test set).
 # puma-train configs/sac_torque.yaml --seeds 0 1 2
 algorithm: sac
 env:
-  trajectory: random
+  trajectory: {distribution: {speed: [0.05, 0.3], radius: [0.05, 0.25]}}
   frame_skip: 10
   action_mode: torque
   observe_previous_action: true

@@ -1,6 +1,13 @@
 algorithm: sac
 env:
-  trajectory: random
+  trajectory:
+    distribution:
+      speed:
+      - 0.05
+      - 0.3
+      radius:
+      - 0.05
+      - 0.25
   frame_skip: 10
   friction_scale: 1.0
   payload: 0.0
@@ -22,8 +29,10 @@ env:
   friction_scale_range: null
   observe_previous_action: true
   observe_error_integral: true
+  error_observation_gain: 1.0
 sac:
   learning_rate: 0.0003
+  learning_rate_schedule: constant
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -39,14 +48,14 @@ sac:
     activation: relu
     zero_initial_mean: false
 total_steps: 30000
-seed: 0
+seed: 1
 n_envs: 1
 vec_env: dummy
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque/seed_0
+out_dir: runs/sac_torque/seed_1
 device: cpu
 progress_bar: false
 max_minutes: 29.0

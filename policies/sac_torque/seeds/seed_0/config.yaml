@@ -1,6 +1,13 @@
 algorithm: sac
 env:
-  trajectory: random
+  trajectory:
+    distribution:
+      speed:
+      - 0.05
+      - 0.3
+      radius:
+      - 0.05
+      - 0.25
   frame_skip: 10
   friction_scale: 1.0
   payload: 0.0
@@ -22,6 +29,7 @@ env:
   friction_scale_range: null
   observe_previous_action: true
   observe_error_integral: true
+  error_observation_gain: 1.0
 sac:
   learning_rate: 0.0003
   buffer_size: 300000

@@ -1,6 +1,13 @@
 algorithm: sac
 env:
-  trajectory: random
+  trajectory:
+    distribution:
+      speed:
+      - 0.05
+      - 0.3
+      radius:
+      - 0.05
+      - 0.25
   frame_skip: 10
   friction_scale: 1.0
   payload: 0.0
@@ -25,6 +32,7 @@ env:
   error_observation_gain: 1.0
 sac:
   learning_rate: 0.0003
+  learning_rate_schedule: constant
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
