@@ -3,10 +3,9 @@
 # (position, orientation, effort, smoothness), and the previous action and the pose error's
 # integral in the observation (37 entries).
 # The distribution is the env's ("random") with circles up to 0.3 m/s and 0.25 m radius (the
-# defaults: 0.25 m/s, 0.2 m), so that C4 (0.2 m at 0.25 m/s) lies inside it, not on its corner:
-# over 3 seeds, C4 0.78-0.96 mm RMS (median 0.78) against 0.61-1.04 (median 1.00) on the default
-# ranges, the test set 0.54-0.74 against 0.56-0.82 (python -m train.seed_report; the README's SAC
-# section).
+# defaults: 0.25 m/s, 0.2 m), so that C4 (0.2 m at 0.25 m/s) lies inside it, not on its corner,
+# and the learning rate decays linearly to 0 over the 30k steps. The README's SAC section has each
+# step's 3 seeds (python -m train.seed_report).
 # The position scale is 0.005 m (the reward's default 0.05 m): 1 - tanh(e / 0.005) is 10x steeper at
 # millimetre errors, and the orientation scale is that over the tool length (0.005 / 0.16 = 0.03125
 # rad). The integral lets the policy remove a steady offset (a gravity or friction torque it has
@@ -33,6 +32,7 @@ env:
   max_position_error: 0.3
 sac:
   learning_rate: 3.0e-4
+  learning_rate_schedule: linear
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256

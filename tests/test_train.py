@@ -204,9 +204,12 @@ def test_shipped_configs_are_valid() -> None:
     residual = load_config(ROOT / "configs" / "sac_residual.yaml")
     assert torque.env.action_mode == "torque" and torque.sac.gamma == 0.98
     assert residual.env.action_mode == "residual" and residual.env.payload_range == (0.0, 2.0)
-    # The same SAC, except that the residual policy starts at action 0 (the base controller alone).
+    # The same SAC, except that the residual policy starts at action 0 (the base controller alone)
+    # and the torque policy's learning rate decays.
     assert residual.sac.policy_kwargs.zero_initial_mean and not torque.sac.policy_kwargs.zero_initial_mean
-    assert dataclasses.replace(residual.sac, policy_kwargs=torque.sac.policy_kwargs) == torque.sac
+    assert (torque.sac.learning_rate_schedule, residual.sac.learning_rate_schedule) == ("linear", "constant")
+    same = dataclasses.replace(residual.sac, policy_kwargs=torque.sac.policy_kwargs, learning_rate_schedule="linear")
+    assert same == torque.sac
     assert residual.env.residual_controller == "osc_observer"
     assert torque.out_dir != residual.out_dir
     for config in (torque, residual):

@@ -1,7 +1,7 @@
 # RL Zoo hyperparameters for SAC on PumaTrack-v0 (rl_zoo3's format: one entry per env id).
-# The SAC hyperparameters of configs/sac_torque.yaml (puma-train), on the env's defaults (torque
-# mode, C4, 100 Hz, the default reward): gamma 0.98, SB3's defaults otherwise, the buffer bounded to
-# 300k transitions.
+# The SAC hyperparameters of configs/sac_torque.yaml (puma-train) but a constant learning rate, on
+# the env's defaults (torque mode, C4, 100 Hz, the default reward): gamma 0.98, SB3's defaults
+# otherwise, the buffer bounded to 300k transitions.
 #   python -m rl_zoo3.train --algo sac --env PumaTrack-v0 --gym-packages puma_env -conf configs/zoo/sac.yml
 # The policy is saved unnormalized (no VecNormalize), so puma-eval --sac scores it as it is.
 PumaTrack-v0:

@@ -32,7 +32,7 @@ env:
   error_observation_gain: 1.0
 sac:
   learning_rate: 0.0003
-  learning_rate_schedule: constant
+  learning_rate_schedule: linear
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
@@ -48,14 +48,14 @@ sac:
     activation: relu
     zero_initial_mean: false
 total_steps: 30000
-seed: 1
+seed: 2
 n_envs: 1
 vec_env: dummy
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque/seed_1
+out_dir: runs/sac_torque/seed_2
 device: cpu
 progress_bar: false
 max_minutes: 29.0

@@ -32,7 +32,7 @@ env:
   error_observation_gain: 1.0
 sac:
   learning_rate: 0.0003
-  learning_rate_schedule: constant
+  learning_rate_schedule: linear
   buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
