@@ -87,11 +87,6 @@ def env_trajectory(trajectory: str | Mapping[str, Any]) -> Any:
     return trajectory
 
 
-def is_sampled_config(trajectory: str | Mapping[str, Any]) -> bool:
-    """True when the config's env draws a new path every episode (the task distribution)."""
-    return trajectory == RANDOM_TRAJECTORY or (isinstance(trajectory, Mapping) and DISTRIBUTION_KEY in trajectory)
-
-
 @dataclass(frozen=True)
 class EnvConfig:
     """``PumaTrack-v0`` keyword arguments (see ``puma_env.env.PumaTrackEnv``).

@@ -44,6 +44,7 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 from torch import nn
 
+from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
 from train.artifacts import (
     Checkpoint,
@@ -63,7 +64,6 @@ from train.config import (
     TrainConfig,
     dump_config,
     env_trajectory,
-    is_sampled_config,
     load_config,
     to_dict,
 )
@@ -206,7 +206,7 @@ class Trainer:
             self.eval_env = DummyVecEnv([EnvFactory(config.env)])
             # On the task distribution every evaluation walks the same validation paths (the first
             # n_eval_episodes of the env seeded with VALIDATION_SEED), never training paths.
-            sampled = is_sampled_config(config.env.trajectory)
+            sampled = is_sampled(env_trajectory(config.env.trajectory))
             eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
             self.eval_env.seed(eval_seed)
             self.model = self._make_model()
