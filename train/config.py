@@ -177,7 +177,9 @@ class SACConfig:
     ``ent_coef`` is a number > 0, ``"auto"`` or ``"auto_<initial value>"``; ``gradient_steps``
     is >= 1 or -1 (as many as env steps were collected). ``learning_rate_schedule``: ``"constant"``
     (SB3's default) or ``"linear"``, from ``learning_rate`` down to 0 at ``total_steps`` (SB3's
-    ``LinearSchedule`` on its progress, as RL Zoo's ``lin_<rate>``).
+    ``LinearSchedule`` on its progress, as RL Zoo's ``lin_<rate>``). ``target_entropy``: the
+    entropy the learned ``ent_coef`` steers the policy to [nats], ``"auto"`` (SB3's: minus the
+    action size, -3 here) or a number; lower means less exploration noise around the mean action.
     """
 
     learning_rate: float = 3e-4
@@ -190,6 +192,7 @@ class SACConfig:
     train_freq: int = 1
     gradient_steps: int = 1
     ent_coef: float | str = "auto"
+    target_entropy: float | str = "auto"
     policy_kwargs: PolicyConfig = field(default_factory=PolicyConfig)
 
     def __post_init__(self) -> None:
@@ -208,6 +211,10 @@ class SACConfig:
         if self.gradient_steps < 1 and self.gradient_steps != -1:
             _fail("gradient_steps", "an integer >= 1 or -1", self.gradient_steps)
         self._check_ent_coef()
+        if isinstance(self.target_entropy, str) and self.target_entropy != "auto":
+            _fail("target_entropy", "a number or 'auto'", self.target_entropy)
+        if not isinstance(self.target_entropy, str) and not math.isfinite(self.target_entropy):
+            _fail("target_entropy", "a finite number or 'auto'", self.target_entropy)
 
     def _check_ent_coef(self) -> None:
         expected = "a number > 0, 'auto' or 'auto_<initial value > 0>'"

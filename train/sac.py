@@ -147,6 +147,7 @@ def sac_kwargs(sac: SACConfig, algorithm: str = "sac") -> dict[str, Any]:
         "train_freq": sac.train_freq,
         "gradient_steps": sac.gradient_steps,
         "ent_coef": sac.ent_coef,
+        "target_entropy": sac.target_entropy,
         "policy_kwargs": {
             "net_arch": list(sac.policy_kwargs.net_arch),
             "activation_fn": ACTIVATION_FUNCTIONS[sac.policy_kwargs.activation],
