@@ -261,6 +261,8 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
         ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
         ("env.error_observation_gain=.nan", "env.error_observation_gain: expected a finite number, got nan"),
+        ("sac.target_entropy=low", "sac.target_entropy: expected a number or 'auto', got 'low'"),
+        ("sac.target_entropy=.inf", "sac.target_entropy: expected a finite number or a string, got inf"),
         ("sac.learning_rate_schedule=cosine", "sac.learning_rate_schedule: expected one of 'constant', 'linear', got"),
         ("env.trajectory={distribution: {speed: [0.3, 0.1]}}", "env.trajectory: speed must be a pair of finite"),
         ("env.trajectory={distribution: {sped: [0.1, 0.3]}}", "env.trajectory: unknown path distribution key(s)"),
@@ -430,6 +432,16 @@ def test_the_learning_rate_schedule_is_sb3s_over_the_run(tmp_path: Path, schedul
         assert last == 1e-3
     else:
         assert 0.0 <= last <= 1e-3 * 2 / config.total_steps  # decayed to (about) 0 at the end
+
+
+@pytest.mark.parametrize(("value", "expected"), [("auto", -3.0), ("-9", -9.0)])
+def test_the_target_entropy_reaches_sb3(tmp_path: Path, value: str, expected: float) -> None:
+    from train.sac import train
+
+    config = smoke_config(tmp_path / value, f"sac.target_entropy={value}")
+    train(replace(config, progress_bar=False), verbose=0)
+    model = SAC.load(RunPaths(tmp_path / value).model, device="cpu")
+    assert model.target_entropy == expected  # "auto" is SB3's minus the action size
 
 
 def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:

@@ -213,8 +213,6 @@ class SACConfig:
         self._check_ent_coef()
         if isinstance(self.target_entropy, str) and self.target_entropy != "auto":
             _fail("target_entropy", "a number or 'auto'", self.target_entropy)
-        if not isinstance(self.target_entropy, str) and not math.isfinite(self.target_entropy):
-            _fail("target_entropy", "a finite number or 'auto'", self.target_entropy)
 
     def _check_ent_coef(self) -> None:
         expected = "a number > 0, 'auto' or 'auto_<initial value > 0>'"
@@ -297,7 +295,7 @@ def _type_name(tp: Any) -> str:
         return f"a list of {len(args)} ({', '.join(_type_name(a) for a in args)})"
     if origin is dict:
         return "a mapping"
-    return {bool: "true/false", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
+    return {bool: "true/false", int: "an integer", float: "a finite number", str: "a string"}.get(tp, str(tp))
 
 
 def _convert(tp: Any, value: Any, path: str) -> Any:
