@@ -4,8 +4,8 @@
 # integral in the observation (37 entries).
 # The distribution is the env's ("random") with circles up to 0.3 m/s and 0.25 m radius (the
 # defaults: 0.25 m/s, 0.2 m), so that C4 (0.2 m at 0.25 m/s) lies inside it, not on its corner,
-# and the learning rate decays linearly to 0 over the 30k steps. The README's SAC section has each
-# step's 3 seeds (python -m train.seed_report).
+# 16 envs step together (the native vector env) and the learning rate decays linearly to 0 over
+# the 480k env steps. The README's SAC section has each step's 3 seeds (python -m train.seed_report).
 # The position scale is 0.005 m (the reward's default 0.05 m): 1 - tanh(e / 0.005) is 10x steeper at
 # millimetre errors, and the orientation scale is that over the tool length (0.005 / 0.16 = 0.03125
 # rad). The integral lets the policy remove a steady offset (a gravity or friction torque it has
@@ -14,8 +14,11 @@
 # 2.43 with the integral alone, 1.45 with both at 0.02 m, 0.73 at 0.01 m, 0.56 at 0.005 m (these
 # scales, on the default ranges) and 0.69 at 0.0025 m (the README's "The torque setup" has the
 # commands).
-# 30k steps: at 0.02 m, 100k-step runs reached their level by 15-20k steps and stayed there
-# (git show f566efa:docs/sac_seeds.png), so the budget goes to seeds, not steps.
+# 16 envs, 480k env steps: one gradient step per vector step, so 30k gradient steps (as one env
+# over 30k steps had) on 16 x the paths. Seed 0's validation error of the kept model (each run's
+# eval.csv): 0.67 mm with 1 env and 30k steps, 0.52 with 4 envs and 120k, 0.35 with 8 and 240k,
+# 0.30 with 16 and 480k; more gradient steps did not help (1 env, 60k steps: 0.72; 2 gradient
+# steps per env step: 7.5). The README's "The torque setup" has the commands.
 # Evaluations walk 6 validation paths drawn from this distribution (never training paths, never
 # the test set).
 # puma-train configs/sac_torque.yaml --seeds 0 1 2
@@ -42,10 +45,10 @@ sac:
   gradient_steps: 1
   ent_coef: auto
   policy_kwargs: {net_arch: [256, 256], activation: relu}
-total_steps: 30000
+total_steps: 480000
 seed: 0
-n_envs: 1
-vec_env: dummy
+n_envs: 16
+vec_env: native
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000

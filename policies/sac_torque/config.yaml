@@ -41,21 +41,22 @@ sac:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
+  target_entropy: auto
   policy_kwargs:
     net_arch:
     - 256
     - 256
     activation: relu
     zero_initial_mean: false
-total_steps: 30000
-seed: 2
-n_envs: 1
-vec_env: dummy
+total_steps: 480000
+seed: 1
+n_envs: 16
+vec_env: native
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
 save_replay_buffer: true
-out_dir: runs/sac_torque/seed_2
+out_dir: runs/sac_torque/seed_1
 device: cpu
 progress_bar: false
 max_minutes: 29.0

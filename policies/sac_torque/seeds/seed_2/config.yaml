@@ -41,16 +41,17 @@ sac:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
+  target_entropy: auto
   policy_kwargs:
     net_arch:
     - 256
     - 256
     activation: relu
     zero_initial_mean: false
-total_steps: 30000
+total_steps: 480000
 seed: 2
-n_envs: 1
-vec_env: dummy
+n_envs: 16
+vec_env: native
 eval_freq: 5000
 n_eval_episodes: 6
 checkpoint_freq: 25000
