@@ -261,7 +261,7 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
         ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
         ("env.error_observation_gain=.nan", "env.error_observation_gain: expected a finite number, got nan"),
-        ("sac.target_entropy=low", "sac.target_entropy: expected a number or 'auto', got 'low'"),
+        ("sac.target_entropy=low", "sac.target_entropy: expected a finite number or 'auto', got 'low'"),
         ("sac.target_entropy=.inf", "sac.target_entropy: expected a finite number or a string, got inf"),
         ("sac.learning_rate_schedule=cosine", "sac.learning_rate_schedule: expected one of 'constant', 'linear', got"),
         ("env.trajectory={distribution: {speed: [0.3, 0.1]}}", "env.trajectory: speed must be a pair of finite"),

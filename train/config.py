@@ -212,7 +212,7 @@ class SACConfig:
             _fail("gradient_steps", "an integer >= 1 or -1", self.gradient_steps)
         self._check_ent_coef()
         if isinstance(self.target_entropy, str) and self.target_entropy != "auto":
-            _fail("target_entropy", "a number or 'auto'", self.target_entropy)
+            _fail("target_entropy", "a finite number or 'auto'", self.target_entropy)
 
     def _check_ent_coef(self) -> None:
         expected = "a number > 0, 'auto' or 'auto_<initial value > 0>'"
