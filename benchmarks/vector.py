@@ -10,7 +10,9 @@ the per-round ratios of the two rates.
   torques it applied (the same physics, without the env around it). The same replay on one thread
   (``Rollout(nthread=0)``: the calling thread steps every plant) gives the threads' speed-up, and
   the ceiling in simulated time over wall time (``ceiling_real_time_factor``) is what no closed
-  loop on this machine can exceed.
+  loop on this machine can exceed. The same replay with MuJoCo's default chunks (about ten per
+  thread, where the env cuts one per thread) says what the env's chunking gains
+  (``ceiling_over_default_chunks``).
 * vector: ``gym.make_vec("PumaTrack-v0", num_envs=N, vectorization_mode="vector_entry_point")``
   with pre-drawn uniform random actions (episodes end on the position-error bound after about 30
   steps: autoresets included).
@@ -47,10 +49,10 @@ def make_vec(num_envs: int, **kwargs: Any) -> Any:
     return gym.make_vec(puma_env.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
 
 
-def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | None = None):
-    """``mujoco.rollout`` alone on the vector env's plants and thread count (or ``nthread``),
-    replaying one block of the env (``_vector_block``): from each step's recorded states with its
-    recorded torques."""
+def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | None = None, default_chunks: bool = False):
+    """``mujoco.rollout`` alone on the vector env's plants, thread count (or ``nthread``) and chunks
+    (or MuJoCo's default ones), replaying one block of the env (``_vector_block``): from each step's
+    recorded states with its recorded torques."""
     plants = venv.unwrapped.core.plants
     venv.reset(seed=seed)
     states, controls = [], []
@@ -62,6 +64,7 @@ def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | Non
     out = np.empty_like(np.repeat(states[0][:, None, :], skip, axis=1))
     sensor = np.empty((plants.num_envs, skip, model.nsensordata))
     threads = plants.nthread if nthread is None else nthread
+    chunk_size = None if default_chunks else -(-plants.num_envs // max(threads, 1))
     pool = mujoco.rollout.Rollout(nthread=threads)
     datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
     steps = list(zip(states, controls, strict=True))
@@ -70,7 +73,15 @@ def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | Non
         t0 = time.perf_counter()
         for state, control in steps:
             pool.rollout(
-                plants.models, datas, state, control, skip_checks=True, nstep=skip, state=out, sensordata=sensor
+                plants.models,
+                datas,
+                state,
+                control,
+                skip_checks=True,
+                nstep=skip,
+                state=out,
+                sensordata=sensor,
+                chunk_size=chunk_size,
             )
         return time.perf_counter() - t0
 
@@ -154,6 +165,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     vector_actions = random_actions(space.low, space.high, cfg.vector_steps, cfg.seed)
     ceiling, pool = _ceiling_block(venv, vector_actions, cfg.seed)
     serial, serial_pool = _ceiling_block(venv, vector_actions, cfg.seed, nthread=0)
+    default_chunks, default_pool = _ceiling_block(venv, vector_actions, cfg.seed, default_chunks=True)
     single = gym.make(puma_env.ENV_ID)
     reacher = gym.make(REACHER_ID)
 
@@ -163,6 +175,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     blocks = {
         "ceiling": ceiling,
         "ceiling_one_thread": serial,
+        "ceiling_default_chunks": default_chunks,
         "vector": _vector_block(venv, vector_actions, cfg.seed),
         "single": _env_block(single, env_actions(single), cfg.seed),
         "reacher": _env_block(reacher, env_actions(reacher), cfg.seed),
@@ -170,6 +183,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     counts = {
         "ceiling": cfg.vector_steps * n,
         "ceiling_one_thread": cfg.vector_steps * n,
+        "ceiling_default_chunks": cfg.vector_steps * n,
         "vector": cfg.vector_steps * n,
     }
     counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
@@ -185,6 +199,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     seconds = interleaved(blocks, cfg.vector_repeats)
     pool.close()
     serial_pool.close()
+    default_pool.close()
     dt = venv.unwrapped.dt
     venv.close()
     rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks}
@@ -197,6 +212,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "threads": venv.unwrapped.core.plants.nthread,
         **{f"{name}_steps_per_s": float(np.median(r)) for name, r in rates.items()},
         "ceiling_thread_speedup": ratio("ceiling", "ceiling_one_thread"),
+        "ceiling_over_default_chunks": ratio("ceiling", "ceiling_default_chunks"),
         "ceiling_real_time_factor": float(np.median(rates["ceiling"])) * dt,
         "vector_over_ceiling": ratio("vector", "ceiling"),
         "vector_over_single": ratio("vector", "single"),

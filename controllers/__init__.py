@@ -25,7 +25,7 @@ from controllers.factory import CONFIG_DIR, CONTROLLER_NAMES, ControllerName, ma
 from controllers.jacobian_transpose import JacobianTransposeController
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING, NominalModel
 from controllers.observer import MomentumObserver, ObserverOSC
-from controllers.osc import OperationalSpaceController, damped_inverse, floored_inverse, wrap_angle
+from controllers.osc import OperationalSpaceController, damped_inverse, damped_task_inertia, wrap_angle
 from controllers.spline_pd import JointSplineController, task_to_joint_spline
 
 __all__ = [
@@ -49,7 +49,7 @@ __all__ = [
     "SplinePDConfig",
     "TorqueController",
     "damped_inverse",
-    "floored_inverse",
+    "damped_task_inertia",
     "load_controller_config",
     "make_controller",
     "task_to_joint_spline",

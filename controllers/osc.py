@@ -11,8 +11,8 @@ A = J M^-1 J^T on its eigen-decomposition A = V diag(sigma) V^T,
 Lambda = V diag(sigma / max(sigma^2, eps^2)) V^T. That is the exact inverse where every eigenvalue
 is >= eps (``OSCConfig.singularity_damping``) and damped least squares with
 lambda^2 = eps^2 - sigma^2 below it (continuous at eps, Lambda bounded by 1/eps): at a singular
-pose the weak direction gets no task force instead of an unbounded one. Where a cheap certificate
-shows every eigenvalue >= eps, the plain inverse is the same number and is used (``floored_inverse``).
+pose the weak direction gets no task force instead of an unbounded one. J is square, so where it is
+invertible the exact inverse is J^-T M J^-1, and its trace certifies it (``damped_task_inertia``).
 """
 
 from __future__ import annotations
@@ -39,24 +39,31 @@ def damped_inverse(a: np.ndarray, floor: float) -> np.ndarray:
     return (vectors * gains[..., None, :]) @ vectors.swapaxes(-1, -2)
 
 
-def floored_inverse(a: np.ndarray, floor: float) -> np.ndarray:
-    """``damped_inverse(a, floor)`` of (N, 3, 3) matrices, with the plain inverse where it is the
-    same: every eigenvalue is >= floor when floor * trace(a^-1) <= 1 (trace(a^-1) = sum 1/sigma_i
-    >= 1/sigma_min). Only the other matrices (det(a) = prod sigma_i < floor^3 rules the inverse out
-    at once) take the eigen-decomposition, which costs several times more on a batch."""
-    exact = np.linalg.det(a) >= floor**3  # necessary for sigma_min >= floor
-    if exact.all():  # the common case, without the row selections below
-        inverse = np.linalg.inv(a)
-        if (floor * np.trace(inverse, axis1=-2, axis2=-1) <= 1.0).all():
-            return inverse
-    out = np.empty_like(a)
-    inverse = np.linalg.inv(a[exact])
-    certified = floor * np.trace(inverse, axis1=-2, axis2=-1) <= 1.0
-    out[exact] = inverse  # rows that fail the certificate are overwritten below
-    exact[exact] = certified
-    if not exact.all():
-        out[~exact] = damped_inverse(a[~exact], floor)
-    return out
+def damped_task_inertia(jac: np.ndarray, mass: np.ndarray, floor: float) -> np.ndarray:
+    """Lambda = (J M^-1 J^T)^-1 of (N, 3, 3) Jacobians J and inertias M, damped (``damped_inverse``
+    of A = J M^-1 J^T) where an eigenvalue of A is below ``floor``.
+
+    J is square: where it is invertible, Lambda = J^-T M J^-1 exactly (one inverse and two products,
+    no solve with M). Every eigenvalue sigma_i of A is >= floor when floor * trace(Lambda) <= 1
+    (trace(Lambda) = sum 1/sigma_i >= 1/sigma_min), so the rows that pass keep this Lambda. The
+    others, and a batch where some J is exactly singular, take the eigen-decomposition of A."""
+    lam = np.empty_like(mass)
+    certified = np.zeros(len(jac), dtype=bool)
+    try:
+        jac_inv = np.linalg.inv(jac)
+    except np.linalg.LinAlgError:  # an exactly singular J: every row goes the damped way
+        pass
+    else:
+        lam = jac_inv.swapaxes(-1, -2) @ mass @ jac_inv
+        certified = floor * np.trace(lam, axis1=-2, axis2=-1) <= 1.0  # False for a non-finite trace
+        if certified.all():
+            return lam
+    weak = ~certified
+    jac_weak = jac[weak]
+    inverse_inertia = jac_weak @ np.linalg.solve(mass[weak], jac_weak.swapaxes(-1, -2))  # A
+    inverse_inertia = 0.5 * (inverse_inertia + inverse_inertia.swapaxes(-1, -2))  # exactly symmetric
+    lam[weak] = damped_inverse(inverse_inertia, floor)
+    return lam
 
 
 class OperationalSpaceController(NominalModelController):
@@ -74,9 +81,9 @@ class OperationalSpaceController(NominalModelController):
 
     def _task_inertia(self, jac: np.ndarray, mass: np.ndarray) -> np.ndarray:
         """The damped Lambda = (J M^-1 J^T)^-1 (see the module doc)."""
-        inverse_inertia = jac @ np.linalg.solve(mass, jac.swapaxes(-1, -2))
-        inverse_inertia = 0.5 * (inverse_inertia + inverse_inertia.swapaxes(-1, -2))  # exactly symmetric
-        return floored_inverse(inverse_inertia.reshape(-1, 3, 3), self.config.singularity_damping).reshape(jac.shape)
+        batch = (-1, 3, 3)
+        lam = damped_task_inertia(jac.reshape(batch), mass.reshape(batch), self.config.singularity_damping)
+        return lam.reshape(jac.shape)
 
     def task_inertia(self, q: np.ndarray) -> np.ndarray:
         """The (damped) task-space inertia Lambda(q) this controller uses [kg; kg m^2 on alpha],
@@ -91,8 +98,7 @@ class OperationalSpaceController(NominalModelController):
         """The commanded task acceleration ddx_d + Kv (dx_d - J dq) + Kp (x_d - x) - J-dot dq
         [m/s^2; rad/s^2 on alpha], shape (N, 3), and J (N, 3, 3), at the states the call checked."""
         x_d, dx_d, ddx_d = desired
-        x, jac, jac_dot = kinematics.forward_and_jacobians(q, dq, self.nominal.link_lengths, check=False)
-        jdot_dq = (jac_dot @ dq[..., None])[..., 0]
+        x, jac, jdot_dq = kinematics.forward_jacobian_and_jdot_dq(q, dq, self.nominal.link_lengths, check=False)
         error = x_d - x
         error[:, 2] = wrap_angle(error[:, 2])
         error_rate = dx_d - (jac @ dq[..., None])[..., 0]

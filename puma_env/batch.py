@@ -2,7 +2,10 @@
 
 The state of env i is row i of ``state`` (MuJoCo's ``mjSTATE_FULLPHYSICS`` vector: time, qpos,
 qvel, ...). A control step holds each env's torque for ``frame_skip`` physics steps (zero-order
-hold) in a persistent thread pool (``mujoco.rollout.Rollout``) with one thread per core.
+hold) in a persistent thread pool (``mujoco.rollout.Rollout``) with one thread per core, the batch
+cut into one chunk per thread: the plants cost the same, so more, smaller chunks (MuJoCo's default,
+about ten per thread) only add scheduling (``python -m benchmarks`` times both:
+``ceiling_over_default_chunks``).
 
 Instability: when a physics step meets a bad qpos, qvel or qacc, MuJoCo warns, resets that env's
 data (time back to 0, then one step) and the rollout repeats that state for the remaining steps
@@ -51,6 +54,7 @@ class PlantBatch:
         self.nq, self.nv, self.nu = model.nq, model.nv, model.nu
         threads = (machine_cores() if nthread is None else int(nthread)) if n > 1 else 0
         self.nthread = threads
+        self.chunk_size = -(-n // max(threads, 1))  # one chunk per thread (the module doc)
         self._pool = mujoco.rollout.Rollout(nthread=threads)
         self._datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
         self._check_layout(model, nstate)
@@ -118,6 +122,7 @@ class PlantBatch:
             nstep=self.frame_skip,
             state=self._out,
             sensordata=self._sensor,
+            chunk_size=self.chunk_size,
         )
         final = self._out[:, -1]
         # MuJoCo's reset puts time back to 0 (+ one step); a regular control step adds frame_skip steps.

@@ -182,6 +182,13 @@ def _jacobian_dot(link_x: np.ndarray, link_y: np.ndarray, omega: np.ndarray) -> 
     return jd
 
 
+def _jdot_dq(link_x: np.ndarray, link_y: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """J-dot dq: the tip's acceleration when the joints do not accelerate, the links' centripetal
+    terms -sum_k omega_k^2 (link vector k) (alpha's row of J is constant: 0)."""
+    omega_sq = omega * omega
+    return _stack(-(link_x * omega_sq).sum(axis=-1), -(link_y * omega_sq).sum(axis=-1), np.zeros(omega.shape[:-1]))
+
+
 def forward(q, lengths=None) -> np.ndarray:
     """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
     return _pose(*_chain(q, lengths))
@@ -210,13 +217,15 @@ def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     return _jacobian_dot(link_x, link_y, _as_vec3(dq, "dq").cumsum(axis=-1))
 
 
-def forward_and_jacobians(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``forward(q)``, ``jacobian(q)`` and ``jacobian_dot(q, dq)`` from one set of sines and
-    cosines (what operational space control needs every step); ``check`` as in
-    ``forward_and_velocity``."""
+def forward_jacobian_and_jdot_dq(
+    q, dq, lengths=None, *, check: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``forward(q)``, ``jacobian(q)`` and ``jacobian_dot(q, dq) @ dq`` (the velocity-product
+    acceleration J-dot dq that operational space control cancels, without forming J-dot), from one
+    set of sines and cosines; ``check`` as in ``forward_and_velocity``."""
     phi, link_x, link_y = _chain(q, lengths, check)
     omega = (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)
-    return _pose(phi, link_x, link_y), _jacobian(link_x, link_y), _jacobian_dot(link_x, link_y, omega)
+    return _pose(phi, link_x, link_y), _jacobian(link_x, link_y), _jdot_dq(link_x, link_y, omega)
 
 
 def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:

@@ -26,7 +26,7 @@ from controllers import (
     SplinePDConfig,
     TorqueController,
     damped_inverse,
-    floored_inverse,
+    damped_task_inertia,
     load_controller_config,
     make_controller,
     task_to_joint_spline,
@@ -261,19 +261,37 @@ def test_damping_leaves_regular_poses_alone_and_stays_finite_at_a_singularity(ci
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= torque_limits())
 
 
-def test_floored_inverse_is_the_damped_inverse_on_every_matrix():
-    """The certified plain inverse and the eigen-decomposition agree, whichever path a matrix takes:
-    eigenvalues well above, just above, below the floor, and zero (singular)."""
+def test_damped_task_inertia_is_the_damped_inverse_on_every_pose():
+    """J^-T M J^-1 where certified and the eigen-decomposition elsewhere agree, whichever path a row
+    takes: eigenvalues of J M^-1 J^T well above, just above, below the floor, and zero (J singular)."""
     rng = np.random.default_rng(8)
     floor = 1e-4
     spectra = [(0.5, 0.1, 0.01), (1.0, 0.5, 1.001 * floor), (0.3, 0.2, 0.999 * floor), (0.2, 1e-6, 0.0)]
     spectra.append((2.0, 1.0, 2.5e-3))
-    rotations = np.linalg.qr(rng.normal(size=(len(spectra), 3, 3)))[0]
-    a = rotations @ (np.array(spectra)[:, :, None] * rotations.swapaxes(-1, -2))
-    expected = np.linalg.inv(a[[0, 1, 4]])
-    np.testing.assert_allclose(floored_inverse(a, floor)[[0, 1, 4]], expected, rtol=1e-9)
-    np.testing.assert_allclose(floored_inverse(a, floor), damped_inverse(a, floor), rtol=1e-9, atol=1e-6)
-    assert np.linalg.eigvalsh(floored_inverse(a, floor)).max() <= 1 / floor * (1 + 1e-9)
+    # A = J M^-1 J^T = V diag(sigma) V^T from M = L L^T and J = V diag(sqrt(sigma)) W^T L^T (W orthogonal).
+    v, w = (np.linalg.qr(rng.normal(size=(len(spectra), 3, 3)))[0] for _ in range(2))
+    g = rng.normal(size=(len(spectra), 3, 3))
+    mass = g @ g.swapaxes(-1, -2) + np.eye(3)  # symmetric positive definite
+    chol = np.linalg.cholesky(mass)
+    jac = v @ (np.sqrt(spectra)[:, :, None] * w.swapaxes(-1, -2)) @ chol.swapaxes(-1, -2)
+    a = jac @ np.linalg.solve(mass, jac.swapaxes(-1, -2))
+    np.testing.assert_allclose(np.linalg.eigvalsh(a), np.sort(spectra, axis=1), atol=1e-12)
+    expected = damped_inverse(0.5 * (a + a.swapaxes(-1, -2)), floor)
+    lam = damped_task_inertia(jac, mass, floor)
+    np.testing.assert_allclose(lam[[0, 1, 4]], np.linalg.inv(a[[0, 1, 4]]), rtol=1e-9)
+    np.testing.assert_allclose(lam, expected, rtol=1e-9, atol=1e-6)
+    assert np.linalg.eigvalsh(lam).max() <= 1 / floor * (1 + 1e-9)
+    # Without the singular row, every row but the one below the floor takes the certified path.
+    regular = [0, 1, 2, 4]
+    np.testing.assert_allclose(damped_task_inertia(jac[regular], mass[regular], floor), expected[regular], rtol=1e-9)
+    # An exactly singular J (a zero row: LAPACK's inverse refuses the batch) sends all rows the damped way.
+    jac[3, 2] = 0.0
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.inv(jac)
+    a = jac @ np.linalg.solve(mass, jac.swapaxes(-1, -2))
+    np.testing.assert_allclose(
+        damped_task_inertia(jac, mass, floor), damped_inverse(0.5 * (a + a.swapaxes(-1, -2)), floor), rtol=1e-12
+    )
 
 
 def test_osc_tracks_blended_circles_and_friction_compensation_helps(circles):

@@ -301,14 +301,17 @@ def test_batches_match_single_configurations() -> None:
 
 
 def test_one_pass_functions_equal_the_separate_ones() -> None:
-    """``forward_and_jacobians`` and ``forward_and_velocity`` share the sines and cosines of one
-    pass: the same numbers as ``forward``, ``jacobian``, ``jacobian_dot``, bit for bit."""
+    """``forward_jacobian_and_jdot_dq`` and ``forward_and_velocity`` share the sines and cosines of
+    one pass: the same numbers as ``forward`` and ``jacobian``, bit for bit, and J-dot dq as
+    ``jacobian_dot(q, dq) @ dq`` (checked against finite differences above) to rounding."""
     rng = np.random.default_rng(11)
     qs, dqs = _random_q(rng, 8), rng.uniform(-2.0, 2.0, size=(8, 3))
-    x, jac, jac_dot = kin.forward_and_jacobians(qs, dqs)
+    x, jac, jdot_dq = kin.forward_jacobian_and_jdot_dq(qs, dqs)
     np.testing.assert_array_equal(x, kin.forward(qs))
     np.testing.assert_array_equal(jac, kin.jacobian(qs))
-    np.testing.assert_array_equal(jac_dot, kin.jacobian_dot(qs, dqs))
+    expected = (kin.jacobian_dot(qs, dqs) @ dqs[..., None])[..., 0]
+    np.testing.assert_allclose(jdot_dq, expected, rtol=1e-12, atol=1e-12)
+    assert np.abs(expected).max() > 1.0  # the velocities are large enough to test the terms
     pose, velocity = kin.forward_and_velocity(qs, dqs)
     np.testing.assert_array_equal(pose, x)
     np.testing.assert_allclose(velocity, (jac @ dqs[..., None])[..., 0], rtol=0, atol=1e-15)
