@@ -11,7 +11,9 @@
   states with the same controls (the identical physics, checked bit for bit) and is compared with
   the env's block, round by round. The same replay on the plant without the env's disable flags
   (``PumaTrackEnv`` skips pipeline stages that cannot change a number) times what the flags save and
-  checks that they change nothing.
+  checks that they change nothing. The same replay through ``mujoco.rollout`` with one env (what the
+  single env's core calls each step, its state read back after each call) times the physics as the
+  env runs it, call overhead included: a step can be no faster than that.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 
 import gymnasium as gym
 import mujoco
+import mujoco.rollout
 import numpy as np
 
 import puma_env
@@ -156,6 +159,38 @@ def _replay_block(model: mujoco.MjModel, frame_skip: int, segments: list[_Segmen
     return block, exact
 
 
+def _rollout_replay_block(model: mujoco.MjModel, frame_skip: int, segments: list[_Segment]):
+    """``_replay_block`` through ``mujoco.rollout`` on one env (``Rollout(nthread=0)``), one call per
+    control step from the state the last call returned, as ``puma_env.batch.PlantBatch`` steps."""
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data = mujoco.MjData(model)
+    pool = mujoco.rollout.Rollout(nthread=0)
+    models, datas = [model], [mujoco.MjData(model)]
+    state = np.empty((1, mujoco.mj_stateSize(model, spec)))
+    control = np.empty((1, frame_skip, model.nu))
+    out = np.empty((1, frame_skip, state.shape[1]))
+    sensor = np.empty((1, frame_skip, model.nsensordata))
+    exact = [True]
+
+    def block() -> float:
+        total = 0.0
+        for seg in segments:
+            seg.start.restore(model, data)
+            mujoco.mj_getState(model, data, state[0], spec)
+            t0 = time.perf_counter()
+            for u in seg.controls:
+                control[:] = u
+                pool.rollout(
+                    models, datas, state, control, skip_checks=True, nstep=frame_skip, state=out, sensordata=sensor
+                )
+                state[:] = out[:, -1]
+            total += time.perf_counter() - t0
+            exact[0] = exact[0] and bool(np.array_equal(state[0, 1 : 1 + model.nq], seg.final_qpos))
+        return total
+
+    return block, exact
+
+
 def env_step(cfg: BenchConfig) -> dict[str, Any]:
     """PumaTrack-v0 against Reacher-v5 (steps per second, ratio) and the env's overhead share."""
     puma = gym.make(puma_env.ENV_ID)
@@ -180,6 +215,9 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
     blocks["puma_mj_step_plant"], plant_exact = _replay_block(
         plant, puma.unwrapped.frame_skip, puma_segments, cold_start=True
     )
+    blocks["puma_rollout"], rollout_exact = _rollout_replay_block(
+        puma.unwrapped.model, puma.unwrapped.frame_skip, puma_segments
+    )
     blocks["reacher_mj_step"], reacher_exact = _replay_block(
         reacher.unwrapped.model, reacher.unwrapped.frame_skip, reacher_segments
     )
@@ -200,6 +238,9 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
         "pumatrack_mj_step_us_per_step": float(np.median(seconds["puma_mj_step"])) * us,
         "pumatrack_overhead_share": float(np.median(puma_overhead)),
         "pumatrack_mj_step_plant_flags_us_per_step": float(np.median(seconds["puma_mj_step_plant"])) * us,
+        "pumatrack_rollout_us_per_step": float(np.median(seconds["puma_rollout"])) * us,
+        # The PumaTrack / Reacher ratio of an env that cost nothing beyond its physics call: a bound.
+        "ratio_rollout_only_over_reacher": median_ratio(seconds["reacher"], seconds["puma_rollout"]),
         "wrapper_us_per_step": (float(np.median(seconds["puma"])) - float(np.median(seconds["puma_unwrapped"]))) * us,
         "reacher_us_per_step": float(np.median(seconds["reacher"])) * us,
         "reacher_mj_step_us_per_step": float(np.median(seconds["reacher_mj_step"])) * us,
@@ -208,6 +249,6 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
         "reacher_frame_skip": int(reacher.unwrapped.frame_skip),
         "pumatrack_episodes_per_block": len(puma_segments),
         "reacher_episodes_per_block": len(reacher_segments),
-        "replay_exact": bool(puma_exact[0] and reacher_exact[0]),
+        "replay_exact": bool(puma_exact[0] and reacher_exact[0] and rollout_exact[0]),
         "env_flags_exact": bool(plant_exact[0]),
     }

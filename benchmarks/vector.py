@@ -20,7 +20,8 @@ the per-round ratios of the two rates.
   resets included.
 * OSC closed loop: N seeds of C4 in the vector env, the batched ``OperationalSpaceController``
   through ``torques_to_action``, until every episode has ended; simulated time summed over the envs
-  over the wall time of reset plus steps.
+  over the wall time of reset plus steps, and that real-time factor over the ceiling's
+  (``over_ceiling``: the share of the physics' own rate that the controller and the env leave).
 * EnvPool (when installed): ``envpool.make_gymnasium("Reacher-v5", num_envs=N)`` with random
   actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip (timed
   in the same rounds).
@@ -220,6 +221,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "osc_closed_loop": _closed_loop(cfg, cfg.closed_loop_num_envs),
         "envpool_installed": has_envpool,
     }
+    # The closed loop's share of what the physics alone allows: the machine's speed moves both figures.
+    closed_loop = out["osc_closed_loop"]
+    closed_loop["over_ceiling"] = closed_loop["real_time_factor"] / out["ceiling_real_time_factor"]
     if has_envpool:
         out["envpool_over_ceiling"] = ratio("envpool", "envpool_ceiling")
     return out
