@@ -19,9 +19,10 @@ the per-round ratios of the two rates.
 * single: ``gym.make("PumaTrack-v0")`` and ``gym.make("Reacher-v5")``, the same kind of actions,
   resets included.
 * OSC closed loop: N seeds of C4 in the vector env, the batched ``OperationalSpaceController``
-  through ``torques_to_action``, until every episode has ended; simulated time summed over the envs
-  over the wall time of reset plus steps, and that real-time factor over the ceiling's
-  (``over_ceiling``: the share of the physics' own rate that the controller and the env leave).
+  through ``torques_to_action``, until every episode has ended (one batch of episodes per round, a
+  new seed each); simulated time summed over the envs over the wall time of reset plus steps, and
+  per round that real-time factor over the ceiling's (``over_ceiling``: the share of the physics'
+  own rate that the controller and the env leave).
 * EnvPool (when installed): ``envpool.make_gymnasium("Reacher-v5", num_envs=N)`` with random
   actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip (timed
   in the same rounds).
@@ -133,15 +134,23 @@ def _envpool_block(cfg: BenchConfig, n: int):
     return block
 
 
-def _closed_loop(cfg: BenchConfig, n: int) -> dict[str, Any]:
-    """OSC over n seeds of C4 in one vector env: real-time factor and completion."""
-    venv = make_vec(n, trajectory="blended_circles")
-    ctrl = OperationalSpaceController()
-    limits = venv.unwrapped.torque_limits
-    factors, completed = [], True
-    for episode in range(cfg.closed_loop_episodes + 1):  # the first is the warm-up
+class _ClosedLoop:
+    """OSC over n seeds of C4 in one vector env; each call runs one batch of episodes (reset until
+    every env has ended, a new seed per call) and returns its wall time, keeping its real-time
+    factor (simulated time summed over the envs / wall time) and whether every episode completed."""
+
+    def __init__(self, cfg: BenchConfig, n: int) -> None:
+        self.venv = make_vec(n, trajectory="blended_circles")
+        self.ctrl = OperationalSpaceController()
+        self.n, self.seed = n, cfg.seed
+        self.factors: list[float] = []
+        self.completed = True
+
+    def __call__(self) -> float:
+        venv, ctrl, n = self.venv, self.ctrl, self.n
+        limits = venv.unwrapped.torque_limits
         t0 = time.perf_counter()
-        _, info = venv.reset(seed=cfg.seed + episode * n)
+        _, info = venv.reset(seed=self.seed + len(self.factors) * n)
         ctrl.reset(venv.unwrapped.trajectories)
         ended = np.zeros(n, dtype=bool)
         sim_time = np.zeros(n)
@@ -150,12 +159,21 @@ def _closed_loop(cfg: BenchConfig, n: int) -> dict[str, Any]:
             _, _, terminated, truncated, info = venv.step(action)
             done = (terminated | truncated) & ~ended
             sim_time[done] = info["time"][done]
-            completed = completed and not terminated[done].any()
+            self.completed = self.completed and not terminated[done].any()
             ended |= done
-        if episode:
-            factors.append(float(sim_time.sum()) / (time.perf_counter() - t0))
-    venv.close()
-    return {"real_time_factor": float(np.median(factors)), "num_envs": n, "completed": completed}
+        wall = time.perf_counter() - t0
+        self.factors.append(float(sim_time.sum()) / wall)
+        return wall
+
+
+def _closed_loop(cfg: BenchConfig, n: int) -> dict[str, Any]:
+    """The closed loop alone: a warm-up batch, then ``closed_loop_episodes`` batches (the median
+    real-time factor)."""
+    loop = _ClosedLoop(cfg, n)
+    for _ in range(cfg.closed_loop_episodes + 1):
+        loop()
+    loop.venv.close()
+    return {"real_time_factor": float(np.median(loop.factors[1:])), "num_envs": n, "completed": loop.completed}
 
 
 def vector(cfg: BenchConfig) -> dict[str, Any]:
@@ -188,6 +206,8 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "vector": cfg.vector_steps * n,
     }
     counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
+    closed_loop = _ClosedLoop(cfg, cfg.closed_loop_num_envs)
+    blocks["osc_closed_loop"] = closed_loop
     has_envpool = importlib.util.find_spec("envpool") is not None
     if has_envpool:
         blocks["envpool"] = _envpool_block(cfg, n)
@@ -203,7 +223,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     default_pool.close()
     dt = venv.unwrapped.dt
     venv.close()
-    rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks}
+    factors = closed_loop.factors[1:]  # the first call was the warm-up
+    closed_loop.venv.close()
+    rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks if name != "osc_closed_loop"}
 
     def ratio(a: str, b: str) -> float:
         return float(np.median([x / y for x, y in zip(rates[a], rates[b], strict=True)]))
@@ -218,12 +240,15 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "vector_over_ceiling": ratio("vector", "ceiling"),
         "vector_over_single": ratio("vector", "single"),
         "single_over_reacher": ratio("single", "reacher"),
-        "osc_closed_loop": _closed_loop(cfg, cfg.closed_loop_num_envs),
+        "osc_closed_loop": {
+            "real_time_factor": float(np.median(factors)),
+            # The share of the physics' own rate that the controller and the env leave, per round.
+            "over_ceiling": float(np.median([f / (c * dt) for f, c in zip(factors, rates["ceiling"], strict=True)])),
+            "num_envs": cfg.closed_loop_num_envs,
+            "completed": closed_loop.completed,
+        },
         "envpool_installed": has_envpool,
     }
-    # The closed loop's share of what the physics alone allows: the machine's speed moves both figures.
-    closed_loop = out["osc_closed_loop"]
-    closed_loop["over_ceiling"] = closed_loop["real_time_factor"] / out["ceiling_real_time_factor"]
     if has_envpool:
         out["envpool_over_ceiling"] = ratio("envpool", "envpool_ceiling")
     return out
