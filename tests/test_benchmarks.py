@@ -62,6 +62,21 @@ def test_replays_reproduce_the_timed_physics(quick_results):
     assert all(results["closed_loop"][c]["replay_exact"] is True for c in ("osc", "spline_pd"))
 
 
+def test_the_closed_loop_alone_completes_every_episode():
+    # RESULTS.md's before/after comparison runs this function at two commits.
+    from benchmarks.vector import _closed_loop
+
+    out = _closed_loop(QUICK, 2)
+    assert out["completed"] is True and out["num_envs"] == 2
+    assert math.isfinite(out["real_time_factor"]) and out["real_time_factor"] > 0
+
+
+def test_quick_mode_closed_loop_completes_in_the_interleaved_rounds(quick_results):
+    results, _ = quick_results
+    closed_loop = results["vector"]["osc_closed_loop"]
+    assert closed_loop["completed"] is True and closed_loop["num_envs"] == QUICK.closed_loop_num_envs
+
+
 def test_bad_soak_steps_is_a_usage_error():
     out = subprocess.run(
         [sys.executable, "-m", "benchmarks", "--soak-steps", "0"], cwd=REPO, capture_output=True, text=True, check=False
