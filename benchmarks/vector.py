@@ -44,7 +44,7 @@ from benchmarks.config import BenchConfig
 from benchmarks.physics import REACHER_ID, _env_block
 from benchmarks.timing import interleaved, random_actions
 from controllers import OperationalSpaceController, torques_to_action
-from puma_env.batch import machine_cores
+from puma_env.batch import machine_cores, one_chunk_per_thread
 
 
 def make_vec(num_envs: int, **kwargs: Any) -> Any:
@@ -66,7 +66,7 @@ def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | Non
     out = np.empty_like(np.repeat(states[0][:, None, :], skip, axis=1))
     sensor = np.empty((plants.num_envs, skip, model.nsensordata))
     threads = plants.nthread if nthread is None else nthread
-    chunk_size = None if default_chunks else -(-plants.num_envs // max(threads, 1))
+    chunk_size = None if default_chunks else one_chunk_per_thread(plants.num_envs, threads)
     pool = mujoco.rollout.Rollout(nthread=threads)
     datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
     steps = list(zip(states, controls, strict=True))

@@ -47,12 +47,11 @@ def damped_task_inertia(jac: np.ndarray, mass: np.ndarray, floor: float) -> np.n
     no solve with M). Every eigenvalue sigma_i of A is >= floor when floor * trace(Lambda) <= 1
     (trace(Lambda) = sum 1/sigma_i >= 1/sigma_min), so the rows that pass keep this Lambda. The
     others, and a batch where some J is exactly singular, take the eigen-decomposition of A."""
-    lam = np.empty_like(mass)
-    certified = np.zeros(len(jac), dtype=bool)
     try:
         jac_inv = np.linalg.inv(jac)
     except np.linalg.LinAlgError:  # an exactly singular J: every row goes the damped way
-        pass
+        lam = np.empty_like(mass)
+        certified = np.zeros(len(jac), dtype=bool)
     else:
         lam = jac_inv.swapaxes(-1, -2) @ mass @ jac_inv
         certified = floor * np.trace(lam, axis1=-2, axis2=-1) <= 1.0  # False for a non-finite trace

@@ -33,6 +33,12 @@ def machine_cores() -> int:
     return len(os.sched_getaffinity(0))
 
 
+def one_chunk_per_thread(num_envs: int, nthread: int) -> int:
+    """The ``chunk_size`` that cuts ``num_envs`` plants into one chunk per rollout thread (the module
+    doc); ``nthread`` 0 (no pool) is one chunk."""
+    return -(-num_envs // max(nthread, 1))
+
+
 class PlantBatch:
     """The physics of N plants, each row its own ``MjModel`` (the same object where they agree).
 
@@ -54,7 +60,7 @@ class PlantBatch:
         self.nq, self.nv, self.nu = model.nq, model.nv, model.nu
         threads = (machine_cores() if nthread is None else int(nthread)) if n > 1 else 0
         self.nthread = threads
-        self.chunk_size = -(-n // max(threads, 1))  # one chunk per thread (the module doc)
+        self.chunk_size = one_chunk_per_thread(n, threads)
         self._pool = mujoco.rollout.Rollout(nthread=threads)
         self._datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
         self._check_layout(model, nstate)
