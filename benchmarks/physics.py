@@ -14,6 +14,10 @@
   checks that they change nothing. The same replay through ``mujoco.rollout`` with one env (what the
   single env's core calls each step, its state read back after each call) times the physics as the
   env runs it, call overhead included: a step can be no faster than that.
+* the env's Python: a step less that physics call, against the same block on a second env whose
+  physics is taken out (``benchmarks.timing.PlantReplay``: each step hands back the recorded
+  states, so everything but MuJoCo runs). Between two physics calls the same Python costs more
+  than it does alone: MuJoCo's step has run on the core in between.
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ import numpy as np
 
 import puma_env
 from benchmarks.config import BenchConfig
-from benchmarks.timing import PhysicsState, interleaved, median_rate, median_ratio, random_actions
+from benchmarks.timing import PhysicsState, PlantReplay, interleaved, median_rate, median_ratio, random_actions
 from puma_env import kinematics
 from puma_env.model import load_model
 from puma_env.trajectories import preset
@@ -221,6 +225,9 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
     blocks["reacher_mj_step"], reacher_exact = _replay_block(
         reacher.unwrapped.model, reacher.unwrapped.frame_skip, reacher_segments
     )
+    puma_no_physics = gym.make(puma_env.ENV_ID)
+    python_only = PlantReplay(puma_no_physics.unwrapped.core.plants, _env_block(puma_no_physics, puma_actions, seed))
+    blocks["puma_python_only"] = python_only
     warm = random_actions(puma.action_space.low, puma.action_space.high, cfg.warmup_steps, cfg.seed + 1)
     _env_block(puma, warm, seed)()
     _env_block(puma_raw, warm, seed)()
@@ -229,6 +236,7 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
     puma_overhead = [1.0 - p / e for p, e in zip(seconds["puma_mj_step"], seconds["puma"], strict=True)]
     reacher_overhead = [1.0 - p / e for p, e in zip(seconds["reacher_mj_step"], seconds["reacher"], strict=True)]
     us = 1e6 / n
+    python_in_step = [e - r for e, r in zip(seconds["puma"], seconds["puma_rollout"], strict=True)]
     return {
         "pumatrack_steps_per_s": median_rate(n, seconds["puma"]),
         "pumatrack_unwrapped_steps_per_s": median_rate(n, seconds["puma_unwrapped"]),
@@ -241,6 +249,12 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
         "pumatrack_rollout_us_per_step": float(np.median(seconds["puma_rollout"])) * us,
         # The PumaTrack / Reacher ratio of an env that cost nothing beyond its physics call: a bound.
         "ratio_rollout_only_over_reacher": median_ratio(seconds["reacher"], seconds["puma_rollout"]),
+        # The env's Python: as it runs between physics calls, and alone (the same block, physics taken out).
+        "pumatrack_python_us_per_step": float(np.median(python_in_step)) * us,
+        "pumatrack_python_only_us_per_step": float(np.median(seconds["puma_python_only"])) * us,
+        "python_over_python_only": median_ratio(python_in_step, seconds["puma_python_only"]),
+        # The PumaTrack / Reacher ratio of the env with no physics at all.
+        "ratio_python_only_over_reacher": median_ratio(seconds["reacher"], seconds["puma_python_only"]),
         "wrapper_us_per_step": (float(np.median(seconds["puma"])) - float(np.median(seconds["puma_unwrapped"]))) * us,
         "reacher_us_per_step": float(np.median(seconds["reacher"])) * us,
         "reacher_mj_step_us_per_step": float(np.median(seconds["reacher_mj_step"])) * us,
@@ -249,6 +263,6 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
         "reacher_frame_skip": int(reacher.unwrapped.frame_skip),
         "pumatrack_episodes_per_block": len(puma_segments),
         "reacher_episodes_per_block": len(reacher_segments),
-        "replay_exact": bool(puma_exact[0] and reacher_exact[0] and rollout_exact[0]),
+        "replay_exact": bool(puma_exact[0] and reacher_exact[0] and rollout_exact[0] and python_only.exact),
         "env_flags_exact": bool(plant_exact[0]),
     }

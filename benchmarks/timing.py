@@ -10,6 +10,8 @@ from collections.abc import Callable, Mapping, Sequence
 import mujoco
 import numpy as np
 
+from puma_env.batch import PlantBatch
+
 Block = Callable[[], float]  # runs one block, returns the seconds it timed (setup excluded)
 
 
@@ -62,3 +64,64 @@ class PhysicsState:
 
     def restore(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         mujoco.mj_setState(model, data, self.state, self.SPEC)
+
+
+class PlantReplay:
+    """An env block with its physics taken out: one run of ``block`` records the states each
+    ``PlantBatch.step`` of ``plants`` reached; from then on that step hands back the recorded states
+    and instability masks in order, so the env around it does all its own work and MuJoCo none.
+    Calling the replay runs ``block`` again (it must reset with its seed: the same steps each time)
+    and says in ``exact`` whether every run ended where the recorded one did."""
+
+    def __init__(self, plants: PlantBatch, block: Block) -> None:
+        self._plants, self._block = plants, block
+        self._states: list[np.ndarray] = []
+        self._unstable: list[np.ndarray] = []
+        physics = plants.step
+
+        def record(ctrl: np.ndarray) -> np.ndarray:
+            unstable = physics(ctrl)
+            self._states.append(plants.state.copy())
+            self._unstable.append(unstable.copy())
+            return unstable
+
+        plants.step = record  # type: ignore[method-assign]
+        block()
+        self._final = plants.state.copy()
+        plants.step = self._replay  # type: ignore[method-assign]
+        self._next = 0
+        self.exact = True
+
+    def _replay(self, ctrl: np.ndarray) -> np.ndarray:
+        """What ``PlantBatch.step`` leaves, without the physics: the next recorded states."""
+        k = self._next
+        self._plants.state[:] = self._states[k]
+        self._next = k + 1
+        return self._unstable[k].copy()
+
+    def __call__(self) -> float:
+        self._next = 0
+        seconds = self._block()
+        self.exact = self.exact and self._next == len(self._states)
+        self.exact = self.exact and bool(np.array_equal(self._plants.state, self._final))
+        return seconds
+
+
+class RolloutClock:
+    """Sums the wall time of every ``mujoco.rollout`` call a ``PlantBatch`` makes (``seconds``): the
+    physics as the env runs it, between its own Python. Two clock reads per call, a few tenths of
+    a microsecond against a batch step of milliseconds."""
+
+    def __init__(self, plants: PlantBatch) -> None:
+        self.seconds = 0.0
+        pool = plants._pool  # the batch's persistent rollout pool
+        rollout = pool.rollout
+
+        def clocked(*args: object, **kwargs: object) -> object:
+            start = time.perf_counter()
+            try:
+                return rollout(*args, **kwargs)
+            finally:
+                self.seconds += time.perf_counter() - start
+
+        pool.rollout = clocked  # type: ignore[method-assign]

@@ -16,6 +16,12 @@ the per-round ratios of the two rates.
 * vector: ``gym.make_vec("PumaTrack-v0", num_envs=N, vectorization_mode="vector_entry_point")``
   with pre-drawn uniform random actions (episodes end on the position-error bound after about 30
   steps: autoresets included).
+* the env's parts: the vector block's own ``mujoco.rollout`` calls are clocked
+  (``benchmarks.timing.RolloutClock``); the rest of its time is the env's Python, which is timed
+  again on a second vector env whose physics is taken out (``benchmarks.timing.PlantReplay``: each
+  step hands back the recorded states, so the same Python runs with no MuJoCo in between).
+  ``vector_over_ceiling_python_only`` is the share the env would leave the physics if its Python
+  cost between the physics calls what it costs alone.
 * single: ``gym.make("PumaTrack-v0")`` and ``gym.make("Reacher-v5")``, the same kind of actions,
   resets included.
 * OSC closed loop: N seeds of C4 in the vector env, the batched ``OperationalSpaceController``
@@ -42,7 +48,7 @@ import numpy as np
 import puma_env
 from benchmarks.config import BenchConfig
 from benchmarks.physics import REACHER_ID, _env_block
-from benchmarks.timing import interleaved, random_actions
+from benchmarks.timing import PlantReplay, RolloutClock, interleaved, random_actions
 from controllers import OperationalSpaceController, torques_to_action
 from puma_env.batch import machine_cores, one_chunk_per_thread
 
@@ -100,6 +106,21 @@ def _vector_block(venv: Any, actions: np.ndarray, seed: int):
         return time.perf_counter() - t0
 
     return block
+
+
+class _ClockedVectorBlock:
+    """``_vector_block`` that also keeps, per call, the seconds of the env's own rollout calls."""
+
+    def __init__(self, venv: Any, actions: np.ndarray, seed: int) -> None:
+        self._clock = RolloutClock(venv.unwrapped.core.plants)
+        self._block = _vector_block(venv, actions, seed)
+        self.physics_seconds: list[float] = []
+
+    def __call__(self) -> float:
+        before = self._clock.seconds
+        seconds = self._block()
+        self.physics_seconds.append(self._clock.seconds - before)
+        return seconds
 
 
 def _reacher_mj_step_block(cfg: BenchConfig):
@@ -187,6 +208,11 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     default_chunks, default_pool = _ceiling_block(venv, vector_actions, cfg.seed, default_chunks=True)
     single = gym.make(puma_env.ENV_ID)
     reacher = gym.make(REACHER_ID)
+    vector_block = _ClockedVectorBlock(venv, vector_actions, cfg.seed)
+    venv_no_physics = make_vec(n)
+    python_only = PlantReplay(
+        venv_no_physics.unwrapped.core.plants, _vector_block(venv_no_physics, vector_actions, cfg.seed)
+    )
 
     def env_actions(env: gym.Env) -> np.ndarray:
         return random_actions(env.action_space.low, env.action_space.high, cfg.env_steps, cfg.seed)
@@ -195,7 +221,8 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "ceiling": ceiling,
         "ceiling_one_thread": serial,
         "ceiling_default_chunks": default_chunks,
-        "vector": _vector_block(venv, vector_actions, cfg.seed),
+        "vector": vector_block,
+        "vector_python_only": python_only,
         "single": _env_block(single, env_actions(single), cfg.seed),
         "reacher": _env_block(reacher, env_actions(reacher), cfg.seed),
     }
@@ -204,6 +231,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "ceiling_one_thread": cfg.vector_steps * n,
         "ceiling_default_chunks": cfg.vector_steps * n,
         "vector": cfg.vector_steps * n,
+        "vector_python_only": cfg.vector_steps * n,
     }
     counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
     closed_loop = _ClosedLoop(cfg, cfg.closed_loop_num_envs)
@@ -223,6 +251,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     default_pool.close()
     dt = venv.unwrapped.dt
     venv.close()
+    venv_no_physics.close()
     factors = closed_loop.factors[1:]  # the first call was the warm-up
     closed_loop.venv.close()
     rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks if name != "osc_closed_loop"}
@@ -230,6 +259,10 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     def ratio(a: str, b: str) -> float:
         return float(np.median([x / y for x, y in zip(rates[a], rates[b], strict=True)]))
 
+    us = 1e6 / cfg.vector_steps  # per batch step
+    physics_in_step = vector_block.physics_seconds[1:]  # the first block was the warm-up
+    python_in_step = [v - p for v, p in zip(seconds["vector"], physics_in_step, strict=True)]
+    share_python_only = [c / (c + p) for c, p in zip(seconds["ceiling"], seconds["vector_python_only"], strict=True)]
     out: dict[str, Any] = {
         "num_envs": n,
         "threads": venv.unwrapped.core.plants.nthread,
@@ -238,6 +271,18 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "ceiling_over_default_chunks": ratio("ceiling", "ceiling_default_chunks"),
         "ceiling_real_time_factor": float(np.median(rates["ceiling"])) * dt,
         "vector_over_ceiling": ratio("vector", "ceiling"),
+        # The env's parts per batch step: its rollout calls, its Python between them, the Python alone.
+        "vector_rollout_us_per_step": float(np.median(physics_in_step)) * us,
+        "vector_rollout_over_ceiling_time": float(
+            np.median([p / c for p, c in zip(physics_in_step, seconds["ceiling"], strict=True)])
+        ),
+        "vector_python_us_per_step": float(np.median(python_in_step)) * us,
+        "vector_python_only_us_per_step": float(np.median(seconds["vector_python_only"])) * us,
+        "vector_python_over_python_only": float(
+            np.median([a / b for a, b in zip(python_in_step, seconds["vector_python_only"], strict=True)])
+        ),
+        "vector_over_ceiling_python_only": float(np.median(share_python_only)),
+        "python_only_exact": python_only.exact,
         "vector_over_single": ratio("vector", "single"),
         "single_over_reacher": ratio("single", "reacher"),
         "osc_closed_loop": {

@@ -60,6 +60,42 @@ def test_replays_reproduce_the_timed_physics(quick_results):
     assert results["env_step"]["replay_exact"] is True
     assert results["env_step"]["env_flags_exact"] is True  # the env's skipped stages change no number
     assert all(results["closed_loop"][c]["replay_exact"] is True for c in ("osc", "spline_pd"))
+    assert results["vector"]["python_only_exact"] is True  # the vector env with its physics taken out
+
+
+def test_plant_replay_runs_the_env_without_its_physics():
+    import gymnasium as gym
+    import numpy as np
+
+    import puma_env
+    from benchmarks.timing import PlantReplay
+
+    env = gym.make(puma_env.ENV_ID)
+    actions = np.random.default_rng(3).uniform(-1.0, 1.0, (80, 3))  # episodes end on the error bound
+    observations: list[np.ndarray] = []
+
+    def block() -> float:
+        observations.append(env.reset(seed=7)[0])
+        for a in actions:
+            obs, _, terminated, truncated, _ = env.step(a)
+            observations.append(obs)
+            if terminated or truncated:
+                observations.append(env.reset()[0])
+        return 0.0
+
+    plants = env.unwrapped.core.plants
+    replay = PlantReplay(plants, block)  # records one run
+    recorded = observations.copy()
+    assert len(recorded) > len(actions) + 1  # the run reset at least once inside the block
+
+    def no_physics(*args, **kwargs):
+        raise AssertionError("the replay called MuJoCo")
+
+    plants._pool.rollout = no_physics
+    observations.clear()
+    replay()
+    assert replay.exact is True
+    np.testing.assert_array_equal(np.array(observations), np.array(recorded))
 
 
 def test_the_closed_loop_alone_completes_every_episode():
