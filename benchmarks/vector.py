@@ -28,7 +28,11 @@ the per-round ratios of the two rates.
   through ``torques_to_action``, until every episode has ended (one batch of episodes per round, a
   new seed each); simulated time summed over the envs over the wall time of reset plus steps, and
   per round that real-time factor over the ceiling's (``over_ceiling``: the share of the physics'
-  own rate that the controller and the env leave).
+  own rate that the controller and the env leave). The same loop on a second vector env with its
+  physics taken out (``PlantReplay``, one fixed seed) times the OSC and the env alone
+  (``python_only_real_time_factor``); ``real_time_factor_python_as_alone`` combines that with the
+  ceiling, 1 / (1 / python + 1 / physics): the loop's rate were its Python as fast between the
+  physics calls as it is alone.
 * EnvPool (when installed): ``envpool.make_gymnasium("Reacher-v5", num_envs=N)`` with random
   actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip (timed
   in the same rounds).
@@ -157,13 +161,14 @@ def _envpool_block(cfg: BenchConfig, n: int):
 
 class _ClosedLoop:
     """OSC over n seeds of C4 in one vector env; each call runs one batch of episodes (reset until
-    every env has ended, a new seed per call) and returns its wall time, keeping its real-time
-    factor (simulated time summed over the envs / wall time) and whether every episode completed."""
+    every env has ended, a new seed per call unless ``new_seed_per_call`` is False) and returns its
+    wall time, keeping its real-time factor (simulated time summed over the envs / wall time) and
+    whether every episode completed."""
 
-    def __init__(self, cfg: BenchConfig, n: int) -> None:
+    def __init__(self, cfg: BenchConfig, n: int, new_seed_per_call: bool = True) -> None:
         self.venv = make_vec(n, trajectory="blended_circles")
         self.ctrl = OperationalSpaceController()
-        self.n, self.seed = n, cfg.seed
+        self.n, self.seed, self.new_seed_per_call = n, cfg.seed, new_seed_per_call
         self.factors: list[float] = []
         self.completed = True
 
@@ -171,7 +176,7 @@ class _ClosedLoop:
         venv, ctrl, n = self.venv, self.ctrl, self.n
         limits = venv.unwrapped.torque_limits
         t0 = time.perf_counter()
-        _, info = venv.reset(seed=self.seed + len(self.factors) * n)
+        _, info = venv.reset(seed=self.seed + (len(self.factors) * n if self.new_seed_per_call else 0))
         ctrl.reset(venv.unwrapped.trajectories)
         ended = np.zeros(n, dtype=bool)
         sim_time = np.zeros(n)
@@ -236,6 +241,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
     closed_loop = _ClosedLoop(cfg, cfg.closed_loop_num_envs)
     blocks["osc_closed_loop"] = closed_loop
+    loop_no_physics = _ClosedLoop(cfg, cfg.closed_loop_num_envs, new_seed_per_call=False)
+    loop_python_only = PlantReplay(loop_no_physics.venv.unwrapped.core.plants, loop_no_physics)
+    blocks["osc_closed_loop_python_only"] = loop_python_only
     has_envpool = importlib.util.find_spec("envpool") is not None
     if has_envpool:
         blocks["envpool"] = _envpool_block(cfg, n)
@@ -254,7 +262,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     venv_no_physics.close()
     factors = closed_loop.factors[1:]  # the first call was the warm-up
     closed_loop.venv.close()
-    rates = {name: [counts[name] / s for s in seconds[name]] for name in blocks if name != "osc_closed_loop"}
+    python_only_factors = loop_no_physics.factors[2:]  # the recorded run (with physics), the warm-up
+    loop_no_physics.venv.close()
+    rates = {name: [counts[name] / s for s in seconds[name]] for name in counts}
 
     def ratio(a: str, b: str) -> float:
         return float(np.median([x / y for x, y in zip(rates[a], rates[b], strict=True)]))
@@ -263,6 +273,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     physics_in_step = vector_block.physics_seconds[1:]  # the first block was the warm-up
     python_in_step = [v - p for v, p in zip(seconds["vector"], physics_in_step, strict=True)]
     share_python_only = [c / (c + p) for c, p in zip(seconds["ceiling"], seconds["vector_python_only"], strict=True)]
+    ceiling_factors = [c * dt for c in rates["ceiling"]]
+    # The closed loop's rate were its Python (the OSC and the env) as fast as alone: 1 / (1/python + 1/physics).
+    python_as_alone = [1.0 / (1.0 / p + 1.0 / c) for p, c in zip(python_only_factors, ceiling_factors, strict=True)]
     out: dict[str, Any] = {
         "num_envs": n,
         "threads": venv.unwrapped.core.plants.nthread,
@@ -288,7 +301,14 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "osc_closed_loop": {
             "real_time_factor": float(np.median(factors)),
             # The share of the physics' own rate that the controller and the env leave, per round.
-            "over_ceiling": float(np.median([f / (c * dt) for f, c in zip(factors, rates["ceiling"], strict=True)])),
+            "over_ceiling": float(np.median([f / c for f, c in zip(factors, ceiling_factors, strict=True)])),
+            # The OSC and the env with the physics taken out, and the rate were they as fast between physics calls.
+            "python_only_real_time_factor": float(np.median(python_only_factors)),
+            "real_time_factor_python_as_alone": float(np.median(python_as_alone)),
+            "over_ceiling_python_as_alone": float(
+                np.median([f / c for f, c in zip(python_as_alone, ceiling_factors, strict=True)])
+            ),
+            "python_only_exact": loop_python_only.exact,
             "num_envs": cfg.closed_loop_num_envs,
             "completed": closed_loop.completed,
         },

@@ -61,6 +61,7 @@ def test_replays_reproduce_the_timed_physics(quick_results):
     assert results["env_step"]["env_flags_exact"] is True  # the env's skipped stages change no number
     assert all(results["closed_loop"][c]["replay_exact"] is True for c in ("osc", "spline_pd"))
     assert results["vector"]["python_only_exact"] is True  # the vector env with its physics taken out
+    assert results["vector"]["osc_closed_loop"]["python_only_exact"] is True
 
 
 def test_plant_replay_runs_the_env_without_its_physics():
