@@ -16,8 +16,8 @@
   env runs it, call overhead included: a step can be no faster than that.
 * the env's Python: a step less that physics call, against the same block on a second env whose
   physics is taken out (``benchmarks.timing.PlantReplay``: each step hands back the recorded
-  states, so everything but MuJoCo runs). Between two physics calls the same Python costs more
-  than it does alone: MuJoCo's step has run on the core in between.
+  states, so everything but MuJoCo runs): what the same Python costs between two physics calls
+  and alone, and the PumaTrack / Reacher ratio of an env with no physics at all.
 """
 
 from __future__ import annotations

@@ -93,7 +93,8 @@ class PlantReplay:
         self.exact = True
 
     def _replay(self, ctrl: np.ndarray) -> np.ndarray:
-        """What ``PlantBatch.step`` leaves, without the physics: the next recorded states."""
+        """What ``PlantBatch.step`` leaves, without the physics: the next recorded states (one
+        state copy, as the real step makes)."""
         k = self._next
         self._plants.state[:] = self._states[k]
         self._next = k + 1
