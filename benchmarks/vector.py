@@ -52,7 +52,7 @@ import numpy as np
 import puma_env
 from benchmarks.config import BenchConfig
 from benchmarks.physics import REACHER_ID, _env_block
-from benchmarks.timing import PlantReplay, RolloutClock, interleaved, random_actions
+from benchmarks.timing import PlantReplay, RolloutClock, interleaved, median_ratio, random_actions
 from controllers import OperationalSpaceController, torques_to_action
 from puma_env.batch import machine_cores, one_chunk_per_thread
 
@@ -267,7 +267,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     rates = {name: [counts[name] / s for s in seconds[name]] for name in counts}
 
     def ratio(a: str, b: str) -> float:
-        return float(np.median([x / y for x, y in zip(rates[a], rates[b], strict=True)]))
+        return median_ratio(rates[a], rates[b])
 
     us = 1e6 / cfg.vector_steps  # per batch step
     physics_in_step = vector_block.physics_seconds[1:]  # the first block was the warm-up
@@ -286,14 +286,10 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "vector_over_ceiling": ratio("vector", "ceiling"),
         # The env's parts per batch step: its rollout calls, its Python between them, the Python alone.
         "vector_rollout_us_per_step": float(np.median(physics_in_step)) * us,
-        "vector_rollout_over_ceiling_time": float(
-            np.median([p / c for p, c in zip(physics_in_step, seconds["ceiling"], strict=True)])
-        ),
+        "vector_rollout_over_ceiling_time": median_ratio(physics_in_step, seconds["ceiling"]),
         "vector_python_us_per_step": float(np.median(python_in_step)) * us,
         "vector_python_only_us_per_step": float(np.median(seconds["vector_python_only"])) * us,
-        "vector_python_over_python_only": float(
-            np.median([a / b for a, b in zip(python_in_step, seconds["vector_python_only"], strict=True)])
-        ),
+        "vector_python_over_python_only": median_ratio(python_in_step, seconds["vector_python_only"]),
         "vector_over_ceiling_python_only": float(np.median(share_python_only)),
         "python_only_exact": python_only.exact,
         "vector_over_single": ratio("vector", "single"),
@@ -301,13 +297,11 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "osc_closed_loop": {
             "real_time_factor": float(np.median(factors)),
             # The share of the physics' own rate that the controller and the env leave, per round.
-            "over_ceiling": float(np.median([f / c for f, c in zip(factors, ceiling_factors, strict=True)])),
+            "over_ceiling": median_ratio(factors, ceiling_factors),
             # The OSC and the env with the physics taken out, and the rate were they as fast between physics calls.
             "python_only_real_time_factor": float(np.median(python_only_factors)),
             "real_time_factor_python_as_alone": float(np.median(python_as_alone)),
-            "over_ceiling_python_as_alone": float(
-                np.median([f / c for f, c in zip(python_as_alone, ceiling_factors, strict=True)])
-            ),
+            "over_ceiling_python_as_alone": median_ratio(python_as_alone, ceiling_factors),
             "python_only_exact": loop_python_only.exact,
             "num_envs": cfg.closed_loop_num_envs,
             "completed": closed_loop.completed,
