@@ -71,9 +71,18 @@ class PlantReplay:
     ``PlantBatch.step`` of ``plants`` reached; from then on that step hands back the recorded states
     and instability masks in order, so the env around it does all its own work and MuJoCo none.
     Calling the replay runs ``block`` again (it must reset with its seed: the same steps each time)
-    and says in ``exact`` whether every run ended where the recorded one did."""
+    and says in ``exact`` whether every run ended where the recorded one did.
 
-    def __init__(self, plants: PlantBatch, block: Block) -> None:
+    ``pause`` [s], when > 0: each replayed step first sleeps that long, as the env waits for the
+    physics threads, but with no physics run; ``pauses`` keeps the seconds slept per call, so the
+    call's time minus its pauses is the env's Python after each such wait."""
+
+    def __init__(self, plants: PlantBatch, block: Block, pause: float = 0.0) -> None:
+        if not pause >= 0.0:
+            raise ValueError(f"pause must be >= 0 seconds, got {pause!r}")
+        self.pause = pause
+        self.pauses: list[float] = []
+        self._paused = 0.0
         self._plants, self._block = plants, block
         self._states: list[np.ndarray] = []
         self._unstable: list[np.ndarray] = []
@@ -94,15 +103,20 @@ class PlantReplay:
 
     def _replay(self, ctrl: np.ndarray) -> np.ndarray:
         """What ``PlantBatch.step`` leaves, without the physics: the next recorded states (one
-        state copy, as the real step makes)."""
+        state copy, as the real step makes), after the ``pause``."""
+        if self.pause > 0.0:
+            start = time.perf_counter()
+            time.sleep(self.pause)
+            self._paused += time.perf_counter() - start
         k = self._next
         self._plants.state[:] = self._states[k]
         self._next = k + 1
         return self._unstable[k].copy()
 
     def __call__(self) -> float:
-        self._next = 0
+        self._next, self._paused = 0, 0.0
         seconds = self._block()
+        self.pauses.append(self._paused)
         self.exact = self.exact and self._next == len(self._states)
         self.exact = self.exact and bool(np.array_equal(self._plants.state, self._final))
         return seconds

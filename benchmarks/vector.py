@@ -21,7 +21,10 @@ the per-round ratios of the two rates.
   again on a second vector env whose physics is taken out (``benchmarks.timing.PlantReplay``: each
   step hands back the recorded states, so the same Python runs with no MuJoCo in between).
   ``vector_over_ceiling_python_only`` is the share the env would leave the physics if its Python
-  cost between the physics calls what it costs alone.
+  cost between the physics calls what it costs alone. A third vector env replays the same way but
+  sleeps, in each step, as long as the ceiling's step takes (``PlantReplay(pause=...)``): its
+  Python after a wait with no physics in it (``vector_python_after_pause_us_per_step``), to tell
+  a cost of the physics threads from a cost of waiting.
 * single: ``gym.make("PumaTrack-v0")`` and ``gym.make("Reacher-v5")``, the same kind of actions,
   resets included.
 * OSC closed loop: N seeds of C4 in the vector env, the batched ``OperationalSpaceController``
@@ -218,6 +221,12 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     python_only = PlantReplay(
         venv_no_physics.unwrapped.core.plants, _vector_block(venv_no_physics, vector_actions, cfg.seed)
     )
+    ceiling()  # warm-up; then one ceiling step's seconds, the length of the paused replay's waits
+    pause = ceiling() / cfg.vector_steps
+    venv_paused = make_vec(n)
+    python_after_pause = PlantReplay(
+        venv_paused.unwrapped.core.plants, _vector_block(venv_paused, vector_actions, cfg.seed), pause=pause
+    )
 
     def env_actions(env: gym.Env) -> np.ndarray:
         return random_actions(env.action_space.low, env.action_space.high, cfg.env_steps, cfg.seed)
@@ -228,6 +237,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "ceiling_default_chunks": default_chunks,
         "vector": vector_block,
         "vector_python_only": python_only,
+        "vector_python_after_pause": python_after_pause,
         "single": _env_block(single, env_actions(single), cfg.seed),
         "reacher": _env_block(reacher, env_actions(reacher), cfg.seed),
     }
@@ -260,6 +270,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     dt = venv.unwrapped.dt
     venv.close()
     venv_no_physics.close()
+    venv_paused.close()
     factors = closed_loop.factors[1:]  # the first call was the warm-up
     closed_loop.venv.close()
     python_only_factors = loop_no_physics.factors[2:]  # the recorded run (with physics), the warm-up
@@ -272,6 +283,8 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     us = 1e6 / cfg.vector_steps  # per batch step
     physics_in_step = vector_block.physics_seconds[1:]  # the first block was the warm-up
     python_in_step = [v - p for v, p in zip(seconds["vector"], physics_in_step, strict=True)]
+    waits = python_after_pause.pauses[1:]  # the first call was the warm-up
+    python_after_wait = [s - w for s, w in zip(seconds["vector_python_after_pause"], waits, strict=True)]
     share_python_only = [c / (c + p) for c, p in zip(seconds["ceiling"], seconds["vector_python_only"], strict=True)]
     ceiling_factors = [c * dt for c in rates["ceiling"]]
     # The closed loop's rate were its Python (the OSC and the env) as fast as alone: 1 / (1/python + 1/physics).
@@ -292,6 +305,11 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         "vector_python_over_python_only": median_ratio(python_in_step, seconds["vector_python_only"]),
         "vector_over_ceiling_python_only": float(np.median(share_python_only)),
         "python_only_exact": python_only.exact,
+        # The same Python after a sleep as long as a ceiling step, no physics run: a wait's own cost.
+        "pause_us_per_step": pause * 1e6,
+        "vector_python_after_pause_us_per_step": float(np.median(python_after_wait)) * us,
+        "vector_python_after_pause_over_python_only": median_ratio(python_after_wait, seconds["vector_python_only"]),
+        "python_after_pause_exact": python_after_pause.exact,
         "vector_over_single": ratio("vector", "single"),
         "single_over_reacher": ratio("single", "reacher"),
         "osc_closed_loop": {

@@ -61,6 +61,7 @@ def test_replays_reproduce_the_timed_physics(quick_results):
     assert results["env_step"]["env_flags_exact"] is True  # the env's skipped stages change no number
     assert all(results["closed_loop"][c]["replay_exact"] is True for c in ("osc", "spline_pd"))
     assert results["vector"]["python_only_exact"] is True  # the vector env with its physics taken out
+    assert results["vector"]["python_after_pause_exact"] is True  # the same, sleeping in each step
     assert results["vector"]["osc_closed_loop"]["python_only_exact"] is True
 
 
@@ -97,6 +98,36 @@ def test_plant_replay_runs_the_env_without_its_physics():
     replay()
     assert replay.exact is True
     np.testing.assert_array_equal(np.array(observations), np.array(recorded))
+    assert replay.pauses == [0.0]  # no pause asked: none slept
+
+
+def test_a_paused_plant_replay_sleeps_each_step_and_still_replays():
+    import gymnasium as gym
+    import numpy as np
+    import pytest
+
+    import puma_env
+    from benchmarks.timing import PlantReplay
+
+    env = gym.make(puma_env.ENV_ID)
+    actions = np.zeros((20, 3))
+    observations: list[np.ndarray] = []
+
+    def block() -> float:
+        observations.append(env.reset(seed=1)[0])
+        observations.extend(env.step(a)[0] for a in actions)
+        return 0.0
+
+    plants = env.unwrapped.core.plants
+    with pytest.raises(ValueError, match=r"pause must be >= 0 seconds, got -0\.001"):
+        PlantReplay(plants, block, pause=-0.001)
+    replay = PlantReplay(plants, block, pause=0.002)  # records one run, with physics and no pause
+    recorded = observations.copy()
+    observations.clear()
+    replay()
+    assert replay.exact is True
+    np.testing.assert_array_equal(np.array(observations), np.array(recorded))
+    assert len(replay.pauses) == 1 and replay.pauses[0] >= 20 * 0.002  # slept in each of the 20 steps
 
 
 def test_the_closed_loop_alone_completes_every_episode():
