@@ -65,7 +65,8 @@ def test_replays_reproduce_the_timed_physics(quick_results):
     assert results["vector"]["osc_closed_loop"]["python_only_exact"] is True
 
 
-def test_plant_replay_runs_the_env_without_its_physics():
+@pytest.mark.parametrize("pause", [0.0, 0.002])
+def test_plant_replay_runs_the_env_without_its_physics(pause):
     import gymnasium as gym
     import numpy as np
 
@@ -86,7 +87,7 @@ def test_plant_replay_runs_the_env_without_its_physics():
         return 0.0
 
     plants = env.unwrapped.core.plants
-    replay = PlantReplay(plants, block)  # records one run
+    replay = PlantReplay(plants, block, pause=pause)  # records one run, with physics and no pause
     recorded = observations.copy()
     assert len(recorded) > len(actions) + 1  # the run reset at least once inside the block
 
@@ -98,36 +99,19 @@ def test_plant_replay_runs_the_env_without_its_physics():
     replay()
     assert replay.exact is True
     np.testing.assert_array_equal(np.array(observations), np.array(recorded))
-    assert replay.pauses == [0.0]  # no pause asked: none slept
+    assert len(replay.pauses) == 1 and replay.pauses[0] >= len(actions) * pause  # slept in each step
+    assert (replay.pauses[0] == 0.0) == (pause == 0.0)  # no pause asked: none slept
 
 
-def test_a_paused_plant_replay_sleeps_each_step_and_still_replays():
+def test_plant_replay_rejects_a_negative_pause():
     import gymnasium as gym
-    import numpy as np
-    import pytest
 
     import puma_env
     from benchmarks.timing import PlantReplay
 
     env = gym.make(puma_env.ENV_ID)
-    actions = np.zeros((20, 3))
-    observations: list[np.ndarray] = []
-
-    def block() -> float:
-        observations.append(env.reset(seed=1)[0])
-        observations.extend(env.step(a)[0] for a in actions)
-        return 0.0
-
-    plants = env.unwrapped.core.plants
     with pytest.raises(ValueError, match=r"pause must be >= 0 seconds, got -0\.001"):
-        PlantReplay(plants, block, pause=-0.001)
-    replay = PlantReplay(plants, block, pause=0.002)  # records one run, with physics and no pause
-    recorded = observations.copy()
-    observations.clear()
-    replay()
-    assert replay.exact is True
-    np.testing.assert_array_equal(np.array(observations), np.array(recorded))
-    assert len(replay.pauses) == 1 and replay.pauses[0] >= 20 * 0.002  # slept in each of the 20 steps
+        PlantReplay(env.unwrapped.core.plants, lambda: 0.0, pause=-0.001)
 
 
 def test_the_closed_loop_alone_completes_every_episode():
