@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import functools
 from enum import Enum
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -137,16 +137,10 @@ _TASK_TO_DH = np.array([1.0, -1.0, 1.0])  # diag(1, -1, 1) maps task rows to DH 
 # --- the task frame ---------------------------------------------------------------------------
 
 
-# Link k's vector in the task frame, from its absolute angle phi_k = q1 + ... + qk: the upper arm's is
-# L1 (cos phi_1, -sin phi_1), the others' Lk (sin phi_k, cos phi_k) (the seed's -pi/2 at joint 2, A1).
-_UPPER_ARM = np.array([True, False, False])
-
-
-def _link_vectors(phi: np.ndarray, lengths: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """x and y parts of the three link vectors, each (..., 3), at absolute link angles phi (..., 3).
-    The tip is their sum; d(x part)/dphi_k = y part and d(y part)/dphi_k = -x part."""
-    s, c = np.sin(phi), np.cos(phi)
-    return np.where(_UPPER_ARM, c, s) * lengths, np.where(_UPPER_ARM, -s, c) * lengths
+# Link k's vector in the task frame is L_k (sin psi_k, cos psi_k), psi_k its angle from the upright
+# y axis, clockwise. From the absolute link angles phi_k = q1 + ... + qk, psi = phi + (pi/2, 0, 0):
+# the seed's -pi/2 at joint 2 (A1) lays the upper arm at L1 (cos phi_1, -sin phi_1).
+_UPPER_ARM_TURN = np.array([np.pi / 2, 0.0, 0.0])  # rad
 
 
 def suffix_sum(a: np.ndarray) -> np.ndarray:
@@ -155,66 +149,85 @@ def suffix_sum(a: np.ndarray) -> np.ndarray:
     return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
 
 
-def _chain(q, lengths, check: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The absolute link angles phi = (q1, q1 + q2, q1 + q2 + q3) of q (checked unless ``check`` is
-    False) and the link vectors."""
+class _Chain(NamedTuple):
+    """The link angles of one q (or a batch): the tip is sum_k L_k (sin psi_k, cos psi_k)."""
+
+    phi: np.ndarray  # (..., 3) absolute link angles q1, q1 + q2, q1 + q2 + q3 [rad]
+    sin: np.ndarray  # (..., 3) sin psi
+    cos: np.ndarray  # (..., 3) cos psi
+    lengths: np.ndarray  # (3,) L1, L2, L3 [m]
+
+
+def _chain(q, lengths, check: bool = True) -> _Chain:
+    """The chain at q (checked unless ``check`` is False)."""
     phi = (_as_vec3(q, "q") if check else q).cumsum(axis=-1)
-    return (phi, *_link_vectors(phi, _lengths(lengths)))
+    psi = phi + _UPPER_ARM_TURN
+    return _Chain(phi, np.sin(psi), np.cos(psi), np.array(_lengths(lengths)))
 
 
-def _pose(phi: np.ndarray, link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray:
-    return _stack(link_x.sum(axis=-1), link_y.sum(axis=-1), phi[..., 2])
+def _pose(chain: _Chain) -> np.ndarray:
+    return _stack(np.vecdot(chain.sin, chain.lengths), np.vecdot(chain.cos, chain.lengths), chain.phi[..., 2])
 
 
-def _jacobian(link_x: np.ndarray, link_y: np.ndarray) -> np.ndarray:
-    jac = np.empty((*link_x.shape[:-1], 3, 3))
-    jac[..., 0, :] = suffix_sum(link_y)
-    jac[..., 1, :] = -suffix_sum(link_x)
+def _jacobian(chain: _Chain) -> np.ndarray:
+    """Link k's vector turns with every joint j <= k: d(x, y)/dq_j = sum_{k >= j} L_k (cos psi_k, -sin psi_k)."""
+    jac = np.empty((*chain.phi.shape[:-1], 3, 3))
+    jac[..., 0, :] = suffix_sum(chain.lengths * chain.cos)
+    jac[..., 1, :] = -suffix_sum(chain.lengths * chain.sin)
     jac[..., 2, :] = 1.0
     return jac
 
 
-def _jacobian_dot(link_x: np.ndarray, link_y: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    rate_x, rate_y = link_y * omega, -link_x * omega  # d(link vectors)/dt
+def _jacobian_dot(chain: _Chain, omega: np.ndarray) -> np.ndarray:
+    """d/dt of ``_jacobian`` at absolute link rates omega = d(psi)/dt."""
+    rate_x, rate_y = chain.lengths * chain.cos * omega, -chain.lengths * chain.sin * omega  # of link k's vector
     jd = np.zeros((*rate_x.shape[:-1], 3, 3))
     jd[..., 0, :] = suffix_sum(rate_y)
     jd[..., 1, :] = -suffix_sum(rate_x)
     return jd
 
 
-def _jdot_dq(link_x: np.ndarray, link_y: np.ndarray, omega: np.ndarray) -> np.ndarray:
+def _velocity(chain: _Chain, omega: np.ndarray) -> np.ndarray:
+    """J dq = the tip's velocity, sum_k L_k omega_k (cos psi_k, -sin psi_k), and alpha-dot = omega_3."""
+    x_rate, y_rate = np.vecdot(chain.cos * omega, chain.lengths), -np.vecdot(chain.sin * omega, chain.lengths)
+    return _stack(x_rate, y_rate, omega[..., 2])
+
+
+def _jdot_dq(chain: _Chain, omega: np.ndarray) -> np.ndarray:
     """J-dot dq: the tip's acceleration when the joints do not accelerate, the links' centripetal
     terms -sum_k omega_k^2 (link vector k) (alpha's row of J is constant: 0)."""
     omega_sq = omega * omega
-    return _stack(-(link_x * omega_sq).sum(axis=-1), -(link_y * omega_sq).sum(axis=-1), np.zeros(omega.shape[:-1]))
+    x_part, y_part = -np.vecdot(chain.sin * omega_sq, chain.lengths), -np.vecdot(chain.cos * omega_sq, chain.lengths)
+    return _stack(x_part, y_part, np.zeros(np.shape(x_part)))
 
 
 def forward(q, lengths=None) -> np.ndarray:
     """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
-    return _pose(*_chain(q, lengths))
+    return _pose(_chain(q, lengths))
 
 
 def jacobian(q, lengths=None) -> np.ndarray:
     """d(x, y, alpha)/dq in the task frame, shape (..., 3, 3)."""
-    _, link_x, link_y = _chain(q, lengths)
-    return _jacobian(link_x, link_y)
+    return _jacobian(_chain(q, lengths))
+
+
+def _link_rates(dq, check: bool) -> np.ndarray:
+    """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s]."""
+    return (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)
 
 
 def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
     of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step).
     ``check=False`` skips the input checks, for finite (..., 3) float arrays the caller checked."""
-    phi, link_x, link_y = _chain(q, lengths, check)
-    omega = (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)  # absolute link rates
-    velocity = _stack((link_y * omega).sum(axis=-1), -(link_x * omega).sum(axis=-1), omega[..., 2])
-    return _pose(phi, link_x, link_y), velocity
+    chain = _chain(q, lengths, check)
+    return _pose(chain), _velocity(chain, _link_rates(dq, check))
 
 
 def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
     velocity-product acceleration that operational space control cancels."""
-    _, link_x, link_y = _chain(q, lengths)
-    return _jacobian_dot(link_x, link_y, _as_vec3(dq, "dq").cumsum(axis=-1))
+    return _jacobian_dot(_chain(q, lengths), _link_rates(dq, check=True))
 
 
 def forward_jacobian_and_jdot_dq(
@@ -223,9 +236,8 @@ def forward_jacobian_and_jdot_dq(
     """``forward(q)``, ``jacobian(q)`` and ``jacobian_dot(q, dq) @ dq`` (the velocity-product
     acceleration J-dot dq that operational space control cancels, without forming J-dot), from one
     set of sines and cosines; ``check`` as in ``forward_and_velocity``."""
-    phi, link_x, link_y = _chain(q, lengths, check)
-    omega = (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)
-    return _pose(phi, link_x, link_y), _jacobian(link_x, link_y), _jdot_dq(link_x, link_y, omega)
+    chain = _chain(q, lengths, check)
+    return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check))
 
 
 def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:

@@ -81,6 +81,6 @@ def reward_terms(
     return {
         "reward_position": w.position * (1.0 - np.tanh(np.abs(position_error) / w.position_scale)),
         "reward_orientation": w.orientation * (1.0 - np.tanh(np.abs(orientation_error) / w.orientation_scale)),
-        "reward_effort": -w.effort * (a * a).sum(axis=-1),
-        "reward_smoothness": -w.smoothness * (change * change).sum(axis=-1),
+        "reward_effort": -w.effort * np.vecdot(a, a),
+        "reward_smoothness": -w.smoothness * np.vecdot(change, change),
     }
