@@ -155,3 +155,29 @@ def test_write_json_replaces_atomically(tmp_path):
     write_json(path, {"a": 2})
     assert json.loads(path.read_text()) == {"a": 2}
     assert [p.name for p in path.parent.iterdir()] == ["r.json"]
+
+
+def test_python_cost_compares_revisions_in_alternating_processes():
+    from benchmarks.python_cost import CostConfig, compare
+
+    tiny = CostConfig(vector_steps=5, single_steps=20, repeats=1)
+    runs = compare(["HEAD", "HEAD~0"], rounds=1, cfg=tiny)
+    assert [run["revision"] for run in runs] == ["HEAD", "HEAD~0"]
+    for run in runs:
+        for key in ("vector_python_only_us_per_step", "single_python_only_us_per_step"):
+            assert math.isfinite(run[key]) and run[key] > 0
+    worktrees = subprocess.run(["git", "worktree", "list"], cwd=REPO, capture_output=True, text=True, check=True)
+    assert "python-cost-" not in worktrees.stdout  # removed again
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--revisions", "HEAD"], "--revisions needs at least two revisions, got ['HEAD']"),
+     (["--revisions", "HEAD", "HEAD", "--rounds", "0"], "--rounds must be >= 1, got 0"),
+     (["--repeats", "0"], "repeats must be a whole number >= 1, got 0")],
+)  # fmt: skip
+def test_python_cost_usage_errors(args, message):
+    out = subprocess.run(
+        [sys.executable, "-m", "benchmarks.python_cost", *args], cwd=REPO, capture_output=True, text=True, check=False
+    )
+    assert out.returncode == 2 and message in out.stderr

@@ -1,0 +1,167 @@
+"""``python -m benchmarks.python_cost``: the env's own Python per step, with its physics taken out.
+
+The env's Python (action checks, torques, observation, reward terms, flags, ``info``, autoresets)
+is timed alone by ``benchmarks.timing.PlantReplay``: one run of a block records the states the
+physics reached, and from then on every step hands them back with no MuJoCo call. Two figures,
+medians over interleaved rounds:
+
+* the vector env (``gym.make_vec``, N = 64), per batch step of 64 envs;
+* the single env (``gym.make``), per step.
+
+Both with pre-drawn uniform random actions (autoresets included), as in ``python -m benchmarks``.
+
+For comparing code changes. On a shared machine the times drift (by 1.5 x within a day on the
+2-core machine of ``benchmarks/RESULTS.md``), more than most changes move them; so compare two
+revisions in alternating processes, each one timing that revision's code::
+
+    python -m benchmarks.python_cost --revisions 516f778 HEAD --rounds 6
+
+This checks both out into temporary git worktrees and runs this file against each in turn; it
+prints every process's figures and, per pair of neighbouring processes, the second revision's time
+over the first's. The revisions must have ``PlantReplay`` (since commit 195dae4).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+VECTOR_NUM_ENVS = 64
+SEED = 0
+
+
+@dataclass(frozen=True)
+class CostConfig:
+    """Block sizes: batch steps of the vector env, steps of the single env, interleaved rounds."""
+
+    vector_steps: int = 300
+    single_steps: int = 2000
+    repeats: int = 7
+
+    def __post_init__(self) -> None:
+        for name in ("vector_steps", "single_steps", "repeats"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+
+    def as_args(self) -> list[str]:
+        return [
+            f"--{name.replace('_', '-')}={getattr(self, name)}" for name in ("vector_steps", "single_steps", "repeats")
+        ]
+
+
+def measure(cfg: CostConfig) -> dict[str, float]:
+    """The two figures for the code on ``sys.path`` [us per step]."""
+    import gymnasium as gym
+
+    import puma_env
+    from benchmarks.physics import _env_block
+    from benchmarks.timing import PlantReplay, interleaved, random_actions
+    from benchmarks.vector import _vector_block, make_vec
+
+    venv = make_vec(VECTOR_NUM_ENVS)
+    single = gym.make(puma_env.ENV_ID)
+    space = venv.action_space
+    vector = PlantReplay(
+        venv.unwrapped.core.plants,
+        _vector_block(venv, random_actions(space.low, space.high, cfg.vector_steps, SEED), SEED),
+    )
+    actions = random_actions(single.action_space.low, single.action_space.high, cfg.single_steps, SEED)
+    single_env = PlantReplay(single.unwrapped.core.plants, _env_block(single, actions, SEED))
+    blocks = {"vector": vector, "single": single_env}
+    for block in blocks.values():  # warm-up
+        block()
+    seconds = interleaved(blocks, cfg.repeats)
+    if not (vector.exact and single_env.exact):
+        raise RuntimeError("a replayed block did not end on the recorded states")
+    venv.close()
+    single.close()
+    return {
+        "vector_python_only_us_per_step": statistics.median(seconds["vector"]) * 1e6 / cfg.vector_steps,
+        "single_python_only_us_per_step": statistics.median(seconds["single"]) * 1e6 / cfg.single_steps,
+    }
+
+
+def _git(*args: str, cwd: Path) -> str:
+    return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
+
+
+def compare(revisions: list[str], rounds: int, cfg: CostConfig) -> list[dict[str, Any]]:
+    """Run ``measure`` against each revision's code in alternating processes, ``rounds`` times."""
+    if rounds < 1:
+        raise ValueError(f"--rounds must be >= 1, got {rounds}")
+    repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
+    commits = [_git("rev-parse", "--verify", f"{rev}^{{commit}}", cwd=repo) for rev in revisions]
+    runs: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory(prefix="python-cost-") as tmp:
+        trees = []
+        for k, commit in enumerate(commits):
+            tree = Path(tmp) / f"rev{k}"
+            _git("worktree", "add", "--detach", "--quiet", str(tree), commit, cwd=repo)
+            trees.append(tree)
+        try:
+            for r in range(rounds):
+                for rev, tree in zip(revisions, trees, strict=True):
+                    env = {**os.environ, "PYTHONPATH": str(tree)}
+                    out = subprocess.run(
+                        [sys.executable, str(Path(__file__).resolve()), "--json", *cfg.as_args()],
+                        cwd=tmp, env=env, check=True, capture_output=True, text=True,
+                    )  # fmt: skip
+                    run = {"round": r, "revision": rev, **json.loads(out.stdout)}
+                    runs.append(run)
+                    print(json.dumps(run), flush=True)
+        finally:
+            for tree in trees:
+                _git("worktree", "remove", "--force", str(tree), cwd=repo)
+    return runs
+
+
+def report(runs: list[dict[str, Any]], revisions: list[str]) -> None:
+    """Medians per revision and the paired ratios (each later revision over the first, same round)."""
+    figures = [key for key in runs[0] if key.endswith("_us_per_step")]
+    for key in figures:
+        print(f"\n{key}")
+        by_rev = {rev: [run[key] for run in runs if run["revision"] == rev] for rev in revisions}
+        for rev, values in by_rev.items():
+            print(f"  {rev:>12}: median {statistics.median(values):7.1f} us  ({', '.join(f'{v:.0f}' for v in values)})")
+        for rev in revisions[1:]:
+            ratios = [b / a for a, b in zip(by_rev[revisions[0]], by_rev[rev], strict=True)]
+            spread = f"{min(ratios):.3f}-{max(ratios):.3f}"
+            print(f"  {rev} / {revisions[0]}: median {statistics.median(ratios):.3f} ({spread})")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print the figures as one JSON line")
+    parser.add_argument("--revisions", nargs="+", help="git revisions to compare in alternating processes")
+    parser.add_argument("--rounds", type=int, default=6, help="processes per revision (with --revisions)")
+    defaults = CostConfig()
+    parser.add_argument("--vector-steps", type=int, default=defaults.vector_steps, help="batch steps per block")
+    parser.add_argument("--single-steps", type=int, default=defaults.single_steps, help="single env steps per block")
+    parser.add_argument("--repeats", type=int, default=defaults.repeats, help="interleaved rounds in a process")
+    args = parser.parse_args(argv)
+    try:
+        cfg = CostConfig(args.vector_steps, args.single_steps, args.repeats)
+    except ValueError as error:
+        parser.error(str(error))
+    if args.revisions:
+        if len(args.revisions) < 2:
+            parser.error(f"--revisions needs at least two revisions, got {args.revisions}")
+        if args.rounds < 1:
+            parser.error(f"--rounds must be >= 1, got {args.rounds}")
+        report(compare(args.revisions, args.rounds, cfg), args.revisions)
+        return
+    figures = measure(cfg)
+    print(json.dumps(figures) if args.json else "\n".join(f"{k}: {v:.1f}" for k, v in figures.items()))
+
+
+if __name__ == "__main__":
+    main()
