@@ -180,7 +180,8 @@ def _jacobian(chain: _Chain) -> np.ndarray:
 
 def _jacobian_dot(chain: _Chain, omega: np.ndarray) -> np.ndarray:
     """d/dt of ``_jacobian`` at absolute link rates omega = d(psi)/dt."""
-    rate_x, rate_y = chain.lengths * chain.cos * omega, -chain.lengths * chain.sin * omega  # of link k's vector
+    # d/dt of the link vectors' x and y parts, L_k (sin psi_k, cos psi_k)
+    rate_x, rate_y = chain.lengths * chain.cos * omega, -chain.lengths * chain.sin * omega
     jd = np.zeros((*rate_x.shape[:-1], 3, 3))
     jd[..., 0, :] = suffix_sum(rate_y)
     jd[..., 1, :] = -suffix_sum(rate_x)
