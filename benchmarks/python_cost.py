@@ -139,7 +139,10 @@ def report(runs: list[dict[str, Any]], revisions: list[str]) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.python_cost",
+        description="The env's own Python per step, with its physics taken out (vector env N = 64, single env).",
+    )
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line")
     parser.add_argument("--revisions", nargs="+", help="git revisions to compare in alternating processes")
     parser.add_argument("--rounds", type=int, default=6, help="processes per revision (with --revisions)")
