@@ -300,6 +300,20 @@ def test_batches_match_single_configurations() -> None:
     )
 
 
+def test_each_row_of_a_batch_has_the_digits_of_a_batch_of_one() -> None:
+    """Env i of the vector env equals a single env to 1e-12 over whole closed-loop episodes, so the
+    env's and the controllers' kinematics must give a row of a batch of 64 exactly what they give
+    it alone (sums row by row: a BLAS product reorders them with the batch size)."""
+    rng = np.random.default_rng(11)
+    q, dq = _random_q(rng, 64, within_ranges=True), rng.uniform(-2.0, 2.0, size=(64, 3))
+    batch = (*kin.forward_and_velocity(q, dq), *kin.forward_jacobian_and_jdot_dq(q, dq))
+    for i in range(64):
+        for one_q, one_dq, row in ((q[i : i + 1], dq[i : i + 1], 0), (q[i], dq[i], ...)):
+            alone = (*kin.forward_and_velocity(one_q, one_dq), *kin.forward_jacobian_and_jdot_dq(one_q, one_dq))
+            for got, want in zip(alone, batch, strict=True):
+                assert np.array_equal(got[row], want[i])
+
+
 def test_one_pass_functions_equal_the_separate_ones() -> None:
     """``forward_jacobian_and_jdot_dq`` and ``forward_and_velocity`` share the sines and cosines of
     one pass: the same numbers as ``forward`` and ``jacobian``, bit for bit, and J-dot dq as
