@@ -30,12 +30,9 @@ import statistics
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
-
-VECTOR_NUM_ENVS = 64
-SEED = 0
 
 
 @dataclass(frozen=True)
@@ -47,35 +44,37 @@ class CostConfig:
     repeats: int = 7
 
     def __post_init__(self) -> None:
-        for name in ("vector_steps", "single_steps", "repeats"):
-            value = getattr(self, name)
+        for field in fields(self):
+            value = getattr(self, field.name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+                raise ValueError(f"{field.name} must be a whole number >= 1, got {value!r}")
 
     def as_args(self) -> list[str]:
-        return [
-            f"--{name.replace('_', '-')}={getattr(self, name)}" for name in ("vector_steps", "single_steps", "repeats")
-        ]
+        """The command-line options that give this config."""
+        return [f"--{field.name.replace('_', '-')}={getattr(self, field.name)}" for field in fields(self)]
 
 
 def measure(cfg: CostConfig) -> dict[str, float]:
-    """The two figures for the code on ``sys.path`` [us per step]."""
+    """The two figures for the code on ``sys.path`` [us per step], with ``python -m benchmarks``'s
+    batch size and seed."""
     import gymnasium as gym
 
     import puma_env
+    from benchmarks.config import BenchConfig
     from benchmarks.physics import _env_block
     from benchmarks.timing import PlantReplay, interleaved, random_actions
     from benchmarks.vector import _vector_block, make_vec
 
-    venv = make_vec(VECTOR_NUM_ENVS)
+    bench = BenchConfig()
+    venv = make_vec(bench.batch_num_envs)
     single = gym.make(puma_env.ENV_ID)
     space = venv.action_space
     vector = PlantReplay(
         venv.unwrapped.core.plants,
-        _vector_block(venv, random_actions(space.low, space.high, cfg.vector_steps, SEED), SEED),
+        _vector_block(venv, random_actions(space.low, space.high, cfg.vector_steps, bench.seed), bench.seed),
     )
-    actions = random_actions(single.action_space.low, single.action_space.high, cfg.single_steps, SEED)
-    single_env = PlantReplay(single.unwrapped.core.plants, _env_block(single, actions, SEED))
+    actions = random_actions(single.action_space.low, single.action_space.high, cfg.single_steps, bench.seed)
+    single_env = PlantReplay(single.unwrapped.core.plants, _env_block(single, actions, bench.seed))
     blocks = {"vector": vector, "single": single_env}
     for block in blocks.values():  # warm-up
         block()
