@@ -67,6 +67,18 @@ def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[
         return _check_lengths(lengths)
 
 
+@functools.lru_cache(maxsize=64)
+def _read_only_array(values: tuple[float, float, float]) -> np.ndarray:
+    array = np.array(values)
+    array.flags.writeable = False  # shared by every call with these lengths
+    return array
+
+
+def _length_array(lengths: LinkLengths | tuple[float, float, float] | None) -> np.ndarray:
+    """(L1, L2, L3) [m] as a read-only array, made once per value."""
+    return _read_only_array(_lengths(lengths))
+
+
 def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0 or arr.shape[-1] != 3:
@@ -82,6 +94,12 @@ def _stack(*columns: np.ndarray) -> np.ndarray:
     for k, column in enumerate(columns):
         out[..., k] = column
     return out
+
+
+def _running_sum(a: np.ndarray) -> np.ndarray:
+    """out[..., k] = sum_{j <= k} a[..., j], the same digits as ``cumsum`` (whose method wrapper costs
+    more than the sum on a 3-vector)."""
+    return np.add.accumulate(a, axis=-1)
 
 
 # --- the seed's DH chain (A1-A3) -------------------------------------------------------------
@@ -146,7 +164,7 @@ _UPPER_ARM_TURN = np.array([np.pi / 2, 0.0, 0.0])  # rad
 def suffix_sum(a: np.ndarray) -> np.ndarray:
     """out[..., k] = sum_{j >= k} a[..., j] along the last axis: joint k moves every link (and
     centre of mass) from its own on, so a chain Jacobian's column k sums the terms of j >= k."""
-    return a[..., ::-1].cumsum(axis=-1)[..., ::-1]
+    return _running_sum(a[..., ::-1])[..., ::-1]
 
 
 class _Chain(NamedTuple):
@@ -160,13 +178,18 @@ class _Chain(NamedTuple):
 
 def _chain(q, lengths, check: bool = True) -> _Chain:
     """The chain at q (checked unless ``check`` is False)."""
-    phi = (_as_vec3(q, "q") if check else q).cumsum(axis=-1)
+    phi = _running_sum(_as_vec3(q, "q") if check else q)
     psi = phi + _UPPER_ARM_TURN
-    return _Chain(phi, np.sin(psi), np.cos(psi), np.array(_lengths(lengths)))
+    return _Chain(phi, np.sin(psi), np.cos(psi), _length_array(lengths))
 
 
 def _pose(chain: _Chain) -> np.ndarray:
-    return _stack(np.vecdot(chain.sin, chain.lengths), np.vecdot(chain.cos, chain.lengths), chain.phi[..., 2])
+    """The tip (x, y, alpha) = (sum_k L_k sin psi_k, sum_k L_k cos psi_k, phi_3)."""
+    pose = np.empty(chain.phi.shape)
+    np.vecdot(chain.sin, chain.lengths, out=pose[..., 0])
+    np.vecdot(chain.cos, chain.lengths, out=pose[..., 1])
+    pose[..., 2] = chain.phi[..., 2]
+    return pose
 
 
 def _jacobian(chain: _Chain) -> np.ndarray:
@@ -190,16 +213,21 @@ def _jacobian_dot(chain: _Chain, omega: np.ndarray) -> np.ndarray:
 
 def _velocity(chain: _Chain, omega: np.ndarray) -> np.ndarray:
     """J dq = the tip's velocity, sum_k L_k omega_k (cos psi_k, -sin psi_k), and alpha-dot = omega_3."""
-    x_rate, y_rate = np.vecdot(chain.cos * omega, chain.lengths), -np.vecdot(chain.sin * omega, chain.lengths)
-    return _stack(x_rate, y_rate, omega[..., 2])
+    velocity = np.empty(omega.shape)
+    np.vecdot(chain.cos * omega, chain.lengths, out=velocity[..., 0])
+    np.vecdot(-chain.sin * omega, chain.lengths, out=velocity[..., 1])
+    velocity[..., 2] = omega[..., 2]
+    return velocity
 
 
 def _jdot_dq(chain: _Chain, omega: np.ndarray) -> np.ndarray:
     """J-dot dq: the tip's acceleration when the joints do not accelerate, the links' centripetal
     terms -sum_k omega_k^2 (link vector k) (alpha's row of J is constant: 0)."""
-    omega_sq = omega * omega
-    x_part, y_part = -np.vecdot(chain.sin * omega_sq, chain.lengths), -np.vecdot(chain.cos * omega_sq, chain.lengths)
-    return _stack(x_part, y_part, np.zeros(np.shape(x_part)))
+    minus_omega_sq = -(omega * omega)
+    acceleration = np.zeros(omega.shape)
+    np.vecdot(chain.sin * minus_omega_sq, chain.lengths, out=acceleration[..., 0])
+    np.vecdot(chain.cos * minus_omega_sq, chain.lengths, out=acceleration[..., 1])
+    return acceleration
 
 
 def forward(q, lengths=None) -> np.ndarray:
@@ -214,7 +242,7 @@ def jacobian(q, lengths=None) -> np.ndarray:
 
 def _link_rates(dq, check: bool) -> np.ndarray:
     """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s]."""
-    return (_as_vec3(dq, "dq") if check else dq).cumsum(axis=-1)
+    return _running_sum(_as_vec3(dq, "dq") if check else dq)
 
 
 def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:

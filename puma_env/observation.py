@@ -85,7 +85,9 @@ def observe(
         axis=1,
     )  # fmt: skip
     obs = OBS_SCALE * (raw - OBS_OFFSET)
-    obs[:, ERROR_SLICE] = (error_gain * obs[:, ERROR_SLICE]).clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP)
+    errors = obs[:, ERROR_SLICE]  # a view: scaled and clipped in place
+    errors *= error_gain
+    errors.clip(-ERROR_OBS_CLIP, ERROR_OBS_CLIP, out=errors)
     return obs
 
 
