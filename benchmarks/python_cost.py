@@ -2,13 +2,15 @@
 
 The env's Python (action checks, torques, observation, reward terms, flags, ``info``, autoresets)
 is timed alone by ``benchmarks.timing.PlantReplay``: one run of a block records the states the
-physics reached, and from then on every step hands them back with no MuJoCo call. Two figures,
+physics reached, and from then on every step hands them back with no MuJoCo call. Three figures,
 medians over interleaved rounds:
 
 * the vector env (``gym.make_vec``, N = 64), per batch step of 64 envs;
-* the single env (``gym.make``), per step.
+* the single env (``gym.make``), per step;
+* the same 64 envs through SB3's ``VecEnv`` face (``puma_env.sb3.PumaTrackSB3VecEnv``: a list of
+  64 ``info`` dicts per step, ended envs reset in the same step), per batch step.
 
-Both with pre-drawn uniform random actions (autoresets included), as in ``python -m benchmarks``.
+All with pre-drawn uniform random actions (autoresets included), as in ``python -m benchmarks``.
 
 For comparing code changes. On a shared machine the times drift (by 1.5 x within a day on the
 2-core machine of ``benchmarks/RESULTS.md``), more than most changes move them; so compare two
@@ -30,6 +32,8 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -64,29 +68,46 @@ def measure(cfg: CostConfig) -> dict[str, float]:
     from benchmarks.physics import _env_block
     from benchmarks.timing import PlantReplay, interleaved, random_actions
     from benchmarks.vector import _vector_block, make_vec
+    from puma_env.sb3 import PumaTrackSB3VecEnv
 
     bench = BenchConfig()
     venv = make_vec(bench.batch_num_envs)
     single = gym.make(puma_env.ENV_ID)
     space = venv.action_space
-    vector = PlantReplay(
-        venv.unwrapped.core.plants,
-        _vector_block(venv, random_actions(space.low, space.high, cfg.vector_steps, bench.seed), bench.seed),
-    )
+    vector_actions = random_actions(space.low, space.high, cfg.vector_steps, bench.seed)
+    vector = PlantReplay(venv.unwrapped.core.plants, _vector_block(venv, vector_actions, bench.seed))
     actions = random_actions(single.action_space.low, single.action_space.high, cfg.single_steps, bench.seed)
     single_env = PlantReplay(single.unwrapped.core.plants, _env_block(single, actions, bench.seed))
-    blocks = {"vector": vector, "single": single_env}
+    sb3_venv = PumaTrackSB3VecEnv(make_vec(bench.batch_num_envs))
+    sb3 = PlantReplay(sb3_venv.core.plants, _sb3_block(sb3_venv, vector_actions, bench.seed))
+    blocks = {"vector": vector, "single": single_env, "sb3": sb3}
     for block in blocks.values():  # warm-up
         block()
     seconds = interleaved(blocks, cfg.repeats)
-    if not (vector.exact and single_env.exact):
+    if not all(block.exact for block in blocks.values()):
         raise RuntimeError("a replayed block did not end on the recorded states")
-    venv.close()
-    single.close()
+    for env in (venv, single, sb3_venv):
+        env.close()
     return {
         "vector_python_only_us_per_step": statistics.median(seconds["vector"]) * 1e6 / cfg.vector_steps,
         "single_python_only_us_per_step": statistics.median(seconds["single"]) * 1e6 / cfg.single_steps,
+        "sb3_python_only_us_per_step": statistics.median(seconds["sb3"]) * 1e6 / cfg.vector_steps,
     }
+
+
+def _sb3_block(venv: Any, actions: Any, seed: int) -> Callable[[], float]:
+    """``venv`` (SB3's ``VecEnv`` API: same-step resets) stepped through ``actions`` from seed ``seed``."""
+
+    def block() -> float:
+        venv.seed(seed)
+        venv.reset()
+        step = venv.step
+        t0 = time.perf_counter()
+        for a in actions:
+            step(a)
+        return time.perf_counter() - t0
+
+    return block
 
 
 def _git(*args: str, cwd: Path) -> str:
@@ -140,7 +161,8 @@ def report(runs: list[dict[str, Any]], revisions: list[str]) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.python_cost",
-        description="The env's own Python per step, with its physics taken out (vector env N = 64, single env).",
+        description="The env's own Python per step, with its physics taken out: the vector env (N = 64), the single "
+        "env, the SB3 face (N = 64).",
     )
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line")
     parser.add_argument("--revisions", nargs="+", help="git revisions to compare in alternating processes")

@@ -81,6 +81,14 @@ def scalar_info(info: Mapping[str, np.ndarray], i: int = 0) -> dict[str, Any]:
     return {key: value[i].copy() if value.ndim == 2 else value.item(i) for key, value in info.items()}
 
 
+def env_infos(info: Mapping[str, np.ndarray]) -> list[dict[str, Any]]:
+    """``[scalar_info(info, i) for each env i]``, one conversion per key instead of one per key and
+    env (the per-joint arrays are rows of one copy per key)."""
+    columns = [list(value.copy()) if value.ndim == 2 else value.tolist() for value in info.values()]
+    keys = list(info)
+    return [dict(zip(keys, row, strict=False)) for row in zip(*columns, strict=False)]  # strict: 2x the cost
+
+
 class PumaTrackEnv(gym.Env):
     """A torque-controlled planar PUMA 560 tracking an operational-space trajectory.
 

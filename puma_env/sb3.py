@@ -21,7 +21,7 @@ import numpy as np
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from puma_env.env import scalar_info
+from puma_env.env import env_infos
 from puma_env.vector import PumaTrackVectorEnv
 
 
@@ -42,7 +42,7 @@ class PumaTrackSB3VecEnv(VecEnv):
             if seed is not None:
                 self.core.rngs[i] = seeding.np_random(seed)[0]
         obs, info = self.core.reset()
-        self.reset_infos = [scalar_info(info, i) for i in range(self.num_envs)]
+        self.reset_infos = env_infos(info)
         self._reset_seeds()
         self._reset_options()
         return obs.copy()
@@ -57,16 +57,16 @@ class PumaTrackSB3VecEnv(VecEnv):
         self._actions = None
         obs = obs.copy()
         dones = terminated | truncated
-        infos = [scalar_info(info, i) for i in range(self.num_envs)]
-        for i, env_info in enumerate(infos):
-            env_info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        infos = env_infos(info)
+        for env_info, timed_out in zip(infos, (truncated & ~terminated).tolist(), strict=True):
+            env_info["TimeLimit.truncated"] = timed_out
         ended = np.flatnonzero(dones)
         if ended.size:
             for i in ended.tolist():
                 infos[i]["terminal_observation"] = obs[i].copy()
             obs[ended], reset_info = self.core.reset(ended)
-            for row, i in enumerate(ended.tolist()):
-                self.reset_infos[i] = scalar_info(reset_info, row)
+            for i, env_info in zip(ended.tolist(), env_infos(reset_info), strict=True):
+                self.reset_infos[i] = env_info
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:

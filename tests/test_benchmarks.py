@@ -164,7 +164,7 @@ def test_python_cost_compares_revisions_in_alternating_processes():
     runs = compare(["HEAD", "HEAD~0"], rounds=1, cfg=tiny)
     assert [run["revision"] for run in runs] == ["HEAD", "HEAD~0"]
     for run in runs:
-        for key in ("vector_python_only_us_per_step", "single_python_only_us_per_step"):
+        for key in ("vector_python_only_us_per_step", "single_python_only_us_per_step", "sb3_python_only_us_per_step"):
             assert math.isfinite(run[key]) and run[key] > 0
     worktrees = subprocess.run(["git", "worktree", "list"], cwd=REPO, capture_output=True, text=True, check=True)
     assert "python-cost-" not in worktrees.stdout  # removed again

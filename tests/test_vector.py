@@ -210,6 +210,20 @@ def test_rgb_render_gives_one_frame_per_env():
     vec.close()
 
 
+def assert_same_info(info: dict, expected: dict) -> None:
+    """The same keys, each value of the same type and equal (arrays to 1e-12)."""
+    assert info.keys() == expected.keys()
+    for key, value in expected.items():
+        assert type(info[key]) is type(value), key
+        if isinstance(value, np.ndarray):
+            assert info[key].dtype == value.dtype and info[key].shape == value.shape, key
+            np.testing.assert_allclose(info[key], value, rtol=0, atol=1e-12, err_msg=key)
+        elif isinstance(value, float):
+            assert info[key] == pytest.approx(value, rel=0, abs=1e-12), key
+        else:  # int, bool, None, str
+            assert info[key] == value, key
+
+
 def test_sb3_adapter_equals_dummy_vec_env_and_trains():
     from stable_baselines3 import SAC
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
@@ -229,11 +243,9 @@ def test_sb3_adapter_equals_dummy_vec_env_and_trains():
         np.testing.assert_allclose(n_obs, d_obs, rtol=0, atol=1e-12)
         np.testing.assert_array_equal(n_rew, d_rew)
         np.testing.assert_array_equal(n_done, d_done)
-        for n_info, d_info in zip(n_infos, d_infos, strict=True):
-            assert n_info["TimeLimit.truncated"] == d_info["TimeLimit.truncated"]
-            if "terminal_observation" in d_info:
-                np.testing.assert_allclose(n_info["terminal_observation"], d_info["terminal_observation"], atol=1e-12)
-                done_seen += 1
+        for n_info, d_info in zip(n_infos + native.reset_infos, d_infos + dummy.reset_infos, strict=True):
+            assert_same_info(n_info, d_info)
+        done_seen += int(n_done.sum())
     assert done_seen >= 3
     model = SAC("MlpPolicy", VecMonitor(native), learning_starts=50, batch_size=32, seed=0, device="cpu",
                 policy_kwargs={"net_arch": [16, 16]})  # fmt: skip
