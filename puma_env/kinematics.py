@@ -88,14 +88,6 @@ def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> 
     return arr
 
 
-def _stack(*columns: np.ndarray) -> np.ndarray:
-    """``np.stack(columns, axis=-1)`` of equally shaped arrays, at a third of its cost on small batches."""
-    out = np.empty((*np.shape(columns[0]), len(columns)))
-    for k, column in enumerate(columns):
-        out[..., k] = column
-    return out
-
-
 def _running_sum(a: np.ndarray) -> np.ndarray:
     """out[..., k] = sum_{j <= k} a[..., j], the same digits as ``cumsum`` (whose method wrapper costs
     more than the sum on a 3-vector)."""
@@ -141,7 +133,7 @@ def forward_dh(q, lengths=None) -> np.ndarray:
     q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
     x = np.cos(q1) * l1 + np.sin(q12) * l2 + np.sin(q123) * l3
     y = np.sin(q1) * l1 - np.cos(q12) * l2 - np.cos(q123) * l3
-    return _stack(x, y, q123 - np.pi / 2)
+    return np.stack((x, y, q123 - np.pi / 2), axis=-1)
 
 
 def jacobian_dh(q, lengths=None) -> np.ndarray:
