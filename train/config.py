@@ -24,21 +24,18 @@ accept such numeric strings, integer fields accept only integers.
 from __future__ import annotations
 
 import copy
-import dataclasses
-import json
-import math
-import types
-import typing
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
+from typing import Any, Literal, get_args
 
 import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
 from puma_env.rewards import RewardWeights
+from train import typed_data
 from train.algorithms import AlgorithmName
+from train.typed_data import Section, fail, from_mapping, to_dict
 from train.yaml_overrides import apply_overrides, read_yaml
 
 ActionMode = Literal["torque", "residual"]
@@ -51,18 +48,14 @@ LearningRateSchedule = Literal["constant", "linear"]
 ACTIVATIONS: tuple[str, ...] = get_args(Activation)
 
 
-def _fail(name: str, expected: str, value: object) -> typing.NoReturn:
-    raise ValueError(f"{name}: expected {expected}, got {value!r}")
-
-
 def _at_least(name: str, value: float, minimum: float) -> None:
     if value < minimum:
-        _fail(name, f"{'an integer' if isinstance(value, int) else 'a number'} >= {minimum}", value)
+        fail(name, f"{'an integer' if isinstance(value, int) else 'a number'} >= {minimum}", value)
 
 
 def _check_range(name: str, value: tuple[float, float] | None) -> None:
     if value is not None and not (0.0 <= value[0] <= value[1]):
-        _fail(name, "a pair [low, high] with 0 <= low <= high", list(value))
+        fail(name, "a pair [low, high] with 0 <= low <= high", list(value))
 
 
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
@@ -88,7 +81,7 @@ def env_trajectory(trajectory: str | Mapping[str, Any]) -> Any:
 
 
 @dataclass(frozen=True)
-class EnvConfig:
+class EnvConfig(Section):
     """``PumaTrack-v0`` keyword arguments (see ``puma_env.env.PumaTrackEnv``).
 
     ``residual_controller`` names the base controller of residual mode, built with
@@ -123,9 +116,9 @@ class EnvConfig:
                      "reset_noise_scale", "residual_scale"):  # fmt: skip
             _at_least(name, getattr(self, name), 0.0)
         if self.max_position_error <= 0:
-            _fail("max_position_error", "a number > 0 [m]", self.max_position_error)
+            fail("max_position_error", "a number > 0 [m]", self.max_position_error)
         if self.error_observation_gain <= 0:  # non-finite numbers are refused when the config is read
-            _fail("error_observation_gain", "a number > 0", self.error_observation_gain)
+            fail("error_observation_gain", "a number > 0", self.error_observation_gain)
         _check_range("payload_range", self.payload_range)
         _check_range("friction_scale_range", self.friction_scale_range)
         self._check_trajectory()
@@ -136,7 +129,7 @@ class EnvConfig:
         if isinstance(self.trajectory, str):
             if self.trajectory not in (*PRESET_NAMES, RANDOM_TRAJECTORY):
                 names = [*PRESET_NAMES, RANDOM_TRAJECTORY]
-                _fail("trajectory", f"a preset name, one of {names}, or a mapping", self.trajectory)
+                fail("trajectory", f"a preset name, one of {names}, or a mapping", self.trajectory)
             return
         # A frozen config must not share a mutable mapping with its caller.
         object.__setattr__(self, "trajectory", copy.deepcopy(self.trajectory))
@@ -153,7 +146,7 @@ class EnvConfig:
 
 
 @dataclass(frozen=True)
-class PolicyConfig:
+class PolicyConfig(Section):
     """SB3 ``policy_kwargs``: hidden layer sizes of actor and critics, and their activation.
 
     ``zero_initial_mean`` (not an SB3 argument) sets the actor's last layer, the action mean, to
@@ -167,11 +160,11 @@ class PolicyConfig:
 
     def __post_init__(self) -> None:
         if not self.net_arch or any(n < 1 for n in self.net_arch):
-            _fail("net_arch", "a non-empty list of layer sizes >= 1", list(self.net_arch))
+            fail("net_arch", "a non-empty list of layer sizes >= 1", list(self.net_arch))
 
 
 @dataclass(frozen=True)
-class SACConfig:
+class SACConfig(Section):
     """SB3 ``SAC`` hyperparameters (defaults: SB3's, except the buffer bounded to 300k for memory).
 
     ``ent_coef`` is a number > 0, ``"auto"`` or ``"auto_<initial value>"``; ``gradient_steps``
@@ -197,22 +190,22 @@ class SACConfig:
 
     def __post_init__(self) -> None:
         if self.learning_rate <= 0:
-            _fail("learning_rate", "a number > 0", self.learning_rate)
+            fail("learning_rate", "a number > 0", self.learning_rate)
         _at_least("buffer_size", self.buffer_size, 1)
         _at_least("learning_starts", self.learning_starts, 0)
         _at_least("batch_size", self.batch_size, 1)
         if self.batch_size > self.buffer_size:
-            _fail("batch_size", f"at most buffer_size = {self.buffer_size}", self.batch_size)
+            fail("batch_size", f"at most buffer_size = {self.buffer_size}", self.batch_size)
         if not 0.0 < self.tau <= 1.0:
-            _fail("tau", "a number in (0, 1]", self.tau)
+            fail("tau", "a number in (0, 1]", self.tau)
         if not 0.0 <= self.gamma < 1.0:
-            _fail("gamma", "a number in [0, 1)", self.gamma)
+            fail("gamma", "a number in [0, 1)", self.gamma)
         _at_least("train_freq", self.train_freq, 1)
         if self.gradient_steps < 1 and self.gradient_steps != -1:
-            _fail("gradient_steps", "an integer >= 1 or -1", self.gradient_steps)
+            fail("gradient_steps", "an integer >= 1 or -1", self.gradient_steps)
         self._check_ent_coef()
         if isinstance(self.target_entropy, str) and self.target_entropy != "auto":
-            _fail("target_entropy", "a finite number or 'auto'", self.target_entropy)
+            fail("target_entropy", "a finite number or 'auto'", self.target_entropy)
 
     def _check_ent_coef(self) -> None:
         expected = "a number > 0, 'auto' or 'auto_<initial value > 0>'"
@@ -226,13 +219,13 @@ class SACConfig:
             except ValueError:
                 ok = False
             if not ok:
-                _fail("ent_coef", expected, value)
+                fail("ent_coef", expected, value)
         elif value <= 0:
-            _fail("ent_coef", expected, value)
+            fail("ent_coef", expected, value)
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class TrainConfig(Section):
     """A whole ``puma-train`` run. Frequencies count env steps (summed over the ``n_envs`` envs).
     ``algorithm`` picks SB3's SAC or sb3-contrib's TQC or CrossQ (``train.algorithms``); the ``sac``
     section holds the hyperparameters all three share (CrossQ ignores ``tau``: it has no target net).
@@ -257,140 +250,12 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         if self.max_minutes is not None and not self.max_minutes > 0:
-            _fail("max_minutes", "a number > 0 or null", self.max_minutes)
+            fail("max_minutes", "a number > 0 or null", self.max_minutes)
         for name in ("total_steps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
             _at_least(name, getattr(self, name), 1)
         _at_least("seed", self.seed, 0)
         if not self.out_dir.strip():
-            _fail("out_dir", "a non-empty folder name", self.out_dir)
-
-
-# The config's own dataclasses name the failing field first in their messages; a foreign one
-# (RewardWeights) words its own, so its messages get ``path: `` in front.
-_OWN_SECTIONS = (EnvConfig, PolicyConfig, SACConfig, TrainConfig)
-
-
-# --- conversion from plain YAML data --------------------------------------------------------------
-
-
-_PLURAL = {int: "integers", float: "numbers", str: "strings"}
-
-
-def _type_name(tp: Any) -> str:
-    origin = get_origin(tp)
-    if origin is Literal:
-        return "one of " + ", ".join(repr(a) for a in get_args(tp))
-    if origin in (Union, types.UnionType):
-        return " or ".join(_type_name(a) for a in get_args(tp))
-    if tp is type(None):
-        return "null"
-    if dataclasses.is_dataclass(tp):
-        return "a mapping"
-    if origin is tuple:
-        args = get_args(tp)
-        if len(args) == 2 and args[1] is Ellipsis:
-            return f"a list of {_PLURAL.get(args[0], _type_name(args[0]))}"
-        if len(set(args)) == 1:
-            return f"a list of {len(args)} {_PLURAL.get(args[0], _type_name(args[0]))}"
-        return f"a list of {len(args)} ({', '.join(_type_name(a) for a in args)})"
-    if origin is dict:
-        return "a mapping"
-    return {bool: "true/false", int: "an integer", float: "a finite number", str: "a string"}.get(tp, str(tp))
-
-
-def _convert(tp: Any, value: Any, path: str) -> Any:
-    origin = get_origin(tp)
-    if dataclasses.is_dataclass(tp):
-        if isinstance(value, tp):
-            return value
-        return from_mapping(tp, value, path)
-    if origin is Literal:
-        if value in get_args(tp) and isinstance(value, str):
-            return value
-        _fail(path, _type_name(tp), value)
-    if origin in (Union, types.UnionType):
-        for option in get_args(tp):
-            try:
-                return _convert(option, value, path)
-            except ValueError:
-                continue
-        _fail(path, _type_name(tp), value)
-    if tp is type(None):
-        if value is None:
-            return None
-        _fail(path, "null", value)
-    if tp is bool:
-        if isinstance(value, bool):
-            return value
-        _fail(path, "true or false", value)
-    if tp is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-        _fail(path, "an integer", value)
-    if tp is float:
-        return _to_float(value, path)
-    if tp is str:
-        if isinstance(value, str):
-            return value
-        _fail(path, "a string", value)
-    if origin is tuple:
-        return _to_tuple(tp, value, path)
-    if origin is dict:
-        if isinstance(value, Mapping) and all(isinstance(k, str) for k in value):
-            return dict(value)
-        _fail(path, "a mapping with string keys", value)
-    raise TypeError(f"{path}: config field type {tp!r} is not supported")  # a bug in this module
-
-
-def _to_float(value: Any, path: str) -> float:
-    number: float | None = None
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        number = float(value)
-    elif isinstance(value, str):  # YAML 1.1 reads 3e-4 as a string
-        try:
-            number = float(value)
-        except ValueError:
-            number = None
-    if number is None or not math.isfinite(number):
-        _fail(path, "a finite number", value)
-    return number
-
-
-def _to_tuple(tp: Any, value: Any, path: str) -> tuple[Any, ...]:
-    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
-        _fail(path, _type_name(tp), value)
-    args = get_args(tp)
-    if len(args) == 2 and args[1] is Ellipsis:
-        element_types = [args[0]] * len(value)
-    elif len(args) == len(value):
-        element_types = list(args)
-    else:
-        _fail(path, _type_name(tp), value)
-    return tuple(_convert(t, v, f"{path}[{i}]") for i, (t, v) in enumerate(zip(element_types, value, strict=True)))
-
-
-def from_mapping(cls: type, data: Any, path: str = "") -> Any:
-    """Build the frozen dataclass ``cls`` from plain data; ``path`` is its dotted prefix in errors."""
-    where = f"'{path}'" if path else "the top level"
-    valid = [f.name for f in fields(cls)]
-    if data is None:
-        data = {}
-    if not isinstance(data, Mapping):
-        _fail(path or "config", f"a mapping with keys {valid}", data)
-    unknown = [key for key in data if key not in valid]
-    if unknown:
-        key = unknown[0]
-        dotted = f"{path}.{key}" if path else str(key)
-        raise ValueError(f"unknown config key '{dotted}'; valid keys at {where}: {', '.join(valid)}")
-    hints = get_type_hints(cls)
-    prefix = f"{path}." if path else ""
-    kwargs = {key: _convert(hints[key], value, prefix + key) for key, value in data.items()}
-    try:
-        return cls(**kwargs)
-    except ValueError as error:
-        if cls in _OWN_SECTIONS:
-            raise ValueError(f"{prefix}{error}") from None
-        raise ValueError(f"{path}: {error}") from None
+            fail("out_dir", "a non-empty folder name", self.out_dir)
 
 
 # --- YAML files and overrides ---------------------------------------------------------------------
@@ -404,32 +269,11 @@ def load_config(path: str | Path, overrides: Sequence[str] = (), out_dir: str | 
     return from_mapping(TrainConfig, data)
 
 
-def to_dict(config: Any) -> Any:
-    """Plain YAML-safe data of a config (tuples as lists), the inverse of ``from_mapping``."""
-    if dataclasses.is_dataclass(config) and not isinstance(config, type):
-        return {f.name: to_dict(getattr(config, f.name)) for f in fields(config)}
-    if isinstance(config, (list, tuple)):
-        return [to_dict(v) for v in config]
-    if isinstance(config, dict):
-        return {k: to_dict(v) for k, v in config.items()}
-    return config
-
-
 def dump_config(config: TrainConfig) -> str:
     """The resolved config as YAML text that ``load_config`` reads back to an equal config."""
     return yaml.safe_dump(to_dict(config), sort_keys=False)
 
 
-def reference(cls: type = TrainConfig, path: str = "") -> list[str]:
+def reference() -> list[str]:
     """One line per config key: dotted path, type and default (for ``--help``)."""
-    lines: list[str] = []
-    hints = get_type_hints(cls)
-    for f in fields(cls):
-        dotted = f"{path}{f.name}"
-        tp = hints[f.name]
-        if dataclasses.is_dataclass(tp):
-            lines.extend(reference(tp, dotted + "."))
-            continue
-        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-        lines.append(f"{dotted} ({_type_name(tp)}; default {json.dumps(to_dict(default))})")
-    return lines
+    return typed_data.reference(TrainConfig)
