@@ -3,9 +3,9 @@
 The state of env i is row i of ``state`` (MuJoCo's ``mjSTATE_FULLPHYSICS`` vector: time, qpos,
 qvel, ...). A control step holds each env's torque for ``frame_skip`` physics steps (zero-order
 hold) in a persistent thread pool (``mujoco.rollout.Rollout``) with one thread per core, the batch
-cut into one chunk per thread: the plants cost the same, so more, smaller chunks (MuJoCo's default,
-about ten per thread) only add scheduling (``python -m benchmarks`` times both:
-``ceiling_over_default_chunks``).
+cut into one chunk per thread: the plants cost the same, so there is no load to balance, which
+MuJoCo's default (about ten chunks per thread) is for. ``python -m benchmarks`` times both
+(``ceiling_over_default_chunks``); which is faster depends on the machine (``benchmarks/RESULTS.md``).
 
 Instability: when a physics step meets a bad qpos, qvel or qacc, MuJoCo warns, resets that env's
 data (time back to 0, then one step) and the rollout repeats that state for the remaining steps
