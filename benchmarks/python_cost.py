@@ -41,7 +41,8 @@ from typing import Any
 
 @dataclass(frozen=True)
 class CostConfig:
-    """Block sizes: batch steps of the vector env, steps of the single env, interleaved rounds."""
+    """Block sizes: batch steps of the vector env and the SB3 face, steps of the single env,
+    interleaved rounds."""
 
     vector_steps: int = 300
     single_steps: int = 2000
@@ -59,7 +60,7 @@ class CostConfig:
 
 
 def measure(cfg: CostConfig) -> dict[str, float]:
-    """The two figures for the code on ``sys.path`` [us per step], with ``python -m benchmarks``'s
+    """The three figures for the code on ``sys.path`` [us per step], with ``python -m benchmarks``'s
     batch size and seed."""
     import gymnasium as gym
 
