@@ -10,6 +10,9 @@ The real-time factor is simulated time over the wall time of reset plus steps (a
 recorded inputs: the controller alone on the recorded (t, q, dq), ``torques_to_action`` alone on the
 recorded torques, ``env.step`` alone on the recorded actions (the same seed, so the same episode),
 and ``mj_step`` alone on the recorded controls.
+
+``trajectory_sample_us``: one scalar ``trajectory.sample(t)`` per preset, the call a single-env
+controller makes every step (part of its controller call), in microseconds.
 """
 
 from __future__ import annotations
@@ -24,7 +27,9 @@ import numpy as np
 import puma_env
 from benchmarks.config import BenchConfig
 from benchmarks.physics import PhysicsState, _replay_block, _Segment
+from benchmarks.timing import interleaved
 from controllers import make_controller, torques_to_action
+from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset
 from train.scenarios import SCENARIOS
 
 CONTROLLERS = ("osc", "spline_pd")
@@ -102,9 +107,30 @@ def _breakdown(env: gym.Env, name: str, rec: dict[str, Any], seed: int, repeats:
     }
 
 
+def trajectory_samples(cfg: BenchConfig) -> dict[str, float]:
+    """Per preset: microseconds per scalar ``sample(t)``, the median of ``repeats`` interleaved
+    blocks of ``env_steps`` calls at times spread over the trajectory."""
+
+    def block(trajectory: Any) -> Any:
+        times = np.linspace(0.0, float(trajectory.duration), cfg.env_steps).tolist()
+
+        def run() -> float:
+            start = time.perf_counter()
+            for t in times:
+                trajectory.sample(t)
+            return time.perf_counter() - start
+
+        return run
+
+    blocks = {name: block(preset(name)) for name in PRESET_NAMES + JOINT_PRESET_NAMES}
+    seconds = interleaved(blocks, cfg.repeats)
+    return {name: float(np.median(s)) / cfg.env_steps * 1e6 for name, s in seconds.items()}
+
+
 def closed_loop(cfg: BenchConfig) -> dict[str, Any]:
-    """Per controller: the real-time factor (median over episodes) and the per-step breakdown."""
-    results: dict[str, Any] = {}
+    """Per controller: the real-time factor (median over episodes) and the per-step breakdown; the
+    trajectories' scalar sample time."""
+    results: dict[str, Any] = {"trajectory_sample_us": trajectory_samples(cfg)}
     kwargs = SCENARIOS[SCENARIO].make_kwargs()
     for name in CONTROLLERS:
         env = gym.make(puma_env.ENV_ID, **kwargs)

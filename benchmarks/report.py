@@ -13,6 +13,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Literal
 
+from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES
+
 # Every figure a run produces, as a dotted path into the results (the quick-mode test checks them).
 FIGURES: tuple[str, ...] = (
     "ceiling.plant_mj_step_per_s",
@@ -50,6 +52,7 @@ FIGURES: tuple[str, ...] = (
     "closed_loop.spline_pd.env_step_us_per_step",
     "closed_loop.spline_pd.mj_step_us_per_step",
     "closed_loop.spline_pd.rms_position_error_mm",
+    *(f"closed_loop.trajectory_sample_us.{name}" for name in PRESET_NAMES + JOINT_PRESET_NAMES),
     "vector.ceiling_steps_per_s",
     "vector.ceiling_one_thread_steps_per_s",
     "vector.ceiling_thread_speedup",
@@ -243,6 +246,10 @@ _ROWS: tuple[tuple[str, str, str, str], ...] = (
     ("  torques_to_action", "closed_loop.spline_pd.torques_to_action_us_per_step", "us/step", "{:.1f}"),
     ("  env.step", "closed_loop.spline_pd.env_step_us_per_step", "us/step", "{:.1f}"),
     ("  position RMS", "closed_loop.spline_pd.rms_position_error_mm", "mm", "{:.3f}"),
+    *(
+        (f"trajectory.sample(t), scalar t, {name}", f"closed_loop.trajectory_sample_us.{name}", "us", "{:.1f}")
+        for name in PRESET_NAMES + JOINT_PRESET_NAMES
+    ),
     ("mujoco.rollout ceiling, N plants (batch rounds)", "vector.ceiling_steps_per_s", "env steps/s", "{:,.0f}"),
     ("  the same on one thread", "vector.ceiling_one_thread_steps_per_s", "env steps/s", "{:,.0f}"),
     ("  threads' speed-up", "vector.ceiling_thread_speedup", "x", "{:.2f}"),

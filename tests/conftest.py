@@ -2,4 +2,14 @@
 
 import os
 
+import pytest
+
 os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+@pytest.fixture(scope="module")
+def circles():
+    """The lab's C4 path: three circles with parabolic blends."""
+    from puma_env.trajectories import preset  # after MUJOCO_GL is set
+
+    return preset("blended_circles")

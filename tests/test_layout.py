@@ -1,5 +1,6 @@
-"""The package's layout: modules short enough to read in one sitting, imports flowing one way
-(``train`` -> ``controllers`` -> ``puma_env``) and no Gymnasium inside the control maths."""
+"""The package's layout: modules (the tests' too) short enough to read in one sitting, imports
+flowing one way (``train`` -> ``controllers`` -> ``puma_env``) and no Gymnasium inside the control
+maths."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("puma_env", "controllers", "train", "benchmarks")
-MAX_LINES = 400
+MAX_LINES = 400  # the tests too
 # What each package may not import: the layers above it (and, for the controllers, any env API).
 FORBIDDEN = {
     "puma_env": ("controllers", "train", "benchmarks"),
@@ -34,7 +35,7 @@ def imported_roots(path: Path) -> set[str]:
     return roots
 
 
-@pytest.mark.parametrize("package", PACKAGES)
+@pytest.mark.parametrize("package", (*PACKAGES, "tests"))
 def test_every_module_is_at_most_400_lines(package):
     long = {str(p.relative_to(ROOT)): n for p in modules(package) if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert not long, f"modules over {MAX_LINES} lines: {long}"

@@ -1,48 +1,25 @@
-"""puma-train: smoke run, reload, reproducibility, resume, interrupt, config validation, residual mode.
+"""puma-train: smoke run, reload, reproducibility, resume, interrupt, residual mode, seeds, schedules.
 
 Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a few hundred steps).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import signal
-from dataclasses import astuple, fields, replace
+from dataclasses import astuple, replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
+from train_helpers import SMOKE, smoke_config, write_yaml
 
 from train.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
 from train.cli import main
-from train.config import (
-    ACTIVATIONS,
-    EnvConfig,
-    SACConfig,
-    TrainConfig,
-    dump_config,
-    from_mapping,
-    load_config,
-    reference,
-    to_dict,
-)
-
-ROOT = Path(__file__).resolve().parents[1]
-SMOKE = ROOT / "configs" / "sac_smoke.yaml"
-
-
-def smoke_config(out: Path, *overrides: str) -> TrainConfig:
-    return load_config(SMOKE, overrides, out_dir=str(out))
-
-
-def write_yaml(path: Path, data: object) -> Path:
-    path.write_text(yaml.safe_dump(data), encoding="utf-8")
-    return path
+from train.config import EnvConfig, load_config, to_dict
 
 
 @pytest.fixture(scope="module")
@@ -194,174 +171,6 @@ def test_interrupt_saves_a_checkpoint_with_the_step_count(tmp_path: Path) -> Non
     assert not paths.model.exists()  # the run did not finish: no final model
     assert SAC.load(checkpoint.model, device="cpu").num_timesteps == 120
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is restored
-
-
-# --- config validation -----------------------------------------------------------------------------
-
-
-def test_shipped_configs_are_valid() -> None:
-    torque = load_config(ROOT / "configs" / "sac_torque.yaml")
-    residual = load_config(ROOT / "configs" / "sac_residual.yaml")
-    assert torque.env.action_mode == "torque" and torque.sac.gamma == 0.98
-    assert residual.env.action_mode == "residual" and residual.env.payload_range == (0.0, 2.0)
-    # The same SAC, except that the residual policy starts at action 0 (the base controller alone)
-    # and the torque policy's learning rate decays.
-    assert residual.sac.policy_kwargs.zero_initial_mean and not torque.sac.policy_kwargs.zero_initial_mean
-    assert (torque.sac.learning_rate_schedule, residual.sac.learning_rate_schedule) == ("linear", "constant")
-    same = dataclasses.replace(residual.sac, policy_kwargs=torque.sac.policy_kwargs, learning_rate_schedule="linear")
-    assert same == torque.sac
-    assert residual.env.residual_controller == "osc_observer"
-    assert torque.out_dir != residual.out_dir
-    for config in (torque, residual):
-        assert from_mapping(TrainConfig, yaml.safe_load(dump_config(config))) == config
-
-
-def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
-    path = write_yaml(tmp_path / "c.yaml", {"sac": {"learning_rat": 1.0e-4}})
-    valid = ", ".join(f.name for f in fields(SACConfig))
-    with pytest.raises(ValueError) as error:
-        load_config(path)
-    assert str(error.value) == f"unknown config key 'sac.learning_rat'; valid keys at 'sac': {valid}"
-
-    with pytest.raises(ValueError) as error:
-        load_config(SMOKE, ["env.reward_weights.positon=2"])
-    assert str(error.value) == (
-        "unknown config key 'env.reward_weights.positon'; valid keys at 'env.reward_weights': "
-        "position, position_scale, orientation, orientation_scale, effort, smoothness"
-    )
-    with pytest.raises(ValueError) as error:
-        load_config(write_yaml(tmp_path / "top.yaml", {"total_step": 5}))
-    valid_top = ", ".join(f.name for f in fields(TrainConfig))
-    assert str(error.value) == f"unknown config key 'total_step'; valid keys at the top level: {valid_top}"
-
-
-@pytest.mark.parametrize(
-    ("override", "message"),
-    [
-        ("sac.batch_size=big", "sac.batch_size: expected an integer, got 'big'"),
-        ("sac.batch_size=64.0", "sac.batch_size: expected an integer, got 64.0"),
-        ("total_steps=-5", "total_steps: expected an integer >= 1, got -5"),
-        ("sac.learning_rate=fast", "sac.learning_rate: expected a finite number, got 'fast'"),
-        ("sac.gamma=1.5", "sac.gamma: expected a number in [0, 1), got 1.5"),
-        ("save_replay_buffer=1", "save_replay_buffer: expected true or false, got 1"),
-        ("vec_env=threads", "vec_env: expected one of 'native', 'dummy', 'subproc', got 'threads'"),
-        (
-            "sac.policy_kwargs.activation=sigmoid",
-            "sac.policy_kwargs.activation: expected one of "
-            + ", ".join(repr(a) for a in ACTIVATIONS)
-            + ", got 'sigmoid'",
-        ),
-        ("sac.policy_kwargs.net_arch=[16,0]", "sac.policy_kwargs.net_arch: expected a non-empty list"),
-        ("sac.policy_kwargs.net_arch=16", "sac.policy_kwargs.net_arch: expected a list of integers, got 16"),
-        ("sac.ent_coef=auto_x", "sac.ent_coef: expected a number > 0, 'auto' or 'auto_<initial value > 0>'"),
-        ("env.payload_range=[2.0,1.0]", "env.payload_range: expected a pair [low, high] with 0 <= low <= high"),
-        ("env.action_mode=position", "env.action_mode: expected one of 'torque', 'residual', got 'position'"),
-        ("env.trajectory=spiral", "env.trajectory: expected a preset name, one of ['circle'"),
-        ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
-        ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
-        ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
-        ("env.error_observation_gain=.nan", "env.error_observation_gain: expected a finite number, got nan"),
-        ("sac.target_entropy=low", "sac.target_entropy: expected a finite number or 'auto', got 'low'"),
-        ("sac.target_entropy=.inf", "sac.target_entropy: expected a finite number or a string, got inf"),
-        ("sac.learning_rate_schedule=cosine", "sac.learning_rate_schedule: expected one of 'constant', 'linear', got"),
-        ("env.trajectory={distribution: {speed: [0.3, 0.1]}}", "env.trajectory: speed must be a pair of finite"),
-        ("env.trajectory={distribution: {sped: [0.1, 0.3]}}", "env.trajectory: unknown path distribution key(s)"),
-        ("env.trajectory={distribution: {speed: [0.1, 0.3]}, radius: 1}", "env.trajectory: expected {distribution:"),
-        ("sac=3", "sac: expected a mapping with keys ['learning_rate'"),
-    ],
-)
-def test_wrong_values_are_named(override: str, message: str) -> None:
-    with pytest.raises(ValueError) as error:
-        load_config(SMOKE, [override])
-    assert str(error.value).startswith(message), str(error.value)
-
-
-def test_numeric_strings_and_overrides_are_parsed() -> None:
-    overrides = ["sac.learning_rate=1e-4", "sac.policy_kwargs.net_arch=[8, 8, 8]", "env.payload_range=[0, 2]",
-                 "sac.ent_coef=auto_0.1", "env.payload_range=null"]  # fmt: skip
-    config = load_config(SMOKE, overrides)
-    assert config.sac.learning_rate == 1e-4
-    assert config.sac.policy_kwargs.net_arch == (8, 8, 8)
-    assert config.sac.ent_coef == "auto_0.1"
-    assert config.env.payload_range is None  # the later override wins
-    assert config.sac.buffer_size == 1000  # untouched keys keep the file's value
-
-
-@pytest.mark.parametrize(
-    ("override", "message"),
-    [
-        ("sac.learning_rate", "--set expects KEY.PATH=VALUE"),
-        ("=3", "--set expects KEY.PATH=VALUE"),
-        ("sac..gamma=0.9", "--set expects KEY.PATH=VALUE"),
-        ("total_steps.more=1", "--set total_steps.more: 'total_steps' holds 300, not a section"),
-        ("sac.gamma=[0.9", "--set sac.gamma: the value '[0.9' is not valid YAML"),
-    ],
-)
-def test_bad_override_syntax(override: str, message: str) -> None:
-    with pytest.raises(ValueError) as error:
-        load_config(SMOKE, [override])
-    assert str(error.value).startswith(message), str(error.value)
-
-
-def test_frozen_configs_validate_when_built_directly() -> None:
-    with pytest.raises(ValueError, match=r"^tau: expected a number in \(0, 1\], got 0.0$"):
-        SACConfig(tau=0.0)
-    with pytest.raises(ValueError, match=r"^frame_skip: expected an integer >= 1, got 0$"):
-        EnvConfig(frame_skip=0)
-    config = TrainConfig()
-    with pytest.raises(AttributeError):
-        config.seed = 1  # type: ignore[misc]
-    assert replace(config, seed=3).seed == 3
-
-
-# --- the CLI ---------------------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    ("argv", "needle"),
-    [
-        (["--set", "sac.learning_rat=1e-4"], "unknown config key 'sac.learning_rat'; valid keys at 'sac': "),
-        (["--set", "total_steps=-1"], "total_steps: expected an integer >= 1, got -1"),
-        (["--set", "nonsense"], "--set expects KEY.PATH=VALUE"),
-    ],
-)
-def test_cli_reports_a_bad_config_in_one_line(argv, needle, capsys, tmp_path: Path) -> None:
-    with pytest.raises(SystemExit) as exit_:
-        main([str(SMOKE), "--out", str(tmp_path / "never"), *argv])
-    assert exit_.value.code == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("puma-train: error: ")
-    assert needle in err and "Traceback" not in err
-    assert not (tmp_path / "never").exists()  # nothing was started
-
-
-def test_cli_reports_a_missing_or_broken_file(capsys, tmp_path: Path) -> None:
-    for path, needle in ((tmp_path / "missing.yaml", "cannot read config file"),
-                         (tmp_path / "broken.yaml", "is not valid YAML")):  # fmt: skip
-        if path.name == "broken.yaml":
-            path.write_text("sac: [1, 2\n", encoding="utf-8")
-        with pytest.raises(SystemExit) as exit_:
-            main([str(path)])
-        assert exit_.value.code == 2
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1 and needle in err
-
-
-def test_cli_help_explains_every_key(capsys) -> None:
-    with pytest.raises(SystemExit) as exit_:
-        main(["--help"])
-    assert exit_.value.code == 0
-    out = " ".join(capsys.readouterr().out.split())
-    for option in ("--set", "--out", "--resume", "--check"):
-        assert option in out
-    for line in reference():
-        assert line.split(" ")[0] in out
-
-
-def test_cli_check_prints_the_resolved_config(capsys) -> None:
-    assert main([str(SMOKE), "--check", "--set", "seed=7"]) == 0
-    printed = yaml.safe_load(capsys.readouterr().out)
-    assert printed["seed"] == 7 and printed["sac"]["policy_kwargs"]["net_arch"] == [16, 16]
 
 
 # --- residual mode -----------------------------------------------------------------------------------

@@ -1,0 +1,85 @@
+"""Joint splines with PD: the B2c move, the law on a joint trajectory, task paths as joint
+splines, and the default gains' stability at 100 Hz."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from controller_references import closed_loop, mujoco_terms, rms
+
+from controllers import JointSplineController, NominalModel, SplinePDConfig, task_to_joint_spline
+from puma_env import kinematics
+from puma_env.model import torque_limits
+from puma_env.trajectories import APPROACH_CONFIGURATION, min_duration_spline, via_point_spline
+
+
+def test_spline_pd_ends_the_b2c_move_on_the_goal():
+    ctrl = JointSplineController.for_move(np.zeros(3), APPROACH_CONFIGURATION)
+    move = ctrl.joint_trajectory
+    assert move.duration == pytest.approx(min_duration_spline(np.zeros(3), APPROACH_CONFIGURATION).duration)
+    errors, saturated, qs = closed_loop(ctrl, move, move.duration + 1.0, np.zeros(3))
+    assert saturated == 0
+    assert np.abs(qs[-1] - np.array(APPROACH_CONFIGURATION)).max() < 1e-3  # within 1 mrad after the hold
+    assert errors[-1] < 1e-3
+
+
+def test_spline_pd_law_on_a_joint_trajectory():
+    trajectory = via_point_spline(
+        [(0.0, 0.0, 0.0), (-math.pi / 4, math.pi / 2, 0.0), (-math.pi / 2, math.pi / 4, 0.0)], [0.0, 2.5, 5.0]
+    )
+    config = SplinePDConfig()
+    ctrl = JointSplineController(config)
+    ctrl.reset(trajectory)
+    assert ctrl.joint_trajectory is trajectory
+    qd, dqd, _ = trajectory.sample(1.2)
+    q, dq = qd + np.array([2e-3, -1e-3, 3e-3]), dqd + np.array([0.01, -0.02, 0.03])
+    gravity = mujoco_terms(q, np.zeros(3))[1]
+    expected = -np.array(config.kp) * (q - qd) - np.array(config.kv) * (dq - dqd) + gravity
+    assert np.all(np.abs(expected) < torque_limits())
+    np.testing.assert_allclose(ctrl(1.2, q, dq), expected, rtol=1e-12, atol=1e-10)
+
+
+def test_task_path_to_joint_spline_and_tracking(circles):
+    spline = task_to_joint_spline(circles, knot_spacing=0.1)
+    assert len(spline.segments) == 200
+    knots = np.linspace(0.0, circles.duration, 201)
+    q, dq, _ = spline.sample(knots)
+    poses, velocities, _ = circles.sample(knots)
+    np.testing.assert_allclose(q, kinematics.inverse(poses), atol=1e-12)  # knots on the IK, elbow down
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", kinematics.jacobian(q), dq), velocities, atol=1e-12)
+    between = np.linspace(0.05, 19.95, 200)
+    assert np.abs(spline.sample(between)[0] - kinematics.inverse(circles.sample(between)[0])).max() < 1e-4
+    with pytest.raises(ValueError, match=re.escape("knot_spacing must be a finite time > 0 [s], got 0.0")):
+        task_to_joint_spline(circles, knot_spacing=0.0)
+    q0 = kinematics.inverse(circles.sample(0.0)[0])
+    errors, saturated, _ = closed_loop(JointSplineController(), circles, 5.0, q0)
+    assert rms(errors) < 1e-3 and saturated == 0
+
+
+def zoh_transition(mass: np.ndarray, viscous: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretization of M ddq = -D dq + u with u held for dt (scaling and squaring)."""
+    a = np.zeros((9, 9))
+    a[:3, 3:6] = np.eye(3)
+    a[3:6, 3:6] = -np.linalg.solve(mass, np.diag(viscous))
+    a[3:6, 6:] = np.linalg.inv(mass)
+    a *= dt / 2**10
+    e, term = np.eye(9), np.eye(9)
+    for k in range(1, 16):
+        term = term @ a / k
+        e = e + term
+    for _ in range(10):
+        e = e @ e
+    return e[:6, :6], e[:6, 6:]
+
+
+def test_default_spline_pd_gains_are_stable_at_100_hz(circles):
+    config, nominal = SplinePDConfig(), NominalModel()
+    gains = np.hstack([np.diag(config.kp), np.diag(config.kv)])
+    configurations = [np.zeros(3), np.array(APPROACH_CONFIGURATION)]
+    configurations += [kinematics.inverse(circles.sample(t)[0]) for t in (0.0, 4.0, 8.0, 12.0)]
+    for q in configurations:
+        phi, gamma = zoh_transition(nominal.mass_matrix(q), nominal.viscous, 0.01)
+        assert np.abs(np.linalg.eigvals(phi - gamma @ gains)).max() < 0.9
