@@ -319,8 +319,7 @@ class PumaTrackEnv(gym.Env):
             return None
         data = self.data
         if self._renderer is None:
-            size = {"width": self._width, "height": self._height}
-            self._renderer = CheckedRenderer(self.model, data, camera_name="side", **size)
+            self._renderer = CheckedRenderer(self.model, data, "side", self._width, self._height)
         x_d = self.trajectory.sample(float(data.time))[0]
         data.mocap_pos[self._target_mocap] = (x_d[0], -0.04, x_d[1])  # in front of the arm
         mujoco.mj_kinematics(self.model, data)  # place the marker

@@ -85,12 +85,13 @@ def _check_glfw_monitor() -> None:
 
 
 class CheckedRenderer:
-    """Gymnasium's ``MujocoRenderer`` (same arguments), made on the first ``render`` after the
-    checks above; an error while the first frame creates the OpenGL context becomes
-    ``RenderingUnavailable`` naming the backend, and the next call tries again."""
+    """Gymnasium's ``MujocoRenderer`` of ``camera_name`` at ``width`` x ``height`` pixels, made on
+    the first ``render`` after the checks above; an error while the first frame creates the OpenGL
+    context becomes ``RenderingUnavailable`` naming the backend, and the next call tries again."""
 
-    def __init__(self, model: Any, data: Any, **kwargs: Any) -> None:
-        self._args, self._kwargs = (model, data), kwargs
+    def __init__(self, model: Any, data: Any, camera_name: str, width: int, height: int) -> None:
+        self._args = (model, data)
+        self._camera = {"camera_name": camera_name, "width": width, "height": height}
         self._renderer: Any = None
         self._ready = False
 
@@ -102,7 +103,7 @@ class CheckedRenderer:
             _check_glfw_monitor()
         from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
-        self._renderer = MujocoRenderer(*self._args, **self._kwargs)
+        self._renderer = MujocoRenderer(*self._args, **self._camera)
         try:
             frame = self._renderer.render(render_mode)
         except Exception as error:  # GLFW, EGL, OSMesa, PyOpenGL and MuJoCo each raise their own type

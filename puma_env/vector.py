@@ -132,7 +132,7 @@ class PumaTrackVectorEnv(VectorEnv):
         )
         self.torque_limits = self.core.torque_limits
         self.render_mode = render_mode
-        self._size = {"width": int(width), "height": int(height)}
+        self._size = (int(width), int(height))
         self._renderer: CheckedRenderer | None = None
         self._render_data: mujoco.MjData | None = None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
@@ -186,7 +186,7 @@ class PumaTrackVectorEnv(VectorEnv):
         model = self.core.models[0]  # every env's geometry (payloads are not drawn)
         if self._renderer is None:
             self._render_data = mujoco.MjData(model)
-            self._renderer = CheckedRenderer(model, self._render_data, camera_name="side", **self._size)
+            self._renderer = CheckedRenderer(model, self._render_data, "side", *self._size)
         data, target = self._render_data, model.body(TARGET_BODY).mocapid[0]
         frames = []
         for i, trajectory in enumerate(self.core.trajectories):
