@@ -1,0 +1,46 @@
+"""The Markdown docs render: every table's delimiter row and body rows have as many cells as its
+header (GitHub-flavoured Markdown shows a table whose delimiter row differs as plain text)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = sorted([ROOT / "README.md", ROOT / "benchmarks" / "RESULTS.md", *(ROOT / "docs").glob("*.md")])
+DELIMITER = re.compile(r"\|?\s*:?-+:?\s*(\|\s*:?-+:?\s*)*\|?")
+
+
+def cell_count(row: str) -> int:
+    """Cells of a table row: the unescaped pipes between its outer ones, plus one."""
+    inner = row.strip().removeprefix("|").removesuffix("|")
+    return len(re.split(r"(?<!\\)\|", inner))
+
+
+def table_errors(text: str) -> list[str]:
+    lines = text.split("\n")
+    errors = []
+    for i in range(1, len(lines)):
+        if "|" not in lines[i] or not DELIMITER.fullmatch(lines[i].strip()):
+            continue
+        header = cell_count(lines[i - 1])
+        if cell_count(lines[i]) != header:
+            errors.append(f"line {i + 1}: delimiter of {cell_count(lines[i])} cells under a header of {header}")
+        j = i + 1
+        while j < len(lines) and lines[j].strip().startswith("|"):
+            if cell_count(lines[j]) != header:
+                errors.append(f"line {j + 1}: {cell_count(lines[j])} cells in a table of {header}")
+            j += 1
+    return errors
+
+
+@pytest.mark.parametrize("path", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_table_has_the_cells_of_its_header(path: Path):
+    assert table_errors(path.read_text(encoding="utf-8")) == []
+
+
+def test_a_short_delimiter_and_a_long_row_are_found():
+    text = "| a | b |\n|---|---|---:|\n| 1 | 2 |\n\n| a | b |\n|---|---|\n| 1 | 2 | 3 |\n| 1 \\| 2 | 3 |\n"
+    assert table_errors(text) == ["line 2: delimiter of 3 cells under a header of 2", "line 7: 3 cells in a table of 2"]
