@@ -195,7 +195,9 @@ def _zoom_start(ax, logs: Sequence[EpisodeLog], colors: Sequence[str], half_widt
     inset.set_aspect("equal")
     inset.tick_params(labelsize=6)
     inset.locator_params(nbins=3)
-    inset.set_title(f"zoom: the start, ±{1e3 * half_width:g} mm", fontsize=7)
+    # Raised clear of the top y label, on white over the path it sits on.
+    title = f"zoom: the start, ±{1e3 * half_width:g} mm"
+    inset.set_title(title, fontsize=7, pad=10, bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
     ax.indicate_inset_zoom(inset, edgecolor="0.4")
 
 
