@@ -46,14 +46,16 @@ class EpisodePlan:
     q0: np.ndarray  # (3,) elbow-down inverse kinematics of the first pose [rad]
 
 
-def check_actions(actions: Any, num_envs: int) -> np.ndarray:
-    """The (N, 3) float64 action batch; ValueError naming the first bad env and its value."""
+def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarray:
+    """The (N, 3) float64 action batch; ValueError naming the first bad env (unless ``single``:
+    the single env's face, which has no env index) and its value."""
     a = np.asarray(actions, dtype=np.float64)
     if a.shape != (num_envs, 3):
         raise ValueError(f"actions must have shape ({num_envs}, 3), got shape {a.shape}")
     if not np.isfinite(a).all():
         i = int(np.argmin(np.isfinite(a).all(axis=1)))
-        raise ValueError(f"action must be finite, got {a[i].tolist()} (env {i})")
+        where = "" if single else f" (env {i})"
+        raise ValueError(f"action must be finite, got {a[i].tolist()}{where}")
     return a
 
 
@@ -213,7 +215,7 @@ class TrackingCore:
 
         Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
         n, opts, limits = self.num_envs, self.options, self.torque_limits
-        given = check_actions(actions, n)
+        given = check_actions(actions, n, self.single)
         action = given.clip(-1.0, 1.0)
         n_clipped = (action != given).sum(axis=1)
         restarting = np.zeros(n, dtype=bool) if restart is None else np.asarray(restart, dtype=bool)
@@ -274,7 +276,8 @@ class TrackingCore:
         finite = np.isfinite(tau).all(axis=1)
         if not finite.all():
             i = int(np.argmin(finite))
-            raise ValueError(f"residual_controller returned non-finite torques {tau[i].tolist()} [Nm] (env {i})")
+            where = "" if self.single else f" (env {i})"
+            raise ValueError(f"residual_controller returned non-finite torques {tau[i].tolist()} [Nm]{where}")
         return tau
 
     def _normal(self, env_ids: np.ndarray, size: int, scale: float) -> np.ndarray:

@@ -92,7 +92,8 @@ def test_reward_is_sum_of_terms_and_info_keys():
 
 @pytest.mark.parametrize(
     ("action", "message"),
-    [([np.nan, 0, 0], "action must be finite"), ([0, np.inf, 0], "action must be finite"),
+    [([np.nan, 0, 0], r"^action must be finite, got \[nan, 0.0, 0.0\]$"),
+     ([0, np.inf, 0], r"^action must be finite, got \[0.0, inf, 0.0\]$"),
      ([0, 0], r"action must have shape \(3,\), got shape \(2,\)"), (np.zeros((1, 3)), "got shape \\(1, 3\\)")],
 )  # fmt: skip
 def test_bad_action_raises_and_leaves_state(action, message):
@@ -189,6 +190,15 @@ def test_residual_mode_zero_action_applies_base_torque():
     np.testing.assert_array_equal(info["torque"], [10.0, -5.0, 1.0])
     _, _, _, _, info = env.step(np.ones(3))
     np.testing.assert_allclose(info["torque"], base.tau + 0.1 * env.torque_limits)
+
+
+def test_a_non_finite_base_torque_raises_and_leaves_state():
+    env = make(action_mode="residual", residual_controller=ConstantController([np.nan, 0.0, 0.0]))
+    env.reset(seed=0)
+    state = env.unwrapped.core.plants.state.copy()
+    with pytest.raises(ValueError, match=r"^residual_controller returned non-finite torques \[nan, 0.0, 0.0\] \[Nm\]$"):
+        env.step(np.zeros(3))
+    np.testing.assert_array_equal(env.unwrapped.core.plants.state, state)
 
 
 def test_domain_randomization_draws_per_episode():

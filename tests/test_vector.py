@@ -136,6 +136,27 @@ def test_bad_action_batch_raises_naming_the_env_and_steps_no_env(action, message
     np.testing.assert_array_equal(vec.core.plants.state, state)
 
 
+class NonFiniteForEnvOne:
+    """A batched base controller whose torque for env 1 is not finite."""
+
+    def reset(self, trajectories, env_ids):
+        pass
+
+    def __call__(self, t, q, dq):
+        tau = np.zeros_like(q)
+        tau[1, 2] = np.inf
+        return tau
+
+
+def test_a_non_finite_base_torque_names_the_env_and_steps_no_env():
+    vec = make_vec(3, action_mode="residual", residual_controller=NonFiniteForEnvOne())
+    vec.reset(seed=0)
+    state = vec.core.plants.state.copy()
+    with pytest.raises(ValueError, match=r"non-finite torques \[0.0, 0.0, inf\] \[Nm\] \(env 1\)$"):
+        vec.step(np.zeros((3, 3), np.float32))
+    np.testing.assert_array_equal(vec.core.plants.state, state)
+
+
 def test_unstable_env_terminates_alone(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     vec = make_vec(3)
