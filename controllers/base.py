@@ -15,6 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from puma_env.core import env_suffix
 from puma_env.trajectories.base import Space, Trajectory
 
 
@@ -67,7 +68,7 @@ def raise_non_finite(
     t: np.ndarray, q: np.ndarray, dq: np.ndarray, env: int, single: bool, raw: np.ndarray | None = None
 ) -> None:
     """Name the non-finite input of env ``env`` (or, with finite inputs, its non-finite torques)."""
-    where = "" if single else f" (env {env})"
+    where = env_suffix(env, single)
     for name, value, unit in (("t", t, "s"), ("q", q, "rad"), ("dq", dq, "rad/s")):
         if not np.all(np.isfinite(value[env])):
             shown = float(value[env]) if name == "t" else value[env]

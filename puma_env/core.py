@@ -46,6 +46,12 @@ class EpisodePlan:
     q0: np.ndarray  # (3,) elbow-down inverse kinematics of the first pose [rad]
 
 
+def env_suffix(i: int, single: bool) -> str:
+    """`` (env i)`` for an error message of a batch face; nothing for the single env, which has no
+    env index."""
+    return "" if single else f" (env {i})"
+
+
 def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarray:
     """The (N, 3) float64 action batch; ValueError naming the first bad env (unless ``single``:
     the single env's face, which has no env index) and its value."""
@@ -54,8 +60,7 @@ def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarr
         raise ValueError(f"actions must have shape ({num_envs}, 3), got shape {a.shape}")
     if not np.isfinite(a).all():
         i = int(np.argmin(np.isfinite(a).all(axis=1)))
-        where = "" if single else f" (env {i})"
-        raise ValueError(f"action must be finite, got {a[i].tolist()}{where}")
+        raise ValueError(f"action must be finite, got {a[i].tolist()}{env_suffix(i, single)}")
     return a
 
 
@@ -276,7 +281,7 @@ class TrackingCore:
         finite = np.isfinite(tau).all(axis=1)
         if not finite.all():
             i = int(np.argmin(finite))
-            where = "" if self.single else f" (env {i})"
+            where = env_suffix(i, self.single)
             raise ValueError(f"residual_controller returned non-finite torques {tau[i].tolist()} [Nm]{where}")
         return tau
 
