@@ -27,7 +27,7 @@ import numpy as np
 import puma_env
 from benchmarks.config import BenchConfig
 from benchmarks.physics import PhysicsState, _replay_block, _Segment
-from benchmarks.timing import interleaved
+from benchmarks.timing import interleaved, median_rate
 from controllers import make_controller, torques_to_action
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset
 from train.scenarios import SCENARIOS
@@ -124,7 +124,7 @@ def trajectory_samples(cfg: BenchConfig) -> dict[str, float]:
 
     blocks = {name: block(preset(name)) for name in PRESET_NAMES + JOINT_PRESET_NAMES}
     seconds = interleaved(blocks, cfg.repeats)
-    return {name: float(np.median(s)) / cfg.env_steps * 1e6 for name, s in seconds.items()}
+    return {name: 1e6 / median_rate(cfg.env_steps, s) for name, s in seconds.items()}
 
 
 def closed_loop(cfg: BenchConfig) -> dict[str, Any]:
