@@ -30,7 +30,7 @@ from benchmarks.physics import PhysicsState, _replay_block, _Segment
 from benchmarks.timing import interleaved, median_rate
 from controllers import make_controller, torques_to_action
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset
-from train.scenarios import SCENARIOS
+from train.evaluation.scenarios import SCENARIOS
 
 CONTROLLERS = ("osc", "spline_pd")
 SCENARIO = "nominal"

@@ -16,10 +16,10 @@ from typing import Any
 
 from controllers import ObserverOSC, OperationalSpaceController, OSCConfig, OSCObserverConfig
 from controllers.config import SEED_KV
-from train.episodes import run_episode
-from train.scenarios import get_scenarios
-from train.scorecard import compute_metrics
-from train.specs import ControllerSpec
+from train.evaluation.episodes import run_episode
+from train.evaluation.scenarios import get_scenarios
+from train.evaluation.scorecard import compute_metrics
+from train.evaluation.specs import ControllerSpec
 
 SHIPPED = OSCObserverConfig()
 SEED_GAINS: Mapping[str, Any] = {"kv": SEED_KV, "friction_compensation": False}

@@ -9,7 +9,7 @@ import numpy as np
 from puma_env import kinematics
 from puma_env.model import LinkLengths
 
-# Observation scales: each entry of order one along the lab's tasks (python -m train.observation_scales).
+# Observation scales: each entry of order one along the lab's tasks (python -m train.studies.observation_scales).
 OBS_ORIGIN = (0.6, 0.35)  # m, the lab's circle centre: task positions are observed relative to it
 POSITION_OBS_SCALE = 5.0  # 1/m
 JOINT_VELOCITY_OBS_SCALE = 0.3  # s/rad

@@ -8,11 +8,11 @@ import pytest
 import yaml
 
 from puma_env.trajectories import PRESET_NAMES, check_feasible, trajectory_from_config
-from train import evaluate
-from train.episodes import run_episode
-from train.scenarios import Scenario
-from train.scorecard import episode_record
-from train.specs import ControllerSpec
+from train.evaluation import cli as evaluate
+from train.evaluation.episodes import run_episode
+from train.evaluation.scenarios import Scenario
+from train.evaluation.scorecard import episode_record
+from train.evaluation.specs import ControllerSpec
 
 TRIANGLE = {"type": "polygon", "sides": 3, "radius": 0.1, "center": [0.6, 0.3]}
 

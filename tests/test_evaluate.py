@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from train import episodes, evaluate
-from train import specs as controller_specs
-from train.scenarios import SCENARIO_NAMES, SCENARIOS, Scenario
-from train.scorecard import REQUIRED_KEYS, atomic_write_text, compute_metrics, episode_record, to_markdown
+from train.evaluation import cli as evaluate
+from train.evaluation import episodes
+from train.evaluation import specs as controller_specs
+from train.evaluation.scenarios import SCENARIO_NAMES, SCENARIOS, Scenario
+from train.evaluation.scorecard import REQUIRED_KEYS, atomic_write_text, compute_metrics, episode_record, to_markdown
 
 FIGURES = ("b1_joint_angles.png", "b2c_move.png", "c1_circle.png", "c4_beta.png", "c3_kp_sweep.png", "comparison.png")
 
@@ -25,7 +26,9 @@ def tiny_run(tmp_path_factory) -> tuple[Path, str]:
     """A tiny budget, run once for the module (figures included)."""
     out = tmp_path_factory.mktemp("eval") / "out"
     argv = ["--controllers", "osc", "spline_pd", "--scenarios", "circle", "--seeds", "0", "--out", str(out)]
-    proc = subprocess.run([sys.executable, "-m", "train.evaluate", *argv], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "train.evaluation.cli", *argv], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 0, proc.stderr
     return out, proc.stdout
 
@@ -144,7 +147,7 @@ def test_markdown_means_over_seeds():
 
 
 def test_path_set_row_is_the_mean_and_the_worst_path():
-    from train.scorecard import path_set_record
+    from train.evaluation.scorecard import path_set_record
 
     base = {k: 0.0 for k in REQUIRED_KEYS[3:]}
     paths = [

@@ -100,7 +100,7 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
 
 
 def test_puma_train_takes_a_shipped_config_by_name(tmp_path, monkeypatch):
-    from train.cli import config_path, shipped_configs
+    from train.training.cli import config_path, shipped_configs
 
     monkeypatch.chdir(tmp_path)  # no configs/ folder here
     assert {"sac_torque", "sac_residual", "sac_smoke"} <= set(shipped_configs())
@@ -114,7 +114,7 @@ def test_puma_train_takes_a_shipped_config_by_name(tmp_path, monkeypatch):
 def test_puma_eval_without_matplotlib_skips_the_figures_with_a_note(tmp_path, monkeypatch, capsys):
     import importlib.util
 
-    from train import evaluate
+    from train.evaluation import cli as evaluate
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))

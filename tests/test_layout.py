@@ -50,5 +50,41 @@ def test_imports_flow_one_way(package):
 
 def test_the_import_scan_sees_nested_and_from_imports(tmp_path):
     source = tmp_path / "m.py"
-    source.write_text("import numpy.linalg\ndef f():\n    from train.config import load_config\nfrom . import x\n")
+    source.write_text(
+        "import numpy.linalg\ndef f():\n    from train.training.config import load_config\nfrom . import x\n"
+    )
     assert imported_roots(source) == {"numpy", "train"}
+
+
+# The rooms of ``train``: what each may not import. puma-eval and puma-train share only the root
+# modules (``train.algorithms``, ``train.path_sets``); the studies measure with both.
+ROOMS = {
+    "train/evaluation": ("train.training", "train.studies"),
+    "train/training": ("train.evaluation", "train.studies"),
+    "train/algorithms.py": ("train.evaluation", "train.training", "train.studies"),
+    "train/path_sets.py": ("train.evaluation", "train.training", "train.studies"),
+}
+
+
+def imported_modules(path: Path) -> set[str]:
+    """The full dotted names of every module ``path`` imports, at any depth of its code."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return names
+
+
+@pytest.mark.parametrize("room", sorted(ROOMS))
+def test_the_rooms_of_train_import_one_way(room):
+    place = ROOT / room
+    paths = sorted(place.rglob("*.py")) if place.is_dir() else [place]
+    assert paths, f"{room} holds no module"
+    offending = {
+        str(p.relative_to(ROOT)): sorted(m for m in imported_modules(p) if m.startswith(ROOMS[room])) for p in paths
+    }
+    offending = {path: names for path, names in offending.items() if names}
+    assert not offending, f"{room} may not import {ROOMS[room]}: {offending}"

@@ -1,11 +1,11 @@
 """The observation scales keep every entry of order one on the lab's tasks (the measurement:
-``python -m train.observation_scales``; here on C1 and C4 only, for speed)."""
+``python -m train.studies.observation_scales``; here on C1 and C4 only, for speed)."""
 
 from __future__ import annotations
 
 from puma_env.observation import OBS_SCALE
-from train.observation_scales import GROUPS, main, peaks
-from train.scenarios import get_scenarios
+from train.evaluation.scenarios import get_scenarios
+from train.studies.observation_scales import GROUPS, main, peaks
 
 
 def test_scaled_entries_peak_at_order_one_under_osc_and_errors_reach_the_clip_untrained():

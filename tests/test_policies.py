@@ -7,9 +7,9 @@ import pytest
 import yaml
 
 from puma_env.model import torque_limits
-from train import episodes
-from train import specs as controller_specs
-from train.scenarios import get_scenario
+from train.evaluation import episodes
+from train.evaluation import specs as controller_specs
+from train.evaluation.scenarios import get_scenario
 
 SHIPPED = controller_specs.SHIPPED_POLICIES
 

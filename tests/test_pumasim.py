@@ -174,7 +174,7 @@ def test_env_rejects_an_unknown_plant() -> None:
 
 
 def test_pumasim_scenario_runs_the_course_simulator() -> None:
-    from train.scenarios import SCENARIOS
+    from train.evaluation.scenarios import SCENARIOS
 
     kwargs = SCENARIOS["pumasim"].make_kwargs()
     assert kwargs["plant"] == "pumasim"

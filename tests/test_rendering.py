@@ -116,7 +116,7 @@ def test_the_library_sets_no_environment_variable():
     code = """
         import os, mujoco, gymnasium as gym
         before = dict(os.environ)
-        import puma_env, controllers, train.evaluate
+        import puma_env, controllers, train.evaluation.cli
         env = gym.make("PumaTrack-v0", render_mode="rgb_array", width=32, height=24)
         env.reset(seed=0)
         env.render()

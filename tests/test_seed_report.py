@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from train.seed_report import columns, report
-from train.specs import ControllerSpec
+from train.evaluation.specs import ControllerSpec
+from train.studies.seed_report import columns, report
 
 
 def _records(name: str, rms: float, variation: float, terminated_paths: int = 0) -> list[dict]:

@@ -17,9 +17,9 @@ from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
 from train_helpers import SMOKE, smoke_config, write_yaml
 
-from train.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
-from train.cli import main
-from train.config import EnvConfig, load_config, to_dict
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
+from train.training.cli import main
+from train.training.config import EnvConfig, load_config, to_dict
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def _rows_but_wall_time(path: Path) -> list[tuple]:
 
 
 def test_same_seed_reproduces_the_run(smoke_run: Path, tmp_path: Path) -> None:
-    from train.sac import train
+    from train.training.sac import train
 
     result = train(smoke_config(tmp_path / "again"), verbose=0)
     assert result.num_timesteps == 300 and not result.interrupted
@@ -97,7 +97,7 @@ def test_same_seed_reproduces_the_run(smoke_run: Path, tmp_path: Path) -> None:
 
 
 def test_subproc_and_native_envs_give_the_rows_of_dummy_envs(tmp_path: Path) -> None:
-    from train.sac import train
+    from train.training.sac import train
 
     for kind in ("dummy", "subproc", "native"):
         config = smoke_config(tmp_path / kind, "n_envs=2", f"vec_env={kind}", "total_steps=150")
@@ -126,7 +126,7 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
 
 
 def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(smoke_run: Path) -> None:
-    from train.sac import Trainer
+    from train.training.sac import Trainer
 
     with pytest.raises(ValueError, match=r"sac\.gamma \(0\.98 -> 0\.9\)"):
         Trainer(smoke_config(smoke_run, "sac.gamma=0.9"), resume=True)
@@ -135,7 +135,7 @@ def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(s
 
 
 def test_resume_without_checkpoint_fails(tmp_path: Path) -> None:
-    from train.sac import Trainer
+    from train.training.sac import Trainer
 
     with pytest.raises(ValueError, match="--resume: no checkpoint"):
         Trainer(smoke_config(tmp_path / "empty"), resume=True)
@@ -155,7 +155,7 @@ class _TerminateAt(BaseCallback):
 
 
 def test_interrupt_saves_a_checkpoint_with_the_step_count(tmp_path: Path) -> None:
-    from train.sac import Trainer
+    from train.training.sac import Trainer
 
     trainer = Trainer(smoke_config(tmp_path / "run"), verbose=0)
     trainer.callbacks.callbacks.append(_TerminateAt(120))
@@ -179,7 +179,7 @@ def test_interrupt_saves_a_checkpoint_with_the_step_count(tmp_path: Path) -> Non
 @pytest.mark.parametrize("base", ["osc", "osc_friction", "osc_observer"])
 def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
     import controllers
-    from train.sac import EnvFactory
+    from train.training.sac import EnvFactory
 
     env = EnvFactory(EnvConfig(action_mode="residual", residual_controller=base, payload_range=(0.0, 2.0)))()
     reference = controllers.make_controller(base)  # an observer's state follows the same states
@@ -196,7 +196,7 @@ def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
 
 @pytest.mark.parametrize("zero_mean", [True, False])
 def test_zero_initial_mean_starts_the_policy_at_action_zero(tmp_path: Path, zero_mean: bool) -> None:
-    from train.sac import Trainer
+    from train.training.sac import Trainer
 
     trainer = Trainer(smoke_config(tmp_path / "run", f"sac.policy_kwargs.zero_initial_mean={zero_mean}"), verbose=0)
     obs = np.random.default_rng(0).normal(size=(16, *trainer.env.observation_space.shape))
@@ -227,7 +227,7 @@ def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, c
 
 @pytest.mark.parametrize("schedule", ["constant", "linear"])
 def test_the_learning_rate_schedule_is_sb3s_over_the_run(tmp_path: Path, schedule: str) -> None:
-    from train.sac import train
+    from train.training.sac import train
 
     config = smoke_config(tmp_path / schedule, f"sac.learning_rate_schedule={schedule}", "sac.learning_rate=1e-3")
     result = train(replace(config, progress_bar=False), verbose=0)
@@ -245,7 +245,7 @@ def test_the_learning_rate_schedule_is_sb3s_over_the_run(tmp_path: Path, schedul
 
 @pytest.mark.parametrize(("value", "expected"), [("auto", -3.0), ("-9", -9.0)])
 def test_the_target_entropy_reaches_sb3(tmp_path: Path, value: str, expected: float) -> None:
-    from train.sac import train
+    from train.training.sac import train
 
     config = smoke_config(tmp_path / value, f"sac.target_entropy={value}")
     train(replace(config, progress_bar=False), verbose=0)
@@ -255,7 +255,7 @@ def test_the_target_entropy_reaches_sb3(tmp_path: Path, value: str, expected: fl
 
 def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:
     from puma_env.trajectories.sampler import PathDistribution
-    from train.sac import Trainer
+    from train.training.sac import Trainer
 
     override = "env.trajectory={distribution: {speed: [0.28, 0.3], weights: [1, 0, 0, 0]}}"
     config = smoke_config(tmp_path / "dist", override)
@@ -282,7 +282,7 @@ def test_bad_seeds_are_rejected(tmp_path: Path, seeds, capsys) -> None:
 
 
 def test_max_minutes_ends_the_run_as_finished(tmp_path: Path) -> None:
-    from train.sac import train
+    from train.training.sac import train
 
     config = replace(load_config(SMOKE, out_dir=str(tmp_path / "short")), max_minutes=1e-6, progress_bar=False)
     result = train(config, verbose=0)

@@ -13,8 +13,8 @@ import pytest
 import yaml
 from train_helpers import ROOT, SMOKE, write_yaml
 
-from train.cli import main
-from train.config import (
+from train.training.cli import main
+from train.training.config import (
     ACTIVATIONS,
     EnvConfig,
     SACConfig,

@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from puma_env.resources import configs_dir
-from train import evaluate
+from train.evaluation import cli as evaluate
 
 pytest.importorskip("rl_zoo3", reason="RL Zoo is an extra: pip install 'puma-env[zoo]'")
 optuna = pytest.importorskip("optuna")

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from train.config import TrainConfig, load_config
+from train.training.config import TrainConfig, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "sac_smoke.yaml"  # 1 s episodes, [16, 16] networks, a few hundred steps

@@ -1,5 +1,5 @@
 """``python -m train``: the ``puma-train`` CLI."""
 
-from train.cli import main
+from train.training.cli import main
 
 raise SystemExit(main())

@@ -1,8 +1,8 @@
 """The off-policy algorithms ``puma-train`` can use: SB3's SAC and sb3-contrib's TQC and CrossQ.
 
-All three share SAC's constructor arguments (``train.sac.sac_kwargs``); TQC adds truncated quantile
+All three share SAC's constructor arguments (``train.training.sac.sac_kwargs``); TQC adds truncated quantile
 critics, CrossQ drops the target network and batch-normalizes its critics. ``python -m
-train.time_to_target RUN_DIR ...`` compares the wall time runs took to reach a tracking target.
+train.studies.time_to_target RUN_DIR ...`` compares the wall time runs took to reach a tracking target.
 """
 
 from __future__ import annotations

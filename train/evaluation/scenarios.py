@@ -19,7 +19,7 @@ is a real model mismatch for it.
 
 A scenario with a ``path_set`` runs one episode per path of the set (the path as the trajectory,
 the other kwargs the scenario's) and scores the set as one row: the mean of every metric over the
-paths, and the worst path (``train.scorecard.path_set_record``).
+paths, and the worst path (``train.evaluation.scorecard.path_set_record``).
 
 ``pumasim`` is the real lab's situation: the controllers' model is the seed's chain and lumped links,
 the plant the course simulator (``benchmarks/pumasim``), a kinematic and a dynamic mismatch at once.

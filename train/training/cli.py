@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from puma_env.resources import configs_dir
-from train.config import dump_config, load_config, reference
+from train.training.config import dump_config, load_config, reference
 
 _EPILOG = """\
 config keys (YAML; nested sections as mappings, --set with dotted paths):
@@ -111,7 +111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(dump_config(config), end="")
         return 0
     if args.seeds is not None:
-        from train.seeds import run_seeds, seed_runs
+        from train.training.seeds import run_seeds, seed_runs
 
         try:
             runs = seed_runs(config.out_dir, args.seeds)
@@ -121,7 +121,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             _fail(error)
         return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs)
 
-    from train.sac import Trainer  # torch and SB3 load only once the config is valid
+    from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
 
     try:
         trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)

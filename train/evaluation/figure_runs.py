@@ -1,6 +1,6 @@
 """The closed-loop runs behind the seed's figures (B2c, the C3 kp sweep) and drawing them all.
 
-Plotting itself is ``train.figures``; the scorecard's episodes are reused where a figure needs one.
+Plotting itself is ``train.evaluation.figures``; the scorecard's episodes are reused where a figure needs one.
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import numpy as np
 
 from controllers import OperationalSpaceController, make_controller
 from puma_env.model import load_model
-from train.episodes import run_episode
-from train.scenarios import Scenario, get_scenario
-from train.scorecard import EpisodeLog, episode_record
-from train.specs import ControllerSpec
+from train.evaluation.episodes import run_episode
+from train.evaluation.scenarios import Scenario, get_scenario
+from train.evaluation.scorecard import EpisodeLog, episode_record
+from train.evaluation.specs import ControllerSpec
 
 KP_SCALES: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
 KP_SWEEP_SCENARIOS: tuple[str, ...] = ("circle", "nominal")
@@ -29,7 +29,7 @@ def simulate_b2c(hold: float = 1.0, frame_skip: int = 10) -> Any:
     """B2c on the plant (no env: a joint-space move): spline-PD from q = 0 to the approach
     configuration, the controller at 1 / (frame_skip ms), for the move's duration plus ``hold`` s."""
     from puma_env.trajectories import APPROACH_CONFIGURATION, min_duration_spline
-    from train.figures import JointMoveLog
+    from train.evaluation.figures import JointMoveLog
 
     model = load_model()
     data = mujoco.MjData(model)
@@ -56,7 +56,7 @@ def run_kp_sweep(
     """C3 "how does the error change with kp": OSC with s * kp and sqrt(s) * kv (the damping ratio
     of each decoupled axis stays that of the seed's gains), with and without friction compensation,
     on the C1 circle (the seed's task, with its velocity jump) and on C4 (no jump)."""
-    from train.figures import KpSweep, SweepPoint
+    from train.evaluation.figures import KpSweep, SweepPoint
 
     base = make_controller("osc").config
     results: dict[tuple[str, str], tuple[SweepPoint, ...]] = {}
@@ -91,7 +91,7 @@ def draw_figures(
     logs: Mapping[tuple[str, str, int], EpisodeLog],
 ) -> list[Path]:
     """The seed's figures and the comparison, as PNGs in ``out``; reuses the evaluation's episodes."""
-    from train import figures
+    from train.evaluation import figures
 
     paths = [figures.b1_joint_angles(out / "b1_joint_angles.png")]
     paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))

@@ -1,6 +1,6 @@
 """How large each observation entry gets along the lab's tasks: the measurement behind the scales.
 
-    python -m train.observation_scales [--scenarios nominal circle line square word unseen_paths]
+    python -m train.studies.observation_scales [--scenarios nominal circle line square word unseen_paths]
 
 Runs OSC (the tracking a good policy does) and uniformly random actions (an untrained policy, until
 it leaves the path) on each scenario and prints, per group of entries of the observation table
@@ -20,7 +20,7 @@ import numpy as np
 import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.observation import OBS_SCALE
-from train.scenarios import Scenario, get_scenarios
+from train.evaluation.scenarios import Scenario, get_scenarios
 
 # (first index, end index, what) of the observation table
 GROUPS: tuple[tuple[int, int, str], ...] = (
@@ -82,7 +82,9 @@ def table(scenarios: Sequence[Scenario]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.observation_scales", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m train.studies.observation_scales", description=__doc__.splitlines()[0]
+    )
     parser.add_argument(
         "--scenarios",
         nargs="+",

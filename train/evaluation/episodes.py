@@ -3,7 +3,7 @@
 One episode: ``env = gym.make("PumaTrack-v0", **scenario kwargs)``, ``reset(seed=seed)``, then per
 step the controller's torque ``ctrl(info["time"], info["q"], info["dq"])`` as the normalized action
 (SAC: ``model.predict(obs, deterministic=True)``) until the env terminates or truncates. The
-metrics (``train.scorecard``) use the info of every step, not the reset state; ``wall_s`` times
+metrics (``train.evaluation.scorecard``) use the info of every step, not the reset state; ``wall_s`` times
 reset and steps (not the env's construction).
 
 ``evaluate`` runs all seeds of a scenario, and every path of a path set, as one batch
@@ -27,9 +27,9 @@ import numpy as np
 import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.vector import PumaTrackVectorEnv
-from train.scenarios import Scenario
-from train.scorecard import EpisodeLog, episode_record, path_set_record
-from train.specs import ControllerSpec, load_sac
+from train.evaluation.scenarios import Scenario
+from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
+from train.evaluation.specs import ControllerSpec, load_sac
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
 

@@ -2,7 +2,7 @@
 
 ``Trainer(config, resume)`` validates and builds everything (envs, model, callbacks) and raises
 ``ValueError`` for a bad config or output folder before any step is trained; ``Trainer.run()``
-trains up to ``config.total_steps`` env steps and writes the files of ``train.artifacts``.
+trains up to ``config.total_steps`` env steps and writes the files of ``train.training.artifacts``.
 
 Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the step count
 (``checkpoints/sac_<N>_steps.zip``, plus the replay buffer if configured) and returns with
@@ -46,7 +46,7 @@ from torch import nn
 
 from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
-from train.artifacts import (
+from train.training.artifacts import (
     Checkpoint,
     RunPaths,
     atomic_write_text,
@@ -57,8 +57,8 @@ from train.artifacts import (
     save_model,
     write_eval_rows,
 )
-from train.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
-from train.config import (
+from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
+from train.training.config import (
     EnvConfig,
     SACConfig,
     TrainConfig,

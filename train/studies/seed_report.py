@@ -1,7 +1,7 @@
-"""Every seed of the shipped learned policies against the targets: ``python -m train.seed_report``.
+"""Every seed of the shipped learned policies against the targets: ``python -m train.studies.seed_report``.
 
-    python -m train.seed_report [POLICY_DIR ...] [--out DIR]
-    python -m train.seed_report [POLICY_DIR ...] --curves docs/sac_seeds.png
+    python -m train.studies.seed_report [POLICY_DIR ...] [--out DIR]
+    python -m train.studies.seed_report [POLICY_DIR ...] --curves docs/sac_seeds.png
 
 A policy folder (default: the shipped ``sac_torque`` and ``sac_residual``) keeps each training seed
 in ``seeds/seed_<S>/`` (``model.zip``, ``config.yaml``, ``eval.csv``, ``learning_curve.png``). Each
@@ -21,10 +21,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from train.episodes import evaluate
-from train.scenarios import get_scenarios
-from train.scorecard import to_json
-from train.specs import POLICIES_DIR, SHIPPED_POLICIES, ControllerSpec, sac_spec
+from train.evaluation.episodes import evaluate
+from train.evaluation.scenarios import get_scenarios
+from train.evaluation.scorecard import to_json
+from train.evaluation.specs import POLICIES_DIR, SHIPPED_POLICIES, ControllerSpec, sac_spec
 
 SCENARIOS = ("nominal", "payload", "unseen_paths")
 # (column, target for torque mode, target for residual mode); None: no target. "osc" means "<= OSC's".
@@ -121,7 +121,7 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from train.artifacts import atomic_write, read_eval_rows
+    from train.training.artifacts import atomic_write, read_eval_rows
 
     fig = Figure(figsize=(5.0 * len(folders), 5.5), layout="constrained")
     axes = fig.subplots(2, len(folders), sharex="col", squeeze=False)
@@ -144,7 +144,7 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.seed_report", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0])
     parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in SHIPPED_POLICIES])
     parser.add_argument("--out", type=Path, help="folder for seed_report.json and seed_report.md")
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")

@@ -33,10 +33,10 @@ import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
 from puma_env.rewards import RewardWeights
-from train import typed_data
 from train.algorithms import AlgorithmName
-from train.typed_data import Section, fail, from_mapping, to_dict
-from train.yaml_overrides import apply_overrides, read_yaml
+from train.training import typed_data
+from train.training.typed_data import Section, fail, from_mapping, to_dict
+from train.training.yaml_overrides import apply_overrides, read_yaml
 
 ActionMode = Literal["torque", "residual"]
 ResidualControllerName = Literal["osc", "osc_friction", "osc_observer"]

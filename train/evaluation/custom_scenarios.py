@@ -21,8 +21,8 @@ import yaml
 
 import puma_env
 from puma_env.trajectories import PRESET_NAMES, trajectory_from_config
-from train.scenarios import Scenario
-from train.specs import UsageError
+from train.evaluation.scenarios import Scenario
+from train.evaluation.specs import UsageError
 
 
 @dataclass(frozen=True)

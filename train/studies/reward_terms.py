@@ -1,6 +1,6 @@
 """What each reward term costs per step, for given controllers on C4 and the test set.
 
-    python -m train.reward_terms [--controllers osc sac_torque ...]
+    python -m train.studies.reward_terms [--controllers osc sac_torque ...]
 
 Runs each controller (``puma-eval`` names: the baselines and shipped policies) on ``nominal`` (C4)
 and on every path of the test set, and prints the mean per step of each term of
@@ -18,10 +18,10 @@ import numpy as np
 
 from puma_env.model import load_model, torque_limits
 from puma_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
-from train.episodes import run_episode
-from train.scenarios import get_scenarios
-from train.scorecard import EpisodeLog
-from train.specs import ControllerSpec, discover_policies, load_sac
+from train.evaluation.episodes import run_episode
+from train.evaluation.scenarios import get_scenarios
+from train.evaluation.scorecard import EpisodeLog
+from train.evaluation.specs import ControllerSpec, discover_policies, load_sac
 
 
 def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
@@ -33,7 +33,7 @@ def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.reward_terms", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m train.studies.reward_terms", description=__doc__.split("\n\n")[0])
     parser.add_argument("--controllers", nargs="+", default=["osc", "sac_torque", "sac_residual"])
     args = parser.parse_args(argv)
     policies = {s.name: s for s in discover_policies()[0]}

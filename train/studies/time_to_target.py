@@ -1,6 +1,6 @@
 """Wall time and env steps each training run took to reach a tracking target (from its eval.csv).
 
-    python -m train.time_to_target RUN_DIR [RUN_DIR ...] [--target-mm 5] [--target-mrad 50]
+    python -m train.studies.time_to_target RUN_DIR [RUN_DIR ...] [--target-mm 5] [--target-mrad 50]
 
 For each run folder of ``puma-train``: the first evaluation whose validation tracking RMS is at most
 ``--target-mm`` (and, with ``--target-mrad``, whose orientation RMS is at most that), with its env
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from train.artifacts import RunPaths, read_eval_rows
+from train.training.artifacts import RunPaths, read_eval_rows
 
 
 def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[str, object]:
@@ -50,7 +50,9 @@ def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[st
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.time_to_target", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m train.studies.time_to_target", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--target-mm", type=float, default=5.0)
     parser.add_argument("--target-mrad", type=float, default=None)

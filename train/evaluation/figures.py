@@ -9,7 +9,8 @@
 | c3_kp_sweep.png | C3 "how does the error change with kp": RMS / max error vs a factor on kp | env runs |
 | comparison.png | all evaluated controllers on one scenario: x-y paths and position error | env runs |
 
-Plotting only: the closed-loop runs are made by ``train.episodes`` and ``train.figure_runs`` and passed in.
+Plotting only: the closed-loop runs are made by ``train.evaluation.episodes`` and
+``train.evaluation.figure_runs`` and passed in.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, B1_TIMES, BlendProfile, via_point_spline
-from train.scenarios import Scenario
-from train.scorecard import EpisodeLog, atomic_write_bytes
+from train.evaluation.scenarios import Scenario
+from train.evaluation.scorecard import EpisodeLog, atomic_write_bytes
 
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
 DPI = 110

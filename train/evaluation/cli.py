@@ -4,10 +4,10 @@ With no arguments: the five analytic baselines (and any shipped SAC policy) on t
 scenarios, one seed; prints the scorecard (Markdown) and writes scorecard.json / .csv / .md and the
 seed's figures to a fresh folder ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
-This module is the command line only. The parts, by concern: ``train.specs`` (controllers by name,
-SAC policies and their configs), ``train.episodes`` (one episode, all episodes),
-``train.figure_runs`` (the runs behind the seed's figures), ``train.video`` (``--video``),
-``train.scenarios`` and ``train.scorecard`` (what is run, how it is scored).
+This module is the command line only. The parts, by concern: ``train.evaluation.specs`` (controllers by name,
+SAC policies and their configs), ``train.evaluation.episodes`` (one episode, all episodes),
+``train.evaluation.figure_runs`` (the runs behind the seed's figures), ``train.evaluation.video`` (``--video``),
+``train.evaluation.scenarios`` and ``train.evaluation.scorecard`` (what is run, how it is scored).
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ from collections.abc import Callable, Iterator, Sequence
 from datetime import datetime
 from pathlib import Path
 
-from train.custom_scenarios import PlantOptions, compose
-from train.episodes import evaluate
-from train.figure_runs import draw_figures
-from train.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENARIOS, Scenario
-from train.scorecard import to_json, to_markdown, write_scorecard
-from train.specs import (
+from train.evaluation.custom_scenarios import PlantOptions, compose
+from train.evaluation.episodes import evaluate
+from train.evaluation.figure_runs import draw_figures
+from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENARIOS, Scenario
+from train.evaluation.scorecard import to_json, to_markdown, write_scorecard
+from train.evaluation.specs import (
     BASELINES,
     POLICIES_DIR,
     ControllerSpec,
@@ -36,7 +36,7 @@ from train.specs import (
     sac_spec,
     sb3_available,
 )
-from train.video import check_video_path, write_video
+from train.evaluation.video import check_video_path, write_video
 
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:

@@ -16,7 +16,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
-from train.artifacts import (
+from train.training.artifacts import (
     EvalRow,
     RunPaths,
     append_eval_row,

@@ -11,10 +11,10 @@ import numpy as np
 
 import puma_env
 from puma_env.rendering import RenderingUnavailable, check_render_mode
-from train.episodes import env_kwargs, run_episode
-from train.scenarios import Scenario
-from train.scorecard import atomic_write_bytes
-from train.specs import ControllerSpec, UsageError
+from train.evaluation.episodes import env_kwargs, run_episode
+from train.evaluation.scenarios import Scenario
+from train.evaluation.scorecard import atomic_write_bytes
+from train.evaluation.specs import ControllerSpec, UsageError
 
 VIDEO_FPS = 25
 VIDEO_SIZE = (320, 240)

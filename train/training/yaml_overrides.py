@@ -1,5 +1,5 @@
 """The raw YAML side of a ``puma-train`` config: reading the file and ``--set KEY.PATH=VALUE``
-overrides, before ``train.config`` validates the result into its typed dataclasses."""
+overrides, before ``train.training.config`` validates the result into its typed dataclasses."""
 
 from __future__ import annotations
 
