@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -11,23 +12,91 @@ import pytest
 from puma_env import kinematics
 from puma_env import trajectories as tr
 from puma_env.model import joint_ranges, link_lengths, load_model, torque_limits
+from puma_env.trajectories.feasibility import _when
 
 L1, L2, L3 = link_lengths()
 
 
-def test_rejects_a_circle_out_of_reach_with_time_and_amount():
+def test_rejects_a_circle_out_of_reach_with_when_and_the_worst_sample():
     report = tr.check_feasible(tr.Circle(center=(0.6, 0.35), radius=0.5))
     assert not report.ok
-    # The wrist circle (tool upright): centre (0.6, 0.35 - L3), radius 0.5; its far point overshoots.
-    worst = math.hypot(0.6, 0.35 - L3) + 0.5 - (L1 + L2)
+    # The wrist circle (tool upright): centre c = (0.6, 0.35 - L3), radius 0.5, angle omega t from +x;
+    # its far point (direction beta) overshoots, and it is out of reach within gamma of beta.
+    omega, c = 2 * math.pi / 5, math.hypot(0.6, 0.35 - L3)
+    worst = c + 0.5 - (L1 + L2)
     assert -report.min_reach_margin.value == pytest.approx(worst, abs=2e-4)
-    beta = math.atan2(0.35 - L3, 0.6)  # direction of the far point, reached at t = beta / omega
-    assert report.min_reach_margin.time == pytest.approx(beta / (2 * math.pi / 5), abs=0.011)
-    message = f"out of reach at t={report.min_reach_margin.time:.2f} s by {worst * 1e3:.1f} mm"
-    assert message in report.problems[0]
+    beta = math.atan2(0.35 - L3, 0.6)  # reached at t = beta / omega
+    assert report.min_reach_margin.time == pytest.approx(beta / omega, abs=0.011)
+    gamma = math.acos(((L1 + L2) ** 2 - c**2 - 0.5**2) / (2 * 0.5 * c))
+    leaves, returns = math.floor((beta + gamma) / omega / 0.01), math.ceil((beta - gamma + 2 * math.pi) / omega / 0.01)
+    assert report.problems[0].startswith(
+        f"out of reach at t=0.00 to {leaves / 100:.2f} s and t={returns / 100:.2f} to 5.00 s "
+        f"({leaves + 1 + 501 - returns} of 501 samples, every 0.01 s), the worst at t=0.24 s: the wrist centre "
+        f"{c + 0.5:.4f} m from the shoulder, {worst * 1e3:.1f} mm farther than the arm's reach of "
+    )
     assert np.all(np.isnan(report.torque[report.reach_margin < 0]))
-    with pytest.raises(ValueError, match=r"out of reach at t=0\.24 s by 28\d\.\d mm"):
+    with pytest.raises(ValueError, match=r"^infeasible trajectory: out of reach at t=0\.00 to "):
         report.raise_if_infeasible()
+
+
+def wrist_distances(path: tr.Trajectory, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(sample times, distance of the wrist centre from the shoulder) of a task path, from its samples."""
+    times = tr.sample_times(path.duration, dt)
+    x, y, alpha = path.sample(times)[0].T
+    return times, np.hypot(x - L3 * np.sin(alpha), y - L3 * np.cos(alpha))
+
+
+def test_the_out_of_reach_message_names_when_the_worst_sample_and_the_bound():
+    # Out and back beyond the reach, stopping at the far point: out of reach from the start (the
+    # first violation) to the end, the worst sample at the turn, t = the first segment's duration.
+    path = tr.PolylinePath(((1.2, 0.35), (1.45, 0.35), (1.3, 0.35)))
+    times, distance = wrist_distances(path, 0.01)
+    k = int(np.argmax(distance))
+    turn = tr.segment_duration(0.25, tr.DEFAULT_MAX_SPEED, tr.DEFAULT_MAX_ACCEL)
+    assert times[k] == pytest.approx(turn, abs=0.004) and times[0] == 0.0
+    expected = (
+        f"infeasible trajectory: out of reach at t=0.00 to {path.duration:.2f} s ({times.size} of {times.size} "
+        f"samples, every 0.01 s), the worst at t={times[k]:.2f} s: the wrist centre {distance[k]:.4f} m from the "
+        f"shoulder, {(distance[k] - L1 - L2) * 1e3:.1f} mm farther than the arm's reach of {abs(L1 - L2):.4f} to "
+        f"{L1 + L2:.4f} m"
+    )
+    assert expected == (  # as a reader sees it
+        "infeasible trajectory: out of reach at t=0.00 to 3.75 s (376 of 376 samples, every 0.01 s), the worst at "
+        "t=2.34 s: the wrist centre 1.4624 m from the shoulder, 617.8 mm farther than the arm's reach of 0.0216 to "
+        "0.8446 m"
+    )
+    with pytest.raises(ValueError, match=f"^{re.escape(expected)}$"):
+        tr.check_feasible(path).raise_if_infeasible()
+
+
+def test_the_out_of_reach_message_says_closer_inside_the_inner_bound():
+    # Past the shoulder with the tool upright: the wrist centre passes within |L1 - L2| of it.
+    path = tr.PolylinePath(((-0.01, L3), (0.01, L3)))
+    times, distance = wrist_distances(path, 0.01)
+    k = int(np.argmin(distance))
+    expected = (
+        f"infeasible trajectory: out of reach at t=0.00 to {path.duration:.2f} s ({times.size} of {times.size} "
+        f"samples, every 0.01 s), the worst at t={times[k]:.2f} s: the wrist centre {distance[k]:.4f} m from the "
+        f"shoulder, {(abs(L1 - L2) - distance[k]) * 1e3:.1f} mm closer than the arm's reach of {abs(L1 - L2):.4f} "
+        f"to {L1 + L2:.4f} m"
+    )
+    with pytest.raises(ValueError, match=f"^{re.escape(expected)}$"):
+        tr.check_feasible(path).raise_if_infeasible()
+
+
+def test_when_lists_the_stretches_of_samples():
+    times = np.arange(12) * 0.5
+    assert _when(np.arange(12) == 3, times, 0.5) == "t=1.50 s (1 of 12 samples, every 0.5 s)"
+    mask = np.array([1, 1, 0, 1, 0, 0, 1, 1, 1, 0, 1, 1], bool)
+    assert _when(mask, times, 0.5) == (
+        "t=0.00 to 0.50 s, t=1.50 s, t=3.00 to 4.00 s and 1 more stretch (8 of 12 samples, every 0.5 s)"
+    )
+    assert _when(np.arange(12) % 2 == 0, times, 0.5).endswith(
+        "t=2.00 s and 3 more stretches (6 of 12 samples, every 0.5 s)"
+    )
+    assert _when(mask[:9], times[:9], 0.5) == (
+        "t=0.00 to 0.50 s, t=1.50 s and t=3.00 to 4.00 s (6 of 9 samples, every 0.5 s)"
+    )
 
 
 def test_accepts_the_lab_circle_and_blended_circles():
@@ -92,9 +161,12 @@ def test_rejects_too_much_torque():
     report = tr.check_feasible(fast)
     assert not report.ok and report.max_torque_ratio.value > 1.0
     worst = report.max_abs_torque
-    with pytest.raises(ValueError, match=rf"torque of joint {worst.joint + 1} needs {worst.value:.1f} Nm at t="):
+    limit = torque_limits()[worst.joint]
+    with pytest.raises(
+        ValueError, match=rf"torque of joint {worst.joint + 1} exceeds its limit of {limit:.1f} Nm at t="
+    ):
         report.raise_if_infeasible()
-    assert f"limit {torque_limits()[worst.joint]:.1f} Nm" in report.problems[-1]
+    assert report.problems[-1].endswith(f"the worst at t={worst.time:.2f} s: {worst.value:.1f} Nm")
 
 
 def test_a_heavier_payload_needs_more_torque():
@@ -110,8 +182,14 @@ def test_rejects_leaving_a_joint_range():
     report = tr.check_feasible(move)
     assert not report.ok
     assert report.min_joint_margin.joint == 2 and report.min_joint_margin.value == pytest.approx(-0.2, abs=1e-3)
-    with pytest.raises(ValueError, match=r"joint 3 leaves its range \[-1\.7453, 1\.7453\] rad at t=.* by 0\.2"):
+    with pytest.raises(
+        ValueError, match=r"joint 3 leaves its range \[-1\.7453, 1\.7453\] rad at t=.* 0\.2000 rad above"
+    ):
         report.raise_if_infeasible()
+    assert (
+        f"the worst at t={move.duration:.2f} s: q3 = {hi + 0.2:.4f} rad, 0.2000 rad above the range"
+        in report.problems[0]
+    )
     # joint-limit forces are not counted as motor torque
     assert report.max_torque_ratio.value < 1.0
 
@@ -123,7 +201,14 @@ def test_rejects_a_path_near_a_singularity():
     report = tr.check_feasible(tr.PolylinePath(((0.9, 0.0), (end, 0.0)), orientation=math.pi / 2))
     assert not report.ok and report.min_sigma.value < kinematics.NEAR_SINGULAR_SIGMA
     assert report.min_sigma.time == pytest.approx(report.times[-1])
-    assert any(p.startswith(f"near a singularity at t={report.times[-1]:.2f} s") for p in report.problems)
+    assert any(
+        p.startswith("near a singularity at t=")
+        and p.endswith(
+            f"the worst at t={report.times[-1]:.2f} s: the smallest singular value of J is "
+            f"{report.min_sigma.value:.4g} m/rad, below the threshold {kinematics.NEAR_SINGULAR_SIGMA:g} m/rad"
+        )
+        for p in report.problems
+    )
 
 
 def test_report_arrays_are_read_only_and_inputs_validated():

@@ -71,7 +71,8 @@ class FeasibilityReport:
     sigma_threshold: float  # m/rad
 
     def raise_if_infeasible(self) -> None:
-        """Raise ``ValueError`` listing every problem (time and amount) when not ``ok``."""
+        """Raise ``ValueError`` listing every problem when not ``ok``: when it holds (the stretches of
+        samples), its worst sample and by how much."""
         if not self.ok:
             raise ValueError("infeasible trajectory: " + "; ".join(self.problems))
 
@@ -94,25 +95,29 @@ def sample_times(duration: float, dt: float) -> np.ndarray:
     return np.minimum(times, duration)
 
 
-def _reach_margin(poses: np.ndarray, lengths: LinkLengths) -> np.ndarray:
-    l1, l2, l3 = lengths
-    alpha = poses[:, 2]
-    r = np.hypot(poses[:, 0] - l3 * np.sin(alpha), poses[:, 1] - l3 * np.cos(alpha))
-    return np.minimum(l1 + l2 - r, r - abs(l1 - l2))
+def _wrist_distance(poses: np.ndarray, lengths: LinkLengths) -> np.ndarray:
+    """Distance [m] of the wrist centre x - L3 (sin alpha, cos alpha) from the shoulder."""
+    l3, alpha = lengths[2], poses[:, 2]
+    return np.hypot(poses[:, 0] - l3 * np.sin(alpha), poses[:, 1] - l3 * np.cos(alpha))
+
+
+def _reach_margin(distance: np.ndarray, lengths: LinkLengths) -> np.ndarray:
+    l1, l2, _ = lengths
+    return np.minimum(l1 + l2 - distance, distance - abs(l1 - l2))
 
 
 def _joint_motion(
     trajectory: Trajectory, times: np.ndarray, elbow: Elbow, lengths: LinkLengths, offsets: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(reach margin, reachable mask, q, dq, ddq) with NaN rows where unreachable or singular; q are
-    the chain's angles (the plant's q + ``offsets``)."""
+    """(wrist distance, reachable mask, q, dq, ddq) with NaN rows where unreachable or singular; q
+    are the chain's angles (the plant's q + ``offsets``)."""
     p, dp, ddp = trajectory.sample(times)
     n = times.shape[0]
     if trajectory.space == "joint":
         p = p + offsets
-        return _reach_margin(kinematics.forward(p, lengths), lengths), np.ones(n, bool), p, dp, ddp
-    margin = _reach_margin(p, lengths)
-    reachable = margin >= -_REACH_TOL
+        return _wrist_distance(kinematics.forward(p, lengths), lengths), np.ones(n, bool), p, dp, ddp
+    distance = _wrist_distance(p, lengths)
+    reachable = _reach_margin(distance, lengths) >= -_REACH_TOL
     q, dq, ddq = np.full((n, 3), np.nan), np.full((n, 3), np.nan), np.full((n, 3), np.nan)
     if np.any(reachable):
         q[reachable] = kinematics.inverse(p[reachable], elbow, lengths)
@@ -124,7 +129,7 @@ def _joint_motion(
         jd = kinematics.jacobian_dot(q[regular], dq[regular], lengths)
         rhs = ddp[regular] - np.einsum("nij,nj->ni", jd, dq[regular])
         ddq[regular] = np.linalg.solve(j, rhs[:, :, None])[:, :, 0]
-    return margin, reachable, q, dq, ddq
+    return distance, reachable, q, dq, ddq
 
 
 def _torques(model: mujoco.MjModel, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
@@ -141,16 +146,37 @@ def _torques(model: mujoco.MjModel, q: np.ndarray, dq: np.ndarray, ddq: np.ndarr
     return out
 
 
+def _argmin_flat(values: np.ndarray) -> int:
+    """The flat index of the smallest finite entry of an array with one."""
+    return int(np.argmin(np.where(np.isfinite(values), values, np.inf)))
+
+
 def _argmin(values: np.ndarray, times: np.ndarray) -> Extreme:
     """The smallest finite entry of a (n,) or (n, 3) array with its time (and joint)."""
-    finite = np.where(np.isfinite(values), values, np.inf)
     if not np.any(np.isfinite(values)):
         return _NONE
-    k = int(np.argmin(finite))
+    k = _argmin_flat(values)
     if values.ndim == 1:
         return Extreme(float(values[k]), float(times[k]))
     row, col = divmod(k, values.shape[1])
     return Extreme(float(values[row, col]), float(times[row]), col)
+
+
+def _when(mask: np.ndarray, times: np.ndarray, dt: float) -> str:
+    """Where a (n,) mask holds: ``t=A to B s and t=C s (k of n samples, every dt s)``, its runs of
+    consecutive samples (the first three, then how many more)."""
+    flagged = np.flatnonzero(mask)
+    starts = flagged[np.r_[True, np.diff(flagged) > 1]]
+    ends = flagged[np.r_[np.diff(flagged) > 1, True]]
+    runs = [
+        f"t={times[a]:.2f} s" if a == b else f"t={times[a]:.2f} to {times[b]:.2f} s"
+        for a, b in zip(starts[:3], ends[:3], strict=True)
+    ]
+    if starts.size > 3:
+        more = starts.size - 3
+        runs.append(f"{more} more stretch{'es' if more > 1 else ''}")
+    listed = runs[0] if len(runs) == 1 else ", ".join(runs[:-1]) + " and " + runs[-1]
+    return f"{listed} ({flagged.size} of {times.size} samples, every {dt:g} s)"
 
 
 def check_feasible(
@@ -174,7 +200,8 @@ def check_feasible(
     times = sample_times(float(trajectory.duration), dt)
     # The chain's angles are the plant's q + offsets (the forearm offset: 0 unless pumasim).
     offsets = joint_offsets(model)
-    margin, reachable, chain_q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths, offsets)
+    distance, reachable, chain_q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths, offsets)
+    margin = _reach_margin(distance, lengths)
     q = chain_q - offsets
     sigma = np.full(times.shape, np.nan)
     sigma[reachable] = kinematics.min_singular_value(chain_q[reachable], lengths)
@@ -191,36 +218,44 @@ def check_feasible(
     else:
         ratio_ext = torque_ext = _NONE
 
+    # Each problem: when it holds (every stretch of samples), then its worst sample and by how much.
     problems: list[str] = []
     if not np.all(reachable):
         l1, l2, _ = lengths
-        first = float(times[np.flatnonzero(~reachable)[0]])
+        inner, outer = abs(l1 - l2), l1 + l2
+        worst_r = float(distance[_argmin_flat(margin)])
         problems.append(
-            f"out of reach at t={reach_ext.time:.2f} s by {-reach_ext.value * 1e3:.1f} mm "
-            f"({int(np.sum(~reachable))} of {times.size} samples, the first at t={first:.2f} s; the wrist "
-            f"must stay {abs(l1 - l2):.4f} to {l1 + l2:.4f} m from the shoulder)"
+            f"out of reach at {_when(~reachable, times, dt)}, the worst at t={reach_ext.time:.2f} s: the wrist "
+            f"centre {worst_r:.4f} m from the shoulder, {-reach_ext.value * 1e3:.1f} mm "
+            f"{'farther' if worst_r > outer else 'closer'} than the arm's reach of {inner:.4f} to {outer:.4f} m"
         )
     # A joint trajectory never inverts J, so only a task trajectory fails near a singularity (the
     # lab's B1 passes through the stretched arm, q2 = pi/2, at its via point).
     if trajectory.space == "task" and sigma_ext.value < sigma_threshold:
         problems.append(
-            f"near a singularity at t={sigma_ext.time:.2f} s: smallest singular value "
-            f"{sigma_ext.value:.4g} m/rad < {sigma_threshold:g} m/rad"
+            f"near a singularity at {_when(sigma < sigma_threshold, times, dt)}, the worst at "
+            f"t={sigma_ext.time:.2f} s: the smallest singular value of J is {sigma_ext.value:.4g} m/rad, "
+            f"below the threshold {sigma_threshold:g} m/rad"
         )
     if joint_ext.joint is not None and joint_ext.value < 0.0:
-        lo, hi = ranges[joint_ext.joint]
+        j = joint_ext.joint
+        lo, hi = ranges[j]
+        worst_q = q[_argmin_flat(joint_margin[:, j]), j]
         problems.append(
-            f"joint {joint_ext.joint + 1} leaves its range [{lo:.4f}, {hi:.4f}] rad "
-            f"at t={joint_ext.time:.2f} s by {-joint_ext.value:.4f} rad"
+            f"joint {j + 1} leaves its range [{lo:.4f}, {hi:.4f}] rad at {_when(joint_margin[:, j] < 0, times, dt)}, "
+            f"the worst at t={joint_ext.time:.2f} s: q{j + 1} = {worst_q:.4f} rad, {-joint_ext.value:.4f} rad "
+            f"{'below' if worst_q < lo else 'above'} the range"
         )
     singular = reachable & ~np.all(np.isfinite(torque), axis=1)
     if np.any(singular):
-        first = float(times[np.flatnonzero(singular)[0]])
-        problems.append(f"singular at t={first:.2f} s: the joint velocities are unbounded")
-    if ratio_ext.joint is not None and ratio_ext.value > 1.0:
         problems.append(
-            f"torque of joint {ratio_ext.joint + 1} needs {torque_ext.value:.1f} Nm "
-            f"at t={ratio_ext.time:.2f} s, limit {limits[ratio_ext.joint]:.1f} Nm"
+            f"singular at {_when(singular, times, dt)}: J cannot be inverted there, the joint velocities are unbounded"
+        )
+    if ratio_ext.joint is not None and ratio_ext.value > 1.0:
+        j = ratio_ext.joint
+        problems.append(
+            f"torque of joint {j + 1} exceeds its limit of {limits[j]:.1f} Nm at "
+            f"{_when(ratio[:, j] > 1.0, times, dt)}, the worst at t={ratio_ext.time:.2f} s: {torque_ext.value:.1f} Nm"
         )
     for arr in (times, margin, sigma, joint_margin, torque, limits):
         arr.setflags(write=False)
