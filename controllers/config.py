@@ -16,10 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-import yaml
-
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING
 from puma_env.kinematics import Elbow
+from puma_env.yaml_files import read_yaml_file
 
 Gains = tuple[float, float, float]
 
@@ -193,8 +192,7 @@ def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str
         path = Path(path_or_mapping)
         if not path.is_file():
             raise ValueError(f"controller config file {str(path)!r} does not exist")
-        with path.open(encoding="utf-8") as stream:
-            raw = yaml.safe_load(stream)
+        raw = read_yaml_file(path)  # its errors name the file, line and column
         source = str(path)
     if not isinstance(raw, dict):
         raise ValueError(f"{source} must be a mapping with a 'type' key, got {raw!r}")

@@ -24,8 +24,6 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import MappingProxyType
 
-import yaml
-
 from puma_env.trajectories.base import Trajectory
 from puma_env.trajectories.feasibility import check_feasible
 from puma_env.trajectories.joint import (
@@ -37,6 +35,7 @@ from puma_env.trajectories.joint import (
 from puma_env.trajectories.letters import word_path
 from puma_env.trajectories.paths import PolylinePath, line, polygon
 from puma_env.trajectories.task import BlendedCircle, Circle, blended_circle
+from puma_env.yaml_files import read_yaml_file
 
 _TASK_PRESETS: Mapping[str, Callable[[], Trajectory]] = MappingProxyType(
     {
@@ -127,10 +126,10 @@ def trajectory_from_config(config: Mapping[str, object], check: bool = True) -> 
 
 
 def load_trajectory(path: str | Path, check: bool = True) -> Trajectory:
-    """``trajectory_from_config`` of a YAML file."""
+    """``trajectory_from_config`` of a YAML file; ``ValueError`` naming the file (and the line and
+    column of a YAML error) when it cannot be read, is not YAML or not a valid config."""
     path = Path(path)
-    with path.open(encoding="utf-8") as stream:
-        config = yaml.safe_load(stream)
+    config = read_yaml_file(path)
     if not isinstance(config, Mapping):
         raise ValueError(f"{path}: a trajectory config must be a YAML mapping, got {type(config).__name__}")
     try:

@@ -1,0 +1,50 @@
+"""A config file that is not valid YAML: the error names the file, the line and column, not PyYAML's
+``<unicode string>``; the other problems of a config file keep their wording."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from controllers import load_controller_config
+from puma_env import trajectories as tr
+
+
+def test_a_broken_trajectory_config_names_its_file_and_line(tmp_path: Path):
+    path = tmp_path / "broken_circle.yaml"
+    path.write_text("type: circle\nradius: 0.1\n\tcenter: [0.6, 0.35]\n", encoding="utf-8")  # a tab indents line 3
+    message = (
+        f"{path}: not valid YAML (line 3, column 1: while scanning for the next token found character '\\t' that "
+        "cannot start any token)"
+    )
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        tr.load_trajectory(path)
+
+
+def test_a_broken_controller_config_names_its_file_and_line(tmp_path: Path):
+    path = tmp_path / "broken_osc.yaml"
+    path.write_text("type: osc\nkp: [2500, 1500, 400]\nkv: 20: 100\n", encoding="utf-8")
+    message = f"{path}: not valid YAML (line 3, column 7: mapping values are not allowed here)"
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        load_controller_config(path)
+
+
+def raises_exactly(message: str) -> pytest.RaisesContext[ValueError]:
+    """``pytest.raises`` of a ValueError whose whole message is ``message``."""
+    return pytest.raises(ValueError, match=f"^{re.escape(message)}$")
+
+
+def test_the_other_file_problems_keep_their_wording(tmp_path: Path):
+    path = tmp_path / "list.yaml"
+    path.write_text("- 1\n- 2\n", encoding="utf-8")
+    with raises_exactly(f"{path}: a trajectory config must be a YAML mapping, got list"):
+        tr.load_trajectory(path)
+    with raises_exactly(f"{path} must be a mapping with a 'type' key, got [1, 2]"):
+        load_controller_config(path)
+    missing = tmp_path / "missing.yaml"
+    with raises_exactly(f"controller config file {str(missing)!r} does not exist"):
+        load_controller_config(missing)
+    with raises_exactly(f"{missing}: cannot read it (No such file or directory)"):
+        tr.load_trajectory(missing)
