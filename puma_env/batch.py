@@ -39,11 +39,20 @@ def one_chunk_per_thread(num_envs: int, nthread: int) -> int:
     return -(-num_envs // max(nthread, 1))
 
 
+def data_layout(model: mujoco.MjModel) -> tuple[tuple[str, int], ...]:
+    """The sizes that fix a model's ``MjData`` layout: ``mujoco.rollout`` steps models together
+    only when these agree (the default plant and ``pumasim`` differ in their bodies)."""
+    return tuple(
+        (name, value) for name in dir(model) if name.startswith("n") and type(value := getattr(model, name)) is int
+    )
+
+
 class PlantBatch:
     """The physics of N plants, each row its own ``MjModel`` (the same object where they agree).
 
     Args:
-        models: one model per env, all of one size signature (the same XML).
+        models: one model per env, all with the same state size, actuators, sensors and time
+            step; models of different ``data_layout`` are stepped in one rollout call per layout.
         frame_skip: physics steps per control step.
         nthread: threads of the rollout pool; None = the machine's cores (none for one env).
     """
@@ -62,12 +71,23 @@ class PlantBatch:
         self.nthread = threads
         self.chunk_size = one_chunk_per_thread(n, threads)
         self._pool = mujoco.rollout.Rollout(nthread=threads)
-        self._datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
         self._check_layout(model, nstate)
-        data = mujoco.MjData(model)
-        self._reset_state = np.zeros(nstate)  # time 0, qpos0, at rest (mj_resetData)
-        mujoco.mj_getState(model, data, self._reset_state, STATE_SPEC)
-        self.state = np.tile(self._reset_state, (n, 1))
+        by_layout: dict[tuple[tuple[str, int], ...], list[int]] = {}
+        layouts = {id(m): data_layout(m) for m in self.models}  # once per distinct model
+        for i, m in enumerate(self.models):
+            shape = (mujoco.mj_stateSize(m, STATE_SPEC), m.nu, m.nsensordata, float(m.opt.timestep))
+            if shape != (nstate, model.nu, model.nsensordata, self.timestep):
+                raise ValueError(f"model {i} differs from model 0 in its state, actuators, sensors or time step")
+            by_layout.setdefault(layouts[id(m)], []).append(i)
+        # Per layout: its rows and the MjData of each rollout thread.
+        self._layouts = [
+            (np.array(ids), [mujoco.MjData(self.models[ids[0]]) for _ in range(max(threads, 1))])
+            for ids in by_layout.values()
+        ]
+        self._reset_states = np.zeros((n, nstate))  # per env: time 0, qpos0, at rest (mj_resetData)
+        for i, m in enumerate(self.models):
+            mujoco.mj_getState(m, mujoco.MjData(m), self._reset_states[i], STATE_SPEC)
+        self.state = self._reset_states.copy()
         self._control = np.zeros((n, self.frame_skip, self.nu))
         self._out = np.zeros((n, self.frame_skip, nstate))
         self._sensor = np.zeros((n, self.frame_skip, model.nsensordata))
@@ -111,33 +131,56 @@ class PlantBatch:
         """Put envs ``env_ids`` at time 0 in (qpos, qvel), shapes (k, nq), (k, nv), all else as
         MuJoCo's reset leaves it."""
         nq, nv = self.nq, self.nv
-        self.state[env_ids] = self._reset_state
+        self.state[env_ids] = self._reset_states[env_ids]
         self.state[env_ids, 1 : 1 + nq] = qpos
         self.state[env_ids, 1 + nq : 1 + nq + nv] = qvel
 
-    def step(self, ctrl: np.ndarray) -> np.ndarray:
-        """Hold ``ctrl`` (N, nu) for ``frame_skip`` physics steps in every env; returns the (N,)
+    def step(self, ctrl: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        """Hold ``ctrl`` (N, nu) for ``frame_skip`` physics steps in every env, or in the envs of
+        the bool mask ``active`` (the others keep their state and cost nothing); returns the (N,)
         bool mask of the envs that went unstable (their state is left as before the step)."""
         self._control[:] = ctrl[:, None, :]
+        if active is None and len(self._layouts) == 1:  # the common batch: one call, no copies
+            datas = self._layouts[0][1]
+            self._rollout(self.models, datas, self.state, self._control, self._out, self._sensor, self.chunk_size)
+            return self._advance(slice(None), self._out[:, -1])
+        unstable = np.zeros(self.num_envs, dtype=bool)
+        for rows, datas in self._layouts:
+            ids = rows if active is None else rows[active[rows]]
+            if ids.size:
+                k = ids.size
+                out, sensor = self._out[:k], self._sensor[:k]  # the leading rows serve as scratch
+                models = [self.models[i] for i in ids.tolist()]
+                chunk = one_chunk_per_thread(k, self.nthread)
+                self._rollout(models, datas, self.state[ids], self._control[ids], out, sensor, chunk)
+                unstable[ids] = self._advance(ids, out[:, -1])
+        return unstable
+
+    def _rollout(self, models, datas, state, control, out, sensor, chunk_size: int) -> None:
         self._pool.rollout(
-            self.models,
-            self._datas,
-            self.state,
-            self._control,
+            models,
+            datas,
+            state,
+            control,
             skip_checks=True,
             nstep=self.frame_skip,
-            state=self._out,
-            sensordata=self._sensor,
-            chunk_size=self.chunk_size,
+            state=out,
+            sensordata=sensor,
+            chunk_size=chunk_size,
         )
-        final = self._out[:, -1]
+
+    def _advance(self, rows: np.ndarray | slice, final: np.ndarray) -> np.ndarray:
+        """Take the final states of ``rows`` where the step was regular; their unstable mask."""
+        before = self.state[rows]
         # MuJoCo's reset puts time back to 0 (+ one step); a regular control step adds frame_skip steps.
-        advanced = final[:, 0] > self.state[:, 0] + (self.frame_skip - 0.5) * self.timestep
+        advanced = final[:, 0] > before[:, 0] + (self.frame_skip - 0.5) * self.timestep
         unstable = ~(advanced & np.isfinite(final).all(axis=1))
-        if unstable.any():
+        if isinstance(rows, slice) and not unstable.any():
+            self.state[:] = final
+        elif isinstance(rows, slice):
             self.state[~unstable] = final[~unstable]
         else:
-            self.state[:] = final
+            self.state[rows[~unstable]] = final[~unstable]
         return unstable
 
     def close(self) -> None:

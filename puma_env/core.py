@@ -14,7 +14,6 @@ MuJoCo reaches, summed the same way), so a step looks them up for all envs at on
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -24,9 +23,10 @@ import numpy as np
 
 from puma_env import kinematics
 from puma_env.batch import PlantBatch
-from puma_env.model import joint_offsets, link_lengths, set_friction, set_payload, torque_limits
-from puma_env.observation import OBS_SIZE, observe, observe_integral, track
+from puma_env.model import set_friction, set_payload
+from puma_env.observation import OBS_SIZE, observe, observe_integral
 from puma_env.options import EnvOptions
+from puma_env.plants import PlantSet
 from puma_env.rewards import REWARD_TERMS, reward_terms
 from puma_env.trajectories.sampler import PathSampler
 
@@ -37,13 +37,12 @@ Info = dict[str, np.ndarray]
 class EpisodePlan:
     """A trajectory prepared for episodes: its desired states at the control instants 0 .. K+1
     (K = ``max_steps``; instant K+1 lies past the end, where the trajectory holds its end point at
-    rest, so it stands for every later instant) and the start configuration."""
+    rest, so it stands for every later instant)."""
 
     trajectory: Any
     desired: np.ndarray  # (K + 2, 9): x_d, dx_d, ddx_d
     max_steps: int
     duration: float  # s
-    q0: np.ndarray  # (3,) elbow-down inverse kinematics of the first pose [rad]
 
 
 def env_suffix(i: int, single: bool) -> str:
@@ -83,24 +82,22 @@ class TrackingCore:
         self,
         options: EnvOptions,
         tasks: Sequence[Any],
-        model: mujoco.MjModel,
+        plants: PlantSet,
         frame_skip: int,
-        nominal_friction: tuple[np.ndarray, np.ndarray],
         single: bool = False,
         nthread: int | None = None,
     ) -> None:
         n = len(tasks)
+        if len(plants.models) != n:
+            raise ValueError(f"got {n} tasks for {len(plants.models)} plants")
         self.options = options
         self.num_envs = n
         self.single = single
-        models = [copy.copy(model) for _ in range(n)] if options.randomized else [model] * n
-        self.plants = PlantBatch(models, frame_skip, nthread)
+        self.plant_set = plants
+        self.plants = PlantBatch(plants.models, frame_skip, nthread)
         self.dt = frame_skip * self.plants.timestep
-        self.torque_limits = torque_limits(model)
-        self.lengths = link_lengths(model)
-        # The tip is forward(q + joint_offsets, lengths): the pumasim plant's forearm offset turns the elbow.
-        self.joint_offsets = joint_offsets(model)
-        self._nominal_friction = nominal_friction
+        self.torque_limits = plants.torque_limits
+        self._noise_scale = plants.torque_noise_scale  # per env
         self.samplers = [task if isinstance(task, PathSampler) else None for task in tasks]
         first = {id(s): s(np.random.default_rng(0)) for s in self.samplers if s is not None}
         self.trajectories = [task if s is None else first[id(s)] for task, s in zip(tasks, self.samplers, strict=True)]
@@ -117,8 +114,8 @@ class TrackingCore:
         self.steps = np.zeros(n, dtype=np.int64)
         self.max_steps = np.zeros(n, dtype=np.int64)
         self.duration = np.ones(n)
-        self.payload = np.full(n, options.payload)
-        self.friction_scale = np.full(n, options.friction_scale)
+        self.payload = plants.payload.copy()
+        self.friction_scale = plants.friction_scale.copy()
         self._all = np.arange(n)
         self.previous_action = np.zeros((n, 3))  # the clipped action of the last step, 0 after a reset
         # The pose error summed over the episode's steps times dt [m s, rad s], 0 after a reset.
@@ -126,6 +123,7 @@ class TrackingCore:
         self.obs_size = OBS_SIZE + 3 * (int(options.observe_previous_action) + int(options.observe_error_integral))
         self._last_obs = np.zeros((n, self.obs_size))
         self._last_info: Info = {}
+        self._last_flags = (np.zeros(n, dtype=bool), np.zeros(n, dtype=bool))  # terminated, truncated
 
     @property
     def models(self) -> list[mujoco.MjModel]:
@@ -142,8 +140,7 @@ class TrackingCore:
         times = np.concatenate(([0.0], physics_times[skip - 1 :: skip]))
         p, v, a = (np.asarray(s, dtype=np.float64) for s in trajectory.sample(times))
         desired = np.concatenate((p, v, a), axis=1)
-        q0 = kinematics.inverse(p[0], elbow="down", lengths=self.lengths) - self.joint_offsets
-        return EpisodePlan(trajectory, desired, max_steps, duration, q0)
+        return EpisodePlan(trajectory, desired, max_steps, duration)
 
     def _episode_plan(self, i: int) -> EpisodePlan:
         """Env i's plan for the episode starting now; points env i at its table."""
@@ -190,13 +187,16 @@ class TrackingCore:
                 set_payload(model, self.payload[i])
             if opts.friction_scale_range is not None:
                 self.friction_scale[i] = scale = rng.uniform(*opts.friction_scale_range)
-                viscous, coulomb = self._nominal_friction
+                viscous, coulomb = self.plant_set.nominal_friction[i]
                 set_friction(model, viscous * scale, coulomb * scale)
             plan = self._episode_plan(i)
             self.max_steps[i], self.duration[i] = plan.max_steps, plan.duration
             noise = opts.reset_noise_scale
             perturbation = rng.uniform(-noise, noise, 6)  # q, then dq
-            qpos[row] = plan.q0 + perturbation[:3]
+            geometry = self.plant_set.geometries[self.plant_set.geometry_of[i]]
+            # The start: the first pose by elbow-down inverse kinematics on this env's geometry.
+            q0 = kinematics.inverse(plan.desired[0, :3], elbow="down", lengths=geometry.lengths) - geometry.offsets
+            qpos[row] = q0 + perturbation[:3]
             qvel[row] = perturbation[3:]
         self.plants.reset_rows(ids, qpos, qvel)
         self.steps[ids] = 0
@@ -213,10 +213,13 @@ class TrackingCore:
 
     # --- steps --------------------------------------------------------------------------------
 
-    def step(self, actions: Any, restart: np.ndarray | None = None):
+    def step(self, actions: Any, restart: np.ndarray | None = None, frozen: np.ndarray | None = None):
         """One control step of every env. ``restart`` (N,) bool: envs that start a new episode
         instead (Gymnasium's next-step autoreset): their actions are checked but not applied, and
         they report the reset's observation and info with reward 0 and both flags False.
+        ``frozen`` (N,) bool: envs that do not step at all (an ended episode waiting for its
+        reset): no physics, no draw from their generators; they repeat their last observation,
+        info and flags, with reward 0.
 
         Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
         n, opts, limits = self.num_envs, self.options, self.torque_limits
@@ -225,22 +228,28 @@ class TrackingCore:
         n_clipped = (action != given).sum(axis=1)
         restarting = np.zeros(n, dtype=bool) if restart is None else np.asarray(restart, dtype=bool)
         restarts = restart is not None and bool(restarting.any())
+        still = np.zeros(n, dtype=bool) if frozen is None else np.asarray(frozen, dtype=bool)
+        freezes = frozen is not None and bool(still.any())
+        moving = ~(restarting | still)
         if opts.action_mode == "residual":
             command = self._base_torque() + action * (opts.residual_scale * limits)
         else:
             command = action * limits
-        if opts.torque_noise_scale > 0.0:
-            command = command + self._normal(np.flatnonzero(~restarting), 3, opts.torque_noise_scale) * limits
+        noisy = moving & (self._noise_scale > 0.0)
+        if noisy.any():
+            command = command + self._normal(np.flatnonzero(noisy), 3, self._noise_scale) * limits
         saturated = np.abs(command) >= limits
         torque = command.clip(-limits, limits)
-        unstable = self.plants.step(torque)
-        self.steps += 1
+        unstable = self.plants.step(torque, active=~still if freezes else None)
+        self.steps += ~still
         if restarts:  # their states are replaced: they report as after a reset
             ids = np.flatnonzero(restarting)
             self._start_episodes(ids, whole_batch=False)
             action[ids], torque[ids], saturated[ids], n_clipped[ids], unstable[ids] = 0.0, 0.0, False, 0, False
+        if freezes:
+            action[still] = self.previous_action[still]  # nothing of theirs changes
         obs, info, reward = self._observe(
-            slice(None), action, torque, saturated, n_clipped, ~unstable, stepped=~restarting
+            slice(None), action, torque, saturated, n_clipped, ~(unstable | still), stepped=moving
         )
         off_track = info["position_error"] > opts.max_position_error
         truncated = self.steps >= self.max_steps
@@ -260,7 +269,13 @@ class TrackingCore:
         reason[off_track] = "position_error"
         reason[unstable] = "unstable"
         info["termination_reason"] = reason
+        if freezes:  # what they last reported
+            obs[still], reward[still] = self._last_obs[still], 0.0
+            terminated[still], truncated[still] = self._last_flags[0][still], self._last_flags[1][still]
+            for key, value in self._last_info.items():
+                info[key][still] = value[still]
         self._last_obs, self._last_info = obs, info  # the faces hand out copies
+        self._last_flags = (terminated.copy(), truncated.copy())
         return obs, reward, terminated, truncated, info
 
     def _base_torque(self) -> np.ndarray:
@@ -285,11 +300,13 @@ class TrackingCore:
             raise ValueError(f"residual_controller returned non-finite torques {tau[i].tolist()} [Nm]{where}")
         return tau
 
-    def _normal(self, env_ids: np.ndarray, size: int, scale: float) -> np.ndarray:
-        """(N, size) Gaussian noise, drawn from each listed env's generator (zero elsewhere)."""
+    def _normal(self, env_ids: np.ndarray, size: int, scale: float | np.ndarray) -> np.ndarray:
+        """(N, size) Gaussian noise of std ``scale`` (one, or one per env), drawn from each listed
+        env's generator (zero elsewhere)."""
         out = np.zeros((self.num_envs, size))
+        scales = np.broadcast_to(scale, (self.num_envs,))
         for i in env_ids.tolist():
-            out[i] = self.rngs[i].normal(0.0, scale, size)
+            out[i] = self.rngs[i].normal(0.0, scales[i], size)
         return out
 
     # --- observation, reward, info --------------------------------------------------------------
@@ -302,7 +319,7 @@ class TrackingCore:
         plants = self.plants
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
         desired = self._tables[self._slot[ids], np.minimum(self.steps[ids], self._tables.shape[1] - 1)]
-        tracking = track(q + self.joint_offsets, dq, desired, self.lengths)
+        tracking = self.plant_set.track(ids, q, dq, desired)
         if stepped is not None:
             self.error_integral[ids] += tracking.pose_error * self.dt * stepped[:, None]
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
@@ -340,7 +357,8 @@ class TrackingCore:
         return obs, info, reward
 
     def _remember(self, ids: np.ndarray, obs: np.ndarray, info: Info) -> None:
-        """Keep the rows ``ids`` of what was returned (for an unstable next step)."""
+        """Keep the rows ``ids`` of what was returned (for an unstable or a frozen next step)."""
+        self._last_flags[0][ids], self._last_flags[1][ids] = False, False
         if len(ids) == self.num_envs and np.array_equal(ids, self._all):
             self._last_obs, self._last_info = obs, info  # the faces hand out copies
             return

@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
-from puma_env.model import TARGET_BODY, PlantName, as_plant, load_model, nominal_friction
+from puma_env.model import TARGET_BODY, PlantName, as_plant
 from puma_env.observation import OBS_SIZE
 from puma_env.options import (
     ACTION_MODES,
@@ -29,6 +29,7 @@ from puma_env.options import (
     make_task,
     resolve_frame_skip,
 )
+from puma_env.plants import EnvPlant, PlantSet
 from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
 from puma_env.trajectories import check_feasible
@@ -47,32 +48,6 @@ __all__ = [
     "ResidualBase",
     "RewardWeights",
 ]
-
-
-def idle_stages(model: mujoco.MjModel) -> int:
-    """MuJoCo disable flags for pipeline stages that cannot change a number of this model, each
-    about 10 % of an ``mj_step`` of the plant (benchmarks/RESULTS.md):
-
-    * contacts, when no geom pair can collide (no explicit pairs, no flexes, and every contype or
-      every conaffinity 0, as in the plant): collision detection always finds nothing;
-    * constraint islands, when the model is a single kinematic tree: every constraint then acts on
-      that one tree, the only possible island is the whole problem, and discovering it is pure cost.
-    """
-    flags = 0
-    if not (model.npair or model.nflex) and (not model.geom_contype.any() or not model.geom_conaffinity.any()):
-        flags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    if model.ntree == 1:
-        flags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
-    return int(flags)
-
-
-def env_model(
-    friction_scale: float, payload: float, plant: PlantName, path_points: np.ndarray | None = None
-) -> mujoco.MjModel:
-    """The plant as the env simulates it (idle pipeline stages off)."""
-    model = load_model(friction_scale=friction_scale, payload=payload, path_points=path_points, plant=plant)
-    model.opt.disableflags |= idle_stages(model)
-    return model
 
 
 def scalar_info(info: Mapping[str, np.ndarray], i: int = 0) -> dict[str, Any]:
@@ -224,13 +199,10 @@ class PumaTrackEnv(gym.Env):
         height: int = 480,
         plant: PlantName = "default",
     ) -> None:
-        self.plant = as_plant(plant)
+        env_plant = EnvPlant(as_plant(plant), payload, friction_scale, torque_noise_scale)
         sampled = is_sampled(trajectory)
         fixed = None if sampled else make_task(trajectory, None)
         self.options = EnvOptions(
-            friction_scale=friction_scale,
-            payload=payload,
-            torque_noise_scale=torque_noise_scale,
             observation_noise_scale=observation_noise_scale,
             reward_weights=reward_weights,  # type: ignore[arg-type]  (validated and converted)
             reset_noise_scale=reset_noise_scale,
@@ -244,8 +216,9 @@ class PumaTrackEnv(gym.Env):
             observe_error_integral=observe_error_integral,
             error_observation_gain=error_observation_gain,
         )
-        for field in fields(EnvOptions):  # the validated arguments as attributes (env.payload, ...)
-            setattr(self, field.name, getattr(self.options, field.name))
+        for source in (env_plant, self.options):  # the validated arguments as attributes (env.payload, ...)
+            for field in fields(source):
+                setattr(self, field.name, getattr(source, field.name))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         check_render_mode(render_mode)  # no display or GL backend: a clear error now, not a crash later
@@ -254,16 +227,15 @@ class PumaTrackEnv(gym.Env):
         if render_mode is not None and not sampled:
             times = np.linspace(0.0, fixed.duration, 240)
             path = fixed.sample(times)[0][:, :2]
-        model = env_model(self.options.friction_scale, self.options.payload, self.plant, path)
+        plants = PlantSet([env_plant], self.options.randomized, path_points=path)
+        model = plants.model
         self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
         self.dt = self.frame_skip * model.opt.timestep
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         if fixed is not None:
             check_feasible(fixed, model).raise_if_infeasible()
         task = make_task(trajectory, model) if sampled else fixed
-        self.core = TrackingCore(
-            self.options, [task], model, self.frame_skip, nominal_friction(load_model(plant=self.plant)), single=True
-        )
+        self.core = TrackingCore(self.options, [task], plants, self.frame_skip, single=True)
         self.torque_limits = self.core.torque_limits
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)

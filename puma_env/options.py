@@ -97,24 +97,25 @@ def make_task(trajectory: Any, model: Any) -> Any:
     return make_trajectory(trajectory)
 
 
-def make_tasks(trajectory: Any, num_envs: int, model: Any) -> list[Any]:
-    """One task per env (``make_task``): a single spec shared by all, or a sequence (list or
-    tuple) of ``num_envs`` specs."""
+def make_tasks(trajectory: Any, num_envs: int, models: Sequence[Any]) -> list[Any]:
+    """One task per env (``make_task`` on env i's plant ``models[i]``): a single spec shared by all
+    (one task object per distinct plant), or a sequence (list or tuple) of ``num_envs`` specs."""
     if isinstance(trajectory, (list, tuple)):
         if len(trajectory) != num_envs:
             raise ValueError(f"trajectory: got a sequence of {len(trajectory)} for num_envs={num_envs}")
-        return [make_task(t, model) for t in trajectory]
-    shared = make_task(trajectory, model)
-    return [shared] * num_envs
+        return [make_task(t, model) for t, model in zip(trajectory, models, strict=True)]
+    if not is_sampled(trajectory):
+        return [make_task(trajectory, models[0])] * num_envs
+    shared = {id(model): model for model in models}
+    samplers = {key: make_task(trajectory, model) for key, model in shared.items()}
+    return [samplers[id(model)] for model in models]
 
 
 @dataclass(frozen=True)
 class EnvOptions:
-    """The validated physics-and-task arguments of ``PumaTrack-v0`` (see its docstring table)."""
+    """The validated task arguments of ``PumaTrack-v0`` that every env of a batch shares (see its
+    docstring table); each env's plant is a ``puma_env.plants.EnvPlant``."""
 
-    friction_scale: float = 1.0
-    payload: float = 0.0
-    torque_noise_scale: float = 0.0
     observation_noise_scale: float = 0.0
     reward_weights: RewardWeights = RewardWeights()  # noqa: RUF009 (frozen, so shared safely)
     reset_noise_scale: float = 1e-3
@@ -130,8 +131,7 @@ class EnvOptions:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        for name in ("friction_scale", "payload", "torque_noise_scale", "observation_noise_scale",
-                     "reset_noise_scale", "residual_scale"):  # fmt: skip
+        for name in ("observation_noise_scale", "reset_noise_scale", "residual_scale"):
             set_(self, name, check_scalar(name, getattr(self, name)))
         for name in ("max_position_error", "error_observation_gain"):
             set_(self, name, check_scalar(name, getattr(self, name), strict=True))

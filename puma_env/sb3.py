@@ -8,7 +8,7 @@ SB3's conventions, as its ``DummyVecEnv`` keeps them: an env whose episode ends 
 same step; its last observation is ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time; ``seed(s)`` seeds
 env i with s + i at the next ``reset()``. Env i then equals a ``DummyVecEnv`` of single
-``PumaTrack-v0`` envs, step for step. Requires stable-baselines3 (the ``train`` extra).
+``PumaTrack-v0`` envs, step for step. Requires stable-baselines3 (the ``rl`` extra).
 """
 
 from __future__ import annotations

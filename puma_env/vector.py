@@ -35,9 +35,9 @@ from gymnasium.vector.utils import batch_space
 
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
-from puma_env.env import env_model
-from puma_env.model import TARGET_BODY, PlantName, as_plant, load_model, nominal_friction
+from puma_env.model import TARGET_BODY, PlantName
 from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_tasks, resolve_frame_skip
+from puma_env.plants import PlantSet, env_plants
 from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
 from puma_env.trajectories import check_feasible
@@ -51,6 +51,16 @@ def batched_info(info: Mapping[str, np.ndarray], mask: np.ndarray) -> dict[str, 
     for key in info:
         out[f"_{key}"] = mask
     return out
+
+
+def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    """``mode`` as one of the modes this env supports: an ``AutoresetMode``, its value
+    (``"NextStep"``) or its name in lower case (``"next_step"``)."""
+    for supported in PumaTrackVectorEnv.AUTORESET_MODES:
+        if mode is supported or mode in (supported.value, supported.name.lower()):
+            return supported
+    names = ", ".join(repr(m.name.lower()) for m in PumaTrackVectorEnv.AUTORESET_MODES)
+    raise ValueError(f"autoreset_mode must be one of {names} (or the AutoresetMode), got {mode!r}")
 
 
 def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[int | None]:
@@ -69,6 +79,7 @@ class PumaTrackVectorEnv(VectorEnv):
     """N planar PUMAs tracking their trajectories in one batch (see the module doc)."""
 
     metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
+    AUTORESET_MODES: ClassVar[tuple[AutoresetMode, ...]] = (AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED)
 
     def __init__(
         self,
@@ -76,9 +87,9 @@ class PumaTrackVectorEnv(VectorEnv):
         trajectory: str | Mapping[str, Any] | Any = "blended_circles",
         frame_skip: int = 10,
         control_dt: float | None = None,
-        friction_scale: float = 1.0,
-        payload: float = 0.0,
-        torque_noise_scale: float = 0.0,
+        friction_scale: float | Sequence[float] = 1.0,
+        payload: float | Sequence[float] = 0.0,
+        torque_noise_scale: float | Sequence[float] = 0.0,
         observation_noise_scale: float = 0.0,
         reward_weights: RewardWeights | Mapping[str, float] | None = None,
         reset_noise_scale: float = 1e-3,
@@ -94,7 +105,8 @@ class PumaTrackVectorEnv(VectorEnv):
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
-        plant: PlantName = "default",
+        plant: PlantName | Sequence[PlantName] = "default",
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
@@ -102,10 +114,8 @@ class PumaTrackVectorEnv(VectorEnv):
             raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
         check_render_mode(render_mode)  # no GL backend: a clear error now, not a crash later
         self.num_envs = n = int(num_envs)
+        self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.options = EnvOptions(
-            friction_scale=friction_scale,
-            payload=payload,
-            torque_noise_scale=torque_noise_scale,
             observation_noise_scale=observation_noise_scale,
             reward_weights=reward_weights,  # type: ignore[arg-type]  (validated and converted)
             reset_noise_scale=reset_noise_scale,
@@ -119,23 +129,28 @@ class PumaTrackVectorEnv(VectorEnv):
             observe_error_integral=observe_error_integral,
             error_observation_gain=error_observation_gain,
         )
-        self.plant = as_plant(plant)
-        model = env_model(self.options.friction_scale, self.options.payload, self.plant)
+        self.env_plants = env_plants(n, plant, payload, friction_scale, torque_noise_scale)
+        plants = PlantSet(self.env_plants, self.options.randomized)
+        model = plants.model
         self.frame_skip = resolve_frame_skip(frame_skip, control_dt, model.opt.timestep)
         self.dt = self.frame_skip * model.opt.timestep
-        tasks = make_tasks(trajectory, n, model)
-        for task in {id(t): t for t in tasks}.values():
-            if not isinstance(task, PathSampler):  # sampled paths are feasible by construction
-                check_feasible(task, model).raise_if_infeasible()
-        self.core = TrackingCore(
-            self.options, tasks, model, self.frame_skip, nominal_friction(load_model(plant=self.plant))
-        )
+        tasks = make_tasks(trajectory, n, plants.shared_models)
+        checked: set[tuple[int, int]] = set()
+        for i, task in enumerate(tasks):  # each path on each plant it runs on, once
+            key = (id(task), id(plants.shared_models[i]))
+            if not isinstance(task, PathSampler) and key not in checked:  # sampled paths are feasible by construction
+                checked.add(key)
+                try:
+                    check_feasible(task, plants.shared_models[i]).raise_if_infeasible()
+                except ValueError as error:
+                    raise ValueError(f"{error}{'' if len(set(self.env_plants)) == 1 else f' (env {i})'}") from None
+        self.core = TrackingCore(self.options, tasks, plants, self.frame_skip)
         self.torque_limits = self.core.torque_limits
         self.render_mode = render_mode
         self._size = (int(width), int(height))
         self._renderer: CheckedRenderer | None = None
         self._render_data: mujoco.MjData | None = None
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt), "autoreset_mode": self.autoreset_mode}
         self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)
         self.action_space = batch_space(self.single_action_space, n)
@@ -168,10 +183,18 @@ class PumaTrackVectorEnv(VectorEnv):
         return full_obs, batched_info(full_info, mask)
 
     def step(self, actions: Any):
-        obs, reward, terminated, truncated, info = self.core.step(actions, restart=self._autoreset)
+        """One step of every env. Next-step autoreset: an env whose episode ended at the last step
+        resets now. Autoreset disabled: it is frozen until ``reset`` names it (``reset_mask``); it
+        costs no physics and repeats its last observation, info and flags with reward 0, and its
+        entries of the info's ``_key`` masks are False."""
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+            obs, reward, terminated, truncated, info = self.core.step(actions, restart=self._autoreset)
+            reported = np.ones(self.num_envs, dtype=bool)
+        else:
+            obs, reward, terminated, truncated, info = self.core.step(actions, frozen=self._autoreset)
+            reported = ~self._autoreset
         self._autoreset = terminated | truncated
-        every_env = np.ones(self.num_envs, dtype=bool)
-        return obs.copy(), reward, terminated, truncated, batched_info(info, every_env)
+        return obs.copy(), reward, terminated, truncated, batched_info(info, reported)
 
     @property
     def trajectories(self) -> list[Any]:

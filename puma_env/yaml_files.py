@@ -38,6 +38,6 @@ def read_yaml_file(path: str | os.PathLike[str], loader: type[yaml.SafeLoader] =
     except UnicodeDecodeError as error:
         raise YAMLFileError(f"{path}: cannot read it (not UTF-8 text: {error.reason})") from None
     try:
-        return yaml.load(text, Loader=loader)  # noqa: S506 (a SafeLoader or a subclass of it)
+        return yaml.load(text, Loader=loader)
     except yaml.YAMLError as error:
         raise YAMLFileError(f"{path}: not valid YAML ({yaml_error_text(error)})") from None

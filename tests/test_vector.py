@@ -213,7 +213,8 @@ def test_reset_mask_resets_only_the_masked_envs():
 def test_vector_env_takes_the_single_env_arguments():
     single = list(inspect.signature(PumaTrackEnv.__init__).parameters.items())[1:]
     vector = list(inspect.signature(PumaTrackVectorEnv.__init__).parameters.items())[2:]
-    assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector]
+    assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector[:-1]]
+    assert vector[-1][0] == "autoreset_mode"  # the vector env's own argument
     with pytest.raises(ValueError, match="num_envs must be a whole number >= 1, got 0"):
         make_vec(0)
     with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array' for the vector env, got 'human'"):

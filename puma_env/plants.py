@@ -1,0 +1,200 @@
+"""Each env's plant: which model (``default`` or ``pumasim``), its payload, friction and torque noise.
+
+The single env has one plant; the vector env takes each of ``plant``, ``payload``,
+``friction_scale`` and ``torque_noise_scale`` either as one value for every env or as a sequence of
+``num_envs`` values, so one batch can hold, say, the nominal plant, a payload and the course
+simulator side by side. ``PlantSet`` compiles one model per distinct plant (envs that agree share
+it) and groups the envs by geometry, since the tip's kinematics depends on the plant's link lengths
+and joint offsets.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import mujoco
+import numpy as np
+
+from puma_env.model import (
+    LinkLengths,
+    Plant,
+    PlantName,
+    as_plant,
+    joint_offsets,
+    link_lengths,
+    load_model,
+    nominal_friction,
+    torque_limits,
+)
+from puma_env.observation import Tracking, track
+from puma_env.options import check_scalar
+
+T = TypeVar("T")
+
+
+def idle_stages(model: mujoco.MjModel) -> int:
+    """MuJoCo disable flags for pipeline stages that cannot change a number of this model, each
+    about 10 % of an ``mj_step`` of the plant (benchmarks/RESULTS.md):
+
+    * contacts, when no geom pair can collide (no explicit pairs, no flexes, and every contype or
+      every conaffinity 0, as in the plant): collision detection always finds nothing;
+    * constraint islands, when the model is a single kinematic tree: every constraint then acts on
+      that one tree, the only possible island is the whole problem, and discovering it is pure cost.
+    """
+    flags = 0
+    if not (model.npair or model.nflex) and (not model.geom_contype.any() or not model.geom_conaffinity.any()):
+        flags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
+    if model.ntree == 1:
+        flags |= mujoco.mjtDisableBit.mjDSBL_ISLAND
+    return int(flags)
+
+
+def env_model(
+    friction_scale: float, payload: float, plant: PlantName, path_points: np.ndarray | None = None
+) -> mujoco.MjModel:
+    """The plant as the env simulates it (idle pipeline stages off)."""
+    model = load_model(friction_scale=friction_scale, payload=payload, path_points=path_points, plant=plant)
+    model.opt.disableflags |= idle_stages(model)
+    return model
+
+
+@dataclass(frozen=True)
+class EnvPlant:
+    """One env's plant (validated): the model, a point mass at the tool tip [kg], a factor on the
+    viscous and Coulomb friction, and the std of the torque noise as a fraction of each limit."""
+
+    plant: Plant = Plant.DEFAULT
+    payload: float = 0.0
+    friction_scale: float = 1.0
+    torque_noise_scale: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "plant", as_plant(self.plant))
+        for name in ("payload", "friction_scale", "torque_noise_scale"):
+            object.__setattr__(self, name, check_scalar(name, getattr(self, name)))
+
+    @property
+    def model_key(self) -> tuple[Plant, float, float]:
+        """What the compiled model depends on (the torque noise is applied by the env)."""
+        return self.plant, self.payload, self.friction_scale
+
+
+def _per_env(name: str, value: Any, num_envs: int, check: Callable[[str, Any], T]) -> list[T]:
+    """``value`` for every env, or the sequence of ``num_envs`` values, each checked by ``check``;
+    an error names the env whose value is bad."""
+    if isinstance(value, (list, tuple, np.ndarray)):
+        values = list(value)
+        if len(values) != num_envs:
+            raise ValueError(f"{name}: a sequence must have num_envs={num_envs} entries, got {len(values)}")
+        out = []
+        for i, v in enumerate(values):
+            try:
+                out.append(check(name, v))
+            except ValueError as error:
+                raise ValueError(f"{error} (env {i})") from None
+        return out
+    return [check(name, value)] * num_envs
+
+
+def _check_plant(name: str, value: Any) -> Plant:
+    try:
+        return Plant(value)
+    except ValueError:
+        raise ValueError(f"{name} must be one of {[p.value for p in Plant]}, got {value!r}") from None
+
+
+def env_plants(
+    num_envs: int,
+    plant: PlantName | Sequence[PlantName],
+    payload: float | Sequence[float],
+    friction_scale: float | Sequence[float],
+    torque_noise_scale: float | Sequence[float],
+) -> tuple[EnvPlant, ...]:
+    """Each env's ``EnvPlant`` from per-env or shared arguments (see the module doc)."""
+    columns = (
+        _per_env("plant", plant, num_envs, _check_plant),
+        _per_env("payload", payload, num_envs, check_scalar),
+        _per_env("friction_scale", friction_scale, num_envs, check_scalar),
+        _per_env("torque_noise_scale", torque_noise_scale, num_envs, check_scalar),
+    )
+    return tuple(EnvPlant(*row) for row in zip(*columns, strict=True))
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The tip's kinematics of a group of envs: ``kinematics.forward(q + offsets, lengths)``."""
+
+    lengths: LinkLengths
+    offsets: np.ndarray  # (3,) rad
+    env_ids: np.ndarray  # the envs of this geometry
+
+
+class PlantSet:
+    """The compiled models of a batch and what the core reads from them.
+
+    Args:
+        plants: one ``EnvPlant`` per env.
+        randomized: True when each episode draws its own payload or friction: every env then
+            gets a model of its own (a copy), else envs with equal plants share one model object.
+        path_points: drawn in every model (the single env's rendered path).
+    """
+
+    def __init__(
+        self, plants: Sequence[EnvPlant], randomized: bool = False, path_points: np.ndarray | None = None
+    ) -> None:
+        self.plants = tuple(plants)
+        compiled: dict[tuple[Plant, float, float], mujoco.MjModel] = {}
+        for p in self.plants:
+            if p.model_key not in compiled:
+                compiled[p.model_key] = env_model(p.friction_scale, p.payload, p.plant, path_points)
+        shared = [compiled[p.model_key] for p in self.plants]
+        self.shared_models = shared  # before the per-env copies: what a task is checked on
+        self.models: list[mujoco.MjModel] = [copy.copy(m) for m in shared] if randomized else shared
+        limits = {tuple(torque_limits(m)) for m in compiled.values()}
+        if len(limits) != 1:
+            raise ValueError(f"the envs of one batch must share their torque limits, got {sorted(limits)} [Nm]")
+        self.torque_limits = torque_limits(self.models[0])
+        nominal = {plant: nominal_friction(load_model(plant=plant)) for plant in {p.plant for p in self.plants}}
+        self.nominal_friction = [nominal[p.plant] for p in self.plants]  # what friction_scale_range scales
+        self.payload = np.array([p.payload for p in self.plants])
+        self.friction_scale = np.array([p.friction_scale for p in self.plants])
+        self.torque_noise_scale = np.array([p.torque_noise_scale for p in self.plants])
+        by_geometry: dict[tuple[float, ...], list[int]] = {}
+        for i, model in enumerate(self.models):
+            key = (*link_lengths(model), *joint_offsets(model))
+            by_geometry.setdefault(key, []).append(i)
+        self.geometries = tuple(
+            Geometry(link_lengths(self.models[ids[0]]), joint_offsets(self.models[ids[0]]), np.array(ids))
+            for ids in by_geometry.values()
+        )
+        self.geometry_of = np.zeros(len(self.plants), dtype=np.intp)  # env i's geometry
+        for k, geometry in enumerate(self.geometries):
+            self.geometry_of[geometry.env_ids] = k
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The first env's model (the one of every env when the batch has one plant)."""
+        return self.models[0]
+
+    def track(self, ids: np.ndarray | slice, q: np.ndarray, dq: np.ndarray, desired: np.ndarray) -> Tracking:
+        """``observation.track`` of envs ``ids`` (rows of q, dq, desired), each on its own geometry.
+        A row gets the same digits in any group: the kinematics works row by row."""
+        if len(self.geometries) == 1:
+            geometry = self.geometries[0]
+            return track(q + geometry.offsets, dq, desired, geometry.lengths)
+        group = self.geometry_of[ids]
+        parts = []
+        for k, geometry in enumerate(self.geometries):
+            rows = np.flatnonzero(group == k)
+            if rows.size:
+                parts.append((rows, track(q[rows] + geometry.offsets, dq[rows], desired[rows], geometry.lengths)))
+        fields = []
+        for f, first in enumerate(parts[0][1]):
+            out = np.empty((len(group), *first.shape[1:]))
+            for rows, part in parts:
+                out[rows] = part[f]
+            fields.append(out)
+        return Tracking(*fields)
