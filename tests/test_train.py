@@ -154,7 +154,7 @@ class _TerminateAt(BaseCallback):
         return True
 
 
-def test_interrupt_saves_a_checkpoint_with_the_step_count(tmp_path: Path) -> None:
+def test_interrupt_saves_a_checkpoint_and_the_model_with_the_step_count(tmp_path: Path) -> None:
     from train.training.sac import Trainer
 
     trainer = Trainer(smoke_config(tmp_path / "run"), verbose=0)
@@ -168,8 +168,8 @@ def test_interrupt_saves_a_checkpoint_with_the_step_count(tmp_path: Path) -> Non
     paths = RunPaths(tmp_path / "run")
     checkpoint = latest_checkpoint(paths)
     assert checkpoint.steps == 120 and checkpoint.replay_buffer is not None
-    assert not paths.model.exists()  # the run did not finish: no final model
     assert SAC.load(checkpoint.model, device="cpu").num_timesteps == 120
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 120  # the model as it stopped, at the top
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is restored
 
 
@@ -201,7 +201,7 @@ def test_zero_initial_mean_starts_the_policy_at_action_zero(tmp_path: Path, zero
     trainer = Trainer(smoke_config(tmp_path / "run", f"sac.policy_kwargs.zero_initial_mean={zero_mean}"), verbose=0)
     obs = np.random.default_rng(0).normal(size=(16, *trainer.env.observation_space.shape))
     action, _ = trainer.model.predict(obs, deterministic=True)
-    trainer.env.close()
+    trainer.close()
     assert action.shape == (16, 3)
     if zero_mean:
         np.testing.assert_array_equal(action, 0.0)

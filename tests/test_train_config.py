@@ -6,6 +6,7 @@ The configs are checked against configs/sac_smoke.yaml (1 s episodes, [16, 16] n
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import fields, replace
 from pathlib import Path
 
@@ -13,6 +14,7 @@ import pytest
 import yaml
 from train_helpers import ROOT, SMOKE, write_yaml
 
+from train.training.artifacts import EvalRow, append_eval_row
 from train.training.cli import main
 from train.training.config import (
     ACTIVATIONS,
@@ -162,16 +164,38 @@ def test_cli_reports_a_bad_config_in_one_line(argv, needle, capsys, tmp_path: Pa
     assert not (tmp_path / "never").exists()  # nothing was started
 
 
-def test_cli_reports_a_missing_or_broken_file(capsys, tmp_path: Path) -> None:
-    for path, needle in ((tmp_path / "missing.yaml", "cannot read config file"),
-                         (tmp_path / "broken.yaml", "is not valid YAML")):  # fmt: skip
-        if path.name == "broken.yaml":
-            path.write_text("sac: [1, 2\n", encoding="utf-8")
-        with pytest.raises(SystemExit) as exit_:
-            main([str(path)])
-        assert exit_.value.code == 2
-        err = capsys.readouterr().err
-        assert err.count("\n") == 1 and needle in err
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (None, "{path}: cannot read it (No such file or directory)"),
+        ("sac: [1, 2\n", "{path}: not valid YAML (line 2, column 1: while parsing a flow sequence expected ',' or ']'"),
+        ("sac:\n  gamma: 0.9\n bad: 1\n", "{path}: not valid YAML (line 3, column 2: "),
+        ("- 1\n- 2\n", "{path}: expected a mapping of config keys at the top level, got [1, 2]"),
+    ],
+)
+def test_cli_names_the_file_and_line_of_a_missing_or_broken_file(
+    text: str | None, message: str, capsys, tmp_path: Path
+) -> None:
+    path = tmp_path / "config.yaml"
+    if text is not None:
+        path.write_text(text, encoding="utf-8")
+    with pytest.raises(SystemExit) as exit_:
+        main([str(path), "--out", str(tmp_path / "never")])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "<unicode string>" not in err and "Traceback" not in err
+    assert err.startswith("puma-train: error: " + message.format(path=path)), err
+    assert not (tmp_path / "never").exists()
+
+
+def test_a_resume_names_a_broken_config_yaml_of_the_run_folder(capsys, tmp_path: Path) -> None:
+    saved = tmp_path / "run" / "config.yaml"
+    saved.parent.mkdir()
+    saved.write_text("total_steps: [300\n", encoding="utf-8")
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(saved.parent), "--resume"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.startswith(f"puma-train: error: {saved}: not valid YAML (line 2, column 1: ")
 
 
 def test_cli_help_explains_every_key(capsys) -> None:
@@ -183,6 +207,20 @@ def test_cli_help_explains_every_key(capsys) -> None:
         assert option in out
     for line in reference():
         assert line.split(" ")[0] in out
+
+
+def test_the_help_lists_the_columns_eval_csv_is_written_with(capsys, tmp_path: Path) -> None:
+    written = tmp_path / "eval.csv"
+    append_eval_row(
+        written, EvalRow(timesteps=1, mean_return=0.0, mean_length=1.0, tracking_rms_mm=1.0, max_error_mm=1.0)
+    )
+    header = written.read_text(encoding="utf-8").splitlines()[0].split(",")
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    listed = re.search(r"eval\.csv \(a row per evaluation; columns: ([^)]*)\)", out)
+    assert listed is not None, out
+    assert listed.group(1).split(", ") == header
 
 
 def test_cli_check_prints_the_resolved_config(capsys) -> None:

@@ -1,9 +1,12 @@
-"""What the puma-train tests share: the smoke config and a YAML writer."""
+"""What the puma-train tests share: the smoke config, a YAML writer and an interrupt at a step count."""
 
 from __future__ import annotations
 
+import os
+import signal
 from pathlib import Path
 
+import pytest
 import yaml
 
 from train.training.config import TrainConfig, load_config
@@ -19,3 +22,20 @@ def smoke_config(out: Path, *overrides: str) -> TrainConfig:
 def write_yaml(path: Path, data: object) -> Path:
     path.write_text(yaml.safe_dump(data), encoding="utf-8")
     return path
+
+
+def interrupt_at(monkeypatch: pytest.MonkeyPatch, steps: int) -> None:
+    """Send this process SIGTERM (which a run takes as Ctrl-C) once, when a run reaches ``steps`` env
+    steps: a hook on the checkpoint callback, which every run of the CLI has."""
+    from train.training.callbacks import AtomicCheckpointCallback
+
+    original = AtomicCheckpointCallback._on_step
+    sent: list[int] = []
+
+    def on_step(self: AtomicCheckpointCallback) -> bool:
+        if self.num_timesteps == steps and not sent:
+            sent.append(steps)
+            os.kill(os.getpid(), signal.SIGTERM)
+        return original(self)
+
+    monkeypatch.setattr(AtomicCheckpointCallback, "_on_step", on_step)

@@ -2,8 +2,9 @@
 
 Layout of an output folder::
 
+    .lock                            held by the run using the folder (``RunLock``)
     config.yaml                      the resolved config
-    model.zip                        the final model (SB3 ``SAC.save``)
+    model.zip                        the model at the end of the run, also after Ctrl-C (SB3 ``SAC.save``)
     eval.csv                         one row per evaluation (``EVAL_COLUMNS``)
     learning_curve.png               tracking RMS [mm] (log) and episode length vs steps
     best/best_model.zip              the model of the evaluation with the highest return
@@ -13,7 +14,9 @@ Layout of an output folder::
 
 Every model, buffer, config and figure is written to a temporary name in its folder and then
 moved over the final name with ``os.replace``, so an interrupted run never leaves a partial file
-under a final name (only a stray ``.<name>.*.tmp*`` file at worst).
+under a final name (only a stray ``.<name>.*.tmp*`` file at worst). A run holds an exclusive
+``fcntl.flock`` on ``.lock`` (``RunLock``), so a second run on the same folder is refused instead
+of writing the same files; the lock goes with the process, so a crashed run leaves none behind.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import math
 import os
 import re
 import secrets
+import sys
 from collections.abc import Callable
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
@@ -49,6 +53,10 @@ class RunPaths:
     @property
     def eval_csv(self) -> Path:
         return self.root / "eval.csv"
+
+    @property
+    def lock(self) -> Path:
+        return self.root / ".lock"
 
     @property
     def learning_curve(self) -> Path:
@@ -132,6 +140,60 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
     steps, model = max(found)
     buffer = paths.replay_buffer(steps)
     return Checkpoint(steps, model, buffer if buffer.is_file() else None)
+
+
+# --- the run lock ----------------------------------------------------------------------------------
+
+
+def _lock(paths: RunPaths, create: bool) -> int | None:
+    """An open descriptor of ``paths.lock`` holding its ``flock`` (None: no lock file to take, or
+    no ``flock`` on this platform); a ``ValueError`` naming the folder when another process holds it."""
+    if sys.platform == "win32":
+        return None
+    import fcntl
+
+    try:
+        fd = os.open(paths.lock, os.O_RDWR | (os.O_CREAT if create else 0), 0o644)
+    except FileNotFoundError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+        os.close(fd)
+        raise ValueError(
+            f"out_dir {str(paths.root)!r} is in use by another puma-train run (pid {holder}); "
+            "wait for it to end or pass --out DIR for a new run"
+        ) from None
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+class RunLock:
+    """Exclusive use of a run folder while this object holds it: an ``flock`` on ``DIR/.lock``,
+    which names this process's pid for the error of the run it keeps out. The lock file stays
+    (deleting it would let a run waiting on the old file and one on a new file both in)."""
+
+    def __init__(self, paths: RunPaths) -> None:
+        paths.root.mkdir(parents=True, exist_ok=True)
+        self._fd = _lock(paths, create=True)
+        if self._fd is not None:
+            os.ftruncate(self._fd, 0)
+            os.write(self._fd, f"{os.getpid()}\n".encode("ascii"))
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops its flock
+            self._fd = None
+
+
+def check_unlocked(paths: RunPaths) -> None:
+    """Raise ``RunLock``'s ``ValueError`` when another process holds the folder's lock (creates nothing)."""
+    fd = _lock(paths, create=False)
+    if fd is not None:
+        os.close(fd)
 
 
 # --- evaluation CSV --------------------------------------------------------------------------------

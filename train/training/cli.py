@@ -4,30 +4,41 @@
     puma-train configs/sac_torque.yaml --seeds 0 1 2 [--jobs 2]   (DIR/seed_0, DIR/seed_1, ...)
     puma-train sac_torque ...    (a config shipped with the package, by name: from any folder)
 
-A bad config (unknown key, wrong value, bad ``--set``) or an output folder that already holds a
-run is reported as one line on stderr with exit status 2, before anything is trained. Ctrl-C
-saves a checkpoint and exits with status 130; ``--resume`` continues from it.
+A bad config (unknown key, wrong value, bad ``--set``, a file that is not YAML), an output folder
+that already holds a run or one in use by another ``puma-train`` (its ``.lock``) is reported as one
+line on stderr with exit status 2, before anything is trained. Ctrl-C saves a checkpoint and
+``model.zip``, prints the command that continues the run and exits with status 130. ``--resume``
+continues the run in the output folder with its own ``config.yaml`` (the interrupted run's
+overrides included), the ``--set`` of the resume command applied on top; the config argument then
+only names the folder (its ``out_dir``, unless ``--out`` is given).
 """
 
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 from puma_env.resources import configs_dir
-from train.training.config import dump_config, load_config, reference
+from train.training.artifacts import EVAL_COLUMNS
+from train.training.config import dump_config, load_config, reference, resumed_config
+
+_OUTPUT_FOLDER = (
+    "output folder: config.yaml (resolved config), model.zip (the model at the end, also after Ctrl-C), "
+    "eval.csv (a row per evaluation; columns: {columns}), learning_curve.png, best/best_model.zip "
+    "(best evaluated return), checkpoints/, tb/ (TensorBoard: tensorboard --logdir DIR/tb), .lock "
+    "(held while a run uses the folder: a second puma-train on it stops with an error)."
+)
 
 _EPILOG = """\
 config keys (YAML; nested sections as mappings, --set with dotted paths):
 {keys}
 
-output folder: config.yaml (resolved config), model.zip (final model), eval.csv
-(timesteps, mean_return, mean_length, tracking_rms_mm, max_error_mm per evaluation),
-learning_curve.png, best/best_model.zip (best evaluated return), checkpoints/, tb/ (TensorBoard:
-tensorboard --logdir DIR/tb).
+{output_folder}
 
 With --seeds, each seed is its own run in DIR/seed_<S> (the files above, plus train.log), at most
 --jobs at a time.
@@ -40,11 +51,21 @@ examples:
 """
 
 
+def epilog() -> str:
+    """The help's epilog: every config key, and the output folder with the columns ``eval.csv`` is
+    written with (``artifacts.EVAL_COLUMNS``, so the two cannot drift apart)."""
+    folder = _OUTPUT_FOLDER.format(columns=", ".join(EVAL_COLUMNS))
+    return _EPILOG.format(
+        keys="\n".join(f"  {line}" for line in reference()),
+        output_folder=textwrap.fill(folder, width=100, break_long_words=False, break_on_hyphens=False),
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="puma-train",
         description="Train Soft Actor-Critic (stable-baselines3) on PumaTrack-v0 from a YAML config.",
-        epilog=_EPILOG.format(keys="\n".join(f"  {line}" for line in reference())),
+        epilog=epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument(
@@ -66,10 +87,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--resume",
         action="store_true",
         help="continue the run in the output folder from its latest checkpoint (and replay buffer, if saved) "
-        "up to total_steps, keeping the step count; env, sac, seed and n_envs must not change",
+        "up to total_steps, keeping the step count, with the folder's config.yaml (the run's own overrides "
+        "included) and this command's --set on top; algorithm, env, sac, seed and n_envs must not change",
     )
     parser.add_argument(
-        "--check", action="store_true", help="only validate the config, print it resolved (YAML) and exit"
+        "--check",
+        action="store_true",
+        help="only validate the config, print it resolved (YAML) and exit (with --resume: the one it would continue)",
     )
     parser.add_argument(
         "--seeds", type=int, nargs="+", metavar="S", help="train one run per seed, in OUT/seed_<S> (overrides seed)"
@@ -105,18 +129,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         config = load_config(config_path(args.config), args.overrides, args.out)
+        if args.resume and args.seeds is None:  # each seed's own run resolves its folder's config
+            config = resumed_config(config, args.overrides)
     except ValueError as error:
         _fail(error)
     if args.check:
         print(dump_config(config), end="")
         return 0
     if args.seeds is not None:
-        from train.training.seeds import run_seeds, seed_runs
+        from train.training.seeds import check_seed_folders, run_seeds, seed_runs
 
         try:
             runs = seed_runs(config.out_dir, args.seeds)
             if args.jobs < 1:
                 raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+            check_seed_folders(runs)
         except ValueError as error:
             _fail(error)
         return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs)
@@ -140,6 +167,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         flush=True,
     )
     if result.interrupted:
-        print(f"puma-train: continue with: puma-train {args.config} --out {result.out_dir} --resume", flush=True)
+        # The folder's config.yaml holds this run's overrides: the resume needs none of them.
+        resume = shlex.join(["puma-train", args.config, "--out", str(result.out_dir), "--resume"])
+        print(f"puma-train: continue with: {resume}", flush=True)
         return 130
     return 0

@@ -15,7 +15,8 @@ Every key not given takes the default of its dataclass field below. ``load_confi
 unknown key anywhere (``sac.learning_rat``) and a wrong value (wrong type, negative step count,
 unknown activation) with a ``ValueError`` that names the dotted path and lists what is valid,
 before anything is trained. Command-line overrides ``KEY.PATH=VALUE`` are parsed with
-``yaml.safe_load`` (so ``1e-4`` or ``[64, 64]`` work) and validated the same way.
+``yaml.safe_load`` (so ``1e-4`` or ``[64, 64]`` work) and validated the same way. A resumed
+run starts from the run folder's own resolved config instead (``resumed_config``).
 
 Numbers written like ``3e-4`` are strings to YAML 1.1 (PyYAML wants ``3.0e-4``); float fields
 accept such numeric strings, integer fields accept only integers.
@@ -35,6 +36,7 @@ from puma_env.env import RANDOM_TRAJECTORY
 from puma_env.rewards import RewardWeights
 from train.algorithms import AlgorithmName
 from train.training import typed_data
+from train.training.artifacts import RunPaths
 from train.training.typed_data import Section, fail, from_mapping, to_dict
 from train.training.yaml_overrides import apply_overrides, read_yaml
 
@@ -267,6 +269,17 @@ def load_config(path: str | Path, overrides: Sequence[str] = (), out_dir: str | 
     if out_dir is not None:
         data["out_dir"] = out_dir
     return from_mapping(TrainConfig, data)
+
+
+def resumed_config(config: TrainConfig, overrides: Sequence[str] = ()) -> TrainConfig:
+    """The config ``--resume`` continues: the run folder's own ``config.yaml`` (the interrupted
+    run's resolved config, its ``--set`` overrides included) with ``overrides`` (the resume
+    command's) on top, in ``config.out_dir``. ``config`` (the command's file) only names the folder,
+    and stands in when the folder holds no ``config.yaml``."""
+    saved = RunPaths(Path(config.out_dir)).config
+    if not saved.is_file():
+        return config
+    return load_config(saved, overrides, out_dir=config.out_dir)
 
 
 def dump_config(config: TrainConfig) -> str:

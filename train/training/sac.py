@@ -4,9 +4,13 @@
 ``ValueError`` for a bad config or output folder before any step is trained; ``Trainer.run()``
 trains up to ``config.total_steps`` env steps and writes the files of ``train.training.artifacts``.
 
+The run holds the output folder's lock (``artifacts.RunLock``) from the constructor to ``close``:
+a second ``Trainer`` on the same folder, in any process, gets a ``ValueError`` naming it.
+
 Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the step count
-(``checkpoints/sac_<N>_steps.zip``, plus the replay buffer if configured) and returns with
-``interrupted=True``. ``resume=True`` loads the latest checkpoint, its replay buffer if saved, and
+(``checkpoints/sac_<N>_steps.zip``, plus the replay buffer if configured) and ``model.zip`` (the
+model as it stopped) and returns with ``interrupted=True``. ``resume=True`` (with the config of
+``config.resumed_config``) loads the latest checkpoint, its replay buffer if saved, and
 continues with ``reset_num_timesteps=False``, so the step count, the evaluation steps and the
 TensorBoard run continue where they stopped. Evaluation rows after the checkpoint (from a run
 killed without the interrupt save) are dropped first.
@@ -48,6 +52,7 @@ from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
 from train.training.artifacts import (
     Checkpoint,
+    RunLock,
     RunPaths,
     atomic_write_text,
     latest_checkpoint,
@@ -186,6 +191,10 @@ def _differences(old: Any, new: Any, path: str) -> list[str]:
     return [] if old == new else [f"{path} ({old!r} -> {new!r})"]
 
 
+def _no_checkpoint(paths: RunPaths) -> ValueError:
+    return ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
+
+
 def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
@@ -197,23 +206,30 @@ class Trainer:
         self.config = config
         self.paths = RunPaths(Path(config.out_dir))
         self.verbose = verbose
+        if resume and latest_checkpoint(self.paths) is None:  # before the lock makes the folder
+            raise _no_checkpoint(self.paths)
+        self.lock = RunLock(self.paths)  # before anything in the folder is read or written
+        try:
+            self._prepare(resume)
+        except BaseException:
+            self.close()
+            raise
+
+    def _prepare(self, resume: bool) -> None:
+        config, verbose = self.config, self.verbose
         self.resumed_from = self._check_out_dir(resume)
         torch.set_num_threads(1)  # 2 cores shared with the env and other jobs; also deterministic
         try:
             self.env = make_vec_env(config)
         except ValueError as error:
             raise ValueError(f"env: {error}") from None
-        try:
-            self.eval_env = DummyVecEnv([EnvFactory(config.env)])
-            # On the task distribution every evaluation walks the same validation paths (the first
-            # n_eval_episodes of the env seeded with VALIDATION_SEED), never training paths.
-            sampled = is_sampled(env_trajectory(config.env.trajectory))
-            eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
-            self.eval_env.seed(eval_seed)
-            self.model = self._make_model()
-        except BaseException:
-            self.close()
-            raise
+        self.eval_env = DummyVecEnv([EnvFactory(config.env)])
+        # On the task distribution every evaluation walks the same validation paths (the first
+        # n_eval_episodes of the env seeded with VALIDATION_SEED), never training paths.
+        sampled = is_sampled(env_trajectory(config.env.trajectory))
+        eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
+        self.eval_env.seed(eval_seed)
+        self.model = self._make_model()
         atomic_write_text(self.paths.config, dump_config(config))
         self.time_limit = WallTimeLimit(config.max_minutes) if config.max_minutes is not None else None
         self.callbacks = CallbackList(
@@ -246,7 +262,7 @@ class Trainer:
                 )
             return None
         if checkpoint is None:
-            raise ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
+            raise _no_checkpoint(paths)
         if paths.config.is_file():
             saved = to_dict(load_config(paths.config))
             new = to_dict(self.config)
@@ -314,19 +330,20 @@ class Trainer:
         latest = latest_checkpoint(paths)
         if latest is None or latest.steps != model.num_timesteps:
             save_checkpoint(model, paths, config.save_replay_buffer)
-        if not interrupted:
-            save_model(model, paths.model)
+        save_model(model, paths.model)  # after Ctrl-C too: the model as it stopped, loadable at once
         plot_learning_curve(read_eval_rows(paths.eval_csv), paths.learning_curve)
         limited = self.time_limit is not None and self.time_limit.stopped
         steps = int(model.num_timesteps)
         return TrainResult(paths.root, steps, steps - start, seconds, interrupted, limited)
 
     def close(self) -> None:
+        """Close the envs and release the output folder's lock."""
         for env in (getattr(self, "env", None), getattr(self, "eval_env", None)):
             if env is None:
                 continue
             with contextlib.suppress(BrokenPipeError, EOFError, ConnectionError):  # workers gone after Ctrl-C
                 env.close()
+        self.lock.release()
 
 
 def train(config: TrainConfig, resume: bool = False, verbose: int = 1) -> TrainResult:

@@ -6,6 +6,8 @@ holds the outputs of a single run. At most ``jobs`` run at once (two on a 2-core
 trains with one torch thread); a seed's stdout and stderr go to ``OUT/seed_S/train.log``. Ctrl-C
 (SIGINT) reaches every running seed, which saves a checkpoint; the same command with ``--resume``
 continues them all. The exit status is 0 when every seed finished, else the first failing one's.
+Each seed's run takes its own folder's lock (``artifacts.RunLock``); a seed folder that another
+``puma-train`` holds stops the command before any seed starts (``check_seed_folders``).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+
+from train.training.artifacts import RunPaths, check_unlocked
 
 
 @dataclass(frozen=True)
@@ -36,6 +40,13 @@ def seed_runs(out_dir: str | Path, seeds: Sequence[int]) -> list[SeedRun]:
     if any(s < 0 for s in seeds):
         raise ValueError(f"--seeds must be integers >= 0, got {list(seeds)}")
     return [SeedRun(s, Path(out_dir) / f"seed_{s}") for s in seeds]
+
+
+def check_seed_folders(runs: Sequence[SeedRun]) -> None:
+    """``ValueError`` naming the first seed folder in use by another run (each run locks its own
+    when it starts; this only reports a clash up front instead of in that seed's train.log)."""
+    for run in runs:
+        check_unlocked(RunPaths(run.out_dir))
 
 
 def command(config: str, run: SeedRun, overrides: Sequence[str], resume: bool) -> list[str]:

@@ -1,5 +1,8 @@
 """The raw YAML side of a ``puma-train`` config: reading the file and ``--set KEY.PATH=VALUE``
-overrides, before ``train.training.config`` validates the result into its typed dataclasses."""
+overrides, before ``train.training.config`` validates the result into its typed dataclasses.
+
+Files are read with ``puma_env.yaml_files.read_yaml_file``, so a broken file is reported as
+``PATH: not valid YAML (line L, column C: what)`` like every other YAML file of the project."""
 
 from __future__ import annotations
 
@@ -10,6 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from puma_env.yaml_files import read_yaml_file
 
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 
@@ -46,18 +51,11 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[s
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """The raw mapping of a YAML config file (empty file: empty mapping)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ValueError(f"cannot read config file {str(path)!r}: {error.strerror or error}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ValueError(f"config file {str(path)!r} is not valid YAML: {' '.join(str(error).split())}") from None
+    """The raw mapping of a YAML config file (empty file: empty mapping); a ``ValueError`` that
+    names the file (and the line, for a YAML error) when it cannot be read or is not a mapping."""
+    data = read_yaml_file(path)
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ValueError(f"config file {str(path)!r}: expected a mapping at the top level, got {data!r}")
+        raise ValueError(f"{Path(path)}: expected a mapping of config keys at the top level, got {data!r}")
     return data

@@ -1,0 +1,126 @@
+"""puma-train's Ctrl-C and its output folder: the printed resume command continues the run that
+stopped (its overrides included), the model is saved at the top, and one folder takes one run.
+
+Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a few hundred steps).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import shlex
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+from stable_baselines3 import SAC
+from train_helpers import SMOKE, interrupt_at, smoke_config
+
+from train.training.artifacts import RunPaths, read_eval_rows
+from train.training.cli import main
+from train.training.config import load_config
+
+HINT = "puma-train: continue with: puma-train "
+
+
+def test_the_printed_command_continues_the_interrupted_run_with_its_overrides(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "long"
+    interrupt_at(monkeypatch, 120)
+    overrides = ["--set", "total_steps=200", "--set", "eval_freq=100"]  # the file says 300 and 150
+    assert main([str(SMOKE), *overrides, "--out", str(out), "-q"]) == 130
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].startswith("puma-train: interrupted at 120 steps")
+    assert printed[-1].startswith(HINT)
+    paths = RunPaths(out)
+
+    assert main(shlex.split(printed[-1].removeprefix(HINT))) == 0
+    assert "puma-train: done at 200 steps (80 in this run" in capsys.readouterr().out
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 200
+    assert [row.timesteps for row in read_eval_rows(paths.eval_csv)] == [100, 200]
+    assert load_config(paths.config) == smoke_config(out, "total_steps=200", "eval_freq=100")
+
+    # A --set on the resume goes on top of the run's own config; the settings of the model may not change.
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=250", "-q"]) == 0
+    assert load_config(paths.config) == smoke_config(out, "total_steps=250", "eval_freq=100")
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(out), "--resume", "--set", "seed=5"])
+    assert exit_.value.code == 2
+    assert "--resume: the config differs from the run in" in capsys.readouterr().err
+
+
+def test_check_with_resume_prints_the_config_it_would_continue(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from train.training.config import dump_config
+
+    out = tmp_path / "run"
+    out.mkdir()
+    RunPaths(out).config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=50"]) == 0
+    printed = capsys.readouterr().out
+    assert "total_steps: 1234" in printed and "eval_freq: 50" in printed
+
+
+# --- one run per folder ------------------------------------------------------------------------------
+
+
+@contextmanager
+def held_lock(folder: Path, pid: int) -> Iterator[None]:
+    """Hold ``folder``'s run lock as another puma-train would (its own open file, naming ``pid``)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with (folder / ".lock").open("w", encoding="ascii") as stream:
+        fcntl.flock(stream.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        stream.write(f"{pid}\n")
+        stream.flush()
+        yield
+
+
+def _error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    return err.strip()
+
+
+def test_a_second_run_on_a_folder_in_use_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "busy"
+    with held_lock(out, 4242), pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(out), "-q"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys) == (
+        f"puma-train: error: out_dir {str(out)!r} is in use by another puma-train run (pid 4242); "
+        "wait for it to end or pass --out DIR for a new run"
+    )
+    assert sorted(p.name for p in out.iterdir()) == [".lock"]  # nothing was written
+
+
+def test_a_live_run_holds_its_folder_until_it_is_closed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from train.training.sac import Trainer
+
+    out = tmp_path / "run"
+    trainer = Trainer(smoke_config(out), verbose=0)
+    try:
+        with pytest.raises(SystemExit) as exit_:
+            main([str(SMOKE), "--out", str(out), "-q"])
+        assert exit_.value.code == 2
+        assert f"is in use by another puma-train run (pid {os.getpid()})" in _error_line(capsys)
+    finally:
+        trainer.close()
+    # Released (the lock file stays, and is harmless): the folder takes a new run.
+    Trainer(smoke_config(tmp_path / "run"), verbose=0).close()
+    assert RunPaths(out).lock.is_file()
+
+
+def test_seeds_refuse_a_seed_folder_in_use_before_any_seed_starts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "multi"
+    with held_lock(out / "seed_1", 4343):
+        with pytest.raises(SystemExit) as exit_:
+            main([str(SMOKE), "--out", str(out), "--seeds", "0", "1"])
+        assert exit_.value.code == 2
+        line = _error_line(capsys)
+    assert f"out_dir {str(out / 'seed_1')!r} is in use by another puma-train run (pid 4343)" in line
+    assert not (out / "seed_0").exists()  # no seed was started
