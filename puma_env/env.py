@@ -29,10 +29,9 @@ from puma_env.options import (
     make_task,
     resolve_frame_skip,
 )
-from puma_env.plants import EnvPlant, PlantSet
+from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
 from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
-from puma_env.trajectories import check_feasible
 from puma_env.trajectories.sampler import PathDistribution
 
 PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
@@ -233,7 +232,7 @@ class PumaTrackEnv(gym.Env):
         self.dt = self.frame_skip * model.opt.timestep
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         if fixed is not None:
-            check_feasible(fixed, model).raise_if_infeasible()
+            check_feasible_on(fixed, env_plant, model)
         task = make_task(trajectory, model) if sampled else fixed
         self.core = TrackingCore(self.options, [task], plants, self.frame_skip, single=True)
         self.torque_limits = self.core.torque_limits

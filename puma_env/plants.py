@@ -31,6 +31,7 @@ from puma_env.model import (
 )
 from puma_env.observation import Tracking, track
 from puma_env.options import check_scalar
+from puma_env.trajectories import check_feasible
 
 T = TypeVar("T")
 
@@ -121,6 +122,28 @@ def env_plants(
         _per_env("torque_noise_scale", torque_noise_scale, num_envs, check_scalar),
     )
     return tuple(EnvPlant(*row) for row in zip(*columns, strict=True))
+
+
+# The (path, plant) pairs found feasible in this process: equal frozen paths on equal plants need no
+# second check (puma-eval builds a batch of the same paths and plants for every controller).
+_FEASIBLE: set[tuple[Any, tuple[Plant, float, float]]] = set()
+_FEASIBLE_MAX = 4096
+
+
+def check_feasible_on(trajectory: Any, plant: EnvPlant, model: mujoco.MjModel) -> None:
+    """``check_feasible(trajectory, model).raise_if_infeasible()`` for ``model``, the compiled
+    ``plant``; remembered for hashable (frozen) trajectories."""
+    key = (trajectory, plant.model_key)
+    try:
+        if key in _FEASIBLE:
+            return
+    except TypeError:  # an unhashable trajectory object: always checked
+        key = None
+    check_feasible(trajectory, model).raise_if_infeasible()
+    if key is not None:
+        if len(_FEASIBLE) >= _FEASIBLE_MAX:
+            _FEASIBLE.clear()
+        _FEASIBLE.add(key)
 
 
 @dataclass(frozen=True)

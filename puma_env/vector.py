@@ -37,10 +37,9 @@ from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, PlantName
 from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_tasks, resolve_frame_skip
-from puma_env.plants import PlantSet, env_plants
+from puma_env.plants import PlantSet, check_feasible_on, env_plants
 from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
-from puma_env.trajectories import check_feasible
 from puma_env.trajectories.sampler import PathSampler
 
 
@@ -141,7 +140,7 @@ class PumaTrackVectorEnv(VectorEnv):
             if not isinstance(task, PathSampler) and key not in checked:  # sampled paths are feasible by construction
                 checked.add(key)
                 try:
-                    check_feasible(task, plants.shared_models[i]).raise_if_infeasible()
+                    check_feasible_on(task, self.env_plants[i], plants.shared_models[i])
                 except ValueError as error:
                     raise ValueError(f"{error}{'' if len(set(self.env_plants)) == 1 else f' (env {i})'}") from None
         self.core = TrackingCore(self.options, tasks, plants, self.frame_skip)

@@ -1,13 +1,16 @@
 """``puma-eval``: run controllers x scenarios x seeds on ``PumaTrack-v0`` and score them.
 
 With no arguments: the five analytic baselines (and any shipped SAC policy) on the default
-scenarios, one seed; prints the scorecard (Markdown) and writes scorecard.json / .csv / .md and the
-seed's figures to a fresh folder ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
+scenarios, one seed; prints a summary (one line per controller, ``train.evaluation.summary``) and
+writes scorecard.json / .csv / .md and the lab's figures to a fresh folder
+``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
-This module is the command line only. The parts, by concern: ``train.evaluation.specs`` (controllers by name,
-SAC policies and their configs), ``train.evaluation.episodes`` (one episode, all episodes),
-``train.evaluation.figure_runs`` (the runs behind the seed's figures), ``train.evaluation.video`` (``--video``),
-``train.evaluation.scenarios`` and ``train.evaluation.scorecard`` (what is run, how it is scored).
+This module is the command line only. The parts, by concern: ``train.evaluation.specs``
+(controllers by name, SAC policies and their configs), ``train.evaluation.user_controllers``
+(``MODULE:ATTR``), ``train.evaluation.episodes`` (one batch per controller),
+``train.evaluation.figure_runs`` (the runs behind the seed's figures), ``train.evaluation.video``
+(``--video``), ``train.evaluation.scenarios`` and ``train.evaluation.scorecard`` (what is run, how it
+is scored), ``train.evaluation.progress`` (stderr).
 """
 
 from __future__ import annotations
@@ -24,8 +27,9 @@ from pathlib import Path
 from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
+from train.evaluation.progress import Progress
 from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENARIOS, Scenario
-from train.evaluation.scorecard import to_json, to_markdown, write_scorecard
+from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.specs import (
     BASELINES,
     POLICIES_DIR,
@@ -36,16 +40,20 @@ from train.evaluation.specs import (
     sac_spec,
     sb3_available,
 )
+from train.evaluation.summary import format_summary
+from train.evaluation.user_controllers import is_user_controller, user_spec
 from train.evaluation.video import check_video_path, write_video
 
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     sac = ", ".join(s.name for s in shipped) or f"none shipped yet (looked for {POLICIES_DIR}/<name>/model.zip)"
-    lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  SAC policies: {sac}", "scenarios:"]
+    lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  SAC policies: {sac}"]
+    lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
-        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0 (about a minute on 2 cores)",
-        "metrics: see train/scorecard.py; errors are measured after every env step (not at reset)",
+        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0, and the lab's figures",
+        "  (python -m benchmarks --only eval times the runs on your machine)",
+        "metrics: see train/evaluation/scorecard.py; errors are measured after every env step (not at reset)",
     ]
     return "\n".join(lines)
 
@@ -62,7 +70,8 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         "--controllers",
         nargs="+",
         metavar="NAME",
-        help="controllers to run, space- or comma-separated (default: all baselines and found SAC policies)",
+        help="controllers to run, space- or comma-separated: built-in names and MODULE:ATTR / file.py:ATTR "
+        "of your own (default: all baselines and found SAC policies)",
     )
     parser.add_argument(
         "--scenarios",
@@ -85,16 +94,16 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         action="append",
         default=[],
         metavar="PATH",
-        help="a SB3 SAC model.zip to add (repeatable); named after its folder; config.yaml beside it "
-        "gives the action mode",
+        help="a SB3 model.zip, or the puma-train run or policy folder holding one, to add (repeatable); "
+        "named after its folder; config.yaml beside it gives the action mode",
     )
     parser.add_argument(
         "--video",
         type=Path,
         metavar="PATH",
         help="also write a .gif (or .mp4 with an ffmpeg backend) of OSC (else the first controller) "
-        "on the first scenario, 25 fps, 320x240 (software rendering: about 0.1 s per frame, "
-        "so 20 s of C4 take about a minute)",
+        "on the first scenario, 25 fps, 320x240; a relative PATH lies in the output folder (software "
+        "rendering draws each frame on the CPU: C4's 20 s are 500 frames)",
     )
     parser.add_argument(
         "--trajectory",
@@ -114,8 +123,17 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         help="Gaussian torque noise, std as a fraction of each joint's limit (the torque_noise scenario: 0.02)",
     )
     parser.add_argument("--json", action="store_true", help="print the scorecard as JSON on stdout (only JSON)")
-    parser.add_argument("--no-figures", action="store_true", help="skip the figures (faster)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    drawn = parser.add_mutually_exclusive_group()
+    drawn.add_argument(
+        "--figures",
+        action="store_true",
+        help="draw the lab's figures even in a run restricted by --controllers, --scenarios or --trajectory "
+        "(which otherwise draws only the comparison figure of what it ran)",
+    )
+    drawn.add_argument("--no-figures", action="store_true", help="draw no figure")
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress on stderr (there is none when stderr is not a terminal)"
+    )
     return parser
 
 
@@ -137,6 +155,9 @@ def select_controllers(
     if names is None:
         chosen = list(available.values())
     else:
+        for name in names:
+            if is_user_controller(name) and name not in available:
+                available[name] = user_spec(name)
         unknown = [n for n in names if n not in available]
         if unknown:
             raise UsageError(f"unknown controller(s) {', '.join(unknown)}; valid: {', '.join(available)}")
@@ -184,6 +205,34 @@ def _stdout_to_stderr(enabled: bool) -> Iterator[None]:
         yield
 
 
+def output_folder(out: Path | None) -> Path:
+    """The run's folder: ``out`` (made when missing; an existing folder is written into) or a fresh
+    ``runs/eval-...``; a path that names a file, or lies under one, is a ``UsageError``."""
+    if out is None:
+        return fresh_out_dir()
+    for place in (out, *out.parents):
+        if place.exists() and not place.is_dir():
+            where = "is a file" if place == out else f"lies under {place}, which is a file"
+            raise UsageError(f"--out {out}: {where}; give a folder (it is made when missing)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"--out {out}: cannot make the folder ({error.strerror or error})") from None
+    return out
+
+
+def video_target(video: Path, out: Path) -> Path:
+    """Where ``--video`` goes: a relative path lies in the run's folder, as every file of the run."""
+    return video if video.is_absolute() else out / video
+
+
+def draws_lab_figures(args: argparse.Namespace) -> bool:
+    """The lab's figures: in the default run and with ``--figures``; a run restricted by
+    ``--controllers``, ``--scenarios`` or ``--trajectory`` draws only its comparison figure."""
+    restricted = args.controllers is not None or args.scenarios is not None or bool(args.trajectory)
+    return args.figures or not restricted
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     shipped, discovery_notes = discover_policies()
     args = build_parser(shipped).parse_args(argv)
@@ -207,6 +256,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if figures and importlib.util.find_spec("matplotlib") is None:
             notes.append("matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures")
             figures = False
+        out = output_folder(args.out)
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2
@@ -217,29 +267,37 @@ def main(argv: Sequence[str] | None = None) -> int:
             say(f"SAC policy {spec.describe()}")
 
     start = time.perf_counter()
-    out = args.out if args.out is not None else fresh_out_dir()
-    out.mkdir(parents=True, exist_ok=True)
-    with _stdout_to_stderr(args.json):
-        if specs and any(s.kind == "sac" for s in specs):
-            import torch
+    progress = Progress(enabled=not args.no_progress)
+    try:
+        with _stdout_to_stderr(args.json), progress:
+            if specs and any(s.kind == "sac" for s in specs):
+                import torch
 
-            torch.set_num_threads(1)  # one small MLP per step: threads only add overhead here
-        records, logs = evaluate(specs, scenarios, seeds, progress=not args.no_progress)
-        written = list(write_scorecard(out, records).values())
-        if figures:
-            written += draw_figures(out, specs, scenarios, seeds[0], logs)
-        if args.video is not None:
-            video_spec = next((s for s in specs if s.name == "osc"), specs[0])
-            model = load_sac(video_spec) if video_spec.kind == "sac" else None
-            written.append(write_video(args.video, video_spec, scenarios[0], seeds[0], model))
+                torch.set_num_threads(1)  # one small MLP per step: threads only add overhead here
+            records, logs = evaluate(specs, scenarios, seeds, progress=progress)
+            written = list(write_scorecard(out, records).values())
+            if figures:
+                written += draw_figures(out, specs, scenarios, seeds[0], logs, draws_lab_figures(args), progress)
+            if args.video is not None:
+                video_spec = next((s for s in specs if s.name == "osc"), specs[0])
+                model = load_sac(video_spec) if video_spec.kind == "sac" else None
+                target = video_target(args.video, out)
+                written.append(write_video(target, video_spec, scenarios[0], seeds[0], model, progress))
+    except UsageError as error:  # a user's controller that breaks the protocol
+        print(f"puma-eval: error: {error}", file=sys.stderr)
+        return 2
     elapsed = time.perf_counter() - start
+    scorecard = out / "scorecard.md"
     if args.json:
         sys.stdout.write(to_json(records))
         sys.stdout.flush()
     else:
-        print(to_markdown(records))
-    names = ", ".join(p.name if p.parent.resolve() == out.resolve() else str(p) for p in written)
-    say(f"wrote {len(written)} files to {out} in {elapsed:.1f} s: {names}")
+        print(format_summary(records, str(scorecard)), end="")
+    inside = [p.name for p in written if p.parent.resolve() == out.resolve()]
+    elsewhere = [str(p) for p in written if p.parent.resolve() != out.resolve()]
+    say(f"wrote {len(written)} files in {elapsed:.1f} s to {out}: {', '.join(inside)}")
+    if elsewhere:
+        say(f"and: {', '.join(elsewhere)}")
     return 0
 
 

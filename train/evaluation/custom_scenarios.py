@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import yaml
 
 import puma_env
 from puma_env.trajectories import PRESET_NAMES, trajectory_from_config
+from puma_env.yaml_files import YAMLFileError, read_yaml_file
 from train.evaluation.scenarios import Scenario
 from train.evaluation.specs import UsageError
 
@@ -67,11 +67,9 @@ class PlantOptions:
 
 def _read_config(path: Path) -> dict[str, Any]:
     try:
-        config = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise UsageError(f"--trajectory {path}: cannot read it ({error.strerror or error})") from None
-    except yaml.YAMLError as error:
-        raise UsageError(f"--trajectory {path}: not valid YAML ({' '.join(str(error).split())})") from None
+        config = read_yaml_file(path)
+    except YAMLFileError as error:
+        raise UsageError(f"--trajectory {error}") from None
     if not isinstance(config, dict):
         raise UsageError(f"--trajectory {path}: expected a trajectory config mapping, got {config!r}")
     return config

@@ -1,24 +1,26 @@
-"""Episodes of ``puma-eval``: one (controller, scenario, seed) run, and all of them.
+"""Episodes of ``puma-eval``: one (controller, scenario, seed) run, and all of them in one batch.
 
 One episode: ``env = gym.make("PumaTrack-v0", **scenario kwargs)``, ``reset(seed=seed)``, then per
 step the controller's torque ``ctrl(info["time"], info["q"], info["dq"])`` as the normalized action
 (SAC: ``model.predict(obs, deterministic=True)``) until the env terminates or truncates. The
-metrics (``train.evaluation.scorecard``) use the info of every step, not the reset state; ``wall_s`` times
-reset and steps (not the env's construction).
+metrics (``train.evaluation.scorecard``) use the info of every step, not the reset state.
 
-``evaluate`` runs all seeds of a scenario, and every path of a path set, as one batch
-(``run_batch``: a ``PumaTrackVectorEnv`` with one env per (seed, path), the controller or policy
-called once per step on the whole batch). Env i of the batch is the single env reset with its
-seed, step for step, so each episode is the one ``run_episode`` runs; an episode's ``wall_s`` is
-the batch's wall time divided by the batch size.
+``evaluate`` plays every (scenario, seed, path) of a run that a controller plays as one batch
+(``run_batch``): a ``PumaTrackVectorEnv`` with one env per episode, each with its own plant
+(payload, friction, torque noise, ``pumasim``) and path, ending on its own (autoreset disabled: an
+ended env costs no physics); the controller or policy is called once per step on the whole batch.
+Env i of the batch is the single env reset with its seed, step for step, so each episode is the
+one ``run_episode`` runs. ``wall_s`` of an episode is the batch's wall time (reset and steps, not
+the env's construction) divided by the batch size.
 """
 
 from __future__ import annotations
 
-import importlib.util
-import sys
+import contextlib
+import inspect
 import time
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -27,6 +29,7 @@ import numpy as np
 import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.vector import PumaTrackVectorEnv
+from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
 from train.evaluation.specs import ControllerSpec, load_sac
@@ -69,9 +72,10 @@ def run_episode(
     frames: list[np.ndarray] | None = None,
     frame_every: int = 4,
     frame_size: tuple[int, int] | None = None,
+    progress: Progress | None = None,
 ) -> EpisodeLog:
-    """One episode of ``spec`` on ``scenario``. ``model``: the loaded SAC model of a SAC spec;
-    ``controller``: an analytic controller to use instead of ``make_controller(spec.name)``
+    """One episode of ``spec`` on ``scenario`` in a single env. ``model``: the loaded SAC model of
+    a SAC spec; ``controller``: a controller to use instead of the spec's
     (e.g. with other gains); ``frames``: when given, rgb_array frames of every ``frame_every``-th
     step (and the reset state) are appended to it, ``frame_size`` (width, height) pixels (default:
     the env's)."""
@@ -87,9 +91,7 @@ def run_episode(
     try:
         if spec.kind == "sac" and model is None:
             raise ValueError(f"controller {spec.name!r} is a SAC policy: pass its loaded model")
-        ctrl = None
-        if spec.kind == "analytic":
-            ctrl = controller if controller is not None else make_controller(spec.name)
+        ctrl = build_controller(spec, controller)
         start = time.perf_counter()  # the episode: reset, controller reset, steps
         obs, info = env.reset(seed=int(seed))
         if ctrl is None:
@@ -99,6 +101,8 @@ def run_episode(
             act = _analytic_policy(ctrl, env.unwrapped.torque_limits)
         if frames is not None:
             frames.append(env.render())
+        if progress is not None:
+            progress.set_total(env.unwrapped.core.max_steps.item(0))
         keys = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
         steps: dict[str, list[Any]] = {k: [] for k in keys}
         rewards: list[float] = []
@@ -110,6 +114,8 @@ def run_episode(
             rewards.append(reward)
             if frames is not None and len(rewards) % frame_every == 0:
                 frames.append(env.render())
+            if progress is not None:
+                progress.set(len(rewards))
         wall = time.perf_counter() - start
     finally:
         env.close()
@@ -134,117 +140,152 @@ def run_episode(
 
 
 _LOGGED = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
+# The env arguments that may differ from env to env of one batch (``PumaTrackVectorEnv``).
+PER_ENV_KEYS: tuple[str, ...] = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
+_PER_ENV_DEFAULTS = {k: inspect.signature(PumaTrackVectorEnv).parameters[k].default for k in PER_ENV_KEYS}
 
 
-def run_batch(spec: ControllerSpec, scenarios: Sequence[Scenario], seeds: Sequence[int], model: Any = None):
-    """One episode per (scenario, seed), all in one vector env; ``scenarios`` differ in their
-    trajectory only (a scenario's paths). Returns ``logs[k][j]``: scenario k, seed seeds[j]."""
+@dataclass(frozen=True)
+class Run:
+    """One episode of a batch: a scenario (for a path set, one path of it as the scenario's
+    trajectory) reset with ``seed``; ``label`` is the scenario's name in the log."""
+
+    scenario: Scenario
+    seed: int
+
+    def shared_kwargs(self) -> tuple[tuple[str, str], ...]:
+        """The scenario's env arguments that all envs of a batch must share (as a hashable key)."""
+        return tuple(sorted((k, repr(v)) for k, v in self.scenario.env_kwargs.items() if k not in PER_ENV_KEYS))
+
+
+def build_controller(spec: ControllerSpec, controller: Any = None) -> Any:
+    """The controller object of an analytic or user spec (``controller`` when given), None for SAC."""
+    if controller is not None:
+        return controller
+    if spec.kind == "analytic":
+        return make_controller(spec.name)
+    if spec.kind == "user":
+        return spec.build()
+    return None
+
+
+def run_batch(
+    spec: ControllerSpec,
+    runs: Sequence[Run],
+    model: Any = None,
+    controller: Any = None,
+    progress: Progress | None = None,
+) -> list[EpisodeLog]:
+    """Every run of ``runs`` as one env of one ``PumaTrackVectorEnv``, stepped together; returns
+    their logs in order. Each env has its own plant and path and ends on its own: an ended env is
+    frozen (no physics) until the last one ends. The controller (or the SAC ``model``) is called
+    once per step for the whole batch. The runs' scenarios may differ only in ``PER_ENV_KEYS``."""
     if spec.kind == "sac" and model is None:
         raise ValueError(f"controller {spec.name!r} is a SAC policy: pass its loaded model")
-    pairs = [(scenario, int(seed)) for scenario in scenarios for seed in seeds]
-    kwargs = env_kwargs(spec, scenarios[0])
-    kwargs["trajectory"] = [scenario.env_kwargs.get("trajectory", "blended_circles") for scenario, _ in pairs]
-    venv = PumaTrackVectorEnv(num_envs=len(pairs), **kwargs)
+    if len({run.shared_kwargs() for run in runs}) > 1:
+        raise ValueError("the runs of one batch may differ only in " + ", ".join(PER_ENV_KEYS))
+    kwargs = env_kwargs(spec, runs[0].scenario)
+    for key in PER_ENV_KEYS:
+        kwargs[key] = [run.scenario.env_kwargs.get(key, _PER_ENV_DEFAULTS[key]) for run in runs]
+    venv = PumaTrackVectorEnv(num_envs=len(runs), autoreset_mode="disabled", **kwargs)
     n = venv.num_envs
     try:
-        ctrl = make_controller(spec.name) if spec.kind == "analytic" else None
+        ctrl = build_controller(spec, controller)
         start = time.perf_counter()
-        obs, info = venv.reset(seed=[seed for _, seed in pairs])
+        obs, info = venv.reset(seed=[run.seed for run in runs])
         if ctrl is not None:
             ctrl.reset(venv.trajectories)
-        steps: dict[str, list[np.ndarray]] = {k: [] for k in _LOGGED}
-        rewards: list[np.ndarray] = []
+        horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
+        steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in _LOGGED}
+        rewards = np.zeros((horizon, n))
         length = np.zeros(n, dtype=np.int64)
         terminated = np.zeros(n, dtype=bool)
         reason = np.full(n, None, dtype=object)
+        if progress is not None:
+            progress.set_total(horizon)
+        k = 0
         while not length.all():
             if ctrl is not None:
                 action = torques_to_action(ctrl(info["time"], info["q"], info["dq"]), venv.torque_limits)
             else:
                 action = model.predict(obs, deterministic=True)[0]
             obs, reward, term, trunc, info = venv.step(action)
-            for k in _LOGGED:
-                steps[k].append(info[k])
-            rewards.append(reward)
+            for key in _LOGGED:
+                steps[key][k] = info[key]
+            rewards[k] = reward
+            k += 1
             ended = (term | trunc) & (length == 0)
-            length[ended] = len(rewards)
+            length[ended] = k
             terminated[ended], reason[ended] = term[ended], info["termination_reason"][ended]
+            if progress is not None:
+                progress.set(k)
         wall = (time.perf_counter() - start) / n
     finally:
         venv.close()
-    arrays = {k: np.stack(v, axis=1) for k, v in steps.items()}  # (n, steps, ...)
-    reward_array = np.stack(rewards, axis=1)
     logs = []
-    for i, (scenario, seed) in enumerate(pairs):
+    for i, run in enumerate(runs):
         m = int(length[i])
         logs.append(
             EpisodeLog(
-                controller=spec.name, scenario=scenario.name, seed=seed, t=arrays["time"][i, :m],
-                q=arrays["q"][i, :m], dq=arrays["dq"][i, :m], x=arrays["x"][i, :m],
-                x_desired=arrays["x_desired"][i, :m], torque=arrays["torque"][i, :m],
-                saturated=arrays["saturated"][i, :m].astype(bool), position_error=arrays["position_error"][i, :m],
-                orientation_error=arrays["orientation_error"][i, :m], reward=reward_array[i, :m],
+                controller=spec.name, scenario=run.scenario.name, seed=run.seed, t=steps["time"][:m, i],
+                q=steps["q"][:m, i], dq=steps["dq"][:m, i], x=steps["x"][:m, i],
+                x_desired=steps["x_desired"][:m, i], torque=steps["torque"][:m, i],
+                saturated=steps["saturated"][:m, i].astype(bool), position_error=steps["position_error"][:m, i],
+                orientation_error=steps["orientation_error"][:m, i], reward=rewards[:m, i],
                 terminated=bool(terminated[i]), termination_reason=reason[i], wall_s=wall,
             )
         )  # fmt: skip
-    return [logs[k * len(seeds) : (k + 1) * len(seeds)] for k in range(len(scenarios))]
+    return logs
 
 
-class _Progress:
-    """tqdm on stderr when importable (shown after 2 s), else a plain line per run after 2 s."""
-
-    def __init__(self, total: int, quiet: bool) -> None:
-        self.total, self.done, self.start, self.quiet = total, 0, time.perf_counter(), quiet
-        self._bar = None
-        if not quiet and importlib.util.find_spec("tqdm") is not None:
-            from tqdm import tqdm
-
-            self._bar = tqdm(total=total, unit="run", file=sys.stderr, delay=2.0, leave=False)
-
-    def begin(self, label: str) -> None:
-        """Announce the run that starts now."""
-        if self._bar is not None:
-            self._bar.set_postfix_str(label, refresh=False)  # refresh=True would bypass the 2 s delay
-        elif not self.quiet and time.perf_counter() - self.start > 2.0:
-            print(f"[{self.done + 1}/{self.total}] {label}", file=sys.stderr)
-
-    def update(self) -> None:
-        self.done += 1
-        if self._bar is not None:
-            self._bar.update(1)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
+def scenario_runs(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> list[tuple[int, int | None, Run]]:
+    """(scenario index, path index or None, run) of every episode of ``scenarios`` x ``seeds``."""
+    out = []
+    for k, scenario in enumerate(scenarios):
+        paths = scenario.path_scenarios()
+        for seed in seeds:
+            if paths:
+                out += [(k, p, Run(path, int(seed))) for p, path in enumerate(paths)]
+            else:
+                out.append((k, None, Run(scenario, int(seed))))
+    return out
 
 
 def evaluate(
     specs: Sequence[ControllerSpec],
     scenarios: Sequence[Scenario],
     seeds: Sequence[int],
-    progress: bool = True,
+    progress: bool | Progress = True,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], EpisodeLog]]:
-    """Every (controller, scenario, seed) episode, one batch per (controller, scenario): the
-    scorecard records and the logs."""
+    """Every (controller, scenario, seed) episode, one batch per controller (one per group of
+    scenarios whose shared env arguments differ, when they do): the scorecard records, in the
+    order controller, scenario, seed, and the logs (a path set's: its worst path's)."""
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
-    bar = _Progress(len(specs) * len(scenarios) * len(seeds), quiet=not progress)
+    runs = scenario_runs(scenarios, seeds)
+    groups: dict[tuple[tuple[str, str], ...], list[int]] = {}
+    for index, (_, _, run) in enumerate(runs):
+        groups.setdefault(run.shared_kwargs(), []).append(index)
     records, logs = [], {}
-    try:
-        for spec in specs:
-            for scenario in scenarios:
-                bar.begin(f"{spec.name} {scenario.name} seeds {', '.join(str(s) for s in seeds)}")
-                paths = scenario.path_scenarios()
-                batch = run_batch(spec, paths or (scenario,), seeds, model=models.get(spec.name))
-                for j, seed in enumerate(seeds):
-                    if paths:  # a path set: one episode per path, one row; the worst path's log kept
-                        record = path_set_record([episode_record(path_logs[j]) for path_logs in batch])
-                        log = batch[record["worst_path"]][j]
-                    else:
-                        log = batch[0][j]
-                        record = episode_record(log)
-                    logs[(spec.name, scenario.name, seed)] = log
-                    records.append(record)
-                    bar.update()
-    finally:
-        bar.close()
+    bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
+    with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
+        for c, spec in enumerate(specs):
+            batch_logs: list[EpisodeLog | None] = [None] * len(runs)
+            for indices in groups.values():
+                bar.task(f"{spec.name} ({c + 1}/{len(specs)}): {len(indices)} episodes")
+                played = run_batch(spec, [runs[i][2] for i in indices], models.get(spec.name), progress=bar)
+                for i, log in zip(indices, played, strict=True):
+                    batch_logs[i] = log
+            by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}
+            for (k, _, run), log in zip(runs, batch_logs, strict=True):
+                by_scenario.setdefault((k, run.seed), []).append(log)  # type: ignore[arg-type]
+            for (k, seed), played in by_scenario.items():
+                scenario = scenarios[k]
+                if scenario.path_set is not None:  # one row per path set; the worst path's log kept
+                    record = path_set_record([episode_record(log) for log in played])
+                    log = played[record["worst_path"]]
+                else:
+                    (log,) = played
+                    record = episode_record(log)
+                logs[(spec.name, scenario.name, seed)] = log
+                records.append(record)
     return records, logs

@@ -1,5 +1,8 @@
 """The closed-loop runs behind the seed's figures (B2c, the C3 kp sweep) and drawing them all.
 
+The kp sweep's 20 runs are one batch (``SplitController``: each env its own gains); B2c is one
+joint-space move on the plant without an env.
+
 Plotting itself is ``train.evaluation.figures``; the scorecard's episodes are reused where a figure needs one.
 """
 
@@ -16,7 +19,8 @@ import numpy as np
 
 from controllers import OperationalSpaceController, make_controller
 from puma_env.model import load_model
-from train.evaluation.episodes import run_episode
+from train.evaluation.episodes import Run, run_batch
+from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario, get_scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record
 from train.evaluation.specs import ControllerSpec
@@ -50,37 +54,77 @@ def simulate_b2c(hold: float = 1.0, frame_skip: int = 10) -> Any:
     return JointMoveLog(t=t, q=q, q_desired=q_d, torque=tau, move_duration=trajectory.duration)
 
 
+class SplitController:
+    """Several batched controllers over one batch: ``parts[k]`` drives the envs ``env_ids[k]``
+    (each env in exactly one part), so runs with different controllers step as one batch."""
+
+    def __init__(self, parts: Sequence[Any], env_ids: Sequence[Sequence[int]]) -> None:
+        self.parts = list(parts)
+        self.env_ids = [np.asarray(ids, dtype=np.intp) for ids in env_ids]
+        everyone = np.sort(np.concatenate(self.env_ids))
+        if not np.array_equal(everyone, np.arange(everyone.size)):
+            raise ValueError(f"each env must be in exactly one part, got {[ids.tolist() for ids in self.env_ids]}")
+        self.num_envs = everyone.size
+        self.saturated = np.zeros((self.num_envs, 3), dtype=bool)
+
+    def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
+        if env_ids is None:
+            for part, ids in zip(self.parts, self.env_ids, strict=True):
+                part.reset([trajectories[i] for i in ids.tolist()])
+            return
+        given = dict(zip(np.asarray(env_ids).tolist(), trajectories, strict=True))
+        for part, ids in zip(self.parts, self.env_ids, strict=True):
+            local = [k for k, i in enumerate(ids.tolist()) if i in given]
+            if local:
+                part.reset([given[int(ids[k])] for k in local], np.array(local))
+
+    def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        tau = np.zeros((self.num_envs, 3))
+        for part, ids in zip(self.parts, self.env_ids, strict=True):
+            tau[ids] = part(t[ids], q[ids], dq[ids])
+            self.saturated[ids] = part.saturated
+        return tau
+
+
 def run_kp_sweep(
-    seed: int = 0, scales: Sequence[float] = KP_SCALES, scenarios: Sequence[str] = KP_SWEEP_SCENARIOS
+    seed: int = 0,
+    scales: Sequence[float] = KP_SCALES,
+    scenarios: Sequence[str] = KP_SWEEP_SCENARIOS,
+    progress: Progress | None = None,
 ) -> Any:
     """C3 "how does the error change with kp": OSC with s * kp and sqrt(s) * kv (the damping ratio
     of each decoupled axis stays that of the seed's gains), with and without friction compensation,
-    on the C1 circle (the seed's task, with its velocity jump) and on C4 (no jump)."""
+    on the C1 circle (the seed's task, with its velocity jump) and on C4 (no jump); all runs in
+    one batch."""
     from train.evaluation.figures import KpSweep, SweepPoint
 
     base = make_controller("osc").config
-    results: dict[tuple[str, str], tuple[SweepPoint, ...]] = {}
-    for scenario in scenarios:
-        for name in ("osc", "osc_friction"):
-            config = make_controller(name).config
-            points = []
-            for s in scales:
-                kp, kv = s * np.asarray(config.kp), math.sqrt(s) * np.asarray(config.kv)
-                ctrl = OperationalSpaceController(replace(config, kp=tuple(kp), kv=tuple(kv)))
-                log = run_episode(ControllerSpec(name), get_scenario(scenario), seed, controller=ctrl)
-                r = episode_record(log)
-                points.append(
-                    SweepPoint(
-                        scale=float(s),
-                        rms_mm=r["rms_position_error_mm"],
-                        max_mm=r["max_position_error_mm"],
-                        saturated_fraction=r["saturated_fraction"],
-                        terminated=r["terminated"],
-                        steps=r["steps"],
-                    )
-                )
-            results[(scenario, name)] = tuple(points)
-    return KpSweep(kp=tuple(base.kp), kv=tuple(base.kv), results=results)
+    cases = [(scenario, name, float(s)) for scenario in scenarios for name in ("osc", "osc_friction") for s in scales]
+    parts = []
+    for _, name, s in cases:
+        config = make_controller(name).config
+        kp, kv = s * np.asarray(config.kp), math.sqrt(s) * np.asarray(config.kv)
+        parts.append(OperationalSpaceController(replace(config, kp=tuple(kp), kv=tuple(kv))))
+    runs = [Run(get_scenario(scenario), seed) for scenario, _, _ in cases]
+    split = SplitController(parts, [[k] for k in range(len(cases))])
+    logs = run_batch(ControllerSpec("osc"), runs, controller=split, progress=progress)
+    results: dict[tuple[str, str], list[SweepPoint]] = {}
+    for (scenario, name, s), log in zip(cases, logs, strict=True):
+        r = episode_record(log)
+        results.setdefault((scenario, name), []).append(
+            SweepPoint(
+                scale=s,
+                rms_mm=r["rms_position_error_mm"],
+                max_mm=r["max_position_error_mm"],
+                saturated_fraction=r["saturated_fraction"],
+                terminated=r["terminated"],
+                steps=r["steps"],
+            )
+        )
+    return KpSweep(kp=tuple(base.kp), kv=tuple(base.kv), results={k: tuple(v) for k, v in results.items()})
+
+
+LAB_FIGURES: tuple[str, ...] = ("b1_joint_angles", "b2c_move", "c1_circle", "c4_beta", "c3_kp_sweep")
 
 
 def draw_figures(
@@ -89,20 +133,34 @@ def draw_figures(
     scenarios: Sequence[Scenario],
     seed: int,
     logs: Mapping[tuple[str, str, int], EpisodeLog],
+    lab: bool = True,
+    progress: Progress | None = None,
 ) -> list[Path]:
-    """The seed's figures and the comparison, as PNGs in ``out``; reuses the evaluation's episodes."""
+    """The seed's figures (``lab``) and the comparison of what was run, as PNGs in ``out``; reuses
+    the evaluation's episodes."""
     from train.evaluation import figures
 
-    paths = [figures.b1_joint_angles(out / "b1_joint_angles.png")]
-    paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))
-    c1 = logs.get(("osc", "circle", seed))
-    if c1 is None:  # OSC on C1 was not part of the evaluation
-        c1 = run_episode(ControllerSpec("osc"), get_scenario("circle"), seed)
-    paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
-    paths.append(figures.c4_beta(out / "c4_beta.png"))
-    paths.append(figures.c3_kp_sweep(run_kp_sweep(seed), out / "c3_kp_sweep.png"))
+    progress = Progress(enabled=False) if progress is None else progress
+    total = (len(LAB_FIGURES) if lab else 0) + 1
+    progress.task("figures", total, unit="figure")
+    paths = []
+    if lab:
+        paths.append(figures.b1_joint_angles(out / "b1_joint_angles.png"))
+        progress.update()
+        paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))
+        progress.update()
+        c1 = logs.get(("osc", "circle", seed))
+        if c1 is None:  # OSC on C1 was not part of the evaluation
+            (c1,) = run_batch(ControllerSpec("osc"), [Run(get_scenario("circle"), seed)])
+        paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
+        progress.update()
+        paths.append(figures.c4_beta(out / "c4_beta.png"))
+        progress.update()
+        paths.append(figures.c3_kp_sweep(run_kp_sweep(seed), out / "c3_kp_sweep.png"))
+        progress.update()
     compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
     paths.append(
         figures.comparison([logs[(s.name, compared.name, seed)] for s in specs], compared, out / "comparison.png")
     )
+    progress.update()
     return paths

@@ -13,20 +13,21 @@ from __future__ import annotations
 
 import importlib.util
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
 
 from puma_env.resources import policies_dir
+from puma_env.yaml_files import YAMLFileError, read_yaml_file
 from train.algorithms import ALGORITHM_NAMES, algorithm_class
 
 BASELINES: tuple[str, ...] = ("osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd")
 POLICIES_DIR = policies_dir()
 SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
 ActionMode = Literal["torque", "residual"]
-Kind = Literal["analytic", "sac"]
+Kind = Literal["analytic", "sac", "user"]
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the
 # scenario defines everything else.
 _POLICY_ENV_KEYS = (
@@ -41,14 +42,22 @@ class UsageError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A controller by name: an analytic baseline (``controllers.make_controller(name)``) or a SAC
-    model with the env settings it acts under (``env_overrides``: action mode, control rate)."""
+    """A controller by name: an analytic baseline (``controllers.make_controller(name)``), a SAC
+    model with the env settings it acts under (``env_overrides``: action mode, control rate), or a
+    user's controller (``factory``: builds a fresh one per batch, ``train.evaluation.user_controllers``)."""
 
     name: str
     kind: Kind = "analytic"
     path: Path | None = None
     env_overrides: Mapping[str, Any] = field(default_factory=dict)
     algorithm: str = "sac"  # the SB3 class of a learned policy (``train.algorithms``)
+    factory: Callable[[], Any] | None = field(default=None, compare=False)
+
+    def build(self) -> Any:
+        """A fresh controller of a user's spec."""
+        if self.factory is None:
+            raise ValueError(f"controller {self.name!r} is not a user's controller (kind {self.kind!r})")
+        return self.factory()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "env_overrides", MappingProxyType(dict(self.env_overrides)))
@@ -58,7 +67,7 @@ class ControllerSpec:
         return self.env_overrides.get("action_mode", "torque")
 
     def describe(self) -> str:
-        if self.kind == "analytic":
+        if self.kind != "sac":
             return self.name
         mode = self.action_mode
         if mode == "residual":
@@ -83,27 +92,25 @@ def _zoo_yaml(path: Path) -> Any:
         return dict(pairs)
 
     ZooLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
-    return yaml.load(path.read_text(), Loader=ZooLoader)
+    return read_yaml_file(path, loader=ZooLoader)
 
 
 def _policy_config(model_path: Path) -> tuple[Path | None, Any]:
     """The training config of a model: ``config.yaml`` beside it (``puma-train``), or in the run
     folder above a ``best/`` or ``checkpoints/`` model; else an RL Zoo run's ``<env id>/args.yml``
     beside it, as ``{"algorithm": algo, "env": env_kwargs}``; (None, {}) when there is none."""
-    import yaml
-
     config_path = model_path.parent / "config.yaml"
     if not config_path.is_file() and model_path.parent.name in ("best", "checkpoints"):
         config_path = model_path.parent.parent / "config.yaml"
     try:
         if config_path.is_file():
-            return config_path, yaml.safe_load(config_path.read_text()) or {}
+            return config_path, read_yaml_file(config_path) or {}
         for args_path in sorted(model_path.parent.glob("*/args.yml")):
             args = _zoo_yaml(args_path)
             if isinstance(args, Mapping) and "algo" in args:
                 return args_path, {"algorithm": args["algo"], "env": args.get("env_kwargs") or {}}
-    except yaml.YAMLError as error:
-        raise UsageError(f"{config_path}: not valid YAML ({' '.join(str(error).split())})") from None
+    except YAMLFileError as error:
+        raise UsageError(str(error)) from None
     return None, {}
 
 
@@ -134,11 +141,25 @@ def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str]:
     return overrides, algorithm
 
 
-def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
-    """A SAC model.zip as a controller; its name defaults to the model's folder name."""
+def model_file(model_path: str | os.PathLike[str]) -> Path:
+    """The model.zip that ``--sac PATH`` names: the file itself, or the ``model.zip`` of a run or
+    policy folder (what ``puma-train`` writes, with its ``config.yaml``)."""
     path = Path(model_path).expanduser().resolve()
+    if path.is_dir():
+        if (path / "model.zip").is_file():
+            return path / "model.zip"
+        seeds = sorted(p.name for p in path.glob("seed_*/model.zip"))
+        hint = f"; its seed runs have one: {', '.join(s.split('/')[0] for s in seeds)}" if seeds else ""
+        raise UsageError(f"--sac {model_path}: the folder holds no model.zip{hint}")
     if not path.is_file():
-        raise UsageError(f"--sac {model_path}: no such model file (expected a SB3 model.zip)")
+        raise UsageError(f"--sac {model_path}: no such model file or run folder (expected a SB3 model.zip)")
+    return path
+
+
+def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
+    """A SAC model.zip (or a run folder, ``model_file``) as a controller; its name defaults to the
+    model's folder name."""
+    path = model_file(model_path)
     overrides, algorithm = _read_policy_config(path)
     return ControllerSpec(name or path.parent.name, "sac", path, overrides, algorithm)
 

@@ -12,6 +12,7 @@ import numpy as np
 import puma_env
 from puma_env.rendering import RenderingUnavailable, check_render_mode
 from train.evaluation.episodes import env_kwargs, run_episode
+from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import atomic_write_bytes
 from train.evaluation.specs import ControllerSpec, UsageError
@@ -36,7 +37,9 @@ def check_video_path(path: Path) -> str:
     return suffix
 
 
-def write_video(path: Path, spec: ControllerSpec, scenario: Scenario, seed: int, model: Any = None) -> Path:
+def write_video(
+    path: Path, spec: ControllerSpec, scenario: Scenario, seed: int, model: Any = None, progress: Progress | None = None
+) -> Path:
     """A GIF (or MP4, when imageio has an ffmpeg backend) of one rollout at 25 fps, 320 x 240."""
     import imageio.v3 as iio
 
@@ -46,7 +49,11 @@ def write_video(path: Path, spec: ControllerSpec, scenario: Scenario, seed: int,
     control_rate = 1.0 / probe.unwrapped.dt
     probe.close()
     every = max(1, round(control_rate / VIDEO_FPS))
-    run_episode(spec, scenario, seed, model=model, frames=frames, frame_every=every, frame_size=VIDEO_SIZE)
+    if progress is not None:
+        progress.task(f"video: {spec.name} on {scenario.name}")
+    run_episode(
+        spec, scenario, seed, model=model, frames=frames, frame_every=every, frame_size=VIDEO_SIZE, progress=progress
+    )
     if suffix == ".gif":
         # duration per frame in ms; loop=0 repeats forever
         data = iio.imwrite("<bytes>", np.stack(frames), extension=".gif", duration=1000 / VIDEO_FPS, loop=0)

@@ -1,0 +1,147 @@
+"""Your own controller in the scorecard: ``puma-eval --controllers osc my_ctrl:MyController``.
+
+A controller name with a colon is ``MODULE:ATTR`` (the module importable from the current folder or
+``PYTHONPATH``) or ``path/to/file.py:ATTR``. ``ATTR`` is a class or a factory, called with no
+arguments once per batch; what it returns follows the controller protocol
+(``controllers.TorqueController``), over a batch of N envs:
+
+    ctrl.reset(trajectories, env_ids=None)  # at the start: the N envs' task-space paths
+    tau = ctrl(t, q, dq)                    # t (N,) [s], q (N, 3) [rad], dq (N, 3) [rad/s] -> (N, 3) [Nm]
+    ctrl.saturated                          # optional: bool (N, 3), where the law wanted more than the limit
+
+Each trajectory has ``duration`` [s], ``space`` ("task") and ``sample(t) -> (x, dx, ddx)``, each
+(3,) for a float t or (len(t), 3) for an array: the pose (x, y, alpha) [m, m, rad] and its
+derivatives. The env clips the torques to the limits (156.4, 89.4, 20.1 Nm). The controller is
+scored on every scenario of the run, beside the built-in ones, its row named as given.
+
+An object that breaks the protocol (no ``reset``, a call that raises, a torque array of the wrong
+shape or not finite) ends the run with one line naming the controller and what was wrong.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from train.evaluation.specs import ControllerSpec, UsageError
+
+PROTOCOL = "reset(trajectories, env_ids=None) and __call__(t, q, dq) -> (N, 3) torques [Nm]"
+
+
+def is_user_controller(name: str) -> bool:
+    """A ``MODULE:ATTR`` or ``path/file.py:ATTR`` name (the built-in names have no colon)."""
+    return ":" in name
+
+
+def _import_module(where: str, name: str) -> Any:
+    if where.endswith(".py") or os.sep in where or "/" in where:
+        path = Path(where).expanduser()
+        if not path.is_file():
+            raise UsageError(f"controller {name}: no such file {where}")
+        module_name = f"puma_eval_user_{abs(hash(str(path.resolve())))}"
+        spec = importlib.util.spec_from_file_location(module_name, path)
+        if spec is None or spec.loader is None:
+            raise UsageError(f"controller {name}: cannot load {where} as a Python file")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[module_name] = module
+        try:
+            spec.loader.exec_module(module)
+        except Exception as error:
+            sys.modules.pop(module_name, None)
+            raise UsageError(f"controller {name}: importing {where} raised {type(error).__name__}: {error}") from None
+        return module
+    cwd = os.getcwd()
+    if cwd not in sys.path:  # 'importable from the current folder', as `python -m` would do
+        sys.path.insert(0, cwd)
+    try:
+        return importlib.import_module(where)
+    except ModuleNotFoundError as error:
+        if error.name is not None and where.startswith(error.name):
+            raise UsageError(f"controller {name}: no module {where!r} in the current folder or on PYTHONPATH") from None
+        raise UsageError(f"controller {name}: importing {where} raised ModuleNotFoundError: {error}") from None
+    except Exception as error:
+        raise UsageError(f"controller {name}: importing {where} raised {type(error).__name__}: {error}") from None
+
+
+def load_factory(name: str) -> Callable[[], Any]:
+    """The class or factory that ``MODULE:ATTR`` / ``file.py:ATTR`` names."""
+    where, _, attr = name.rpartition(":")
+    if not where or not attr.isidentifier():
+        raise UsageError(f"controller {name}: expected MODULE:ATTR or path/to/file.py:ATTR")
+    module = _import_module(where, name)
+    factory = getattr(module, attr, None)
+    if factory is None:
+        raise UsageError(f"controller {name}: {where} has no attribute {attr!r}")
+    if not callable(factory):
+        raise UsageError(f"controller {name}: {attr} is a {type(factory).__name__}, not a class or factory")
+    return factory
+
+
+class CheckedController:
+    """A user's controller behind the protocol's checks: each broken rule is one ``UsageError``."""
+
+    def __init__(self, name: str, controller: Any) -> None:
+        self.name = name
+        self.controller = controller
+        for method in ("reset", "__call__"):
+            if not callable(getattr(controller, method, None)):
+                kind = type(controller).__name__
+                raise UsageError(f"controller {name}: a {kind} has no {method}(); the protocol is {PROTOCOL}")
+        self._shape: tuple[int, int] | None = None
+
+    def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
+        try:
+            self.controller.reset(trajectories, env_ids)
+        except Exception as error:
+            raise UsageError(f"controller {self.name}: reset(trajectories, env_ids) raised {_what(error)}") from None
+        if env_ids is None:
+            self._shape = (len(trajectories), 3)
+
+    def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        try:
+            tau = self.controller(t, q, dq)
+        except Exception as error:
+            raise UsageError(f"controller {self.name}: calling it with t, q, dq raised {_what(error)}") from None
+        try:
+            tau = np.asarray(tau, dtype=float)
+        except (TypeError, ValueError):
+            kind = type(tau).__name__
+            raise UsageError(f"controller {self.name}: returned a {kind}, not an array of torques") from None
+        expected = q.shape
+        if tau.shape != expected:
+            raise UsageError(f"controller {self.name}: returned torques of shape {tau.shape}, expected {expected} [Nm]")
+        if not np.isfinite(tau).all():
+            row = int(np.argmin(np.isfinite(tau).all(axis=-1))) if tau.ndim == 2 else 0
+            raise UsageError(f"controller {self.name}: returned non-finite torques {tau[row].tolist()} (env {row})")
+        return tau
+
+    @property
+    def saturated(self) -> Any:
+        return getattr(self.controller, "saturated", None)
+
+
+def _what(error: Exception) -> str:
+    return f"{type(error).__name__}: {' '.join(str(error).split())}"
+
+
+def user_spec(name: str) -> ControllerSpec:
+    """The spec of ``MODULE:ATTR`` / ``file.py:ATTR``; builds one controller now so that a broken
+    one is refused before anything runs."""
+    factory = load_factory(name)
+
+    def build() -> CheckedController:
+        try:
+            controller = factory()
+        except Exception as error:
+            raise UsageError(f"controller {name}: calling {name.rpartition(':')[2]}() raised {_what(error)}") from None
+        return CheckedController(name, controller)
+
+    build()
+    return ControllerSpec(name, "user", factory=build)
