@@ -1,5 +1,5 @@
-"""``python -m benchmarks [--quick] [--soak-steps N] [--json PATH]``: run every benchmark, print the
-table, write the JSON (atomically)."""
+"""``python -m benchmarks [--quick] [--only SECTION ...] [--soak-steps N] [--json PATH]``: run the
+benchmarks, print the table, write the JSON (atomically)."""
 
 from __future__ import annotations
 
@@ -20,9 +20,14 @@ from benchmarks.report import evaluate_targets, load_average, machine, missing_f
 DEFAULT_JSON = Path(__file__).resolve().parent / "results.json"
 
 
-def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr) -> dict[str, Any]:
-    """Every benchmark in one process (the memory one in a child), in a fixed order."""
+SECTIONS: tuple[str, ...] = ("ceiling", "env_step", "closed_loop", "vector", "training", "memory", "eval")
+
+
+def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr, only: tuple[str, ...] = SECTIONS) -> dict[str, Any]:
+    """The benchmarks of ``only`` in one process (the memory one and puma-eval's in children), in a
+    fixed order."""
     from benchmarks.closed_loop import closed_loop
+    from benchmarks.evaluation import evaluation
     from benchmarks.memory import memory
     from benchmarks.physics import ceiling, env_step
     from benchmarks.training import training
@@ -44,19 +49,23 @@ def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr) -> dict[str, Any]:
         ("vector", vector),
         ("training", training),
         ("memory", memory),
+        ("eval", evaluation),
     )
     for name, fn in sections:
+        if name not in only:
+            continue
         t0 = time.perf_counter()
         print(f"[benchmarks] {name} ...", file=log, flush=True)
         results[name] = fn(cfg)
         print(f"[benchmarks] {name} done in {time.perf_counter() - t0:.1f} s", file=log, flush=True)
-    step_us = results["env_step"]
-    training_results = results["training"]
-    for env in ("pumatrack", "reacher"):
-        # Fraction of SAC's learning-phase time that is env.step (the env's own step time, measured above).
-        training_results[f"{env}_env_share"] = (
-            training_results[f"{env}_learning_steps_per_s"] * step_us[f"{env}_us_per_step"] * 1e-6
-        )
+    if "env_step" in results and "training" in results:
+        step_us = results["env_step"]
+        training_results = results["training"]
+        for env in ("pumatrack", "reacher"):
+            # Fraction of SAC's learning-phase time that is env.step (the env's own step time, measured above).
+            training_results[f"{env}_env_share"] = (
+                training_results[f"{env}_learning_steps_per_s"] * step_us[f"{env}_us_per_step"] * 1e-6
+            )
     results["meta"]["load_average_end"] = load_average()
     results["meta"]["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
     results["targets"] = evaluate_targets(results)
@@ -70,13 +79,19 @@ def main(argv: list[str] | None = None) -> int:
         "--soak-steps", type=int, default=None, help=f"steps of the RSS soak (default {FULL.soak_steps:,} in full mode)"
     )
     parser.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"output file (default {DEFAULT_JSON})")
+    parser.add_argument(
+        "--only", nargs="+", choices=SECTIONS, metavar="SECTION", help=f"run only these sections: {', '.join(SECTIONS)}"
+    )
     args = parser.parse_args(argv)
+    only = tuple(args.only) if args.only else SECTIONS
     cfg = QUICK if args.quick else FULL
     if args.soak_steps is not None:
         if args.soak_steps < 1:
             parser.error(f"--soak-steps must be a whole number >= 1, got {args.soak_steps}")
         cfg = cfg.with_soak_steps(args.soak_steps)
-    results = run(cfg, "quick" if args.quick else "full")
+    if args.only and args.json == DEFAULT_JSON:
+        args.json = DEFAULT_JSON.with_name(f"results-{'-'.join(only)}.json")  # the full run's file stays whole
+    results = run(cfg, "quick" if args.quick else "full", only=only)
     write_json(args.json, results)
     print(table(results))
     print(f"\nwritten to {args.json}")

@@ -25,6 +25,7 @@ class BenchConfig:
     rollout_steps: int = 100_000  # the peak-RSS rollout
     soak_steps: int = 1_000_000  # the RSS-drift soak
     soak_samples: int = 11  # RSS readings spread over the soak (the first after the warm-up)
+    eval_repeats: int = 3  # runs of each puma-eval command (the median is the figure)
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -62,4 +63,5 @@ QUICK = BenchConfig(
     rollout_steps=2000,
     soak_steps=3000,
     soak_samples=3,
+    eval_repeats=1,
 )

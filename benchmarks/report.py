@@ -17,6 +17,9 @@ from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES
 
 # Every figure a run produces, as a dotted path into the results (the quick-mode test checks them).
 FIGURES: tuple[str, ...] = (
+    "eval.osc_nominal.seconds",
+    "eval.osc_nominal.ceiling_s",
+    "eval.osc_nominal.over_ceiling",
     "ceiling.plant_mj_step_per_s",
     "ceiling.plant_nstep10_physics_steps_per_s",
     "ceiling.env_model_mj_step_per_s",
@@ -127,6 +130,13 @@ TARGETS: tuple[Target, ...] = (
     ),
     Target("SAC on PumaTrack >= 0.95 x SAC on Reacher", "training.ratio_pumatrack_over_reacher", ">=", 0.95),
     Target(f"soak RSS change <= {SOAK_NOISE_MB:g} MiB", "memory.soak_rss_change_mb", "<=", SOAK_NOISE_MB),
+    Target("puma-eval (default, figures included) <= 30 s", "eval.default.seconds", "<=", 30.0),
+    Target("puma-eval --no-figures <= 15 s", "eval.no_figures.seconds", "<=", 15.0),
+    Target("puma-eval --controllers osc --scenarios nominal <= 5 s", "eval.osc_nominal.seconds", "<=", 5.0),
+)
+# The full run's figures of puma-eval (the quick run times only the smallest command).
+EVAL_FULL_FIGURES: tuple[str, ...] = tuple(
+    f"eval.{name}.{key}" for name in ("default", "no_figures") for key in ("seconds", "ceiling_s", "over_ceiling")
 )
 
 
@@ -139,9 +149,12 @@ def lookup(results: Mapping[str, Any], path: str) -> Any:
 
 
 def missing_figures(results: Mapping[str, Any]) -> list[str]:
-    """Figures that are absent or not a finite number."""
+    """Figures of the sections that ran that are absent or not a finite number."""
     missing = []
-    for path in FIGURES:
+    full = results.get("meta", {}).get("mode") == "full"
+    for path in (*FIGURES, *(EVAL_FULL_FIGURES if full else ())):
+        if path.split(".")[0] not in results:  # a section left out with --only
+            continue
         try:
             value = lookup(results, path)
         except (KeyError, TypeError):
@@ -155,7 +168,10 @@ def missing_figures(results: Mapping[str, Any]) -> list[str]:
 def evaluate_targets(results: Mapping[str, Any]) -> list[dict[str, Any]]:
     out = []
     for target in TARGETS:
-        value = float(lookup(results, target.figure))
+        try:
+            value = float(lookup(results, target.figure))
+        except (KeyError, TypeError):  # its section did not run (--only, or the quick mode)
+            continue
         out.append(
             {"target": target.name, "figure": target.figure, "value": value, "op": target.op,
              "threshold": target.threshold, "met": target.met(value)}
@@ -212,6 +228,12 @@ def write_json(path: Path, results: Mapping[str, Any]) -> None:
 
 # Rows of the printed table: (label, figure, unit, format).
 _ROWS: tuple[tuple[str, str, str, str], ...] = (
+    ("puma-eval (default, figures included)", "eval.default.seconds", "s", "{:.1f}"),
+    ("  / its physics alone, one batch per controller", "eval.default.over_ceiling", "x", "{:.2f}"),
+    ("puma-eval --no-figures", "eval.no_figures.seconds", "s", "{:.1f}"),
+    ("  / its physics alone", "eval.no_figures.over_ceiling", "x", "{:.2f}"),
+    ("puma-eval --controllers osc --scenarios nominal", "eval.osc_nominal.seconds", "s", "{:.1f}"),
+    ("  / its physics alone", "eval.osc_nominal.over_ceiling", "x", "{:.2f}"),
     ("mj_step, plant (load_model())", "ceiling.plant_mj_step_per_s", "steps/s", "{:,.0f}"),
     ("mj_step nstep=10, plant", "ceiling.plant_nstep10_physics_steps_per_s", "physics steps/s", "{:,.0f}"),
     ("mj_step, env's model", "ceiling.env_model_mj_step_per_s", "steps/s", "{:,.0f}"),
@@ -309,6 +331,8 @@ def table(results: Mapping[str, Any]) -> str:
     """Markdown table of every figure, then the targets."""
     lines = ["| figure | value | unit |", "|---|---:|---|"]
     for label, path, unit, fmt in _ROWS:
+        if path.split(".")[0] not in results:  # a section left out with --only
+            continue
         try:
             value = fmt.format(lookup(results, path))
         except (KeyError, TypeError):

@@ -23,9 +23,20 @@ FIGURES = ("b1_joint_angles.png", "b2c_move.png", "c1_circle.png", "c4_beta.png"
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> tuple[Path, str]:
-    """A tiny budget, run once for the module (figures included)."""
+    """A tiny budget, run once for the module (the lab's figures asked for)."""
     out = tmp_path_factory.mktemp("eval") / "out"
-    argv = ["--controllers", "osc", "spline_pd", "--scenarios", "circle", "--seeds", "0", "--out", str(out)]
+    argv = [
+        "--controllers",
+        "osc",
+        "spline_pd",
+        "--scenarios",
+        "circle",
+        "--seeds",
+        "0",
+        "--figures",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.run(
         [sys.executable, "-m", "train.evaluation.cli", *argv], capture_output=True, text=True, timeout=120
     )
@@ -53,7 +64,12 @@ def test_tiny_run_writes_a_complete_scorecard(tiny_run):
     assert markdown.startswith("| controller | scenario |") and "| osc | circle | 1 |" in markdown
     table = [line.replace("\\|", "") for line in markdown.splitlines() if line.startswith("|")]
     assert len(table) == 4 and len({line.count("|") for line in table}) == 1  # header, rule, 2 rows: same cells
-    assert "| osc | circle | 1 |" in stdout and str(out) in stdout  # the table and the folder are printed
+    summary = stdout.splitlines()
+    assert summary[0].split()[:3] == ["#", "controller", "mean"] and max(len(line) for line in summary) <= 100
+    assert [line.split()[1] for line in summary[2:4]] == sorted(
+        ("osc", "spline_pd"), key=lambda n: {r["controller"]: r["rms_position_error_mm"] for r in records}[n]
+    )  # fmt: skip  (best first)
+    assert f"full scorecard: {out / 'scorecard.md'}" in stdout
     for name in FIGURES:
         data = (out / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name

@@ -1,0 +1,104 @@
+"""The main job's wall time: ``puma-eval`` as a user runs it, against the physics it does.
+
+Each command runs in a fresh process (imports included, as a user waits for them), from an empty
+folder, with stdout and stderr to a file (so no progress bar). The figure is the median wall time
+over ``eval_repeats`` runs [s], and its ratio to the physics ceiling of the same work: the
+controllers' batches of plants (every scenario, seed and path of the run, each on its plant)
+stepped by ``mujoco.rollout`` alone for their episodes' lengths, with ended envs left out, in one
+``PlantBatch`` per controller. The ceiling leaves out the figures' own runs (the kp sweep, B2c).
+
+    python -m benchmarks --only eval
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from benchmarks.config import BenchConfig
+
+# name -> puma-eval arguments (the issue's three runs; the quick mode runs the last one).
+COMMANDS: dict[str, tuple[str, ...]] = {
+    "default": (),
+    "no_figures": ("--no-figures",),
+    "osc_nominal": ("--controllers", "osc", "--scenarios", "nominal"),
+}
+QUICK_COMMANDS = ("osc_nominal",)
+
+
+def run_seconds(args: Sequence[str]) -> float:
+    """Wall time of ``puma-eval ARGS`` in a fresh process from an empty folder [s]."""
+    with tempfile.TemporaryDirectory() as folder:
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        cmd = [sys.executable, "-m", "train.evaluation", *args, "--out", os.path.join(folder, "out")]
+        with open(os.path.join(folder, "log"), "w") as log:
+            start = time.perf_counter()
+            proc = subprocess.run(cmd, cwd=folder, env=env, stdout=log, stderr=subprocess.STDOUT, check=False)
+            seconds = time.perf_counter() - start
+        if proc.returncode != 0:
+            with open(os.path.join(folder, "log")) as log:
+                raise RuntimeError(f"puma-eval {' '.join(args)} failed ({proc.returncode}): {log.read()[-2000:]}")
+    return seconds
+
+
+def _controllers(args: Sequence[str]) -> list[Any]:
+    """The controller specs ``puma-eval ARGS`` runs (its own selection rules)."""
+    from train.evaluation.cli import _names, select_controllers
+    from train.evaluation.specs import discover_policies, sb3_available
+
+    names = None
+    if "--controllers" in args:
+        names = _names([args[list(args).index("--controllers") + 1]])
+    shipped, _ = discover_policies()
+    return select_controllers(names, shipped, [], sb3_available())[0]
+
+
+def ceiling_seconds(args: Sequence[str]) -> float:
+    """The physics of ``puma-eval ARGS`` alone (see the module doc) [s]."""
+    from puma_env.batch import PlantBatch
+    from puma_env.vector import PumaTrackVectorEnv
+    from train.evaluation.cli import select_scenarios
+    from train.evaluation.episodes import PER_ENV_DEFAULTS, PER_ENV_KEYS, env_kwargs, scenario_runs
+
+    names = [args[list(args).index("--scenarios") + 1]] if "--scenarios" in args else None
+    runs = [run for _, _, run in scenario_runs(select_scenarios(names), [0])]
+    total = 0.0
+    for spec in _controllers(args):
+        kwargs = env_kwargs(spec, runs[0].scenario)
+        for key in PER_ENV_KEYS:
+            kwargs[key] = [run.scenario.env_kwargs.get(key, PER_ENV_DEFAULTS[key]) for run in runs]
+        venv = PumaTrackVectorEnv(num_envs=len(runs), autoreset_mode="disabled", **kwargs)
+        venv.reset(seed=[run.seed for run in runs])
+        lengths = venv.core.max_steps.copy()
+        plants = PlantBatch(venv.core.models, venv.frame_skip)
+        plants.state[:] = venv.core.plants.state
+        hold = np.zeros((len(runs), 3))  # the torque does not change the cost of a step
+        start = time.perf_counter()
+        for k in range(int(lengths.max())):
+            plants.step(hold, active=None if (lengths > k).all() else lengths > k)
+        total += time.perf_counter() - start
+        plants.close()
+        venv.close()
+    return total
+
+
+def evaluation(cfg: BenchConfig) -> dict[str, Any]:
+    """Per command: its median wall time, the physics ceiling of its work, and their ratio."""
+    quick = cfg.repeats < 5  # the test suite's run: the small command only
+    out: dict[str, Any] = {}
+    for name, args in COMMANDS.items():
+        if quick and name not in QUICK_COMMANDS:
+            continue
+        seconds = [run_seconds(args) for _ in range(cfg.eval_repeats)]
+        ceiling = ceiling_seconds(args)
+        median = statistics.median(seconds)
+        out[name] = {"seconds": median, "runs_s": seconds, "ceiling_s": ceiling, "over_ceiling": median / ceiling}
+    return out
