@@ -148,8 +148,8 @@ def model_file(model_path: str | os.PathLike[str]) -> Path:
     if path.is_dir():
         if (path / "model.zip").is_file():
             return path / "model.zip"
-        seeds = sorted(p.name for p in path.glob("seed_*/model.zip"))
-        hint = f"; its seed runs have one: {', '.join(s.split('/')[0] for s in seeds)}" if seeds else ""
+        seeds = sorted(p.parent.name for p in path.glob("seed_*/model.zip"))
+        hint = f"; its seed runs have one: {', '.join(seeds)}" if seeds else ""
         raise UsageError(f"--sac {model_path}: the folder holds no model.zip{hint}")
     if not path.is_file():
         raise UsageError(f"--sac {model_path}: no such model file or run folder (expected a SB3 model.zip)")

@@ -1,0 +1,221 @@
+"""puma-eval as a new user meets it: the summary, the figures asked for, the output folder, a run
+folder as --sac, the video's place, YAML errors naming the file, and your own controller."""
+
+from __future__ import annotations
+
+import json
+import re
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from train.evaluation import cli as evaluate
+from train.evaluation import video as video_module
+from train.evaluation.progress import Progress
+from train.evaluation.summary import format_summary
+
+QUICK = ["--scenarios", "circle", "--no-progress"]
+WRAPPER = """
+from controllers import make_controller
+
+
+class Delegating:
+    '''Only hands every call on to OSC: it must score exactly OSC's row.'''
+
+    def __init__(self):
+        self.inner = make_controller("osc")
+
+    def reset(self, trajectories, env_ids=None):
+        self.inner.reset(trajectories, env_ids)
+
+    def __call__(self, t, q, dq):
+        return self.inner(t, q, dq)
+
+
+class NoReset:
+    def __call__(self, t, q, dq):
+        return q * 0.0
+
+
+class WrongShape:
+    def reset(self, trajectories, env_ids=None):
+        pass
+
+    def __call__(self, t, q, dq):
+        return q[:, :2]
+
+
+class Raises:
+    def reset(self, trajectories, env_ids=None):
+        pass
+
+    def __call__(self, t, q, dq):
+        raise KeyError("gain")
+"""
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    code = evaluate.main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def records(out: Path) -> dict[str, dict]:
+    return {r["controller"]: r for r in json.loads((out / "scorecard.json").read_text())}
+
+
+@pytest.fixture
+def user_module(tmp_path, monkeypatch) -> Path:
+    (tmp_path / "my_ctrl.py").write_text(textwrap.dedent(WRAPPER))
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_a_wrapper_of_osc_by_module_and_by_file_scores_exactly_osc(user_module, capsys):
+    out = user_module / "out"
+    names = ["osc", "my_ctrl:Delegating", f"{user_module / 'my_ctrl.py'}:Delegating"]
+    code, stdout, _ = run(["--controllers", *names, *QUICK, "--no-figures", "--out", str(out)], capsys)
+    assert code == 0
+    rows = records(out)
+    assert set(rows) == set(names)
+    for name in names[1:]:
+        assert {k: v for k, v in rows[name].items() if k not in ("controller", "wall_s")} == {
+            k: v for k, v in rows["osc"].items() if k not in ("controller", "wall_s")
+        }
+    assert "my_ctrl:Delegating" in stdout
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("my_ctrl:NoReset", "controller my_ctrl:NoReset: a NoReset has no reset(); the protocol is "
+         "reset(trajectories, env_ids=None) and __call__(t, q, dq) -> (N, 3) torques [Nm]"),
+        ("my_ctrl:WrongShape", "controller my_ctrl:WrongShape: returned torques of shape (1, 2), expected (1, 3) [Nm]"),
+        ("my_ctrl:Raises", "controller my_ctrl:Raises: calling it with t, q, dq raised KeyError: 'gain'"),
+        ("my_ctrl:Absent", "controller my_ctrl:Absent: my_ctrl has no attribute 'Absent'"),
+        ("no_such_module:X", "controller no_such_module:X: no module 'no_such_module' in the current folder or on "
+         "PYTHONPATH"),
+        ("missing.py:X", "controller missing.py:X: no such file missing.py"),
+    ],
+)  # fmt: skip
+def test_a_controller_that_breaks_the_protocol_is_one_line(user_module, capsys, name, message):
+    code, _, err = run(["--controllers", name, *QUICK, "--out", str(user_module / "out")], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: {message}\n"
+    assert not (user_module / "out" / "scorecard.json").exists()
+
+
+def test_the_summary_fits_100_columns_and_names_the_scorecard():
+    rows = [
+        {"controller": name, "scenario": scenario, "seed": 0, "rms_position_error_mm": rms,
+         "max_position_error_mm": 3 * rms, "saturated_fraction": 0.01, "terminated": False}
+        for name, rms in (("a_controller_with_a_very_long_name_indeed", 2.0), ("osc", 0.5))
+        for scenario in ("nominal", "circle")
+    ]  # fmt: skip
+    rows.append({**rows[-1], "scenario": "unseen_paths", "worst_max_position_error_mm": 9.0, "paths": 24,
+                 "terminated_paths": 2, "terminated": True})  # fmt: skip
+    text = format_summary(rows, "/a/folder/scorecard.md")
+    lines = text.splitlines()
+    assert max(len(line) for line in lines) <= 100
+    assert lines[2].split()[:2] == ["1", "osc"] and lines[3].split()[1].endswith("…")  # best first, cut
+    assert lines[2].split()[-1] == "2/26" and "9.00" in lines[2]  # 2 of 2 + 24 episodes; the worst path's max
+    assert lines[-1] == "full scorecard: /a/folder/scorecard.md"
+
+
+def test_a_restricted_run_draws_only_its_comparison(tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, _ = run(["--controllers", "osc", *QUICK, "--out", str(out)], capsys)
+    assert code == 0
+    assert sorted(p.name for p in out.glob("*.png")) == ["comparison.png"]
+
+
+@pytest.mark.parametrize("bad", ["a_file", "a_file/below"])
+def test_out_naming_a_file_or_a_path_under_one_is_one_line(tmp_path, capsys, bad):
+    (tmp_path / "a_file").write_text("keep me")
+    code, _, err = run(["--controllers", "osc", *QUICK, "--out", str(tmp_path / bad)], capsys)
+    assert code == 2 and err.count("\n") == 1
+    where = "is a file" if bad == "a_file" else f"lies under {tmp_path / 'a_file'}, which is a file"
+    assert err == f"puma-eval: error: --out {tmp_path / bad}: {where}; give a folder (it is made when missing)\n"
+    assert (tmp_path / "a_file").read_text() == "keep me"
+
+
+def test_sac_takes_a_run_folder_and_says_what_a_folder_lacks(tmp_path, capsys):
+    empty = tmp_path / "runs" / "sac_smoke"
+    (empty / "seed_0").mkdir(parents=True)
+    (empty / "seed_0" / "model.zip").write_bytes(b"")
+    code, _, err = run(["--sac", str(empty), *QUICK, "--out", str(tmp_path / "out")], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: --sac {empty}: the folder holds no model.zip; its seed runs have one: seed_0\n"
+    from train.evaluation.specs import POLICIES_DIR, sac_spec
+
+    spec = sac_spec(POLICIES_DIR / "sac_torque")  # a policy folder: its model.zip, with its config.yaml
+    assert spec.name == "sac_torque" and spec.path == (POLICIES_DIR / "sac_torque" / "model.zip").resolve()
+    assert spec.env_overrides.get("observe_error_integral") is True
+
+
+def test_a_relative_video_path_lies_in_the_output_folder(tmp_path, capsys, monkeypatch):
+    def fake_video(path, spec, scenario, seed, model=None, progress=None):
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(b"GIF89a")
+        return path
+
+    monkeypatch.setattr(evaluate, "write_video", fake_video)
+    monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out"
+    code, stdout, _ = run(
+        ["--controllers", "osc", *QUICK, "--no-figures", "--video", "v.gif", "--out", str(out)], capsys
+    )
+    assert code == 0 and (out / "v.gif").is_file() and not (tmp_path / "v.gif").exists()
+    assert re.search(rf"wrote 4 files in [\d.]+ s to {re.escape(str(out))}: .*v\.gif", stdout)
+    assert video_module.VIDEO_FPS == 25
+
+
+def test_a_broken_trajectory_file_names_the_file_and_line(tmp_path, capsys):
+    path = tmp_path / "path.yaml"
+    path.write_text("type: circle\ncenter: [0.6, 0.35\nradius: 0.1\n")
+    code, _, err = run(["--trajectory", str(path), "--out", str(tmp_path / "out")], capsys)
+    assert code == 2
+    assert err.startswith(f"puma-eval: error: --trajectory {path}: not valid YAML (line 3, column 7: ")
+    assert "<unicode string>" not in err and err.count("\n") == 1
+
+
+def test_the_help_states_no_run_time_it_has_not_measured(capsys):
+    with pytest.raises(SystemExit):
+        evaluate.main(["--help"])
+    text = capsys.readouterr().out
+    assert "about a minute" not in text and "python -m benchmarks --only eval" in text
+    assert "MODULE:ATTR" in text and "--figures" in text
+
+
+def test_progress_is_off_when_stderr_is_not_a_terminal(tmp_path):
+    with open(tmp_path / "log", "w") as stream:
+        progress = Progress(enabled=True, stream=stream)
+        progress.task("a stage", 10)
+        progress.update(5)
+        progress.close()
+    assert not progress.enabled and (tmp_path / "log").read_text() == ""
+
+
+def test_progress_on_a_terminal_shows_the_stage(tmp_path):
+    class Terminal:
+        def __init__(self):
+            self.text = []
+
+        def isatty(self):
+            return True
+
+        def write(self, s):
+            self.text.append(s)
+
+        def flush(self):
+            pass
+
+    terminal = Terminal()
+    with Progress(enabled=True, stream=terminal) as progress:  # type: ignore[arg-type]
+        progress.task("osc (1/1): 7 episodes", 2000)
+        progress.set(2000)
+    assert "osc (1/1): 7 episodes" in "".join(terminal.text)
+    assert np.isfinite(2000)
