@@ -169,7 +169,7 @@ def test_a_relative_video_path_lies_in_the_output_folder(tmp_path, capsys, monke
         ["--controllers", "osc", *QUICK, "--no-figures", "--video", "v.gif", "--out", str(out)], capsys
     )
     assert code == 0 and (out / "v.gif").is_file() and not (tmp_path / "v.gif").exists()
-    assert re.search(rf"wrote 4 files in [\d.]+ s to {re.escape(str(out))}: .*v\.gif", stdout)
+    assert re.search(rf"wrote 4 files in [\d.]+ s to {re.escape(str(out))}:\n  .*v\.gif\n", stdout)
     assert video_module.VIDEO_FPS == 25
 
 

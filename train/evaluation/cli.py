@@ -19,6 +19,7 @@ import argparse
 import contextlib
 import importlib.util
 import sys
+import textwrap
 import time
 from collections.abc import Callable, Iterator, Sequence
 from datetime import datetime
@@ -40,7 +41,7 @@ from train.evaluation.specs import (
     sac_spec,
     sb3_available,
 )
-from train.evaluation.summary import format_summary
+from train.evaluation.summary import WIDTH, format_summary
 from train.evaluation.user_controllers import is_user_controller, user_spec
 from train.evaluation.video import check_video_path, write_video
 
@@ -295,9 +296,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(format_summary(records, str(scorecard)), end="")
     inside = [p.name for p in written if p.parent.resolve() == out.resolve()]
     elsewhere = [str(p) for p in written if p.parent.resolve() != out.resolve()]
-    say(f"wrote {len(written)} files in {elapsed:.1f} s to {out}: {', '.join(inside)}")
-    if elsewhere:
-        say(f"and: {', '.join(elsewhere)}")
+    say(f"wrote {len(written)} files in {elapsed:.1f} s to {out}:")
+    say(textwrap.fill(", ".join(inside), width=WIDTH, initial_indent="  ", subsequent_indent="  "))
+    for path in elsewhere:
+        say(f"  and {path}")
     return 0
 
 
