@@ -142,7 +142,7 @@ def run_episode(
 _LOGGED = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
 # The env arguments that may differ from env to env of one batch (``PumaTrackVectorEnv``).
 PER_ENV_KEYS: tuple[str, ...] = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
-_PER_ENV_DEFAULTS = {k: inspect.signature(PumaTrackVectorEnv).parameters[k].default for k in PER_ENV_KEYS}
+PER_ENV_DEFAULTS = {k: inspect.signature(PumaTrackVectorEnv).parameters[k].default for k in PER_ENV_KEYS}
 
 
 @dataclass(frozen=True)
@@ -186,7 +186,7 @@ def run_batch(
         raise ValueError("the runs of one batch may differ only in " + ", ".join(PER_ENV_KEYS))
     kwargs = env_kwargs(spec, runs[0].scenario)
     for key in PER_ENV_KEYS:
-        kwargs[key] = [run.scenario.env_kwargs.get(key, _PER_ENV_DEFAULTS[key]) for run in runs]
+        kwargs[key] = [run.scenario.env_kwargs.get(key, PER_ENV_DEFAULTS[key]) for run in runs]
     venv = PumaTrackVectorEnv(num_envs=len(runs), autoreset_mode="disabled", **kwargs)
     n = venv.num_envs
     try:
