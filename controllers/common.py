@@ -3,6 +3,7 @@ the call's shape checks, the torque clip and the saturation flags of the last ca
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Hashable, Sequence
 from typing import Any
 
@@ -11,6 +12,7 @@ import numpy as np
 from controllers.base import Space, Trajectory, check_trajectory, clip_torques, raise_non_finite
 from controllers.nominal import NominalModel
 from puma_env.trajectories.base import Samples
+from puma_env.trajectories.tabulated import TabulatedTrajectory
 
 
 def _key(trajectory: Trajectory) -> Hashable:
@@ -38,15 +40,40 @@ class TrajectoryBatch:
         for env, trajectory in zip(env_ids.tolist(), given, strict=True):
             key = _key(trajectory)
             if key not in known:
-                known[key] = self._track(trajectory)
+                tracked = self._track(trajectory)
+                if isinstance(trajectory, TabulatedTrajectory) and not isinstance(tracked, TabulatedTrajectory):
+                    tracked = TabulatedTrajectory(tracked, trajectory.times)  # followed at the same instants
+                known[key] = tracked
             self.given[env], self.tracked[env] = trajectory, known[key]
         groups: dict[int, tuple[Trajectory, list[int]]] = {}
         for env, tracked in enumerate(self.tracked):
             groups.setdefault(id(tracked), (tracked, []))[1].append(env)
         self._groups = [(tracked, np.array(envs)) for tracked, envs in groups.values()]
+        self._tables = self._stack_tables()
+
+    def _stack_tables(self) -> tuple[list[dict[float, int]], np.ndarray] | None:
+        """When every tracked path is a ``TabulatedTrajectory``: each env's instants and the tables
+        stacked (3, N, K, 3), padded with their last row, so a step at tabulated instants is one
+        gather for the whole batch (else None)."""
+        if not all(isinstance(tracked, TabulatedTrajectory) for tracked in self.tracked):
+            return None
+        tables = [tracked.table for tracked in self.tracked]  # type: ignore[attr-defined]
+        length = max(table[0].shape[0] for table in tables)
+        stacked = np.empty((3, len(tables), length, 3))
+        for env, table in enumerate(tables):
+            for k in range(3):
+                stacked[k, env, : table[k].shape[0]] = table[k]
+                stacked[k, env, table[k].shape[0] :] = table[k][-1]
+        return [tracked.index for tracked in self.tracked], stacked  # type: ignore[attr-defined]
 
     def sample(self, t: np.ndarray) -> Samples:
         """Desired (p, dp, ddp), each (N, 3), at each env's time t (N,) [s]."""
+        if self._tables is not None:
+            indices, stacked = self._tables
+            rows = [index.get(time) for index, time in zip(indices, t.tolist(), strict=True)]
+            if None not in rows:
+                gathered = stacked[:, np.arange(len(rows)), rows]
+                return gathered[0], gathered[1], gathered[2]
         if len(self._groups) == 1 and (t == t[0]).all():  # the common case: one path, one time
             p, dp, ddp = (np.asarray(v, dtype=float)[None] for v in self._groups[0][0].sample(float(t[0])))
             return p.repeat(len(t), axis=0), dp.repeat(len(t), axis=0), ddp.repeat(len(t), axis=0)
@@ -86,6 +113,17 @@ class NominalModelController:
         self._batch: TrajectoryBatch | None = None
         self._saturated = np.zeros((1, 3), dtype=bool)
         self._single = True
+
+    def set_env_gains(self, kp: Sequence[Sequence[float]], kv: Sequence[Sequence[float]]) -> None:
+        """Each env its own gains, e.g. a gain sweep in one batch: ``kp`` and ``kv`` hold one row of
+        three gains per env, in the config's units, each row checked as the config checks its own;
+        the calls must then be on a batch of that many envs."""
+        rows_kp, rows_kv = [list(row) for row in kp], [list(row) for row in kv]
+        if len(rows_kp) != len(rows_kv) or not rows_kp:
+            raise ValueError(f"kp and kv need one row per env, got {len(rows_kp)} and {len(rows_kv)} rows")
+        checked = [dataclasses.replace(self.config, kp=a, kv=b) for a, b in zip(rows_kp, rows_kv, strict=True)]
+        self.kp = np.array([c.kp for c in checked])
+        self.kv = np.array([c.kv for c in checked])
 
     # --- the batch ---
 
@@ -183,6 +221,8 @@ class NominalModelController:
         """Joint torques [Nm] at times t [s] and states q [rad], dq [rad/s] of shape (N, 3), or (3,)
         for a batch of one, clipped to the limits."""
         t, q, dq = self._states(t, q, dq)
+        if self.kp.ndim == 2 and self.kp.shape[0] != len(t):
+            raise ValueError(f"set_env_gains gave gains for {self.kp.shape[0]} envs, the call has {len(t)}")
         desired = self._batch.sample(t)  # type: ignore[union-attr]
         raw = self._law(t, q, dq, desired)
         if not np.isfinite(raw).all():

@@ -41,6 +41,7 @@ class EpisodePlan:
 
     trajectory: Any
     desired: np.ndarray  # (K + 2, 9): x_d, dx_d, ddx_d
+    times: np.ndarray  # (K + 2,) the control instants [s], as the physics clock reaches them
     max_steps: int
     duration: float  # s
 
@@ -140,7 +141,7 @@ class TrackingCore:
         times = np.concatenate(([0.0], physics_times[skip - 1 :: skip]))
         p, v, a = (np.asarray(s, dtype=np.float64) for s in trajectory.sample(times))
         desired = np.concatenate((p, v, a), axis=1)
-        return EpisodePlan(trajectory, desired, max_steps, duration)
+        return EpisodePlan(trajectory, desired, times, max_steps, duration)
 
     def _episode_plan(self, i: int) -> EpisodePlan:
         """Env i's plan for the episode starting now; points env i at its table."""

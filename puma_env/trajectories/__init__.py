@@ -41,6 +41,7 @@ from puma_env.trajectories.presets import (
     trajectory_from_config,
 )
 from puma_env.trajectories.profile import BlendProfile
+from puma_env.trajectories.tabulated import TabulatedTrajectory
 from puma_env.trajectories.task import BlendedCircle, Circle, blended_circle
 
 __all__ = [
@@ -65,6 +66,7 @@ __all__ = [
     "PolylinePath",
     "Samples",
     "Space",
+    "TabulatedTrajectory",
     "Trajectory",
     "approach_move",
     "blended_circle",

@@ -28,6 +28,7 @@ import numpy as np
 
 import puma_env
 from controllers import make_controller, torques_to_action
+from puma_env.trajectories import TabulatedTrajectory
 from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
@@ -169,6 +170,24 @@ def build_controller(spec: ControllerSpec, controller: Any = None) -> Any:
     return None
 
 
+def tabulated(venv: PumaTrackVectorEnv) -> list[Any]:
+    """Each env's path with its samples at the env's control instants (the env's own plan): the
+    controller's per-step sampling becomes a lookup (``TabulatedTrajectory``); equal paths share one."""
+    shared: dict[Any, Any] = {}
+    out = []
+    for trajectory in venv.trajectories:
+        try:
+            key = hash(trajectory), trajectory
+        except TypeError:
+            key = id(trajectory), None
+        if key not in shared:
+            plan = venv.core.plan(trajectory)
+            d = plan.desired
+            shared[key] = TabulatedTrajectory(trajectory, plan.times, (d[:, 0:3], d[:, 3:6], d[:, 6:9]))
+        out.append(shared[key])
+    return out
+
+
 def run_batch(
     spec: ControllerSpec,
     runs: Sequence[Run],
@@ -194,7 +213,7 @@ def run_batch(
         start = time.perf_counter()
         obs, info = venv.reset(seed=[run.seed for run in runs])
         if ctrl is not None:
-            ctrl.reset(venv.trajectories)
+            ctrl.reset(tabulated(venv))
         horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
         steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in _LOGGED}
         rewards = np.zeros((horizon, n))

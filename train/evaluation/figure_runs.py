@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 
-from controllers import OperationalSpaceController, make_controller
+from controllers import make_controller
 from puma_env.model import load_model
 from train.evaluation.episodes import Run, run_batch
 from train.evaluation.progress import Progress
@@ -99,19 +98,22 @@ def run_kp_sweep(
     from train.evaluation.figures import KpSweep, SweepPoint
 
     base = make_controller("osc").config
-    cases = [(scenario, name, float(s)) for scenario in scenarios for name in ("osc", "osc_friction") for s in scales]
-    parts = []
-    for _, name, s in cases:
-        config = make_controller(name).config
-        kp, kv = s * np.asarray(config.kp), math.sqrt(s) * np.asarray(config.kv)
-        parts.append(OperationalSpaceController(replace(config, kp=tuple(kp), kv=tuple(kv))))
+    names = ("osc", "osc_friction")
+    cases = [(scenario, name, float(s)) for name in names for scenario in scenarios for s in scales]
+    parts, env_ids = [], []
+    for name in names:  # one controller each, every env with its own gains
+        ids = [k for k, case in enumerate(cases) if case[1] == name]
+        ctrl = make_controller(name)
+        kp, kv = np.asarray(ctrl.config.kp), np.asarray(ctrl.config.kv)
+        ctrl.set_env_gains([cases[k][2] * kp for k in ids], [math.sqrt(cases[k][2]) * kv for k in ids])
+        parts.append(ctrl)
+        env_ids.append(ids)
     runs = [Run(get_scenario(scenario), seed) for scenario, _, _ in cases]
-    split = SplitController(parts, [[k] for k in range(len(cases))])
-    logs = run_batch(ControllerSpec("osc"), runs, controller=split, progress=progress)
-    results: dict[tuple[str, str], list[SweepPoint]] = {}
+    logs = run_batch(ControllerSpec("osc"), runs, controller=SplitController(parts, env_ids), progress=progress)
+    results: dict[tuple[str, str], list[SweepPoint]] = {(sc, nm): [] for sc in scenarios for nm in names}
     for (scenario, name, s), log in zip(cases, logs, strict=True):
         r = episode_record(log)
-        results.setdefault((scenario, name), []).append(
+        results[(scenario, name)].append(
             SweepPoint(
                 scale=s,
                 rms_mm=r["rms_position_error_mm"],
