@@ -17,6 +17,7 @@ the env's construction) divided by the batch size.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import inspect
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -34,6 +35,7 @@ from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
 from train.evaluation.specs import ControllerSpec, load_sac
+from train.evaluation.split import SplitController
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
 
@@ -270,41 +272,71 @@ def scenario_runs(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> list[t
     return out
 
 
+def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSpec]]:
+    """The specs that step in one batch: every analytic and user controller acts on the same env
+    (torque mode, the scenario's settings), so they share one; each learned policy has its own
+    (its observation and action mode)."""
+    shared = [s for s in specs if s.kind != "sac"]
+    return ([shared] if shared else []) + [[s] for s in specs if s.kind == "sac"]
+
+
+def play(
+    group: Sequence[ControllerSpec], runs: Sequence[Run], model: Any = None, progress: Progress | None = None
+) -> dict[str, list[EpisodeLog]]:
+    """Every run of ``runs`` for every controller of ``group``, in one batch (``controller_groups``):
+    the logs per controller name, in the order of ``runs``."""
+    if len(group) == 1:
+        return {group[0].name: run_batch(group[0], runs, model, progress=progress)}
+    n = len(runs)
+    parts = [build_controller(spec) for spec in group]
+    split = SplitController(parts, [range(k * n, (k + 1) * n) for k in range(len(group))])
+    played = run_batch(group[0], [*runs] * len(group), controller=split, progress=progress)
+    return {
+        spec.name: [dataclasses.replace(log, controller=spec.name) for log in played[k * n : (k + 1) * n]]
+        for k, spec in enumerate(group)
+    }
+
+
 def evaluate(
     specs: Sequence[ControllerSpec],
     scenarios: Sequence[Scenario],
     seeds: Sequence[int],
     progress: bool | Progress = True,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], EpisodeLog]]:
-    """Every (controller, scenario, seed) episode, one batch per controller (one per group of
-    scenarios whose shared env arguments differ, when they do): the scorecard records, in the
-    order controller, scenario, seed, and the logs (a path set's: its worst path's)."""
+    """Every (controller, scenario, seed) episode in as few batches as the controllers allow
+    (``controller_groups``; and one per group of scenarios whose shared env arguments differ, when
+    they do): the scorecard records, in the order controller, scenario, seed, and the logs (a path
+    set's: its worst path's)."""
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
     runs = scenario_runs(scenarios, seeds)
     groups: dict[tuple[tuple[str, str], ...], list[int]] = {}
     for index, (_, _, run) in enumerate(runs):
         groups.setdefault(run.shared_kwargs(), []).append(index)
-    records, logs = [], {}
+    played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
     bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
     with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
-        for c, spec in enumerate(specs):
-            batch_logs: list[EpisodeLog | None] = [None] * len(runs)
+        batches = controller_groups(specs)
+        for b, group in enumerate(batches):
             for indices in groups.values():
-                bar.task(f"{spec.name} ({c + 1}/{len(specs)}): {len(indices)} episodes")
-                played = run_batch(spec, [runs[i][2] for i in indices], models.get(spec.name), progress=bar)
-                for i, log in zip(indices, played, strict=True):
-                    batch_logs[i] = log
-            by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}
-            for (k, _, run), log in zip(runs, batch_logs, strict=True):
-                by_scenario.setdefault((k, run.seed), []).append(log)  # type: ignore[arg-type]
-            for (k, seed), played in by_scenario.items():
-                scenario = scenarios[k]
-                if scenario.path_set is not None:  # one row per path set; the worst path's log kept
-                    record = path_set_record([episode_record(log) for log in played])
-                    log = played[record["worst_path"]]
-                else:
-                    (log,) = played
-                    record = episode_record(log)
-                logs[(spec.name, scenario.name, seed)] = log
-                records.append(record)
+                names = ", ".join(spec.name for spec in group)
+                bar.task(f"batch {b + 1}/{len(batches)} ({names}): {len(indices) * len(group)} episodes")
+                logs_of = play(group, [runs[i][2] for i in indices], models.get(group[0].name), bar)
+                for name, batch_logs in logs_of.items():
+                    for i, log in zip(indices, batch_logs, strict=True):
+                        played[name][i] = log
+    records, logs = [], {}
+    for spec in specs:
+        by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}
+        for (k, _, run), log in zip(runs, played[spec.name], strict=True):
+            by_scenario.setdefault((k, run.seed), []).append(log)  # type: ignore[arg-type]
+        for (k, seed), episodes in by_scenario.items():
+            scenario = scenarios[k]
+            if scenario.path_set is not None:  # one row per path set; the worst path's log kept
+                record = path_set_record([episode_record(log) for log in episodes])
+                log = episodes[record["worst_path"]]
+            else:
+                (log,) = episodes
+                record = episode_record(log)
+            logs[(spec.name, scenario.name, seed)] = log
+            records.append(record)
     return records, logs

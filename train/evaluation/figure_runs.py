@@ -23,6 +23,7 @@ from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario, get_scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record
 from train.evaluation.specs import ControllerSpec
+from train.evaluation.split import SplitController
 
 KP_SCALES: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
 KP_SWEEP_SCENARIOS: tuple[str, ...] = ("circle", "nominal")
@@ -51,38 +52,6 @@ def simulate_b2c(hold: float = 1.0, frame_skip: int = 10) -> Any:
         data.ctrl[:] = tau[k]
         mujoco.mj_step(model, data, nstep=frame_skip)
     return JointMoveLog(t=t, q=q, q_desired=q_d, torque=tau, move_duration=trajectory.duration)
-
-
-class SplitController:
-    """Several batched controllers over one batch: ``parts[k]`` drives the envs ``env_ids[k]``
-    (each env in exactly one part), so runs with different controllers step as one batch."""
-
-    def __init__(self, parts: Sequence[Any], env_ids: Sequence[Sequence[int]]) -> None:
-        self.parts = list(parts)
-        self.env_ids = [np.asarray(ids, dtype=np.intp) for ids in env_ids]
-        everyone = np.sort(np.concatenate(self.env_ids))
-        if not np.array_equal(everyone, np.arange(everyone.size)):
-            raise ValueError(f"each env must be in exactly one part, got {[ids.tolist() for ids in self.env_ids]}")
-        self.num_envs = everyone.size
-        self.saturated = np.zeros((self.num_envs, 3), dtype=bool)
-
-    def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
-        if env_ids is None:
-            for part, ids in zip(self.parts, self.env_ids, strict=True):
-                part.reset([trajectories[i] for i in ids.tolist()])
-            return
-        given = dict(zip(np.asarray(env_ids).tolist(), trajectories, strict=True))
-        for part, ids in zip(self.parts, self.env_ids, strict=True):
-            local = [k for k, i in enumerate(ids.tolist()) if i in given]
-            if local:
-                part.reset([given[int(ids[k])] for k in local], np.array(local))
-
-    def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        tau = np.zeros((self.num_envs, 3))
-        for part, ids in zip(self.parts, self.env_ids, strict=True):
-            tau[ids] = part(t[ids], q[ids], dq[ids])
-            self.saturated[ids] = part.saturated
-        return tau
 
 
 def run_kp_sweep(
