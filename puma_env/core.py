@@ -29,6 +29,7 @@ from puma_env.options import EnvOptions
 from puma_env.plants import PlantSet
 from puma_env.rewards import REWARD_TERMS, reward_terms
 from puma_env.trajectories.sampler import PathSampler
+from puma_env.trajectories.tabulated import TabulatedTrajectory
 
 Info = dict[str, np.ndarray]
 
@@ -206,11 +207,23 @@ class TrackingCore:
         controller = opts.residual_controller
         if controller is not None:
             if self.single:
-                controller.reset(self.trajectories[0])
+                controller.reset(self.followed(0))
             elif whole_batch:
-                controller.reset(list(self.trajectories), None)
+                controller.reset([self.followed(i) for i in range(self.num_envs)], None)
             else:
-                controller.reset([self.trajectories[i] for i in ids.tolist()], ids)
+                controller.reset([self.followed(i) for i in ids.tolist()], ids)
+
+    @property
+    def plan_slots(self) -> np.ndarray:
+        """Each env's plan: envs with equal numbers follow the same path this episode."""
+        return self._slot.copy()
+
+    def followed(self, i: int) -> TabulatedTrajectory:
+        """Env i's path with its samples at this episode's control instants (its plan): a
+        controller stepping with the env looks them up instead of sampling the path each step."""
+        plan = self._plans[self._slot[i]]
+        d = plan.desired  # type: ignore[union-attr]
+        return TabulatedTrajectory(plan.trajectory, plan.times, (d[:, 0:3], d[:, 3:6], d[:, 6:9]))  # type: ignore[union-attr]
 
     # --- steps --------------------------------------------------------------------------------
 

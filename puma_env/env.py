@@ -75,7 +75,9 @@ class PumaTrackEnv(gym.Env):
     (``actuator_ctrlrange``: 156.4, 89.4, 20.1 Nm). Finite values outside [-1, 1] are clipped and
     counted (``info["clipped_actions"]``); a non-finite action or a wrong shape raises
     ``ValueError`` and leaves the state untouched. With ``action_mode="residual"`` the applied torque
-    is ``residual_controller(t, q, dq) + action * residual_scale * limits``, clipped to the limits.
+    is ``residual_controller(t, q, dq) + action * residual_scale * limits``, clipped to the limits;
+    the base controller is reset with the episode's path as a ``TabulatedTrajectory`` (its samples
+    at the control instants computed once, so the controller's per-step sampling is a lookup).
 
     ## Observation space
 

@@ -185,7 +185,8 @@ def test_residual_mode_zero_action_applies_base_torque():
     base = ConstantController([10.0, -5.0, 1.0])
     env = make(action_mode="residual", residual_controller=base, residual_scale=0.1)
     env.reset(seed=0)
-    assert base.trajectory is env.trajectory
+    # The episode's path, with its samples at the control instants tabulated (TabulatedTrajectory).
+    assert base.trajectory.trajectory is env.trajectory and base.trajectory == env.trajectory
     _, _, _, _, info = env.step(np.zeros(3))
     np.testing.assert_array_equal(info["torque"], [10.0, -5.0, 1.0])
     _, _, _, _, info = env.step(np.ones(3))

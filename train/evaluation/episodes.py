@@ -29,7 +29,6 @@ import numpy as np
 
 import puma_env
 from controllers import make_controller, torques_to_action
-from puma_env.trajectories import TabulatedTrajectory
 from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
@@ -173,21 +172,13 @@ def build_controller(spec: ControllerSpec, controller: Any = None) -> Any:
 
 
 def tabulated(venv: PumaTrackVectorEnv) -> list[Any]:
-    """Each env's path with its samples at the env's control instants (the env's own plan): the
-    controller's per-step sampling becomes a lookup (``TabulatedTrajectory``); equal paths share one."""
-    shared: dict[Any, Any] = {}
-    out = []
-    for trajectory in venv.trajectories:
-        try:
-            key = hash(trajectory), trajectory
-        except TypeError:
-            key = id(trajectory), None
-        if key not in shared:
-            plan = venv.core.plan(trajectory)
-            d = plan.desired
-            shared[key] = TabulatedTrajectory(trajectory, plan.times, (d[:, 0:3], d[:, 3:6], d[:, 6:9]))
-        out.append(shared[key])
-    return out
+    """Each env's path with its samples at the env's control instants (``TrackingCore.followed``):
+    the controller's per-step sampling becomes a lookup; envs on equal paths share one."""
+    shared: dict[int, Any] = {}
+    for i, slot in enumerate(venv.core.plan_slots.tolist()):
+        if slot not in shared:
+            shared[slot] = venv.core.followed(i)
+    return [shared[slot] for slot in venv.core.plan_slots.tolist()]
 
 
 def run_batch(
