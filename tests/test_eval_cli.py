@@ -73,18 +73,21 @@ def user_module(tmp_path, monkeypatch) -> Path:
     return tmp_path
 
 
+def scores(row: dict) -> dict:
+    return {k: v for k, v in row.items() if k not in ("controller", "wall_s")}
+
+
 def test_a_wrapper_of_osc_by_module_and_by_file_scores_exactly_osc(user_module, capsys):
-    out = user_module / "out"
-    names = ["osc", "my_ctrl:Delegating", f"{user_module / 'my_ctrl.py'}:Delegating"]
-    code, stdout, _ = run(["--controllers", *names, *QUICK, "--no-figures", "--out", str(out)], capsys)
+    by_module, by_file = user_module / "by_module", user_module / "by_file"
+    argv = [*QUICK, "--no-figures", "--out"]
+    code, stdout, _ = run(["--controllers", "osc", "my_ctrl:Delegating", *argv, str(by_module)], capsys)
+    assert code == 0 and "my_ctrl:Delegating" in stdout
+    code, _, _ = run(["--controllers", f"{user_module / 'my_ctrl.py'}:Delegating", *argv, str(by_file)], capsys)
     assert code == 0
-    rows = records(out)
-    assert set(rows) == set(names)
-    for name in names[1:]:
-        assert {k: v for k, v in rows[name].items() if k not in ("controller", "wall_s")} == {
-            k: v for k, v in rows["osc"].items() if k not in ("controller", "wall_s")
-        }
-    assert "my_ctrl:Delegating" in stdout
+    rows = records(by_module)
+    assert set(rows) == {"osc", "my_ctrl:Delegating"} and set(records(by_file)) == {"my_ctrl:Delegating"}
+    assert scores(rows["my_ctrl:Delegating"]) == scores(rows["osc"])
+    assert scores(records(by_file)["my_ctrl:Delegating"]) == scores(rows["osc"])  # a file's row: file:ATTR
 
 
 @pytest.mark.parametrize(
@@ -219,3 +222,15 @@ def test_progress_on_a_terminal_shows_the_stage(tmp_path):
         progress.set(2000)
     assert "osc (1/1): 7 episodes" in "".join(terminal.text)
     assert np.isfinite(2000)
+
+
+def test_the_documented_example_controller_is_scored(tmp_path, capsys):
+    example = Path(__file__).resolve().parents[1] / "docs" / "examples" / "my_controller.py"
+    out = tmp_path / "out"
+    code, stdout, _ = run(
+        ["--controllers", f"{example}:ComputedTorquePD", *QUICK, "--no-figures", "--out", str(out)], capsys
+    )
+    assert code == 0
+    row = records(out)["my_controller:ComputedTorquePD"]
+    assert row["steps"] == 500 and not row["terminated"] and 0.0 < row["rms_position_error_mm"] < 20.0
+    assert "my_controller:ComputedT…" in stdout  # cut to the summary's column; whole in the scorecard

@@ -12,7 +12,8 @@ arguments once per batch; what it returns follows the controller protocol
 Each trajectory has ``duration`` [s], ``space`` ("task") and ``sample(t) -> (x, dx, ddx)``, each
 (3,) for a float t or (len(t), 3) for an array: the pose (x, y, alpha) [m, m, rad] and its
 derivatives. The env clips the torques to the limits (156.4, 89.4, 20.1 Nm). The controller is
-scored on every scenario of the run, beside the built-in ones, its row named as given.
+scored on every scenario of the run, beside the built-in ones, its row named ``MODULE:ATTR`` (a
+file's ``file:ATTR``). ``docs/examples/my_controller.py`` is one.
 
 An object that breaks the protocol (no ``reset``, a call that raises, a torque array of the wrong
 shape or not finite) ends the run with one line naming the controller and what was wrong.
@@ -131,9 +132,18 @@ def _what(error: Exception) -> str:
     return f"{type(error).__name__}: {' '.join(str(error).split())}"
 
 
+def row_name(name: str) -> str:
+    """The scorecard's name of a user's controller: ``MODULE:ATTR`` as given, a file's
+    ``path/to/file.py:ATTR`` as ``file:ATTR``."""
+    where, _, attr = name.rpartition(":")
+    if where.endswith(".py") or os.sep in where or "/" in where:
+        return f"{Path(where).stem}:{attr}"
+    return name
+
+
 def user_spec(name: str) -> ControllerSpec:
-    """The spec of ``MODULE:ATTR`` / ``file.py:ATTR``; builds one controller now so that a broken
-    one is refused before anything runs."""
+    """The spec of ``MODULE:ATTR`` / ``file.py:ATTR`` (named by ``row_name``); builds one
+    controller now so that a broken one is refused before anything runs."""
     factory = load_factory(name)
 
     def build() -> CheckedController:
@@ -144,4 +154,4 @@ def user_spec(name: str) -> ControllerSpec:
         return CheckedController(name, controller)
 
     build()
-    return ControllerSpec(name, "user", factory=build)
+    return ControllerSpec(row_name(name), "user", factory=build)
