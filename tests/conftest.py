@@ -1,10 +1,37 @@
-"""Shared test setup: headless MuJoCo rendering must be chosen before mujoco is imported."""
+"""Shared test setup, chosen before mujoco and torch are imported: headless rendering, one thread each.
+
+pytest runs the suite on one pytest-xdist worker per core (``-n auto`` in pyproject.toml), so a
+second torch or OpenMP thread in a worker only competes with the other workers for the cores.
+Every test starts in its own empty folder, so nothing it writes (puma-eval's ``runs/``, MuJoCo's
+``MUJOCO_LOG.TXT``) lands in the checkout and no test depends on where pytest was started.
+"""
 
 import os
 
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch and OpenBLAS when they load, and by subprocesses
+
+
+def pytest_collection_modifyitems(items):
+    """Under ``--dist loadgroup`` the tests that share a module- or class-scoped fixture (a training
+    run, a benchmark run) go to one worker, so it is built once; every other test goes wherever a
+    worker is free."""
+    for item in items:
+        info = getattr(item, "_fixtureinfo", None)  # pytest's record of the fixtures an item uses
+        if info is None:
+            continue
+        scopes = {defs[-1].scope for defs in info.name2fixturedefs.values() if defs}
+        if "module" in scopes:
+            item.add_marker(pytest.mark.xdist_group(item.getparent(pytest.Module).nodeid))
+        elif "class" in scopes:
+            item.add_marker(pytest.mark.xdist_group(item.getparent(pytest.Class).nodeid))
+
+
+@pytest.fixture(autouse=True)
+def _in_its_own_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
 
 
 @pytest.fixture(scope="module")

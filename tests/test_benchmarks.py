@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
+import os
+import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -15,22 +20,28 @@ from benchmarks.config import QUICK, BenchConfig
 from benchmarks.report import FIGURES, TARGETS, lookup, missing_figures, write_json
 
 REPO = Path(__file__).resolve().parents[1]
+# Below the quick mode's sizes: these tests check that every section runs and reports, never a rate,
+# and the entry point runs in this process (its imports are the suite's own).
+TINY = replace(
+    QUICK, repeats=1, warmup_steps=10, ceiling_steps=200, env_steps=60, vector_steps=5, vector_repeats=1,
+    batch_num_envs=2, closed_loop_num_envs=2, sac_total_steps=120, sac_learning_starts=100, rollout_steps=200,
+    soak_samples=2,
+)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
 def quick_results(tmp_path_factory) -> tuple[dict, str]:
+    """``python -m benchmarks --quick --soak-steps 500 --json PATH``, at the TINY sizes."""
+    import benchmarks.__main__ as entry
+
     path = tmp_path_factory.mktemp("bench") / "results.json"
-    out = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "--quick", "--soak-steps", "500", "--json", str(path)],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert out.returncode == 0, out.stderr[-3000:]
+    stdout = io.StringIO()
+    with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(stdout):
+        patch.setattr(entry, "QUICK", TINY)
+        code = entry.main(["--quick", "--soak-steps", "500", "--json", str(path)])
+    assert code == 0, stdout.getvalue()[-3000:]
     assert not list(path.parent.glob(".*.tmp")), "the atomic write left its temp file behind"
-    return json.loads(path.read_text()), out.stdout
+    return json.loads(path.read_text()), stdout.getvalue()
 
 
 def test_quick_mode_produces_every_figure(quick_results):
@@ -46,7 +57,8 @@ def test_quick_mode_produces_every_figure(quick_results):
 
 def test_quick_mode_reports_every_target_and_the_machine(quick_results):
     results, _ = quick_results
-    assert [t["target"] for t in results["targets"]] == [t.name for t in TARGETS]
+    # Every target of a figure the quick mode makes (it runs one of puma-eval's commands, not all three).
+    assert [t["target"] for t in results["targets"]] == [t.name for t in TARGETS if t.figure in FIGURES]
     assert all(isinstance(t["met"], bool) for t in results["targets"])
     machine = results["meta"]["machine"]
     assert machine["nproc"] >= 1 and machine["cpu_model"]
@@ -126,14 +138,21 @@ def test_the_closed_loop_alone_completes_every_episode():
 def test_quick_mode_closed_loop_completes_in_the_interleaved_rounds(quick_results):
     results, _ = quick_results
     closed_loop = results["vector"]["osc_closed_loop"]
-    assert closed_loop["completed"] is True and closed_loop["num_envs"] == QUICK.closed_loop_num_envs
+    assert closed_loop["completed"] is True and closed_loop["num_envs"] == TINY.closed_loop_num_envs
 
 
-def test_bad_soak_steps_is_a_usage_error():
-    out = subprocess.run(
-        [sys.executable, "-m", "benchmarks", "--soak-steps", "0"], cwd=REPO, capture_output=True, text=True, check=False
-    )
-    assert out.returncode == 2 and "--soak-steps must be a whole number >= 1, got 0" in out.stderr
+def usage_error(main, argv: list[str], capsys) -> str:
+    """What ``main(argv)`` prints on stderr when it exits with argparse's usage error (2)."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    return capsys.readouterr().err
+
+
+def test_bad_soak_steps_is_a_usage_error(capsys):
+    from benchmarks.__main__ import main
+
+    assert "--soak-steps must be a whole number >= 1, got 0" in usage_error(main, ["--soak-steps", "0"], capsys)
 
 
 @pytest.mark.parametrize(
@@ -157,17 +176,37 @@ def test_write_json_replaces_atomically(tmp_path):
     assert [p.name for p in path.parent.iterdir()] == ["r.json"]
 
 
-def test_python_cost_compares_revisions_in_alternating_processes():
-    from benchmarks.python_cost import CostConfig, compare
+@pytest.fixture
+def scratch_repo(tmp_path) -> Path:
+    """A git repository of one commit holding this checkout's code. python_cost adds and removes
+    worktrees of the repository its own file is in: run against the checkout, two runs at once would
+    clash, and a checkout without git could not run it."""
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    repo = tmp_path / "repo"
+    for folder in ("benchmarks", "puma_env", "controllers", "train", "configs"):
+        shutil.copytree(REPO / folder, repo / folder, symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
+    env = {**os.environ, "GIT_CONFIG_GLOBAL": os.devnull, "GIT_CONFIG_NOSYSTEM": "1"}
+    identity = ["-c", "user.name=test", "-c", "user.email=test@example.invalid"]
+    for cmd in (["init", "-q"], ["add", "-A"], [*identity, "commit", "-q", "-m", "the code under test"]):
+        subprocess.run(["git", *cmd], cwd=repo, env=env, check=True, capture_output=True)
+    return repo
 
-    tiny = CostConfig(vector_steps=5, single_steps=20, repeats=1)
-    runs = compare(["HEAD", "HEAD~0"], rounds=1, cfg=tiny)
+
+def test_python_cost_compares_revisions_in_alternating_processes(scratch_repo):
+    cmd = [sys.executable, "-m", "benchmarks.python_cost", "--revisions", "HEAD", "HEAD~0", "--rounds", "1"]
+    cmd += ["--vector-steps", "5", "--single-steps", "20", "--repeats", "1"]
+    env = {**os.environ, "PYTHONPATH": str(scratch_repo)}
+    out = subprocess.run(cmd, cwd=scratch_repo, env=env, capture_output=True, text=True, timeout=300, check=False)
+    assert out.returncode == 0, out.stderr[-3000:]
+    runs = [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]  # one line per process
     assert [run["revision"] for run in runs] == ["HEAD", "HEAD~0"]
     for run in runs:
         for key in ("vector_python_only_us_per_step", "single_python_only_us_per_step", "sb3_python_only_us_per_step"):
             assert math.isfinite(run[key]) and run[key] > 0
-    worktrees = subprocess.run(["git", "worktree", "list"], cwd=REPO, capture_output=True, text=True, check=True)
-    assert "python-cost-" not in worktrees.stdout  # removed again
+    assert "HEAD~0 / HEAD: median" in out.stdout  # the paired ratios
+    worktrees = subprocess.run(["git", "worktree", "list"], cwd=scratch_repo, capture_output=True, text=True).stdout
+    assert worktrees.count("\n") == 1, worktrees  # the repository alone: both removed again
 
 
 @pytest.mark.parametrize(
@@ -176,8 +215,7 @@ def test_python_cost_compares_revisions_in_alternating_processes():
      (["--revisions", "HEAD", "HEAD", "--rounds", "0"], "--rounds must be >= 1, got 0"),
      (["--repeats", "0"], "repeats must be a whole number >= 1, got 0")],
 )  # fmt: skip
-def test_python_cost_usage_errors(args, message):
-    out = subprocess.run(
-        [sys.executable, "-m", "benchmarks.python_cost", *args], cwd=REPO, capture_output=True, text=True, check=False
-    )
-    assert out.returncode == 2 and message in out.stderr
+def test_python_cost_usage_errors(args, message, capsys):
+    from benchmarks.python_cost import main
+
+    assert message in usage_error(main, args, capsys)  # refused before any git command or measurement

@@ -1,8 +1,8 @@
 """Install anywhere: configs and policies are package data, and a wheel works outside the checkout.
 
-The wheel test builds the wheel, installs it into a fresh venv and runs ``puma-eval``,
-``puma-train --help`` and ``make_controller`` in an empty folder. It needs a package index (or a
-pip cache) and about a minute, so it runs when ``PUMA_ENV_TEST_WHEEL=1`` (CI sets it).
+The wheel tests build the wheel, install it into a fresh venv and run ``puma-eval``,
+``puma-train --help`` and ``make_controller`` in an empty folder. They need a package index (or a
+pip cache) and about a minute, so they are marked ``slow``: ``pytest -m slow`` runs them (CI does).
 """
 
 from __future__ import annotations
@@ -43,8 +43,6 @@ def test_package_data_is_the_repository_folders():
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory) -> Path:
     """The wheel, built from a copy of the source tree (the checkout gets no build/ folder)."""
-    if os.environ.get("PUMA_ENV_TEST_WHEEL") != "1":
-        pytest.skip("set PUMA_ENV_TEST_WHEEL=1 to build and install the wheel (needs a package index; CI does)")
     root = tmp_path_factory.mktemp("wheel")
     source = root / "src"
     shutil.copytree(REPO, source, symlinks=True, ignore=_NOT_SOURCE)
@@ -54,6 +52,7 @@ def wheel(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow  # pip fetches the build backend
 def test_wheel_holds_every_config_and_policy_file(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     for folder in ("configs", "policies"):
@@ -62,6 +61,7 @@ def test_wheel_holds_every_config_and_policy_file(wheel):
     assert "puma_env/assets/puma_planar.xml" in names
 
 
+@pytest.mark.slow  # pip fetches the build backend and the core dependencies
 def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     """A fresh venv with the wheel (core dependencies only): the CLIs and make_controller work in an
     empty folder, and read the installed package, not this checkout."""

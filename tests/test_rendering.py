@@ -1,7 +1,8 @@
 """Rendering fails with a clear error, never with a process abort; ``human`` works under Xvfb.
 
 Every case runs in a subprocess with its own environment variables: MuJoCo reads ``MUJOCO_GL``
-when it is imported, and a failure that aborts must not take pytest down with it.
+when it is imported, and a failure that aborts must not take pytest down with it. The viewer under
+Xvfb needs a display server, so it is marked ``slow``: ``pytest -m slow`` runs it (CI does).
 """
 
 from __future__ import annotations
@@ -104,6 +105,7 @@ def test_egl_renders_without_display():
     assert "frame: (48, 64, 3)" in proc.stdout
 
 
+@pytest.mark.slow  # needs a display server
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="Xvfb is not installed (Debian: apt-get install xvfb)")
 @pytest.mark.parametrize("backend", [None, "egl"])
 def test_human_opens_the_viewer_under_xvfb(backend):

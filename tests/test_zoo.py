@@ -1,7 +1,12 @@
 """RL Zoo: PumaTrack-v0 trains through rl_zoo3 with the hyperparameter files of configs/zoo/, the
-result is scored by puma-eval --sac, and two tuning workers share one SQLite Optuna study.
+result is scored by puma-eval --sac, and tuning workers share one Optuna study.
 
-Tiny budgets (a few hundred steps, small nets): these check the plumbing, not what is learned.
+Tiny budgets (a hundred or two steps, 50 of them learning, small nets): these check the plumbing,
+not what is learned.
+rl_zoo3 runs inside the test's process where it can: a fresh interpreter costs about 6 s of imports
+(torch, SB3, rl_zoo3), more than the training. Only the check of workers running at once starts
+processes, and only on a database server: SQLite allows one writer at a time, and two workers at
+once on one file are Optuna's known "database is locked" failure.
 """
 
 from __future__ import annotations
@@ -23,15 +28,28 @@ optuna = pytest.importorskip("optuna")
 
 REPO = Path(__file__).resolve().parents[1]
 ZOO = configs_dir() / "zoo"
+ENV = ["--env", "PumaTrack-v0", "--gym-packages", "puma_env", "--env-kwargs", "trajectory:'circle'"]  # C1: 500 steps
+ENV += ["--device", "cpu", "--num-threads", "1"]
 SMALL = ["-params", "learning_starts:50", "buffer_size:1000", "batch_size:32", "policy_kwargs:dict(net_arch=[16])"]
+# One trial of 200 steps, 50 of them gradient steps, and one evaluation episode: the plumbing, fast.
+TUNE = ["--algo", "sac", "-conf", str(ZOO / "sac.yml"), "-optimize", "--n-trials", "1", "-n", "200"]
+TUNE += ["--n-evaluations", "1", "--eval-episodes", "1", "--no-optim-plots", "-params", "learning_starts:150"]
+TUNE += ["--verbose", "0"]
 
 
-def zoo(*argv: str, cwd: Path) -> subprocess.Popen:
-    """``python -m rl_zoo3.train`` on PumaTrack-v0 (C1: 500-step episodes), from the package."""
+def zoo_here(*argv: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``python -m rl_zoo3.train`` on PumaTrack-v0, run in this process (it reads sys.argv)."""
+    from rl_zoo3.train import train
+
+    monkeypatch.setattr(sys, "argv", ["rl_zoo3.train", *ENV, *argv])
+    train()
+
+
+def zoo_process(*argv: str) -> subprocess.Popen:
+    """The same in a process of its own, from the package."""
     env = {**os.environ, "PYTHONPATH": str(REPO), "MUJOCO_GL": "egl"}
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--env", "PumaTrack-v0", "--gym-packages", "puma_env"]
-    cmd += [*argv, "--env-kwargs", "trajectory:'circle'", "-f", "logs", "--device", "cpu", "--num-threads", "1"]
-    return subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    cmd = [sys.executable, "-m", "rl_zoo3.train", *ENV, *argv]
+    return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
 def finish(proc: subprocess.Popen) -> str:
@@ -48,11 +66,13 @@ def test_zoo_file_is_rl_zoos_format_for_the_env(algo):
 
 
 @pytest.mark.parametrize("algo", ["sac", "tqc"])
-def test_a_few_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsys):
-    train = ["--algo", algo, "-conf", str(ZOO / f"{algo}.yml"), "-n", "300", "--eval-freq", "-1", "--seed", "0"]
-    out = finish(zoo(*train, *SMALL, cwd=tmp_path))
-    model = tmp_path / "logs" / algo / "PumaTrack-v0_1" / "PumaTrack-v0.zip"
-    assert model.is_file(), out[-2000:]
+def test_a_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsys, monkeypatch):
+    logs = tmp_path / "logs"
+    train = ["--algo", algo, "-conf", str(ZOO / f"{algo}.yml"), "-n", "100", "--eval-freq", "-1", "--seed", "0"]
+    zoo_here(*train, *SMALL, "-f", str(logs), monkeypatch=monkeypatch)
+    model = logs / algo / "PumaTrack-v0_1" / "PumaTrack-v0.zip"
+    assert model.is_file(), capsys.readouterr().out[-2000:]
+    capsys.readouterr()  # rl_zoo3's log, before puma-eval's JSON
     argv = ["--controllers", "osc", "--sac", str(model), "--scenarios", "circle", "--json", "--no-figures"]
     assert evaluate.main([*argv, "--no-progress", "--out", str(tmp_path / "eval")]) == 0
     records = json.loads(capsys.readouterr().out)
@@ -60,35 +80,51 @@ def test_a_few_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsy
     assert records[1]["steps"] >= 1  # an untrained policy may leave the path and end early
 
 
-def two_workers_share_one_study(storage: str, study: str, cwd: Path) -> None:
-    """Create the study, then run two one-trial tuning workers at once on it; both must finish."""
-    create = ["optuna", "create-study", "--storage", storage, "--study-name", study, "--direction", "maximize"]
-    subprocess.run([Path(sys.executable).parent / create[0], *create[1:]], check=True, capture_output=True)
-    tune = ["--algo", "sac", "-conf", str(ZOO / "sac.yml"), "-optimize", "--storage", storage, "--study-name", study]
-    tune += ["--n-trials", "1", "-n", "200", "--n-evaluations", "1", "--eval-episodes", "1", "--no-optim-plots"]
-    tune += ["-params", "learning_starts:150", "--verbose", "0"]  # 50 gradient steps: the plumbing, fast
-    workers = [zoo(*tune, "--seed", str(seed), cwd=cwd) for seed in (1, 2)]  # both at once
-    for worker in workers:
-        finish(worker)
+def create_the_study(storage: str, study: str) -> None:
+    """As ``optuna create-study --skip-if-exists``: safe to repeat, and to race a worker (each worker
+    creates the study too, loading it when it exists)."""
+    optuna.create_study(storage=storage, study_name=study, direction="maximize", load_if_exists=True)
+
+
+def check_the_shared_study(storage: str, study: str, logs: list[Path]) -> None:
+    """Both workers' trials are in the study, complete, and each worker wrote its report."""
     trials = optuna.load_study(study_name=study, storage=storage).trials
     assert sorted(t.number for t in trials) == [0, 1]
     assert all(t.state == optuna.trial.TrialState.COMPLETE and t.value is not None for t in trials)
-    assert len(list((cwd / "logs" / "sac").glob("report_PumaTrack-v0_*.csv"))) == 2  # pandas wrote each report
+    for folder in logs:  # pandas wrote each report (one folder per worker: the name holds only the second)
+        assert len(list((folder / "sac").glob("report_PumaTrack-v0_*.csv"))) == 1, folder
 
 
-def test_two_tuning_workers_share_one_sqlite_study(tmp_path):
-    two_workers_share_one_study(f"sqlite:///{tmp_path / 'puma.db'}", "puma", tmp_path)
+def test_two_tuning_workers_take_turns_on_one_sqlite_study(tmp_path, monkeypatch):
+    """The one-machine form: a second worker joins the study the first left, and numbers its trial on."""
+    # A writer waits up to 60 s for SQLite's lock instead of failing at once (SQLAlchemy hands the
+    # query's timeout to sqlite3.connect).
+    storage = f"sqlite:///{tmp_path / 'puma.db'}?timeout=60"
+    create_the_study(storage, "puma")
+    logs = [tmp_path / f"logs-{seed}" for seed in (1, 2)]
+    for seed, folder in zip((1, 2), logs, strict=True):
+        tune = [*TUNE, "--storage", storage, "--study-name", "puma", "--seed", str(seed), "-f", str(folder)]
+        zoo_here(*tune, monkeypatch=monkeypatch)
+    check_the_shared_study(storage, "puma", logs)
 
 
+@pytest.mark.slow  # needs a database server
 @pytest.mark.skipif(
     not os.environ.get("PUMA_ENV_TEST_STORAGE"),
     reason="set PUMA_ENV_TEST_STORAGE to a database URL (e.g. postgresql+psycopg2://user@host/db) to tune on it",
 )
-def test_two_tuning_workers_share_one_database_study(tmp_path):
-    """The many-machine form: the same workers on a shared database server (a fresh study, deleted after)."""
+def test_two_tuning_workers_at_once_share_one_database_study(tmp_path):
+    """The many-machine form: two worker processes at once on a shared database server (a fresh
+    study, deleted after)."""
     storage = os.environ["PUMA_ENV_TEST_STORAGE"]
     study = f"puma-test-{os.getpid()}-{tmp_path.name}"
+    logs = [tmp_path / f"logs-{seed}" for seed in (1, 2)]
     try:
-        two_workers_share_one_study(storage, study, tmp_path)
+        create_the_study(storage, study)
+        tune = [*TUNE, "--storage", storage, "--study-name", study]
+        workers = [zoo_process(*tune, "--seed", str(s), "-f", str(f)) for s, f in zip((1, 2), logs, strict=True)]
+        for worker in workers:
+            finish(worker)
+        check_the_shared_study(storage, study, logs)
     finally:
         optuna.delete_study(study_name=study, storage=storage)
