@@ -20,13 +20,27 @@ from benchmarks.config import QUICK, BenchConfig
 from benchmarks.report import FIGURES, TARGETS, lookup, missing_figures, write_json
 
 REPO = Path(__file__).resolve().parents[1]
-# Below the quick mode's sizes: these tests check that every section runs and reports, never a rate,
-# and the entry point runs in this process (its imports are the suite's own).
+# Below the quick mode's sizes, closed loops on the short path: these tests check that every section
+# runs and reports, never a rate, and the entry point runs in this process (its imports are the suite's).
 TINY = replace(
     QUICK, repeats=1, warmup_steps=10, ceiling_steps=200, env_steps=60, vector_steps=5, vector_repeats=1,
     batch_num_envs=2, closed_loop_num_envs=2, sac_total_steps=120, sac_learning_starts=100, rollout_steps=200,
     soak_samples=2,
 )  # fmt: skip
+
+
+def on_the_short_path(patch: pytest.MonkeyPatch) -> None:
+    """The closed loops on C1 (500 steps) instead of C4 (2000 steps), most of the quick mode's time."""
+    import benchmarks.closed_loop as closed_loop
+    import benchmarks.vector as vector
+
+    make_vec = vector.make_vec
+
+    def on_c1(num_envs: int, **kwargs):
+        return make_vec(num_envs, **({**kwargs, "trajectory": "circle"} if "trajectory" in kwargs else kwargs))
+
+    patch.setattr(closed_loop, "SCENARIO", "circle")
+    patch.setattr(vector, "make_vec", on_c1)
 
 
 @pytest.fixture(scope="module")
@@ -38,6 +52,7 @@ def quick_results(tmp_path_factory) -> tuple[dict, str]:
     stdout = io.StringIO()
     with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(stdout):
         patch.setattr(entry, "QUICK", TINY)
+        on_the_short_path(patch)
         code = entry.main(["--quick", "--soak-steps", "500", "--json", str(path)])
     assert code == 0, stdout.getvalue()[-3000:]
     assert not list(path.parent.glob(".*.tmp")), "the atomic write left its temp file behind"
@@ -126,11 +141,12 @@ def test_plant_replay_rejects_a_negative_pause():
         PlantReplay(env.unwrapped.core.plants, lambda: 0.0, pause=-0.001)
 
 
-def test_the_closed_loop_alone_completes_every_episode():
+def test_the_closed_loop_alone_completes_every_episode(monkeypatch):
     # RESULTS.md's before/after comparison runs this function at two commits.
     from benchmarks.vector import _closed_loop
 
-    out = _closed_loop(QUICK, 2)
+    on_the_short_path(monkeypatch)
+    out = _closed_loop(TINY, 2)
     assert out["completed"] is True and out["num_envs"] == 2
     assert math.isfinite(out["real_time_factor"]) and out["real_time_factor"] > 0
 
