@@ -1,0 +1,4 @@
+puma-train sac_smoke --out runs/smoke                         # a tiny run: 300 steps on a fifth of C1
+puma-eval --sac runs/smoke --controllers osc --scenarios nominal   # scored beside OSC
+puma-train configs/sac_torque.yaml --check                    # the shipped torque config, resolved
+puma-train configs/sac_torque.yaml --seeds 0 1 2              # the shipped torque policy's training

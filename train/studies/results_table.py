@@ -1,0 +1,79 @@
+"""The compact results table of the README: ``python -m train.studies.results_table SCORECARD.json``.
+
+    python -m train.studies.results_table docs/results/scorecard.json
+
+Reads a ``scorecard.json`` that ``puma-eval`` wrote (``puma-eval --out DIR`` with the default
+scenarios) and prints one Markdown row per controller, best C4 first:
+
+| column | scorecard record | key |
+|--------|------------------|-----|
+| C4 RMS [mm] | scenario ``nominal`` | ``rms_position_error_mm`` |
+| payload RMS [mm] | scenario ``payload`` (+1 kg at the tip) | ``rms_position_error_mm`` |
+| unseen paths RMS [mm] | scenario ``unseen_paths`` (the mean over its paths) | ``rms_position_error_mm`` |
+| C1 max [mm] | scenario ``circle`` | ``max_position_error_mm`` |
+| Σ\\|Δτ\\| on C4 [Nm] | scenario ``nominal`` | ``torque_variation_nm`` |
+
+A value is the mean over the run's seeds; a scenario the run did not play is a dash. Nothing is
+run: the table is the file's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+# (header, scenario, record key, format)
+COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    ("C4 RMS [mm]", "nominal", "rms_position_error_mm", ".3f"),
+    ("payload RMS [mm]", "payload", "rms_position_error_mm", ".3f"),
+    ("unseen paths RMS [mm]", "unseen_paths", "rms_position_error_mm", ".3f"),
+    ("C1 max [mm]", "circle", "max_position_error_mm", ".2f"),
+    ("Σ\\|Δτ\\| on C4 [Nm]", "nominal", "torque_variation_nm", ".0f"),
+)
+
+
+def read_records(path: str | Path) -> list[dict[str, Any]]:
+    """The records of a scorecard.json (a list of objects with ``controller`` and ``scenario``)."""
+    text = Path(path).read_text(encoding="utf-8")
+    records = json.loads(text)
+    if not isinstance(records, list) or not all(isinstance(r, dict) and "controller" in r for r in records):
+        raise ValueError(f"{path}: not a puma-eval scorecard.json (a list of records)")
+    return records
+
+
+def mean_value(records: Sequence[Mapping[str, Any]], controller: str, scenario: str, key: str) -> float:
+    """The mean over seeds of ``key`` in the records of ``controller`` on ``scenario`` (nan: none)."""
+    values = [float(r[key]) for r in records if r["controller"] == controller and r["scenario"] == scenario]
+    return sum(values) / len(values) if values else math.nan
+
+
+def table(records: Sequence[Mapping[str, Any]]) -> str:
+    """The Markdown table of the module doc, one row per controller, best C4 RMS first."""
+    controllers = list(dict.fromkeys(r["controller"] for r in records))
+    rows = {c: [mean_value(records, c, s, k) for _, s, k, _ in COLUMNS] for c in controllers}
+    order = sorted(controllers, key=lambda c: (math.isnan(rows[c][0]), rows[c][0]))
+    lines = ["| controller | " + " | ".join(h for h, *_ in COLUMNS) + " |", "|---|" + "---:|" * len(COLUMNS)]
+    for c in order:
+        cells = ["–" if math.isnan(v) else format(v, fmt) for v, (*_, fmt) in zip(rows[c], COLUMNS, strict=True)]
+        lines.append(f"| `{c}` | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m train.studies.results_table", description=__doc__.split("\n\n")[0])
+    parser.add_argument("scorecard", type=Path, help="a scorecard.json written by puma-eval")
+    args = parser.parse_args(argv)
+    try:
+        records = read_records(args.scorecard)
+    except (OSError, ValueError) as error:
+        parser.error(str(error))
+    print(table(records), end="")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
