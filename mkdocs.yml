@@ -40,9 +40,6 @@ nav:
       - Kinematics and model: reference/kinematics.md
       - Command lines: reference/cli.md
       - The plant's parameters: provenance.md
-      - Benchmark record: reference/benchmark-record.md
-      - Shipped policies: reference/policies.md
-      - The tests: reference/tests.md
 
 hooks:
   - docs/hooks.py

@@ -1,0 +1,138 @@
+"""The documentation site and the README: every page's directives resolve against the files that
+commands regenerate, the README is a short front door whose code blocks are the examples the tests
+run, and its results table is the one ``python -m train.studies.results_table`` prints."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from train.studies import results_table
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+README = ROOT / "README.md"
+SCORECARD = DOCS / "results" / "scorecard.json"
+PAGES = sorted(p for p in DOCS.rglob("*.md") if "results" not in p.relative_to(DOCS).parts)
+FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.M | re.S)
+
+
+def load_hooks():
+    spec = importlib.util.spec_from_file_location("docs_hooks", DOCS / "hooks.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def hooks():
+    return load_hooks()
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_directive_of_a_page_resolves(page, hooks):
+    text = hooks.render(page.read_text(encoding="utf-8"), str(page))
+    assert "{{" not in text, re.findall(r"\{\{.*?\}\}", text)
+
+
+def test_a_directive_naming_no_record_stops_the_build(hooks):
+    with pytest.raises(ValueError, match="no record of 'nobody'"):
+        hooks.render("{{ scorecard nobody nominal rms_position_error_mm }}", "page.md")
+    with pytest.raises(ValueError, match="unknown directive"):
+        hooks.render("{{ nothing_known }}", "page.md")
+
+
+def test_a_directive_reads_the_scorecard(hooks):
+    records = json.loads(SCORECARD.read_text())
+    (osc,) = [r for r in records if r["controller"] == "osc" and r["scenario"] == "nominal"]
+    text = hooks.render("{{ scorecard osc nominal rms_position_error_mm .4f }}", "page.md")
+    assert text == f"{osc['rms_position_error_mm']:.4f}"
+
+
+def test_the_eval_timing_is_shown_when_its_file_exists_and_how_to_make_it_when_not(hooks, tmp_path, monkeypatch):
+    monkeypatch.setattr(hooks, "EVAL_BENCH", tmp_path / "results-eval.json")
+    assert "python -m benchmarks --only eval" in hooks.eval_timing()
+    run = {"seconds": 2.5, "runs_s": [2.5], "ceiling_s": 0.5, "over_ceiling": 5.0}
+    meta = {"started": "then", "machine": {"nproc": 2, "cpu_model": "a CPU"}}
+    (tmp_path / "results-eval.json").write_text(json.dumps({"meta": meta, "eval": {"osc_nominal": run}}))
+    hooks._json.cache_clear()
+    table = hooks.eval_timing()
+    assert "| `puma-eval --controllers osc --scenarios nominal` | 2.5 | 0.50 | 5.0 |" in table
+
+
+# --- the README ----------------------------------------------------------------------------------
+
+
+def test_the_readme_is_at_most_250_lines():
+    assert len(README.read_text(encoding="utf-8").splitlines()) <= 250
+
+
+def test_the_readmes_results_table_is_the_commands_output():
+    text = README.read_text(encoding="utf-8")
+    block = text.split("<!-- results-table:")[1].split("-->", 1)[1].split("<!-- /results-table -->")[0]
+    assert block.strip() == results_table.table(results_table.read_records(SCORECARD)).strip()
+    proc = subprocess.run(
+        [sys.executable, "-m", "train.studies.results_table", str(SCORECARD)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert proc.stdout.strip() == block.strip()
+
+
+def test_the_results_table_has_one_row_per_controller_best_c4_first():
+    records = results_table.read_records(SCORECARD)
+    lines = results_table.table(records).splitlines()
+    controllers = {r["controller"] for r in records}
+    assert len(lines) == 2 + len(controllers)
+    c4 = [float(line.split("|")[2]) for line in lines[2:]]
+    assert c4 == sorted(c4)
+
+
+def test_the_results_table_refuses_a_file_that_is_no_scorecard(tmp_path):
+    bad = tmp_path / "x.json"
+    bad.write_text('{"a": 1}')
+    with pytest.raises(ValueError, match="not a puma-eval scorecard"):
+        results_table.read_records(bad)
+
+
+def test_every_readme_code_block_is_an_example_the_tests_run():
+    examples = {p.read_text(encoding="utf-8").strip() for p in (DOCS / "examples").iterdir()}
+    lines = {line for text in examples for line in text.splitlines()}
+    for _, body in FENCE.findall(README.read_text(encoding="utf-8")):
+        assert body.strip() in examples or body.strip() in lines, body
+
+
+def test_the_readme_links_into_the_site():
+    text = README.read_text(encoding="utf-8")
+    for page in ("getting-started", "lab", "environment", "controllers", "training", "results", "speed"):
+        assert f"(docs/{page}.md)" in text
+    assert "(docs/benchmark-your-controller.md)" in text and "(docs/course-simulator.md)" in text
+
+
+# --- what the docs may not say -------------------------------------------------------------------
+
+OWN = [README, *sorted(DOCS.rglob("*.md")), *sorted((DOCS / "examples").iterdir())]
+OWN += [DOCS / "hooks.py", ROOT / "mkdocs.yml"]
+
+
+@pytest.mark.parametrize("path", OWN, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_issue_numbers_no_commit_trails(path):
+    text = path.read_text(encoding="utf-8")
+    assert not re.search(r"\bissues?\b|(?<!Assignment )#\d+\b|prototype|/work/shared|git show", text, re.I), path
+
+
+@pytest.mark.parametrize("program", ["train.evaluation", "train"])
+def test_the_help_states_no_timing(program):
+    proc = subprocess.run(
+        [sys.executable, "-m", program, "--help"], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    words = proc.stdout.replace("max_minutes", "")
+    assert not re.search(r"about a minute|\bminutes?\b|\bseconds\b|\btakes\b", words), words
