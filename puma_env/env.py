@@ -99,6 +99,7 @@ class PumaTrackEnv(gym.Env):
     | 30    | time left, 1 - t / duration | 1 |
     | 31-33 | previous action (only with observe_previous_action=True) | 1 |
     | 34-36 | pose error integral: sum of (x - x_d) dt [m s, rad s] (observe_error_integral) | 1000, clipped to ±5 |
+
     g is ``error_observation_gain`` (1 by default): a larger g resolves finer errors and saturates
     sooner (the pose error at 0.1 / g m or rad, the velocity error at 1 / g m/s or rad/s).
 
