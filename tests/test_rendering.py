@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes.util
 import os
+import select
 import shutil
 import subprocess
 import sys
@@ -105,11 +106,37 @@ def test_egl_renders_without_display():
     assert "frame: (48, 64, 3)" in proc.stdout
 
 
+@pytest.fixture
+def xvfb_display(tmp_path):
+    """A display of an Xvfb of this test's own. Xvfb picks the free display number itself and writes
+    it to -displayfd: ``xvfb-run -a`` checks for a free number before starting the server, and two
+    workers doing that at once can pick the same one."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (Debian: apt-get install xvfb)")
+    log = tmp_path / "xvfb.log"
+    read, write = os.pipe()
+    cmd = ["Xvfb", "-displayfd", str(write), "-screen", "0", "640x480x24", "-nolisten", "tcp"]
+    with log.open("w") as stderr:
+        server = subprocess.Popen(cmd, pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=stderr)
+    os.close(write)
+    try:
+        ready, _, _ = select.select([read], [], [], 30)
+        number = os.read(read, 16).decode().strip() if ready else ""
+        if not number.isdigit():  # it exited (or hangs) without a display
+            server.kill()
+            server.wait(timeout=30)
+            pytest.fail(f"Xvfb did not start: {log.read_text()[-2000:]}")
+        yield f":{number}"
+    finally:
+        os.close(read)
+        server.terminate()
+        server.wait(timeout=30)
+
+
 @pytest.mark.slow  # needs a display server
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="Xvfb is not installed (Debian: apt-get install xvfb)")
 @pytest.mark.parametrize("backend", [None, "egl"])
-def test_human_opens_the_viewer_under_xvfb(backend):
-    proc = run("human", {"MUJOCO_GL": backend}, prefix=("xvfb-run", "-a", "-s", "-screen 0 640x480x24"))
+def test_human_opens_the_viewer_under_xvfb(backend, xvfb_display):
+    proc = run("human", {"MUJOCO_GL": backend, "DISPLAY": xvfb_display})
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "frame: None" in proc.stdout  # human mode draws into the window and returns nothing
 
