@@ -243,7 +243,7 @@ def policy_field(folder: str, field: str) -> str:
 @cache
 def help_text(program: str) -> str:
     module = PROGRAMS.get(program, program)
-    env = {**os.environ, "COLUMNS": "100", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    env = {**os.environ, "COLUMNS": "80", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
     proc = subprocess.run(
         [sys.executable, "-m", module, "--help"], cwd=ROOT, env=env, capture_output=True, text=True, check=False
     )
