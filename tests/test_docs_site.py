@@ -136,3 +136,45 @@ def test_the_help_states_no_timing(program):
     )
     words = proc.stdout.replace("max_minutes", "")
     assert not re.search(r"about a minute|\bminutes?\b|\bseconds\b|\btakes\b", words), words
+
+
+# --- numbers the pages state, against the code and configs they describe -----------------------
+
+
+def _numbers(row: str) -> list[float]:
+    return [float(x) for x in re.findall(r"(?<![\w.])\d+(?:\.\d+)?", row.split("|", 2)[2])]
+
+
+@pytest.mark.parametrize("name", ["osc", "osc_observer", "jacobian_transpose", "spline_pd"])
+def test_the_controllers_page_states_each_configs_gains(name):
+    from controllers.config import load_controller_config
+
+    config = load_controller_config(ROOT / "configs" / "controllers" / f"{name}.yaml")
+    page = (DOCS / "controllers.md").read_text(encoding="utf-8")
+    (section,) = [
+        s
+        for s in page.split("\n## ")
+        if s.splitlines()[0].endswith(f"`{name}` (`controllers/{name}.py`)") or f", `{name}` (" in s.splitlines()[0]
+    ]
+    rows = {line.split("|")[1].strip(): line for line in section.splitlines() if line.startswith("| K_")}
+    assert _numbers(rows["K_p"])[: len(config.kp)] == list(config.kp)
+    assert _numbers(rows["K_v"])[: len(config.kv)] == list(config.kv)
+
+
+def test_the_environment_page_states_each_presets_duration():
+    from puma_env.trajectories import PRESET_NAMES, preset
+
+    page = (DOCS / "environment.md").read_text(encoding="utf-8")
+    for name in PRESET_NAMES:
+        (row,) = [line for line in page.splitlines() if line.startswith(f"| `{name}` |")]
+        assert row.endswith(f"| {preset(name).duration:g} s |") or row.endswith(f"| {preset(name).duration:.1f} s |")
+
+
+def test_the_environment_page_states_the_reward_defaults():
+    from puma_env.rewards import RewardWeights
+
+    w = RewardWeights()
+    page = (DOCS / "environment.md").read_text(encoding="utf-8")
+    assert f"| w_p = {w.position:g}, s_p = {w.position_scale:g} m |" in page
+    assert f"| w_o = {w.orientation:g}, s_o = {w.orientation_scale:g} rad |" in page
+    assert f"| w_e = {w.effort:g} |" in page and f"| w_s = {w.smoothness:g} |" in page

@@ -16,9 +16,11 @@ those files run here:
 from __future__ import annotations
 
 import doctest
+import importlib.util
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -195,8 +197,10 @@ def check(command: str, cwd: Path) -> None:
             _check_module(argv[2:])
         elif argv[:2] == ["pip", "install"]:
             _check_pip(argv[1:])
-        elif argv[0] in ("pytest", "optuna"):
-            assert part in (ROOT / ".ci" / "run").read_text() or argv[0] == "optuna", part
+        elif argv[0] == "pytest":  # the test command: CI runs it word for word
+            assert f"&& {part} || exit" in (ROOT / ".ci" / "run").read_text(), part
+        elif argv[0] == "optuna":  # RL Zoo's tuning: tests/test_zoo.py runs it at a tiny size
+            assert shutil.which("optuna") or importlib.util.find_spec("optuna"), part
         else:
             raise AssertionError(f"no check for {part!r}")
 
