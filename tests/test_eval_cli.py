@@ -234,3 +234,23 @@ def test_the_documented_example_controller_is_scored(tmp_path, capsys):
     row = records(out)["my_controller:ComputedTorquePD"]
     assert row["steps"] == 500 and not row["terminated"] and 0.0 < row["rms_position_error_mm"] < 20.0
     assert "my_controller:ComputedT…" in stdout  # cut to the summary's column; whole in the scorecard
+
+
+def test_a_shipped_policy_is_described_without_the_machines_path():
+    from train.evaluation.specs import POLICIES_DIR, sac_spec
+
+    described = sac_spec(POLICIES_DIR / "sac_torque").describe()
+    assert described == "sac_torque (SAC, torque, shipped: policies/sac_torque/model.zip)"
+
+
+def test_a_reader_that_goes_away_is_no_traceback(tmp_path, monkeypatch):
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "train.evaluation", "--controllers", "osc", *QUICK, "--no-figures"]
+    proc = subprocess.Popen([*cmd, "--out", str(tmp_path / "out")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None
+    proc.stdout.close()  # as `| head -0` does: the summary meets a closed pipe
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0 and b"Traceback" not in err
+    assert (tmp_path / "out" / "scorecard.json").is_file()

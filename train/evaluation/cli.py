@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import importlib.util
+import os
 import sys
 import textwrap
 import time
@@ -235,6 +236,15 @@ def draws_lab_figures(args: argparse.Namespace) -> bool:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; 0 when done, 2 on a bad command line (one line on stderr)."""
+    try:
+        return _main(argv)
+    except BrokenPipeError:  # the reader went away (`puma-eval | head`): the files are written
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit's flush
+        return 0
+
+
+def _main(argv: Sequence[str] | None) -> int:
     shipped, discovery_notes = discover_policies()
     args = build_parser(shipped).parse_args(argv)
     say: Callable[[str], None] = (lambda m: print(m, file=sys.stderr)) if args.json else print

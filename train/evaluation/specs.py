@@ -73,7 +73,21 @@ class ControllerSpec:
         if mode == "residual":
             base = self.env_overrides.get("residual_controller", "osc")
             mode += f" on {base}, scale {self.env_overrides.get('residual_scale', 0.1)}"
-        return f"{self.name} (SAC, {mode}, {self.path})"
+        return f"{self.name} (SAC, {mode}, {shown_path(self.path)})"
+
+
+def shown_path(path: Path | None) -> str:
+    """A model's path as a user reads it: a shipped policy's inside the package
+    (``shipped: policies/<name>/model.zip``), another relative to the current folder when it is
+    below it, else whole."""
+    if path is None:
+        return "no file"
+    for root, label in ((POLICIES_DIR.resolve(), "shipped: policies/"), (Path.cwd().resolve(), "")):
+        try:
+            return f"{label}{path.resolve().relative_to(root).as_posix()}"
+        except ValueError:
+            continue
+    return str(path)
 
 
 def sb3_available() -> bool:
