@@ -106,8 +106,10 @@ def test_the_results_table_refuses_a_file_that_is_no_scorecard(tmp_path):
 def test_every_readme_code_block_is_an_example_the_tests_run():
     examples = {p.read_text(encoding="utf-8").strip() for p in (DOCS / "examples").iterdir()}
     lines = {line for text in examples for line in text.splitlines()}
+    # What a command printed, as it wrote it (docs/examples/regenerate.sh makes these files again).
+    outputs = {p.read_text(encoding="utf-8").strip() for p in (DOCS / "results").rglob("*.txt")}
     for _, body in FENCE.findall(README.read_text(encoding="utf-8")):
-        assert body.strip() in examples or body.strip() in lines, body
+        assert body.strip() in examples or body.strip() in lines or body.strip() in outputs, body
 
 
 def test_the_readme_links_into_the_site():
