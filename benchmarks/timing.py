@@ -88,8 +88,8 @@ class PlantReplay:
         self._unstable: list[np.ndarray] = []
         physics = plants.step
 
-        def record(ctrl: np.ndarray) -> np.ndarray:
-            unstable = physics(ctrl)
+        def record(ctrl: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+            unstable = physics(ctrl, active=active)
             self._states.append(plants.state.copy())
             self._unstable.append(unstable.copy())
             return unstable
@@ -101,9 +101,10 @@ class PlantReplay:
         self._next = 0
         self.exact = True
 
-    def _replay(self, ctrl: np.ndarray) -> np.ndarray:
+    def _replay(self, ctrl: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         """What ``PlantBatch.step`` leaves, without the physics: the next recorded states (one
-        state copy, as the real step makes), after the ``pause``."""
+        state copy, as the real step makes), after the ``pause``; the recorded pass had the same
+        ``active`` envs."""
         if self.pause > 0.0:
             start = time.perf_counter()
             time.sleep(self.pause)
