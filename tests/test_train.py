@@ -1,6 +1,7 @@
 """puma-train: smoke run, reload, reproducibility, resume, interrupt, residual mode, seeds, schedules.
 
-Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a few hundred steps).
+Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks), most of them cut to
+train_helpers.TINY (40 env steps, an evaluation and a checkpoint every 20).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import BaseCallback
-from train_helpers import SMOKE, smoke_config, write_yaml
+from train_helpers import NO_EVAL, SMOKE, TINY, set_args, smoke_config, tiny_config, write_yaml
 
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
 from train.training.cli import main
@@ -25,7 +26,7 @@ from train.training.config import EnvConfig, load_config, to_dict
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("smoke") / "run"
-    assert main([str(SMOKE), "--out", str(out), "--quiet"]) == 0
+    assert main([str(SMOKE), "--out", str(out), *set_args(*TINY), "--quiet"]) == 0
     return out
 
 
@@ -39,18 +40,18 @@ def test_smoke_run_writes_every_file(smoke_run: Path) -> None:
     assert paths.learning_curve.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not list(smoke_run.rglob(".*.tmp*")), "a temporary file was left behind"
     # the resolved config reads back to the config the run was started with
-    assert load_config(paths.config) == smoke_config(smoke_run)
+    assert load_config(paths.config) == tiny_config(smoke_run)
     with paths.eval_csv.open(encoding="utf-8") as stream:
         assert stream.readline().strip().split(",") == list(EVAL_COLUMNS)
     rows = read_eval_rows(paths.eval_csv)
-    assert [r.timesteps for r in rows] == [150, 300]  # eval_freq 150, total 300
+    assert [r.timesteps for r in rows] == [20, 40]  # eval_freq 20, total 40
     for row in rows:
         assert 1 <= row.mean_length <= 100  # a 1 s episode at 100 Hz
         assert 0 < row.tracking_rms_mm <= row.max_error_mm
         assert np.isfinite(row.mean_return)
-    # checkpoints every 150 steps, the replay buffer of the latest one only
+    # checkpoints every 20 steps, the replay buffer of the latest one only
     names = sorted(p.name for p in paths.checkpoints.iterdir())
-    assert names == ["sac_150_steps.zip", "sac_300_steps.zip", "sac_replay_buffer_300_steps.pkl"]
+    assert names == ["sac_20_steps.zip", "sac_40_steps.zip", "sac_replay_buffer_40_steps.pkl"]
 
 
 def test_smoke_model_reloads_and_predicts(smoke_run: Path) -> None:
@@ -59,7 +60,7 @@ def test_smoke_model_reloads_and_predicts(smoke_run: Path) -> None:
     import puma_env
 
     model = SAC.load(RunPaths(smoke_run).model, device="cpu")
-    assert model.num_timesteps == 300
+    assert model.num_timesteps == 40
     env = gym.make(puma_env.ENV_ID, trajectory={"type": "circle", "turns": 0.2})
     obs, _ = env.reset(seed=1)
     action, _ = model.predict(obs, deterministic=True)
@@ -87,8 +88,8 @@ def _rows_but_wall_time(path: Path) -> list[tuple]:
 def test_same_seed_reproduces_the_run(smoke_run: Path, tmp_path: Path) -> None:
     from train.training.sac import train
 
-    result = train(smoke_config(tmp_path / "again"), verbose=0)
-    assert result.num_timesteps == 300 and not result.interrupted
+    result = train(tiny_config(tmp_path / "again"), verbose=0)
+    assert result.num_timesteps == 40 and not result.interrupted
     again = RunPaths(tmp_path / "again")
     assert _rows_but_wall_time(again.eval_csv) == _rows_but_wall_time(RunPaths(smoke_run).eval_csv)
     first = SAC.load(RunPaths(smoke_run).model, device="cpu").policy.state_dict()
@@ -100,38 +101,39 @@ def test_subproc_and_native_envs_give_the_rows_of_dummy_envs(tmp_path: Path) -> 
     from train.training.sac import train
 
     for kind in ("dummy", "subproc", "native"):
-        config = smoke_config(tmp_path / kind, "n_envs=2", f"vec_env={kind}", "total_steps=150")
-        assert train(config, verbose=0).num_timesteps == 150
+        config = tiny_config(tmp_path / kind, "n_envs=2", f"vec_env={kind}", "eval_freq=40")
+        assert train(config, verbose=0).num_timesteps == 40
     rows = _rows_but_wall_time(RunPaths(tmp_path / "dummy").eval_csv)
-    assert len(rows) == 1  # the evaluation at 150 steps
+    assert len(rows) == 1  # the evaluation at 40 steps
     assert _rows_but_wall_time(RunPaths(tmp_path / "subproc").eval_csv) == rows
     assert _rows_but_wall_time(RunPaths(tmp_path / "native").eval_csv) == rows
 
 
 def test_resume_continues_the_step_count(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    assert main([str(SMOKE), "--out", str(out), "--set", "total_steps=200", "-q"]) == 0
+    tiny = set_args(*TINY, "checkpoint_freq=25", "eval_freq=50")
+    assert main([str(SMOKE), "--out", str(out), *tiny, "--set", "total_steps=60", "-q"]) == 0
     paths = RunPaths(out)
-    assert SAC.load(paths.model, device="cpu").num_timesteps == 200
-    assert latest_checkpoint(paths).steps == 200  # the final checkpoint, for a later --resume
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 60
+    assert latest_checkpoint(paths).steps == 60  # the final checkpoint, for a later --resume
 
-    assert main([str(SMOKE), "--out", str(out), "--set", "total_steps=400", "--resume", "-q"]) == 0
-    assert SAC.load(paths.model, device="cpu").num_timesteps == 400
+    assert main([str(SMOKE), "--out", str(out), *tiny, "--set", "total_steps=100", "--resume", "-q"]) == 0
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 100
     checkpoints = sorted(int(p.name.split("_")[1]) for p in paths.checkpoints.glob("sac_*_steps.zip"))
-    assert checkpoints == [150, 200, 300, 400]  # every 150 env steps counted from 0, plus the run ends
-    assert [p.name for p in paths.checkpoints.glob("*.pkl")] == ["sac_replay_buffer_400_steps.pkl"]
-    assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [150, 300]
+    assert checkpoints == [25, 50, 60, 75, 100]  # every 25 env steps counted from 0, plus the run ends
+    assert [p.name for p in paths.checkpoints.glob("*.pkl")] == ["sac_replay_buffer_100_steps.pkl"]
+    assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [50, 100]
     assert [p.name for p in paths.tensorboard.iterdir()] == ["SAC_1"]  # the same TensorBoard run
-    assert load_config(paths.config).total_steps == 400
+    assert load_config(paths.config).total_steps == 100
 
 
 def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(smoke_run: Path) -> None:
     from train.training.sac import Trainer
 
     with pytest.raises(ValueError, match=r"sac\.gamma \(0\.98 -> 0\.9\)"):
-        Trainer(smoke_config(smoke_run, "sac.gamma=0.9"), resume=True)
+        Trainer(tiny_config(smoke_run, "sac.gamma=0.9"), resume=True)
     with pytest.raises(ValueError, match=r"already holds a run .*pass --resume"):
-        Trainer(smoke_config(smoke_run))
+        Trainer(tiny_config(smoke_run))
 
 
 def test_resume_without_checkpoint_fails(tmp_path: Path) -> None:
@@ -157,19 +159,19 @@ class _TerminateAt(BaseCallback):
 def test_interrupt_saves_a_checkpoint_and_the_model_with_the_step_count(tmp_path: Path) -> None:
     from train.training.sac import Trainer
 
-    trainer = Trainer(smoke_config(tmp_path / "run"), verbose=0)
-    trainer.callbacks.callbacks.append(_TerminateAt(120))
+    trainer = Trainer(tiny_config(tmp_path / "run", NO_EVAL), verbose=0)
+    trainer.callbacks.callbacks.append(_TerminateAt(30))
     trainer.callbacks.callbacks[-1].init_callback(trainer.model)
     try:
         result = trainer.run()
     finally:
         trainer.close()
-    assert result.interrupted and result.num_timesteps == 120
+    assert result.interrupted and result.num_timesteps == 30
     paths = RunPaths(tmp_path / "run")
     checkpoint = latest_checkpoint(paths)
-    assert checkpoint.steps == 120 and checkpoint.replay_buffer is not None
-    assert SAC.load(checkpoint.model, device="cpu").num_timesteps == 120
-    assert SAC.load(paths.model, device="cpu").num_timesteps == 120  # the model as it stopped, at the top
+    assert checkpoint.steps == 30 and checkpoint.replay_buffer is not None
+    assert SAC.load(checkpoint.model, device="cpu").num_timesteps == 30
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 30  # the model as it stopped, at the top
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is restored
 
 
@@ -212,14 +214,14 @@ def test_zero_initial_mean_starts_the_policy_at_action_zero(tmp_path: Path, zero
 def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, capsys) -> None:
     out = tmp_path / "multi"
     overrides = ["--set", "env.trajectory=random", "--set", "env.observe_previous_action=true",
-                 "--set", "total_steps=200", "--set", "eval_freq=100"]  # fmt: skip
+                 *set_args(*TINY, "eval_freq=40")]  # fmt: skip
     assert main([str(SMOKE), "--out", str(out), *overrides, "--seeds", "3", "4", "--jobs", "2"]) == 0
     for seed in (3, 4):
         paths = RunPaths(out / f"seed_{seed}")
         assert paths.model.is_file() and (paths.root / "train.log").is_file()
         assert load_config(paths.config).seed == seed
         rows = read_eval_rows(paths.eval_csv)
-        assert [r.timesteps for r in rows] == [100, 200] and all(math.isfinite(r.wall_s) for r in rows)
+        assert [r.timesteps for r in rows] == [40] and all(math.isfinite(r.wall_s) for r in rows)  # the file: 150
     first = read_eval_rows(RunPaths(out / "seed_3").eval_csv)
     assert first[0].mean_return != read_eval_rows(RunPaths(out / "seed_4").eval_csv)[0].mean_return
     assert "seed 4 done" in capsys.readouterr().out
@@ -229,7 +231,8 @@ def test_seeds_train_one_run_per_seed_on_the_task_distribution(tmp_path: Path, c
 def test_the_learning_rate_schedule_is_sb3s_over_the_run(tmp_path: Path, schedule: str) -> None:
     from train.training.sac import train
 
-    config = smoke_config(tmp_path / schedule, f"sac.learning_rate_schedule={schedule}", "sac.learning_rate=1e-3")
+    overrides = (f"sac.learning_rate_schedule={schedule}", "sac.learning_rate=1e-3", NO_EVAL)
+    config = tiny_config(tmp_path / schedule, *overrides)
     result = train(replace(config, progress_bar=False), verbose=0)
     model = SAC.load(RunPaths(tmp_path / schedule).model, device="cpu")
     rates = [model.lr_schedule(p) for p in (1.0, 0.5, 0.0)]
@@ -245,12 +248,16 @@ def test_the_learning_rate_schedule_is_sb3s_over_the_run(tmp_path: Path, schedul
 
 @pytest.mark.parametrize(("value", "expected"), [("auto", -3.0), ("-9", -9.0)])
 def test_the_target_entropy_reaches_sb3(tmp_path: Path, value: str, expected: float) -> None:
-    from train.training.sac import train
+    from train.training.artifacts import save_model
+    from train.training.sac import Trainer
 
-    config = smoke_config(tmp_path / value, f"sac.target_entropy={value}")
-    train(replace(config, progress_bar=False), verbose=0)
-    model = SAC.load(RunPaths(tmp_path / value).model, device="cpu")
-    assert model.target_entropy == expected  # "auto" is SB3's minus the action size
+    trainer = Trainer(smoke_config(tmp_path / value, f"sac.target_entropy={value}"), verbose=0)
+    try:
+        assert trainer.model.target_entropy == expected  # "auto" is SB3's minus the action size
+        save_model(trainer.model, tmp_path / "model.zip")  # as a run saves it
+    finally:
+        trainer.close()
+    assert SAC.load(tmp_path / "model.zip", device="cpu").target_entropy == expected
 
 
 def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:

@@ -1,7 +1,8 @@
 """puma-train's Ctrl-C and its output folder: the printed resume command continues the run that
 stopped (its overrides included), the model is saved at the top, and one folder takes one run.
 
-Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks, a few hundred steps).
+Every run here uses configs/sac_smoke.yaml (1 s episodes, [16, 16] networks) cut to
+train_helpers.TINY (a few dozen env steps).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import pytest
 from stable_baselines3 import SAC
-from train_helpers import SMOKE, interrupt_at, smoke_config
+from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.cli import main
@@ -28,23 +29,23 @@ def test_the_printed_command_continues_the_interrupted_run_with_its_overrides(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "long"
-    interrupt_at(monkeypatch, 120)
-    overrides = ["--set", "total_steps=200", "--set", "eval_freq=100"]  # the file says 300 and 150
+    interrupt_at(monkeypatch, 30)
+    overrides = set_args(*TINY, "total_steps=50", "eval_freq=25")  # the file says 300 and 150
     assert main([str(SMOKE), *overrides, "--out", str(out), "-q"]) == 130
     printed = capsys.readouterr().out.splitlines()
-    assert printed[0].startswith("puma-train: interrupted at 120 steps")
+    assert printed[0].startswith("puma-train: interrupted at 30 steps")
     assert printed[-1].startswith(HINT)
     paths = RunPaths(out)
 
     assert main(shlex.split(printed[-1].removeprefix(HINT))) == 0
-    assert "puma-train: done at 200 steps (80 in this run" in capsys.readouterr().out
-    assert SAC.load(paths.model, device="cpu").num_timesteps == 200
-    assert [row.timesteps for row in read_eval_rows(paths.eval_csv)] == [100, 200]
-    assert load_config(paths.config) == smoke_config(out, "total_steps=200", "eval_freq=100")
+    assert "puma-train: done at 50 steps (20 in this run" in capsys.readouterr().out
+    assert SAC.load(paths.model, device="cpu").num_timesteps == 50
+    assert [row.timesteps for row in read_eval_rows(paths.eval_csv)] == [25, 50]
+    assert load_config(paths.config) == tiny_config(out, "total_steps=50", "eval_freq=25")
 
     # A --set on the resume goes on top of the run's own config; the settings of the model may not change.
-    assert main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=250", "-q"]) == 0
-    assert load_config(paths.config) == smoke_config(out, "total_steps=250", "eval_freq=100")
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=60", "-q"]) == 0
+    assert load_config(paths.config) == tiny_config(out, "total_steps=60", "eval_freq=25")
     with pytest.raises(SystemExit) as exit_:
         main([str(SMOKE), "--out", str(out), "--resume", "--set", "seed=5"])
     assert exit_.value.code == 2

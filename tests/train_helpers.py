@@ -1,4 +1,5 @@
-"""What the puma-train tests share: the smoke config, a YAML writer and an interrupt at a step count."""
+"""What the puma-train tests share: the smoke config, a tiny run on top of it, a YAML writer and an
+interrupt at a step count."""
 
 from __future__ import annotations
 
@@ -14,9 +15,26 @@ from train.training.config import TrainConfig, load_config
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "configs" / "sac_smoke.yaml"  # 1 s episodes, [16, 16] networks, a few hundred steps
 
+# A run of the smoke config cut to what a test of "a run happened" needs: 40 env steps, 20 of them
+# with a gradient step, an evaluation and a checkpoint every 20 steps. A run's cost is mostly fixed
+# (each evaluation redraws learning_curve.png), so a test that needs no evaluation also sets
+# NO_EVAL.
+TINY = ("total_steps=40", "sac.learning_starts=20", "eval_freq=20", "checkpoint_freq=20")
+NO_EVAL = "eval_freq=100000"
+
 
 def smoke_config(out: Path, *overrides: str) -> TrainConfig:
     return load_config(SMOKE, overrides, out_dir=str(out))
+
+
+def tiny_config(out: Path, *overrides: str) -> TrainConfig:
+    """The smoke config with ``TINY`` and then ``overrides`` on top."""
+    return smoke_config(out, *TINY, *overrides)
+
+
+def set_args(*overrides: str) -> list[str]:
+    """``overrides`` as puma-train arguments: ``--set KEY=VALUE`` each."""
+    return [arg for override in overrides for arg in ("--set", override)]
 
 
 def write_yaml(path: Path, data: object) -> Path:
