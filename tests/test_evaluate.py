@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -37,11 +37,11 @@ def tiny_run(tmp_path_factory) -> tuple[Path, str]:
         "--out",
         str(out),
     ]
-    proc = subprocess.run(
-        [sys.executable, "-m", "train.evaluation.cli", *argv], capture_output=True, text=True, timeout=120
-    )
-    assert proc.returncode == 0, proc.stderr
-    return out, proc.stdout
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):  # in-process: the summary is what a fresh process prints
+        code = evaluate.main([*argv, "--no-progress"])
+    assert code == 0
+    return out, stdout.getvalue()
 
 
 def test_tiny_run_writes_a_complete_scorecard(tiny_run):

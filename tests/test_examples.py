@@ -5,7 +5,9 @@ in order) or the inclusion of a file of ``docs/examples/`` (``--8<-- "docs/examp
 those files run here:
 
 * ``*.py``: each is executed as a script, in a fresh process from an empty folder;
-* ``*.sh``: one command a line. The quick ones (``QUICK``) run as they are, from a folder where
+* ``*.sh``: one command a line, each run in this process by the function its entry point calls
+  (``puma-eval``, ``puma-train``, ``python -m``: the same code, without a fresh interpreter's
+  seconds of imports per line). The quick ones (``QUICK``) run as they are, from a folder where
   ``configs``, ``docs`` and ``policies`` are the repository's; the others, which take minutes or a
   package index, are checked without the job: ``puma-train`` lines with ``--check`` (the config and
   every ``--set`` resolved), ``puma-eval`` lines through its parser and its own selection of the
@@ -15,15 +17,21 @@ those files run here:
 
 from __future__ import annotations
 
+import contextlib
 import doctest
+import functools
 import importlib.util
+import io
 import os
 import re
+import runpy
 import shlex
 import shutil
 import subprocess
 import sys
+import warnings
 from pathlib import Path
+from unittest import mock
 
 import pytest
 
@@ -128,15 +136,33 @@ def _workdir(tmp_path: Path) -> Path:
     return tmp_path
 
 
-def _run(command: str, cwd: Path) -> None:
-    argv = shlex.split(command)
-    if argv[0] in ("puma-eval", "puma-train"):
-        module = {"puma-eval": "train.evaluation", "puma-train": "train"}[argv[0]]
-        argv = [sys.executable, "-m", module, *argv[1:]]
-    elif argv[:2] == ["python", "-m"]:
-        argv = [sys.executable, *argv[1:]]
-    proc = subprocess.run(argv, cwd=cwd, env=env_vars(), capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, f"{command}: {proc.stderr[-3000:]}"
+def _main(argv: list[str]) -> int:
+    """Run one command's entry point in this process; its exit code (SystemExit included)."""
+    try:
+        if argv[0] == "puma-eval":
+            from train.evaluation.cli import main
+
+            return main(argv[1:])
+        if argv[0] == "puma-train":
+            from train.training.cli import main
+
+            return main(argv[1:])
+        assert argv[:2] == ["python", "-m"], argv
+        with mock.patch.object(sys, "argv", [argv[2], *argv[3:]]), warnings.catch_warnings():
+            warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)  # imported already
+            runpy.run_module(argv[2], run_name="__main__", alter_sys=True)
+        return 0
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
+
+
+def _run(command: str, cwd: Path) -> str:
+    """Run a command in this process from ``cwd``, as its entry point would; returns its stdout."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = _main(shlex.split(command))
+    assert code == 0, f"{command}: {err.getvalue()[-3000:]}"
+    return out.getvalue()
 
 
 def _check_puma_eval(argv: list[str]) -> None:
@@ -164,14 +190,16 @@ def _check_puma_train(argv: list[str], cwd: Path) -> None:
     _run(shlex.join(["puma-train", *argv]), cwd)
 
 
+@functools.cache
+def _help(module: str) -> str:
+    return _run(f"python -m {module} --help", ROOT)
+
+
 def _check_module(argv: list[str]) -> None:
     module, args = argv[0], argv[1:]
-    proc = subprocess.run(
-        [sys.executable, "-m", module, "--help"], cwd=ROOT, env=env_vars(), capture_output=True, text=True
-    )
-    assert proc.returncode == 0, f"python -m {module} --help: {proc.stderr[-2000:]}"
+    text = _help(module)
     for option in (a.split("=")[0] for a in args if a.startswith("-")):
-        assert option in proc.stdout, f"python -m {module}: {option} is not in its --help"
+        assert option in text, f"python -m {module}: {option} is not in its --help"
 
 
 def _check_pip(argv: list[str]) -> None:
@@ -206,7 +234,8 @@ def check(command: str, cwd: Path) -> None:
 
 
 @pytest.mark.parametrize("example", sorted(EXAMPLES.glob("*.sh")), ids=lambda p: p.name)
-def test_a_shell_example_runs_or_checks(example, tmp_path):
+def test_a_shell_example_runs_or_checks(example, tmp_path, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
     cwd = _workdir(tmp_path)
     for command in commands(example):
         check(command, cwd)

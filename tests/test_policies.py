@@ -43,24 +43,31 @@ def test_shipped_policy_runs_a_full_episode(name):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_policy_runs_every_test_set_path_with_finite_outputs(name):
-    """The first 3 s of each of the 24 unseen paths (a whole pass is ``puma-eval --scenarios unseen_paths``)."""
-    import gymnasium as gym
+    """The first 3 s of each of the 24 unseen paths (a whole pass is ``puma-eval --scenarios unseen_paths``),
+    all paths as the envs of one vector env (env i is the single env of path i), one predict a step."""
     import torch
 
-    import puma_env
+    from puma_env.vector import PumaTrackVectorEnv
 
     torch.set_num_threads(1)
     spec = controller_specs.sac_spec(controller_specs.POLICIES_DIR / name / "model.zip")
     model = controller_specs.load_sac(spec)
     paths = get_scenario("unseen_paths").path_scenarios()
     assert len(paths) >= 20
-    for scenario in paths:
-        env = gym.make(puma_env.ENV_ID, **episodes.env_kwargs(spec, scenario))
-        obs, _ = env.reset(seed=0)
+    kwargs = episodes.env_kwargs(spec, paths[0])
+    for key in episodes.PER_ENV_KEYS:  # what differs from path to path; the rest is the scenario's
+        kwargs[key] = [path.env_kwargs.get(key, episodes.PER_ENV_DEFAULTS[key]) for path in paths]
+    assert len({episodes.Run(path, 0).shared_kwargs() for path in paths}) == 1
+    venv = PumaTrackVectorEnv(num_envs=len(paths), autoreset_mode="disabled", **kwargs)
+    try:
+        obs, _ = venv.reset(seed=[0] * len(paths))
+        ended = np.zeros(len(paths), dtype=bool)
         for _ in range(300):
-            obs, reward, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])
-            assert np.isfinite(obs).all() and np.isfinite(reward) and np.isfinite(info["torque"]).all()
-            assert not terminated
-            if truncated:
+            obs, reward, terminated, truncated, info = venv.step(model.predict(obs, deterministic=True)[0])
+            assert np.isfinite(obs).all() and np.isfinite(reward).all() and np.isfinite(info["torque"]).all()
+            assert not terminated.any()
+            ended |= truncated
+            if ended.all():
                 break
-        env.close()
+    finally:
+        venv.close()

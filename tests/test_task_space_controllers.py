@@ -138,7 +138,8 @@ def test_jacobian_transpose_law_and_loop(circles):
         expected = jac.T @ (np.array(SEED_KP) * error + np.array(SEED_KV) * (dxd - jac @ dq)) + gravity
         np.testing.assert_allclose(ctrl(t, q, dq), expected, rtol=1e-10, atol=1e-10)
     q0 = kinematics.inverse(circles.sample(0.0)[0])
-    jt_errors, _, _ = closed_loop(JacobianTransposeController(), circles, 5.0, q0, frame_skip=1)
-    osc_errors, _, _ = closed_loop(OperationalSpaceController(), circles, 5.0, q0, frame_skip=1)
+    # The first 2 s of C4: the drag shows as well (the RMS ratio is about 29 here, 43 over 5 s).
+    jt_errors, _, _ = closed_loop(JacobianTransposeController(), circles, 2.0, q0, frame_skip=1)
+    osc_errors, _, _ = closed_loop(OperationalSpaceController(), circles, 2.0, q0, frame_skip=1)
     # No inertia model and no feedforward: a spring-damper dragged along the path.
     assert 10 * rms(osc_errors) < rms(jt_errors) < 0.05

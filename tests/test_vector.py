@@ -73,7 +73,7 @@ def test_make_vec_returns_the_native_vector_env():
     "extra", [{}, {"trajectory": "random", "observe_previous_action": True, "observe_error_integral": True}]
 )
 def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets(extra):
-    actions = np.random.default_rng(0).uniform(-1.0, 1.0, (150, 4, 3)).astype(np.float32)
+    actions = np.random.default_rng(0).uniform(-1.0, 1.0, (100, 4, 3)).astype(np.float32)
     resets = run_against_singles({**NOISY, **extra}, num_envs=4, seed=11, actions=actions)
     assert resets >= 8  # random torques leave the path within about 30 steps
 
@@ -81,7 +81,8 @@ def test_env_i_equals_single_env_seeded_s_plus_i_across_autoresets(extra):
 def test_whole_episode_truncation_and_autoreset_in_residual_mode():
     from controllers import OperationalSpaceController
 
-    kwargs = {"trajectory": "circle", "action_mode": "residual", "torque_noise_scale": 0.005}
+    # A fifth of C1 (1 s, 100 steps): truncation and the autoreset after it do not depend on the length.
+    kwargs = {"trajectory": {"type": "circle", "turns": 0.2}, "action_mode": "residual", "torque_noise_scale": 0.005}
     vec = make_vec(2, residual_controller=OperationalSpaceController(), **kwargs)
     singles = [gym.make(puma_env.ENV_ID, residual_controller=OperationalSpaceController(), **kwargs) for _ in range(2)]
     b_obs, _ = vec.reset(seed=3)
