@@ -19,8 +19,10 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import inspect
+import multiprocessing
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,6 +31,7 @@ import numpy as np
 
 import puma_env
 from controllers import make_controller, torques_to_action
+from puma_env.batch import machine_cores
 from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
@@ -288,6 +291,47 @@ def play(
     }
 
 
+Job = tuple[list[ControllerSpec], list[int], Any]  # the controllers of one batch, their runs, the SAC model
+_FORKED_JOBS: list[tuple[list[ControllerSpec], list[Run], Any]] = []  # what a forked worker plays
+
+
+def _play_forked(k: int) -> dict[str, list[EpisodeLog]]:
+    group, runs, model = _FORKED_JOBS[k]
+    return play(group, runs, model)
+
+
+def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
+    """Every job's logs (``play``), in order. With two cores or more the first job (the shared
+    batch of the analytic controllers, the largest) plays here while one forked worker process
+    plays the others (the learned policies), so the one's Python runs while the other's physics
+    does; each batch is the same batch either way, so the logs are too."""
+    batches = [(group, [runs[i][2] for i in indices], model) for group, indices, model in jobs]
+
+    def here(k: int) -> dict[str, list[EpisodeLog]]:
+        group, batch_runs, model = batches[k]
+        names = ", ".join(spec.name for spec in group)
+        progress.task(f"batch {k + 1}/{len(batches)} ({names}): {len(batch_runs) * len(group)} episodes")
+        return play(group, batch_runs, model, progress)
+
+    forks = "fork" in multiprocessing.get_all_start_methods()
+    if len(batches) < 2 or machine_cores() < 2 or not forks:
+        return [here(k) for k in range(len(batches))]
+    global _FORKED_JOBS
+    _FORKED_JOBS = batches  # a forked worker inherits them: SAC models and specs need no pickling
+    try:
+        with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
+            futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
+            first = here(0)
+            progress.task(f"batches 2-{len(batches)} (learned policies, in a second process)", len(futures), "batch")
+            rest = []
+            for future in futures:
+                rest.append(future.result())
+                progress.update()
+    finally:
+        _FORKED_JOBS = []
+    return [first, *rest]
+
+
 def evaluate(
     specs: Sequence[ControllerSpec],
     scenarios: Sequence[Scenario],
@@ -304,17 +348,15 @@ def evaluate(
     for index, (_, _, run) in enumerate(runs):
         groups.setdefault(run.shared_kwargs(), []).append(index)
     played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
+    jobs = [
+        (group, indices, models.get(group[0].name)) for group in controller_groups(specs) for indices in groups.values()
+    ]
     bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
     with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
-        batches = controller_groups(specs)
-        for b, group in enumerate(batches):
-            for indices in groups.values():
-                names = ", ".join(spec.name for spec in group)
-                bar.task(f"batch {b + 1}/{len(batches)} ({names}): {len(indices) * len(group)} episodes")
-                logs_of = play(group, [runs[i][2] for i in indices], models.get(group[0].name), bar)
-                for name, batch_logs in logs_of.items():
-                    for i, log in zip(indices, batch_logs, strict=True):
-                        played[name][i] = log
+        for (_, indices, _), logs_of in zip(jobs, play_jobs(jobs, runs, bar), strict=True):
+            for name, batch_logs in logs_of.items():
+                for i, log in zip(indices, batch_logs, strict=True):
+                    played[name][i] = log
     records, logs = [], {}
     for spec in specs:
         by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}

@@ -8,8 +8,11 @@ Plotting itself is ``train.evaluation.figures``; the scorecard's episodes are re
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Mapping, Sequence
+import multiprocessing
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +20,7 @@ import mujoco
 import numpy as np
 
 from controllers import make_controller
+from puma_env.batch import machine_cores
 from puma_env.model import load_model
 from train.evaluation.episodes import Run, run_batch
 from train.evaluation.progress import Progress
@@ -95,6 +99,25 @@ def run_kp_sweep(
     return KpSweep(kp=tuple(base.kp), kv=tuple(base.kv), results={k: tuple(v) for k, v in results.items()})
 
 
+@contextlib.contextmanager
+def beside(fn: Callable[..., Any], *args: Any) -> Iterator[Callable[[], Any]]:
+    """``fn(*args)`` in a forked worker process while the caller goes on (with two cores or more;
+    else it runs when its result is asked for); yields the function that returns the result."""
+    if machine_cores() < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        yield lambda: fn(*args)
+        return
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
+        future = pool.submit(fn, *args)
+        yield future.result
+
+
+def draw_kp_sweep(out: Path, seed: int) -> Path:
+    """C3's kp sweep: its runs (one batch) and its figure, ``out/c3_kp_sweep.png``."""
+    from train.evaluation import figures
+
+    return figures.c3_kp_sweep(run_kp_sweep(seed), out / "c3_kp_sweep.png")
+
+
 LAB_FIGURES: tuple[str, ...] = ("b1_joint_angles", "b2c_move", "c1_circle", "c4_beta", "c3_kp_sweep")
 
 
@@ -108,30 +131,30 @@ def draw_figures(
     progress: Progress | None = None,
 ) -> list[Path]:
     """The seed's figures (``lab``) and the comparison of what was run, as PNGs in ``out``; reuses
-    the evaluation's episodes."""
+    the evaluation's episodes. The kp sweep runs in a second process while the others are drawn."""
     from train.evaluation import figures
 
     progress = Progress(enabled=False) if progress is None else progress
-    total = (len(LAB_FIGURES) if lab else 0) + 1
-    progress.task("figures", total, unit="figure")
+    progress.task("figures", (len(LAB_FIGURES) if lab else 0) + 1, unit="figure")
     paths = []
-    if lab:
-        paths.append(figures.b1_joint_angles(out / "b1_joint_angles.png"))
+    with beside(draw_kp_sweep, out, seed) if lab else contextlib.nullcontext(lambda: None) as kp_sweep:
+        if lab:
+            paths.append(figures.b1_joint_angles(out / "b1_joint_angles.png"))
+            progress.update()
+            paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))
+            progress.update()
+            c1 = logs.get(("osc", "circle", seed))
+            if c1 is None:  # OSC on C1 was not part of the evaluation
+                (c1,) = run_batch(ControllerSpec("osc"), [Run(get_scenario("circle"), seed)])
+            paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
+            progress.update()
+            paths.append(figures.c4_beta(out / "c4_beta.png"))
+            progress.update()
+        compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
+        compared_logs = [logs[(s.name, compared.name, seed)] for s in specs]
+        paths.append(figures.comparison(compared_logs, compared, out / "comparison.png"))
         progress.update()
-        paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))
-        progress.update()
-        c1 = logs.get(("osc", "circle", seed))
-        if c1 is None:  # OSC on C1 was not part of the evaluation
-            (c1,) = run_batch(ControllerSpec("osc"), [Run(get_scenario("circle"), seed)])
-        paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
-        progress.update()
-        paths.append(figures.c4_beta(out / "c4_beta.png"))
-        progress.update()
-        paths.append(figures.c3_kp_sweep(run_kp_sweep(seed), out / "c3_kp_sweep.png"))
-        progress.update()
-    compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
-    paths.append(
-        figures.comparison([logs[(s.name, compared.name, seed)] for s in specs], compared, out / "comparison.png")
-    )
-    progress.update()
+        if lab:
+            paths.append(kp_sweep())
+            progress.update()
     return paths
