@@ -112,6 +112,7 @@ class TrackingCore:
         for k, plan in enumerate(self._plans[: len(fixed)]):
             self._write_table(k, plan.desired)  # type: ignore[union-attr]
         self._slot = np.zeros(n, dtype=np.intp)  # env i's table
+        self._followed: dict[int, tuple[EpisodePlan, TabulatedTrajectory]] = {}  # slot -> its plan, tabulated
         self.rngs = [np.random.default_rng() for _ in range(n)]  # the faces seed them
         self.steps = np.zeros(n, dtype=np.int64)
         self.max_steps = np.zeros(n, dtype=np.int64)
@@ -213,17 +214,18 @@ class TrackingCore:
             else:
                 controller.reset([self.followed(i) for i in ids.tolist()], ids)
 
-    @property
-    def plan_slots(self) -> np.ndarray:
-        """Each env's plan: envs with equal numbers follow the same path this episode."""
-        return self._slot.copy()
-
     def followed(self, i: int) -> TabulatedTrajectory:
         """Env i's path with its samples at this episode's control instants (its plan): a
-        controller stepping with the env looks them up instead of sampling the path each step."""
-        plan = self._plans[self._slot[i]]
-        d = plan.desired  # type: ignore[union-attr]
-        return TabulatedTrajectory(plan.trajectory, plan.times, (d[:, 0:3], d[:, 3:6], d[:, 6:9]))  # type: ignore[union-attr]
+        controller stepping with the env looks them up instead of sampling the path each step.
+        Envs on one plan share one object, made once per plan."""
+        slot = int(self._slot[i])
+        plan = self._plans[slot]
+        made = self._followed.get(slot)
+        if made is None or made[0] is not plan:  # a sampled env's slot gets a new plan every episode
+            d = plan.desired  # type: ignore[union-attr]
+            table = TabulatedTrajectory(plan.trajectory, plan.times, (d[:, 0:3], d[:, 3:6], d[:, 6:9]))  # type: ignore[union-attr]
+            made = self._followed[slot] = (plan, table)
+        return made[1]
 
     # --- steps --------------------------------------------------------------------------------
 

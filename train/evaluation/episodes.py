@@ -174,16 +174,6 @@ def build_controller(spec: ControllerSpec, controller: Any = None) -> Any:
     return None
 
 
-def tabulated(venv: PumaTrackVectorEnv) -> list[Any]:
-    """Each env's path with its samples at the env's control instants (``TrackingCore.followed``):
-    the controller's per-step sampling becomes a lookup; envs on equal paths share one."""
-    shared: dict[int, Any] = {}
-    for i, slot in enumerate(venv.core.plan_slots.tolist()):
-        if slot not in shared:
-            shared[slot] = venv.core.followed(i)
-    return [shared[slot] for slot in venv.core.plan_slots.tolist()]
-
-
 def run_batch(
     spec: ControllerSpec,
     runs: Sequence[Run],
@@ -209,7 +199,7 @@ def run_batch(
         start = time.perf_counter()
         obs, info = venv.reset(seed=[run.seed for run in runs])
         if ctrl is not None:
-            ctrl.reset(tabulated(venv))
+            ctrl.reset([venv.core.followed(i) for i in range(n)])  # looked up, not sampled, each step
         horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
         steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in _LOGGED}
         rewards = np.zeros((horizon, n))
