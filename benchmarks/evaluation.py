@@ -49,33 +49,20 @@ def run_seconds(args: Sequence[str]) -> float:
     return seconds
 
 
-def _controllers(args: Sequence[str]) -> list[Any]:
-    """The controller specs ``puma-eval ARGS`` runs (its own selection rules)."""
-    from train.evaluation.cli import _names, select_controllers
-    from train.evaluation.specs import discover_policies, sb3_available
-
-    names = None
-    if "--controllers" in args:
-        names = _names([args[list(args).index("--controllers") + 1]])
-    shipped, _ = discover_policies()
-    return select_controllers(names, shipped, [], sb3_available())[0]
-
-
 def ceiling_seconds(args: Sequence[str]) -> float:
     """The physics of ``puma-eval ARGS`` alone (see the module doc) [s]."""
     from puma_env.batch import PlantBatch
-    from puma_env.vector import PumaTrackVectorEnv
-    from train.evaluation.cli import select_scenarios
-    from train.evaluation.episodes import PER_ENV_DEFAULTS, PER_ENV_KEYS, env_kwargs, scenario_runs
+    from train.evaluation.cli import _names, build_parser, select_controllers, select_scenarios
+    from train.evaluation.episodes import batch_env, scenario_runs
+    from train.evaluation.specs import discover_policies, sb3_available
 
-    names = [args[list(args).index("--scenarios") + 1]] if "--scenarios" in args else None
-    runs = [run for _, _, run in scenario_runs(select_scenarios(names), [0])]
+    shipped, _ = discover_policies()
+    parsed = build_parser(shipped).parse_args(list(args))  # puma-eval's own reading of its arguments
+    specs = select_controllers(_names(parsed.controllers), shipped, [], sb3_available())[0]
+    runs = [run for _, _, run in scenario_runs(select_scenarios(_names(parsed.scenarios)), [0])]
     total = 0.0
-    for spec in _controllers(args):
-        kwargs = env_kwargs(spec, runs[0].scenario)
-        for key in PER_ENV_KEYS:
-            kwargs[key] = [run.scenario.env_kwargs.get(key, PER_ENV_DEFAULTS[key]) for run in runs]
-        venv = PumaTrackVectorEnv(num_envs=len(runs), autoreset_mode="disabled", **kwargs)
+    for spec in specs:
+        venv = batch_env(spec, runs)
         venv.reset(seed=[run.seed for run in runs])
         lengths = venv.core.max_steps.copy()
         plants = PlantBatch(venv.core.models, venv.frame_skip)

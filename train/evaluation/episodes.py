@@ -68,6 +68,10 @@ def _sac_policy(model: Any) -> Policy:
     return act
 
 
+# The info keys an episode's log keeps, step by step.
+LOGGED = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
+
+
 def run_episode(
     spec: ControllerSpec,
     scenario: Scenario,
@@ -108,13 +112,12 @@ def run_episode(
             frames.append(env.render())
         if progress is not None:
             progress.set_total(env.unwrapped.core.max_steps.item(0))
-        keys = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
-        steps: dict[str, list[Any]] = {k: [] for k in keys}
+        steps: dict[str, list[Any]] = {k: [] for k in LOGGED}
         rewards: list[float] = []
         terminated = truncated = False
         while not (terminated or truncated):
             obs, reward, terminated, truncated, info = env.step(act(obs, info))
-            for k in keys:
+            for k in LOGGED:
                 steps[k].append(info[k])
             rewards.append(reward)
             if frames is not None and len(rewards) % frame_every == 0:
@@ -144,7 +147,6 @@ def run_episode(
     )
 
 
-_LOGGED = ("time", "q", "dq", "x", "x_desired", "torque", "saturated", "position_error", "orientation_error")
 # The env arguments that may differ from env to env of one batch (``PumaTrackVectorEnv``).
 PER_ENV_KEYS: tuple[str, ...] = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
 PER_ENV_DEFAULTS = {k: inspect.signature(PumaTrackVectorEnv).parameters[k].default for k in PER_ENV_KEYS}
@@ -153,7 +155,7 @@ PER_ENV_DEFAULTS = {k: inspect.signature(PumaTrackVectorEnv).parameters[k].defau
 @dataclass(frozen=True)
 class Run:
     """One episode of a batch: a scenario (for a path set, one path of it as the scenario's
-    trajectory) reset with ``seed``; ``label`` is the scenario's name in the log."""
+    trajectory) reset with ``seed``; the log carries the scenario's name."""
 
     scenario: Scenario
     seed: int
@@ -174,6 +176,17 @@ def build_controller(spec: ControllerSpec, controller: Any = None) -> Any:
     return None
 
 
+def batch_env(spec: ControllerSpec, runs: Sequence[Run]) -> PumaTrackVectorEnv:
+    """The vector env of ``runs`` for ``spec``: env i on run i's plant and path, autoreset off (an
+    ended env is frozen). The runs' scenarios may differ only in ``PER_ENV_KEYS``."""
+    if len({run.shared_kwargs() for run in runs}) > 1:
+        raise ValueError("the runs of one batch may differ only in " + ", ".join(PER_ENV_KEYS))
+    kwargs = env_kwargs(spec, runs[0].scenario)
+    for key in PER_ENV_KEYS:
+        kwargs[key] = [run.scenario.env_kwargs.get(key, PER_ENV_DEFAULTS[key]) for run in runs]
+    return PumaTrackVectorEnv(num_envs=len(runs), autoreset_mode="disabled", **kwargs)
+
+
 def run_batch(
     spec: ControllerSpec,
     runs: Sequence[Run],
@@ -187,12 +200,7 @@ def run_batch(
     once per step for the whole batch. The runs' scenarios may differ only in ``PER_ENV_KEYS``."""
     if spec.kind == "sac" and model is None:
         raise ValueError(f"controller {spec.name!r} is a SAC policy: pass its loaded model")
-    if len({run.shared_kwargs() for run in runs}) > 1:
-        raise ValueError("the runs of one batch may differ only in " + ", ".join(PER_ENV_KEYS))
-    kwargs = env_kwargs(spec, runs[0].scenario)
-    for key in PER_ENV_KEYS:
-        kwargs[key] = [run.scenario.env_kwargs.get(key, PER_ENV_DEFAULTS[key]) for run in runs]
-    venv = PumaTrackVectorEnv(num_envs=len(runs), autoreset_mode="disabled", **kwargs)
+    venv = batch_env(spec, runs)
     n = venv.num_envs
     try:
         ctrl = build_controller(spec, controller)
@@ -201,7 +209,7 @@ def run_batch(
         if ctrl is not None:
             ctrl.reset([venv.core.followed(i) for i in range(n)])  # looked up, not sampled, each step
         horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
-        steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in _LOGGED}
+        steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in LOGGED}
         rewards = np.zeros((horizon, n))
         length = np.zeros(n, dtype=np.int64)
         terminated = np.zeros(n, dtype=bool)
@@ -215,7 +223,7 @@ def run_batch(
             else:
                 action = model.predict(obs, deterministic=True)[0]
             obs, reward, term, trunc, info = venv.step(action)
-            for key in _LOGGED:
+            for key in LOGGED:
                 steps[key][k] = info[key]
             rewards[k] = reward
             k += 1
