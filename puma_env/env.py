@@ -17,7 +17,7 @@ from gymnasium import spaces
 
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
-from puma_env.model import TARGET_BODY, PlantName, as_plant
+from puma_env.model import TARGET_BODY, PlantName
 from puma_env.observation import OBS_SIZE
 from puma_env.options import (
     ACTION_MODES,
@@ -201,7 +201,7 @@ class PumaTrackEnv(gym.Env):
         height: int = 480,
         plant: PlantName = "default",
     ) -> None:
-        env_plant = EnvPlant(as_plant(plant), payload, friction_scale, torque_noise_scale)
+        env_plant = EnvPlant(plant, payload, friction_scale, torque_noise_scale)  # checks each value
         sampled = is_sampled(trajectory)
         fixed = None if sampled else make_task(trajectory, None)
         self.options = EnvOptions(

@@ -100,13 +100,6 @@ def _per_env(name: str, value: Any, num_envs: int, check: Callable[[str, Any], T
     return [check(name, value)] * num_envs
 
 
-def _check_plant(name: str, value: Any) -> Plant:
-    try:
-        return Plant(value)
-    except ValueError:
-        raise ValueError(f"{name} must be one of {[p.value for p in Plant]}, got {value!r}") from None
-
-
 def env_plants(
     num_envs: int,
     plant: PlantName | Sequence[PlantName],
@@ -116,7 +109,7 @@ def env_plants(
 ) -> tuple[EnvPlant, ...]:
     """Each env's ``EnvPlant`` from per-env or shared arguments (see the module doc)."""
     columns = (
-        _per_env("plant", plant, num_envs, _check_plant),
+        _per_env("plant", plant, num_envs, lambda _, value: as_plant(value)),
         _per_env("payload", payload, num_envs, check_scalar),
         _per_env("friction_scale", friction_scale, num_envs, check_scalar),
         _per_env("torque_noise_scale", torque_noise_scale, num_envs, check_scalar),

@@ -36,5 +36,5 @@ def test_a_missing_row_and_a_file_that_is_no_scorecard(tmp_path, capsys):
     assert compare_scorecards.main([str(old), str(bad)]) == 2
     assert (
         capsys.readouterr().err
-        == f"compare_scorecards: error: {bad}: not a puma-eval scorecard (a JSON list of records)\n"
+        == f"compare_scorecards: error: {bad}: not a puma-eval scorecard.json (a list of records)\n"
     )

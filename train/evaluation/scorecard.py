@@ -203,6 +203,15 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
+def read_scorecard(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
+    """The records of a ``scorecard.json`` (what ``to_json`` writes); ValueError naming the file
+    when it is not one."""
+    records = json.loads(Path(path).read_text(encoding="utf-8"))
+    if not isinstance(records, list) or not all(isinstance(r, dict) and "controller" in r for r in records):
+        raise ValueError(f"{path}: not a puma-eval scorecard.json (a list of records)")
+    return records
+
+
 def to_json(records: Sequence[Mapping[str, Any]]) -> str:
     return json.dumps([{k: _jsonable(v) for k, v in r.items()} for r in records], indent=2) + "\n"
 

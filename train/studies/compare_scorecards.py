@@ -9,20 +9,18 @@ many to those digits, and each one that does not, and exits 1 when a value or a 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from train.evaluation.scorecard import read_scorecard
+
 Key = tuple[str, str, int]
 
 
 def rows(path: Path) -> dict[Key, dict[str, Any]]:
-    data = json.loads(path.read_text(encoding="utf-8"))
-    if not isinstance(data, list) or not all(isinstance(r, dict) and "controller" in r for r in data):
-        raise ValueError(f"{path}: not a puma-eval scorecard (a JSON list of records)")
-    return {(r["controller"], r["scenario"], int(r["seed"])): r for r in data}
+    return {(r["controller"], r["scenario"], int(r["seed"])): r for r in read_scorecard(path)}
 
 
 def same_to(a: Any, b: Any, digits: int) -> bool:

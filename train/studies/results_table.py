@@ -20,11 +20,12 @@ run: the table is the file's.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from train.evaluation.scorecard import read_scorecard
 
 # (header, scenario, record key, format)
 COLUMNS: tuple[tuple[str, str, str, str], ...] = (
@@ -36,13 +37,7 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
 )
 
 
-def read_records(path: str | Path) -> list[dict[str, Any]]:
-    """The records of a scorecard.json (a list of objects with ``controller`` and ``scenario``)."""
-    text = Path(path).read_text(encoding="utf-8")
-    records = json.loads(text)
-    if not isinstance(records, list) or not all(isinstance(r, dict) and "controller" in r for r in records):
-        raise ValueError(f"{path}: not a puma-eval scorecard.json (a list of records)")
-    return records
+read_records = read_scorecard  # the scorecard's own reader
 
 
 def mean_value(records: Sequence[Mapping[str, Any]], controller: str, scenario: str, key: str) -> float:
