@@ -5,7 +5,7 @@
 # The distribution is the env's ("random") with circles up to 0.3 m/s and 0.25 m radius (the
 # defaults: 0.25 m/s, 0.2 m), so that C4 (0.2 m at 0.25 m/s) lies inside it, not on its corner,
 # 16 envs step together (the native vector env) and the learning rate decays linearly to 0 over
-# the 480k env steps. The README's SAC section has each step's 3 seeds (python -m train.studies.seed_report).
+# the 480k env steps. Every seed against the targets: python -m train.studies.seed_report.
 # The position scale is 0.005 m (the reward's default 0.05 m): 1 - tanh(e / 0.005) is 10x steeper at
 # millimetre errors, and the orientation scale is that over the tool length (0.005 / 0.16 = 0.03125
 # rad). The integral lets the policy remove a steady offset (a gravity or friction torque it has

@@ -2,13 +2,13 @@
 
 Task-space presets (``PRESET_NAMES``, what the env tracks):
 
-=================  ===========================================================================
-circle             C1: the lab's circle, one turn in 5 s (desired velocity jumps at t = 0)
-blended_circles    C4: three turns with parabolic blends, 20 s (the env's default task)
-line               C5: the circle's horizontal diameter, from (0.8, 0.35) to (0.4, 0.35) and back
-square             C5: the axis-aligned square inscribed in the lab's circle
-word               C5: "PUMA" in a single-stroke (Hershey) font, capitals 0.1 m high
-=================  ===========================================================================
+| preset | what it is |
+|---|---|
+| `circle` | C1: the lab's circle, one turn in 5 s (desired velocity jumps at t = 0) |
+| `blended_circles` | C4: three turns with parabolic blends, 20 s (the env's default task) |
+| `line` | C5: the circle's horizontal diameter, from (0.8, 0.35) to (0.4, 0.35) and back |
+| `square` | C5: the axis-aligned square inscribed in the lab's circle |
+| `word` | C5: "PUMA" in a single-stroke (Hershey) font, capitals 0.1 m high |
 
 Joint-space presets (``JOINT_PRESET_NAMES``): ``via_points`` (B1) and ``approach`` (B2c).
 

@@ -5,17 +5,15 @@ config mapping it was built from (``trajectory_from_config`` builds the same pat
 path can be written to YAML). A draw picks a kind by ``PathDistribution.weights``, then (all
 uniform, in the ranges of the ``PathDistribution``):
 
-==============  ===================================================================================
-circle          C1 form: centre, radius, start angle, direction, tip speed, tool angle alpha_d and
-                a duration; the turns follow (turns = duration * speed / (2 pi radius)). Like the
-                lab's C1 it starts at full speed (a velocity jump at t = 0).
-blended_circle  C4 form: as the circle, plus a blend time (the rate's ramp at each end, at most half
-                the duration); turns and rate acceleration follow from the duration.
-polyline        3 to 6 points in the region (consecutive points at least ``min_segment`` apart),
-                rest to rest at each point (``PolylinePath``).
-word            1 to 4 random capitals (``LETTERS``, the Hershey font's), letter height drawn, width
-                0.5-0.8 of it, placed at random inside the region.
-==============  ===================================================================================
+- `circle`: C1 form: centre, radius, start angle, direction, tip speed, tool angle alpha_d and a
+  duration; the turns follow (turns = duration * speed / (2 pi radius)). Like the lab's C1 it starts
+  at full speed (a velocity jump at t = 0).
+- `blended_circle`: C4 form: as the circle, plus a blend time (the rate's ramp at each end, at most
+  half the duration); turns and rate acceleration follow from the duration.
+- `polyline`: 3 to 6 points in the region (consecutive points at least ``min_segment`` apart), rest
+  to rest at each point (``PolylinePath``).
+- `word`: 1 to 4 random capitals (``LETTERS``, the Hershey font's), letter height drawn, width
+  0.5-0.8 of it, placed at random inside the region.
 
 Polylines and words are timed to the drawn duration: the quintic segments at the speed and
 acceleration limits (``max_speed``, ``max_accel``) give the shortest duration; a longer drawn
