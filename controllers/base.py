@@ -22,7 +22,10 @@ from puma_env.trajectories.base import Space, Trajectory
 @runtime_checkable
 class TorqueController(Protocol):
     """``reset(trajectories)`` once per episode (``env_ids`` for some envs of the batch), then
-    ``tau = ctrl(t, q, dq)`` every control step."""
+    ``tau = ctrl(t, q, dq)`` every control step. A controller may take a tracker's measurement of
+    the tip too, as the optional keywords ``tip_pose`` and ``tip_velocity`` ((N, 3) each, x, y,
+    alpha and their rates): ``puma-eval`` passes them with ``sensors="encoders+tracker"`` to the
+    controllers whose call has them."""
 
     @property
     def saturated(self) -> np.ndarray:

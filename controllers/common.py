@@ -95,6 +95,23 @@ def _env_ids(env_ids: Sequence[int] | np.ndarray, size: int, owner: str) -> np.n
     return ids
 
 
+def measured_tip(
+    pose: np.ndarray | None, velocity: np.ndarray | None, shape: tuple[int, ...], owner: str
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A tracker's (pose, velocity) as finite (N, 3) arrays, or None when not given."""
+    if pose is None and velocity is None:
+        return None
+    if pose is None or velocity is None:
+        raise ValueError(f"{owner}: pass tip_pose and tip_velocity together, got only one of them")
+    out = []
+    for name, value in (("tip_pose", pose), ("tip_velocity", velocity)):
+        arr = np.asarray(value, dtype=float)
+        if arr.size != shape[0] * 3 or arr.shape[-1:] != (3,) or not np.isfinite(arr).all():
+            raise ValueError(f"{owner}: {name} must be finite with q's shape {shape}, got {value!r}")
+        out.append(arr.reshape(shape))
+    return out[0], out[1]
+
+
 class NominalModelController:
     """Base of the analytic controllers over a batch of N envs: ``config`` of type ``config_type``
     (with ``kp``, ``kv``), dynamics from ``nominal`` (None builds ``NominalModel()``, the nominal
@@ -111,6 +128,7 @@ class NominalModelController:
         self.kp = np.array(config.kp)
         self.kv = np.array(config.kv)
         self._batch: TrajectoryBatch | None = None
+        self._tip: tuple[np.ndarray, np.ndarray] | None = None  # the call's measured tip (pose, velocity)
         self._saturated = np.zeros((1, 3), dtype=bool)
         self._single = True
 
@@ -217,10 +235,21 @@ class NominalModelController:
         self._single = single
         return t, q, dq
 
-    def __call__(self, t: float | np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    def __call__(
+        self,
+        t: float | np.ndarray,
+        q: np.ndarray,
+        dq: np.ndarray,
+        *,
+        tip_pose: np.ndarray | None = None,
+        tip_velocity: np.ndarray | None = None,
+    ) -> np.ndarray:
         """Joint torques [Nm] at times t [s] and states q [rad], dq [rad/s] of shape (N, 3), or (3,)
-        for a batch of one, clipped to the limits."""
+        for a batch of one, clipped to the limits. ``tip_pose`` (x, y, alpha) [m, m, rad] and
+        ``tip_velocity`` [m/s, rad/s], of q's shape, are a tracker's measurement of the tip: the
+        task-space laws close their loop on it instead of their model's kinematics (both or neither)."""
         t, q, dq = self._states(t, q, dq)
+        self._tip = measured_tip(tip_pose, tip_velocity, q.shape, type(self).__name__)
         if self.kp.ndim == 2 and self.kp.shape[0] != len(t):
             raise ValueError(f"set_env_gains gave gains for {self.kp.shape[0]} envs, the call has {len(t)}")
         desired = self._batch.sample(t)  # type: ignore[union-attr]

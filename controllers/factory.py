@@ -7,10 +7,12 @@ from typing import Literal, get_args
 
 from controllers.config import JTConfig, OSCConfig, OSCObserverConfig, load_controller_config
 from controllers.jacobian_transpose import JacobianTransposeController
+from controllers.nominal import NominalModel
 from controllers.observer import ObserverOSC
 from controllers.osc import OperationalSpaceController
 from controllers.spline_pd import JointSplineController
 from puma_env.resources import configs_dir
+from puma_env.robot_model import RobotModelName, load_robot_model
 
 ControllerName = Literal["osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd"]
 CONTROLLER_NAMES: tuple[str, ...] = get_args(ControllerName)
@@ -18,16 +20,21 @@ CONFIG_DIR = configs_dir() / "controllers"
 Controller = OperationalSpaceController | ObserverOSC | JacobianTransposeController | JointSplineController
 
 
-def make_controller(name: ControllerName, config_dir: str | Path | None = None) -> Controller:
-    """The controller ``name`` built from ``<config_dir>/<name>.yaml`` (default: ``CONFIG_DIR``)."""
+def make_controller(
+    name: ControllerName, config_dir: str | Path | None = None, model: RobotModelName | None = None
+) -> Controller:
+    """The controller ``name`` built from ``<config_dir>/<name>.yaml`` (default: ``CONFIG_DIR``), on
+    the robot model ``model`` (``puma_env.robot_model``: "seed", "pumasim" or a model file; None is
+    "seed"): its kinematics, M, C, G and friction."""
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLER_NAMES)}")
     directory = CONFIG_DIR if config_dir is None else Path(config_dir)
     config = load_controller_config(directory / f"{name}.yaml")
+    nominal = None if model is None else NominalModel(load_robot_model(model))
     if isinstance(config, OSCObserverConfig):
-        return ObserverOSC(config)
+        return ObserverOSC(config, nominal)
     if isinstance(config, OSCConfig):
-        return OperationalSpaceController(config)
+        return OperationalSpaceController(config, nominal)
     if isinstance(config, JTConfig):
-        return JacobianTransposeController(config)
-    return JointSplineController(config)
+        return JacobianTransposeController(config, nominal)
+    return JointSplineController(config, nominal)

@@ -33,11 +33,14 @@ class JacobianTransposeController(NominalModelController):
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
         x_d, dx_d, _ = desired
-        lengths = self.nominal.link_lengths
-        x = kinematics.forward(q, lengths)
-        jac = kinematics.jacobian(q, lengths)
+        lengths, angles = self.nominal.link_lengths, self.nominal.chain_angles(q)
+        x = kinematics.forward(angles, lengths)
+        jac = kinematics.jacobian(angles, lengths)
+        dx = (jac @ dq[..., None])[..., 0]
+        if self._tip is not None:  # a tracker's measurement of the tip
+            x, dx = self._tip
         error = x_d - x
         error[:, 2] = wrap_angle(error[:, 2])
-        error_rate = dx_d - (jac @ dq[..., None])[..., 0]
+        error_rate = dx_d - dx
         force = self.kp * error + self.kv * error_rate  # [N, N, Nm]
         return (jac.swapaxes(-1, -2) @ force[..., None])[..., 0] + self.nominal.dynamics(q, np.zeros_like(dq))[1]

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from puma_env.kinematics import suffix_sum
-from puma_env.model import TIP_SITE, LinkLengths, load_model, nominal_friction, torque_limits
+from puma_env.model import TIP_SITE, LinkLengths, joint_offsets, load_model, nominal_friction, torque_limits
 from puma_env.model import link_lengths as model_link_lengths
 
 DEFAULT_FRICTION_SMOOTHING = 0.01  # rad/s: tanh(dq / eps) reaches 76 % of the Coulomb level at eps
@@ -70,6 +70,9 @@ class NominalModel:
         self.model = model
         self.torque_limits = torque_limits(model)
         self.link_lengths: LinkLengths = model_link_lengths(model)
+        # The tip is kinematics.forward(q + joint_offsets, link_lengths): 0 for the seed's chain, the
+        # forearm offset's turn for the PUMA geometry (``puma_env.model.joint_offsets``).
+        self.joint_offsets = joint_offsets(model)
         self.viscous, self.coulomb = nominal_friction(model)
         self.armature = model.dof_armature.copy()
         self._read_chain(model)
@@ -109,6 +112,11 @@ class NominalModel:
         # The rotational part is constant in the plane: sum_b I_b u_b^T u_b + diag(armature).
         self._rotational_inertia = np.einsum("b,bi,bj->ij", axis_inertia, moves, moves) + np.diag(self.armature)
         self._gravity = model.opt.gravity[plane].copy()
+
+    def chain_angles(self, q: np.ndarray) -> np.ndarray:
+        """q + joint_offsets: the angles at which the seed-form kinematics of ``link_lengths`` give
+        this model's tip (and its Jacobian, the same with respect to q)."""
+        return q + self.joint_offsets
 
     def com_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """x and z rows of every body's centre-of-mass Jacobian, shape (..., bodies, 3), and the

@@ -90,17 +90,21 @@ class OperationalSpaceController(NominalModelController):
         q = np.asarray(q, dtype=float)
         if q.ndim == 0 or q.shape[-1] != 3 or not np.all(np.isfinite(q)):
             raise ValueError(f"q must be finite angles of shape (3,) or (N, 3) [rad], got {q!r}")
-        jac = kinematics.jacobian(q, self.nominal.link_lengths)
+        jac = kinematics.jacobian(self.nominal.chain_angles(q), self.nominal.link_lengths)
         return self._task_inertia(jac, self.nominal.mass_matrix(q))
 
     def _task_acceleration(self, q: np.ndarray, dq: np.ndarray, desired: Samples) -> tuple[np.ndarray, np.ndarray]:
         """The commanded task acceleration ddx_d + Kv (dx_d - J dq) + Kp (x_d - x) - J-dot dq
         [m/s^2; rad/s^2 on alpha], shape (N, 3), and J (N, 3, 3), at the states the call checked."""
         x_d, dx_d, ddx_d = desired
-        x, jac, jdot_dq = kinematics.forward_jacobian_and_jdot_dq(q, dq, self.nominal.link_lengths, check=False)
+        angles = self.nominal.chain_angles(q)
+        x, jac, jdot_dq = kinematics.forward_jacobian_and_jdot_dq(angles, dq, self.nominal.link_lengths, check=False)
+        dx = (jac @ dq[..., None])[..., 0]
+        if self._tip is not None:  # a tracker's measurement: the pose loop closes on the real tip
+            x, dx = self._tip
         error = x_d - x
         error[:, 2] = wrap_angle(error[:, 2])
-        error_rate = dx_d - (jac @ dq[..., None])[..., 0]
+        error_rate = dx_d - dx
         return ddx_d + self.kv * error_rate + self.kp * error - jdot_dq, jac
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:

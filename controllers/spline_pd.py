@@ -35,10 +35,12 @@ def task_to_joint_spline(
     knot_spacing: float,
     elbow: Elbow = "down",
     lengths: LinkLengths | tuple[float, float, float] | None = None,
+    offsets: np.ndarray | None = None,
 ) -> JointSpline:
     """A joint-space spline through the inverse kinematics of a task-space trajectory.
 
-    Knots are evenly spaced over [0, duration], at most ``knot_spacing`` [s] apart. Raises
+    Knots are evenly spaced over [0, duration], at most ``knot_spacing`` [s] apart. ``lengths`` and
+    ``offsets`` [rad] are the chain's: its tip is ``forward(q + offsets, lengths)`` (None: 0). Raises
     ``ValueError`` if a knot is out of reach or at a singular configuration.
     """
     duration = check_trajectory(trajectory, ("task",), "task_to_joint_spline")
@@ -47,8 +49,9 @@ def task_to_joint_spline(
     intervals = max(1, math.ceil(duration / knot_spacing - 1e-9))
     times = np.linspace(0.0, duration, intervals + 1)
     poses, velocities, _ = trajectory.sample(times)
-    q = np.unwrap(inverse(poses, elbow=elbow, lengths=lengths), axis=0)  # arctan2 may jump by 2 pi
-    jac = jacobian(q, lengths)
+    offset = np.zeros(3) if offsets is None else np.asarray(offsets, dtype=float)
+    q = np.unwrap(inverse(poses, elbow=elbow, lengths=lengths), axis=0) - offset  # arctan2 may jump by 2 pi
+    jac = jacobian(q + offset, lengths)
     det = np.linalg.det(jac)
     if np.any(np.abs(det) < _SINGULAR_DET):
         k = int(np.argmin(np.abs(det)))
@@ -101,7 +104,10 @@ class JointSplineController(NominalModelController):
         """A task-space path becomes a joint spline (built once per distinct path)."""
         if trajectory.space != "task":
             return trajectory
-        return task_to_joint_spline(trajectory, self.config.knot_spacing, self.config.elbow, self.nominal.link_lengths)
+        nominal = self.nominal
+        return task_to_joint_spline(
+            trajectory, self.config.knot_spacing, self.config.elbow, nominal.link_lengths, nominal.joint_offsets
+        )
 
     @property
     def joint_trajectories(self) -> tuple[Trajectory, ...]:

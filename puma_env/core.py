@@ -28,6 +28,7 @@ from puma_env.observation import OBS_SIZE, observe, observe_integral
 from puma_env.options import EnvOptions
 from puma_env.plants import PlantSet
 from puma_env.rewards import REWARD_TERMS, reward_terms
+from puma_env.sensing import Sensing
 from puma_env.trajectories.sampler import PathSampler
 from puma_env.trajectories.tabulated import TabulatedTrajectory
 
@@ -127,6 +128,7 @@ class TrackingCore:
         self._last_obs = np.zeros((n, self.obs_size))
         self._last_info: Info = {}
         self._last_flags = (np.zeros(n, dtype=bool), np.zeros(n, dtype=bool))  # terminated, truncated
+        self.sensing = Sensing(options.tracker, options.robot_model, plants)  # what the robot measures
 
     @property
     def models(self) -> list[mujoco.MjModel]:
@@ -298,13 +300,16 @@ class TrackingCore:
         """The residual controller's torque (N, 3) [Nm] at the current states."""
         plants, controller = self.plants, self.options.residual_controller
         assert controller is not None  # guaranteed by EnvOptions for residual mode
+        tip = self.sensing.keywords(plants.qpos, plants.qvel, self.single)  # a tracker's tip, else none
         if self.single:
-            tau = np.asarray(controller(float(plants.time[0]), plants.qpos[0].copy(), plants.qvel[0].copy()), float)
+            tau = np.asarray(
+                controller(float(plants.time[0]), plants.qpos[0].copy(), plants.qvel[0].copy(), **tip), float
+            )
             if tau.shape != (3,):
                 raise ValueError(f"residual_controller must return 3 joint torques [Nm], got shape {tau.shape}")
             tau = tau[None]
         else:
-            tau = np.asarray(controller(plants.time.copy(), plants.qpos.copy(), plants.qvel.copy()), float)
+            tau = np.asarray(controller(plants.time.copy(), plants.qpos.copy(), plants.qvel.copy(), **tip), float)
             if tau.shape != (self.num_envs, 3):
                 raise ValueError(
                     f"residual_controller must return ({self.num_envs}, 3) joint torques [Nm], got shape {tau.shape}"
@@ -335,11 +340,12 @@ class TrackingCore:
         plants = self.plants
         q, dq, t = plants.qpos[ids].copy(), plants.qvel[ids].copy(), plants.time[ids].copy()
         desired = self._tables[self._slot[ids], np.minimum(self.steps[ids], self._tables.shape[1] - 1)]
-        tracking = self.plant_set.track(ids, q, dq, desired)
+        tracking = self.plant_set.track(ids, q, dq, desired)  # the true tip: rewards, scores, termination
+        seen = self.sensing.view(tracking, q, dq, desired)  # what the robot measures
         if stepped is not None:
-            self.error_integral[ids] += tracking.pose_error * self.dt * stepped[:, None]
+            self.error_integral[ids] += seen.pose_error * self.dt * stepped[:, None]
         time_left = np.maximum(1.0 - t / self.duration[ids], 0.0)
-        obs = observe(q, dq, desired, tracking, time_left, self.options.error_observation_gain)
+        obs = observe(q, dq, desired, seen, time_left, self.options.error_observation_gain)
         if self.options.observe_previous_action:
             obs = np.concatenate((obs, action), axis=1)
         if self.options.observe_error_integral:
@@ -360,6 +366,8 @@ class TrackingCore:
             "q": q,
             "dq": dq,
             "x": tracking.x,
+            "x_measured": seen.x.copy() if seen is tracking else seen.x,
+            "dx_measured": seen.dx,
             "x_desired": desired[:, :3].copy(),
             "position_error": tracking.position_error,
             "orientation_error": tracking.orientation_error,

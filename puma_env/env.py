@@ -25,6 +25,7 @@ from puma_env.options import (
     ActionMode,
     EnvOptions,
     ResidualBase,
+    Sensors,
     is_sampled,
     make_task,
     resolve_frame_skip,
@@ -32,6 +33,7 @@ from puma_env.options import (
 from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
 from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
+from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
 
 PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
@@ -117,6 +119,22 @@ class PumaTrackEnv(gym.Env):
 
     The terms are in ``info``. Each step the reward lies in ``RewardWeights().bounds`` ([-12.003, 2]).
 
+    ## Sensors
+
+    What the robot measures, ``sensors`` (``puma_env.options.SENSORS``); ``robot_model`` is the model
+    it believes it is (``puma_env.robot_model``: ``"seed"``, ``"pumasim"`` or a model file):
+
+    | sensors | tip pose, velocity, errors and error integral of the observation (9-14, 24-29, 34-36) |
+    |---------|------------------------------------------------------------------------------------------|
+    | encoders | the joint encoders' q, dq through the robot model's kinematics |
+    | encoders+tracker | an external tracker: the plant's true tip |
+
+    Rewards, termination and ``info["x"]``, ``info["position_error"]`` are always the true tip's;
+    ``info["x_measured"]``, ``info["dx_measured"]`` are the robot's view. On a plant whose geometry
+    is the robot model's (the default plant with ``robot_model="seed"``) the two are equal. With a
+    tracker, ``puma-eval`` hands analytic controllers the measured tip too (``ctrl(t, q, dq,
+    tip_pose=..., tip_velocity=...)``), and a residual base controller gets it the same way.
+
     ## Starting state
 
     The trajectory's first point by inverse kinematics on the lab's elbow-down branch, at rest,
@@ -133,7 +151,8 @@ class PumaTrackEnv(gym.Env):
     ## Info
 
     ``time`` [s], ``q``, ``dq``, ``x``, ``x_desired`` (x, y, alpha), ``position_error`` [m],
-    ``orientation_error`` [rad], ``torque`` [Nm applied], ``saturated`` (bool per joint: the
+    ``orientation_error`` [rad] (all of the true tip), ``x_measured``, ``dx_measured`` (the tip pose
+    and velocity the robot measures, see Sensors), ``torque`` [Nm applied], ``saturated`` (bool per joint: the
     commanded torque reached the limit), ``clipped_actions``, ``reward_position``,
     ``reward_orientation``, ``reward_effort``, ``reward_smoothness``, ``payload`` [kg],
     ``friction_scale``, ``termination_reason``.
@@ -172,6 +191,8 @@ class PumaTrackEnv(gym.Env):
     | width | 640 | render width [px] |
     | height | 480 | render height [px] |
     | plant | 'default' | "default" (seed chain) or "pumasim" (the course simulator), ``puma_env.model.Plant`` |
+    | sensors | 'encoders' | what the robot measures: "encoders" or "encoders+tracker" (see Sensors) |
+    | robot_model | 'seed' | the robot's own model for its encoder view: "seed", "pumasim" or a model file |
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -200,6 +221,8 @@ class PumaTrackEnv(gym.Env):
         width: int = 640,
         height: int = 480,
         plant: PlantName = "default",
+        sensors: Sensors = "encoders",
+        robot_model: RobotModelName = "seed",
     ) -> None:
         env_plant = EnvPlant(plant, payload, friction_scale, torque_noise_scale)  # checks each value
         sampled = is_sampled(trajectory)
@@ -217,6 +240,8 @@ class PumaTrackEnv(gym.Env):
             observe_previous_action=observe_previous_action,
             observe_error_integral=observe_error_integral,
             error_observation_gain=error_observation_gain,
+            sensors=sensors,
+            robot_model=robot_model,
         )
         for source in (env_plant, self.options):  # the validated arguments as attributes (env.payload, ...)
             for field in fields(source):

@@ -10,12 +10,15 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 from puma_env.rewards import RewardWeights
+from puma_env.robot_model import RobotModelName, load_robot_model
 from puma_env.trajectories import preset, trajectory_from_config
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
 RANDOM_TRAJECTORY = "random"  # trajectory argument: a new sampled path every reset
+Sensors = Literal["encoders", "encoders+tracker"]
+SENSORS: tuple[str, ...] = ("encoders", "encoders+tracker")  # what the robot measures (the env's docstring)
 
 
 class ResidualBase(Protocol):
@@ -128,9 +131,14 @@ class EnvOptions:
     observe_previous_action: bool = False
     observe_error_integral: bool = False
     error_observation_gain: float = 1.0
+    sensors: Sensors = "encoders"
+    robot_model: RobotModelName = "seed"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.sensors not in SENSORS:
+            raise ValueError(f"sensors must be one of {list(SENSORS)}, got {self.sensors!r}")
+        load_robot_model(self.robot_model)  # a clear error for a bad name or file now
         for name in ("observation_noise_scale", "reset_noise_scale", "residual_scale"):
             set_(self, name, check_scalar(name, getattr(self, name)))
         for name in ("max_position_error", "error_observation_gain"):
@@ -154,6 +162,11 @@ class EnvOptions:
             raise ValueError(
                 "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"
             )
+
+    @property
+    def tracker(self) -> bool:
+        """True when an external tracker measures the tip (the observation's pose entries are the true tip's)."""
+        return self.sensors == "encoders+tracker"
 
     @property
     def randomized(self) -> bool:

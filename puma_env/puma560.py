@@ -194,17 +194,21 @@ def planar_mass_and_gravity(model: mujoco.MjModel, q: np.ndarray) -> tuple[np.nd
 
 
 def pumasim_spec(
-    xml_path: str, joints: JointModel = PUMASIM_JOINTS, links: Mapping[int, LinkRow] = LINKS
+    xml_path: str,
+    joints: JointModel = PUMASIM_JOINTS,
+    links: Mapping[int, LinkRow] = LINKS,
+    geometry: PumaGeometry = PUMA560,
 ) -> mujoco.MjSpec:
-    """The default plant's MJCF (``xml_path``) with the PUMA's own planar geometry and ``links``
-    (PUMA links 2-6 by joint number; the prm's by default), and ``joints``' motor inertia and friction.
+    """The default plant's MJCF (``xml_path``) with the PUMA's planar ``geometry`` (the prm's by
+    default) and ``links`` (PUMA links 2-6 by joint number; the prm's by default), and ``joints``'
+    motor inertia and friction.
 
     Every planar body frame is the PUMA link frame turned so that (DH x, y, z) = (world x, -z, y) at
     q = 0; links 4, 6 and the gripper ride, without a joint, on the body they are rigid with.
     """
     spec = mujoco.MjSpec.from_file(xml_path)
     spec.modelname = "puma560_pumasim"
-    g = PUMA560
+    g = geometry
     upper, fore, wrist = spec.body("upper_arm"), spec.body("forearm"), spec.body("wrist")
     fore.pos = [g.a2, 0.0, 0.0]
     wrist.pos = [g.a3, 0.0, g.d4]

@@ -36,10 +36,11 @@ from gymnasium.vector.utils import batch_space
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, PlantName
-from puma_env.options import ActionMode, EnvOptions, ResidualBase, make_tasks, resolve_frame_skip
+from puma_env.options import ActionMode, EnvOptions, ResidualBase, Sensors, make_tasks, resolve_frame_skip
 from puma_env.plants import PlantSet, check_feasible_on, env_plants
 from puma_env.rendering import CheckedRenderer, check_render_mode
 from puma_env.rewards import RewardWeights
+from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathSampler
 
 
@@ -105,6 +106,8 @@ class PumaTrackVectorEnv(VectorEnv):
         width: int = 640,
         height: int = 480,
         plant: PlantName | Sequence[PlantName] = "default",
+        sensors: Sensors = "encoders",
+        robot_model: RobotModelName = "seed",
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -127,6 +130,8 @@ class PumaTrackVectorEnv(VectorEnv):
             observe_previous_action=observe_previous_action,
             observe_error_integral=observe_error_integral,
             error_observation_gain=error_observation_gain,
+            sensors=sensors,
+            robot_model=robot_model,
         )
         self.env_plants = env_plants(n, plant, payload, friction_scale, torque_noise_scale)
         plants = PlantSet(self.env_plants, self.options.randomized)

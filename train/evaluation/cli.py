@@ -34,11 +34,13 @@ from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENAR
 from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.specs import (
     BASELINES,
+    MODEL_SEPARATOR,
     POLICIES_DIR,
     ControllerSpec,
     UsageError,
     discover_policies,
     load_sac,
+    model_spec,
     sac_spec,
     sb3_available,
 )
@@ -50,6 +52,7 @@ from train.evaluation.video import check_video_path, write_video
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     sac = ", ".join(s.name for s in shipped) or f"none shipped yet (looked for {POLICIES_DIR}/<name>/model.zip)"
     lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  SAC policies: {sac}"]
+    lines += ["  a baseline on a robot model: NAME@MODEL, MODEL seed, pumasim or a model file (e.g. osc@pumasim)"]
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
@@ -160,6 +163,8 @@ def select_controllers(
         for name in names:
             if is_user_controller(name) and name not in available:
                 available[name] = user_spec(name)
+            elif MODEL_SEPARATOR in name and name not in available:
+                available[name] = model_spec(name)
         unknown = [n for n in names if n not in available]
         if unknown:
             raise UsageError(f"unknown controller(s) {', '.join(unknown)}; valid: {', '.join(available)}")
@@ -171,6 +176,15 @@ def select_controllers(
         notes.append(f"stable_baselines3 is not installed (pip install 'puma-env[rl]'): skipping SAC {skipped}")
         chosen = [s for s in chosen if s.kind != "sac"]
     return chosen, notes
+
+
+def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:
+    """The baselines of ``specs`` again on every robot model the scenarios name (``NAME@MODEL``),
+    after the last baseline: what a run of the default controllers adds."""
+    models = dict.fromkeys(model for scenario in scenarios for model in scenario.robot_models)
+    added = [ControllerSpec(f"{s.name}{MODEL_SEPARATOR}{m}") for m in models for s in specs if s.name in BASELINES]
+    last = max((k for k, s in enumerate(specs) if s.name in BASELINES), default=-1)
+    return [*specs[: last + 1], *added, *specs[last + 1 :]]
 
 
 def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
@@ -254,6 +268,8 @@ def _main(argv: Sequence[str] | None) -> int:
         plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
         named = [] if args.trajectory and args.scenarios is None else select_scenarios(_names(args.scenarios))
         scenarios = compose(named, args.trajectory, plant)
+        if args.controllers is None:
+            specs = on_robot_models(specs, scenarios)
         if args.n_seeds is not None and args.n_seeds < 1:
             raise UsageError(f"--n-seeds must be >= 1, got {args.n_seeds}")
         seeds = list(range(args.n_seeds)) if args.n_seeds else list(dict.fromkeys(args.seeds or [0]))

@@ -102,6 +102,7 @@ def with_plant(scenario: Scenario, plant: PlantOptions) -> Scenario:
         f"{scenario.description}; {label}",
         {**scenario.env_kwargs, **plant.env_kwargs()},
         path_set=scenario.path_set,
+        robot_models=scenario.robot_models,
     )
 
 

@@ -36,8 +36,8 @@ from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
-from train.evaluation.specs import ControllerSpec, load_sac
-from train.evaluation.split import SplitController
+from train.evaluation.specs import ControllerSpec, load_sac, on_model
+from train.evaluation.split import SplitController, takes_tip
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
 
@@ -54,9 +54,19 @@ def env_kwargs(spec: ControllerSpec, scenario: Scenario) -> dict[str, Any]:
     return kwargs
 
 
-def _analytic_policy(ctrl: Any, limits: np.ndarray) -> Policy:
+def tip_keywords(ctrl: Any, tracker: bool) -> Callable[[Mapping[str, Any]], dict[str, Any]]:
+    """What a controller is handed beside t, q, dq: with a tracker (``sensors="encoders+tracker"``)
+    the measured tip pose and velocity, to a controller whose call takes them (``takes_tip``)."""
+    if not (tracker and takes_tip(ctrl)):
+        return lambda info: {}
+    return lambda info: {"tip_pose": info["x_measured"], "tip_velocity": info["dx_measured"]}
+
+
+def _analytic_policy(ctrl: Any, limits: np.ndarray, tracker: bool = False) -> Policy:
+    tip = tip_keywords(ctrl, tracker)
+
     def act(obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
-        return torques_to_action(ctrl(info["time"], info["q"], info["dq"]), limits)
+        return torques_to_action(ctrl(info["time"], info["q"], info["dq"], **tip(info)), limits)
 
     return act
 
@@ -107,7 +117,7 @@ def run_episode(
             act = _sac_policy(model)
         else:
             ctrl.reset(env.unwrapped.trajectory)
-            act = _analytic_policy(ctrl, env.unwrapped.torque_limits)
+            act = _analytic_policy(ctrl, env.unwrapped.torque_limits, env.unwrapped.options.tracker)
         if frames is not None:
             frames.append(env.render())
         if progress is not None:
@@ -170,7 +180,8 @@ def build_controller(spec: ControllerSpec, controller: Any = None) -> Any:
     if controller is not None:
         return controller
     if spec.kind == "analytic":
-        return make_controller(spec.name)
+        name, model = on_model(spec.name)
+        return make_controller(name, model=model)  # type: ignore[arg-type]
     if spec.kind == "user":
         return spec.build()
     return None
@@ -208,6 +219,7 @@ def run_batch(
         obs, info = venv.reset(seed=[run.seed for run in runs])
         if ctrl is not None:
             ctrl.reset([venv.core.followed(i) for i in range(n)])  # looked up, not sampled, each step
+            tip = tip_keywords(ctrl, venv.options.tracker)
         horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
         steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in LOGGED}
         rewards = np.zeros((horizon, n))
@@ -219,7 +231,8 @@ def run_batch(
         k = 0
         while not length.all():
             if ctrl is not None:
-                action = torques_to_action(ctrl(info["time"], info["q"], info["dq"]), venv.torque_limits)
+                tau = ctrl(info["time"], info["q"], info["dq"], **tip(info))
+                action = torques_to_action(tau, venv.torque_limits)
             else:
                 action = model.predict(obs, deterministic=True)[0]
             obs, reward, term, trunc, info = venv.step(action)

@@ -16,6 +16,7 @@ is a real model mismatch for it.
 | word | C5: "PUMA" in a single-stroke (Hershey) font | nominal |
 | unseen_paths | every path of the test set ``configs/paths/test.yaml`` (24 sampled paths no training sees) | nominal |
 | pumasim | C4 | the course simulator (``plant="pumasim"``): PUMA geometry, its motor inertia and friction |
+| pumasim_tracker | C4 | pumasim, the tip measured by a tracker (``sensors="encoders+tracker"``) |
 
 A scenario with a ``path_set`` runs one episode per path of the set (the path as the trajectory,
 the other kwargs the scenario's) and scores the set as one row: the mean of every metric over the
@@ -23,6 +24,10 @@ paths, and the worst path (``train.evaluation.scorecard.path_set_record``).
 
 ``pumasim`` is the real lab's situation: the controllers' model is the seed's chain and lumped links,
 the plant the course simulator (``benchmarks/pumasim``), a kinematic and a dynamic mismatch at once.
+The robot measures its encoders only, so a policy too sees its tip through the seed's chain. A
+scenario's ``robot_models`` add rows to a run of the default controllers: each baseline on each of
+those models too (``osc@pumasim``, the course simulator as identified). ``pumasim_tracker`` mounts an
+external tracker: the policies observe the true tip and the analytic controllers are handed it.
 """
 
 from __future__ import annotations
@@ -50,6 +55,7 @@ class Scenario:
     description: str
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     path_set: Path | None = None  # a path-set file (``train.path_sets``): one episode per path
+    robot_models: tuple[str, ...] = ()  # a default run adds each baseline on each of these models
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "env_kwargs", MappingProxyType(dict(self.env_kwargs)))
@@ -108,6 +114,13 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
                 "pumasim",
                 "C4 on the course simulator's plant (PUMA geometry with the a3 offset, its motor inertia and friction)",
                 {"trajectory": "blended_circles", "plant": "pumasim"},
+                robot_models=("pumasim",),
+            ),
+            Scenario(
+                "pumasim_tracker",
+                "pumasim with a tracker: the tip is measured, not computed through the robot's model",
+                {"trajectory": "blended_circles", "plant": "pumasim", "sensors": "encoders+tracker"},
+                robot_models=("pumasim",),
             ),
         )
     }

@@ -20,10 +20,14 @@ from types import MappingProxyType
 from typing import Any, Literal
 
 from puma_env.resources import policies_dir
+from puma_env.robot_model import load_robot_model
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
 from train.algorithms import ALGORITHM_NAMES, algorithm_class
 
 BASELINES: tuple[str, ...] = ("osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd")
+# ``NAME@MODEL``: a baseline on a robot model other than the seed's (``make_controller(NAME, model=MODEL)``;
+# MODEL is "seed", "pumasim" or a model file, ``puma_env.robot_model``).
+MODEL_SEPARATOR = "@"
 POLICIES_DIR = policies_dir()
 SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
 ActionMode = Literal["torque", "residual"]
@@ -74,6 +78,24 @@ class ControllerSpec:
             base = self.env_overrides.get("residual_controller", "osc")
             mode += f" on {base}, scale {self.env_overrides.get('residual_scale', 0.1)}"
         return f"{self.name} (SAC, {mode}, {shown_path(self.path)})"
+
+
+def on_model(name: str) -> tuple[str, str | None]:
+    """(baseline, robot model) of ``NAME@MODEL``; (name, None) for a name without a model."""
+    base, separator, model = name.partition(MODEL_SEPARATOR)
+    return (base, model) if separator else (name, None)
+
+
+def model_spec(name: str) -> ControllerSpec:
+    """The analytic spec ``NAME@MODEL`` (a baseline on a robot model); UsageError for a bad name or model."""
+    base, model = on_model(name)
+    if base not in BASELINES or not model:
+        raise UsageError(f"controller {name}: NAME@MODEL needs a baseline NAME ({', '.join(BASELINES)}) and a MODEL")
+    try:
+        load_robot_model(model)
+    except ValueError as error:
+        raise UsageError(f"controller {name}: {error}") from None
+    return ControllerSpec(name)
 
 
 def shown_path(path: Path | None) -> str:

@@ -7,10 +7,23 @@ call of the env and of the physics per step for all of them, each controller cal
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
+
+def takes_tip(controller: Any) -> bool:
+    """Whether ``controller(t, q, dq, tip_pose=..., tip_velocity=...)`` is a call it takes (the
+    protocol's optional keywords; a ``SplitController`` takes them for its parts)."""
+    if isinstance(controller, SplitController):
+        return True
+    try:
+        parameters = inspect.signature(controller).parameters
+    except (TypeError, ValueError):
+        return False
+    return "tip_pose" in parameters and "tip_velocity" in parameters
 
 
 class SplitController:
@@ -25,6 +38,7 @@ class SplitController:
             raise ValueError(f"each env must be in exactly one part, got {[ids.tolist() for ids in self.env_ids]}")
         self.num_envs = everyone.size
         self.saturated = np.zeros((self.num_envs, 3), dtype=bool)
+        self._takes_tip = [takes_tip(part) for part in self.parts]
 
     def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
         if env_ids is None:
@@ -37,10 +51,13 @@ class SplitController:
             if local:
                 part.reset([given[int(ids[k])] for k in local], np.array(local))
 
-    def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, **tip: np.ndarray) -> np.ndarray:
+        """Each part on its rows; ``tip`` (a tracker's ``tip_pose``, ``tip_velocity``) goes to the
+        parts whose call takes it."""
         tau = np.zeros((self.num_envs, 3))
-        for part, ids in zip(self.parts, self.env_ids, strict=True):
-            tau[ids] = part(t[ids], q[ids], dq[ids])
+        for part, ids, handed in zip(self.parts, self.env_ids, self._takes_tip, strict=True):
+            rows = {key: value[ids] for key, value in tip.items()} if handed else {}
+            tau[ids] = part(t[ids], q[ids], dq[ids], **rows)
             saturated = getattr(part, "saturated", None)  # optional in the protocol
             self.saturated[ids] = False if saturated is None else saturated
         return tau
