@@ -73,7 +73,7 @@ def test_pumasim_encoders_see_the_tip_through_the_seed_chain():
 
 def test_pumasim_tracker_sees_the_true_tip_and_rewards_do_not_depend_on_sensors():
     encoders, tracker = _episode(plant="pumasim"), _episode(plant="pumasim", sensors=TRACKER)
-    for (obs_e, reward_e, info_e), (obs_t, reward_t, info_t) in zip(encoders, tracker, strict=True):
+    for (_, reward_e, info_e), (obs_t, reward_t, info_t) in zip(encoders, tracker, strict=True):
         np.testing.assert_allclose(_observed_pose(obs_t), info_t["x"], atol=1e-12)
         np.testing.assert_array_equal(info_t["x_measured"], info_t["x"])
         assert reward_e == reward_t  # same actions (OSC on q), same plant: rewards are the true tip's

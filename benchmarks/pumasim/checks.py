@@ -10,6 +10,7 @@ import numpy as np
 from benchmarks.pumasim.log import StepLog, load_log
 from benchmarks.pumasim.replay import KP, KV, REPLAY_DURATION, bias_torque
 from puma_env import kinematics
+from puma_env.identification.fit import geometry_basis
 from puma_env.model import MODEL_XML, load_model, torque_limits
 from puma_env.puma560 import LINKS, PUMASIM_JOINTS, LinkRow, full_chain_spec, planar_mass_and_gravity, pumasim_spec
 
@@ -20,14 +21,7 @@ def geometry_residuals(log: StepLog | None = None) -> dict[str, float]:
     """Worst |x, y| error [m] of the log's tip from its q: PUMA geometry, seed chain, and the best
     PUMA geometry by linear least squares on every row (x, y are linear in a2, a3, d4, l3)."""
     log = load_log() if log is None else log
-    q1 = log.q[:, 0]
-    q12, q123 = q1 + log.q[:, 1], log.q.sum(axis=1)
-    basis = np.concatenate(
-        [
-            np.column_stack([np.cos(q1), np.cos(q12), np.sin(q12), np.sin(q123)]),
-            np.column_stack([-np.sin(q1), -np.sin(q12), np.cos(q12), np.cos(q123)]),
-        ]
-    )
+    basis = geometry_basis(log.q)
     target = np.concatenate([log.pose[:, 0], log.pose[:, 1]])
     best, *_ = np.linalg.lstsq(basis, target, rcond=None)
     return {

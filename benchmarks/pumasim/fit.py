@@ -10,7 +10,8 @@ linear least-squares problem in viscous b, Coulomb f and an extra inertia I (on 
 2 and 3 need none, ``python -m benchmarks.pumasim fit --extra-all`` shows it). Rows where the joint
 is at rest (dq_j = 0: the joint sticks, its friction is anywhere below the Coulomb level) are left
 out. The fit uses the rise (the first ``RISE_DURATION`` s after the step) only; the replay of the
-settling that follows is the check.
+settling that follows is the check. The fit itself is ``puma_env.identification.fit`` (what
+``puma-identify`` runs); this module adds the looks that one log allows beside it.
 """
 
 from __future__ import annotations
@@ -23,15 +24,10 @@ from scipy.optimize import least_squares
 
 from benchmarks.pumasim.log import StepLog, load_log
 from benchmarks.pumasim.replay import RISE_DURATION, Law, replay
+from puma_env.identification import fit as identification
+from puma_env.identification.fit import FRICTIONLESS, move_rows
 from puma_env.model import MODEL_XML, Plant, load_model
-from puma_env.puma560 import PUMASIM_JOINTS, JointModel, MotorInertia, pumasim_spec
-
-FRICTIONLESS = JointModel(
-    motor_inertia=PUMASIM_JOINTS.motor_inertia,
-    placement=MotorInertia.LINK,
-    viscous=(0.0, 0.0, 0.0),
-    coulomb=(0.0, 0.0, 0.0),
-)
+from puma_env.puma560 import PUMASIM_JOINTS, JointModel, pumasim_spec
 
 
 def pumasim_plant(joints: JointModel) -> mujoco.MjModel:
@@ -40,60 +36,20 @@ def pumasim_plant(joints: JointModel) -> mujoco.MjModel:
 
 def fit_rows(log: StepLog, duration: float = RISE_DURATION) -> np.ndarray:
     """The rows of the first ``duration`` seconds of the move (the step row included)."""
-    k = log.step_index
-    return np.arange(k, k + round(duration / log.control_period))
+    return move_rows(log, duration)
 
 
 def equation_error(log: StepLog, rows: np.ndarray, joints: JointModel = FRICTIONLESS) -> np.ndarray:
     """tau - M ddq - C dq - G per row of ``rows`` on the plant of ``joints`` (friction-free), (n, 3)."""
-    model = pumasim_plant(replace(joints, viscous=(0.0,) * 3, coulomb=(0.0,) * 3))
-    data = mujoco.MjData(model)
-    ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
-    mass = np.zeros((3, 3))
-    out = np.empty((rows.size, 3))
-    for n, i in enumerate(rows):
-        data.qpos[:], data.qvel[:] = log.q[i], log.dq[i]
-        mujoco.mj_forward(model, data)
-        mujoco.mj_fullM(model, data, mass)
-        out[n] = log.torque[i] - data.qfrc_bias - mass @ ddq[n]
-    return out
+    return identification.equation_error(log, rows, joints)
 
 
 def fit_joints(
     log: StepLog | None = None, duration: float = RISE_DURATION, extra_joints: tuple[int, ...] = (0,)
 ) -> tuple[JointModel, dict[str, np.ndarray]]:
-    """Viscous, Coulomb (and extra inertia on ``extra_joints``) per joint by linear least squares on
-    the first ``duration`` s; also returns each joint's residual RMS [Nm] and the coefficients'
-    standard errors (from the residual variance)."""
-    log = load_log() if log is None else log
-    rows = fit_rows(log, duration)
-    residual = equation_error(log, rows)
-    ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
-    viscous, coulomb, extra = np.zeros(3), np.zeros(3), np.zeros(3)
-    rms, stderr = np.zeros(3), []
-    for j in range(3):
-        dq = log.dq[rows, j]
-        moving = dq != 0.0
-        columns = [dq, np.sign(dq)] + ([ddq[:, j]] if j in extra_joints else [])
-        a = np.column_stack(columns)[moving]
-        y = residual[moving, j]
-        coef, *_ = np.linalg.lstsq(a, y, rcond=None)
-        r = y - a @ coef
-        dof = max(len(y) - a.shape[1], 1)
-        cov = np.linalg.inv(a.T @ a) * float(r @ r) / dof
-        viscous[j], coulomb[j] = coef[0], coef[1]
-        if j in extra_joints:
-            extra[j] = coef[2]
-        rms[j] = np.sqrt(np.mean(r**2))
-        stderr.append(np.sqrt(np.diag(cov)))
-    joints = JointModel(
-        motor_inertia=PUMASIM_JOINTS.motor_inertia,
-        placement=MotorInertia.LINK,
-        viscous=tuple(float(v) for v in viscous),
-        coulomb=tuple(float(v) for v in coulomb),
-        extra_inertia=tuple(float(v) for v in extra),
-    )
-    return joints, {"rms": rms, "stderr": np.array(stderr, dtype=object)}
+    """``puma_env.identification.fit.fit_joints`` on the sample log with the prm geometry and the
+    motor inertias on the links."""
+    return identification.fit_joints(load_log() if log is None else log, duration, extra_joints)
 
 
 def free_mass_fit(log: StepLog | None = None, duration: float = 0.6) -> np.ndarray:

@@ -1,0 +1,112 @@
+"""A log in the course simulator's format: one row per control step, tab-separated columns.
+
+| columns | what | unit |
+|---|---|---|
+| 0 | time | s |
+| 1-3 | q (planar joints, PUMA joints 2, 3, 5) | rad |
+| 4-6 | dq | rad/s |
+| 7-9 | q_d, the joint set point | rad |
+| 10-12 | tau, the commanded joint torque | Nm |
+| 13-15 | x, y, alpha of the tool tip (task frame) | m, m, rad |
+| 16-18 | dx, dy, dalpha | m/s, m/s, rad/s |
+| 19- | anything (the simulator writes zeros) | |
+
+``read_step_log`` refuses a file it cannot use with one line naming the problem: a row with fewer
+columns, a value that is not a finite number, a time that does not increase.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+COLUMNS = (
+    "t", "q1", "q2", "q3", "dq1", "dq2", "dq3", "q_d1", "q_d2", "q_d3", "tau1", "tau2", "tau3",
+    "x", "y", "alpha", "dx", "dy", "dalpha",
+)  # fmt: skip
+MIN_ROWS = 10
+
+
+class LogError(ValueError):
+    """A log that cannot be read as the course simulator's format; the message is one line."""
+
+
+@dataclass(frozen=True)
+class StepLog:
+    """The log's columns: time [s], q, dq, q_desired [rad, rad/s], torque [Nm], tip pose x, y, alpha
+    [m, m, rad] and its rate [m/s, m/s, rad/s], one row per control step."""
+
+    time: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_desired: np.ndarray
+    torque: np.ndarray
+    pose: np.ndarray
+    pose_rate: np.ndarray
+
+    @property
+    def step_index(self) -> int:
+        """The first row with a new set point (its q, dq are still the state before); 0 when the
+        set point never changes."""
+        changed = np.any(self.q_desired != self.q_desired[0], axis=1)
+        return int(np.argmax(changed))
+
+    @property
+    def control_period(self) -> float:
+        """The mean time between rows [s]."""
+        return float(np.mean(np.diff(self.time)))
+
+
+def _row_values(path: Path, number: int, line: str) -> list[float]:
+    cells = line.split()
+    if len(cells) < len(COLUMNS):
+        raise LogError(
+            f"{path}: row {number} has {len(cells)} columns, the format needs at least {len(COLUMNS)} "
+            f"({', '.join(COLUMNS)}); missing from {COLUMNS[len(cells)]!r} on"
+        )
+    values = []
+    for column, cell in enumerate(cells[: len(COLUMNS)]):
+        try:
+            value = float(cell)
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value):
+            raise LogError(
+                f"{path}: row {number}, column {column} ({COLUMNS[column]}) is {cell!r}, not a finite number"
+            )
+        values.append(value)
+    return values
+
+
+def read_step_log(path: str | os.PathLike[str]) -> StepLog:
+    """The log at ``path`` (see the module doc); ``LogError`` naming the file and the problem."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise LogError(f"{path}: cannot read it ({getattr(error, 'strerror', None) or error})") from None
+    lines = [(n, line) for n, line in enumerate(text.splitlines(), start=1) if line.strip()]
+    if len(lines) < MIN_ROWS:
+        raise LogError(f"{path}: {len(lines)} rows; a log needs at least {MIN_ROWS}")
+    data = np.array([_row_values(path, n, line) for n, line in lines])
+    steps = np.diff(data[:, 0])
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0)) + 1
+        raise LogError(
+            f"{path}: time must increase from row to row, but row {lines[k][0]} has t = {data[k, 0]!r} "
+            f"after t = {data[k - 1, 0]!r}"
+        )
+    data.setflags(write=False)
+    return StepLog(
+        time=data[:, 0],
+        q=data[:, 1:4],
+        dq=data[:, 4:7],
+        q_desired=data[:, 7:10],
+        torque=data[:, 10:13],
+        pose=data[:, 13:16],
+        pose_rate=data[:, 16:19],
+    )

@@ -1,0 +1,165 @@
+"""``puma-identify``: a robot model from a log in the course simulator's format, and what loads it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+import yaml
+
+import puma_env
+from controllers import make_controller
+from puma_env.identification.fit import identify
+from puma_env.identification.log import read_step_log
+from puma_env.model import load_model
+from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, MotorInertia
+from puma_env.robot_model import load_robot_model
+from train.identify import main
+
+LOG = Path(__file__).resolve().parents[1] / "benchmarks" / "pumasim" / "pumasim_step_log.tsv"
+ROWS = slice(4400, 5000)  # the step (row 4551) and the 0.8 s after it: enough to identify, quick to read
+
+
+@pytest.fixture(scope="module")
+def short_log(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("log") / "step.tsv"
+    path.write_text("\n".join(LOG.read_text().splitlines()[ROWS]) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def model_file(short_log, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("model") / "model.yaml"
+    assert main([str(short_log), "--out", str(out)]) == 0
+    return out
+
+
+def test_the_shipped_log_gives_the_course_simulator(short_log):
+    result = identify(read_step_log(short_log))
+    np.testing.assert_allclose(result.geometry.geometry, PUMA560, atol=5e-5)
+    assert result.joints.placement is MotorInertia.LINK
+    assert result.placement_rms[MotorInertia.ARMATURE] > 5 * result.placement_rms[MotorInertia.LINK]
+    np.testing.assert_allclose(result.joints.viscous, PUMASIM_JOINTS.viscous, rtol=0.01)
+    np.testing.assert_allclose(result.joints.coulomb, PUMASIM_JOINTS.coulomb, rtol=0.03)
+    assert 0 in result.extra_joints and 2 not in result.extra_joints
+    assert result.joints.extra_inertia[0] == pytest.approx(PUMASIM_JOINTS.extra_inertia[0], abs=0.02)
+    np.testing.assert_allclose(result.law.kp, 400.0, atol=0.05)
+    held_back = result.replay.rms(result.replay.windows()["settling (held back)"])
+    assert np.all(held_back < 1e-3)  # rad
+
+
+def test_the_cli_prints_the_fit_and_writes_a_model_that_loads(model_file, short_log, capsys):
+    assert main([str(short_log), "--out", str(model_file)]) == 0
+    out = capsys.readouterr().out
+    for text in ("geometry", "residual RMS", "held back 0.25-0.8 s", "kept from the nominal model", "wrote"):
+        assert text in out, text
+    data = yaml.safe_load(model_file.read_text())
+    assert data["joints"]["placement"] == "link"
+    identified = load_robot_model(model_file)
+    controller = make_controller("osc_observer", model=model_file)
+    pumasim = load_model(plant="pumasim")
+    q, dq = np.array([0.2, 0.9, -1.0]), np.array([0.3, -0.2, 0.5])
+    mass, bias = controller.nominal.dynamics(q, dq)
+    data_ = mujoco.MjData(identified)
+    data_.qpos[:], data_.qvel[:] = q, dq
+    mujoco.mj_forward(identified, data_)
+    np.testing.assert_allclose(bias, data_.qfrc_bias, atol=1e-10)  # the controller's model is the file's
+    reference = np.zeros((3, 3))
+    data_ = mujoco.MjData(pumasim)
+    data_.qpos[:] = q
+    mujoco.mj_forward(pumasim, data_)
+    mujoco.mj_fullM(pumasim, data_, reference)
+    np.testing.assert_allclose(mass, reference, rtol=0.01)  # and close to the course simulator's
+    env = gym.make(puma_env.ENV_ID, plant="pumasim", robot_model=str(model_file))
+    _, info = env.reset(seed=0)
+    assert np.linalg.norm(info["x_measured"][:2] - info["x"][:2]) < 1e-4
+    env.close()
+
+
+def test_observer_osc_on_the_identified_file_tracks_the_course_simulator(model_file):
+    env = gym.make(puma_env.ENV_ID, plant="pumasim", trajectory="circle")
+    _, info = env.reset(seed=0)
+    controller = make_controller("osc_observer", model=model_file)
+    controller.reset(env.unwrapped.trajectory)
+    errors, done = [], False
+    while not done:
+        tau = controller(info["time"], info["q"], info["dq"])
+        _, _, terminated, truncated, info = env.step(tau / env.unwrapped.torque_limits)
+        errors.append(info["position_error"])
+        done = terminated or truncated
+    env.close()
+    assert np.sqrt(np.mean(np.square(errors[50:]))) < 1e-4  # after the circle's start-up jump
+
+
+def _bad_log(tmp_path: Path, short_log: Path, edit) -> Path:
+    rows = [line.split("\t") for line in short_log.read_text().splitlines()]
+    edit(rows)
+    path = tmp_path / "bad.tsv"
+    path.write_text("\n".join("\t".join(row) for row in rows) + "\n")
+    return path
+
+
+def _drop_columns(rows):
+    rows[3] = rows[3][:12]
+
+
+def _nan(rows):
+    rows[7][5] = "nan"
+
+
+def _time_back(rows):
+    rows[20][0] = rows[10][0]
+
+
+def _at_rest(rows):
+    first = list(rows[0][7:10])
+    for row in rows:
+        row[7:10] = first
+
+
+def _joint_3_still(rows):
+    for row in rows:
+        row[6] = "0.000000"
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (_drop_columns, "row 4 has 12 columns, the format needs at least 19"),
+        (_nan, "row 8, column 5 (dq2) is 'nan', not a finite number"),
+        (_time_back, "time must increase from row to row, but row 21"),
+        (_at_rest, "too little excitation: the set point q_d never changes"),
+        (_joint_3_still, "too little excitation: joint 3 moves in 0 rows"),
+    ],
+)
+def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, capsys):
+    path = _bad_log(tmp_path, short_log, edit)
+    assert main([str(path), "--out", str(tmp_path / "model.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("puma-identify: error: ") and message in err, err
+    assert not (tmp_path / "model.yaml").exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("geometry: {a2: 0.4}\n", "missing key(s) joints"),
+        ("geometry: {a2: 0.43, a3: 0, d4: 0.43}\njoints: {}\n", "geometry must have exactly the keys a2, a3, d4, l3"),
+        (
+            "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {viscous: [1, 2]}\n",
+            "joints.viscous must be a list of 3 finite numbers >= 0",
+        ),
+        (
+            "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {placement: rotor}\n",
+            "joints.placement must be one of ['armature', 'link']",
+        ),
+    ],
+)
+def test_a_bad_model_file_is_named(text, message, tmp_path):
+    path = tmp_path / "model.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(").replace(")", r"\)")):
+        make_controller("osc", model=path)

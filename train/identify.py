@@ -1,0 +1,128 @@
+"""``puma-identify LOG --out model.yaml``: a robot model from a log in the course simulator's format.
+
+It fits what the log determines (``puma_env.identification.fit``): the PUMA's planar geometry from
+the tip columns, the joint law of the log, the motor inertia's placement, each joint's viscous and
+Coulomb friction and the extra inertia the move needs; it keeps from the nominal model (``puma560.prm``)
+what the log cannot tell and says so. It prints the fits' residuals and the replay of the log's law
+on the identified plant, on the fitted rows and on the held-back rest, and writes a model file that
+``controllers.make_controller(name, model=PATH)``, ``gym.make("PumaTrack-v0", robot_model=PATH)``
+and ``puma-eval --controllers osc_observer@PATH`` load. A log it cannot use gets one line naming the
+problem (exit code 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import yaml
+
+from puma_env.identification.fit import SIGNIFICANT, Identified, identify
+from puma_env.identification.log import LogError, read_step_log
+from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
+from puma_env.puma560 import MotorInertia
+from puma_env.robot_model import model_file_mapping
+
+KEPT = "the links' masses, centres of mass and inertias, and the motor inertias (puma560.prm)"
+
+
+def _triple(values: Sequence[float], digits: int = 2) -> str:
+    return " / ".join(f"{v:.{digits}f}" for v in values)
+
+
+def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
+    """The lines ``puma-identify`` prints."""
+    g, j, law = result.geometry, result.joints, result.law
+    lengths = ", ".join(
+        f"{name} = {value:.5f} ± {se:.1g}"
+        for name, value, se in zip(g.geometry._fields, g.geometry, g.stderr, strict=True)
+    )
+    lines = [
+        f"geometry (tip columns, every row) [m]: {lengths}; residual RMS {g.rms:.2g} m, worst {g.worst:.2g} m",
+        f"the log's law, tau = kp (q_d - q) - kv dq + G(q): kp {_triple(law.kp)} Nm/rad, kv {_triple(law.kv)} "
+        f"Nm s/rad; residual RMS {_triple(law.rms, 4)} Nm",
+    ]
+    other = {p: rms for p, rms in result.placement_rms.items() if p is not j.placement}
+    lines.append(
+        f"motor inertia: {'on the links' if j.placement is MotorInertia.LINK else 'as joint armature'} "
+        f"(fit residual {result.placement_rms[j.placement]:.3f} Nm; "
+        + "; ".join(f"{p.value}: {rms:.3f} Nm" for p, rms in other.items())
+        + ")"
+    )
+    lines.append(f"joints (equation error on the first {fit_s:g} s after the step):")
+    for k in range(3):
+        se = result.joint_stats["stderr"][k]
+        line = f"  joint {k + 1}: viscous {j.viscous[k]:.3f} ± {se[0]:.3f} Nm s/rad, "
+        line += f"Coulomb {j.coulomb[k]:.3f} ± {se[1]:.3f} Nm"
+        if k in result.extra_joints:
+            line += f", extra inertia {j.extra_inertia[k]:.3f} ± {se[2]:.3f} kg m^2"
+        lines.append(line + f"; residual RMS {result.joint_stats['rms'][k]:.3f} Nm")
+    windows = result.replay.windows()
+    fit, held = (result.replay.rms(windows[key]) * 1e3 for key in ("rise (fit)", "settling (held back)"))
+    lines.append(
+        f"replay of the log's law on the identified plant, RMS q error per joint [mrad]: fitted 0-{fit_s:g} s "
+        f"{_triple(fit)}, held back {fit_s:g}-{replay_s:g} s {_triple(held)}"
+    )
+    undetermined = [f"joint {k + 1}" for k in range(3) if k not in result.extra_joints]
+    lines.append(f"kept from the nominal model (the log does not determine them): {KEPT}")
+    if undetermined:
+        lines.append(
+            f"  and no extra inertia on {', '.join(undetermined)} (its fit is below {SIGNIFICANT:g} standard errors)"
+        )
+    return lines
+
+
+def model_file(result: Identified, log: Path, lines: Sequence[str]) -> dict:
+    """The model file's contents: the model, and what it was fitted from as notes."""
+    return {
+        **model_file_mapping(result.geometry.geometry, result.joints),
+        "identified_from": str(log),
+        "kept_from_nominal": KEPT,
+        "report": list(lines),
+    }
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="puma-identify", description=__doc__.splitlines()[0].strip("`: "))
+    parser.add_argument("log", type=Path, help="a log in the course simulator's TSV format (benchmarks/pumasim/)")
+    parser.add_argument("--out", type=Path, required=True, metavar="MODEL.yaml", help="the model file to write")
+    parser.add_argument(
+        "--fit-seconds", type=float, default=RISE_DURATION, metavar="S", help="the fit window after the step [s]"
+    )
+    parser.add_argument(
+        "--replay-seconds", type=float, default=REPLAY_DURATION, metavar="S", help="the replay after the step [s]"
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if not 0 < args.fit_seconds < args.replay_seconds:
+            raise LogError(f"need 0 < --fit-seconds < --replay-seconds, got {args.fit_seconds}, {args.replay_seconds}")
+        log = read_step_log(args.log)
+        result = identify(log, args.fit_seconds, args.replay_seconds)
+    except LogError as error:
+        print(f"puma-identify: error: {error}", file=sys.stderr)
+        return 2
+    lines = [
+        f"log: {args.log}, {len(log.time)} rows every {log.control_period * 1e3:.4f} ms, "
+        f"the step at t = {log.time[log.step_index]:.4f} s",
+        *report(result, args.fit_seconds, args.replay_seconds),
+    ]
+    print("\n".join(lines))
+    try:
+        args.out.write_text(
+            yaml.safe_dump(model_file(result, args.log, lines), sort_keys=False, allow_unicode=True), encoding="utf-8"
+        )
+    except OSError as error:
+        print(f"puma-identify: error: --out {args.out}: cannot write it ({error.strerror or error})", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
