@@ -8,6 +8,8 @@ A page writes a directive ``{{ NAME ARG ... }}``; ``on_page_markdown`` replaces 
 | ``{{ results_table }}`` | ``train.studies.results_table`` of ``docs/results/scorecard.json`` |
 | ``{{ scorecard CONTROLLER SCENARIO KEY [FORMAT] }}`` | a record's value in ``docs/results/scorecard.json`` |
 | ``{{ pumasim CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/pumasim/scorecard.json`` |
+| ``{{ tracker CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/pumasim_tracker/scorecard.json`` |
+| ``{{ identified CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/identified/scorecard.json`` |
 | ``{{ seeds CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/seeds/seed_report.json`` |
 | ``{{ ratio SOURCE C1 S1 C2 S2 KEY [FORMAT] }}`` | the value of C1 on S1 over that of C2 on S2 |
 | ``{{ bench DOTTED.KEY [FORMAT] }}`` | a figure of ``benchmarks/results.json`` |
@@ -37,6 +39,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCES = {
     "scorecard": ROOT / "docs" / "results" / "scorecard.json",
     "pumasim": ROOT / "docs" / "results" / "pumasim" / "scorecard.json",
+    "tracker": ROOT / "docs" / "results" / "pumasim_tracker" / "scorecard.json",
+    "identified": ROOT / "docs" / "results" / "identified" / "scorecard.json",
     "seeds": ROOT / "docs" / "results" / "seeds" / "seed_report.json",
 }
 BENCH = ROOT / "benchmarks" / "results.json"

@@ -54,6 +54,7 @@ QUICK = {
     "python -m benchmarks.pumasim replay",
     "python -m benchmarks.pumasim geometry",
     "python -m train.studies.results_table docs/results/scorecard.json",
+    "puma-identify benchmarks/pumasim/pumasim_step_log.tsv --out model.yaml",
 }
 
 
@@ -131,7 +132,7 @@ def test_a_python_example_runs(example, tmp_path):
 
 
 def _workdir(tmp_path: Path) -> Path:
-    for name in ("configs", "docs", "policies"):
+    for name in ("benchmarks", "configs", "docs", "policies"):
         (tmp_path / name).symlink_to(ROOT / name)
     return tmp_path
 
@@ -145,6 +146,10 @@ def _main(argv: list[str]) -> int:
             return main(argv[1:])
         if argv[0] == "puma-train":
             from train.training.cli import main
+
+            return main(argv[1:])
+        if argv[0] == "puma-identify":
+            from train.identify import main
 
             return main(argv[1:])
         assert argv[:2] == ["python", "-m"], argv
@@ -172,8 +177,12 @@ def _check_puma_eval(argv: list[str]) -> None:
     shipped, _ = discover_policies()
     args = cli.build_parser(shipped).parse_args(argv)
     names = cli._names(args.controllers)
-    builtin = [n for n in names or [] if ":" not in n]
+    builtin = [n for n in names or [] if ":" not in n and "@" not in n]
     cli.select_controllers(builtin or None, shipped, [], True)
+    for name in names or []:
+        if "@" in name:  # a baseline on a model: a built-in one, or a file an earlier line writes
+            base, model = name.split("@")
+            assert base in cli.BASELINES and (model in ("seed", "pumasim") or model.endswith(".yaml")), name
     for name in names or []:
         if ":" in name:
             assert (ROOT / name.split(":")[0]).is_file(), name
@@ -221,6 +230,10 @@ def check(command: str, cwd: Path) -> None:
             _check_puma_eval(argv[1:])
         elif argv[0] == "puma-train":
             _check_puma_train(argv[1:], cwd)
+        elif argv[0] == "puma-identify":  # a line that writes into the repository: its arguments only
+            from train.identify import build_parser
+
+            assert (ROOT / build_parser().parse_args(argv[1:]).log).is_file(), part
         elif argv[:2] == ["python", "-m"]:
             _check_module(argv[2:])
         elif argv[:2] == ["pip", "install"]:
