@@ -75,3 +75,53 @@ def test_a_tip_needs_both_keywords_and_the_state_shape():
 def test_an_unknown_model_is_named():
     with pytest.raises(ValueError, match="robot model must be one of \\['seed', 'pumasim'\\] or a model file path"):
         make_controller("osc", model="puma")
+
+
+def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones():
+    from train.evaluation.cli import on_robot_models, select_controllers
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.specs import BASELINES, ControllerSpec, UsageError
+
+    specs = [ControllerSpec(name) for name in BASELINES] + [ControllerSpec("sac_torque", "sac")]
+    names = [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"], SCENARIOS["pumasim"]])]
+    assert names == [*BASELINES, *(f"{b}@pumasim" for b in BASELINES), "sac_torque"]
+    assert [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"]])] == [s.name for s in specs]
+    chosen, _ = select_controllers(["osc@pumasim", "osc"], [], [], True)
+    assert [s.name for s in chosen] == ["osc@pumasim", "osc"]
+    for bad, message in (("osc@puma", "robot model must be one of"), ("mpc@pumasim", "needs a baseline NAME")):
+        with pytest.raises(UsageError, match=message):
+            select_controllers([bad], [], [], True)
+
+
+def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
+    from train.evaluation.split import SplitController, takes_tip
+
+    class Plain:
+        def reset(self, trajectories, env_ids=None):
+            pass
+
+        def __call__(self, t, q, dq):
+            return np.ones_like(q)
+
+    osc = make_controller("osc")
+    split = SplitController([osc, Plain()], [[0], [1]])
+    split.reset([preset("circle")] * 2)
+    own = kinematics.forward_and_velocity(Q, DQ)
+    tau = split(np.zeros(2), Q, DQ, tip_pose=own[0] + 0.01, tip_velocity=own[1])
+    assert takes_tip(osc) and not takes_tip(Plain()) and takes_tip(split)
+    np.testing.assert_array_equal(tau[1], 1.0)
+    reference = make_controller("osc")
+    reference.reset(preset("circle"))
+    np.testing.assert_allclose(tau[0], reference(0.0, Q[0], DQ[0], tip_pose=own[0][0] + 0.01, tip_velocity=own[1][0]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "bound_mm"), [("osc_observer@pumasim", 0.05), ("osc@pumasim", 1.1)])
+def test_c4_on_the_course_simulator_on_the_identified_model(name, bound_mm):
+    """C4 on pumasim, seed 0, the seed's gains (``puma-eval --scenarios pumasim`` prints the rows)."""
+    from train.evaluation.episodes import run_episode
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.specs import ControllerSpec
+
+    log = run_episode(ControllerSpec(name), SCENARIOS["pumasim"], 0)
+    assert np.sqrt(np.mean(log.position_error**2)) * 1e3 <= bound_mm
