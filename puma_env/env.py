@@ -124,13 +124,14 @@ class PumaTrackEnv(gym.Env):
     What the robot measures, ``sensors`` (``puma_env.options.SENSORS``); ``robot_model`` is the model
     it believes it is (``puma_env.robot_model``: ``"seed"``, ``"pumasim"`` or a model file):
 
-    | sensors | tip pose, velocity, errors and error integral of the observation (9-14, 24-29, 34-36) |
-    |---------|------------------------------------------------------------------------------------------|
+    | sensors | the observation's tip pose and velocity (9-14), errors (24-29) and error integral |
+    |---------|-------------------------------------------------------------------------------|
     | encoders | the joint encoders' q, dq through the robot model's kinematics |
     | encoders+tracker | an external tracker: the plant's true tip |
 
     Rewards, termination and ``info["x"]``, ``info["position_error"]`` are always the true tip's;
-    ``info["x_measured"]``, ``info["dx_measured"]`` are the robot's view. On a plant whose geometry
+    ``info["x_measured"]``, ``info["dx_measured"]`` are the robot's view (noise-free, as ``info["q"]``;
+    ``observation_noise_scale`` adds its noise to every observation entry after). On a plant whose geometry
     is the robot model's (the default plant with ``robot_model="seed"``) the two are equal. With a
     tracker, ``puma-eval`` hands analytic controllers the measured tip too (``ctrl(t, q, dq,
     tip_pose=..., tip_velocity=...)``), and a residual base controller gets it the same way.
