@@ -1,0 +1,127 @@
+"""Controllers on a robot model (``make_controller(name, model=...)``) and handed a tracker's tip."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from controllers import CONTROLLER_NAMES, make_controller
+from puma_env import kinematics
+from puma_env.model import load_model
+from puma_env.puma560 import PUMA560
+from puma_env.trajectories import preset
+
+Q = np.array([[0.1, 1.0, -1.1], [0.3, 0.8, -0.9]])
+DQ = np.array([[0.2, -0.1, 0.3], [-0.4, 0.5, 0.1]])
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+def test_every_controller_takes_its_dynamics_and_kinematics_from_the_model(name):
+    controller = make_controller(name, model="pumasim")
+    plant = load_model(plant="pumasim")
+    data = mujoco.MjData(plant)
+    data.qpos[:], data.qvel[:] = Q[0], DQ[0]
+    mujoco.mj_forward(plant, data)
+    mass = np.zeros((3, 3))
+    mujoco.mj_fullM(plant, data, mass)
+    model_mass, bias = controller.nominal.dynamics(Q[0], DQ[0])
+    np.testing.assert_allclose(model_mass, mass, atol=1e-12)
+    np.testing.assert_allclose(bias, data.qfrc_bias, atol=1e-12)
+    np.testing.assert_allclose(controller.nominal.viscous, plant.dof_damping)
+    tip = kinematics.forward(controller.nominal.chain_angles(Q), controller.nominal.link_lengths)
+    np.testing.assert_allclose(tip, kinematics.forward_puma(Q, PUMA560), atol=1e-15)
+    assert make_controller(name, model="seed").nominal.joint_offsets.tolist() == [0.0, 0.0, 0.0]
+
+
+def test_spline_pd_on_the_puma_geometry_solves_the_path_on_it():
+    controller = make_controller("spline_pd", model="pumasim")
+    path = preset("circle")
+    controller.reset(path)
+    times = np.linspace(0.0, path.duration, 7)
+    q = controller.joint_trajectory.sample(times)[0]
+    np.testing.assert_allclose(kinematics.forward_puma(q), path.sample(times)[0], atol=1e-6)  # cubic between knots
+    seed = make_controller("spline_pd")
+    seed.reset(path)
+    q_seed = seed.joint_trajectory.sample(times)[0]
+    assert np.abs(kinematics.forward_puma(q_seed) - path.sample(times)[0]).max() > 1e-3  # the seed chain's is not
+
+
+@pytest.mark.parametrize("name", ["osc", "osc_observer", "jacobian_transpose"])
+def test_task_space_laws_close_their_loop_on_a_tracker_tip(name):
+    path = preset("circle")
+    own = kinematics.forward_and_velocity(Q, DQ)  # what the seed model computes itself
+
+    def torques(**tip):
+        controller = make_controller(name)
+        controller.reset([path, path])
+        return controller(np.zeros(2), Q, DQ, **tip)
+
+    plain = torques()
+    np.testing.assert_allclose(torques(tip_pose=own[0], tip_velocity=own[1]), plain, atol=1e-9)
+    moved = own[0] + np.array([0.01, 0.0, 0.0])
+    assert not np.allclose(torques(tip_pose=moved, tip_velocity=own[1]), plain)
+
+
+def test_a_tip_needs_both_keywords_and_the_state_shape():
+    controller = make_controller("osc")
+    controller.reset(preset("circle"))
+    with pytest.raises(ValueError, match="pass tip_pose and tip_velocity together"):
+        controller(0.0, Q[0], DQ[0], tip_pose=np.zeros(3))
+    with pytest.raises(ValueError, match=r"tip_velocity must be finite with q's shape \(1, 3\)"):
+        controller(0.0, Q[0], DQ[0], tip_pose=np.zeros(3), tip_velocity=np.full(3, np.nan))
+
+
+def test_an_unknown_model_is_named():
+    with pytest.raises(ValueError, match="robot model must be one of \\['seed', 'pumasim'\\] or a model file path"):
+        make_controller("osc", model="puma")
+
+
+def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones():
+    from train.evaluation.cli import on_robot_models, select_controllers
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.specs import BASELINES, ControllerSpec, UsageError
+
+    specs = [ControllerSpec(name) for name in BASELINES] + [ControllerSpec("sac_torque", "sac")]
+    names = [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"], SCENARIOS["pumasim"]])]
+    assert names == [*BASELINES, *(f"{b}@pumasim" for b in BASELINES), "sac_torque"]
+    assert [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"]])] == [s.name for s in specs]
+    chosen, _ = select_controllers(["osc@pumasim", "osc"], [], [], True)
+    assert [s.name for s in chosen] == ["osc@pumasim", "osc"]
+    for bad, message in (("osc@puma", "robot model must be one of"), ("mpc@pumasim", "needs a baseline NAME")):
+        with pytest.raises(UsageError, match=message):
+            select_controllers([bad], [], [], True)
+
+
+def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
+    from train.evaluation.split import SplitController, takes_tip
+
+    class Plain:
+        def reset(self, trajectories, env_ids=None):
+            pass
+
+        def __call__(self, t, q, dq):
+            return np.ones_like(q)
+
+    osc = make_controller("osc")
+    split = SplitController([osc, Plain()], [[0], [1]])
+    split.reset([preset("circle")] * 2)
+    own = kinematics.forward_and_velocity(Q, DQ)
+    tau = split(np.zeros(2), Q, DQ, tip_pose=own[0] + 0.01, tip_velocity=own[1])
+    assert takes_tip(osc) and not takes_tip(Plain()) and takes_tip(split)
+    np.testing.assert_array_equal(tau[1], 1.0)
+    reference = make_controller("osc")
+    reference.reset(preset("circle"))
+    np.testing.assert_allclose(tau[0], reference(0.0, Q[0], DQ[0], tip_pose=own[0][0] + 0.01, tip_velocity=own[1][0]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "bound_mm"), [("osc_observer@pumasim", 0.05), ("osc@pumasim", 1.1)])
+def test_c4_on_the_course_simulator_on_the_identified_model(name, bound_mm):
+    """C4 on pumasim, seed 0, the seed's gains (``puma-eval --scenarios pumasim`` prints the rows)."""
+    from train.evaluation.episodes import run_episode
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.specs import ControllerSpec
+
+    log = run_episode(ControllerSpec(name), SCENARIOS["pumasim"], 0)
+    assert np.sqrt(np.mean(log.position_error**2)) * 1e3 <= bound_mm
