@@ -1,5 +1,6 @@
 """Analytic controllers of the planar PUMA: operational space control (OSC), the sheet's
-Jacobian-transpose law and joint-space splines with PD, all on the controllers' own nominal model,
+Jacobian-transpose law, joint-space splines with PD, computed torque and model predictive control
+(MPC), all on the controllers' own nominal model,
 over a batch of N envs (q, dq of shape (N, 3); one env's (3,) works too).
 
 Drive one in the env like this::
@@ -10,12 +11,15 @@ Drive one in the env like this::
 """
 
 from controllers.base import TorqueController, torques_to_action
+from controllers.computed_torque import ComputedTorqueController
 from controllers.config import (
     CONFIG_TYPES,
     SEED_KP,
     SEED_KV,
+    ComputedTorqueConfig,
     ControllerConfig,
     JTConfig,
+    MPCConfig,
     OSCConfig,
     OSCObserverConfig,
     SplinePDConfig,
@@ -23,6 +27,7 @@ from controllers.config import (
 )
 from controllers.factory import CONFIG_DIR, CONTROLLER_NAMES, ControllerName, make_controller
 from controllers.jacobian_transpose import JacobianTransposeController
+from controllers.mpc import MPCController
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING, NominalModel
 from controllers.observer import MomentumObserver, ObserverOSC
 from controllers.osc import OperationalSpaceController, damped_inverse, damped_task_inertia, wrap_angle
@@ -35,11 +40,15 @@ __all__ = [
     "DEFAULT_FRICTION_SMOOTHING",
     "SEED_KP",
     "SEED_KV",
+    "ComputedTorqueConfig",
+    "ComputedTorqueController",
     "ControllerConfig",
     "ControllerName",
     "JTConfig",
     "JacobianTransposeController",
     "JointSplineController",
+    "MPCConfig",
+    "MPCController",
     "MomentumObserver",
     "NominalModel",
     "OSCConfig",

@@ -1,8 +1,8 @@
 """Typed, frozen controller configurations and their YAML loader.
 
-A YAML file (or mapping) holds ``type`` (``osc``, ``osc_observer``, ``jacobian_transpose`` or
-``spline_pd``) and any of that class's fields; missing fields keep their defaults. Unknown keys and bad values raise
-``ValueError`` naming the key and what is valid.
+A YAML file (or mapping) holds ``type`` (``osc``, ``osc_observer``, ``jacobian_transpose``,
+``spline_pd``, ``computed_torque`` or ``mpc``) and any of that class's fields; missing fields keep
+their defaults. Unknown keys and bad values raise ``ValueError`` naming the key and what is valid.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def _is_number(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
-def _gains(value: object, name: str, unit: str) -> Gains:
+def _gains(value: object, name: str, unit: str, what: str = "gain") -> Gains:
     valid = f"a list of 3 finite numbers >= 0 [{unit}]"
     if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__"):
         raise ValueError(f"{name} must be {valid}, got {value!r}")
@@ -42,7 +42,7 @@ def _gains(value: object, name: str, unit: str) -> Gains:
         if not _is_number(item) or not math.isfinite(item):
             raise ValueError(f"{name} must be {valid}, got {value!r}")
         if item < 0:
-            raise ValueError(f"{name} must be {valid}; negative gain {item!r} in {value!r}")
+            raise ValueError(f"{name} must be {valid}; negative {what} {item!r} in {value!r}")
     return (float(items[0]), float(items[1]), float(items[2]))
 
 
@@ -173,13 +173,109 @@ class SplinePDConfig:
             raise ValueError(f"elbow must be 'down' or 'up', got {self.elbow!r}")
 
 
-ControllerConfig = OSCConfig | OSCObserverConfig | JTConfig | SplinePDConfig
-ConfigType = Literal["osc", "osc_observer", "jacobian_transpose", "spline_pd"]
+@dataclass(frozen=True)
+class ComputedTorqueConfig:
+    """Joint-space computed-torque control along the inverse kinematics of a task path.
+
+    kp: stiffness per joint [1/s^2] (a joint acceleration per unit joint error); kv: damping per
+        joint [1/s]. The defaults (natural frequency 40 rad/s, damping ratio 1) keep kv dt = 0.8 at
+        the 100 Hz loop with the torque held for 10 ms.
+    friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
+    friction_smoothing: speed eps [rad/s] in coulomb * tanh(dq / eps).
+    elbow: inverse-kinematics branch ("down" is the lab's).
+    """
+
+    kp: Gains = (1600.0, 1600.0, 1600.0)
+    kv: Gains = (80.0, 80.0, 80.0)
+    friction_compensation: bool = True
+    friction_smoothing: float = DEFAULT_FRICTION_SMOOTHING
+    elbow: Elbow = "down"
+
+    def __post_init__(self) -> None:
+        _set(self, "kp", _gains(self.kp, "kp", "1/s^2"))
+        _set(self, "kv", _gains(self.kv, "kv", "1/s"))
+        _flag(self.friction_compensation, "friction_compensation")
+        _set(self, "friction_smoothing", _positive(self.friction_smoothing, "friction_smoothing", "rad/s"))
+        if self.elbow not in ("down", "up"):
+            raise ValueError(f"elbow must be 'down' or 'up', got {self.elbow!r}")
+
+
+def _count(value: object, name: str, unit: str) -> int:
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1 [{unit}], got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class MPCConfig(OSCObserverConfig):
+    """Receding-horizon tracking within the torque limits (``controllers.mpc``), with the observer
+    OSC's model, friction compensation and momentum observer (all of ``OSCObserverConfig``; its
+    kp and kv are the fallback OSC's gains). The cost over the horizon, per task axis
+    (x, y, alpha), relative to the acceleration term:
+
+    horizon: prediction steps H [steps] of ``step`` each.
+    step: the prediction step [s]: the env's control period (10 ms at the default frame_skip).
+    position_weight: on the predicted pose error [1/s^4] (x, y, alpha).
+    velocity_weight: on the predicted velocity error [1/s^2].
+    acceleration_weight: on the task acceleration's departure from the path's [1].
+    torque_rate_weight: on the change of each joint's torque from step to step
+        [(m/s^2)^2/Nm^2], the first step's from the last torque commanded.
+    torque_margin: the fraction of each torque limit the plan leaves free: |tau| <= (1 - margin) limit.
+    solver: "osqp" or "proxsuite" (``controllers.qp``); tolerance: its absolute and relative residual
+        tolerance; max_iterations: its iteration cap (a solve that reaches it falls back).
+    warm_start: start each solve from the last plan shifted by one step (else the solver's cold start).
+    """
+
+    horizon: int = 10
+    step: float = 0.01
+    position_weight: Gains = (6.0e6, 6.0e6, 6.0e6)
+    velocity_weight: Gains = (1.0e3, 1.0e3, 1.0e3)
+    acceleration_weight: Gains = (1.0, 1.0, 1.0)
+    torque_rate_weight: Gains = (0.0, 0.0, 0.0)
+    torque_margin: float = 0.01
+    solver: str = "osqp"
+    tolerance: float = 1e-6
+    max_iterations: int = 200
+    warm_start: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _set(self, "horizon", _count(self.horizon, "horizon", "steps"))
+        _set(self, "step", _positive(self.step, "step", "s"))
+        for name, unit in (
+            ("position_weight", "1/s^4"),
+            ("velocity_weight", "1/s^2"),
+            ("acceleration_weight", "1"),
+            ("torque_rate_weight", "(m/s^2)^2/Nm^2"),
+        ):
+            _set(self, name, _gains(getattr(self, name), name, unit, what="weight"))
+        weights = zip(self.position_weight, self.velocity_weight, self.acceleration_weight, strict=True)
+        if any(sum(axis) <= 0 for axis in weights):
+            raise ValueError(
+                "each task axis needs a position, velocity or acceleration weight > 0 (else the cost does not "
+                f"determine its plan), got position_weight={self.position_weight!r}, "
+                f"velocity_weight={self.velocity_weight!r}, acceleration_weight={self.acceleration_weight!r}"
+            )
+        margin = self.torque_margin
+        if not _is_number(margin) or not 0.0 <= margin < 0.5:  # type: ignore[operator]
+            raise ValueError(f"torque_margin must be a number in [0, 0.5) (a fraction of the limits), got {margin!r}")
+        _set(self, "torque_margin", float(margin))
+        if self.solver not in ("osqp", "proxsuite"):
+            raise ValueError(f"solver must be 'osqp' or 'proxsuite', got {self.solver!r}")
+        _set(self, "tolerance", _positive(self.tolerance, "tolerance", "1"))
+        _set(self, "max_iterations", _count(self.max_iterations, "max_iterations", "iterations"))
+        _flag(self.warm_start, "warm_start")
+
+
+ControllerConfig = OSCConfig | OSCObserverConfig | JTConfig | SplinePDConfig | ComputedTorqueConfig | MPCConfig
+ConfigType = Literal["osc", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"]
 CONFIG_TYPES: dict[ConfigType, type[ControllerConfig]] = {
     "osc": OSCConfig,
     "osc_observer": OSCObserverConfig,
     "jacobian_transpose": JTConfig,
     "spline_pd": SplinePDConfig,
+    "computed_torque": ComputedTorqueConfig,
+    "mpc": MPCConfig,
 }
 
 
@@ -218,9 +314,11 @@ __all__ = [
     "OBSERVER_KV",
     "SEED_KP",
     "SEED_KV",
+    "ComputedTorqueConfig",
     "ConfigType",
     "ControllerConfig",
     "JTConfig",
+    "MPCConfig",
     "OSCConfig",
     "OSCObserverConfig",
     "SplinePDConfig",

@@ -5,17 +5,35 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal, get_args
 
-from controllers.config import JTConfig, OSCConfig, OSCObserverConfig, load_controller_config
+from controllers.computed_torque import ComputedTorqueController
+from controllers.config import (
+    ComputedTorqueConfig,
+    JTConfig,
+    MPCConfig,
+    OSCConfig,
+    OSCObserverConfig,
+    load_controller_config,
+)
 from controllers.jacobian_transpose import JacobianTransposeController
+from controllers.mpc import MPCController
 from controllers.observer import ObserverOSC
 from controllers.osc import OperationalSpaceController
 from controllers.spline_pd import JointSplineController
 from puma_env.resources import configs_dir
 
-ControllerName = Literal["osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd"]
+ControllerName = Literal[
+    "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
+]
 CONTROLLER_NAMES: tuple[str, ...] = get_args(ControllerName)
 CONFIG_DIR = configs_dir() / "controllers"
-Controller = OperationalSpaceController | ObserverOSC | JacobianTransposeController | JointSplineController
+Controller = (
+    OperationalSpaceController
+    | ObserverOSC
+    | JacobianTransposeController
+    | JointSplineController
+    | ComputedTorqueController
+    | MPCController
+)
 
 
 def make_controller(name: ControllerName, config_dir: str | Path | None = None) -> Controller:
@@ -24,6 +42,10 @@ def make_controller(name: ControllerName, config_dir: str | Path | None = None) 
         raise ValueError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLER_NAMES)}")
     directory = CONFIG_DIR if config_dir is None else Path(config_dir)
     config = load_controller_config(directory / f"{name}.yaml")
+    if isinstance(config, MPCConfig):
+        return MPCController(config)
+    if isinstance(config, ComputedTorqueConfig):
+        return ComputedTorqueController(config)
     if isinstance(config, OSCObserverConfig):
         return ObserverOSC(config)
     if isinstance(config, OSCConfig):

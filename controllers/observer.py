@@ -129,13 +129,19 @@ class ObserverOSC(OperationalSpaceController):
             )
         self.observer.reset(env_ids)
 
-    def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
-        mass, bias = self.nominal.dynamics(q, dq)
+    def _disturbance(
+        self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, mass: np.ndarray, bias: np.ndarray
+    ) -> np.ndarray:
+        """The observer's sample at (t, q, dq): the torque to cancel over the next step [Nm], (N, 3)."""
         # beta = C^T dq - G [- f] = dM/dt dq - (C dq + G) [- f]: the model's side of dp/dt.
         beta = (self.nominal.mass_matrix_rate(q, dq) @ dq[..., None])[..., 0] - bias
         if self.config.friction_compensation:
             beta = beta - self.nominal.friction(dq, self.config.friction_smoothing)
-        disturbance = self.observer.update(t, (mass @ dq[..., None])[..., 0], beta)
+        return self.observer.update(t, (mass @ dq[..., None])[..., 0], beta)
+
+    def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
+        mass, bias = self.nominal.dynamics(q, dq)
+        disturbance = self._disturbance(t, q, dq, mass, bias)
         return self._osc_torque(q, dq, desired, mass, bias) - disturbance
 
     def _commanded(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> None:

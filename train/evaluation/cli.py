@@ -34,6 +34,7 @@ from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENAR
 from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.specs import (
     BASELINES,
+    DEFAULT_RUN_SCENARIOS,
     POLICIES_DIR,
     ControllerSpec,
     UsageError,
@@ -49,11 +50,13 @@ from train.evaluation.video import check_video_path, write_video
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     sac = ", ".join(s.name for s in shipped) or f"none shipped yet (looked for {POLICIES_DIR}/<name>/model.zip)"
+    only = "; ".join(f"{name} only on {', '.join(names)}" for name, names in DEFAULT_RUN_SCENARIOS.items())
     lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  SAC policies: {sac}"]
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
-        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0, and the lab's figures",
+        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)} ({only}; everywhere with",
+        "  --controllers), seed 0, and the lab's figures",
         "  (python -m benchmarks --only eval times the runs on your machine)",
         "metrics: see train/evaluation/scorecard.py; errors are measured after every env step (not at reset)",
     ]
@@ -150,6 +153,9 @@ def select_controllers(
 ) -> tuple[list[ControllerSpec], list[str]]:
     """The controller specs to run and notes to print (skipped SAC policies)."""
     available = {n: ControllerSpec(n) for n in BASELINES}
+    if names is None:  # the default run: some controllers only on some scenarios
+        for name, only in DEFAULT_RUN_SCENARIOS.items():
+            available[name] = ControllerSpec(name, only_scenarios=only)
     for spec in [*shipped, *extra]:
         if spec.name in available and available[spec.name].path != spec.path:
             raise UsageError(f"two controllers are named {spec.name!r} ({available[spec.name].path}, {spec.path})")

@@ -115,8 +115,11 @@ def run_episode(
         steps: dict[str, list[Any]] = {k: [] for k in LOGGED}
         rewards: list[float] = []
         terminated = truncated = False
+        fallbacks = 0 if hasattr(ctrl, "fallback") else None
         while not (terminated or truncated):
             obs, reward, terminated, truncated, info = env.step(act(obs, info))
+            if fallbacks is not None:
+                fallbacks += int(np.any(ctrl.fallback))
             for k in LOGGED:
                 steps[k].append(info[k])
             rewards.append(reward)
@@ -144,6 +147,7 @@ def run_episode(
         terminated=bool(terminated),
         termination_reason=info.get("termination_reason"),
         wall_s=wall,
+        fallbacks=fallbacks,
     )
 
 
@@ -217,9 +221,12 @@ def run_batch(
         if progress is not None:
             progress.set_total(horizon)
         k = 0
+        fallbacks = np.zeros(n, dtype=np.int64) if hasattr(ctrl, "fallback") else None
         while not length.all():
             if ctrl is not None:
                 action = torques_to_action(ctrl(info["time"], info["q"], info["dq"]), venv.torque_limits)
+                if fallbacks is not None:  # the solver's fallbacks of the envs still running
+                    fallbacks += np.asarray(ctrl.fallback, dtype=bool).reshape(n) & (length == 0)
             else:
                 action = model.predict(obs, deterministic=True)[0]
             obs, reward, term, trunc, info = venv.step(action)
@@ -246,6 +253,7 @@ def run_batch(
                 saturated=steps["saturated"][:m, i].astype(bool), position_error=steps["position_error"][:m, i],
                 orientation_error=steps["orientation_error"][:m, i], reward=rewards[:m, i],
                 terminated=bool(terminated[i]), termination_reason=reason[i], wall_s=wall,
+                fallbacks=None if fallbacks is None else int(fallbacks[i]),
             )
         )  # fmt: skip
     return logs
@@ -268,8 +276,11 @@ def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSp
     """The specs that step in one batch: every analytic and user controller acts on the same env
     (torque mode, the scenario's settings), so they share one; each learned policy has its own
     (its observation and action mode)."""
-    shared = [s for s in specs if s.kind != "sac"]
-    return ([shared] if shared else []) + [[s] for s in specs if s.kind == "sac"]
+    groups: dict[tuple[str, ...] | None, list[ControllerSpec]] = {}
+    for spec in specs:  # those that play only some scenarios step apart
+        if spec.kind != "sac":
+            groups.setdefault(spec.only_scenarios, []).append(spec)
+    return list(groups.values()) + [[s] for s in specs if s.kind == "sac"]
 
 
 def play(
@@ -283,8 +294,12 @@ def play(
     parts = [build_controller(spec) for spec in group]
     split = SplitController(parts, [range(k * n, (k + 1) * n) for k in range(len(group))])
     played = run_batch(group[0], [*runs] * len(group), controller=split, progress=progress)
+    counted = [hasattr(part, "fallback") for part in parts]  # None for a controller without a solver
     return {
-        spec.name: [dataclasses.replace(log, controller=spec.name) for log in played[k * n : (k + 1) * n]]
+        spec.name: [
+            dataclasses.replace(log, controller=spec.name, fallbacks=log.fallbacks if counted[k] else None)
+            for log in played[k * n : (k + 1) * n]
+        ]
         for k, spec in enumerate(group)
     }
 
@@ -347,7 +362,10 @@ def evaluate(
         groups.setdefault(run.shared_kwargs(), []).append(index)
     played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
     jobs = [
-        (group, indices, models.get(group[0].name)) for group in controller_groups(specs) for indices in groups.values()
+        (group, played_here, models.get(group[0].name))
+        for group in controller_groups(specs)
+        for indices in groups.values()
+        if (played_here := [i for i in indices if group[0].plays(runs[i][2].scenario.name)])
     ]
     bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
     with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
@@ -359,7 +377,8 @@ def evaluate(
     for spec in specs:
         by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}
         for (k, _, run), log in zip(runs, played[spec.name], strict=True):
-            by_scenario.setdefault((k, run.seed), []).append(log)  # type: ignore[arg-type]
+            if log is not None:  # None: a scenario this controller does not play
+                by_scenario.setdefault((k, run.seed), []).append(log)
         for (k, seed), episodes in by_scenario.items():
             scenario = scenarios[k]
             if scenario.path_set is not None:  # one row per path set; the worst path's log kept

@@ -151,7 +151,7 @@ def draw_figures(
             paths.append(figures.c4_beta(out / "c4_beta.png"))
             progress.update()
         compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
-        compared_logs = [logs[(s.name, compared.name, seed)] for s in specs]
+        compared_logs = [logs[(s.name, compared.name, seed)] for s in specs if (s.name, compared.name, seed) in logs]
         paths.append(figures.comparison(compared_logs, compared, out / "comparison.png"))
         progress.update()
         if lab:

@@ -20,6 +20,7 @@ been applied yet):
 | terminated | True if the env terminated the episode early (``termination_reason`` says why) |
 | steps | n |
 | wall_s | wall-clock time of the episode (reset + steps, controller included), s |
+| solver_fallbacks | steps whose torque was a solver's fallback (``MPCController``; only its records) |
 
 A path set (the ``unseen_paths`` scenario) is one record per controller and seed
 (``path_set_record``): the mean over its paths of every metric above (``steps``: the mean episode
@@ -80,6 +81,7 @@ class EpisodeLog:
     terminated: bool
     termination_reason: str | None
     wall_s: float
+    fallbacks: int | None = None  # steps commanded by a solver's fallback; None: no solver
 
     @property
     def steps(self) -> int:
@@ -132,6 +134,8 @@ def episode_record(log: EpisodeLog) -> dict[str, Any]:
         duration_s=float(log.t[-1]),
         wall_s=float(log.wall_s),
     )
+    if log.fallbacks is not None:
+        record["solver_fallbacks"] = int(log.fallbacks)
     return record
 
 

@@ -23,7 +23,13 @@ from puma_env.resources import policies_dir
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
 from train.algorithms import ALGORITHM_NAMES, algorithm_class
 
-BASELINES: tuple[str, ...] = ("osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd")
+BASELINES: tuple[str, ...] = (
+    "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
+)  # fmt: skip
+# The default run (no --controllers) plays these only on some scenarios: one QP per env and step
+# would add its cost on every path of the run (``benchmarks/RESULTS.md``); ``--controllers NAME``
+# plays them everywhere.
+DEFAULT_RUN_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({"mpc": ("nominal", "circle")})
 POLICIES_DIR = policies_dir()
 SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
 ActionMode = Literal["torque", "residual"]
@@ -52,6 +58,11 @@ class ControllerSpec:
     env_overrides: Mapping[str, Any] = field(default_factory=dict)
     algorithm: str = "sac"  # the SB3 class of a learned policy (``train.algorithms``)
     factory: Callable[[], Any] | None = field(default=None, compare=False)
+    only_scenarios: tuple[str, ...] | None = None  # play only these scenarios (None: every one)
+
+    def plays(self, scenario: str) -> bool:
+        """Whether this controller plays ``scenario`` (``only_scenarios``)."""
+        return self.only_scenarios is None or scenario in self.only_scenarios
 
     def build(self) -> Any:
         """A fresh controller of a user's spec."""

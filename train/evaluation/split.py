@@ -25,6 +25,7 @@ class SplitController:
             raise ValueError(f"each env must be in exactly one part, got {[ids.tolist() for ids in self.env_ids]}")
         self.num_envs = everyone.size
         self.saturated = np.zeros((self.num_envs, 3), dtype=bool)
+        self.fallback = np.zeros(self.num_envs, dtype=bool)  # a part's solver fell back (``MPCController``)
 
     def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
         if env_ids is None:
@@ -43,4 +44,6 @@ class SplitController:
             tau[ids] = part(t[ids], q[ids], dq[ids])
             saturated = getattr(part, "saturated", None)  # optional in the protocol
             self.saturated[ids] = False if saturated is None else saturated
+            fallback = getattr(part, "fallback", None)  # only a controller that solves has it
+            self.fallback[ids] = False if fallback is None else fallback
         return tau

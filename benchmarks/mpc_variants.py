@@ -1,0 +1,95 @@
+"""``python -m benchmarks.mpc_variants``: the MPC's horizon, solver and weights, measured.
+
+Each variant is an ``MPCConfig`` (the shipped ``configs/controllers/mpc.yaml`` with some fields
+changed) run by ``puma-eval``'s own episode code on the scenarios (seed 0). Printed per scenario:
+RMS / max position error [mm], the torque variation sum |d tau| [Nm] (the scorecard's metrics) and
+the solver fallbacks; per variant the median and 99th percentile of the controller call [ms] over
+all of its steps. ``shipped`` is the YAML as it is; the shipped settings are the best row that
+meets every target within the call-time budget. About 5-15 s per variant on 2 cores.
+``--variants NAME ...`` picks some (default: all, in the order below); ``--scenarios`` others.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from controllers import CONFIG_DIR, MPCController, load_controller_config
+from train.evaluation.episodes import run_episode
+from train.evaluation.scenarios import get_scenarios
+from train.evaluation.scorecard import compute_metrics
+from train.evaluation.specs import ControllerSpec
+
+SHIPPED = load_controller_config(CONFIG_DIR / "mpc.yaml")
+LOW = {"position_weight": (6.0e6, 6.0e6, 6.0e6), "velocity_weight": (1.0e3, 1.0e3, 1.0e3)}
+
+# name -> fields changed from the shipped config
+VARIANTS: Mapping[str, Mapping[str, Any]] = {
+    "first try: osqp, H 10, Wp 6e6, margin 0.01": {**LOW, "solver": "osqp", "torque_margin": 0.01},
+    "osqp, H 10, Wp 6e6, margin 0.01, 4000 iterations": {
+        **LOW, "solver": "osqp", "torque_margin": 0.01, "max_iterations": 4000
+    },
+    "osqp, shipped weights": {"solver": "osqp", "max_iterations": 4000},
+    "proxsuite, H 10, Wp 6e6, margin 0.01": {**LOW, "torque_margin": 0.01},
+    "proxsuite, H 10, Wp 6e6, Wp_alpha 1e5": {**LOW, "position_weight": (6.0e6, 6.0e6, 1.0e5)},
+    "shipped": {},
+    "H 5": {"horizon": 5},
+    "H 20": {"horizon": 20},
+    "Wp 2e8": {"position_weight": (2.0e8, 2.0e8, 2.0e7)},
+    "Wv 0": {"velocity_weight": (0.0, 0.0, 0.0)},
+    "torque rate 1e-3": {"torque_rate_weight": (1.0e-3, 1.0e-3, 1.0e-3)},
+    "torque rate 1e-2": {"torque_rate_weight": (1.0e-2, 1.0e-2, 1.0e-2)},
+    "no observer (K_O tiny), no friction model": {"observer_gain": 1e-9, "friction_compensation": False},
+    "cold start": {"warm_start": False},
+}  # fmt: skip
+DEFAULT_SCENARIOS = ("nominal", "circle", "payload", "friction")
+
+
+class Timed:
+    """A controller whose calls are timed [s]."""
+
+    def __init__(self, controller: MPCController) -> None:
+        self.controller, self.times = controller, []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.controller, name)
+
+    def __call__(self, t: Any, q: Any, dq: Any) -> Any:
+        start = time.perf_counter()
+        tau = self.controller(t, q, dq)
+        self.times.append(time.perf_counter() - start)
+        return tau
+
+
+def main(argv: list[str] | None = None) -> None:
+    summary = __doc__.split("\n\n")[0]
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.mpc_variants", description=summary)
+    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), metavar="NAME", default=list(VARIANTS))
+    parser.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
+    args = parser.parse_args(argv)
+    scenarios = get_scenarios(args.scenarios)
+    heads = [f"{s.name}: RMS / max [mm], sum abs dtau [Nm], fallbacks" for s in scenarios]
+    print("| variant | " + " | ".join(heads) + " | call median / p99 [ms] |")
+    print("|---|" + "---|" * (len(scenarios) + 1))
+    for name in args.variants:
+        config = dataclasses.replace(SHIPPED, **VARIANTS[name])
+        cells, times = [], []
+        for scenario in scenarios:
+            timed = Timed(MPCController(config))
+            log = run_episode(ControllerSpec("mpc"), scenario, 0, controller=timed)
+            m = compute_metrics(log.position_error, log.orientation_error, log.torque, log.saturated, log.reward)
+            rms, peak, fallbacks = m["rms_position_error_mm"], m["max_position_error_mm"], timed.fallback_count[0]
+            cell = f"{rms:.4f} / {peak:.3f}, {m['torque_variation_nm']:.0f}, {fallbacks}"
+            cells.append(cell + (f" ({log.termination_reason})" if log.terminated else ""))
+            times += timed.times
+        median, p99 = (1e3 * float(np.percentile(times, p)) for p in (50, 99))
+        print(f"| {name} | " + " | ".join(cells) + f" | {median:.2f} / {p99:.2f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,84 @@
+"""Joint-space computed-torque control (inverse dynamics with PD on the joint error):
+
+    tau = M(q) (ddq_d + Kv (dq_d - dq) + Kp (q_d - q)) + C(q, dq) dq + G(q) [+ viscous dq + coulomb tanh(dq / eps)]
+
+with M, C, G and the friction of the controller's nominal model, the joint error wrapped to
+[-pi, pi), over a batch of N envs. A task-space path becomes its joint trajectory by exact inverse
+kinematics at every sampled instant (``InverseKinematicsPath``: no spline in between), so q_d, dq_d
+and ddq_d are the path's own: q_d = IK(x_d), dq_d = J^-1 dx_d, ddq_d = J^-1 (ddx_d - J-dot dq_d).
+With an exact model the joint errors obey e'' + Kv e' + Kp e = 0 per joint.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.base import Trajectory
+from controllers.common import NominalModelController
+from controllers.config import ComputedTorqueConfig
+from controllers.nominal import NominalModel
+from controllers.osc import wrap_angle
+from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
+from puma_env.model import LinkLengths
+from puma_env.trajectories.base import Samples
+
+_SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
+
+
+class InverseKinematicsPath:
+    """The joint trajectory (q_d, dq_d, ddq_d) of a task-space path by inverse kinematics on one
+    elbow branch, sampled like any ``Trajectory`` (``space = "joint"``)."""
+
+    space = "joint"
+
+    def __init__(self, path: Trajectory, elbow: Elbow, lengths: LinkLengths) -> None:
+        self.path, self.elbow, self.lengths = path, elbow, lengths
+        self.duration = float(path.duration)
+
+    def sample(self, t: float | np.ndarray) -> Samples:
+        pose, velocity, acceleration = (np.asarray(v, dtype=float) for v in self.path.sample(t))
+        q = inverse(pose, elbow=self.elbow, lengths=self.lengths)
+        jac = jacobian(q, self.lengths)
+        det = np.linalg.det(jac)
+        if np.any(np.abs(det) < _SINGULAR_DET):
+            raise ValueError(
+                f"the path passes a singular configuration at t = {t!r} s, where joint velocities are undefined"
+            )
+        dq = np.linalg.solve(jac, velocity[..., None])[..., 0]
+        jdot_dq = (jacobian_dot(q, dq, self.lengths) @ dq[..., None])[..., 0]
+        ddq = np.linalg.solve(jac, (acceleration - jdot_dq)[..., None])[..., 0]
+        return q, dq, ddq
+
+
+class ComputedTorqueController(NominalModelController):
+    """Computed-torque control along joint trajectories or the inverse kinematics of task paths
+    (see the module doc), over a batch of N envs.
+
+    Args:
+        config: joint gains, friction compensation, elbow branch (``ComputedTorqueConfig``).
+        nominal: the controller's own model; None builds ``NominalModel()`` (nominal parameters).
+    """
+
+    spaces = ("joint", "task")
+
+    def __init__(
+        self,
+        config: ComputedTorqueConfig = ComputedTorqueConfig(),  # noqa: B008 (frozen)
+        nominal: NominalModel | None = None,
+    ) -> None:
+        super().__init__(config, ComputedTorqueConfig, nominal)
+
+    def _track(self, trajectory: Trajectory) -> Trajectory:
+        """A task-space path becomes its inverse-kinematics joint trajectory."""
+        if trajectory.space != "task":
+            return trajectory
+        return InverseKinematicsPath(trajectory, self.config.elbow, self.nominal.link_lengths)
+
+    def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
+        q_d, dq_d, ddq_d = desired
+        mass, bias = self.nominal.dynamics(q, dq)
+        accel = ddq_d + self.kv * (dq_d - dq) + self.kp * wrap_angle(q_d - q)
+        tau = (mass @ accel[..., None])[..., 0] + bias
+        if self.config.friction_compensation:
+            tau = tau + self.nominal.friction(dq, self.config.friction_smoothing)
+        return tau
