@@ -16,9 +16,12 @@ from stubs import Fixed
 from controllers import (
     CONFIG_DIR,
     CONTROLLER_NAMES,
+    ComputedTorqueConfig,
+    ComputedTorqueController,
     JacobianTransposeController,
     JointSplineController,
     JTConfig,
+    MPCController,
     NominalModel,
     ObserverOSC,
     OperationalSpaceController,
@@ -208,7 +211,10 @@ def test_shipped_configs_load():
         "osc_observer": ObserverOSC,
         "jacobian_transpose": JacobianTransposeController,
         "spline_pd": JointSplineController,
+        "computed_torque": ComputedTorqueController,
+        "mpc": MPCController,
     }
+    assert load_controller_config(CONFIG_DIR / "computed_torque.yaml") == ComputedTorqueConfig()
     assert make_controller("osc_friction").config.friction_compensation is True
 
 
@@ -236,8 +242,8 @@ def test_make_controller_from_another_directory(tmp_path: Path):
         ),
         (
             {"type": "pid"},
-            "controller config: 'type' must be one of ['jacobian_transpose', 'osc', 'osc_observer', 'spline_pd'], "
-            "got 'pid'",
+            "controller config: 'type' must be one of ['computed_torque', 'jacobian_transpose', 'mpc', 'osc', "
+            "'osc_observer', 'spline_pd'], got 'pid'",
         ),
         (
             {"type": "osc", "kp": [1, 2]},

@@ -1,0 +1,113 @@
+"""``python -m benchmarks.mpc_call [--json PATH]``: the time of one control call at N = 1, for the
+MPC (``configs/controllers/mpc.yaml``) beside the observer OSC, in the closed loop of a single env.
+
+Each controller drives C4 (``nominal``, 2000 steps) and C1 (``circle``, 500 steps, its start at the
+torque limits) as the controllers package documents; every call ``ctrl(t, q, dq)`` is timed with
+``perf_counter``, warm starts and all. Printed and written (``benchmarks/results-mpc.json``): the
+median, 99th percentile and largest call [ms] over the steps of both episodes, the solver's
+fallbacks, the same percentiles of the calling thread's CPU time (what the call itself costs, whatever
+else runs on the cores), and the MPC's targets (median <= 2 ms, p99 <= 5 ms: real time at 100 Hz with room to
+spare). The machine's load average is recorded beside them: other work on the cores shows in p99.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"  # headless; must precede `import mujoco`
+
+import gymnasium as gym
+import numpy as np
+
+import puma_env
+from benchmarks.report import load_average, machine
+from controllers import make_controller, torques_to_action
+from train.evaluation.scenarios import get_scenarios
+from train.evaluation.scorecard import atomic_write_text
+
+DEFAULT_JSON = Path(__file__).resolve().parent / "results-mpc.json"
+CONTROLLERS = ("mpc", "osc_observer")
+SCENARIOS = ("nominal", "circle")
+TARGETS_MS = {"median_ms": 2.0, "p99_ms": 5.0}
+
+
+def call_times(name: str, scenario_name: str) -> tuple[list[float], list[float], int]:
+    """Wall and CPU (this thread's) seconds of every control call of one episode (seed 0), and the
+    solver's fallbacks."""
+    (scenario,) = get_scenarios([scenario_name])
+    env = gym.make(puma_env.ENV_ID, **scenario.make_kwargs())
+    ctrl = make_controller(name)  # type: ignore[arg-type]
+    times: list[float] = []
+    cpu: list[float] = []
+    try:
+        _, info = env.reset(seed=0)
+        ctrl.reset(env.unwrapped.trajectory)
+        done = False
+        while not done:
+            start, start_cpu = time.perf_counter(), time.thread_time()
+            tau = ctrl(info["time"], info["q"], info["dq"])
+            times.append(time.perf_counter() - start)
+            cpu.append(time.thread_time() - start_cpu)
+            _, _, terminated, truncated, info = env.step(torques_to_action(tau, env.unwrapped.torque_limits))
+            done = terminated or truncated
+    finally:
+        env.close()
+    return times, cpu, int(np.sum(getattr(ctrl, "fallback_count", 0)))
+
+
+def measure() -> dict[str, Any]:
+    results: dict[str, Any] = {"meta": {"load_average_start": load_average(), "machine": machine()}}
+    for name in CONTROLLERS:
+        times, cpu, fallbacks = [], [], 0
+        for scenario in SCENARIOS:
+            episode, episode_cpu, fell = call_times(name, scenario)
+            times, cpu, fallbacks = times + episode, cpu + episode_cpu, fallbacks + fell
+        ms, cpu_ms = 1e3 * np.array(times), 1e3 * np.array(cpu)
+        results[name] = {
+            "calls": len(times),
+            "median_ms": float(np.median(ms)),
+            "p99_ms": float(np.percentile(ms, 99)),
+            "max_ms": float(ms.max()),
+            "cpu_median_ms": float(np.median(cpu_ms)),
+            "cpu_p99_ms": float(np.percentile(cpu_ms, 99)),
+            "fallbacks": fallbacks,
+        }
+    results["meta"]["load_average_end"] = load_average()
+    results["targets"] = {
+        key: {"target": bound, "met": results["mpc"][key] <= bound} for key, bound in TARGETS_MS.items()
+    }
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.mpc_call", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"where to write (default {DEFAULT_JSON})")
+    args = parser.parse_args(argv)
+    results = measure()
+    print(f"one control call at N = 1 over {', '.join(SCENARIOS)} (seed 0):")
+    head = ("calls", "median [ms]", "p99 [ms]", "max [ms]", "CPU median [ms]", "CPU p99 [ms]", "fallbacks")
+    print(f"{'controller':<14} " + " ".join(f"{h:>{len(h)}}" for h in head))
+    keys = ("calls", "median_ms", "p99_ms", "max_ms", "cpu_median_ms", "cpu_p99_ms", "fallbacks")
+    for name in CONTROLLERS:
+        r = results[name]
+        cells = [
+            f"{r[k]:>{len(h)}}" if isinstance(r[k], int) else f"{r[k]:>{len(h)}.3f}"
+            for k, h in zip(keys, head, strict=True)
+        ]
+        print(f"{name:<14} " + " ".join(cells))
+    for key, target in results["targets"].items():
+        print(f"target mpc {key} <= {target['target']} ms: {'met' if target['met'] else 'MISSED'}")
+    print(f"load average {results['meta']['load_average_start']} -> {results['meta']['load_average_end']}")
+    atomic_write_text(args.json, json.dumps(results, indent=2) + "\n")
+    print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

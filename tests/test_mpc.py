@@ -1,0 +1,183 @@
+"""MPCController: the plan within the limits, the unconstrained limit (a discrete LQR computed here),
+warm start, the counted fallback, bad configs; and the computed-torque controller's law."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from scipy.linalg import solve_discrete_are
+from stubs import Fixed
+
+import puma_env
+from controllers import (
+    CONFIG_DIR,
+    ComputedTorqueController,
+    MPCController,
+    load_controller_config,
+    make_controller,
+    torques_to_action,
+)
+from controllers.qp import QPResult, QPSolver
+from puma_env import kinematics
+from train.evaluation.split import SplitController
+
+SHIPPED = load_controller_config(CONFIG_DIR / "mpc.yaml")
+POSE = (0.6, 0.35, 0.0)
+
+
+def c1_states(controller, steps: int):
+    """Drive ``controller`` on C1 (full speed at t = 0: joint 1 at its limit) for ``steps`` steps;
+    yields after every call."""
+    env = gym.make(puma_env.ENV_ID, trajectory="circle")
+    _, info = env.reset(seed=0)
+    controller.reset(env.unwrapped.trajectory)
+    try:
+        for _ in range(steps):
+            tau = controller(info["time"], info["q"], info["dq"])
+            yield info, tau
+            _, _, _, _, info = env.step(torques_to_action(tau, env.unwrapped.torque_limits))
+    finally:
+        env.close()
+
+
+def test_the_plan_is_within_the_torque_limits_at_every_step():
+    ctrl = make_controller("mpc")
+    limit = (1.0 - ctrl.config.torque_margin) * ctrl.torque_limits
+    tolerance = 1e-6 * ctrl.torque_limits
+    at_limit = 0
+    for _, tau in c1_states(ctrl, 15):
+        assert not ctrl.fallback
+        assert np.all(np.abs(ctrl.plan_torques[0]) <= limit + tolerance)  # every step of the horizon
+        assert np.all(np.abs(tau) <= limit) and not ctrl.saturated.any()
+        at_limit += bool(np.any(np.abs(ctrl.plan_torques[0]) > limit - 1e-3))
+    assert at_limit >= 3  # the constraints were active: C1's start needs joint 1's whole torque
+
+
+def test_with_the_limits_far_away_the_first_torque_is_the_discrete_lqr_law():
+    """A long horizon without active constraints and no torque-rate term: a_0 -> -K z of the
+    infinite-horizon LQR of the double integrator per axis, tau = B a_0 + c."""
+    config = dataclasses.replace(SHIPPED, horizon=150, torque_rate_weight=(0.0, 0.0, 0.0), tolerance=1e-10)
+    ctrl = MPCController(config)
+    ctrl.torque_limits = 1e6 * ctrl.torque_limits
+    ctrl.reset(Fixed(POSE))
+    q = kinematics.inverse(np.array(POSE)) + np.array([2e-3, -1e-3, 1e-3])
+    dq = np.array([0.01, -0.02, 0.03])
+    tau = ctrl(0.0, q, dq)
+    h = config.step
+    a_matrix, b_vector = np.array([[1.0, h], [0.0, 1.0]]), np.array([[0.5 * h * h], [h]])
+    x, jac = kinematics.forward(q), kinematics.jacobian(q)
+    z = np.stack([x - np.array(POSE), jac @ dq])  # (2, 3): pose and velocity error per axis
+    accel = np.empty(3)
+    for axis in range(3):
+        q_cost = np.diag([config.position_weight[axis], config.velocity_weight[axis]])
+        r_cost = np.array([[config.acceleration_weight[axis]]])
+        p = solve_discrete_are(a_matrix, b_vector, q_cost, r_cost)
+        gain = np.linalg.solve(r_cost + b_vector.T @ p @ b_vector, b_vector.T @ p @ a_matrix)
+        accel[axis] = -(gain @ z[:, axis])[0]
+    mass, bias = ctrl.nominal.dynamics(q, dq)
+    jdot_dq = kinematics.jacobian_dot(q, dq) @ dq
+    reference = mass @ np.linalg.solve(jac, accel - jdot_dq) + bias + ctrl.nominal.friction(dq)
+    np.testing.assert_allclose(tau, reference, rtol=1e-4, atol=1e-6 * np.abs(reference).max())
+
+
+@pytest.mark.parametrize("solver", ["proxsuite", "osqp"])
+def test_warm_start_changes_the_solution_by_no_more_than_the_tolerance(solver):
+    config = dataclasses.replace(SHIPPED, solver=solver, max_iterations=20000)
+    ctrl = MPCController(config)
+    states = c1_states(ctrl, 6)
+    for _ in states:
+        pass
+    env_state = ctrl.plans[0].reshape(-1)  # the last plan: the warm start of the next solve
+    q, dq = kinematics.inverse(np.array(POSE)), np.zeros(3)
+    mass, bias = ctrl.nominal.dynamics(q, dq)
+    x, jac = kinematics.forward(q), kinematics.jacobian(q)
+    b = jac.T @ ctrl._task_inertia(jac[None], mass[None])[0]
+    problem = ctrl.problem(0, 0.05, x, jac @ dq, b, bias)
+    n = 3 * config.horizon
+    cold = QPSolver(solver, n, n, config.tolerance, config.max_iterations).solve(*problem)
+    warm = QPSolver(solver, n, n, config.tolerance, config.max_iterations).solve(*problem, (env_state, np.zeros(n)))
+    assert cold.solved and warm.solved
+    scale = max(1.0, float(np.abs(cold.u).max()))
+    assert np.abs(warm.u - cold.u).max() <= config.tolerance * scale * 10
+
+
+def test_a_failed_solve_falls_back_to_the_last_plan_then_the_osc_and_is_counted():
+    ctrl = make_controller("mpc")
+    ctrl.reset(Fixed(POSE))
+    q = kinematics.inverse(np.array(POSE)) + 1e-3
+    dq = np.zeros(3)
+    first = ctrl(0.0, q, dq)
+    assert not ctrl.fallback and ctrl.fallback_count[0] == 0
+    planned = ctrl.plan_torques[0].copy()
+    failed = QPResult(np.full(3 * ctrl.config.horizon, np.nan), np.zeros(3 * ctrl.config.horizon), False, 1)
+    ctrl._solvers[0].solve = lambda *args, **kwargs: failed  # every later solve fails
+    second = ctrl(0.0, q, dq)  # the same time and state: the same model terms
+    assert ctrl.fallback and ctrl.fallback_count[0] == 1
+    np.testing.assert_allclose(second, planned[1], rtol=1e-9, atol=1e-9)
+    assert not np.allclose(second, first)
+    for _ in range(ctrl.config.horizon - 2):
+        ctrl(0.0, q, dq)
+    osc = make_controller("osc_observer")
+    osc.reset(Fixed(POSE))
+    osc(0.0, q, dq)
+    np.testing.assert_allclose(ctrl(0.0, q, dq), osc(0.0, q, dq), rtol=1e-9, atol=1e-9)  # no plan step left
+    assert ctrl.fallback_count[0] == ctrl.config.horizon
+
+
+def test_the_iteration_cap_falls_back_without_nan_and_puma_eval_counts_it():
+    ctrl = MPCController(dataclasses.replace(SHIPPED, solver="osqp", max_iterations=1, tolerance=1e-12))
+    split = SplitController([ctrl, make_controller("osc")], [[0], [1]])
+    split.reset([Fixed(POSE), Fixed(POSE)])
+    q = np.tile(kinematics.inverse(np.array(POSE)) + 1e-3, (2, 1))
+    for k in range(3):
+        tau = split(np.full(2, 0.01 * k), q, np.zeros((2, 3)))
+        assert np.isfinite(tau).all()
+        assert split.fallback.tolist() == [True, False]
+    assert ctrl.fallback_count.tolist() == [3]
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"horizon": 0}, r"horizon must be an integer >= 1 \[steps\], got 0"),
+        ({"position_weight": [1.0, -2.0, 1.0]}, r"position_weight .* negative weight -2.0"),
+        ({"torque_rate_weight": [0.0, 0.0, -1e-3]}, r"torque_rate_weight .* negative weight -0.001"),
+        ({"torque_margin": 0.7}, r"torque_margin .* got 0.7"),
+        ({"solver": "cvxopt"}, r"solver must be 'osqp' or 'proxsuite', got 'cvxopt'"),
+        (
+            {"position_weight": [0, 1, 1], "velocity_weight": [0, 1, 1], "acceleration_weight": [0, 1, 1]},
+            "each task axis needs",
+        ),
+    ],
+)
+def test_bad_configs_name_the_value(changes, message):
+    with pytest.raises(ValueError, match=message):
+        load_controller_config({"type": "mpc", **changes})
+
+
+def test_computed_torque_on_the_path_is_the_inverse_dynamics_of_its_joint_trajectory():
+    ctrl = make_controller("computed_torque")
+    env = gym.make(puma_env.ENV_ID, trajectory="blended_circles")
+    env.reset(seed=0)
+    path = env.unwrapped.trajectory
+    env.close()
+    ctrl.reset(path)
+    t = 1.234
+    q_d, dq_d, ddq_d = ctrl._batch.tracked[0].sample(t)
+    x_d, dx_d, ddx_d = path.sample(t)
+    np.testing.assert_allclose(kinematics.forward(q_d), x_d, atol=1e-12)
+    np.testing.assert_allclose(kinematics.jacobian(q_d) @ dq_d, dx_d, atol=1e-12)
+    jdot_dq = kinematics.jacobian_dot(q_d, dq_d) @ dq_d
+    np.testing.assert_allclose(kinematics.jacobian(q_d) @ ddq_d + jdot_dq, ddx_d, atol=1e-10)
+    mass, bias = ctrl.nominal.dynamics(q_d, dq_d)
+    expected = mass @ ddq_d + bias + ctrl.nominal.friction(dq_d)
+    np.testing.assert_allclose(ctrl(t, q_d, dq_d), expected, rtol=1e-12, atol=1e-9)
+    error = np.array([1e-3, -2e-3, 3e-3])
+    kicked = ctrl(t, q_d - error, dq_d)
+    mass, bias = ctrl.nominal.dynamics(q_d - error, dq_d)
+    expected = mass @ (ddq_d + np.array(ctrl.config.kp) * error) + bias + ctrl.nominal.friction(dq_d)
+    np.testing.assert_allclose(kicked, expected, rtol=1e-12, atol=1e-9)
+    assert isinstance(ctrl, ComputedTorqueController)
