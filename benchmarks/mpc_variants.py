@@ -11,7 +11,6 @@ meets every target within the call-time budget. About 5-15 s per variant on 2 co
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import time
 from collections.abc import Mapping
@@ -19,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.observer_variants import parse_variants
 from controllers import CONFIG_DIR, MPCController, load_controller_config
 from train.evaluation.episodes import run_episode
-from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import compute_metrics
 from train.evaluation.specs import ControllerSpec
 
@@ -67,16 +66,11 @@ class Timed:
 
 
 def main(argv: list[str] | None = None) -> None:
-    summary = __doc__.split("\n\n")[0]
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.mpc_variants", description=summary)
-    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), metavar="NAME", default=list(VARIANTS))
-    parser.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
-    args = parser.parse_args(argv)
-    scenarios = get_scenarios(args.scenarios)
+    names, scenarios = parse_variants("mpc_variants", __doc__, list(VARIANTS), DEFAULT_SCENARIOS, argv)
     heads = [f"{s.name}: RMS / max [mm], sum abs dtau [Nm], fallbacks" for s in scenarios]
     print("| variant | " + " | ".join(heads) + " | call median / p99 [ms] |")
     print("|---|" + "---|" * (len(scenarios) + 1))
-    for name in args.variants:
+    for name in names:
         config = dataclasses.replace(SHIPPED, **VARIANTS[name])
         cells, times = [], []
         for scenario in scenarios:

@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from controllers import ObserverOSC, OperationalSpaceController, OSCConfig, OSCObserverConfig
 from controllers.config import SEED_KV
 from train.evaluation.episodes import run_episode
-from train.evaluation.scenarios import get_scenarios
+from train.evaluation.scenarios import Scenario, get_scenarios
 from train.evaluation.scorecard import compute_metrics
 from train.evaluation.specs import ControllerSpec
 
@@ -59,16 +59,22 @@ def controller(cls: type, changes: Mapping[str, Any]) -> Any:
     return cls(config)
 
 
-def main(argv: list[str] | None = None) -> None:
-    summary = __doc__.split("\n\n")[0]
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.observer_variants", description=summary)
-    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), metavar="NAME", default=list(VARIANTS))
-    parser.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS))
+def parse_variants(
+    module: str, doc: str, variants: Sequence[str], scenarios: Sequence[str], argv: list[str] | None
+) -> tuple[list[str], tuple[Scenario, ...]]:
+    """The ``--variants`` and ``--scenarios`` of a variant sweep ``python -m benchmarks.MODULE``."""
+    parser = argparse.ArgumentParser(prog=f"python -m benchmarks.{module}", description=doc.split("\n\n")[0])
+    parser.add_argument("--variants", nargs="+", choices=list(variants), metavar="NAME", default=list(variants))
+    parser.add_argument("--scenarios", nargs="+", default=list(scenarios))
     args = parser.parse_args(argv)
-    scenarios = get_scenarios(args.scenarios)
+    return args.variants, get_scenarios(args.scenarios)
+
+
+def main(argv: list[str] | None = None) -> None:
+    names, scenarios = parse_variants("observer_variants", __doc__, list(VARIANTS), DEFAULT_SCENARIOS, argv)
     print("| variant | " + " | ".join(f"{s.name}: RMS / max [mm], sum abs dtau [Nm]" for s in scenarios) + " |")
     print("|---|" + "---|" * len(scenarios))
-    for name in args.variants:
+    for name in names:
         cls, changes = VARIANTS[name]
         cells = []
         for scenario in scenarios:

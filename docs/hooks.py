@@ -9,6 +9,8 @@ A page writes a directive ``{{ NAME ARG ... }}``; ``on_page_markdown`` replaces 
 | ``{{ scorecard CONTROLLER SCENARIO KEY [FORMAT] }}`` | a record's value in ``docs/results/scorecard.json`` |
 | ``{{ pumasim CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/pumasim/scorecard.json`` |
 | ``{{ seeds CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/seeds/seed_report.json`` |
+| ``{{ mpc CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/mpc/scorecard.json`` |
+| ``{{ mpc_call DOTTED.KEY [FORMAT] }}`` | a figure of ``benchmarks/results-mpc.json`` |
 | ``{{ ratio SOURCE C1 S1 C2 S2 KEY [FORMAT] }}`` | the value of C1 on S1 over that of C2 on S2 |
 | ``{{ bench DOTTED.KEY [FORMAT] }}`` | a figure of ``benchmarks/results.json`` |
 | ``{{ bench_table SECTION }}`` | the Speed page's table of that section of ``benchmarks/results.json`` |
@@ -38,9 +40,11 @@ SOURCES = {
     "scorecard": ROOT / "docs" / "results" / "scorecard.json",
     "pumasim": ROOT / "docs" / "results" / "pumasim" / "scorecard.json",
     "seeds": ROOT / "docs" / "results" / "seeds" / "seed_report.json",
+    "mpc": ROOT / "docs" / "results" / "mpc" / "scorecard.json",
 }
 BENCH = ROOT / "benchmarks" / "results.json"
 EVAL_BENCH = ROOT / "benchmarks" / "results-eval.json"
+MPC_BENCH = ROOT / "benchmarks" / "results-mpc.json"
 DIRECTIVE = re.compile(r"\{\{\s*([a-z_]+)((?:\s+[^\s}]+)*)\s*\}\}")
 PROGRAMS = {"puma-eval": "train.evaluation", "puma-train": "train"}
 
@@ -266,6 +270,8 @@ def expand(name: str, args: list[str]) -> str:
         return format(_value(source, c1, s1, key) / _value(source, c2, s2, key), fmt[0] if fmt else ".2f")
     if name == "bench":
         return format(_bench(args[0]), args[1] if len(args) > 1 else ".3f")  # "s": a string as it is
+    if name == "mpc_call":
+        return format(_bench(args[0], _json(MPC_BENCH)), args[1] if len(args) > 1 else ".3f")
     if name == "bench_table":
         return bench_table(args[0])
     if name == "bench_targets":

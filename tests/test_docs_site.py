@@ -73,18 +73,24 @@ def test_the_readme_is_at_most_250_lines():
     assert len(README.read_text(encoding="utf-8").splitlines()) <= 250
 
 
-def test_the_readmes_results_table_is_the_commands_output():
+def test_the_readmes_results_tables_are_the_commands_output():
+    """Every ``<!-- results-table: python -m train.studies.results_table PATH -->`` block of the
+    README is that command's output (the main scorecard's and the MPC's)."""
     text = README.read_text(encoding="utf-8")
-    block = text.split("<!-- results-table:")[1].split("-->", 1)[1].split("<!-- /results-table -->")[0]
-    assert block.strip() == results_table.table(results_table.read_records(SCORECARD)).strip()
-    proc = subprocess.run(
-        [sys.executable, "-m", "train.studies.results_table", str(SCORECARD)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    assert proc.stdout.strip() == block.strip()
+    blocks = text.split("<!-- results-table: python -m train.studies.results_table ")[1:]
+    assert len(blocks) == 2
+    for block in blocks:
+        path, rest = block.split(" -->", 1)
+        shown = rest.split("<!-- /results-table -->")[0]
+        assert shown.strip() == results_table.table(results_table.read_records(ROOT / path)).strip()
+        proc = subprocess.run(
+            [sys.executable, "-m", "train.studies.results_table", path],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        assert proc.stdout.strip() == shown.strip()
 
 
 def test_the_results_table_has_one_row_per_controller_best_c4_first():
