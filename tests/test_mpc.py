@@ -181,3 +181,25 @@ def test_computed_torque_on_the_path_is_the_inverse_dynamics_of_its_joint_trajec
     expected = mass @ (ddq_d + np.array(ctrl.config.kp) * error) + bias + ctrl.nominal.friction(dq_d)
     np.testing.assert_allclose(kicked, expected, rtol=1e-12, atol=1e-9)
     assert isinstance(ctrl, ComputedTorqueController)
+
+
+def test_the_default_run_plays_the_mpc_on_c4_and_c1_only_and_counts_its_fallbacks():
+    from train.evaluation.cli import select_controllers
+    from train.evaluation.episodes import evaluate
+    from train.evaluation.scenarios import Scenario, get_scenarios
+    from train.evaluation.specs import ControllerSpec
+
+    default, _ = select_controllers(None, [], [], has_sb3=False)
+    assert {s.name: s.only_scenarios for s in default}["mpc"] == ("nominal", "circle")
+    chosen, _ = select_controllers(["mpc"], [], [], has_sb3=False)
+    assert chosen[0].only_scenarios is None
+    specs = [ControllerSpec("mpc", only_scenarios=("circle",)), ControllerSpec("osc")]
+    scenarios = [
+        *get_scenarios(["circle"]),
+        Scenario("heavy_circle", "C1 with 0.5 kg", {"trajectory": "circle", "payload": 0.5}),
+    ]
+    records, logs = evaluate(specs, scenarios, [0], progress=False)
+    played = [(r["controller"], r["scenario"]) for r in records]
+    assert played == [("mpc", "circle"), ("osc", "circle"), ("osc", "heavy_circle")]
+    assert records[0]["solver_fallbacks"] == 0 and "solver_fallbacks" not in records[1]
+    assert ("mpc", "heavy_circle", 0) not in logs
