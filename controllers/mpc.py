@@ -41,6 +41,7 @@ from controllers.osc import wrap_angle
 from controllers.qp import QPSolver
 from puma_env import kinematics
 from puma_env.trajectories.base import Samples
+from puma_env.trajectories.tabulated import TabulatedTrajectory
 
 
 def prediction_matrices(horizon: int, step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -80,6 +81,7 @@ class MPCController(ObserverOSC):
         self._offsets = config.step * np.arange(horizon + 1)  # the path's samples at t + k h, k = 0..H
         self._pattern = np.kron(np.eye(horizon), np.ones((3, 3))).astype(bool)
         self._n = n
+        self._steps = np.arange(horizon)
         self._solvers: list[QPSolver] = []
         self._resize(0)
 
@@ -123,20 +125,33 @@ class MPCController(ObserverOSC):
         """The QP of env ``env`` at time t [s], pose x and task velocity v (3,), torque map
         tau = B a + c (B (3, 3), c (3,)): (P, g, A, lower, upper) of ``QPSolver.solve``."""
         config, horizon = self.config, self.config.horizon
-        p_d, v_d, a_d = self._batch.tracked[env].sample(t + self._offsets)  # type: ignore[union-attr]
+        p_d, v_d, a_d = self._horizon_samples(env, t)
         error = p_d[1:] - x
         error[:, 2] = wrap_angle(error[:, 2])
         free_error = (error - self._lead * v).reshape(-1)  # the pose error if a = 0 throughout
         g = -(self._wp_sx.T @ free_error + self._wv_sv.T @ (v_d[1:] - v).reshape(-1) + self._wa * a_d[:-1].reshape(-1))
         rate = b.T @ (self._torque_rate_weight[:, None] * b)  # B^T Wr B
         if self._has_last[env]:
-            p = self._p_track + np.kron(self._rate_with_last, rate)
             g[:3] += b.T @ (self._torque_rate_weight * (c - self._last_torque[env]))
-        else:
-            p = self._p_track + np.kron(self._rate_first_call, rate)
+        steps = self._rate_with_last if self._has_last[env] else self._rate_first_call
+        n = 3 * horizon
+        p = self._p_track + (steps[:, None, :, None] * rate[None, :, None, :]).reshape(n, n)  # + kron(D^T D, rate)
+        a = np.zeros((horizon, 3, horizon, 3))
+        a[self._steps, :, self._steps, :] = b  # kron(I_H, B): B a_k per step
         limit = (1.0 - config.torque_margin) * self.torque_limits
-        a = np.kron(np.eye(horizon), b)
-        return p, g, a, np.tile(-limit - c, horizon), np.tile(limit - c, horizon)
+        return p, g, a.reshape(n, n), np.tile(-limit - c, horizon), np.tile(limit - c, horizon)
+
+    def _horizon_samples(self, env: int, t: float) -> Samples:
+        """The path's (p, dp, ddp) at t + k h, k = 0..H, each (H + 1, 3): rows of its table when it
+        is tabulated at those instants (a puma-eval batch), else sampled."""
+        tracked = self._batch.tracked[env]  # type: ignore[union-attr]
+        if isinstance(tracked, TabulatedTrajectory):
+            row = tracked.index.get(t)
+            end = None if row is None else row + self.config.horizon
+            times = tracked.times
+            if end is not None and end < len(times) and abs(times[end] - t - self._offsets[-1]) < 1e-9:
+                return tuple(column[row : end + 1] for column in tracked.table)  # type: ignore[return-value]
+        return tracked.sample(t + self._offsets)
 
     def _plan(
         self, env: int, t: float, x: np.ndarray, v: np.ndarray, b: np.ndarray, c: np.ndarray
