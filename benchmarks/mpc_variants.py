@@ -4,8 +4,8 @@ Each variant is an ``MPCConfig`` (the shipped ``configs/controllers/mpc.yaml`` w
 changed) run by ``puma-eval``'s own episode code on the scenarios (seed 0). Printed per scenario:
 RMS / max position error [mm], the torque variation sum |d tau| [Nm] (the scorecard's metrics) and
 the solver fallbacks; per variant the median and 99th percentile of the controller call [ms] over
-all of its steps. ``shipped`` is the YAML as it is; the shipped settings are the best row that
-meets every target within the call-time budget. About 5-15 s per variant on 2 cores.
+all of its steps (on a busy machine p99 counts the others' work). ``shipped`` is the YAML as it is.
+About 5-15 s per variant on 2 idle cores.
 ``--variants NAME ...`` picks some (default: all, in the order below); ``--scenarios`` others.
 """
 
@@ -25,27 +25,31 @@ from train.evaluation.scorecard import compute_metrics
 from train.evaluation.specs import ControllerSpec
 
 SHIPPED = load_controller_config(CONFIG_DIR / "mpc.yaml")
-LOW = {"position_weight": (6.0e6, 6.0e6, 6.0e6), "velocity_weight": (1.0e3, 1.0e3, 1.0e3)}
+# The first settings tried: lower position weights, no torque-rate term, 1 % of the limits kept free.
+FIRST = {
+    "position_weight": (6.0e6, 6.0e6, 6.0e6),
+    "velocity_weight": (1.0e3, 1.0e3, 1.0e3),
+    "torque_rate_weight": (0.0, 0.0, 0.0),
+    "torque_margin": 0.01,
+}
 
 # name -> fields changed from the shipped config
 VARIANTS: Mapping[str, Mapping[str, Any]] = {
-    "first try: osqp, H 10, Wp 6e6, margin 0.01": {**LOW, "solver": "osqp", "torque_margin": 0.01},
-    "osqp, H 10, Wp 6e6, margin 0.01, 4000 iterations": {
-        **LOW, "solver": "osqp", "torque_margin": 0.01, "max_iterations": 4000
-    },
-    "osqp, shipped weights": {"solver": "osqp", "max_iterations": 4000},
-    "proxsuite, H 10, Wp 6e6, margin 0.01": {**LOW, "torque_margin": 0.01},
-    "proxsuite, H 10, Wp 6e6, Wp_alpha 1e5": {**LOW, "position_weight": (6.0e6, 6.0e6, 1.0e5)},
-    "shipped": {},
+    "first try: osqp, Wp 6e6, no rate term, margin 0.01": {**FIRST, "solver": "osqp"},
+    "the same, osqp with 4000 iterations": {**FIRST, "solver": "osqp", "max_iterations": 4000},
+    "the same on proxsuite": FIRST,
+    "the same, Wp_alpha 1e5": {**FIRST, "position_weight": (6.0e6, 6.0e6, 1.0e5)},
+    "Wp 6e7, margin 0.002, no rate term": {"torque_rate_weight": (0.0, 0.0, 0.0)},
+    "shipped: Wp 6e7, margin 0.002, rate 1e-3, proxsuite": {},
+    "osqp with 4000 iterations": {"solver": "osqp", "max_iterations": 4000},
     "H 5": {"horizon": 5},
     "H 20": {"horizon": 20},
     "Wp 2e8": {"position_weight": (2.0e8, 2.0e8, 2.0e7)},
     "Wv 0": {"velocity_weight": (0.0, 0.0, 0.0)},
-    "torque rate 1e-3": {"torque_rate_weight": (1.0e-3, 1.0e-3, 1.0e-3)},
     "torque rate 1e-2": {"torque_rate_weight": (1.0e-2, 1.0e-2, 1.0e-2)},
     "no observer (K_O tiny), no friction model": {"observer_gain": 1e-9, "friction_compensation": False},
     "cold start": {"warm_start": False},
-}  # fmt: skip
+}
 DEFAULT_SCENARIOS = ("nominal", "circle", "payload", "friction")
 
 

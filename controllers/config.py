@@ -223,17 +223,18 @@ class MPCConfig(OSCObserverConfig):
     torque_margin: the fraction of each torque limit the plan leaves free: |tau| <= (1 - margin) limit.
     solver: "osqp" or "proxsuite" (``controllers.qp``); tolerance: its absolute and relative residual
         tolerance; max_iterations: its iteration cap (a solve that reaches it falls back).
+    The defaults are the shipped ``mpc.yaml``'s, from ``python -m benchmarks.mpc_variants``.
     warm_start: start each solve from the last plan shifted by one step (else the solver's cold start).
     """
 
     horizon: int = 10
     step: float = 0.01
-    position_weight: Gains = (6.0e6, 6.0e6, 6.0e6)
+    position_weight: Gains = (6.0e7, 6.0e7, 6.0e6)
     velocity_weight: Gains = (1.0e3, 1.0e3, 1.0e3)
     acceleration_weight: Gains = (1.0, 1.0, 1.0)
-    torque_rate_weight: Gains = (0.0, 0.0, 0.0)
-    torque_margin: float = 0.01
-    solver: str = "osqp"
+    torque_rate_weight: Gains = (1.0e-3, 1.0e-3, 1.0e-3)
+    torque_margin: float = 0.002
+    solver: str = "proxsuite"
     tolerance: float = 1e-6
     max_iterations: int = 200
     warm_start: bool = True

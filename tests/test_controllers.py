@@ -21,6 +21,7 @@ from controllers import (
     JacobianTransposeController,
     JointSplineController,
     JTConfig,
+    MPCConfig,
     MPCController,
     NominalModel,
     ObserverOSC,
@@ -215,6 +216,7 @@ def test_shipped_configs_load():
         "mpc": MPCController,
     }
     assert load_controller_config(CONFIG_DIR / "computed_torque.yaml") == ComputedTorqueConfig()
+    assert load_controller_config(CONFIG_DIR / "mpc.yaml") == MPCConfig()
     assert make_controller("osc_friction").config.friction_compensation is True
 
 

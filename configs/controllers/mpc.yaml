@@ -7,7 +7,7 @@ step: 0.01                               # [s] the env's control period
 position_weight: [6.0e+7, 6.0e+7, 6.0e+6]  # [1/s^4] per task axis (x, y, alpha)
 velocity_weight: [1.0e+3, 1.0e+3, 1.0e+3]  # [1/s^2]
 acceleration_weight: [1.0, 1.0, 1.0]     # [1] on a - ddx_d
-torque_rate_weight: [0.0, 0.0, 0.0]      # [(m/s^2)^2/Nm^2] per joint, on tau_k - tau_(k-1)
+torque_rate_weight: [1.0e-3, 1.0e-3, 1.0e-3]  # [(m/s^2)^2/Nm^2] per joint, on tau_k - tau_(k-1)
 torque_margin: 0.002                     # the plan keeps |tau| <= 0.998 x the limits
 solver: proxsuite                        # or osqp
 tolerance: 1.0e-6                        # the solver's absolute and relative residual tolerance
