@@ -155,7 +155,7 @@ def _numbers(row: str) -> list[float]:
     return [float(x) for x in re.findall(r"(?<![\w.])\d+(?:\.\d+)?", row.split("|", 2)[2])]
 
 
-@pytest.mark.parametrize("name", ["osc", "osc_observer", "jacobian_transpose", "spline_pd"])
+@pytest.mark.parametrize("name", ["osc", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque"])
 def test_the_controllers_page_states_each_configs_gains(name):
     from controllers.config import load_controller_config
 

@@ -1,8 +1,9 @@
 """``puma-eval``: run controllers x scenarios x seeds on ``PumaTrack-v0`` and score them.
 
-With no arguments: the five analytic baselines (and any shipped SAC policy) on the default
-scenarios, one seed; prints a summary (one line per controller, ``train.evaluation.summary``) and
-writes scorecard.json / .csv / .md and the lab's figures to a fresh folder
+With no arguments: the analytic baselines (the MPC only on C4 and C1,
+``specs.DEFAULT_RUN_SCENARIOS``) and any shipped SAC policy on the default scenarios, one seed;
+prints a summary (one line per controller, ``train.evaluation.summary``) and writes
+scorecard.json / .csv / .md and the lab's figures to a fresh folder
 ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
 This module is the command line only. The parts, by concern: ``train.evaluation.specs``
