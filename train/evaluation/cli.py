@@ -56,8 +56,8 @@ def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
-        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)} ({only}; everywhere with",
-        "  --controllers), seed 0, and the lab's figures",
+        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0, and the lab's figures;",
+        f"  {only} (everywhere with --controllers NAME)",
         "  (python -m benchmarks --only eval times the runs on your machine)",
         "metrics: see train/evaluation/scorecard.py; errors are measured after every env step (not at reset)",
     ]
