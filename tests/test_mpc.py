@@ -203,3 +203,25 @@ def test_the_default_run_plays_the_mpc_on_c4_and_c1_only_and_counts_its_fallback
     assert played == [("mpc", "circle"), ("osc", "circle"), ("osc", "heavy_circle")]
     assert records[0]["solver_fallbacks"] == 0 and "solver_fallbacks" not in records[1]
     assert ("mpc", "heavy_circle", 0) not in logs
+
+
+def test_the_call_benchmark_writes_its_percentiles_and_targets(tmp_path, monkeypatch, capsys):
+    import json
+
+    from benchmarks import mpc_call
+
+    monkeypatch.setattr(mpc_call, "SCENARIOS", ("circle",))
+    assert mpc_call.main(["--json", str(tmp_path / "mpc.json")]) == 0
+    results = json.loads((tmp_path / "mpc.json").read_text())
+    assert results["mpc"]["calls"] == 500 and results["mpc"]["fallbacks"] == 0
+    assert 0 < results["mpc"]["median_ms"] <= results["mpc"]["p99_ms"] <= results["mpc"]["max_ms"]
+    assert set(results["targets"]) == {"median_ms", "p99_ms"}
+    assert "median [ms]" in capsys.readouterr().out
+
+
+def test_the_sweep_prints_a_row_per_variant(capsys):
+    from benchmarks import mpc_variants
+
+    mpc_variants.main(["--variants", "H 5", "--scenarios", "circle"])
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 3 and lines[2].startswith("| H 5 | ")
