@@ -177,7 +177,7 @@ def _value(source: str, controller: str, scenario: str, key: str) -> float:
 def _bench(dotted: str, data: Any = None) -> Any:
     value = _json(BENCH) if data is None else data
     for part in dotted.split("."):
-        value = value[part]
+        value = value[int(part)] if isinstance(value, list) else value[part]  # a list's item by its index
     return value
 
 
