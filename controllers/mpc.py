@@ -93,6 +93,7 @@ class MPCController(ObserverOSC):
         self._plan_step = np.full(num_envs, -1)  # the step of the last plan now commanded; -1: none
         self._last_torque = np.zeros((num_envs, 3))
         self._has_last = np.zeros(num_envs, dtype=bool)
+        self._last_time = np.full(num_envs, -np.inf)  # of the last call [s]
         self.fallback_count = np.zeros(num_envs, dtype=np.int64)
         self._fallback = np.zeros(num_envs, dtype=bool)
         self.iterations = np.zeros(num_envs, dtype=np.int64)
@@ -114,10 +115,15 @@ class MPCController(ObserverOSC):
             self._resize(self.num_envs)
         for env in env_ids.tolist():
             self._solvers[env] = self._new_solver()  # a new episode starts cold
-        self._plan_step[env_ids] = -1
-        self._has_last[env_ids] = False
+        self._forget(env_ids)
         self.fallback_count[env_ids] = 0
         self._fallback[env_ids] = False
+
+    def _forget(self, env_ids: np.ndarray) -> None:
+        """No last plan and no last torque for ``env_ids`` (a new episode)."""
+        self._plan_step[env_ids] = -1
+        self._has_last[env_ids] = False
+        self._last_time[env_ids] = -np.inf
 
     def problem(
         self, env: int, t: float, x: np.ndarray, v: np.ndarray, b: np.ndarray, c: np.ndarray
@@ -174,6 +180,7 @@ class MPCController(ObserverOSC):
         return self.plan_torques[env, 0].clip(-limit, limit)  # within the solver's tolerance of it already
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
+        self._forget(np.flatnonzero(t < self._last_time))  # a vector env's unreported autoreset, as the observer
         mass, bias = self.nominal.dynamics(q, dq)
         disturbance = self._disturbance(t, q, dq, mass, bias)
         x, jac, jdot_dq = kinematics.forward_jacobian_and_jdot_dq(q, dq, self.nominal.link_lengths, check=False)
@@ -205,3 +212,4 @@ class MPCController(ObserverOSC):
         super()._commanded(t, q, dq, tau)
         self._last_torque[:] = tau
         self._has_last[:] = True
+        self._last_time[:] = t

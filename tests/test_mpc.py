@@ -225,3 +225,14 @@ def test_the_sweep_prints_a_row_per_variant(capsys):
     mpc_variants.main(["--variants", "H 5", "--scenarios", "circle"])
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 3 and lines[2].startswith("| H 5 | ")
+
+
+def test_an_earlier_time_starts_the_env_afresh():
+    """A vector env's autoreset that nobody reported: the time goes back, the last plan and torque go."""
+    ctrl = make_controller("mpc")
+    ctrl.reset(Fixed(POSE))
+    q = kinematics.inverse(np.array(POSE)) + 1e-3
+    first = ctrl(0.0, q, np.zeros(3))
+    ctrl(0.01, q + 1e-3, np.zeros(3))
+    again = ctrl(0.0, q, np.zeros(3))
+    np.testing.assert_allclose(again, first, rtol=1e-6, atol=1e-6)
