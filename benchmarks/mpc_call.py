@@ -16,6 +16,7 @@ import argparse
 import json
 import os
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +63,8 @@ def call_times(name: str, scenario_name: str) -> tuple[list[float], list[float],
 
 
 def measure() -> dict[str, Any]:
-    results: dict[str, Any] = {"meta": {"load_average_start": load_average(), "machine": machine()}}
+    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    results: dict[str, Any] = {"meta": {"started": started, "load_average_start": load_average(), "machine": machine()}}
     for name in CONTROLLERS:
         times, cpu, fallbacks = [], [], 0
         for scenario in SCENARIOS:
