@@ -78,8 +78,7 @@ class QPSolver:
     ) -> tuple[np.ndarray, np.ndarray, bool, int]:
         solver = self._backend
         solver.update(q=g, l=lower, u=upper, Px=p[self._p_index], Ax=a[self._a_index])  # type: ignore[attr-defined]
-        if self._warm is not None:
-            solver.warm_start(x=self._warm[0], y=self._warm[1])  # type: ignore[attr-defined]
+        solver.warm_start(x=self._start[0], y=self._start[1])  # type: ignore[attr-defined]
         result = solver.solve(raise_error=False)  # type: ignore[attr-defined]
         solved = result.info.status_val == self._solved_status
         return result.x, result.y, solved, int(result.info.iter)
@@ -108,10 +107,7 @@ class QPSolver:
             self._initialized = True
         else:
             solver.update(H=p, g=g, C=a, l=lower, u=upper)  # type: ignore[attr-defined]
-        if self._warm is not None:
-            solver.solve(self._warm[0], None, self._warm[1])  # type: ignore[attr-defined]
-        else:
-            solver.solve()  # type: ignore[attr-defined]
+        solver.solve(self._start[0], None, self._start[1])  # type: ignore[attr-defined]
         results = solver.results  # type: ignore[attr-defined]
         solved = results.info.status == self._solved_status
         return np.array(results.x), np.array(results.z), solved, int(results.info.iter)
@@ -126,8 +122,9 @@ class QPSolver:
         warm: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> QPResult:
         """Solve with P (n, n) symmetric positive definite, g (n,), A (m, n) (zero outside its
-        pattern), bounds (m,); ``warm``: a guess (u, y) to start from (None: the solver's cold start)."""
-        self._warm = warm
+        pattern), bounds (m,); ``warm``: a guess (u, y) to start from (None: a cold start from zero,
+        whatever the last solve left)."""
+        self._start = (np.zeros(self.n), np.zeros(self.m)) if warm is None else warm
         if self.solver == "osqp":
             if self._backend is None:
                 self._osqp_setup(p, g, a, lower, upper)
