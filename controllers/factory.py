@@ -5,8 +5,17 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal, get_args
 
-from controllers.config import JTConfig, OSCConfig, OSCObserverConfig, load_controller_config
+from controllers.computed_torque import ComputedTorqueController
+from controllers.config import (
+    ComputedTorqueConfig,
+    JTConfig,
+    MPCConfig,
+    OSCConfig,
+    OSCObserverConfig,
+    load_controller_config,
+)
 from controllers.jacobian_transpose import JacobianTransposeController
+from controllers.mpc import MPCController
 from controllers.nominal import NominalModel
 from controllers.observer import ObserverOSC
 from controllers.osc import OperationalSpaceController
@@ -14,10 +23,19 @@ from controllers.spline_pd import JointSplineController
 from puma_env.resources import configs_dir
 from puma_env.robot_model import RobotModelName, load_robot_model
 
-ControllerName = Literal["osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd"]
+ControllerName = Literal[
+    "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
+]
 CONTROLLER_NAMES: tuple[str, ...] = get_args(ControllerName)
 CONFIG_DIR = configs_dir() / "controllers"
-Controller = OperationalSpaceController | ObserverOSC | JacobianTransposeController | JointSplineController
+Controller = (
+    OperationalSpaceController
+    | ObserverOSC
+    | JacobianTransposeController
+    | JointSplineController
+    | ComputedTorqueController
+    | MPCController
+)
 
 
 def make_controller(
@@ -31,6 +49,10 @@ def make_controller(
     directory = CONFIG_DIR if config_dir is None else Path(config_dir)
     config = load_controller_config(directory / f"{name}.yaml")
     nominal = None if model is None else NominalModel(load_robot_model(model))
+    if isinstance(config, MPCConfig):
+        return MPCController(config, nominal)
+    if isinstance(config, ComputedTorqueConfig):
+        return ComputedTorqueController(config, nominal)
     if isinstance(config, OSCObserverConfig):
         return ObserverOSC(config, nominal)
     if isinstance(config, OSCConfig):

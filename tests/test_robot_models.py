@@ -34,20 +34,21 @@ def test_every_controller_takes_its_dynamics_and_kinematics_from_the_model(name)
     assert make_controller(name, model="seed").nominal.joint_offsets.tolist() == [0.0, 0.0, 0.0]
 
 
-def test_spline_pd_on_the_puma_geometry_solves_the_path_on_it():
-    controller = make_controller("spline_pd", model="pumasim")
+@pytest.mark.parametrize(("name", "atol"), [("spline_pd", 1e-6), ("computed_torque", 1e-12)])  # cubic between knots
+def test_joint_space_laws_on_the_puma_geometry_solve_the_path_on_it(name, atol):
+    controller = make_controller(name, model="pumasim")
     path = preset("circle")
     controller.reset(path)
     times = np.linspace(0.0, path.duration, 7)
     q = controller.joint_trajectory.sample(times)[0]
-    np.testing.assert_allclose(kinematics.forward_puma(q), path.sample(times)[0], atol=1e-6)  # cubic between knots
-    seed = make_controller("spline_pd")
+    np.testing.assert_allclose(kinematics.forward_puma(q), path.sample(times)[0], atol=atol)
+    seed = make_controller(name)
     seed.reset(path)
     q_seed = seed.joint_trajectory.sample(times)[0]
     assert np.abs(kinematics.forward_puma(q_seed) - path.sample(times)[0]).max() > 1e-3  # the seed chain's is not
 
 
-@pytest.mark.parametrize("name", ["osc", "osc_observer", "jacobian_transpose"])
+@pytest.mark.parametrize("name", ["osc", "osc_observer", "jacobian_transpose", "mpc"])
 def test_task_space_laws_close_their_loop_on_a_tracker_tip(name):
     path = preset("circle")
     own = kinematics.forward_and_velocity(Q, DQ)  # what the seed model computes itself
@@ -88,7 +89,7 @@ def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones
     assert [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"]])] == [s.name for s in specs]
     chosen, _ = select_controllers(["osc@pumasim", "osc"], [], [], True)
     assert [s.name for s in chosen] == ["osc@pumasim", "osc"]
-    for bad, message in (("osc@puma", "robot model must be one of"), ("mpc@pumasim", "needs a baseline NAME")):
+    for bad, message in (("osc@puma", "robot model must be one of"), ("sac_torque@pumasim", "needs a baseline NAME")):
         with pytest.raises(UsageError, match=message):
             select_controllers([bad], [], [], True)
 

@@ -1,8 +1,9 @@
 """``puma-eval``: run controllers x scenarios x seeds on ``PumaTrack-v0`` and score them.
 
-With no arguments: the five analytic baselines (and any shipped SAC policy) on the default
-scenarios, one seed; prints a summary (one line per controller, ``train.evaluation.summary``) and
-writes scorecard.json / .csv / .md and the lab's figures to a fresh folder
+With no arguments: the analytic baselines (the MPC only on C4 and C1,
+``specs.DEFAULT_RUN_SCENARIOS``) and any shipped SAC policy on the default scenarios, one seed;
+prints a summary (one line per controller, ``train.evaluation.summary``) and writes
+scorecard.json / .csv / .md and the lab's figures to a fresh folder
 ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
 This module is the command line only. The parts, by concern: ``train.evaluation.specs``
@@ -34,6 +35,7 @@ from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENAR
 from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.specs import (
     BASELINES,
+    DEFAULT_RUN_SCENARIOS,
     MODEL_SEPARATOR,
     POLICIES_DIR,
     ControllerSpec,
@@ -51,12 +53,14 @@ from train.evaluation.video import check_video_path, write_video
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     sac = ", ".join(s.name for s in shipped) or f"none shipped yet (looked for {POLICIES_DIR}/<name>/model.zip)"
+    only = "; ".join(f"{name} only on {', '.join(names)}" for name, names in DEFAULT_RUN_SCENARIOS.items())
     lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  SAC policies: {sac}"]
     lines += ["  a baseline on a robot model: NAME@MODEL, MODEL seed, pumasim or a model file (e.g. osc@pumasim)"]
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
-        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0, and the lab's figures",
+        f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0, and the lab's figures;",
+        f"  {only} (everywhere with --controllers NAME)",
         "  (python -m benchmarks --only eval times the runs on your machine)",
         "metrics: see train/evaluation/scorecard.py; errors are measured after every env step (not at reset)",
     ]
@@ -153,6 +157,9 @@ def select_controllers(
 ) -> tuple[list[ControllerSpec], list[str]]:
     """The controller specs to run and notes to print (skipped SAC policies)."""
     available = {n: ControllerSpec(n) for n in BASELINES}
+    if names is None:  # the default run: some controllers only on some scenarios
+        for name, only in DEFAULT_RUN_SCENARIOS.items():
+            available[name] = ControllerSpec(name, only_scenarios=only)
     for spec in [*shipped, *extra]:
         if spec.name in available and available[spec.name].path != spec.path:
             raise UsageError(f"two controllers are named {spec.name!r} ({available[spec.name].path}, {spec.path})")
@@ -182,7 +189,12 @@ def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenari
     """The baselines of ``specs`` again on every robot model the scenarios name (``NAME@MODEL``),
     after the last baseline: what a run of the default controllers adds."""
     models = dict.fromkeys(model for scenario in scenarios for model in scenario.robot_models)
-    added = [ControllerSpec(f"{s.name}{MODEL_SEPARATOR}{m}") for m in models for s in specs if s.name in BASELINES]
+    added = [
+        ControllerSpec(f"{s.name}{MODEL_SEPARATOR}{m}", only_scenarios=s.only_scenarios)
+        for m in models
+        for s in specs
+        if s.name in BASELINES
+    ]
     last = max((k for k, s in enumerate(specs) if s.name in BASELINES), default=-1)
     return [*specs[: last + 1], *added, *specs[last + 1 :]]
 

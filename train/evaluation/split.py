@@ -39,6 +39,7 @@ class SplitController:
         self.num_envs = everyone.size
         self.saturated = np.zeros((self.num_envs, 3), dtype=bool)
         self._takes_tip = [takes_tip(part) for part in self.parts]
+        self.fallback = np.zeros(self.num_envs, dtype=bool)  # a part's solver fell back (``MPCController``)
 
     def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
         if env_ids is None:
@@ -60,4 +61,6 @@ class SplitController:
             tau[ids] = part(t[ids], q[ids], dq[ids], **rows)
             saturated = getattr(part, "saturated", None)  # optional in the protocol
             self.saturated[ids] = False if saturated is None else saturated
+            fallback = getattr(part, "fallback", None)  # only a controller that solves has it
+            self.fallback[ids] = False if fallback is None else fallback
         return tau
