@@ -17,7 +17,6 @@ much):
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
 import mujoco
@@ -28,6 +27,7 @@ from benchmarks.timing import interleaved
 from controllers import OperationalSpaceController
 from controllers.nominal import NominalModel
 from puma_env import kinematics
+from puma_env.batch import machine_cores
 from puma_env.model import load_model
 from puma_env.trajectories import preset
 
@@ -79,12 +79,13 @@ def blocks(n: int, calls: int) -> dict[str, object]:
             osc(times, q, dq)
         return time.perf_counter() - start
 
-    runner = rollout.Rollout(nthread=os.cpu_count() or 1)
+    cores = machine_cores()  # the affinity mask: the cores this process may run on
+    runner = rollout.Rollout(nthread=cores)
     state = np.zeros((n, mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
     state[:, 1:4] = q
     state[:, 4:7] = dq
     control = np.zeros((n, FRAME_SKIP, model.nu))
-    datas = [mujoco.MjData(model) for _ in range(os.cpu_count() or 1)]
+    datas = [mujoco.MjData(model) for _ in range(cores)]
 
     def physics() -> float:
         start = time.perf_counter()

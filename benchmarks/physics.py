@@ -228,10 +228,8 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
     puma_no_physics = gym.make(puma_env.ENV_ID)
     python_only = PlantReplay(puma_no_physics.unwrapped.core.plants, _env_block(puma_no_physics, puma_actions, seed))
     blocks["puma_python_only"] = python_only
-    warm = random_actions(puma.action_space.low, puma.action_space.high, cfg.warmup_steps, cfg.seed + 1)
-    _env_block(puma, warm, seed)()
-    _env_block(puma_raw, warm, seed)()
-    _env_block(reacher, random_actions(reacher.action_space.low, reacher.action_space.high, cfg.warmup_steps, 1), 1)()
+    for block in blocks.values():  # warm-up: the envs and the replays that are their ratios' denominators
+        block()
     seconds = interleaved(blocks, cfg.repeats)
     puma_overhead = [1.0 - p / e for p, e in zip(seconds["puma_mj_step"], seconds["puma"], strict=True)]
     reacher_overhead = [1.0 - p / e for p, e in zip(seconds["reacher_mj_step"], seconds["reacher"], strict=True)]

@@ -78,6 +78,7 @@ FIGURES: tuple[str, ...] = (
     "vector.single_over_reacher",
     "vector.osc_closed_loop.real_time_factor",
     "vector.osc_closed_loop.over_ceiling",
+    "vector.osc_closed_loop.ceiling_real_time_factor",
     "vector.osc_closed_loop.python_only_real_time_factor",
     "vector.osc_closed_loop.real_time_factor_python_as_alone",
     "vector.osc_closed_loop.over_ceiling_python_as_alone",
@@ -119,6 +120,9 @@ OPTIONAL_FIGURES: tuple[str, ...] = (
     "vector.envpool_steps_per_s",
     "vector.envpool_ceiling_steps_per_s",
     "vector.envpool_over_ceiling",
+    "vector.envpool_ceiling_thread_speedup",
+    "vector.envpool_over_cores_mj_step",
+    "vector.envpool_cores_mj_step_steps_per_s",
 )
 
 TARGETS: tuple[Target, ...] = (
@@ -204,7 +208,7 @@ def machine() -> dict[str, Any]:
         "cpu_model": _cpu_model(),
         "platform": platform.platform(),
         "python": platform.python_version(),
-        **{p: _version(p) for p in ("mujoco", "gymnasium", "numpy", "torch", "stable-baselines3")},
+        **{p: _version(p) for p in ("mujoco", "gymnasium", "numpy", "torch", "stable-baselines3", "envpool")},
     }
 
 
@@ -294,6 +298,12 @@ _ROWS: tuple[tuple[str, str, str, str], ...] = (
     ("OSC closed loop over N seeds of C4", "vector.osc_closed_loop.real_time_factor", "x real time", "{:.1f}"),
     ("  over the ceiling's real-time factor", "vector.osc_closed_loop.over_ceiling", "x", "{:.3f}"),
     (
+        "  the ceiling of its N, simulated / wall time",
+        "vector.osc_closed_loop.ceiling_real_time_factor",
+        "x real time",
+        "{:.0f}",
+    ),
+    (
         "  the OSC and the env alone (physics taken out)",
         "vector.osc_closed_loop.python_only_real_time_factor",
         "x real time",
@@ -307,13 +317,33 @@ _ROWS: tuple[tuple[str, str, str, str], ...] = (
     ),
     ("    over the ceiling's", "vector.osc_closed_loop.over_ceiling_python_as_alone", "x", "{:.3f}"),
     ("EnvPool Reacher-v5, N envs", "vector.envpool_steps_per_s", "env steps/s", "{:,.0f}"),
-    ("  its ceiling (cores x mj_step / frame_skip)", "vector.envpool_ceiling_steps_per_s", "env steps/s", "{:,.0f}"),
+    (
+        "  its ceiling (mujoco.rollout, N plants, threads = cores)",
+        "vector.envpool_ceiling_steps_per_s",
+        "env steps/s",
+        "{:,.0f}",
+    ),
     ("  EnvPool / its ceiling", "vector.envpool_over_ceiling", "x", "{:.3f}"),
+    ("  its ceiling's threads' speed-up", "vector.envpool_ceiling_thread_speedup", "x", "{:.2f}"),
+    (
+        "  cores x mj_step / frame_skip (the older ceiling)",
+        "vector.envpool_cores_mj_step_steps_per_s",
+        "env steps/s",
+        "{:,.0f}",
+    ),
+    ("  EnvPool / the older ceiling", "vector.envpool_over_cores_mj_step", "x", "{:.3f}"),
     ("SAC PumaTrack (whole run)", "training.pumatrack_steps_per_s", "steps/s", "{:.1f}"),
     ("SAC PumaTrack (learning)", "training.pumatrack_learning_steps_per_s", "steps/s", "{:.1f}"),
     ("SAC Reacher (whole run)", "training.reacher_steps_per_s", "steps/s", "{:.1f}"),
     ("SAC Reacher (learning)", "training.reacher_learning_steps_per_s", "steps/s", "{:.1f}"),
-    ("SAC PumaTrack / Reacher (learning)", "training.ratio_pumatrack_over_reacher", "x", "{:.3f}"),
+    (
+        "SAC PumaTrack / Reacher (learning, median of paired rounds)",
+        "training.ratio_pumatrack_over_reacher",
+        "x",
+        "{:.3f}",
+    ),
+    ("  its range over the rounds", "training.ratio_pumatrack_over_reacher_range", "x", "{0[0]:.3f}-{0[1]:.3f}"),
+    ("  rounds", "training.rounds", "", "{:d}"),
     ("  learner alone, PumaTrack", "training.pumatrack_gradient_steps_per_s", "gradient steps/s", "{:.1f}"),
     ("  learner alone, Reacher", "training.reacher_gradient_steps_per_s", "gradient steps/s", "{:.1f}"),
     ("  learner alone, PumaTrack / Reacher", "training.gradient_ratio_pumatrack_over_reacher", "x", "{:.3f}"),

@@ -31,19 +31,25 @@ the per-round ratios of the two rates.
   through ``torques_to_action``, until every episode has ended (one batch of episodes per round, a
   new seed each); simulated time summed over the envs over the wall time of reset plus steps, and
   per round that real-time factor over the ceiling's (``over_ceiling``: the share of the physics'
-  own rate that the controller and the env leave). The same loop on a second vector env with its
+  own rate that the controller and the env leave; the ceiling of the loop's own N, a block of its
+  own in the same rounds). The same loop on a second vector env with its
   physics taken out (``PlantReplay``, one fixed seed) times the OSC and the env alone
   (``python_only_real_time_factor``); ``real_time_factor_python_as_alone`` combines that with the
   ceiling, 1 / (1 / python + 1 / physics): the loop's rate were its Python as fast between the
   physics calls as it is alone.
 * EnvPool (when installed): ``envpool.make_gymnasium("Reacher-v5", num_envs=N)`` with random
-  actions, against its ceiling: cores x Reacher's single-core ``mj_step`` rate / frame_skip (timed
-  in the same rounds).
+  actions, against its ceiling measured with our ceiling's yardstick: ``mujoco.rollout`` alone on
+  N Reacher-v5 plants with one persistent ``Rollout(nthread=cores)``, one chunk per thread,
+  ``frame_skip`` steps per call, replaying a recorded block of random controls (timed in the same
+  rounds). The older yardstick, cores x Reacher's single-thread ``mj_step`` rate / frame_skip,
+  assumes the threads scale perfectly; it is kept beside it (``envpool_over_cores_mj_step``) to
+  show by how much that inflates the ceiling.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import statistics
 import time
 from typing import Any
 
@@ -75,20 +81,25 @@ def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | Non
         states.append(plants.state.copy())
         venv.step(a)
         controls.append(np.repeat(plants.control[:, None, :], plants.frame_skip, axis=1))
-    model, skip = plants.models[0], plants.frame_skip
-    out = np.empty_like(np.repeat(states[0][:, None, :], skip, axis=1))
-    sensor = np.empty((plants.num_envs, skip, model.nsensordata))
     threads = plants.nthread if nthread is None else nthread
     chunk_size = None if default_chunks else one_chunk_per_thread(plants.num_envs, threads)
     pool = mujoco.rollout.Rollout(nthread=threads)
-    datas = [mujoco.MjData(model) for _ in range(max(threads, 1))]
-    steps = list(zip(states, controls, strict=True))
+    return _rollout_replay(pool, plants.models, threads, list(zip(states, controls, strict=True)), chunk_size), pool
+
+
+def _rollout_replay(pool: Any, models: list, threads: int, steps: list, chunk_size: int | None):
+    """A timed block: one ``pool.rollout`` call per recorded (start states, controls) pair of
+    ``steps``, ``frame_skip`` (the controls' second axis) physics steps each."""
+    num_envs, skip = steps[0][1].shape[:2]
+    out = np.empty((num_envs, skip, steps[0][0].shape[1]))
+    sensor = np.empty((num_envs, skip, models[0].nsensordata))
+    datas = [mujoco.MjData(models[0]) for _ in range(max(threads, 1))]
 
     def block() -> float:
         t0 = time.perf_counter()
         for state, control in steps:
             pool.rollout(
-                plants.models,
+                models,
                 datas,
                 state,
                 control,
@@ -100,7 +111,7 @@ def _ceiling_block(venv: Any, actions: np.ndarray, seed: int, nthread: int | Non
             )
         return time.perf_counter() - t0
 
-    return block, pool
+    return block
 
 
 def _vector_block(venv: Any, actions: np.ndarray, seed: int):
@@ -131,7 +142,8 @@ class _ClockedVectorBlock:
 
 
 def _reacher_mj_step_block(cfg: BenchConfig):
-    """``ceiling_steps`` single ``mj_step`` calls of Reacher-v5's model (EnvPool's ceiling)."""
+    """``ceiling_steps`` single ``mj_step`` calls of Reacher-v5's model (the older EnvPool ceiling:
+    cores x this rate)."""
     reacher = gym.make(REACHER_ID).unwrapped
     reacher.reset(seed=cfg.seed)
     model, data = reacher.model, reacher.data
@@ -143,6 +155,34 @@ def _reacher_mj_step_block(cfg: BenchConfig):
         return time.perf_counter() - t0
 
     return block, reacher.frame_skip
+
+
+def _reacher_rollout_block(cfg: BenchConfig, n: int):
+    """EnvPool's ceiling on our ceiling's yardstick (``_ceiling_block``): ``mujoco.rollout`` alone
+    on ``n`` Reacher-v5 plants, ``Rollout(nthread=cores)``, one chunk per thread, ``frame_skip``
+    steps of a zero-order hold per call, replaying ``vector_steps`` recorded calls (each from the
+    states the recorded chain stepped from, with uniform random controls in the action box)."""
+    reacher = gym.make(REACHER_ID).unwrapped
+    reacher.reset(seed=cfg.seed)
+    model, skip = reacher.model, reacher.frame_skip
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    threads = machine_cores()
+    pool = mujoco.rollout.Rollout(nthread=threads)
+    models, datas = [model] * n, [mujoco.MjData(model) for _ in range(threads)]
+    state = np.empty((n, mujoco.mj_stateSize(model, spec)))
+    mujoco.mj_getState(model, reacher.data, state[0], spec)
+    state[:] = state[0]
+    low, high = model.actuator_ctrlrange.T
+    actions = random_actions(low, high, cfg.vector_steps * n, cfg.seed).reshape(cfg.vector_steps, n, 1, -1)
+    controls = [np.repeat(a.astype(np.float64), skip, axis=1) for a in actions]
+    out = np.empty((n, skip, state.shape[1]))
+    states = []
+    for control in controls:  # the recorded chain: each call's start states
+        states.append(state.copy())
+        pool.rollout(models, datas, state, control, skip_checks=True, nstep=skip, state=out)
+        state[:] = out[:, -1]
+    steps = list(zip(states, controls, strict=True))
+    return _rollout_replay(pool, models, threads, steps, one_chunk_per_thread(n, threads)), pool
 
 
 def _envpool_block(cfg: BenchConfig, n: int):
@@ -221,8 +261,8 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     python_only = PlantReplay(
         venv_no_physics.unwrapped.core.plants, _vector_block(venv_no_physics, vector_actions, cfg.seed)
     )
-    ceiling()  # warm-up; then one ceiling step's seconds, the length of the paused replay's waits
-    pause = ceiling() / cfg.vector_steps
+    ceiling()  # warm-up; then a ceiling step's seconds (the median of three blocks), the paused replay's waits
+    pause = statistics.median(ceiling() for _ in range(3)) / cfg.vector_steps
     venv_paused = make_vec(n)
     python_after_pause = PlantReplay(
         venv_paused.unwrapped.core.plants, _vector_block(venv_paused, vector_actions, cfg.seed), pause=pause
@@ -251,6 +291,12 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     counts.update(single=cfg.env_steps, reacher=cfg.env_steps)
     closed_loop = _ClosedLoop(cfg, cfg.closed_loop_num_envs)
     blocks["osc_closed_loop"] = closed_loop
+    # The closed loop's ceiling: the same replay on a vector env of the loop's own N.
+    loop_venv = make_vec(cfg.closed_loop_num_envs)
+    loop_space = loop_venv.action_space
+    loop_actions = random_actions(loop_space.low, loop_space.high, cfg.vector_steps, cfg.seed)
+    blocks["closed_loop_ceiling"], loop_pool = _ceiling_block(loop_venv, loop_actions, cfg.seed)
+    counts["closed_loop_ceiling"] = cfg.vector_steps * cfg.closed_loop_num_envs
     loop_no_physics = _ClosedLoop(cfg, cfg.closed_loop_num_envs, new_seed_per_call=False)
     loop_python_only = PlantReplay(loop_no_physics.venv.unwrapped.core.plants, loop_no_physics)
     blocks["osc_closed_loop_python_only"] = loop_python_only
@@ -258,15 +304,18 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     if has_envpool:
         blocks["envpool"] = _envpool_block(cfg, n)
         counts["envpool"] = cfg.vector_steps * n
-        # EnvPool's ceiling: every core running Reacher's mj_step, frame_skip physics steps per env step.
-        blocks["envpool_ceiling"], reacher_skip = _reacher_mj_step_block(cfg)
-        counts["envpool_ceiling"] = machine_cores() * cfg.ceiling_steps / reacher_skip
+        # EnvPool's ceiling on our yardstick: Reacher's N plants through Rollout(nthread=cores).
+        blocks["envpool_ceiling"], envpool_pool = _reacher_rollout_block(cfg, n)
+        counts["envpool_ceiling"] = cfg.vector_steps * n
+        # The older one: every core running Reacher's single-thread mj_step rate, frame_skip steps per env step.
+        blocks["envpool_cores_mj_step"], reacher_skip = _reacher_mj_step_block(cfg)
+        counts["envpool_cores_mj_step"] = machine_cores() * cfg.ceiling_steps / reacher_skip
     for block in blocks.values():  # warm-up
         block()
     seconds = interleaved(blocks, cfg.vector_repeats)
-    pool.close()
-    serial_pool.close()
-    default_pool.close()
+    for p in (pool, serial_pool, default_pool, loop_pool, *([envpool_pool] if has_envpool else [])):
+        p.close()
+    loop_venv.close()
     dt = venv.unwrapped.dt
     venv.close()
     venv_no_physics.close()
@@ -286,7 +335,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     waits = python_after_pause.pauses[1:]  # the first call was the warm-up
     python_after_wait = [s - w for s, w in zip(seconds["vector_python_after_pause"], waits, strict=True)]
     share_python_only = [c / (c + p) for c, p in zip(seconds["ceiling"], seconds["vector_python_only"], strict=True)]
-    ceiling_factors = [c * dt for c in rates["ceiling"]]
+    ceiling_factors = [c * dt for c in rates["closed_loop_ceiling"]]  # the loop's own N
     # The closed loop's rate were its Python (the OSC and the env) as fast as alone: 1 / (1/python + 1/physics).
     python_as_alone = [1.0 / (1.0 / p + 1.0 / c) for p, c in zip(python_only_factors, ceiling_factors, strict=True)]
     out: dict[str, Any] = {
@@ -316,6 +365,7 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
             "real_time_factor": float(np.median(factors)),
             # The share of the physics' own rate that the controller and the env leave, per round.
             "over_ceiling": median_ratio(factors, ceiling_factors),
+            "ceiling_real_time_factor": float(np.median(ceiling_factors)),
             # The OSC and the env with the physics taken out, and the rate were they as fast between physics calls.
             "python_only_real_time_factor": float(np.median(python_only_factors)),
             "real_time_factor_python_as_alone": float(np.median(python_as_alone)),
@@ -328,4 +378,6 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
     }
     if has_envpool:
         out["envpool_over_ceiling"] = ratio("envpool", "envpool_ceiling")
+        out["envpool_ceiling_thread_speedup"] = ratio("envpool_ceiling", "envpool_cores_mj_step") * machine_cores()
+        out["envpool_over_cores_mj_step"] = ratio("envpool", "envpool_cores_mj_step")
     return out

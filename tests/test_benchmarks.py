@@ -8,6 +8,7 @@ import json
 import math
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 from dataclasses import replace
@@ -22,9 +23,10 @@ from benchmarks.report import FIGURES, TARGETS, lookup, missing_figures, write_j
 REPO = Path(__file__).resolve().parents[1]
 # Below the quick mode's sizes, closed loops on the short path: these tests check that every section
 # runs and reports, never a rate, and the entry point runs in this process (its imports are the suite's).
+# The closed loop's N differs from the batch's, so its ceiling must be its own.
 TINY = replace(
     QUICK, repeats=1, warmup_steps=10, ceiling_steps=200, env_steps=60, vector_steps=5, vector_repeats=1,
-    batch_num_envs=2, closed_loop_num_envs=2, sac_total_steps=120, sac_learning_starts=100, rollout_steps=200,
+    batch_num_envs=2, closed_loop_num_envs=3, sac_total_steps=120, sac_learning_starts=100, rollout_steps=200,
     soak_samples=2,
 )  # fmt: skip
 
@@ -155,6 +157,33 @@ def test_quick_mode_closed_loop_completes_in_the_interleaved_rounds(quick_result
     results, _ = quick_results
     closed_loop = results["vector"]["osc_closed_loop"]
     assert closed_loop["completed"] is True and closed_loop["num_envs"] == TINY.closed_loop_num_envs
+
+
+def test_quick_mode_closed_loop_has_the_ceiling_of_its_own_n(quick_results):
+    vector = quick_results[0]["vector"]
+    assert vector["num_envs"] != vector["osc_closed_loop"]["num_envs"]
+    assert vector["osc_closed_loop"]["ceiling_real_time_factor"] != vector["ceiling_real_time_factor"]
+
+
+def test_quick_mode_sac_ratio_is_the_median_of_paired_rounds(quick_results):
+    training = quick_results[0]["training"]
+    ratios = training["ratio_pumatrack_over_reacher_rounds"]
+    assert training["rounds"] == TINY.sac_rounds == len(ratios)
+    assert training["ratio_pumatrack_over_reacher"] == statistics.median(ratios)
+    assert training["ratio_pumatrack_over_reacher_range"] == [min(ratios), max(ratios)]
+
+
+def test_envpool_ceiling_is_measured_like_ours():
+    # Reacher-v5's plants through one Rollout on every core, one chunk per thread, as our ceiling.
+    from benchmarks.vector import _reacher_rollout_block
+    from puma_env.batch import machine_cores
+
+    block, pool = _reacher_rollout_block(TINY, 4)
+    try:
+        assert block() > 0.0 and block() > 0.0
+        assert pool.nthread == machine_cores()
+    finally:
+        pool.close()
 
 
 def usage_error(main, argv: list[str], capsys) -> str:
