@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
+from puma_env.validation import check_whole, whole_rule
+
 
 @dataclass(frozen=True)
 class BenchConfig:
@@ -32,15 +34,14 @@ class BenchConfig:
         for f in fields(self):
             value = getattr(self, f.name)
             minimum = 0 if f.name in ("warmup_steps", "seed") else 1
-            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-                raise ValueError(f"{f.name} must be a whole number >= {minimum}, got {value!r}")
+            check_whole(f.name, value, minimum)
         if self.sac_learning_starts >= self.sac_total_steps:
             raise ValueError(
                 f"sac_learning_starts must be below sac_total_steps ({self.sac_total_steps}), "
                 f"got {self.sac_learning_starts}"
             )
         if self.soak_samples < 2:
-            raise ValueError(f"soak_samples must be >= 2 (start and end), got {self.soak_samples}")
+            raise ValueError(f"soak_samples must be {whole_rule(2)} (start and end), got {self.soak_samples}")
 
     def with_soak_steps(self, steps: int) -> BenchConfig:
         return replace(self, soak_steps=steps)

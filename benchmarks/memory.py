@@ -21,6 +21,7 @@ import sys
 from typing import Any
 
 from benchmarks.config import BenchConfig
+from puma_env.validation import whole_rule
 
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 _MB = 1024.0 * 1024.0
@@ -134,9 +135,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     for name in ("rollout_steps", "soak_steps", "warmup_steps"):
         if getattr(args, name) < 1:
-            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+            parser.error(f"--{name.replace('_', '-')} must be {whole_rule(1)}, got {getattr(args, name)}")
     if args.samples < 2:
-        parser.error(f"--samples must be >= 2, got {args.samples}")
+        parser.error(f"--samples must be {whole_rule(2)}, got {args.samples}")
     print(json.dumps(measure(args.rollout_steps, args.soak_steps, args.samples, args.warmup_steps, args.seed)))
 
 

@@ -38,6 +38,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from puma_env.validation import whole_rule
+
 
 @dataclass(frozen=True)
 class CostConfig:
@@ -118,7 +120,7 @@ def _git(*args: str, cwd: Path) -> str:
 def compare(revisions: list[str], rounds: int, cfg: CostConfig) -> list[dict[str, Any]]:
     """Run ``measure`` against each revision's code in alternating processes, ``rounds`` times."""
     if rounds < 1:
-        raise ValueError(f"--rounds must be >= 1, got {rounds}")
+        raise ValueError(f"--rounds must be {whole_rule(1)}, got {rounds}")
     repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
     commits = [_git("rev-parse", "--verify", f"{rev}^{{commit}}", cwd=repo) for rev in revisions]
     runs: list[dict[str, Any]] = []
@@ -181,7 +183,7 @@ def main(argv: list[str] | None = None) -> None:
         if len(args.revisions) < 2:
             parser.error(f"--revisions needs at least two revisions, got {args.revisions}")
         if args.rounds < 1:
-            parser.error(f"--rounds must be >= 1, got {args.rounds}")
+            parser.error(f"--rounds must be {whole_rule(1)}, got {args.rounds}")
         report(compare(args.revisions, args.rounds, cfg), args.revisions)
         return
     figures = measure(cfg)

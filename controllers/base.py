@@ -9,7 +9,6 @@ their start or end point at rest, so a controller that keeps running after the e
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
@@ -17,6 +16,7 @@ import numpy as np
 
 from puma_env.core import env_suffix
 from puma_env.trajectories.base import Space, Trajectory
+from puma_env.validation import check_number
 
 
 @runtime_checkable
@@ -58,10 +58,7 @@ def check_trajectory(trajectory: Trajectory, spaces: tuple[Space, ...], owner: s
             )
     if trajectory.space not in spaces:
         raise ValueError(f"{owner} tracks {' or '.join(spaces)}-space trajectories, got space={trajectory.space!r}")
-    duration = float(trajectory.duration)
-    if not math.isfinite(duration) or duration < 0.0:
-        raise ValueError(f"trajectory duration must be a finite number >= 0 [s], got {duration!r}")
-    return duration
+    return check_number("trajectory duration", trajectory.duration, 0.0, unit="s")
 
 
 def raise_non_finite(

@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Literal
 
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING
-from puma_env.kinematics import Elbow
+from puma_env.kinematics import ELBOWS, Elbow
+from puma_env.validation import check_choice, check_number
 from puma_env.yaml_files import read_yaml_file
 
 Gains = tuple[float, float, float]
@@ -47,9 +48,7 @@ def _gains(value: object, name: str, unit: str) -> Gains:
 
 
 def _positive(value: object, name: str, unit: str) -> float:
-    if not _is_number(value) or not math.isfinite(value) or value <= 0:  # type: ignore[arg-type]
-        raise ValueError(f"{name} must be a finite number > 0 [{unit}], got {value!r}")
-    return float(value)  # type: ignore[arg-type]
+    return check_number(name, value, 0.0, strict=True, unit=unit)
 
 
 def _flag(value: object, name: str) -> bool:
@@ -124,10 +123,7 @@ class OSCObserverConfig(OSCConfig):
         _set(self, "observer_gain", _positive(self.observer_gain, "observer_gain", "1/s"))
         if self.observer_order not in (1, 2) or isinstance(self.observer_order, bool):
             raise ValueError(f"observer_order must be 1 or 2, got {self.observer_order!r}")
-        lookahead = self.observer_lookahead
-        if not _is_number(lookahead) or not math.isfinite(lookahead) or lookahead < 0:
-            raise ValueError(f"observer_lookahead must be a finite number >= 0 [s], got {lookahead!r}")
-        _set(self, "observer_lookahead", float(lookahead))
+        _set(self, "observer_lookahead", check_number("observer_lookahead", self.observer_lookahead, 0.0, unit="s"))
 
 
 @dataclass(frozen=True)
@@ -169,8 +165,7 @@ class SplinePDConfig:
         _set(self, "kp", _gains(self.kp, "kp", "Nm/rad"))
         _set(self, "kv", _gains(self.kv, "kv", "Nm s/rad"))
         _set(self, "knot_spacing", _positive(self.knot_spacing, "knot_spacing", "s"))
-        if self.elbow not in ("down", "up"):
-            raise ValueError(f"elbow must be 'down' or 'up', got {self.elbow!r}")
+        check_choice("elbow", self.elbow, ELBOWS)
 
 
 ControllerConfig = OSCConfig | OSCObserverConfig | JTConfig | SplinePDConfig

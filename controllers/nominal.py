@@ -24,7 +24,6 @@ compares the cost with one MuJoCo evaluation per env.
 from __future__ import annotations
 
 import copy
-import math
 
 import mujoco
 import numpy as np
@@ -32,6 +31,7 @@ import numpy as np
 from puma_env.kinematics import suffix_sum
 from puma_env.model import TIP_SITE, LinkLengths, load_model, nominal_friction, torque_limits
 from puma_env.model import link_lengths as model_link_lengths
+from puma_env.validation import check_number
 
 DEFAULT_FRICTION_SMOOTHING = 0.01  # rad/s: tanh(dq / eps) reaches 76 % of the Coulomb level at eps
 
@@ -166,6 +166,5 @@ class NominalModel:
         ``smoothing`` [rad/s] replaces sign(dq), which would chatter around zero velocity.
         """
         dq = _batch3(dq, "dq", "rad/s")
-        if not math.isfinite(smoothing) or smoothing <= 0:
-            raise ValueError(f"smoothing must be a finite speed > 0 [rad/s], got {smoothing!r}")
+        smoothing = check_number("smoothing", smoothing, 0.0, strict=True, unit="rad/s")
         return self.viscous * dq + self.coulomb * np.tanh(dq / smoothing)

@@ -35,6 +35,7 @@ from controllers.config import OSCObserverConfig
 from controllers.nominal import NominalModel
 from controllers.osc import OperationalSpaceController
 from puma_env.trajectories.base import Samples
+from puma_env.validation import check_number
 
 
 class MomentumObserver:
@@ -47,13 +48,11 @@ class MomentumObserver:
     """
 
     def __init__(self, num_envs: int, gain: float, order: int = 1, lookahead: float = 0.0) -> None:
-        if not np.isfinite(gain) or gain <= 0:
-            raise ValueError(f"gain must be a finite number > 0 [1/s], got {gain!r}")
+        gain = check_number("gain", gain, 0.0, strict=True, unit="1/s")
         if order not in (1, 2):
             raise ValueError(f"order must be 1 or 2, got {order!r}")
-        if not np.isfinite(lookahead) or lookahead < 0:
-            raise ValueError(f"lookahead must be a finite number >= 0 [s], got {lookahead!r}")
-        self.gain, self.order, self.lookahead = float(gain), order, float(lookahead)
+        lookahead = check_number("lookahead", lookahead, 0.0, unit="s")
+        self.gain, self.order, self.lookahead = gain, order, lookahead
         self.estimate = np.zeros((num_envs, 3))  # r [Nm]: the disturbance torque estimate
         self.rate = np.zeros((num_envs, 3))  # dr/dt [Nm/s] (second order)
         self._time = np.full(num_envs, np.nan)  # of the last sample; nan: no sample yet

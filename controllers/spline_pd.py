@@ -24,6 +24,7 @@ from puma_env.kinematics import Elbow, inverse, jacobian
 from puma_env.model import LinkLengths
 from puma_env.trajectories import CubicSegment, JointSpline, min_duration_spline
 from puma_env.trajectories.base import Samples
+from puma_env.validation import check_number
 
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
@@ -42,8 +43,7 @@ def task_to_joint_spline(
     ``ValueError`` if a knot is out of reach or at a singular configuration.
     """
     duration = check_trajectory(trajectory, ("task",), "task_to_joint_spline")
-    if not math.isfinite(knot_spacing) or knot_spacing <= 0:
-        raise ValueError(f"knot_spacing must be a finite time > 0 [s], got {knot_spacing!r}")
+    knot_spacing = check_number("knot_spacing", knot_spacing, 0.0, strict=True, unit="s")
     intervals = max(1, math.ceil(duration / knot_spacing - 1e-9))
     times = np.linspace(0.0, duration, intervals + 1)
     poses, velocities, _ = trajectory.sample(times)

@@ -34,11 +34,13 @@ import numpy as np
 
 from puma_env.model import LinkLengths, default_link_lengths
 from puma_env.puma560 import PUMA560, PumaGeometry
+from puma_env.validation import check_choice
 
 SINGULAR_SIGMA = 1e-9  # m/rad
 NEAR_SINGULAR_SIGMA = 0.01  # m/rad
 
 Elbow = Literal["down", "up"]
+ELBOWS: tuple[str, ...] = ("down", "up")  # the two inverse-kinematics branches
 
 
 class Singularity(str, Enum):
@@ -268,8 +270,7 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
     (q2 < pi/2: the elbow lies below the line from shoulder to wrist); ``"up"`` the other one
     (q2 > pi/2). Raises ``ValueError`` saying by how many millimetres a target is out of reach.
     """
-    if elbow not in ("down", "up"):
-        raise ValueError(f"elbow must be 'down' or 'up', got {elbow!r}")
+    check_choice("elbow", elbow, ELBOWS)
     pose = _as_vec3(x, "x")
     l1, l2, l3 = _lengths(lengths)
     alpha = pose[..., 2]

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from puma_env.puma560 import pumasim_spec
+from puma_env.validation import check_number
 
 MODEL_XML = Path(__file__).parent / "assets" / "puma_planar.xml"
 JOINT_NAMES = ("q1", "q2", "q3")
@@ -57,10 +58,7 @@ class LinkLengths(NamedTuple):
 
 
 def _check_nonnegative(name: str, value: float) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value < 0.0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return value
+    return check_number(name, value, 0.0)
 
 
 def load_model(

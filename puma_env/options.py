@@ -12,6 +12,7 @@ import numpy as np
 from puma_env.rewards import RewardWeights
 from puma_env.trajectories import preset, trajectory_from_config
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
+from puma_env.validation import check_choice, check_number, check_whole
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
@@ -44,13 +45,7 @@ def check_range(name: str, value: tuple[float, float] | None) -> tuple[float, fl
 
 
 def check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value < minimum or (strict and value == minimum):
-        bound = ">" if strict else ">="
-        raise ValueError(f"{name} must be a finite number {bound} {minimum}, got {value!r}")
-    return value
+    return check_number(name, value, minimum, strict=strict)
 
 
 def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: float) -> int:
@@ -63,9 +58,7 @@ def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: fl
                 f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
             )
         return round(ratio)
-    if isinstance(frame_skip, bool) or not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
-        raise ValueError(f"frame_skip must be a whole number >= 1, got {frame_skip!r}")
-    return int(frame_skip)
+    return check_whole("frame_skip", frame_skip)
 
 
 def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
@@ -148,8 +141,7 @@ class EnvOptions:
         for name in ("observe_previous_action", "observe_error_integral"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
-        if self.action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}, got {self.action_mode!r}")
+        check_choice("action_mode", self.action_mode, ACTION_MODES)
         if self.action_mode == "residual" and self.residual_controller is None:
             raise ValueError(
                 "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"

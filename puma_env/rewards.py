@@ -24,12 +24,13 @@ and the test set; the figures above were measured at commit 78f7556, on the firs
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
+
+from puma_env.validation import check_number
 
 TOOL_LENGTH = 0.16  # m, L3 of puma560.prm (the plant's tool link)
 REWARD_TERMS: tuple[str, ...] = ("reward_position", "reward_orientation", "reward_effort", "reward_smoothness")
@@ -48,13 +49,9 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"reward weight {f.name} must be a finite number >= 0, got {value!r}")
-        if self.position_scale <= 0:
-            raise ValueError(f"reward weight position_scale must be > 0 [m], got {self.position_scale!r}")
-        if self.orientation_scale <= 0:
-            raise ValueError(f"reward weight orientation_scale must be > 0 [rad], got {self.orientation_scale!r}")
+            check_number(f"reward weight {f.name}", getattr(self, f.name), 0.0)
+        check_number("reward weight position_scale", self.position_scale, 0.0, strict=True, unit="m")
+        check_number("reward weight orientation_scale", self.orientation_scale, 0.0, strict=True, unit="rad")
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, float]) -> RewardWeights:

@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from messages import exactly
 
 # benchmarks/ is a tool of the repository, not an installed package: pytest's pythonpath = ["."]
 from benchmarks.config import QUICK, BenchConfig
@@ -203,13 +204,13 @@ def test_bad_soak_steps_is_a_usage_error(capsys):
 @pytest.mark.parametrize(
     ("changes", "message"),
     [({"repeats": 0}, "repeats must be a whole number >= 1, got 0"),
-     ({"sac_learning_starts": 300}, "sac_learning_starts must be below sac_total_steps"),
+     ({"sac_learning_starts": 300}, "sac_learning_starts must be below sac_total_steps (200), got 300"),
      ({"batch_num_envs": 0}, "batch_num_envs must be a whole number >= 1, got 0"),
-     ({"soak_samples": 1}, "soak_samples must be >= 2")],
+     ({"soak_samples": 1}, "soak_samples must be a whole number >= 2 (start and end), got 1")],
 )  # fmt: skip
 def test_config_validation(changes, message):
     fields = {**vars(QUICK), **changes}
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=exactly(message)):
         BenchConfig(**fields)
 
 
@@ -257,7 +258,7 @@ def test_python_cost_compares_revisions_in_alternating_processes(scratch_repo):
 @pytest.mark.parametrize(
     ("args", "message"),
     [(["--revisions", "HEAD"], "--revisions needs at least two revisions, got ['HEAD']"),
-     (["--revisions", "HEAD", "HEAD", "--rounds", "0"], "--rounds must be >= 1, got 0"),
+     (["--revisions", "HEAD", "HEAD", "--rounds", "0"], "--rounds must be a whole number >= 1, got 0"),
      (["--repeats", "0"], "repeats must be a whole number >= 1, got 0")],
 )  # fmt: skip
 def test_python_cost_usage_errors(args, message, capsys):

@@ -266,7 +266,7 @@ def test_make_controller_from_another_directory(tmp_path: Path):
         ),
         (
             {"type": "spline_pd", "elbow": "left"},
-            "controller config: elbow must be 'down' or 'up', got 'left'",
+            "controller config: elbow must be one of ['down', 'up'], got 'left'",
         ),
     ],
 )

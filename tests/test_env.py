@@ -10,6 +10,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from messages import exactly
 
 import puma_env
 from puma_env.env import OBS_SIZE, PumaTrackEnv, RewardWeights
@@ -94,7 +95,8 @@ def test_reward_is_sum_of_terms_and_info_keys():
     ("action", "message"),
     [([np.nan, 0, 0], r"^action must be finite, got \[nan, 0.0, 0.0\]$"),
      ([0, np.inf, 0], r"^action must be finite, got \[0.0, inf, 0.0\]$"),
-     ([0, 0], r"action must have shape \(3,\), got shape \(2,\)"), (np.zeros((1, 3)), "got shape \\(1, 3\\)")],
+     ([0, 0], r"^action must have shape \(3,\), got shape \(2,\)$"),
+     (np.zeros((1, 3)), r"^action must have shape \(3,\), got shape \(1, 3\)$")],
 )  # fmt: skip
 def test_bad_action_raises_and_leaves_state(action, message):
     env = make()
@@ -145,27 +147,34 @@ def test_control_rate_arguments():
     assert make(frame_skip=1).dt == pytest.approx(0.001)
     env = make(control_dt=0.02)
     assert env.frame_skip == 20 and env.metadata["render_fps"] == 50
-    with pytest.raises(ValueError, match="whole multiple of the physics step"):
+    with pytest.raises(
+        ValueError, match=exactly("control_dt must be a whole multiple of the physics step 0.001 s, got 0.0105")
+    ):
         make(control_dt=0.0105)
     for bad in (0, -3, 2.5, True):
-        with pytest.raises(ValueError, match="frame_skip must be a whole number >= 1"):
+        with pytest.raises(ValueError, match=exactly(f"frame_skip must be a whole number >= 1, got {bad!r}")):
             make(frame_skip=bad)
 
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"payload": -1.0}, "payload must be a finite number >= 0"),
-     ({"friction_scale": float("nan")}, "friction_scale"),
-     ({"max_position_error": 0.0}, "max_position_error must be a finite number > 0"),
-     ({"action_mode": "torques"}, r"action_mode must be one of \['torque', 'residual'\], got 'torques'"),
-     ({"action_mode": "residual"}, "needs residual_controller"),
-     ({"reward_weights": {"positon": 1.0}}, r"unknown reward weight\(s\) \['positon'\]"),
-     ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high"),
-     ({"trajectory": "circel"}, "circel"),
-     ({"render_mode": "video"}, "render_mode must be None or one of")],
+    [({"payload": -1.0}, "payload must be a finite number >= 0, got -1.0"),
+     ({"friction_scale": float("nan")}, "friction_scale must be a finite number >= 0, got nan"),
+     ({"max_position_error": 0.0}, "max_position_error must be a finite number > 0, got 0.0"),
+     ({"action_mode": "torques"}, "action_mode must be one of ['torque', 'residual'], got 'torques'"),
+     ({"action_mode": "residual"},
+      "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"),
+     ({"reward_weights": {"positon": 1.0}},
+      "unknown reward weight(s) ['positon']; valid: ['position', 'position_scale', 'orientation', "
+      "'orientation_scale', 'effort', 'smoothness']"),
+     ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high of finite numbers, got (2.0, 1.0)"),
+     ({"trajectory": "circel"},
+      "unknown trajectory preset 'circel'; valid names: circle, blended_circles, line, square, word, via_points, "
+      "approach"),
+     ({"render_mode": "video"}, "render_mode must be None or one of ['human', 'rgb_array'], got 'video'")],
 )  # fmt: skip
 def test_bad_arguments(kwargs, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=exactly(message)):
         PumaTrackEnv(**kwargs)
 
 

@@ -8,6 +8,7 @@ import re
 import mujoco
 import numpy as np
 import pytest
+from messages import exactly
 
 from puma_env import kinematics
 from puma_env import trajectories as tr
@@ -216,9 +217,9 @@ def test_report_arrays_are_read_only_and_inputs_validated():
     with pytest.raises(ValueError):
         report.torque[0, 0] = 1.0
     np.testing.assert_array_equal(report.times, tr.sample_times(tr.preset("line").duration, 0.1))
-    with pytest.raises(ValueError, match="dt"):
+    with pytest.raises(ValueError, match=exactly("dt must be a finite number > 0 [s], got 0.0")):
         tr.check_feasible(tr.preset("line"), dt=0.0)
-    with pytest.raises(ValueError, match="elbow"):
+    with pytest.raises(ValueError, match=exactly("elbow must be one of ['down', 'up'], got 'left'")):
         tr.check_feasible(tr.preset("line"), elbow="left")
     assert "ok" in report.summary()
 

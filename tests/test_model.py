@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+from messages import exactly
 
 from puma_env import kinematics as kin
 from puma_env import model as pm
@@ -235,7 +236,7 @@ def test_set_payload_equals_the_load_option() -> None:
     np.testing.assert_allclose(
         _gravity_torque(model, Q_APPROACH), _gravity_torque(reference, Q_APPROACH), rtol=0, atol=1e-9
     )
-    with pytest.raises(ValueError, match=r"-1\.0"):
+    with pytest.raises(ValueError, match=exactly("payload must be a finite number >= 0, got -1.0")):
         pm.set_payload(model, -1.0)
 
 
@@ -269,20 +270,23 @@ def test_link_lengths_option_moves_the_tip() -> None:
 
 
 @pytest.mark.parametrize(
-    ("options", "shown"),
+    ("options", "message"),
     [
-        ({"payload": -0.5}, "-0.5"),
-        ({"payload": float("nan")}, "nan"),
-        ({"friction_scale": -1.0}, "-1.0"),
-        ({"friction_scale": float("inf")}, "inf"),
-        ({"link_lengths": (0.4, 0.4)}, "(0.4, 0.4)"),
-        ({"link_lengths": (0.4, -0.4, 0.1)}, "-0.4"),
-        ({"link_lengths": (0.4, float("nan"), 0.1)}, "nan"),
-        ({"path_points": np.zeros((4, 3))}, "(4, 3)"),
+        ({"payload": -0.5}, "payload must be a finite number >= 0, got -0.5"),
+        ({"payload": float("nan")}, "payload must be a finite number >= 0, got nan"),
+        ({"friction_scale": -1.0}, "friction_scale must be a finite number >= 0, got -1.0"),
+        ({"friction_scale": float("inf")}, "friction_scale must be a finite number >= 0, got inf"),
+        ({"link_lengths": (0.4, 0.4)}, "link_lengths must be three finite lengths > 0 [m], got (0.4, 0.4)"),
+        ({"link_lengths": (0.4, -0.4, 0.1)}, "link_lengths must be three finite lengths > 0 [m], got (0.4, -0.4, 0.1)"),
+        (
+            {"link_lengths": (0.4, float("nan"), 0.1)},
+            "link_lengths must be three finite lengths > 0 [m], got (0.4, nan, 0.1)",
+        ),
+        ({"path_points": np.zeros((4, 3))}, "path_points must be a finite (n, 2) array, got shape (4, 3)"),
     ],
 )
-def test_bad_options_raise_with_the_value(options: dict, shown: str) -> None:
-    with pytest.raises(ValueError, match=shown.replace("(", r"\(").replace(")", r"\)")):
+def test_bad_options_raise_with_the_value(options: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=exactly(message)):
         pm.load_model(**options)
 
 

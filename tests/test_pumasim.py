@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import re
-
 import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from messages import exactly
 
 import puma_env  # noqa: F401  (registers PumaTrack-v0)
 from benchmarks.pumasim import checks
@@ -85,7 +84,10 @@ def test_puma_inverse_round_trip(elbow) -> None:
 
 
 def test_bad_geometry_names_the_value() -> None:
-    with pytest.raises(ValueError, match="d4 > 0"):
+    shown = "PumaGeometry(a2=0.4318, a3=-0.0203, d4=0.0, l3=0.16)"
+    with pytest.raises(
+        ValueError, match=exactly(f"geometry must be finite (a2 >= 0, a3, d4 > 0, l3 >= 0) [m], got {shown}")
+    ):
         kin.forward_puma(np.zeros(3), geometry=puma560.PumaGeometry(0.4318, -0.0203, 0.0, 0.16))
 
 
@@ -146,11 +148,13 @@ def test_pumasim_plant_options() -> None:
 
 
 @pytest.mark.parametrize(
-    ("options", "shown"),
-    [({"plant": "bogus"}, "'bogus'"), ({"plant": "pumasim", "link_lengths": (0.4, 0.4, 0.1)}, "(0.4, 0.4, 0.1)")],
-)
-def test_bad_plant_options_raise_with_the_value(options, shown) -> None:
-    with pytest.raises(ValueError, match=re.escape(shown)):
+    ("options", "message"),
+    [({"plant": "bogus"}, "plant must be one of ['default', 'pumasim'], got 'bogus'"),
+     ({"plant": "pumasim", "link_lengths": (0.4, 0.4, 0.1)},
+      "the pumasim plant has the PUMA 560's own geometry; link_lengths must be None, got (0.4, 0.4, 0.1)")],
+)  # fmt: skip
+def test_bad_plant_options_raise_with_the_value(options, message) -> None:
+    with pytest.raises(ValueError, match=exactly(message)):
         pm.load_model(**options)
 
 
@@ -169,7 +173,7 @@ def test_env_observes_the_plants_own_tip(plant) -> None:
 
 
 def test_env_rejects_an_unknown_plant() -> None:
-    with pytest.raises(ValueError, match="'seed'"):
+    with pytest.raises(ValueError, match=exactly("plant must be one of ['default', 'pumasim'], got 'seed'")):
         gym.make("PumaTrack-v0", plant="seed")
 
 

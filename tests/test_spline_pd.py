@@ -4,11 +4,11 @@ splines, and the default gains' stability at 100 Hz."""
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
 from controller_references import closed_loop, mujoco_terms, rms
+from messages import exactly
 
 from controllers import JointSplineController, NominalModel, SplinePDConfig, task_to_joint_spline
 from puma_env import kinematics
@@ -52,7 +52,7 @@ def test_task_path_to_joint_spline_and_tracking(circles):
     np.testing.assert_allclose(np.einsum("nij,nj->ni", kinematics.jacobian(q), dq), velocities, atol=1e-12)
     between = np.linspace(0.05, 19.95, 200)
     assert np.abs(spline.sample(between)[0] - kinematics.inverse(circles.sample(between)[0])).max() < 1e-4
-    with pytest.raises(ValueError, match=re.escape("knot_spacing must be a finite time > 0 [s], got 0.0")):
+    with pytest.raises(ValueError, match=exactly("knot_spacing must be a finite number > 0 [s], got 0.0")):
         task_to_joint_spline(circles, knot_spacing=0.0)
     q0 = kinematics.inverse(circles.sample(0.0)[0])
     errors, saturated, _ = closed_loop(JointSplineController(), circles, 5.0, q0)

@@ -7,6 +7,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from messages import exactly
 
 import puma_env
 from puma_env.env import OBS_SIZE, PREVIOUS_ACTION_OBS_SIZE, PumaTrackEnv
@@ -61,14 +62,18 @@ def test_unreachable_distribution_gives_a_clear_error_after_max_tries():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"duration": (0.0, 5.0)}, "duration must be a pair"),
-        ({"weights": (0, 0, 0, 0)}, "weights must be 4 numbers"),
-        ({"points": (1, 3)}, "points must be a pair of integers 2 <="),
-        ({"max_tries": 0}, "max_tries must be an integer >= 1"),
+        ({"duration": (0.0, 5.0)}, "duration must be a pair of finite numbers with 0 < low <= high, got (0.0, 5.0)"),
+        (
+            {"weights": (0, 0, 0, 0)},
+            "weights must be 4 numbers >= 0, not all 0 (for ('circle', 'blended_circle', 'polyline', 'word')), "
+            "got (0, 0, 0, 0)",
+        ),
+        ({"points": (1, 3)}, "points must be a pair of integers 2 <= low <= high, got (1, 3)"),
+        ({"max_tries": 0}, "max_tries must be a whole number >= 1, got 0"),
     ],
 )
 def test_bad_distribution_is_rejected(kwargs, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=exactly(message)):
         PathDistribution(**kwargs)
 
 
@@ -120,7 +125,7 @@ def test_previous_action_observation_is_opt_in():
     np.testing.assert_array_equal(obs[:31], plain_obs)
     obs, *_ = extended.step(np.array([0.5, -2.0, 0.25]))
     np.testing.assert_array_equal(obs[31:], [0.5, -1.0, 0.25])  # the clipped action
-    with pytest.raises(ValueError, match="observe_previous_action must be True or False"):
+    with pytest.raises(ValueError, match=exactly("observe_previous_action must be True or False, got 1")):
         PumaTrackEnv(observe_previous_action=1)  # type: ignore[arg-type]
 
 
@@ -152,7 +157,7 @@ def test_error_integral_observation_sums_the_pose_error_and_restarts_at_zero():
         np.testing.assert_array_equal(obs_both[34:], obs[31:])  # after the previous action
         np.testing.assert_array_equal(obs_both[31:34], 0.0)
         assert 0.05 < np.abs(expected[:2]).max() < 5.0  # the +1 kg bias reads of order one, unclipped
-    with pytest.raises(ValueError, match="observe_error_integral must be True or False"):
+    with pytest.raises(ValueError, match=exactly("observe_error_integral must be True or False, got 'yes'")):
         PumaTrackEnv(observe_error_integral="yes")  # type: ignore[arg-type]
 
 
@@ -180,7 +185,10 @@ def test_error_observation_gain_scales_only_the_error_entries_before_their_clip(
     if gain > 1.0:
         assert np.abs(obs[24:30]).max() == 5.0  # the larger gain saturates within these centimetres
     for bad in (0.0, -1.0, float("nan"), "10"):
-        with pytest.raises(ValueError, match=r"error_observation_gain must be a (finite )?number"):
+        shown = "nan" if bad != bad else repr(bad)
+        with pytest.raises(
+            ValueError, match=exactly(f"error_observation_gain must be a finite number > 0, got {shown}")
+        ):
             PumaTrackEnv(error_observation_gain=bad)  # type: ignore[arg-type]
 
 
@@ -221,9 +229,11 @@ def test_reward_terms_batched_equal_one_env_each():
 
 
 def test_reward_weights_reject_bad_values():
-    with pytest.raises(ValueError, match="orientation_scale must be > 0"):
+    with pytest.raises(
+        ValueError, match=exactly("reward weight orientation_scale must be a finite number > 0 [rad], got 0.0")
+    ):
         RewardWeights(orientation_scale=0.0)
-    with pytest.raises(ValueError, match="smoothness must be a finite number >= 0"):
+    with pytest.raises(ValueError, match=exactly("reward weight smoothness must be a finite number >= 0, got -1.0")):
         RewardWeights(smoothness=-1.0)
 
 

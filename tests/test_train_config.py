@@ -87,7 +87,10 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
         ("env.action_mode=position", "env.action_mode: expected one of 'torque', 'residual', got 'position'"),
         ("env.trajectory=spiral", "env.trajectory: expected a preset name, one of ['circle'"),
         ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
-        ("env.reward_weights.position_scale=0", "env.reward_weights: reward weight position_scale must be > 0"),
+        (
+            "env.reward_weights.position_scale=0",
+            "env.reward_weights: reward weight position_scale must be a finite number > 0 [m], got 0",
+        ),
         ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
         ("env.error_observation_gain=.nan", "env.error_observation_gain: expected a finite number, got nan"),
         ("sac.target_entropy=low", "sac.target_entropy: expected a finite number or 'auto', got 'low'"),

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from messages import exactly
 
 from puma_env import trajectories as tr
 
@@ -66,15 +67,19 @@ def test_via_point_heuristic_zero_on_reversal_and_flat_segments():
 @pytest.mark.parametrize(
     "points, times, match",
     [
-        ([(0, 0, 0)], [0.0], "n >= 2"),
-        ([(0, 0, 0), (1, 1, 1)], [0.0, 0.0], "increase strictly"),
-        ([(0, 0, 0), (1, 1, 1)], [1.0, 2.0], "start at 0"),
-        ([(0, 0), (1, 1)], [0.0, 1.0], r"\(n, 3\)"),
-        ([(0, 0, 0), (1, 1, 1)], [0.0, 1.0, 2.0], "one per point"),
+        ([(0, 0, 0)], [0.0], "points must be a finite (n, 3) array with n >= 2 [rad], got shape (1, 3)"),
+        ([(0, 0, 0), (1, 1, 1)], [0.0, 0.0], "times must start at 0 and increase strictly [s], got [0.0, 0.0]"),
+        ([(0, 0, 0), (1, 1, 1)], [1.0, 2.0], "times must start at 0 and increase strictly [s], got [1.0, 2.0]"),
+        ([(0, 0), (1, 1)], [0.0, 1.0], "points must be a finite (n, 3) array with n >= 2 [rad], got shape (2, 2)"),
+        (
+            [(0, 0, 0), (1, 1, 1)],
+            [0.0, 1.0, 2.0],
+            "times must be 2 finite numbers (one per point) [s], got [0.0, 1.0, 2.0]",
+        ),
     ],
 )
 def test_via_point_spline_rejects_bad_input(points, times, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match=exactly(match)):
         tr.via_point_spline(points, times)
 
 
@@ -135,20 +140,20 @@ def test_b2_zero_move_is_a_hold_of_duration_zero():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"dq_max": (1.0, 0.0, 1.0)}, "dq_max"),
-        ({"ddq_max": (1.0, 1.0)}, "ddq_max"),
-        ({"dq_max": (1.0, float("nan"), 1.0)}, "dq_max"),
+        ({"dq_max": (1.0, 0.0, 1.0)}, "dq_max must be 3 finite numbers > 0 [rad/s], got (1.0, 0.0, 1.0)"),
+        ({"ddq_max": (1.0, 1.0)}, "ddq_max must be 3 finite numbers > 0 [rad/s^2], got (1.0, 1.0)"),
+        ({"dq_max": (1.0, float("nan"), 1.0)}, "dq_max must be 3 finite numbers > 0 [rad/s], got (1.0, nan, 1.0)"),
     ],
 )
 def test_b2_rejects_bad_limits(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match=exactly(match)):
         tr.min_duration_spline((0, 0, 0), (1, 1, 1), **kwargs)
 
 
 def test_joint_spline_rejects_gaps():
     a = tr.CubicSegment.from_boundary((0, 0, 0), (1, 1, 1), (0, 0, 0), (0, 0, 0), 0.0, 1.0)
     b = tr.CubicSegment.from_boundary((1, 1, 1), (0, 0, 0), (0, 0, 0), (0, 0, 0), 1.5, 2.0)
-    with pytest.raises(ValueError, match=r"segment 1 starts at 1\.5"):
+    with pytest.raises(ValueError, match=exactly("segment 1 starts at 1.5 but segment 0 ends at 1.0")):
         tr.JointSpline((a, b))
 
 
@@ -190,15 +195,15 @@ def test_circle_direction_and_clamping():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"radius": -0.1}, "radius"),
-        ({"angular_velocity": 0.0}, "angular_velocity"),
-        ({"center": (0.6,)}, "center"),
-        ({"turns": 0}, "turns"),
-        ({"orientation": float("inf")}, "orientation"),
+        ({"radius": -0.1}, "radius must be a finite number > 0 [m], got -0.1"),
+        ({"angular_velocity": 0.0}, "angular_velocity must be nonzero [rad/s] (its sign is the direction), got 0"),
+        ({"center": (0.6,)}, "center must be 2 finite numbers, got (0.6,)"),
+        ({"turns": 0}, "turns must be a finite number > 0 [turns], got 0"),
+        ({"orientation": float("inf")}, "orientation must be a finite number [rad], got inf"),
     ],
 )
 def test_circle_rejects_bad_parameters(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match=exactly(match)):
         tr.Circle(**kwargs)
 
 
@@ -255,7 +260,7 @@ def test_blended_circle_clockwise():
     cw = tr.blended_circle(direction=-1, turns=1.0)
     p, dp, _ = cw.sample(1.0)
     assert p[1] < 0.35 and dp[1] < 0.0
-    with pytest.raises(ValueError, match="direction"):
+    with pytest.raises(ValueError, match=exactly("direction must be 1 (ccw) or -1 (clockwise), got 2")):
         tr.blended_circle(direction=2)
 
 
@@ -300,8 +305,10 @@ def test_square_is_a_closed_square():
 
 @pytest.mark.parametrize(
     "points, match",
-    [([(0.5, 0.3)], "at least 2"), ([(0.5, 0.3), (0.5, 0.3)], "coincide"), ([(0.5, 0.3, 0.0)], r"points\[0\]")],
-)
+    [([(0.5, 0.3)], "a polyline needs at least 2 points, got 1"),
+     ([(0.5, 0.3), (0.5, 0.3)], "points[0] and points[1] coincide at (0.5, 0.3): drop the repeat"),
+     ([(0.5, 0.3, 0.0)], "points[0] must be 2 finite numbers, got (0.5, 0.3, 0.0)")],
+)  # fmt: skip
 def test_polyline_rejects_bad_points(points, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match=exactly(match)):
         tr.PolylinePath(points)

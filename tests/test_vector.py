@@ -7,6 +7,7 @@ import inspect
 import gymnasium as gym
 import numpy as np
 import pytest
+from messages import exactly
 
 import puma_env
 from puma_env.env import PumaTrackEnv
@@ -117,22 +118,22 @@ def test_each_env_may_track_its_own_trajectory():
     for _ in range(3):
         *_, single_info = single.step(np.zeros(3, np.float32))
     np.testing.assert_allclose(info["x_desired"][1], single_info["x_desired"], rtol=0, atol=1e-12)
-    with pytest.raises(ValueError, match="a sequence of 3 for num_envs=2"):
+    with pytest.raises(ValueError, match=exactly("trajectory: got a sequence of 3 for num_envs=2")):
         make_vec(2, trajectory=["circle"] * 3)
 
 
 @pytest.mark.parametrize(
     ("action", "message"),
-    [(np.zeros((2, 3)), r"actions must have shape \(3, 3\), got shape \(2, 3\)"),
-     (np.array([[0, 0, 0], [0, 0, 0], [0, np.nan, 0]]), r"action must be finite, got \[0.0, nan, 0.0\] \(env 2\)"),
-     (np.array([[0, 0, 0], [np.inf, 0, 0], [0, 0, 0]]), r"got \[inf, 0.0, 0.0\] \(env 1\)")],
+    [(np.zeros((2, 3)), "actions must have shape (3, 3), got shape (2, 3)"),
+     (np.array([[0, 0, 0], [0, 0, 0], [0, np.nan, 0]]), "action must be finite, got [0.0, nan, 0.0] (env 2)"),
+     (np.array([[0, 0, 0], [np.inf, 0, 0], [0, 0, 0]]), "action must be finite, got [inf, 0.0, 0.0] (env 1)")],
 )  # fmt: skip
 def test_bad_action_batch_raises_naming_the_env_and_steps_no_env(action, message):
     vec = make_vec(3)
     vec.reset(seed=0)
     vec.step(np.zeros((3, 3), np.float32))
     state = vec.core.plants.state.copy()
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=exactly(message)):
         vec.step(action)
     np.testing.assert_array_equal(vec.core.plants.state, state)
 
@@ -153,7 +154,9 @@ def test_a_non_finite_base_torque_names_the_env_and_steps_no_env():
     vec = make_vec(3, action_mode="residual", residual_controller=NonFiniteForEnvOne())
     vec.reset(seed=0)
     state = vec.core.plants.state.copy()
-    with pytest.raises(ValueError, match=r"non-finite torques \[0.0, 0.0, inf\] \[Nm\] \(env 1\)$"):
+    with pytest.raises(
+        ValueError, match=exactly("residual_controller returned non-finite torques [0.0, 0.0, inf] [Nm] (env 1)")
+    ):
         vec.step(np.zeros((3, 3), np.float32))
     np.testing.assert_array_equal(vec.core.plants.state, state)
 
@@ -216,9 +219,11 @@ def test_vector_env_takes_the_single_env_arguments():
     vector = list(inspect.signature(PumaTrackVectorEnv.__init__).parameters.items())[2:]
     assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector[:-1]]
     assert vector[-1][0] == "autoreset_mode"  # the vector env's own argument
-    with pytest.raises(ValueError, match="num_envs must be a whole number >= 1, got 0"):
+    with pytest.raises(ValueError, match=exactly("num_envs must be a whole number >= 1, got 0")):
         make_vec(0)
-    with pytest.raises(ValueError, match="render_mode must be None or 'rgb_array' for the vector env, got 'human'"):
+    with pytest.raises(
+        ValueError, match=exactly("render_mode must be None or 'rgb_array' for the vector env, got 'human'")
+    ):
         make_vec(2, render_mode="human")
 
 

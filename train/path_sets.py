@@ -23,6 +23,7 @@ import yaml
 from puma_env.resources import configs_dir
 from puma_env.trajectories import Trajectory, trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
+from puma_env.validation import check_whole
 
 CONFIG_DIR = configs_dir() / "paths"
 TEST_SET = CONFIG_DIR / "test.yaml"
@@ -30,8 +31,7 @@ TEST_SET = CONFIG_DIR / "test.yaml"
 
 def draw_path_set(seed: int, count: int) -> list[dict[str, Any]]:
     """``count`` feasible path configs from ``default_rng(seed)`` on the nominal plant."""
-    if count < 1:
-        raise ValueError(f"count must be >= 1, got {count}")
+    check_whole("count", count)
     rng = np.random.default_rng(seed)
     return [sample_path(rng)[1] for _ in range(count)]
 

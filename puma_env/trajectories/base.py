@@ -18,6 +18,8 @@ from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from puma_env.validation import check_number
+
 Space = Literal["joint", "task"]
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -89,21 +91,9 @@ def as_point(value: object, size: int, name: str) -> tuple[float, ...]:
 
 def as_positive(value: object, name: str, unit: str) -> float:
     """A finite number > 0 as a float."""
-    try:
-        out = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number > 0 [{unit}], got {value!r}") from None
-    if not math.isfinite(out) or out <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0 [{unit}], got {value!r}")
-    return out
+    return check_number(name, value, 0.0, strict=True, unit=unit)
 
 
 def as_finite(value: object, name: str, unit: str) -> float:
     """A finite number as a float."""
-    try:
-        out = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number [{unit}], got {value!r}") from None
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite [{unit}], got {value!r}")
-    return out
+    return check_number(name, value, unit=unit)

@@ -30,9 +30,10 @@ import mujoco
 import numpy as np
 
 from puma_env import kinematics
-from puma_env.kinematics import NEAR_SINGULAR_SIGMA, Elbow
+from puma_env.kinematics import ELBOWS, NEAR_SINGULAR_SIGMA, Elbow
 from puma_env.model import LinkLengths, joint_offsets, joint_ranges, link_lengths, load_model, torque_limits
 from puma_env.trajectories.base import Space, Trajectory, as_finite, as_positive
+from puma_env.validation import check_choice
 
 _REACH_TOL = 1e-12  # m, the tolerance of kinematics.inverse
 _DET_TOL = 1e-12  # |det J| below this: J^-1 undefined, torques unknown
@@ -190,10 +191,8 @@ def check_feasible(
     ``puma_env.model.load_model()``), IK on the ``elbow`` branch (the lab's is "down")."""
     dt = as_positive(dt, "dt", "s")
     sigma_threshold = as_finite(sigma_threshold, "sigma_threshold", "m/rad")
-    if elbow not in ("down", "up"):
-        raise ValueError(f"elbow must be 'down' or 'up', got {elbow!r}")
-    if trajectory.space not in ("joint", "task"):
-        raise ValueError(f"trajectory.space must be 'joint' or 'task', got {trajectory.space!r}")
+    check_choice("elbow", elbow, ELBOWS)
+    check_choice("trajectory.space", trajectory.space, ("joint", "task"))
     model = load_model() if model is None else model
     lengths = link_lengths(model)
     ranges, limits = joint_ranges(model), torque_limits(model)

@@ -15,7 +15,6 @@ glyph scaled horizontally to it). ``spacing`` adds a gap after every character.
 
 from __future__ import annotations
 
-import math
 import string
 from collections.abc import Mapping, Sequence
 from functools import cache
@@ -23,6 +22,7 @@ from types import MappingProxyType
 
 from puma_env.trajectories.base import as_point, as_positive
 from puma_env.trajectories.paths import DEFAULT_MAX_ACCEL, DEFAULT_MAX_SPEED, PolylinePath
+from puma_env.validation import check_number
 
 FONT = "futural"
 PRINTABLE = "".join(c for c in string.printable if c == " " or not c.isspace())
@@ -75,9 +75,7 @@ def word_points(
     x0, y0 = as_point(origin, 2, "origin")
     h = as_positive(height, "height", "m")
     box = None if width is None else as_positive(width, "width", "m")
-    gap = float(spacing)
-    if not (math.isfinite(gap) and gap >= 0.0):
-        raise ValueError(f"spacing must be a finite number >= 0 [m], got {spacing!r}")
+    gap = check_number("spacing", spacing, 0.0, unit="m")
     points: list[Point] = []
     left = x0
     for char in text:

@@ -30,6 +30,7 @@ from puma_env.trajectories.base import (
     as_positive,
     hold_outside,
 )
+from puma_env.validation import check_whole
 
 DEFAULT_MAX_SPEED = 0.2  # m/s
 DEFAULT_MAX_ACCEL = 0.5  # m/s^2
@@ -131,8 +132,7 @@ def line(
 ) -> PolylinePath:
     """From ``start`` to ``end`` and back, ``repeats`` times. The default is the horizontal diameter
     of the lab's circle, starting where the circle starts."""
-    if not isinstance(repeats, int) or isinstance(repeats, bool) or repeats < 1:
-        raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+    check_whole("repeats", repeats)
     a, b = as_point(start, 2, "start"), as_point(end, 2, "end")
     return PolylinePath((a,) + (b, a) * repeats, orientation, max_speed, max_accel)
 

@@ -44,6 +44,7 @@ from puma_env.trajectories.feasibility import check_feasible
 from puma_env.trajectories.letters import LETTERS, word_points
 from puma_env.trajectories.paths import segment_duration
 from puma_env.trajectories.presets import trajectory_from_config
+from puma_env.validation import check_number, check_whole
 
 PathKind = Literal["circle", "blended_circle", "polyline", "word"]
 PATH_KINDS: tuple[PathKind, ...] = ("circle", "blended_circle", "polyline", "word")
@@ -103,11 +104,8 @@ class PathDistribution:
             if not (isinstance(lo, int) and isinstance(hi, int) and low <= lo <= hi):
                 raise ValueError(f"{name} must be a pair of integers {low} <= low <= high, got {getattr(self, name)!r}")
         for name in ("min_segment", "max_speed", "max_accel"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        if not (isinstance(self.max_tries, int) and self.max_tries >= 1):
-            raise ValueError(f"max_tries must be an integer >= 1, got {self.max_tries!r}")
+            check_number(name, getattr(self, name), 0.0, strict=True)
+        check_whole("max_tries", self.max_tries)
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any]) -> PathDistribution:

@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterator, Sequence
 from datetime import datetime
 from pathlib import Path
 
+from puma_env.validation import whole_rule
 from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
@@ -255,7 +256,7 @@ def _main(argv: Sequence[str] | None) -> int:
         named = [] if args.trajectory and args.scenarios is None else select_scenarios(_names(args.scenarios))
         scenarios = compose(named, args.trajectory, plant)
         if args.n_seeds is not None and args.n_seeds < 1:
-            raise UsageError(f"--n-seeds must be >= 1, got {args.n_seeds}")
+            raise UsageError(f"--n-seeds must be {whole_rule(1)}, got {args.n_seeds}")
         seeds = list(range(args.n_seeds)) if args.n_seeds else list(dict.fromkeys(args.seeds or [0]))
         if any(s < 0 for s in seeds):
             raise UsageError(f"--seeds must be integers >= 0, got {seeds}")

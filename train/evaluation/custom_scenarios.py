@@ -20,6 +20,7 @@ import gymnasium as gym
 
 import puma_env
 from puma_env.trajectories import PRESET_NAMES, trajectory_from_config
+from puma_env.validation import number_rule
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
 from train.evaluation.scenarios import Scenario
 from train.evaluation.specs import UsageError
@@ -36,7 +37,7 @@ class PlantOptions:
     def __post_init__(self) -> None:
         for flag, value in self._flags():
             if value is not None and not (math.isfinite(value) and value >= 0.0):
-                raise UsageError(f"{flag} must be a finite number >= 0, got {value}")
+                raise UsageError(f"{flag} must be {number_rule(0.0)}, got {value}")
 
     def _flags(self) -> tuple[tuple[str, float | None], ...]:
         return (

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from puma_env.validation import whole_rule
 from train.evaluation.scorecard import read_scorecard
 
 Key = tuple[str, str, int]
@@ -59,7 +60,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--digits", type=int, default=3, help="significant digits a number must agree to")
     args = parser.parse_args(argv)
     if args.digits < 1:
-        parser.error(f"--digits must be >= 1, got {args.digits}")
+        parser.error(f"--digits must be {whole_rule(1)}, got {args.digits}")
     try:
         old, new = rows(args.old), rows(args.new)
     except (OSError, ValueError) as error:

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from puma_env.resources import configs_dir
+from puma_env.validation import whole_rule
 from train.training.artifacts import EVAL_COLUMNS
 from train.training.config import dump_config, load_config, reference, resumed_config
 
@@ -142,7 +143,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             runs = seed_runs(config.out_dir, args.seeds)
             if args.jobs < 1:
-                raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+                raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
             check_seed_folders(runs)
         except ValueError as error:
             _fail(error)

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from puma_env.validation import whole_rule
 from train.training.artifacts import RunPaths, check_unlocked
 
 
@@ -58,7 +59,7 @@ def command(config: str, run: SeedRun, overrides: Sequence[str], resume: bool) -
 def run_seeds(config: str, runs: Sequence[SeedRun], overrides: Sequence[str], resume: bool, jobs: int) -> int:
     """Run every seed, ``jobs`` at a time; print one line per seed as it starts and ends."""
     if jobs < 1:
-        raise ValueError(f"--jobs must be >= 1, got {jobs}")
+        raise ValueError(f"--jobs must be {whole_rule(1)}, got {jobs}")
     pending = list(runs)
     running: list[tuple[SeedRun, subprocess.Popen[bytes], float]] = []
     status = 0

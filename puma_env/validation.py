@@ -1,0 +1,58 @@
+"""One wording for each kind of refused argument, so that the same mistake reads the same in the
+env, the model, the trajectories, the feasibility check, the course simulator and the controllers:
+
+* a number: ``NAME must be a finite number [>= | > BOUND] [[UNIT]], got VALUE``
+  (e.g. ``friction_scale must be a finite number >= 0, got nan``);
+* a whole number: ``NAME must be a whole number >= BOUND, got VALUE``;
+* a choice: ``NAME must be one of ['a', 'b'], got VALUE``.
+
+The ``*_rule`` functions give the expectation alone, for messages raised as something else than a
+``ValueError`` (a command line's usage error) or naming a value in their own way."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from numbers import Integral
+from typing import Any
+
+
+def number_rule(minimum: float | None = None, strict: bool = False, unit: str = "") -> str:
+    """What a number must be, as the messages say it: ``a finite number > 0 [m]``."""
+    bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+    return f"a finite number{bound}" + (f" [{unit}]" if unit else "")
+
+
+def check_number(name: str, value: Any, minimum: float | None = None, strict: bool = False, unit: str = "") -> float:
+    """``value`` as a float: a real number (not a bool or a string), finite, ``>= minimum`` (``>``
+    when ``strict``); else a ValueError in the one wording (``number_rule``)."""
+    rule = number_rule(minimum, strict, unit)
+    if isinstance(value, (bool, str, bytes)):
+        raise ValueError(f"{name} must be {rule}, got {value!r}")
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {rule}, got {value!r}") from None
+    if not math.isfinite(out) or (minimum is not None and (out < minimum or (strict and out == minimum))):
+        shown = value if type(value) in (int, float) else out  # as given; a NumPy scalar as its float
+        raise ValueError(f"{name} must be {rule}, got {shown!r}")
+    return out
+
+
+def whole_rule(minimum: int) -> str:
+    """What a count must be, as the messages say it: ``a whole number >= 1``."""
+    return f"a whole number >= {minimum}"
+
+
+def check_whole(name: str, value: Any, minimum: int = 1) -> int:
+    """``value`` as an int: an integer (Python's or NumPy's, not a bool) ``>= minimum``."""
+    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
+        raise ValueError(f"{name} must be {whole_rule(minimum)}, got {value!r}")
+    return int(value)
+
+
+def check_choice(name: str, value: Any, choices: Sequence[str]) -> str:
+    """``value`` when it is one of ``choices``."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
+    return value
