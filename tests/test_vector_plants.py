@@ -101,8 +101,8 @@ def test_a_frozen_env_costs_no_physics_and_repeats_its_last_step():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"payload": [0.0, -1.0]}, "payload must be a finite number >= 0.0, got -1.0 (env 1)"),
-        ({"friction_scale": [1.0, float("nan")]}, "friction_scale must be a finite number >= 0.0, got nan (env 1)"),
+        ({"payload": [0.0, -1.0]}, "payload must be a finite number >= 0, got -1.0 (env 1)"),
+        ({"friction_scale": [1.0, float("nan")]}, "friction_scale must be a finite number >= 0, got nan (env 1)"),
         ({"torque_noise_scale": [0.0, 0.1, 0.2]}, "torque_noise_scale: a sequence must have num_envs=2 entries, got 3"),
         ({"plant": ["default", "puma"]}, "plant must be one of ['default', 'pumasim'], got 'puma' (env 1)"),
         (
