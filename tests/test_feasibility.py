@@ -25,9 +25,11 @@ def test_rejects_a_circle_out_of_reach_with_when_and_the_worst_sample():
     # its far point (direction beta) overshoots, and it is out of reach within gamma of beta.
     omega, c = 2 * math.pi / 5, math.hypot(0.6, 0.35 - L3)
     worst = c + 0.5 - (L1 + L2)
-    assert -report.min_reach_margin.value == pytest.approx(worst, abs=2e-4)
+    # The worst sample lies at most dt / 2 = 5 ms from the far point: 0.5 (1 - cos(omega dt / 2)) = 1e-5 m
+    # below it at most (3.6e-6 here), 5 ms away in time at most (4.1 ms here).
+    assert -report.min_reach_margin.value == pytest.approx(worst, abs=1e-5)
     beta = math.atan2(0.35 - L3, 0.6)  # reached at t = beta / omega
-    assert report.min_reach_margin.time == pytest.approx(beta / omega, abs=0.011)
+    assert report.min_reach_margin.time == pytest.approx(beta / omega, abs=0.005)
     gamma = math.acos(((L1 + L2) ** 2 - c**2 - 0.5**2) / (2 * 0.5 * c))
     leaves, returns = math.floor((beta + gamma) / omega / 0.01), math.ceil((beta - gamma + 2 * math.pi) / omega / 0.01)
     assert report.problems[0].startswith(
@@ -107,7 +109,7 @@ def test_accepts_the_lab_circle_and_blended_circles():
         report.raise_if_infeasible()
         # the far point of the wrist circle: L1 + L2 - (|c_wrist| + r), with c_wrist = (0.6, 0.35 - L3)
         expected = L1 + L2 - (math.hypot(0.6, 0.35 - L3) + 0.2)
-        assert report.min_reach_margin.value == pytest.approx(expected, abs=1e-4)
+        assert report.min_reach_margin.value == pytest.approx(expected, abs=1e-5)  # sampled: 2.0e-6 here
         assert report.min_sigma.value > kinematics.NEAR_SINGULAR_SIGMA
         assert report.min_joint_margin.value > 0.0
         assert 0.0 < report.max_torque_ratio.value < 1.0
@@ -154,7 +156,8 @@ def test_torques_of_a_task_trajectory_match_the_joint_motion():
         q_m, q_0, q_p = (kinematics.inverse(circle.sample(s)[0]) for s in (t - h, t, t + h))
         data.qpos[:], data.qvel[:], data.qacc[:] = q_0, (q_p - q_m) / (2 * h), (q_p - 2 * q_0 + q_m) / h**2
         mujoco.mj_inverse(model, data)
-        np.testing.assert_allclose(report.torque[k], data.qfrc_inverse, atol=2e-2)
+        # Central differences of the IK with h = 1e-4 s: 4.4e-7 Nm from the analytic derivatives here.
+        np.testing.assert_allclose(report.torque[k], data.qfrc_inverse, rtol=0, atol=5e-6)
 
 
 def test_rejects_too_much_torque():
@@ -182,7 +185,7 @@ def test_rejects_leaving_a_joint_range():
     move = tr.min_duration_spline((0, 0, 0), (0, 0, hi + 0.2))
     report = tr.check_feasible(move)
     assert not report.ok
-    assert report.min_joint_margin.joint == 2 and report.min_joint_margin.value == pytest.approx(-0.2, abs=1e-3)
+    assert report.min_joint_margin.joint == 2 and report.min_joint_margin.value == pytest.approx(-0.2, abs=1e-12)
     with pytest.raises(
         ValueError, match=r"joint 3 leaves its range \[-1\.7453, 1\.7453\] rad at t=.* 0\.2000 rad above"
     ):

@@ -129,12 +129,13 @@ def test_forward_and_jacobian_match_mujoco() -> None:
         z_axis = data.site_xmat[site].reshape(3, 3)[:, 2]
         mj_pose = np.array([pos[0], pos[2], np.arctan2(z_axis[0], z_axis[2])])
         pose = kin.forward(q)
-        np.testing.assert_allclose(pose[:2], mj_pose[:2], rtol=0, atol=1e-9)
-        assert abs(_wrap(pose[2] - mj_pose[2])) < 1e-9
+        # The same maths as MuJoCo's: 4.4e-16 m apart at most over these 120 configurations.
+        np.testing.assert_allclose(pose[:2], mj_pose[:2], rtol=0, atol=1e-12)
+        assert abs(_wrap(pose[2] - mj_pose[2])) < 1e-12
         assert abs(pos[1]) < 1e-12  # the arm stays in the world x-z plane
         mujoco.mj_jacSite(model, data, jacp, jacr, site)
         mj_jac = np.stack([jacp[0], jacp[2], jacr[1]])
-        np.testing.assert_allclose(kin.jacobian(q), mj_jac, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(kin.jacobian(q), mj_jac, rtol=0, atol=1e-12)
 
 
 # --- derivatives --------------------------------------------------------------------------------
@@ -153,7 +154,7 @@ def test_jacobian_dot_matches_central_differences() -> None:
     for q in _random_q(rng, 30):
         dq = rng.uniform(-3.0, 3.0, size=3)
         numeric = (kin.jacobian(q + dq * h) - kin.jacobian(q - dq * h)) / (2 * h)
-        np.testing.assert_allclose(kin.jacobian_dot(q, dq), numeric, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(kin.jacobian_dot(q, dq), numeric, rtol=0, atol=5e-9)  # 3.1e-10 here
     # A resting arm has no J-dot.
     np.testing.assert_array_equal(kin.jacobian_dot(Q_APPROACH, np.zeros(3)), np.zeros((3, 3)))
 
@@ -167,8 +168,8 @@ def test_inverse_round_trip_on_both_branches() -> None:
     for elbow in ("down", "up"):
         solutions = kin.inverse(targets, elbow=elbow)
         reached = kin.forward(solutions)
-        np.testing.assert_allclose(reached[:, :2], targets[:, :2], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(_wrap(reached[:, 2] - targets[:, 2]), 0.0, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(reached[:, :2], targets[:, :2], rtol=0, atol=1e-12)  # 4.4e-16 m here
+        np.testing.assert_allclose(_wrap(reached[:, 2] - targets[:, 2]), 0.0, rtol=0, atol=1e-12)
         # "down" has the elbow angle q2 below pi/2, "up" above (mod 2 pi).
         q2 = _wrap(solutions[:, 1] - np.pi / 2)
         assert np.all(q2 <= 1e-9) if elbow == "down" else np.all(q2 >= -1e-9)
@@ -177,7 +178,7 @@ def test_inverse_round_trip_on_both_branches() -> None:
     for elbow, mask in (("down", down), ("up", ~down)):
         assert mask.any()
         back = kin.inverse(targets[mask], elbow=elbow)
-        np.testing.assert_allclose(_wrap(back - qs[mask]), 0.0, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(_wrap(back - qs[mask]), 0.0, rtol=0, atol=1e-12)  # 6.2e-15 here
 
 
 def test_inverse_of_the_lab_approach_configuration() -> None:

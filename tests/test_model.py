@@ -78,19 +78,30 @@ def _hand_gravity_torque(
     return G * (m1 * dh_upper + m2 * dh_fore + m3 * dh_wrist + payload * dh_tip)
 
 
-def test_lumped_masses_and_coms_from_the_prm_rows() -> None:
-    np.testing.assert_allclose([M_UPPER, M_FORE, M_WRIST], [17.4, 6.86, 0.63], rtol=0, atol=1e-12)
-    np.testing.assert_allclose([C_UPPER, C_FORE, C_WRIST], [0.068, 0.177677, 0.039492], rtol=0, atol=1e-6)
+# The XML writes the centres of mass and inertias to six decimals: half a unit of the last one.
+XML_ROUNDING = 5e-7
+# The hand computation against MuJoCo's gravity torque: they agree to 1.6e-6 (relative; the XML's
+# rounded centres of mass), so 2e-5 (over ten times that) fails a lumped mass or com off by 0.01 %.
+GRAVITY_RTOL = 2e-5
+
+
+def test_compiled_links_are_the_hand_lumping_of_the_prm_rows() -> None:
+    model = pm.load_model()
+    masses = [model.body(b).mass[0] for b in ("upper_arm", "forearm", "wrist")]
+    # Each com on its link's axis: x for the upper arm, z for the forearm and the wrist.
+    coms = [model.body("upper_arm").ipos[0], model.body("forearm").ipos[2], model.body("wrist").ipos[2]]
+    np.testing.assert_allclose(masses, [M_UPPER, M_FORE, M_WRIST], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(coms, [C_UPPER, C_FORE, C_WRIST], rtol=0, atol=XML_ROUNDING)
 
 
 @pytest.mark.parametrize("q", [np.zeros(3), Q_APPROACH, np.array([-0.7, 1.9, 0.8])])
 def test_gravity_torque_matches_the_hand_computation(q: np.ndarray) -> None:
     mine = _gravity_torque(pm.load_model(), q)
     hand = _hand_gravity_torque(q)
-    np.testing.assert_allclose(mine, hand, rtol=0.01, atol=1e-9)
+    np.testing.assert_allclose(mine, hand, rtol=GRAVITY_RTOL, atol=1e-9)
     if not q.any():
-        # q = 0: only the shoulder carries the horizontal upper arm, g (m1 c1 + (m2 + m3) L1).
-        assert mine[0] == pytest.approx(-G * (M_UPPER * C_UPPER + (M_FORE + M_WRIST) * L1), rel=0.01)
+        # q = 0: only the shoulder carries the horizontal upper arm, g (m1 c1 + (m2 + m3) L1): exact.
+        assert mine[0] == pytest.approx(-G * (M_UPPER * C_UPPER + (M_FORE + M_WRIST) * L1), rel=1e-12)
 
 
 # --- the seed's and the course files' numbers -----------------------------------------------------
@@ -181,11 +192,11 @@ def test_inertial_numbers_are_the_lumped_links() -> None:
         zip(("upper_arm", "forearm", "wrist"), provenance.lumped_links(), strict=True)
     ):
         b = model.body(body)
-        assert b.mass[0] == pytest.approx(link.mass, abs=1e-6)
+        assert b.mass[0] == pytest.approx(link.mass, abs=1e-12)
         along_axis = [link.com, 0.0, 0.0] if index == 0 else [0.0, 0.0, link.com]
-        np.testing.assert_allclose(b.ipos, along_axis, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(b.ipos, along_axis, rtol=0, atol=XML_ROUNDING)
         np.testing.assert_allclose(b.iquat, [1.0, 0.0, 0.0, 0.0], rtol=0, atol=1e-12)
-        np.testing.assert_allclose(b.inertia, provenance.diaginertia(index, link), rtol=0, atol=1e-6)
+        np.testing.assert_allclose(b.inertia, provenance.diaginertia(index, link), rtol=0, atol=XML_ROUNDING)
     assert model.body(pm.PAYLOAD_BODY).mass[0] == 0.0
 
 
@@ -222,9 +233,9 @@ def test_payload_adds_its_mass_and_gravity(payload: float) -> None:
     for q in (np.zeros(3), Q_APPROACH):
         shift = _gravity_torque(loaded, q) - _gravity_torque(nominal, q)
         expected = _hand_gravity_torque(q, masses=(0.0, 0.0, 0.0), payload=payload)
-        np.testing.assert_allclose(shift, expected, rtol=0.01, atol=1e-9)
+        np.testing.assert_allclose(shift, expected, rtol=1e-12, atol=1e-12)  # a point mass: exact to rounding
         np.testing.assert_allclose(
-            _gravity_torque(loaded, q), _hand_gravity_torque(q, payload=payload), rtol=0.01, atol=1e-9
+            _gravity_torque(loaded, q), _hand_gravity_torque(q, payload=payload), rtol=GRAVITY_RTOL, atol=1e-9
         )
 
 

@@ -70,9 +70,10 @@ def test_jacobians_match_finite_differences():
     fd_jac = np.stack(
         [(kinematics.forward(q + steps[k]) - kinematics.forward(q - steps[k])) / (2 * h) for k in range(3)], axis=-1
     )
-    np.testing.assert_allclose(kinematics.jacobian(q), fd_jac, atol=1e-8)
+    # Central differences at h = 1e-6: rounding of order 1e-10 (3.0e-10, 1.1e-10 and 9.2e-11 here).
+    np.testing.assert_allclose(kinematics.jacobian(q), fd_jac, rtol=0, atol=5e-9)
     fd_jdot = (kinematics.jacobian(q + h * dq) - kinematics.jacobian(q - h * dq)) / (2 * h)
-    np.testing.assert_allclose(kinematics.jacobian_dot(q, dq), fd_jdot, atol=1e-7)
+    np.testing.assert_allclose(kinematics.jacobian_dot(q, dq), fd_jdot, rtol=0, atol=2e-9)
     nominal = NominalModel()
 
     def centres(qs):
@@ -81,4 +82,4 @@ def test_jacobians_match_finite_differences():
 
     jac_x, jac_z, _, _ = nominal.com_jacobians(q)
     fd_com = np.stack([(centres(q + steps[k]) - centres(q - steps[k])) / (2 * h) for k in range(3)], axis=-1)
-    np.testing.assert_allclose(np.stack([jac_x, jac_z], axis=-2), fd_com, atol=1e-8)
+    np.testing.assert_allclose(np.stack([jac_x, jac_z], axis=-2), fd_com, rtol=0, atol=1e-9)

@@ -103,7 +103,7 @@ def test_estimate_converges_to_a_payload_gravity_torque():
     error = np.abs(run["estimate"][after] - expected).max(axis=1)
     assert error.max() <= 0.01 * np.abs(expected).max()
     assert np.abs(run["estimate"][0]).max() == 0.0  # no estimate before one step is measured
-    np.testing.assert_allclose(run["q"][-1], q_star, atol=1e-6)
+    np.testing.assert_allclose(run["q"][-1], q_star, atol=1e-8)  # 9.6e-10 rad after the 100 steps
 
 
 def test_estimate_stays_zero_with_a_perfect_model_and_no_disturbance():

@@ -36,7 +36,8 @@ def test_preset_velocity_is_continuous_and_the_derivative_of_position(name):
     v_minus, a_minus = traj.sample(inner - h)[1:]
     smooth = np.all(np.abs(a_plus - a_minus) < 1e-4, axis=1)
     assert smooth.mean() > 0.99
-    np.testing.assert_allclose(((v_plus - v_minus) / (2 * h))[smooth], traj.sample(inner)[2][smooth], atol=1e-5)
+    # 2.3e-7 at most over the presets (central differences at h = 1e-6)
+    np.testing.assert_allclose(((v_plus - v_minus) / (2 * h))[smooth], traj.sample(inner)[2][smooth], atol=5e-6)
 
 
 @pytest.mark.parametrize("name", ALL_PRESETS)

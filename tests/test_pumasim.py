@@ -66,9 +66,10 @@ def test_puma_jacobians_match_central_differences() -> None:
     numeric = np.stack(
         [(kin.forward_puma(q + eps * e) - kin.forward_puma(q - eps * e)) / (2 * eps) for e in np.eye(3)], axis=-1
     )
-    np.testing.assert_allclose(kin.jacobian_puma(q), numeric, atol=1e-8)
+    # Central differences at eps = 1e-6: 8.2e-11 and 5.4e-11 from the analytic ones here.
+    np.testing.assert_allclose(kin.jacobian_puma(q), numeric, rtol=0, atol=1e-9)
     numeric_dot = (kin.jacobian_puma(q + eps * dq) - kin.jacobian_puma(q - eps * dq)) / (2 * eps)
-    np.testing.assert_allclose(kin.jacobian_dot_puma(q, dq), numeric_dot, atol=1e-7)
+    np.testing.assert_allclose(kin.jacobian_dot_puma(q, dq), numeric_dot, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("elbow", ["down", "up"])

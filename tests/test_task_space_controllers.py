@@ -29,7 +29,8 @@ def test_osc_torque_equals_mujoco_reference(circles, friction):
     for t, q, dq in states_near(circles, [0.7, 6.3, 12.0, 17.5], np.random.default_rng(2)):
         expected = osc_reference(t, q, dq, circles, friction=friction)
         assert np.all(np.abs(expected) < torque_limits())
-        np.testing.assert_allclose(ctrl(t, q, dq), expected, rtol=1e-7, atol=1e-7)
+        # Two computations of the same law: 5.0e-10 Nm (9.3e-11 relative) apart at most here.
+        np.testing.assert_allclose(ctrl(t, q, dq), expected, rtol=1e-9, atol=5e-9)
         assert not ctrl.saturated.any()
 
 
@@ -86,7 +87,7 @@ def test_damped_task_inertia_is_the_damped_inverse_on_every_pose():
     expected = damped_inverse(0.5 * (a + a.swapaxes(-1, -2)), floor)
     lam = damped_task_inertia(jac, mass, floor)
     np.testing.assert_allclose(lam[[0, 1, 4]], np.linalg.inv(a[[0, 1, 4]]), rtol=1e-9)
-    np.testing.assert_allclose(lam, expected, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(lam, expected, rtol=1e-9, atol=1e-7)  # 6.4e-9 apart here
     assert np.linalg.eigvalsh(lam).max() <= 1 / floor * (1 + 1e-9)
     # Without the singular row, every row but the one below the floor takes the certified path.
     regular = [0, 1, 2, 4]
@@ -119,7 +120,7 @@ def test_osc_holds_the_end_pose_after_the_trajectory(circles):
     q0 = kinematics.inverse(circle.sample(0.0)[0])
     errors, _, qs = closed_loop(OperationalSpaceController(), circle, circle.duration + 1.0, q0)
     end = kinematics.forward(qs[-1])[:2]
-    np.testing.assert_allclose(end, circle.sample(circle.duration)[0][:2], atol=1e-3)
+    np.testing.assert_allclose(end, circle.sample(circle.duration)[0][:2], atol=5e-4)  # 4.5e-5 m here
     assert errors[-1] < 1e-3
 
 

@@ -224,7 +224,7 @@ def test_c4_profile_values_and_bounds():
     assert np.all(np.abs(accel) <= 2 * PI / 25 + 1e-12)
     assert np.all(np.diff(beta) >= 0.0)
     assert np.max(np.abs(np.diff(rate))) <= 2 * PI / 25 * 1e-3 + 1e-12  # the rate is continuous
-    np.testing.assert_allclose(np.gradient(beta, t)[1:-1], rate[1:-1], atol=2e-3)
+    np.testing.assert_allclose(np.gradient(beta, t)[1:-1], rate[1:-1], atol=1e-3)  # 6.3e-5 here (1 ms steps)
 
 
 def test_c4_profile_triangular_when_the_turns_are_too_few():
