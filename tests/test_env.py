@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from messages import exactly
+from twins import NOISY, assert_same_outputs, assert_untouched
 
 import puma_env
 from puma_env.env import OBS_SIZE, PumaTrackEnv, RewardWeights
@@ -98,15 +99,19 @@ def test_reward_is_sum_of_terms_and_info_keys():
      ([0, 0], r"^action must have shape \(3,\), got shape \(2,\)$"),
      (np.zeros((1, 3)), r"^action must have shape \(3,\), got shape \(1, 3\)$")],
 )  # fmt: skip
-def test_bad_action_raises_and_leaves_state(action, message):
-    env = make()
-    env.reset(seed=0)
-    env.step(np.zeros(3))
+def test_bad_action_raises_and_changes_nothing(action, message):
+    # With every noise on: the refused call draws no random number and counts no step.
+    env, twin = make(**NOISY), make(**NOISY)
+    for e in (env, twin):
+        e.reset(seed=0)
+        e.step(np.full(3, 0.1))
     qpos, qvel, time = env.data.qpos.copy(), env.data.qvel.copy(), env.data.time
     with pytest.raises(ValueError, match=message):
         env.step(np.asarray(action, dtype=float))
     assert np.array_equal(env.data.qpos, qpos) and np.array_equal(env.data.qvel, qvel)
     assert env.data.time == time
+    assert_untouched(env, twin)
+    assert_same_outputs(env.step(np.full(3, -0.2)), twin.step(np.full(3, -0.2)))
 
 
 def test_truncates_at_trajectory_end():
@@ -202,13 +207,17 @@ def test_residual_mode_zero_action_applies_base_torque():
     np.testing.assert_allclose(info["torque"], base.tau + 0.1 * env.torque_limits)
 
 
-def test_a_non_finite_base_torque_raises_and_leaves_state():
-    env = make(action_mode="residual", residual_controller=ConstantController([np.nan, 0.0, 0.0]))
+def test_a_non_finite_base_torque_raises_and_changes_nothing():
+    base = ConstantController([np.nan, 0.0, 0.0])
+    env = make(action_mode="residual", residual_controller=base, **NOISY)
+    twin = make(action_mode="residual", residual_controller=ConstantController([1.0, 0.0, 0.0]), **NOISY)
     env.reset(seed=0)
-    state = env.unwrapped.core.plants.state.copy()
+    twin.reset(seed=0)
     with pytest.raises(ValueError, match=r"^residual_controller returned non-finite torques \[nan, 0.0, 0.0\] \[Nm\]$"):
         env.step(np.zeros(3))
-    np.testing.assert_array_equal(env.unwrapped.core.plants.state, state)
+    assert_untouched(env, twin)
+    base.tau[:] = (1.0, 0.0, 0.0)  # the base controller mended: the next step is the twin's
+    assert_same_outputs(env.step(np.full(3, 0.1)), twin.step(np.full(3, 0.1)))
 
 
 def test_domain_randomization_draws_per_episode():

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from messages import exactly
+from twins import assert_same_outputs, assert_untouched
 
 import puma_env
 from puma_env.env import PumaTrackEnv
@@ -128,37 +129,48 @@ def test_each_env_may_track_its_own_trajectory():
      (np.array([[0, 0, 0], [0, 0, 0], [0, np.nan, 0]]), "action must be finite, got [0.0, nan, 0.0] (env 2)"),
      (np.array([[0, 0, 0], [np.inf, 0, 0], [0, 0, 0]]), "action must be finite, got [inf, 0.0, 0.0] (env 1)")],
 )  # fmt: skip
-def test_bad_action_batch_raises_naming_the_env_and_steps_no_env(action, message):
-    vec = make_vec(3)
-    vec.reset(seed=0)
-    vec.step(np.zeros((3, 3), np.float32))
-    state = vec.core.plants.state.copy()
+def test_bad_action_batch_raises_naming_the_env_and_changes_nothing(action, message):
+    # With every noise on: the refused call steps no env, draws no random number and counts no step.
+    vec, twin = make_vec(3, **NOISY), make_vec(3, **NOISY)
+    for v in (vec, twin):
+        v.reset(seed=0)
+        v.step(np.full((3, 3), 0.1, np.float32))
     with pytest.raises(ValueError, match=exactly(message)):
         vec.step(action)
-    np.testing.assert_array_equal(vec.core.plants.state, state)
+    assert_untouched(vec, twin)
+    after = np.full((3, 3), -0.2, np.float32)
+    assert_same_outputs(vec.step(after), twin.step(after))
 
 
 class NonFiniteForEnvOne:
-    """A batched base controller whose torque for env 1 is not finite."""
+    """A batched base controller whose torque for env 1 is not finite (until ``broken`` is False)."""
+
+    def __init__(self, broken: bool = True) -> None:
+        self.broken = broken
 
     def reset(self, trajectories, env_ids):
         pass
 
     def __call__(self, t, q, dq):
         tau = np.zeros_like(q)
-        tau[1, 2] = np.inf
+        tau[1, 2] = np.inf if self.broken else 0.0
         return tau
 
 
-def test_a_non_finite_base_torque_names_the_env_and_steps_no_env():
-    vec = make_vec(3, action_mode="residual", residual_controller=NonFiniteForEnvOne())
+def test_a_non_finite_base_torque_names_the_env_and_changes_nothing():
+    base = NonFiniteForEnvOne()
+    vec = make_vec(3, action_mode="residual", residual_controller=base, **NOISY)
+    twin = make_vec(3, action_mode="residual", residual_controller=NonFiniteForEnvOne(broken=False), **NOISY)
     vec.reset(seed=0)
-    state = vec.core.plants.state.copy()
+    twin.reset(seed=0)
     with pytest.raises(
         ValueError, match=exactly("residual_controller returned non-finite torques [0.0, 0.0, inf] [Nm] (env 1)")
     ):
         vec.step(np.zeros((3, 3), np.float32))
-    np.testing.assert_array_equal(vec.core.plants.state, state)
+    assert_untouched(vec, twin)
+    base.broken = False  # mended: the next step is the twin's
+    after = np.full((3, 3), 0.1, np.float32)
+    assert_same_outputs(vec.step(after), twin.step(after))
 
 
 def test_unstable_env_terminates_alone(tmp_path, monkeypatch):
