@@ -103,6 +103,12 @@ class PumaTrackEnv(gym.Env):
     g is ``error_observation_gain`` (1 by default): a larger g resolves finer errors and saturates
     sooner (the pose error at 0.1 / g m or rad, the velocity error at 1 / g m/s or rad/s).
 
+    The bounds stay infinite (Gymnasium's checker warns that they are "probably too low/high"):
+    the joint and tip velocities have no bound the env could promise short of clipping them, which
+    would hide a falling arm; SB3 never reads an observation space's bounds; and SB3's ``load(...,
+    env=env)`` refuses an env whose observation space differs from the saved one, so bounding it
+    would break every policy saved on this env (the shipped ones in ``policies/`` among them).
+
     ## Rewards
 
     ``reward = reward_position + reward_orientation + reward_effort + reward_smoothness``

@@ -7,7 +7,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from messages import exactly
+from messages import GYMNASIUM_CHECKER_WARNINGS, exactly, recorded_warnings
 
 import puma_env
 from puma_env.env import OBS_SIZE, PREVIOUS_ACTION_OBS_SIZE, PumaTrackEnv
@@ -109,9 +109,9 @@ def test_random_env_passes_both_env_checkers():
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
-    with pytest.warns(UserWarning, match="not having a spec"):
-        gym_check(PumaTrackEnv(trajectory="random", observe_previous_action=True))
-    sb3_check(PumaTrackEnv(trajectory="random"), warn=True)
+    checked = recorded_warnings(lambda: gym_check(PumaTrackEnv(trajectory="random", observe_previous_action=True)))
+    assert checked == GYMNASIUM_CHECKER_WARNINGS
+    assert recorded_warnings(lambda: sb3_check(PumaTrackEnv(trajectory="random"), warn=True)) == set()
 
 
 def test_previous_action_observation_is_opt_in():
