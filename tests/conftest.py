@@ -6,6 +6,7 @@ Every test starts in its own empty folder, so nothing it writes (puma-eval's ``r
 ``MUJOCO_LOG.TXT``) lands in the checkout and no test depends on where pytest was started.
 """
 
+import ctypes.util
 import os
 
 import pytest
@@ -14,11 +15,17 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch and OpenBLAS when they load, and by subprocesses
 
 
+EGL_MISSING = "libEGL is not installed: rendering offscreen with MUJOCO_GL=egl needs it (Debian: apt install libegl1)"
+
+
 def pytest_collection_modifyitems(items):
     """Under ``--dist loadgroup`` the tests that share a module- or class-scoped fixture (a training
     run, a benchmark run) go to one worker, so it is built once; every other test goes wherever a
-    worker is free."""
+    worker is free. Tests marked ``needs_egl`` are skipped, saying why, where libEGL is missing."""
+    no_egl = ctypes.util.find_library("EGL") is None
     for item in items:
+        if no_egl and item.get_closest_marker("needs_egl"):
+            item.add_marker(pytest.mark.skip(reason=EGL_MISSING))
         info = getattr(item, "_fixtureinfo", None)  # pytest's record of the fixtures an item uses
         if info is None:
             continue

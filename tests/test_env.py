@@ -24,6 +24,7 @@ def make(**kwargs) -> PumaTrackEnv:
     return gym.make(puma_env.ENV_ID, **kwargs).unwrapped
 
 
+@pytest.mark.needs_egl
 def test_gymnasium_check_env_with_rendering():
     from gymnasium.utils.env_checker import check_env
 
@@ -242,6 +243,7 @@ def test_domain_randomization_draws_per_episode():
     assert len(seen) == 4
 
 
+@pytest.mark.needs_egl
 def test_rgb_render_shows_the_arm():
     env = make(render_mode="rgb_array", width=200, height=150)
     env.reset(seed=0)

@@ -2,7 +2,8 @@
 
 Every case runs in a subprocess with its own environment variables: MuJoCo reads ``MUJOCO_GL``
 when it is imported, and a failure that aborts must not take pytest down with it. The viewer under
-Xvfb needs a display server, so it is marked ``slow``: ``pytest -m slow`` runs it (CI does).
+Xvfb needs a display server, so it is marked ``slow``: ``pytest -m slow`` runs it (CI does). What
+renders through EGL is marked ``needs_egl``: skipped, saying why, where libEGL is missing.
 """
 
 from __future__ import annotations
@@ -100,6 +101,7 @@ def test_osmesa_without_its_library_is_an_error_naming_the_backend():
     assert "the OpenGL backend failed (MUJOCO_GL=osmesa" in out and "libosmesa6" in out
 
 
+@pytest.mark.needs_egl
 def test_egl_renders_without_display():
     proc = run("rgb_array", {"MUJOCO_GL": "egl"})
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -134,13 +136,14 @@ def xvfb_display(tmp_path):
 
 
 @pytest.mark.slow  # needs a display server
-@pytest.mark.parametrize("backend", [None, "egl"])
+@pytest.mark.parametrize("backend", [None, pytest.param("egl", marks=pytest.mark.needs_egl)])
 def test_human_opens_the_viewer_under_xvfb(backend, xvfb_display):
     proc = run("human", {"MUJOCO_GL": backend, "DISPLAY": xvfb_display})
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "frame: None" in proc.stdout  # human mode draws into the window and returns nothing
 
 
+@pytest.mark.needs_egl
 def test_the_library_sets_no_environment_variable():
     code = """
         import os, mujoco, gymnasium as gym
@@ -155,3 +158,23 @@ def test_the_library_sets_no_environment_variable():
     env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(REPO)}
     proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True)
     assert proc.stdout.strip() == "True", proc.stderr
+
+
+def test_egl_tests_skip_with_the_reason_where_libegl_is_missing(monkeypatch):
+    import conftest
+
+    class Item:
+        def __init__(self, needs_egl: bool) -> None:
+            self.needs_egl, self.markers, self._fixtureinfo = needs_egl, [], None
+
+        def get_closest_marker(self, name: str):
+            return pytest.mark.needs_egl if self.needs_egl and name == "needs_egl" else None
+
+        def add_marker(self, marker) -> None:
+            self.markers.append(marker)
+
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: None if name == "EGL" else "lib" + name)
+    egl, other = Item(True), Item(False)
+    conftest.pytest_collection_modifyitems([egl, other])
+    assert [(m.name, m.kwargs["reason"]) for m in egl.markers] == [("skip", conftest.EGL_MISSING)]
+    assert other.markers == []
