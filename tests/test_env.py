@@ -6,7 +6,6 @@ import inspect
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -16,8 +15,6 @@ from twins import NOISY, assert_same_outputs, assert_untouched
 
 import puma_env
 from puma_env.env import OBS_SIZE, PumaTrackEnv, RewardWeights
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def make(**kwargs) -> PumaTrackEnv:
@@ -38,15 +35,6 @@ def test_sb3_check_env_warns_of_nothing():
     from stable_baselines3.common.env_checker import check_env
 
     assert recorded_warnings(lambda: check_env(PumaTrackEnv(), warn=True)) == set()
-
-
-def test_shipped_policies_were_saved_with_the_unbounded_observation_space():
-    # Why the bounds stay infinite: SB3 loads a policy onto an env only with the saved space.
-    from stable_baselines3 import SAC
-
-    for name in ("sac_torque", "sac_residual"):
-        saved = SAC.load(REPO / "policies" / name / "model.zip", device="cpu").observation_space
-        assert np.all(saved.low == -np.inf) and np.all(saved.high == np.inf), name
 
 
 def test_make_without_import_registers():

@@ -34,6 +34,8 @@ def test_shipped_policy_runs_a_full_episode(name):
     torch.set_num_threads(1)
     spec = controller_specs.sac_spec(controller_specs.POLICIES_DIR / name / "model.zip")
     model = controller_specs.load_sac(spec)
+    # Saved with the env's unbounded observation space (why it stays so: PumaTrackEnv's docstring).
+    assert np.all(model.observation_space.low == -np.inf) and np.all(model.observation_space.high == np.inf)
     log = episodes.run_episode(spec, get_scenario("nominal"), seed=0, model=model)
     assert not log.terminated and log.steps == 2000
     for values in (log.q, log.dq, log.x, log.torque, log.position_error, log.reward):
