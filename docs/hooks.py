@@ -10,7 +10,7 @@ A page writes a directive ``{{ NAME ARG ... }}``; ``on_page_markdown`` replaces 
 | ``{{ pumasim CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/pumasim/scorecard.json`` |
 | ``{{ seeds CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/seeds/seed_report.json`` |
 | ``{{ ratio SOURCE C1 S1 C2 S2 KEY [FORMAT] }}`` | the value of C1 on S1 over that of C2 on S2 |
-| ``{{ bench DOTTED.KEY [FORMAT] }}`` | a figure of ``benchmarks/results.json`` |
+| ``{{ bench DOTTED.KEY [FORMAT] }}`` | a figure of ``benchmarks/results.json`` (a list's item by its index) |
 | ``{{ bench_table SECTION }}`` | the Speed page's table of that section of ``benchmarks/results.json`` |
 | ``{{ bench_targets }}`` | the targets of ``benchmarks/results.json`` |
 | ``{{ eval_timing }}`` | ``benchmarks/results-eval.json``'s table when it exists, else how to make it |
@@ -102,6 +102,12 @@ BENCH_ROWS: dict[str, tuple[tuple[str, str, str, str], ...]] = {
             ".0f",
         ),
         (
+            "ceiling_real_time_factor",
+            "the ceiling of its 64 envs",
+            "x real time, `mujoco.rollout` alone on the loop's own plants, in the same rounds",
+            ".0f",
+        ),
+        (
             "over_ceiling",
             "its real-time factor / the ceiling's",
             "the share of the bare physics the closed loop keeps",
@@ -145,6 +151,23 @@ BENCH_ROWS: dict[str, tuple[tuple[str, str, str, str], ...]] = {
         ),
         ("pumatrack_env_share", "env share of SAC's time", "the fraction of a SAC step spent in `env.step`", ".1%"),
     ),
+    "envpool": (
+        ("envpool_steps_per_s", "EnvPool Reacher-v5, 64 envs", "env steps per second", ",.0f"),
+        (
+            "envpool_ceiling_steps_per_s",
+            "its physics ceiling",
+            "`mujoco.rollout` alone on 64 Reacher-v5 plants, threads = cores: our ceiling's yardstick",
+            ",.0f",
+        ),
+        ("envpool_over_ceiling", "EnvPool / its ceiling", "beside *vector env / ceiling* above", ".3f"),
+        ("envpool_ceiling_thread_speedup", "its ceiling's threads' speed-up", "measured, not assumed", ".2f"),
+        (
+            "envpool_over_cores_mj_step",
+            "EnvPool / (cores x mj_step)",
+            "the older yardstick, which counts every core as a whole single-thread `mj_step`",
+            ".3f",
+        ),
+    ),
     "memory": (
         ("soak_rss_change_mb", "RSS change over the soak", "MiB after the 1e6-step soak of the single env", "+.2f"),
     ),
@@ -173,18 +196,22 @@ def _value(source: str, controller: str, scenario: str, key: str) -> float:
 def _bench(dotted: str, data: Any = None) -> Any:
     value = _json(BENCH) if data is None else data
     for part in dotted.split("."):
-        value = value[part]
+        value = value[int(part)] if isinstance(value, list) else value[part]
     return value
 
 
 def _bench_section(section: str) -> dict[str, Any]:
     if section == "closed_loop_64":
         return _bench("vector.osc_closed_loop")
+    if section == "envpool":
+        return _bench("vector")
     return _bench(section)
 
 
 def bench_table(section: str) -> str:
     values = _bench_section(section)
+    if section == "envpool" and not values["envpool_installed"]:
+        return 'EnvPool was not installed for the last run (`pip install ".[bench]"` adds it).'
     lines = ["| figure | last run | what it means |", "|---|---:|---|"]
     for key, label, meaning, fmt in BENCH_ROWS[section]:
         lines.append(f"| {label} | {format(values[key], fmt)} | {meaning} |")
