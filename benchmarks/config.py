@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
+from puma_env.validation import check_whole, whole_rule
+
 
 @dataclass(frozen=True)
 class BenchConfig:
@@ -19,9 +21,9 @@ class BenchConfig:
     vector_repeats: int = 7
     batch_num_envs: int = 64  # the vector env's N (and EnvPool's)
     closed_loop_num_envs: int = 64  # seeds of C4 in the batched OSC closed loop
-    sac_total_steps: int = 2000
+    sac_total_steps: int = 1500
     sac_learning_starts: int = 500
-    sac_runs: int = 2  # per env, alternating PumaTrack / Reacher
+    sac_rounds: int = 7  # paired rounds of one SAC run per env, the order rotating
     rollout_steps: int = 100_000  # the peak-RSS rollout
     soak_steps: int = 1_000_000  # the RSS-drift soak
     soak_samples: int = 11  # RSS readings spread over the soak (the first after the warm-up)
@@ -32,15 +34,14 @@ class BenchConfig:
         for f in fields(self):
             value = getattr(self, f.name)
             minimum = 0 if f.name in ("warmup_steps", "seed") else 1
-            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-                raise ValueError(f"{f.name} must be a whole number >= {minimum}, got {value!r}")
+            check_whole(f.name, value, minimum)
         if self.sac_learning_starts >= self.sac_total_steps:
             raise ValueError(
                 f"sac_learning_starts must be below sac_total_steps ({self.sac_total_steps}), "
                 f"got {self.sac_learning_starts}"
             )
         if self.soak_samples < 2:
-            raise ValueError(f"soak_samples must be >= 2 (start and end), got {self.soak_samples}")
+            raise ValueError(f"soak_samples must be {whole_rule(2)} (start and end), got {self.soak_samples}")
 
     def with_soak_steps(self, steps: int) -> BenchConfig:
         return replace(self, soak_steps=steps)
@@ -59,7 +60,7 @@ QUICK = BenchConfig(
     closed_loop_num_envs=4,
     sac_total_steps=200,
     sac_learning_starts=100,
-    sac_runs=1,
+    sac_rounds=1,
     rollout_steps=2000,
     soak_steps=3000,
     soak_samples=3,

@@ -10,6 +10,8 @@ import sys
 import gymnasium as gym
 import numpy as np
 import pytest
+from messages import GYMNASIUM_CHECKER_WARNINGS, exactly, recorded_warnings
+from twins import NOISY, assert_same_outputs, assert_untouched
 
 import puma_env
 from puma_env.env import OBS_SIZE, PumaTrackEnv, RewardWeights
@@ -19,20 +21,20 @@ def make(**kwargs) -> PumaTrackEnv:
     return gym.make(puma_env.ENV_ID, **kwargs).unwrapped
 
 
+@pytest.mark.needs_egl
 def test_gymnasium_check_env_with_rendering():
     from gymnasium.utils.env_checker import check_env
 
     # Built directly (no spec), so the checker renders rgb_array only: "human" needs a display.
     env = PumaTrackEnv(render_mode="rgb_array", width=160, height=120)
-    with pytest.warns(UserWarning, match="not having a spec"):
-        check_env(env, skip_render_check=False)
+    assert recorded_warnings(lambda: check_env(env, skip_render_check=False)) == GYMNASIUM_CHECKER_WARNINGS
     env.close()
 
 
-def test_sb3_check_env():
+def test_sb3_check_env_warns_of_nothing():
     from stable_baselines3.common.env_checker import check_env
 
-    check_env(PumaTrackEnv(), warn=True)
+    assert recorded_warnings(lambda: check_env(PumaTrackEnv(), warn=True)) == set()
 
 
 def test_make_without_import_registers():
@@ -94,17 +96,22 @@ def test_reward_is_sum_of_terms_and_info_keys():
     ("action", "message"),
     [([np.nan, 0, 0], r"^action must be finite, got \[nan, 0.0, 0.0\]$"),
      ([0, np.inf, 0], r"^action must be finite, got \[0.0, inf, 0.0\]$"),
-     ([0, 0], r"action must have shape \(3,\), got shape \(2,\)"), (np.zeros((1, 3)), "got shape \\(1, 3\\)")],
+     ([0, 0], r"^action must have shape \(3,\), got shape \(2,\)$"),
+     (np.zeros((1, 3)), r"^action must have shape \(3,\), got shape \(1, 3\)$")],
 )  # fmt: skip
-def test_bad_action_raises_and_leaves_state(action, message):
-    env = make()
-    env.reset(seed=0)
-    env.step(np.zeros(3))
+def test_bad_action_raises_and_changes_nothing(action, message):
+    # With every noise on: the refused call draws no random number and counts no step.
+    env, twin = make(**NOISY), make(**NOISY)
+    for e in (env, twin):
+        e.reset(seed=0)
+        e.step(np.full(3, 0.1))
     qpos, qvel, time = env.data.qpos.copy(), env.data.qvel.copy(), env.data.time
     with pytest.raises(ValueError, match=message):
         env.step(np.asarray(action, dtype=float))
     assert np.array_equal(env.data.qpos, qpos) and np.array_equal(env.data.qvel, qvel)
     assert env.data.time == time
+    assert_untouched(env, twin)
+    assert_same_outputs(env.step(np.full(3, -0.2)), twin.step(np.full(3, -0.2)))
 
 
 def test_truncates_at_trajectory_end():
@@ -145,27 +152,34 @@ def test_control_rate_arguments():
     assert make(frame_skip=1).dt == pytest.approx(0.001)
     env = make(control_dt=0.02)
     assert env.frame_skip == 20 and env.metadata["render_fps"] == 50
-    with pytest.raises(ValueError, match="whole multiple of the physics step"):
+    with pytest.raises(
+        ValueError, match=exactly("control_dt must be a whole multiple of the physics step 0.001 s, got 0.0105")
+    ):
         make(control_dt=0.0105)
     for bad in (0, -3, 2.5, True):
-        with pytest.raises(ValueError, match="frame_skip must be a whole number >= 1"):
+        with pytest.raises(ValueError, match=exactly(f"frame_skip must be a whole number >= 1, got {bad!r}")):
             make(frame_skip=bad)
 
 
 @pytest.mark.parametrize(
     ("kwargs", "message"),
-    [({"payload": -1.0}, "payload must be a finite number >= 0"),
-     ({"friction_scale": float("nan")}, "friction_scale"),
-     ({"max_position_error": 0.0}, "max_position_error must be a finite number > 0"),
-     ({"action_mode": "torques"}, r"action_mode must be one of \['torque', 'residual'\], got 'torques'"),
-     ({"action_mode": "residual"}, "needs residual_controller"),
-     ({"reward_weights": {"positon": 1.0}}, r"unknown reward weight\(s\) \['positon'\]"),
-     ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high"),
-     ({"trajectory": "circel"}, "circel"),
-     ({"render_mode": "video"}, "render_mode must be None or one of")],
+    [({"payload": -1.0}, "payload must be a finite number >= 0, got -1.0"),
+     ({"friction_scale": float("nan")}, "friction_scale must be a finite number >= 0, got nan"),
+     ({"max_position_error": 0.0}, "max_position_error must be a finite number > 0, got 0.0"),
+     ({"action_mode": "torques"}, "action_mode must be one of ['torque', 'residual'], got 'torques'"),
+     ({"action_mode": "residual"},
+      "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"),
+     ({"reward_weights": {"positon": 1.0}},
+      "unknown reward weight(s) ['positon']; valid: ['position', 'position_scale', 'orientation', "
+      "'orientation_scale', 'effort', 'smoothness']"),
+     ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high of finite numbers, got (2.0, 1.0)"),
+     ({"trajectory": "circel"},
+      "unknown trajectory preset 'circel'; valid names: circle, blended_circles, line, square, word, via_points, "
+      "approach"),
+     ({"render_mode": "video"}, "render_mode must be None or one of ['human', 'rgb_array'], got 'video'")],
 )  # fmt: skip
 def test_bad_arguments(kwargs, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=exactly(message)):
         PumaTrackEnv(**kwargs)
 
 
@@ -193,13 +207,17 @@ def test_residual_mode_zero_action_applies_base_torque():
     np.testing.assert_allclose(info["torque"], base.tau + 0.1 * env.torque_limits)
 
 
-def test_a_non_finite_base_torque_raises_and_leaves_state():
-    env = make(action_mode="residual", residual_controller=ConstantController([np.nan, 0.0, 0.0]))
+def test_a_non_finite_base_torque_raises_and_changes_nothing():
+    base = ConstantController([np.nan, 0.0, 0.0])
+    env = make(action_mode="residual", residual_controller=base, **NOISY)
+    twin = make(action_mode="residual", residual_controller=ConstantController([1.0, 0.0, 0.0]), **NOISY)
     env.reset(seed=0)
-    state = env.unwrapped.core.plants.state.copy()
+    twin.reset(seed=0)
     with pytest.raises(ValueError, match=r"^residual_controller returned non-finite torques \[nan, 0.0, 0.0\] \[Nm\]$"):
         env.step(np.zeros(3))
-    np.testing.assert_array_equal(env.unwrapped.core.plants.state, state)
+    assert_untouched(env, twin)
+    base.tau[:] = (1.0, 0.0, 0.0)  # the base controller mended: the next step is the twin's
+    assert_same_outputs(env.step(np.full(3, 0.1)), twin.step(np.full(3, 0.1)))
 
 
 def test_domain_randomization_draws_per_episode():
@@ -213,6 +231,7 @@ def test_domain_randomization_draws_per_episode():
     assert len(seen) == 4
 
 
+@pytest.mark.needs_egl
 def test_rgb_render_shows_the_arm():
     env = make(render_mode="rgb_array", width=200, height=150)
     env.reset(seed=0)
