@@ -18,7 +18,7 @@ from typing import Literal
 
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING
 from puma_env.kinematics import ELBOWS, Elbow
-from puma_env.validation import check_choice, check_number
+from puma_env.validation import check_choice, check_number, check_whole
 from puma_env.yaml_files import read_yaml_file
 
 Gains = tuple[float, float, float]
@@ -191,14 +191,7 @@ class ComputedTorqueConfig:
         _set(self, "kv", _gains(self.kv, "kv", "1/s"))
         _flag(self.friction_compensation, "friction_compensation")
         _set(self, "friction_smoothing", _positive(self.friction_smoothing, "friction_smoothing", "rad/s"))
-        if self.elbow not in ("down", "up"):
-            raise ValueError(f"elbow must be 'down' or 'up', got {self.elbow!r}")
-
-
-def _count(value: object, name: str, unit: str) -> int:
-    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1 [{unit}], got {value!r}")
-    return int(value)
+        check_choice("elbow", self.elbow, ELBOWS)
 
 
 @dataclass(frozen=True)
@@ -236,7 +229,7 @@ class MPCConfig(OSCObserverConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _set(self, "horizon", _count(self.horizon, "horizon", "steps"))
+        _set(self, "horizon", check_whole("horizon", self.horizon))
         _set(self, "step", _positive(self.step, "step", "s"))
         for name, unit in (
             ("position_weight", "1/s^4"),
@@ -256,10 +249,9 @@ class MPCConfig(OSCObserverConfig):
         if not _is_number(margin) or not 0.0 <= margin < 0.5:  # type: ignore[operator]
             raise ValueError(f"torque_margin must be a number in [0, 0.5) (a fraction of the limits), got {margin!r}")
         _set(self, "torque_margin", float(margin))
-        if self.solver not in ("osqp", "proxsuite"):
-            raise ValueError(f"solver must be 'osqp' or 'proxsuite', got {self.solver!r}")
+        check_choice("solver", self.solver, ("osqp", "proxsuite"))
         _set(self, "tolerance", _positive(self.tolerance, "tolerance", "1"))
-        _set(self, "max_iterations", _count(self.max_iterations, "max_iterations", "iterations"))
+        _set(self, "max_iterations", check_whole("max_iterations", self.max_iterations))
         _flag(self.warm_start, "warm_start")
 
 

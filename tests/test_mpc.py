@@ -8,6 +8,7 @@ import dataclasses
 import gymnasium as gym
 import numpy as np
 import pytest
+from messages import exactly
 from scipy.linalg import solve_discrete_are
 from stubs import Fixed
 
@@ -142,19 +143,28 @@ def test_the_iteration_cap_falls_back_without_nan_and_puma_eval_counts_it():
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"horizon": 0}, r"horizon must be an integer >= 1 \[steps\], got 0"),
-        ({"position_weight": [1.0, -2.0, 1.0]}, r"position_weight .* negative weight -2.0"),
-        ({"torque_rate_weight": [0.0, 0.0, -1e-3]}, r"torque_rate_weight .* negative weight -0.001"),
-        ({"torque_margin": 0.7}, r"torque_margin .* got 0.7"),
-        ({"solver": "cvxopt"}, r"solver must be 'osqp' or 'proxsuite', got 'cvxopt'"),
+        ({"horizon": 0}, "horizon must be a whole number >= 1, got 0"),
+        (
+            {"position_weight": [1.0, -2.0, 1.0]},
+            "position_weight must be a list of 3 finite numbers >= 0 [1/s^4]; negative weight -2.0 in [1.0, -2.0, 1.0]",
+        ),
+        (
+            {"torque_rate_weight": [0.0, 0.0, -1e-3]},
+            "torque_rate_weight must be a list of 3 finite numbers >= 0 [(m/s^2)^2/Nm^2]; "
+            "negative weight -0.001 in [0.0, 0.0, -0.001]",
+        ),
+        ({"torque_margin": 0.7}, "torque_margin must be a number in [0, 0.5) (a fraction of the limits), got 0.7"),
+        ({"solver": "cvxopt"}, "solver must be one of ['osqp', 'proxsuite'], got 'cvxopt'"),
         (
             {"position_weight": [0, 1, 1], "velocity_weight": [0, 1, 1], "acceleration_weight": [0, 1, 1]},
-            "each task axis needs",
+            "each task axis needs a position, velocity or acceleration weight > 0 (else the cost does not "
+            "determine its plan), got position_weight=(0.0, 1.0, 1.0), velocity_weight=(0.0, 1.0, 1.0), "
+            "acceleration_weight=(0.0, 1.0, 1.0)",
         ),
     ],
 )
 def test_bad_configs_name_the_value(changes, message):
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(ValueError, match=exactly(f"controller config: {message}")):
         load_controller_config({"type": "mpc", **changes})
 
 
