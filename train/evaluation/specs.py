@@ -6,7 +6,9 @@ gives the action mode: ``env.action_mode``, and for ``residual`` ``env.residual_
 ``env.residual_scale``; also the control rate (``env.frame_skip`` / ``env.control_dt``) the policy
 was trained at. Everything else comes from the scenario (trajectory, payload, friction, noise,
 reward), so that every controller is scored on the same plant; domain-randomization ranges of the
-training config are not used.
+training config are not used. A policy trained on normalized observations acts on them here too:
+``load_sac`` applies the ``VecNormalize`` statistics saved beside the model (``vecnormalize.pkl``;
+an RL Zoo run's ``<env id>/vecnormalize.pkl``), as ``train.algorithms.load_policy`` describes.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import Any, Literal
 
 from puma_env.resources import policies_dir
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
-from train.algorithms import ALGORITHM_NAMES, algorithm_class
+from train.algorithms import ALGORITHM_NAMES, VEC_NORMALIZE_FILE, load_policy, vec_normalize_file
 
 BASELINES: tuple[str, ...] = ("osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd")
 POLICIES_DIR = policies_dir()
@@ -73,7 +75,7 @@ class ControllerSpec:
         if mode == "residual":
             base = self.env_overrides.get("residual_controller", "osc")
             mode += f" on {base}, scale {self.env_overrides.get('residual_scale', 0.1)}"
-        return f"{self.name} (SAC, {mode}, {shown_path(self.path)})"
+        return f"{self.name} ({self.algorithm.upper()}, {mode}, {shown_path(self.path)})"
 
 
 def shown_path(path: Path | None) -> str:
@@ -191,5 +193,20 @@ def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec]
     return specs, notes
 
 
+def normalization_file(model_path: Path) -> Path | None:
+    """The ``VecNormalize`` statistics a model was trained with: ``puma-train``'s beside it
+    (``train.algorithms.vec_normalize_file``), else an RL Zoo run's ``<env id>/vecnormalize.pkl``
+    beside its ``args.yml``; None when it has none."""
+    own = vec_normalize_file(model_path)
+    if own.is_file():
+        return own
+    zoo = [p for p in sorted(model_path.parent.glob(f"*/{VEC_NORMALIZE_FILE}")) if (p.parent / "args.yml").is_file()]
+    return zoo[0] if zoo else None
+
+
 def load_sac(spec: ControllerSpec) -> Any:
-    return algorithm_class(spec.algorithm).load(str(spec.path), device="cpu")
+    """The loaded model of a learned policy's spec (any algorithm of ``train.algorithms``), acting
+    on observations normalized as in its training when it was (``normalization_file``)."""
+    if spec.path is None:
+        raise ValueError(f"controller {spec.name!r} has no model file")
+    return load_policy(spec.algorithm, spec.path, normalization_file(spec.path))

@@ -10,7 +10,9 @@ Layout of an output folder::
     best/best_model.zip              the model of the evaluation with the highest return
     checkpoints/sac_<N>_steps.zip    checkpoints, N = env steps
     checkpoints/sac_replay_buffer_<N>_steps.pkl   the replay buffer of the latest checkpoint only
-    tb/SAC_<k>/                      TensorBoard logs
+    vecnormalize.pkl                 with ``normalize``: the ``VecNormalize`` statistics of model.zip,
+                                     likewise best/vecnormalize.pkl and checkpoints/sac_vecnormalize_<N>_steps.pkl
+    tb/SAC_<k>/                      TensorBoard logs (PPO_<k> for PPO ...)
 
 Every model, buffer, config and figure is written to a temporary name in its folder and then
 moved over the final name with ``os.replace``, so an interrupted run never leaves a partial file
@@ -31,6 +33,8 @@ from collections.abc import Callable
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 from typing import Any
+
+from train.algorithms import vec_normalize_file
 
 CHECKPOINT_PREFIX = "sac"
 _CHECKPOINT_RE = re.compile(rf"^{CHECKPOINT_PREFIX}_(\d+)_steps\.zip$")
@@ -103,7 +107,12 @@ def atomic_write_text(path: Path, text: str) -> Path:
 
 
 def save_model(model: Any, path: Path) -> Path:
-    """``model.save`` (SB3) to ``path`` atomically."""
+    """``model.save`` (SB3) to ``path`` atomically, and the ``VecNormalize`` statistics of its env,
+    when it has one, to ``train.algorithms.vec_normalize_file(path)`` (first: a model file never
+    stands beside older statistics than its own)."""
+    vec_normalize = model.get_vec_normalize_env()
+    if vec_normalize is not None:
+        atomic_write(vec_normalize_file(path), lambda tmp: vec_normalize.save(tmp))
     return atomic_write(path, lambda tmp: model.save(tmp))
 
 
@@ -125,6 +134,7 @@ class Checkpoint:
     steps: int
     model: Path
     replay_buffer: Path | None
+    vec_normalize: Path | None = None
 
 
 def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
@@ -138,8 +148,8 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
     if not found:
         return None
     steps, model = max(found)
-    buffer = paths.replay_buffer(steps)
-    return Checkpoint(steps, model, buffer if buffer.is_file() else None)
+    buffer, stats = paths.replay_buffer(steps), vec_normalize_file(model)
+    return Checkpoint(steps, model, buffer if buffer.is_file() else None, stats if stats.is_file() else None)
 
 
 # --- the run lock ----------------------------------------------------------------------------------
@@ -286,7 +296,7 @@ def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Pat
     ax_rms.set_ylabel("tracking error [mm]")
     ax_rms.grid(True, which="both", alpha=0.3)
     ax_rms.legend(loc="upper right")
-    ax_rms.set_title(title or f"{path.parent.name}: SAC evaluations (deterministic policy)")
+    ax_rms.set_title(title or f"{path.parent.name}: evaluations (deterministic policy)")
     orientation = [r.orientation_rms_mrad for r in rows]
     ax_ori.plot(steps, orientation, "o-", color="C2")
     if any(v > 0 and math.isfinite(v) for v in orientation):

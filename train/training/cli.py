@@ -1,7 +1,9 @@
-"""``puma-train``: train SB3 SAC on ``PumaTrack-v0`` from a YAML config (also ``python -m train``).
+"""``puma-train``: train SB3 SAC or PPO (or TQC, CrossQ) on ``PumaTrack-v0`` from a YAML config (also
+``python -m train``).
 
     puma-train configs/sac_torque.yaml [--set sac.learning_rate=1e-4 ...] [--out DIR] [--resume]
     puma-train configs/sac_torque.yaml --seeds 0 1 2 [--jobs 2]   (DIR/seed_0, DIR/seed_1, ...)
+    puma-train configs/ppo_torque.yaml --seeds 0 1 2
     puma-train sac_torque ...    (a config shipped with the package, by name: from any folder)
 
 A bad config (unknown key, wrong value, bad ``--set``, a file that is not YAML), an output folder
@@ -46,6 +48,7 @@ With --seeds, each seed is its own run in DIR/seed_<S> (the files above, plus tr
 examples:
   puma-train configs/sac_torque.yaml
   puma-train configs/sac_torque.yaml --seeds 0 1 2
+  puma-train configs/ppo_torque.yaml --seeds 0 1 2
   puma-train configs/sac_torque.yaml --set total_steps=3000 --set sac.learning_rate=1e-4 --out /tmp/try
   puma-train configs/sac_torque.yaml --set total_steps=200000 --resume
 """
@@ -64,7 +67,8 @@ def epilog() -> str:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="puma-train",
-        description="Train Soft Actor-Critic (stable-baselines3) on PumaTrack-v0 from a YAML config.",
+        description="Train SAC or PPO (stable-baselines3; TQC, CrossQ: sb3-contrib) on PumaTrack-v0 from a YAML "
+        "config.",
         epilog=epilog(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -88,7 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="continue the run in the output folder from its latest checkpoint (and replay buffer, if saved) "
         "up to total_steps, keeping the step count, with the folder's config.yaml (the run's own overrides "
-        "included) and this command's --set on top; algorithm, env, sac, seed and n_envs must not change",
+        "included) and this command's --set on top; algorithm, env, sac, ppo, normalize, seed and n_envs must not "
+        "change",
     )
     parser.add_argument(
         "--check",
@@ -104,8 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def shipped_configs() -> list[str]:
-    """The training configs shipped with the package (``configs/sac_*.yaml``), by name."""
-    return sorted(p.stem for p in configs_dir().glob("sac_*.yaml"))
+    """The training configs shipped with the package (``configs/sac_*.yaml``, ``configs/ppo_*.yaml``), by name."""
+    return sorted(p.stem for pattern in ("sac_*.yaml", "ppo_*.yaml") for p in configs_dir().glob(pattern))
 
 
 def config_path(arg: str) -> Path:

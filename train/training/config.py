@@ -1,7 +1,8 @@
 """The typed, frozen configuration of a ``puma-train`` run, loaded from YAML.
 
-A config file has three parts: ``env`` (the ``PumaTrack-v0`` arguments), ``sac`` (the SAC
-hyperparameters and ``policy_kwargs``) and the run settings at the top level::
+A config file has these parts: ``env`` (the ``PumaTrack-v0`` arguments), ``sac`` (the SAC, TQC
+and CrossQ hyperparameters and ``policy_kwargs``), ``ppo`` (PPO's), ``normalize`` (an optional
+``VecNormalize``) and the run settings at the top level; ``algorithm`` picks the section used::
 
     env:
       action_mode: torque
@@ -227,16 +228,87 @@ class SACConfig(Section):
 
 
 @dataclass(frozen=True)
+class PPOConfig(Section):
+    """SB3 ``PPO`` hyperparameters (defaults: SB3's). ``n_steps`` is the rollout length per env (a
+    rollout holds ``n_steps * n_envs`` env steps), cut into minibatches of ``batch_size`` for
+    ``n_epochs`` passes; ``gae_lambda`` is GAE's lambda, ``clip_range`` the policy ratio's clip,
+    ``ent_coef`` and ``vf_coef`` weigh the entropy bonus and the value loss, ``log_std_init`` is the
+    initial log standard deviation of the Gaussian policy (state-independent, as SB3's), and
+    ``target_kl`` (null: none) ends a rollout's epochs early once the approximate KL divergence
+    passes 1.5 times it. ``learning_rate_schedule`` as in the ``sac`` section.
+    """
+
+    learning_rate: float = 3e-4
+    learning_rate_schedule: LearningRateSchedule = "constant"
+    n_steps: int = 2048
+    batch_size: int = 64
+    n_epochs: int = 10
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    log_std_init: float = 0.0
+    target_kl: float | None = None
+    policy_kwargs: PolicyConfig = field(default_factory=PolicyConfig)
+
+    def __post_init__(self) -> None:
+        if self.learning_rate <= 0:
+            fail("learning_rate", "a number > 0", self.learning_rate)
+        _at_least("n_steps", self.n_steps, 1)
+        _at_least("batch_size", self.batch_size, 2)  # SB3 normalizes advantages over a minibatch
+        _at_least("n_epochs", self.n_epochs, 1)
+        if not 0.0 <= self.gamma < 1.0:
+            fail("gamma", "a number in [0, 1)", self.gamma)
+        if not 0.0 <= self.gae_lambda <= 1.0:
+            fail("gae_lambda", "a number in [0, 1]", self.gae_lambda)
+        for name in ("clip_range", "max_grad_norm"):
+            if getattr(self, name) <= 0:
+                fail(name, "a number > 0", getattr(self, name))
+        for name in ("ent_coef", "vf_coef"):
+            _at_least(name, getattr(self, name), 0.0)
+        if self.target_kl is not None and self.target_kl <= 0:
+            fail("target_kl", "a number > 0 or null", self.target_kl)
+
+
+@dataclass(frozen=True)
+class NormalizeConfig(Section):
+    """SB3's ``VecNormalize`` on the training envs (off by default): ``observation`` scales each
+    observation entry by its running mean and standard deviation and clips it to
+    +-``clip_observation``; ``reward`` scales rewards by the running standard deviation of the
+    discounted return (the algorithm's gamma) and clips them to +-``clip_reward``. The statistics are
+    saved beside every model (``vecnormalize.pkl``) and ``puma-eval`` applies the observation part."""
+
+    observation: bool = False
+    reward: bool = False
+    clip_observation: float = 10.0
+    clip_reward: float = 10.0
+
+    @property
+    def enabled(self) -> bool:
+        return self.observation or self.reward
+
+    def __post_init__(self) -> None:
+        for name in ("clip_observation", "clip_reward"):
+            if getattr(self, name) <= 0:
+                fail(name, "a number > 0", getattr(self, name))
+
+
+@dataclass(frozen=True)
 class TrainConfig(Section):
     """A whole ``puma-train`` run. Frequencies count env steps (summed over the ``n_envs`` envs).
-    ``algorithm`` picks SB3's SAC or sb3-contrib's TQC or CrossQ (``train.algorithms``); the ``sac``
-    section holds the hyperparameters all three share (CrossQ ignores ``tau``: it has no target net).
+    ``algorithm`` picks SB3's SAC or PPO or sb3-contrib's TQC or CrossQ (``train.algorithms``); the
+    ``sac`` section holds the hyperparameters the off-policy three share (CrossQ ignores ``tau``: it
+    has no target net), the ``ppo`` section PPO's; the other section is not used.
     ``max_minutes`` ends the training early, as a finished run, once that much wall time has passed
     (a budget on a shared machine; ``total_steps`` stays the step budget)."""
 
     algorithm: AlgorithmName = "sac"
     env: EnvConfig = field(default_factory=EnvConfig)
     sac: SACConfig = field(default_factory=SACConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    normalize: NormalizeConfig = field(default_factory=NormalizeConfig)
     total_steps: int = 150_000
     seed: int = 0
     n_envs: int = 1
@@ -258,6 +330,9 @@ class TrainConfig(Section):
         _at_least("seed", self.seed, 0)
         if not self.out_dir.strip():
             fail("out_dir", "a non-empty folder name", self.out_dir)
+        rollout = self.ppo.n_steps * self.n_envs
+        if self.algorithm == "ppo" and self.ppo.batch_size > rollout:
+            fail("ppo.batch_size", f"at most ppo.n_steps * n_envs = {rollout} (one rollout)", self.ppo.batch_size)
 
 
 # --- YAML files and overrides ---------------------------------------------------------------------

@@ -1,4 +1,6 @@
-"""SB3 ``SAC`` on ``PumaTrack-v0`` from a ``TrainConfig``: the engine behind ``puma-train``.
+"""SB3 ``SAC`` (or TQC, CrossQ, PPO) on ``PumaTrack-v0`` from a ``TrainConfig``: the engine behind
+``puma-train``. The model comes from ``train.training.models``; everything else (envs, callbacks,
+checkpoints, resume, interrupts, ``max_minutes``) is the same for every algorithm.
 
 ``Trainer(config, resume)`` validates and builds everything (envs, model, callbacks) and raises
 ``ValueError`` for a bad config or output folder before any step is trained; ``Trainer.run()``
@@ -11,14 +13,15 @@ Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the
 (``checkpoints/sac_<N>_steps.zip``, plus the replay buffer if configured) and ``model.zip`` (the
 model as it stopped) and returns with ``interrupted=True``. ``resume=True`` (with the config of
 ``config.resumed_config``) loads the latest checkpoint, its replay buffer if saved, and
-continues with ``reset_num_timesteps=False``, so the step count, the evaluation steps and the
+continues with ``reset_num_timesteps=False`` (under ``normalize``: with the checkpoint's
+``VecNormalize`` statistics), so the step count, the evaluation steps and the
 TensorBoard run continue where they stopped. Evaluation rows after the checkpoint (from a run
 killed without the interrupt save) are dropped first.
 
 Reproducibility (CPU, checked by ``tests/test_train.py``): torch runs single-threaded
-(``torch.set_num_threads(1)``, also the fastest on the 2 shared cores) and ``SAC(seed=...)``
-seeds Python, NumPy, torch, the action space and the training envs (env i gets ``seed + i``); the
-evaluation env gets ``seed + 10000``. Two runs with the same config and seed on the same machine
+(``torch.set_num_threads(1)``, also the fastest on the 2 shared cores) and ``SAC(seed=...)`` (or
+``PPO(seed=...)``) seeds Python, NumPy, torch, the action space and the training envs (env i gets
+``seed + i``); the evaluation env gets ``seed + 10000``. Two runs with the same config and seed on the same machine
 and library versions give bit-for-bit identical evaluation rows and weights, and ``vec_env``
 ``native`` (the default: one batch) and ``subproc`` give the same rows as ``dummy`` for the same
 ``n_envs`` (env i is the same env, step for step, in all three);
@@ -34,19 +37,16 @@ import contextlib
 import signal
 import threading
 import time
-from collections.abc import Mapping
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 import gymnasium as gym
 import torch
 from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
-from torch import nn
 
 from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
@@ -65,24 +65,19 @@ from train.training.artifacts import (
 from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
 from train.training.config import (
     EnvConfig,
-    SACConfig,
     TrainConfig,
     dump_config,
     env_trajectory,
     load_config,
     to_dict,
 )
+from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
 
 EVAL_SEED_OFFSET = 10_000
 VALIDATION_SEED = 900_002  # the validation paths: a seed no training env and not the test set uses
-TB_LOG_NAME = "SAC"
-
-ACTIVATION_FUNCTIONS: Mapping[str, type[nn.Module]] = MappingProxyType(
-    {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "gelu": nn.GELU, "silu": nn.SiLU}
-)
 
 # Settings a resumed run must share with the run it continues (the rest may change, e.g. total_steps).
-_FIXED_ON_RESUME = ("algorithm", "env", "sac", "seed", "n_envs")
+_FIXED_ON_RESUME = ("algorithm", "env", "sac", "ppo", "normalize", "seed", "n_envs")
 
 
 def env_kwargs(env: EnvConfig) -> dict[str, Any]:
@@ -138,38 +133,6 @@ def make_vec_env(config: TrainConfig) -> VecEnv:
     return DummyVecEnv(factories)
 
 
-def sac_kwargs(sac: SACConfig, algorithm: str = "sac") -> dict[str, Any]:
-    """``SAC(...)`` (or TQC, CrossQ) keyword arguments of the hyperparameters."""
-    kwargs = {
-        "learning_rate": sac.learning_rate
-        if sac.learning_rate_schedule == "constant"
-        else LinearSchedule(sac.learning_rate, 0.0, 1.0),
-        "buffer_size": sac.buffer_size,
-        "learning_starts": sac.learning_starts,
-        "batch_size": sac.batch_size,
-        "tau": sac.tau,
-        "gamma": sac.gamma,
-        "train_freq": sac.train_freq,
-        "gradient_steps": sac.gradient_steps,
-        "ent_coef": sac.ent_coef,
-        "target_entropy": sac.target_entropy,
-        "policy_kwargs": {
-            "net_arch": list(sac.policy_kwargs.net_arch),
-            "activation_fn": ACTIVATION_FUNCTIONS[sac.policy_kwargs.activation],
-        },
-    }
-    if algorithm == "crossq":
-        del kwargs["tau"]  # no target network
-    return kwargs
-
-
-def zero_action_mean(model: Any) -> None:
-    """Set the actor's mean layer to zero: the deterministic action is 0 until training moves it."""
-    with torch.no_grad():
-        model.actor.mu.weight.zero_()
-        model.actor.mu.bias.zero_()
-
-
 @dataclass(frozen=True)
 class TrainResult:
     out_dir: Path
@@ -182,6 +145,17 @@ class TrainResult:
     @property
     def steps_per_second(self) -> float:
         return self.steps_trained / self.seconds if self.seconds > 0 else 0.0
+
+
+def _evaluation_env(config: TrainConfig) -> VecEnv:
+    """One env for the evaluations; under ``VecNormalize`` wrapped as the training envs are (SB3's
+    evaluation copies the statistics wrapper by wrapper), its statistics frozen, rewards raw."""
+    env = DummyVecEnv([EnvFactory(config.env)])
+    if not config.normalize.enabled:
+        return env
+    with warnings.catch_warnings():  # the single envs' Monitor under VecMonitor: intended
+        warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
+        return normalized(VecMonitor(env), config, training=False)
 
 
 def _differences(old: Any, new: Any, path: str) -> list[str]:
@@ -220,10 +194,15 @@ class Trainer:
         self.resumed_from = self._check_out_dir(resume)
         torch.set_num_threads(1)  # 2 cores shared with the env and other jobs; also deterministic
         try:
-            self.env = make_vec_env(config)
+            env = make_vec_env(config)
         except ValueError as error:
             raise ValueError(f"env: {error}") from None
-        self.eval_env = DummyVecEnv([EnvFactory(config.env)])
+        stats = self.resumed_from.vec_normalize if self.resumed_from is not None else None
+        if config.normalize.enabled and self.resumed_from is not None and stats is None:
+            env.close()
+            raise ValueError(f"--resume: no VecNormalize statistics beside {str(self.resumed_from.model)!r}")
+        self.env = normalized(env, config, stats)
+        self.eval_env = _evaluation_env(config)
         # On the task distribution every evaluation walks the same validation paths (the first
         # n_eval_episodes of the env seeded with VALIDATION_SEED), never training paths.
         sampled = is_sampled(env_trajectory(config.env.trajectory))
@@ -289,9 +268,9 @@ class Trainer:
                 seed=config.seed,
                 device=config.device,
                 verbose=0,
-                **sac_kwargs(config.sac, config.algorithm),
+                **model_kwargs(config),
             )
-            if config.sac.policy_kwargs.zero_initial_mean:
+            if policy_config(config).zero_initial_mean:
                 zero_action_mean(model)
             return model
         model = algorithm.load(
@@ -299,7 +278,7 @@ class Trainer:
         )
         if checkpoint.replay_buffer is not None:
             model.load_replay_buffer(checkpoint.replay_buffer)
-        # SAC.load reseeded with the original seed; continue with a fresh, still reproducible stream.
+        # load() reseeded with the original seed; continue with a fresh, still reproducible stream.
         model.set_random_seed(config.seed + checkpoint.steps)
         return model
 
@@ -319,7 +298,7 @@ class Trainer:
                     callback=self.callbacks,
                     progress_bar=config.progress_bar,
                     reset_num_timesteps=self.resumed_from is None,
-                    tb_log_name=TB_LOG_NAME,
+                    tb_log_name=config.algorithm.upper(),
                 )
         except KeyboardInterrupt:
             interrupted = True

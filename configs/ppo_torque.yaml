@@ -1,0 +1,48 @@
+# PPO in torque mode on the task distribution of configs/sac_torque.yaml (the same env: circles up
+# to 0.3 m/s and 0.25 m radius among the sampled paths, the same reward, the previous action and
+# the pose error's integral observed), on 32 native vector envs stepped as one batch.
+# Each rollout is 64 steps of the 32 envs (2048 env steps), learned from in 10 epochs of
+# minibatches of 512; the policy's initial standard deviation is exp(-2) = 0.14 of the action
+# range; gamma 0.98 and lambda 0.95; no observation normalization. A trainer's budget is
+# max_minutes of wall time per seed: total_steps is what a seed reaches in about that long on the
+# 2-core machine with two trainings at a time, so the linear learning-rate decay nearly ends.
+# The sweep of the settings that matter is python -m train.studies.ppo_sweep (docs: Training).
+# puma-train configs/ppo_torque.yaml --seeds 0 1 2
+algorithm: ppo
+env:
+  trajectory: {distribution: {speed: [0.05, 0.3], radius: [0.05, 0.25]}}
+  frame_skip: 10
+  action_mode: torque
+  observe_previous_action: true
+  observe_error_integral: true
+  reward_weights: {position: 1.0, position_scale: 0.005, orientation: 1.0, orientation_scale: 0.03125,
+                   effort: 0.001, smoothness: 1.0}
+  reset_noise_scale: 0.001
+  max_position_error: 0.3
+ppo:
+  learning_rate: 3.0e-4
+  learning_rate_schedule: linear
+  n_steps: 64
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  log_std_init: -2.0
+  target_kl: null
+  policy_kwargs: {net_arch: [256, 256], activation: relu}
+normalize: {observation: false, reward: false}
+total_steps: 1600000
+seed: 0
+n_envs: 32
+vec_env: native
+eval_freq: 50000
+n_eval_episodes: 6
+checkpoint_freq: 200000
+out_dir: runs/ppo_torque
+device: cpu
+progress_bar: false
+max_minutes: 14  # the budget per seed (at most 15 with start and the last save)

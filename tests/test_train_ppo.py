@@ -1,0 +1,141 @@
+"""puma-train with PPO: a smoke run on the native vector env with VecNormalize, the statistics saved
+with every model and applied by puma-eval, resume, the ppo section's validation.
+
+Every run here uses configs/ppo_smoke.yaml (1 s episodes, [16, 16] networks, 4 envs, rollouts of 64
+env steps, normalized observations and rewards): 128 env steps, an evaluation and a checkpoint every 64.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+from train_helpers import ROOT, set_args
+
+from train.algorithms import NormalizedPolicy, read_vec_normalize, vec_normalize_file
+from train.evaluation.specs import load_sac, sac_spec
+from train.training.artifacts import RunPaths, latest_checkpoint, read_eval_rows
+from train.training.cli import main
+from train.training.config import load_config
+
+PPO_SMOKE = ROOT / "configs" / "ppo_smoke.yaml"
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ppo") / "run"
+    assert main([str(PPO_SMOKE), "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_a_ppo_run_writes_every_file_with_its_statistics(ppo_run: Path) -> None:
+    paths = RunPaths(ppo_run)
+    for path in (paths.model, paths.config, paths.eval_csv, paths.learning_curve, paths.best_model):
+        assert path.is_file(), path
+        if path.suffix == ".zip":
+            assert vec_normalize_file(path).is_file(), f"no statistics beside {path}"
+    assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [64, 128]
+    names = sorted(p.name for p in paths.checkpoints.iterdir())
+    assert names == ["sac_128_steps.zip", "sac_64_steps.zip", "sac_vecnormalize_128_steps.pkl",
+                     "sac_vecnormalize_64_steps.pkl"]  # fmt: skip
+    assert [p.name for p in paths.tensorboard.iterdir()] == ["PPO_1"]
+    model = PPO.load(paths.model, device="cpu")
+    assert model.num_timesteps == 128 and model.n_envs == 4 and model.n_steps == 16
+    assert model.policy.log_std.detach().numpy() == pytest.approx(-2.0, abs=0.1)
+    # the statistics saw every training step (4 envs x 128 / 4 steps), and rewards were normalized
+    stats = read_vec_normalize(vec_normalize_file(paths.model))
+    assert stats.obs_rms.count == pytest.approx(128 + 4, abs=1e-3)  # SB3 counts from epsilon 1e-4
+    assert stats.norm_obs and stats.norm_reward
+
+
+def test_puma_eval_applies_the_statistics_the_policy_was_trained_with(ppo_run: Path) -> None:
+    import gymnasium as gym
+
+    import puma_env
+
+    spec = sac_spec(ppo_run)
+    assert spec.algorithm == "ppo" and spec.describe().startswith("run (PPO, torque, ")
+    policy = load_sac(spec)
+    assert isinstance(policy, NormalizedPolicy)
+    env = gym.make(puma_env.ENV_ID, trajectory={"type": "circle", "turns": 0.2})
+    obs, _ = env.reset(seed=1)
+    stats = read_vec_normalize(vec_normalize_file(RunPaths(ppo_run).model))
+    expected = (obs - stats.obs_rms.mean) / np.sqrt(stats.obs_rms.var + stats.epsilon)
+    assert policy.normalize(obs) == pytest.approx(np.clip(expected, -10, 10).astype(np.float32), rel=1e-5)
+    action, _ = policy.predict(obs, deterministic=True)
+    model = policy.model
+    assert np.array_equal(action, model.predict(policy.normalize(obs), deterministic=True)[0])
+    assert not np.array_equal(action, model.predict(obs, deterministic=True)[0])  # raw obs act otherwise
+    batch = np.stack([obs, obs])
+    assert policy.predict(batch, deterministic=True)[0].shape == (2, 3)
+
+
+def test_a_run_without_normalization_loads_as_the_bare_model(tmp_path: Path) -> None:
+    out = tmp_path / "plain"
+    overrides = set_args("normalize.observation=false", "normalize.reward=false", "total_steps=64", "eval_freq=64")
+    assert main([str(PPO_SMOKE), "--out", str(out), *overrides, "-q"]) == 0
+    assert not list(out.rglob("*vecnormalize*"))
+    assert isinstance(load_sac(sac_spec(out)), PPO)
+
+
+def test_resume_continues_with_the_checkpoints_statistics(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=64"), "-q"]) == 0
+    paths = RunPaths(out)
+    first = read_vec_normalize(latest_checkpoint(paths).vec_normalize).obs_rms.count
+    assert main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=128"), "--resume", "-q"]) == 0
+    assert PPO.load(paths.model, device="cpu").num_timesteps == 128
+    assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [64, 128]
+    # the resumed run went on counting in the statistics it saved, not in fresh ones: its first
+    # reset of the 4 envs and 64 env steps
+    assert read_vec_normalize(vec_normalize_file(paths.model)).obs_rms.count == pytest.approx(first + 4 + 64)
+
+
+def test_resume_of_a_normalized_run_needs_its_statistics(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    assert main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=64"), "-q"]) == 0
+    vec_normalize_file(latest_checkpoint(RunPaths(out)).model).unlink()
+    with pytest.raises(SystemExit):
+        main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=128"), "--resume", "-q"])
+    assert "no VecNormalize statistics beside" in capsys.readouterr().err
+
+
+def test_zero_initial_mean_starts_ppo_at_action_zero(tmp_path: Path) -> None:
+    from train.training.sac import Trainer
+
+    trainer = Trainer(load_config(PPO_SMOKE, ["ppo.policy_kwargs.zero_initial_mean=true"], str(tmp_path)), verbose=0)
+    try:
+        obs = np.random.default_rng(0).normal(size=(5, *trainer.env.observation_space.shape))
+        assert np.all(trainer.model.predict(obs, deterministic=True)[0] == 0.0)
+    finally:
+        trainer.close()
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("ppo.batch_size=65", "ppo.batch_size: expected at most ppo.n_steps * n_envs = 64 (one rollout), got 65"),
+        ("ppo.batch_size=1", "ppo.batch_size: expected an integer >= 2, got 1"),
+        ("ppo.gae_lambda=1.5", "ppo.gae_lambda: expected a number in [0, 1], got 1.5"),
+        ("ppo.target_kl=0", "ppo.target_kl: expected a number > 0 or null, got 0"),
+        ("ppo.clip_range=0", "ppo.clip_range: expected a number > 0, got 0"),
+        ("ppo.ent_coef=-0.1", "ppo.ent_coef: expected a number >= 0.0, got -0.1"),
+        ("ppo.n_epochs=0", "ppo.n_epochs: expected an integer >= 1, got 0"),
+        ("ppo.learning_rate_schedule=cosine", "ppo.learning_rate_schedule: expected one of 'constant', 'linear'"),
+        ("normalize.clip_observation=0", "normalize.clip_observation: expected a number > 0, got 0"),
+        ("normalize.obs=true", "unknown config key 'normalize.obs'"),
+    ],
+)
+def test_the_ppo_and_normalize_sections_are_validated(override: str, message: str) -> None:
+    with pytest.raises(ValueError) as error:
+        load_config(PPO_SMOKE, [override])
+    assert message in str(error.value)
+
+
+def test_shipped_ppo_config_is_valid_and_trains_ppo() -> None:
+    config = load_config(ROOT / "configs" / "ppo_torque.yaml")
+    assert config.algorithm == "ppo" and config.vec_env == "native" and config.n_envs == 32
+    sac_env = load_config(ROOT / "configs" / "sac_torque.yaml").env
+    assert config.env == sac_env  # the same task, observation and reward as the SAC policy
