@@ -1,6 +1,9 @@
-# PPO in torque mode on the task distribution of configs/sac_torque.yaml (the same env: circles up
+# PPO in torque mode on the task distribution of configs/sac_torque.yaml (the same paths: circles up
 # to 0.3 m/s and 0.25 m radius among the sampled paths, the same reward, the previous action and
-# the pose error's integral observed), on 32 native vector envs stepped as one batch.
+# the pose error's integral observed), on 32 native vector envs stepped as one batch, with the
+# plant drawn per episode: payload 0-1.5 kg, friction 1-1.5 x nominal. Seed 0 with and without
+# these ranges, 14 minutes each side by side (eval.csv): 1.94 mm against 117 mm on the validation
+# paths at 200k env steps (the one without still ended episodes early).
 # Each rollout is 64 steps of the 32 envs (2048 env steps), learned from in 10 epochs of
 # minibatches of 512; the policy's initial standard deviation is exp(-2) = 0.14 of the action
 # range; gamma 0.98 and lambda 0.95; no observation normalization. A trainer's budget is
@@ -19,6 +22,8 @@ env:
                    effort: 0.001, smoothness: 1.0}
   reset_noise_scale: 0.001
   max_position_error: 0.3
+  payload_range: [0.0, 1.5]
+  friction_scale_range: [1.0, 1.5]
 ppo:
   learning_rate: 3.0e-4
   learning_rate_schedule: linear

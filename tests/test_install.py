@@ -89,8 +89,9 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     from puma_env.trajectories import word_path
 
     assert float(duration) == word_path("Hi, 2!").duration  # the font is a dependency of the wheel
-    assert "shipped one: sac_residual, sac_smoke, sac_torque" in " ".join(run("puma-train", "--help").split())
-    assert "SAC policies: sac_residual, sac_torque" in run("puma-eval", "--help")
+    shipped = "shipped one: ppo_residual, ppo_smoke, ppo_torque, sac_residual, sac_smoke, sac_torque"
+    assert shipped in " ".join(run("puma-train", "--help").split())
+    assert "learned policies (SAC, PPO): ppo_torque, sac_residual, sac_torque" in run("puma-eval", "--help")
     # Core dependencies only: no matplotlib, so the figures are skipped with a note, not a traceback.
     out = run("puma-eval", "--controllers", "osc", "--scenarios", "circle", "--no-progress", "--out", "out")
     assert "matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures" in out
@@ -103,11 +104,11 @@ def test_puma_train_takes_a_shipped_config_by_name(tmp_path, monkeypatch):
     from train.training.cli import config_path, shipped_configs
 
     monkeypatch.chdir(tmp_path)  # no configs/ folder here
-    assert {"sac_torque", "sac_residual", "sac_smoke"} <= set(shipped_configs())
+    assert {"sac_torque", "sac_residual", "sac_smoke", "ppo_torque", "ppo_smoke"} <= set(shipped_configs())
     assert config_path("sac_smoke") == configs_dir() / "sac_smoke.yaml"
     (tmp_path / "sac_smoke").write_text("total_steps: 10\n")  # a file of that name wins
     assert config_path("sac_smoke") == Path("sac_smoke")
-    with pytest.raises(ValueError, match=r"'sac_nope' is neither a file nor a shipped config \(sac_residual, "):
+    with pytest.raises(ValueError, match=r"'sac_nope' is neither a file nor a shipped config \(ppo_residual, "):
         config_path("sac_nope")
 
 

@@ -13,6 +13,9 @@ def _records(name: str, rms: float, variation: float, terminated_paths: int = 0)
     return [
         {**base, "scenario": "nominal", "rms_position_error_mm": rms, "torque_variation_nm": variation},
         {**base, "scenario": "payload", "rms_position_error_mm": 2 * rms, "torque_variation_nm": variation},
+        {**base, "scenario": "friction", "rms_position_error_mm": 1.5 * rms, "torque_variation_nm": variation},
+        {**base, "scenario": "circle", "rms_position_error_mm": rms, "max_position_error_mm": 7 * rms,
+         "torque_variation_nm": variation},
         {**base, "scenario": "unseen_paths", "rms_position_error_mm": 3 * rms, "torque_variation_nm": variation / 2,
          "worst_rms_position_error_mm": 5 * rms, "terminated_paths": terminated_paths,
          "terminated": bool(terminated_paths)},
@@ -26,6 +29,7 @@ def test_columns_are_ratios_to_osc_and_count_terminated_paths():
     assert values["C4 RMS [mm]"] == 1.0 and values["test set mean RMS [mm]"] == 3.0
     assert values["test set worst RMS [mm]"] == 5.0 and values["payload RMS [mm]"] == 2.0
     assert values["C4 Σ|Δτ| / OSC"] == 2.0 and values["test set Σ|Δτ| / OSC"] == 2.0
+    assert values["friction RMS [mm]"] == 1.5 and values["C1 max [mm]"] == 7.0
     assert values["terminated"] == 2.0
 
 
@@ -42,6 +46,15 @@ def test_report_has_every_seed_the_mean_std_median_and_osc():
     assert lines[8].startswith("| mean ± std | 3.000 ± 2.646 |") and lines[9].startswith("| median | 2.000 |")
 
 
+def test_ppo_policies_get_their_own_targets():
+    specs = [ControllerSpec("ppo_torque/seed_0", "sac", Path("m.zip"), algorithm="ppo")]
+    records = _records("osc", 0.5, 900.0) + _records(specs[0].name, 0.04, 800.0)
+    lines = report(Path("ppo_torque"), records, specs).splitlines()
+    assert lines[2].endswith("| payload RMS [mm] | friction RMS [mm] | C1 max [mm] | terminated |")
+    assert lines[4].startswith("| target | ≤ 0.05 | ≤ 0.08 | – | ≤ 1 | ≤ 1 | ≤ 1 | – | ≤ 0.1 | ≤ 0.1 | ≤ 4 | 0 |")
+    assert lines[5].startswith("| seed_0 | 0.040 | 0.120 |")
+
+
 def test_a_residual_policy_on_another_base_gets_the_base_alone_as_a_row():
     overrides = {"action_mode": "residual", "residual_controller": "osc_friction"}
     specs = [ControllerSpec(f"sac_residual/seed_{s}", "sac", Path("m.zip"), overrides) for s in (0, 1, 2)]
@@ -55,3 +68,21 @@ def test_a_residual_policy_on_another_base_gets_the_base_alone_as_a_row():
     plain = [ControllerSpec("sac_residual/seed_0", "sac", Path("m.zip"), {"action_mode": "residual"})]
     assert report(Path("sac_residual"), _records("osc", 0.5, 900.0) + _records(plain[0].name, 0.1, 600.0),
                   plain).splitlines()[-1].startswith("| OSC |")  # fmt: skip
+
+
+def test_the_policies_side_by_side_are_medians_over_seeds_with_minutes_per_seed(tmp_path):
+    from train.studies.seed_report import side_by_side
+    from train.training.artifacts import EvalRow, append_eval_row
+
+    folder = tmp_path / "ppo_torque"
+    records = _records("osc", 0.5, 900.0)
+    for seed, (rms, minutes) in enumerate(((0.04, 10.0), (0.06, 12.0), (0.2, 14.0))):
+        run = folder / "seeds" / f"seed_{seed}"
+        run.mkdir(parents=True)
+        (run / "model.zip").write_bytes(b"")
+        (run / "config.yaml").write_text("algorithm: ppo\nenv: {action_mode: torque}\n", encoding="utf-8")
+        append_eval_row(run / "eval.csv", EvalRow(1000, 1.0, 100.0, rms, rms, 0.1, 1.0, 60.0 * minutes))
+        records += _records(f"ppo_torque/seed_{seed}", rms, 450.0)
+    lines = side_by_side([folder], records).splitlines()
+    assert lines[0].startswith("| policy | algorithm | C4 RMS [mm] | payload [mm] |")
+    assert lines[2] == "| `ppo_torque` | PPO | 0.060 | 0.120 | 0.090 | 0.180 | 0.420 | 0.500 | 12.0 |"

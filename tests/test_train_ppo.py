@@ -134,8 +134,15 @@ def test_the_ppo_and_normalize_sections_are_validated(override: str, message: st
     assert message in str(error.value)
 
 
-def test_shipped_ppo_config_is_valid_and_trains_ppo() -> None:
+def test_shipped_ppo_configs_are_valid_and_train_ppo() -> None:
+    from dataclasses import replace
+
     config = load_config(ROOT / "configs" / "ppo_torque.yaml")
     assert config.algorithm == "ppo" and config.vec_env == "native" and config.n_envs == 32
+    assert (config.env.payload_range, config.env.friction_scale_range) == ((0.0, 1.5), (1.0, 1.5))
     sac_env = load_config(ROOT / "configs" / "sac_torque.yaml").env
-    assert config.env == sac_env  # the same task, observation and reward as the SAC policy
+    # the same paths, observation and reward as the SAC torque policy; the plant drawn per episode
+    assert replace(config.env, payload_range=None, friction_scale_range=None) == sac_env
+    residual = load_config(ROOT / "configs" / "ppo_residual.yaml")
+    assert residual.env == load_config(ROOT / "configs" / "sac_residual.yaml").env  # SAC's residual task
+    assert residual.ppo == replace(config.ppo, policy_kwargs=replace(config.ppo.policy_kwargs, zero_initial_mean=True))

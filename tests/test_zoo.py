@@ -58,7 +58,7 @@ def finish(proc: subprocess.Popen) -> str:
     return out
 
 
-@pytest.mark.parametrize("algo", ["sac", "tqc"])
+@pytest.mark.parametrize("algo", ["sac", "tqc", "ppo"])
 def test_zoo_file_is_rl_zoos_format_for_the_env(algo):
     hyperparams = yaml.safe_load((ZOO / f"{algo}.yml").read_text())
     assert list(hyperparams) == ["PumaTrack-v0"]
@@ -78,6 +78,34 @@ def test_a_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsys, m
     records = json.loads(capsys.readouterr().out)
     assert [r["controller"] for r in records] == ["osc", "PumaTrack-v0_1"]
     assert records[1]["steps"] >= 1  # an untrained policy may leave the path and end early
+
+
+def test_ppo_through_rl_zoo_with_normalization_is_scored_on_normalized_observations(tmp_path, capsys, monkeypatch):
+    """RL Zoo saves a normalized PPO's statistics in PumaTrack-v0/vecnormalize.pkl; puma-eval --sac
+    finds them there and the policy acts on normalized observations."""
+    from train.algorithms import NormalizedPolicy
+    from train.evaluation.specs import load_sac, sac_spec
+
+    logs = tmp_path / "logs"
+    small = [
+        "-params",
+        "n_envs:2",
+        "n_steps:32",
+        "batch_size:32",
+        "normalize:True",
+        "policy_kwargs:dict(net_arch=[16])",
+    ]
+    train = ["--algo", "ppo", "-conf", str(ZOO / "ppo.yml"), "-n", "64", "--eval-freq", "-1", "--seed", "0"]
+    zoo_here(*train, *small, "-f", str(logs), monkeypatch=monkeypatch)
+    run = logs / "ppo" / "PumaTrack-v0_1"
+    assert (run / "PumaTrack-v0" / "vecnormalize.pkl").is_file(), capsys.readouterr().out[-2000:]
+    spec = sac_spec(run / "PumaTrack-v0.zip")
+    assert spec.algorithm == "ppo" and isinstance(load_sac(spec), NormalizedPolicy)
+    capsys.readouterr()
+    argv = ["--controllers", "osc", "--sac", str(run / "PumaTrack-v0.zip"), "--scenarios", "circle", "--json"]
+    assert evaluate.main([*argv, "--no-figures", "--no-progress", "--out", str(tmp_path / "eval")]) == 0
+    records = json.loads(capsys.readouterr().out)
+    assert [r["controller"] for r in records] == ["osc", "PumaTrack-v0_1"]
 
 
 def create_the_study(storage: str, study: str) -> None:

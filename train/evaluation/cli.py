@@ -1,12 +1,12 @@
 """``puma-eval``: run controllers x scenarios x seeds on ``PumaTrack-v0`` and score them.
 
-With no arguments: the five analytic baselines (and any shipped SAC policy) on the default
+With no arguments: the five analytic baselines (and any shipped learned policy) on the default
 scenarios, one seed; prints a summary (one line per controller, ``train.evaluation.summary``) and
 writes scorecard.json / .csv / .md and the lab's figures to a fresh folder
 ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
 This module is the command line only. The parts, by concern: ``train.evaluation.specs``
-(controllers by name, SAC policies and their configs), ``train.evaluation.user_controllers``
+(controllers by name, learned policies and their configs), ``train.evaluation.user_controllers``
 (``MODULE:ATTR``), ``train.evaluation.episodes`` (one batch per controller),
 ``train.evaluation.figure_runs`` (the runs behind the seed's figures), ``train.evaluation.video``
 (``--video``), ``train.evaluation.scenarios`` and ``train.evaluation.scorecard`` (what is run, how it
@@ -49,7 +49,7 @@ from train.evaluation.video import check_video_path, write_video
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     sac = ", ".join(s.name for s in shipped) or f"none shipped yet (looked for {POLICIES_DIR}/<name>/model.zip)"
-    lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  SAC policies: {sac}"]
+    lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  learned policies (SAC, PPO): {sac}"]
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
@@ -96,8 +96,9 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         action="append",
         default=[],
         metavar="PATH",
-        help="a SB3 model.zip, or the puma-train run or policy folder holding one, to add (repeatable); "
-        "named after its folder; config.yaml beside it gives the action mode",
+        help="a SB3 model.zip (SAC, PPO, TQC, CrossQ), or the puma-train run or policy folder holding one, to "
+        "add (repeatable); named after its folder; config.yaml beside it gives the algorithm and the action mode, "
+        "vecnormalize.pkl beside it the observation normalization",
     )
     parser.add_argument(
         "--video",
@@ -168,7 +169,9 @@ def select_controllers(
     notes = []
     if not has_sb3 and any(s.kind == "sac" for s in chosen):
         skipped = ", ".join(s.name for s in chosen if s.kind == "sac")
-        notes.append(f"stable_baselines3 is not installed (pip install 'puma-env[rl]'): skipping SAC {skipped}")
+        notes.append(
+            f"stable_baselines3 is not installed (pip install 'puma-env[rl]'): skipping the learned policies {skipped}"
+        )
         chosen = [s for s in chosen if s.kind != "sac"]
     return chosen, notes
 
@@ -275,7 +278,7 @@ def _main(argv: Sequence[str] | None) -> int:
         say(note)
     for spec in specs:
         if spec.kind == "sac":
-            say(f"SAC policy {spec.describe()}")
+            say(f"learned policy {spec.describe()}")
 
     start = time.perf_counter()
     progress = Progress(enabled=not args.no_progress)

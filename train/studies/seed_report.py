@@ -3,14 +3,17 @@
     python -m train.studies.seed_report [POLICY_DIR ...] [--out DIR]
     python -m train.studies.seed_report [POLICY_DIR ...] --curves docs/sac_seeds.png
 
-A policy folder (default: the shipped ``sac_torque`` and ``sac_residual``) keeps each training seed
+A policy folder (default: the shipped policies of ``SHIPPED_POLICIES``) keeps each training seed
 in ``seeds/seed_<S>/`` (``model.zip``, ``config.yaml``, ``eval.csv``, ``learning_curve.png``). Each
-seed and OSC run on ``nominal`` (C4), ``payload`` (+1 kg) and ``unseen_paths`` (the test set), seed
-0, as ``puma-eval`` runs them; the table gives each seed, the mean ± std and the median over seeds,
+seed and OSC run on ``nominal`` (C4), ``payload`` (+1 kg), ``friction`` (x 1.5), ``circle`` (C1,
+for its largest error: the velocity jump at the start) and ``unseen_paths`` (the test set), seed 0,
+as ``puma-eval`` runs them; the table gives each seed, the mean ± std and the median over seeds,
 next to OSC (and a residual policy's base controller, when that is not the plain OSC) and the
-targets. Σ|Δτ| is a ratio to OSC's on the same scenario (on the test set: the
-ratio of the means over its paths). ``terminated`` counts the episodes that ended early over the
-three scenarios (the test set counts one per path). ``--out`` also writes the records as JSON.
+targets of the policy's kind (``target_set``: SAC's torque and residual targets, PPO's). Σ|Δτ| is
+a ratio to OSC's on the same scenario (on the test set: the ratio of the means over its paths).
+``terminated`` counts the episodes that ended early over the five scenarios (the test set counts one
+per path). ``--out`` also writes the records as JSON, the tables as ``seed_report.md`` and the
+policies side by side (medians over seeds, minutes per seed) as ``learned.md``.
 """
 
 from __future__ import annotations
@@ -26,19 +29,28 @@ from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, SHIPPED_POLICIES, ControllerSpec, sac_spec
 
-SCENARIOS = ("nominal", "payload", "unseen_paths")
-# (column, target for torque mode, target for residual mode); None: no target. "osc" means "<= OSC's".
-TARGETS: dict[str, tuple[str, str]] = {
-    "C4 RMS [mm]": ("≤ 0.5", "≤ 0.03"),
-    "test set mean RMS [mm]": ("≤ 1.0", "≤ 0.1"),
-    "test set worst RMS [mm]": ("–", "–"),
-    "C4 orientation [mrad]": ("≤ 10", "≤ OSC's"),
-    "test set orientation [mrad]": ("≤ 10", "≤ OSC's"),
-    "C4 Σ|Δτ| / OSC": ("≤ 3", "≤ 3"),
-    "test set Σ|Δτ| / OSC": ("≤ 3", "≤ 3"),
-    "payload RMS [mm]": ("–", "≤ 0.02"),
-    "terminated": ("0", "0"),
+SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
+TARGET_SETS = ("torque", "residual", "ppo torque", "ppo residual")
+# column -> its target per target set (TARGET_SETS' order); "–": no target.
+TARGETS: dict[str, tuple[str, str, str, str]] = {
+    "C4 RMS [mm]": ("≤ 0.5", "≤ 0.03", "≤ 0.05", "–"),
+    "test set mean RMS [mm]": ("≤ 1.0", "≤ 0.1", "≤ 0.08", "≤ 0.5 × base"),
+    "test set worst RMS [mm]": ("–", "–", "–", "–"),
+    "C4 orientation [mrad]": ("≤ 10", "≤ OSC's", "≤ 1", "≤ 1"),
+    "test set orientation [mrad]": ("≤ 10", "≤ OSC's", "≤ 1", "≤ 1"),
+    "C4 Σ|Δτ| / OSC": ("≤ 3", "≤ 3", "≤ 1", "≤ 1"),
+    "test set Σ|Δτ| / OSC": ("≤ 3", "≤ 3", "–", "–"),
+    "payload RMS [mm]": ("–", "≤ 0.02", "≤ 0.1", "≤ 0.5 × base"),
+    "friction RMS [mm]": ("–", "–", "≤ 0.1", "–"),
+    "C1 max [mm]": ("–", "–", "≤ 4", "–"),
+    "terminated": ("0", "0", "0", "0"),
 }
+
+
+def target_set(spec: ControllerSpec) -> int:
+    """The index in ``TARGET_SETS`` of a policy's targets: by its action mode, PPO's its own."""
+    name = ("ppo " if spec.algorithm == "ppo" else "") + spec.action_mode
+    return TARGET_SETS.index(name)
 
 
 def seed_specs(folder: Path) -> list[ControllerSpec]:
@@ -56,7 +68,9 @@ def _by_scenario(records: Sequence[Mapping[str, Any]], name: str) -> dict[str, M
 def columns(runs: Mapping[str, Mapping[str, Any]], osc: Mapping[str, Mapping[str, Any]]) -> dict[str, float]:
     """The table's values for one controller from its records per scenario."""
     nominal, payload, paths = runs["nominal"], runs["payload"], runs["unseen_paths"]
-    terminated = sum(bool(r["terminated"]) for r in (nominal, payload)) + int(paths["terminated_paths"])
+    friction, circle = runs["friction"], runs["circle"]
+    single = (nominal, payload, friction, circle)
+    terminated = sum(bool(r["terminated"]) for r in single) + int(paths["terminated_paths"])
     return {
         "C4 RMS [mm]": nominal["rms_position_error_mm"],
         "test set mean RMS [mm]": paths["rms_position_error_mm"],
@@ -66,6 +80,8 @@ def columns(runs: Mapping[str, Mapping[str, Any]], osc: Mapping[str, Mapping[str
         "C4 Σ|Δτ| / OSC": nominal["torque_variation_nm"] / osc["nominal"]["torque_variation_nm"],
         "test set Σ|Δτ| / OSC": paths["torque_variation_nm"] / osc["unseen_paths"]["torque_variation_nm"],
         "payload RMS [mm]": payload["rms_position_error_mm"],
+        "friction RMS [mm]": friction["rms_position_error_mm"],
+        "C1 max [mm]": circle["max_position_error_mm"],
         "terminated": float(terminated),
     }
 
@@ -88,11 +104,11 @@ def residual_base(specs: Sequence[ControllerSpec]) -> str | None:
 def report(folder: Path, records: Sequence[Mapping[str, Any]], specs: Sequence[ControllerSpec]) -> str:
     osc = _by_scenario(records, "osc")
     per_seed = {s.name: columns(_by_scenario(records, s.name), osc) for s in specs}
-    residual = specs[0].action_mode == "residual"
+    targets = target_set(specs[0])
     keys = list(TARGETS)
     head = "| " + " | ".join(["", *(k.replace("|", "\\|") for k in keys)]) + " |"
     lines = [f"### {folder.name}", "", head, "|---|" + "---:|" * len(keys)]
-    lines.append("| target | " + " | ".join(TARGETS[k][1 if residual else 0] for k in keys) + " |")
+    lines.append("| target | " + " | ".join(TARGETS[k][targets] for k in keys) + " |")
     for name, values in per_seed.items():
         lines.append(f"| {name.split('/')[-1]} | " + " | ".join(_cell(values[k], k) for k in keys) + " |")
     for label, stat in (("mean ± std", None), ("median", statistics.median)):
@@ -111,6 +127,41 @@ def report(folder: Path, records: Sequence[Mapping[str, Any]], specs: Sequence[C
     if base is not None:
         base_values = columns(_by_scenario(records, base), osc)
         lines.append(f"| {base} (the base alone) | " + " | ".join(_cell(base_values[k], k) for k in keys) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# The side-by-side table of the policies (``learned.md``): (header, column of ``TARGETS``).
+SIDE_BY_SIDE: tuple[tuple[str, str], ...] = (
+    ("C4 RMS [mm]", "C4 RMS [mm]"),
+    ("payload [mm]", "payload RMS [mm]"),
+    ("friction [mm]", "friction RMS [mm]"),
+    ("test set mean [mm]", "test set mean RMS [mm]"),
+    ("C1 max [mm]", "C1 max [mm]"),
+    ("C4 Σ\\|Δτ\\| / OSC", "C4 Σ|Δτ| / OSC"),
+)
+
+
+def training_minutes(folder: Path) -> list[float]:
+    """Each seed's training wall time to its last evaluation [min] (``eval.csv``'s ``wall_s``)."""
+    from train.training.artifacts import read_eval_rows
+
+    rows = [read_eval_rows(p) for p in sorted((folder / "seeds").glob("seed_*/eval.csv"))]
+    return [r[-1].wall_s / 60.0 for r in rows if r]
+
+
+def side_by_side(folders: Sequence[Path], records: Sequence[Mapping[str, Any]]) -> str:
+    """One row per policy folder: the median over its seeds of the main columns, and the median
+    minutes a seed trained (to its last evaluation; two trainings at a time on the 2-core machine)."""
+    osc = _by_scenario(records, "osc")
+    head = ["policy", "algorithm", *(h for h, _ in SIDE_BY_SIDE), "minutes per seed"]
+    lines = ["| " + " | ".join(head) + " |", "|---|---|" + "---:|" * (len(head) - 2)]
+    for folder in folders:
+        specs = seed_specs(folder)
+        per_seed = [columns(_by_scenario(records, s.name), osc) for s in specs]
+        cells = [_cell(statistics.median(v[key] for v in per_seed), key) for _, key in SIDE_BY_SIDE]
+        minutes = training_minutes(folder)
+        wall = f"{statistics.median(minutes):.1f}" if minutes else "–"
+        lines.append(f"| `{folder.name}` | {specs[0].algorithm.upper()} | " + " | ".join(cells) + f" | {wall} |")
     return "\n".join(lines) + "\n"
 
 
@@ -166,6 +217,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "seed_report.json").write_text(to_json(all_records), encoding="utf-8")
         (args.out / "seed_report.md").write_text("\n".join(texts), encoding="utf-8")
+        (args.out / "learned.md").write_text(side_by_side(args.policies, all_records), encoding="utf-8")
     return 0
 
 

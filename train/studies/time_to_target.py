@@ -1,27 +1,34 @@
 """Wall time and env steps each training run took to reach a tracking target (from its eval.csv).
 
-    python -m train.studies.time_to_target RUN_DIR [RUN_DIR ...] [--target-mm 5] [--target-mrad 50]
+    python -m train.studies.time_to_target RUN_DIR [RUN_DIR ...] [--target-mm 5] [--target-mrad 50] [--out FILE.md]
+    python -m train.studies.time_to_target policies/sac_torque/seeds/seed_* policies/ppo_torque/seeds/seed_* \\
+        --target-mm 0.5 --out docs/results/time_to_target.md
 
-For each run folder of ``puma-train``: the first evaluation whose validation tracking RMS is at most
-``--target-mm`` (and, with ``--target-mrad``, whose orientation RMS is at most that), with its env
-steps and training wall time (``eval.csv``'s ``wall_s``), the best RMS reached and the steps per
-second. Runs made at the same time on the same machine compare fairly; the machine's other load
-changes the wall times of all of them.
+For each run folder of ``puma-train`` (or a shipped policy's seed folder: its ``config.yaml`` and
+``eval.csv``): the first evaluation whose validation tracking RMS is at most ``--target-mm`` (and,
+with ``--target-mrad``, whose orientation RMS is at most that), with its env steps and training wall
+time (``eval.csv``'s ``wall_s``), the best RMS reached and the steps per second; then one row per
+algorithm: how many of its runs reached the target, the median minutes of those that did and the
+median best RMS. Runs made at the same time on the same machine compare fairly; the machine's other
+load changes the wall times of all of them. ``--out`` also writes both tables to a Markdown file.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import statistics
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import yaml
 
+from train.studies import print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 
 
-def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[str, object]:
+def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[str, Any]:
     rows = read_eval_rows(RunPaths(run).eval_csv)
     if not rows:
         raise ValueError(f"{run}: no evaluations in eval.csv")
@@ -45,8 +52,46 @@ def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[st
         "last_rms_mm": last.tracking_rms_mm,
         "last_orientation_mrad": last.orientation_rms_mrad,
         "evaluated_steps": last.timesteps,
+        "evaluated_minutes": last.wall_s / 60.0,
         "steps_per_s": rate,
     }
+
+
+def run_table(summaries: Sequence[dict[str, Any]], target: str) -> list[str]:
+    lines = [
+        f"| run | algorithm | steps to {target} | minutes to target | best RMS [mm] | last RMS [mm] | "
+        "last orientation [mrad] | steps evaluated | steps/s |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for s in summaries:
+        reached = s["steps_to_target"] is not None
+        steps = f"{s['steps_to_target']}" if reached else "not reached"
+        minutes = f"{s['minutes_to_target']:.1f}" if reached else "–"
+        lines.append(
+            f"| {s['run']} | {s['algorithm']} | {steps} | {minutes} | {s['best_rms_mm']:.3f} | "
+            f"{s['last_rms_mm']:.3f} | {s['last_orientation_mrad']:.2f} | {s['evaluated_steps']} | "
+            f"{s['steps_per_s']:.0f} |"
+        )
+    return lines
+
+
+def algorithm_table(summaries: Sequence[dict[str, Any]], target: str) -> list[str]:
+    """One row per algorithm, in the order the runs name them: runs at the target, the median
+    minutes and steps of those that got there, the median best RMS and minutes trained."""
+    lines = [
+        f"| algorithm | runs at {target} | median minutes to target | median steps to target | "
+        "median best RMS [mm] | median minutes trained |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for algorithm in dict.fromkeys(s["algorithm"] for s in summaries):
+        runs = [s for s in summaries if s["algorithm"] == algorithm]
+        hits = [s for s in runs if s["steps_to_target"] is not None]
+        minutes = f"{statistics.median(s['minutes_to_target'] for s in hits):.1f}" if hits else "–"
+        steps = f"{statistics.median(s['steps_to_target'] for s in hits):.0f}" if hits else "–"
+        best = statistics.median(s["best_rms_mm"] for s in runs)
+        trained = statistics.median(s["evaluated_minutes"] for s in runs)
+        lines.append(f"| {algorithm} | {len(hits)} of {len(runs)} | {minutes} | {steps} | {best:.3f} | {trained:.1f} |")
+    return lines
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -56,19 +101,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--target-mm", type=float, default=5.0)
     parser.add_argument("--target-mrad", type=float, default=None)
+    parser.add_argument("--out", type=Path, help="also write the tables to this Markdown file")
     args = parser.parse_args(argv)
     target = f"≤ {args.target_mm:g} mm" + (f" and ≤ {args.target_mrad:g} mrad" if args.target_mrad else "")
-    print(f"| run | algorithm | steps to {target} | minutes to target | best RMS [mm] | last RMS [mm] | "
-          "last orientation [mrad] | steps evaluated | steps/s |")  # fmt: skip
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-    for run in args.runs:
-        s = summarize(run, args.target_mm, args.target_mrad)
-        reached = s["steps_to_target"] is not None
-        steps = f"{s['steps_to_target']}" if reached else "not reached"
-        minutes = f"{s['minutes_to_target']:.1f}" if reached else "–"
-        print(f"| {s['run']} | {s['algorithm']} | {steps} | {minutes} | {s['best_rms_mm']:.2f} | "
-              f"{s['last_rms_mm']:.2f} | {s['last_orientation_mrad']:.1f} | {s['evaluated_steps']} | "
-              f"{s['steps_per_s']:.0f} |")  # fmt: skip
+    summaries = [summarize(run, args.target_mm, args.target_mrad) for run in args.runs]
+    text = "\n".join([*run_table(summaries, target), "", *algorithm_table(summaries, target)]) + "\n"
+    print_and_write(text, args.out)
     return 0
 
 
