@@ -1,4 +1,4 @@
-"""The shipped SAC policies (policies/<name>/): they load, and run a whole nominal episode."""
+"""The shipped learned policies (policies/<name>/): they load, and run a whole nominal episode."""
 
 from __future__ import annotations
 

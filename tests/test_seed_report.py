@@ -86,3 +86,10 @@ def test_the_policies_side_by_side_are_medians_over_seeds_with_minutes_per_seed(
     lines = side_by_side([folder], records).splitlines()
     assert lines[0].startswith("| policy | algorithm | C4 RMS [mm] | payload [mm] |")
     assert lines[2] == "| `ppo_torque` | PPO | 0.060 | 0.120 | 0.090 | 0.180 | 0.420 | 0.500 | 12.0 |"
+
+
+def test_the_readmes_learned_table_is_the_seed_reports():
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text(encoding="utf-8")
+    block = text.split("<!-- learned-table:")[1].split("-->", 1)[1].split("<!-- /learned-table -->")[0]
+    assert block.strip() == (root / "docs" / "results" / "seeds" / "learned.md").read_text(encoding="utf-8").strip()

@@ -73,7 +73,7 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         nargs="+",
         metavar="NAME",
         help="controllers to run, space- or comma-separated: built-in names and MODULE:ATTR / file.py:ATTR "
-        "of your own (default: all baselines and found SAC policies)",
+        "of your own (default: all baselines and found learned policies)",
     )
     parser.add_argument(
         "--scenarios",
@@ -149,7 +149,7 @@ def _names(values: Sequence[str] | None) -> list[str] | None:
 def select_controllers(
     names: Sequence[str] | None, shipped: Sequence[ControllerSpec], extra: Sequence[ControllerSpec], has_sb3: bool
 ) -> tuple[list[ControllerSpec], list[str]]:
-    """The controller specs to run and notes to print (skipped SAC policies)."""
+    """The controller specs to run and notes to print (skipped learned policies)."""
     available = {n: ControllerSpec(n) for n in BASELINES}
     for spec in [*shipped, *extra]:
         if spec.name in available and available[spec.name].path != spec.path:

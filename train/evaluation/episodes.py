@@ -99,7 +99,7 @@ def run_episode(
         env.unwrapped.model.vis.quality.offsamples = 0
     try:
         if spec.kind == "sac" and model is None:
-            raise ValueError(f"controller {spec.name!r} is a SAC policy: pass its loaded model")
+            raise ValueError(f"controller {spec.name!r} is a learned policy: pass its loaded model")
         ctrl = build_controller(spec, controller)
         start = time.perf_counter()  # the episode: reset, controller reset, steps
         obs, info = env.reset(seed=int(seed))
@@ -199,7 +199,7 @@ def run_batch(
     frozen (no physics) until the last one ends. The controller (or the SAC ``model``) is called
     once per step for the whole batch. The runs' scenarios may differ only in ``PER_ENV_KEYS``."""
     if spec.kind == "sac" and model is None:
-        raise ValueError(f"controller {spec.name!r} is a SAC policy: pass its loaded model")
+        raise ValueError(f"controller {spec.name!r} is a learned policy: pass its loaded model")
     venv = batch_env(spec, runs)
     n = venv.num_envs
     try:

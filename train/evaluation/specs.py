@@ -1,9 +1,10 @@
-"""The controllers ``puma-eval`` runs, by name: the analytic baselines and SAC policies.
+"""The controllers ``puma-eval`` runs, by name: the analytic baselines and learned policies (SAC, PPO ...).
 
-SAC policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``) and any ``--sac PATH``
-(named after the model's folder). A ``config.yaml`` beside the model (the resolved training config)
-gives the action mode: ``env.action_mode``, and for ``residual`` ``env.residual_controller`` and
-``env.residual_scale``; also the control rate (``env.frame_skip`` / ``env.control_dt``) the policy
+Learned policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``)
+and any ``--sac PATH`` (named after the model's folder). A ``config.yaml`` beside the model (the
+resolved training config) gives the algorithm and the action mode: ``env.action_mode``, and for
+``residual`` ``env.residual_controller`` and ``env.residual_scale``; also the control rate
+(``env.frame_skip`` / ``env.control_dt``) and the observation (``env.observe_*``) the policy
 was trained at. Everything else comes from the scenario (trajectory, payload, friction, noise,
 reward), so that every controller is scored on the same plant; domain-randomization ranges of the
 training config are not used. A policy trained on normalized observations acts on them here too:
