@@ -28,7 +28,7 @@ from train.algorithms import ALGORITHM_NAMES, VEC_NORMALIZE_FILE, load_policy, v
 
 BASELINES: tuple[str, ...] = ("osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd")
 POLICIES_DIR = policies_dir()
-SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
+SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual", "ppo_torque")
 ActionMode = Literal["torque", "residual"]
 Kind = Literal["analytic", "sac", "user"]
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the

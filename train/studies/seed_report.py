@@ -203,6 +203,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.curves is not None:
         print(f"wrote {plot_seed_curves(args.policies, args.curves)}")
         return 0
+    import torch
+
+    # As puma-eval: one small MLP per step, and the worker evaluate() forks for the policies' batches
+    # must not inherit a torch thread pool (a forked OpenMP pool can hang the worker's first step).
+    torch.set_num_threads(1)
     scenarios = get_scenarios(SCENARIOS)
     texts, all_records = [], []
     for folder in args.policies:
