@@ -6,9 +6,9 @@
 # paths at 200k env steps (the one without still ended episodes early).
 # Each rollout is 64 steps of the 32 envs (2048 env steps), learned from in 10 epochs of
 # minibatches of 512; the policy's initial standard deviation is exp(-2) = 0.14 of the action
-# range; gamma 0.98 and lambda 0.95; no observation normalization. A trainer's budget is
-# max_minutes of wall time per seed: total_steps is what a seed reaches in about that long on the
-# 2-core machine with two trainings at a time, so the linear learning-rate decay nearly ends.
+# range; gamma 0.98 and lambda 0.95; no observation normalization. A seed's budget is max_minutes
+# of wall time: total_steps is more than a seed reached in that time on the shared 2-core machine
+# (the shipped seeds' eval.csv), so the learning rate decays linearly over the budget but not to 0.
 # The sweep of the settings that matter is python -m train.studies.ppo_sweep (docs: Training).
 # puma-train configs/ppo_torque.yaml --seeds 0 1 2
 algorithm: ppo

@@ -78,14 +78,14 @@ normalize:
   clip_observation: 10.0
   clip_reward: 10.0
 total_steps: 1600000
-seed: 2
+seed: 1
 n_envs: 32
 vec_env: native
 eval_freq: 50000
 n_eval_episodes: 6
 checkpoint_freq: 200000
 save_replay_buffer: true
-out_dir: runs/ppo_torque/seed_2
+out_dir: runs/ppo_torque2/seed_1
 device: cpu
 progress_bar: false
 max_minutes: 14.0

@@ -85,7 +85,7 @@ eval_freq: 50000
 n_eval_episodes: 6
 checkpoint_freq: 200000
 save_replay_buffer: true
-out_dir: runs/ppo_torque/seed_1
+out_dir: runs/ppo_torque2/seed_1
 device: cpu
 progress_bar: false
 max_minutes: 14.0
