@@ -1,12 +1,15 @@
-"""The controllers ``puma-eval`` runs, by name: the analytic baselines and SAC policies.
+"""The controllers ``puma-eval`` runs, by name: the analytic baselines and learned policies (SAC, PPO ...).
 
-SAC policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``) and any ``--sac PATH``
-(named after the model's folder). A ``config.yaml`` beside the model (the resolved training config)
-gives the action mode: ``env.action_mode``, and for ``residual`` ``env.residual_controller`` and
-``env.residual_scale``; also the control rate (``env.frame_skip`` / ``env.control_dt``) the policy
+Learned policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``)
+and any ``--sac PATH`` (named after the model's folder). A ``config.yaml`` beside the model (the
+resolved training config) gives the algorithm and the action mode: ``env.action_mode``, and for
+``residual`` ``env.residual_controller`` and ``env.residual_scale``; also the control rate
+(``env.frame_skip`` / ``env.control_dt``) and the observation (``env.observe_*``) the policy
 was trained at. Everything else comes from the scenario (trajectory, payload, friction, noise,
 reward), so that every controller is scored on the same plant; domain-randomization ranges of the
-training config are not used.
+training config are not used. A policy trained on normalized observations acts on them here too:
+``load_sac`` applies the ``VecNormalize`` statistics saved beside the model (``vecnormalize.pkl``;
+an RL Zoo run's ``<env id>/vecnormalize.pkl``), as ``train.algorithms.load_policy`` describes.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from typing import Any, Literal
 from puma_env.resources import policies_dir
 from puma_env.robot_model import load_robot_model
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
-from train.algorithms import ALGORITHM_NAMES, algorithm_class
+from train.algorithms import ALGORITHM_NAMES, VEC_NORMALIZE_FILE, load_policy, vec_normalize_file
 
 BASELINES: tuple[str, ...] = (
     "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
@@ -35,7 +38,7 @@ DEFAULT_RUN_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({"mpc": 
 # MODEL is "seed", "pumasim" or a model file, ``puma_env.robot_model``).
 MODEL_SEPARATOR = "@"
 POLICIES_DIR = policies_dir()
-SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual")
+SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual", "ppo_torque")
 ActionMode = Literal["torque", "residual"]
 Kind = Literal["analytic", "sac", "user"]
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the
@@ -88,7 +91,7 @@ class ControllerSpec:
         if mode == "residual":
             base = self.env_overrides.get("residual_controller", "osc")
             mode += f" on {base}, scale {self.env_overrides.get('residual_scale', 0.1)}"
-        return f"{self.name} (SAC, {mode}, {shown_path(self.path)})"
+        return f"{self.name} ({self.algorithm.upper()}, {mode}, {shown_path(self.path)})"
 
 
 def on_model(name: str) -> tuple[str, str | None]:
@@ -224,5 +227,20 @@ def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec]
     return specs, notes
 
 
+def normalization_file(model_path: Path) -> Path | None:
+    """The ``VecNormalize`` statistics a model was trained with: ``puma-train``'s beside it
+    (``train.algorithms.vec_normalize_file``), else an RL Zoo run's ``<env id>/vecnormalize.pkl``
+    beside its ``args.yml``; None when it has none."""
+    own = vec_normalize_file(model_path)
+    if own.is_file():
+        return own
+    zoo = [p for p in sorted(model_path.parent.glob(f"*/{VEC_NORMALIZE_FILE}")) if (p.parent / "args.yml").is_file()]
+    return zoo[0] if zoo else None
+
+
 def load_sac(spec: ControllerSpec) -> Any:
-    return algorithm_class(spec.algorithm).load(str(spec.path), device="cpu")
+    """The loaded model of a learned policy's spec (any algorithm of ``train.algorithms``), acting
+    on observations normalized as in its training when it was (``normalization_file``)."""
+    if spec.path is None:
+        raise ValueError(f"controller {spec.name!r} has no model file")
+    return load_policy(spec.algorithm, spec.path, normalization_file(spec.path))
