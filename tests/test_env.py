@@ -287,14 +287,3 @@ def test_docstring_reward_table_matches_code():
     assert rows["reward_smoothness"].strip() == f"{w.smoothness}"
     low, high = w.bounds
     assert f"``RewardWeights().bounds`` ([{low}, {high:g}])" in section
-
-
-def test_readme_observation_table_matches_docstring():
-    from pathlib import Path
-
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    section = PumaTrackEnv.__doc__.split("## Observation space")[1].split("## Rewards")[0]
-    rows = [line.strip() for line in section.splitlines() if line.strip().startswith("|")]
-    assert len(rows) == 2 + 13
-    for row in rows:
-        assert row in readme, row

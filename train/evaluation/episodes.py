@@ -223,7 +223,7 @@ def run_batch(
         obs, info = venv.reset(seed=[run.seed for run in runs])
         if ctrl is not None:
             ctrl.reset([venv.core.followed(i) for i in range(n)])  # looked up, not sampled, each step
-            tip = tip_keywords(ctrl, venv.options.tracker)
+        act = _sac_policy(model) if ctrl is None else _analytic_policy(ctrl, venv.torque_limits, venv.options.tracker)
         horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
         steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in LOGGED}
         rewards = np.zeros((horizon, n))
@@ -235,13 +235,9 @@ def run_batch(
         k = 0
         fallbacks = np.zeros(n, dtype=np.int64) if hasattr(ctrl, "fallback") else None
         while not length.all():
-            if ctrl is not None:
-                tau = ctrl(info["time"], info["q"], info["dq"], **tip(info))
-                action = torques_to_action(tau, venv.torque_limits)
-                if fallbacks is not None:  # the solver's fallbacks of the envs still running
-                    fallbacks += np.asarray(ctrl.fallback, dtype=bool).reshape(n) & (length == 0)
-            else:
-                action = model.predict(obs, deterministic=True)[0]
+            action = act(obs, info)
+            if fallbacks is not None:  # the solver's fallbacks of the envs still running
+                fallbacks += np.asarray(ctrl.fallback, dtype=bool).reshape(n) & (length == 0)
             obs, reward, term, trunc, info = venv.step(action)
             for key in LOGGED:
                 steps[key][k] = info[key]
@@ -258,13 +254,11 @@ def run_batch(
     logs = []
     for i, run in enumerate(runs):
         m = int(length[i])
+        logged = {key: steps[key][:m, i] for key in LOGGED if key not in ("time", "saturated")}
         logs.append(
             EpisodeLog(
                 controller=spec.name, scenario=run.scenario.name, seed=run.seed, t=steps["time"][:m, i],
-                q=steps["q"][:m, i], dq=steps["dq"][:m, i], x=steps["x"][:m, i],
-                x_desired=steps["x_desired"][:m, i], torque=steps["torque"][:m, i],
-                saturated=steps["saturated"][:m, i].astype(bool), position_error=steps["position_error"][:m, i],
-                orientation_error=steps["orientation_error"][:m, i], reward=rewards[:m, i],
+                saturated=steps["saturated"][:m, i].astype(bool), reward=rewards[:m, i], **logged,
                 terminated=bool(terminated[i]), termination_reason=reason[i], wall_s=wall,
                 fallbacks=None if fallbacks is None else int(fallbacks[i]),
             )

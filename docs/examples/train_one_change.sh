@@ -1,0 +1,2 @@
+puma-train configs/sac_torque.yaml --seeds 0 --set n_envs=1 --set vec_env=dummy --set total_steps=20000 --set env.trajectory=random --set sac.learning_rate_schedule=constant --set env.reward_weights.position_scale=0.01 --set env.reward_weights.orientation_scale=0.0625 --out runs/scale_0.01
+puma-train configs/sac_torque.yaml --seeds 0 --set n_envs=1 --set vec_env=dummy --set total_steps=20000 --set env.trajectory=random --set sac.learning_rate_schedule=constant --set env.observe_error_integral=false --out runs/no_integral
