@@ -300,7 +300,7 @@ class TrackingCore:
         """The residual controller's torque (N, 3) [Nm] at the current states."""
         plants, controller = self.plants, self.options.residual_controller
         assert controller is not None  # guaranteed by EnvOptions for residual mode
-        tip = self.sensing.keywords(plants.qpos, plants.qvel, self.single)  # a tracker's tip, else none
+        tip = self.sensing.keywords(controller, plants.qpos, plants.qvel, self.single)  # a tracker's tip, else none
         if self.single:
             tau = np.asarray(
                 controller(float(plants.time[0]), plants.qpos[0].copy(), plants.qvel[0].copy(), **tip), float

@@ -8,11 +8,26 @@ computes it once.
 
 from __future__ import annotations
 
+import inspect
+from typing import Any
+
 import numpy as np
 
 from puma_env.observation import Tracking, track
 from puma_env.plants import PlantSet
 from puma_env.robot_model import RobotModelName, robot_kinematics
+
+
+def takes_tip(controller: Any) -> bool:
+    """Whether ``controller(t, q, dq, tip_pose=..., tip_velocity=...)`` is a call it takes: the
+    protocol's optional keywords, by name or through ``**kwargs`` (a controller that hands them on)."""
+    try:
+        parameters = inspect.signature(controller).parameters
+    except (TypeError, ValueError):
+        return False
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+        return True
+    return "tip_pose" in parameters and "tip_velocity" in parameters
 
 
 class Sensing:
@@ -23,6 +38,7 @@ class Sensing:
         self.robot = robot_kinematics(robot_model)
         self.sees_truth = tracker or all((*g.lengths, *g.offsets.tolist()) == self.robot.key for g in plants.geometries)
         self._plants = plants
+        self._handed: dict[int, bool] = {}  # takes_tip of each controller asked about, by id
 
     def view(self, true: Tracking, q: np.ndarray, dq: np.ndarray, desired: np.ndarray) -> Tracking:
         """The tip and its errors as the robot measures them, given the ``true`` ones of the rows q, dq."""
@@ -34,10 +50,15 @@ class Sensing:
         seen = self._plants.track(slice(None), q, dq, rest) if self.sees_truth else self._encoders(q, dq, rest)
         return seen.x, seen.dx
 
-    def keywords(self, q: np.ndarray, dq: np.ndarray, single: bool) -> dict[str, np.ndarray]:
-        """What a controller is handed beside t, q, dq: with a tracker ``tip_pose`` and
-        ``tip_velocity`` (row 0's for the ``single`` env), else nothing."""
+    def keywords(self, controller: Any, q: np.ndarray, dq: np.ndarray, single: bool) -> dict[str, np.ndarray]:
+        """What ``controller`` is handed beside t, q, dq: with a tracker, if its call takes them
+        (``takes_tip``, looked up once per controller), ``tip_pose`` and ``tip_velocity`` (row 0's
+        for the ``single`` env), else nothing."""
         if not self.tracker:
+            return {}
+        if id(controller) not in self._handed:
+            self._handed[id(controller)] = takes_tip(controller)
+        if not self._handed[id(controller)]:
             return {}
         pose, velocity = self.tip(q.copy(), dq.copy())
         return (

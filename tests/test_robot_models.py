@@ -95,7 +95,8 @@ def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones
 
 
 def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
-    from train.evaluation.split import SplitController, takes_tip
+    from puma_env.sensing import takes_tip
+    from train.evaluation.split import SplitController
 
     class Plain:
         def reset(self, trajectories, env_ids=None):
@@ -114,6 +115,22 @@ def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
     reference = make_controller("osc")
     reference.reset(preset("circle"))
     np.testing.assert_allclose(tau[0], reference(0.0, Q[0], DQ[0], tip_pose=own[0][0] + 0.01, tip_velocity=own[1][0]))
+
+
+def test_a_residual_base_that_takes_no_tip_runs_beside_a_tracker():
+    import gymnasium as gym
+
+    class Plain:
+        def reset(self, trajectory, env_ids=None):
+            pass
+
+        def __call__(self, t, q, dq):
+            return np.zeros_like(q)
+
+    env = gym.make("PumaTrack-v0", action_mode="residual", residual_controller=Plain(), sensors="encoders+tracker")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(3))
+    np.testing.assert_array_equal(info["torque"], 0.0)
 
 
 @pytest.mark.slow

@@ -32,12 +32,13 @@ import numpy as np
 import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.batch import machine_cores
+from puma_env.sensing import takes_tip
 from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
 from train.evaluation.specs import ControllerSpec, load_sac, on_model
-from train.evaluation.split import SplitController, takes_tip
+from train.evaluation.split import SplitController
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
 

@@ -7,23 +7,12 @@ call of the env and of the physics per step for all of them, each controller cal
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-
-def takes_tip(controller: Any) -> bool:
-    """Whether ``controller(t, q, dq, tip_pose=..., tip_velocity=...)`` is a call it takes (the
-    protocol's optional keywords; a ``SplitController`` takes them for its parts)."""
-    if isinstance(controller, SplitController):
-        return True
-    try:
-        parameters = inspect.signature(controller).parameters
-    except (TypeError, ValueError):
-        return False
-    return "tip_pose" in parameters and "tip_velocity" in parameters
+from puma_env.sensing import takes_tip
 
 
 class SplitController:
