@@ -16,6 +16,16 @@ Q = np.array([[0.1, 1.0, -1.1], [0.3, 0.8, -0.9]])
 DQ = np.array([[0.2, -0.1, 0.3], [-0.4, 0.5, 0.1]])
 
 
+class Plain:
+    """A controller whose call takes no tip keywords: 1 Nm on every joint."""
+
+    def reset(self, trajectories, env_ids=None):
+        pass
+
+    def __call__(self, t, q, dq):
+        return np.ones_like(q)
+
+
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
 def test_every_controller_takes_its_dynamics_and_kinematics_from_the_model(name):
     controller = make_controller(name, model="pumasim")
@@ -98,13 +108,6 @@ def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
     from puma_env.sensing import takes_tip
     from train.evaluation.split import SplitController
 
-    class Plain:
-        def reset(self, trajectories, env_ids=None):
-            pass
-
-        def __call__(self, t, q, dq):
-            return np.ones_like(q)
-
     osc = make_controller("osc")
     split = SplitController([osc, Plain()], [[0], [1]])
     split.reset([preset("circle")] * 2)
@@ -120,17 +123,10 @@ def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
 def test_a_residual_base_that_takes_no_tip_runs_beside_a_tracker():
     import gymnasium as gym
 
-    class Plain:
-        def reset(self, trajectory, env_ids=None):
-            pass
-
-        def __call__(self, t, q, dq):
-            return np.zeros_like(q)
-
     env = gym.make("PumaTrack-v0", action_mode="residual", residual_controller=Plain(), sensors="encoders+tracker")
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(3))
-    np.testing.assert_array_equal(info["torque"], 0.0)
+    np.testing.assert_array_equal(info["torque"], 1.0)
 
 
 @pytest.mark.slow
