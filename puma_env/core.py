@@ -23,7 +23,6 @@ import numpy as np
 
 from puma_env import kinematics
 from puma_env.batch import PlantBatch
-from puma_env.model import set_friction, set_payload
 from puma_env.observation import OBS_SIZE, observe, observe_integral
 from puma_env.options import EnvOptions
 from puma_env.plants import PlantSet
@@ -74,9 +73,8 @@ class TrackingCore:
         tasks: per env a task-space trajectory, or a ``PathSampler`` that draws the env's path at
             every reset (the same object may repeat). Before the first reset a sampled env holds
             the sampler's draw from ``default_rng(0)``.
-        model: the plant; each env gets its own copy when the plant is randomized per episode.
+        plants: the compiled plants (``PlantSet``); each env has a model of its own when randomized.
         frame_skip: physics steps per control step.
-        nominal_friction: (viscous, Coulomb) per joint that ``friction_scale_range`` scales.
         single: True for the single env's face: the residual controller is called with one
             env's float t and (3,) q, dq, and reset with one trajectory.
     """
@@ -120,6 +118,7 @@ class TrackingCore:
         self.duration = np.ones(n)
         self.payload = plants.payload.copy()
         self.friction_scale = plants.friction_scale.copy()
+        self.inertia_scale = np.ones(n)
         self._all = np.arange(n)
         self.previous_action = np.zeros((n, 3))  # the clipped action of the last step, 0 after a reset
         # The pose error summed over the episode's steps times dt [m s, rad s], 0 after a reset.
@@ -184,16 +183,12 @@ class TrackingCore:
         opts = self.options
         qpos, qvel = np.zeros((len(ids), 3)), np.zeros((len(ids), 3))
         for row, i in enumerate(ids.tolist()):
-            rng, model, sampler = self.rngs[i], self.models[i], self.samplers[i]
+            rng, sampler = self.rngs[i], self.samplers[i]
             if sampler is not None:
                 self.trajectories[i] = sampler(rng)
-            if opts.payload_range is not None:
-                self.payload[i] = rng.uniform(*opts.payload_range)
-                set_payload(model, self.payload[i])
-            if opts.friction_scale_range is not None:
-                self.friction_scale[i] = scale = rng.uniform(*opts.friction_scale_range)
-                viscous, coulomb = self.plant_set.nominal_friction[i]
-                set_friction(model, viscous * scale, coulomb * scale)
+            ranges = (opts.payload_range, opts.friction_scale_range, opts.inertia_scale_range)
+            for name, value in self.plant_set.randomize(i, rng, *ranges).items():
+                getattr(self, name)[i] = value
             plan = self._episode_plan(i)
             self.max_steps[i], self.duration[i] = plan.max_steps, plan.duration
             noise = opts.reset_noise_scale
@@ -377,6 +372,7 @@ class TrackingCore:
             **terms,
             "payload": self.payload[ids].copy(),
             "friction_scale": self.friction_scale[ids].copy(),
+            "inertia_scale": self.inertia_scale[ids].copy(),
         }
         return obs, info, reward
 

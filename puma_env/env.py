@@ -162,7 +162,7 @@ class PumaTrackEnv(gym.Env):
     and velocity the robot measures, see Sensors), ``torque`` [Nm applied], ``saturated`` (bool per joint: the
     commanded torque reached the limit), ``clipped_actions``, ``reward_position``,
     ``reward_orientation``, ``reward_effort``, ``reward_smoothness``, ``payload`` [kg],
-    ``friction_scale``, ``termination_reason``.
+    ``friction_scale``, ``inertia_scale``, ``termination_reason``.
 
     ## Tasks
 
@@ -191,6 +191,7 @@ class PumaTrackEnv(gym.Env):
     | residual_scale | 0.1 | residual action range, fraction of the limits |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
+    | inertia_scale_range | None | (low, high) drawn per episode: a factor on the links' and motors' inertia |
     | observe_previous_action | False | append the previous clipped action to the observation |
     | observe_error_integral | False | append the pose error's integral over the episode to the observation |
     | error_observation_gain | 1.0 | g, the factor on the scales of the observed errors (24-29), before their clip |
@@ -221,6 +222,7 @@ class PumaTrackEnv(gym.Env):
         residual_scale: float = 0.1,
         payload_range: tuple[float, float] | None = None,
         friction_scale_range: tuple[float, float] | None = None,
+        inertia_scale_range: tuple[float, float] | None = None,
         observe_previous_action: bool = False,
         observe_error_integral: bool = False,
         error_observation_gain: float = 1.0,
@@ -244,6 +246,7 @@ class PumaTrackEnv(gym.Env):
             residual_scale=residual_scale,
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,
+            inertia_scale_range=inertia_scale_range,
             observe_previous_action=observe_previous_action,
             observe_error_integral=observe_error_integral,
             error_observation_gain=error_observation_gain,

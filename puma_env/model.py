@@ -187,6 +187,28 @@ def set_payload(model: mujoco.MjModel, mass: float) -> None:
     body.inertia[:] = 2.0 / 5.0 * mass * 0.02**2
 
 
+def link_inertia(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(body masses [kg], body inertias [kg m^2], joint armatures [kg m^2]) of a compiled model,
+    fresh copies: what ``set_inertia_scale`` scales. The payload body's entries are 0 here (the
+    payload is set on its own)."""
+    mass, inertia = model.body_mass.copy(), model.body_inertia.copy()
+    payload = model.body(PAYLOAD_BODY).id
+    mass[payload], inertia[payload] = 0.0, 0.0
+    return mass, inertia, model.dof_armature.copy()
+
+
+def set_inertia_scale(model: mujoco.MjModel, nominal: tuple[np.ndarray, np.ndarray, np.ndarray], scale: float) -> None:
+    """Every link's mass and inertia and every motor's reflected inertia (armature) of a compiled
+    model set to ``scale`` times ``nominal`` (from ``link_inertia``), in place; the payload is kept."""
+    scale = check_number("inertia scale", scale, 0.0, strict=True)
+    mass, inertia, armature = nominal
+    links = np.ones(model.nbody, dtype=bool)
+    links[model.body(PAYLOAD_BODY).id] = False
+    model.body_mass[links] = scale * mass[links]
+    model.body_inertia[links] = scale * inertia[links]
+    model.dof_armature[:] = scale * armature
+
+
 def set_friction(model: mujoco.MjModel, viscous: np.ndarray, coulomb: np.ndarray) -> None:
     """Set per-joint viscous damping and Coulomb frictionloss of a compiled model in place."""
     model.dof_damping[:] = viscous

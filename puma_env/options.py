@@ -35,15 +35,17 @@ class ResidualBase(Protocol):
     def __call__(self, t: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
 
 
-def check_range(name: str, value: tuple[float, float] | None) -> tuple[float, float] | None:
+def check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> tuple[float, float] | None:
+    """A (low, high) range with 0 <= low <= high (0 < low when ``strict``), as floats; None passes."""
     if value is None:
         return None
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo <= hi):
-        raise ValueError(f"{name} must be a pair 0 <= low <= high of finite numbers, got {value!r}")
+    if not (math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo <= hi):
+        bound = "0 < low" if strict else "0 <= low"
+        raise ValueError(f"{name} must be a pair {bound} <= high of finite numbers, got {value!r}")
     return lo, hi
 
 
@@ -121,6 +123,7 @@ class EnvOptions:
     residual_scale: float = 0.1
     payload_range: tuple[float, float] | None = None
     friction_scale_range: tuple[float, float] | None = None
+    inertia_scale_range: tuple[float, float] | None = None
     observe_previous_action: bool = False
     observe_error_integral: bool = False
     error_observation_gain: float = 1.0
@@ -138,6 +141,7 @@ class EnvOptions:
             set_(self, name, check_scalar(name, getattr(self, name), strict=True))
         set_(self, "payload_range", check_range("payload_range", self.payload_range))
         set_(self, "friction_scale_range", check_range("friction_scale_range", self.friction_scale_range))
+        set_(self, "inertia_scale_range", check_range("inertia_scale_range", self.inertia_scale_range, strict=True))
         weights = self.reward_weights
         if weights is None:
             weights = RewardWeights()
@@ -163,7 +167,8 @@ class EnvOptions:
     @property
     def randomized(self) -> bool:
         """True when each episode draws its own plant (each env then needs its own model)."""
-        return self.payload_range is not None or self.friction_scale_range is not None
+        ranges = (self.payload_range, self.friction_scale_range, self.inertia_scale_range)
+        return any(r is not None for r in ranges)
 
 
 def env_ids_array(env_ids: Sequence[int] | np.ndarray, num_envs: int) -> np.ndarray:

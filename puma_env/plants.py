@@ -24,9 +24,13 @@ from puma_env.model import (
     PlantName,
     as_plant,
     joint_offsets,
+    link_inertia,
     link_lengths,
     load_model,
     nominal_friction,
+    set_friction,
+    set_inertia_scale,
+    set_payload,
     torque_limits,
 )
 from puma_env.observation import Tracking, track
@@ -153,7 +157,7 @@ class PlantSet:
 
     Args:
         plants: one ``EnvPlant`` per env.
-        randomized: True when each episode draws its own payload or friction: every env then
+        randomized: True when each episode draws its own payload, friction or inertia: every env then
             gets a model of its own (a copy), else envs with equal plants share one model object.
         path_points: drawn in every model (the single env's rendered path).
     """
@@ -175,6 +179,7 @@ class PlantSet:
         self.torque_limits = torque_limits(self.models[0])
         nominal = {plant: nominal_friction(load_model(plant=plant)) for plant in {p.plant for p in self.plants}}
         self.nominal_friction = [nominal[p.plant] for p in self.plants]  # what friction_scale_range scales
+        self.nominal_inertia = [link_inertia(m) for m in shared]  # what inertia_scale_range scales
         self.payload = np.array([p.payload for p in self.plants])
         self.friction_scale = np.array([p.friction_scale for p in self.plants])
         self.torque_noise_scale = np.array([p.torque_noise_scale for p in self.plants])
@@ -189,6 +194,31 @@ class PlantSet:
         self.geometry_of = np.zeros(len(self.plants), dtype=np.intp)  # env i's geometry
         for k, geometry in enumerate(self.geometries):
             self.geometry_of[geometry.env_ids] = k
+
+    def randomize(
+        self,
+        i: int,
+        rng: np.random.Generator,
+        payload_range: tuple[float, float] | None,
+        friction_scale_range: tuple[float, float] | None,
+        inertia_scale_range: tuple[float, float] | None,
+    ) -> dict[str, float]:
+        """Draw env ``i``'s plant of a new episode into its model, in place: the payload, the
+        friction's scale and the links' inertia scale, each from its range when one is set. The draws
+        come in that order from ``rng``, so a range left unset changes none of the others' values.
+        Returns the drawn values by name (``payload``, ``friction_scale``, ``inertia_scale``)."""
+        model, drawn = self.models[i], {}
+        if payload_range is not None:
+            drawn["payload"] = payload = float(rng.uniform(*payload_range))
+            set_payload(model, payload)
+        if friction_scale_range is not None:
+            drawn["friction_scale"] = scale = float(rng.uniform(*friction_scale_range))
+            viscous, coulomb = self.nominal_friction[i]
+            set_friction(model, viscous * scale, coulomb * scale)
+        if inertia_scale_range is not None:
+            drawn["inertia_scale"] = scale = float(rng.uniform(*inertia_scale_range))
+            set_inertia_scale(model, self.nominal_inertia[i], scale)
+        return drawn
 
     @property
     def model(self) -> mujoco.MjModel:

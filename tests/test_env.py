@@ -173,6 +173,8 @@ def test_control_rate_arguments():
       "unknown reward weight(s) ['positon']; valid: ['position', 'position_scale', 'orientation', "
       "'orientation_scale', 'effort', 'smoothness']"),
      ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high of finite numbers, got (2.0, 1.0)"),
+     ({"inertia_scale_range": (0.0, 1.2)},
+      "inertia_scale_range must be a pair 0 < low <= high of finite numbers, got (0.0, 1.2)"),
      ({"trajectory": "circel"},
       "unknown trajectory preset 'circel'; valid names: circle, blended_circles, line, square, word, via_points, "
       "approach"),
@@ -229,6 +231,34 @@ def test_domain_randomization_draws_per_episode():
         assert env.model.body("payload").mass[0] == pytest.approx(info["payload"])
         seen.add(round(info["payload"], 6))
     assert len(seen) == 4
+
+
+def test_inertia_randomization_scales_every_link_and_motor_and_keeps_the_payload():
+    nominal = make().model
+    links = [b for b in range(nominal.nbody) if b != nominal.body("payload").id]
+    env = make(payload_range=(0.5, 2.0), friction_scale_range=(1.0, 1.5), inertia_scale_range=(0.8, 1.3))
+    scales = set()
+    for seed in range(3):
+        _, info = env.reset(seed=seed)
+        scale = info["inertia_scale"]
+        assert 0.8 <= scale <= 1.3
+        np.testing.assert_allclose(env.model.body_mass[links], scale * nominal.body_mass[links], rtol=1e-15)
+        np.testing.assert_allclose(env.model.body_inertia[links], scale * nominal.body_inertia[links], rtol=1e-15)
+        np.testing.assert_allclose(env.model.dof_armature, scale * nominal.dof_armature, rtol=1e-15)
+        assert env.model.body("payload").mass[0] == info["payload"]
+        scales.add(scale)
+    assert len(scales) == 3
+
+
+def test_an_inertia_range_leaves_the_payload_and_friction_draws_unchanged():
+    ranges = {"payload_range": (0.5, 2.0), "friction_scale_range": (1.0, 1.5)}
+    with_inertia = make(**ranges, inertia_scale_range=(0.8, 1.3))
+    without = make(**ranges)
+    for seed in range(3):
+        _, a = with_inertia.reset(seed=seed)
+        _, b = without.reset(seed=seed)
+        assert (a["payload"], a["friction_scale"]) == (b["payload"], b["friction_scale"])
+        assert b["inertia_scale"] == 1.0
 
 
 @pytest.mark.needs_egl

@@ -34,6 +34,13 @@ class Delegating:
         return self.inner(t, q, dq)
 
 
+class DelegatingWithTip(Delegating):
+    '''Hands the tracker's tip on too: on a tracker's scenario it must score exactly OSC's row.'''
+
+    def __call__(self, t, q, dq, tip_pose=None, tip_velocity=None):
+        return self.inner(t, q, dq, tip_pose=tip_pose, tip_velocity=tip_velocity)
+
+
 class NoReset:
     def __call__(self, t, q, dq):
         return q * 0.0
@@ -88,6 +95,18 @@ def test_a_wrapper_of_osc_by_module_and_by_file_scores_exactly_osc(user_module, 
     assert set(rows) == {"osc", "my_ctrl:Delegating"} and set(records(by_file)) == {"my_ctrl:Delegating"}
     assert scores(rows["my_ctrl:Delegating"]) == scores(rows["osc"])
     assert scores(records(by_file)["my_ctrl:Delegating"]) == scores(rows["osc"])  # a file's row: file:ATTR
+
+
+def test_a_controller_that_takes_the_tip_gets_the_trackers_tip(user_module, capsys):
+    out = user_module / "tracker"
+    argv = ["--scenarios", "pumasim_tracker", "--no-progress", "--no-figures", "--out", str(out)]
+    code, _, _ = run(["--controllers", "osc", "my_ctrl:Delegating", "my_ctrl:DelegatingWithTip", *argv], capsys)
+    assert code == 0
+    rows = {(r["controller"], r["scenario"]): r for r in json.loads((out / "scorecard.json").read_text())}
+    osc = rows["osc", "pumasim_tracker"]
+    assert scores(rows["my_ctrl:DelegatingWithTip", "pumasim_tracker"]) == scores(osc)
+    # without the keywords it closes its loop through the seed's chain: what OSC does with encoders alone
+    assert rows["my_ctrl:Delegating", "pumasim_tracker"]["rms_position_error_mm"] > 10 * osc["rms_position_error_mm"]
 
 
 @pytest.mark.parametrize(

@@ -175,6 +175,23 @@ def test_interrupt_saves_a_checkpoint_and_the_model_with_the_step_count(tmp_path
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the handler is restored
 
 
+def test_the_env_section_reaches_the_env_sensors_and_plant_ranges_included() -> None:
+    from train.training.sac import EnvFactory, make_vec_env
+
+    env_config = EnvConfig(
+        sensors="encoders+tracker", robot_model="pumasim", inertia_scale_range=(0.8, 1.2), payload_range=(0.0, 1.0)
+    )
+    env = EnvFactory(env_config)().unwrapped
+    assert (env.sensors, env.robot_model, env.inertia_scale_range) == ("encoders+tracker", "pumasim", (0.8, 1.2))
+    _, info = env.reset(seed=0)
+    assert 0.8 <= info["inertia_scale"] <= 1.2 and 0.0 <= info["payload"] <= 1.0
+    vec = make_vec_env(replace(load_config(SMOKE), env=env_config, n_envs=2, vec_env="native"))
+    try:
+        assert vec.venv.venv.options == env.options  # VecMonitor over PumaTrackSB3VecEnv over the vector env
+    finally:
+        vec.close()
+
+
 # --- residual mode -----------------------------------------------------------------------------------
 
 
@@ -295,5 +312,5 @@ def test_max_minutes_ends_the_run_as_finished(tmp_path: Path) -> None:
     result = train(config, verbose=0)
     assert result.time_limited and not result.interrupted and result.num_timesteps < config.total_steps
     assert RunPaths(tmp_path / "short").model.is_file()
-    with pytest.raises(ValueError, match="max_minutes: expected a number > 0 or null"):
+    with pytest.raises(ValueError, match=r"^max_minutes must be a finite number > 0 or null, got 0.0$"):
         replace(config, max_minutes=0.0)

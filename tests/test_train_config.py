@@ -14,6 +14,7 @@ import pytest
 import yaml
 from train_helpers import ROOT, SMOKE, write_yaml
 
+from puma_env.trajectories import PRESET_NAMES
 from train.training.artifacts import EvalRow, append_eval_row
 from train.training.cli import main
 from train.training.config import (
@@ -64,42 +65,81 @@ def test_unknown_key_names_its_path_and_the_valid_keys(tmp_path: Path) -> None:
     assert str(error.value) == f"unknown config key 'total_step'; valid keys at the top level: {valid_top}"
 
 
+SAC_KEYS = [f.name for f in fields(SACConfig)]
+TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
+
+
+# Each message whole: the library's one wording (puma_env.validation), with the key's dotted path.
 @pytest.mark.parametrize(
     ("override", "message"),
     [
-        ("sac.batch_size=big", "sac.batch_size: expected an integer, got 'big'"),
-        ("sac.batch_size=64.0", "sac.batch_size: expected an integer, got 64.0"),
-        ("total_steps=-5", "total_steps: expected an integer >= 1, got -5"),
-        ("sac.learning_rate=fast", "sac.learning_rate: expected a finite number, got 'fast'"),
-        ("sac.gamma=1.5", "sac.gamma: expected a number in [0, 1), got 1.5"),
-        ("save_replay_buffer=1", "save_replay_buffer: expected true or false, got 1"),
-        ("vec_env=threads", "vec_env: expected one of 'native', 'dummy', 'subproc', got 'threads'"),
+        ("sac.batch_size=big", "sac.batch_size must be a whole number, got 'big'"),
+        ("sac.batch_size=64.0", "sac.batch_size must be a whole number, got 64.0"),
+        ("total_steps=-5", "total_steps must be a whole number >= 1, got -5"),
+        ("sac.learning_rate=fast", "sac.learning_rate must be a finite number, got 'fast'"),
+        ("sac.gamma=1.5", "sac.gamma must be a finite number in [0, 1), got 1.5"),
+        ("save_replay_buffer=1", "save_replay_buffer must be true or false, got 1"),
+        ("vec_env=threads", "vec_env must be one of ['native', 'dummy', 'subproc'], got 'threads'"),
         (
             "sac.policy_kwargs.activation=sigmoid",
-            "sac.policy_kwargs.activation: expected one of "
-            + ", ".join(repr(a) for a in ACTIVATIONS)
-            + ", got 'sigmoid'",
+            f"sac.policy_kwargs.activation must be one of {list(ACTIVATIONS)}, got 'sigmoid'",
         ),
-        ("sac.policy_kwargs.net_arch=[16,0]", "sac.policy_kwargs.net_arch: expected a non-empty list"),
-        ("sac.policy_kwargs.net_arch=16", "sac.policy_kwargs.net_arch: expected a list of integers, got 16"),
-        ("sac.ent_coef=auto_x", "sac.ent_coef: expected a number > 0, 'auto' or 'auto_<initial value > 0>'"),
-        ("env.payload_range=[2.0,1.0]", "env.payload_range: expected a pair [low, high] with 0 <= low <= high"),
-        ("env.action_mode=position", "env.action_mode: expected one of 'torque', 'residual', got 'position'"),
-        ("env.trajectory=spiral", "env.trajectory: expected a preset name, one of ['circle'"),
-        ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
+        (
+            "sac.policy_kwargs.net_arch=[16,0]",
+            "sac.policy_kwargs.net_arch must be a non-empty list of layer sizes >= 1, got [16, 0]",
+        ),
+        ("sac.policy_kwargs.net_arch=16", "sac.policy_kwargs.net_arch must be a list of whole numbers, got 16"),
+        (
+            "sac.ent_coef=auto_x",
+            "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_x'",
+        ),
+        (
+            "env.payload_range=[2.0,1.0]",
+            "env.payload_range must be a pair 0 <= low <= high of finite numbers, got [2.0, 1.0]",
+        ),
+        (
+            "env.inertia_scale_range=[0,1.2]",
+            "env.inertia_scale_range must be a pair 0 < low <= high of finite numbers, got [0.0, 1.2]",
+        ),
+        ("env.sensors=camera", "env.sensors must be one of ['encoders', 'encoders+tracker'], got 'camera'"),
+        (
+            "env.robot_model=nowhere.yaml",
+            "env.robot_model: robot model must be one of ['seed', 'pumasim'] or a model file path, "
+            "got 'nowhere.yaml' (no such file)",
+        ),
+        ("env.action_mode=position", "env.action_mode must be one of ['torque', 'residual'], got 'position'"),
+        (
+            "env.trajectory=spiral",
+            f"env.trajectory must be a preset name, one of {TRAJECTORY_NAMES}, or a mapping, got 'spiral'",
+        ),
         (
             "env.reward_weights.position_scale=0",
-            "env.reward_weights: reward weight position_scale must be a finite number > 0 [m], got 0",
+            "env.reward_weights: reward weight position_scale must be a finite number > 0 [m], got 0.0",
         ),
-        ("env.error_observation_gain=0", "env.error_observation_gain: expected a number > 0, got 0"),
-        ("env.error_observation_gain=.nan", "env.error_observation_gain: expected a finite number, got nan"),
-        ("sac.target_entropy=low", "sac.target_entropy: expected a finite number or 'auto', got 'low'"),
-        ("sac.target_entropy=.inf", "sac.target_entropy: expected a finite number or a string, got inf"),
-        ("sac.learning_rate_schedule=cosine", "sac.learning_rate_schedule: expected one of 'constant', 'linear', got"),
+        ("env.error_observation_gain=0", "env.error_observation_gain must be a finite number > 0, got 0.0"),
+        ("env.error_observation_gain=.nan", "env.error_observation_gain must be a finite number, got nan"),
+        ("sac.target_entropy=low", "sac.target_entropy must be a finite number or 'auto', got 'low'"),
+        ("sac.target_entropy=.inf", "sac.target_entropy must be a finite number or a string, got inf"),
+        (
+            "sac.learning_rate_schedule=cosine",
+            "sac.learning_rate_schedule must be one of ['constant', 'linear'], got 'cosine'",
+        ),
+        ("sac=3", f"sac must be a mapping with keys {SAC_KEYS}, got 3"),
+    ],
+)
+def test_wrong_values_are_named_in_the_librarys_wording(override: str, message: str) -> None:
+    with pytest.raises(ValueError) as error:
+        load_config(SMOKE, [override])
+    assert str(error.value) == message
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("env.trajectory={type: circle, radius: -1}", "env.trajectory: trajectory type 'circle': radius"),
         ("env.trajectory={distribution: {speed: [0.3, 0.1]}}", "env.trajectory: speed must be a pair of finite"),
         ("env.trajectory={distribution: {sped: [0.1, 0.3]}}", "env.trajectory: unknown path distribution key(s)"),
         ("env.trajectory={distribution: {speed: [0.1, 0.3]}, radius: 1}", "env.trajectory: expected {distribution:"),
-        ("sac=3", "sac: expected a mapping with keys ['learning_rate'"),
     ],
 )
 def test_wrong_values_are_named(override: str, message: str) -> None:
@@ -136,9 +176,9 @@ def test_bad_override_syntax(override: str, message: str) -> None:
 
 
 def test_frozen_configs_validate_when_built_directly() -> None:
-    with pytest.raises(ValueError, match=r"^tau: expected a number in \(0, 1\], got 0.0$"):
+    with pytest.raises(ValueError, match=r"^tau must be a finite number in \(0, 1\], got 0.0$"):
         SACConfig(tau=0.0)
-    with pytest.raises(ValueError, match=r"^frame_skip: expected an integer >= 1, got 0$"):
+    with pytest.raises(ValueError, match=r"^frame_skip must be a whole number >= 1, got 0$"):
         EnvConfig(frame_skip=0)
     config = TrainConfig()
     with pytest.raises(AttributeError):
@@ -153,7 +193,7 @@ def test_frozen_configs_validate_when_built_directly() -> None:
     ("argv", "needle"),
     [
         (["--set", "sac.learning_rat=1e-4"], "unknown config key 'sac.learning_rat'; valid keys at 'sac': "),
-        (["--set", "total_steps=-1"], "total_steps: expected an integer >= 1, got -1"),
+        (["--set", "total_steps=-1"], "total_steps must be a whole number >= 1, got -1"),
         (["--set", "nonsense"], "--set expects KEY.PATH=VALUE"),
     ],
 )

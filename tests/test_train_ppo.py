@@ -7,6 +7,7 @@ env steps, normalized observations and rewards): 128 env steps, an evaluation an
 
 from __future__ import annotations
 
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from train.algorithms import NormalizedPolicy, read_vec_normalize, vec_normalize
 from train.evaluation.specs import load_sac, sac_spec
 from train.training.artifacts import RunPaths, latest_checkpoint, read_eval_rows
 from train.training.cli import main
-from train.training.config import load_config
+from train.training.config import NormalizeConfig, load_config
 
 PPO_SMOKE = ROOT / "configs" / "ppo_smoke.yaml"
 
@@ -116,22 +117,29 @@ def test_zero_initial_mean_starts_ppo_at_action_zero(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("override", "message"),
     [
-        ("ppo.batch_size=65", "ppo.batch_size: expected at most ppo.n_steps * n_envs = 64 (one rollout), got 65"),
-        ("ppo.batch_size=1", "ppo.batch_size: expected an integer >= 2, got 1"),
-        ("ppo.gae_lambda=1.5", "ppo.gae_lambda: expected a number in [0, 1], got 1.5"),
-        ("ppo.target_kl=0", "ppo.target_kl: expected a number > 0 or null, got 0"),
-        ("ppo.clip_range=0", "ppo.clip_range: expected a number > 0, got 0"),
-        ("ppo.ent_coef=-0.1", "ppo.ent_coef: expected a number >= 0.0, got -0.1"),
-        ("ppo.n_epochs=0", "ppo.n_epochs: expected an integer >= 1, got 0"),
-        ("ppo.learning_rate_schedule=cosine", "ppo.learning_rate_schedule: expected one of 'constant', 'linear'"),
-        ("normalize.clip_observation=0", "normalize.clip_observation: expected a number > 0, got 0"),
-        ("normalize.obs=true", "unknown config key 'normalize.obs'"),
+        ("ppo.batch_size=65", "ppo.batch_size must be at most ppo.n_steps * n_envs = 64 (one rollout), got 65"),
+        ("ppo.batch_size=1", "ppo.batch_size must be a whole number >= 2, got 1"),
+        ("ppo.gae_lambda=1.5", "ppo.gae_lambda must be a finite number in [0, 1], got 1.5"),
+        ("ppo.target_kl=0", "ppo.target_kl must be a finite number > 0 or null, got 0.0"),
+        ("ppo.clip_range=0", "ppo.clip_range must be a finite number > 0, got 0.0"),
+        ("ppo.ent_coef=-0.1", "ppo.ent_coef must be a finite number >= 0, got -0.1"),
+        ("ppo.n_epochs=0", "ppo.n_epochs must be a whole number >= 1, got 0"),
+        (
+            "ppo.learning_rate_schedule=cosine",
+            "ppo.learning_rate_schedule must be one of ['constant', 'linear'], got 'cosine'",
+        ),
+        ("normalize.clip_observation=0", "normalize.clip_observation must be a finite number > 0, got 0.0"),
+        (
+            "normalize.obs=true",
+            "unknown config key 'normalize.obs'; valid keys at 'normalize': "
+            + ", ".join(f.name for f in fields(NormalizeConfig)),
+        ),
     ],
 )
 def test_the_ppo_and_normalize_sections_are_validated(override: str, message: str) -> None:
     with pytest.raises(ValueError) as error:
         load_config(PPO_SMOKE, [override])
-    assert message in str(error.value)
+    assert str(error.value) == message
 
 
 def test_shipped_ppo_configs_are_valid_and_train_ppo() -> None:

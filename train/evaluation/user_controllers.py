@@ -9,6 +9,10 @@ arguments once per batch; what it returns follows the controller protocol
     tau = ctrl(t, q, dq)                    # t (N,) [s], q (N, 3) [rad], dq (N, 3) [rad/s] -> (N, 3) [Nm]
     ctrl.saturated                          # optional: bool (N, 3), where the law wanted more than the limit
 
+A call that also takes the keywords ``tip_pose`` and ``tip_velocity`` (each (N, 3) or None) gets
+the tip a tracker measures on a scenario with one (``pumasim_tracker``); elsewhere it is called
+with t, q, dq alone.
+
 Each trajectory has ``duration`` [s], ``space`` ("task") and ``sample(t) -> (x, dx, ddx)``, each
 (3,) for a float t or (len(t), 3) for an array: the pose (x, y, alpha) [m, m, rad] and its
 derivatives. The env clips the torques to the limits (156.4, 89.4, 20.1 Nm). The controller is
@@ -31,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from puma_env.sensing import takes_tip
 from train.evaluation.specs import ControllerSpec, UsageError
 
 PROTOCOL = "reset(trajectories, env_ids=None) and __call__(t, q, dq) -> (N, 3) torques [Nm]"
@@ -110,6 +115,10 @@ class CheckedController:
             tau = self.controller(t, q, dq)
         except Exception as error:
             raise UsageError(f"controller {self.name}: calling it with t, q, dq raised {_what(error)}") from None
+        return self._checked(tau, q)
+
+    def _checked(self, tau: Any, q: np.ndarray) -> np.ndarray:
+        """``tau`` as an (N, 3) array of finite torques, or one UsageError naming what is wrong."""
         try:
             tau = np.asarray(tau, dtype=float)
         except (TypeError, ValueError):
@@ -126,6 +135,28 @@ class CheckedController:
     @property
     def saturated(self) -> Any:
         return getattr(self.controller, "saturated", None)
+
+
+class CheckedTipController(CheckedController):
+    """A checked controller whose call takes the protocol's optional tracker keywords
+    (``takes_tip``): on a scenario with a tracker it gets the measured tip pose and velocity."""
+
+    def __call__(  # type: ignore[override]
+        self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tip_pose: Any = None, tip_velocity: Any = None
+    ) -> np.ndarray:
+        if tip_pose is None and tip_velocity is None:
+            return super().__call__(t, q, dq)
+        try:
+            tau = self.controller(t, q, dq, tip_pose=tip_pose, tip_velocity=tip_velocity)
+        except Exception as error:
+            message = f"calling it with t, q, dq, tip_pose, tip_velocity raised {_what(error)}"
+            raise UsageError(f"controller {self.name}: {message}") from None
+        return self._checked(tau, q)
+
+
+def checked(name: str, controller: Any) -> CheckedController:
+    """``controller`` behind the protocol's checks, handed the tracker's tip when its call takes it."""
+    return (CheckedTipController if takes_tip(controller) else CheckedController)(name, controller)
 
 
 def _what(error: Exception) -> str:
@@ -151,7 +182,7 @@ def user_spec(name: str) -> ControllerSpec:
             controller = factory()
         except Exception as error:
             raise UsageError(f"controller {name}: calling {name.rpartition(':')[2]}() raised {_what(error)}") from None
-        return CheckedController(name, controller)
+        return checked(name, controller)
 
     build()
     return ControllerSpec(row_name(name), "user", factory=build)

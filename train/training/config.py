@@ -35,6 +35,7 @@ import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
 from puma_env.rewards import RewardWeights
+from puma_env.validation import number_rule, whole_rule
 from train.algorithms import AlgorithmName
 from train.training import typed_data
 from train.training.artifacts import RunPaths
@@ -43,22 +44,25 @@ from train.training.yaml_overrides import apply_overrides, read_yaml
 
 ActionMode = Literal["torque", "residual"]
 ResidualControllerName = Literal["osc", "osc_friction", "osc_observer"]
+Sensors = Literal["encoders", "encoders+tracker"]
 Activation = Literal["relu", "tanh", "elu", "leaky_relu", "gelu", "silu"]
 VecEnvKind = Literal["native", "dummy", "subproc"]
 Device = Literal["cpu", "cuda", "auto"]
 LearningRateSchedule = Literal["constant", "linear"]
 
 ACTIVATIONS: tuple[str, ...] = get_args(Activation)
+POSITIVE = number_rule(0, strict=True)  # "a finite number > 0", the library's wording
+RANGE_RULE = "a pair 0 <= low <= high of finite numbers"  # as the env says it (puma_env.options)
 
 
 def _at_least(name: str, value: float, minimum: float) -> None:
     if value < minimum:
-        fail(name, f"{'an integer' if isinstance(value, int) else 'a number'} >= {minimum}", value)
+        fail(name, whole_rule(int(minimum)) if isinstance(value, int) else number_rule(minimum), value)
 
 
 def _check_range(name: str, value: tuple[float, float] | None) -> None:
     if value is not None and not (0.0 <= value[0] <= value[1]):
-        fail(name, "a pair [low, high] with 0 <= low <= high", list(value))
+        fail(name, RANGE_RULE, list(value))
 
 
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
@@ -109,9 +113,12 @@ class EnvConfig(Section):
     residual_controller: ResidualControllerName = "osc"
     payload_range: tuple[float, float] | None = None  # kg
     friction_scale_range: tuple[float, float] | None = None
+    inertia_scale_range: tuple[float, float] | None = None
     observe_previous_action: bool = False
     observe_error_integral: bool = False
     error_observation_gain: float = 1.0
+    sensors: Sensors = "encoders"
+    robot_model: str = "seed"  # "seed", "pumasim" or a model file of puma-identify
 
     def __post_init__(self) -> None:
         _at_least("frame_skip", self.frame_skip, 1)
@@ -119,12 +126,24 @@ class EnvConfig(Section):
                      "reset_noise_scale", "residual_scale"):  # fmt: skip
             _at_least(name, getattr(self, name), 0.0)
         if self.max_position_error <= 0:
-            fail("max_position_error", "a number > 0 [m]", self.max_position_error)
+            fail("max_position_error", number_rule(0, strict=True, unit="m"), self.max_position_error)
         if self.error_observation_gain <= 0:  # non-finite numbers are refused when the config is read
-            fail("error_observation_gain", "a number > 0", self.error_observation_gain)
+            fail("error_observation_gain", POSITIVE, self.error_observation_gain)
         _check_range("payload_range", self.payload_range)
         _check_range("friction_scale_range", self.friction_scale_range)
+        _check_range("inertia_scale_range", self.inertia_scale_range)
+        if self.inertia_scale_range is not None and self.inertia_scale_range[0] <= 0:
+            fail("inertia_scale_range", "a pair 0 < low <= high of finite numbers", list(self.inertia_scale_range))
+        self._check_robot_model()
         self._check_trajectory()
+
+    def _check_robot_model(self) -> None:
+        from puma_env.robot_model import load_robot_model
+
+        try:
+            load_robot_model(self.robot_model)
+        except (ValueError, OSError) as error:
+            raise ValueError(f"robot_model: {error}") from None
 
     def _check_trajectory(self) -> None:
         from puma_env.trajectories import PRESET_NAMES, trajectory_from_config
@@ -193,25 +212,25 @@ class SACConfig(Section):
 
     def __post_init__(self) -> None:
         if self.learning_rate <= 0:
-            fail("learning_rate", "a number > 0", self.learning_rate)
+            fail("learning_rate", POSITIVE, self.learning_rate)
         _at_least("buffer_size", self.buffer_size, 1)
         _at_least("learning_starts", self.learning_starts, 0)
         _at_least("batch_size", self.batch_size, 1)
         if self.batch_size > self.buffer_size:
             fail("batch_size", f"at most buffer_size = {self.buffer_size}", self.batch_size)
         if not 0.0 < self.tau <= 1.0:
-            fail("tau", "a number in (0, 1]", self.tau)
+            fail("tau", "a finite number in (0, 1]", self.tau)
         if not 0.0 <= self.gamma < 1.0:
-            fail("gamma", "a number in [0, 1)", self.gamma)
+            fail("gamma", "a finite number in [0, 1)", self.gamma)
         _at_least("train_freq", self.train_freq, 1)
         if self.gradient_steps < 1 and self.gradient_steps != -1:
-            fail("gradient_steps", "an integer >= 1 or -1", self.gradient_steps)
+            fail("gradient_steps", f"{whole_rule(1)} or -1", self.gradient_steps)
         self._check_ent_coef()
         if isinstance(self.target_entropy, str) and self.target_entropy != "auto":
             fail("target_entropy", "a finite number or 'auto'", self.target_entropy)
 
     def _check_ent_coef(self) -> None:
-        expected = "a number > 0, 'auto' or 'auto_<initial value > 0>'"
+        expected = f"{POSITIVE}, 'auto' or 'auto_<initial value > 0>'"
         value = self.ent_coef
         if isinstance(value, str):
             if value == "auto":
@@ -255,21 +274,21 @@ class PPOConfig(Section):
 
     def __post_init__(self) -> None:
         if self.learning_rate <= 0:
-            fail("learning_rate", "a number > 0", self.learning_rate)
+            fail("learning_rate", POSITIVE, self.learning_rate)
         _at_least("n_steps", self.n_steps, 1)
         _at_least("batch_size", self.batch_size, 2)  # SB3 normalizes advantages over a minibatch
         _at_least("n_epochs", self.n_epochs, 1)
         if not 0.0 <= self.gamma < 1.0:
-            fail("gamma", "a number in [0, 1)", self.gamma)
+            fail("gamma", "a finite number in [0, 1)", self.gamma)
         if not 0.0 <= self.gae_lambda <= 1.0:
-            fail("gae_lambda", "a number in [0, 1]", self.gae_lambda)
+            fail("gae_lambda", "a finite number in [0, 1]", self.gae_lambda)
         for name in ("clip_range", "max_grad_norm"):
             if getattr(self, name) <= 0:
-                fail(name, "a number > 0", getattr(self, name))
+                fail(name, POSITIVE, getattr(self, name))
         for name in ("ent_coef", "vf_coef"):
             _at_least(name, getattr(self, name), 0.0)
         if self.target_kl is not None and self.target_kl <= 0:
-            fail("target_kl", "a number > 0 or null", self.target_kl)
+            fail("target_kl", f"{POSITIVE} or null", self.target_kl)
 
 
 @dataclass(frozen=True)
@@ -292,7 +311,7 @@ class NormalizeConfig(Section):
     def __post_init__(self) -> None:
         for name in ("clip_observation", "clip_reward"):
             if getattr(self, name) <= 0:
-                fail(name, "a number > 0", getattr(self, name))
+                fail(name, POSITIVE, getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -324,7 +343,7 @@ class TrainConfig(Section):
 
     def __post_init__(self) -> None:
         if self.max_minutes is not None and not self.max_minutes > 0:
-            fail("max_minutes", "a number > 0 or null", self.max_minutes)
+            fail("max_minutes", f"{POSITIVE} or null", self.max_minutes)
         for name in ("total_steps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
             _at_least(name, getattr(self, name), 1)
         _at_least("seed", self.seed, 0)

@@ -96,9 +96,12 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
         "residual_scale": env.residual_scale,
         "payload_range": env.payload_range,
         "friction_scale_range": env.friction_scale_range,
+        "inertia_scale_range": env.inertia_scale_range,
         "observe_previous_action": env.observe_previous_action,
         "observe_error_integral": env.observe_error_integral,
         "error_observation_gain": env.error_observation_gain,
+        "sensors": env.sensors,
+        "robot_model": env.robot_model,
     }
     if env.action_mode == "residual":
         from controllers import make_controller

@@ -17,6 +17,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import fields
 from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
 
+from puma_env.validation import number_rule
+
 
 class Section:
     """Marks a dataclass whose own ``ValueError`` messages begin with the failing field's name, so
@@ -25,17 +27,19 @@ class Section:
 
 
 def fail(name: str, expected: str, value: object) -> typing.NoReturn:
-    raise ValueError(f"{name}: expected {expected}, got {value!r}")
+    """A refused value in the library's one wording (``puma_env.validation``): ``NAME must be
+    EXPECTED, got VALUE``, NAME being the key's dotted path."""
+    raise ValueError(f"{name} must be {expected}, got {value!r}")
 
 
-_PLURAL = {int: "integers", float: "numbers", str: "strings"}
+_PLURAL = {int: "whole numbers", float: "numbers", str: "strings"}
 
 
 def type_name(tp: Any) -> str:
     """How an error message names what a field of type ``tp`` takes."""
     origin = get_origin(tp)
     if origin is Literal:
-        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+        return f"one of {list(get_args(tp))}"
     if origin in (Union, types.UnionType):
         return " or ".join(type_name(a) for a in get_args(tp))
     if tp is type(None):
@@ -51,7 +55,7 @@ def type_name(tp: Any) -> str:
         return f"a list of {len(args)} ({', '.join(type_name(a) for a in args)})"
     if origin is dict:
         return "a mapping"
-    return {bool: "true/false", int: "an integer", float: "a finite number", str: "a string"}.get(tp, str(tp))
+    return {bool: "true or false", int: "a whole number", float: number_rule(), str: "a string"}.get(tp, str(tp))
 
 
 def _convert(tp: Any, value: Any, path: str) -> Any:
@@ -78,11 +82,11 @@ def _convert(tp: Any, value: Any, path: str) -> Any:
     if tp is bool:
         if isinstance(value, bool):
             return value
-        fail(path, "true or false", value)
+        fail(path, type_name(bool), value)
     if tp is int:
         if isinstance(value, int) and not isinstance(value, bool):
             return value
-        fail(path, "an integer", value)
+        fail(path, type_name(int), value)
     if tp is float:
         return _to_float(value, path)
     if tp is str:
@@ -108,7 +112,7 @@ def _to_float(value: Any, path: str) -> float:
         except ValueError:
             number = None
     if number is None or not math.isfinite(number):
-        fail(path, "a finite number", value)
+        fail(path, number_rule(), value)
     return number
 
 
