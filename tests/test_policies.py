@@ -73,3 +73,29 @@ def test_shipped_policy_runs_every_test_set_path_with_finite_outputs(name):
                 break
     finally:
         venv.close()
+
+
+def test_the_default_run_plays_the_tracker_policy_only_on_the_course_simulator():
+    from train.evaluation.cli import on_robot_models, playing, select_controllers
+    from train.evaluation.scenarios import DEFAULT_SCENARIOS, get_scenarios
+
+    shipped, _ = controller_specs.discover_policies()
+    default, _ = select_controllers(None, shipped, [], has_sb3=True)
+    assert {s.name: s.only_scenarios for s in default}["ppo_torque_tracker"] == ("pumasim", "pumasim_tracker")
+    names = [
+        s.name
+        for s in playing(on_robot_models(default, get_scenarios(DEFAULT_SCENARIOS)), get_scenarios(DEFAULT_SCENARIOS))
+    ]
+    assert "ppo_torque_tracker" not in names and "ppo_torque" in names
+    on_pumasim = get_scenarios(["pumasim", "pumasim_tracker"])
+    assert "ppo_torque_tracker" in [s.name for s in playing(on_robot_models(default, on_pumasim), on_pumasim)]
+    named, _ = select_controllers(["ppo_torque_tracker"], shipped, [], has_sb3=True)
+    assert named[0].only_scenarios is None  # named, it plays everywhere
+
+
+def test_the_tracker_policy_was_trained_with_a_tracker_under_randomized_dynamics():
+    config = yaml.safe_load((controller_specs.POLICIES_DIR / "ppo_torque_tracker" / "config.yaml").read_text())
+    env = config["env"]
+    assert env["sensors"] == "encoders+tracker" and config["algorithm"] == "ppo"
+    assert env["payload_range"] == [0.0, 1.5] and env["friction_scale_range"] == [1.0, 3.5]
+    assert env["inertia_scale_range"] == [0.8, 1.3]

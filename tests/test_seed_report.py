@@ -93,3 +93,22 @@ def test_the_readmes_learned_table_is_the_seed_reports():
     text = (root / "README.md").read_text(encoding="utf-8")
     block = text.split("<!-- learned-table:")[1].split("-->", 1)[1].split("<!-- /learned-table -->")[0]
     assert block.strip() == (root / "docs" / "results" / "seeds" / "learned.md").read_text(encoding="utf-8").strip()
+
+
+def test_the_tracker_report_has_every_seed_its_median_and_the_baselines():
+    from train.studies.tracker_report import BASELINES, SCENARIOS
+    from train.studies.tracker_report import report as tracker_report
+
+    seeds = [f"ppo_torque_tracker/seed_{s}" for s in (0, 1, 2)]
+    records = [
+        {"controller": name, "scenario": scenario, "rms_position_error_mm": rms * (k + 1), "terminated": rms > 50}
+        for name, rms in [*zip(seeds, (0.2, 0.4, 60.0), strict=True), *((b, 0.01) for b in BASELINES)]
+        for k, scenario in enumerate(SCENARIOS)
+    ]
+    lines = tracker_report(records, {"ppo_torque_tracker": seeds}).splitlines()
+    assert lines[0] == "| controller | `nominal` RMS [mm] | `pumasim` RMS [mm] | `pumasim_tracker` RMS [mm] |"
+    assert lines[2] == "| `ppo_torque_tracker/seed_0` | 0.200 | 0.400 | 0.600 |"
+    early = "(ended early)"
+    assert lines[4] == f"| `ppo_torque_tracker/seed_2` | 60.0 {early} | 120.0 {early} | 180.0 {early} |"
+    assert lines[5] == "| `ppo_torque_tracker`, median | 0.400 | 0.800 | 1.200 |"
+    assert [line.split(" | ")[0] for line in lines[6:]] == [f"| `{b}`" for b in BASELINES]

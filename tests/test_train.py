@@ -298,11 +298,15 @@ def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:
         trainer.close()
 
 
-@pytest.mark.parametrize("seeds", [["1", "1"], ["-1"]])
-def test_bad_seeds_are_rejected(tmp_path: Path, seeds, capsys) -> None:
+@pytest.mark.parametrize(
+    ("seeds", "message"),
+    [(["1", "1"], "--seeds must not repeat a seed, got [1, 1]"),
+     (["-1"], "--seeds must each be a whole number >= 0, got [-1]")],
+)  # fmt: skip
+def test_bad_seeds_are_rejected(tmp_path: Path, seeds, message, capsys) -> None:
     with pytest.raises(SystemExit) as error:
         main([str(SMOKE), "--out", str(tmp_path / "x"), "--seeds", *seeds])
-    assert error.value.code == 2 and "--seeds must" in capsys.readouterr().err
+    assert error.value.code == 2 and capsys.readouterr().err == f"puma-train: error: {message}\n"
 
 
 def test_max_minutes_ends_the_run_as_finished(tmp_path: Path) -> None:

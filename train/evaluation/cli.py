@@ -1,7 +1,8 @@
 """``puma-eval``: run controllers x scenarios x seeds on ``PumaTrack-v0`` and score them.
 
-With no arguments: the analytic baselines (the MPC only on C4 and C1,
-``specs.DEFAULT_RUN_SCENARIOS``) and any shipped learned policy on the default scenarios, one seed;
+With no arguments: the analytic baselines and any shipped learned policy on the default scenarios
+(the MPC only on C4 and C1, the policy trained for a tracker only on the course simulator's
+scenarios: ``specs.DEFAULT_RUN_SCENARIOS``), one seed;
 prints a summary (one line per controller, ``train.evaluation.summary``) and writes
 scorecard.json / .csv / .md and the lab's figures to a fresh folder
 ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
@@ -24,6 +25,7 @@ import sys
 import textwrap
 import time
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 
@@ -159,15 +161,13 @@ def select_controllers(
 ) -> tuple[list[ControllerSpec], list[str]]:
     """The controller specs to run and notes to print (skipped learned policies)."""
     available = {n: ControllerSpec(n) for n in BASELINES}
-    if names is None:  # the default run: some controllers only on some scenarios
-        for name, only in DEFAULT_RUN_SCENARIOS.items():
-            available[name] = ControllerSpec(name, only_scenarios=only)
     for spec in [*shipped, *extra]:
         if spec.name in available and available[spec.name].path != spec.path:
             raise UsageError(f"two controllers are named {spec.name!r} ({available[spec.name].path}, {spec.path})")
         available[spec.name] = spec
-    if names is None:
-        chosen = list(available.values())
+    if names is None:  # the default run: some controllers only on some scenarios
+        only = {n: s for n, s in DEFAULT_RUN_SCENARIOS.items() if n in available}
+        chosen = [replace(s, only_scenarios=only[s.name]) if s.name in only else s for s in available.values()]
     else:
         for name in names:
             if is_user_controller(name) and name not in available:
@@ -187,6 +187,11 @@ def select_controllers(
         )
         chosen = [s for s in chosen if s.kind != "sac"]
     return chosen, notes
+
+
+def playing(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:
+    """The specs that play at least one of ``scenarios`` (``ControllerSpec.only_scenarios``)."""
+    return [s for s in specs if any(s.plays(scenario.name) for scenario in scenarios)]
 
 
 def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:
@@ -285,12 +290,12 @@ def _main(argv: Sequence[str] | None) -> int:
         named = [] if args.trajectory and args.scenarios is None else select_scenarios(_names(args.scenarios))
         scenarios = compose(named, args.trajectory, plant)
         if args.controllers is None:
-            specs = on_robot_models(specs, scenarios)
+            specs = playing(on_robot_models(specs, scenarios), scenarios)
         if args.n_seeds is not None and args.n_seeds < 1:
             raise UsageError(f"--n-seeds must be {whole_rule(1)}, got {args.n_seeds}")
         seeds = list(range(args.n_seeds)) if args.n_seeds else list(dict.fromkeys(args.seeds or [0]))
         if any(s < 0 for s in seeds):
-            raise UsageError(f"--seeds must be integers >= 0, got {seeds}")
+            raise UsageError(f"--seeds must each be {whole_rule(0)}, got {seeds}")
         if args.video is not None:
             check_video_path(args.video)
         if not specs:

@@ -30,15 +30,18 @@ from train.algorithms import ALGORITHM_NAMES, VEC_NORMALIZE_FILE, load_policy, v
 BASELINES: tuple[str, ...] = (
     "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
 )  # fmt: skip
-# The default run (no --controllers) plays these only on some scenarios: one QP per env and step
-# would add its cost on every path of the run (``benchmarks/RESULTS.md``); ``--controllers NAME``
-# plays them everywhere.
-DEFAULT_RUN_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType({"mpc": ("nominal", "circle")})
+# The default run (no --controllers) plays these only on some scenarios; ``--controllers NAME``
+# plays them everywhere. The MPC: one QP per env and step would add its cost on every path of the
+# run (``benchmarks/RESULTS.md``). The policy trained for a tracker: it is for the course simulator's
+# rows (``--scenarios pumasim pumasim_tracker``), so the default scenarios leave it out.
+DEFAULT_RUN_SCENARIOS: Mapping[str, tuple[str, ...]] = MappingProxyType(
+    {"mpc": ("nominal", "circle"), "ppo_torque_tracker": ("pumasim", "pumasim_tracker")}
+)
 # ``NAME@MODEL``: a baseline on a robot model other than the seed's (``make_controller(NAME, model=MODEL)``;
 # MODEL is "seed", "pumasim" or a model file, ``puma_env.robot_model``).
 MODEL_SEPARATOR = "@"
 POLICIES_DIR = policies_dir()
-SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual", "ppo_torque")
+SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual", "ppo_torque", "ppo_torque_tracker")
 ActionMode = Literal["torque", "residual"]
 Kind = Literal["analytic", "sac", "user"]
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the

@@ -3,7 +3,8 @@
     python -m train.studies.seed_report [POLICY_DIR ...] [--out DIR]
     python -m train.studies.seed_report [POLICY_DIR ...] --curves docs/sac_seeds.png
 
-A policy folder (default: the shipped policies of ``SHIPPED_POLICIES``) keeps each training seed
+A policy folder (default: the shipped policies of ``REPORTED_POLICIES``, those with targets here;
+the policy trained for a tracker has its own report, ``train.studies.tracker_report``) keeps each training seed
 in ``seeds/seed_<S>/`` (``model.zip``, ``config.yaml``, ``eval.csv``, ``learning_curve.png``). Each
 seed and OSC run on ``nominal`` (C4), ``payload`` (+1 kg), ``friction`` (x 1.5), ``circle`` (C1,
 for its largest error: the velocity jump at the start) and ``unseen_paths`` (the test set), seed 0,
@@ -27,9 +28,10 @@ from typing import Any
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
-from train.evaluation.specs import POLICIES_DIR, SHIPPED_POLICIES, ControllerSpec, sac_spec
+from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
 
 SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
+REPORTED_POLICIES = ("sac_torque", "sac_residual", "ppo_torque")
 TARGET_SETS = ("torque", "residual", "ppo torque", "ppo residual")
 # column -> its target per target set (TARGET_SETS' order); "–": no target.
 TARGETS: dict[str, tuple[str, str, str, str]] = {
@@ -196,7 +198,7 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0])
-    parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in SHIPPED_POLICIES])
+    parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in REPORTED_POLICIES])
     parser.add_argument("--out", type=Path, help="folder for seed_report.json and seed_report.md")
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")
     args = parser.parse_args(argv)

@@ -39,7 +39,7 @@ def seed_runs(out_dir: str | Path, seeds: Sequence[int]) -> list[SeedRun]:
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds must not repeat a seed, got {list(seeds)}")
     if any(s < 0 for s in seeds):
-        raise ValueError(f"--seeds must be integers >= 0, got {list(seeds)}")
+        raise ValueError(f"--seeds must each be {whole_rule(0)}, got {list(seeds)}")
     return [SeedRun(s, Path(out_dir) / f"seed_{s}") for s in seeds]
 
 
