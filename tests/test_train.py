@@ -192,6 +192,35 @@ def test_the_env_section_reaches_the_env_sensors_and_plant_ranges_included() -> 
         vec.close()
 
 
+@pytest.mark.parametrize("mode", ["torque", "residual"])
+def test_the_validation_batch_plays_the_episodes_one_env_plays_in_turn(mode: str) -> None:
+    import puma_env
+    from train.training.sac import EnvFactory, env_kwargs
+    from train.training.validation_env import ValidationVecEnv
+
+    env_config = EnvConfig(trajectory="random", payload_range=(0.0, 1.5), friction_scale_range=(1.0, 1.5),
+                           action_mode=mode, residual_controller="osc_observer")  # fmt: skip
+    one = EnvFactory(env_config)().unwrapped
+    batch = ValidationVecEnv(4, env_kwargs(env_config), env_kwargs(env_config))
+    try:
+        batch.seed(900_002)
+        obs = batch.reset()
+        one.reset(seed=900_002)
+        for i in range(4):  # episode i of the one env is env i of the batch: path, plant, start
+            if i:
+                one.reset()
+            assert batch.core.trajectories[i] == one.trajectory
+            assert (batch.core.payload[i], batch.core.friction_scale[i]) == (
+                one.core.payload[0],
+                one.core.friction_scale[0],
+            )
+            np.testing.assert_array_equal(batch.core.plants.state[i], one.core.plants.state[0])
+        assert obs.shape == (4, puma_env.observation.OBS_SIZE)
+    finally:
+        batch.close()
+        one.close()
+
+
 # --- residual mode -----------------------------------------------------------------------------------
 
 
@@ -287,11 +316,10 @@ def test_a_distribution_config_trains_on_its_own_ranges(tmp_path: Path) -> None:
     assert load_config(write_yaml(tmp_path / "c.yaml", to_dict(config))).env == config.env  # a round trip
     trainer = Trainer(config, verbose=0)
     try:
-        env = trainer.eval_env.envs[0].unwrapped
-        assert env.core.samplers[0].dist == PathDistribution(speed=(0.28, 0.3), weights=(1, 0, 0, 0))
-        for seed in range(3):  # every episode a circle at the config's speed
-            env.reset(seed=seed)
-            trajectory = env.trajectory
+        vector = trainer.eval_env.venv.venv  # VecMonitor over the validation batch over its vector env
+        assert vector.core.samplers[0].dist == PathDistribution(speed=(0.28, 0.3), weights=(1, 0, 0, 0))
+        vector.reset(seed=0)
+        for trajectory in vector.core.trajectories:  # every episode a circle at the config's speed
             speed = np.linalg.norm(trajectory.sample(trajectory.duration / 2)[1][:2])
             assert 0.28 - 1e-9 <= speed <= 0.3 + 1e-9
     finally:

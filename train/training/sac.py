@@ -21,7 +21,9 @@ killed without the interrupt save) are dropped first.
 Reproducibility (CPU, checked by ``tests/test_train.py``): torch runs single-threaded
 (``torch.set_num_threads(1)``, also the fastest on the 2 shared cores) and ``SAC(seed=...)`` (or
 ``PPO(seed=...)``) seeds Python, NumPy, torch, the action space and the training envs (env i gets
-``seed + i``); the evaluation env gets ``seed + 10000``. Two runs with the same config and seed on the same machine
+``seed + i``); the evaluation envs get the starts of one env seeded ``seed + 10000`` (on the task
+distribution: ``VALIDATION_SEED``, the same validation paths every evaluation), see
+``train.training.validation_env``. Two runs with the same config and seed on the same machine
 and library versions give bit-for-bit identical evaluation rows and weights, and ``vec_env``
 ``native`` (the default: one batch) and ``subproc`` give the same rows as ``dummy`` for the same
 ``n_envs`` (env i is the same env, step for step, in all three);
@@ -37,7 +39,6 @@ import contextlib
 import signal
 import threading
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -72,6 +73,7 @@ from train.training.config import (
     to_dict,
 )
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
+from train.training.validation_env import ValidationVecEnv
 
 EVAL_SEED_OFFSET = 10_000
 VALIDATION_SEED = 900_002  # the validation paths: a seed no training env and not the test set uses
@@ -151,14 +153,12 @@ class TrainResult:
 
 
 def _evaluation_env(config: TrainConfig) -> VecEnv:
-    """One env for the evaluations; under ``VecNormalize`` wrapped as the training envs are (SB3's
-    evaluation copies the statistics wrapper by wrapper), its statistics frozen, rewards raw."""
-    env = DummyVecEnv([EnvFactory(config.env)])
-    if not config.normalize.enabled:
-        return env
-    with warnings.catch_warnings():  # the single envs' Monitor under VecMonitor: intended
-        warnings.filterwarnings("ignore", message="The environment is already wrapped with a `Monitor`")
-        return normalized(VecMonitor(env), config, training=False)
+    """The evaluations' envs: the ``n_eval_episodes`` episodes side by side in one batch
+    (``train.training.validation_env``); under ``VecNormalize`` wrapped as the training envs are
+    (SB3's evaluation copies the statistics wrapper by wrapper), its statistics frozen, rewards raw."""
+    kwargs = env_kwargs(config.env)
+    env = VecMonitor(ValidationVecEnv(config.n_eval_episodes, kwargs, env_kwargs(config.env)))
+    return normalized(env, config, training=False) if config.normalize.enabled else env
 
 
 def _differences(old: Any, new: Any, path: str) -> list[str]:
