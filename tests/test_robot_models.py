@@ -99,9 +99,34 @@ def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones
     assert [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"]])] == [s.name for s in specs]
     chosen, _ = select_controllers(["osc@pumasim", "osc"], [], [], True)
     assert [s.name for s in chosen] == ["osc@pumasim", "osc"]
-    for bad, message in (("osc@puma", "robot model must be one of"), ("sac_torque@pumasim", "needs a baseline NAME")):
+    for bad, message in (("osc@puma", "robot model must be one of"),
+                         ("sac_torque@pumasim", "needs a baseline or learned policy NAME")):  # fmt: skip
         with pytest.raises(UsageError, match=message):
-            select_controllers([bad], [], [], True)
+            select_controllers([bad], [], [], True)  # no learned policy given: sac_torque is unknown
+
+
+def test_a_learned_policy_on_a_robot_model_sees_its_tip_through_that_model():
+    from puma_env.model import link_lengths, load_model
+    from train.evaluation.cli import select_controllers
+    from train.evaluation.episodes import Run, batch_env
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.specs import discover_policies
+
+    shipped, _ = discover_policies()
+    chosen, _ = select_controllers(["ppo_torque@pumasim", "sac_residual@pumasim", "ppo_torque"], shipped, [], True)
+    on_model, residual, plain = chosen
+    assert on_model.path == plain.path and on_model.env_overrides == {**plain.env_overrides, "robot_model": "pumasim"}
+    run = Run(SCENARIOS["pumasim"], 0)
+    venv = batch_env(on_model, [run])
+    try:
+        assert venv.options.robot_model == "pumasim" and venv.core.sensing.sees_truth  # its model is the plant's
+    finally:
+        venv.close()
+    venv = batch_env(residual, [run])
+    try:  # the residual policy's base controller is built on the model too
+        assert venv.options.residual_controller.nominal.link_lengths == link_lengths(load_model(plant="pumasim"))
+    finally:
+        venv.close()
 
 
 def test_split_controller_hands_the_tip_to_the_parts_that_take_it():

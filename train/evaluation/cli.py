@@ -58,7 +58,7 @@ def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     sac = ", ".join(s.name for s in shipped) or f"none shipped yet (looked for {POLICIES_DIR}/<name>/model.zip)"
     only = "; ".join(f"{name} only on {', '.join(names)}" for name, names in DEFAULT_RUN_SCENARIOS.items())
     lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  learned policies (SAC, PPO): {sac}"]
-    lines += ["  a baseline on a robot model: NAME@MODEL, MODEL seed, pumasim or a model file (e.g. osc@pumasim)"]
+    lines += ["  on a robot model: NAME@MODEL, MODEL seed, pumasim or a model file (osc@pumasim, ppo_torque@pumasim)"]
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
     lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
     lines += [
@@ -173,7 +173,7 @@ def select_controllers(
             if is_user_controller(name) and name not in available:
                 available[name] = user_spec(name)
             elif MODEL_SEPARATOR in name and name not in available:
-                available[name] = model_spec(name)
+                available[name] = model_spec(name, available)
         unknown = [n for n in names if n not in available]
         if unknown:
             raise UsageError(f"unknown controller(s) {', '.join(unknown)}; valid: {', '.join(available)}")

@@ -48,8 +48,8 @@ def env_kwargs(spec: ControllerSpec, scenario: Scenario) -> dict[str, Any]:
     kwargs = scenario.make_kwargs()
     overrides = dict(spec.env_overrides)
     base = overrides.pop("residual_controller", None)
-    if overrides.get("action_mode") == "residual":
-        overrides["residual_controller"] = make_controller(base or "osc")
+    if overrides.get("action_mode") == "residual":  # on the robot model the policy runs on, when named
+        overrides["residual_controller"] = make_controller(base or "osc", model=overrides.get("robot_model", "seed"))
     for key, value in overrides.items():
         kwargs.setdefault(key, value)
     return kwargs

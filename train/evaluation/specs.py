@@ -17,7 +17,7 @@ from __future__ import annotations
 import importlib.util
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, Literal
@@ -103,16 +103,23 @@ def on_model(name: str) -> tuple[str, str | None]:
     return (base, model) if separator else (name, None)
 
 
-def model_spec(name: str) -> ControllerSpec:
-    """The analytic spec ``NAME@MODEL`` (a baseline on a robot model); UsageError for a bad name or model."""
+def model_spec(name: str, learned: Mapping[str, ControllerSpec] = MappingProxyType({})) -> ControllerSpec:
+    """The spec ``NAME@MODEL``: a baseline built on a robot model, or a learned policy of ``learned``
+    on a robot that believes MODEL (the env's ``robot_model``: its encoders' tip through MODEL's
+    kinematics; a residual policy's base controller built on MODEL too). UsageError for a bad name
+    or model."""
     base, model = on_model(name)
-    if base not in BASELINES or not model:
-        raise UsageError(f"controller {name}: NAME@MODEL needs a baseline NAME ({', '.join(BASELINES)}) and a MODEL")
+    policy = learned.get(base)
+    if (base not in BASELINES and (policy is None or policy.kind != "sac")) or not model:
+        names = ", ".join([*BASELINES, *(n for n, s in learned.items() if s.kind == "sac")])
+        raise UsageError(f"controller {name}: NAME@MODEL needs a baseline or learned policy NAME ({names}) and a MODEL")
     try:
         load_robot_model(model)
     except ValueError as error:
         raise UsageError(f"controller {name}: {error}") from None
-    return ControllerSpec(name)
+    if policy is None:
+        return ControllerSpec(name)
+    return replace(policy, name=name, env_overrides={**policy.env_overrides, "robot_model": model})
 
 
 def shown_path(path: Path | None) -> str:
