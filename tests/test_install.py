@@ -89,9 +89,11 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     from puma_env.trajectories import word_path
 
     assert float(duration) == word_path("Hi, 2!").duration  # the font is a dependency of the wheel
-    shipped = "shipped one: ppo_residual, ppo_smoke, ppo_torque, sac_residual, sac_smoke, sac_torque"
-    assert shipped in " ".join(run("puma-train", "--help").split())
-    assert "learned policies (SAC, PPO): ppo_torque, sac_residual, sac_torque" in run("puma-eval", "--help")
+    # The wheel's shipped configs and policies are the checkout's (its configs/*.yaml, policies/*/model.zip).
+    configs = ", ".join(sorted(p.stem for p in (REPO / "configs").glob("*.yaml")))
+    assert f"shipped one: {configs}" in " ".join(run("puma-train", "--help").split())
+    policies = ", ".join(sorted(p.parent.name for p in (REPO / "policies").glob("*/model.zip")))
+    assert f"learned policies (SAC, PPO): {policies}" in " ".join(run("puma-eval", "--help").split())
     # Core dependencies only: no matplotlib, so the figures are skipped with a note, not a traceback.
     out = run("puma-eval", "--controllers", "osc", "--scenarios", "circle", "--no-progress", "--out", "out")
     assert "matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures" in out
