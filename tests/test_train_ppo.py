@@ -154,3 +154,12 @@ def test_shipped_ppo_configs_are_valid_and_train_ppo() -> None:
     residual = load_config(ROOT / "configs" / "ppo_residual.yaml")
     assert residual.env == load_config(ROOT / "configs" / "sac_residual.yaml").env  # SAC's residual task
     assert residual.ppo == replace(config.ppo, policy_kwargs=replace(config.ppo.policy_kwargs, zero_initial_mean=True))
+
+
+def test_the_training_profile_names_where_the_time_goes(capsys) -> None:
+    from train.studies.training_profile import main as profile
+
+    assert profile([str(PPO_SMOKE), "--steps", "128", "--top", "40"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"{PPO_SMOKE}: 128 env steps in ")
+    assert "collect_rollouts" in out and "(train)" in out  # the env side and the learner, each with its time
