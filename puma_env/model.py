@@ -189,12 +189,8 @@ def set_payload(model: mujoco.MjModel, mass: float) -> None:
 
 def link_inertia(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(body masses [kg], body inertias [kg m^2], joint armatures [kg m^2]) of a compiled model,
-    fresh copies: what ``set_inertia_scale`` scales. The payload body's entries are 0 here (the
-    payload is set on its own)."""
-    mass, inertia = model.body_mass.copy(), model.body_inertia.copy()
-    payload = model.body(PAYLOAD_BODY).id
-    mass[payload], inertia[payload] = 0.0, 0.0
-    return mass, inertia, model.dof_armature.copy()
+    fresh copies: what ``set_inertia_scale`` scales (all but the payload body's)."""
+    return model.body_mass.copy(), model.body_inertia.copy(), model.dof_armature.copy()
 
 
 def set_inertia_scale(model: mujoco.MjModel, nominal: tuple[np.ndarray, np.ndarray, np.ndarray], scale: float) -> None:

@@ -35,6 +35,11 @@ class ResidualBase(Protocol):
     def __call__(self, t: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
 
 
+def range_rule(strict: bool = False) -> str:
+    """What a (low, high) range must be, as the messages say it (the training config's too)."""
+    return f"a pair {'0 < low' if strict else '0 <= low'} <= high of finite numbers"
+
+
 def check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> tuple[float, float] | None:
     """A (low, high) range with 0 <= low <= high (0 < low when ``strict``), as floats; None passes."""
     if value is None:
@@ -44,8 +49,7 @@ def check_range(name: str, value: tuple[float, float] | None, strict: bool = Fal
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo <= hi):
-        bound = "0 < low" if strict else "0 <= low"
-        raise ValueError(f"{name} must be a pair {bound} <= high of finite numbers, got {value!r}")
+        raise ValueError(f"{name} must be {range_rule(strict)}, got {value!r}")
     return lo, hi
 
 

@@ -34,6 +34,7 @@ from typing import Any, Literal, get_args
 import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
+from puma_env.options import range_rule
 from puma_env.rewards import RewardWeights
 from puma_env.validation import number_rule, whole_rule
 from train.algorithms import AlgorithmName
@@ -52,7 +53,6 @@ LearningRateSchedule = Literal["constant", "linear"]
 
 ACTIVATIONS: tuple[str, ...] = get_args(Activation)
 POSITIVE = number_rule(0, strict=True)  # "a finite number > 0", the library's wording
-RANGE_RULE = "a pair 0 <= low <= high of finite numbers"  # as the env says it (puma_env.options)
 
 
 def _at_least(name: str, value: float, minimum: float) -> None:
@@ -60,9 +60,9 @@ def _at_least(name: str, value: float, minimum: float) -> None:
         fail(name, whole_rule(int(minimum)) if isinstance(value, int) else number_rule(minimum), value)
 
 
-def _check_range(name: str, value: tuple[float, float] | None) -> None:
-    if value is not None and not (0.0 <= value[0] <= value[1]):
-        fail(name, RANGE_RULE, list(value))
+def _check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> None:
+    if value is not None and not ((value[0] > 0.0 if strict else value[0] >= 0.0) and value[0] <= value[1]):
+        fail(name, range_rule(strict), list(value))
 
 
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
@@ -131,9 +131,7 @@ class EnvConfig(Section):
             fail("error_observation_gain", POSITIVE, self.error_observation_gain)
         _check_range("payload_range", self.payload_range)
         _check_range("friction_scale_range", self.friction_scale_range)
-        _check_range("inertia_scale_range", self.inertia_scale_range)
-        if self.inertia_scale_range is not None and self.inertia_scale_range[0] <= 0:
-            fail("inertia_scale_range", "a pair 0 < low <= high of finite numbers", list(self.inertia_scale_range))
+        _check_range("inertia_scale_range", self.inertia_scale_range, strict=True)
         self._check_robot_model()
         self._check_trajectory()
 

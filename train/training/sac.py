@@ -156,8 +156,8 @@ def _evaluation_env(config: TrainConfig) -> VecEnv:
     """The evaluations' envs: the ``n_eval_episodes`` episodes side by side in one batch
     (``train.training.validation_env``); under ``VecNormalize`` wrapped as the training envs are
     (SB3's evaluation copies the statistics wrapper by wrapper), its statistics frozen, rewards raw."""
-    kwargs = env_kwargs(config.env)
-    env = VecMonitor(ValidationVecEnv(config.n_eval_episodes, kwargs, env_kwargs(config.env)))
+    # env_kwargs twice: the batch and the env that draws its starts each get their own residual controller.
+    env = VecMonitor(ValidationVecEnv(config.n_eval_episodes, env_kwargs(config.env), env_kwargs(config.env)))
     return normalized(env, config, training=False) if config.normalize.enabled else env
 
 
