@@ -31,9 +31,12 @@ env:
   friction_scale_range:
   - 1.0
   - 1.5
+  inertia_scale_range: null
   observe_previous_action: true
   observe_error_integral: true
   error_observation_gain: 1.0
+  sensors: encoders
+  robot_model: seed
 sac:
   learning_rate: 0.0003
   learning_rate_schedule: constant
@@ -85,7 +88,7 @@ eval_freq: 50000
 n_eval_episodes: 6
 checkpoint_freq: 200000
 save_replay_buffer: true
-out_dir: runs/ppo_torque2/seed_2
+out_dir: runs/ppo_ab/seed_2
 device: cpu
 progress_bar: false
 max_minutes: 14.0
