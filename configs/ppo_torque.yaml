@@ -6,9 +6,15 @@
 # paths at 200k env steps (the one without still ended episodes early).
 # Each rollout is 64 steps of the 32 envs (2048 env steps), learned from in 10 epochs of
 # minibatches of 512; the policy's initial standard deviation is exp(-2) = 0.14 of the action
-# range; gamma 0.98 and lambda 0.95; no observation normalization. A seed's budget is max_minutes
-# of wall time: total_steps is more than a seed reached in that time on the shared 2-core machine
-# (the shipped seeds' eval.csv), so the learning rate decays linearly over the budget but not to 0.
+# range; gamma 0.98 and lambda 0.95; no observation normalization. The pose and velocity errors are
+# observed 3 x finer than the env's default (error_observation_gain 3: read up to their clip at
+# 33 mm and 0.33 m/s): seed 0 with g = 3 and 10, side by side for 14 minutes, ended at validation
+# RMS 0.043 and 0.052 mm, where g = 1 had ended at 0.068 in its 14 (each run's eval.csv); with
+# g = 10 the velocity error clips at 0.1 m/s, below C1's jump to 0.25 m/s at its start, and its C1
+# max error was 4.47 mm against 3.70 with g = 3 (the docs' Training page: what helped PPO).
+# A seed's budget is max_minutes of wall time: total_steps is more than a seed reached in that time
+# on the shared 2-core machine (the shipped seeds' eval.csv), so the learning rate decays linearly
+# over the budget but not to 0.
 # The sweep of the settings that matter is python -m train.studies.ppo_sweep (docs: Training).
 # puma-train configs/ppo_torque.yaml --seeds 0 1 2
 algorithm: ppo
@@ -18,6 +24,7 @@ env:
   action_mode: torque
   observe_previous_action: true
   observe_error_integral: true
+  error_observation_gain: 3.0
   reward_weights: {position: 1.0, position_scale: 0.005, orientation: 1.0, orientation_scale: 0.03125,
                    effort: 0.001, smoothness: 1.0}
   reset_noise_scale: 0.001

@@ -1,4 +1,5 @@
-# The torque policy of configs/ppo_torque.yaml (the same learner, paths, reward and budget) for a
+# The torque policy of configs/ppo_torque.yaml (the same learner, paths, reward and budget; the
+# errors observed at the env's default scale, as its seeds trained) for a
 # robot with an external tracker: the observation's tip pose, velocity and errors are the tracker's
 # (sensors: encoders+tracker), and every episode draws its own plant dynamics from ranges wide
 # enough to hold the course simulator's as puma560.prm gives them (its reflected motor inertia

@@ -149,8 +149,10 @@ def test_shipped_ppo_configs_are_valid_and_train_ppo() -> None:
     assert config.algorithm == "ppo" and config.vec_env == "native" and config.n_envs == 32
     assert (config.env.payload_range, config.env.friction_scale_range) == ((0.0, 1.5), (1.0, 1.5))
     sac_env = load_config(ROOT / "configs" / "sac_torque.yaml").env
-    # the same paths, observation and reward as the SAC torque policy; the plant drawn per episode
-    assert replace(config.env, payload_range=None, friction_scale_range=None) == sac_env
+    # the same paths, observation and reward as the SAC torque policy, the errors observed 3 x finer;
+    # the plant drawn per episode
+    assert config.env.error_observation_gain == 3.0 and sac_env.error_observation_gain == 1.0
+    assert replace(config.env, payload_range=None, friction_scale_range=None, error_observation_gain=1.0) == sac_env
     residual = load_config(ROOT / "configs" / "ppo_residual.yaml")
     assert residual.env == load_config(ROOT / "configs" / "sac_residual.yaml").env  # SAC's residual task
     assert residual.ppo == replace(config.ppo, policy_kwargs=replace(config.ppo.policy_kwargs, zero_initial_mean=True))

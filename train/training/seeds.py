@@ -22,6 +22,8 @@ from pathlib import Path
 from puma_env.validation import whole_rule
 from train.training.artifacts import RunPaths, check_unlocked
 
+POLL_S = 0.1  # s between looks at the running seeds: a finished seed's line (and the next seed) within it
+
 
 @dataclass(frozen=True)
 class SeedRun:
@@ -72,7 +74,7 @@ def run_seeds(config: str, runs: Sequence[SeedRun], overrides: Sequence[str], re
                     proc = subprocess.Popen(command(config, run, overrides, resume), stdout=log, stderr=log)
                 running.append((run, proc, time.perf_counter()))
                 print(f"puma-train: seed {run.seed} started (log {run.log})", flush=True)
-            time.sleep(1.0)
+            time.sleep(POLL_S)
             for entry in list(running):
                 run, proc, began = entry
                 code = proc.poll()

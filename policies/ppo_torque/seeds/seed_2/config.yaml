@@ -34,7 +34,7 @@ env:
   inertia_scale_range: null
   observe_previous_action: true
   observe_error_integral: true
-  error_observation_gain: 1.0
+  error_observation_gain: 3.0
   sensors: encoders
   robot_model: seed
 sac:
@@ -88,7 +88,7 @@ eval_freq: 50000
 n_eval_episodes: 6
 checkpoint_freq: 200000
 save_replay_buffer: true
-out_dir: runs/ppo_ab/seed_2
+out_dir: runs/exp/gain3/seed_2
 device: cpu
 progress_bar: false
 max_minutes: 14.0
