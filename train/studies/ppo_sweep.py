@@ -44,6 +44,8 @@ ROWS: Mapping[str, tuple[str, ...]] = MappingProxyType(
         "normalize observation and reward": ("normalize.observation=true", "normalize.reward=true"),
         "constant learning rate": ("ppo.learning_rate_schedule=constant",),
         "no plant ranges": ("env.payload_range=null", "env.friction_scale_range=null"),
+        "error_observation_gain=1": ("env.error_observation_gain=1.0",),
+        "error_observation_gain=10": ("env.error_observation_gain=10.0",),
     }
 )
 # The rows run by default: the batch size (n_envs), the rollout length, the epochs per rollout, the
