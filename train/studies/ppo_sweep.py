@@ -49,8 +49,12 @@ ROWS: Mapping[str, tuple[str, ...]] = MappingProxyType(
     }
 )
 # The rows run by default: the batch size (n_envs), the rollout length, the epochs per rollout, the
-# initial exploration noise and the observation normalization, each against the shipped config.
-DEFAULT_ROWS = ("shipped", "n_envs=64", "n_steps=128", "n_epochs=5", "log_std_init=-1", "normalize observation")
+# initial exploration noise, the observation normalization and the observed errors' gain, each
+# against the shipped config.
+DEFAULT_ROWS = (
+    "shipped", "n_envs=64", "n_steps=128", "n_epochs=5", "log_std_init=-1", "normalize observation",
+    "error_observation_gain=1", "error_observation_gain=10",
+)  # fmt: skip
 
 
 def folder_name(row: str) -> str:
