@@ -40,6 +40,11 @@ def range_rule(strict: bool = False) -> str:
     return f"a pair {'0 < low' if strict else '0 <= low'} <= high of finite numbers"
 
 
+def range_holds(lo: float, hi: float, strict: bool = False) -> bool:
+    """Whether (lo, hi) follows ``range_rule(strict)``."""
+    return math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo <= hi
+
+
 def check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> tuple[float, float] | None:
     """A (low, high) range with 0 <= low <= high (0 < low when ``strict``), as floats; None passes."""
     if value is None:
@@ -48,7 +53,7 @@ def check_range(name: str, value: tuple[float, float] | None, strict: bool = Fal
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo <= hi):
+    if not range_holds(lo, hi, strict):
         raise ValueError(f"{name} must be {range_rule(strict)}, got {value!r}")
     return lo, hi
 

@@ -34,7 +34,7 @@ from typing import Any, Literal, get_args
 import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
-from puma_env.options import range_rule
+from puma_env.options import range_holds, range_rule
 from puma_env.rewards import RewardWeights
 from puma_env.validation import number_rule, whole_rule
 from train.algorithms import AlgorithmName
@@ -61,7 +61,7 @@ def _at_least(name: str, value: float, minimum: float) -> None:
 
 
 def _check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> None:
-    if value is not None and not ((value[0] > 0.0 if strict else value[0] >= 0.0) and value[0] <= value[1]):
+    if value is not None and not range_holds(value[0], value[1], strict):
         fail(name, range_rule(strict), list(value))
 
 
