@@ -27,12 +27,15 @@ the build (``mkdocs build --strict``) with the page and the directive.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import re
+import runpy
 import shlex
-import subprocess
 import sys
+import warnings
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -277,14 +280,27 @@ def policy_field(folder: str, field: str) -> str:
 
 @cache
 def help_text(program: str) -> str:
+    """``python -m MODULE --help`` at 80 columns, run in this process (the modules are already
+    imported by the build or the tests; a fresh interpreter per program costs a second each)."""
     module = PROGRAMS.get(program, program)
-    env = {**os.environ, "COLUMNS": "80", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    proc = subprocess.run(
-        [sys.executable, "-m", module, "--help"], cwd=ROOT, env=env, capture_output=True, text=True, check=False
-    )
-    if proc.returncode != 0:
-        raise RuntimeError(f"{program} --help failed: {proc.stderr[-500:]}")
-    return "```text\n" + proc.stdout.rstrip() + "\n```"
+    stdout = io.StringIO()
+    saved_argv, saved_columns = sys.argv, os.environ.get("COLUMNS")
+    sys.argv, os.environ["COLUMNS"] = [module, "--help"], "80"  # run_module sets argv[0] to the module's file
+    try:
+        with contextlib.redirect_stdout(stdout), warnings.catch_warnings():
+            # A module already imported runs a second time as __main__: harmless for --help.
+            warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)
+            runpy.run_module(module, run_name="__main__", alter_sys=True)
+    except SystemExit as stop:
+        if stop.code not in (0, None):
+            raise RuntimeError(f"{program} --help failed ({stop.code})") from None
+    finally:
+        sys.argv = saved_argv
+        if saved_columns is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = saved_columns
+    return "```text\n" + stdout.getvalue().rstrip() + "\n```"
 
 
 def expand(name: str, args: list[str]) -> str:

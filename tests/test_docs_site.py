@@ -23,6 +23,11 @@ PAGES = sorted(p for p in DOCS.rglob("*.md") if "results" not in p.relative_to(D
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.M | re.S)
 
 
+def example_files() -> list[Path]:
+    """The example files (not the ``__pycache__`` Python writes beside an example it imported)."""
+    return sorted(p for p in (DOCS / "examples").iterdir() if p.is_file())
+
+
 def load_hooks():
     spec = importlib.util.spec_from_file_location("docs_hooks", DOCS / "hooks.py")
     module = importlib.util.module_from_spec(spec)
@@ -110,7 +115,7 @@ def test_the_results_table_refuses_a_file_that_is_no_scorecard(tmp_path):
 
 
 def test_every_readme_code_block_is_an_example_the_tests_run():
-    examples = {p.read_text(encoding="utf-8").strip() for p in (DOCS / "examples").iterdir()}
+    examples = {p.read_text(encoding="utf-8").strip() for p in example_files()}
     lines = {line for text in examples for line in text.splitlines()}
     # What a command printed, as it wrote it (docs/examples/regenerate.sh makes these files again).
     outputs = {p.read_text(encoding="utf-8").strip() for p in (DOCS / "results").rglob("*.txt")}
@@ -127,7 +132,7 @@ def test_the_readme_links_into_the_site():
 
 # --- what the docs may not say -------------------------------------------------------------------
 
-OWN = [README, *sorted(DOCS.rglob("*.md")), *sorted((DOCS / "examples").iterdir())]
+OWN = [README, *sorted(DOCS.rglob("*.md")), *example_files()]
 OWN += [DOCS / "hooks.py", ROOT / "mkdocs.yml"]
 
 
@@ -139,12 +144,9 @@ def test_no_issue_numbers_no_commit_trails(path):
     assert not re.search(banned, text, re.I), path
 
 
-@pytest.mark.parametrize("program", ["train.evaluation", "train"])
-def test_the_help_states_no_timing(program):
-    proc = subprocess.run(
-        [sys.executable, "-m", program, "--help"], cwd=ROOT, capture_output=True, text=True, check=True
-    )
-    words = proc.stdout.replace("max_minutes", "")
+@pytest.mark.parametrize("program", ["puma-eval", "puma-train"])
+def test_the_help_states_no_timing(program, hooks):
+    words = hooks.help_text(program).replace("max_minutes", "")
     assert not re.search(r"about a minute|\bminutes?\b|\bseconds\b|\btakes\b", words), words
 
 

@@ -101,7 +101,8 @@ def test_every_code_block_is_a_doctest_or_an_example_file(page):
 
 def test_every_example_is_shown_on_a_page():
     shown = {included(body) for page in PAGES for _, body in code_blocks(page)}
-    missing = [p.name for p in sorted(EXAMPLES.iterdir()) if f"docs/examples/{p.name}" not in shown]
+    files = sorted(p for p in EXAMPLES.iterdir() if p.is_file())  # not a __pycache__ of an imported example
+    missing = [p.name for p in files if f"docs/examples/{p.name}" not in shown]
     assert missing == []
 
 
