@@ -11,6 +11,8 @@ import os
 
 import pytest
 
+pytest_plugins = ["pytester"]  # tests of the suite's own plugins (test_cpu_report.py)
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch and OpenBLAS when they load, and by subprocesses
 

@@ -265,3 +265,17 @@ def test_python_cost_usage_errors(args, message, capsys):
     from benchmarks.python_cost import main
 
     assert message in usage_error(main, args, capsys)  # refused before any git command or measurement
+
+
+def test_the_cores_benchmark_times_one_process_against_several(capsys):
+    from benchmarks import cores
+
+    result = cores.measure(work=20_000, rounds=2, processes=2)
+    assert len(result["alone_s"]) == len(result["together_s"]) == 2
+    assert all(s > 0 for s in result["alone_s"] + result["together_s"])
+    low, high = result["speedup_range"]
+    assert 0 < low <= result["speedup"] <= high
+    with pytest.raises(ValueError, match=r"processes must be a whole number >= 1, got 0"):
+        cores.measure(work=10, rounds=1, processes=0)
+    cores.main(["--work", "20000", "--rounds", "1", "--processes", "1"])
+    assert capsys.readouterr().out.startswith("1 process at once do ")

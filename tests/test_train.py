@@ -346,3 +346,27 @@ def test_max_minutes_ends_the_run_as_finished(tmp_path: Path) -> None:
     assert RunPaths(tmp_path / "short").model.is_file()
     with pytest.raises(ValueError, match=r"^max_minutes must be a finite number > 0 or null, got 0.0$"):
         replace(config, max_minutes=0.0)
+
+
+@pytest.mark.parametrize(("override", "draws", "rows"), [("total_steps=50", 2, 2), (NO_EVAL, 1, 0)])
+def test_the_learning_curve_is_drawn_at_each_evaluation_and_at_the_end_only_when_it_changed(
+    tmp_path: Path, monkeypatch, override: str, draws: int, rows: int
+) -> None:
+    """Evaluations at 20 and 40 steps: the end of the run leaves the curve of 40 as it was drawn;
+    a run with no evaluation draws its empty curve at the end."""
+    import train.training.callbacks as callbacks
+    import train.training.sac as sac
+
+    drawn: list[int] = []
+    real = callbacks.plot_learning_curve
+
+    def counting(eval_rows, path, title=""):
+        drawn.append(len(eval_rows))
+        return real(eval_rows, path, title)
+
+    monkeypatch.setattr(callbacks, "plot_learning_curve", counting)
+    monkeypatch.setattr(sac, "plot_learning_curve", counting)
+    config = tiny_config(tmp_path / "run", override)
+    sac.train(replace(config, progress_bar=False), verbose=0)
+    assert len(drawn) == draws and drawn[-1] == rows
+    assert RunPaths(tmp_path / "run").learning_curve.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

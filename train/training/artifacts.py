@@ -284,7 +284,10 @@ def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Pat
     matplotlib.use("Agg")
     from matplotlib.figure import Figure  # no pyplot: no global figure state
 
-    fig = Figure(figsize=(7.0, 6.5), layout="constrained")
+    # Fixed margins, wide enough for two-line labels beside log ticks such as 4 x 10^-2: a layout
+    # engine would measure every label first, doubling a redraw that every evaluation makes.
+    fig = Figure(figsize=(7.0, 6.5))
+    fig.subplots_adjust(left=0.16, right=0.96, top=0.94, bottom=0.08, hspace=0.12)
     ax_rms, ax_ori, ax_len = fig.subplots(3, 1, sharex=True, height_ratios=(2, 1.3, 1))
     steps = [r.timesteps for r in rows]
     rms = [r.tracking_rms_mm for r in rows]
@@ -309,4 +312,5 @@ def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Pat
     ax_len.grid(True, alpha=0.3)
     if not rows:
         ax_rms.text(0.5, 0.5, "no evaluation yet", transform=ax_rms.transAxes, ha="center")
+    fig.align_ylabels((ax_rms, ax_ori, ax_len))
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=100, format="png"))

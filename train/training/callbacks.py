@@ -63,6 +63,7 @@ class TrackingEvalCallback(EvalCallback):
         self._episode_orientation: list[float] = []
         self._episode_variation: list[float] = []
         self._began = time.perf_counter()
+        self.drawn: list[EvalRow] | None = None  # the rows of the last learning curve drawn
 
     def _init_callback(self) -> None:
         with warnings.catch_warnings():
@@ -118,7 +119,8 @@ class TrackingEvalCallback(EvalCallback):
             wall_s=wall,
         )
         append_eval_row(self.paths.eval_csv, row)
-        plot_learning_curve(read_eval_rows(self.paths.eval_csv), self.paths.learning_curve)
+        self.drawn = read_eval_rows(self.paths.eval_csv)
+        plot_learning_curve(self.drawn, self.paths.learning_curve)
         best = self.best_mean_reward > previous_best
         if best:
             save_model(self.model, self.paths.best_model)

@@ -214,19 +214,20 @@ class Trainer:
         self.model = self._make_model()
         atomic_write_text(self.paths.config, dump_config(config))
         self.time_limit = WallTimeLimit(config.max_minutes) if config.max_minutes is not None else None
+        self.evaluation = TrackingEvalCallback(
+            self.eval_env,
+            self.paths,
+            config.eval_freq,
+            config.n_envs,
+            config.n_eval_episodes,
+            verbose,
+            reseed=eval_seed if sampled else None,
+        )
         self.callbacks = CallbackList(
             [
                 *([self.time_limit] if self.time_limit is not None else []),
                 AtomicCheckpointCallback(self.paths, config.checkpoint_freq, config.n_envs, config.save_replay_buffer),
-                TrackingEvalCallback(
-                    self.eval_env,
-                    self.paths,
-                    config.eval_freq,
-                    config.n_envs,
-                    config.n_eval_episodes,
-                    verbose,
-                    reseed=eval_seed if sampled else None,
-                ),
+                self.evaluation,
             ]
         )
 
@@ -313,7 +314,9 @@ class Trainer:
         if latest is None or latest.steps != model.num_timesteps:
             save_checkpoint(model, paths, config.save_replay_buffer)
         save_model(model, paths.model)  # after Ctrl-C too: the model as it stopped, loadable at once
-        plot_learning_curve(read_eval_rows(paths.eval_csv), paths.learning_curve)
+        rows = read_eval_rows(paths.eval_csv)
+        if rows != self.evaluation.drawn or not paths.learning_curve.exists():  # not drawn at the last evaluation
+            plot_learning_curve(rows, paths.learning_curve)
         limited = self.time_limit is not None and self.time_limit.stopped
         steps = int(model.num_timesteps)
         return TrainResult(paths.root, steps, steps - start, seconds, interrupted, limited)
