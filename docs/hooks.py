@@ -39,6 +39,7 @@ import warnings
 from functools import cache
 from pathlib import Path
 from typing import Any
+from unittest import mock
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = {
@@ -284,22 +285,20 @@ def help_text(program: str) -> str:
     imported by the build or the tests; a fresh interpreter per program costs a second each)."""
     module = PROGRAMS.get(program, program)
     stdout = io.StringIO()
-    saved_argv, saved_columns = sys.argv, os.environ.get("COLUMNS")
-    sys.argv, os.environ["COLUMNS"] = [module, "--help"], "80"  # run_module sets argv[0] to the module's file
-    try:
-        with contextlib.redirect_stdout(stdout), warnings.catch_warnings():
-            # A module already imported runs a second time as __main__: harmless for --help.
-            warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)
+    # run_module sets argv[0] to the module's file; COLUMNS fixes argparse's wrapping.
+    with (
+        mock.patch.object(sys, "argv", [module, "--help"]),
+        mock.patch.dict(os.environ, {"COLUMNS": "80"}),
+        contextlib.redirect_stdout(stdout),
+        warnings.catch_warnings(),
+    ):
+        # A module already imported runs a second time as __main__: harmless for --help.
+        warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)
+        try:
             runpy.run_module(module, run_name="__main__", alter_sys=True)
-    except SystemExit as stop:
-        if stop.code not in (0, None):
-            raise RuntimeError(f"{program} --help failed ({stop.code})") from None
-    finally:
-        sys.argv = saved_argv
-        if saved_columns is None:
-            del os.environ["COLUMNS"]
-        else:
-            os.environ["COLUMNS"] = saved_columns
+        except SystemExit as stop:
+            if stop.code not in (0, None):
+                raise RuntimeError(f"{program} --help failed ({stop.code})") from None
     return "```text\n" + stdout.getvalue().rstrip() + "\n```"
 
 

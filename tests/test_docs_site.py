@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from example_files import example_files
 
 from train.studies import results_table
 
@@ -21,11 +22,6 @@ README = ROOT / "README.md"
 SCORECARD = DOCS / "results" / "scorecard.json"
 PAGES = sorted(p for p in DOCS.rglob("*.md") if "results" not in p.relative_to(DOCS).parts)
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.M | re.S)
-
-
-def example_files() -> list[Path]:
-    """The example files (not the ``__pycache__`` Python writes beside an example it imported)."""
-    return sorted(p for p in (DOCS / "examples").iterdir() if p.is_file())
 
 
 def load_hooks():

@@ -34,10 +34,10 @@ from pathlib import Path
 from unittest import mock
 
 import pytest
+from example_files import EXAMPLES, example_files
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-EXAMPLES = DOCS / "examples"
 PAGES = sorted(p for p in DOCS.rglob("*.md") if "results" not in p.relative_to(DOCS).parts)
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.M | re.S)
 # A block that includes one file: `--8<-- "PATH"`, or the block form (PATH between two `--8<--`
@@ -101,8 +101,7 @@ def test_every_code_block_is_a_doctest_or_an_example_file(page):
 
 def test_every_example_is_shown_on_a_page():
     shown = {included(body) for page in PAGES for _, body in code_blocks(page)}
-    files = sorted(p for p in EXAMPLES.iterdir() if p.is_file())  # not a __pycache__ of an imported example
-    missing = [p.name for p in files if f"docs/examples/{p.name}" not in shown]
+    missing = [p.name for p in example_files() if f"docs/examples/{p.name}" not in shown]
     assert missing == []
 
 
