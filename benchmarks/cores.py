@@ -15,10 +15,10 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-import os
 import statistics
 import time
 
+from puma_env.batch import machine_cores
 from puma_env.validation import check_whole
 
 
@@ -29,10 +29,6 @@ def block(work: int) -> float:
     for i in range(work):
         total += i
     return time.perf_counter() - start
-
-
-def usable_cores() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 
 
 def measure(work: int, rounds: int, processes: int) -> dict[str, object]:
@@ -61,7 +57,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.cores", description=__doc__.split("\n\n")[0])
     parser.add_argument("--work", type=int, default=20_000_000, help="loop iterations per block (default 20M)")
     parser.add_argument("--rounds", type=int, default=7, help="alternating rounds (default 7)")
-    parser.add_argument("--processes", type=int, default=usable_cores(), help="blocks at once (default: the cores)")
+    parser.add_argument("--processes", type=int, default=machine_cores(), help="blocks at once (default: the cores)")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON line")
     args = parser.parse_args(argv)
     try:

@@ -13,6 +13,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any, Literal
 
+from puma_env.batch import machine_cores
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES
 
 # Every figure a run produces, as a dotted path into the results (the quick-mode test checks them).
@@ -204,7 +205,7 @@ def _version(package: str) -> str:
 def machine() -> dict[str, Any]:
     """The machine and the software versions."""
     return {
-        "nproc": len(os.sched_getaffinity(0)),
+        "nproc": machine_cores(),
         "cpu_model": _cpu_model(),
         "platform": platform.platform(),
         "python": platform.python_version(),
