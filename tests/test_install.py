@@ -66,9 +66,12 @@ def test_wheel_runs_from_an_empty_folder(wheel, tmp_path):
     """A fresh venv with the wheel (core dependencies only): the CLIs and make_controller work in an
     empty folder, and read the installed package, not this checkout."""
     env_dir = tmp_path / "venv"
-    venv.create(env_dir, with_pip=True)
+    venv.create(env_dir)  # no pip of its own: this pip installs into it (--python, pip >= 22.3)
     bin_dir = env_dir / "bin"
-    subprocess.run([bin_dir / "python", "-m", "pip", "install", "-q", str(wheel)], check=True, timeout=600)
+    # --no-compile: byte-compiling the dependencies is half of the install's time and none of what
+    # is tested here (Python compiles what it imports either way).
+    install = [sys.executable, "-m", "pip", "--python", str(bin_dir / "python"), "install", "-q", "--no-compile"]
+    subprocess.run([*install, str(wheel)], check=True, timeout=600)
     empty = tmp_path / "empty"
     empty.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
