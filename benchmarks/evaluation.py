@@ -1,11 +1,12 @@
 """The main job's wall time: ``puma-eval`` as a user runs it, against the physics it does.
 
 Each command runs in a fresh process (imports included, as a user waits for them), from an empty
-folder, with stdout and stderr to a file (so no progress bar). The figure is the median wall time
-over ``eval_repeats`` runs [s], and its ratio to the physics ceiling of the same work: the
-controllers' batches of plants (every scenario, seed and path of the run, each on its plant)
-stepped by ``mujoco.rollout`` alone for their episodes' lengths, with ended envs left out, in one
-``PlantBatch`` per controller. The ceiling leaves out the figures' own runs (the kp sweep, B2c).
+folder, with stdout and stderr to a file (so no progress bar); the commands run in turn, round
+after round. The figure is the median wall time over ``eval_repeats`` rounds [s], and its ratio to
+the physics ceiling of the same work: the controllers' batches of plants (every scenario, seed and
+path of the run, each on its plant) stepped by ``mujoco.rollout`` alone for their episodes'
+lengths, with ended envs left out, in one ``PlantBatch`` per controller. The ceiling leaves out
+the figures' own runs (the kp sweep, B2c).
 
     python -m benchmarks --only eval
 """
@@ -80,11 +81,16 @@ def ceiling_seconds(args: Sequence[str]) -> float:
 def evaluation(cfg: BenchConfig) -> dict[str, Any]:
     """Per command: its median wall time, the physics ceiling of its work, and their ratio."""
     quick = cfg.repeats < 5  # the test suite's run: the small command only
+    commands = {name: args for name, args in COMMANDS.items() if not quick or name in QUICK_COMMANDS}
+    # In rounds (each command once a round), so that a machine whose speed drifts over minutes
+    # slows every command alike instead of the ones that happen to run last.
+    runs: dict[str, list[float]] = {name: [] for name in commands}
+    for _ in range(cfg.eval_repeats):
+        for name, args in commands.items():
+            runs[name].append(run_seconds(args))
     out: dict[str, Any] = {}
-    for name, args in COMMANDS.items():
-        if quick and name not in QUICK_COMMANDS:
-            continue
-        seconds = [run_seconds(args) for _ in range(cfg.eval_repeats)]
+    for name, args in commands.items():
+        seconds = runs[name]
         ceiling = ceiling_seconds(args)
         median = statistics.median(seconds)
         out[name] = {"seconds": median, "runs_s": seconds, "ceiling_s": ceiling, "over_ceiling": median / ceiling}
