@@ -2,7 +2,7 @@
 
 The wheel tests build the wheel, install it into a fresh venv and run ``puma-eval``,
 ``puma-train --help`` and ``make_controller`` in an empty folder. They need a package index (or a
-pip cache) and about a minute, so they are marked ``slow``: ``pytest -m slow`` runs them (CI does).
+pip cache), so they are marked ``slow``: ``pytest -m slow`` runs them (CI does).
 """
 
 from __future__ import annotations
