@@ -44,3 +44,31 @@ def test_every_table_has_the_cells_of_its_header(path: Path):
 def test_a_short_delimiter_and_a_long_row_are_found():
     text = "| a | b |\n|---|---|---:|\n| 1 | 2 |\n\n| a | b |\n|---|---|\n| 1 | 2 | 3 |\n| 1 \\| 2 | 3 |\n"
     assert table_errors(text) == ["line 2: delimiter of 3 cells under a header of 2", "line 7: 3 cells in a table of 2"]
+
+
+def slow_tests(folder: Path) -> list[str]:
+    """``file::name`` of every test function marked ``slow`` under ``folder``."""
+    found = []
+    for path in sorted(folder.glob("test_*.py")):
+        text = path.read_text(encoding="utf-8")
+        for mark in re.finditer(r"^@pytest\.mark\.slow\b", text, flags=re.MULTILINE):
+            name = re.compile(r"^def (\w+)", re.MULTILINE).search(text, mark.end())
+            found.append(f"{path.name}::{name.group(1)}")
+    return found
+
+
+def listed(test: str, readme: str) -> bool:
+    """Whether tests/README.md names ``test`` in backticks, itself or by a ``prefix*`` pattern."""
+    return any(
+        test == entry or (entry.endswith("*") and test.startswith(entry[:-1]))
+        for entry in re.findall(r"`([\w.]+::[\w*]+)`", readme)
+    )
+
+
+def test_every_slow_test_is_listed_with_what_it_needs():
+    tests = Path(__file__).parent
+    readme = (tests / "README.md").read_text(encoding="utf-8")
+    slow = slow_tests(tests)
+    assert len(slow) >= 4, slow
+    assert [test for test in slow if not listed(test, readme)] == []
+    assert not listed("test_env.py::test_wheel_runs", readme)  # a pattern matches its own file only

@@ -154,7 +154,7 @@ def test_a_residual_base_that_takes_no_tip_runs_beside_a_tracker():
     np.testing.assert_array_equal(info["torque"], 1.0)
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # two whole 20 s C4 episodes on the course simulator, about 4 s
 @pytest.mark.parametrize(("name", "bound_mm"), [("osc_observer@pumasim", 0.05), ("osc@pumasim", 1.1)])
 def test_c4_on_the_course_simulator_on_the_identified_model(name, bound_mm):
     """C4 on pumasim, seed 0, the seed's gains (``puma-eval --scenarios pumasim`` prints the rows)."""
