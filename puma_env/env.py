@@ -31,7 +31,7 @@ from puma_env.options import (
     resolve_frame_skip,
 )
 from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
-from puma_env.rendering import CheckedRenderer, check_render_mode
+from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
@@ -260,6 +260,7 @@ class PumaTrackEnv(gym.Env):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         check_render_mode(render_mode)  # no display or GL backend: a clear error now, not a crash later
         self.render_mode = render_mode
+        self._width, self._height = render_size(width, height)
         path = None
         if render_mode is not None and not sampled:
             times = np.linspace(0.0, fixed.duration, 240)
@@ -277,7 +278,6 @@ class PumaTrackEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)
         self._renderer = None
-        self._width, self._height = int(width), int(height)
         self._data: mujoco.MjData | None = None
         self._target_mocap = model.body(TARGET_BODY).mocapid[0]
 

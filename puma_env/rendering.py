@@ -18,6 +18,8 @@ import sys
 import warnings
 from typing import Any, Literal
 
+from puma_env.validation import check_whole
+
 RenderMode = Literal["human", "rgb_array"]
 HEADLESS_HINT = "set MUJOCO_GL=egl (or osmesa) in the environment before Python starts"
 
@@ -65,6 +67,12 @@ def check_render_mode(render_mode: str | None) -> None:
             f"render_mode='rgb_array' has no OpenGL backend: {_backend_text()}, which needs a display, "
             f"and DISPLAY is not set. On a headless machine {HEADLESS_HINT} (or before mujoco is imported)."
         )
+
+
+def render_size(width: Any, height: Any) -> tuple[int, int]:
+    """The frame size (width, height) [px] as ints, each a whole number >= 1: checked when the env
+    is made, whatever its render mode, not at the first frame."""
+    return check_whole("width", width), check_whole("height", height)
 
 
 def _check_glfw_monitor() -> None:

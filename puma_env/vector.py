@@ -38,7 +38,7 @@ from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, PlantName
 from puma_env.options import ActionMode, EnvOptions, ResidualBase, Sensors, make_tasks, resolve_frame_skip
 from puma_env.plants import PlantSet, check_feasible_on, env_plants
-from puma_env.rendering import CheckedRenderer, check_render_mode
+from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathSampler
@@ -116,6 +116,7 @@ class PumaTrackVectorEnv(VectorEnv):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
         check_render_mode(render_mode)  # no GL backend: a clear error now, not a crash later
+        self._size = render_size(width, height)
         self.num_envs = n = int(num_envs)
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
         self.options = EnvOptions(
@@ -153,7 +154,6 @@ class PumaTrackVectorEnv(VectorEnv):
         self.core = TrackingCore(self.options, tasks, plants, self.frame_skip)
         self.torque_limits = self.core.torque_limits
         self.render_mode = render_mode
-        self._size = (int(width), int(height))
         self._renderer: CheckedRenderer | None = None
         self._render_data: mujoco.MjData | None = None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt), "autoreset_mode": self.autoreset_mode}
