@@ -70,7 +70,7 @@ class PlantBatch:
         threads = (machine_cores() if nthread is None else int(nthread)) if n > 1 else 0
         self.nthread = threads
         self.chunk_size = one_chunk_per_thread(n, threads)
-        self._pool = mujoco.rollout.Rollout(nthread=threads)
+        self._pool: mujoco.rollout.Rollout | None = mujoco.rollout.Rollout(nthread=threads)  # None once closed
         self._check_layout(model, nstate)
         by_layout: dict[tuple[tuple[str, int], ...], list[int]] = {}
         layouts = {id(m): data_layout(m) for m in self.models}  # once per distinct model
@@ -157,6 +157,8 @@ class PlantBatch:
         return unstable
 
     def _rollout(self, models, datas, state, control, out, sensor, chunk_size: int) -> None:
+        if self._pool is None:  # closed: step on a new pool
+            self._pool = mujoco.rollout.Rollout(nthread=self.nthread)
         self._pool.rollout(
             models,
             datas,
@@ -184,6 +186,15 @@ class PlantBatch:
         return unstable
 
     def close(self) -> None:
+        """Stop the thread pool; a later step starts a new one."""
         if self._pool is not None:
             self._pool.close()
-            self._pool = None  # type: ignore[assignment]
+            self._pool = None
+
+    def __getstate__(self) -> dict[str, object]:
+        """Everything but the thread pool (not picklable): a copy or an unpickled batch starts its own."""
+        return {**self.__dict__, "_pool": None}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._pool = mujoco.rollout.Rollout(nthread=self.nthread)

@@ -129,3 +129,7 @@ class CheckedRenderer:
             with contextlib.suppress(Exception):  # a renderer whose context never came up
                 self._renderer.close()
         self._renderer, self._ready = None, False
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Without the OpenGL context (not picklable): a copy makes its own at its first frame."""
+        return {**self.__dict__, "_renderer": None, "_ready": False}

@@ -4,8 +4,13 @@ observation and info tables against what the env returns."""
 
 from __future__ import annotations
 
+import copy
+import pickle
+
+import numpy as np
 import pytest
 from messages import exactly
+from twins import NOISY, assert_same_outputs, assert_untouched
 
 from puma_env.env import PumaTrackEnv
 from puma_env.vector import PumaTrackVectorEnv
@@ -25,3 +30,52 @@ def test_a_bad_render_size_is_refused_when_the_env_is_made(make, kwargs, message
     # Before: 0 rendered empty frames, 1.5 one pixel wide, -5 blamed the OpenGL backend at the first frame.
     with pytest.raises(ValueError, match=exactly(message)):
         make(**kwargs)
+
+
+def _stepped(env, seed=0):
+    env.reset(seed=seed)
+    env.step(np.full(env.action_space.shape, 0.1, np.float32))
+    return env
+
+
+def _same_next_steps(env, twin, steps=3):
+    for k in range(steps):
+        action = np.full(env.action_space.shape, 0.05 * k - 0.1, np.float32)
+        assert_same_outputs(env.step(action), twin.step(action))
+
+
+@pytest.mark.parametrize("copy_of", [copy.deepcopy, lambda env: pickle.loads(pickle.dumps(env))])
+@pytest.mark.parametrize(
+    "make", [lambda: PumaTrackEnv(**NOISY), lambda: PumaTrackVectorEnv(num_envs=2, **NOISY)], ids=["single", "vector"]
+)
+def test_a_copy_or_pickle_continues_the_episode_on_its_own(make, copy_of):
+    # Before: TypeError, cannot pickle 'mujoco._rollout.Rollout' object (the physics' thread pool).
+    env, twin = _stepped(make()), _stepped(make())
+    clone = copy_of(env)
+    _same_next_steps(clone, twin)
+    assert_untouched(env, _stepped(make()))  # stepping the copy left the original where it was
+    clone.close()
+    env.close()
+
+
+@pytest.mark.parametrize("make", [PumaTrackEnv, lambda: PumaTrackVectorEnv(num_envs=2)], ids=["single", "vector"])
+def test_an_env_steps_after_close_as_before(make):
+    # close() frees the physics' thread pool; a later step makes a new one (as Gymnasium's MuJoCo
+    # envs, whose close frees only the renderer, go on stepping). Before: AttributeError on None.
+    env, twin = _stepped(make()), _stepped(make())
+    env.close()
+    env.close()  # twice: nothing to free the second time
+    _same_next_steps(env, twin)
+    env.close()
+
+
+@pytest.mark.needs_egl
+def test_a_rendering_env_copies_and_its_copy_renders_the_same_frame():
+    # Before: ValueError, ctypes objects containing pointers cannot be pickled (the OpenGL context).
+    # The vector env renders through the same CheckedRenderer.
+    env = _stepped(PumaTrackEnv(render_mode="rgb_array", width=32, height=24))
+    frame = np.asarray(env.render())
+    clone = copy.deepcopy(env)
+    np.testing.assert_array_equal(np.asarray(clone.render()), frame)
+    clone.close()
+    env.close()
