@@ -22,7 +22,7 @@ target; the single env also draws its path).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -69,6 +69,10 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
         return [None] * num_envs
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
         return [int(seed) + i for i in range(num_envs)]
+    if isinstance(seed, (bool, str, bytes)) or not isinstance(seed, Iterable):
+        raise ValueError(
+            f"seed must be None, a whole number >= 0 or a list of num_envs={num_envs} of them, got {seed!r}"
+        )
     seeds = list(seed)
     if len(seeds) != num_envs:
         raise ValueError(f"seed: a list of seeds must have num_envs={num_envs} entries, got {len(seeds)}")

@@ -79,3 +79,12 @@ def test_a_rendering_env_copies_and_its_copy_renders_the_same_frame():
     np.testing.assert_array_equal(np.asarray(clone.render()), frame)
     clone.close()
     env.close()
+
+
+@pytest.mark.parametrize("seed", [1.5, True, "7", np.float64(3.0)])
+def test_a_vector_seed_that_is_neither_an_int_nor_a_list_is_refused(seed):
+    # Before: TypeError, 'float' object is not iterable (and the same for a bool).
+    vec = PumaTrackVectorEnv(num_envs=2)
+    message = f"seed must be None, a whole number >= 0 or a list of num_envs=2 of them, got {seed!r}"
+    with pytest.raises(ValueError, match=exactly(message)):
+        vec.reset(seed=seed)
