@@ -52,6 +52,11 @@ class RewardWeights:
             check_number(f"reward weight {f.name}", getattr(self, f.name), 0.0)
         check_number("reward weight position_scale", self.position_scale, 0.0, strict=True, unit="m")
         check_number("reward weight orientation_scale", self.orientation_scale, 0.0, strict=True, unit="rad")
+        low, high = self.bounds
+        sides = (("the highest, position + orientation,", high), ("the lowest, -3 effort - 12 smoothness,", low))
+        for side, value in sides:
+            if not np.isfinite(value):
+                raise ValueError(f"reward weights must keep every step's reward finite, but {side} is {value}")
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, float]) -> RewardWeights:

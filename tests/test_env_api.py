@@ -88,3 +88,15 @@ def test_a_vector_seed_that_is_neither_an_int_nor_a_list_is_refused(seed):
     message = f"seed must be None, a whole number >= 0 or a list of num_envs=2 of them, got {seed!r}"
     with pytest.raises(ValueError, match=exactly(message)):
         vec.reset(seed=seed)
+
+
+@pytest.mark.parametrize(
+    ("weights", "bound"),
+    [({"position": 1e308, "orientation": 1e308}, "the highest, position + orientation, is inf"),
+     ({"smoothness": 1e308}, "the lowest, -3 effort - 12 smoothness, is -inf")],
+)  # fmt: skip
+def test_reward_weights_whose_reward_bound_overflows_are_refused(weights, bound):
+    # Before: accepted, and the rewards came out inf (and NaN where the two overflowing sides met).
+    message = f"reward weights must keep every step's reward finite, but {bound}"
+    with pytest.raises(ValueError, match=exactly(message)):
+        PumaTrackEnv(reward_weights=weights)
