@@ -30,6 +30,7 @@ from puma_env.rewards import REWARD_TERMS, reward_terms
 from puma_env.sensing import Sensing
 from puma_env.trajectories.sampler import PathSampler
 from puma_env.trajectories.tabulated import TabulatedTrajectory
+from puma_env.validation import check_real_array
 
 Info = dict[str, np.ndarray]
 
@@ -56,7 +57,7 @@ def env_suffix(i: int, single: bool) -> str:
 def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarray:
     """The (N, 3) float64 action batch; ValueError naming the first bad env (unless ``single``:
     the single env's face, which has no env index) and its value."""
-    a = np.asarray(actions, dtype=np.float64)
+    a = check_real_array("actions", actions)
     if a.shape != (num_envs, 3):
         raise ValueError(f"actions must have shape ({num_envs}, 3), got shape {a.shape}")
     if not np.isfinite(a).all():

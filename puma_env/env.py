@@ -35,6 +35,7 @@ from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
+from puma_env.validation import check_real_array
 
 PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
 
@@ -312,7 +313,7 @@ class PumaTrackEnv(gym.Env):
         return obs[0].copy(), scalar_info(info)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64)
+        a = check_real_array("action", action)
         if a.shape != (3,):
             raise ValueError(f"action must have shape (3,), got shape {a.shape}")
         obs, reward, terminated, truncated, info = self.core.step(a[None])

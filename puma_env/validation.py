@@ -4,7 +4,8 @@ env, the model, the trajectories, the feasibility check, the course simulator an
 * a number: ``NAME must be a finite number [>= | > BOUND] [[UNIT]], got VALUE``
   (e.g. ``friction_scale must be a finite number >= 0, got nan``);
 * a whole number: ``NAME must be a whole number >= BOUND, got VALUE``;
-* a choice: ``NAME must be one of ['a', 'b'], got VALUE``.
+* a choice: ``NAME must be one of ['a', 'b'], got VALUE``;
+* an array: ``NAME must be real numbers, got VALUE``.
 
 The ``*_rule`` functions give the expectation alone, for messages raised as something else than a
 ``ValueError`` (a command line's usage error) or naming a value in their own way."""
@@ -15,6 +16,8 @@ import math
 from collections.abc import Sequence
 from numbers import Integral
 from typing import Any
+
+import numpy as np
 
 
 def number_rule(minimum: float | None = None, strict: bool = False, unit: str = "") -> str:
@@ -56,3 +59,15 @@ def check_choice(name: str, value: Any, choices: Sequence[str]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise ValueError(f"{name} must be one of {list(choices)}, got {value!r}")
     return value
+
+
+def check_real_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float64 array: booleans, integers or floats (not strings, objects or complex
+    numbers, whose imaginary part a cast would drop)."""
+    try:
+        array = np.asarray(value)
+    except (TypeError, ValueError):  # a ragged nesting
+        array = np.asarray(None)
+    if array.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be real numbers, got {value!r}")
+    return array.astype(np.float64, copy=False)

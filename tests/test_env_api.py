@@ -100,3 +100,16 @@ def test_reward_weights_whose_reward_bound_overflows_are_refused(weights, bound)
     message = f"reward weights must keep every step's reward finite, but {bound}"
     with pytest.raises(ValueError, match=exactly(message)):
         PumaTrackEnv(reward_weights=weights)
+
+
+@pytest.mark.parametrize("action", ["abc", [0.0, 0.0, "a"], [0.0, None, 0.0], np.full(3, 1j), {"a": 1}])
+def test_an_action_that_is_not_real_numbers_is_refused_by_name(action):
+    # Before: numpy's own words ("could not convert string to float: 'a'"), a TypeError for a
+    # mapping, and a complex action was stepped with its imaginary part dropped.
+    env, vec = PumaTrackEnv(), PumaTrackVectorEnv(num_envs=1)
+    env.reset(seed=0)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=exactly(f"action must be real numbers, got {action!r}")):
+        env.step(action)
+    with pytest.raises(ValueError, match=exactly(f"actions must be real numbers, got {[action]!r}")):
+        vec.step([action])
