@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import pickle
+import re
 
 import numpy as np
 import pytest
@@ -113,3 +114,44 @@ def test_an_action_that_is_not_real_numbers_is_refused_by_name(action):
         env.step(action)
     with pytest.raises(ValueError, match=exactly(f"actions must be real numbers, got {[action]!r}")):
         vec.step([action])
+
+
+def _doc_section(heading: str) -> str:
+    return PumaTrackEnv.__doc__.split(f"## {heading}")[1].split("## ")[0]
+
+
+def test_the_docstring_info_list_is_what_reset_and_step_return():
+    listed = re.findall(r"``(\w+)``", _doc_section("Info"))
+    env = PumaTrackEnv()
+    _, reset_info = env.reset(seed=0)
+    step_info = env.step(np.zeros(3))[4]
+    assert sorted(listed) == sorted(reset_info) == sorted(step_info)
+
+
+def _table_scales() -> dict[tuple[int, int], list[float]]:
+    """(first, last) index -> the scales of the observation table's rows, as numbers (g = 1)."""
+    rows = re.findall(r"^\s*\| (\d+)(?:-(\d+))?\s*\|[^|]+\| ([^|]+) \|", _doc_section("Observation space"), re.M)
+    out = {}
+    for first, last, scale in rows:
+        numbers = re.findall(r"(\d+(?:\.\d+)?)(?: g)?(?:,|$)", scale.replace(", clipped to ±5", "").strip())
+        out[int(first), int(last or first)] = [float(x) for x in numbers]
+    return out
+
+
+def test_the_docstring_observation_table_is_what_the_env_observes():
+    env = PumaTrackEnv(observe_previous_action=True, observe_error_integral=True)
+    env.reset(seed=0)
+    action = np.array([0.3, -2.0, 0.1])
+    obs, _, _, _, info = env.step(action)
+    p, v, a = (np.asarray(s, float) for s in env.trajectory.sample(info["time"]))
+    x, x_d, origin = info["x"], info["x_desired"], np.array([0.6, 0.35, 0.0])
+    error = x - x_d
+    raw = [np.sin(info["q"]), np.cos(info["q"]), info["dq"], x - origin, info["dx_measured"], p - origin, v, a,
+           error, info["dx_measured"] - v, [1.0 - info["time"] / env.trajectory.duration], action.clip(-1, 1),
+           error * env.dt]  # fmt: skip
+    table = _table_scales()
+    assert list(table) == [(3 * k, 3 * k + 2) for k in range(10)] + [(30, 30), (31, 33), (34, 36)]
+    assert obs.shape == (37,) and np.abs(obs[24:30]).max() < 5.0  # the clip at ±5 is not reached here
+    np.testing.assert_allclose(p, x_d, rtol=0, atol=1e-12)
+    for ((first, last), scales), entries in zip(table.items(), raw, strict=True):
+        np.testing.assert_allclose(obs[first : last + 1], np.multiply(scales, entries), rtol=1e-9, atol=1e-12)
