@@ -64,7 +64,7 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
 
 
 def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[int | None]:
-    """Per-env seeds: ``seed + i`` for an int, the list itself, or None for all."""
+    """Per-env seeds: ``seed + i`` for an int, the list itself (NumPy integers as ints), or None for all."""
     if seed is None:
         return [None] * num_envs
     if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
@@ -73,7 +73,7 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
         raise ValueError(
             f"seed must be None, a whole number >= 0 or a list of num_envs={num_envs} of them, got {seed!r}"
         )
-    seeds = list(seed)
+    seeds = [int(s) if isinstance(s, np.integer) else s for s in seed]
     if len(seeds) != num_envs:
         raise ValueError(f"seed: a list of seeds must have num_envs={num_envs} entries, got {len(seeds)}")
     return seeds

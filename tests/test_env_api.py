@@ -155,3 +155,11 @@ def test_the_docstring_observation_table_is_what_the_env_observes():
     np.testing.assert_allclose(p, x_d, rtol=0, atol=1e-12)
     for ((first, last), scales), entries in zip(table.items(), raw, strict=True):
         np.testing.assert_allclose(obs[first : last + 1], np.multiply(scales, entries), rtol=1e-9, atol=1e-12)
+
+
+def test_a_vector_seed_list_may_hold_numpy_integers_as_a_single_seed_may():
+    # Before: gymnasium's "Seed must be a python integer" for np.arange(n), while np.int64(0) passed.
+    vec = PumaTrackVectorEnv(num_envs=3)
+    expected = vec.reset(seed=[0, 1, 2])[0]
+    np.testing.assert_array_equal(vec.reset(seed=np.arange(3))[0], expected)
+    np.testing.assert_array_equal(vec.reset(seed=np.int64(0))[0], expected)
