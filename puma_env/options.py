@@ -141,8 +141,7 @@ class EnvOptions:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        if self.sensors not in SENSORS:
-            raise ValueError(f"sensors must be one of {list(SENSORS)}, got {self.sensors!r}")
+        check_choice("sensors", self.sensors, SENSORS)
         load_robot_model(self.robot_model)  # a clear error for a bad name or file now
         for name in ("observation_noise_scale", "reset_noise_scale", "residual_scale"):
             set_(self, name, check_scalar(name, getattr(self, name)))

@@ -163,3 +163,13 @@ def test_a_vector_seed_list_may_hold_numpy_integers_as_a_single_seed_may():
     expected = vec.reset(seed=[0, 1, 2])[0]
     np.testing.assert_array_equal(vec.reset(seed=np.arange(3))[0], expected)
     np.testing.assert_array_equal(vec.reset(seed=np.int64(0))[0], expected)
+
+
+@pytest.mark.parametrize("sensors", [np.array(["encoders", "encoders+tracker"]), np.array("encoders"), ["encoders"]])
+def test_sensors_that_are_not_a_name_are_refused_in_the_one_wording(sensors):
+    # Before: an array of two names failed with numpy's "truth value of an array ... is ambiguous",
+    # and a 0-d array passed and was kept as the env's ``sensors``.
+    with pytest.raises(
+        ValueError, match=exactly(f"sensors must be one of ['encoders', 'encoders+tracker'], got {sensors!r}")
+    ):
+        PumaTrackEnv(sensors=sensors)
