@@ -188,7 +188,7 @@ class PumaTrackEnv(gym.Env):
     | reset_noise_scale | 0.001 | half-width of the uniform start perturbation [rad, rad/s] |
     | max_position_error | 0.3 | termination bound on the position error [m] |
     | action_mode | 'torque' | "torque" or "residual" |
-    | residual_controller | None | base controller for residual mode |
+    | residual_controller | None | base controller for residual mode (only there) |
     | residual_scale | 0.1 | residual action range, fraction of the limits |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |

@@ -166,6 +166,10 @@ class EnvOptions:
             raise ValueError(
                 "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"
             )
+        if self.action_mode != "residual" and self.residual_controller is not None:
+            raise ValueError(
+                f"residual_controller is used only with action_mode='residual', got action_mode={self.action_mode!r}"
+            )
 
     @property
     def tracker(self) -> bool:

@@ -173,3 +173,12 @@ def test_sensors_that_are_not_a_name_are_refused_in_the_one_wording(sensors):
         ValueError, match=exactly(f"sensors must be one of ['encoders', 'encoders+tracker'], got {sensors!r}")
     ):
         PumaTrackEnv(sensors=sensors)
+
+
+def test_a_residual_controller_without_residual_mode_is_refused():
+    # Before: the env ran in torque mode, silently ignoring the controller the user meant to build on.
+    from controllers import OperationalSpaceController
+
+    message = "residual_controller is used only with action_mode='residual', got action_mode='torque'"
+    with pytest.raises(ValueError, match=exactly(message)):
+        PumaTrackEnv(residual_controller=OperationalSpaceController())
