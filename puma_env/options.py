@@ -62,8 +62,13 @@ def check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = F
     return check_number(name, value, minimum, strict=strict)
 
 
+FRAME_SKIP = 10  # the env's default: physics steps per env step
+
+
 def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: float) -> int:
-    """Physics steps per env step, from ``frame_skip`` or (when given) ``control_dt`` [s]."""
+    """Physics steps per env step, from ``frame_skip`` or (when given) ``control_dt`` [s]; a
+    ``frame_skip`` other than the default must then agree with it."""
+    skip = check_whole("frame_skip", frame_skip)
     if control_dt is not None:
         control_dt = check_scalar("control_dt", control_dt, strict=True)
         ratio = control_dt / physics_dt
@@ -71,8 +76,13 @@ def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: fl
             raise ValueError(
                 f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
             )
+        if skip not in (FRAME_SKIP, round(ratio)):
+            raise ValueError(
+                f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {round(ratio)} "
+                f"physics steps of {physics_dt:g} s); give one of them"
+            )
         return round(ratio)
-    return check_whole("frame_skip", frame_skip)
+    return skip
 
 
 def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:

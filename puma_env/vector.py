@@ -36,7 +36,7 @@ from gymnasium.vector.utils import batch_space
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, PlantName
-from puma_env.options import ActionMode, EnvOptions, ResidualBase, Sensors, make_tasks, resolve_frame_skip
+from puma_env.options import FRAME_SKIP, ActionMode, EnvOptions, ResidualBase, Sensors, make_tasks, resolve_frame_skip
 from puma_env.plants import PlantSet, check_feasible_on, env_plants
 from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
 from puma_env.rewards import RewardWeights
@@ -89,7 +89,7 @@ class PumaTrackVectorEnv(VectorEnv):
         self,
         num_envs: int = 1,
         trajectory: str | Mapping[str, Any] | Any = "blended_circles",
-        frame_skip: int = 10,
+        frame_skip: int = FRAME_SKIP,
         control_dt: float | None = None,
         friction_scale: float | Sequence[float] = 1.0,
         payload: float | Sequence[float] = 0.0,

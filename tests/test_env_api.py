@@ -182,3 +182,15 @@ def test_a_residual_controller_without_residual_mode_is_refused():
     message = "residual_controller is used only with action_mode='residual', got action_mode='torque'"
     with pytest.raises(ValueError, match=exactly(message)):
         PumaTrackEnv(residual_controller=OperationalSpaceController())
+
+
+@pytest.mark.parametrize("make", [PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=2, **kw)])
+def test_a_frame_skip_that_disagrees_with_control_dt_is_refused(make):
+    # Before: control_dt won silently, and a bad frame_skip beside it was not even checked.
+    message = "frame_skip=5 and control_dt=0.02 s disagree (0.02 s is 20 physics steps of 0.001 s); give one of them"
+    with pytest.raises(ValueError, match=exactly(message)):
+        make(frame_skip=5, control_dt=0.02)
+    with pytest.raises(ValueError, match=exactly("frame_skip must be a whole number >= 1, got 'x'")):
+        make(frame_skip="x", control_dt=0.02)
+    assert make(frame_skip=20, control_dt=0.02).frame_skip == 20  # the two agree
+    assert make(control_dt=0.02).frame_skip == 20  # frame_skip left at its default
