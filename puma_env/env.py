@@ -29,6 +29,7 @@ from puma_env.options import (
     Sensors,
     is_sampled,
     make_task,
+    own_controller,
     resolve_frame_skip,
 )
 from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
@@ -81,7 +82,10 @@ class PumaTrackEnv(gym.Env):
     ``ValueError`` and leaves the state untouched. With ``action_mode="residual"`` the applied torque
     is ``residual_controller(t, q, dq) + action * residual_scale * limits``, clipped to the limits;
     the base controller is reset with the episode's path as a ``TabulatedTrajectory`` (its samples
-    at the control instants computed once, so the controller's per-step sampling is a lookup).
+    at the control instants computed once, so the controller's per-step sampling is a lookup). An
+    env steps with the controller it is given (``env.residual_controller``), or with a deep copy of
+    it when another live env already does (``gym.make_vec``'s "sync" mode and SB3's ``DummyVecEnv``
+    pass every env the same arguments; the envs must not share one path and state).
 
     ## Observation space
 
@@ -244,7 +248,7 @@ class PumaTrackEnv(gym.Env):
             reset_noise_scale=reset_noise_scale,
             max_position_error=max_position_error,
             action_mode=action_mode,
-            residual_controller=residual_controller,
+            residual_controller=own_controller(residual_controller, self),
             residual_scale=residual_scale,
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,

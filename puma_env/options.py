@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import copy
 import math
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
@@ -33,6 +35,30 @@ class ResidualBase(Protocol):
     def reset(self, trajectories: Any, env_ids: Any = None) -> None: ...
 
     def __call__(self, t: Any, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
+
+
+# id(controller) -> the env stepping with it (a weak reference: the entry goes with the env).
+_CONTROLLER_OWNERS: dict[int, weakref.ref] = {}
+
+
+def own_controller(controller: ResidualBase | None, owner: object) -> ResidualBase | None:
+    """``controller`` for the env ``owner``, or a deep copy of it when another live env already
+    steps with it: a controller holds its episode's path (and an observer its estimate), which two
+    envs must not share, and ``gym.make_vec``'s "sync" mode and SB3's ``DummyVecEnv`` hand every env
+    the same keyword arguments."""
+    if controller is None:
+        return None
+    holder = _CONTROLLER_OWNERS.get(id(controller))
+    if holder is not None and holder() not in (None, owner):
+        controller = copy.deepcopy(controller)
+    key = id(controller)
+
+    def release(ref: weakref.ref) -> None:
+        if _CONTROLLER_OWNERS.get(key) is ref:
+            del _CONTROLLER_OWNERS[key]
+
+    _CONTROLLER_OWNERS[key] = weakref.ref(owner, release)
+    return controller
 
 
 def range_rule(strict: bool = False) -> str:

@@ -36,7 +36,16 @@ from gymnasium.vector.utils import batch_space
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, PlantName
-from puma_env.options import FRAME_SKIP, ActionMode, EnvOptions, ResidualBase, Sensors, make_tasks, resolve_frame_skip
+from puma_env.options import (
+    FRAME_SKIP,
+    ActionMode,
+    EnvOptions,
+    ResidualBase,
+    Sensors,
+    make_tasks,
+    own_controller,
+    resolve_frame_skip,
+)
 from puma_env.plants import PlantSet, check_feasible_on, env_plants
 from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
 from puma_env.rewards import RewardWeights
@@ -129,7 +138,7 @@ class PumaTrackVectorEnv(VectorEnv):
             reset_noise_scale=reset_noise_scale,
             max_position_error=max_position_error,
             action_mode=action_mode,
-            residual_controller=residual_controller,
+            residual_controller=own_controller(residual_controller, self),
             residual_scale=residual_scale,
             payload_range=payload_range,
             friction_scale_range=friction_scale_range,

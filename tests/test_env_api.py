@@ -8,6 +8,7 @@ import copy
 import pickle
 import re
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from messages import exactly
@@ -194,3 +195,34 @@ def test_a_frame_skip_that_disagrees_with_control_dt_is_refused(make):
         make(frame_skip="x", control_dt=0.02)
     assert make(frame_skip=20, control_dt=0.02).frame_skip == 20  # the two agree
     assert make(control_dt=0.02).frame_skip == 20  # frame_skip left at its default
+
+
+class RecordingController:
+    """A residual base that remembers the path it was reset with and applies no torque."""
+
+    def __init__(self):
+        self.trajectory = None
+
+    def reset(self, trajectory, env_ids=None):
+        self.trajectory = trajectory
+
+    def __call__(self, t, q, dq):
+        return np.zeros(np.shape(q))
+
+
+def test_envs_made_with_one_residual_controller_each_follow_their_own_path():
+    # gym.make_vec's "sync" mode and SB3's DummyVecEnv hand every env the same keyword arguments.
+    # Before: the envs shared the controller, so all but the last reset one got base torques for
+    # another env's path (OSC on three random paths: 0.3 m off, where each alone stays under 1 mm).
+    base = RecordingController()
+    envs = gym.make_vec(
+        "PumaTrack-v0", num_envs=3, vectorization_mode="sync", trajectory="random", action_mode="residual",
+        residual_controller=base,
+    )  # fmt: skip
+    envs.reset(seed=0)
+    singles = [env.unwrapped for env in envs.envs]
+    assert singles[0].residual_controller is base  # the first env steps with the object it was given
+    assert len({id(env.residual_controller) for env in singles}) == 3  # the others with copies of it
+    for env in singles:
+        assert env.residual_controller.trajectory.trajectory is env.trajectory
+    envs.close()
