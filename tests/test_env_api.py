@@ -76,6 +76,7 @@ def test_a_rendering_env_copies_and_its_copy_renders_the_same_frame():
     # Before: ValueError, ctypes objects containing pointers cannot be pickled (the OpenGL context).
     # The vector env renders through the same CheckedRenderer.
     env = _stepped(PumaTrackEnv(render_mode="rgb_array", width=32, height=24))
+    env.model.vis.quality.offsamples = 0  # no multisampling: cheaper with software OpenGL
     frame = np.asarray(env.render())
     clone = copy.deepcopy(env)
     np.testing.assert_array_equal(np.asarray(clone.render()), frame)
