@@ -11,13 +11,16 @@ observation with reward 0 and both flags False.
 
 ``info`` is batched: every key of the single env's info as an array with a leading env axis
 (``termination_reason`` an object array of None / "position_error" / "unstable"), each with
-Gymnasium's ``_key`` mask (all True: every env reports every key every step).
+Gymnasium's ``_key`` mask (all True: every env reports every key every step, but for the frozen
+envs of ``autoreset_mode="disabled"``, see ``step``).
 
-Arguments: ``num_envs`` and those of ``PumaTrackEnv``, with two extensions: ``trajectory`` may be a
-list of ``num_envs`` trajectories (env i tracks the i-th), and ``residual_controller`` must work
-over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
-arrays). ``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm and its
-target; the single env also draws its path).
+Arguments: ``num_envs``, ``autoreset_mode`` (``"next_step"`` or ``"disabled"``) and those of
+``PumaTrackEnv``, with these extensions: ``trajectory``, ``plant``, ``payload``,
+``friction_scale`` and ``torque_noise_scale`` may each be a list of ``num_envs`` values (env i gets
+the i-th; ``puma_env.plants``), and ``residual_controller`` must work over the batch
+(``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3) arrays).
+``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm and its target; the
+single env also draws a fixed path).
 """
 
 from __future__ import annotations
