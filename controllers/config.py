@@ -63,7 +63,8 @@ def _set(obj: object, name: str, value: object) -> None:
 
 @dataclass(frozen=True)
 class OSCConfig:
-    """Inertia-decoupled operational space control (seed C2/C3 with the full model).
+    """Inertia-decoupled operational space control (the lab's C3: C2's task-space law with the full
+    inertia model).
 
     kp: stiffness per task axis (x, y, alpha) [1/s^2] (an acceleration per unit error).
     kv: damping per task axis [1/s].
@@ -100,8 +101,8 @@ OBSERVER_KV: Gains = (100.0, 100.0, 40.0)
 
 @dataclass(frozen=True)
 class OSCObserverConfig(OSCConfig):
-    """OSC (all of ``OSCConfig``; kv defaults to ``OBSERVER_KV``, friction compensation on) with a
-    generalized-momentum disturbance observer.
+    """OSC (all of ``OSCConfig``; kv defaults to ``OBSERVER_KV`` = (100, 100, 40) 1/s, friction
+    compensation on) with a generalized-momentum disturbance observer.
 
     observer_gain: the observer's bandwidth K_O [1/s]: the estimate follows a step of the
         unmodelled torque with time constant 1 / K_O (at 100 Hz, 1 - exp(-K_O dt) of the way per step).
@@ -209,10 +210,12 @@ class MPCConfig(OSCObserverConfig):
     torque_rate_weight: on the change of each joint's torque from step to step
         [(m/s^2)^2/Nm^2], the first step's from the last torque commanded.
     torque_margin: the fraction of each torque limit the plan leaves free: |tau| <= (1 - margin) limit.
-    solver: "osqp" or "proxsuite" (``controllers.qp``); tolerance: its absolute and relative residual
-        tolerance; max_iterations: its iteration cap (a solve that reaches it falls back).
-    The defaults are the shipped ``mpc.yaml``'s, from ``python -m benchmarks.mpc_variants``.
+    solver: "proxsuite" (the default) or "osqp" (``controllers.qp``); tolerance: its absolute and
+        relative residual tolerance; max_iterations: its iteration cap (a solve that reaches it
+        falls back).
     warm_start: start each solve from the last plan shifted by one step (else the solver's cold start).
+
+    The defaults are the shipped ``mpc.yaml``'s, from ``python -m benchmarks.mpc_variants``.
     """
 
     horizon: int = 10

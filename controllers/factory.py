@@ -43,7 +43,10 @@ def make_controller(
 ) -> Controller:
     """The controller ``name`` built from ``<config_dir>/<name>.yaml`` (default: ``CONFIG_DIR``), on
     the robot model ``model`` (``puma_env.robot_model``: "seed", "pumasim" or a model file; None is
-    "seed"): its kinematics, M, C, G and friction."""
+    "seed"): its kinematics, M, C, G and friction.
+
+    ``name`` is one of ``CONTROLLER_NAMES``: "osc", "osc_friction", "osc_observer",
+    "jacobian_transpose", "spline_pd", "computed_torque", "mpc"; another raises ``ValueError``."""
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLER_NAMES)}")
     directory = CONFIG_DIR if config_dir is None else Path(config_dir)

@@ -16,7 +16,7 @@ A page writes a directive ``{{ NAME ARG ... }}``; ``on_page_markdown`` replaces 
 | ``{{ ratio SOURCE C1 S1 C2 S2 KEY [FORMAT] }}`` | the value of C1 on S1 over that of C2 on S2 |
 | ``{{ bench DOTTED.KEY [FORMAT] }}`` | a figure of ``benchmarks/results.json`` (a list's item by its index) |
 | ``{{ bench_table SECTION }}`` | the Speed page's table of that section of ``benchmarks/results.json`` |
-| ``{{ bench_targets }}`` | the targets of ``benchmarks/results.json`` |
+| ``{{ bench_targets }}`` | the targets of ``benchmarks/results.json`` (``puma-eval``'s: the later file's) |
 | ``{{ eval_timing }}`` | ``benchmarks/results-eval.json``'s table when it exists, else how to make it |
 | ``{{ policy FOLDER FIELD }}`` | a training figure of ``policies/FOLDER/eval.csv`` (``policy_field``) |
 | ``{{ help PROGRAM }}`` | the ``--help`` of ``puma-eval``, ``puma-train`` or a ``python -m`` module |
@@ -230,9 +230,23 @@ def bench_table(section: str) -> str:
     return "\n".join(lines)
 
 
+def _latest_targets() -> list[dict[str, Any]]:
+    """The targets of ``benchmarks/results.json``, those of ``puma-eval``'s runs (``eval.*``) taken
+    from ``benchmarks/results-eval.json`` instead when that file is the later measurement (``python -m
+    benchmarks --only eval`` writes it alone), so that the table agrees with ``eval_timing``'s."""
+    targets = list(_bench("targets"))
+    if not EVAL_BENCH.exists():
+        return targets
+    later = _json(EVAL_BENCH)
+    if str(later.get("meta", {}).get("started", "")) <= str(_bench("meta").get("started", "")):
+        return targets
+    newer = {t["figure"]: t for t in later.get("targets", [])}
+    return [newer.get(t["figure"], t) for t in targets]
+
+
 def bench_targets() -> str:
     lines = ["| target | last run | met |", "|---|---:|---|"]
-    for target in _bench("targets"):
+    for target in _latest_targets():
         value = target["value"]
         shown = f"{value:.3g}" if abs(value) < 100 else f"{value:.0f}"
         lines.append(f"| {target['target']} | {shown} | {'yes' if target['met'] else 'no'} |")

@@ -11,11 +11,14 @@ observation with reward 0 and both flags False.
 
 ``info`` is batched: every key of the single env's info as an array with a leading env axis
 (``termination_reason`` an object array of None / "position_error" / "unstable"), each with
-Gymnasium's ``_key`` mask (all True: every env reports every key every step).
+Gymnasium's ``_key`` mask (all True in ``NEXT_STEP`` mode: every env reports every key every step;
+False for the envs that ``autoreset_mode="disabled"`` holds frozen).
 
-Arguments: ``num_envs`` and those of ``PumaTrackEnv``, with two extensions: ``trajectory`` may be a
-list of ``num_envs`` trajectories (env i tracks the i-th), and ``residual_controller`` must work
-over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
+Arguments: ``num_envs``, ``autoreset_mode`` (``NEXT_STEP``, the default, or ``DISABLED``) and those
+of ``PumaTrackEnv``, with these extensions: ``trajectory``, ``plant``, ``payload``,
+``friction_scale`` and ``torque_noise_scale`` each take one value for every env or a list of
+``num_envs`` values (env i gets the i-th, ``puma_env.plants``), and ``residual_controller`` must
+work over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
 arrays). ``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm and its
 target; the single env also draws its path).
 """
@@ -76,7 +79,9 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
 
 
 class PumaTrackVectorEnv(VectorEnv):
-    """N planar PUMAs tracking their trajectories in one batch (see the module doc)."""
+    """N planar PUMAs tracking their trajectories in one batch: ``num_envs`` and the arguments of
+    ``PumaTrackEnv`` (``help(puma_env.PumaTrackEnv)``), some of them one value per env; the batch,
+    autoreset, ``info`` and the extensions: the module doc (``help(puma_env.vector)``)."""
 
     metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rgb_array"]}
     AUTORESET_MODES: ClassVar[tuple[AutoresetMode, ...]] = (AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED)

@@ -67,6 +67,32 @@ def test_the_eval_timing_is_shown_when_its_file_exists_and_how_to_make_it_when_n
     assert "| `puma-eval --controllers osc --scenarios nominal` | 2.5 | 0.50 | 5.0 |" in table
 
 
+def test_the_targets_show_puma_evals_later_measurement(hooks, tmp_path, monkeypatch):
+    full = {
+        "meta": {"started": "2026-01-01T00:00:00+00:00"},
+        "targets": [
+            {"target": "speed >= 2", "figure": "vector.x", "value": 3.0, "met": True},
+            {"target": "puma-eval <= 30 s", "figure": "eval.default.seconds", "value": 60.0, "met": False},
+        ],
+    }
+    later = {
+        "meta": {"started": "2026-01-02T00:00:00+00:00"},
+        "targets": [{"target": "puma-eval <= 30 s", "figure": "eval.default.seconds", "value": 20.0, "met": True}],
+    }
+    (tmp_path / "results.json").write_text(json.dumps(full))
+    (tmp_path / "results-eval.json").write_text(json.dumps(later))
+    monkeypatch.setattr(hooks, "BENCH", tmp_path / "results.json")
+    monkeypatch.setattr(hooks, "EVAL_BENCH", tmp_path / "results-eval.json")
+    hooks._json.cache_clear()
+    table = hooks.bench_targets()
+    assert "| speed >= 2 | 3 | yes |" in table and "| puma-eval <= 30 s | 20 | yes |" in table
+    later["meta"]["started"] = "2025-12-31T00:00:00+00:00"  # older than the full run: the full run's
+    (tmp_path / "results-eval.json").write_text(json.dumps(later))
+    hooks._json.cache_clear()
+    assert "| puma-eval <= 30 s | 60 | no |" in hooks.bench_targets()
+    hooks._json.cache_clear()
+
+
 # --- the README ----------------------------------------------------------------------------------
 
 
@@ -167,6 +193,13 @@ def test_the_controllers_page_states_each_configs_gains(name):
     rows = {line.split("|")[1].strip(): line for line in section.splitlines() if line.startswith("| K_")}
     assert _numbers(rows["K_p"])[: len(config.kp)] == list(config.kp)
     assert _numbers(rows["K_v"])[: len(config.kv)] == list(config.kv)
+
+
+def test_make_controllers_docstring_names_every_controller():
+    from controllers import CONTROLLER_NAMES, make_controller
+
+    names = re.findall(r'"(\w+)"', make_controller.__doc__.split("CONTROLLER_NAMES``:")[1])
+    assert tuple(names) == CONTROLLER_NAMES
 
 
 def test_the_environment_page_states_each_presets_duration():
