@@ -1,12 +1,14 @@
 """Analytic controllers of the planar PUMA: operational space control (OSC), the sheet's
 Jacobian-transpose law, joint-space splines with PD, computed torque and model predictive control
-(MPC), all on the controllers' own nominal model,
-over a batch of N envs (q, dq of shape (N, 3); one env's (3,) works too).
+(MPC), all on the controllers' own nominal model, over a batch of N envs (q, dq of shape (N, 3);
+one env's (3,) works too). ``make_controller(name)`` builds one from its shipped config
+(``CONTROLLER_NAMES`` lists the names).
 
-Drive one in the env like this::
+Drive one in the env like this (``env = gym.make("PumaTrack-v0")``):
 
-    obs, info = env.reset(seed=s); ctrl.reset(env.unwrapped.trajectory)
-    tau = ctrl(info["time"], info["q"], info["dq"])
+    ctrl = make_controller("osc")
+    obs, info = env.reset(seed=0); ctrl.reset(env.unwrapped.trajectory)
+    tau = ctrl(info["time"], info["q"], info["dq"])  # joint torques [Nm]
     env.step(torques_to_action(tau, env.unwrapped.torque_limits))
 """
 

@@ -1,7 +1,7 @@
 """The reward of ``PumaTrack-v0``: named terms for the whole pose, the effort and smooth actions.
 
 Per step, with e_xy the tip's position error [m], e_alpha the tool angle's error [rad], a the
-clipped action and a_prev the clipped action of the previous step (zero after a reset)::
+clipped action and a_prev the clipped action of the previous step (zero after a reset):
 
     reward_position    =  position    * (1 - tanh(|e_xy|    / position_scale))     in [0, position]
     reward_orientation =  orientation * (1 - tanh(|e_alpha| / orientation_scale))  in [0, orientation]
