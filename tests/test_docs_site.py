@@ -211,6 +211,23 @@ def test_the_environment_page_states_each_presets_duration():
         assert row.endswith(f"| {preset(name).duration:g} s |") or row.endswith(f"| {preset(name).duration:.1f} s |")
 
 
+def test_the_sites_home_opens_with_the_readmes_first_paragraph():
+    readme = README.read_text(encoding="utf-8").split("\n\n")[1]
+    assert (DOCS / "index.md").read_text(encoding="utf-8").split("\n\n")[1] == readme
+
+
+def test_the_readmes_presets_table_is_the_environment_pages():
+    def presets(text):
+        lines = text.splitlines()
+        start = lines.index("| preset | what | duration |")
+        end = next(i for i in range(start, len(lines)) if not lines[i].startswith("|"))
+        return lines[start:end]
+
+    readme = presets(README.read_text(encoding="utf-8"))
+    assert len(readme) == 7  # the header, its delimiter and the five presets
+    assert readme == presets((DOCS / "environment.md").read_text(encoding="utf-8"))
+
+
 def test_the_environment_page_states_the_reward_defaults():
     from puma_env.rewards import RewardWeights
 

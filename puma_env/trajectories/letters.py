@@ -101,5 +101,8 @@ def word_path(
     max_accel: float = DEFAULT_MAX_ACCEL,
 ) -> PolylinePath:
     """``text`` written in the Hershey font (``word_points``) as one polyline path, stopping at
-    every vertex."""
+    every vertex. The text starts at ``origin`` (x, y) [m] with capitals ``height`` [m] high: a long
+    text at the default 0.1 m runs out of the arm's reach (``word_path("Hello, World!")`` does; the
+    env refuses such a path, saying where), so write it smaller (``height=0.04``) or shorter;
+    ``check_feasible`` tells before."""
     return PolylinePath(word_points(text, origin, height, width, spacing), orientation, max_speed, max_accel)
