@@ -12,13 +12,13 @@
 # not learned exactly) as an integral controller would. Seed 0's validation error at 20k steps
 # (each run's eval.csv): 6.97 mm with neither (default scales), 4.25 with the 0.02 m scale alone,
 # 2.43 with the integral alone, 1.45 with both at 0.02 m, 0.73 at 0.01 m, 0.56 at 0.005 m (these
-# scales, on the default ranges) and 0.69 at 0.0025 m (the README's "The torque setup" has the
+# scales, on the default ranges) and 0.69 at 0.0025 m (docs/training.md, Findings, has the
 # commands).
 # 16 envs, 480k env steps: one gradient step per vector step, so 30k gradient steps (as one env
 # over 30k steps had) on 16 x the paths. Seed 0's validation error of the kept model (each run's
 # eval.csv): 0.67 mm with 1 env and 30k steps, 0.52 with 4 envs and 120k, 0.35 with 8 and 240k,
 # 0.30 with 16 and 480k; more gradient steps did not help (1 env, 60k steps: 0.72; 2 gradient
-# steps per env step: 7.5). The README's "The torque setup" has the commands.
+# steps per env step: 7.5). docs/training.md, Findings, has the commands.
 # Evaluations walk 6 validation paths drawn from this distribution (never training paths, never
 # the test set).
 # puma-train configs/sac_torque.yaml --seeds 0 1 2

@@ -1,8 +1,8 @@
 """A picture of the two frames: the arm at q = 0 and at the lab's approach configuration.
 
-``python -m puma_env.drawing docs/frames.png`` writes the README's figure. Needs the optional
-``plot`` extra (matplotlib); it is imported inside :func:`draw_frames` so that the package itself
-does not depend on it.
+``python -m puma_env.drawing docs/frames.png`` writes the figure of the lab's page
+(``docs/lab.md``, The two frames). Needs the optional ``plot`` extra (matplotlib); it is imported
+inside :func:`draw_frames` so that the package itself does not depend on it.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Kinematics of the planar PUMA: the seed's DH chain (A1-A3) and the task frame.
 
-Two frames (see ``docs/frames.png`` and the README):
+Two frames (see ``docs/frames.png`` and ``docs/lab.md``, The two frames):
 
 * **DH frame** of the seed (A1): x forward, y *down*; F(q) = (x, y, theta) with
   theta = q1 + q2 + q3 - pi/2 (A2), Jacobian ``jacobian_dh`` (A3).
