@@ -88,19 +88,19 @@ BENCH_ROWS: dict[str, tuple[tuple[str, str, str, str], ...]] = {
         (
             "vector_python_over_python_only",
             "its Python between physics calls / alone",
-            "how much slower the env's Python runs next to the physics",
+            "the env's Python time per step next to the physics over alone (> 1: slower)",
             ".2f",
         ),
         (
             "vector_over_ceiling_python_only",
             "vector env / ceiling, Python as fast as alone",
-            "the ratio without that slow-down",
+            "the ratio with the env's Python timed alone",
             ".3f",
         ),
         (
             "vector_python_after_pause_over_python_only",
             "its Python after a sleep / alone",
-            "the same slow-down after a plain wait, no physics",
+            "the same after a plain wait, no physics (> 1: slower)",
             ".2f",
         ),
         ("ceiling_thread_speedup", "ceiling on 2 threads / on 1", "the rollout threads' speed-up", ".2f"),
@@ -129,7 +129,7 @@ BENCH_ROWS: dict[str, tuple[tuple[str, str, str, str], ...]] = {
         (
             "over_ceiling_python_as_alone",
             "closed loop / ceiling, Python as fast as alone",
-            "the ratio without the slow-down",
+            "the ratio with the Python timed alone",
             ".3f",
         ),
     ),
