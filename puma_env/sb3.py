@@ -26,7 +26,9 @@ from puma_env.vector import PumaTrackVectorEnv
 
 
 class PumaTrackSB3VecEnv(VecEnv):
-    """SB3 face of a ``PumaTrackVectorEnv`` (its batch and arguments; its autoreset is not used)."""
+    """SB3 face of a ``PumaTrackVectorEnv`` (its batch and arguments; its autoreset is not used):
+    ``PumaTrackSB3VecEnv(PumaTrackVectorEnv(num_envs=8))`` trains SB3 on 8 envs stepped as one.
+    Resets and ``infos`` follow SB3's ``DummyVecEnv``: the module doc (``help(puma_env.sb3)``)."""
 
     def __init__(self, vector_env: PumaTrackVectorEnv) -> None:
         venv = getattr(vector_env, "unwrapped", vector_env)
