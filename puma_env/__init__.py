@@ -3,7 +3,7 @@
 Importing the package registers ``PumaTrack-v0`` with Gymnasium. The public classes, functions and
 submodules are reachable from the top level (``puma_env.PumaTrackEnv``, ``puma_env.env.PumaTrackEnv``,
 ``from puma_env import load_model``); they are imported on first use, so ``import puma_env`` loads
-neither MuJoCo nor the optional stable-baselines3 (``PumaTrackSB3VecEnv`` needs the ``sb3`` extra).
+neither MuJoCo nor the optional stable-baselines3 (``PumaTrackSB3VecEnv`` needs the ``rl`` extra).
 """
 
 from __future__ import annotations

@@ -127,8 +127,8 @@ SCENARIOS: Mapping[str, Scenario] = MappingProxyType(
 )
 SCENARIO_NAMES: tuple[str, ...] = tuple(SCENARIOS)
 
-# The default run: about 20 s for the four baselines on a 2-core machine, plus about 8 s per SAC
-# policy (model.predict is the slow part); line and word add little that square does not show.
+# The default run (`python -m benchmarks --only eval` times it; benchmarks/results-eval.json);
+# line and word add little that square does not show.
 DEFAULT_SCENARIOS: tuple[str, ...] = (
     "nominal", "circle", "payload", "friction", "torque_noise", "square", "unseen_paths"
 )  # fmt: skip
