@@ -85,14 +85,22 @@ def model_file(result: Identified, log: Path, lines: Sequence[str]) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="puma-identify", description=__doc__.splitlines()[0].strip("`: "))
+    parser = argparse.ArgumentParser(prog="puma-identify", description=__doc__.splitlines()[0].split("``: ")[1])
     parser.add_argument("log", type=Path, help="a log in the course simulator's TSV format (benchmarks/pumasim/)")
     parser.add_argument("--out", type=Path, required=True, metavar="MODEL.yaml", help="the model file to write")
     parser.add_argument(
-        "--fit-seconds", type=float, default=RISE_DURATION, metavar="S", help="the fit window after the step [s]"
+        "--fit-seconds",
+        type=float,
+        default=RISE_DURATION,
+        metavar="S",
+        help="the fit window after the step [s] (default %(default)g)",
     )
     parser.add_argument(
-        "--replay-seconds", type=float, default=REPLAY_DURATION, metavar="S", help="the replay after the step [s]"
+        "--replay-seconds",
+        type=float,
+        default=REPLAY_DURATION,
+        metavar="S",
+        help="the replay after the step [s] (default %(default)g)",
     )
     return parser
 

@@ -98,9 +98,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m train.studies.time_to_target", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument("runs", nargs="+", type=Path)
-    parser.add_argument("--target-mm", type=float, default=5.0)
-    parser.add_argument("--target-mrad", type=float, default=None)
+    parser.add_argument("runs", nargs="+", type=Path, help="puma-train run folders or shipped seed folders")
+    parser.add_argument(
+        "--target-mm", type=float, default=5.0, help="validation tracking RMS target [mm] (default %(default)g)"
+    )
+    parser.add_argument("--target-mrad", type=float, default=None, help="also an orientation RMS target [mrad]")
     parser.add_argument("--out", type=Path, help="also write the tables to this Markdown file")
     args = parser.parse_args(argv)
     target = f"≤ {args.target_mm:g} mm" + (f" and ≤ {args.target_mrad:g} mrad" if args.target_mrad else "")
