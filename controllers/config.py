@@ -25,7 +25,9 @@ Gains = tuple[float, float, float]
 
 # The seed's tuned task-space gains (C3, Table 3), per task axis (x, y, alpha).
 SEED_KP: Gains = (2500.0, 1500.0, 400.0)
+"""The seed's Table 3 stiffness per task axis (x, y, alpha) [1/s^2 for OSC; N/m, N/m, Nm/rad for C2]."""
 SEED_KV: Gains = (20.0, 100.0, 40.0)
+"""The seed's Table 3 damping per task axis [1/s for OSC; N s/m, N s/m, Nm s/rad for C2]."""
 
 
 def _is_number(value: object) -> bool:
@@ -66,15 +68,17 @@ class OSCConfig:
     """Inertia-decoupled operational space control (the lab's C3: C2's task-space law with the full
     inertia model).
 
-    kp: stiffness per task axis (x, y, alpha) [1/s^2] (an acceleration per unit error).
-    kv: damping per task axis [1/s].
-    friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
-    singularity_damping: eigenvalue floor eps of the task-space inverse inertia J M^-1 J^T [1/kg;
-        1/(kg m^2) on the alpha axis, SI numbers compared as they are]. Eigenvalues >= eps are
-        inverted exactly; below, sigma is replaced by sigma / eps^2 (damping lambda^2 = eps^2 - sigma^2),
-        which is continuous at eps and bounds the task inertia by 1/eps. Along C4 the smallest
-        eigenvalue is 2.5e-3, so the default 1e-4 never damps the lab's tasks.
-    friction_smoothing: speed eps [rad/s] in coulomb * tanh(dq / eps).
+    Attributes:
+        kp: stiffness per task axis (x, y, alpha) [1/s^2] (an acceleration per unit error).
+        kv: damping per task axis [1/s].
+        friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
+        singularity_damping: eigenvalue floor eps of the task-space inverse inertia J M^-1 J^T
+            [1/kg; 1/(kg m^2) on the alpha axis, SI numbers compared as they are]. Eigenvalues >= eps
+            are inverted exactly; below, sigma is replaced by sigma / eps^2 (damping
+            lambda^2 = eps^2 - sigma^2), which is continuous at eps and bounds the task inertia by
+            1/eps. Along C4 the smallest eigenvalue is 2.5e-3, so the default 1e-4 never damps the
+            lab's tasks.
+        friction_smoothing: speed eps [rad/s] in coulomb * tanh(dq / eps).
     """
 
     kp: Gains = SEED_KP
@@ -104,13 +108,15 @@ class OSCObserverConfig(OSCConfig):
     """OSC (all of ``OSCConfig``; kv defaults to ``OBSERVER_KV`` = (100, 100, 40) 1/s, friction
     compensation on) with a generalized-momentum disturbance observer.
 
-    observer_gain: the observer's bandwidth K_O [1/s]: the estimate follows a step of the
-        unmodelled torque with time constant 1 / K_O (at 100 Hz, 1 - exp(-K_O dt) of the way per step).
-    observer_order: 1 (the first-order observer) or 2 (the estimate and its rate, a double pole at
-        -K_O: no lag behind a disturbance that changes at a steady rate).
-    observer_lookahead: time [s] the second-order estimate is extrapolated by its rate, from the
-        middle of the last control step (what the momentum balance measures) towards the step the
-        torque is held for; ignored at order 1.
+    Attributes:
+        observer_gain: the observer's bandwidth K_O [1/s]: the estimate follows a step of the
+            unmodelled torque with time constant 1 / K_O (at 100 Hz, 1 - exp(-K_O dt) of the way per
+            step).
+        observer_order: 1 (the first-order observer) or 2 (the estimate and its rate, a double pole
+            at -K_O: no lag behind a disturbance that changes at a steady rate).
+        observer_lookahead: time [s] the second-order estimate is extrapolated by its rate, from the
+            middle of the last control step (what the momentum balance measures) towards the step
+            the torque is held for; ignored at order 1.
     """
 
     kv: Gains = OBSERVER_KV
@@ -131,8 +137,11 @@ class OSCObserverConfig(OSCConfig):
 class JTConfig:
     """The sheet's Jacobian-transpose law (C2): tau = J^T (kp e + kv de) + G(q).
 
-    kp: task stiffness per axis (x, y, alpha) [N/m, N/m, Nm/rad]; kv: task damping
-    [N s/m, N s/m, Nm s/rad]. Defaults: the seed's Table 3 numbers, as the sheet uses them.
+    Defaults: the seed's Table 3 numbers, as the sheet uses them.
+
+    Attributes:
+        kp: task stiffness per axis (x, y, alpha) [N/m, N/m, Nm/rad].
+        kv: task damping per axis [N s/m, N s/m, Nm s/rad].
     """
 
     kp: Gains = SEED_KP
@@ -147,14 +156,19 @@ class JTConfig:
 class SplinePDConfig:
     """Joint-space PD with gravity compensation along a cubic spline (B2).
 
-    kp [Nm/rad], kv [Nm s/rad] per joint. The defaults are chosen for the 100 Hz loop with the
-    torque held for 10 ms: the loop linearized at the lab's configurations (M_ii = 6.6-8.4, 1.46,
-    0.19 kg m^2 with the armature; plant viscous friction included) has discrete poles of modulus
-    <= 0.83 and an equivalent damping ratio >= 0.64; kv dt / M_ii <= 0.45, 0.75, 0.83 stays well
-    below the stability bound 2, and the Coulomb dead band coulomb / kp is 0.42, 0.40, 0.20 mrad.
-    knot_spacing: largest time between the inverse-kinematics knots of a task-space path [s];
-        with exact knot velocities, 0.1 s interpolates C4 to 2e-5 rad per joint (1.5 um at the tip).
-    elbow: inverse-kinematics branch for task-space paths ("down" is the lab's).
+    The default gains are chosen for the 100 Hz loop with the torque held for 10 ms: the loop
+    linearized at the lab's configurations (M_ii = 6.6-8.4, 1.46, 0.19 kg m^2 with the armature;
+    plant viscous friction included) has discrete poles of modulus <= 0.83 and an equivalent damping
+    ratio >= 0.64; kv dt / M_ii <= 0.45, 0.75, 0.83 stays well below the stability bound 2, and the
+    Coulomb dead band coulomb / kp is 0.42, 0.40, 0.20 mrad.
+
+    Attributes:
+        kp: stiffness per joint [Nm/rad].
+        kv: damping per joint [Nm s/rad].
+        knot_spacing: largest time between the inverse-kinematics knots of a task-space path [s];
+            with exact knot velocities, 0.1 s interpolates C4 to 2e-5 rad per joint (1.5 um at the
+            tip).
+        elbow: inverse-kinematics branch for task-space paths ("down" is the lab's).
     """
 
     kp: Gains = (6000.0, 3000.0, 500.0)
@@ -173,12 +187,15 @@ class SplinePDConfig:
 class ComputedTorqueConfig:
     """Joint-space computed-torque control along the inverse kinematics of a task path.
 
-    kp: stiffness per joint [1/s^2] (a joint acceleration per unit joint error); kv: damping per
-        joint [1/s]. The defaults (natural frequency 40 rad/s, damping ratio 1) keep kv dt = 0.8 at
-        the 100 Hz loop with the torque held for 10 ms.
-    friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
-    friction_smoothing: speed eps [rad/s] in coulomb * tanh(dq / eps).
-    elbow: inverse-kinematics branch ("down" is the lab's).
+    The default gains (natural frequency 40 rad/s, damping ratio 1) keep kv dt = 0.8 at the 100 Hz
+    loop with the torque held for 10 ms.
+
+    Attributes:
+        kp: stiffness per joint [1/s^2] (a joint acceleration per unit joint error).
+        kv: damping per joint [1/s].
+        friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
+        friction_smoothing: speed eps [rad/s] in coulomb * tanh(dq / eps).
+        elbow: inverse-kinematics branch ("down" is the lab's).
     """
 
     kp: Gains = (1600.0, 1600.0, 1600.0)
@@ -199,23 +216,25 @@ class ComputedTorqueConfig:
 class MPCConfig(OSCObserverConfig):
     """Receding-horizon tracking within the torque limits (``controllers.mpc``), with the observer
     OSC's model, friction compensation and momentum observer (all of ``OSCObserverConfig``; its
-    kp and kv are the fallback OSC's gains). The cost over the horizon, per task axis
-    (x, y, alpha), relative to the acceleration term:
+    kp and kv are the fallback OSC's gains). The cost's weights are per task axis (x, y, alpha),
+    relative to the acceleration term. The defaults are the shipped ``mpc.yaml``'s, from
+    ``python -m benchmarks.mpc_variants``.
 
-    horizon: prediction steps H [steps] of ``step`` each.
-    step: the prediction step [s]: the env's control period (10 ms at the default frame_skip).
-    position_weight: on the predicted pose error [1/s^4] (x, y, alpha).
-    velocity_weight: on the predicted velocity error [1/s^2].
-    acceleration_weight: on the task acceleration's departure from the path's [1].
-    torque_rate_weight: on the change of each joint's torque from step to step
-        [(m/s^2)^2/Nm^2], the first step's from the last torque commanded.
-    torque_margin: the fraction of each torque limit the plan leaves free: |tau| <= (1 - margin) limit.
-    solver: "proxsuite" (the default) or "osqp" (``controllers.qp``); tolerance: its absolute and
-        relative residual tolerance; max_iterations: its iteration cap (a solve that reaches it
-        falls back).
-    warm_start: start each solve from the last plan shifted by one step (else the solver's cold start).
-
-    The defaults are the shipped ``mpc.yaml``'s, from ``python -m benchmarks.mpc_variants``.
+    Attributes:
+        horizon: prediction steps H [steps] of ``step`` each.
+        step: the prediction step [s]: the env's control period (10 ms at the default frame_skip).
+        position_weight: on the predicted pose error [1/s^4] (x, y, alpha).
+        velocity_weight: on the predicted velocity error [1/s^2].
+        acceleration_weight: on the task acceleration's departure from the path's [1].
+        torque_rate_weight: on the change of each joint's torque from step to step
+            [(m/s^2)^2/Nm^2], the first step's from the last torque commanded.
+        torque_margin: the fraction of each torque limit the plan leaves free:
+            |tau| <= (1 - margin) limit.
+        solver: "proxsuite" (the default) or "osqp" (``controllers.qp``).
+        tolerance: the solver's absolute and relative residual tolerance.
+        max_iterations: the solver's iteration cap (a solve that reaches it falls back).
+        warm_start: start each solve from the last plan shifted by one step (else the solver's cold
+            start).
     """
 
     horizon: int = 10
@@ -259,6 +278,7 @@ class MPCConfig(OSCObserverConfig):
 
 
 ControllerConfig = OSCConfig | OSCObserverConfig | JTConfig | SplinePDConfig | ComputedTorqueConfig | MPCConfig
+"""Any controller config: what ``load_controller_config`` returns."""
 ConfigType = Literal["osc", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"]
 CONFIG_TYPES: dict[ConfigType, type[ControllerConfig]] = {
     "osc": OSCConfig,
@@ -268,6 +288,7 @@ CONFIG_TYPES: dict[ConfigType, type[ControllerConfig]] = {
     "computed_torque": ComputedTorqueConfig,
     "mpc": MPCConfig,
 }
+"""A config file's ``type`` key -> its config class."""
 
 
 def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str, object]) -> ControllerConfig:

@@ -26,8 +26,11 @@ from puma_env.robot_model import RobotModelName, load_robot_model
 ControllerName = Literal[
     "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
 ]
+"""The names ``make_controller`` builds, as a type."""
 CONTROLLER_NAMES: tuple[str, ...] = get_args(ControllerName)
+"""The names ``make_controller`` builds, each from ``CONFIG_DIR/<name>.yaml``."""
 CONFIG_DIR = configs_dir() / "controllers"
+"""The shipped controller configs (``configs/controllers`` of a checkout, package data once installed)."""
 Controller = (
     OperationalSpaceController
     | ObserverOSC
