@@ -1,7 +1,7 @@
 site_name: puma-env
 site_description: >-
   A planar PUMA 560 in MuJoCo: the TU Berlin robotics lab's kinematics, trajectories and
-  controllers, a Gymnasium tracking env, and SAC policies scored on the same task.
+  controllers, a Gymnasium tracking env, and SAC and PPO policies scored on the same task.
 docs_dir: docs
 site_dir: build/site
 strict: true

@@ -1,4 +1,4 @@
-"""Files shipped inside the package: the YAML configs and the SAC policies.
+"""Files shipped inside the package: the YAML configs and the learned policies (SAC, PPO).
 
 The readable sources are the repository's ``configs/`` and ``policies/`` folders. In the package
 they are ``puma_env/data/configs`` and ``puma_env/data/policies``: symbolic links to those folders in
