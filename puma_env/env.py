@@ -74,7 +74,8 @@ class PumaTrackEnv(gym.Env):
     ## Action space
 
     ``Box(-1, 1, (3,), float32)``: joint torques as fractions of the model's torque limits
-    (``actuator_ctrlrange``: 156.4, 89.4, 20.1 Nm). Finite values outside [-1, 1] are clipped and
+    (``actuator_ctrlrange``: 156.4, 89.4, 20.1 Nm; ``env.unwrapped.torque_limits``, what
+    ``controllers.torques_to_action`` divides a torque by). Finite values outside [-1, 1] are clipped and
     counted (``info["clipped_actions"]``); a non-finite action or a wrong shape raises
     ``ValueError`` and leaves the state untouched. With ``action_mode="residual"`` the applied torque
     is ``residual_controller(t, q, dq) + action * residual_scale * limits``, clipped to the limits;
