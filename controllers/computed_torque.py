@@ -54,7 +54,7 @@ class InverseKinematicsPath:
 
 class ComputedTorqueController(NominalModelController):
     """Computed-torque control along joint trajectories or the inverse kinematics of task paths
-    (see the module doc), over a batch of N envs.
+    (the module doc, ``help(controllers.computed_torque)``), over a batch of N envs.
 
     Args:
         config: joint gains, friction compensation, elbow branch (``ComputedTorqueConfig``).

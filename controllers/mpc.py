@@ -55,7 +55,7 @@ def prediction_matrices(horizon: int, step: float) -> tuple[np.ndarray, np.ndarr
 
 class MPCController(ObserverOSC):
     """Receding-horizon tracking of task-space paths with the torque limits as hard constraints
-    (see the module doc), over a batch of N envs (one QP per env and step).
+    (the module doc, ``help(controllers.mpc)``), over a batch of N envs (one QP per env and step).
 
     Args:
         config: horizon, weights, solver and the observer OSC's settings (``MPCConfig``).

@@ -39,7 +39,8 @@ from puma_env.validation import check_number
 
 
 class MomentumObserver:
-    """The sampled momentum observer of the module doc over a batch of N envs.
+    """The sampled momentum observer of the module doc (``help(controllers.observer)``) over a batch
+    of N envs.
 
     Args:
         gain: bandwidth K_O [1/s] (> 0).
@@ -102,7 +103,8 @@ class MomentumObserver:
 
 
 class ObserverOSC(OperationalSpaceController):
-    """OSC that estimates the torque its nominal model lacks and cancels it (see the module doc).
+    """OSC that estimates the torque its nominal model lacks and cancels it (the module doc,
+    ``help(controllers.observer)``, has the law).
 
     Args:
         config: the OSC's gains and options plus the observer's (``OSCObserverConfig``).

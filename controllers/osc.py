@@ -66,7 +66,8 @@ def damped_task_inertia(jac: np.ndarray, mass: np.ndarray, floor: float) -> np.n
 
 
 class OperationalSpaceController(NominalModelController):
-    """OSC of (x, y, alpha) along task-space trajectories (see the module doc for the law).
+    """OSC of (x, y, alpha) along task-space trajectories (the law: the module doc,
+    ``help(controllers.osc)``).
 
     Args:
         config: gains and options (``OSCConfig``; the defaults are the seed's Table 3 gains).

@@ -71,7 +71,8 @@ def task_to_joint_spline(
 
 
 class JointSplineController(NominalModelController):
-    """Joint PD + G(q) along joint-space cubic splines, over a batch of N envs (see the module doc).
+    """Joint PD + G(q) along joint-space cubic splines, over a batch of N envs (the module doc,
+    ``help(controllers.spline_pd)``).
 
     Args:
         config: joint gains, knot spacing, elbow branch (``SplinePDConfig``).

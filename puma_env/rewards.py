@@ -38,7 +38,8 @@ REWARD_TERMS: tuple[str, ...] = ("reward_position", "reward_orientation", "rewar
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """The weights and scales of the reward terms (see the module docstring for the formulas)."""
+    """The weights and scales of the reward terms (the formulas: the module doc,
+    ``help(puma_env.rewards)``)."""
 
     position: float = 1.0
     position_scale: float = 0.05  # m
