@@ -125,6 +125,23 @@ def _joint_3_still(rows):
         row[6] = "0.000000"
 
 
+STEP_ROW = 151  # the step's row in the short log, 0-based
+
+
+def _ends_in_the_fit_window(rows):
+    del rows[STEP_ROW + 50 :]  # 0.1 s after the step
+
+
+def _saturated(rows):
+    for row in rows:
+        row[10:13] = ["500.0"] * 3  # beyond every joint's torque limit
+
+
+def _huge_torque(rows):
+    for row in rows:
+        row[10] = "1e300"
+
+
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
@@ -133,6 +150,9 @@ def _joint_3_still(rows):
         (_time_back, "time must increase from row to row, but row 21"),
         (_at_rest, "too little excitation: the set point q_d never changes"),
         (_joint_3_still, "too little excitation: joint 3 moves in 0 rows"),
+        (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
+        (_saturated, "too little excitation: joint 1's torque is below its limit"),
+        (_huge_torque, "the fits fail on this log"),
     ],
 )
 def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, capsys):
@@ -140,7 +160,47 @@ def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, c
     assert main([str(path), "--out", str(tmp_path / "model.yaml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("puma-identify: error: ") and message in err, err
+    assert "np.float64" not in err
     assert not (tmp_path / "model.yaml").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--replay-seconds", "inf"], "need finite 0 < --fit-seconds < --replay-seconds, got 0.25, inf"),
+        (["--fit-seconds", "0.001"], "too little excitation: joint 1 moves in 0 rows of the 0.001 s after the step"),
+    ],
+)
+def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):
+    assert main([str(short_log), "--out", str(tmp_path / "model.yaml"), *args]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("puma-identify: error: ") and message in err, err
+    assert not (tmp_path / "model.yaml").exists()
+
+
+def test_a_log_ending_before_the_replay_window_is_replayed_to_its_end(short_log, tmp_path, capsys):
+    path = _bad_log(tmp_path, short_log, lambda rows: rows.__delitem__(slice(STEP_ROW + 160, None)))
+    assert main([str(path), "--out", str(tmp_path / "model.yaml")]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "nan" not in out
+    assert "held back 0.25-0.32 s" in out, out  # the log's 160 rows after the step, not the 0.8 s asked for
+
+
+def test_the_log_is_never_overwritten_and_a_failed_write_leaves_no_file(short_log, tmp_path, capsys, monkeypatch):
+    log = tmp_path / "log.tsv"
+    log.write_text(short_log.read_text())
+    assert main([str(log), "--out", str(log)]) == 2
+    assert "is the log itself" in capsys.readouterr().err
+    assert log.read_text() == short_log.read_text()
+
+    def fail(*_args):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr("os.replace", fail)
+    out = tmp_path / "model.yaml"
+    assert main([str(log), "--out", str(out)]) == 2
+    assert "cannot write it (No space left on device)" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.tsv"]  # no model.yaml, half-written or not
 
 
 @pytest.mark.parametrize(

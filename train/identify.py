@@ -13,6 +13,7 @@ problem (exit code 2).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,6 +25,7 @@ from puma_env.identification.log import LogError, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
 from puma_env.puma560 import MotorInertia
 from puma_env.robot_model import model_file_mapping
+from train.training.artifacts import atomic_write_text
 
 KEPT = "the links' masses, centres of mass and inertias, and the motor inertias (puma560.prm)"
 
@@ -61,9 +63,11 @@ def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
         lines.append(line + f"; residual RMS {result.joint_stats['rms'][k]:.3f} Nm")
     windows = result.replay.windows()
     fit, held = (result.replay.rms(windows[key]) * 1e3 for key in ("rise (fit)", "settling (held back)"))
+    period, end = float(result.replay.time[0]), float(result.replay.time[-1])
+    shown = f"{replay_s:g}" if end > replay_s - period else f"{end:.3g}"  # a log that ends sooner: its end
     lines.append(
         f"replay of the log's law on the identified plant, RMS q error per joint [mrad]: fitted 0-{fit_s:g} s "
-        f"{_triple(fit)}, held back {fit_s:g}-{replay_s:g} s {_triple(held)}"
+        f"{_triple(fit)}, held back {fit_s:g}-{shown} s {_triple(held)}"
     )
     undetermined = [f"joint {k + 1}" for k in range(3) if k not in result.extra_joints]
     lines.append(f"kept from the nominal model (the log does not determine them): {KEPT}")
@@ -100,8 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        if not 0 < args.fit_seconds < args.replay_seconds:
-            raise LogError(f"need 0 < --fit-seconds < --replay-seconds, got {args.fit_seconds}, {args.replay_seconds}")
+        if not (math.isfinite(args.replay_seconds) and 0 < args.fit_seconds < args.replay_seconds):
+            raise LogError(
+                f"need finite 0 < --fit-seconds < --replay-seconds, got {args.fit_seconds}, {args.replay_seconds}"
+            )
+        if args.out.exists() and args.log.exists() and args.out.samefile(args.log):
+            raise LogError(f"--out {args.out} is the log itself: writing the model would overwrite it")
         log = read_step_log(args.log)
         result = identify(log, args.fit_seconds, args.replay_seconds)
     except LogError as error:
@@ -114,9 +122,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ]
     print("\n".join(lines))
     try:
-        args.out.write_text(
-            yaml.safe_dump(model_file(result, args.log, lines), sort_keys=False, allow_unicode=True), encoding="utf-8"
-        )
+        # Through a temporary file: a failed write leaves no half-written model file under --out.
+        text = yaml.safe_dump(model_file(result, args.log, lines), sort_keys=False, allow_unicode=True)
+        atomic_write_text(args.out, text)
     except OSError as error:
         print(f"puma-identify: error: --out {args.out}: cannot write it ({error.strerror or error})", file=sys.stderr)
         return 2

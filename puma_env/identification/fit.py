@@ -17,6 +17,7 @@ joints' inertia and friction, and what it leaves to the nominal model.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import mujoco
@@ -115,6 +116,12 @@ def fit_law(log: StepLog, plant: mujoco.MjModel, duration: float = REPLAY_DURATI
     for j in range(3):
         ok = np.abs(log.torque[rows, j]) < limits[j] - 1e-3
         a = np.column_stack([(log.q_desired - log.q)[rows, j], -log.dq[rows, j]])[ok]
+        if ok.sum() < MIN_MOVING_ROWS or _condition(a) > MAX_CONDITION:
+            raise LogError(
+                f"too little excitation: joint {j + 1}'s torque is below its limit ({limits[j]:g} Nm) in "
+                f"{int(ok.sum())} of the {rows.size} rows of the move, too few or too alike to fit the log's law "
+                f"(at least {MIN_MOVING_ROWS} rows)"
+            )
         (kp[j], kv[j]), _, r = _least_squares(a, (log.torque[rows, j] - gravity[:, j])[ok])
         rms[j] = np.sqrt(np.mean(r**2))
     return LawFit(kp, kv, rms)
@@ -162,7 +169,7 @@ def fit_joints(
         if moving.sum() < MIN_MOVING_ROWS or _condition(a) > MAX_CONDITION:
             raise LogError(
                 f"too little excitation: joint {j + 1} moves in {int(moving.sum())} rows of the {duration:g} s "
-                f"after the step (t = {log.time[rows[0]]:.4f} s), too few or too alike to fit its friction "
+                f"after the step (t = {log.time[log.step_index]:.4f} s), too few or too alike to fit its friction "
                 f"(at least {MIN_MOVING_ROWS} rows of varied speed)"
             )
         coef, se, r = _least_squares(a, residual[moving, j])
@@ -198,9 +205,34 @@ class Identified:
         return compile_model(self.geometry.geometry, self.joints)
 
 
+def check_windows(log: StepLog, fit_duration: float, replay_duration: float) -> None:
+    """``LogError`` unless 0 < ``fit_duration`` < ``replay_duration`` (finite) and the log goes on
+    past the fit window after its step, so that some of the replay is held back."""
+    if not (math.isfinite(replay_duration) and 0 < fit_duration < replay_duration):
+        raise LogError(f"need finite 0 < fit duration < replay duration, got {fit_duration:g} s, {replay_duration:g} s")
+    move_rows(log, fit_duration)  # refuses a log without a step
+    step = float(log.time[log.step_index])
+    after = float(log.time[-1]) - step
+    if after <= fit_duration:
+        raise LogError(
+            f"the log ends {after:.3g} s after the step (t = {step:.4f} s), within the "
+            f"{fit_duration:g} s fit window: nothing is left to hold back (a log must go on past the fit window)"
+        )
+
+
 def identify(log: StepLog, fit_duration: float = RISE_DURATION, replay_duration: float = REPLAY_DURATION) -> Identified:
     """Geometry, the joints' friction and extra inertia and the motor inertia's placement from
-    ``log`` (the module doc), the log's law, and the replay of that law on the identified plant."""
+    ``log`` (the module doc), the log's law, and the replay of that law on the identified plant.
+    ``LogError`` (one line) for a log it cannot use, also when its values overflow the fits."""
+    check_windows(log, fit_duration, replay_duration)
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"):
+            return _identify(log, fit_duration, replay_duration)
+    except (FloatingPointError, np.linalg.LinAlgError) as error:
+        raise LogError(f"the fits fail on this log ({error}): its values are not a step response to fit") from None
+
+
+def _identify(log: StepLog, fit_duration: float, replay_duration: float) -> Identified:
     geometry = fit_geometry(log)
     g = geometry.geometry
     everywhere = {p: fit_joints(log, fit_duration, (0, 1, 2), g, p) for p in MotorInertia}

@@ -97,8 +97,8 @@ def read_step_log(path: str | os.PathLike[str]) -> StepLog:
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
         raise LogError(
-            f"{path}: time must increase from row to row, but row {lines[k][0]} has t = {data[k, 0]!r} "
-            f"after t = {data[k - 1, 0]!r}"
+            f"{path}: time must increase from row to row, but row {lines[k][0]} has t = {float(data[k, 0])!r} "
+            f"after t = {float(data[k - 1, 0])!r}"
         )
     data.setflags(write=False)
     return StepLog(
