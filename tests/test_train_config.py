@@ -125,6 +125,7 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
             "sac.learning_rate_schedule must be one of ['constant', 'linear'], got 'cosine'",
         ),
         ("sac=3", f"sac must be a mapping with keys {SAC_KEYS}, got 3"),
+        ("seed=4294967296", "seed must be a whole number <= 4294967295 (NumPy's largest seed), got 4294967296"),
     ],
 )
 def test_wrong_values_are_named_in_the_librarys_wording(override: str, message: str) -> None:
@@ -175,6 +176,27 @@ def test_bad_override_syntax(override: str, message: str) -> None:
     assert str(error.value).startswith(message), str(error.value)
 
 
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        (
+            "sac.gamma=[0.9",
+            "--set sac.gamma: the value '[0.9' is not valid YAML (line 1, column 5: while parsing a flow sequence "
+            "expected ',' or ']', but got '<stream end>')",
+        ),
+        (
+            "sac={gamma: 0.9, gamma: 0.8}",
+            "--set sac: the value '{gamma: 0.9, gamma: 0.8}' is not valid YAML (line 1, column 14: while "
+            "constructing a mapping found the key 'gamma' twice (first on line 1))",
+        ),
+    ],
+)
+def test_a_set_value_that_is_not_yaml_is_named_as_a_file_would_be(override: str, message: str) -> None:
+    with pytest.raises(ValueError) as error:
+        load_config(SMOKE, [override])
+    assert str(error.value) == message  # the gist and its column, without PyYAML's "<unicode string>" snippet
+
+
 def test_frozen_configs_validate_when_built_directly() -> None:
     with pytest.raises(ValueError, match=r"^tau must be a finite number in \(0, 1\], got 0.0$"):
         SACConfig(tau=0.0)
@@ -214,6 +236,15 @@ def test_cli_reports_a_bad_config_in_one_line(argv, needle, capsys, tmp_path: Pa
         ("sac: [1, 2\n", "{path}: not valid YAML (line 2, column 1: while parsing a flow sequence expected ',' or ']'"),
         ("sac:\n  gamma: 0.9\n bad: 1\n", "{path}: not valid YAML (line 3, column 2: "),
         ("- 1\n- 2\n", "{path}: expected a mapping of config keys at the top level, got [1, 2]"),
+        (
+            "total_steps: 300\nseed: 1\ntotal_steps: 400\n",
+            "{path}: not valid YAML (line 3, column 1: while constructing a mapping found the key 'total_steps' "
+            "twice (first on line 1))",
+        ),
+        (  # a second section would silently drop the first one's settings
+            "sac:\n  gamma: 0.9\nsac:\n  tau: 0.1\n",
+            "{path}: not valid YAML (line 3, column 1: while constructing a mapping found the key 'sac' twice",
+        ),
     ],
 )
 def test_cli_names_the_file_and_line_of_a_missing_or_broken_file(
@@ -264,6 +295,20 @@ def test_the_help_lists_the_columns_eval_csv_is_written_with(capsys, tmp_path: P
     listed = re.search(r"eval\.csv \(a row per evaluation; columns: ([^)]*)\)", out)
     assert listed is not None, out
     assert listed.group(1).split(", ") == header
+    assert "vecnormalize.pkl (with normalize" in out  # a normalized run's statistics, beside each model
+
+
+def test_a_shipped_configs_path_outside_a_checkout_names_the_config_to_pass(
+    capsys, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)  # an empty folder: no configs/ here
+    with pytest.raises(SystemExit) as exit_:
+        main(["configs/sac_torque.yaml", "--check"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("puma-train: error: configs/sac_torque.yaml: no such file"), err
+    assert "pass 'sac_torque' instead of the path" in err
+    assert main(["sac_torque", "--check"]) == 0
 
 
 def test_cli_check_prints_the_resolved_config(capsys) -> None:

@@ -125,3 +125,44 @@ def test_seeds_refuse_a_seed_folder_in_use_before_any_seed_starts(
         line = _error_line(capsys)
     assert f"out_dir {str(out / 'seed_1')!r} is in use by another puma-train run (pid 4343)" in line
     assert not (out / "seed_0").exists()  # no seed was started
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [("file", "out_dir {out!r} is a file, not a folder; pass --out DIR for a folder"),
+     ("file/run", "out_dir {out!r}: cannot create the folder (Not a directory)")],
+)  # fmt: skip
+def test_an_out_dir_that_cannot_be_a_folder_gets_one_line(
+    tmp_path: Path, target: str, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file").write_text("not a folder\n", encoding="utf-8")
+    out = tmp_path / target
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(out), "-q"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys) == "puma-train: error: " + message.format(out=str(out))
+    with pytest.raises(SystemExit) as exit_:  # each seed's folder, before any seed starts
+        main([str(SMOKE), "--out", str(out), "-q", "--seeds", "0", "1"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys).endswith(f"{str(out / 'seed_0')!r}: cannot create the folder (Not a directory)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_second_interrupt_while_the_run_saves_waits_for_the_model(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import signal
+
+    from train.training import sac
+
+    original = sac.save_model
+
+    def impatient_save(model, path):  # the user presses Ctrl-C again as the interrupted run saves
+        os.kill(os.getpid(), signal.SIGINT)
+        return original(model, path)
+
+    interrupt_at(monkeypatch, 20)
+    monkeypatch.setattr(sac, "save_model", impatient_save)
+    assert main([str(SMOKE), *set_args(*TINY), "--out", str(tmp_path / "run"), "-q"]) == 130
+    assert "saving the checkpoint and model.zip" in capsys.readouterr().err
+    assert SAC.load(RunPaths(tmp_path / "run").model, device="cpu").num_timesteps == 20

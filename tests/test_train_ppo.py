@@ -103,6 +103,20 @@ def test_resume_of_a_normalized_run_needs_its_statistics(tmp_path: Path, capsys)
     assert "no VecNormalize statistics beside" in capsys.readouterr().err
 
 
+def test_a_checkpoint_of_another_algorithm_is_refused_in_one_line(ppo_run: Path, tmp_path: Path, capsys) -> None:
+    import shutil
+
+    out = tmp_path / "run"  # a PPO run's checkpoints without its config.yaml, resumed with a SAC config
+    shutil.copytree(RunPaths(ppo_run).checkpoints, RunPaths(out).checkpoints)
+    with pytest.raises(SystemExit) as exit_:
+        main([str(ROOT / "configs" / "sac_smoke.yaml"), "--out", str(out), "--resume", "-q"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith(f"puma-train: error: --resume: {str(latest_checkpoint(RunPaths(out)).model)!r} does not load")
+    assert "as a SAC model of this config" in err
+
+
 def test_zero_initial_mean_starts_ppo_at_action_zero(tmp_path: Path) -> None:
     from train.training.sac import Trainer
 

@@ -155,6 +155,16 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
 # --- the run lock ----------------------------------------------------------------------------------
 
 
+def make_run_folder(paths: RunPaths) -> None:
+    """Create the run folder (and its parents); a ``ValueError`` naming it when it cannot be one."""
+    try:
+        paths.root.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ValueError(f"out_dir {str(paths.root)!r} is a file, not a folder; pass --out DIR for a folder") from None
+    except OSError as error:
+        raise ValueError(f"out_dir {str(paths.root)!r}: cannot create the folder ({error.strerror or error})") from None
+
+
 def _lock(paths: RunPaths, create: bool) -> int | None:
     """An open descriptor of ``paths.lock`` holding its ``flock`` (None: no lock file to take, or
     no ``flock`` on this platform); a ``ValueError`` naming the folder when another process holds it."""
@@ -164,7 +174,7 @@ def _lock(paths: RunPaths, create: bool) -> int | None:
 
     try:
         fd = os.open(paths.lock, os.O_RDWR | (os.O_CREAT if create else 0), 0o644)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # no folder (yet), or a file in its place
         return None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -187,7 +197,7 @@ class RunLock:
     (deleting it would let a run waiting on the old file and one on a new file both in)."""
 
     def __init__(self, paths: RunPaths) -> None:
-        paths.root.mkdir(parents=True, exist_ok=True)
+        make_run_folder(paths)
         self._fd = _lock(paths, create=True)
         if self._fd is not None:
             os.ftruncate(self._fd, 0)

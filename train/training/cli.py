@@ -33,7 +33,8 @@ from train.training.config import dump_config, load_config, reference, resumed_c
 _OUTPUT_FOLDER = (
     "output folder: config.yaml (resolved config), model.zip (the model at the end, also after Ctrl-C), "
     "eval.csv (a row per evaluation; columns: {columns}), learning_curve.png, best/best_model.zip "
-    "(best evaluated return), checkpoints/, tb/ (TensorBoard: tensorboard --logdir DIR/tb), .lock "
+    "(best evaluated return), checkpoints/, tb/ (TensorBoard: tensorboard --logdir DIR/tb), vecnormalize.pkl "
+    "(with normalize: the VecNormalize statistics of model.zip, likewise in best/ and checkpoints/), .lock "
     "(held while a run uses the folder: a second puma-train on it stops with an error)."
 )
 
@@ -117,6 +118,11 @@ def shipped_configs() -> list[str]:
 def config_path(arg: str) -> Path:
     """``arg`` as a file when it is one, else the shipped config of that name (when there is one)."""
     path = Path(arg)
+    if not path.exists() and path.suffix in (".yaml", ".yml") and path.stem in shipped_configs():
+        raise ValueError(
+            f"{path}: no such file (here, in {str(Path.cwd())!r}); the package ships a config of that name: "
+            f"pass {path.stem!r} instead of the path to train it from any folder"
+        )
     if path.exists() or path.suffix:
         return path
     if arg in shipped_configs():
@@ -149,10 +155,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             runs = seed_runs(config.out_dir, args.seeds)
             if args.jobs < 1:
                 raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
-            check_seed_folders(runs)
+            fresh = check_seed_folders(runs, args.resume)
         except ValueError as error:
             _fail(error)
-        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs)
+        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
 
     from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
 

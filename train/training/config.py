@@ -65,6 +65,16 @@ def _check_range(name: str, value: tuple[float, float] | None, strict: bool = Fa
         fail(name, range_rule(strict), list(value))
 
 
+MAX_SEED = 2**32 - 1  # NumPy's legacy seeding (np.random.seed, which SB3 calls) takes no larger seed
+
+
+def check_seed(name: str, seed: int) -> None:
+    """``ValueError`` unless 0 <= ``seed`` <= ``MAX_SEED``."""
+    _at_least(name, seed, 0)
+    if seed > MAX_SEED:
+        fail(name, f"a whole number <= {MAX_SEED} (NumPy's largest seed)", seed)
+
+
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
 
 
@@ -344,7 +354,7 @@ class TrainConfig(Section):
             fail("max_minutes", f"{POSITIVE} or null", self.max_minutes)
         for name in ("total_steps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
             _at_least(name, getattr(self, name), 1)
-        _at_least("seed", self.seed, 0)
+        check_seed("seed", self.seed)
         if not self.out_dir.strip():
             fail("out_dir", "a non-empty folder name", self.out_dir)
         rollout = self.ppo.n_steps * self.n_envs

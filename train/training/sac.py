@@ -11,11 +11,11 @@ a second ``Trainer`` on the same folder, in any process, gets a ``ValueError`` n
 
 Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the step count
 (``checkpoints/sac_<N>_steps.zip``, plus the replay buffer if configured) and ``model.zip`` (the
-model as it stopped) and returns with ``interrupted=True``. ``resume=True`` (with the config of
-``config.resumed_config``) loads the latest checkpoint, its replay buffer if saved, and
-continues with ``reset_num_timesteps=False`` (under ``normalize``: with the checkpoint's
-``VecNormalize`` statistics), so the step count, the evaluation steps and the
-TensorBoard run continue where they stopped. Evaluation rows after the checkpoint (from a run
+model as it stopped) and returns with ``interrupted=True``; a second one while it saves only
+prints a note. ``resume=True`` (with the config of ``config.resumed_config``) loads the latest
+checkpoint, its replay buffer if saved, and continues with ``reset_num_timesteps=False`` (under
+``normalize``: with the checkpoint's ``VecNormalize`` statistics), so the step count, the
+evaluation steps and the TensorBoard run continue where they stopped. Evaluation rows after the checkpoint (from a run
 killed without the interrupt save) are dropped first.
 
 Reproducibility (CPU, checked by ``tests/test_train.py``): torch runs single-threaded
@@ -37,8 +37,10 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -65,6 +67,7 @@ from train.training.artifacts import (
 )
 from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
 from train.training.config import (
+    MAX_SEED,
     EnvConfig,
     TrainConfig,
     dump_config,
@@ -176,6 +179,24 @@ def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
+def _note_saving(signum: int, frame: Any) -> None:
+    print("puma-train: saving the checkpoint and model.zip; the run stops once they are written", file=sys.stderr)
+
+
+@contextlib.contextmanager
+def _saving(in_main_thread: bool) -> Iterator[None]:
+    """Ctrl-C and SIGTERM only print a note while the end of a run saves (signals reach the main thread only)."""
+    if not in_main_thread:
+        yield
+        return
+    previous = {s: signal.signal(s, _note_saving) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, signal.SIG_DFL if handler is None else handler)
+
+
 class Trainer:
     """A prepared ``puma-train`` run; the constructor raises ``ValueError`` before any training."""
 
@@ -277,13 +298,19 @@ class Trainer:
             if policy_config(config).zero_initial_mean:
                 zero_action_mean(model)
             return model
-        model = algorithm.load(
-            checkpoint.model, env=self.env, device=config.device, tensorboard_log=str(self.paths.tensorboard)
-        )
+        try:
+            model = algorithm.load(
+                checkpoint.model, env=self.env, device=config.device, tensorboard_log=str(self.paths.tensorboard)
+            )
+        except (AttributeError, KeyError, TypeError, RuntimeError) as error:  # e.g. a PPO checkpoint read as SAC
+            raise ValueError(
+                f"--resume: {str(checkpoint.model)!r} does not load as a {config.algorithm.upper()} model of this "
+                f"config ({type(error).__name__}: {error})"
+            ) from None
         if checkpoint.replay_buffer is not None:
             model.load_replay_buffer(checkpoint.replay_buffer)
         # load() reseeded with the original seed; continue with a fresh, still reproducible stream.
-        model.set_random_seed(config.seed + checkpoint.steps)
+        model.set_random_seed((config.seed + checkpoint.steps) % (MAX_SEED + 1))
         return model
 
     def run(self) -> TrainResult:
@@ -296,27 +323,29 @@ class Trainer:
         previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt) if in_main_thread else None
         began = time.perf_counter()
         try:
-            if remaining > 0:
-                model.learn(
-                    total_timesteps=remaining,
-                    callback=self.callbacks,
-                    progress_bar=config.progress_bar,
-                    reset_num_timesteps=self.resumed_from is None,
-                    tb_log_name=config.algorithm.upper(),
-                )
-        except KeyboardInterrupt:
-            interrupted = True
+            try:
+                if remaining > 0:
+                    model.learn(
+                        total_timesteps=remaining,
+                        callback=self.callbacks,
+                        progress_bar=config.progress_bar,
+                        reset_num_timesteps=self.resumed_from is None,
+                        tb_log_name=config.algorithm.upper(),
+                    )
+            except KeyboardInterrupt:
+                interrupted = True
+            seconds = time.perf_counter() - began
+            with _saving(in_main_thread):  # a second Ctrl-C waits for the checkpoint instead of losing it
+                latest = latest_checkpoint(paths)
+                if latest is None or latest.steps != model.num_timesteps:
+                    save_checkpoint(model, paths, config.save_replay_buffer)
+                save_model(model, paths.model)  # after Ctrl-C too: the model as it stopped, loadable at once
+                rows = read_eval_rows(paths.eval_csv)
+                if rows != self.evaluation.drawn or not paths.learning_curve.exists():  # not drawn at the last one
+                    plot_learning_curve(rows, paths.learning_curve)
         finally:
             if in_main_thread:  # None: a handler not set from Python, restore the default
                 signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
-        seconds = time.perf_counter() - began
-        latest = latest_checkpoint(paths)
-        if latest is None or latest.steps != model.num_timesteps:
-            save_checkpoint(model, paths, config.save_replay_buffer)
-        save_model(model, paths.model)  # after Ctrl-C too: the model as it stopped, loadable at once
-        rows = read_eval_rows(paths.eval_csv)
-        if rows != self.evaluation.drawn or not paths.learning_curve.exists():  # not drawn at the last evaluation
-            plot_learning_curve(rows, paths.learning_curve)
         limited = self.time_limit is not None and self.time_limit.stopped
         steps = int(model.num_timesteps)
         return TrainResult(paths.root, steps, steps - start, seconds, interrupted, limited)

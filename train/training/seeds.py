@@ -4,23 +4,29 @@ Each seed is one ordinary ``puma-train`` run in its own process (``python -m tra
 seed=S --out OUT/seed_S``, with the command's other ``--set`` and ``--resume``), so every seed folder
 holds the outputs of a single run. At most ``jobs`` run at once (two on a 2-core machine: each
 trains with one torch thread); a seed's stdout and stderr go to ``OUT/seed_S/train.log``. Ctrl-C
-(SIGINT) reaches every running seed, which saves a checkpoint; the same command with ``--resume``
-continues them all. The exit status is 0 when every seed finished, else the first failing one's.
+(SIGINT) reaches every running seed, which saves a checkpoint (SIGTERM to this process is passed
+on to them), and the command that continues them all is printed: the same command with
+``--resume``, which starts afresh a seed the interrupt stopped before it began. The exit status
+is 0 when every seed finished, else the first failing one's.
 Each seed's run takes its own folder's lock (``artifacts.RunLock``); a seed folder that another
 ``puma-train`` holds stops the command before any seed starts (``check_seed_folders``).
 """
 
 from __future__ import annotations
 
+import shlex
+import signal
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from puma_env.validation import whole_rule
-from train.training.artifacts import RunPaths, check_unlocked
+from train.training.artifacts import RunPaths, check_unlocked, latest_checkpoint, make_run_folder
+from train.training.config import MAX_SEED
 
 POLL_S = 0.1  # s between looks at the running seeds: a finished seed's line (and the next seed) within it
 
@@ -42,14 +48,26 @@ def seed_runs(out_dir: str | Path, seeds: Sequence[int]) -> list[SeedRun]:
         raise ValueError(f"--seeds must not repeat a seed, got {list(seeds)}")
     if any(s < 0 for s in seeds):
         raise ValueError(f"--seeds must each be {whole_rule(0)}, got {list(seeds)}")
+    if any(s > MAX_SEED for s in seeds):
+        raise ValueError(f"--seeds must each be at most {MAX_SEED} (NumPy's largest seed), got {list(seeds)}")
     return [SeedRun(s, Path(out_dir) / f"seed_{s}") for s in seeds]
 
 
-def check_seed_folders(runs: Sequence[SeedRun]) -> None:
+def check_seed_folders(runs: Sequence[SeedRun], resume: bool = False) -> list[SeedRun]:
     """``ValueError`` naming the first seed folder in use by another run (each run locks its own
-    when it starts; this only reports a clash up front instead of in that seed's train.log)."""
+    when it starts; this only reports a clash up front instead of in that seed's train.log) or
+    that cannot be a folder; then creates the folders. With ``resume``, returns the seeds without a
+    checkpoint (seeds an interrupt stopped before they started), which start afresh, and refuses
+    a resume where no seed has one."""
     for run in runs:
         check_unlocked(RunPaths(run.out_dir))
+    fresh = [run for run in runs if latest_checkpoint(RunPaths(run.out_dir)) is None] if resume else []
+    if resume and len(fresh) == len(runs):
+        folders = ", ".join(repr(str(run.out_dir)) for run in runs)
+        raise ValueError(f"--resume: no seed folder holds a checkpoint sac_<N>_steps.zip ({folders})")
+    for run in runs:
+        make_run_folder(RunPaths(run.out_dir))
+    return fresh
 
 
 def command(config: str, run: SeedRun, overrides: Sequence[str], resume: bool) -> list[str]:
@@ -58,20 +76,50 @@ def command(config: str, run: SeedRun, overrides: Sequence[str], resume: bool) -
     return [*cmd, "--resume"] if resume else cmd
 
 
-def run_seeds(config: str, runs: Sequence[SeedRun], overrides: Sequence[str], resume: bool, jobs: int) -> int:
-    """Run every seed, ``jobs`` at a time; print one line per seed as it starts and ends."""
+def resume_command(config: str, runs: Sequence[SeedRun], overrides: Sequence[str], jobs: int) -> str:
+    """The command that continues every seed: the seeds that had not started get the overrides."""
+    cmd = ["puma-train", config, "--seeds", *(str(run.seed) for run in runs), "--out", str(runs[0].out_dir.parent)]
+    cmd += [*(f"--set={o}" for o in overrides), "--jobs", str(jobs), "--resume"]
+    return shlex.join(cmd)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM to the parent: it reaches the seeds only through the parent."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated(f"signal {signum}")
+
+
+def run_seeds(
+    config: str,
+    runs: Sequence[SeedRun],
+    overrides: Sequence[str],
+    resume: bool,
+    jobs: int,
+    fresh: Sequence[SeedRun] = (),
+) -> int:
+    """Run every seed, ``jobs`` at a time; print one line per seed as it starts and ends. With
+    ``resume`` the seeds of ``fresh`` (``check_seed_folders``) start afresh. Ctrl-C (SIGINT to the
+    process group) or SIGTERM to this process stops every running seed, which saves its checkpoint,
+    and prints the command that continues them all."""
     if jobs < 1:
         raise ValueError(f"--jobs must be {whole_rule(1)}, got {jobs}")
     pending = list(runs)
     running: list[tuple[SeedRun, subprocess.Popen[bytes], float]] = []
     status = 0
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
     try:
         while pending or running:
             while pending and len(running) < jobs:
                 run = pending.pop(0)
                 run.out_dir.mkdir(parents=True, exist_ok=True)
+                if resume and run in fresh:
+                    print(f"puma-train: seed {run.seed} has no checkpoint in {run.out_dir}: it starts afresh")
                 with run.log.open("ab") as log:
-                    proc = subprocess.Popen(command(config, run, overrides, resume), stdout=log, stderr=log)
+                    cmd = command(config, run, overrides, resume and run not in fresh)
+                    proc = subprocess.Popen(cmd, stdout=log, stderr=log)
                 running.append((run, proc, time.perf_counter()))
                 print(f"puma-train: seed {run.seed} started (log {run.log})", flush=True)
             time.sleep(POLL_S)
@@ -86,8 +134,17 @@ def run_seeds(config: str, runs: Sequence[SeedRun], overrides: Sequence[str], re
                 print(f"puma-train: seed {run.seed} {state} after {minutes:.1f} min ({run.out_dir})", flush=True)
                 if code != 0 and status == 0:
                     status = code
-    except KeyboardInterrupt:
-        for _, proc, _ in running:  # each child got the SIGINT too (same process group): let it checkpoint
-            proc.wait()
+    except KeyboardInterrupt as interrupt:
+        if isinstance(interrupt, _Terminated):  # Ctrl-C reaches each seed itself (the same process group)
+            for _, proc, _ in running:
+                proc.terminate()  # which a run takes as Ctrl-C
+        for run, proc, _ in running:  # let each one save its checkpoint
+            code = proc.wait()
+            state = {0: "done", 130: "interrupted"}.get(code, f"exited with status {code}")
+            print(f"puma-train: seed {run.seed} {state} ({run.out_dir})", flush=True)
+        print(f"puma-train: continue with: {resume_command(config, runs, overrides, jobs)}", flush=True)
         return 130
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
     return status

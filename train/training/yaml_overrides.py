@@ -14,21 +14,21 @@ from typing import Any
 
 import yaml
 
-from puma_env.yaml_files import read_yaml_file
+from puma_env.yaml_files import UniqueKeyLoader, read_yaml_file, yaml_error_text
 
 _KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 
 
 def parse_override(text: str) -> tuple[list[str], Any]:
-    """``"sac.learning_rate=1e-4"`` -> ``(["sac", "learning_rate"], "1e-4")`` (value by ``yaml.safe_load``)."""
+    """``"sac.learning_rate=1e-4"`` -> ``(["sac", "learning_rate"], "1e-4")`` (the value read as YAML)."""
     key, sep, raw = text.partition("=")
     key = key.strip()
     if not sep or not _KEY_RE.match(key):
         raise ValueError(f"--set expects KEY.PATH=VALUE (e.g. sac.learning_rate=1e-4), got {text!r}")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = yaml.load(raw, Loader=UniqueKeyLoader) if raw.strip() else None
     except yaml.YAMLError as error:
-        raise ValueError(f"--set {key}: the value {raw!r} is not valid YAML ({error})") from None
+        raise ValueError(f"--set {key}: the value {raw!r} is not valid YAML ({yaml_error_text(error)})") from None
     return key.split("."), value
 
 
@@ -52,8 +52,9 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[s
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """The raw mapping of a YAML config file (empty file: empty mapping); a ``ValueError`` that
-    names the file (and the line, for a YAML error) when it cannot be read or is not a mapping."""
-    data = read_yaml_file(path)
+    names the file (and the line, for a YAML error or a key given twice) when it cannot be read or
+    is not a mapping."""
+    data = read_yaml_file(path, loader=UniqueKeyLoader)
     if data is None:
         return {}
     if not isinstance(data, dict):

@@ -1,0 +1,134 @@
+"""puma-train --seeds around its runs: the bounds of a seed, a resume after an interrupt that came
+before every seed had started, and SIGTERM to the command passed on to the seeds, with the command
+that continues them printed.
+
+The seeds' processes are stood in for by ``FakeProcess`` (no training here: what is checked is the
+command each seed gets and what the parent does with its processes)."""
+
+from __future__ import annotations
+
+import os
+import shlex
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+from typing import ClassVar
+
+import pytest
+from train_helpers import SMOKE
+
+from train.training import seeds as seeds_module
+from train.training.artifacts import RunPaths
+from train.training.cli import build_parser, main
+from train.training.seeds import SeedRun, check_seed_folders, run_seeds, seed_runs
+
+
+class FakeProcess:
+    """A seed's process: it ends at its first poll with ``code``, or, with ``code`` None, runs until
+    terminated (then ends as an interrupted run does, with 130)."""
+
+    started: ClassVar[list[list[str]]] = []  # the commands of the seeds started
+    exit_code: ClassVar[int | None] = 0
+
+    def __init__(self, cmd: list[str], **_kwargs: object) -> None:
+        FakeProcess.started.append(cmd)
+        self.code: int | None = self.exit_code
+
+    def poll(self) -> int | None:
+        return self.code
+
+    def terminate(self) -> None:
+        self.code = 130
+
+    def wait(self) -> int:
+        assert self.code is not None, "waited on a seed that was never stopped"
+        return self.code
+
+
+@pytest.fixture
+def fake_processes(monkeypatch: pytest.MonkeyPatch) -> Iterator[type[FakeProcess]]:
+    FakeProcess.started = []
+    FakeProcess.exit_code = 0
+    monkeypatch.setattr(seeds_module.subprocess, "Popen", FakeProcess)
+    monkeypatch.setattr(seeds_module, "POLL_S", 0.0)
+    yield FakeProcess
+
+
+def _checkpoint(run: SeedRun) -> None:
+    paths = RunPaths(run.out_dir)
+    paths.checkpoints.mkdir(parents=True)
+    paths.checkpoint(20).write_bytes(b"")  # only its name counts here
+
+
+def test_a_seed_numpy_cannot_take_is_refused_before_any_seed_starts(
+    tmp_path: Path, fake_processes: type[FakeProcess], capsys
+) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "x"), "--seeds", "0", "4294967296"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err == (
+        "puma-train: error: --seeds must each be at most 4294967295 (NumPy's largest seed), got [0, 4294967296]\n"
+    )
+    assert not (tmp_path / "x").exists() and fake_processes.started == []
+
+
+def test_a_resume_starts_afresh_the_seeds_an_interrupt_stopped_before_they_began(
+    tmp_path: Path, fake_processes: type[FakeProcess], capsys
+) -> None:
+    runs = seed_runs(tmp_path / "multi", [0, 1, 2])
+    _checkpoint(runs[0])
+    _checkpoint(runs[1])  # seed 2 had not started (--jobs 2)
+    fresh = check_seed_folders(runs, resume=True)
+    assert fresh == [runs[2]]
+    assert run_seeds(str(SMOKE), runs, ["total_steps=40"], True, 2, fresh) == 0
+    resumed = ["--resume" in cmd for cmd in fake_processes.started]
+    assert resumed == [True, True, False]
+    assert all("--set=total_steps=40" in cmd for cmd in fake_processes.started)
+    assert "seed 2 has no checkpoint" in capsys.readouterr().out
+
+
+def test_a_resume_with_no_checkpoint_in_any_seed_folder_is_refused(
+    tmp_path: Path, fake_processes: type[FakeProcess], capsys
+) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "typo"), "--seeds", "0", "1", "--resume"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("puma-train: error: --resume: no seed folder holds a checkpoint sac_<N>_steps.zip"), err
+    assert not (tmp_path / "typo").exists() and fake_processes.started == []
+
+
+def test_sigterm_reaches_the_seeds_and_the_command_that_continues_them_is_printed(
+    tmp_path: Path, fake_processes: type[FakeProcess], monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    fake_processes.exit_code = None  # the seeds train until stopped
+    polls: list[int] = []
+    original_poll = FakeProcess.poll
+
+    def poll(self: FakeProcess) -> int | None:
+        polls.append(1)
+        if len(polls) == 1:
+            os.kill(os.getpid(), signal.SIGTERM)  # e.g. a job scheduler ending the command
+        return original_poll(self)
+
+    monkeypatch.setattr(FakeProcess, "poll", poll)
+
+    def not_handled(signum: int, frame: object) -> None:
+        raise RuntimeError("SIGTERM reached the test's own handler")
+
+    previous = signal.signal(signal.SIGTERM, not_handled)  # the default would end pytest itself
+    try:
+        runs = seed_runs(tmp_path / "multi", [0, 1, 2])
+        check_seed_folders(runs)
+        assert run_seeds(str(SMOKE), runs, ["total_steps=40"], False, 2) == 130
+        assert signal.getsignal(signal.SIGTERM) is not_handled  # restored
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert len(fake_processes.started) == 2  # seed 2 never started
+    out = capsys.readouterr().out.splitlines()
+    assert "puma-train: seed 0 interrupted" in out[-3] and "puma-train: seed 1 interrupted" in out[-2]
+    hint = out[-1].removeprefix("puma-train: continue with: ")
+    assert hint != out[-1]
+    args = build_parser().parse_args(shlex.split(hint)[1:])
+    assert (args.config, args.seeds, args.out) == (str(SMOKE), [0, 1, 2], str(tmp_path / "multi"))
+    assert (args.overrides, args.jobs, args.resume) == (["total_steps=40"], 2, True)
