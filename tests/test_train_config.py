@@ -315,3 +315,13 @@ def test_cli_check_prints_the_resolved_config(capsys) -> None:
     assert main([str(SMOKE), "--check", "--set", "seed=7"]) == 0
     printed = yaml.safe_load(capsys.readouterr().out)
     assert printed["seed"] == 7 and printed["sac"]["policy_kwargs"]["net_arch"] == [16, 16]
+
+
+def test_cli_check_with_seeds_prints_each_seeds_config(capsys, tmp_path: Path) -> None:
+    assert main([str(SMOKE), "--check", "--seeds", "3", "4", "--out", str(tmp_path), "--set", "total_steps=40"]) == 0
+    printed = list(yaml.safe_load_all(capsys.readouterr().out))
+    assert [(c["seed"], c["out_dir"], c["total_steps"]) for c in printed] == [
+        (3, str(tmp_path / "seed_3"), 40),
+        (4, str(tmp_path / "seed_4"), 40),
+    ]
+    assert not any(tmp_path.iterdir())  # only checked

@@ -18,7 +18,7 @@ import pytest
 from stable_baselines3 import SAC
 from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
-from train.training.artifacts import RunPaths, read_eval_rows
+from train.training.artifacts import RunPaths, check_unlocked, read_eval_rows
 from train.training.cli import main
 from train.training.config import load_config
 
@@ -166,3 +166,18 @@ def test_a_second_interrupt_while_the_run_saves_waits_for_the_model(
     assert main([str(SMOKE), *set_args(*TINY), "--out", str(tmp_path / "run"), "-q"]) == 130
     assert "saving the checkpoint and model.zip" in capsys.readouterr().err
     assert SAC.load(RunPaths(tmp_path / "run").model, device="cpu").num_timesteps == 20
+
+
+def test_ctrl_c_while_the_run_is_prepared_gets_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from train.training import sac
+
+    def interrupted(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sac.Trainer, "_make_model", interrupted)
+    out = tmp_path / "run"
+    assert main([str(SMOKE), "--out", str(out), "-q"]) == 130
+    assert _error_line(capsys) == f"puma-train: interrupted before the training began; nothing was trained in {out}"
+    check_unlocked(RunPaths(out))  # the folder was released

@@ -133,6 +133,8 @@ def test_zero_initial_mean_starts_ppo_at_action_zero(tmp_path: Path) -> None:
     [
         ("ppo.batch_size=65", "ppo.batch_size must be at most ppo.n_steps * n_envs = 64 (one rollout), got 65"),
         ("ppo.batch_size=1", "ppo.batch_size must be a whole number >= 2, got 1"),
+        # SB3 would train a whole rollout (64 env steps here) for total_steps=10
+        ("total_steps=10", "total_steps must be at least ppo.n_steps * n_envs = 64 with PPO (one rollout), got 10"),
         ("ppo.gae_lambda=1.5", "ppo.gae_lambda must be a finite number in [0, 1], got 1.5"),
         ("ppo.target_kl=0", "ppo.target_kl must be a finite number > 0 or null, got 0.0"),
         ("ppo.clip_range=0", "ppo.clip_range must be a finite number > 0, got 0.0"),

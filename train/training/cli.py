@@ -28,7 +28,7 @@ from typing import NoReturn
 from puma_env.resources import configs_dir
 from puma_env.validation import whole_rule
 from train.training.artifacts import EVAL_COLUMNS
-from train.training.config import dump_config, load_config, reference, resumed_config
+from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 
 _OUTPUT_FOLDER = (
     "output folder: config.yaml (resolved config), model.zip (the model at the end, also after Ctrl-C), "
@@ -100,7 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="only validate the config, print it resolved (YAML) and exit (with --resume: the one it would continue)",
+        help="only validate the config, print it resolved (YAML) and exit (with --resume: the one it would continue; "
+        "with --seeds: each seed's, one YAML document each)",
     )
     parser.add_argument(
         "--seeds", type=int, nargs="+", metavar="S", help="train one run per seed, in OUT/seed_<S> (overrides seed)"
@@ -130,6 +131,18 @@ def config_path(arg: str) -> Path:
     raise ValueError(f"config {arg!r} is neither a file nor a shipped config ({', '.join(shipped_configs())})")
 
 
+def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainConfig]:
+    """The config each seed of ``--seeds`` trains, resolved as its own run resolves it."""
+    from train.training.seeds import seed_runs
+
+    configs = []
+    for run in seed_runs(config.out_dir, args.seeds):
+        overrides = [*args.overrides, f"seed={run.seed}"]
+        seed_config = load_config(config_path(args.config), overrides, str(run.out_dir))
+        configs.append(resumed_config(seed_config, overrides) if args.resume else seed_config)
+    return configs
+
+
 def _fail(error: Exception) -> NoReturn:
     message = " ".join(str(error).split())  # one line, whatever the message held
     print(f"puma-train: error: {message}", file=sys.stderr)
@@ -143,10 +156,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = load_config(config_path(args.config), args.overrides, args.out)
         if args.resume and args.seeds is None:  # each seed's own run resolves its folder's config
             config = resumed_config(config, args.overrides)
+        checked = _seed_configs(args, config) if args.check and args.seeds is not None else [config]
     except ValueError as error:
         _fail(error)
     if args.check:
-        print(dump_config(config), end="")
+        print("---\n".join(dump_config(c) for c in checked), end="")
         return 0
     if args.seeds is not None:
         from train.training.seeds import check_seed_folders, run_seeds, seed_runs
@@ -166,6 +180,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
     except ValueError as error:
         _fail(error)
+    except KeyboardInterrupt:  # Ctrl-C while the envs and the model are built: nothing trained, nothing to save
+        print(f"puma-train: interrupted before the training began; nothing was trained in {config.out_dir}",
+              file=sys.stderr)  # fmt: skip
+        return 130
     try:
         result = trainer.run()
     finally:

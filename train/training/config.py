@@ -360,6 +360,8 @@ class TrainConfig(Section):
         rollout = self.ppo.n_steps * self.n_envs
         if self.algorithm == "ppo" and self.ppo.batch_size > rollout:
             fail("ppo.batch_size", f"at most ppo.n_steps * n_envs = {rollout} (one rollout)", self.ppo.batch_size)
+        if self.algorithm == "ppo" and self.total_steps < rollout:  # SB3's PPO collects whole rollouts
+            fail("total_steps", f"at least ppo.n_steps * n_envs = {rollout} with PPO (one rollout)", self.total_steps)
 
 
 # --- YAML files and overrides ---------------------------------------------------------------------
