@@ -164,6 +164,12 @@ def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, c
     assert not (tmp_path / "model.yaml").exists()
 
 
+def test_the_help_says_what_it_does(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "\nA robot model from a log in the course simulator's format.\n" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

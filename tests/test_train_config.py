@@ -272,6 +272,16 @@ def test_a_resume_names_a_broken_config_yaml_of_the_run_folder(capsys, tmp_path:
     assert capsys.readouterr().err.startswith(f"puma-train: error: {saved}: not valid YAML (line 2, column 1: ")
 
 
+def test_a_resume_names_the_run_folders_config_yaml_when_a_key_in_it_is_wrong(capsys, tmp_path: Path) -> None:
+    saved = tmp_path / "run" / "config.yaml"
+    saved.parent.mkdir()
+    saved.write_text(dump_config(load_config(SMOKE)) + "old_key: 1\n", encoding="utf-8")  # e.g. an older version's
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(saved.parent), "--resume", "--check"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err.startswith(f"puma-train: error: {saved}: unknown config key 'old_key'; valid keys")
+
+
 def test_cli_help_explains_every_key(capsys) -> None:
     with pytest.raises(SystemExit) as exit_:
         main(["--help"])

@@ -89,7 +89,8 @@ def model_file(result: Identified, log: Path, lines: Sequence[str]) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="puma-identify", description=__doc__.splitlines()[0].strip("`: "))
+    summary = __doc__.splitlines()[0].partition("``: ")[2]  # the first line, after the usage it shows
+    parser = argparse.ArgumentParser(prog="puma-identify", description=summary[:1].upper() + summary[1:])
     parser.add_argument("log", type=Path, help="a log in the course simulator's TSV format (benchmarks/pumasim/)")
     parser.add_argument("--out", type=Path, required=True, metavar="MODEL.yaml", help="the model file to write")
     parser.add_argument(

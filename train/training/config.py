@@ -383,7 +383,11 @@ def resumed_config(config: TrainConfig, overrides: Sequence[str] = ()) -> TrainC
     saved = RunPaths(Path(config.out_dir)).config
     if not saved.is_file():
         return config
-    return load_config(saved, overrides, out_dir=config.out_dir)
+    try:
+        return load_config(saved, overrides, out_dir=config.out_dir)
+    except ValueError as error:  # the command's own file and overrides were valid: name the folder's file
+        message = str(error)
+        raise ValueError(message if message.startswith(str(saved)) else f"{saved}: {message}") from None
 
 
 def dump_config(config: TrainConfig) -> str:
