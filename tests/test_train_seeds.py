@@ -12,7 +12,7 @@ import shlex
 import signal
 from collections.abc import Iterator
 from pathlib import Path
-from typing import ClassVar
+from typing import IO, ClassVar
 
 import pytest
 from train_helpers import SMOKE
@@ -30,9 +30,11 @@ class FakeProcess:
     started: ClassVar[list[list[str]]] = []  # the commands of the seeds started
     exit_code: ClassVar[int | None] = 0
 
-    def __init__(self, cmd: list[str], **_kwargs: object) -> None:
+    def __init__(self, cmd: list[str], stdout: IO[bytes], **_kwargs: object) -> None:
         FakeProcess.started.append(cmd)
         self.code: int | None = self.exit_code
+        if self.code not in (None, 0):  # as a run with a bad config ends its log
+            stdout.write(b"puma-train: error: sac.gamma must be a finite number in [0, 1), got 1.0\n")
 
     def poll(self) -> int | None:
         return self.code
@@ -132,3 +134,14 @@ def test_sigterm_reaches_the_seeds_and_the_command_that_continues_them_is_printe
     args = build_parser().parse_args(shlex.split(hint)[1:])
     assert (args.config, args.seeds, args.out) == (str(SMOKE), [0, 1, 2], str(tmp_path / "multi"))
     assert (args.overrides, args.jobs, args.resume) == (["total_steps=40"], 2, True)
+
+
+def test_a_failing_seed_says_why(tmp_path: Path, fake_processes: type[FakeProcess], capsys) -> None:
+    fake_processes.exit_code = 2
+    runs = seed_runs(tmp_path / "multi", [0])
+    check_seed_folders(runs)
+    assert run_seeds(str(SMOKE), runs, [], False, 1) == 2
+    out = capsys.readouterr().out.splitlines()
+    assert out[-1] == (
+        f"puma-train: seed 0's {runs[0].log}: puma-train: error: sac.gamma must be a finite number in [0, 1), got 1.0"
+    )

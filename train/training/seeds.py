@@ -83,6 +83,14 @@ def resume_command(config: str, runs: Sequence[SeedRun], overrides: Sequence[str
     return shlex.join(cmd)
 
 
+def _last_line(path: Path) -> str:
+    try:
+        lines = [line for line in path.read_text(encoding="utf-8", errors="replace").splitlines() if line.strip()]
+    except OSError as error:
+        return f"cannot read it ({error.strerror or error})"
+    return lines[-1].strip() if lines else "(empty)"
+
+
 class _Terminated(KeyboardInterrupt):
     """SIGTERM to the parent: it reaches the seeds only through the parent."""
 
@@ -132,6 +140,8 @@ def run_seeds(
                 minutes = (time.perf_counter() - began) / 60.0
                 state = "done" if code == 0 else f"exited with status {code}"
                 print(f"puma-train: seed {run.seed} {state} after {minutes:.1f} min ({run.out_dir})", flush=True)
+                if code != 0:  # why, from its log: its last line (a bad config's error, a traceback's end)
+                    print(f"puma-train: seed {run.seed}'s {run.log}: {_last_line(run.log)}", flush=True)
                 if code != 0 and status == 0:
                     status = code
     except KeyboardInterrupt as interrupt:
