@@ -119,6 +119,10 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
         ("env.error_observation_gain=0", "env.error_observation_gain must be a finite number > 0, got 0.0"),
         ("env.error_observation_gain=.nan", "env.error_observation_gain must be a finite number, got nan"),
         ("sac.target_entropy=low", "sac.target_entropy must be a finite number or 'auto', got 'low'"),
+        (
+            "sac.ent_coef=auto_inf",
+            "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_inf'",
+        ),
         ("sac.target_entropy=.inf", "sac.target_entropy must be a finite number or a string, got inf"),
         (
             "sac.learning_rate_schedule=cosine",

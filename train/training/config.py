@@ -245,7 +245,7 @@ class SACConfig(Section):
                 return
             initial = value.removeprefix("auto_") if value.startswith("auto_") else None
             try:
-                ok = initial is not None and float(initial) > 0
+                ok = initial is not None and 0 < float(initial) < float("inf")  # SB3 reads it with float()
             except ValueError:
                 ok = False
             if not ok:
