@@ -181,3 +181,24 @@ def test_ctrl_c_while_the_run_is_prepared_gets_one_line(
     assert main([str(SMOKE), "--out", str(out), "-q"]) == 130
     assert _error_line(capsys) == f"puma-train: interrupted before the training began; nothing was trained in {out}"
     check_unlocked(RunPaths(out))  # the folder was released
+
+
+def test_a_resume_drops_the_row_a_killed_run_left_half_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert main([str(SMOKE), *set_args(*TINY, "total_steps=20"), "--out", str(out), "-q"]) == 0
+    paths = RunPaths(out)
+    whole = paths.eval_csv.read_text(encoding="utf-8")
+    paths.eval_csv.write_text(whole + "40,31.2", encoding="utf-8")  # killed as it appended a row
+    with pytest.raises(ValueError, match=r"eval\.csv: line 3 is not a whole evaluation row of 8 numbers: '40,31.2'$"):
+        read_eval_rows(paths.eval_csv)
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=40", "-q"]) == 0
+    assert [row.timesteps for row in read_eval_rows(paths.eval_csv)] == [20, 40]
+
+    lines = paths.eval_csv.read_text(encoding="utf-8").splitlines()
+    paths.eval_csv.write_text("\n".join([lines[0], "20,abc", *lines[2:]]) + "\n", encoding="utf-8")
+    with pytest.raises(SystemExit) as exit_:  # a bad row elsewhere is not a torn last one: named, not dropped
+        main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=60", "-q"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys).endswith("eval.csv: line 2 is not a whole evaluation row of 8 numbers: '20,abc'")

@@ -259,16 +259,32 @@ def append_eval_row(path: Path, row: EvalRow) -> None:
         os.fsync(stream.fileno())
 
 
-def read_eval_rows(path: Path) -> list[EvalRow]:
-    """The rows of an evaluation CSV (empty if it does not exist)."""
+def read_eval_rows(path: Path, drop_torn_last: bool = False) -> list[EvalRow]:
+    """The rows of an evaluation CSV (empty if it does not exist); a ``ValueError`` naming the file
+    and line for a row that is not whole, except, with ``drop_torn_last``, the last one (what a run
+    killed while appending it leaves), which is left out."""
     if not path.is_file():
         return []
     with path.open(newline="", encoding="utf-8") as stream:
-        reader = csv.DictReader(stream)
-        names = tuple(reader.fieldnames or ())
+        reader = csv.reader(stream)
+        header = next(reader, [])
+        names = tuple(header)
         if names and names not in (EVAL_COLUMNS, _FIRST_EVAL_COLUMNS):
-            raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {reader.fieldnames}")
-        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in names[1:])) for r in reader]
+            raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {header}")
+        lines = [cells for cells in reader if cells]  # blank lines are no rows
+    rows = []
+    for number, cells in enumerate(lines, start=2):
+        try:
+            if len(cells) != len(names):
+                raise ValueError(f"{len(cells)} cells")
+            rows.append(EvalRow(int(cells[0]), *(float(c) for c in cells[1:])))
+        except ValueError:
+            if drop_torn_last and number == len(lines) + 1:
+                break
+            raise ValueError(
+                f"{path}: line {number} is not a whole evaluation row of {len(names)} numbers: {','.join(cells)!r}"
+            ) from None
+    return rows
 
 
 def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:

@@ -15,8 +15,9 @@ model as it stopped) and returns with ``interrupted=True``; a second one while i
 prints a note. ``resume=True`` (with the config of ``config.resumed_config``) loads the latest
 checkpoint, its replay buffer if saved, and continues with ``reset_num_timesteps=False`` (under
 ``normalize``: with the checkpoint's ``VecNormalize`` statistics), so the step count, the
-evaluation steps and the TensorBoard run continue where they stopped. Evaluation rows after the checkpoint (from a run
-killed without the interrupt save) are dropped first.
+evaluation steps and the TensorBoard run continue where they stopped. Evaluation rows after the
+checkpoint (from a run killed without the interrupt save), and a last row it was killed while
+writing, are dropped first.
 
 Reproducibility (CPU, checked by ``tests/test_train.py``): torch runs single-threaded
 (``torch.set_num_threads(1)``, also the fastest on the 2 shared cores) and ``SAC(seed=...)`` (or
@@ -276,8 +277,11 @@ class Trainer:
                     f"--resume: the config differs from the run in {str(paths.root)!r} in {'; '.join(changed)}; "
                     f"only settings outside {list(_FIXED_ON_RESUME)} may change"
                 )
-        rows = read_eval_rows(paths.eval_csv)
-        if any(row.timesteps > checkpoint.steps for row in rows):
+        try:
+            rows, torn = read_eval_rows(paths.eval_csv), False
+        except ValueError:  # a run killed while it appended its last row; any other bad row is named
+            rows, torn = read_eval_rows(paths.eval_csv, drop_torn_last=True), True
+        if torn or any(row.timesteps > checkpoint.steps for row in rows):
             write_eval_rows(paths.eval_csv, [row for row in rows if row.timesteps <= checkpoint.steps])
         return checkpoint
 
