@@ -145,3 +145,10 @@ def test_a_failing_seed_says_why(tmp_path: Path, fake_processes: type[FakeProces
     assert out[-1] == (
         f"puma-train: seed 0's {runs[0].log}: puma-train: error: sac.gamma must be a finite number in [0, 1), got 1.0"
     )
+
+
+def test_jobs_without_seeds_is_refused(tmp_path: Path, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "x"), "--jobs", "2", "--check"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err == "puma-train: error: --jobs 2 needs --seeds: it is how many seeds train at once\n"

@@ -56,6 +56,9 @@ examples:
 """
 
 
+JOBS = 2  # --seeds' runs at once by default: one per core of a 2-core machine
+
+
 def epilog() -> str:
     """The help's epilog: every config key, and the output folder with the columns ``eval.csv`` is
     written with (``artifacts.EVAL_COLUMNS``, so the two cannot drift apart)."""
@@ -106,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--seeds", type=int, nargs="+", metavar="S", help="train one run per seed, in OUT/seed_<S> (overrides seed)"
     )
-    parser.add_argument("--jobs", type=int, default=2, help="with --seeds: runs at once (default 2, one per core)")
+    parser.add_argument("--jobs", type=int, help=f"with --seeds: runs at once (default {JOBS}, one per core)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
     return parser
 
@@ -152,6 +155,9 @@ def _fail(error: Exception) -> NoReturn:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns 0 when done, 130 when interrupted; exits 2 on a bad config."""
     args = build_parser().parse_args(argv)
+    if args.jobs is not None and args.seeds is None:
+        _fail(ValueError(f"--jobs {args.jobs} needs --seeds: it is how many seeds train at once"))
+    args.jobs = JOBS if args.jobs is None else args.jobs
     try:
         config = load_config(config_path(args.config), args.overrides, args.out)
         if args.resume and args.seeds is None:  # each seed's own run resolves its folder's config
