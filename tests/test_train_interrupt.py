@@ -58,8 +58,17 @@ def test_check_with_resume_prints_the_config_it_would_continue(
     from train.training.config import dump_config
 
     out = tmp_path / "run"
-    out.mkdir()
-    RunPaths(out).config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
+    with pytest.raises(SystemExit) as exit_:  # nothing to continue: the check says so, as the run would
+        main([str(SMOKE), "--out", str(out), "--resume", "--check"])
+    assert exit_.value.code == 2
+    paths = RunPaths(out)
+    assert (
+        _error_line(capsys)
+        == f"puma-train: error: --resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}"
+    )
+    paths.checkpoints.mkdir(parents=True)
+    paths.checkpoint(20).write_bytes(b"")  # only its name counts for the check
+    paths.config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
     assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=50"]) == 0
     printed = capsys.readouterr().out
     assert "total_steps: 1234" in printed and "eval_freq: 50" in printed

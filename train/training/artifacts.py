@@ -152,6 +152,14 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
     return Checkpoint(steps, model, buffer if buffer.is_file() else None, stats if stats.is_file() else None)
 
 
+def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
+    """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none."""
+    checkpoint = latest_checkpoint(paths)
+    if checkpoint is None:
+        raise ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
+    return checkpoint
+
+
 # --- the run lock ----------------------------------------------------------------------------------
 
 

@@ -27,7 +27,7 @@ from typing import NoReturn
 
 from puma_env.resources import configs_dir
 from puma_env.validation import whole_rule
-from train.training.artifacts import EVAL_COLUMNS
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 
 _OUTPUT_FOLDER = (
@@ -162,6 +162,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         config = load_config(config_path(args.config), args.overrides, args.out)
         if args.resume and args.seeds is None:  # each seed's own run resolves its folder's config
             config = resumed_config(config, args.overrides)
+            resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
         checked = _seed_configs(args, config) if args.check and args.seeds is not None else [config]
     except ValueError as error:
         _fail(error)

@@ -62,6 +62,7 @@ from train.training.artifacts import (
     latest_checkpoint,
     plot_learning_curve,
     read_eval_rows,
+    resumable_checkpoint,
     save_checkpoint,
     save_model,
     write_eval_rows,
@@ -172,10 +173,6 @@ def _differences(old: Any, new: Any, path: str) -> list[str]:
     return [] if old == new else [f"{path} ({old!r} -> {new!r})"]
 
 
-def _no_checkpoint(paths: RunPaths) -> ValueError:
-    return ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
-
-
 def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
@@ -205,8 +202,8 @@ class Trainer:
         self.config = config
         self.paths = RunPaths(Path(config.out_dir))
         self.verbose = verbose
-        if resume and latest_checkpoint(self.paths) is None:  # before the lock makes the folder
-            raise _no_checkpoint(self.paths)
+        if resume:  # before the lock makes the folder
+            resumable_checkpoint(self.paths)
         self.lock = RunLock(self.paths)  # before anything in the folder is read or written
         try:
             self._prepare(resume)
@@ -267,7 +264,7 @@ class Trainer:
                 )
             return None
         if checkpoint is None:
-            raise _no_checkpoint(paths)
+            checkpoint = resumable_checkpoint(paths)
         if paths.config.is_file():
             saved = to_dict(load_config(paths.config))
             new = to_dict(self.config)
