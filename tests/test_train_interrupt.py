@@ -18,7 +18,7 @@ import pytest
 from stable_baselines3 import SAC
 from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
-from train.training.artifacts import RunPaths, read_eval_rows
+from train.training.artifacts import RunPaths, check_unlocked, read_eval_rows
 from train.training.cli import main
 from train.training.config import load_config
 
@@ -58,8 +58,17 @@ def test_check_with_resume_prints_the_config_it_would_continue(
     from train.training.config import dump_config
 
     out = tmp_path / "run"
-    out.mkdir()
-    RunPaths(out).config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
+    with pytest.raises(SystemExit) as exit_:  # nothing to continue: the check says so, as the run would
+        main([str(SMOKE), "--out", str(out), "--resume", "--check"])
+    assert exit_.value.code == 2
+    paths = RunPaths(out)
+    assert (
+        _error_line(capsys)
+        == f"puma-train: error: --resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}"
+    )
+    paths.checkpoints.mkdir(parents=True)
+    paths.checkpoint(20).write_bytes(b"")  # only its name counts for the check
+    paths.config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
     assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=50"]) == 0
     printed = capsys.readouterr().out
     assert "total_steps: 1234" in printed and "eval_freq: 50" in printed
@@ -125,3 +134,80 @@ def test_seeds_refuse_a_seed_folder_in_use_before_any_seed_starts(
         line = _error_line(capsys)
     assert f"out_dir {str(out / 'seed_1')!r} is in use by another puma-train run (pid 4343)" in line
     assert not (out / "seed_0").exists()  # no seed was started
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [("file", "out_dir {out!r} is a file, not a folder; pass --out DIR for a folder"),
+     ("file/run", "out_dir {out!r}: cannot create the folder (Not a directory)")],
+)  # fmt: skip
+def test_an_out_dir_that_cannot_be_a_folder_gets_one_line(
+    tmp_path: Path, target: str, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file").write_text("not a folder\n", encoding="utf-8")
+    out = tmp_path / target
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(out), "-q"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys) == "puma-train: error: " + message.format(out=str(out))
+    with pytest.raises(SystemExit) as exit_:  # each seed's folder, before any seed starts
+        main([str(SMOKE), "--out", str(out), "-q", "--seeds", "0", "1"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys).endswith(f"{str(out / 'seed_0')!r}: cannot create the folder (Not a directory)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_second_interrupt_while_the_run_saves_waits_for_the_model(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import signal
+
+    from train.training import sac
+
+    original = sac.save_model
+
+    def impatient_save(model, path):  # the user presses Ctrl-C again as the interrupted run saves
+        os.kill(os.getpid(), signal.SIGINT)
+        return original(model, path)
+
+    interrupt_at(monkeypatch, 20)
+    monkeypatch.setattr(sac, "save_model", impatient_save)
+    assert main([str(SMOKE), *set_args(*TINY), "--out", str(tmp_path / "run"), "-q"]) == 130
+    assert "saving the checkpoint and model.zip" in capsys.readouterr().err
+    assert SAC.load(RunPaths(tmp_path / "run").model, device="cpu").num_timesteps == 20
+
+
+def test_ctrl_c_while_the_run_is_prepared_gets_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from train.training import sac
+
+    def interrupted(self):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sac.Trainer, "_make_model", interrupted)
+    out = tmp_path / "run"
+    assert main([str(SMOKE), "--out", str(out), "-q"]) == 130
+    assert _error_line(capsys) == f"puma-train: interrupted before the training began; nothing was trained in {out}"
+    check_unlocked(RunPaths(out))  # the folder was released
+
+
+def test_a_resume_drops_the_row_a_killed_run_left_half_written(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    assert main([str(SMOKE), *set_args(*TINY, "total_steps=20"), "--out", str(out), "-q"]) == 0
+    paths = RunPaths(out)
+    whole = paths.eval_csv.read_text(encoding="utf-8")
+    paths.eval_csv.write_text(whole + "40,31.2", encoding="utf-8")  # killed as it appended a row
+    with pytest.raises(ValueError, match=r"eval\.csv: line 3 is not a whole evaluation row of 8 numbers: '40,31.2'$"):
+        read_eval_rows(paths.eval_csv)
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=40", "-q"]) == 0
+    assert [row.timesteps for row in read_eval_rows(paths.eval_csv)] == [20, 40]
+
+    lines = paths.eval_csv.read_text(encoding="utf-8").splitlines()
+    paths.eval_csv.write_text("\n".join([lines[0], "20,abc", *lines[2:]]) + "\n", encoding="utf-8")
+    with pytest.raises(SystemExit) as exit_:  # a bad row elsewhere is not a torn last one: named, not dropped
+        main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=60", "-q"])
+    assert exit_.value.code == 2
+    assert _error_line(capsys).endswith("eval.csv: line 2 is not a whole evaluation row of 8 numbers: '20,abc'")

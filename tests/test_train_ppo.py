@@ -103,6 +103,20 @@ def test_resume_of_a_normalized_run_needs_its_statistics(tmp_path: Path, capsys)
     assert "no VecNormalize statistics beside" in capsys.readouterr().err
 
 
+def test_a_checkpoint_of_another_algorithm_is_refused_in_one_line(ppo_run: Path, tmp_path: Path, capsys) -> None:
+    import shutil
+
+    out = tmp_path / "run"  # a PPO run's checkpoints without its config.yaml, resumed with a SAC config
+    shutil.copytree(RunPaths(ppo_run).checkpoints, RunPaths(out).checkpoints)
+    with pytest.raises(SystemExit) as exit_:
+        main([str(ROOT / "configs" / "sac_smoke.yaml"), "--out", str(out), "--resume", "-q"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith(f"puma-train: error: --resume: {str(latest_checkpoint(RunPaths(out)).model)!r} does not load")
+    assert "as a SAC model of this config" in err
+
+
 def test_zero_initial_mean_starts_ppo_at_action_zero(tmp_path: Path) -> None:
     from train.training.sac import Trainer
 
@@ -119,6 +133,8 @@ def test_zero_initial_mean_starts_ppo_at_action_zero(tmp_path: Path) -> None:
     [
         ("ppo.batch_size=65", "ppo.batch_size must be at most ppo.n_steps * n_envs = 64 (one rollout), got 65"),
         ("ppo.batch_size=1", "ppo.batch_size must be a whole number >= 2, got 1"),
+        # SB3 would train a whole rollout (64 env steps here) for total_steps=10
+        ("total_steps=10", "total_steps must be at least ppo.n_steps * n_envs = 64 with PPO (one rollout), got 10"),
         ("ppo.gae_lambda=1.5", "ppo.gae_lambda must be a finite number in [0, 1], got 1.5"),
         ("ppo.target_kl=0", "ppo.target_kl must be a finite number > 0 or null, got 0.0"),
         ("ppo.clip_range=0", "ppo.clip_range must be a finite number > 0, got 0.0"),

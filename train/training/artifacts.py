@@ -152,7 +152,25 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
     return Checkpoint(steps, model, buffer if buffer.is_file() else None, stats if stats.is_file() else None)
 
 
+def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
+    """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none."""
+    checkpoint = latest_checkpoint(paths)
+    if checkpoint is None:
+        raise ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
+    return checkpoint
+
+
 # --- the run lock ----------------------------------------------------------------------------------
+
+
+def make_run_folder(paths: RunPaths) -> None:
+    """Create the run folder (and its parents); a ``ValueError`` naming it when it cannot be one."""
+    try:
+        paths.root.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ValueError(f"out_dir {str(paths.root)!r} is a file, not a folder; pass --out DIR for a folder") from None
+    except OSError as error:
+        raise ValueError(f"out_dir {str(paths.root)!r}: cannot create the folder ({error.strerror or error})") from None
 
 
 def _lock(paths: RunPaths, create: bool) -> int | None:
@@ -164,7 +182,7 @@ def _lock(paths: RunPaths, create: bool) -> int | None:
 
     try:
         fd = os.open(paths.lock, os.O_RDWR | (os.O_CREAT if create else 0), 0o644)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # no folder (yet), or a file in its place
         return None
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -187,7 +205,7 @@ class RunLock:
     (deleting it would let a run waiting on the old file and one on a new file both in)."""
 
     def __init__(self, paths: RunPaths) -> None:
-        paths.root.mkdir(parents=True, exist_ok=True)
+        make_run_folder(paths)
         self._fd = _lock(paths, create=True)
         if self._fd is not None:
             os.ftruncate(self._fd, 0)
@@ -249,16 +267,32 @@ def append_eval_row(path: Path, row: EvalRow) -> None:
         os.fsync(stream.fileno())
 
 
-def read_eval_rows(path: Path) -> list[EvalRow]:
-    """The rows of an evaluation CSV (empty if it does not exist)."""
+def read_eval_rows(path: Path, drop_torn_last: bool = False) -> list[EvalRow]:
+    """The rows of an evaluation CSV (empty if it does not exist); a ``ValueError`` naming the file
+    and line for a row that is not whole, except, with ``drop_torn_last``, the last one (what a run
+    killed while appending it leaves), which is left out."""
     if not path.is_file():
         return []
     with path.open(newline="", encoding="utf-8") as stream:
-        reader = csv.DictReader(stream)
-        names = tuple(reader.fieldnames or ())
+        reader = csv.reader(stream)
+        header = next(reader, [])
+        names = tuple(header)
         if names and names not in (EVAL_COLUMNS, _FIRST_EVAL_COLUMNS):
-            raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {reader.fieldnames}")
-        return [EvalRow(int(r["timesteps"]), *(float(r[c]) for c in names[1:])) for r in reader]
+            raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {header}")
+        lines = [cells for cells in reader if cells]  # blank lines are no rows
+    rows = []
+    for number, cells in enumerate(lines, start=2):
+        try:
+            if len(cells) != len(names):
+                raise ValueError(f"{len(cells)} cells")
+            rows.append(EvalRow(int(cells[0]), *(float(c) for c in cells[1:])))
+        except ValueError:
+            if drop_torn_last and number == len(lines) + 1:
+                break
+            raise ValueError(
+                f"{path}: line {number} is not a whole evaluation row of {len(names)} numbers: {','.join(cells)!r}"
+            ) from None
+    return rows
 
 
 def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:

@@ -27,13 +27,14 @@ from typing import NoReturn
 
 from puma_env.resources import configs_dir
 from puma_env.validation import whole_rule
-from train.training.artifacts import EVAL_COLUMNS
-from train.training.config import dump_config, load_config, reference, resumed_config
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
+from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 
 _OUTPUT_FOLDER = (
     "output folder: config.yaml (resolved config), model.zip (the model at the end, also after Ctrl-C), "
     "eval.csv (a row per evaluation; columns: {columns}), learning_curve.png, best/best_model.zip "
-    "(best evaluated return), checkpoints/, tb/ (TensorBoard: tensorboard --logdir DIR/tb), .lock "
+    "(best evaluated return), checkpoints/, tb/ (TensorBoard: tensorboard --logdir DIR/tb), vecnormalize.pkl "
+    "(with normalize: the VecNormalize statistics of model.zip, likewise in best/ and checkpoints/), .lock "
     "(held while a run uses the folder: a second puma-train on it stops with an error)."
 )
 
@@ -53,6 +54,9 @@ examples:
   puma-train configs/sac_torque.yaml --set total_steps=3000 --set sac.learning_rate=1e-4 --out /tmp/try
   puma-train configs/sac_torque.yaml --set total_steps=200000 --resume
 """
+
+
+JOBS = 2  # --seeds' runs at once by default: one per core of a 2-core machine
 
 
 def epilog() -> str:
@@ -99,12 +103,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="only validate the config, print it resolved (YAML) and exit (with --resume: the one it would continue)",
+        help="only validate the config, print it resolved (YAML) and exit (with --resume: the one it would continue; "
+        "with --seeds: each seed's, one YAML document each)",
     )
     parser.add_argument(
         "--seeds", type=int, nargs="+", metavar="S", help="train one run per seed, in OUT/seed_<S> (overrides seed)"
     )
-    parser.add_argument("--jobs", type=int, default=2, help="with --seeds: runs at once (default 2, one per core)")
+    parser.add_argument("--jobs", type=int, help=f"with --seeds: runs at once (default {JOBS}, one per core)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
     return parser
 
@@ -117,11 +122,28 @@ def shipped_configs() -> list[str]:
 def config_path(arg: str) -> Path:
     """``arg`` as a file when it is one, else the shipped config of that name (when there is one)."""
     path = Path(arg)
+    if not path.exists() and path.suffix in (".yaml", ".yml") and path.stem in shipped_configs():
+        raise ValueError(
+            f"{path}: no such file (here, in {str(Path.cwd())!r}); the package ships a config of that name: "
+            f"pass {path.stem!r} instead of the path to train it from any folder"
+        )
     if path.exists() or path.suffix:
         return path
     if arg in shipped_configs():
         return configs_dir() / f"{arg}.yaml"
     raise ValueError(f"config {arg!r} is neither a file nor a shipped config ({', '.join(shipped_configs())})")
+
+
+def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainConfig]:
+    """The config each seed of ``--seeds`` trains, resolved as its own run resolves it."""
+    from train.training.seeds import seed_runs
+
+    configs = []
+    for run in seed_runs(config.out_dir, args.seeds):
+        overrides = [*args.overrides, f"seed={run.seed}"]
+        seed_config = load_config(config_path(args.config), overrides, str(run.out_dir))
+        configs.append(resumed_config(seed_config, overrides) if args.resume else seed_config)
+    return configs
 
 
 def _fail(error: Exception) -> NoReturn:
@@ -133,14 +155,19 @@ def _fail(error: Exception) -> NoReturn:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns 0 when done, 130 when interrupted; exits 2 on a bad config."""
     args = build_parser().parse_args(argv)
+    if args.jobs is not None and args.seeds is None:
+        _fail(ValueError(f"--jobs {args.jobs} needs --seeds: it is how many seeds train at once"))
+    args.jobs = JOBS if args.jobs is None else args.jobs
     try:
         config = load_config(config_path(args.config), args.overrides, args.out)
         if args.resume and args.seeds is None:  # each seed's own run resolves its folder's config
             config = resumed_config(config, args.overrides)
+            resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
+        checked = _seed_configs(args, config) if args.check and args.seeds is not None else [config]
     except ValueError as error:
         _fail(error)
     if args.check:
-        print(dump_config(config), end="")
+        print("---\n".join(dump_config(c) for c in checked), end="")
         return 0
     if args.seeds is not None:
         from train.training.seeds import check_seed_folders, run_seeds, seed_runs
@@ -149,10 +176,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             runs = seed_runs(config.out_dir, args.seeds)
             if args.jobs < 1:
                 raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
-            check_seed_folders(runs)
+            fresh = check_seed_folders(runs, args.resume)
         except ValueError as error:
             _fail(error)
-        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs)
+        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
 
     from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
 
@@ -160,6 +187,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
     except ValueError as error:
         _fail(error)
+    except KeyboardInterrupt:  # Ctrl-C while the envs and the model are built: nothing trained, nothing to save
+        print(f"puma-train: interrupted before the training began; nothing was trained in {config.out_dir}",
+              file=sys.stderr)  # fmt: skip
+        return 130
     try:
         result = trainer.run()
     finally:

@@ -65,6 +65,16 @@ def _check_range(name: str, value: tuple[float, float] | None, strict: bool = Fa
         fail(name, range_rule(strict), list(value))
 
 
+MAX_SEED = 2**32 - 1  # NumPy's legacy seeding (np.random.seed, which SB3 calls) takes no larger seed
+
+
+def check_seed(name: str, seed: int) -> None:
+    """``ValueError`` unless 0 <= ``seed`` <= ``MAX_SEED``."""
+    _at_least(name, seed, 0)
+    if seed > MAX_SEED:
+        fail(name, f"a whole number <= {MAX_SEED} (NumPy's largest seed)", seed)
+
+
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
 
 
@@ -235,7 +245,7 @@ class SACConfig(Section):
                 return
             initial = value.removeprefix("auto_") if value.startswith("auto_") else None
             try:
-                ok = initial is not None and float(initial) > 0
+                ok = initial is not None and 0 < float(initial) < float("inf")  # SB3 reads it with float()
             except ValueError:
                 ok = False
             if not ok:
@@ -344,12 +354,14 @@ class TrainConfig(Section):
             fail("max_minutes", f"{POSITIVE} or null", self.max_minutes)
         for name in ("total_steps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
             _at_least(name, getattr(self, name), 1)
-        _at_least("seed", self.seed, 0)
+        check_seed("seed", self.seed)
         if not self.out_dir.strip():
             fail("out_dir", "a non-empty folder name", self.out_dir)
         rollout = self.ppo.n_steps * self.n_envs
         if self.algorithm == "ppo" and self.ppo.batch_size > rollout:
             fail("ppo.batch_size", f"at most ppo.n_steps * n_envs = {rollout} (one rollout)", self.ppo.batch_size)
+        if self.algorithm == "ppo" and self.total_steps < rollout:  # SB3's PPO collects whole rollouts
+            fail("total_steps", f"at least ppo.n_steps * n_envs = {rollout} with PPO (one rollout)", self.total_steps)
 
 
 # --- YAML files and overrides ---------------------------------------------------------------------
@@ -371,7 +383,11 @@ def resumed_config(config: TrainConfig, overrides: Sequence[str] = ()) -> TrainC
     saved = RunPaths(Path(config.out_dir)).config
     if not saved.is_file():
         return config
-    return load_config(saved, overrides, out_dir=config.out_dir)
+    try:
+        return load_config(saved, overrides, out_dir=config.out_dir)
+    except ValueError as error:  # the command's own file and overrides were valid: name the folder's file
+        message = str(error)
+        raise ValueError(message if message.startswith(str(saved)) else f"{saved}: {message}") from None
 
 
 def dump_config(config: TrainConfig) -> str:
