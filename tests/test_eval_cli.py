@@ -14,6 +14,7 @@ import pytest
 from train.evaluation import cli as evaluate
 from train.evaluation import video as video_module
 from train.evaluation.progress import Progress
+from train.evaluation.scenarios import SCENARIOS
 from train.evaluation.summary import format_summary
 
 QUICK = ["--scenarios", "circle", "--no-progress"]
@@ -193,6 +194,24 @@ def test_a_relative_video_path_lies_in_the_output_folder(tmp_path, capsys, monke
     assert code == 0 and (out / "v.gif").is_file() and not (tmp_path / "v.gif").exists()
     assert re.search(rf"wrote 4 files in [\d.]+ s to {re.escape(str(out))}:\n  .*v\.gif\n", stdout)
     assert video_module.VIDEO_FPS == 25
+
+
+def test_the_video_of_a_path_set_films_its_first_path(tmp_path, capsys, monkeypatch):
+    filmed = []
+
+    def fake_video(path, spec, scenario, seed, model=None, progress=None):
+        filmed.append(scenario)
+        return path
+
+    monkeypatch.setattr(evaluate, "write_video", fake_video)
+    monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
+    monkeypatch.setattr(evaluate, "evaluate", lambda *args, **kwargs: ([], {}))
+    monkeypatch.setattr(evaluate, "write_scorecard", lambda out, records: {})
+    monkeypatch.setattr(evaluate, "format_summary", lambda records, scorecard: "")
+    argv = ["--controllers", "osc", "--scenarios", "unseen_paths", "--no-figures", "--no-progress", "--video", "v.gif"]
+    assert run([*argv, "--out", str(tmp_path / "out")], capsys)[0] == 0
+    (first, *_) = SCENARIOS["unseen_paths"].path_scenarios()
+    assert [s.env_kwargs["trajectory"] for s in filmed] == [first.env_kwargs["trajectory"]]  # not C4
 
 
 def test_a_broken_trajectory_file_names_the_file_and_line(tmp_path, capsys):

@@ -100,7 +100,7 @@ def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones
     chosen, _ = select_controllers(["osc@pumasim", "osc"], [], [], True)
     assert [s.name for s in chosen] == ["osc@pumasim", "osc"]
     for bad, message in (("osc@puma", "robot model must be one of"),
-                         ("sac_torque@pumasim", "needs a baseline or learned policy NAME")):  # fmt: skip
+                         ("sac_torque@pumasim", "NAME sac_torque is no baseline or learned policy")):  # fmt: skip
         with pytest.raises(UsageError, match=message):
             select_controllers([bad], [], [], True)  # no learned policy given: sac_torque is unknown
 

@@ -24,9 +24,8 @@ import os
 import sys
 import textwrap
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import replace
-from datetime import datetime
 from pathlib import Path
 
 from puma_env.validation import whole_rule
@@ -34,6 +33,7 @@ from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
 from train.evaluation.progress import Progress
+from train.evaluation.run_folder import output_folder, video_target
 from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENARIOS, Scenario
 from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.specs import (
@@ -41,6 +41,7 @@ from train.evaluation.specs import (
     DEFAULT_RUN_SCENARIOS,
     MODEL_SEPARATOR,
     POLICIES_DIR,
+    SHIPPED_POLICIES,
     ControllerSpec,
     UsageError,
     discover_policies,
@@ -51,7 +52,7 @@ from train.evaluation.specs import (
 )
 from train.evaluation.summary import WIDTH, format_summary
 from train.evaluation.user_controllers import is_user_controller, user_spec
-from train.evaluation.video import check_video_path, write_video
+from train.evaluation.video import check_video_path, video_scenario, write_video
 
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
@@ -156,6 +157,12 @@ def _names(values: Sequence[str] | None) -> list[str] | None:
     return [n.strip() for v in values for n in v.split(",") if n.strip()]
 
 
+def _hinted(unknown: Sequence[str], other: Iterable[str], flag: str) -> str:
+    """The unknown names, each that names the other kind of thing with the flag that takes it."""
+    kind = flag.removeprefix("--").removesuffix("s")
+    return ", ".join(f"{n} (a {kind}: {flag} {n})" if n in other else n for n in unknown)
+
+
 def select_controllers(
     names: Sequence[str] | None, shipped: Sequence[ControllerSpec], extra: Sequence[ControllerSpec], has_sb3: bool
 ) -> tuple[list[ControllerSpec], list[str]]:
@@ -174,11 +181,14 @@ def select_controllers(
                 available[name] = user_spec(name)
             elif MODEL_SEPARATOR in name and name not in available:
                 available[name] = model_spec(name, available)
+        if not names:
+            raise UsageError("--controllers names no controller")
         unknown = [n for n in names if n not in available]
         if unknown:
-            raise UsageError(f"unknown controller(s) {', '.join(unknown)}; valid: {', '.join(available)}")
+            listed = _hinted(unknown, SCENARIOS, "--scenarios")
+            raise UsageError(f"unknown controller(s) {listed}; valid: {', '.join(available)}")
         chosen = [available[n] for n in dict.fromkeys(names)]
-        chosen += [s for s in extra if s not in chosen]  # --sac models are always run
+        chosen += [s for k, s in enumerate(extra) if s not in chosen and s not in extra[:k]]  # --sac: always run
     notes = []
     if not has_sb3 and any(s.kind == "sac" for s in chosen):
         skipped = ", ".join(s.name for s in chosen if s.kind == "sac")
@@ -211,25 +221,15 @@ def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenari
 def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
     if names is None:
         return [SCENARIOS[n] for n in DEFAULT_SCENARIOS]
-    if names == ["all"]:
+    if not names:
+        raise UsageError("--scenarios names no scenario")
+    if "all" in names:  # every scenario, whatever else is named
         return list(SCENARIOS.values())
     unknown = [n for n in names if n not in SCENARIOS]
     if unknown:
-        raise UsageError(f"unknown scenario(s) {', '.join(unknown)}; valid: {', '.join(SCENARIO_NAMES)}, all")
+        listed = _hinted(unknown, [*BASELINES, *SHIPPED_POLICIES], "--controllers")
+        raise UsageError(f"unknown scenario(s) {listed}; valid: {', '.join(SCENARIO_NAMES)}, all")
     return [SCENARIOS[n] for n in dict.fromkeys(names)]
-
-
-def fresh_out_dir(root: Path = Path("runs")) -> Path:
-    """runs/eval-YYYYmmdd-HHMMSS, with a -2, -3 ... suffix if that folder exists (never reused)."""
-    stem = f"eval-{datetime.now():%Y%m%d-%H%M%S}"
-    for k in range(1, 1000):
-        candidate = root / (stem if k == 1 else f"{stem}-{k}")
-        try:
-            candidate.mkdir(parents=True, exist_ok=False)
-            return candidate
-        except FileExistsError:
-            continue
-    raise RuntimeError(f"could not create a fresh folder {root / stem}-N")
 
 
 @contextlib.contextmanager
@@ -240,27 +240,6 @@ def _stdout_to_stderr(enabled: bool) -> Iterator[None]:
         return
     with contextlib.redirect_stdout(sys.stderr):
         yield
-
-
-def output_folder(out: Path | None) -> Path:
-    """The run's folder: ``out`` (made when missing; an existing folder is written into) or a fresh
-    ``runs/eval-...``; a path that names a file, or lies under one, is a ``UsageError``."""
-    if out is None:
-        return fresh_out_dir()
-    for place in (out, *out.parents):
-        if place.exists() and not place.is_dir():
-            where = "is a file" if place == out else f"lies under {place}, which is a file"
-            raise UsageError(f"--out {out}: {where}; give a folder (it is made when missing)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UsageError(f"--out {out}: cannot make the folder ({error.strerror or error})") from None
-    return out
-
-
-def video_target(video: Path, out: Path) -> Path:
-    """Where ``--video`` goes: a relative path lies in the run's folder, as every file of the run."""
-    return video if video.is_absolute() else out / video
 
 
 def draws_lab_figures(args: argparse.Namespace) -> bool:
@@ -304,18 +283,20 @@ def _main(argv: Sequence[str] | None) -> int:
         if figures and importlib.util.find_spec("matplotlib") is None:
             notes.append("matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures")
             figures = False
-        out = output_folder(args.out)
+        folder = output_folder(args.out)
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2
     for note in [*discovery_notes, *notes]:
         say(note)
+    out = folder.path
     for spec in specs:
         if spec.kind == "sac":
             say(f"learned policy {spec.describe()}")
 
     start = time.perf_counter()
     progress = Progress(enabled=not args.no_progress)
+    written: list[Path] = []
     try:
         with _stdout_to_stderr(args.json), progress:
             if specs and any(s.kind == "sac" for s in specs):
@@ -323,17 +304,23 @@ def _main(argv: Sequence[str] | None) -> int:
 
                 torch.set_num_threads(1)  # one small MLP per step: threads only add overhead here
             records, logs = evaluate(specs, scenarios, seeds, progress=progress)
-            written = list(write_scorecard(out, records).values())
+            written += write_scorecard(out, records).values()
             if figures:
                 written += draw_figures(out, specs, scenarios, seeds[0], logs, draws_lab_figures(args), progress)
             if args.video is not None:
                 video_spec = next((s for s in specs if s.name == "osc"), specs[0])
                 model = load_sac(video_spec) if video_spec.kind == "sac" else None
                 target = video_target(args.video, out)
-                written.append(write_video(target, video_spec, scenarios[0], seeds[0], model, progress))
-    except UsageError as error:  # a user's controller that breaks the protocol
-        print(f"puma-eval: error: {error}", file=sys.stderr)
+                written.append(write_video(target, video_spec, video_scenario(scenarios[0]), seeds[0], model, progress))
+    except (UsageError, OSError) as error:  # a user's controller that breaks the protocol; a write that fails
+        folder.remove_if_empty()
+        print(f"puma-eval: error: {folder.describe(error)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        folder.remove_if_empty()
+        kept = f"wrote {', '.join(p.name for p in written)} to {out} before" if written else "nothing written"
+        print(f"puma-eval: interrupted; {kept}", file=sys.stderr)
+        return 130
     elapsed = time.perf_counter() - start
     scorecard = out / "scorecard.md"
     if args.json:

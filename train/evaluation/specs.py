@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import zipfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -110,9 +111,12 @@ def model_spec(name: str, learned: Mapping[str, ControllerSpec] = MappingProxyTy
     or model."""
     base, model = on_model(name)
     policy = learned.get(base)
-    if (base not in BASELINES and (policy is None or policy.kind != "sac")) or not model:
+    if base not in BASELINES and (policy is None or policy.kind != "sac"):
         names = ", ".join([*BASELINES, *(n for n, s in learned.items() if s.kind == "sac")])
-        raise UsageError(f"controller {name}: NAME@MODEL needs a baseline or learned policy NAME ({names}) and a MODEL")
+        what = f"NAME {base} is no baseline or learned policy" if base else "no NAME before '@'"
+        raise UsageError(f"controller {name}: {what}; NAME@MODEL takes one of {names}")
+    if not model:
+        raise UsageError(f"controller {name}: no MODEL after '@'; NAME@MODEL takes seed, pumasim or a model file")
     try:
         load_robot_model(model)
     except ValueError as error:
@@ -213,6 +217,8 @@ def model_file(model_path: str | os.PathLike[str]) -> Path:
         raise UsageError(f"--sac {model_path}: the folder holds no model.zip{hint}")
     if not path.is_file():
         raise UsageError(f"--sac {model_path}: no such model file or run folder (expected a SB3 model.zip)")
+    if not zipfile.is_zipfile(path):
+        raise UsageError(f"--sac {model_path}: not a SB3 model.zip (not a zip archive)")
     return path
 
 
@@ -253,4 +259,9 @@ def load_sac(spec: ControllerSpec) -> Any:
     on observations normalized as in its training when it was (``normalization_file``)."""
     if spec.path is None:
         raise ValueError(f"controller {spec.name!r} has no model file")
-    return load_policy(spec.algorithm, spec.path, normalization_file(spec.path))
+    try:
+        return load_policy(spec.algorithm, spec.path, normalization_file(spec.path))
+    except Exception as error:  # SB3 raises what the file's contents make it raise: one line for it
+        what = f"{type(error).__name__}: {' '.join(str(error).split())}"
+        loaded = f"cannot load it as a {spec.algorithm.upper()} model ({what})"
+        raise UsageError(f"{spec.name} ({shown_path(spec.path)}): {loaded}") from None

@@ -100,15 +100,14 @@ class CheckedController:
             if not callable(getattr(controller, method, None)):
                 kind = type(controller).__name__
                 raise UsageError(f"controller {name}: a {kind} has no {method}(); the protocol is {PROTOCOL}")
-        self._shape: tuple[int, int] | None = None
+        if hasattr(controller, "fallback"):  # optional: where the last call's torque was a fallback
+            self.fallback = np.zeros(0, dtype=bool)
 
     def reset(self, trajectories: Sequence[Any], env_ids: Any = None) -> None:
         try:
             self.controller.reset(trajectories, env_ids)
         except Exception as error:
             raise UsageError(f"controller {self.name}: reset(trajectories, env_ids) raised {_what(error)}") from None
-        if env_ids is None:
-            self._shape = (len(trajectories), 3)
 
     def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         try:
@@ -118,7 +117,10 @@ class CheckedController:
         return self._checked(tau, q)
 
     def _checked(self, tau: Any, q: np.ndarray) -> np.ndarray:
-        """``tau`` as an (N, 3) array of finite torques, or one UsageError naming what is wrong."""
+        """``tau`` as an (N, 3) array of finite torques (and the ``fallback`` flags, when the
+        controller has them, as (N,) bools), or one UsageError naming what is wrong."""
+        if tau is None:
+            raise UsageError(f"controller {self.name}: returned None, not torques")
         try:
             tau = np.asarray(tau, dtype=float)
         except (TypeError, ValueError):
@@ -130,6 +132,12 @@ class CheckedController:
         if not np.isfinite(tau).all():
             row = int(np.argmin(np.isfinite(tau).all(axis=-1))) if tau.ndim == 2 else 0
             raise UsageError(f"controller {self.name}: returned non-finite torques {tau[row].tolist()} (env {row})")
+        if hasattr(self, "fallback"):
+            fallback = np.asarray(getattr(self.controller, "fallback", False), dtype=bool)
+            if fallback.shape != expected[:1]:
+                shapes = f"fallback of shape {fallback.shape}, expected {expected[:1]} (bool)"
+                raise UsageError(f"controller {self.name}: {shapes}")
+            self.fallback = fallback
         return tau
 
     @property

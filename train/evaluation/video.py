@@ -37,6 +37,11 @@ def check_video_path(path: Path) -> str:
     return suffix
 
 
+def video_scenario(scenario: Scenario) -> Scenario:
+    """What ``--video`` films of a scenario: the scenario, or a path set's first path."""
+    return (scenario.path_scenarios() or (scenario,))[0]
+
+
 def write_video(
     path: Path, spec: ControllerSpec, scenario: Scenario, seed: int, model: Any = None, progress: Progress | None = None
 ) -> Path:

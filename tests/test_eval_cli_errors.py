@@ -1,0 +1,160 @@
+"""puma-eval's bad inputs a new user meets, each one line on stderr and nothing left behind: a file
+that is no model, an output folder it cannot write, a run that fails or is interrupted after the
+folder was made, names that select nothing, and the protocol's optional ``fallback``."""
+
+from __future__ import annotations
+
+import json
+import re
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from puma_env.trajectories import preset
+from train.evaluation import cli as evaluate
+from train.evaluation.specs import POLICIES_DIR, UsageError, sac_spec
+from train.evaluation.user_controllers import user_spec
+
+QUICK = ["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--no-figures"]
+FALLBACK = """
+import numpy as np
+from controllers import make_controller
+
+
+class EveryStepAFallback:
+    '''OSC that says each torque was a fallback: the scorecard counts every step.'''
+
+    def __init__(self):
+        self.osc = make_controller("osc")
+        self.fallback = np.zeros(0, dtype=bool)  # the attribute says: this controller has fallbacks
+
+    def reset(self, trajectories, env_ids=None):
+        self.osc.reset(trajectories, env_ids)
+
+    def __call__(self, t, q, dq):
+        self.fallback = np.ones(len(t), dtype=bool)
+        return self.osc(t, q, dq)
+
+
+class WrongFallback(EveryStepAFallback):
+    def __call__(self, t, q, dq):
+        tau = super().__call__(t, q, dq)
+        self.fallback = np.ones(len(t) + 4, dtype=bool)
+        return tau
+
+
+class ReturnsNone(EveryStepAFallback):
+    def __call__(self, t, q, dq):
+        super().__call__(t, q, dq)
+"""
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    code = evaluate.main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_a_sac_file_that_is_no_model_is_one_line_before_anything_runs(tmp_path, capsys):
+    not_a_model = tmp_path / "notes.txt"
+    not_a_model.write_text("not a zip")
+    out = tmp_path / "out"
+    code, _, err = run(["--sac", str(not_a_model), *QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: --sac {not_a_model}: not a SB3 model.zip (not a zip archive)\n"
+    assert not out.exists()
+
+
+def test_the_same_model_given_twice_is_scored_once():
+    policy = POLICIES_DIR / "sac_torque"
+    twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file
+    chosen, _ = evaluate.select_controllers(["osc"], [], twice, True)
+    assert [s.name for s in chosen] == ["osc", "sac_torque"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a folder no one can write into: /proc")
+def test_an_output_folder_it_cannot_write_into_is_one_line_before_anything_runs(capsys, monkeypatch):
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    code, _, err = run([*QUICK, "--out", "/proc"], capsys)
+    assert code == 2 and not ran
+    assert err.startswith("puma-eval: error: --out /proc: cannot write into the folder (") and err.count("\n") == 1
+
+
+def test_a_write_that_fails_during_the_run_is_one_line(tmp_path, capsys, monkeypatch):
+    def disk_full(folder, records):
+        raise OSError(28, "No space left on device", str(Path(folder) / ".scorecard.json.x.tmp"))
+
+    monkeypatch.setattr(evaluate, "write_scorecard", disk_full)
+    out = tmp_path / "out"
+    code, _, err = run([*QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: cannot write into {out} (No space left on device)\n"
+    assert not out.exists()  # the folder this run made, empty, is gone again
+
+
+def test_a_run_that_fails_leaves_no_empty_folder_behind(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fb_ctrl.py").write_text(textwrap.dedent(FALLBACK))
+    argv = ["--controllers", "fb_ctrl:ReturnsNone", "--scenarios", "circle", "--no-progress"]
+    code, _, err = run(argv, capsys)  # the default folder: runs/eval-...
+    assert code == 2 and err == "puma-eval: error: controller fb_ctrl:ReturnsNone: returned None, not torques\n"
+    assert not (tmp_path / "runs").exists()
+    kept = tmp_path / "kept"
+    (kept / "old").mkdir(parents=True)  # a folder the user made is left as it was
+    assert run([*argv, "--out", str(kept / "new" / "deeper")], capsys)[0] == 2
+    assert sorted(p.name for p in kept.iterdir()) == ["old"]
+    assert run([*argv, "--out", str(kept)], capsys)[0] == 2 and kept.is_dir()
+
+
+def test_an_interrupted_run_is_one_line_and_exit_130(tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(evaluate, "evaluate", interrupted)
+    out = tmp_path / "out"
+    code, _, err = run([*QUICK, "--out", str(out)], capsys)
+    assert code == 130 and err == "puma-eval: interrupted; nothing written\n"
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--scenarios", ","], "--scenarios names no scenario"),
+        (["--controllers", ","], "--controllers names no controller"),
+        (["--controllers", "nominal"], "unknown controller(s) nominal (a scenario: --scenarios nominal); valid: "),
+        (["--scenarios", "osc"], "unknown scenario(s) osc (a controller: --controllers osc); valid: "),
+        (["--controllers", "nosuch@pumasim"], "controller nosuch@pumasim: NAME nosuch is no baseline or learned "
+         "policy; NAME@MODEL takes one of osc, "),
+        (["--controllers", "osc@"], "controller osc@: no MODEL after '@'; NAME@MODEL takes seed, pumasim or a "
+         "model file"),
+    ],
+)  # fmt: skip
+def test_names_that_select_nothing_say_so(argv, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, err = run([*argv, "--out", str(out)], capsys)
+    assert code == 2 and err.startswith(f"puma-eval: error: {message}") and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_all_with_other_scenario_names_is_every_scenario(tmp_path, capsys):
+    assert evaluate.select_scenarios(["all", "nominal"]) == evaluate.select_scenarios(["all"])
+
+
+def test_a_user_controllers_fallback_is_counted_and_checked(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fb_ctrl.py").write_text(textwrap.dedent(FALLBACK))
+    argv = ["--scenarios", "circle", "--no-progress", "--no-figures", "--json", "--out", str(tmp_path / "out")]
+    for controllers in (["fb_ctrl:EveryStepAFallback"], ["osc", "fb_ctrl:EveryStepAFallback"]):  # alone, shared
+        code, stdout, _ = run(["--controllers", *controllers, *argv], capsys)
+        assert code == 0
+        counted = {r["controller"]: r.get("solver_fallbacks") for r in json.loads(stdout)}
+        assert counted["fb_ctrl:EveryStepAFallback"] == 500 and counted.get("osc") is None
+    wrong = user_spec("fb_ctrl:WrongFallback").build()
+    wrong.reset([preset("circle")])
+    message = "controller fb_ctrl:WrongFallback: fallback of shape (5,), expected (1,) (bool)"
+    with pytest.raises(UsageError, match=re.escape(message)):
+        wrong(np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)))
