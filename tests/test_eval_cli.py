@@ -55,6 +55,9 @@ class WrongShape:
         return q[:, :2]
 
 
+GAIN = 3
+
+
 class Raises:
     def reset(self, trajectories, env_ids=None):
         pass
@@ -118,6 +121,7 @@ def test_a_controller_that_takes_the_tip_gets_the_trackers_tip(user_module, caps
         ("my_ctrl:WrongShape", "controller my_ctrl:WrongShape: returned torques of shape (1, 2), expected (1, 3) [Nm]"),
         ("my_ctrl:Raises", "controller my_ctrl:Raises: calling it with t, q, dq raised KeyError: 'gain'"),
         ("my_ctrl:Absent", "controller my_ctrl:Absent: my_ctrl has no attribute 'Absent'"),
+        ("my_ctrl:GAIN", "controller my_ctrl:GAIN: GAIN is not a class or factory (type int)"),
         ("no_such_module:X", "controller no_such_module:X: no module 'no_such_module' in the current folder or on "
          "PYTHONPATH"),
         ("missing.py:X", "controller missing.py:X: no such file missing.py"),
@@ -229,6 +233,37 @@ def test_the_help_states_no_run_time_it_has_not_measured(capsys):
     text = capsys.readouterr().out
     assert "about a minute" not in text and "python -m benchmarks --only eval" in text
     assert "MODULE:ATTR" in text and "--figures" in text
+
+
+def test_the_help_keeps_each_scenario_name_apart_from_its_description(capsys):
+    with pytest.raises(SystemExit):
+        evaluate.main(["--help"])
+    text = capsys.readouterr().out
+    for name, scenario in SCENARIOS.items():
+        assert re.search(rf"^  {name} {{2,}}{re.escape(scenario.description)}$", text, re.MULTILINE), name
+
+
+def test_the_progress_names_the_policies_a_second_process_plays(monkeypatch):
+    from train.evaluation import episodes
+    from train.evaluation.specs import ControllerSpec
+
+    class Labels:
+        def __init__(self):
+            self.labels = []
+
+        def task(self, label, total=None, unit="step"):
+            self.labels.append(label)
+
+        def update(self, n=1):
+            pass
+
+    monkeypatch.setattr(episodes, "play", lambda group, runs, model=None, progress=None: {})
+    monkeypatch.setattr(episodes, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec("osc")], [0, 1], None), ([ControllerSpec("sac_torque", "sac")], [0, 1], None)]
+    runs = [(0, None, episodes.Run(SCENARIOS["circle"], seed)) for seed in (0, 1)]
+    progress = Labels()
+    episodes.play_jobs(jobs, runs, progress)  # type: ignore[arg-type]
+    assert progress.labels == ["batch 1/2 (osc): 2 episodes", "batch 2/2 (sac_torque, in a second process)"]
 
 
 def test_progress_is_off_when_stderr_is_not_a_terminal(tmp_path):

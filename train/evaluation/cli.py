@@ -61,7 +61,8 @@ def _epilog(shipped: Sequence[ControllerSpec]) -> str:
     lines = ["controllers:", f"  baselines: {', '.join(BASELINES)}", f"  learned policies (SAC, PPO): {sac}"]
     lines += ["  on a robot model: NAME@MODEL, MODEL seed, pumasim or a model file (osc@pumasim, ppo_torque@pumasim)"]
     lines += ["  your own: MODULE:ATTR or path/to/file.py:ATTR (train/evaluation/user_controllers.py)", "scenarios:"]
-    lines += [f"  {s.name:<13} {s.description}" for s in SCENARIOS.values()]
+    width = max(len(name) for name in SCENARIOS)
+    lines += [f"  {s.name:<{width}}  {s.description}" for s in SCENARIOS.values()]
     lines += [
         f"default: all controllers on {', '.join(DEFAULT_SCENARIOS)}, seed 0, and the lab's figures;",
         f"  {only} (everywhere with --controllers NAME)",

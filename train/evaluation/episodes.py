@@ -282,8 +282,7 @@ def scenario_runs(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> list[t
 
 def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSpec]]:
     """The specs that step in one batch: every analytic and user controller acts on the same env
-    (torque mode, the scenario's settings), so they share one; each learned policy has its own
-    (its observation and action mode)."""
+    (torque mode, the scenario's settings), so they share one; each learned policy has its own."""
     groups: dict[tuple[str, ...] | None, list[ControllerSpec]] = {}
     for spec in specs:  # those that play only some scenarios step apart
         if spec.kind != "sac":
@@ -322,10 +321,9 @@ def _play_forked(k: int) -> dict[str, list[EpisodeLog]]:
 
 
 def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
-    """Every job's logs (``play``), in order. With two cores or more the first job (the shared
-    batch of the analytic controllers, the largest) plays here while one forked worker process
-    plays the others (the learned policies), so the one's Python runs while the other's physics
-    does; each batch is the same batch either way, so the logs are too."""
+    """Every job's logs (``play``), in order. With two cores or more the first job (the analytic
+    controllers' shared batch, the largest) plays here while one forked worker plays the others (the
+    learned policies), so the one's Python runs while the other's physics does; the logs are the same."""
     batches = [(group, [runs[i][2] for i in indices], model) for group, indices, model in jobs]
 
     def here(k: int) -> dict[str, list[EpisodeLog]]:
@@ -343,7 +341,9 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
             futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
             first = here(0)
-            progress.task(f"batches 2-{len(batches)} (learned policies, in a second process)", len(futures), "batch")
+            which = "batch 2/2" if len(batches) == 2 else f"batches 2-{len(batches)}"
+            forked = ", ".join(spec.name for group, _, _ in batches[1:] for spec in group)
+            progress.task(f"{which} ({forked}, in a second process)", len(futures), "batch")
             rest = []
             for future in futures:
                 rest.append(future.result())

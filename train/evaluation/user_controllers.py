@@ -86,7 +86,7 @@ def load_factory(name: str) -> Callable[[], Any]:
     if factory is None:
         raise UsageError(f"controller {name}: {where} has no attribute {attr!r}")
     if not callable(factory):
-        raise UsageError(f"controller {name}: {attr} is a {type(factory).__name__}, not a class or factory")
+        raise UsageError(f"controller {name}: {attr} is not a class or factory (type {type(factory).__name__})")
     return factory
 
 
