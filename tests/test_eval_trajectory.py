@@ -81,3 +81,17 @@ def test_bad_trajectory_arguments_exit_2(argv, message, tmp_path, capsys):
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not (tmp_path / "never").exists()
+
+
+def test_the_row_name_the_docs_show_is_the_one_a_run_gives(monkeypatch):
+    from pathlib import Path
+
+    from train.evaluation.custom_scenarios import PlantOptions, compose
+
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root)  # where the docs' command runs
+    command = Path("docs/examples/eval_custom.sh").read_text().splitlines()[0].split()
+    assert command[:3] == ["puma-eval", "--trajectory", "configs/trajectories/word.yaml"]
+    payload = float(command[command.index("--payload") + 1])
+    (row, *_) = compose([], [command[2]], PlantOptions(payload=payload))
+    assert f"(`{row.name}`)" in " ".join(Path("docs/benchmark-your-controller.md").read_text().split())
