@@ -67,6 +67,16 @@ def test_a_sac_file_that_is_no_model_is_one_line_before_anything_runs(tmp_path, 
     assert not out.exists()
 
 
+def test_a_folder_of_models_not_named_model_zip_names_them(tmp_path, capsys):
+    best = tmp_path / "runs" / "smoke" / "best"  # what puma-train writes beside its model.zip
+    best.mkdir(parents=True)
+    (best / "best_model.zip").write_bytes(b"")
+    code, _, err = run(["--sac", str(best), *QUICK, "--out", str(tmp_path / "out")], capsys)
+    assert code == 2
+    hint = "give one of its models as the file: best_model.zip"
+    assert err == f"puma-eval: error: --sac {best}: the folder holds no model.zip; {hint}\n"
+
+
 def test_the_same_model_given_twice_is_scored_once():
     policy = POLICIES_DIR / "sac_torque"
     twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file

@@ -213,7 +213,9 @@ def model_file(model_path: str | os.PathLike[str]) -> Path:
         if (path / "model.zip").is_file():
             return path / "model.zip"
         seeds = sorted(p.parent.name for p in path.glob("seed_*/model.zip"))
+        zips = sorted(p.name for p in path.glob("*.zip"))  # best/best_model.zip, checkpoints/sac_<N>_steps.zip
         hint = f"; its seed runs have one: {', '.join(seeds)}" if seeds else ""
+        hint += f"; give one of its models as the file: {', '.join(zips)}" if zips else ""
         raise UsageError(f"--sac {model_path}: the folder holds no model.zip{hint}")
     if not path.is_file():
         raise UsageError(f"--sac {model_path}: no such model file or run folder (expected a SB3 model.zip)")
