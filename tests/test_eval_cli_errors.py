@@ -137,6 +137,8 @@ def test_an_interrupted_run_is_one_line_and_exit_130(tmp_path, capsys, monkeypat
         (["--controllers", ","], "--controllers names no controller"),
         (["--controllers", "nominal"], "unknown controller(s) nominal (a scenario: --scenarios nominal); valid: "),
         (["--scenarios", "osc"], "unknown scenario(s) osc (a controller: --controllers osc); valid: "),
+        (["--controllers", "OSC", "oscc"], "unknown controller(s) OSC (did you mean osc?), oscc (did you mean osc?); "),
+        (["--scenarios", "nominl"], "unknown scenario(s) nominl (did you mean nominal?); valid: nominal, "),
         (["--controllers", "nosuch@pumasim"], "controller nosuch@pumasim: NAME nosuch is no baseline or learned "
          "policy; NAME@MODEL takes one of osc, "),
         (["--controllers", "osc@"], "controller osc@: no MODEL after '@'; NAME@MODEL takes seed, pumasim or a "

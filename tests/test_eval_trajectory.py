@@ -71,12 +71,15 @@ def test_a_path_infeasible_on_the_chosen_plant_is_refused(tmp_path, capsys):
         (["--trajectory", "moon"], f"--trajectory moon: neither a trajectory config file (.yaml) nor a preset "
          f"({', '.join(PRESET_NAMES)})"),
         (["--trajectory", "absent.yaml"], "--trajectory absent.yaml: cannot read it (No such file or directory)"),
+        (["--trajectory", "EMPTY"], "the file is empty; expected a trajectory config mapping"),
         (["--trajectory", "word", "--scenarios", "word"], "scenario(s) word given twice"),
         (["--payload", "-1"], "--payload must be a finite number >= 0, got -1.0"),
         (["--friction-scale", "nan"], "--friction-scale must be a finite number >= 0, got nan"),
     ],
 )  # fmt: skip
 def test_bad_trajectory_arguments_exit_2(argv, message, tmp_path, capsys):
+    (tmp_path / "empty.yaml").write_text("")
+    argv = [str(tmp_path / "empty.yaml") if a == "EMPTY" else a for a in argv]
     assert evaluate.main([*argv, "--out", str(tmp_path / "never")]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1

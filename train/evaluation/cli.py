@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import difflib
 import importlib.util
 import os
 import sys
@@ -158,10 +159,18 @@ def _names(values: Sequence[str] | None) -> list[str] | None:
     return [n.strip() for v in values for n in v.split(",") if n.strip()]
 
 
-def _hinted(unknown: Sequence[str], other: Iterable[str], flag: str) -> str:
-    """The unknown names, each that names the other kind of thing with the flag that takes it."""
-    kind = flag.removeprefix("--").removesuffix("s")
-    return ", ".join(f"{n} (a {kind}: {flag} {n})" if n in other else n for n in unknown)
+def _hinted(unknown: Sequence[str], known: Iterable[str], other: Iterable[str], flag: str) -> str:
+    """The unknown names, each with the known name it is closest to (a typo), or, when it names the
+    other kind of thing, the flag that takes it."""
+    kind, known, other = flag.removeprefix("--").removesuffix("s"), list(known), list(other)
+
+    def hint(name: str) -> str:
+        if name in other:
+            return f"{name} (a {kind}: {flag} {name})"
+        close = difflib.get_close_matches(name, known, n=1) or difflib.get_close_matches(name.lower(), known, n=1)
+        return f"{name} (did you mean {close[0]}?)" if close else name
+
+    return ", ".join(hint(name) for name in unknown)
 
 
 def select_controllers(
@@ -186,7 +195,7 @@ def select_controllers(
             raise UsageError("--controllers names no controller")
         unknown = [n for n in names if n not in available]
         if unknown:
-            listed = _hinted(unknown, SCENARIOS, "--scenarios")
+            listed = _hinted(unknown, available, SCENARIOS, "--scenarios")
             raise UsageError(f"unknown controller(s) {listed}; valid: {', '.join(available)}")
         chosen = [available[n] for n in dict.fromkeys(names)]
         chosen += [s for k, s in enumerate(extra) if s not in chosen and s not in extra[:k]]  # --sac: always run
@@ -228,7 +237,7 @@ def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
         return list(SCENARIOS.values())
     unknown = [n for n in names if n not in SCENARIOS]
     if unknown:
-        listed = _hinted(unknown, [*BASELINES, *SHIPPED_POLICIES], "--controllers")
+        listed = _hinted(unknown, SCENARIO_NAMES, [*BASELINES, *SHIPPED_POLICIES], "--controllers")
         raise UsageError(f"unknown scenario(s) {listed}; valid: {', '.join(SCENARIO_NAMES)}, all")
     return [SCENARIOS[n] for n in dict.fromkeys(names)]
 

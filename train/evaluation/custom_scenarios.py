@@ -71,6 +71,8 @@ def _read_config(path: Path) -> dict[str, Any]:
         config = read_yaml_file(path)
     except YAMLFileError as error:
         raise UsageError(f"--trajectory {error}") from None
+    if config is None:
+        raise UsageError(f"--trajectory {path}: the file is empty; expected a trajectory config mapping")
     if not isinstance(config, dict):
         raise UsageError(f"--trajectory {path}: expected a trajectory config mapping, got {config!r}")
     return config
