@@ -47,6 +47,7 @@ from train.evaluation.specs import (
     UsageError,
     discover_policies,
     load_sac,
+    model_archive,
     model_spec,
     sac_spec,
     sb3_available,
@@ -273,7 +274,7 @@ def _main(argv: Sequence[str] | None) -> int:
     args = build_parser(shipped).parse_args(argv)
     say: Callable[[str], None] = (lambda m: print(m, file=sys.stderr)) if args.json else print
     try:
-        extra = [sac_spec(p) for p in args.sac]
+        extra = [sac_spec(model_archive(p)) for p in args.sac]
         specs, notes = select_controllers(_names(args.controllers), shipped, extra, sb3_available())
         plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
         named = [] if args.trajectory and args.scenarios is None else select_scenarios(_names(args.scenarios))

@@ -219,6 +219,13 @@ def model_file(model_path: str | os.PathLike[str]) -> Path:
         raise UsageError(f"--sac {model_path}: the folder holds no model.zip{hint}")
     if not path.is_file():
         raise UsageError(f"--sac {model_path}: no such model file or run folder (expected a SB3 model.zip)")
+    return path
+
+
+def model_archive(model_path: str | os.PathLike[str]) -> Path:
+    """``model_file``, refused unless it is a zip archive (what SB3 saves): ``--sac`` on another
+    file is one line before anything runs, not SB3's error once the run has started."""
+    path = model_file(model_path)
     if not zipfile.is_zipfile(path):
         raise UsageError(f"--sac {model_path}: not a SB3 model.zip (not a zip archive)")
     return path
