@@ -95,10 +95,9 @@ def run_episode(
     progress: Progress | None = None,
 ) -> EpisodeLog:
     """One episode of ``spec`` on ``scenario`` in a single env. ``model``: the loaded SAC model of
-    a SAC spec; ``controller``: a controller to use instead of the spec's
-    (e.g. with other gains); ``frames``: when given, rgb_array frames of every ``frame_every``-th
-    step (and the reset state) are appended to it, ``frame_size`` (width, height) pixels (default:
-    the env's)."""
+    a SAC spec; ``controller``: one to use instead of the spec's (e.g. with other gains); ``frames``:
+    rgb_array frames of every ``frame_every``-th step (and the reset) are appended to it, when given,
+    ``frame_size`` (width, height) pixels (default: the env's)."""
     kwargs = env_kwargs(spec, scenario)
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
@@ -141,25 +140,13 @@ def run_episode(
         wall = time.perf_counter() - start
     finally:
         env.close()
+    logged = {key: np.array(steps[key]) for key in LOGGED if key not in ("time", "saturated")}
     return EpisodeLog(
-        controller=spec.name,
-        scenario=scenario.name,
-        seed=int(seed),
-        t=np.array(steps["time"]),
-        q=np.array(steps["q"]),
-        dq=np.array(steps["dq"]),
-        x=np.array(steps["x"]),
-        x_desired=np.array(steps["x_desired"]),
-        torque=np.array(steps["torque"]),
-        saturated=np.array(steps["saturated"], dtype=bool),
-        position_error=np.array(steps["position_error"]),
-        orientation_error=np.array(steps["orientation_error"]),
-        reward=np.array(rewards),
-        terminated=bool(terminated),
-        termination_reason=info.get("termination_reason"),
-        wall_s=wall,
+        controller=spec.name, scenario=scenario.name, seed=int(seed), t=np.array(steps["time"]),
+        saturated=np.array(steps["saturated"], dtype=bool), reward=np.array(rewards), **logged,
+        terminated=bool(terminated), termination_reason=info.get("termination_reason"), wall_s=wall,
         fallbacks=fallbacks,
-    )
+    )  # fmt: skip
 
 
 # The env arguments that may differ from env to env of one batch (``PumaTrackVectorEnv``).
@@ -337,18 +324,24 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         return [here(k) for k in range(len(batches))]
     global _FORKED_JOBS
     _FORKED_JOBS = batches  # a forked worker inherits them: SAC models and specs need no pickling
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
     try:
-        with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
-            futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
-            first = here(0)
-            which = "batch 2/2" if len(batches) == 2 else f"batches 2-{len(batches)}"
-            forked = ", ".join(spec.name for group, _, _ in batches[1:] for spec in group)
-            progress.task(f"{which} ({forked}, in a second process)", len(futures), "batch")
-            rest = []
-            for future in futures:
-                rest.append(future.result())
-                progress.update()
+        futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
+        first = here(0)
+        which = "batch 2/2" if len(batches) == 2 else f"batches 2-{len(batches)}"
+        forked = ", ".join(spec.name for group, _, _ in batches[1:] for spec in group)
+        progress.task(f"{which} ({forked}, in a second process)", len(futures), "batch")
+        rest = []
+        for future in futures:
+            rest.append(future.result())
+            progress.update()
+    except BaseException:  # Ctrl-C, a user's controller that broke: the worker's batches end now
+        for worker in list((getattr(pool, "_processes", None) or {}).values()):
+            worker.terminate()
+        pool.shutdown(cancel_futures=True)
+        raise
     finally:
+        pool.shutdown()
         _FORKED_JOBS = []
     return [first, *rest]
 
