@@ -98,3 +98,13 @@ def test_the_row_name_the_docs_show_is_the_one_a_run_gives(monkeypatch):
     payload = float(command[command.index("--payload") + 1])
     (row, *_) = compose([], [command[2]], PlantOptions(payload=payload))
     assert f"(`{row.name}`)" in " ".join(Path("docs/benchmark-your-controller.md").read_text().split())
+
+
+def test_a_shipped_trajectory_file_is_found_from_any_folder(tmp_path, monkeypatch):
+    from puma_env.resources import configs_dir
+    from train.evaluation.custom_scenarios import PlantOptions, compose
+
+    monkeypatch.chdir(tmp_path)  # an empty folder, as after pip install
+    (row,) = compose([], ["configs/trajectories/word.yaml"], PlantOptions())
+    shipped = yaml.safe_load((configs_dir() / "trajectories" / "word.yaml").read_text())
+    assert row.name == "configs/trajectories/word.yaml" and row.env_kwargs["trajectory"] == shipped

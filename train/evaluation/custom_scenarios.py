@@ -1,8 +1,9 @@
 """``puma-eval --trajectory`` and the plant options: scenarios made from the command line.
 
 ``--trajectory`` takes a trajectory config file (the ``configs/trajectories/*.yaml`` format: a
-mapping with ``type`` and the builder's arguments, or ``preset``) or a task-space preset name; the
-row is named after the argument as given. ``--payload``, ``--friction-scale`` and
+mapping with ``type`` and the builder's arguments, or ``preset``; a ``configs/...`` path missing
+from the current folder is the shipped one) or a task-space preset name; the row is named after
+the argument as given. ``--payload``, ``--friction-scale`` and
 ``--torque-noise`` set the plant of every scenario of the run (its name then says so). Every such
 scenario is made once before anything runs (``probe``): the env checks the path on its plant with
 ``check_feasible`` and refuses an infeasible one with that check's message.
@@ -19,6 +20,7 @@ from typing import Any
 import gymnasium as gym
 
 import puma_env
+from puma_env.resources import configs_dir
 from puma_env.trajectories import PRESET_NAMES, trajectory_from_config
 from puma_env.validation import number_rule
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
@@ -81,6 +83,9 @@ def _read_config(path: Path) -> dict[str, Any]:
 def trajectory_scenario(value: str) -> Scenario:
     """The scenario of one ``--trajectory`` value: a config file or a task-space preset name."""
     path = Path(value).expanduser()
+    if not path.exists() and not path.is_absolute() and path.parts[:1] == ("configs",):
+        shipped = configs_dir().joinpath(*path.parts[1:])  # the repository's configs/, from any folder
+        path = shipped if shipped.is_file() else path
     if path.is_file() or path.suffix.lower() in (".yaml", ".yml"):
         config = _read_config(path)
         try:  # the builder's checks and check_feasible on the nominal model
