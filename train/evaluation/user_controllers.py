@@ -8,6 +8,7 @@ arguments once per batch; what it returns follows the controller protocol
     ctrl.reset(trajectories, env_ids=None)  # at the start: the N envs' task-space paths
     tau = ctrl(t, q, dq)                    # t (N,) [s], q (N, 3) [rad], dq (N, 3) [rad/s] -> (N, 3) [Nm]
     ctrl.saturated                          # optional: bool (N, 3), where the law wanted more than the limit
+    ctrl.fallback                           # optional, from construction on: bool (N,), counted as solver_fallbacks
 
 A call that also takes the keywords ``tip_pose`` and ``tip_velocity`` (each (N, 3) or None) gets
 the tip a tracker measures on a scenario with one (``pumasim_tracker``); elsewhere it is called
