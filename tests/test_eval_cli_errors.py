@@ -175,6 +175,13 @@ def test_names_that_select_nothing_say_so(argv, message, tmp_path, capsys):
     assert not out.exists()
 
 
+def test_a_list_flag_given_twice_keeps_both_lists():
+    argv = ["--controllers", "osc", "--controllers", "spline_pd", "mpc", "--scenarios", "nominal", "--scenarios"]
+    args = evaluate.build_parser().parse_args([*argv, "circle", "--seeds", "0", "--seeds", "1"])
+    assert args.controllers == ["osc", "spline_pd", "mpc"] and args.scenarios == ["nominal", "circle"]
+    assert args.seeds == [0, 1]
+
+
 def test_all_with_other_scenario_names_is_every_scenario(tmp_path, capsys):
     assert evaluate.select_scenarios(["all", "nominal"]) == evaluate.select_scenarios(["all"])
 

@@ -85,6 +85,7 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     parser.add_argument(
         "--controllers",
         nargs="+",
+        action="extend",
         metavar="NAME",
         help="controllers to run, space- or comma-separated: built-in names and MODULE:ATTR / file.py:ATTR "
         "of your own (default: all baselines and found learned policies)",
@@ -92,11 +93,14 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     parser.add_argument(
         "--scenarios",
         nargs="+",
+        action="extend",
         metavar="NAME",
         help=f"scenarios, space- or comma-separated, or 'all' (default: {','.join(DEFAULT_SCENARIOS)})",
     )
     seeds = parser.add_mutually_exclusive_group()
-    seeds.add_argument("--seeds", nargs="+", type=int, metavar="SEED", help="env reset seeds (default: 0)")
+    seeds.add_argument(
+        "--seeds", nargs="+", action="extend", type=int, metavar="SEED", help="env reset seeds (default: 0)"
+    )
     seeds.add_argument("--n-seeds", type=int, metavar="N", help="seeds 0 .. N-1")
     parser.add_argument(
         "--out",
