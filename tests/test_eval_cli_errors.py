@@ -94,6 +94,26 @@ def test_an_output_folder_it_cannot_write_into_is_one_line_before_anything_runs(
     assert err.startswith("puma-eval: error: --out /proc: cannot write into the folder (") and err.count("\n") == 1
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a folder no one can write into: /proc")
+@pytest.mark.parametrize(
+    ("video", "folder", "problem"),
+    [("/proc/v.gif", "new", "cannot write into /proc ("), ("scorecard.json/v.gif", "kept", "scorecard.json is a file")],
+)
+def test_a_video_path_it_cannot_write_is_one_line_before_anything_runs(
+    tmp_path, capsys, monkeypatch, video, folder, problem
+):
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
+    (tmp_path / "kept").mkdir()
+    (tmp_path / "kept" / "scorecard.json").write_text("[]")  # an earlier run's
+    out = tmp_path / folder
+    code, _, err = run([*QUICK, "--video", video, "--out", str(out)], capsys)
+    target = Path(video) if video.startswith("/") else out / video
+    assert code == 2 and not ran and err.startswith(f"puma-eval: error: --video {target}: ") and problem in err
+    assert not (tmp_path / "new").exists() and (tmp_path / "kept" / "scorecard.json").read_text() == "[]"
+
+
 def test_a_write_that_fails_during_the_run_is_one_line(tmp_path, capsys, monkeypatch):
     def disk_full(folder, records):
         raise OSError(28, "No space left on device", str(Path(folder) / ".scorecard.json.x.tmp"))

@@ -299,6 +299,8 @@ def _main(argv: Sequence[str] | None) -> int:
             notes.append("matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures")
             figures = False
         folder = output_folder(args.out)
+        if args.video is not None:
+            folder.check_writable(video_target(args.video, folder.path), "--video")
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2

@@ -29,6 +29,21 @@ class RunFolder:
                 break
         return not self.path.exists()
 
+    def check_writable(self, target: Path, flag: str) -> None:
+        """UsageError (the run's folders removed again) unless a file ``target`` can be written:
+        its nearest existing folder is a folder that takes a file."""
+        place = next(p for p in target.parents if p.exists())
+        problem = None if place.is_dir() else f"{place} is a file, not a folder"
+        if problem is None:
+            try:
+                with tempfile.TemporaryFile(dir=place):
+                    pass
+            except OSError as error:
+                problem = f"cannot write into {place} ({error.strerror or error})"
+        if problem is not None:
+            self.remove_if_empty()
+            raise UsageError(f"{flag} {target}: {problem}")
+
     def describe(self, error: Exception) -> str:
         """One line for what stopped the run: a ``UsageError``'s message; for a write into the run's
         folder that failed (a full disk, a lost mount), where and why."""
