@@ -78,6 +78,18 @@ def test_a_folder_of_models_not_named_model_zip_names_them(tmp_path, capsys):
     assert err == f"puma-eval: error: --sac {best}: the folder holds no model.zip; {hint}\n"
 
 
+def test_a_learned_policy_named_as_another_controller_says_how_to_rename_it(tmp_path):
+    model = POLICIES_DIR / "sac_torque" / "model.zip"
+    (tmp_path / "osc").mkdir()
+    (tmp_path / "osc" / "model.zip").write_bytes(model.read_bytes())
+    rename = "a learned policy is named after its model's folder: give one a folder of another name"
+    with pytest.raises(UsageError) as raised:
+        evaluate.select_controllers(["osc"], [], [sac_spec(tmp_path / "osc")], True)
+    assert str(raised.value) == (
+        f"two controllers are named 'osc' (a built-in controller, {tmp_path / 'osc' / 'model.zip'}); {rename}"
+    )
+
+
 def test_the_same_model_given_twice_is_scored_once():
     policy = POLICIES_DIR / "sac_torque"
     twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file

@@ -185,7 +185,9 @@ def select_controllers(
     available = {n: ControllerSpec(n) for n in BASELINES}
     for spec in [*shipped, *extra]:
         if spec.name in available and available[spec.name].path != spec.path:
-            raise UsageError(f"two controllers are named {spec.name!r} ({available[spec.name].path}, {spec.path})")
+            first = available[spec.name].path or "a built-in controller"
+            rename = "a learned policy is named after its model's folder: give one a folder of another name"
+            raise UsageError(f"two controllers are named {spec.name!r} ({first}, {spec.path}); {rename}")
         available[spec.name] = spec
     if names is None:  # the default run: some controllers only on some scenarios
         only = {n: s for n, s in DEFAULT_RUN_SCENARIOS.items() if n in available}
