@@ -71,13 +71,40 @@ def test_a_path_infeasible_on_the_chosen_plant_is_refused(tmp_path, capsys):
         (["--trajectory", "moon"], f"--trajectory moon: neither a trajectory config file (.yaml) nor a preset "
          f"({', '.join(PRESET_NAMES)})"),
         (["--trajectory", "absent.yaml"], "--trajectory absent.yaml: cannot read it (No such file or directory)"),
+        (["--trajectory", "EMPTY"], "the file is empty; expected a trajectory config mapping"),
         (["--trajectory", "word", "--scenarios", "word"], "scenario(s) word given twice"),
         (["--payload", "-1"], "--payload must be a finite number >= 0, got -1.0"),
         (["--friction-scale", "nan"], "--friction-scale must be a finite number >= 0, got nan"),
     ],
 )  # fmt: skip
 def test_bad_trajectory_arguments_exit_2(argv, message, tmp_path, capsys):
+    (tmp_path / "empty.yaml").write_text("")
+    argv = [str(tmp_path / "empty.yaml") if a == "EMPTY" else a for a in argv]
     assert evaluate.main([*argv, "--out", str(tmp_path / "never")]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not (tmp_path / "never").exists()
+
+
+def test_the_row_name_the_docs_show_is_the_one_a_run_gives(monkeypatch):
+    from pathlib import Path
+
+    from train.evaluation.custom_scenarios import PlantOptions, compose
+
+    root = Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root)  # where the docs' command runs
+    command = Path("docs/examples/eval_custom.sh").read_text().splitlines()[0].split()
+    assert command[:3] == ["puma-eval", "--trajectory", "configs/trajectories/word.yaml"]
+    payload = float(command[command.index("--payload") + 1])
+    (row, *_) = compose([], [command[2]], PlantOptions(payload=payload))
+    assert f"(`{row.name}`)" in " ".join(Path("docs/benchmark-your-controller.md").read_text().split())
+
+
+def test_a_shipped_trajectory_file_is_found_from_any_folder(tmp_path, monkeypatch):
+    from puma_env.resources import configs_dir
+    from train.evaluation.custom_scenarios import PlantOptions, compose
+
+    monkeypatch.chdir(tmp_path)  # an empty folder, as after pip install
+    (row,) = compose([], ["configs/trajectories/word.yaml"], PlantOptions())
+    shipped = yaml.safe_load((configs_dir() / "trajectories" / "word.yaml").read_text())
+    assert row.name == "configs/trajectories/word.yaml" and row.env_kwargs["trajectory"] == shipped

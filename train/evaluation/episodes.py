@@ -95,10 +95,9 @@ def run_episode(
     progress: Progress | None = None,
 ) -> EpisodeLog:
     """One episode of ``spec`` on ``scenario`` in a single env. ``model``: the loaded SAC model of
-    a SAC spec; ``controller``: a controller to use instead of the spec's
-    (e.g. with other gains); ``frames``: when given, rgb_array frames of every ``frame_every``-th
-    step (and the reset state) are appended to it, ``frame_size`` (width, height) pixels (default:
-    the env's)."""
+    a SAC spec; ``controller``: one to use instead of the spec's (e.g. with other gains); ``frames``:
+    rgb_array frames of every ``frame_every``-th step (and the reset) are appended to it, when given,
+    ``frame_size`` (width, height) pixels (default: the env's)."""
     kwargs = env_kwargs(spec, scenario)
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
@@ -141,25 +140,13 @@ def run_episode(
         wall = time.perf_counter() - start
     finally:
         env.close()
+    logged = {key: np.array(steps[key]) for key in LOGGED if key not in ("time", "saturated")}
     return EpisodeLog(
-        controller=spec.name,
-        scenario=scenario.name,
-        seed=int(seed),
-        t=np.array(steps["time"]),
-        q=np.array(steps["q"]),
-        dq=np.array(steps["dq"]),
-        x=np.array(steps["x"]),
-        x_desired=np.array(steps["x_desired"]),
-        torque=np.array(steps["torque"]),
-        saturated=np.array(steps["saturated"], dtype=bool),
-        position_error=np.array(steps["position_error"]),
-        orientation_error=np.array(steps["orientation_error"]),
-        reward=np.array(rewards),
-        terminated=bool(terminated),
-        termination_reason=info.get("termination_reason"),
-        wall_s=wall,
+        controller=spec.name, scenario=scenario.name, seed=int(seed), t=np.array(steps["time"]),
+        saturated=np.array(steps["saturated"], dtype=bool), reward=np.array(rewards), **logged,
+        terminated=bool(terminated), termination_reason=info.get("termination_reason"), wall_s=wall,
         fallbacks=fallbacks,
-    )
+    )  # fmt: skip
 
 
 # The env arguments that may differ from env to env of one batch (``PumaTrackVectorEnv``).
@@ -282,8 +269,7 @@ def scenario_runs(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> list[t
 
 def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSpec]]:
     """The specs that step in one batch: every analytic and user controller acts on the same env
-    (torque mode, the scenario's settings), so they share one; each learned policy has its own
-    (its observation and action mode)."""
+    (torque mode, the scenario's settings), so they share one; each learned policy has its own."""
     groups: dict[tuple[str, ...] | None, list[ControllerSpec]] = {}
     for spec in specs:  # those that play only some scenarios step apart
         if spec.kind != "sac":
@@ -322,10 +308,9 @@ def _play_forked(k: int) -> dict[str, list[EpisodeLog]]:
 
 
 def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
-    """Every job's logs (``play``), in order. With two cores or more the first job (the shared
-    batch of the analytic controllers, the largest) plays here while one forked worker process
-    plays the others (the learned policies), so the one's Python runs while the other's physics
-    does; each batch is the same batch either way, so the logs are too."""
+    """Every job's logs (``play``), in order. With two cores or more the first job (the analytic
+    controllers' shared batch, the largest) plays here while one forked worker plays the others (the
+    learned policies), so the one's Python runs while the other's physics does; the logs are the same."""
     batches = [(group, [runs[i][2] for i in indices], model) for group, indices, model in jobs]
 
     def here(k: int) -> dict[str, list[EpisodeLog]]:
@@ -339,16 +324,24 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         return [here(k) for k in range(len(batches))]
     global _FORKED_JOBS
     _FORKED_JOBS = batches  # a forked worker inherits them: SAC models and specs need no pickling
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
     try:
-        with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
-            futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
-            first = here(0)
-            progress.task(f"batches 2-{len(batches)} (learned policies, in a second process)", len(futures), "batch")
-            rest = []
-            for future in futures:
-                rest.append(future.result())
-                progress.update()
+        futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
+        first = here(0)
+        which = "batch 2/2" if len(batches) == 2 else f"batches 2-{len(batches)}"
+        forked = ", ".join(spec.name for group, _, _ in batches[1:] for spec in group)
+        progress.task(f"{which} ({forked}, in a second process)", len(futures), "batch")
+        rest = []
+        for future in futures:
+            rest.append(future.result())
+            progress.update()
+    except BaseException:  # Ctrl-C, a user's controller that broke: the worker's batches end now
+        for worker in list((getattr(pool, "_processes", None) or {}).values()):
+            worker.terminate()
+        pool.shutdown(cancel_futures=True)
+        raise
     finally:
+        pool.shutdown()
         _FORKED_JOBS = []
     return [first, *rest]
 

@@ -1,0 +1,234 @@
+"""puma-eval's bad inputs a new user meets, each one line on stderr and nothing left behind: a file
+that is no model, an output folder it cannot write, a run that fails or is interrupted after the
+folder was made, names that select nothing, and the protocol's optional ``fallback``."""
+
+from __future__ import annotations
+
+import json
+import re
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from puma_env.trajectories import preset
+from train.evaluation import cli as evaluate
+from train.evaluation.scenarios import SCENARIOS
+from train.evaluation.specs import POLICIES_DIR, UsageError, sac_spec
+from train.evaluation.user_controllers import user_spec
+
+QUICK = ["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--no-figures"]
+FALLBACK = """
+import numpy as np
+from controllers import make_controller
+
+
+class EveryStepAFallback:
+    '''OSC that says each torque was a fallback: the scorecard counts every step.'''
+
+    def __init__(self):
+        self.osc = make_controller("osc")
+        self.fallback = np.zeros(0, dtype=bool)  # the attribute says: this controller has fallbacks
+
+    def reset(self, trajectories, env_ids=None):
+        self.osc.reset(trajectories, env_ids)
+
+    def __call__(self, t, q, dq):
+        self.fallback = np.ones(len(t), dtype=bool)
+        return self.osc(t, q, dq)
+
+
+class WrongFallback(EveryStepAFallback):
+    def __call__(self, t, q, dq):
+        tau = super().__call__(t, q, dq)
+        self.fallback = np.ones(len(t) + 4, dtype=bool)
+        return tau
+
+
+class ReturnsNone(EveryStepAFallback):
+    def __call__(self, t, q, dq):
+        super().__call__(t, q, dq)
+"""
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    code = evaluate.main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_a_sac_file_that_is_no_model_is_one_line_before_anything_runs(tmp_path, capsys):
+    not_a_model = tmp_path / "notes.txt"
+    not_a_model.write_text("not a zip")
+    out = tmp_path / "out"
+    code, _, err = run(["--sac", str(not_a_model), *QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: --sac {not_a_model}: not a SB3 model.zip (not a zip archive)\n"
+    assert not out.exists()
+
+
+def test_a_folder_of_models_not_named_model_zip_names_them(tmp_path, capsys):
+    best = tmp_path / "runs" / "smoke" / "best"  # what puma-train writes beside its model.zip
+    best.mkdir(parents=True)
+    (best / "best_model.zip").write_bytes(b"")
+    code, _, err = run(["--sac", str(best), *QUICK, "--out", str(tmp_path / "out")], capsys)
+    assert code == 2
+    hint = "give one of its models as the file: best_model.zip"
+    assert err == f"puma-eval: error: --sac {best}: the folder holds no model.zip; {hint}\n"
+
+
+def test_a_learned_policy_named_as_another_controller_says_how_to_rename_it(tmp_path):
+    model = POLICIES_DIR / "sac_torque" / "model.zip"
+    (tmp_path / "osc").mkdir()
+    (tmp_path / "osc" / "model.zip").write_bytes(model.read_bytes())
+    rename = "a learned policy is named after its model's folder: give one a folder of another name"
+    with pytest.raises(UsageError) as raised:
+        evaluate.select_controllers(["osc"], [], [sac_spec(tmp_path / "osc")], True)
+    assert str(raised.value) == (
+        f"two controllers are named 'osc' (a built-in controller, {tmp_path / 'osc' / 'model.zip'}); {rename}"
+    )
+
+
+def test_the_same_model_given_twice_is_scored_once():
+    policy = POLICIES_DIR / "sac_torque"
+    twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file
+    chosen, _ = evaluate.select_controllers(["osc"], [], twice, True)
+    assert [s.name for s in chosen] == ["osc", "sac_torque"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a folder no one can write into: /proc")
+def test_an_output_folder_it_cannot_write_into_is_one_line_before_anything_runs(capsys, monkeypatch):
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    code, _, err = run([*QUICK, "--out", "/proc"], capsys)
+    assert code == 2 and not ran
+    assert err.startswith("puma-eval: error: --out /proc: cannot write into the folder (") and err.count("\n") == 1
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a folder no one can write into: /proc")
+@pytest.mark.parametrize(
+    ("video", "folder", "problem"),
+    [("/proc/v.gif", "new", "cannot write into /proc ("), ("scorecard.json/v.gif", "kept", "scorecard.json is a file")],
+)
+def test_a_video_path_it_cannot_write_is_one_line_before_anything_runs(
+    tmp_path, capsys, monkeypatch, video, folder, problem
+):
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
+    (tmp_path / "kept").mkdir()
+    (tmp_path / "kept" / "scorecard.json").write_text("[]")  # an earlier run's
+    out = tmp_path / folder
+    code, _, err = run([*QUICK, "--video", video, "--out", str(out)], capsys)
+    target = Path(video) if video.startswith("/") else out / video
+    assert code == 2 and not ran and err.startswith(f"puma-eval: error: --video {target}: ") and problem in err
+    assert not (tmp_path / "new").exists() and (tmp_path / "kept" / "scorecard.json").read_text() == "[]"
+
+
+def test_a_write_that_fails_during_the_run_is_one_line(tmp_path, capsys, monkeypatch):
+    def disk_full(folder, records):
+        raise OSError(28, "No space left on device", str(Path(folder) / ".scorecard.json.x.tmp"))
+
+    monkeypatch.setattr(evaluate, "write_scorecard", disk_full)
+    out = tmp_path / "out"
+    code, _, err = run([*QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: cannot write into {out} (No space left on device)\n"
+    assert not out.exists()  # the folder this run made, empty, is gone again
+
+
+def test_a_run_that_fails_leaves_no_empty_folder_behind(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fb_ctrl.py").write_text(textwrap.dedent(FALLBACK))
+    argv = ["--controllers", "fb_ctrl:ReturnsNone", "--scenarios", "circle", "--no-progress"]
+    code, _, err = run(argv, capsys)  # the default folder: runs/eval-...
+    assert code == 2 and err == "puma-eval: error: controller fb_ctrl:ReturnsNone: returned None, not torques\n"
+    assert not (tmp_path / "runs").exists()
+    kept = tmp_path / "kept"
+    (kept / "old").mkdir(parents=True)  # a folder the user made is left as it was
+    assert run([*argv, "--out", str(kept / "new" / "deeper")], capsys)[0] == 2
+    assert sorted(p.name for p in kept.iterdir()) == ["old"]
+    assert run([*argv, "--out", str(kept)], capsys)[0] == 2 and kept.is_dir()
+
+
+def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
+    import time
+
+    from train.evaluation import episodes
+    from train.evaluation.progress import Progress
+    from train.evaluation.specs import ControllerSpec
+
+    def play(group, runs, model=None, progress=None):
+        if progress is not None:  # the first batch plays here: Ctrl-C while it does
+            raise KeyboardInterrupt
+        time.sleep(1.0)  # a learned policy's batch in the worker
+        (tmp_path / group[0].name).touch()
+        return {}
+
+    monkeypatch.setattr(episodes, "play", play)
+    monkeypatch.setattr(episodes, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec(f"policy_{k}", "sac")], [0], None) for k in range(4)]
+    with pytest.raises(KeyboardInterrupt):
+        episodes.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+    assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed
+
+
+def test_an_interrupted_run_is_one_line_and_exit_130(tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(evaluate, "evaluate", interrupted)
+    out = tmp_path / "out"
+    code, _, err = run([*QUICK, "--out", str(out)], capsys)
+    assert code == 130 and err == "puma-eval: interrupted; nothing written\n"
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--scenarios", ","], "--scenarios names no scenario"),
+        (["--controllers", ","], "--controllers names no controller"),
+        (["--controllers", "nominal"], "unknown controller(s) nominal (a scenario: --scenarios nominal); valid: "),
+        (["--scenarios", "osc"], "unknown scenario(s) osc (a controller: --controllers osc); valid: "),
+        (["--controllers", "OSC", "oscc"], "unknown controller(s) OSC (did you mean osc?), oscc (did you mean osc?); "),
+        (["--scenarios", "nominl"], "unknown scenario(s) nominl (did you mean nominal?); valid: nominal, "),
+        (["--controllers", "nosuch@pumasim"], "controller nosuch@pumasim: NAME nosuch is no baseline or learned "
+         "policy; NAME@MODEL takes one of osc, "),
+        (["--controllers", "osc@"], "controller osc@: no MODEL after '@'; NAME@MODEL takes seed, pumasim or a "
+         "model file"),
+    ],
+)  # fmt: skip
+def test_names_that_select_nothing_say_so(argv, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, err = run([*argv, "--out", str(out)], capsys)
+    assert code == 2 and err.startswith(f"puma-eval: error: {message}") and err.count("\n") == 1
+    assert not out.exists()
+
+
+def test_a_list_flag_given_twice_keeps_both_lists():
+    argv = ["--controllers", "osc", "--controllers", "spline_pd", "mpc", "--scenarios", "nominal", "--scenarios"]
+    args = evaluate.build_parser().parse_args([*argv, "circle", "--seeds", "0", "--seeds", "1"])
+    assert args.controllers == ["osc", "spline_pd", "mpc"] and args.scenarios == ["nominal", "circle"]
+    assert args.seeds == [0, 1]
+
+
+def test_all_with_other_scenario_names_is_every_scenario(tmp_path, capsys):
+    assert evaluate.select_scenarios(["all", "nominal"]) == evaluate.select_scenarios(["all"])
+
+
+def test_a_user_controllers_fallback_is_counted_and_checked(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fb_ctrl.py").write_text(textwrap.dedent(FALLBACK))
+    argv = ["--scenarios", "circle", "--no-progress", "--no-figures", "--json", "--out", str(tmp_path / "out")]
+    for controllers in (["fb_ctrl:EveryStepAFallback"], ["osc", "fb_ctrl:EveryStepAFallback"]):  # alone, shared
+        code, stdout, _ = run(["--controllers", *controllers, *argv], capsys)
+        assert code == 0
+        counted = {r["controller"]: r.get("solver_fallbacks") for r in json.loads(stdout)}
+        assert counted["fb_ctrl:EveryStepAFallback"] == 500 and counted.get("osc") is None
+    wrong = user_spec("fb_ctrl:WrongFallback").build()
+    wrong.reset([preset("circle")])
+    message = "controller fb_ctrl:WrongFallback: fallback of shape (5,), expected (1,) (bool)"
+    with pytest.raises(UsageError, match=re.escape(message)):
+        wrong(np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)))
