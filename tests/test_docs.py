@@ -72,3 +72,10 @@ def test_every_slow_test_is_listed_with_what_it_needs():
     assert len(slow) >= 4, slow
     assert [test for test in slow if not listed(test, readme)] == []
     assert not listed("test_env.py::test_wheel_runs", readme)  # a pattern matches its own file only
+
+
+def test_the_readme_shows_what_the_main_job_printed():
+    """The README's summary block is the file ``docs/examples/regenerate.sh`` has puma-eval write."""
+    block = re.search(r"^```text\n(.*?)^```", (ROOT / "README.md").read_text(encoding="utf-8"), re.S | re.M)
+    assert block is not None
+    assert block.group(1) == (ROOT / "docs" / "results" / "summary.txt").read_text(encoding="utf-8")

@@ -148,7 +148,10 @@ def test_the_summary_fits_100_columns_and_names_the_scorecard():
     assert max(len(line) for line in lines) <= 100
     assert lines[2].split()[:2] == ["1", "osc"] and lines[3].split()[1].endswith("…")  # best first, cut
     assert lines[2].split()[-1] == "2/26" and "9.00" in lines[2]  # 2 of 2 + 24 episodes; the worst path's max
+    assert lines[-3] == "ranked by mean RMS over 3 scenario(s), seed(s) 0"
+    assert lines[-2] == "  a_controller_with_a_very_long_name_indeed over 2 of them only: circle, nominal"
     assert lines[-1] == "full scorecard: /a/folder/scorecard.md"
+    assert "only" not in format_summary([row for row in rows if row["scenario"] != "unseen_paths"])
 
 
 def test_a_restricted_run_draws_only_its_comparison(tmp_path, capsys):
@@ -314,6 +317,19 @@ def test_a_shipped_policy_is_described_without_the_machines_path():
 
     described = sac_spec(POLICIES_DIR / "sac_torque").describe()
     assert described == "sac_torque (SAC, torque, shipped: policies/sac_torque/model.zip)"
+
+
+def test_a_policy_line_too_long_for_the_summary_puts_its_path_below():
+    from train.evaluation.cli import policy_lines
+    from train.evaluation.specs import POLICIES_DIR, sac_spec
+
+    assert policy_lines(sac_spec(POLICIES_DIR / "sac_torque")) == [
+        "learned policy sac_torque (SAC, torque, shipped: policies/sac_torque/model.zip)"
+    ]
+    assert policy_lines(sac_spec(POLICIES_DIR / "sac_residual")) == [
+        "learned policy sac_residual (SAC, residual on osc_observer, scale 0.1,",
+        "    shipped: policies/sac_residual/model.zip)",
+    ]
 
 
 def test_a_reader_that_goes_away_is_no_traceback(tmp_path, monkeypatch):

@@ -249,6 +249,14 @@ def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
     return [SCENARIOS[n] for n in dict.fromkeys(names)]
 
 
+def policy_lines(spec: ControllerSpec) -> list[str]:
+    """The line naming a learned policy, its path on a line of its own when the line would pass the
+    summary's WIDTH (a path is there to be copied, so it is never cut)."""
+    line = f"learned policy {spec.describe()}"
+    head, _, path = line.rpartition(", ")
+    return [line] if len(line) <= WIDTH else [f"{head},", f"    {path}"]
+
+
 @contextlib.contextmanager
 def _stdout_to_stderr(enabled: bool) -> Iterator[None]:
     """In --json mode nothing but the JSON may reach stdout (libraries print, too)."""
@@ -311,7 +319,8 @@ def _main(argv: Sequence[str] | None) -> int:
     out = folder.path
     for spec in specs:
         if spec.kind == "sac":
-            say(f"learned policy {spec.describe()}")
+            for line in policy_lines(spec):
+                say(line)
 
     start = time.perf_counter()
     progress = Progress(enabled=not args.no_progress)

@@ -10,7 +10,9 @@ Per controller, over every scenario and seed it played (the scorecard's records)
 | saturated | the share of steps with a joint at its torque limit, mean over its scenarios [%] |
 | ended early | episodes that terminated before the path's end, out of all it played |
 
-Controllers are ranked by mean RMS. The full table (every scenario, every metric) is in the run
+Controllers are ranked by mean RMS; a controller that played only some of the run's scenarios
+(the MPC of the default run) is ranked by its mean over those, and a line under the table names
+them. The full table (every scenario, every metric) is in the run
 folder's ``scorecard.md`` (and ``.json``, ``.csv``).
 """
 
@@ -103,6 +105,10 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     lines.append(
         _fit(f"ranked by mean RMS over {len(scenarios)} scenario(s), seed(s) {', '.join(map(str, seeds))}", WIDTH)
     )
+    for r in rows:
+        if r.scenarios < len(scenarios):  # its mean is over fewer scenarios than the others'
+            played = sorted({rec["scenario"] for rec in records if rec["controller"] == r.controller})
+            lines.append(_fit(f"  {r.controller} over {r.scenarios} of them only: {', '.join(played)}", WIDTH))
     if scorecard is not None:
         where = f"full scorecard: {scorecard}"
         # A path too long for one line gets a line of its own, whole: it is there to be copied.
