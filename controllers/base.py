@@ -39,16 +39,26 @@ class TorqueController(Protocol):
     def __call__(self, t: float | np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
 
 
+def _real_array(value: object) -> np.ndarray | None:
+    """``value`` as a float array, or None when it is not booleans, integers or floats (a string, a
+    complex number whose imaginary part a cast would drop, an object)."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):  # a ragged nesting
+        return None
+    return arr.astype(float) if arr.dtype.kind in "biuf" else None
+
+
 def torques_to_action(tau: np.ndarray, torque_limits: np.ndarray) -> np.ndarray:
     """Joint torques [Nm], shape (..., 3) -> the env's normalized action tau / limit, float32,
     clipped to [-1, 1]."""
-    tau = np.asarray(tau, dtype=float)
-    limits = np.asarray(torque_limits, dtype=float)
-    if tau.ndim == 0 or tau.shape[-1] != 3 or not np.isfinite(tau).all():
-        raise ValueError(f"tau must be 3 finite torques [Nm], got {tau!r}")
-    if limits.shape != (3,) or not np.isfinite(limits).all() or (limits <= 0).any():
-        raise ValueError(f"torque_limits must be 3 finite limits > 0 [Nm], got {limits!r}")
-    return (tau / limits).clip(-1.0, 1.0).astype(np.float32)
+    torques, limits = _real_array(tau), _real_array(torque_limits)
+    if torques is None or torques.ndim == 0 or torques.shape[-1] != 3 or not np.isfinite(torques).all():
+        raise ValueError(f"tau must be 3 finite torques [Nm], got {tau if torques is None else torques!r}")
+    if limits is None or limits.shape != (3,) or not np.isfinite(limits).all() or (limits <= 0).any():
+        shown = torque_limits if limits is None else limits
+        raise ValueError(f"torque_limits must be 3 finite limits > 0 [Nm], got {shown!r}")
+    return (torques / limits).clip(-1.0, 1.0).astype(np.float32)
 
 
 def check_trajectory(trajectory: Trajectory, spaces: tuple[Space, ...], owner: str) -> float:

@@ -13,6 +13,7 @@ from controllers.base import Space, Trajectory, check_trajectory, clip_torques, 
 from controllers.nominal import NominalModel
 from puma_env.trajectories.base import Samples
 from puma_env.trajectories.tabulated import TabulatedTrajectory
+from puma_env.validation import check_real_array
 
 
 def _key(trajectory: Trajectory) -> Hashable:
@@ -88,6 +89,8 @@ class TrajectoryBatch:
 
 def _env_ids(env_ids: Sequence[int] | np.ndarray, size: int, owner: str) -> np.ndarray:
     ids = np.asarray(env_ids)
+    if ids.shape == (0,):  # no env to restart (a vector env's step where none ended)
+        return ids.astype(np.intp)
     if ids.ndim != 1 or not np.issubdtype(ids.dtype, np.integer) or np.any((ids < 0) | (ids >= size)):
         raise ValueError(f"{owner}.reset: env_ids must be a 1-d sequence of ints in [0, {size}), got {env_ids!r}")
     if len(np.unique(ids)) != len(ids):
@@ -122,6 +125,8 @@ class NominalModelController:
     def __init__(self, config: Any, config_type: type, nominal: NominalModel | None) -> None:
         if not isinstance(config, config_type):
             raise ValueError(f"config must be a {config_type.__name__}, got {type(config).__name__}")
+        if nominal is not None and not isinstance(nominal, NominalModel):
+            raise ValueError(f"nominal must be a NominalModel or None, got {nominal!r}")
         self.config = config
         self.nominal = NominalModel() if nominal is None else nominal
         self.torque_limits = self.nominal.torque_limits.copy()
@@ -184,7 +189,9 @@ class NominalModelController:
         """(Re)start the batch on ``trajectories`` (one per env; a single one is a batch of one), or,
         with ``env_ids``, only those envs (``trajectories[k]``, or the single one, is env_ids[k]'s)."""
         owner = type(self).__name__
-        one = hasattr(trajectories, "sample")
+        one = hasattr(trajectories, "sample") or isinstance(trajectories, (str, bytes))  # a str: check_trajectory says
+        if not one and not hasattr(trajectories, "__iter__"):
+            raise ValueError(f"{owner}.reset takes a trajectory or a sequence of them, got {trajectories!r}")
         given = [trajectories] if one else list(trajectories)  # type: ignore[arg-type]
         for trajectory in given:
             check_trajectory(trajectory, self.spaces, owner)
@@ -219,7 +226,7 @@ class NominalModelController:
         if self._batch is None:
             raise RuntimeError(f"call {type(self).__name__}.reset(trajectory) first")
         n = self.num_envs
-        q, dq, t = np.asarray(q, dtype=float), np.asarray(dq, dtype=float), np.asarray(t, dtype=float)
+        q, dq, t = check_real_array("q", q), check_real_array("dq", dq), check_real_array("t", t)
         single = q.shape == (3,) and n == 1
         shape = "(3,)" if n == 1 else f"(N, 3) = ({n}, 3)"
         for name, value, unit in (("q", q, "rad"), ("dq", dq, "rad/s")):

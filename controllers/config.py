@@ -128,8 +128,10 @@ class OSCObserverConfig(OSCConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         _set(self, "observer_gain", _positive(self.observer_gain, "observer_gain", "1/s"))
-        if self.observer_order not in (1, 2) or isinstance(self.observer_order, bool):
-            raise ValueError(f"observer_order must be 1 or 2, got {self.observer_order!r}")
+        order = self.observer_order
+        if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order not in (1, 2):
+            raise ValueError(f"observer_order must be 1 or 2, got {order!r}")
+        _set(self, "observer_order", int(order))
         _set(self, "observer_lookahead", check_number("observer_lookahead", self.observer_lookahead, 0.0, unit="s"))
 
 
@@ -296,6 +298,8 @@ def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str
     if isinstance(path_or_mapping, Mapping):
         raw: object = dict(path_or_mapping)
         source = "controller config"
+    elif not isinstance(path_or_mapping, (str, os.PathLike)):
+        raise ValueError(f"a controller config is a YAML file path or a mapping, got {path_or_mapping!r}")
     else:
         path = Path(path_or_mapping)
         if not path.is_file():

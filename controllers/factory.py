@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Literal, get_args
 
@@ -52,6 +53,8 @@ def make_controller(
     "jacobian_transpose", "spline_pd", "computed_torque", "mpc"; another raises ``ValueError``."""
     if name not in CONTROLLER_NAMES:
         raise ValueError(f"unknown controller {name!r}; valid: {', '.join(CONTROLLER_NAMES)}")
+    if config_dir is not None and not isinstance(config_dir, (str, os.PathLike)):
+        raise ValueError(f"config_dir must be a directory path or None, got {config_dir!r}")
     directory = CONFIG_DIR if config_dir is None else Path(config_dir)
     config = load_controller_config(directory / f"{name}.yaml")
     nominal = None if model is None else NominalModel(load_robot_model(model))

@@ -1,0 +1,100 @@
+"""The controllers' refusals of bad arguments: every one a ValueError naming the bad value and what
+was expected (never numpy's own message or a TypeError), and the empty restart a no-op."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from messages import exactly
+
+from controllers import (
+    OperationalSpaceController,
+    OSCConfig,
+    OSCObserverConfig,
+    load_controller_config,
+    make_controller,
+    torques_to_action,
+)
+from puma_env.model import torque_limits
+from puma_env.trajectories import preset
+
+Q = np.array([0.096, 0.967, -1.061])  # the lab's approach configuration
+
+
+@pytest.fixture(scope="module")
+def circle():
+    return preset("circle")
+
+
+@pytest.mark.parametrize("given", [None, 5, 2.5])
+def test_reset_refuses_what_is_neither_a_trajectory_nor_a_sequence_of_them(given):
+    with pytest.raises(ValueError, match=exactly(
+        f"OperationalSpaceController.reset takes a trajectory or a sequence of them, got {given!r}"
+    )):  # fmt: skip
+        OperationalSpaceController().reset(given)
+
+
+def test_an_empty_env_ids_restarts_no_env(circle):
+    ctrl = OperationalSpaceController()
+    ctrl.reset([circle, circle])
+    before = ctrl(0.0, np.tile(Q, (2, 1)), np.zeros((2, 3)))
+    ctrl.reset([], env_ids=[])  # as a vector env's loop passes the envs that ended: none this step
+    ctrl.reset(circle, env_ids=[])
+    assert ctrl.trajectories == (circle, circle)
+    np.testing.assert_array_equal(ctrl(0.0, np.tile(Q, (2, 1)), np.zeros((2, 3))), before)
+
+
+@pytest.mark.parametrize(
+    ("q", "dq", "t", "message"),
+    [
+        ("abc", np.zeros(3), 0.0, "q must be real numbers, got 'abc'"),
+        (np.array([1j, 0.0, 0.0]), np.zeros(3), 0.0, "q must be real numbers, got array([0.+1.j, 0.+0.j, 0.+0.j])"),
+        (Q, ["a", "b", "c"], 0.0, "dq must be real numbers, got ['a', 'b', 'c']"),
+        (Q, np.zeros(3), "0.5", "t must be real numbers, got '0.5'"),
+    ],
+)
+def test_a_call_refuses_strings_and_complex_numbers(circle, q, dq, t, message):
+    ctrl = OperationalSpaceController()
+    ctrl.reset(circle)
+    with pytest.raises(ValueError, match=exactly(message)):
+        ctrl(t, q, dq)
+
+
+def test_the_nominal_model_must_be_one():
+    with pytest.raises(ValueError, match=exactly("nominal must be a NominalModel or None, got 'seed'")):
+        OperationalSpaceController(OSCConfig(), nominal="seed")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("given", [5, None])
+def test_load_controller_config_refuses_what_is_neither_a_path_nor_a_mapping(given):
+    with pytest.raises(ValueError, match=exactly(
+        f"a controller config is a YAML file path or a mapping, got {given!r}"
+    )):  # fmt: skip
+        load_controller_config(given)  # type: ignore[arg-type]
+
+
+def test_make_controller_refuses_a_config_dir_that_is_no_path():
+    with pytest.raises(ValueError, match=exactly("config_dir must be a directory path or None, got 5")):
+        make_controller("osc", config_dir=5)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("order", [2.0, 1.5, "2"])
+def test_observer_order_is_a_whole_1_or_2(order):
+    with pytest.raises(ValueError, match=exactly(f"observer_order must be 1 or 2, got {order!r}")):
+        OSCObserverConfig(observer_order=order)  # type: ignore[arg-type]
+    config = OSCObserverConfig(observer_order=np.int64(2))  # type: ignore[arg-type]
+    assert type(config.observer_order) is int and config.observer_order == 2
+
+
+@pytest.mark.parametrize(
+    ("tau", "limits", "message"),
+    [
+        ("abc", None, "tau must be 3 finite torques [Nm], got 'abc'"),
+        ([1j, 0.0, 0.0], None, "tau must be 3 finite torques [Nm], got [1j, 0.0, 0.0]"),
+        (np.zeros(3), "abc", "torque_limits must be 3 finite limits > 0 [Nm], got 'abc'"),
+        (np.zeros(3), [1j, 1.0, 1.0], "torque_limits must be 3 finite limits > 0 [Nm], got [1j, 1.0, 1.0]"),
+    ],
+)
+def test_torques_to_action_refuses_strings_and_complex_numbers(tau, limits, message):
+    with pytest.raises(ValueError, match=exactly(message)):
+        torques_to_action(tau, torque_limits() if limits is None else limits)
