@@ -273,6 +273,8 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
     check_choice("elbow", elbow, ELBOWS)
     pose = _as_vec3(x, "x")
     l1, l2, l3 = _lengths(lengths)
+    if l1 <= 0.0 or l2 <= 0.0:  # the elbow's cosine divides by L1 L2
+        raise ValueError(f"inverse kinematics needs L1 > 0 and L2 > 0 [m], got lengths {lengths!r}")
     alpha = pose[..., 2]
     wx = pose[..., 0] - l3 * np.sin(alpha)
     wy = pose[..., 1] - l3 * np.cos(alpha)

@@ -36,7 +36,9 @@ def test_a_lookup_returns_a_copy_the_caller_may_change():
 
 def test_samples_of_the_wrong_shape_are_refused():
     with pytest.raises(
-        ValueError, match=r"^samples must be three \(3, 3\) arrays, got \[\(3, 2\), \(3, 3\), \(3, 3\)\]$"
+        ValueError,
+        match=r"^samples must be three \(3, 3\) arrays \(p, dp, ddp\), "
+        r"got 3 of shapes \[\(3, 2\), \(3, 3\), \(3, 3\)\]$",
     ):
         TabulatedTrajectory(preset("circle"), INSTANTS[:3], (np.zeros((3, 2)), np.zeros((3, 3)), np.zeros((3, 3))))
 

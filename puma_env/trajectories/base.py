@@ -18,7 +18,7 @@ from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
-from puma_env.validation import check_number
+from puma_env.validation import check_number, check_real_array
 
 Space = Literal["joint", "task"]
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -42,7 +42,7 @@ def scalar_time(t: float | np.ndarray) -> float | None:
     if isinstance(t, (float, int)):  # a tuple: faster than a union here
         value = float(t)
     else:
-        arr = np.asarray(t, dtype=float)
+        arr = check_real_array("time t", t)
         if arr.ndim != 0:
             return None
         value = float(arr)
@@ -53,7 +53,7 @@ def scalar_time(t: float | np.ndarray) -> float | None:
 
 def time_array(t: float | np.ndarray) -> np.ndarray:
     """A 1-d float array of times; raises on non-finite entries or more than one dimension."""
-    arr = np.asarray(t, dtype=float)
+    arr = check_real_array("time t", t)
     if arr.ndim != 1:
         raise ValueError(f"times must be a scalar or a 1-d array, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

@@ -49,6 +49,7 @@ PATH_KINDS: tuple[PathKind, ...] = ("circle", "blended_circle", "polyline", "wor
 Range = tuple[float, float]
 
 _LETTER_CHOICES = "".join(sorted(LETTERS))
+_POINT_DRAWS = 1000  # draws per polyline point before a region too tight for min_segment gives up
 
 
 def _check_range(name: str, value: object, positive: bool = False) -> Range:
@@ -86,7 +87,10 @@ class PathDistribution:
     max_tries: int = 100
 
     def __post_init__(self) -> None:
-        weights = tuple(float(w) for w in self.weights)
+        try:
+            weights = tuple(float(w) for w in self.weights) if not isinstance(self.weights, str) else ()
+        except (TypeError, ValueError):
+            weights = ()
         valid = all(math.isfinite(w) and w >= 0 for w in weights) and any(weights)
         if len(weights) != len(PATH_KINDS) or not valid:
             raise ValueError(
@@ -98,15 +102,24 @@ class PathDistribution:
         for name in ("orientation", "center_x", "center_y", "region_x", "region_y"):
             object.__setattr__(self, name, _check_range(name, getattr(self, name)))
         for name, low in (("points", 2), ("letters", 1)):
-            lo, hi = getattr(self, name)
+            pair = getattr(self, name)
+            lo, hi = pair if isinstance(pair, tuple | list) and len(pair) == 2 else (None, None)
             if not (isinstance(lo, int) and isinstance(hi, int) and low <= lo <= hi):
                 raise ValueError(f"{name} must be a pair of integers {low} <= low <= high, got {getattr(self, name)!r}")
         for name in ("min_segment", "max_speed", "max_accel"):
             check_number(name, getattr(self, name), 0.0, strict=True)
         check_whole("max_tries", self.max_tries)
+        diagonal = math.dist(*zip(self.region_x, self.region_y, strict=True))
+        if self.weights[PATH_KINDS.index("polyline")] > 0 and self.min_segment >= diagonal:
+            raise ValueError(
+                f"min_segment must be below the diagonal of region_x x region_y ({diagonal:.3f} m) for polylines "
+                f"to be drawn, got {self.min_segment!r}"
+            )
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any]) -> PathDistribution:
+        if not isinstance(mapping, Mapping):
+            raise ValueError(f"a path distribution is a mapping of its fields, got {mapping!r}")
         valid = [f.name for f in fields(cls)]
         unknown = sorted(set(mapping) - set(valid))
         if unknown:
@@ -161,10 +174,14 @@ def _timed(points: list[list[float]], dist: PathDistribution, duration: float) -
 def _draw_polyline(rng: np.random.Generator, dist: PathDistribution, duration: float) -> dict[str, Any] | None:
     n = int(rng.integers(dist.points[0], dist.points[1] + 1))
     points: list[list[float]] = []
-    while len(points) < n:  # the region is much larger than min_segment: this ends after a few draws
+    for _ in range(_POINT_DRAWS * n):  # in a region much larger than min_segment, a few draws
         p = [_uniform(rng, dist.region_x), _uniform(rng, dist.region_y)]
         if not points or math.dist(points[-1], p) >= dist.min_segment:
             points.append(p)
+            if len(points) == n:
+                break
+    else:  # a region hardly larger than min_segment: give up this draw
+        return None
     orientation = _uniform(rng, dist.orientation)
     limits = _timed(points, dist, duration)
     if limits is None:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from puma_env.trajectories.base import Samples, Trajectory
+from puma_env.trajectories.base import Samples, Trajectory, time_array
 
 
 class TabulatedTrajectory:
@@ -22,12 +22,17 @@ class TabulatedTrajectory:
     looks like the trajectory (its attributes, equality and hash) and samples like it."""
 
     def __init__(self, trajectory: Trajectory, times: np.ndarray, samples: Samples | None = None) -> None:
-        times = np.asarray(times, dtype=float)
+        if not hasattr(trajectory, "sample"):
+            raise ValueError(f"TabulatedTrajectory tabulates a trajectory (with sample(t)), got {trajectory!r}")
+        times = time_array(times)
         if samples is None:
             samples = trajectory.sample(times)
         table = tuple(np.asarray(x, dtype=float) for x in samples)
-        if any(x.shape != (times.size, 3) for x in table):
-            raise ValueError(f"samples must be three ({times.size}, 3) arrays, got {[x.shape for x in table]}")
+        if len(table) != 3 or any(x.shape != (times.size, 3) for x in table):
+            raise ValueError(
+                f"samples must be three ({times.size}, 3) arrays (p, dp, ddp), got {len(table)} of shapes "
+                f"{[x.shape for x in table]}"
+            )
         self.trajectory = trajectory
         self._table = table
         self._times = times
