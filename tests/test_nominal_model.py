@@ -31,11 +31,11 @@ def test_nominal_model_matches_mj_forward():
     np.testing.assert_allclose(nominal.friction(dq), expected, rtol=1e-12)
 
 
-@pytest.mark.parametrize("payload", [0.0, 1.7])
-def test_batched_dynamics_match_mj_fullm_and_mj_rne(payload):
+@pytest.mark.parametrize(("payload", "plant"), [(0.0, "default"), (1.7, "default"), (0.0, "pumasim"), (1.7, "pumasim")])
+def test_batched_dynamics_match_mj_fullm_and_mj_rne(payload, plant):
     """The numpy chain over a batch against MuJoCo's own M and bias, env by env (a payload is one
-    more body of the chain: a model that has one gets it right too)."""
-    model = load_model(payload=payload)
+    more body of the chain: a model that has one gets it right too; pumasim's forearm offset too)."""
+    model = load_model(payload=payload, plant=plant)
     nominal = NominalModel(model)
     rng = np.random.default_rng(11)
     q, dq = rng.uniform(-2.0, 2.0, (16, 3)), rng.uniform(-4.0, 4.0, (16, 3))
@@ -83,3 +83,15 @@ def test_jacobians_match_finite_differences():
     jac_x, jac_z, _, _ = nominal.com_jacobians(q)
     fd_com = np.stack([(centres(q + steps[k]) - centres(q - steps[k])) / (2 * h) for k in range(3)], axis=-1)
     np.testing.assert_allclose(np.stack([jac_x, jac_z], axis=-2), fd_com, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("plant", ["default", "pumasim"])
+def test_mass_matrix_rate_is_the_derivative_of_m_along_dq(plant):
+    """dM/dt (in the observer's C^T dq = dM/dt dq - C dq) against central differences of M along dq."""
+    nominal = NominalModel(load_model(payload=0.8, plant=plant))
+    rng = np.random.default_rng(5)
+    q, dq = rng.uniform(-2.0, 2.0, (8, 3)), rng.uniform(-3.0, 3.0, (8, 3))
+    h = 1e-6
+    fd = (nominal.mass_matrix(q + h * dq) - nominal.mass_matrix(q - h * dq)) / (2 * h)
+    rate = nominal.mass_matrix_rate(q, dq)
+    np.testing.assert_allclose(rate, fd, rtol=0, atol=1e-7)
