@@ -141,7 +141,10 @@ class NominalModelController:
         """Each env its own gains, e.g. a gain sweep in one batch: ``kp`` and ``kv`` hold one row of
         three gains per env, in the config's units, each row checked as the config checks its own;
         the calls must then be on a batch of that many envs."""
-        rows_kp, rows_kv = [list(row) for row in kp], [list(row) for row in kv]
+        try:
+            rows_kp, rows_kv = [list(row) for row in kp], [list(row) for row in kv]
+        except TypeError:
+            raise ValueError(f"kp and kv must hold one row of 3 gains per env, got kp={kp!r}, kv={kv!r}") from None
         if len(rows_kp) != len(rows_kv) or not rows_kp:
             raise ValueError(f"kp and kv need one row per env, got {len(rows_kp)} and {len(rows_kv)} rows")
         checked = [dataclasses.replace(self.config, kp=a, kv=b) for a, b in zip(rows_kp, rows_kv, strict=True)]

@@ -234,9 +234,18 @@ def jacobian(q, lengths=None) -> np.ndarray:
     return _jacobian(_chain(q, lengths))
 
 
-def _link_rates(dq, check: bool) -> np.ndarray:
-    """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s]."""
-    return _running_sum(_as_vec3(dq, "dq") if check else dq)
+def _link_rates(dq, check: bool, chain: _Chain) -> np.ndarray:
+    """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s] (dq checked to
+    broadcast with the chain's q unless ``check`` is False)."""
+    if check:
+        dq = _as_vec3(dq, "dq")
+        try:
+            np.broadcast_shapes(chain.phi.shape, dq.shape)
+        except ValueError:
+            raise ValueError(
+                f"q and dq must have shapes that broadcast, got {chain.phi.shape} and {dq.shape}"
+            ) from None
+    return _running_sum(dq)
 
 
 def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -244,13 +253,14 @@ def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np
     of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step).
     ``check=False`` skips the input checks, for finite (..., 3) float arrays the caller checked."""
     chain = _chain(q, lengths, check)
-    return _pose(chain), _velocity(chain, _link_rates(dq, check))
+    return _pose(chain), _velocity(chain, _link_rates(dq, check, chain))
 
 
 def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
     velocity-product acceleration that operational space control cancels."""
-    return _jacobian_dot(_chain(q, lengths), _link_rates(dq, check=True))
+    chain = _chain(q, lengths)
+    return _jacobian_dot(chain, _link_rates(dq, True, chain))
 
 
 def forward_jacobian_and_jdot_dq(
@@ -260,7 +270,7 @@ def forward_jacobian_and_jdot_dq(
     acceleration J-dot dq that operational space control cancels, without forming J-dot), from one
     set of sines and cosines; ``check`` as in ``forward_and_velocity``."""
     chain = _chain(q, lengths, check)
-    return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check))
+    return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check, chain))
 
 
 def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:

@@ -98,3 +98,8 @@ def test_observer_order_is_a_whole_1_or_2(order):
 def test_torques_to_action_refuses_strings_and_complex_numbers(tau, limits, message):
     with pytest.raises(ValueError, match=exactly(message)):
         torques_to_action(tau, torque_limits() if limits is None else limits)
+
+
+def test_set_env_gains_refuses_what_has_no_rows():
+    with pytest.raises(ValueError, match=exactly("kp and kv must hold one row of 3 gains per env, got kp=5, kv=5")):
+        OperationalSpaceController().set_env_gains(5, 5)  # type: ignore[arg-type]

@@ -387,3 +387,10 @@ def test_inverse_needs_both_arm_links(lengths):
         ValueError, match=re.escape(f"inverse kinematics needs L1 > 0 and L2 > 0 [m], got lengths {lengths!r}")
     ):
         kin.inverse([0.5, 0.0, 0.0], lengths=lengths)
+
+
+def test_q_and_dq_of_different_shapes_are_refused_by_name():
+    message = re.escape("q and dq must have shapes that broadcast, got (4, 3) and (2, 3)")  # not numpy's words
+    for function in (kin.forward_and_velocity, kin.jacobian_dot, kin.forward_jacobian_and_jdot_dq):
+        with pytest.raises(ValueError, match=message):
+            function(np.zeros((4, 3)), np.zeros((2, 3)))
