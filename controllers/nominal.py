@@ -39,10 +39,11 @@ _HINGE_AXIS = np.array([0.0, 1.0, 0.0])  # every joint turns about world +y: the
 
 
 def _batch3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0 or arr.shape[-1] != 3 or not np.all(np.isfinite(arr)):
+    arr = np.asarray(value)
+    real = arr.dtype.kind in "biuf"  # not a string, nor a complex number a cast would cut
+    if not real or arr.ndim == 0 or arr.shape[-1] != 3 or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite with shape (3,) or (N, 3) [{unit}], got {value!r}")
-    return arr
+    return arr.astype(float)
 
 
 def _rotate(c: np.ndarray, s: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -60,6 +61,11 @@ class NominalModel:
     """
 
     def __init__(self, model: mujoco.MjModel | None = None) -> None:
+        if model is not None and not isinstance(model, mujoco.MjModel):
+            raise ValueError(
+                "model must be a mujoco.MjModel or None (puma_env.robot_model.load_robot_model builds one by name), "
+                f"got {model!r}"
+            )
         model = load_model() if model is None else copy.copy(model)
         if model.nq != 3 or model.nv != 3 or model.nu != 3:
             raise ValueError(

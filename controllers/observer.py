@@ -29,13 +29,15 @@ estimate is only the friction the model lacks and nothing is cancelled twice.
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from controllers.config import OSCObserverConfig
 from controllers.nominal import NominalModel
 from controllers.osc import OperationalSpaceController
 from puma_env.trajectories.base import Samples
-from puma_env.validation import check_number
+from puma_env.validation import check_number, check_whole
 
 
 class MomentumObserver:
@@ -49,9 +51,11 @@ class MomentumObserver:
     """
 
     def __init__(self, num_envs: int, gain: float, order: int = 1, lookahead: float = 0.0) -> None:
+        num_envs = check_whole("num_envs", num_envs, minimum=0)
         gain = check_number("gain", gain, 0.0, strict=True, unit="1/s")
-        if order not in (1, 2):
+        if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order not in (1, 2):
             raise ValueError(f"order must be 1 or 2, got {order!r}")
+        order = int(order)
         lookahead = check_number("lookahead", lookahead, 0.0, unit="s")
         self.gain, self.order, self.lookahead = gain, order, lookahead
         self.estimate = np.zeros((num_envs, 3))  # r [Nm]: the disturbance torque estimate

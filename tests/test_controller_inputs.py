@@ -8,6 +8,8 @@ import pytest
 from messages import exactly
 
 from controllers import (
+    MomentumObserver,
+    NominalModel,
     OperationalSpaceController,
     OSCConfig,
     OSCObserverConfig,
@@ -103,3 +105,17 @@ def test_torques_to_action_refuses_strings_and_complex_numbers(tau, limits, mess
 def test_set_env_gains_refuses_what_has_no_rows():
     with pytest.raises(ValueError, match=exactly("kp and kv must hold one row of 3 gains per env, got kp=5, kv=5")):
         OperationalSpaceController().set_env_gains(5, 5)  # type: ignore[arg-type]
+
+
+def test_the_nominal_model_and_observer_refuse_bad_arguments_by_name():
+    with pytest.raises(ValueError, match=exactly(
+        "model must be a mujoco.MjModel or None (puma_env.robot_model.load_robot_model builds one by name), got 'seed'"
+    )):  # fmt: skip
+        NominalModel("seed")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=exactly("q must be finite with shape (3,) or (N, 3) [rad], got 'abc'")):
+        NominalModel().mass_matrix("abc")  # type: ignore[arg-type]
+    for num_envs in (-1, 2.5):
+        with pytest.raises(ValueError, match=exactly(f"num_envs must be a whole number >= 0, got {num_envs!r}")):
+            MomentumObserver(num_envs, 100.0)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=exactly("order must be 1 or 2, got 2.0")):
+        MomentumObserver(1, 100.0, order=2.0)  # type: ignore[arg-type]
