@@ -108,10 +108,11 @@ def measured_tip(
         raise ValueError(f"{owner}: pass tip_pose and tip_velocity together, got only one of them")
     out = []
     for name, value in (("tip_pose", pose), ("tip_velocity", velocity)):
-        arr = np.asarray(value, dtype=float)
-        if arr.size != shape[0] * 3 or arr.shape[-1:] != (3,) or not np.isfinite(arr).all():
+        arr = np.asarray(value)
+        fits = arr.shape == shape or (shape[0] == 1 and arr.shape == (3,))  # one env: (3,) too
+        if not fits or arr.dtype.kind not in "biuf" or not np.isfinite(arr).all():
             raise ValueError(f"{owner}: {name} must be finite with q's shape {shape}, got {value!r}")
-        out.append(arr.reshape(shape))
+        out.append(arr.astype(float).reshape(shape))
     return out[0], out[1]
 
 

@@ -119,3 +119,12 @@ def test_the_nominal_model_and_observer_refuse_bad_arguments_by_name():
             MomentumObserver(num_envs, 100.0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=exactly("order must be 1 or 2, got 2.0")):
         MomentumObserver(1, 100.0, order=2.0)  # type: ignore[arg-type]
+
+
+def test_a_tip_measurement_must_have_q_s_shape_not_only_its_size(circle):
+    ctrl = OperationalSpaceController()
+    ctrl.reset([circle] * 4)
+    q, tip = np.tile(Q, (4, 1)), np.zeros((2, 2, 3))  # 12 numbers, as (4, 3), but not one row per env
+    message = r"^OperationalSpaceController: tip_pose must be finite with q's shape \(4, 3\)"
+    with pytest.raises(ValueError, match=message):
+        ctrl(0.0, q, np.zeros((4, 3)), tip_pose=tip, tip_velocity=tip)
