@@ -11,6 +11,7 @@ import numpy as np
 
 from controllers.base import Space, Trajectory, check_trajectory, clip_torques, raise_non_finite
 from controllers.nominal import NominalModel
+from puma_env.core import env_suffix
 from puma_env.trajectories.base import Samples
 from puma_env.trajectories.tabulated import TabulatedTrajectory
 from puma_env.validation import check_real_array
@@ -266,7 +267,14 @@ class NominalModelController:
         desired = self._batch.sample(t)  # type: ignore[union-attr]
         raw = self._law(t, q, dq, desired)
         if not np.isfinite(raw).all():
-            raise_non_finite(t, q, dq, int(np.argmin(np.isfinite(raw).all(axis=1))), self._single, raw)
+            env = int(np.argmin(np.isfinite(raw).all(axis=1)))
+            for what, value in zip(("pose", "velocity", "acceleration"), desired, strict=True):
+                if not np.isfinite(value[env]).all():  # the trajectory's fault, not the law's
+                    where = env_suffix(env, self._single)
+                    raise ValueError(
+                        f"the trajectory gave a non-finite desired {what} {value[env]!r}{where} at t={t[env]}"
+                    )
+            raise_non_finite(t, q, dq, env, self._single, raw)
         tau, self._saturated = clip_torques(raw, self.torque_limits)
         self._commanded(t, q, dq, tau)
         return tau[0] if self._single else tau

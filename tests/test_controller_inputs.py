@@ -128,3 +128,22 @@ def test_a_tip_measurement_must_have_q_s_shape_not_only_its_size(circle):
     message = r"^OperationalSpaceController: tip_pose must be finite with q's shape \(4, 3\)"
     with pytest.raises(ValueError, match=message):
         ctrl(0.0, q, np.zeros((4, 3)), tip_pose=tip, tip_velocity=tip)
+
+
+class _BrokenPath:
+    """A user's task path whose velocity is NaN from t = 1 s."""
+
+    duration, space = 2.0, "task"
+
+    def sample(self, t):
+        velocity = np.array([np.nan if t >= 1.0 else 0.0, 0.0, 0.0])
+        return np.array([0.6, 0.35, 0.0]), velocity, np.zeros(3)
+
+
+def test_a_trajectory_s_non_finite_sample_is_blamed_on_the_trajectory():
+    ctrl = OperationalSpaceController()
+    ctrl.reset([_BrokenPath(), _BrokenPath()])
+    with pytest.raises(ValueError, match=exactly(
+        "the trajectory gave a non-finite desired velocity array([nan,  0.,  0.]) (env 0) at t=1.0"
+    )):  # fmt: skip
+        ctrl(1.0, np.tile(Q, (2, 1)), np.zeros((2, 3)))
