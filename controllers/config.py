@@ -303,7 +303,8 @@ def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str
     else:
         path = Path(path_or_mapping)
         if not path.is_file():
-            raise ValueError(f"controller config file {str(path)!r} does not exist")
+            why = "is a directory, not a file" if path.is_dir() else "does not exist"
+            raise ValueError(f"controller config file {str(path)!r} {why}")
         raw = read_yaml_file(path)  # its errors name the file, line and column
         source = str(path)
     if not isinstance(raw, dict):

@@ -125,7 +125,8 @@ def load_robot_model(model: RobotModelName) -> mujoco.MjModel:
     path = Path(model).expanduser()
     if not path.is_file():
         valid = f"one of {list(ROBOT_MODELS)} or a model file path"
-        raise ValueError(f"robot model must be {valid}, got {str(model)!r} (no such file)")
+        why = "a directory, not a file" if path.is_dir() else "no such file"
+        raise ValueError(f"robot model must be {valid}, got {str(model)!r} ({why})")
     return compile_model(*model_from_mapping(read_yaml_file(path), str(path)))
 
 

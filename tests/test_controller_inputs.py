@@ -147,3 +147,15 @@ def test_a_trajectory_s_non_finite_sample_is_blamed_on_the_trajectory():
         "the trajectory gave a non-finite desired velocity array([nan,  0.,  0.]) (env 0) at t=1.0"
     )):  # fmt: skip
         ctrl(1.0, np.tile(Q, (2, 1)), np.zeros((2, 3)))
+
+
+def test_a_directory_given_for_a_file_is_called_one(tmp_path):
+    with pytest.raises(
+        ValueError, match=exactly(f"controller config file {str(tmp_path)!r} is a directory, not a file")
+    ):
+        load_controller_config(tmp_path)
+    with pytest.raises(ValueError, match=exactly(
+        f"robot model must be one of ['seed', 'pumasim'] or a model file path, got {str(tmp_path)!r} "
+        "(a directory, not a file)"
+    )):  # fmt: skip
+        make_controller("osc", model=str(tmp_path))
