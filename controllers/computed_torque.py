@@ -11,6 +11,8 @@ With an exact model the joint errors obey e'' + Kv e' + Kp e = 0 per joint.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from controllers.base import Trajectory
@@ -23,6 +25,7 @@ from puma_env.model import LinkLengths
 from puma_env.trajectories.base import Samples
 
 _SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
+_CHECK_SPACING = 0.01  # s: the grid ``reset`` checks a task path's reach on (the env's control period)
 
 
 class InverseKinematicsPath:
@@ -39,12 +42,17 @@ class InverseKinematicsPath:
 
     def sample(self, t: float | np.ndarray) -> Samples:
         pose, velocity, acceleration = (np.asarray(v, dtype=float) for v in self.path.sample(t))
-        q_chain = inverse(pose, elbow=self.elbow, lengths=self.lengths)  # the chain's angles q + offsets
+        try:
+            q_chain = inverse(pose, elbow=self.elbow, lengths=self.lengths)  # the chain's angles q + offsets
+        except ValueError as error:
+            where = f" at t = {float(t):.3f} s" if np.ndim(t) == 0 else ""
+            raise ValueError(f"the path leaves the arm's reach{where}: {error}") from None
         jac = jacobian(q_chain, self.lengths)
-        det = np.linalg.det(jac)
-        if np.any(np.abs(det) < _SINGULAR_DET):
+        det = np.abs(np.linalg.det(jac))
+        if np.any(det < _SINGULAR_DET):
+            at = float(t) if np.ndim(t) == 0 else float(np.asarray(t)[np.argmin(det)])
             raise ValueError(
-                f"the path passes a singular configuration at t = {t!r} s, where joint velocities are undefined"
+                f"the path passes a singular configuration at t = {at:.3f} s, where joint velocities are undefined"
             )
         dq = np.linalg.solve(jac, velocity[..., None])[..., 0]
         jdot_dq = (jacobian_dot(q_chain, dq, self.lengths) @ dq[..., None])[..., 0]
@@ -71,12 +79,22 @@ class ComputedTorqueController(NominalModelController):
         super().__init__(config, ComputedTorqueConfig, nominal)
 
     def _track(self, trajectory: Trajectory) -> Trajectory:
-        """A task-space path becomes its inverse-kinematics joint trajectory."""
+        """A task-space path becomes its inverse-kinematics joint trajectory; one out of reach or
+        through a singular configuration (on a 10 ms grid) is refused here, naming the instant."""
         if trajectory.space != "task":
             return trajectory
-        return InverseKinematicsPath(
+        path = InverseKinematicsPath(
             trajectory, self.config.elbow, self.nominal.link_lengths, self.nominal.joint_offsets
         )
+        # Out of reach or singular anywhere on a 10 ms grid: refused now, not at that step of the episode.
+        times = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / _CHECK_SPACING) + 1))
+        try:
+            path.sample(times)
+        except ValueError:
+            for t in times.tolist():
+                path.sample(t)  # raises at the first instant that fails, naming it
+            raise
+        return path
 
     @property
     def joint_trajectory(self) -> Trajectory | None:

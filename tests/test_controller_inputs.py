@@ -159,3 +159,12 @@ def test_a_directory_given_for_a_file_is_called_one(tmp_path):
         "(a directory, not a file)"
     )):  # fmt: skip
         make_controller("osc", model=str(tmp_path))
+
+
+def test_computed_torque_refuses_a_path_out_of_reach_at_reset_naming_the_time():
+    """As spline_pd does at its knots, not at the step of the episode that reaches the bad target."""
+    from puma_env.trajectories import line
+
+    ctrl = make_controller("computed_torque")
+    with pytest.raises(ValueError, match=r"^the path leaves the arm's reach at t = 4\.\d{3} s: target \["):
+        ctrl.reset(line((0.5, 0.3), (2.0, 0.3)))
