@@ -62,3 +62,16 @@ def test_a_table_needs_three_sample_arrays_of_a_trajectory():
 def test_sample_refuses_complex_and_string_times(t):
     with pytest.raises(ValueError, match=exactly(f"time t must be real numbers, got {t!r}")):
         preset("circle").sample(t)
+
+
+def test_check_feasible_and_load_trajectory_refuse_the_wrong_types_by_name():
+    from puma_env.trajectories import check_feasible, load_trajectory
+
+    with pytest.raises(ValueError, match=exactly(
+        "trajectory must be a Trajectory (duration, space and sample(t)), got 'circle'"
+    )):  # fmt: skip
+        check_feasible("circle")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=exactly("model must be a mujoco.MjModel or None, got 'seed'")):
+        check_feasible(preset("circle"), "seed")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match=exactly("a trajectory file is a YAML file path, got 5")):
+        load_trajectory(5)  # type: ignore[arg-type]

@@ -20,6 +20,7 @@ that form.
 from __future__ import annotations
 
 import inspect
+import os
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import MappingProxyType
@@ -128,6 +129,8 @@ def trajectory_from_config(config: Mapping[str, object], check: bool = True) -> 
 def load_trajectory(path: str | Path, check: bool = True) -> Trajectory:
     """``trajectory_from_config`` of a YAML file; ``ValueError`` naming the file (and the line and
     column of a YAML error) when it cannot be read, is not YAML or not a valid config."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"a trajectory file is a YAML file path, got {path!r}")
     path = Path(path)
     config = read_yaml_file(path)
     if not isinstance(config, Mapping):
