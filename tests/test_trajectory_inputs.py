@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from messages import exactly
 
-from puma_env.trajectories import TabulatedTrajectory, preset
+from puma_env.trajectories import TabulatedTrajectory, check_feasible, load_trajectory, preset
 from puma_env.trajectories.sampler import PathDistribution, sample_path
 
 
@@ -64,14 +64,17 @@ def test_sample_refuses_complex_and_string_times(t):
         preset("circle").sample(t)
 
 
-def test_check_feasible_and_load_trajectory_refuse_the_wrong_types_by_name():
-    from puma_env.trajectories import check_feasible, load_trajectory
-
-    with pytest.raises(ValueError, match=exactly(
-        "trajectory must be a Trajectory (duration, space and sample(t)), got 'circle'"
-    )):  # fmt: skip
-        check_feasible("circle")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=exactly("model must be a mujoco.MjModel or None, got 'seed'")):
-        check_feasible(preset("circle"), "seed")  # type: ignore[arg-type]
-    with pytest.raises(ValueError, match=exactly("a trajectory file is a YAML file path, got 5")):
-        load_trajectory(5)  # type: ignore[arg-type]
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda: check_feasible("circle"),
+            "trajectory must be a Trajectory (duration, space and sample(t)), got 'circle'",
+        ),
+        (lambda: check_feasible(preset("circle"), "seed"), "model must be a mujoco.MjModel or None, got 'seed'"),
+        (lambda: load_trajectory(5), "a trajectory file is a YAML file path, got 5"),
+    ],
+)
+def test_check_feasible_and_load_trajectory_refuse_the_wrong_types_by_name(call, message):
+    with pytest.raises(ValueError, match=exactly(message)):
+        call()
