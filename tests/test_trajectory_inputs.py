@@ -7,7 +7,14 @@ import numpy as np
 import pytest
 from messages import exactly
 
-from puma_env.trajectories import TabulatedTrajectory, check_feasible, load_trajectory, preset
+from puma_env.trajectories import (
+    TabulatedTrajectory,
+    check_feasible,
+    load_trajectory,
+    min_duration_spline,
+    preset,
+    via_point_spline,
+)
 from puma_env.trajectories.sampler import PathDistribution, sample_path
 
 
@@ -76,5 +83,19 @@ def test_sample_refuses_complex_and_string_times(t):
     ],
 )
 def test_check_feasible_and_load_trajectory_refuse_the_wrong_types_by_name(call, message):
+    with pytest.raises(ValueError, match=exactly(message)):
+        call()
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda: via_point_spline("abc", [0.0, 1.0]), "points must be real numbers, got 'abc'"),
+        (lambda: via_point_spline(np.zeros((2, 3)), ["0", "1"]), "times must be real numbers, got ['0', '1']"),
+        (lambda: min_duration_spline("abc", np.zeros(3)), "q0 must be real numbers, got 'abc'"),
+        (lambda: min_duration_spline(np.zeros(3), np.ones(3), "fast"), "dq_max must be real numbers, got 'fast'"),
+    ],
+)
+def test_joint_splines_refuse_strings_by_name(call, message):
     with pytest.raises(ValueError, match=exactly(message)):
         call()

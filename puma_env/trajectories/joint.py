@@ -26,6 +26,7 @@ from typing import ClassVar
 import numpy as np
 
 from puma_env.trajectories.base import Samples, Space, SplitSampling, hold_outside
+from puma_env.validation import check_real_array
 
 DEFAULT_DQ_MAX = (1.0, 1.0, 2.0)  # rad/s
 DEFAULT_DDQ_MAX = (2.0, 2.0, 4.0)  # rad/s^2
@@ -39,7 +40,7 @@ _TIME_EPS = 1e-12
 
 
 def _vec3(value: object, name: str) -> np.ndarray:
-    arr = np.array(value, dtype=float)
+    arr = check_real_array(name, value).copy()  # its own copy: frozen below
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
     arr.setflags(write=False)
@@ -166,8 +167,8 @@ def via_point_spline(
     """The B1 construction: a cubic per interval through ``points`` (n, 3) [rad] at ``times`` (n,) [s],
     times starting at 0 and strictly increasing, with the via-point velocity heuristic
     (``via_point_velocities``) and zero velocity at both ends."""
-    pts = np.asarray(points, dtype=float)
-    ts = np.asarray(times, dtype=float)
+    pts = check_real_array("points", points)
+    ts = check_real_array("times", times)
     if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 2 or not np.all(np.isfinite(pts)):
         raise ValueError(f"points must be a finite (n, 3) array with n >= 2 [rad], got shape {pts.shape}")
     if ts.shape != (pts.shape[0],) or not np.all(np.isfinite(ts)):
@@ -184,7 +185,7 @@ def via_point_spline(
 
 
 def _limits(value: object, default: tuple[float, float, float], name: str, unit: str) -> np.ndarray:
-    arr = np.asarray(default if value is None else value, dtype=float)
+    arr = check_real_array(name, default if value is None else value)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0.0):
         raise ValueError(f"{name} must be 3 finite numbers > 0 [{unit}], got {value!r}")
     return arr
