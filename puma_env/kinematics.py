@@ -34,7 +34,7 @@ import numpy as np
 
 from puma_env.model import LinkLengths, default_link_lengths
 from puma_env.puma560 import PUMA560, PumaGeometry
-from puma_env.validation import check_choice
+from puma_env.validation import check_choice, check_real_array
 
 SINGULAR_SIGMA = 1e-9  # m/rad
 NEAR_SINGULAR_SIGMA = 0.01  # m/rad
@@ -50,7 +50,7 @@ class Singularity(str, Enum):
 
 
 def _check_lengths(lengths: LinkLengths | tuple[float, float, float]) -> tuple[float, float, float]:
-    values = np.asarray(lengths, dtype=float)
+    values = check_real_array("lengths", lengths)
     if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0):
         raise ValueError(f"lengths must be three finite link lengths >= 0 [m] (L1, L2, L3), got {lengths!r}")
     l1, l2, l3 = values.tolist()
@@ -82,7 +82,7 @@ def _length_array(lengths: LinkLengths | tuple[float, float, float] | None) -> n
 
 
 def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    arr = check_real_array(name, value)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (..., 3), got shape {arr.shape}")
     if not np.isfinite(arr).all():

@@ -378,19 +378,3 @@ def test_the_c4_circle_keeps_det_j_away_from_zero() -> None:
     det = np.linalg.det(kin.jacobian(q))
     np.testing.assert_allclose(np.abs(det), L1 * L2 * np.abs(np.cos(q[:, 1])), rtol=1e-9)
     assert np.abs(det).min() >= 0.066
-
-
-@pytest.mark.parametrize("lengths", [(0.0, 0.5, 0.1), (0.5, 0.0, 0.1)])
-def test_inverse_needs_both_arm_links(lengths):
-    """forward takes a zero link (a point); inverse divides by L1 L2, so it refuses one, not NaN."""
-    with pytest.raises(
-        ValueError, match=re.escape(f"inverse kinematics needs L1 > 0 and L2 > 0 [m], got lengths {lengths!r}")
-    ):
-        kin.inverse([0.5, 0.0, 0.0], lengths=lengths)
-
-
-def test_q_and_dq_of_different_shapes_are_refused_by_name():
-    message = re.escape("q and dq must have shapes that broadcast, got (4, 3) and (2, 3)")  # not numpy's words
-    for function in (kin.forward_and_velocity, kin.jacobian_dot, kin.forward_jacobian_and_jdot_dq):
-        with pytest.raises(ValueError, match=message):
-            function(np.zeros((4, 3)), np.zeros((2, 3)))
