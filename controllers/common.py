@@ -11,8 +11,10 @@ import numpy as np
 
 from controllers.base import Space, Trajectory, check_trajectory, clip_torques, raise_non_finite
 from controllers.nominal import NominalModel
+from puma_env.core import env_suffix
 from puma_env.trajectories.base import Samples
 from puma_env.trajectories.tabulated import TabulatedTrajectory
+from puma_env.validation import check_real_array
 
 
 def _key(trajectory: Trajectory) -> Hashable:
@@ -88,6 +90,8 @@ class TrajectoryBatch:
 
 def _env_ids(env_ids: Sequence[int] | np.ndarray, size: int, owner: str) -> np.ndarray:
     ids = np.asarray(env_ids)
+    if ids.shape == (0,):  # no env to restart (a vector env's step where none ended)
+        return ids.astype(np.intp)
     if ids.ndim != 1 or not np.issubdtype(ids.dtype, np.integer) or np.any((ids < 0) | (ids >= size)):
         raise ValueError(f"{owner}.reset: env_ids must be a 1-d sequence of ints in [0, {size}), got {env_ids!r}")
     if len(np.unique(ids)) != len(ids):
@@ -105,10 +109,11 @@ def measured_tip(
         raise ValueError(f"{owner}: pass tip_pose and tip_velocity together, got only one of them")
     out = []
     for name, value in (("tip_pose", pose), ("tip_velocity", velocity)):
-        arr = np.asarray(value, dtype=float)
-        if arr.size != shape[0] * 3 or arr.shape[-1:] != (3,) or not np.isfinite(arr).all():
+        arr = np.asarray(value)
+        fits = arr.shape == shape or (shape[0] == 1 and arr.shape == (3,))  # one env: (3,) too
+        if not fits or arr.dtype.kind not in "biuf" or not np.isfinite(arr).all():
             raise ValueError(f"{owner}: {name} must be finite with q's shape {shape}, got {value!r}")
-        out.append(arr.reshape(shape))
+        out.append(arr.astype(float).reshape(shape))
     return out[0], out[1]
 
 
@@ -122,6 +127,8 @@ class NominalModelController:
     def __init__(self, config: Any, config_type: type, nominal: NominalModel | None) -> None:
         if not isinstance(config, config_type):
             raise ValueError(f"config must be a {config_type.__name__}, got {type(config).__name__}")
+        if nominal is not None and not isinstance(nominal, NominalModel):
+            raise ValueError(f"nominal must be a NominalModel or None, got {nominal!r}")
         self.config = config
         self.nominal = NominalModel() if nominal is None else nominal
         self.torque_limits = self.nominal.torque_limits.copy()
@@ -136,7 +143,10 @@ class NominalModelController:
         """Each env its own gains, e.g. a gain sweep in one batch: ``kp`` and ``kv`` hold one row of
         three gains per env, in the config's units, each row checked as the config checks its own;
         the calls must then be on a batch of that many envs."""
-        rows_kp, rows_kv = [list(row) for row in kp], [list(row) for row in kv]
+        try:
+            rows_kp, rows_kv = [list(row) for row in kp], [list(row) for row in kv]
+        except TypeError:
+            raise ValueError(f"kp and kv must hold one row of 3 gains per env, got kp={kp!r}, kv={kv!r}") from None
         if len(rows_kp) != len(rows_kv) or not rows_kp:
             raise ValueError(f"kp and kv need one row per env, got {len(rows_kp)} and {len(rows_kv)} rows")
         checked = [dataclasses.replace(self.config, kp=a, kv=b) for a, b in zip(rows_kp, rows_kv, strict=True)]
@@ -184,7 +194,9 @@ class NominalModelController:
         """(Re)start the batch on ``trajectories`` (one per env; a single one is a batch of one), or,
         with ``env_ids``, only those envs (``trajectories[k]``, or the single one, is env_ids[k]'s)."""
         owner = type(self).__name__
-        one = hasattr(trajectories, "sample")
+        one = hasattr(trajectories, "sample") or isinstance(trajectories, (str, bytes))  # a str: check_trajectory says
+        if not one and not hasattr(trajectories, "__iter__"):
+            raise ValueError(f"{owner}.reset takes a trajectory or a sequence of them, got {trajectories!r}")
         given = [trajectories] if one else list(trajectories)  # type: ignore[arg-type]
         for trajectory in given:
             check_trajectory(trajectory, self.spaces, owner)
@@ -219,7 +231,7 @@ class NominalModelController:
         if self._batch is None:
             raise RuntimeError(f"call {type(self).__name__}.reset(trajectory) first")
         n = self.num_envs
-        q, dq, t = np.asarray(q, dtype=float), np.asarray(dq, dtype=float), np.asarray(t, dtype=float)
+        q, dq, t = check_real_array("q", q), check_real_array("dq", dq), check_real_array("t", t)
         single = q.shape == (3,) and n == 1
         shape = "(3,)" if n == 1 else f"(N, 3) = ({n}, 3)"
         for name, value, unit in (("q", q, "rad"), ("dq", dq, "rad/s")):
@@ -255,7 +267,14 @@ class NominalModelController:
         desired = self._batch.sample(t)  # type: ignore[union-attr]
         raw = self._law(t, q, dq, desired)
         if not np.isfinite(raw).all():
-            raise_non_finite(t, q, dq, int(np.argmin(np.isfinite(raw).all(axis=1))), self._single, raw)
+            env = int(np.argmin(np.isfinite(raw).all(axis=1)))
+            for what, value in zip(("pose", "velocity", "acceleration"), desired, strict=True):
+                if not np.isfinite(value[env]).all():  # the trajectory's fault, not the law's
+                    where = env_suffix(env, self._single)
+                    raise ValueError(
+                        f"the trajectory gave a non-finite desired {what} {value[env]!r}{where} at t={t[env]}"
+                    )
+            raise_non_finite(t, q, dq, env, self._single, raw)
         tau, self._saturated = clip_torques(raw, self.torque_limits)
         self._commanded(t, q, dq, tau)
         return tau[0] if self._single else tau

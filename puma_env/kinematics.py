@@ -34,7 +34,7 @@ import numpy as np
 
 from puma_env.model import LinkLengths, default_link_lengths
 from puma_env.puma560 import PUMA560, PumaGeometry
-from puma_env.validation import check_choice
+from puma_env.validation import check_choice, check_real_array
 
 SINGULAR_SIGMA = 1e-9  # m/rad
 NEAR_SINGULAR_SIGMA = 0.01  # m/rad
@@ -50,7 +50,7 @@ class Singularity(str, Enum):
 
 
 def _check_lengths(lengths: LinkLengths | tuple[float, float, float]) -> tuple[float, float, float]:
-    values = np.asarray(lengths, dtype=float)
+    values = check_real_array("lengths", lengths)
     if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0):
         raise ValueError(f"lengths must be three finite link lengths >= 0 [m] (L1, L2, L3), got {lengths!r}")
     l1, l2, l3 = values.tolist()
@@ -82,7 +82,7 @@ def _length_array(lengths: LinkLengths | tuple[float, float, float] | None) -> n
 
 
 def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    arr = check_real_array(name, value)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (..., 3), got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -234,9 +234,18 @@ def jacobian(q, lengths=None) -> np.ndarray:
     return _jacobian(_chain(q, lengths))
 
 
-def _link_rates(dq, check: bool) -> np.ndarray:
-    """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s]."""
-    return _running_sum(_as_vec3(dq, "dq") if check else dq)
+def _link_rates(dq, check: bool, chain: _Chain) -> np.ndarray:
+    """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s] (dq checked to
+    broadcast with the chain's q unless ``check`` is False)."""
+    if check:
+        dq = _as_vec3(dq, "dq")
+        try:
+            np.broadcast_shapes(chain.phi.shape, dq.shape)
+        except ValueError:
+            raise ValueError(
+                f"q and dq must have shapes that broadcast, got {chain.phi.shape} and {dq.shape}"
+            ) from None
+    return _running_sum(dq)
 
 
 def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -244,13 +253,14 @@ def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np
     of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step).
     ``check=False`` skips the input checks, for finite (..., 3) float arrays the caller checked."""
     chain = _chain(q, lengths, check)
-    return _pose(chain), _velocity(chain, _link_rates(dq, check))
+    return _pose(chain), _velocity(chain, _link_rates(dq, check, chain))
 
 
 def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
     """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
     velocity-product acceleration that operational space control cancels."""
-    return _jacobian_dot(_chain(q, lengths), _link_rates(dq, check=True))
+    chain = _chain(q, lengths)
+    return _jacobian_dot(chain, _link_rates(dq, True, chain))
 
 
 def forward_jacobian_and_jdot_dq(
@@ -260,7 +270,7 @@ def forward_jacobian_and_jdot_dq(
     acceleration J-dot dq that operational space control cancels, without forming J-dot), from one
     set of sines and cosines; ``check`` as in ``forward_and_velocity``."""
     chain = _chain(q, lengths, check)
-    return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check))
+    return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check, chain))
 
 
 def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
@@ -273,6 +283,8 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
     check_choice("elbow", elbow, ELBOWS)
     pose = _as_vec3(x, "x")
     l1, l2, l3 = _lengths(lengths)
+    if l1 <= 0.0 or l2 <= 0.0:  # the elbow's cosine divides by L1 L2
+        raise ValueError(f"inverse kinematics needs L1 > 0 and L2 > 0 [m], got lengths {lengths!r}")
     alpha = pose[..., 2]
     wx = pose[..., 0] - l3 * np.sin(alpha)
     wy = pose[..., 1] - l3 * np.cos(alpha)
