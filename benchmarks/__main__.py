@@ -15,7 +15,15 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"  # headless; must precede `import mujoco`
 
 from benchmarks.config import FULL, QUICK, BenchConfig
-from benchmarks.report import evaluate_targets, load_average, machine, missing_figures, table, write_json
+from benchmarks.report import (
+    evaluate_targets,
+    json_path_problem,
+    load_average,
+    machine,
+    missing_figures,
+    table,
+    write_json,
+)
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results.json"
 
@@ -93,6 +101,9 @@ def main(argv: list[str] | None = None) -> int:
         cfg = cfg.with_soak_steps(args.soak_steps)
     if args.only and args.json == DEFAULT_JSON:
         args.json = DEFAULT_JSON.with_name(f"results-{'-'.join(only)}.json")  # the full run's file stays whole
+    unwritable = json_path_problem(args.json)
+    if unwritable:
+        parser.error(unwritable)  # before minutes of measurement, not after them
     results = run(cfg, "quick" if args.quick else "full", only=only)
     write_json(args.json, results)
     print(table(results))

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import puma_env
-from benchmarks.report import load_average, machine
+from benchmarks.report import json_path_problem, load_average, machine
 from controllers import make_controller, torques_to_action
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import atomic_write_text
@@ -91,6 +91,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.mpc_call", description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"where to write (default {DEFAULT_JSON})")
     args = parser.parse_args(argv)
+    unwritable = json_path_problem(args.json)
+    if unwritable:
+        parser.error(unwritable)  # before the measurement, not after it
     results = measure()
     print(f"one control call at N = 1 over {', '.join(SCENARIOS)} (seed 0):")
     head = ("calls", "median [ms]", "p99 [ms]", "max [ms]", "CPU median [ms]", "CPU p99 [ms]", "fallbacks")

@@ -67,7 +67,10 @@ def parse_variants(
     parser.add_argument("--variants", nargs="+", choices=list(variants), metavar="NAME", default=list(variants))
     parser.add_argument("--scenarios", nargs="+", default=list(scenarios))
     args = parser.parse_args(argv)
-    return args.variants, get_scenarios(args.scenarios)
+    try:
+        return args.variants, get_scenarios(args.scenarios)
+    except ValueError as error:  # an unknown scenario: one line, before any episode
+        parser.error(str(error))
 
 
 def main(argv: list[str] | None = None) -> None:

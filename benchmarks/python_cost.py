@@ -117,12 +117,24 @@ def _git(*args: str, cwd: Path) -> str:
     return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
 
 
+def commits_of(revisions: list[str]) -> tuple[Path, list[str]]:
+    """The repository this file is in and the commit each revision names (ValueError for one that
+    names none)."""
+    repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
+    commits = []
+    for revision in revisions:
+        try:
+            commits.append(_git("rev-parse", "--verify", "--quiet", f"{revision}^{{commit}}", cwd=repo))
+        except subprocess.CalledProcessError:
+            raise ValueError(f"--revisions: {revision!r} names no commit of {repo}") from None
+    return repo, commits
+
+
 def compare(revisions: list[str], rounds: int, cfg: CostConfig) -> list[dict[str, Any]]:
     """Run ``measure`` against each revision's code in alternating processes, ``rounds`` times."""
     if rounds < 1:
         raise ValueError(f"--rounds must be {whole_rule(1)}, got {rounds}")
-    repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
-    commits = [_git("rev-parse", "--verify", f"{rev}^{{commit}}", cwd=repo) for rev in revisions]
+    repo, commits = commits_of(revisions)
     runs: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="python-cost-") as tmp:
         trees = []
@@ -184,6 +196,10 @@ def main(argv: list[str] | None = None) -> None:
             parser.error(f"--revisions needs at least two revisions, got {args.revisions}")
         if args.rounds < 1:
             parser.error(f"--rounds must be {whole_rule(1)}, got {args.rounds}")
+        try:
+            commits_of(args.revisions)  # a revision that names no commit: refused before any worktree
+        except ValueError as error:
+            parser.error(str(error))
         report(compare(args.revisions, args.rounds, cfg), args.revisions)
         return
     figures = measure(cfg)

@@ -217,6 +217,16 @@ def load_average() -> list[float]:
     return [round(x, 2) for x in os.getloadavg()]
 
 
+def json_path_problem(path: Path) -> str | None:
+    """Why ``--json PATH`` could not be written as a file, or None."""
+    if path.is_dir():
+        return f"--json {path} is a folder; give a file path, e.g. {path / 'results.json'}"
+    for parent in path.parents:
+        if parent.exists():
+            return None if parent.is_dir() else f"--json {path}: {parent} is a file, not a folder"
+    return None
+
+
 def write_json(path: Path, results: Mapping[str, Any]) -> None:
     """Write atomically: a temp file in the same folder, then ``os.replace``."""
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -48,7 +48,7 @@ def plant_ratios(samples: int = 2000, seed: int = 0) -> dict[str, tuple[np.ndarr
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m train.studies.plant_ratios", description=__doc__.split("\n\n")[0])
     parser.add_argument("--samples", type=int, default=2000, help="joint configurations drawn (default 2000)")
     args = parser.parse_args(argv)
     if args.samples < 1:

@@ -1,0 +1,69 @@
+"""The benchmarks' and studies' command lines: a bad argument is one usage line, refused before any
+measurement; the usage line names the command a user types."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+
+
+def usage_error(main, argv: list[str], capsys) -> str:
+    """The last line ``main(argv)`` prints on stderr when it exits with argparse's usage error (2)."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    return capsys.readouterr().err.strip().splitlines()[-1]
+
+
+def never_measured(*args, **kwargs):
+    raise AssertionError("measured before refusing the argument")
+
+
+@pytest.mark.parametrize("module", ["benchmarks.__main__", "benchmarks.mpc_call"])
+def test_json_path_that_is_a_folder_is_refused_before_the_run(module, tmp_path, capsys, monkeypatch):
+    import importlib
+
+    entry = importlib.import_module(module)
+    monkeypatch.setattr(entry, "run" if hasattr(entry, "run") else "measure", never_measured)
+    prog = "python -m benchmarks" + ("" if module.endswith("__main__") else ".mpc_call")
+    line = usage_error(entry.main, ["--json", str(tmp_path)], capsys)
+    assert line == f"{prog}: error: --json {tmp_path} is a folder; give a file path, e.g. {tmp_path / 'results.json'}"
+    (tmp_path / "a-file").write_text("")
+    line = usage_error(entry.main, ["--json", str(tmp_path / "a-file" / "r.json")], capsys)
+    assert (
+        line == f"{prog}: error: --json {tmp_path / 'a-file' / 'r.json'}: {tmp_path / 'a-file'} is a file, not a folder"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # nothing written
+
+
+@pytest.mark.parametrize("module", ["observer_variants", "mpc_variants"])
+def test_variant_sweeps_refuse_an_unknown_scenario_in_one_line(module, capsys):
+    import importlib
+
+    main = importlib.import_module(f"benchmarks.{module}").main
+    line = usage_error(main, ["--scenarios", "nominal", "nope"], capsys)
+    assert line.startswith(f"python -m benchmarks.{module}: error: unknown scenario(s) nope; valid: nominal, ")
+
+
+def test_python_cost_refuses_a_revision_that_names_no_commit(capsys, monkeypatch):
+    import benchmarks.python_cost as python_cost
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    try:
+        python_cost.commits_of(["HEAD"])
+    except subprocess.CalledProcessError:  # a copy of the code outside a git checkout
+        pytest.skip("not in a git checkout")
+    monkeypatch.setattr(python_cost, "compare", never_measured)
+    line = usage_error(python_cost.main, ["--revisions", "no-such-revision", "HEAD", "--rounds", "1"], capsys)
+    assert line.startswith("python -m benchmarks.python_cost: error: --revisions: 'no-such-revision' names no commit")
+
+
+def test_plant_ratios_usage_names_the_command(capsys):
+    from train.studies.plant_ratios import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert capsys.readouterr().out.startswith("usage: python -m train.studies.plant_ratios ")
