@@ -15,6 +15,7 @@ from typing import Any, Literal
 
 from puma_env.batch import machine_cores
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES
+from train.studies import file_path_problem
 
 # Every figure a run produces, as a dotted path into the results (the quick-mode test checks them).
 FIGURES: tuple[str, ...] = (
@@ -219,12 +220,8 @@ def load_average() -> list[float]:
 
 def json_path_problem(path: Path) -> str | None:
     """Why ``--json PATH`` could not be written as a file, or None."""
-    if path.is_dir():
-        return f"--json {path} is a folder; give a file path, e.g. {path / 'results.json'}"
-    for parent in path.parents:
-        if parent.exists():
-            return None if parent.is_dir() else f"--json {path}: {parent} is a file, not a folder"
-    return None
+    problem = file_path_problem("--json", path)
+    return f"{problem}, e.g. {path / 'results.json'}" if problem and path.is_dir() else problem
 
 
 def write_json(path: Path, results: Mapping[str, Any]) -> None:

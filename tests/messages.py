@@ -1,11 +1,14 @@
 """``exactly(message)``: the ``match=`` pattern of the whole message, start to end;
-``recorded_warnings(call)``: every warning a call emits, as plain text."""
+``recorded_warnings(call)``: every warning a call emits, as plain text; ``usage_line(main, argv,
+capsys)``: the one line a command's usage error ends with."""
 
 from __future__ import annotations
 
 import re
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+
+import pytest
 
 # What Gymnasium's checker says of PumaTrackEnv, all of it: the infinite observation bounds, kept on
 # purpose (PumaTrackEnv's docstring says why), and no spec when the env is built directly.
@@ -29,3 +32,11 @@ def recorded_warnings(call: Callable[[], object]) -> set[str]:
         warnings.simplefilter("always")
         call()
     return {re.sub(r"\x1b\[[0-9;]*m", "", str(w.message)) for w in caught}
+
+
+def usage_line(main: Callable[[Sequence[str]], object], argv: Sequence[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """The last line ``main(argv)`` prints on stderr when it exits with argparse's usage error (2)."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    return capsys.readouterr().err.strip().splitlines()[-1]

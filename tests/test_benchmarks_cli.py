@@ -7,14 +7,7 @@ import shutil
 import subprocess
 
 import pytest
-
-
-def usage_error(main, argv: list[str], capsys) -> str:
-    """The last line ``main(argv)`` prints on stderr when it exits with argparse's usage error (2)."""
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    assert exit_info.value.code == 2
-    return capsys.readouterr().err.strip().splitlines()[-1]
+from messages import usage_line
 
 
 def never_measured(*args, **kwargs):
@@ -28,10 +21,10 @@ def test_json_path_that_is_a_folder_is_refused_before_the_run(module, tmp_path, 
     entry = importlib.import_module(module)
     monkeypatch.setattr(entry, "run" if hasattr(entry, "run") else "measure", never_measured)
     prog = "python -m benchmarks" + ("" if module.endswith("__main__") else ".mpc_call")
-    line = usage_error(entry.main, ["--json", str(tmp_path)], capsys)
+    line = usage_line(entry.main, ["--json", str(tmp_path)], capsys)
     assert line == f"{prog}: error: --json {tmp_path} is a folder; give a file path, e.g. {tmp_path / 'results.json'}"
     (tmp_path / "a-file").write_text("")
-    line = usage_error(entry.main, ["--json", str(tmp_path / "a-file" / "r.json")], capsys)
+    line = usage_line(entry.main, ["--json", str(tmp_path / "a-file" / "r.json")], capsys)
     assert (
         line == f"{prog}: error: --json {tmp_path / 'a-file' / 'r.json'}: {tmp_path / 'a-file'} is a file, not a folder"
     )
@@ -43,7 +36,7 @@ def test_variant_sweeps_refuse_an_unknown_scenario_in_one_line(module, capsys):
     import importlib
 
     main = importlib.import_module(f"benchmarks.{module}").main
-    line = usage_error(main, ["--scenarios", "nominal", "nope"], capsys)
+    line = usage_line(main, ["--scenarios", "nominal", "nope"], capsys)
     assert line.startswith(f"python -m benchmarks.{module}: error: unknown scenario(s) nope; valid: nominal, ")
 
 
@@ -57,7 +50,7 @@ def test_python_cost_refuses_a_revision_that_names_no_commit(capsys, monkeypatch
     except subprocess.CalledProcessError:  # a copy of the code outside a git checkout
         pytest.skip("not in a git checkout")
     monkeypatch.setattr(python_cost, "compare", never_measured)
-    line = usage_error(python_cost.main, ["--revisions", "no-such-revision", "HEAD", "--rounds", "1"], capsys)
+    line = usage_line(python_cost.main, ["--revisions", "no-such-revision", "HEAD", "--rounds", "1"], capsys)
     assert line.startswith("python -m benchmarks.python_cost: error: --revisions: 'no-such-revision' names no commit")
 
 

@@ -210,7 +210,10 @@ def _jsonable(value: Any) -> Any:
 def read_scorecard(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """The records of a ``scorecard.json`` (what ``to_json`` writes); ValueError naming the file
     when it is not one."""
-    records = json.loads(Path(path).read_text(encoding="utf-8"))
+    try:
+        records = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ValueError(f"{path}: not a puma-eval scorecard.json ({error})") from None
     if not isinstance(records, list) or not all(isinstance(r, dict) and "controller" in r for r in records):
         raise ValueError(f"{path}: not a puma-eval scorecard.json (a list of records)")
     return records

@@ -17,6 +17,7 @@ time on the same machine: the machine's other load changes every row's steps per
 from __future__ import annotations
 
 import argparse
+import math
 import subprocess
 import sys
 from collections.abc import Mapping, Sequence
@@ -24,7 +25,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from types import MappingProxyType
 
-from train.studies import print_and_write
+from puma_env.resources import configs_dir
+from train.studies import file_path_problem, print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.config import load_config
 
@@ -103,7 +105,9 @@ def table(rows: Sequence[str], out: Path) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m train.studies.ppo_sweep", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--config", type=Path, default=Path("configs/ppo_torque.yaml"))
+    parser.add_argument(
+        "--config", type=Path, default=configs_dir() / "ppo_torque.yaml", help="default: the shipped ppo_torque.yaml"
+    )
     parser.add_argument("--minutes", type=float, default=9.0, help="training minutes per row (default 9)")
     parser.add_argument("--jobs", type=int, default=2, help="rows trained at once (default 2)")
     parser.add_argument(
@@ -118,8 +122,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--table", type=Path, help="also write the table to this Markdown file")
     parser.add_argument("--table-only", action="store_true", help="train nothing: the table of the runs in --out")
     args = parser.parse_args(argv)
-    if args.minutes <= 0 or args.jobs < 1:
+    if not (math.isfinite(args.minutes) and args.minutes > 0) or args.jobs < 1:
         parser.error(f"--minutes must be > 0 and --jobs >= 1, got {args.minutes:g} and {args.jobs}")
+    problem = None if args.table is None else file_path_problem("--table", args.table)
+    if problem:
+        parser.error(problem)  # before the rows train, not after
+    if not args.table_only and not args.config.is_file():
+        parser.error(f"--config {args.config}: no such file")
     if not args.table_only:
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             codes = list(pool.map(lambda row: train_row(args.config, row, args.minutes, args.out), args.rows))

@@ -27,8 +27,9 @@ from typing import Any
 
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
-from train.evaluation.scorecard import to_json
+from train.evaluation.scorecard import atomic_write_text, to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
+from train.studies import file_path_problem, folder_path_problem
 
 SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
 REPORTED_POLICIES = ("sac_torque", "sac_residual", "ppo_torque")
@@ -209,8 +210,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")
     args = parser.parse_args(argv)
     if args.curves is not None:
+        problem = file_path_problem("--curves", args.curves)
+    else:
+        problem = folder_path_problem("--out", args.out) if args.out is not None else None
+    if problem:
+        parser.error(problem)
+    if args.curves is not None:
+        bare = [f for f in args.policies if not any((f / "seeds").glob("seed_*/eval.csv"))]
+        if bare:
+            parser.error(f"{', '.join(map(str, bare))}: no seeds/seed_<S>/eval.csv to draw")
         print(f"wrote {plot_seed_curves(args.policies, args.curves)}")
         return 0
+    try:  # every folder's seeds before any evaluation
+        seeds = {folder: seed_specs(folder) for folder in args.policies}
+    except ValueError as error:
+        parser.error(str(error))
     import torch
 
     # As puma-eval: one small MLP per step, and the worker evaluate() forks for the policies' batches
@@ -218,8 +232,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(1)
     scenarios = get_scenarios(SCENARIOS)
     texts, all_records = [], []
-    for folder in args.policies:
-        specs = seed_specs(folder)
+    for folder, specs in seeds.items():
         base = residual_base(specs)
         baselines = [ControllerSpec("osc")] + ([ControllerSpec(base)] if base is not None else [])
         records, _ = evaluate([*baselines, *specs], scenarios, [0], progress=False)
@@ -227,10 +240,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         texts.append(report(folder, records, specs))
         print(texts[-1], flush=True)
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "seed_report.json").write_text(to_json(all_records), encoding="utf-8")
-        (args.out / "seed_report.md").write_text("\n".join(texts), encoding="utf-8")
-        (args.out / "learned.md").write_text(side_by_side(args.policies, all_records), encoding="utf-8")
+        atomic_write_text(args.out / "seed_report.json", to_json(all_records))
+        atomic_write_text(args.out / "seed_report.md", "\n".join(texts))
+        atomic_write_text(args.out / "learned.md", side_by_side(args.policies, all_records))
     return 0
 
 

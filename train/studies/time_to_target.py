@@ -24,14 +24,18 @@ from typing import Any
 
 import yaml
 
-from train.studies import print_and_write
+from train.studies import file_path_problem, print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 
 
 def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[str, Any]:
+    if not RunPaths(run).eval_csv.is_file():
+        raise ValueError(f"{run}: no eval.csv (a puma-train run folder or a shipped seed folder holds one)")
     rows = read_eval_rows(RunPaths(run).eval_csv)
     if not rows:
         raise ValueError(f"{run}: no evaluations in eval.csv")
+    if not RunPaths(run).config.is_file():
+        raise ValueError(f"{run}: no config.yaml beside its eval.csv (it names the algorithm)")
     config = yaml.safe_load(RunPaths(run).config.read_text(encoding="utf-8"))
     hit = next(
         (
@@ -105,8 +109,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--target-mrad", type=float, default=None, help="also an orientation RMS target [mrad]")
     parser.add_argument("--out", type=Path, help="also write the tables to this Markdown file")
     args = parser.parse_args(argv)
+    for option, value in (("--target-mm", args.target_mm), ("--target-mrad", args.target_mrad)):
+        if value is not None and not (math.isfinite(value) and value > 0):
+            parser.error(f"{option} must be a finite number > 0, got {value:g}")
+    problem = None if args.out is None else file_path_problem("--out", args.out)
+    if problem:
+        parser.error(problem)
     target = f"≤ {args.target_mm:g} mm" + (f" and ≤ {args.target_mrad:g} mrad" if args.target_mrad else "")
-    summaries = [summarize(run, args.target_mm, args.target_mrad) for run in args.runs]
+    try:
+        summaries = [summarize(run, args.target_mm, args.target_mrad) for run in args.runs]
+    except (OSError, ValueError) as error:  # a folder that is no run, an eval.csv row that is not whole
+        parser.error(str(error))
     text = "\n".join([*run_table(summaries, target), "", *algorithm_table(summaries, target)]) + "\n"
     print_and_write(text, args.out)
     return 0

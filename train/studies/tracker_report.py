@@ -21,8 +21,9 @@ from typing import Any
 
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
-from train.evaluation.scorecard import to_json
+from train.evaluation.scorecard import atomic_write_text, to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec
+from train.studies import folder_path_problem
 from train.studies.seed_report import seed_specs
 
 SCENARIOS = ("nominal", "pumasim", "pumasim_tracker")
@@ -61,18 +62,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in TRACKER_POLICIES])
     parser.add_argument("--out", type=Path, help="folder for tracker_report.md and tracker_report.json")
     args = parser.parse_args(argv)
+    problem = folder_path_problem("--out", args.out) if args.out else None
+    if problem:
+        parser.error(problem)
+    try:  # every folder's seeds before any evaluation
+        seeds = {folder.name: seed_specs(folder) for folder in args.policies}
+    except ValueError as error:
+        parser.error(str(error))
     import torch
 
     torch.set_num_threads(1)  # as puma-eval: see train.studies.seed_report
-    seeds = {folder.name: seed_specs(folder) for folder in args.policies}
     specs = [ControllerSpec(name) for name in BASELINES] + [spec for group in seeds.values() for spec in group]
     records, _ = evaluate(specs, get_scenarios(SCENARIOS), [0], progress=False)
     text = report(records, {policy: [spec.name for spec in group] for policy, group in seeds.items()})
     print(text, end="", flush=True)
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "tracker_report.json").write_text(to_json(records), encoding="utf-8")
-        (args.out / "tracker_report.md").write_text(text, encoding="utf-8")
+        atomic_write_text(args.out / "tracker_report.json", to_json(records))
+        atomic_write_text(args.out / "tracker_report.md", text)
     return 0
 
 

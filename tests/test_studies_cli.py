@@ -1,0 +1,93 @@
+"""The studies' command lines: a bad argument is one usage line, refused before any evaluation or
+training; what they write goes through a temporary file, so a failed write leaves the old file."""
+
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+from messages import usage_line
+from train_helpers import ROOT
+
+from train.studies import ppo_sweep, print_and_write, results_table, seed_report, time_to_target, tracker_report
+
+SEED_FOLDER = ROOT / "policies" / "sac_torque" / "seeds" / "seed_0"
+
+
+def never_called(*args, **kwargs):
+    raise AssertionError("evaluated or trained before refusing the argument")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [(["{tmp}/nope"], "{tmp}/nope: no eval.csv (a puma-train run folder or a shipped seed folder holds one)"),
+     ([str(SEED_FOLDER), "--target-mm", "-1"], "--target-mm must be a finite number > 0, got -1"),
+     ([str(SEED_FOLDER), "--target-mm", "nan"], "--target-mm must be a finite number > 0, got nan"),
+     ([str(SEED_FOLDER), "--target-mrad", "0"], "--target-mrad must be a finite number > 0, got 0"),
+     ([str(SEED_FOLDER), "--out", "{tmp}"], "--out {tmp} is a folder; give a file path")],
+)  # fmt: skip
+def test_time_to_target_refuses_bad_arguments_in_one_line(argv, message, tmp_path, capsys):
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    line = usage_line(time_to_target.main, argv, capsys)
+    assert line == f"python -m train.studies.time_to_target: error: {message.format(tmp=tmp_path)}"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_write_leaves_the_old_table(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "table.md"
+    out.write_text("the old table\n", encoding="utf-8")
+    write_text = pathlib.Path.write_text
+
+    def half_then_fail(self, data, *args, **kwargs):
+        write_text(self, data[: len(data) // 2], *args, **kwargs)
+        raise OSError("disk full")
+
+    monkeypatch.setattr(pathlib.Path, "write_text", half_then_fail)
+    with pytest.raises(OSError, match="disk full"):
+        print_and_write("| a new | table |\n", out)
+    monkeypatch.undo()
+    assert out.read_text(encoding="utf-8") == "the old table\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["table.md"]  # no temporary file left
+
+
+@pytest.mark.parametrize("module", [seed_report, tracker_report])
+def test_the_seed_reports_refuse_a_folder_without_seeds_before_evaluating(module, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(module, "evaluate", never_called)
+    prog = f"python -m {module.__name__}"
+    assert usage_line(module.main, [str(tmp_path)], capsys) == f"{prog}: error: {tmp_path}: no seeds/seed_<S>/model.zip"
+    (tmp_path / "a-file").write_text("")
+    line = usage_line(module.main, ["--out", str(tmp_path / "a-file")], capsys)
+    assert line == f"{prog}: error: --out {tmp_path / 'a-file'}: {tmp_path / 'a-file'} is a file, not a folder"
+
+
+def test_seed_curves_refuse_a_folder_path_and_a_folder_without_seeds(tmp_path, capsys):
+    line = usage_line(seed_report.main, ["--curves", str(tmp_path)], capsys)
+    assert line == f"python -m train.studies.seed_report: error: --curves {tmp_path} is a folder; give a file path"
+    line = usage_line(seed_report.main, [str(tmp_path), "--curves", str(tmp_path / "c.png")], capsys)
+    assert line == f"python -m train.studies.seed_report: error: {tmp_path}: no seeds/seed_<S>/eval.csv to draw"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ppo_sweep_checks_its_table_path_and_budget_before_training(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(ppo_sweep, "train_row", never_called)
+    line = usage_line(ppo_sweep.main, ["--table", str(tmp_path)], capsys)
+    assert line == f"python -m train.studies.ppo_sweep: error: --table {tmp_path} is a folder; give a file path"
+    assert "--minutes must be > 0" in usage_line(ppo_sweep.main, ["--minutes", "nan"], capsys)
+    line = usage_line(ppo_sweep.main, ["--config", str(tmp_path / "no.yaml")], capsys)
+    assert line == f"python -m train.studies.ppo_sweep: error: --config {tmp_path / 'no.yaml'}: no such file"
+
+
+def test_ppo_sweep_defaults_to_the_shipped_config_from_any_folder(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    seen = []
+    monkeypatch.setattr(ppo_sweep, "train_row", lambda config, *rest: seen.append(config) or 0)
+    monkeypatch.setattr(ppo_sweep, "table", lambda rows, out: "")
+    assert ppo_sweep.main(["--rows", "shipped", "--minutes", "1"]) == 0
+    assert len(seen) == 1 and seen[0].is_absolute() and seen[0].is_file() and seen[0].name == "ppo_torque.yaml"
+
+
+def test_results_table_names_a_file_that_is_no_scorecard(tmp_path, capsys):
+    path = tmp_path / "notes.md"
+    path.write_text("# not JSON\n", encoding="utf-8")
+    line = usage_line(results_table.main, [str(path)], capsys)
+    assert line.startswith(f"python -m train.studies.results_table: error: {path}: not a puma-eval scorecard.json (")
