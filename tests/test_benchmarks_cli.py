@@ -60,3 +60,22 @@ def test_plant_ratios_usage_names_the_command(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
     assert capsys.readouterr().out.startswith("usage: python -m train.studies.plant_ratios ")
+
+
+def test_pumasim_help_says_what_each_command_does(capsys):
+    from benchmarks.pumasim.__main__ import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    for command, text in [("geometry", "the log's tip from its q"), ("mass-matrix", "the plants' M and G against"),
+                          ("replay", "the step replay's RMS q error"), ("figure", "q(t) of the log")]:  # fmt: skip
+        assert f"{command} {text}" in out, command
+
+
+def test_pumasim_figure_refuses_a_folder_before_drawing(tmp_path, capsys, monkeypatch):
+    import benchmarks.pumasim.__main__ as pumasim
+
+    monkeypatch.setattr(pumasim, "cmd_figure", never_measured)
+    line = usage_line(pumasim.main, ["figure", str(tmp_path)], capsys)
+    assert line == f"python -m benchmarks.pumasim figure: error: PATH {tmp_path} is a folder; give a file path"

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -27,6 +28,7 @@ from benchmarks.pumasim.replay import Law, Replay, replay
 from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
 from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
+from train.studies import file_path_problem
 
 
 def _mrad(values: np.ndarray) -> str:
@@ -157,21 +159,35 @@ def cmd_figure(args: argparse.Namespace) -> None:
     print(draw_replay(args.path))
 
 
+def command_help() -> dict[str, str]:
+    """What each command does: the bullets of this module's docstring, by command name."""
+    bullets = " ".join(__doc__.split("\n\n")[2].split()).split("* ")[1:]
+    return {b.split("``")[1].split()[0]: b.split(": ", 1)[1].strip() for b in bullets}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.pumasim", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
-    sub.add_parser("geometry").set_defaults(run=cmd_geometry)
-    sub.add_parser("torques").set_defaults(run=cmd_torques)
-    sub.add_parser("mass-matrix").set_defaults(run=cmd_mass_matrix)
-    fit = sub.add_parser("fit")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    helps = command_help()
+
+    def command(name: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=helps[name], description=helps[name])
+
+    command("geometry").set_defaults(run=cmd_geometry)
+    command("torques").set_defaults(run=cmd_torques)
+    command("mass-matrix").set_defaults(run=cmd_mass_matrix)
+    fit = command("fit")
     fit.add_argument("--extra-all", action="store_true", help="an extra inertia on every joint, not on joint 1 only")
     fit.add_argument("--replay-fit", action="store_true", help="also the output-error fit (a few seconds)")
     fit.set_defaults(run=cmd_fit)
-    sub.add_parser("replay").set_defaults(run=cmd_replay)
-    figure = sub.add_parser("figure")
+    command("replay").set_defaults(run=cmd_replay)
+    figure = command("figure")
     figure.add_argument("path", help="PNG to write, e.g. docs/pumasim_replay.png")
     figure.set_defaults(run=cmd_figure)
     args = parser.parse_args(argv)
+    problem = file_path_problem("PATH", Path(args.path)) if args.command == "figure" else None
+    if problem:
+        figure.error(problem)  # before drawing, not after
     args.run(args)
 
 
