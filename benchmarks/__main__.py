@@ -82,7 +82,7 @@ def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr, only: tuple[str, ...
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="tiny sizes (seconds in all), for the test suite")
+    parser.add_argument("--quick", action="store_true", help="small sizes (about a minute in all): a smoke run, every figure, no rate to quote")
     parser.add_argument(
         "--soak-steps", type=int, default=None, help=f"steps of the RSS soak (default {FULL.soak_steps:,} in full mode)"
     )
