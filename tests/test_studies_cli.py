@@ -4,6 +4,7 @@ training; what they write goes through a temporary file, so a failed write leave
 from __future__ import annotations
 
 import pathlib
+from pathlib import Path
 
 import pytest
 from messages import usage_line
@@ -91,3 +92,45 @@ def test_results_table_names_a_file_that_is_no_scorecard(tmp_path, capsys):
     path.write_text("# not JSON\n", encoding="utf-8")
     line = usage_line(results_table.main, [str(path)], capsys)
     assert line.startswith(f"python -m train.studies.results_table: error: {path}: not a puma-eval scorecard.json (")
+
+
+def test_reward_terms_refuses_an_unknown_controller_before_any_episode(capsys, monkeypatch):
+    from train.studies import reward_terms
+
+    monkeypatch.setattr(reward_terms, "run_episode", never_called)
+    line = usage_line(reward_terms.main, ["--controllers", "osc", "nope"], capsys)
+    assert line.startswith("python -m train.studies.reward_terms: error: unknown controller(s) nope; valid: osc, ")
+    assert "sac_torque" in line  # the shipped policies are valid names too
+
+
+@pytest.mark.parametrize("module_name", ["eval_speed", "training_profile"])
+def test_profiles_default_to_the_shipped_files_and_name_a_missing_config(module_name, tmp_path, capsys, monkeypatch):
+    import importlib
+
+    module = importlib.import_module(f"train.studies.{module_name}")
+    monkeypatch.chdir(tmp_path)  # the defaults do not depend on the folder it runs from
+    defaults = {a.dest: a.default for a in _parser_actions(module)}
+    assert Path(defaults["config"]).is_absolute() and Path(defaults["config"]).is_file()
+    argv = ["--config", "nope.yaml"] if module_name == "eval_speed" else ["nope.yaml"]
+    line = usage_line(module.main, argv, capsys)
+    assert (
+        line == f"python -m train.studies.{module_name}: error: nope.yaml: cannot read it (No such file or directory)"
+    )
+
+
+def _parser_actions(module):
+    """The actions of the parser ``module.main`` builds, caught as it parses ``--help``."""
+    import argparse
+
+    caught = []
+    real = argparse.ArgumentParser.parse_args
+
+    def parse(self, args=None, namespace=None):
+        caught.extend(self._actions)
+        return real(self, args, namespace)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(argparse.ArgumentParser, "parse_args", parse)
+        with pytest.raises(SystemExit):
+            module.main(["--help"])
+    return caught

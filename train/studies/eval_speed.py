@@ -20,6 +20,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from puma_env.options import is_sampled
+from puma_env.resources import configs_dir, policies_dir
 from train.algorithms import load_policy
 from train.training.config import env_trajectory, load_config
 from train.training.sac import EVAL_SEED_OFFSET, VALIDATION_SEED, EnvFactory, _evaluation_env
@@ -35,13 +36,25 @@ def timed(env: VecEnv, model: object, episodes: int, seed: int) -> tuple[float, 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m train.studies.eval_speed", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--config", type=Path, default=Path("configs/ppo_torque.yaml"))
-    parser.add_argument("--model", type=Path, default=Path("policies/ppo_torque/model.zip"))
+    parser.add_argument(
+        "--config", type=Path, default=configs_dir() / "ppo_torque.yaml", help="default: the shipped ppo_torque.yaml"
+    )
+    parser.add_argument(
+        "--model",
+        type=Path,
+        default=policies_dir() / "ppo_torque" / "model.zip",
+        help="default: the shipped ppo_torque",
+    )
     args = parser.parse_args(argv)
+    try:
+        config = load_config(args.config)
+    except ValueError as error:  # a config that is missing or not valid: one line
+        parser.error(str(error))
+    if not args.model.is_file():
+        parser.error(f"--model {args.model}: no such file")
     import torch
 
     torch.set_num_threads(1)  # as puma-train
-    config = load_config(args.config)
     if config.normalize.enabled:
         parser.error(f"{args.config}: a config with normalize is not measured here (the statistics are the run's)")
     model = load_policy(config.algorithm, args.model, None)

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from controllers import CONTROLLER_NAMES
 from puma_env.model import load_model, torque_limits
 from puma_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
 from train.evaluation.episodes import run_episode
@@ -37,7 +38,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--controllers", nargs="+", default=["osc", "sac_torque", "sac_residual"])
     args = parser.parse_args(argv)
     policies = {s.name: s for s in discover_policies()[0]}
-    specs = [policies.get(name, ControllerSpec(name)) for name in args.controllers]
+    unknown = [name for name in args.controllers if name not in policies and name not in CONTROLLER_NAMES]
+    if unknown:  # before any episode
+        valid = ", ".join([*CONTROLLER_NAMES, *policies])
+        parser.error(f"unknown controller(s) {', '.join(unknown)}; valid: {valid}")
+    specs = [policies.get(name) or ControllerSpec(name) for name in args.controllers]
     weights = RewardWeights()
     print(f"mean per step under {weights}")
     print("| controller | scenario | " + " | ".join(REWARD_TERMS) + " | Σ\\|Δτ\\| per step [Nm] |")

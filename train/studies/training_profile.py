@@ -19,26 +19,38 @@ import time
 from collections.abc import Sequence
 from dataclasses import replace
 
+from puma_env.resources import configs_dir
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m train.studies.training_profile", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument("config", nargs="?", default="configs/ppo_torque.yaml", help="a puma-train config")
+    parser.add_argument(
+        "config",
+        nargs="?",
+        default=str(configs_dir() / "ppo_torque.yaml"),
+        help="a puma-train config (default: ppo_torque)",
+    )
     parser.add_argument("--steps", type=int, default=40960, help="env steps to profile (default 40960)")
     parser.add_argument("--top", type=int, default=25, help="functions to print (default 25)")
     args = parser.parse_args(argv)
     if args.steps < 1 or args.top < 1:
         parser.error(f"--steps and --top must be whole numbers >= 1, got {args.steps} and {args.top}")
+    from train.training.config import load_config
+
+    never = str(10 * args.steps)  # no evaluation or checkpoint inside the profiled steps
+    overrides = [f"total_steps={args.steps}", f"eval_freq={never}", f"checkpoint_freq={never}"]
+    try:
+        load_config(args.config, overrides)  # a config that is missing or not valid: one line, before torch
+    except ValueError as error:
+        parser.error(str(error))
     import torch
 
-    from train.training.config import load_config
     from train.training.sac import Trainer
 
     torch.set_num_threads(1)  # as puma-train
     with tempfile.TemporaryDirectory() as folder:
-        never = str(10 * args.steps)  # no evaluation or checkpoint inside the profiled steps
-        overrides = [f"total_steps={args.steps}", f"eval_freq={never}", f"checkpoint_freq={never}"]
         config = replace(load_config(args.config, overrides, folder), max_minutes=None)
         trainer = Trainer(config, verbose=0)
         try:
