@@ -80,14 +80,31 @@ def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr, only: tuple[str, ...
     return results
 
 
+def default_json(only: tuple[str, ...], quick: bool) -> Path:
+    """The file a run writes without ``--json``: ``results.json`` for the full run of every section;
+    a section's run has its own, so the full run's file stays whole, and a quick run's name says so,
+    so that a smoke run never replaces the measured file the docs read."""
+    parts = ["results", *(["quick"] if quick else []), *only]
+    return DEFAULT_JSON.with_name("-".join(parts) + ".json")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="small sizes (about a minute in all): a smoke run, every figure, no rate to quote")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="small sizes (about a minute in all): a smoke run, every figure, no rate to quote",
+    )
     parser.add_argument(
         "--soak-steps", type=int, default=None, help=f"steps of the RSS soak (default {FULL.soak_steps:,} in full mode)"
     )
     parser.add_argument(
-        "--json", type=Path, default=DEFAULT_JSON, help="output file (default: benchmarks/results.json of the checkout)"
+        "--json",
+        type=Path,
+        default=DEFAULT_JSON,
+        help="output file (default: benchmarks/results.json of the checkout; results-SECTION.json with --only; "
+        "with --quick, results-quick.json or results-quick-SECTION.json, so a smoke run never replaces a "
+        "measured run's file)",
     )
     parser.add_argument(
         "--only", nargs="+", choices=SECTIONS, metavar="SECTION", help=f"run only these sections: {', '.join(SECTIONS)}"
@@ -99,8 +116,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.soak_steps < 1:
             parser.error(f"--soak-steps must be a whole number >= 1, got {args.soak_steps}")
         cfg = cfg.with_soak_steps(args.soak_steps)
-    if args.only and args.json == DEFAULT_JSON:
-        args.json = DEFAULT_JSON.with_name(f"results-{'-'.join(only)}.json")  # the full run's file stays whole
+    if args.json == DEFAULT_JSON:
+        args.json = default_json(only if args.only else (), args.quick)
     unwritable = json_path_problem(args.json)
     if unwritable:
         parser.error(unwritable)  # before minutes of measurement, not after them

@@ -79,3 +79,19 @@ def test_pumasim_figure_refuses_a_folder_before_drawing(tmp_path, capsys, monkey
     monkeypatch.setattr(pumasim, "cmd_figure", never_measured)
     line = usage_line(pumasim.main, ["figure", str(tmp_path)], capsys)
     assert line == f"python -m benchmarks.pumasim figure: error: PATH {tmp_path} is a folder; give a file path"
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [([], "results.json"), (["--only", "eval"], "results-eval.json"), (["--quick"], "results-quick.json"),
+     (["--quick", "--only", "vector", "eval"], "results-quick-vector-eval.json")],
+)  # fmt: skip
+def test_a_quick_run_never_replaces_a_measured_runs_file(argv, name, monkeypatch, capsys):
+    import benchmarks.__main__ as entry
+
+    written = []
+    monkeypatch.setattr(entry, "run", lambda cfg, mode, only: {"meta": {"mode": mode}, "targets": []})
+    monkeypatch.setattr(entry, "write_json", lambda path, results: written.append(path))
+    assert entry.main(argv) == 0
+    assert written == [entry.DEFAULT_JSON.with_name(name)]
+    assert capsys.readouterr().out.endswith(f"written to {written[0]}\n")
