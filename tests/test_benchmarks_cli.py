@@ -40,6 +40,17 @@ def test_variant_sweeps_refuse_an_unknown_scenario_in_one_line(module, capsys):
     assert line.startswith(f"python -m benchmarks.{module}: error: unknown scenario(s) nope; valid: nominal, ")
 
 
+def test_python_cost_refuses_rounds_without_revisions(capsys, monkeypatch):
+    import benchmarks.python_cost as python_cost
+
+    monkeypatch.setattr(python_cost, "measure", never_measured)
+    line = usage_line(python_cost.main, ["--rounds", "3"], capsys)
+    assert (
+        line
+        == "python -m benchmarks.python_cost: error: --rounds counts the processes per revision: it needs --revisions"
+    )
+
+
 def test_python_cost_refuses_a_revision_that_names_no_commit(capsys, monkeypatch):
     import benchmarks.python_cost as python_cost
 
