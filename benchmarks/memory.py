@@ -127,11 +127,11 @@ def memory(cfg: BenchConfig) -> dict[str, Any]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.memory", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--rollout-steps", type=int, required=True)
-    parser.add_argument("--soak-steps", type=int, required=True)
-    parser.add_argument("--samples", type=int, default=11)
-    parser.add_argument("--warmup-steps", type=int, default=2000)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rollout-steps", type=int, required=True, help="env steps of the peak-RSS rollout")
+    parser.add_argument("--soak-steps", type=int, required=True, help="env steps of the RSS-drift soak")
+    parser.add_argument("--samples", type=int, default=11, help="RSS readings over the soak (default 11)")
+    parser.add_argument("--warmup-steps", type=int, default=2000, help="untimed steps first (default 2000)")
+    parser.add_argument("--seed", type=int, default=0, help="the env's reset seed (default 0)")
     args = parser.parse_args(argv)
     for name in ("rollout_steps", "soak_steps", "warmup_steps"):
         if getattr(args, name) < 1:

@@ -64,8 +64,14 @@ def parse_variants(
 ) -> tuple[list[str], tuple[Scenario, ...]]:
     """The ``--variants`` and ``--scenarios`` of a variant sweep ``python -m benchmarks.MODULE``."""
     parser = argparse.ArgumentParser(prog=f"python -m benchmarks.{module}", description=doc.split("\n\n")[0])
-    parser.add_argument("--variants", nargs="+", choices=list(variants), metavar="NAME", default=list(variants))
-    parser.add_argument("--scenarios", nargs="+", default=list(scenarios))
+    parser.add_argument(
+        "--variants", nargs="+", choices=list(variants), metavar="NAME", default=list(variants),
+        help="the rows to run, by name (default: all of them)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--scenarios", nargs="+", default=list(scenarios),
+        help=f"puma-eval scenario names (default: {' '.join(scenarios)})",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     try:
         return args.variants, get_scenarios(args.scenarios)

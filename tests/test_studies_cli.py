@@ -134,3 +134,21 @@ def _parser_actions(module):
         with pytest.raises(SystemExit):
             module.main(["--help"])
     return caught
+
+
+COMMANDS = [
+    *(f"benchmarks.{m}" for m in ("__main__", "cores", "memory", "mpc_call", "mpc_variants", "nominal_model",
+                                  "observer_variants", "python_cost", "pumasim.__main__")),
+    *(f"train.studies.{m}" for m in ("compare_scorecards", "eval_speed", "observation_scales", "plant_ratios",
+                                     "ppo_sweep", "results_table", "reward_terms", "seed_report", "time_to_target",
+                                     "tracker_report", "training_profile")),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("module_name", COMMANDS)
+def test_every_measurement_commands_help_says_what_each_argument_is(module_name, capsys):
+    import importlib
+
+    actions = _parser_actions(importlib.import_module(module_name))
+    assert [a.dest for a in actions if not a.help] == []
+    assert capsys.readouterr().out.startswith(f"usage: python -m {module_name.removesuffix('.__main__')} ")

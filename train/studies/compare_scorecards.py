@@ -55,8 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m train.studies.compare_scorecards", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument("old", type=Path)
-    parser.add_argument("new", type=Path)
+    parser.add_argument("old", type=Path, help="the earlier scorecard.json")
+    parser.add_argument("new", type=Path, help="the later scorecard.json")
     parser.add_argument("--digits", type=int, default=3, help="significant digits a number must agree to")
     args = parser.parse_args(argv)
     if args.digits < 1:

@@ -35,7 +35,12 @@ def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m train.studies.reward_terms", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--controllers", nargs="+", default=["osc", "sac_torque", "sac_residual"])
+    parser.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["osc", "sac_torque", "sac_residual"],
+        help="built-in controllers and shipped policies (default: osc sac_torque sac_residual)",
+    )
     args = parser.parse_args(argv)
     policies = {s.name: s for s in discover_policies()[0]}
     unknown = [name for name in args.controllers if name not in policies and name not in CONTROLLER_NAMES]

@@ -59,7 +59,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m train.studies.tracker_report", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument("policies", nargs="*", type=Path, default=[POLICIES_DIR / n for n in TRACKER_POLICIES])
+    parser.add_argument(
+        "policies",
+        nargs="*",
+        type=Path,
+        default=[POLICIES_DIR / n for n in TRACKER_POLICIES],
+        help=f"policy folders with seeds/seed_<S>/ (default: the shipped {', '.join(TRACKER_POLICIES)})",
+    )
     parser.add_argument("--out", type=Path, help="folder for tracker_report.md and tracker_report.json")
     args = parser.parse_args(argv)
     problem = folder_path_problem("--out", args.out) if args.out else None
