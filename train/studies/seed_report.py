@@ -197,15 +197,20 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0])
+def add_policy_folders(parser: argparse.ArgumentParser, shipped: Sequence[str]) -> None:
+    """The ``policies`` argument of a report over seeds: folders, by default the ``shipped`` ones."""
     parser.add_argument(
         "policies",
         nargs="*",
         type=Path,
-        default=[POLICIES_DIR / n for n in REPORTED_POLICIES],
-        help=f"policy folders with seeds/seed_<S>/ (default: the shipped {', '.join(REPORTED_POLICIES)})",
+        default=[POLICIES_DIR / n for n in shipped],
+        help=f"policy folders with seeds/seed_<S>/ (default: the shipped {', '.join(shipped)})",
     )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0])
+    add_policy_folders(parser, REPORTED_POLICIES)
     parser.add_argument("--out", type=Path, help="folder for seed_report.json and seed_report.md")
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")
     args = parser.parse_args(argv)

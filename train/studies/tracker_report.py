@@ -22,9 +22,9 @@ from typing import Any
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import atomic_write_text, to_json
-from train.evaluation.specs import POLICIES_DIR, ControllerSpec
+from train.evaluation.specs import ControllerSpec
 from train.studies import folder_path_problem
-from train.studies.seed_report import seed_specs
+from train.studies.seed_report import add_policy_folders, seed_specs
 
 SCENARIOS = ("nominal", "pumasim", "pumasim_tracker")
 TRACKER_POLICIES = ("ppo_torque_tracker", "ppo_torque", "sac_torque")
@@ -59,13 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m train.studies.tracker_report", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument(
-        "policies",
-        nargs="*",
-        type=Path,
-        default=[POLICIES_DIR / n for n in TRACKER_POLICIES],
-        help=f"policy folders with seeds/seed_<S>/ (default: the shipped {', '.join(TRACKER_POLICIES)})",
-    )
+    add_policy_folders(parser, TRACKER_POLICIES)
     parser.add_argument("--out", type=Path, help="folder for tracker_report.md and tracker_report.json")
     args = parser.parse_args(argv)
     problem = folder_path_problem("--out", args.out) if args.out else None
