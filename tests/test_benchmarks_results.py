@@ -1,4 +1,4 @@
-"""``benchmarks/RESULTS.md`` quotes the result files it names: its tables of ``results-mpc.json``
+"""``benchmarks/RESULTS.md`` quotes the result files it names: its tables of ``results.json``, ``results-mpc.json``
 and ``results-eval.json`` are those files' numbers, as printed to the digits shown."""
 
 from __future__ import annotations
@@ -50,3 +50,11 @@ def test_the_eval_timing_table_is_results_eval_json():
         assert rounds == ", ".join(f"{s:.1f}" for s in run["runs_s"]), label
         ratio_shown = f"{run['over_ceiling']:.2f}" if run["over_ceiling"] < 10 else f"{run['over_ceiling']:.1f}"
         assert [median, ceiling, ratio] == [f"{run['seconds']:.1f}", f"{run['ceiling_s']:.2f}", ratio_shown], label
+
+
+def test_the_last_full_runs_table_is_results_json_as_the_benchmark_prints_it():
+    from benchmarks.report import table
+
+    printed = table(json.loads((BENCH / "results.json").read_text(encoding="utf-8"))).splitlines()
+    quoted = set(RESULTS_MD.splitlines())
+    assert [line for line in printed if line not in quoted] == []
