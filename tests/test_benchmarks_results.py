@@ -58,3 +58,21 @@ def test_the_last_full_runs_table_is_results_json_as_the_benchmark_prints_it():
     printed = table(json.loads((BENCH / "results.json").read_text(encoding="utf-8"))).splitlines()
     quoted = set(RESULTS_MD.splitlines())
     assert [line for line in printed if line not in quoted] == []
+
+
+def test_the_idle_batch_and_sac_runs_are_quoted_from_their_files():
+    text = " ".join(RESULTS_MD.split())
+    vector = json.loads((BENCH / "results-vector.json").read_text(encoding="utf-8"))["vector"]
+    assert (
+        f"vector env / its rollout ceiling {vector['vector_over_ceiling']:.3f}, EnvPool Reacher-v5 / its rollout "
+        f"ceiling {vector['envpool_over_ceiling']:.3f}, EnvPool / the older ceiling "
+        f"{vector['envpool_over_cores_mj_step']:.3f}, the OSC closed loop / the ceiling of its own 64 envs "
+        f"{vector['osc_closed_loop']['over_ceiling']:.3f}; the threads' speed-ups "
+        f"{vector['ceiling_thread_speedup']:.2f} x (ours) and {vector['envpool_ceiling_thread_speedup']:.2f} x "
+        "(Reacher's rollout)"
+    ) in text
+    training = json.loads((BENCH / "results-training.json").read_text(encoding="utf-8"))["training"]
+    low, high = training["ratio_pumatrack_over_reacher_range"]
+    assert f"SAC PumaTrack / Reacher {training['ratio_pumatrack_over_reacher']:.3f}, the median of 7" in text
+    assert f"the rounds ranging {low:.3f}-{high:.3f}" in text
+    assert f"the learner alone {training['gradient_ratio_pumatrack_over_reacher']:.3f}" in text
