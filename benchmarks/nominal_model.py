@@ -107,8 +107,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--calls", type=int, default=200, help="calls per timed block")
     parser.add_argument("--repeats", type=int, default=7, help="interleaved rounds (the median is shown)")
     args = parser.parse_args(argv)
-    if min(args.envs) < 1 or args.calls < 1 or args.repeats < 1:
-        parser.error("--envs, --calls and --repeats must be >= 1")
+    for option, values in (("--envs", args.envs), ("--calls", [args.calls]), ("--repeats", [args.repeats])):
+        bad = [v for v in values if v < 1]
+        if bad:
+            parser.error(f"{option} must be whole numbers >= 1, got {bad[0]}")
     print("| N | " + " | ".join(blocks(1, 1)) + " |  [us per call, median]")
     print("|---:|" + "---:|" * 4)
     for n in args.envs:

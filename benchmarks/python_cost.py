@@ -181,7 +181,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line")
     parser.add_argument("--revisions", nargs="+", help="git revisions to compare in alternating processes")
-    parser.add_argument("--rounds", type=int, default=6, help="processes per revision (with --revisions)")
+    parser.add_argument("--rounds", type=int, help="processes per revision (with --revisions; default 6)")
     defaults = CostConfig()
     parser.add_argument("--vector-steps", type=int, default=defaults.vector_steps, help="batch steps per block")
     parser.add_argument("--single-steps", type=int, default=defaults.single_steps, help="single env steps per block")
@@ -191,7 +191,10 @@ def main(argv: list[str] | None = None) -> None:
         cfg = CostConfig(args.vector_steps, args.single_steps, args.repeats)
     except ValueError as error:
         parser.error(str(error))
+    if args.rounds is not None and not args.revisions:
+        parser.error("--rounds counts the processes per revision: it needs --revisions")
     if args.revisions:
+        args.rounds = 6 if args.rounds is None else args.rounds
         if len(args.revisions) < 2:
             parser.error(f"--revisions needs at least two revisions, got {args.revisions}")
         if args.rounds < 1:

@@ -106,3 +106,16 @@ def test_a_quick_run_never_replaces_a_measured_runs_file(argv, name, monkeypatch
     assert entry.main(argv) == 0
     assert written == [entry.DEFAULT_JSON.with_name(name)]
     assert capsys.readouterr().out.endswith(f"written to {written[0]}\n")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [(["--envs", "1", "0"], "--envs must be whole numbers >= 1, got 0"),
+     (["--calls", "-2"], "--calls must be whole numbers >= 1, got -2"),
+     (["--repeats", "0"], "--repeats must be whole numbers >= 1, got 0")],
+)  # fmt: skip
+def test_nominal_model_names_the_bad_value(argv, message, capsys, monkeypatch):
+    import benchmarks.nominal_model as nominal_model
+
+    monkeypatch.setattr(nominal_model, "interleaved", never_measured)
+    assert usage_line(nominal_model.main, argv, capsys) == f"python -m benchmarks.nominal_model: error: {message}"
