@@ -152,3 +152,9 @@ def test_every_measurement_commands_help_says_what_each_argument_is(module_name,
     actions = _parser_actions(importlib.import_module(module_name))
     assert [a.dest for a in actions if not a.help] == []
     assert capsys.readouterr().out.startswith(f"usage: python -m {module_name.removesuffix('.__main__')} ")
+
+
+def test_seed_reports_help_names_every_file_it_writes(capsys):
+    with pytest.raises(SystemExit):
+        seed_report.main(["--help"])
+    assert "folder for seed_report.json, seed_report.md and learned.md" in " ".join(capsys.readouterr().out.split())

@@ -211,7 +211,7 @@ def add_policy_folders(parser: argparse.ArgumentParser, shipped: Sequence[str]) 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0])
     add_policy_folders(parser, REPORTED_POLICIES)
-    parser.add_argument("--out", type=Path, help="folder for seed_report.json and seed_report.md")
+    parser.add_argument("--out", type=Path, help="folder for seed_report.json, seed_report.md and learned.md")
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")
     args = parser.parse_args(argv)
     if args.curves is not None:
