@@ -113,6 +113,8 @@ def main(argv: list[str] | None = None) -> int:
     only = tuple(args.only) if args.only else SECTIONS
     cfg = QUICK if args.quick else FULL
     if args.soak_steps is not None:
+        if "memory" not in only:
+            parser.error(f"--soak-steps sets the memory section's soak, which --only {' '.join(only)} leaves out")
         if args.soak_steps < 1:
             parser.error(f"--soak-steps must be a whole number >= 1, got {args.soak_steps}")
         cfg = cfg.with_soak_steps(args.soak_steps)

@@ -119,3 +119,12 @@ def test_nominal_model_names_the_bad_value(argv, message, capsys, monkeypatch):
 
     monkeypatch.setattr(nominal_model, "interleaved", never_measured)
     assert usage_line(nominal_model.main, argv, capsys) == f"python -m benchmarks.nominal_model: error: {message}"
+
+
+def test_soak_steps_without_the_memory_section_is_refused(capsys, monkeypatch):
+    import benchmarks.__main__ as entry
+
+    monkeypatch.setattr(entry, "run", never_measured)
+    line = usage_line(entry.main, ["--only", "vector", "eval", "--soak-steps", "100"], capsys)
+    message = "--soak-steps sets the memory section's soak, which --only vector eval leaves out"
+    assert line == f"python -m benchmarks: error: {message}"
