@@ -117,12 +117,24 @@ def _git(*args: str, cwd: Path) -> str:
     return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
 
 
+def commits_of(revisions: list[str]) -> tuple[Path, list[str]]:
+    """The repository this file is in and the commit each revision names (ValueError for one that
+    names none)."""
+    repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
+    commits = []
+    for revision in revisions:
+        try:
+            commits.append(_git("rev-parse", "--verify", "--quiet", f"{revision}^{{commit}}", cwd=repo))
+        except subprocess.CalledProcessError:
+            raise ValueError(f"--revisions: {revision!r} names no commit of {repo}") from None
+    return repo, commits
+
+
 def compare(revisions: list[str], rounds: int, cfg: CostConfig) -> list[dict[str, Any]]:
     """Run ``measure`` against each revision's code in alternating processes, ``rounds`` times."""
     if rounds < 1:
         raise ValueError(f"--rounds must be {whole_rule(1)}, got {rounds}")
-    repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
-    commits = [_git("rev-parse", "--verify", f"{rev}^{{commit}}", cwd=repo) for rev in revisions]
+    repo, commits = commits_of(revisions)
     runs: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="python-cost-") as tmp:
         trees = []
@@ -169,7 +181,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line")
     parser.add_argument("--revisions", nargs="+", help="git revisions to compare in alternating processes")
-    parser.add_argument("--rounds", type=int, default=6, help="processes per revision (with --revisions)")
+    parser.add_argument("--rounds", type=int, help="processes per revision (with --revisions; default 6)")
     defaults = CostConfig()
     parser.add_argument("--vector-steps", type=int, default=defaults.vector_steps, help="batch steps per block")
     parser.add_argument("--single-steps", type=int, default=defaults.single_steps, help="single env steps per block")
@@ -179,11 +191,18 @@ def main(argv: list[str] | None = None) -> None:
         cfg = CostConfig(args.vector_steps, args.single_steps, args.repeats)
     except ValueError as error:
         parser.error(str(error))
+    if args.rounds is not None and not args.revisions:
+        parser.error("--rounds counts the processes per revision: it needs --revisions")
     if args.revisions:
+        args.rounds = 6 if args.rounds is None else args.rounds
         if len(args.revisions) < 2:
             parser.error(f"--revisions needs at least two revisions, got {args.revisions}")
         if args.rounds < 1:
             parser.error(f"--rounds must be {whole_rule(1)}, got {args.rounds}")
+        try:
+            commits_of(args.revisions)  # a revision that names no commit: refused before any worktree
+        except ValueError as error:
+            parser.error(str(error))
         report(compare(args.revisions, args.rounds, cfg), args.revisions)
         return
     figures = measure(cfg)

@@ -1,0 +1,130 @@
+"""The benchmarks' and studies' command lines: a bad argument is one usage line, refused before any
+measurement; the usage line names the command a user types."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+from messages import usage_line
+
+
+def never_measured(*args, **kwargs):
+    raise AssertionError("measured before refusing the argument")
+
+
+@pytest.mark.parametrize("module", ["benchmarks.__main__", "benchmarks.mpc_call"])
+def test_json_path_that_is_a_folder_is_refused_before_the_run(module, tmp_path, capsys, monkeypatch):
+    import importlib
+
+    entry = importlib.import_module(module)
+    monkeypatch.setattr(entry, "run" if hasattr(entry, "run") else "measure", never_measured)
+    prog = "python -m benchmarks" + ("" if module.endswith("__main__") else ".mpc_call")
+    line = usage_line(entry.main, ["--json", str(tmp_path)], capsys)
+    assert line == f"{prog}: error: --json {tmp_path} is a folder; give a file path, e.g. {tmp_path / 'results.json'}"
+    (tmp_path / "a-file").write_text("")
+    line = usage_line(entry.main, ["--json", str(tmp_path / "a-file" / "r.json")], capsys)
+    assert (
+        line == f"{prog}: error: --json {tmp_path / 'a-file' / 'r.json'}: {tmp_path / 'a-file'} is a file, not a folder"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # nothing written
+
+
+@pytest.mark.parametrize("module", ["observer_variants", "mpc_variants"])
+def test_variant_sweeps_refuse_an_unknown_scenario_in_one_line(module, capsys):
+    import importlib
+
+    main = importlib.import_module(f"benchmarks.{module}").main
+    line = usage_line(main, ["--scenarios", "nominal", "nope"], capsys)
+    assert line.startswith(f"python -m benchmarks.{module}: error: unknown scenario(s) nope; valid: nominal, ")
+
+
+def test_python_cost_refuses_rounds_without_revisions(capsys, monkeypatch):
+    import benchmarks.python_cost as python_cost
+
+    monkeypatch.setattr(python_cost, "measure", never_measured)
+    line = usage_line(python_cost.main, ["--rounds", "3"], capsys)
+    assert (
+        line
+        == "python -m benchmarks.python_cost: error: --rounds counts the processes per revision: it needs --revisions"
+    )
+
+
+def test_python_cost_refuses_a_revision_that_names_no_commit(capsys, monkeypatch):
+    import benchmarks.python_cost as python_cost
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    try:
+        python_cost.commits_of(["HEAD"])
+    except subprocess.CalledProcessError:  # a copy of the code outside a git checkout
+        pytest.skip("not in a git checkout")
+    monkeypatch.setattr(python_cost, "compare", never_measured)
+    line = usage_line(python_cost.main, ["--revisions", "no-such-revision", "HEAD", "--rounds", "1"], capsys)
+    assert line.startswith("python -m benchmarks.python_cost: error: --revisions: 'no-such-revision' names no commit")
+
+
+def test_plant_ratios_usage_names_the_command(capsys):
+    from train.studies.plant_ratios import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert capsys.readouterr().out.startswith("usage: python -m train.studies.plant_ratios ")
+
+
+def test_pumasim_help_says_what_each_command_does(capsys):
+    from benchmarks.pumasim.__main__ import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    for command, text in [("geometry", "the log's tip from its q"), ("mass-matrix", "the plants' M and G against"),
+                          ("replay", "the step replay's RMS q error"), ("figure", "q(t) of the log")]:  # fmt: skip
+        assert f"{command} {text}" in out, command
+
+
+def test_pumasim_figure_refuses_a_folder_before_drawing(tmp_path, capsys, monkeypatch):
+    import benchmarks.pumasim.__main__ as pumasim
+
+    monkeypatch.setattr(pumasim, "cmd_figure", never_measured)
+    line = usage_line(pumasim.main, ["figure", str(tmp_path)], capsys)
+    assert line == f"python -m benchmarks.pumasim figure: error: PATH {tmp_path} is a folder; give a file path"
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [([], "results.json"), (["--only", "eval"], "results-eval.json"), (["--quick"], "results-quick.json"),
+     (["--quick", "--only", "vector", "eval"], "results-quick-vector-eval.json")],
+)  # fmt: skip
+def test_a_quick_run_never_replaces_a_measured_runs_file(argv, name, monkeypatch, capsys):
+    import benchmarks.__main__ as entry
+
+    written = []
+    monkeypatch.setattr(entry, "run", lambda cfg, mode, only: {"meta": {"mode": mode}, "targets": []})
+    monkeypatch.setattr(entry, "write_json", lambda path, results: written.append(path))
+    assert entry.main(argv) == 0
+    assert written == [entry.DEFAULT_JSON.with_name(name)]
+    assert capsys.readouterr().out.endswith(f"written to {written[0]}\n")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [(["--envs", "1", "0"], "--envs must be whole numbers >= 1, got 0"),
+     (["--calls", "-2"], "--calls must be whole numbers >= 1, got -2"),
+     (["--repeats", "0"], "--repeats must be whole numbers >= 1, got 0")],
+)  # fmt: skip
+def test_nominal_model_names_the_bad_value(argv, message, capsys, monkeypatch):
+    import benchmarks.nominal_model as nominal_model
+
+    monkeypatch.setattr(nominal_model, "interleaved", never_measured)
+    assert usage_line(nominal_model.main, argv, capsys) == f"python -m benchmarks.nominal_model: error: {message}"
+
+
+def test_soak_steps_without_the_memory_section_is_refused(capsys, monkeypatch):
+    import benchmarks.__main__ as entry
+
+    monkeypatch.setattr(entry, "run", never_measured)
+    line = usage_line(entry.main, ["--only", "vector", "eval", "--soak-steps", "100"], capsys)
+    message = "--soak-steps sets the memory section's soak, which --only vector eval leaves out"
+    assert line == f"python -m benchmarks: error: {message}"
