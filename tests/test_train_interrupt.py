@@ -46,6 +46,12 @@ def test_the_printed_command_continues_the_interrupted_run_with_its_overrides(
     # A --set on the resume goes on top of the run's own config; the settings of the model may not change.
     assert main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=60", "-q"]) == 0
     assert load_config(paths.config) == tiny_config(out, "total_steps=60", "eval_freq=25")
+    capsys.readouterr()
+    assert main([str(SMOKE), "--out", str(out), "--resume", "-q"]) == 0  # finished: nothing to train
+    assert capsys.readouterr().out.splitlines()[-1] == (
+        "puma-train: the run had reached its total_steps already; to train on, raise it: "
+        f"puma-train {SMOKE} --out {out} --resume --set total_steps=120"
+    )
     with pytest.raises(SystemExit) as exit_:
         main([str(SMOKE), "--out", str(out), "--resume", "--set", "seed=5"])
     assert exit_.value.code == 2

@@ -203,6 +203,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{result.steps_per_second:.0f} steps/s); output in {result.out_dir}",
         flush=True,
     )
+    if args.resume and result.steps_trained == 0 and not (result.interrupted or result.time_limited):
+        # The run had already reached its total_steps: say how to train on rather than only "0".
+        more = shlex.join(["puma-train", args.config, "--out", str(result.out_dir), "--resume", "--set",
+                           f"total_steps={2 * result.num_timesteps}"])  # fmt: skip
+        print(f"puma-train: the run had reached its total_steps already; to train on, raise it: {more}", flush=True)
     if result.interrupted:
         # The folder's config.yaml holds this run's overrides: the resume needs none of them.
         resume = shlex.join(["puma-train", args.config, "--out", str(result.out_dir), "--resume"])
