@@ -123,6 +123,10 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
             "sac.ent_coef=auto_inf",
             "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_inf'",
         ),
+        (
+            "sac.ent_coef=auto_1_2",
+            "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_1_2'",
+        ),
         ("sac.target_entropy=.inf", "sac.target_entropy must be a finite number or a string, got inf"),
         (
             "sac.learning_rate_schedule=cosine",

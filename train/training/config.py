@@ -244,8 +244,8 @@ class SACConfig(Section):
             if value == "auto":
                 return
             initial = value.removeprefix("auto_") if value.startswith("auto_") else None
-            try:
-                ok = initial is not None and 0 < float(initial) < float("inf")  # SB3 reads it with float()
+            try:  # SB3 reads float(value.split("_")[1]): "auto_1_2" would be 1 there and 12 in float()
+                ok = initial is not None and "_" not in initial and 0 < float(initial) < float("inf")
             except ValueError:
                 ok = False
             if not ok:
