@@ -29,8 +29,9 @@ def test_a_region_too_small_for_min_segment_is_refused_not_drawn_forever():
 def test_a_polyline_that_can_hardly_be_drawn_ends_in_a_value_error():
     """A region whose diagonal just exceeds min_segment: points must land in opposite corners."""
     dist = PathDistribution(region_x=(0.5, 0.5354), region_y=(0.3, 0.3354), weights=(0, 0, 1, 0), max_tries=1)
-    with pytest.raises(ValueError, match="no feasible path in 1 draws"):
+    with pytest.raises(ValueError, match="no feasible path in 1 draws") as error:
         sample_path(np.random.default_rng(0), dist=dist)
+    assert "the last: no draw fit the region (a polyline's points min_segment apart" in str(error.value)
 
 
 @pytest.mark.parametrize(

@@ -216,7 +216,8 @@ _DRAW = {"circle": _draw_circle, "blended_circle": _draw_blended_circle, "polyli
 
 def draw_path_config(rng: np.random.Generator, dist: PathDistribution | None = None) -> dict[str, Any] | None:
     """One draw of a path config (``trajectory_from_config`` form), not yet checked on a plant;
-    None when a polyline or word cannot be timed to its drawn duration (the caller redraws)."""
+    None when a polyline or word does not fit the region or cannot be timed to its drawn duration
+    (the caller redraws)."""
     dist = PathDistribution() if dist is None else dist
     weights = np.asarray(dist.weights)
     kind = PATH_KINDS[int(rng.choice(len(PATH_KINDS), p=weights / weights.sum()))]
@@ -232,7 +233,7 @@ def sample_path(
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     dist = PathDistribution() if dist is None else dist
-    last = "no draw could be timed within the duration range"
+    last = "no draw fit the region (a polyline's points min_segment apart, a word's span) and its duration range"
     lo, hi = dist.duration
     for _ in range(dist.max_tries):
         config = draw_path_config(rng, dist)
