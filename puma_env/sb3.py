@@ -8,7 +8,9 @@ SB3's conventions, as its ``DummyVecEnv`` keeps them: an env whose episode ends 
 same step; its last observation is ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time; ``seed(s)`` seeds
 env i with s + i at the next ``reset()``. Env i then equals a ``DummyVecEnv`` of single
-``PumaTrack-v0`` envs, step for step. Requires stable-baselines3 (the ``rl`` extra).
+``PumaTrack-v0`` envs, step for step. With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``,
+``render()`` tiles the envs' frames, as SB3's ``VecVideoRecorder`` expects. Requires
+stable-baselines3 (the ``rl`` extra).
 """
 
 from __future__ import annotations
@@ -77,7 +79,7 @@ class PumaTrackSB3VecEnv(VecEnv):
     # --- attributes: every env shares the vector env's arguments --------------------------------
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self.venv, attr_name) if attr_name != "render_mode" else None
+        value = getattr(self.venv, attr_name)
         return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
@@ -90,4 +92,8 @@ class PumaTrackSB3VecEnv(VecEnv):
         return [False for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        return [None for _ in range(self.num_envs)]
+        """One rgb_array frame per env with ``render_mode="rgb_array"`` (SB3's ``render()`` tiles
+        them, and ``VecVideoRecorder`` films that), else None per env."""
+        if self.venv.render_mode != "rgb_array":
+            return [None for _ in range(self.num_envs)]
+        return list(self.venv.render())

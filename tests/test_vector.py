@@ -291,3 +291,18 @@ def test_sb3_adapter_equals_dummy_vec_env_and_trains():
                 policy_kwargs={"net_arch": [16, 16]})  # fmt: skip
     model.learn(total_timesteps=120)
     assert model.num_timesteps >= 120
+
+
+def test_the_sb3_face_renders_the_envs_frames_tiled_as_sb3_does():
+    from puma_env.sb3 import PumaTrackSB3VecEnv
+
+    vec = make_vec(2, render_mode="rgb_array", width=80, height=60)
+    sb3 = PumaTrackSB3VecEnv(vec)
+    sb3.reset()
+    frames = vec.render()
+    assert sb3.render_mode == "rgb_array"
+    np.testing.assert_array_equal(sb3.render(), np.vstack(frames))  # SB3's tile_images: 2 frames, one column
+    sb3.close()
+    plain = PumaTrackSB3VecEnv(make_vec(2))
+    assert plain.render_mode is None and plain.get_images() == [None, None]
+    plain.close()
