@@ -205,7 +205,9 @@ def select_controllers(
             listed = _hinted(unknown, available, SCENARIOS, "--scenarios")
             raise UsageError(f"unknown controller(s) {listed}; valid: {', '.join(available)}")
         chosen = [available[n] for n in dict.fromkeys(names)]
-        chosen += [s for k, s in enumerate(extra) if s not in chosen and s not in extra[:k]]  # --sac: always run
+        for spec in extra:  # --sac models are always run, each once
+            if spec not in chosen:
+                chosen.append(spec)
     notes = []
     if not has_sb3 and any(s.kind == "sac" for s in chosen):
         skipped = ", ".join(s.name for s in chosen if s.kind == "sac")

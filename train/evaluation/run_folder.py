@@ -33,16 +33,14 @@ class RunFolder:
         """UsageError (the run's folders removed again) unless a file ``target`` can be written:
         its nearest existing folder is a folder that takes a file."""
         place = next(p for p in target.parents if p.exists())
-        problem = None if place.is_dir() else f"{place} is a file, not a folder"
-        if problem is None:
-            try:
-                with tempfile.TemporaryFile(dir=place):
-                    pass
-            except OSError as error:
-                problem = f"cannot write into {place} ({error.strerror or error})"
-        if problem is not None:
-            self.remove_if_empty()
-            raise UsageError(f"{flag} {target}: {problem}")
+        if not place.is_dir():
+            problem = f"{place} is a file, not a folder"
+        elif (reason := _write_error(place)) is not None:
+            problem = f"cannot write into {place} ({reason})"
+        else:
+            return
+        self.remove_if_empty()
+        raise UsageError(f"{flag} {target}: {problem}")
 
     def describe(self, error: Exception) -> str:
         """One line for what stopped the run: a ``UsageError``'s message; for a write into the run's
@@ -54,6 +52,15 @@ class RunFolder:
         if where is not None and self.path.resolve() in where.parents:
             return f"cannot write into {self.path} ({reason})"
         return f"{error.filename}: {reason}" if error.filename else reason
+
+
+def _write_error(folder: Path) -> str | None:
+    """Why no file can be written into the existing ``folder`` (a temporary one is tried), or None."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return None
+    except OSError as error:
+        return str(error.strerror or error)
 
 
 def _missing(folder: Path) -> tuple[Path, ...]:
@@ -97,12 +104,10 @@ def output_folder(out: Path | None, root: Path = Path("runs")) -> RunFolder:
             raise UsageError(f"cannot make the run's folder under {root} ({reason}); give --out DIR") from None
         raise UsageError(f"--out {out}: cannot make the folder ({reason})") from None
     folder = RunFolder(out, before)
-    try:
-        with tempfile.TemporaryFile(dir=out):
-            pass
-    except OSError as error:
+    reason = _write_error(out)
+    if reason is not None:
         folder.remove_if_empty()
-        raise UsageError(f"{flag} {out}: cannot write into the folder ({error.strerror or error})") from None
+        raise UsageError(f"{flag} {out}: cannot write into the folder ({reason})")
     return folder
 
 
