@@ -51,9 +51,9 @@ def yaml_error_text(error: yaml.YAMLError) -> str:
     return f"line {mark.line + 1}, column {mark.column + 1}: {what}"
 
 
-def read_yaml_file(path: str | os.PathLike[str], loader: type[yaml.SafeLoader] = yaml.SafeLoader) -> Any:
+def read_yaml_file(path: str | os.PathLike[str], loader: type[yaml.SafeLoader] = UniqueKeyLoader) -> Any:
     """The data of the YAML file ``path`` (None for an empty file); ``YAMLFileError`` naming the
-    file when it cannot be read or is not YAML."""
+    file when it cannot be read or is not YAML (a key given twice in one mapping included)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -31,6 +31,17 @@ def test_a_broken_controller_config_names_its_file_and_line(tmp_path: Path):
         load_controller_config(path)
 
 
+def test_a_key_given_twice_in_a_controller_config_is_refused(tmp_path: Path):
+    path = tmp_path / "twice.yaml"  # PyYAML alone keeps the second kp silently
+    path.write_text("type: osc\nkp: [2500, 1500, 400]\nkp: [1, 1, 1]\nkv: [20, 100, 40]\n", encoding="utf-8")
+    message = (
+        f"{path}: not valid YAML (line 3, column 1: while constructing a mapping found the key 'kp' twice (first on "
+        "line 2))"
+    )
+    with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
+        load_controller_config(path)
+
+
 def raises_exactly(message: str) -> pytest.RaisesContext[ValueError]:
     """``pytest.raises`` of a ValueError whose whole message is ``message``."""
     return pytest.raises(ValueError, match=f"^{re.escape(message)}$")

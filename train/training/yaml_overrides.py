@@ -54,7 +54,7 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     """The raw mapping of a YAML config file (empty file: empty mapping); a ``ValueError`` that
     names the file (and the line, for a YAML error or a key given twice) when it cannot be read or
     is not a mapping."""
-    data = read_yaml_file(path, loader=UniqueKeyLoader)
+    data = read_yaml_file(path)
     if data is None:
         return {}
     if not isinstance(data, dict):
