@@ -279,3 +279,15 @@ def test_the_cores_benchmark_times_one_process_against_several(capsys):
         cores.measure(work=10, rounds=1, processes=0)
     cores.main(["--work", "20000", "--rounds", "1", "--processes", "1"])
     assert capsys.readouterr().out.startswith("1 process at once do ")
+
+
+def test_the_machines_cores_without_an_affinity_mask_are_all_of_them(monkeypatch):
+    # macOS and Windows have no os.sched_getaffinity: every core the machine has.
+    import os
+
+    from puma_env.batch import machine_cores
+
+    assert machine_cores() == len(os.sched_getaffinity(0))
+    monkeypatch.delattr(os, "sched_getaffinity")
+    monkeypatch.setattr(os, "cpu_count", lambda: 6)
+    assert machine_cores() == 6
