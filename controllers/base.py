@@ -46,7 +46,7 @@ def _real_array(value: object) -> np.ndarray | None:
         arr = np.asarray(value)
     except (TypeError, ValueError):  # a ragged nesting
         return None
-    return arr.astype(float) if arr.dtype.kind in "biuf" else None
+    return arr.astype(float, copy=False) if arr.dtype.kind in "biuf" else None
 
 
 def torques_to_action(tau: np.ndarray, torque_limits: np.ndarray) -> np.ndarray:

@@ -113,7 +113,7 @@ def measured_tip(
         fits = arr.shape == shape or (shape[0] == 1 and arr.shape == (3,))  # one env: (3,) too
         if not fits or arr.dtype.kind not in "biuf" or not np.isfinite(arr).all():
             raise ValueError(f"{owner}: {name} must be finite with q's shape {shape}, got {value!r}")
-        out.append(arr.astype(float).reshape(shape))
+        out.append(arr.astype(float, copy=False).reshape(shape))
     return out[0], out[1]
 
 

@@ -43,7 +43,7 @@ def _batch3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
     real = arr.dtype.kind in "biuf"  # not a string, nor a complex number a cast would cut
     if not real or arr.ndim == 0 or arr.shape[-1] != 3 or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite with shape (3,) or (N, 3) [{unit}], got {value!r}")
-    return arr.astype(float)
+    return arr.astype(float, copy=False)
 
 
 def _rotate(c: np.ndarray, s: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
