@@ -39,9 +39,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -78,6 +76,7 @@ from train.training.config import (
     to_dict,
 )
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
+from train.training.signals import handling
 from train.training.validation_env import ValidationVecEnv
 
 EVAL_SEED_OFFSET = 10_000
@@ -179,20 +178,6 @@ def _raise_keyboard_interrupt(signum: int, frame: Any) -> None:
 
 def _note_saving(signum: int, frame: Any) -> None:
     print("puma-train: saving the checkpoint and model.zip; the run stops once they are written", file=sys.stderr)
-
-
-@contextlib.contextmanager
-def _saving(in_main_thread: bool) -> Iterator[None]:
-    """Ctrl-C and SIGTERM only print a note while the end of a run saves (signals reach the main thread only)."""
-    if not in_main_thread:
-        yield
-        return
-    previous = {s: signal.signal(s, _note_saving) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, signal.SIG_DFL if handler is None else handler)
 
 
 class Trainer:
@@ -320,10 +305,8 @@ class Trainer:
         start = int(model.num_timesteps)
         remaining = config.total_steps - start
         interrupted = False
-        in_main_thread = threading.current_thread() is threading.main_thread()
-        previous = signal.signal(signal.SIGTERM, _raise_keyboard_interrupt) if in_main_thread else None
         began = time.perf_counter()
-        try:
+        with handling({signal.SIGTERM: _raise_keyboard_interrupt}):  # SIGTERM stops the run as Ctrl-C does
             try:
                 if remaining > 0:
                     model.learn(
@@ -336,7 +319,9 @@ class Trainer:
             except KeyboardInterrupt:
                 interrupted = True
             seconds = time.perf_counter() - began
-            with _saving(in_main_thread):  # a second Ctrl-C waits for the checkpoint instead of losing it
+            # Ctrl-C and SIGTERM only print a note while the end of the run saves: a second Ctrl-C
+            # waits for the checkpoint instead of losing it.
+            with handling({signal.SIGINT: _note_saving, signal.SIGTERM: _note_saving}):
                 latest = latest_checkpoint(paths)
                 if latest is None or latest.steps != model.num_timesteps:
                     save_checkpoint(model, paths, config.save_replay_buffer)
@@ -344,9 +329,6 @@ class Trainer:
                 rows = read_eval_rows(paths.eval_csv)
                 if rows != self.evaluation.drawn or not paths.learning_curve.exists():  # not drawn at the last one
                     plot_learning_curve(rows, paths.learning_curve)
-        finally:
-            if in_main_thread:  # None: a handler not set from Python, restore the default
-                signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
         limited = self.time_limit is not None and self.time_limit.stopped
         steps = int(model.num_timesteps)
         return TrainResult(paths.root, steps, steps - start, seconds, interrupted, limited)

@@ -18,7 +18,6 @@ import shlex
 import signal
 import subprocess
 import sys
-import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ from pathlib import Path
 from puma_env.validation import whole_rule
 from train.training.artifacts import RunPaths, check_unlocked, latest_checkpoint, make_run_folder
 from train.training.config import MAX_SEED
+from train.training.signals import handling
 
 POLL_S = 0.1  # s between looks at the running seeds: a finished seed's line (and the next seed) within it
 
@@ -116,45 +116,41 @@ def run_seeds(
     pending = list(runs)
     running: list[tuple[SeedRun, subprocess.Popen[bytes], float]] = []
     status = 0
-    in_main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _raise_terminated) if in_main_thread else None
-    try:
-        while pending or running:
-            while pending and len(running) < jobs:
-                run = pending.pop(0)
-                run.out_dir.mkdir(parents=True, exist_ok=True)
-                if resume and run in fresh:
-                    print(f"puma-train: seed {run.seed} has no checkpoint in {run.out_dir}: it starts afresh")
-                with run.log.open("ab") as log:
-                    cmd = command(config, run, overrides, resume and run not in fresh)
-                    proc = subprocess.Popen(cmd, stdout=log, stderr=log)
-                running.append((run, proc, time.perf_counter()))
-                print(f"puma-train: seed {run.seed} started (log {run.log})", flush=True)
-            time.sleep(POLL_S)
-            for entry in list(running):
-                run, proc, began = entry
-                code = proc.poll()
-                if code is None:
-                    continue
-                running.remove(entry)
-                minutes = (time.perf_counter() - began) / 60.0
-                state = "done" if code == 0 else f"exited with status {code}"
-                print(f"puma-train: seed {run.seed} {state} after {minutes:.1f} min ({run.out_dir})", flush=True)
-                if code != 0:  # why, from its log: its last line (a bad config's error, a traceback's end)
-                    print(f"puma-train: seed {run.seed}'s {run.log}: {_last_line(run.log)}", flush=True)
-                if code != 0 and status == 0:
-                    status = code
-    except KeyboardInterrupt as interrupt:
-        if isinstance(interrupt, _Terminated):  # Ctrl-C reaches each seed itself (the same process group)
-            for _, proc, _ in running:
-                proc.terminate()  # which a run takes as Ctrl-C
-        for run, proc, _ in running:  # let each one save its checkpoint
-            code = proc.wait()
-            state = {0: "done", 130: "interrupted"}.get(code, f"exited with status {code}")
-            print(f"puma-train: seed {run.seed} {state} ({run.out_dir})", flush=True)
-        print(f"puma-train: continue with: {resume_command(config, runs, overrides, jobs)}", flush=True)
-        return 130
-    finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+    with handling({signal.SIGTERM: _raise_terminated}):  # SIGTERM reaches the seeds through this
+        try:
+            while pending or running:
+                while pending and len(running) < jobs:
+                    run = pending.pop(0)
+                    run.out_dir.mkdir(parents=True, exist_ok=True)
+                    if resume and run in fresh:
+                        print(f"puma-train: seed {run.seed} has no checkpoint in {run.out_dir}: it starts afresh")
+                    with run.log.open("ab") as log:
+                        cmd = command(config, run, overrides, resume and run not in fresh)
+                        proc = subprocess.Popen(cmd, stdout=log, stderr=log)
+                    running.append((run, proc, time.perf_counter()))
+                    print(f"puma-train: seed {run.seed} started (log {run.log})", flush=True)
+                time.sleep(POLL_S)
+                for entry in list(running):
+                    run, proc, began = entry
+                    code = proc.poll()
+                    if code is None:
+                        continue
+                    running.remove(entry)
+                    minutes = (time.perf_counter() - began) / 60.0
+                    state = "done" if code == 0 else f"exited with status {code}"
+                    print(f"puma-train: seed {run.seed} {state} after {minutes:.1f} min ({run.out_dir})", flush=True)
+                    if code != 0:  # why, from its log: its last line (a bad config's error, a traceback's end)
+                        print(f"puma-train: seed {run.seed}'s {run.log}: {_last_line(run.log)}", flush=True)
+                    if code != 0 and status == 0:
+                        status = code
+        except KeyboardInterrupt as interrupt:
+            if isinstance(interrupt, _Terminated):  # Ctrl-C reaches each seed itself (the same process group)
+                for _, proc, _ in running:
+                    proc.terminate()  # which a run takes as Ctrl-C
+            for run, proc, _ in running:  # let each one save its checkpoint
+                code = proc.wait()
+                state = {0: "done", 130: "interrupted"}.get(code, f"exited with status {code}")
+                print(f"puma-train: seed {run.seed} {state} ({run.out_dir})", flush=True)
+            print(f"puma-train: continue with: {resume_command(config, runs, overrides, jobs)}", flush=True)
+            return 130
     return status
