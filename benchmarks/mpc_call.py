@@ -29,8 +29,8 @@ import numpy as np
 import puma_env
 from benchmarks.report import json_path_problem, load_average, machine
 from controllers import make_controller, torques_to_action
+from puma_env.files import atomic_write_text
 from train.evaluation.scenarios import get_scenarios
-from train.evaluation.scorecard import atomic_write_text
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results-mpc.json"
 CONTROLLERS = ("mpc", "osc_observer")

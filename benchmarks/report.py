@@ -6,7 +6,6 @@ import json
 import math
 import os
 import platform
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import metadata
@@ -14,6 +13,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from puma_env.batch import machine_cores
+from puma_env.files import atomic_write_text
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES
 from train.studies import file_path_problem
 
@@ -225,17 +225,8 @@ def json_path_problem(path: Path) -> str | None:
 
 
 def write_json(path: Path, results: Mapping[str, Any]) -> None:
-    """Write atomically: a temp file in the same folder, then ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            json.dump(results, f, indent=2, sort_keys=False)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write atomically (``puma_env.files.atomic_write``)."""
+    atomic_write_text(path, json.dumps(results, indent=2, sort_keys=False) + "\n")
 
 
 # Rows of the printed table: (label, figure, unit, format).

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from puma_env.files import atomic_write
 from puma_env.kinematics import forward, forward_dh
 from puma_env.model import LinkLengths, default_link_lengths
 
@@ -200,22 +200,7 @@ def draw_frames(path: str | os.PathLike[str], lengths: LinkLengths | None = None
         fontsize=11,
     )
 
-    return _write_atomically(path, lambda tmp: fig.savefig(tmp, format="png"))
-
-
-def _write_atomically(path: Path, write) -> Path:
-    """Write through ``write(file)`` to a temporary file in the same folder, then ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as tmp:
-            write(tmp)
-        os.chmod(tmp_name, 0o644)  # mkstemp's 0600 would make the picture private
-        os.replace(tmp_name, path)
-    except BaseException:
-        Path(tmp_name).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, format="png"))
 
 
 def render_start_frame(path: str | os.PathLike[str], trajectory: str = "blended_circles") -> Path:
@@ -233,7 +218,7 @@ def render_start_frame(path: str | os.PathLike[str], trajectory: str = "blended_
         frame = env.render()
     finally:
         env.close()
-    return _write_atomically(Path(path), lambda tmp: imsave(tmp, frame, format="png"))
+    return atomic_write(Path(path), lambda tmp: imsave(tmp, frame, format="png"))
 
 
 def main(argv: list[str] | None = None) -> None:

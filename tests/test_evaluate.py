@@ -12,11 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from puma_env.files import atomic_write_text
 from train.evaluation import cli as evaluate
 from train.evaluation import episodes
 from train.evaluation import specs as controller_specs
 from train.evaluation.scenarios import SCENARIO_NAMES, SCENARIOS, Scenario
-from train.evaluation.scorecard import REQUIRED_KEYS, atomic_write_text, compute_metrics, episode_record, to_markdown
+from train.evaluation.scorecard import REQUIRED_KEYS, compute_metrics, episode_record, to_markdown
 
 FIGURES = ("b1_joint_angles.png", "b2c_move.png", "c1_circle.png", "c4_beta.png", "c3_kp_sweep.png", "comparison.png")
 

@@ -20,12 +20,12 @@ from pathlib import Path
 
 import yaml
 
+from puma_env.files import atomic_write_text
 from puma_env.identification.fit import SIGNIFICANT, Identified, identify
 from puma_env.identification.log import LogError, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
 from puma_env.puma560 import MotorInertia
 from puma_env.robot_model import model_file_mapping
-from train.training.artifacts import atomic_write_text
 
 KEPT = "the links' masses, centres of mass and inertias, and the motor inertias (puma560.prm)"
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from benchmarks.pumasim.log import load_log
 from benchmarks.pumasim.replay import RISE_DURATION, Law, replay
-from puma_env.drawing import _write_atomically
+from puma_env.files import atomic_write
 from puma_env.model import Plant, load_model
 
 
@@ -54,4 +54,4 @@ def draw_replay(path: str | os.PathLike[str]) -> Path:
     axes[2, 0].set_xlabel("time after the step [s]")
     axes[2, 1].set_xlabel("time after the step [s]")
     out = Path(path)
-    return _write_atomically(out, lambda tmp: fig.savefig(tmp, format="png"))
+    return atomic_write(out, lambda tmp: fig.savefig(tmp, format="png"))

@@ -28,9 +28,10 @@ matplotlib.use("Agg")
 import numpy as np
 from matplotlib.figure import Figure
 
+from puma_env.files import atomic_write_bytes
 from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, B1_TIMES, BlendProfile, via_point_spline
 from train.evaluation.scenarios import Scenario
-from train.evaluation.scorecard import EpisodeLog, atomic_write_bytes
+from train.evaluation.scorecard import EpisodeLog
 
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
 DPI = 110

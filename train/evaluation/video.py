@@ -10,11 +10,11 @@ import gymnasium as gym
 import numpy as np
 
 import puma_env
+from puma_env.files import atomic_write_bytes
 from puma_env.rendering import RenderingUnavailable, check_render_mode
 from train.evaluation.episodes import env_kwargs, run_episode
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
-from train.evaluation.scorecard import atomic_write_bytes
 from train.evaluation.specs import ControllerSpec, UsageError
 
 VIDEO_FPS = 25

@@ -32,7 +32,7 @@ def folder_path_problem(option: str, path: Path) -> str | None:
 def print_and_write(text: str, path: Path | None) -> None:
     """Print a study's Markdown ``text``; with ``path``, also write it there (the docs include it),
     through a temporary file, so a failed write leaves the file as it was."""
-    from train.training.artifacts import atomic_write_text
+    from puma_env.files import atomic_write_text
 
     print(text, end="")
     if path is not None:

@@ -25,9 +25,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from puma_env.files import atomic_write_text
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
-from train.evaluation.scorecard import atomic_write_text, to_json
+from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
 from train.studies import file_path_problem, folder_path_problem
 
@@ -175,7 +176,8 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from train.training.artifacts import atomic_write, read_eval_rows
+    from puma_env.files import atomic_write
+    from train.training.artifacts import read_eval_rows
 
     fig = Figure(figsize=(5.0 * len(folders), 5.5), layout="constrained")
     axes = fig.subplots(2, len(folders), sharex="col", squeeze=False)

@@ -27,13 +27,12 @@ import csv
 import math
 import os
 import re
-import secrets
 import sys
-from collections.abc import Callable
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from puma_env.files import atomic_write
 from train.algorithms import vec_normalize_file
 
 CHECKPOINT_PREFIX = "sac"
@@ -83,27 +82,6 @@ class RunPaths:
 
     def replay_buffer(self, steps: int) -> Path:
         return self.checkpoints / f"{CHECKPOINT_PREFIX}_replay_buffer_{steps}_steps.pkl"
-
-
-def atomic_write(path: Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` for a temporary file next to ``path``, then move it to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # A fresh name (not mkstemp: its 0600 mode would stick to the final file); the real suffix
-    # last, since SB3 and matplotlib pick the format from it.
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
-    try:
-        write(tmp)
-        with tmp.open("rb") as stream:
-            os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def atomic_write_text(path: Path, text: str) -> Path:
-    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
 def save_model(model: Any, path: Path) -> Path:

@@ -50,13 +50,13 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecMonitor
 
+from puma_env.files import atomic_write_text
 from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
 from train.training.artifacts import (
     Checkpoint,
     RunLock,
     RunPaths,
-    atomic_write_text,
     latest_checkpoint,
     plot_learning_curve,
     read_eval_rows,
