@@ -195,9 +195,6 @@ class PlantBatch:
             self._pool = None
 
     def __getstate__(self) -> dict[str, object]:
-        """Everything but the thread pool (not picklable): a copy or an unpickled batch starts its own."""
+        """Everything but the thread pool (not picklable): a copy or an unpickled batch makes its
+        own at its first step, as after ``close()``."""
         return {**self.__dict__, "_pool": None}
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        self.__dict__.update(state)
-        self._pool = mujoco.rollout.Rollout(nthread=self.nthread)

@@ -189,7 +189,7 @@ def check_feasible(
 ) -> FeasibilityReport:
     """Sample ``trajectory`` every ``dt`` [s] and check it on ``model`` (default
     ``puma_env.model.load_model()``), IK on the ``elbow`` branch (the lab's is "down")."""
-    if not all(hasattr(trajectory, name) for name in ("duration", "space", "sample")):
+    if not isinstance(trajectory, Trajectory):  # the protocol: duration, space and sample(t)
         raise ValueError(f"trajectory must be a Trajectory (duration, space and sample(t)), got {trajectory!r}")
     if model is not None and not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel or None, got {model!r}")
