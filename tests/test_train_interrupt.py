@@ -217,3 +217,12 @@ def test_a_resume_drops_the_row_a_killed_run_left_half_written(
         main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=60", "-q"])
     assert exit_.value.code == 2
     assert _error_line(capsys).endswith("eval.csv: line 2 is not a whole evaluation row of 8 numbers: '20,abc'")
+
+
+def test_a_bad_evaluation_row_is_named_by_its_line_in_the_file(tmp_path: Path) -> None:
+    from train.training.artifacts import EVAL_COLUMNS
+
+    path = tmp_path / "eval.csv"
+    path.write_text(",".join(EVAL_COLUMNS) + "\n\n20,abc\n", encoding="utf-8")  # a blank line 2, the bad row on 3
+    with pytest.raises(ValueError, match=r"eval\.csv: line 3 is not a whole evaluation row of 8 numbers: '20,abc'$"):
+        read_eval_rows(path)

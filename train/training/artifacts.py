@@ -257,15 +257,15 @@ def read_eval_rows(path: Path, drop_torn_last: bool = False) -> list[EvalRow]:
         names = tuple(header)
         if names and names not in (EVAL_COLUMNS, _FIRST_EVAL_COLUMNS):
             raise ValueError(f"{path}: expected the columns {list(EVAL_COLUMNS)}, got {header}")
-        lines = [cells for cells in reader if cells]  # blank lines are no rows
+        lines = [(reader.line_num, cells) for cells in reader if cells]  # blank lines are no rows
     rows = []
-    for number, cells in enumerate(lines, start=2):
+    for k, (number, cells) in enumerate(lines):
         try:
             if len(cells) != len(names):
                 raise ValueError(f"{len(cells)} cells")
             rows.append(EvalRow(int(cells[0]), *(float(c) for c in cells[1:])))
         except ValueError:
-            if drop_torn_last and number == len(lines) + 1:
+            if drop_torn_last and k == len(lines) - 1:
                 break
             raise ValueError(
                 f"{path}: line {number} is not a whole evaluation row of {len(names)} numbers: {','.join(cells)!r}"
