@@ -20,6 +20,7 @@ import time
 
 from puma_env.batch import machine_cores
 from puma_env.validation import check_whole
+from train.help_format import HelpFormatter
 
 
 def block(work: int) -> float:
@@ -54,7 +55,9 @@ def measure(work: int, rounds: int, processes: int) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.cores", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m benchmarks.cores", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--work", type=int, default=20_000_000, help="loop iterations per block (default 20M)")
     parser.add_argument("--rounds", type=int, default=7, help="alternating rounds (default 7)")
     parser.add_argument("--processes", type=int, default=machine_cores(), help="blocks at once (default: the cores)")

@@ -30,6 +30,7 @@ from puma_env import kinematics
 from puma_env.batch import machine_cores
 from puma_env.model import load_model
 from puma_env.trajectories import preset
+from train.help_format import HelpFormatter
 
 FRAME_SKIP = 10
 
@@ -102,7 +103,9 @@ def blocks(n: int, calls: int) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.nominal_model", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m benchmarks.nominal_model", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--envs", type=int, nargs="+", default=[1, 64], help="batch sizes N (default: 1 64)")
     parser.add_argument("--calls", type=int, default=200, help="calls per timed block")
     parser.add_argument("--repeats", type=int, default=7, help="interleaved rounds (the median is shown)")

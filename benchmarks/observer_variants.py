@@ -20,6 +20,7 @@ from train.evaluation.episodes import run_episode
 from train.evaluation.scenarios import Scenario, get_scenarios
 from train.evaluation.scorecard import compute_metrics
 from train.evaluation.specs import ControllerSpec
+from train.help_format import HelpFormatter
 
 SHIPPED = OSCObserverConfig()
 SEED_GAINS: Mapping[str, Any] = {"kv": SEED_KV, "friction_compensation": False}
@@ -63,13 +64,15 @@ def parse_variants(
     module: str, doc: str, variants: Sequence[str], scenarios: Sequence[str], argv: list[str] | None
 ) -> tuple[list[str], tuple[Scenario, ...]]:
     """The ``--variants`` and ``--scenarios`` of a variant sweep ``python -m benchmarks.MODULE``."""
-    parser = argparse.ArgumentParser(prog=f"python -m benchmarks.{module}", description=doc.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog=f"python -m benchmarks.{module}", description=doc.split("\n\n")[0]
+    )
     parser.add_argument(
         "--variants", nargs="+", choices=list(variants), metavar="NAME", default=list(variants),
         help="the rows to run, by name (default: all of them)",
     )  # fmt: skip
     parser.add_argument(
-        "--scenarios", nargs="+", default=list(scenarios),
+        "--scenarios", nargs="+", metavar="NAME", default=list(scenarios),
         help=f"puma-eval scenario names (default: {' '.join(scenarios)})",
     )  # fmt: skip
     args = parser.parse_args(argv)

@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from puma_env.validation import whole_rule
+from train.help_format import HelpFormatter
 
 
 @dataclass(frozen=True)
@@ -175,12 +176,15 @@ def report(runs: list[dict[str, Any]], revisions: list[str]) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter,
         prog="python -m benchmarks.python_cost",
         description="The env's own Python per step, with its physics taken out: the vector env (N = 64), the single "
         "env, the SB3 face (N = 64).",
     )
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line")
-    parser.add_argument("--revisions", nargs="+", help="git revisions to compare in alternating processes")
+    parser.add_argument(
+        "--revisions", nargs="+", metavar="REV", help="git revisions to compare in alternating processes"
+    )
     parser.add_argument("--rounds", type=int, help="processes per revision (with --revisions; default 6)")
     defaults = CostConfig()
     parser.add_argument("--vector-steps", type=int, default=defaults.vector_steps, help="batch steps per block")

@@ -238,7 +238,8 @@ def test_the_help_states_no_run_time_it_has_not_measured(capsys):
     assert "MODULE:ATTR" in text and "--figures" in text
 
 
-def test_the_help_keeps_each_scenario_name_apart_from_its_description(capsys):
+def test_the_help_keeps_each_scenario_name_apart_from_its_description(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")  # each scenario on one line
     with pytest.raises(SystemExit):
         evaluate.main(["--help"])
     text = capsys.readouterr().out

@@ -26,6 +26,7 @@ from puma_env.identification.log import LogError, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
 from puma_env.puma560 import MotorInertia
 from puma_env.robot_model import model_file_mapping
+from train.help_format import HelpFormatter
 
 KEPT = "the links' masses, centres of mass and inertias, and the motor inertias (puma560.prm)"
 
@@ -90,7 +91,9 @@ def model_file(result: Identified, log: Path, lines: Sequence[str]) -> dict:
 
 def build_parser() -> argparse.ArgumentParser:
     summary = __doc__.splitlines()[0].partition("``: ")[2]  # the first line, after the usage it shows
-    parser = argparse.ArgumentParser(prog="puma-identify", description=summary[:1].upper() + summary[1:])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="puma-identify", description=summary[:1].upper() + summary[1:]
+    )
     parser.add_argument("log", type=Path, help="a log in the course simulator's TSV format (benchmarks/pumasim/)")
     parser.add_argument("--out", type=Path, required=True, metavar="MODEL.yaml", help="the model file to write")
     parser.add_argument(

@@ -24,6 +24,7 @@ from puma_env.resources import configs_dir
 from puma_env.trajectories import Trajectory, trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
 from puma_env.validation import check_whole
+from train.help_format import HelpFormatter
 
 CONFIG_DIR = configs_dir() / "paths"
 TEST_SET = CONFIG_DIR / "test.yaml"
@@ -67,7 +68,9 @@ def _header(seed: int, count: int, out: Path) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.path_sets", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m train.path_sets", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("out", type=Path, help="YAML file to write")
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--count", type=int, required=True)

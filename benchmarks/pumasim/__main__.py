@@ -28,6 +28,7 @@ from benchmarks.pumasim.replay import Law, Replay, replay
 from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
 from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
+from train.help_format import HelpFormatter
 from train.studies import file_path_problem
 
 
@@ -166,7 +167,9 @@ def command_help() -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.pumasim", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m benchmarks.pumasim", description=__doc__.splitlines()[0]
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", help="what to measure")
     helps = command_help()
 

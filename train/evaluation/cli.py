@@ -55,6 +55,7 @@ from train.evaluation.specs import (
 from train.evaluation.summary import WIDTH, format_summary
 from train.evaluation.user_controllers import is_user_controller, user_spec
 from train.evaluation.video import check_video_path, video_scenario, write_video
+from train.help_format import WrappedRawFormatter
 
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
@@ -80,7 +81,7 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         description="Score controllers on PumaTrack-v0 scenarios (scorecard JSON/CSV/Markdown) and draw "
         "the lab report's figures.",
         epilog=_epilog(shipped),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=WrappedRawFormatter,
     )
     parser.add_argument(
         "--controllers",
@@ -95,7 +96,7 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         nargs="+",
         action="extend",
         metavar="NAME",
-        help=f"scenarios, space- or comma-separated, or 'all' (default: {','.join(DEFAULT_SCENARIOS)})",
+        help=f"scenarios, space- or comma-separated, or 'all' (default: {', '.join(DEFAULT_SCENARIOS)})",
     )
     seeds = parser.add_mutually_exclusive_group()
     seeds.add_argument(
@@ -134,7 +135,7 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         help="also score this trajectory (repeatable): a config file in the configs/trajectories/*.yaml format "
         "or a task-space preset name; the row is named after it; with no --scenarios only these run",
     )
-    plant = parser.add_argument_group("plant (applies to every scenario of the run; its name says so)")
+    plant = parser.add_argument_group("plant", "Applies to every scenario of the run; its name says so.")
     plant.add_argument("--payload", type=float, metavar="KG", help="point mass at the tool tip [kg]")
     plant.add_argument("--friction-scale", type=float, metavar="S", help="plant friction x S (viscous and Coulomb)")
     plant.add_argument(

@@ -16,6 +16,7 @@ from typing import Any
 
 from puma_env.validation import whole_rule
 from train.evaluation.scorecard import read_scorecard
+from train.help_format import HelpFormatter
 
 Key = tuple[str, str, int]
 
@@ -53,7 +54,9 @@ def compare(
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m train.studies.compare_scorecards", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python -m train.studies.compare_scorecards",
+        description=__doc__.split("\n\n")[0],
     )
     parser.add_argument("old", type=Path, help="the earlier scorecard.json")
     parser.add_argument("new", type=Path, help="the later scorecard.json")

@@ -21,6 +21,7 @@ import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.observation import OBS_SCALE
 from train.evaluation.scenarios import Scenario, get_scenarios
+from train.help_format import HelpFormatter
 
 # (first index, end index, what) of the observation table
 GROUPS: tuple[tuple[int, int, str], ...] = (
@@ -83,11 +84,14 @@ def table(scenarios: Sequence[Scenario]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m train.studies.observation_scales", description=__doc__.splitlines()[0]
+        formatter_class=HelpFormatter,
+        prog="python -m train.studies.observation_scales",
+        description=__doc__.splitlines()[0],
     )
     parser.add_argument(
         "--scenarios",
         nargs="+",
+        metavar="NAME",
         default=["nominal", "circle", "line", "square", "word", "unseen_paths"],
         help="puma-eval scenario names (default: the lab's tasks and the test set)",
     )

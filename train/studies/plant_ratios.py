@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from puma_env.model import joint_ranges, load_model, nominal_friction
+from train.help_format import HelpFormatter
 
 
 def mass_diagonal(model: mujoco.MjModel, q: np.ndarray) -> np.ndarray:
@@ -48,7 +49,9 @@ def plant_ratios(samples: int = 2000, seed: int = 0) -> dict[str, tuple[np.ndarr
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.studies.plant_ratios", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m train.studies.plant_ratios", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument("--samples", type=int, default=2000, help="joint configurations drawn (default 2000)")
     args = parser.parse_args(argv)
     if args.samples < 1:

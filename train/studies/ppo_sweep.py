@@ -26,6 +26,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from puma_env.resources import configs_dir
+from train.help_format import HelpFormatter
 from train.studies import file_path_problem, print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.config import load_config
@@ -104,7 +105,9 @@ def table(rows: Sequence[str], out: Path) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.studies.ppo_sweep", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m train.studies.ppo_sweep", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--config", type=Path, default=configs_dir() / "ppo_torque.yaml", help="default: the shipped ppo_torque.yaml"
     )

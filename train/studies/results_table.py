@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from train.evaluation.scorecard import read_scorecard
+from train.help_format import HelpFormatter
 
 # (header, scenario, record key, format)
 COLUMNS: tuple[tuple[str, str, str, str], ...] = (
@@ -59,7 +60,11 @@ def table(records: Sequence[Mapping[str, Any]]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.studies.results_table", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter,
+        prog="python -m train.studies.results_table",
+        description=__doc__.split("\n\n")[0],
+    )
     parser.add_argument("scorecard", type=Path, help="a scorecard.json written by puma-eval")
     args = parser.parse_args(argv)
     try:

@@ -23,6 +23,7 @@ from train.evaluation.episodes import run_episode
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import EpisodeLog
 from train.evaluation.specs import ControllerSpec, discover_policies, load_sac
+from train.help_format import HelpFormatter
 
 
 def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
@@ -34,10 +35,13 @@ def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.studies.reward_terms", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m train.studies.reward_terms", description=__doc__.split("\n\n")[0]
+    )
     parser.add_argument(
         "--controllers",
         nargs="+",
+        metavar="NAME",
         default=["osc", "sac_torque", "sac_residual"],
         help="built-in controllers and shipped policies (default: osc sac_torque sac_residual)",
     )

@@ -30,6 +30,7 @@ from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
+from train.help_format import HelpFormatter
 from train.studies import file_path_problem, folder_path_problem
 
 SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
@@ -211,7 +212,9 @@ def add_policy_folders(parser: argparse.ArgumentParser, shipped: Sequence[str]) 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(
+        formatter_class=HelpFormatter, prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0]
+    )
     add_policy_folders(parser, REPORTED_POLICIES)
     parser.add_argument("--out", type=Path, help="folder for seed_report.json, seed_report.md and learned.md")
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")

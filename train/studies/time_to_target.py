@@ -24,6 +24,7 @@ from typing import Any
 
 import yaml
 
+from train.help_format import HelpFormatter
 from train.studies import file_path_problem, print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 
@@ -100,7 +101,9 @@ def algorithm_table(summaries: Sequence[dict[str, Any]], target: str) -> list[st
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m train.studies.time_to_target", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python -m train.studies.time_to_target",
+        description=__doc__.split("\n\n")[0],
     )
     parser.add_argument("runs", nargs="+", type=Path, help="puma-train run folders or shipped seed folders")
     parser.add_argument(

@@ -24,6 +24,7 @@ from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import ControllerSpec
+from train.help_format import HelpFormatter
 from train.studies import folder_path_problem
 from train.studies.seed_report import add_policy_folders, seed_specs
 
@@ -58,7 +59,9 @@ def report(records: Sequence[Mapping[str, Any]], seeds: Mapping[str, Sequence[st
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m train.studies.tracker_report", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python -m train.studies.tracker_report",
+        description=__doc__.split("\n\n")[0],
     )
     add_policy_folders(parser, TRACKER_POLICIES)
     parser.add_argument("--out", type=Path, help="folder for tracker_report.md and tracker_report.json")

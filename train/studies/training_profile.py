@@ -20,11 +20,14 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from puma_env.resources import configs_dir
+from train.help_format import HelpFormatter
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m train.studies.training_profile", description=__doc__.split("\n\n")[0]
+        formatter_class=HelpFormatter,
+        prog="python -m train.studies.training_profile",
+        description=__doc__.split("\n\n")[0],
     )
     parser.add_argument(
         "config",

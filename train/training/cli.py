@@ -20,13 +20,13 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 from puma_env.resources import configs_dir
 from puma_env.validation import whole_rule
+from train.help_format import WrappedRawFormatter
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 
@@ -44,14 +44,13 @@ config keys (YAML; nested sections as mappings, --set with dotted paths):
 
 {output_folder}
 
-With --seeds, each seed is its own run in DIR/seed_<S> (the files above, plus train.log), at most
---jobs at a time.
+With --seeds, each seed is its own run in DIR/seed_<S> (the files above, plus train.log), at most --jobs at a time.
 
 examples:
   puma-train configs/sac_torque.yaml
   puma-train configs/sac_torque.yaml --seeds 0 1 2
   puma-train configs/ppo_torque.yaml --seeds 0 1 2
-  puma-train configs/sac_torque.yaml --set total_steps=3000 --set sac.learning_rate=1e-4 --out /tmp/try
+  puma-train sac_smoke --set sac.learning_rate=1e-4 --out runs/try
   puma-train configs/sac_torque.yaml --set total_steps=200000 --resume
 """
 
@@ -65,7 +64,7 @@ def epilog() -> str:
     folder = _OUTPUT_FOLDER.format(columns=", ".join(EVAL_COLUMNS))
     return _EPILOG.format(
         keys="\n".join(f"  {line}" for line in reference()),
-        output_folder=textwrap.fill(folder, width=100, break_long_words=False, break_on_hyphens=False),
+        output_folder=folder,
     )
 
 
@@ -75,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train SAC or PPO (stable-baselines3; TQC, CrossQ: sb3-contrib) on PumaTrack-v0 from a YAML "
         "config.",
         epilog=epilog(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=WrappedRawFormatter,
     )
     parser.add_argument(
         "config",
