@@ -8,7 +8,6 @@ import re
 import textwrap
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from train.evaluation import cli as evaluate
@@ -154,6 +153,36 @@ def test_the_summary_fits_100_columns_and_names_the_scorecard():
     assert "only" not in format_summary([row for row in rows if row["scenario"] != "unseen_paths"])
 
 
+def _summary_rows(names: list[str], scenario: str) -> list[dict]:
+    return [
+        {"controller": name, "scenario": scenario, "seed": 0, "rms_position_error_mm": 1.0 + i,
+         "max_position_error_mm": 2.0, "saturated_fraction": 0.0, "terminated": False}
+        for i, name in enumerate(names)
+    ]  # fmt: skip
+
+
+def test_the_summary_gives_a_long_name_the_room_the_other_column_leaves():
+    # A model-named controller and a long scenario name, each whole where the other column has room.
+    lines = format_summary(_summary_rows(["jacobian_transpose@pumasim", "osc"], "pumasim")).splitlines()
+    assert lines[2].split()[1] == "jacobian_transpose@pumasim" and "  pumasim  " in lines[2]
+    lines = format_summary(_summary_rows(["osc_observer", "osc"], "pumasim_tracker")).splitlines()
+    assert lines[2].split()[4] == "pumasim_tracker"
+    both = format_summary(_summary_rows(["osc_observer@pumasim", "jacobian_transpose@pumasim"], "pumasim_tracker"))
+    lines = both.splitlines()  # too narrow for both: the one name is cut, not the scenario of every row
+    assert [line.split()[1] for line in lines[2:4]] == ["osc_observer@pumasim", "jacobian_transpose@pu…"]
+    assert lines[2].split()[4] == lines[3].split()[4] == "pumasim_tracker"
+    wide = format_summary(_summary_rows(["a" * 30, "b" * 20], "c" * 30)).splitlines()
+    assert max(map(len, wide)) <= 100
+    assert wide[2].split()[1] == "a" * 25 + "…" and wide[2].split()[4] == "c" * 10 + "…"  # both cut
+
+
+def test_the_summary_cuts_a_model_file_keeping_the_controller_and_the_files_name():
+    names = ["osc_observer@docs/results/identified/model.yaml", "osc@docs/results/identified/model.yaml"]
+    lines = format_summary(_summary_rows(names, "pumasim")).splitlines()
+    assert [line.split()[1] for line in lines[2:4]] == ["osc_observer@…/model.yaml", "osc@…identified/model.yaml"]
+    assert max(map(len, lines)) <= 100
+
+
 def test_a_restricted_run_draws_only_its_comparison(tmp_path, capsys):
     out = tmp_path / "out"
     code, _, _ = run(["--controllers", "osc", *QUICK, "--out", str(out)], capsys)
@@ -297,8 +326,8 @@ def test_progress_on_a_terminal_shows_the_stage(tmp_path):
     with Progress(enabled=True, stream=terminal) as progress:  # type: ignore[arg-type]
         progress.task("osc (1/1): 7 episodes", 2000)
         progress.set(2000)
-    assert "osc (1/1): 7 episodes" in "".join(terminal.text)
-    assert np.isfinite(2000)
+    text = "".join(terminal.text)
+    assert "osc (1/1): 7 episodes" in text and "/2000 " in text  # the stage and its total steps
 
 
 def test_the_documented_example_controller_is_scored(tmp_path, capsys):
@@ -310,7 +339,7 @@ def test_the_documented_example_controller_is_scored(tmp_path, capsys):
     assert code == 0
     row = records(out)["my_controller:ComputedTorquePD"]
     assert row["steps"] == 500 and not row["terminated"] and 0.0 < row["rms_position_error_mm"] < 20.0
-    assert "my_controller:ComputedT…" in stdout  # cut to the summary's column; whole in the scorecard
+    assert " my_controller:ComputedTor… " in stdout  # cut to the summary's column; whole in the scorecard
 
 
 def test_a_shipped_policy_is_described_without_the_machines_path():

@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 WIDTH = 100
-NAME_WIDTH = 24  # a longer name is cut (with an ellipsis); the scorecard has it whole
-SCENARIO_WIDTH = 13
+NAMES_WIDTH = 37  # the controller and scenario columns share what the other columns leave of WIDTH
+SCENARIO_WIDTH = 13  # the scenario column's width when the names leave room for it
 
 
 @dataclass(frozen=True)
@@ -81,24 +81,56 @@ def summarize_controllers(records: Sequence[Mapping[str, Any]]) -> list[Controll
 
 
 def _fit(text: str, width: int) -> str:
+    """``text`` cut to ``width`` with an ellipsis; the scorecard has it whole."""
     return text if len(text) <= width else text[: width - 1] + "…"
+
+
+def _fit_name(name: str, width: int) -> str:
+    """A controller's name cut to ``width``; a controller on a model file keeps its own name and the
+    end of the file's path (``osc_observer@…/model.yaml``)."""
+    head, _, model = name.partition("@")
+    room = width - len(head) - 2  # what is left for the path after "@" and the ellipsis
+    if len(name) <= width or "/" not in model or room < 4:
+        return _fit(name, width)
+    tail = model[-room:]
+    if "/" in tail[1:] and model[-room - 1] != "/":  # from a folder's start, not mid-name
+        tail = tail[tail.index("/", 1) :]
+    return f"{head}@…{tail}"
+
+
+def _column_widths(names: Sequence[str], scenarios: Sequence[str]) -> tuple[int, int]:
+    """The widths of the controller and scenario columns, which share ``NAMES_WIDTH``: each as wide
+    as its longest entry where both fit (the scenario column at least ``SCENARIO_WIDTH`` where the
+    names leave room), else the split that cuts the fewest entries (a tie: the wider name column)."""
+    name, scenario = max(len("controller"), *map(len, names)), max(len("in scenario"), *map(len, scenarios))
+    if name + max(scenario, SCENARIO_WIDTH) <= NAMES_WIDTH:
+        return name, max(scenario, SCENARIO_WIDTH)
+    if name + scenario <= NAMES_WIDTH:
+        return name, NAMES_WIDTH - name
+
+    def cut(width: int) -> int:
+        return sum(len(n) > width for n in names) + sum(len(s) > NAMES_WIDTH - width for s in scenarios)
+
+    widths = range(len("controller"), NAMES_WIDTH - len("in scenario") + 1)
+    best = min(widths, key=lambda width: (cut(width), -width))
+    return best, NAMES_WIDTH - best
 
 
 def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None = None) -> str:
     """The summary table (and where the full scorecard is), every line at most ``WIDTH`` columns."""
     rows = summarize_controllers(records)
-    name_width = min(max([len("controller"), *(len(r.controller) for r in rows)]), NAME_WIDTH)
+    name_width, scenario_width = _column_widths([r.controller for r in rows], [r.worst_scenario for r in rows])
     head = (
-        f"{'#':>2}  {'controller':<{name_width}}  {'mean RMS':>9}  {'worst RMS':>9}  {'in scenario':<{SCENARIO_WIDTH}}"
+        f"{'#':>2}  {'controller':<{name_width}}  {'mean RMS':>9}  {'worst RMS':>9}  {'in scenario':<{scenario_width}}"
         f"  {'worst max':>9}  {'saturated':>9}  {'ended early':>11}"
     )
-    units = f"{'':>2}  {'':<{name_width}}  {'[mm]':>9}  {'[mm]':>9}  {'':<{SCENARIO_WIDTH}}  {'[mm]':>9}  {'[%]':>9}"
+    units = f"{'':>2}  {'':<{name_width}}  {'[mm]':>9}  {'[mm]':>9}  {'':<{scenario_width}}  {'[mm]':>9}  {'[%]':>9}"
     lines = [head, units.rstrip()]
     for rank, r in enumerate(rows, 1):
         lines.append(
-            f"{rank:>2}  {_fit(r.controller, name_width):<{name_width}}  {r.mean_rms_mm:>9.3f}  {r.worst_rms_mm:>9.3f}"
-            f"  {_fit(r.worst_scenario, SCENARIO_WIDTH):<{SCENARIO_WIDTH}}  {r.worst_max_mm:>9.2f}"
-            f"  {100 * r.saturated_fraction:>9.1f}  {f'{r.ended_early}/{r.episodes}':>11}"
+            f"{rank:>2}  {_fit_name(r.controller, name_width):<{name_width}}  {r.mean_rms_mm:>9.3f}"
+            f"  {r.worst_rms_mm:>9.3f}  {_fit(r.worst_scenario, scenario_width):<{scenario_width}}"
+            f"  {r.worst_max_mm:>9.2f}  {100 * r.saturated_fraction:>9.1f}  {f'{r.ended_early}/{r.episodes}':>11}"
         )
     scenarios = sorted({r["scenario"] for r in records})
     seeds = sorted({int(r["seed"]) for r in records})
