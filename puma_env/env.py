@@ -21,7 +21,6 @@ from puma_env.model import TARGET_BODY, PlantName
 from puma_env.observation import OBS_SIZE
 from puma_env.options import (
     ACTION_MODES,
-    FRAME_SKIP,
     RANDOM_TRAJECTORY,
     ActionMode,
     EnvOptions,
@@ -184,8 +183,8 @@ class PumaTrackEnv(gym.Env):
     | argument | default | meaning |
     |----------|---------|---------|
     | trajectory | 'blended_circles' | preset name, 'random', PathDistribution, config mapping or trajectory object |
-    | frame_skip | 10 | physics steps (1 ms) per env step |
-    | control_dt | None | control step [s] instead of frame_skip (left out or equal); a whole multiple of 1 ms |
+    | frame_skip | None | physics steps (1 ms) per env step; None: control_dt's, else 10 (100 Hz) |
+    | control_dt | None | control step [s] instead of frame_skip (None, or agreeing with it); a whole multiple of 1 ms |
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
     | payload | 0.0 | point mass at the tool tip [kg] |
     | torque_noise_scale | 0.0 | std of Gaussian torque noise, fraction of each limit |
@@ -215,7 +214,7 @@ class PumaTrackEnv(gym.Env):
     def __init__(
         self,
         trajectory: str | Mapping[str, Any] | Any = "blended_circles",
-        frame_skip: int = FRAME_SKIP,
+        frame_skip: int | None = None,
         control_dt: float | None = None,
         friction_scale: float = 1.0,
         payload: float = 0.0,

@@ -88,13 +88,14 @@ def check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = F
     return check_number(name, value, minimum, strict=strict)
 
 
-FRAME_SKIP = 10  # the env's default: physics steps per env step
+FRAME_SKIP = 10  # the env's default: physics steps per env step when neither argument is given
 
 
-def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: float) -> int:
-    """Physics steps per env step, from ``frame_skip`` or (when given) ``control_dt`` [s]; a
-    ``frame_skip`` other than the default must then agree with it."""
-    skip = check_whole("frame_skip", frame_skip)
+def resolve_frame_skip(frame_skip: int | None, control_dt: float | None, physics_dt: float) -> int:
+    """Physics steps per env step: ``frame_skip``, or the steps of ``control_dt`` [s], or
+    ``FRAME_SKIP`` when neither is given (None). Given both, they must agree, whatever value
+    ``frame_skip`` has (the default's value too)."""
+    skip = FRAME_SKIP if frame_skip is None else check_whole("frame_skip", frame_skip)
     if control_dt is not None:
         control_dt = check_scalar("control_dt", control_dt, strict=True)
         ratio = control_dt / physics_dt
@@ -102,7 +103,7 @@ def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: fl
             raise ValueError(
                 f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
             )
-        if skip not in (FRAME_SKIP, round(ratio)):
+        if frame_skip is not None and skip != round(ratio):
             raise ValueError(
                 f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {round(ratio)} "
                 f"physics steps of {physics_dt:g} s); give one of them"

@@ -40,7 +40,6 @@ from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, PlantName
 from puma_env.options import (
-    FRAME_SKIP,
     ActionMode,
     EnvOptions,
     ResidualBase,
@@ -103,7 +102,7 @@ class PumaTrackVectorEnv(VectorEnv):
         self,
         num_envs: int = 1,
         trajectory: str | Mapping[str, Any] | Any = "blended_circles",
-        frame_skip: int = FRAME_SKIP,
+        frame_skip: int | None = None,
         control_dt: float | None = None,
         friction_scale: float | Sequence[float] = 1.0,
         payload: float | Sequence[float] = 0.0,

@@ -198,6 +198,22 @@ def test_a_frame_skip_that_disagrees_with_control_dt_is_refused(make):
     assert make(control_dt=0.02).frame_skip == 20  # frame_skip left at its default
 
 
+@pytest.mark.parametrize(
+    "make",
+    [PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=2, **kw), lambda **kw: gym.make("PumaTrack-v0", **kw)],
+    ids=["single", "vector", "gym.make"],
+)
+def test_an_explicit_frame_skip_equal_to_the_default_still_disagrees_with_control_dt(make):
+    # Before: frame_skip=10 read as "not given", so control_dt=0.02 won silently (20 physics steps).
+    message = "frame_skip=10 and control_dt=0.02 s disagree (0.02 s is 20 physics steps of 0.001 s); give one of them"
+    with pytest.raises(ValueError, match=exactly(message)):
+        make(frame_skip=10, control_dt=0.02)
+    assert make(frame_skip=10, control_dt=0.01).unwrapped.frame_skip == 10  # the two agree
+    for kwargs in ({}, {"frame_skip": None}):  # not given: 10 physics steps
+        env = make(**kwargs).unwrapped
+        assert type(env.frame_skip) is int and env.frame_skip == 10 and env.dt == pytest.approx(0.01)
+
+
 class RecordingController:
     """A residual base that remembers the path it was reset with and applies no torque."""
 
