@@ -180,6 +180,13 @@ class PumaTrackEnv(gym.Env):
 
     ## Arguments
 
+    The scales have upper bounds (``puma_env.options.SCALE_MAXIMA``), each where a larger value
+    means nothing more: ``observation_noise_scale`` <= 5, a std of 1 m on the observed tip position
+    (5 per m), the arm's whole reach, and the whole clipped range of the observed errors;
+    ``reset_noise_scale`` <= pi, as U(-pi, pi) on a joint angle already reaches every angle of a
+    turn; ``residual_scale`` <= 2, with which the residual reaches every torque within the limits
+    from any base torque within them (far larger scales would overflow into inf or NaN output).
+
     | argument | default | meaning |
     |----------|---------|---------|
     | trajectory | 'blended_circles' | preset name, 'random', PathDistribution, config mapping or trajectory object |
@@ -188,13 +195,13 @@ class PumaTrackEnv(gym.Env):
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
     | payload | 0.0 | point mass at the tool tip [kg] |
     | torque_noise_scale | 0.0 | std of Gaussian torque noise, fraction of each limit |
-    | observation_noise_scale | 0.0 | std of Gaussian noise on the scaled observation |
+    | observation_noise_scale | 0.0 | std of Gaussian noise on the scaled observation, <= 5 (1 m of tip position) |
     | reward_weights | None | RewardWeights or mapping; None = defaults |
-    | reset_noise_scale | 0.001 | half-width of the uniform start perturbation [rad, rad/s] |
+    | reset_noise_scale | 0.001 | half-width of the uniform start perturbation [rad, rad/s], <= pi |
     | max_position_error | 0.3 | termination bound on the position error [m] |
     | action_mode | 'torque' | "torque" or "residual" |
     | residual_controller | None | base controller for residual mode (only there) |
-    | residual_scale | 0.1 | residual action range, fraction of the limits |
+    | residual_scale | 0.1 | residual action range, fraction of the limits, <= 2 |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
     | inertia_scale_range | None | (low, high) drawn per episode: a factor on the links' and motors' inertia |

@@ -11,6 +11,7 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
 from puma_env.trajectories import preset, trajectory_from_config
@@ -84,8 +85,25 @@ def check_range(name: str, value: tuple[float, float] | None, strict: bool = Fal
     return lo, hi
 
 
-def check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = False) -> float:
-    return check_number(name, value, minimum, strict=strict)
+def check_scalar(
+    name: str, value: float, minimum: float = 0.0, strict: bool = False, maximum: float | None = None
+) -> float:
+    return check_number(name, value, minimum, strict=strict, maximum=maximum)
+
+
+# The largest scales the env takes (the env's docstring table): each where the noise or the residual
+# stops meaning anything more, long before float64 overflows (an observation noise of 1e308 made inf
+# observations, a reset noise of 1e308 NumPy's OverflowError at reset, a residual scale of 1e307 NaN
+# torques, 0 x inf).
+SCALE_MAXIMA: dict[str, float] = {
+    # A std of 1 m on the observed tip position (5 per m): the arm's whole reach (L1 + L2 + L3: 1.00 m,
+    # 1.03 m on pumasim); it is also the clip (+-5, ERROR_OBS_CLIP) of the observed errors, their whole range.
+    "observation_noise_scale": POSITION_OBS_SCALE * 1.0,
+    # [rad, rad/s] U(-pi, pi) on a joint angle already reaches every angle of a turn.
+    "reset_noise_scale": math.pi,
+    # The residual then reaches every torque in [-limit, limit] from any base torque within the limits.
+    "residual_scale": 2.0,
+}
 
 
 FRAME_SKIP = 10  # the env's default: physics steps per env step when neither argument is given
@@ -180,8 +198,8 @@ class EnvOptions:
         set_ = object.__setattr__
         check_choice("sensors", self.sensors, SENSORS)
         load_robot_model(self.robot_model)  # a clear error for a bad name or file now
-        for name in ("observation_noise_scale", "reset_noise_scale", "residual_scale"):
-            set_(self, name, check_scalar(name, getattr(self, name)))
+        for name, maximum in SCALE_MAXIMA.items():
+            set_(self, name, check_scalar(name, getattr(self, name), maximum=maximum))
         for name in ("max_position_error", "error_observation_gain"):
             set_(self, name, check_scalar(name, getattr(self, name), strict=True))
         set_(self, "payload_range", check_range("payload_range", self.payload_range))

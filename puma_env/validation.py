@@ -1,7 +1,7 @@
 """One wording for each kind of refused argument, so that the same mistake reads the same in the
 env, the model, the trajectories, the feasibility check, the course simulator and the controllers:
 
-* a number: ``NAME must be a finite number [>= | > BOUND] [[UNIT]], got VALUE``
+* a number: ``NAME must be a finite number [>= | > BOUND | <= BOUND | in [LOW, HIGH]] [[UNIT]], got VALUE``
   (e.g. ``friction_scale must be a finite number >= 0, got nan``);
 * a whole number: ``NAME must be a whole number >= BOUND, got VALUE``;
 * a choice: ``NAME must be one of ['a', 'b'], got VALUE``;
@@ -20,23 +20,39 @@ from typing import Any
 import numpy as np
 
 
-def number_rule(minimum: float | None = None, strict: bool = False, unit: str = "") -> str:
-    """What a number must be, as the messages say it: ``a finite number > 0 [m]``."""
-    bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+def number_rule(
+    minimum: float | None = None, strict: bool = False, unit: str = "", maximum: float | None = None
+) -> str:
+    """What a number must be, as the messages say it: ``a finite number > 0 [m]``, ``a finite
+    number in [0, 5]``."""
+    if maximum is None:
+        bound = "" if minimum is None else f" {'>' if strict else '>='} {minimum:g}"
+    elif minimum is None:
+        bound = f" <= {maximum:g}"
+    else:
+        bound = f" in {'(' if strict else '['}{minimum:g}, {maximum:g}]"
     return f"a finite number{bound}" + (f" [{unit}]" if unit else "")
 
 
-def check_number(name: str, value: Any, minimum: float | None = None, strict: bool = False, unit: str = "") -> float:
+def check_number(
+    name: str,
+    value: Any,
+    minimum: float | None = None,
+    strict: bool = False,
+    unit: str = "",
+    maximum: float | None = None,
+) -> float:
     """``value`` as a float: a real number (not a bool or a string), finite, ``>= minimum`` (``>``
-    when ``strict``); else a ValueError in the one wording (``number_rule``)."""
-    rule = number_rule(minimum, strict, unit)
+    when ``strict``) and ``<= maximum``; else a ValueError in the one wording (``number_rule``)."""
+    rule = number_rule(minimum, strict, unit, maximum)
     if isinstance(value, (bool, str, bytes)):
         raise ValueError(f"{name} must be {rule}, got {value!r}")
     try:
         out = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be {rule}, got {value!r}") from None
-    if not math.isfinite(out) or (minimum is not None and (out < minimum or (strict and out == minimum))):
+    low = minimum is not None and (out < minimum or (strict and out == minimum))
+    if not math.isfinite(out) or low or (maximum is not None and out > maximum):
         shown = value if type(value) in (int, float) else out  # as given; a NumPy scalar as its float
         raise ValueError(f"{name} must be {rule}, got {shown!r}")
     return out

@@ -105,6 +105,47 @@ def test_reward_weights_whose_reward_bound_overflows_are_refused(weights, bound)
         PumaTrackEnv(reward_weights=weights)
 
 
+def _residual(**kwargs):
+    from controllers import OperationalSpaceController
+
+    return {"action_mode": "residual", "residual_controller": OperationalSpaceController(), **kwargs}
+
+
+@pytest.mark.parametrize("make", [PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=2, **kw)])
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"observation_noise_scale": 1e306}, "observation_noise_scale must be a finite number in [0, 5], got 1e+306"),
+     ({"observation_noise_scale": 1e308}, "observation_noise_scale must be a finite number in [0, 5], got 1e+308"),
+     ({"reset_noise_scale": 1e300}, "reset_noise_scale must be a finite number in [0, 3.14159], got 1e+300"),
+     ({"reset_noise_scale": 1e308}, "reset_noise_scale must be a finite number in [0, 3.14159], got 1e+308"),
+     ({"reset_noise_scale": 3.2}, "reset_noise_scale must be a finite number in [0, 3.14159], got 3.2"),
+     ({"reset_noise_scale": -0.1}, "reset_noise_scale must be a finite number in [0, 3.14159], got -0.1"),
+     (_residual(residual_scale=1e307), "residual_scale must be a finite number in [0, 2], got 1e+307")],
+)  # fmt: skip
+def test_a_scale_too_large_for_finite_output_is_refused(make, kwargs, message):
+    # Before: observation_noise_scale=1e308 put inf in the observation, reset_noise_scale=1e308 raised
+    # NumPy's OverflowError at reset (1e300 started the arm 1e300 rad off), and residual_scale=1e307
+    # made NaN torques (0 x inf) that info handed out.
+    with pytest.raises(ValueError, match=exactly(message)):
+        make(**kwargs)
+
+
+@pytest.mark.parametrize("make", [PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=2, **kw)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"observation_noise_scale": 5.0}, {"reset_noise_scale": np.pi}, _residual(residual_scale=2.0)],
+    ids=["observation_noise", "reset_noise", "residual"],
+)
+def test_the_largest_accepted_scales_keep_the_output_finite(make, kwargs):
+    env = make(**kwargs)
+    outputs = [env.reset(seed=0)[0]]
+    for _ in range(5):
+        obs, reward, _, _, info = env.step(np.ones(env.action_space.shape))
+        outputs += [obs, reward, info["torque"], info["q"], info["dq"], info["x"]]
+    assert all(np.isfinite(value).all() for value in outputs)
+    env.close()
+
+
 @pytest.mark.parametrize("action", ["abc", [0.0, 0.0, "a"], [0.0, None, 0.0], np.full(3, 1j), {"a": 1}])
 def test_an_action_that_is_not_real_numbers_is_refused_by_name(action):
     # Before: numpy's own words ("could not convert string to float: 'a'"), a TypeError for a
