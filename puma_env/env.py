@@ -32,7 +32,7 @@ from puma_env.options import (
     resolve_frame_skip,
 )
 from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
-from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
+from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_frame, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
@@ -342,9 +342,7 @@ class PumaTrackEnv(gym.Env):
         data = self.data
         if self._renderer is None:
             self._renderer = CheckedRenderer(self.model, data, "side", self._width, self._height)
-        x_d = self.trajectory.sample(float(data.time))[0]
-        data.mocap_pos[self._target_mocap] = (x_d[0], -0.04, x_d[1])  # in front of the arm
-        mujoco.mj_kinematics(self.model, data)  # place the marker
+        place_for_frame(self.model, data, self._target_mocap, self.trajectory)
         return self._renderer.render(self.render_mode)
 
     def close(self) -> None:

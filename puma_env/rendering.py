@@ -92,6 +92,19 @@ def _check_glfw_monitor() -> None:
         )
 
 
+def place_for_frame(model: Any, data: Any, target_mocap: int, trajectory: Any) -> None:
+    """Put the target marker (mocap body ``target_mocap``) on ``trajectory``'s desired point at
+    ``data.time``, in front of the arm, and place every body and the camera for a frame:
+    ``mj_kinematics`` moves the bodies, ``mj_camlight`` the cameras (else they stay where the last
+    ``mj_forward`` left them, at the world's origin in a fresh ``MjData``)."""
+    import mujoco
+
+    x_d = trajectory.sample(float(data.time))[0]
+    data.mocap_pos[target_mocap] = (x_d[0], -0.04, x_d[1])
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+
+
 class CheckedRenderer:
     """Gymnasium's ``MujocoRenderer`` of ``camera_name`` at ``width`` x ``height`` pixels, made on
     the first ``render`` after the checks above; an error while the first frame creates the OpenGL

@@ -49,7 +49,7 @@ from puma_env.options import (
     resolve_frame_skip,
 )
 from puma_env.plants import PlantSet, check_feasible_on, env_plants
-from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
+from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_frame, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathSampler
@@ -237,9 +237,7 @@ class PumaTrackVectorEnv(VectorEnv):
         frames = []
         for i, trajectory in enumerate(self.core.trajectories):
             mujoco.mj_setState(model, data, self.core.plants.state[i], STATE_SPEC)
-            x_d = trajectory.sample(float(data.time))[0]
-            data.mocap_pos[target] = (x_d[0], -0.04, x_d[1])  # in front of the arm
-            mujoco.mj_kinematics(model, data)
+            place_for_frame(model, data, target, trajectory)
             frames.append(self._renderer.render("rgb_array"))
         return tuple(frames)
 

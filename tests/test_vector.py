@@ -250,6 +250,32 @@ def test_rgb_render_gives_one_frame_per_env():
     vec.close()
 
 
+@pytest.mark.needs_egl
+@pytest.mark.parametrize("plants", [["default", "default"]], ids=["one_plant"])
+def test_each_vector_frame_is_its_single_envs_frame(plants):
+    # Before: the vector env placed the bodies (mj_kinematics) but never its camera (mj_camlight):
+    # every frame looked out of the world's origin, inside the shoulder.
+    size = {"trajectory": "random", "render_mode": "rgb_array", "width": 96, "height": 72}  # no drawn path
+    vec = PumaTrackVectorEnv(num_envs=len(plants), plant=plants, **size)
+    singles = [PumaTrackEnv(plant=plant, **size) for plant in plants]
+    for model in (*vec.core.models, *(env.model for env in singles)):
+        model.vis.quality.offsamples = 0  # no multisampling: cheaper with software OpenGL
+    vec.reset(seed=0)
+    actions = np.linspace(-0.3, 0.3, 3 * len(plants), dtype=np.float32).reshape(-1, 3)
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+        for _ in range(5):
+            env.step(actions[i])
+    for _ in range(5):
+        vec.step(actions)
+    frames = vec.render()
+    for frame, env in zip(frames, singles, strict=True):
+        np.testing.assert_array_equal(frame, env.render())
+    vec.close()
+    for env in singles:
+        env.close()
+
+
 def assert_same_info(info: dict, expected: dict) -> None:
     """The same keys, each value of the same type and equal (arrays to 1e-12)."""
     assert info.keys() == expected.keys()
