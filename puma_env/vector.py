@@ -19,8 +19,8 @@ of ``PumaTrackEnv``, with these extensions: ``trajectory``, ``plant``, ``payload
 ``friction_scale`` and ``torque_noise_scale`` each take one value for every env or a list of
 ``num_envs`` values (env i gets the i-th, ``puma_env.plants``), and ``residual_controller`` must
 work over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
-arrays). ``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm and its
-target; the single env also draws a fixed path).
+arrays). ``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm on its own
+plant and its target, as env i's single env draws them; the single env also draws a fixed path).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from gymnasium.vector.utils import batch_space
 
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
-from puma_env.model import TARGET_BODY, PlantName
+from puma_env.model import TARGET_BODY, Plant, PlantName
 from puma_env.options import (
     ActionMode,
     EnvOptions,
@@ -171,8 +171,8 @@ class PumaTrackVectorEnv(VectorEnv):
         self.core = TrackingCore(self.options, tasks, plants, self.frame_skip)
         self.torque_limits = self.core.torque_limits
         self.render_mode = render_mode
-        self._renderer: CheckedRenderer | None = None
-        self._render_data: mujoco.MjData | None = None
+        # Per plant drawn: a model of it, an MjData, the target's mocap index and a renderer (self._drawing).
+        self._renderers: dict[Plant, tuple[mujoco.MjModel, mujoco.MjData, int, CheckedRenderer]] = {}
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt), "autoreset_mode": self.autoreset_mode}
         self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.single_observation_space = spaces.Box(-np.inf, np.inf, (self.core.obs_size,), np.float64)
@@ -229,20 +229,29 @@ class PumaTrackVectorEnv(VectorEnv):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
-        model = self.core.models[0]  # every env's geometry (payloads are not drawn)
-        if self._renderer is None:
-            self._render_data = mujoco.MjData(model)
-            self._renderer = CheckedRenderer(model, self._render_data, "side", *self._size)
-        data, target = self._render_data, model.body(TARGET_BODY).mocapid[0]
         frames = []
         for i, trajectory in enumerate(self.core.trajectories):
+            model, data, target, renderer = self._drawing(i)
             mujoco.mj_setState(model, data, self.core.plants.state[i], STATE_SPEC)
             place_for_frame(model, data, target, trajectory)
-            frames.append(self._renderer.render("rgb_array"))
+            frames.append(renderer.render("rgb_array"))
         return tuple(frames)
 
+    def _drawing(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData, int, CheckedRenderer]:
+        """What draws env i: one renderer per plant (``default``, ``pumasim``), made at the plant's
+        first frame with the model of its first env; the envs of one plant differ only in what is
+        not drawn (payload, friction, inertia)."""
+        plant = self.env_plants[i].plant
+        drawing = self._renderers.get(plant)
+        if drawing is None:
+            model = self.core.models[i]
+            data = mujoco.MjData(model)
+            renderer = CheckedRenderer(model, data, "side", *self._size)
+            drawing = self._renderers[plant] = (model, data, model.body(TARGET_BODY).mocapid[0], renderer)
+        return drawing
+
     def close_extras(self, **kwargs: Any) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        for *_, renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
         self.core.close()

@@ -251,10 +251,15 @@ def test_rgb_render_gives_one_frame_per_env():
 
 
 @pytest.mark.needs_egl
-@pytest.mark.parametrize("plants", [["default", "default"]], ids=["one_plant"])
+@pytest.mark.parametrize(
+    "plants", [["default", "default"], ["default", "pumasim", "default", "pumasim"]], ids=["one_plant", "mixed_plants"]
+)
 def test_each_vector_frame_is_its_single_envs_frame(plants):
     # Before: the vector env placed the bodies (mj_kinematics) but never its camera (mj_camlight):
-    # every frame looked out of the world's origin, inside the shoulder.
+    # every frame looked out of the world's origin, inside the shoulder. And it drew every env with
+    # env 0's model: a pumasim arm with the seed chain's links.
+    from puma_env.sb3 import PumaTrackSB3VecEnv
+
     size = {"trajectory": "random", "render_mode": "rgb_array", "width": 96, "height": 72}  # no drawn path
     vec = PumaTrackVectorEnv(num_envs=len(plants), plant=plants, **size)
     singles = [PumaTrackEnv(plant=plant, **size) for plant in plants]
@@ -271,6 +276,10 @@ def test_each_vector_frame_is_its_single_envs_frame(plants):
     frames = vec.render()
     for frame, env in zip(frames, singles, strict=True):
         np.testing.assert_array_equal(frame, env.render())
+    # SB3's render() and VecVideoRecorder tile get_images(): the same frames, and again after the
+    # single envs drew theirs (each renderer draws in its own OpenGL context).
+    for frame, expected in zip(PumaTrackSB3VecEnv(vec).get_images(), frames, strict=True):
+        np.testing.assert_array_equal(frame, expected)
     vec.close()
     for env in singles:
         env.close()
