@@ -55,11 +55,13 @@ def env_suffix(i: int, single: bool) -> str:
 
 
 def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarray:
-    """The (N, 3) float64 action batch; ValueError naming the first bad env (unless ``single``:
-    the single env's face, which has no env index) and its value."""
-    a = check_real_array("actions", actions)
-    if a.shape != (num_envs, 3):
-        raise ValueError(f"actions must have shape ({num_envs}, 3), got shape {a.shape}")
+    """The (N, 3) float64 action batch; ValueError naming the first bad env and its value. With
+    ``single`` (the single env's face, which has no env index) ``actions`` is its one action, (3,)."""
+    name, shape = ("action", (3,)) if single else ("actions", (num_envs, 3))
+    a = check_real_array(name, actions)
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got shape {a.shape}")
+    a = a.reshape(num_envs, 3)
     if not np.isfinite(a).all():
         i = int(np.argmin(np.isfinite(a).all(axis=1)))
         raise ValueError(f"action must be finite, got {a[i].tolist()}{env_suffix(i, single)}")
@@ -228,12 +230,12 @@ class TrackingCore:
     # --- steps --------------------------------------------------------------------------------
 
     def step(self, actions: Any, restart: np.ndarray | None = None, frozen: np.ndarray | None = None):
-        """One control step of every env. ``restart`` (N,) bool: envs that start a new episode
-        instead (Gymnasium's next-step autoreset): their actions are checked but not applied, and
-        they report the reset's observation and info with reward 0 and both flags False.
-        ``frozen`` (N,) bool: envs that do not step at all (an ended episode waiting for its
-        reset): no physics, no draw from their generators; they repeat their last observation,
-        info and flags, with reward 0.
+        """One control step of every env (``actions`` (N, 3); the single env's face: its (3,) action).
+        ``restart`` (N,) bool: envs that start a new episode instead (Gymnasium's next-step
+        autoreset): their actions are checked but not applied, and they report the reset's
+        observation and info with reward 0 and both flags False. ``frozen`` (N,) bool: envs that
+        do not step at all (an ended episode waiting for its reset): no physics, no draw from their
+        generators; they repeat their last observation, info and flags, with reward 0.
 
         Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
         n, opts, limits = self.num_envs, self.options, self.torque_limits

@@ -36,7 +36,6 @@ from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_fra
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
-from puma_env.validation import check_real_array
 
 PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
 
@@ -325,10 +324,7 @@ class PumaTrackEnv(gym.Env):
         return obs[0].copy(), scalar_info(info)
 
     def step(self, action):
-        a = check_real_array("action", action)
-        if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got shape {a.shape}")
-        obs, reward, terminated, truncated, info = self.core.step(a[None])
+        obs, reward, terminated, truncated, info = self.core.step(action)  # checks the action
         if self.render_mode == "human":
             self.render()
         return obs[0].copy(), reward.item(0), terminated.item(0), truncated.item(0), scalar_info(info)

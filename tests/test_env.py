@@ -114,6 +114,26 @@ def test_bad_action_raises_and_changes_nothing(action, message):
     assert_same_outputs(env.step(np.full(3, -0.2)), twin.step(np.full(3, -0.2)))
 
 
+def test_a_step_checks_its_action_once(monkeypatch):
+    # Before: the single env checked the action's type and shape, and the core checked them again.
+    import puma_env.core
+    import puma_env.env
+    from puma_env.validation import check_real_array
+
+    checked = []
+
+    def counted(name, value):
+        checked.append(name)
+        return check_real_array(name, value)
+
+    monkeypatch.setattr(puma_env.core, "check_real_array", counted)
+    monkeypatch.setattr(puma_env.env, "check_real_array", counted, raising=False)  # wherever it is called
+    env = make()
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    assert checked == ["action"]
+
+
 def test_truncates_at_trajectory_end():
     env = make(max_position_error=100.0, reset_noise_scale=0.0)
     env.reset(seed=0)
