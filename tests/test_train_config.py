@@ -117,6 +117,9 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
             "env.reward_weights: reward weight position_scale must be a finite number > 0 [m], got 0.0",
         ),
         ("env.error_observation_gain=0", "env.error_observation_gain must be a finite number > 0, got 0.0"),
+        ("env.observation_noise_scale=10", "env.observation_noise_scale must be a finite number in [0, 5], got 10.0"),
+        ("env.reset_noise_scale=-0.1", "env.reset_noise_scale must be a finite number in [0, 3.14159], got -0.1"),
+        ("env.residual_scale=1e307", "env.residual_scale must be a finite number in [0, 2], got 1e+307"),
         ("env.error_observation_gain=.nan", "env.error_observation_gain must be a finite number, got nan"),
         ("sac.target_entropy=low", "sac.target_entropy must be a finite number or 'auto', got 'low'"),
         (

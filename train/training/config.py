@@ -34,7 +34,7 @@ from typing import Any, Literal, get_args
 import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
-from puma_env.options import range_holds, range_rule
+from puma_env.options import SCALE_MAXIMA, range_holds, range_rule
 from puma_env.rewards import RewardWeights
 from puma_env.validation import number_rule, whole_rule
 from train.algorithms import AlgorithmName
@@ -55,9 +55,10 @@ ACTIVATIONS: tuple[str, ...] = get_args(Activation)
 POSITIVE = number_rule(0, strict=True)  # "a finite number > 0", the library's wording
 
 
-def _at_least(name: str, value: float, minimum: float) -> None:
-    if value < minimum:
-        fail(name, whole_rule(int(minimum)) if isinstance(value, int) else number_rule(minimum), value)
+def _at_least(name: str, value: float, minimum: float, maximum: float | None = None) -> None:
+    if value < minimum or (maximum is not None and value > maximum):
+        whole = isinstance(value, int) and maximum is None
+        fail(name, whole_rule(int(minimum)) if whole else number_rule(minimum, maximum=maximum), value)
 
 
 def _check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> None:
@@ -132,9 +133,8 @@ class EnvConfig(Section):
 
     def __post_init__(self) -> None:
         _at_least("frame_skip", self.frame_skip, 1)
-        for name in ("friction_scale", "payload", "torque_noise_scale", "observation_noise_scale",
-                     "reset_noise_scale", "residual_scale"):  # fmt: skip
-            _at_least(name, getattr(self, name), 0.0)
+        for name in ("friction_scale", "payload", "torque_noise_scale", *SCALE_MAXIMA):  # those with the env's bounds
+            _at_least(name, getattr(self, name), 0.0, SCALE_MAXIMA.get(name))
         if self.max_position_error <= 0:
             fail("max_position_error", number_rule(0, strict=True, unit="m"), self.max_position_error)
         if self.error_observation_gain <= 0:  # non-finite numbers are refused when the config is read
