@@ -21,7 +21,6 @@ from puma_env.model import TARGET_BODY, PlantName
 from puma_env.observation import OBS_SIZE
 from puma_env.options import (
     ACTION_MODES,
-    FRAME_SKIP,
     RANDOM_TRAJECTORY,
     ActionMode,
     EnvOptions,
@@ -33,11 +32,10 @@ from puma_env.options import (
     resolve_frame_skip,
 )
 from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
-from puma_env.rendering import CheckedRenderer, check_render_mode, render_size
+from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_frame, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
-from puma_env.validation import check_real_array
 
 PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
 
@@ -181,21 +179,28 @@ class PumaTrackEnv(gym.Env):
 
     ## Arguments
 
+    The scales have upper bounds (``puma_env.options.SCALE_MAXIMA``), each where a larger value
+    means nothing more: ``observation_noise_scale`` <= 5, a std of 1 m on the observed tip position
+    (5 per m), the arm's whole reach, and the whole clipped range of the observed errors;
+    ``reset_noise_scale`` <= pi, as U(-pi, pi) on a joint angle already reaches every angle of a
+    turn; ``residual_scale`` <= 2, with which the residual reaches every torque within the limits
+    from any base torque within them (far larger scales would overflow into inf or NaN output).
+
     | argument | default | meaning |
     |----------|---------|---------|
     | trajectory | 'blended_circles' | preset name, 'random', PathDistribution, config mapping or trajectory object |
-    | frame_skip | 10 | physics steps (1 ms) per env step |
-    | control_dt | None | control step [s] instead of frame_skip (left out or equal); a whole multiple of 1 ms |
+    | frame_skip | None | physics steps (1 ms) per env step; None: control_dt's, else 10 (100 Hz) |
+    | control_dt | None | control step [s] instead of frame_skip (None, or agreeing with it); a whole multiple of 1 ms |
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
     | payload | 0.0 | point mass at the tool tip [kg] |
     | torque_noise_scale | 0.0 | std of Gaussian torque noise, fraction of each limit |
-    | observation_noise_scale | 0.0 | std of Gaussian noise on the scaled observation |
+    | observation_noise_scale | 0.0 | std of Gaussian noise on the scaled observation, <= 5 (1 m of tip position) |
     | reward_weights | None | RewardWeights or mapping; None = defaults |
-    | reset_noise_scale | 0.001 | half-width of the uniform start perturbation [rad, rad/s] |
+    | reset_noise_scale | 0.001 | half-width of the uniform start perturbation [rad, rad/s], <= pi |
     | max_position_error | 0.3 | termination bound on the position error [m] |
     | action_mode | 'torque' | "torque" or "residual" |
     | residual_controller | None | base controller for residual mode (only there) |
-    | residual_scale | 0.1 | residual action range, fraction of the limits |
+    | residual_scale | 0.1 | residual action range, fraction of the limits, <= 2 |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
     | inertia_scale_range | None | (low, high) drawn per episode: a factor on the links' and motors' inertia |
@@ -215,7 +220,7 @@ class PumaTrackEnv(gym.Env):
     def __init__(
         self,
         trajectory: str | Mapping[str, Any] | Any = "blended_circles",
-        frame_skip: int = FRAME_SKIP,
+        frame_skip: int | None = None,
         control_dt: float | None = None,
         friction_scale: float = 1.0,
         payload: float = 0.0,
@@ -319,10 +324,7 @@ class PumaTrackEnv(gym.Env):
         return obs[0].copy(), scalar_info(info)
 
     def step(self, action):
-        a = check_real_array("action", action)
-        if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got shape {a.shape}")
-        obs, reward, terminated, truncated, info = self.core.step(a[None])
+        obs, reward, terminated, truncated, info = self.core.step(action)  # checks the action
         if self.render_mode == "human":
             self.render()
         return obs[0].copy(), reward.item(0), terminated.item(0), truncated.item(0), scalar_info(info)
@@ -336,9 +338,7 @@ class PumaTrackEnv(gym.Env):
         data = self.data
         if self._renderer is None:
             self._renderer = CheckedRenderer(self.model, data, "side", self._width, self._height)
-        x_d = self.trajectory.sample(float(data.time))[0]
-        data.mocap_pos[self._target_mocap] = (x_d[0], -0.04, x_d[1])  # in front of the arm
-        mujoco.mj_kinematics(self.model, data)  # place the marker
+        place_for_frame(self.model, data, self._target_mocap, self.trajectory)
         return self._renderer.render(self.render_mode)
 
     def close(self) -> None:

@@ -11,6 +11,7 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
 from puma_env.trajectories import preset, trajectory_from_config
@@ -84,17 +85,35 @@ def check_range(name: str, value: tuple[float, float] | None, strict: bool = Fal
     return lo, hi
 
 
-def check_scalar(name: str, value: float, minimum: float = 0.0, strict: bool = False) -> float:
-    return check_number(name, value, minimum, strict=strict)
+def check_scalar(
+    name: str, value: float, minimum: float = 0.0, strict: bool = False, maximum: float | None = None
+) -> float:
+    return check_number(name, value, minimum, strict=strict, maximum=maximum)
 
 
-FRAME_SKIP = 10  # the env's default: physics steps per env step
+# The largest scales the env takes (the env's docstring table): each where the noise or the residual
+# stops meaning anything more, long before float64 overflows (an observation noise of 1e308 made inf
+# observations, a reset noise of 1e308 NumPy's OverflowError at reset, a residual scale of 1e307 NaN
+# torques, 0 x inf).
+SCALE_MAXIMA: dict[str, float] = {
+    # A std of 1 m on the observed tip position (5 per m): the arm's whole reach (L1 + L2 + L3: 1.00 m,
+    # 1.03 m on pumasim); it is also the clip (+-5, ERROR_OBS_CLIP) of the observed errors, their whole range.
+    "observation_noise_scale": POSITION_OBS_SCALE * 1.0,
+    # [rad, rad/s] U(-pi, pi) on a joint angle already reaches every angle of a turn.
+    "reset_noise_scale": math.pi,
+    # The residual then reaches every torque in [-limit, limit] from any base torque within the limits.
+    "residual_scale": 2.0,
+}
 
 
-def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: float) -> int:
-    """Physics steps per env step, from ``frame_skip`` or (when given) ``control_dt`` [s]; a
-    ``frame_skip`` other than the default must then agree with it."""
-    skip = check_whole("frame_skip", frame_skip)
+FRAME_SKIP = 10  # the env's default: physics steps per env step when neither argument is given
+
+
+def resolve_frame_skip(frame_skip: int | None, control_dt: float | None, physics_dt: float) -> int:
+    """Physics steps per env step: ``frame_skip``, or the steps of ``control_dt`` [s], or
+    ``FRAME_SKIP`` when neither is given (None). Given both, they must agree, whatever value
+    ``frame_skip`` has (the default's value too)."""
+    skip = FRAME_SKIP if frame_skip is None else check_whole("frame_skip", frame_skip)
     if control_dt is not None:
         control_dt = check_scalar("control_dt", control_dt, strict=True)
         ratio = control_dt / physics_dt
@@ -102,7 +121,7 @@ def resolve_frame_skip(frame_skip: int, control_dt: float | None, physics_dt: fl
             raise ValueError(
                 f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
             )
-        if skip not in (FRAME_SKIP, round(ratio)):
+        if frame_skip is not None and skip != round(ratio):
             raise ValueError(
                 f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {round(ratio)} "
                 f"physics steps of {physics_dt:g} s); give one of them"
@@ -179,8 +198,8 @@ class EnvOptions:
         set_ = object.__setattr__
         check_choice("sensors", self.sensors, SENSORS)
         load_robot_model(self.robot_model)  # a clear error for a bad name or file now
-        for name in ("observation_noise_scale", "reset_noise_scale", "residual_scale"):
-            set_(self, name, check_scalar(name, getattr(self, name)))
+        for name, maximum in SCALE_MAXIMA.items():
+            set_(self, name, check_scalar(name, getattr(self, name), maximum=maximum))
         for name in ("max_position_error", "error_observation_gain"):
             set_(self, name, check_scalar(name, getattr(self, name), strict=True))
         set_(self, "payload_range", check_range("payload_range", self.payload_range))
