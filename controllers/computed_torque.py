@@ -6,7 +6,10 @@ with M, C, G and the friction of the controller's nominal model, the joint error
 [-pi, pi), over a batch of N envs. A task-space path becomes its joint trajectory by exact inverse
 kinematics at every sampled instant (``InverseKinematicsPath``: no spline in between), so q_d, dq_d
 and ddq_d are the path's own: q_d = IK(x_d), dq_d = J^-1 dx_d, ddq_d = J^-1 (ddx_d - J-dot dq_d).
-With an exact model the joint errors obey e'' + Kv e' + Kp e = 0 per joint.
+With an exact model the joint errors obey e'' + Kv e' + Kp e = 0 per joint. The inverse kinematics'
+angles (from arctan2, a turn off at will) are moved by whole turns into each joint's range
+(``puma_env.model.joint_ranges``, each narrower than a turn), so q_d lies in it wherever the path
+can be reached within it.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from controllers.config import ComputedTorqueConfig
 from controllers.nominal import NominalModel
 from controllers.osc import wrap_angle
 from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
-from puma_env.model import LinkLengths
+from puma_env.model import LinkLengths, joint_ranges
 from puma_env.trajectories.base import Samples
 
 _SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
@@ -31,13 +34,24 @@ _CHECK_SPACING = 0.01  # s: the grid ``reset`` checks a task path's reach on (th
 class InverseKinematicsPath:
     """The joint trajectory (q_d, dq_d, ddq_d) of a task-space path by inverse kinematics on one
     elbow branch, sampled like any ``Trajectory`` (``space = "joint"``). ``lengths`` and ``offsets``
-    [rad] are the chain's: its tip is ``forward(q + offsets, lengths)`` (None: 0)."""
+    [rad] are the chain's: its tip is ``forward(q + offsets, lengths)`` (None: 0). ``ranges`` (3, 2)
+    [rad], each narrower than a turn, are the joints' (None: the nominal model's): q_d is moved by
+    whole turns to the angle nearest each range's middle, so it lies in the range when any turn of
+    it does."""
 
     space = "joint"
 
-    def __init__(self, path: Trajectory, elbow: Elbow, lengths: LinkLengths, offsets: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        path: Trajectory,
+        elbow: Elbow,
+        lengths: LinkLengths,
+        offsets: np.ndarray | None = None,
+        ranges: np.ndarray | None = None,
+    ) -> None:
         self.path, self.elbow, self.lengths = path, elbow, lengths
         self.offsets = np.zeros(3) if offsets is None else np.asarray(offsets, dtype=float)
+        self.middles = np.mean(joint_ranges() if ranges is None else ranges, axis=-1)  # (3,) [rad]
         self.duration = float(path.duration)
 
     def sample(self, t: float | np.ndarray) -> Samples:
@@ -57,7 +71,9 @@ class InverseKinematicsPath:
         dq = np.linalg.solve(jac, velocity[..., None])[..., 0]
         jdot_dq = (jacobian_dot(q_chain, dq, self.lengths) @ dq[..., None])[..., 0]
         ddq = np.linalg.solve(jac, (acceleration - jdot_dq)[..., None])[..., 0]
-        return q_chain - self.offsets, dq, ddq
+        q = q_chain - self.offsets
+        turns = np.round((self.middles - q) / (2.0 * np.pi))  # 0 inside the range: q as it is
+        return q + (2.0 * np.pi) * turns, dq, ddq
 
 
 class ComputedTorqueController(NominalModelController):
@@ -83,8 +99,9 @@ class ComputedTorqueController(NominalModelController):
         through a singular configuration (on a 10 ms grid) is refused here, naming the instant."""
         if trajectory.space != "task":
             return trajectory
+        nominal = self.nominal
         path = InverseKinematicsPath(
-            trajectory, self.config.elbow, self.nominal.link_lengths, self.nominal.joint_offsets
+            trajectory, self.config.elbow, nominal.link_lengths, nominal.joint_offsets, joint_ranges(nominal.model)
         )
         # Out of reach or singular anywhere on a 10 ms grid: refused now, not at that step of the episode.
         times = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / _CHECK_SPACING) + 1))

@@ -193,6 +193,20 @@ def test_computed_torque_on_the_path_is_the_inverse_dynamics_of_its_joint_trajec
     assert isinstance(ctrl, ComputedTorqueController)
 
 
+def test_computed_torque_takes_the_inverse_kinematics_turn_inside_each_joint_range():
+    from puma_env.model import joint_ranges
+
+    q_target = np.array([1.3, 0.9, -1.0])
+    pose = kinematics.forward(q_target) + np.array([0.0, 0.0, 2 * np.pi])  # alpha a turn on: the IK's q3 is 2 pi off
+    assert kinematics.inverse(pose)[2] == pytest.approx(q_target[2] + 2 * np.pi)
+    ctrl = make_controller("computed_torque")
+    ctrl.reset(Fixed(tuple(pose.tolist())))
+    q_d = ctrl.joint_trajectory.sample(np.array([0.25, 0.5]))[0]
+    np.testing.assert_allclose(q_d, [q_target, q_target], atol=1e-12)
+    ranges = joint_ranges()
+    assert np.all((ranges[:, 0] <= q_d) & (q_d <= ranges[:, 1]))
+
+
 def test_the_default_run_plays_the_mpc_on_c4_and_c1_only_and_counts_its_fallbacks():
     from train.evaluation.cli import select_controllers
     from train.evaluation.episodes import evaluate
