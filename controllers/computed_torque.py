@@ -26,6 +26,7 @@ from controllers.osc import wrap_angle
 from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
 from puma_env.model import LinkLengths, joint_ranges
 from puma_env.trajectories.base import Samples
+from puma_env.trajectories.tabulated import TabulatedTrajectory
 
 _SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
 _CHECK_SPACING = 0.01  # s: the grid ``reset`` checks a task path's reach on (the env's control period)
@@ -96,7 +97,8 @@ class ComputedTorqueController(NominalModelController):
 
     def _track(self, trajectory: Trajectory) -> Trajectory:
         """A task-space path becomes its inverse-kinematics joint trajectory; one out of reach or
-        through a singular configuration (on a 10 ms grid) is refused here, naming the instant."""
+        through a singular configuration (on a 10 ms grid) is refused here, naming the instant. A
+        tabulated path's joint trajectory is tabulated at its instants, in the grid's call."""
         if trajectory.space != "task":
             return trajectory
         nominal = self.nominal
@@ -104,14 +106,19 @@ class ComputedTorqueController(NominalModelController):
             trajectory, self.config.elbow, nominal.link_lengths, nominal.joint_offsets, joint_ranges(nominal.model)
         )
         # Out of reach or singular anywhere on a 10 ms grid: refused now, not at that step of the episode.
-        times = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / _CHECK_SPACING) + 1))
+        grid = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / _CHECK_SPACING) + 1))
+        tabulated = trajectory.times if isinstance(trajectory, TabulatedTrajectory) else grid[:0]
         try:
-            path.sample(times)
+            samples = path.sample(np.concatenate((grid, tabulated)))
         except ValueError:
-            for t in times.tolist():
+            for t in grid.tolist():
                 path.sample(t)  # raises at the first instant that fails, naming it
+            if tabulated.size:
+                path.sample(tabulated)  # else at the instants, as tabulating them alone did
             raise
-        return path
+        if not tabulated.size:
+            return path
+        return TabulatedTrajectory(path, tabulated, tuple(s[grid.size :] for s in samples))  # type: ignore[arg-type]
 
     @property
     def joint_trajectory(self) -> Trajectory | None:

@@ -207,6 +207,26 @@ def test_computed_torque_takes_the_inverse_kinematics_turn_inside_each_joint_ran
     assert np.all((ranges[:, 0] <= q_d) & (q_d <= ranges[:, 1]))
 
 
+def test_computed_torque_samples_a_tabulated_path_once_at_reset(monkeypatch):
+    from controllers.computed_torque import InverseKinematicsPath
+    from puma_env.trajectories.tabulated import TabulatedTrajectory
+
+    env = gym.make(puma_env.ENV_ID, trajectory="circle")
+    env.reset(seed=0)
+    path = env.unwrapped.trajectory
+    env.close()
+    times = np.add.accumulate(np.full(120, 0.01)) - 0.01  # instants as a physics clock sums them
+    sampled, sample = [], InverseKinematicsPath.sample
+    monkeypatch.setattr(InverseKinematicsPath, "sample", lambda self, t: sampled.append(np.size(t)) or sample(self, t))
+    ctrl = make_controller("computed_torque")
+    ctrl.reset(TabulatedTrajectory(path, times))
+    assert len(sampled) == 1  # the reach check's grid and the instants in one call
+    tracked = ctrl._batch.tracked[0]
+    assert isinstance(tracked, TabulatedTrajectory)
+    for column, alone in zip(tracked.table, sample(tracked.trajectory, times), strict=True):
+        np.testing.assert_array_equal(column, alone)  # the digits of sampling the instants alone
+
+
 def test_the_default_run_plays_the_mpc_on_c4_and_c1_only_and_counts_its_fallbacks():
     from train.evaluation.cli import select_controllers
     from train.evaluation.episodes import evaluate
