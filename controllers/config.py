@@ -95,6 +95,15 @@ class OSCConfig:
         _set(self, "friction_smoothing", _positive(self.friction_smoothing, "friction_smoothing", "rad/s"))
 
 
+def check_observer(gain: object, order: object, lookahead: object, prefix: str = "") -> tuple[float, int, float]:
+    """The momentum observer's (gain [1/s] > 0, order 1 or 2, lookahead [s] >= 0), checked in this
+    order, for its config (``prefix`` "observer_" names the keys) and ``MomentumObserver`` alike."""
+    gain = check_number(f"{prefix}gain", gain, 0.0, strict=True, unit="1/s")
+    if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order not in (1, 2):
+        raise ValueError(f"{prefix}order must be 1 or 2, got {order!r}")
+    return gain, int(order), check_number(f"{prefix}lookahead", lookahead, 0.0, unit="s")
+
+
 # The observer OSC's damping: critical (kv = 2 sqrt(kp)) on x, the seed's on y and alpha. The seed's
 # kv_x = 20 (damping ratio 0.2) cannot carry a disturbance observer under an inertia mismatch: the
 # observer cancels the mismatch's inertial torque with a lag, which acts as negative damping of up
@@ -127,12 +136,9 @@ class OSCObserverConfig(OSCConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _set(self, "observer_gain", _positive(self.observer_gain, "observer_gain", "1/s"))
-        order = self.observer_order
-        if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order not in (1, 2):
-            raise ValueError(f"observer_order must be 1 or 2, got {order!r}")
-        _set(self, "observer_order", int(order))
-        _set(self, "observer_lookahead", check_number("observer_lookahead", self.observer_lookahead, 0.0, unit="s"))
+        checked = check_observer(self.observer_gain, self.observer_order, self.observer_lookahead, "observer_")
+        for name, value in zip(("observer_gain", "observer_order", "observer_lookahead"), checked, strict=True):
+            _set(self, name, value)
 
 
 @dataclass(frozen=True)

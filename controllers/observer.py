@@ -29,15 +29,13 @@ estimate is only the friction the model lacks and nothing is cancelled twice.
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
-from controllers.config import OSCObserverConfig
+from controllers.config import OSCObserverConfig, check_observer
 from controllers.nominal import NominalModel
 from controllers.osc import OperationalSpaceController
 from puma_env.trajectories.base import Samples
-from puma_env.validation import check_number, check_whole
+from puma_env.validation import check_whole
 
 
 class MomentumObserver:
@@ -52,12 +50,7 @@ class MomentumObserver:
 
     def __init__(self, num_envs: int, gain: float, order: int = 1, lookahead: float = 0.0) -> None:
         num_envs = check_whole("num_envs", num_envs, minimum=0)
-        gain = check_number("gain", gain, 0.0, strict=True, unit="1/s")
-        if isinstance(order, bool) or not isinstance(order, numbers.Integral) or order not in (1, 2):
-            raise ValueError(f"order must be 1 or 2, got {order!r}")
-        order = int(order)
-        lookahead = check_number("lookahead", lookahead, 0.0, unit="s")
-        self.gain, self.order, self.lookahead = gain, order, lookahead
+        self.gain, self.order, self.lookahead = check_observer(gain, order, lookahead)
         self.estimate = np.zeros((num_envs, 3))  # r [Nm]: the disturbance torque estimate
         self.rate = np.zeros((num_envs, 3))  # dr/dt [Nm/s] (second order)
         self._time = np.full(num_envs, np.nan)  # of the last sample; nan: no sample yet

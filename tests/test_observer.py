@@ -9,6 +9,7 @@ import re
 import mujoco
 import numpy as np
 import pytest
+from messages import exactly
 from stubs import Fixed
 
 from controllers import (
@@ -83,6 +84,27 @@ def test_observer_checks_its_arguments():
         MomentumObserver(1, 0.0)
     with pytest.raises(ValueError, match=re.escape("order must be 1 or 2, got 3")):
         MomentumObserver(1, 30.0, 3)
+
+
+@pytest.mark.parametrize(
+    ("gain", "order", "lookahead", "rule"),
+    [
+        (0.0, 1, 0.0, "gain must be a finite number > 0 [1/s], got 0.0"),
+        (0.0, 3, -1.0, "gain must be a finite number > 0 [1/s], got 0.0"),  # the gain is checked first
+        (30.0, 3, 0.0, "order must be 1 or 2, got 3"),
+        (30.0, True, 0.0, "order must be 1 or 2, got True"),
+        (30.0, 2, -0.01, "lookahead must be a finite number >= 0 [s], got -0.01"),
+    ],
+)
+def test_the_observer_and_its_config_refuse_a_setting_by_one_check(gain, order, lookahead, rule):
+    from controllers.config import check_observer
+
+    with pytest.raises(ValueError, match=exactly(rule)):
+        check_observer(gain, order, lookahead)
+    with pytest.raises(ValueError, match=exactly(rule)):
+        MomentumObserver(1, gain, order, lookahead)
+    with pytest.raises(ValueError, match=exactly(f"observer_{rule}")):
+        OSCObserverConfig(observer_gain=gain, observer_order=order, observer_lookahead=lookahead)
 
 
 # --- the controller on the plant ----------------------------------------------------------------
