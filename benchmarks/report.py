@@ -13,9 +13,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from puma_env.batch import machine_cores
-from puma_env.files import atomic_write_text
+from puma_env.files import atomic_write_text, file_path_problem
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES
-from train.studies import file_path_problem
 
 # Every figure a run produces, as a dotted path into the results (the quick-mode test checks them).
 FIGURES: tuple[str, ...] = (

@@ -1,11 +1,14 @@
 """Writing a file atomically: a reader (or a run that is killed) sees the old file or the complete
 new one, never a half-written one. The scorecards, figures, videos, models, checkpoints, configs,
-reports and benchmark results are written through it (appended logs and the run lock are not)."""
+reports and benchmark results are written through it (appended logs and the run lock are not).
+Whether a path given on a command line can be written (``file_path_problem``,
+``folder_path_problem``) is asked before the work that writes it, not after."""
 
 from __future__ import annotations
 
 import os
 import secrets
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -36,3 +39,37 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def write_error(folder: Path) -> str | None:
+    """Why no file can be written into the existing ``folder`` (a temporary one is tried), or None."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return None
+    except OSError as error:
+        return str(error.strerror or error)
+
+
+def _place_problem(option: str, path: Path, places: tuple[Path, ...]) -> str | None:
+    """Why ``OPTION PATH`` cannot be written below the first of ``places`` that exists, or None."""
+    place = next((p for p in places if p.exists()), None)
+    if place is None:
+        return None
+    if not place.is_dir():
+        return f"{option} {path}: {place} is a file, not a folder"
+    reason = write_error(place)
+    return None if reason is None else f"{option} {path}: cannot write into {place} ({reason})"
+
+
+def file_path_problem(option: str, path: Path) -> str | None:
+    """Why ``OPTION PATH`` could not be written as a file, or None: it is a folder, it lies below a
+    file, or its nearest existing folder takes no file."""
+    if path.is_dir():
+        return f"{option} {path} is a folder; give a file path"
+    return _place_problem(option, path, tuple(path.parents))
+
+
+def folder_path_problem(option: str, path: Path) -> str | None:
+    """Why ``OPTION PATH`` could not be a folder to write into, or None: it or a parent is a file,
+    or the nearest existing one of them takes no file."""
+    return _place_problem(option, path, (path, *path.parents))

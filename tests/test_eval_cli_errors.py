@@ -126,6 +126,17 @@ def test_a_video_path_it_cannot_write_is_one_line_before_anything_runs(
     assert not (tmp_path / "new").exists() and (tmp_path / "kept" / "scorecard.json").read_text() == "[]"
 
 
+def test_a_video_path_that_is_a_folder_is_one_line_before_anything_runs(tmp_path, capsys, monkeypatch):
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
+    (tmp_path / "v.gif").mkdir()
+    code, _, err = run([*QUICK, "--video", str(tmp_path / "v.gif"), "--out", str(tmp_path / "new")], capsys)
+    assert code == 2 and not ran
+    assert err == f"puma-eval: error: --video {tmp_path / 'v.gif'} is a folder; give a file path\n"
+    assert not (tmp_path / "new").exists()  # the run's folder made for it is removed again
+
+
 def test_a_write_that_fails_during_the_run_is_one_line(tmp_path, capsys, monkeypatch):
     def disk_full(folder, records):
         raise OSError(28, "No space left on device", str(Path(folder) / ".scorecard.json.x.tmp"))

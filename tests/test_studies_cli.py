@@ -61,6 +61,15 @@ def test_the_seed_reports_refuse_a_folder_without_seeds_before_evaluating(module
     assert line == f"{prog}: error: --out {tmp_path / 'a-file'}: {tmp_path / 'a-file'} is a file, not a folder"
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs a folder no one can write into: /proc")
+def test_a_study_refuses_a_path_in_a_folder_it_cannot_write_into_before_measuring(capsys, monkeypatch):
+    monkeypatch.setattr(tracker_report, "evaluate", never_called)
+    line = usage_line(time_to_target.main, [str(SEED_FOLDER), "--out", "/proc/t.md"], capsys)
+    assert line.startswith("python -m train.studies.time_to_target: error: --out /proc/t.md: cannot write into /proc (")
+    line = usage_line(tracker_report.main, ["--out", "/proc/r"], capsys)
+    assert line.startswith("python -m train.studies.tracker_report: error: --out /proc/r: cannot write into /proc (")
+
+
 def test_seed_curves_refuse_a_folder_path_and_a_folder_without_seeds(tmp_path, capsys):
     line = usage_line(seed_report.main, ["--curves", str(tmp_path)], capsys)
     assert line == f"python -m train.studies.seed_report: error: --curves {tmp_path} is a folder; give a file path"

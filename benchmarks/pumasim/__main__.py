@@ -25,11 +25,11 @@ from benchmarks.pumasim import checks
 from benchmarks.pumasim.fit import fit_joints, free_mass_fit, holding_torques, pumasim_plant, replay_fit
 from benchmarks.pumasim.log import load_log
 from benchmarks.pumasim.replay import Law, Replay, replay
+from puma_env.files import file_path_problem
 from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
 from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
 from train.help_format import HelpFormatter
-from train.studies import file_path_problem
 
 
 def _mrad(values: np.ndarray) -> str:

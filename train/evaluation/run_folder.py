@@ -5,11 +5,11 @@ by a run that fails or is interrupted; a folder that was there is never removed.
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
+from puma_env.files import file_path_problem, write_error
 from train.evaluation.specs import UsageError
 
 
@@ -30,17 +30,12 @@ class RunFolder:
         return not self.path.exists()
 
     def check_writable(self, target: Path, flag: str) -> None:
-        """UsageError (the run's folders removed again) unless a file ``target`` can be written:
-        its nearest existing folder is a folder that takes a file."""
-        place = next(p for p in target.parents if p.exists())
-        if not place.is_dir():
-            problem = f"{place} is a file, not a folder"
-        elif (reason := _write_error(place)) is not None:
-            problem = f"cannot write into {place} ({reason})"
-        else:
-            return
-        self.remove_if_empty()
-        raise UsageError(f"{flag} {target}: {problem}")
+        """UsageError (the run's folders removed again) unless a file ``target`` can be written
+        (``puma_env.files.file_path_problem``)."""
+        problem = file_path_problem(flag, target)
+        if problem is not None:
+            self.remove_if_empty()
+            raise UsageError(problem)
 
     def describe(self, error: Exception) -> str:
         """One line for what stopped the run: a ``UsageError``'s message; for a write into the run's
@@ -52,15 +47,6 @@ class RunFolder:
         if where is not None and self.path.resolve() in where.parents:
             return f"cannot write into {self.path} ({reason})"
         return f"{error.filename}: {reason}" if error.filename else reason
-
-
-def _write_error(folder: Path) -> str | None:
-    """Why no file can be written into the existing ``folder`` (a temporary one is tried), or None."""
-    try:
-        with tempfile.TemporaryFile(dir=folder):
-            return None
-    except OSError as error:
-        return str(error.strerror or error)
 
 
 def _missing(folder: Path) -> tuple[Path, ...]:
@@ -104,7 +90,7 @@ def output_folder(out: Path | None, root: Path = Path("runs")) -> RunFolder:
             raise UsageError(f"cannot make the run's folder under {root} ({reason}); give --out DIR") from None
         raise UsageError(f"--out {out}: cannot make the folder ({reason})") from None
     folder = RunFolder(out, before)
-    reason = _write_error(out)
+    reason = write_error(out)
     if reason is not None:
         folder.remove_if_empty()
         raise UsageError(f"{flag} {out}: cannot write into the folder ({reason})")

@@ -25,9 +25,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from types import MappingProxyType
 
+from puma_env.files import file_path_problem
 from puma_env.resources import configs_dir
 from train.help_format import HelpFormatter
-from train.studies import file_path_problem, print_and_write
+from train.studies import print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.config import load_config
 

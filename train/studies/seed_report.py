@@ -25,13 +25,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from puma_env.files import atomic_write_text
+from puma_env.files import atomic_write_text, file_path_problem, folder_path_problem
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
 from train.help_format import HelpFormatter
-from train.studies import file_path_problem, folder_path_problem
 
 SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
 REPORTED_POLICIES = ("sac_torque", "sac_residual", "ppo_torque")

@@ -24,8 +24,9 @@ from typing import Any
 
 import yaml
 
+from puma_env.files import file_path_problem
 from train.help_format import HelpFormatter
-from train.studies import file_path_problem, print_and_write
+from train.studies import print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 
 

@@ -19,13 +19,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from puma_env.files import atomic_write_text
+from puma_env.files import atomic_write_text, folder_path_problem
 from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import ControllerSpec
 from train.help_format import HelpFormatter
-from train.studies import folder_path_problem
 from train.studies.seed_report import add_policy_folders, seed_specs
 
 SCENARIOS = ("nominal", "pumasim", "pumasim_tracker")
