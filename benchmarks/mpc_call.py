@@ -1,5 +1,6 @@
-"""``python -m benchmarks.mpc_call [--json PATH]``: the time of one control call at N = 1, for the
-MPC (``configs/controllers/mpc.yaml``) beside the observer OSC, in the closed loop of a single env.
+"""``python -m benchmarks.mpc_call [--json PATH] [--horizon H]``: the time of one control call at N = 1,
+for the MPC (``configs/controllers/mpc.yaml``, or with its horizon set to H steps) beside the observer
+OSC, in the closed loop of a single env.
 
 Each controller drives C4 (``nominal``, 2000 steps) and C1 (``circle``, 500 steps, its start at the
 torque limits) as the controllers package documents; every call ``ctrl(t, q, dq)`` is timed with
@@ -13,6 +14,7 @@ spare). The machine's load average is recorded beside them: other work on the co
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import time
@@ -30,7 +32,7 @@ import numpy as np
 
 import puma_env
 from benchmarks.report import json_path_problem, load_average, machine
-from controllers import make_controller, torques_to_action
+from controllers import CONFIG_DIR, MPCController, load_controller_config, make_controller, torques_to_action
 from puma_env.files import atomic_write_text
 from train.evaluation.scenarios import get_scenarios
 
@@ -40,12 +42,19 @@ SCENARIOS = ("nominal", "circle")
 TARGETS_MS = {"median_ms": 2.0, "p99_ms": 5.0}
 
 
-def call_times(name: str, scenario_name: str) -> tuple[list[float], list[float], int]:
+def controller(name: str, horizon: int | None = None) -> Any:
+    """The controller ``name``; the MPC with ``horizon`` steps (None: the shipped config's)."""
+    if name != "mpc" or horizon is None:
+        return make_controller(name)  # type: ignore[arg-type]
+    return MPCController(dataclasses.replace(load_controller_config(CONFIG_DIR / "mpc.yaml"), horizon=horizon))  # type: ignore[type-var]
+
+
+def call_times(name: str, scenario_name: str, horizon: int | None = None) -> tuple[list[float], list[float], int]:
     """Wall and CPU (this thread's) seconds of every control call of one episode (seed 0), and the
     solver's fallbacks."""
     (scenario,) = get_scenarios([scenario_name])
     env = gym.make(puma_env.ENV_ID, **scenario.make_kwargs())
-    ctrl = make_controller(name)  # type: ignore[arg-type]
+    ctrl = controller(name, horizon)
     times: list[float] = []
     cpu: list[float] = []
     try:
@@ -64,13 +73,13 @@ def call_times(name: str, scenario_name: str) -> tuple[list[float], list[float],
     return times, cpu, int(np.sum(getattr(ctrl, "fallback_count", 0)))
 
 
-def measure() -> dict[str, Any]:
+def measure(horizon: int | None = None) -> dict[str, Any]:
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     results: dict[str, Any] = {"meta": {"started": started, "load_average_start": load_average(), "machine": machine()}}
     for name in CONTROLLERS:
         times, cpu, fallbacks = [], [], 0
         for scenario in SCENARIOS:
-            episode, episode_cpu, fell = call_times(name, scenario)
+            episode, episode_cpu, fell = call_times(name, scenario, horizon)
             times, cpu, fallbacks = times + episode, cpu + episode_cpu, fallbacks + fell
         ms, cpu_ms = 1e3 * np.array(times), 1e3 * np.array(cpu)
         results[name] = {
@@ -82,6 +91,7 @@ def measure() -> dict[str, Any]:
             "cpu_p99_ms": float(np.percentile(cpu_ms, 99)),
             "fallbacks": fallbacks,
         }
+    results["mpc"]["horizon"] = load_controller_config(CONFIG_DIR / "mpc.yaml").horizon if horizon is None else horizon  # type: ignore[union-attr]
     results["meta"]["load_average_end"] = load_average()
     results["targets"] = {
         key: {"target": bound, "met": results["mpc"][key] <= bound} for key, bound in TARGETS_MS.items()
@@ -94,12 +104,18 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=HelpFormatter, prog="python -m benchmarks.mpc_call", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"where to write (default {DEFAULT_JSON})")
+    parser.add_argument("--horizon", type=int, help="the MPC's horizon H [steps] (default: the shipped mpc.yaml's)")
     args = parser.parse_args(argv)
     unwritable = json_path_problem(args.json)
     if unwritable:
         parser.error(unwritable)  # before the measurement, not after it
-    results = measure()
-    print(f"one control call at N = 1 over {', '.join(SCENARIOS)} (seed 0):")
+    if args.horizon is not None:
+        try:
+            controller("mpc", args.horizon)
+        except ValueError as error:
+            parser.error(f"--horizon {args.horizon}: {error}")
+    results = measure(args.horizon)
+    print(f"one control call at N = 1 over {', '.join(SCENARIOS)} (seed 0), MPC horizon {results['mpc']['horizon']}:")
     head = ("calls", "median [ms]", "p99 [ms]", "max [ms]", "CPU median [ms]", "CPU p99 [ms]", "fallbacks")
     print(f"{'controller':<14} " + " ".join(f"{h:>{len(h)}}" for h in head))
     keys = ("calls", "median_ms", "p99_ms", "max_ms", "cpu_median_ms", "cpu_p99_ms", "fallbacks")

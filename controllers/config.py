@@ -220,6 +220,14 @@ class ComputedTorqueConfig:
         check_choice("elbow", self.elbow, ELBOWS)
 
 
+MAX_HORIZON = 100
+"""The MPC's longest horizon [steps]. The plan is a dense QP of 3H variables, so a call's cost grows
+about as H^3 and its matrices as H^2 (a horizon of 10**12 is a MemoryError at build): at H = 100 (1 s
+of prediction at 10 ms) the median call, ``python -m benchmarks.mpc_call --horizon 100``, already takes
+the whole 10 ms control step on the 2-core machine (10.0 ms; 1.4 ms at the shipped 10, 2.5 ms at 50;
+``benchmarks/RESULTS.md``), so a longer plan cannot be solved at the env's 100 Hz."""
+
+
 @dataclass(frozen=True)
 class MPCConfig(OSCObserverConfig):
     """Receding-horizon tracking within the torque limits (``controllers.mpc``), with the observer
@@ -229,7 +237,8 @@ class MPCConfig(OSCObserverConfig):
     ``python -m benchmarks.mpc_variants``.
 
     Attributes:
-        horizon: prediction steps H [steps] of ``step`` each.
+        horizon: prediction steps H [steps] of ``step`` each, 1 to ``MAX_HORIZON`` (100: a longer
+            plan's QP is not solved within a 10 ms control step).
         step: the prediction step [s]: the env's control period (10 ms at the default frame_skip).
         position_weight: on the predicted pose error [1/s^4] (x, y, alpha).
         velocity_weight: on the predicted velocity error [1/s^2].
@@ -260,6 +269,11 @@ class MPCConfig(OSCObserverConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         _set(self, "horizon", check_whole("horizon", self.horizon))
+        if self.horizon > MAX_HORIZON:
+            raise ValueError(
+                f"horizon must be a whole number <= {MAX_HORIZON} [steps] (MAX_HORIZON: a longer plan is not "
+                f"solved within a 10 ms control step), got {self.horizon!r}"
+            )
         _set(self, "step", _positive(self.step, "step", "s"))
         for name, unit in (
             ("position_weight", "1/s^4"),
@@ -334,6 +348,7 @@ def load_controller_config(path_or_mapping: str | os.PathLike[str] | Mapping[str
 
 __all__ = [
     "CONFIG_TYPES",
+    "MAX_HORIZON",
     "OBSERVER_KV",
     "SEED_KP",
     "SEED_KV",

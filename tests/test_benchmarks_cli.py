@@ -31,6 +31,15 @@ def test_json_path_that_is_a_folder_is_refused_before_the_run(module, tmp_path, 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # nothing written
 
 
+def test_the_mpc_call_refuses_a_horizon_over_the_bound_before_the_run(tmp_path, capsys, monkeypatch):
+    from benchmarks import mpc_call
+
+    monkeypatch.setattr(mpc_call, "measure", never_measured)
+    line = usage_line(mpc_call.main, ["--horizon", "101", "--json", str(tmp_path / "r.json")], capsys)
+    assert line.startswith("python -m benchmarks.mpc_call: error: --horizon 101: horizon must be a whole number <= 100")
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("module", ["observer_variants", "mpc_variants"])
 def test_variant_sweeps_refuse_an_unknown_scenario_in_one_line(module, capsys):
     import importlib

@@ -60,7 +60,7 @@ def test_the_plan_is_within_the_torque_limits_at_every_step():
 def test_with_the_limits_far_away_the_first_torque_is_the_discrete_lqr_law():
     """A long horizon without active constraints and no torque-rate term: a_0 -> -K z of the
     infinite-horizon LQR of the double integrator per axis, tau = B a_0 + c."""
-    config = dataclasses.replace(SHIPPED, horizon=150, torque_rate_weight=(0.0, 0.0, 0.0), tolerance=1e-10)
+    config = dataclasses.replace(SHIPPED, horizon=100, torque_rate_weight=(0.0, 0.0, 0.0), tolerance=1e-10)
     ctrl = MPCController(config)
     ctrl.torque_limits = 1e6 * ctrl.torque_limits
     ctrl.reset(Fixed(POSE))
@@ -144,6 +144,16 @@ def test_the_iteration_cap_falls_back_without_nan_and_puma_eval_counts_it():
     ("changes", "message"),
     [
         ({"horizon": 0}, "horizon must be a whole number >= 1, got 0"),
+        (
+            {"horizon": 10**12},
+            "horizon must be a whole number <= 100 [steps] (MAX_HORIZON: a longer plan is not solved within a "
+            "10 ms control step), got 1000000000000",
+        ),
+        (
+            {"horizon": 101},
+            "horizon must be a whole number <= 100 [steps] (MAX_HORIZON: a longer plan is not solved within a "
+            "10 ms control step), got 101",
+        ),
         (
             {"position_weight": [1.0, -2.0, 1.0]},
             "position_weight must be a list of 3 finite numbers >= 0 [1/s^4]; negative weight -2.0 in [1.0, -2.0, 1.0]",
