@@ -15,11 +15,13 @@ from pathlib import Path
 from typing import IO, ClassVar
 
 import pytest
+from messages import exactly
 from train_helpers import SMOKE
 
 from train.training import seeds as seeds_module
 from train.training.artifacts import RunPaths
 from train.training.cli import build_parser, main
+from train.training.config import check_seed
 from train.training.seeds import SeedRun, check_seed_folders, run_seeds, seed_runs
 
 
@@ -69,9 +71,14 @@ def test_a_seed_numpy_cannot_take_is_refused_before_any_seed_starts(
         main([str(SMOKE), "--out", str(tmp_path / "x"), "--seeds", "0", "4294967296"])
     assert exit_.value.code == 2
     assert capsys.readouterr().err == (
-        "puma-train: error: --seeds must each be at most 4294967295 (NumPy's largest seed), got [0, 4294967296]\n"
+        "puma-train: error: --seeds must each be a whole number <= 4294967295 (NumPy's largest seed), "
+        "got [0, 4294967296]\n"
     )
     assert not (tmp_path / "x").exists() and fake_processes.started == []
+    with pytest.raises(ValueError, match=exactly(  # the config's seed check says the same rule
+        "seed must be a whole number <= 4294967295 (NumPy's largest seed), got 4294967296"
+    )):  # fmt: skip
+        check_seed("seed", 4294967296)
 
 
 def test_a_resume_starts_afresh_the_seeds_an_interrupt_stopped_before_they_began(

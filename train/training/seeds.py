@@ -25,7 +25,7 @@ from pathlib import Path
 
 from puma_env.validation import whole_rule
 from train.training.artifacts import RunPaths, check_unlocked, latest_checkpoint, make_run_folder
-from train.training.config import MAX_SEED
+from train.training.config import seed_rule
 from train.training.signals import handling
 
 POLL_S = 0.1  # s between looks at the running seeds: a finished seed's line (and the next seed) within it
@@ -46,10 +46,9 @@ def seed_runs(out_dir: str | Path, seeds: Sequence[int]) -> list[SeedRun]:
         raise ValueError("--seeds needs at least one seed")
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds must not repeat a seed, got {list(seeds)}")
-    if any(s < 0 for s in seeds):
-        raise ValueError(f"--seeds must each be {whole_rule(0)}, got {list(seeds)}")
-    if any(s > MAX_SEED for s in seeds):
-        raise ValueError(f"--seeds must each be at most {MAX_SEED} (NumPy's largest seed), got {list(seeds)}")
+    rule = next((r for r in map(seed_rule, sorted(seeds)) if r is not None), None)  # a negative seed's first
+    if rule is not None:  # check_seed's rule, said of the list
+        raise ValueError(f"--seeds must each be {rule}, got {list(seeds)}")
     return [SeedRun(s, Path(out_dir) / f"seed_{s}") for s in seeds]
 
 
