@@ -219,6 +219,24 @@ def test_a_resume_drops_the_row_a_killed_run_left_half_written(
     assert _error_line(capsys).endswith("eval.csv: line 2 is not a whole evaluation row of 8 numbers: '20,abc'")
 
 
+def test_a_resume_reads_an_eval_csv_with_a_torn_last_row_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import csv
+
+    from train.training.sac import Trainer
+
+    out = tmp_path / "run"
+    assert main([str(SMOKE), *set_args(*TINY, "total_steps=20"), "--out", str(out), "-q"]) == 0
+    paths = RunPaths(out)
+    whole = paths.eval_csv.read_text(encoding="utf-8")
+    paths.eval_csv.write_text(whole + "40,31.2", encoding="utf-8")  # killed as it appended a row
+    reader, read = csv.reader, []
+    monkeypatch.setattr(csv, "reader", lambda stream, *a, **k: read.append(stream.name) or reader(stream, *a, **k))
+    Trainer(tiny_config(out, "total_steps=40"), resume=True, verbose=0).close()
+    monkeypatch.undo()
+    assert read == [str(paths.eval_csv)]  # one reading, the torn row dropped from it
+    assert paths.eval_csv.read_text(encoding="utf-8") == whole
+
+
 def test_a_bad_evaluation_row_is_named_by_its_line_in_the_file(tmp_path: Path) -> None:
     from train.training.artifacts import EVAL_COLUMNS
 

@@ -249,8 +249,13 @@ def read_eval_rows(path: Path, drop_torn_last: bool = False) -> list[EvalRow]:
     """The rows of an evaluation CSV (empty if it does not exist); a ``ValueError`` naming the file
     and line for a row that is not whole, except, with ``drop_torn_last``, the last one (what a run
     killed while appending it leaves), which is left out."""
+    return parse_eval_rows(path, drop_torn_last)[0]
+
+
+def parse_eval_rows(path: Path, drop_torn_last: bool = False) -> tuple[list[EvalRow], bool]:
+    """``read_eval_rows`` and whether it left out a torn last row, from one reading of the file."""
     if not path.is_file():
-        return []
+        return [], False
     with path.open(newline="", encoding="utf-8") as stream:
         reader = csv.reader(stream)
         header = next(reader, [])
@@ -266,11 +271,11 @@ def read_eval_rows(path: Path, drop_torn_last: bool = False) -> list[EvalRow]:
             rows.append(EvalRow(int(cells[0]), *(float(c) for c in cells[1:])))
         except ValueError:
             if drop_torn_last and k == len(lines) - 1:
-                break
+                return rows, True
             raise ValueError(
                 f"{path}: line {number} is not a whole evaluation row of {len(names)} numbers: {','.join(cells)!r}"
             ) from None
-    return rows
+    return rows, False
 
 
 def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:

@@ -58,6 +58,7 @@ from train.training.artifacts import (
     RunLock,
     RunPaths,
     latest_checkpoint,
+    parse_eval_rows,
     plot_learning_curve,
     read_eval_rows,
     resumable_checkpoint,
@@ -259,10 +260,8 @@ class Trainer:
                     f"--resume: the config differs from the run in {str(paths.root)!r} in {'; '.join(changed)}; "
                     f"only settings outside {list(_FIXED_ON_RESUME)} may change"
                 )
-        try:
-            rows, torn = read_eval_rows(paths.eval_csv), False
-        except ValueError:  # a run killed while it appended its last row; any other bad row is named
-            rows, torn = read_eval_rows(paths.eval_csv, drop_torn_last=True), True
+        # A torn last row is what a run killed while it appended it leaves; any other bad row is named.
+        rows, torn = parse_eval_rows(paths.eval_csv, drop_torn_last=True)
         if torn or any(row.timesteps > checkpoint.steps for row in rows):
             write_eval_rows(paths.eval_csv, [row for row in rows if row.timesteps <= checkpoint.steps])
         return checkpoint
