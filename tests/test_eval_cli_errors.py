@@ -90,6 +90,20 @@ def test_a_learned_policy_named_as_another_controller_says_how_to_rename_it(tmp_
     )
 
 
+def test_the_best_models_of_two_runs_are_named_after_their_runs(tmp_path):
+    model = (POLICIES_DIR / "sac_torque" / "model.zip").read_bytes()
+    for run in ("run_a", "run_b"):
+        (tmp_path / run / "best").mkdir(parents=True)
+        (tmp_path / run / "best" / "best_model.zip").write_bytes(model)  # what puma-train writes
+        (tmp_path / run / "model.zip").write_bytes(model)
+    given = [sac_spec(tmp_path / run / "best" / "best_model.zip") for run in ("run_a", "run_b")]
+    given.append(sac_spec(tmp_path / "run_a"))  # the run's last model, beside its best
+    assert [s.name for s in given] == ["run_a.best", "run_b.best", "run_a"]
+    chosen, _ = evaluate.select_controllers(["run_b.best", "run_b.best@pumasim"], [], given, True)
+    assert [s.name for s in chosen] == ["run_b.best", "run_b.best@pumasim", "run_a.best", "run_a"]
+    assert chosen[0].path == (tmp_path / "run_b" / "best" / "best_model.zip").resolve()
+
+
 def test_the_same_model_given_twice_is_scored_once():
     policy = POLICIES_DIR / "sac_torque"
     twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file

@@ -1,7 +1,7 @@
 """The controllers ``puma-eval`` runs, by name: the analytic baselines and learned policies (SAC, PPO ...).
 
 Learned policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``)
-and any ``--sac PATH`` (named after the model's folder). A ``config.yaml`` beside the model (the
+and any ``--sac PATH`` (named after the model's folder, ``policy_name``). A ``config.yaml`` beside the model (the
 resolved training config) gives the algorithm and the action mode: ``env.action_mode``, and for
 ``residual`` ``env.residual_controller`` and ``env.residual_scale``; also the control rate
 (``env.frame_skip`` / ``env.control_dt``) and the observation (``env.observe_*``) the policy
@@ -231,12 +231,25 @@ def model_archive(model_path: str | os.PathLike[str]) -> Path:
     return path
 
 
+BEST_SUFFIX = ".best"  # RUN/best/best_model.zip is RUN.best: a run's best model, beside its model.zip (RUN)
+
+
+def policy_name(model_path: Path) -> str:
+    """A model's name in the scorecard: its folder's, or for the best model of a ``puma-train`` run
+    (``RUN/best/best_model.zip``) the run's with ``.best`` (``RUN.best``), so that the best models
+    of two runs are told apart, and from the runs' own ``model.zip`` (``RUN``)."""
+    folder = model_path.parent
+    if folder.name == "best" and folder.parent.name:
+        return f"{folder.parent.name}{BEST_SUFFIX}"
+    return folder.name
+
+
 def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
-    """A SAC model.zip (or a run folder, ``model_file``) as a controller; its name defaults to the
-    model's folder name."""
+    """A SAC model.zip (or a run folder, ``model_file``) as a controller; its name defaults to
+    ``policy_name``: the model's folder name, ``RUN.best`` for a run's best model."""
     path = model_file(model_path)
     overrides, algorithm = _read_policy_config(path)
-    return ControllerSpec(name or path.parent.name, "sac", path, overrides, algorithm)
+    return ControllerSpec(name or policy_name(path), "sac", path, overrides, algorithm)
 
 
 def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec], list[str]]:
