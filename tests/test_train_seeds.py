@@ -21,7 +21,7 @@ from train_helpers import SMOKE
 from train.training import seeds as seeds_module
 from train.training.artifacts import RunPaths
 from train.training.cli import build_parser, main
-from train.training.config import check_seed
+from train.training.seeding import check_seed
 from train.training.seeds import SeedRun, check_seed_folders, run_seeds, seed_runs
 
 

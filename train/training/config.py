@@ -40,6 +40,7 @@ from puma_env.validation import number_rule, whole_rule
 from train.algorithms import AlgorithmName
 from train.training import typed_data
 from train.training.artifacts import RunPaths
+from train.training.seeding import check_seed
 from train.training.typed_data import Section, fail, from_mapping, to_dict
 from train.training.yaml_overrides import apply_overrides, read_yaml
 
@@ -64,24 +65,6 @@ def _at_least(name: str, value: float, minimum: float, maximum: float | None = N
 def _check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> None:
     if value is not None and not range_holds(value[0], value[1], strict):
         fail(name, range_rule(strict), list(value))
-
-
-MAX_SEED = 2**32 - 1  # NumPy's legacy seeding (np.random.seed, which SB3 calls) takes no larger seed
-
-
-def seed_rule(seed: int) -> str | None:
-    """What ``seed`` fails to be (``a whole number >= 0``, ``... <= MAX_SEED``), or None when
-    0 <= seed <= ``MAX_SEED``."""
-    if seed < 0:
-        return whole_rule(0) if isinstance(seed, int) else number_rule(0)
-    return f"a whole number <= {MAX_SEED} (NumPy's largest seed)" if seed > MAX_SEED else None
-
-
-def check_seed(name: str, seed: int) -> None:
-    """``ValueError`` unless 0 <= ``seed`` <= ``MAX_SEED`` (``seed_rule``)."""
-    rule = seed_rule(seed)
-    if rule is not None:
-        fail(name, rule, seed)
 
 
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}

@@ -68,7 +68,6 @@ from train.training.artifacts import (
 )
 from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
 from train.training.config import (
-    MAX_SEED,
     EnvConfig,
     TrainConfig,
     dump_config,
@@ -77,6 +76,7 @@ from train.training.config import (
     to_dict,
 )
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
+from train.training.seeding import MAX_SEED
 from train.training.signals import handling
 from train.training.validation_env import ValidationVecEnv
 

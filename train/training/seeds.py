@@ -25,7 +25,7 @@ from pathlib import Path
 
 from puma_env.validation import whole_rule
 from train.training.artifacts import RunPaths, check_unlocked, latest_checkpoint, make_run_folder
-from train.training.config import seed_rule
+from train.training.seeding import seed_rule
 from train.training.signals import handling
 
 POLL_S = 0.1  # s between looks at the running seeds: a finished seed's line (and the next seed) within it
