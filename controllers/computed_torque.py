@@ -2,14 +2,18 @@
 
     tau = M(q) (ddq_d + Kv (dq_d - dq) + Kp (q_d - q)) + C(q, dq) dq + G(q) [+ viscous dq + coulomb tanh(dq / eps)]
 
-with M, C, G and the friction of the controller's nominal model, the joint error wrapped to
-[-pi, pi), over a batch of N envs. A task-space path becomes its joint trajectory by exact inverse
-kinematics at every sampled instant (``InverseKinematicsPath``: no spline in between), so q_d, dq_d
-and ddq_d are the path's own: q_d = IK(x_d), dq_d = J^-1 dx_d, ddq_d = J^-1 (ddx_d - J-dot dq_d).
-With an exact model the joint errors obey e'' + Kv e' + Kp e = 0 per joint. The inverse kinematics'
-angles (from arctan2, a turn off at will) are moved by whole turns into each joint's range
-(``puma_env.model.joint_ranges``, each narrower than a turn), so q_d lies in it wherever the path
-can be reached within it.
+with M, C, G and the friction of the controller's nominal model, over a batch of N envs. A task-space
+path becomes its joint trajectory by exact inverse kinematics at every sampled instant
+(``InverseKinematicsPath``: no spline in between), so q_d, dq_d and ddq_d are the path's own:
+q_d = IK(x_d), dq_d = J^-1 dx_d, ddq_d = J^-1 (ddx_d - J-dot dq_d). With an exact model the joint
+errors obey e'' + Kv e' + Kp e = 0 per joint.
+
+The joint error is the plain difference q_d - q, not wrapped to [-pi, pi): each joint turns within
+its range (joint 1 +-120 deg, ``puma_env.model.joint_ranges``), an interval narrower than a turn, so
+the way from q to q_d is the one inside it, and an error over pi (a start far off the path) wrapped
+would drive the joint the other way, into its limit. The inverse kinematics' angles (from arctan2,
+a turn off at will) are moved by whole turns into each joint's range, so q_d lies in it wherever
+the path can be reached within it.
 """
 
 from __future__ import annotations
@@ -22,7 +26,6 @@ from controllers.base import Trajectory
 from controllers.common import NominalModelController
 from controllers.config import ComputedTorqueConfig
 from controllers.nominal import NominalModel
-from controllers.osc import wrap_angle
 from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
 from puma_env.model import LinkLengths, joint_ranges
 from puma_env.trajectories.base import Samples
@@ -128,7 +131,7 @@ class ComputedTorqueController(NominalModelController):
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
         q_d, dq_d, ddq_d = desired
         mass, bias = self.nominal.dynamics(q, dq)
-        accel = ddq_d + self.kv * (dq_d - dq) + self.kp * wrap_angle(q_d - q)
+        accel = ddq_d + self.kv * (dq_d - dq) + self.kp * (q_d - q)
         tau = (mass @ accel[..., None])[..., 0] + bias
         if self.config.friction_compensation:
             tau = tau + self.nominal.friction(dq, self.config.friction_smoothing)

@@ -217,6 +217,15 @@ def test_computed_torque_takes_the_inverse_kinematics_turn_inside_each_joint_ran
     assert np.all((ranges[:, 0] <= q_d) & (q_d <= ranges[:, 1]))
 
 
+def test_computed_torque_drives_a_joint_error_over_pi_the_way_inside_the_range():
+    q_target = np.array([1.3, 0.9, -1.0])
+    ctrl = make_controller("computed_torque")
+    ctrl.reset(Fixed(tuple(kinematics.forward(q_target).tolist())))
+    q = np.array([-2.0, *q_target[1:]])  # joint 1 near its lower limit (-2.1), 3.3 rad (over pi) below q_d
+    tau = ctrl(0.5, q, np.zeros(3))
+    assert tau[0] > 0  # up through the range towards q_d, not down into the limit (a wrapped error's way)
+
+
 def test_computed_torque_samples_a_tabulated_path_once_at_reset(monkeypatch):
     from controllers.computed_torque import InverseKinematicsPath
     from puma_env.trajectories.tabulated import TabulatedTrajectory
