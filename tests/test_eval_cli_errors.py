@@ -104,6 +104,17 @@ def test_the_best_models_of_two_runs_are_named_after_their_runs(tmp_path):
     assert chosen[0].path == (tmp_path / "run_b" / "best" / "best_model.zip").resolve()
 
 
+def test_the_checkpoints_of_two_runs_are_named_after_their_runs_and_steps(tmp_path):
+    model = (POLICIES_DIR / "sac_torque" / "model.zip").read_bytes()
+    for run, steps in (("run_a", 100), ("run_a", 200), ("run_b", 100)):
+        (tmp_path / run / "checkpoints").mkdir(parents=True, exist_ok=True)
+        (tmp_path / run / "checkpoints" / f"sac_{steps}_steps.zip").write_bytes(model)  # what puma-train writes
+    given = [sac_spec(path) for path in sorted(tmp_path.glob("*/checkpoints/*.zip"))]
+    assert [s.name for s in given] == ["run_a.sac_100_steps", "run_a.sac_200_steps", "run_b.sac_100_steps"]
+    chosen, _ = evaluate.select_controllers(["run_b.sac_100_steps"], [], given, True)
+    assert chosen[0].path == (tmp_path / "run_b" / "checkpoints" / "sac_100_steps.zip").resolve()
+
+
 def test_the_same_model_given_twice_is_scored_once():
     policy = POLICIES_DIR / "sac_torque"
     twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file

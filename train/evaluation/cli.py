@@ -116,8 +116,8 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         default=[],
         metavar="PATH",
         help="a SB3 model.zip (SAC, PPO, TQC, CrossQ), or the puma-train run or policy folder holding one, to "
-        "add (repeatable); named after its folder (a run's best/best_model.zip: RUN.best); config.yaml beside it "
-        "gives the algorithm and the action mode, "
+        "add (repeatable); named after its folder (a run's best/best_model.zip: RUN.best, a checkpoint "
+        "checkpoints/sac_N_steps.zip: RUN.sac_N_steps); config.yaml beside it gives the algorithm and the action mode, "
         "vecnormalize.pkl beside it the observation normalization",
     )
     parser.add_argument(

@@ -236,11 +236,15 @@ BEST_SUFFIX = ".best"  # RUN/best/best_model.zip is RUN.best: a run's best model
 
 def policy_name(model_path: Path) -> str:
     """A model's name in the scorecard: its folder's, or for the best model of a ``puma-train`` run
-    (``RUN/best/best_model.zip``) the run's with ``.best`` (``RUN.best``), so that the best models
-    of two runs are told apart, and from the runs' own ``model.zip`` (``RUN``)."""
+    (``RUN/best/best_model.zip``) the run's with ``.best`` (``RUN.best``), and for a checkpoint
+    (``RUN/checkpoints/sac_<N>_steps.zip``) the run's with the file's (``RUN.sac_<N>_steps``), so
+    that the best models and checkpoints of two runs are told apart, and from the runs' own
+    ``model.zip`` (``RUN``)."""
     folder = model_path.parent
     if folder.name == "best" and folder.parent.name:
         return f"{folder.parent.name}{BEST_SUFFIX}"
+    if folder.name == "checkpoints" and folder.parent.name:
+        return f"{folder.parent.name}.{model_path.stem}"
     return folder.name
 
 
