@@ -256,3 +256,44 @@ def test_video_without_display_is_a_usage_error(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "has no OpenGL backend" in err and "set MUJOCO_GL=egl (or osmesa)" in err and err.count("\n") == 1
     assert not (tmp_path / "never").exists()
+
+
+def test_the_zoom_insets_tick_labels_are_drawn_clear_of_the_paths(tmp_path, monkeypatch):
+    from types import SimpleNamespace
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from train.evaluation import figures
+
+    made = []
+
+    class KeptFigure(figures.Figure):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(figures, "Figure", KeptFigure)
+    t = np.linspace(0.0, 2.0 * np.pi, 400)
+    path = np.column_stack([0.6 + 0.2 * np.cos(t), 0.35 + 0.2 * np.sin(t), np.zeros_like(t)])  # C1's circle
+    error = np.full(t.size, 1e-3)
+    log = SimpleNamespace(controller="osc", seed=0, t=t, x=path + 1e-3, x_desired=path, position_error=error,
+                          terminated=False)  # fmt: skip
+    logs = [SimpleNamespace(**{**vars(log), "controller": name}) for name in controller_specs.BASELINES * 2][:10]
+    centre = np.array([0.6, 0.37, 0.0])
+    logs[3].x = centre + 1.15 * (path - centre)  # one far off, as the Jacobian transpose's: the axes' limits widen
+    figures.comparison(logs, SCENARIOS["circle"], tmp_path / "comparison.png")  # the default run's legend
+    (fig,) = made
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    (inset,) = fig.axes[0].child_axes
+    labels = [label for axis in (inset.xaxis, inset.yaxis) for label in axis.get_ticklabels() if label.get_text()]
+    ax_xy = fig.axes[0]
+    points = np.vstack([ax_xy.transData.transform(line.get_xydata()) for line in ax_xy.lines])  # [px]
+    assert labels
+    for label in labels:  # the labels sit outside the inset's white face, over the outer plot
+        box = label.get_window_extent(renderer)
+        inside = (
+            (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1) & (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)
+        )
+        assert not inside.any(), f"the inset's tick label {label.get_text()!r} is drawn over a path"

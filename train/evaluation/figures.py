@@ -196,8 +196,11 @@ def _zoom_start(ax, logs: Sequence[EpisodeLog], colors: Sequence[str], half_widt
     inset.set_ylim(y0 - half_width, y0 + half_width)
     inset.set_aspect("equal")
     inset.tick_params(labelsize=6)
-    inset.locator_params(nbins=3)
-    # Raised clear of the top y label, on white over the path it sits on.
+    # One tick per axis, at the multiple of half_width nearest the start (inside the window): ticks at
+    # the inset's edges put their labels on the paths around it.
+    inset.set_xticks([round(round(float(x0) / half_width) * half_width, 6)])
+    inset.set_yticks([round(round(float(y0) / half_width) * half_width, 6)])
+    # Raised clear of the inset's frame, on white over the path it sits on.
     title = f"zoom: the start, ±{1e3 * half_width:g} mm"
     inset.set_title(title, fontsize=7, pad=10, bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
     ax.indicate_inset_zoom(inset, edgecolor="0.4")
