@@ -176,6 +176,13 @@ def test_the_summary_gives_a_long_name_the_room_the_other_column_leaves():
     assert wide[2].split()[1] == "a" * 25 + "…" and wide[2].split()[4] == "c" * 10 + "…"  # both cut
 
 
+def test_the_summary_of_no_records_is_its_header():
+    # Before: the column widths took max() of an unpacked empty list, a TypeError for no rows.
+    lines = format_summary([], "/a/scorecard.md").splitlines()
+    assert lines[0].split()[:3] == ["#", "controller", "mean"] and max(map(len, lines)) <= 100
+    assert lines[2:] == ["ranked by mean RMS over 0 scenario(s), seed(s) ", "full scorecard: /a/scorecard.md"]
+
+
 def test_the_summary_cuts_a_model_file_keeping_the_controller_and_the_files_name():
     names = ["osc_observer@docs/results/identified/model.yaml", "osc@docs/results/identified/model.yaml"]
     lines = format_summary(_summary_rows(names, "pumasim")).splitlines()

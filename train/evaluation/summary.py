@@ -102,7 +102,7 @@ def _column_widths(names: Sequence[str], scenarios: Sequence[str]) -> tuple[int,
     """The widths of the controller and scenario columns, which share ``NAMES_WIDTH``: each as wide
     as its longest entry where both fit (the scenario column at least ``SCENARIO_WIDTH`` where the
     names leave room), else the split that cuts the fewest entries (a tie: the wider name column)."""
-    name, scenario = max(len("controller"), *map(len, names)), max(len("in scenario"), *map(len, scenarios))
+    name, scenario = max([len("controller"), *map(len, names)]), max([len("in scenario"), *map(len, scenarios)])
     if name + max(scenario, SCENARIO_WIDTH) <= NAMES_WIDTH:
         return name, max(scenario, SCENARIO_WIDTH)
     if name + scenario <= NAMES_WIDTH:
