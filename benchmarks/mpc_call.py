@@ -1,6 +1,7 @@
 """``python -m benchmarks.mpc_call [--json PATH] [--horizon H]``: the time of one control call at N = 1,
 for the MPC (``configs/controllers/mpc.yaml``, or with its horizon set to H steps) beside the observer
-OSC, in the closed loop of a single env.
+OSC, in the closed loop of a single env. With ``--horizon`` the results go only where ``--json``
+says: ``benchmarks/results-mpc.json`` keeps the shipped config's.
 
 Each controller drives C4 (``nominal``, 2000 steps) and C1 (``circle``, 500 steps, its start at the
 torque limits) as the controllers package documents; every call ``ctrl(t, q, dq)`` is timed with
@@ -103,10 +104,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         formatter_class=HelpFormatter, prog="python -m benchmarks.mpc_call", description=__doc__.split("\n\n")[0]
     )
-    parser.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"where to write (default {DEFAULT_JSON})")
+    parser.add_argument(
+        "--json",
+        type=Path,
+        help=f"where to write (default {DEFAULT_JSON}, the shipped config's run the docs quote; with --horizon: "
+        "nowhere, the table only)",
+    )
     parser.add_argument("--horizon", type=int, help="the MPC's horizon H [steps] (default: the shipped mpc.yaml's)")
     args = parser.parse_args(argv)
-    unwritable = json_path_problem(args.json)
+    json_out = DEFAULT_JSON if args.json is None and args.horizon is None else args.json
+    unwritable = None if json_out is None else json_path_problem(json_out)
     if unwritable:
         parser.error(unwritable)  # before the measurement, not after it
     if args.horizon is not None:
@@ -129,8 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     for key, target in results["targets"].items():
         print(f"target mpc {key} <= {target['target']} ms: {'met' if target['met'] else 'MISSED'}")
     print(f"load average {results['meta']['load_average_start']} -> {results['meta']['load_average_end']}")
-    atomic_write_text(args.json, json.dumps(results, indent=2) + "\n")
-    print(f"wrote {args.json}")
+    if json_out is not None:
+        atomic_write_text(json_out, json.dumps(results, indent=2) + "\n")
+        print(f"wrote {json_out}")
     return 0
 
 

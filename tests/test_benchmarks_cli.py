@@ -3,6 +3,7 @@ measurement; the usage line names the command a user types."""
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 
@@ -38,6 +39,30 @@ def test_the_mpc_call_refuses_a_horizon_over_the_bound_before_the_run(tmp_path, 
     line = usage_line(mpc_call.main, ["--horizon", "101", "--json", str(tmp_path / "r.json")], capsys)
     assert line.startswith("python -m benchmarks.mpc_call: error: --horizon 101: horizon must be a whole number <= 100")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_mpc_call_at_another_horizon_keeps_the_shipped_configs_results(tmp_path, capsys, monkeypatch):
+    # Before: --horizon H without --json overwrote benchmarks/results-mpc.json, the shipped config's
+    # call times that docs/speed.md quotes, with the times at H.
+    from benchmarks import mpc_call
+
+    def measured(horizon=None):
+        row = dict.fromkeys(("median_ms", "p99_ms", "max_ms", "cpu_median_ms", "cpu_p99_ms"), 1.0)
+        results = {name: {"calls": 1, **row, "fallbacks": 0} for name in mpc_call.CONTROLLERS}
+        results["mpc"]["horizon"] = horizon
+        meta = {"load_average_start": None, "load_average_end": None}
+        return {**results, "meta": meta, "targets": {"median_ms": {"target": 2.0, "met": True}}}
+
+    shipped = tmp_path / "results-mpc.json"
+    shipped.write_text("the shipped config's run\n")
+    monkeypatch.setattr(mpc_call, "DEFAULT_JSON", shipped)
+    monkeypatch.setattr(mpc_call, "measure", measured)
+    assert mpc_call.main(["--horizon", "50"]) == 0
+    assert shipped.read_text() == "the shipped config's run\n" and "wrote" not in capsys.readouterr().out
+    assert mpc_call.main(["--horizon", "50", "--json", str(tmp_path / "h50.json")]) == 0
+    assert json.loads((tmp_path / "h50.json").read_text())["mpc"]["horizon"] == 50
+    assert mpc_call.main([]) == 0  # the shipped config: its file
+    assert json.loads(shipped.read_text())["mpc"]["horizon"] is None
 
 
 @pytest.mark.parametrize("module", ["observer_variants", "mpc_variants"])
