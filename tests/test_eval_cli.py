@@ -183,6 +183,16 @@ def test_the_summary_of_no_records_is_its_header():
     assert lines[2:] == ["ranked by mean RMS over 0 scenario(s), seed(s) ", "full scorecard: /a/scorecard.md"]
 
 
+def test_the_summary_gives_a_long_scenario_the_room_short_names_leave():
+    # Before: every split cut the scenario, so the tie went to the widest name column (26) for names
+    # of 12: the scenario was cut to 11 columns (figure_eig…) with 14 blank ones beside the names.
+    rows = _summary_rows(["osc", "osc_observer"], "figure_eight_slow_and_wide_variant")
+    lines = format_summary(rows).splitlines()
+    assert lines[0].startswith(" #  controller     mean RMS")  # the names' column as wide as osc_observer
+    assert [line.split()[4] for line in lines[2:4]] == ["figure_eight_slow_and_wi…"] * 2
+    assert max(map(len, lines)) <= 100
+
+
 def test_the_summary_cuts_a_model_file_keeping_the_controller_and_the_files_name():
     names = ["osc_observer@docs/results/identified/model.yaml", "osc@docs/results/identified/model.yaml"]
     lines = format_summary(_summary_rows(names, "pumasim")).splitlines()

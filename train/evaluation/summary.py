@@ -101,7 +101,8 @@ def _fit_name(name: str, width: int) -> str:
 def _column_widths(names: Sequence[str], scenarios: Sequence[str]) -> tuple[int, int]:
     """The widths of the controller and scenario columns, which share ``NAMES_WIDTH``: each as wide
     as its longest entry where both fit (the scenario column at least ``SCENARIO_WIDTH`` where the
-    names leave room), else the split that cuts the fewest entries (a tie: the wider name column)."""
+    names leave room), else the split that cuts the fewest entries (a tie: the wider name column),
+    neither column wider than its longest entry."""
     name, scenario = max([len("controller"), *map(len, names)]), max([len("in scenario"), *map(len, scenarios)])
     if name + max(scenario, SCENARIO_WIDTH) <= NAMES_WIDTH:
         return name, max(scenario, SCENARIO_WIDTH)
@@ -111,7 +112,7 @@ def _column_widths(names: Sequence[str], scenarios: Sequence[str]) -> tuple[int,
     def cut(width: int) -> int:
         return sum(len(n) > width for n in names) + sum(len(s) > NAMES_WIDTH - width for s in scenarios)
 
-    widths = range(len("controller"), NAMES_WIDTH - len("in scenario") + 1)
+    widths = range(max(len("controller"), NAMES_WIDTH - scenario), min(name, NAMES_WIDTH - len("in scenario")) + 1)
     best = min(widths, key=lambda width: (cut(width), -width))
     return best, NAMES_WIDTH - best
 
