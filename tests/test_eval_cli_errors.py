@@ -104,6 +104,23 @@ def test_the_best_models_of_two_runs_are_named_after_their_runs(tmp_path):
     assert chosen[0].path == (tmp_path / "run_b" / "best" / "best_model.zip").resolve()
 
 
+def test_two_best_models_of_one_name_say_to_rename_a_run_not_the_best_folder(tmp_path):
+    # Before: "named after its model's folder: give one a folder of another name", where the name is
+    # the run folder's, and a best/ folder renamed loses the run's config.yaml (its action mode).
+    model = (POLICIES_DIR / "sac_torque" / "model.zip").read_bytes()
+    for group in ("a", "b"):
+        (tmp_path / group / "seed_0" / "best").mkdir(parents=True)
+        (tmp_path / group / "seed_0" / "best" / "best_model.zip").write_bytes(model)
+    given = [sac_spec(tmp_path / group / "seed_0" / "best" / "best_model.zip") for group in ("a", "b")]
+    with pytest.raises(UsageError) as raised:
+        evaluate.select_controllers(None, [], given, True)
+    first, second = (spec.path for spec in given)
+    rename = (
+        "a run's best model and checkpoints are named after the run's folder: give one run a folder of another name"
+    )
+    assert str(raised.value) == f"two controllers are named 'seed_0.best' ({first}, {second}); {rename}"
+
+
 def test_the_checkpoints_of_two_runs_are_named_after_their_runs_and_steps(tmp_path):
     model = (POLICIES_DIR / "sac_torque" / "model.zip").read_bytes()
     for run, steps in (("run_a", 100), ("run_a", 200), ("run_b", 100)):

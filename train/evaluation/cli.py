@@ -49,6 +49,7 @@ from train.evaluation.specs import (
     load_sac,
     model_archive,
     model_spec,
+    policy_name,
     sac_spec,
     sb3_available,
 )
@@ -189,6 +190,11 @@ def select_controllers(
         if spec.name in available and available[spec.name].path != spec.path:
             first = available[spec.name].path or "a built-in controller"
             rename = "a learned policy is named after its model's folder: give one a folder of another name"
+            if spec.path is not None and policy_name(spec.path) != spec.path.parent.name:  # RUN.best, RUN.sac_N_steps
+                rename = (
+                    "a run's best model and checkpoints are named after the run's folder: "
+                    "give one run a folder of another name"
+                )
             raise UsageError(f"two controllers are named {spec.name!r} ({first}, {spec.path}); {rename}")
         available[spec.name] = spec
     if names is None:  # the default run: some controllers only on some scenarios
