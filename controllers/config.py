@@ -221,11 +221,12 @@ class ComputedTorqueConfig:
 
 
 MAX_HORIZON = 100
-"""The MPC's longest horizon [steps]. The plan is a dense QP of 3H variables, so a call's cost grows
-about as H^3 and its matrices as H^2 (a horizon of 10**12 is a MemoryError at build): at H = 100 (1 s
-of prediction at 10 ms) the median call, ``python -m benchmarks.mpc_call --horizon 100``, already takes
-the whole 10 ms control step on the 2-core machine (10.0 ms; 1.4 ms at the shipped 10, 2.5 ms at 50;
-``benchmarks/RESULTS.md``), so a longer plan cannot be solved at the env's 100 Hz."""
+"""The MPC's longest horizon [steps]. The plan is a dense QP of 3H variables, its matrices growing as
+H^2 (a horizon of 10**12 is a MemoryError at build) and a call's time with H (measured: 7 times from
+10 to 100 steps, far below H^3 at these sizes): at H = 100 (1 s of prediction at 10 ms) the median
+call, ``python -m benchmarks.mpc_call --horizon 100``, already takes the whole 10 ms control step on
+the 2-core machine shared with other jobs (10.0 ms, its CPU 6.2 ms; 1.4 ms at the shipped 10, 2.5 ms
+at 50; ``benchmarks/RESULTS.md``), so a longer plan cannot be solved at the env's 100 Hz."""
 
 
 @dataclass(frozen=True)
