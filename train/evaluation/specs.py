@@ -250,7 +250,8 @@ def policy_name(model_path: Path) -> str:
 
 def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
     """A SAC model.zip (or a run folder, ``model_file``) as a controller; its name defaults to
-    ``policy_name``: the model's folder name, ``RUN.best`` for a run's best model."""
+    ``policy_name``: the model's folder name, ``RUN.best`` for a run's best model and
+    ``RUN.sac_<N>_steps`` for a checkpoint."""
     path = model_file(model_path)
     overrides, algorithm = _read_policy_config(path)
     return ControllerSpec(name or policy_name(path), "sac", path, overrides, algorithm)
