@@ -245,15 +245,16 @@ def append_eval_row(path: Path, row: EvalRow) -> None:
         os.fsync(stream.fileno())
 
 
-def read_eval_rows(path: Path, drop_torn_last: bool = False) -> list[EvalRow]:
+def read_eval_rows(path: Path) -> list[EvalRow]:
     """The rows of an evaluation CSV (empty if it does not exist); a ``ValueError`` naming the file
-    and line for a row that is not whole, except, with ``drop_torn_last``, the last one (what a run
-    killed while appending it leaves), which is left out."""
-    return parse_eval_rows(path, drop_torn_last)[0]
+    and line for a row that is not whole."""
+    return parse_eval_rows(path)[0]
 
 
 def parse_eval_rows(path: Path, drop_torn_last: bool = False) -> tuple[list[EvalRow], bool]:
-    """``read_eval_rows`` and whether it left out a torn last row, from one reading of the file."""
+    """The rows of an evaluation CSV as ``read_eval_rows`` reads them, except, with
+    ``drop_torn_last``, a last row that is not whole (what a run killed while appending it leaves),
+    which is left out; and whether it was."""
     if not path.is_file():
         return [], False
     with path.open(newline="", encoding="utf-8") as stream:
