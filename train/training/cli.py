@@ -106,7 +106,11 @@ def build_parser() -> argparse.ArgumentParser:
         "with --seeds: each seed's, one YAML document each)",
     )
     parser.add_argument(
-        "--seeds", type=int, nargs="+", metavar="S", help="train one run per seed, in OUT/seed_<S> (overrides seed)"
+        "--seeds",
+        type=int,
+        nargs="+",
+        metavar="S",
+        help="train one run per seed, in seed_<S> of the output folder (overrides seed)",
     )
     parser.add_argument("--jobs", type=int, help=f"with --seeds: runs at once (default {JOBS}, one per core)")
     parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
