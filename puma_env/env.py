@@ -183,8 +183,9 @@ class PumaTrackEnv(gym.Env):
     means nothing more: ``observation_noise_scale`` <= 5, a std of 1 m on the observed tip position
     (5 per m), the arm's whole reach, and the whole clipped range of the observed errors;
     ``reset_noise_scale`` <= pi, as U(-pi, pi) on a joint angle already reaches every angle of a
-    turn (on a joint velocity, half a turn a second: a start far off any path); ``residual_scale`` <= 2, with which the residual reaches every torque within the limits
-    from any base torque within them (far larger scales would overflow into inf or NaN output).
+    turn (on a joint velocity, half a turn a second: a start far off any path); ``residual_scale``
+    <= 2, with which the residual reaches every torque within the limits from any base torque
+    within them (far larger scales would overflow into inf or NaN output).
 
     | argument | default | meaning |
     |----------|---------|---------|
