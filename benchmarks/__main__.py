@@ -3,7 +3,6 @@ benchmarks, print the table, write the JSON (atomically)."""
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
@@ -11,7 +10,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"  # headless; must precede `import mujoco`
@@ -91,9 +90,7 @@ def default_json(only: tuple[str, ...], quick: bool) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m benchmarks", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m benchmarks", __doc__)
     parser.add_argument(
         "--quick",
         action="store_true",

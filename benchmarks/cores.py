@@ -12,7 +12,6 @@ a load change hits both alike. The test suite's wall time is at least its CPU se
 
 from __future__ import annotations
 
-import argparse
 import json
 import multiprocessing
 import statistics
@@ -20,7 +19,7 @@ import time
 
 from puma_env.batch import machine_cores
 from puma_env.validation import check_whole
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 
 def block(work: int) -> float:
@@ -55,9 +54,7 @@ def measure(work: int, rounds: int, processes: int) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m benchmarks.cores", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m benchmarks.cores", __doc__)
     parser.add_argument("--work", type=int, default=20_000_000, help="loop iterations per block (default 20M)")
     parser.add_argument("--rounds", type=int, default=7, help="alternating rounds (default 7)")
     parser.add_argument("--processes", type=int, default=machine_cores(), help="blocks at once (default: the cores)")

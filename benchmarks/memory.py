@@ -12,7 +12,6 @@ evenly spaced points. Run the child directly with ``python -m benchmarks.memory 
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -22,7 +21,7 @@ from typing import Any
 
 from benchmarks.config import BenchConfig
 from puma_env.validation import whole_rule
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 _MB = 1024.0 * 1024.0
@@ -127,9 +126,7 @@ def memory(cfg: BenchConfig) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m benchmarks.memory", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m benchmarks.memory", __doc__)
     parser.add_argument("--rollout-steps", type=int, required=True, help="env steps of the peak-RSS rollout")
     parser.add_argument("--soak-steps", type=int, required=True, help="env steps of the RSS-drift soak")
     parser.add_argument("--samples", type=int, default=11, help="RSS readings over the soak (default 11)")

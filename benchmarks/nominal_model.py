@@ -16,7 +16,6 @@ much):
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import mujoco
@@ -30,7 +29,7 @@ from puma_env import kinematics
 from puma_env.batch import machine_cores
 from puma_env.model import load_model
 from puma_env.trajectories import preset
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 FRAME_SKIP = 10
 
@@ -103,9 +102,7 @@ def blocks(n: int, calls: int) -> dict[str, object]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m benchmarks.nominal_model", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m benchmarks.nominal_model", __doc__)
     parser.add_argument("--envs", type=int, nargs="+", default=[1, 64], help="batch sizes N (default: 1 64)")
     parser.add_argument("--calls", type=int, default=200, help="calls per timed block")
     parser.add_argument("--repeats", type=int, default=7, help="interleaved rounds (the median is shown)")

@@ -9,7 +9,6 @@ sum |d tau| [Nm] (the scorecard's metrics). About 5 s per variant and scenario s
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -20,7 +19,7 @@ from train.evaluation.episodes import run_episode
 from train.evaluation.scenarios import Scenario, get_scenarios
 from train.evaluation.scorecard import compute_metrics
 from train.evaluation.specs import ControllerSpec
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 SHIPPED = OSCObserverConfig()
 SEED_GAINS: Mapping[str, Any] = {"kv": SEED_KV, "friction_compensation": False}
@@ -64,9 +63,7 @@ def parse_variants(
     module: str, doc: str, variants: Sequence[str], scenarios: Sequence[str], argv: list[str] | None
 ) -> tuple[list[str], tuple[Scenario, ...]]:
     """The ``--variants`` and ``--scenarios`` of a variant sweep ``python -m benchmarks.MODULE``."""
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog=f"python -m benchmarks.{module}", description=doc.split("\n\n")[0]
-    )
+    parser = command_parser(f"python -m benchmarks.{module}", doc)
     parser.add_argument(
         "--variants", nargs="+", choices=list(variants), metavar="NAME", default=list(variants),
         help="the rows to run, by name (default: all of them)",

@@ -65,3 +65,10 @@ class WrappedRawFormatter(HelpFormatter):
             for line in text.splitlines()
             for wrapped in (wrap_line(line, width) if line.strip() else [""])
         )
+
+
+def command_parser(prog: str, doc: str) -> argparse.ArgumentParser:
+    """A command's parser as the project's commands make it: ``prog`` as its usage names it, the
+    first paragraph of ``doc`` (its module's docstring) as its description, its help broken at
+    spaces only (``HelpFormatter``)."""
+    return argparse.ArgumentParser(prog=prog, description=doc.split("\n\n")[0], formatter_class=HelpFormatter)

@@ -12,7 +12,6 @@ draws its validation paths from the env RNG seeded with ``train.training.sac.VAL
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,7 @@ from puma_env.resources import configs_dir
 from puma_env.trajectories import Trajectory, trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
 from puma_env.validation import check_whole
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 CONFIG_DIR = configs_dir() / "paths"
 TEST_SET = CONFIG_DIR / "test.yaml"
@@ -68,9 +67,7 @@ def _header(seed: int, count: int, out: Path) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m train.path_sets", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m train.path_sets", __doc__)
     parser.add_argument("out", type=Path, help="YAML file to write")
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--count", type=int, required=True)

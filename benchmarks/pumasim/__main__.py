@@ -29,7 +29,7 @@ from puma_env.files import file_path_problem
 from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
 from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 
 def _mrad(values: np.ndarray) -> str:
@@ -167,9 +167,7 @@ def command_help() -> dict[str, str]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m benchmarks.pumasim", description=__doc__.splitlines()[0]
-    )
+    parser = command_parser("python -m benchmarks.pumasim", __doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", help="what to measure")
     helps = command_help()
 

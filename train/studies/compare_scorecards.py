@@ -8,7 +8,6 @@ many to those digits, and each one that does not, and exits 1 when a value or a 
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -16,7 +15,7 @@ from typing import Any
 
 from puma_env.validation import whole_rule
 from train.evaluation.scorecard import read_scorecard
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 Key = tuple[str, str, int]
 
@@ -53,11 +52,7 @@ def compare(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter,
-        prog="python -m train.studies.compare_scorecards",
-        description=__doc__.split("\n\n")[0],
-    )
+    parser = command_parser("python -m train.studies.compare_scorecards", __doc__)
     parser.add_argument("old", type=Path, help="the earlier scorecard.json")
     parser.add_argument("new", type=Path, help="the later scorecard.json")
     parser.add_argument("--digits", type=int, default=3, help="significant digits a number must agree to")

@@ -11,7 +11,6 @@ during training; printed: each way's seconds, and each episode's length and retu
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,7 +21,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from puma_env.options import is_sampled
 from puma_env.resources import configs_dir, policies_dir
 from train.algorithms import load_policy
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 from train.training.config import env_trajectory, load_config
 from train.training.sac import EVAL_SEED_OFFSET, VALIDATION_SEED, EnvFactory, _evaluation_env
 
@@ -36,9 +35,7 @@ def timed(env: VecEnv, model: object, episodes: int, seed: int) -> tuple[float, 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m train.studies.eval_speed", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m train.studies.eval_speed", __doc__)
     parser.add_argument(
         "--config", type=Path, default=configs_dir() / "ppo_torque.yaml", help="default: the shipped ppo_torque.yaml"
     )

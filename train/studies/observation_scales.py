@@ -11,7 +11,6 @@ design (a good tracker); their scale makes 2 cm of error an entry of 1, clipped 
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -21,7 +20,7 @@ import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.observation import OBS_SCALE
 from train.evaluation.scenarios import Scenario, get_scenarios
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 # (first index, end index, what) of the observation table
 GROUPS: tuple[tuple[int, int, str], ...] = (
@@ -83,11 +82,7 @@ def table(scenarios: Sequence[Scenario]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter,
-        prog="python -m train.studies.observation_scales",
-        description=__doc__.splitlines()[0],
-    )
+    parser = command_parser("python -m train.studies.observation_scales", __doc__)
     parser.add_argument(
         "--scenarios",
         nargs="+",

@@ -11,14 +11,13 @@ Both plants are ``puma_env.model.load_model``'s; pumasim holds the course simula
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
 from puma_env.model import joint_ranges, load_model, nominal_friction
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 
 def mass_diagonal(model: mujoco.MjModel, q: np.ndarray) -> np.ndarray:
@@ -49,9 +48,7 @@ def plant_ratios(samples: int = 2000, seed: int = 0) -> dict[str, tuple[np.ndarr
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m train.studies.plant_ratios", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m train.studies.plant_ratios", __doc__)
     parser.add_argument("--samples", type=int, default=2000, help="joint configurations drawn (default 2000)")
     args = parser.parse_args(argv)
     if args.samples < 1:

@@ -16,7 +16,6 @@ time on the same machine: the machine's other load changes every row's steps per
 
 from __future__ import annotations
 
-import argparse
 import math
 import subprocess
 import sys
@@ -27,7 +26,7 @@ from types import MappingProxyType
 
 from puma_env.files import file_path_problem
 from puma_env.resources import configs_dir
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 from train.studies import print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.config import load_config
@@ -106,9 +105,7 @@ def table(rows: Sequence[str], out: Path) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m train.studies.ppo_sweep", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m train.studies.ppo_sweep", __doc__)
     parser.add_argument(
         "--config", type=Path, default=configs_dir() / "ppo_torque.yaml", help="default: the shipped ppo_torque.yaml"
     )

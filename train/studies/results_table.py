@@ -19,14 +19,13 @@ run: the table is the file's.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from train.evaluation.scorecard import read_scorecard
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 # (header, scenario, record key, format)
 COLUMNS: tuple[tuple[str, str, str, str], ...] = (
@@ -60,11 +59,7 @@ def table(records: Sequence[Mapping[str, Any]]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter,
-        prog="python -m train.studies.results_table",
-        description=__doc__.split("\n\n")[0],
-    )
+    parser = command_parser("python -m train.studies.results_table", __doc__)
     parser.add_argument("scorecard", type=Path, help="a scorecard.json written by puma-eval")
     args = parser.parse_args(argv)
     try:

@@ -11,7 +11,6 @@ applied torque is, in every action mode). This is the measurement behind the def
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,7 +22,7 @@ from train.evaluation.episodes import run_episode
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import EpisodeLog
 from train.evaluation.specs import ControllerSpec, discover_policies, load_sac
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 
 def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
@@ -35,9 +34,7 @@ def mean_terms(log: EpisodeLog, weights: RewardWeights) -> dict[str, float]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m train.studies.reward_terms", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m train.studies.reward_terms", __doc__)
     parser.add_argument(
         "--controllers",
         nargs="+",

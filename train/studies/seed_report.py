@@ -30,7 +30,7 @@ from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
 REPORTED_POLICIES = ("sac_torque", "sac_residual", "ppo_torque")
@@ -211,9 +211,7 @@ def add_policy_folders(parser: argparse.ArgumentParser, shipped: Sequence[str]) 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m train.studies.seed_report", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m train.studies.seed_report", __doc__)
     add_policy_folders(parser, REPORTED_POLICIES)
     parser.add_argument("--out", type=Path, help="folder for seed_report.json, seed_report.md and learned.md")
     parser.add_argument("--curves", type=Path, help="also draw every seed's learning curves to this PNG, and stop")

@@ -15,7 +15,6 @@ load changes the wall times of all of them. ``--out`` also writes both tables to
 
 from __future__ import annotations
 
-import argparse
 import math
 import statistics
 from collections.abc import Sequence
@@ -25,7 +24,7 @@ from typing import Any
 import yaml
 
 from puma_env.files import file_path_problem
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 from train.studies import print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 
@@ -101,11 +100,7 @@ def algorithm_table(summaries: Sequence[dict[str, Any]], target: str) -> list[st
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter,
-        prog="python -m train.studies.time_to_target",
-        description=__doc__.split("\n\n")[0],
-    )
+    parser = command_parser("python -m train.studies.time_to_target", __doc__)
     parser.add_argument("runs", nargs="+", type=Path, help="puma-train run folders or shipped seed folders")
     parser.add_argument(
         "--target-mm", type=float, default=5.0, help="validation tracking RMS target [mm] (default %(default)g)"

@@ -13,7 +13,6 @@ the records as ``tracker_report.json``.
 
 from __future__ import annotations
 
-import argparse
 import statistics
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -24,7 +23,7 @@ from train.evaluation.episodes import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import ControllerSpec
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 from train.studies.seed_report import add_policy_folders, seed_specs
 
 SCENARIOS = ("nominal", "pumasim", "pumasim_tracker")
@@ -57,11 +56,7 @@ def report(records: Sequence[Mapping[str, Any]], seeds: Mapping[str, Sequence[st
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter,
-        prog="python -m train.studies.tracker_report",
-        description=__doc__.split("\n\n")[0],
-    )
+    parser = command_parser("python -m train.studies.tracker_report", __doc__)
     add_policy_folders(parser, TRACKER_POLICIES)
     parser.add_argument("--out", type=Path, help="folder for tracker_report.md and tracker_report.json")
     args = parser.parse_args(argv)

@@ -10,7 +10,6 @@ the envs, and to starting episodes (a sampled path's feasibility check at every 
 
 from __future__ import annotations
 
-import argparse
 import cProfile
 import io
 import pstats
@@ -20,15 +19,11 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from puma_env.resources import configs_dir
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter,
-        prog="python -m train.studies.training_profile",
-        description=__doc__.split("\n\n")[0],
-    )
+    parser = command_parser("python -m train.studies.training_profile", __doc__)
     parser.add_argument(
         "config",
         nargs="?",
