@@ -14,7 +14,6 @@ spare). The machine's load average is recorded beside them: other work on the co
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import os
@@ -23,7 +22,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
-from train.help_format import HelpFormatter
+from train.help_format import command_parser
 
 if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"  # headless; must precede `import mujoco`
@@ -32,8 +31,9 @@ import gymnasium as gym
 import numpy as np
 
 import puma_env
+from benchmarks.mpc_variants import SHIPPED
 from benchmarks.report import json_path_problem, load_average, machine
-from controllers import CONFIG_DIR, MPCController, load_controller_config, make_controller, torques_to_action
+from controllers import MPCController, make_controller, torques_to_action
 from puma_env.files import atomic_write_text
 from train.evaluation.scenarios import get_scenarios
 
@@ -47,7 +47,7 @@ def controller(name: str, horizon: int | None = None) -> Any:
     """The controller ``name``; the MPC with ``horizon`` steps (None: the shipped config's)."""
     if name != "mpc" or horizon is None:
         return make_controller(name)  # type: ignore[arg-type]
-    return MPCController(dataclasses.replace(load_controller_config(CONFIG_DIR / "mpc.yaml"), horizon=horizon))  # type: ignore[type-var]
+    return MPCController(dataclasses.replace(SHIPPED, horizon=horizon))
 
 
 def call_times(name: str, scenario_name: str, horizon: int | None = None) -> tuple[list[float], list[float], int]:
@@ -92,7 +92,7 @@ def measure(horizon: int | None = None) -> dict[str, Any]:
             "cpu_p99_ms": float(np.percentile(cpu_ms, 99)),
             "fallbacks": fallbacks,
         }
-    results["mpc"]["horizon"] = load_controller_config(CONFIG_DIR / "mpc.yaml").horizon if horizon is None else horizon  # type: ignore[union-attr]
+    results["mpc"]["horizon"] = SHIPPED.horizon if horizon is None else horizon  # type: ignore[union-attr]
     results["meta"]["load_average_end"] = load_average()
     results["targets"] = {
         key: {"target": bound, "met": results["mpc"][key] <= bound} for key, bound in TARGETS_MS.items()
@@ -101,9 +101,7 @@ def measure(horizon: int | None = None) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        formatter_class=HelpFormatter, prog="python -m benchmarks.mpc_call", description=__doc__.split("\n\n")[0]
-    )
+    parser = command_parser("python -m benchmarks.mpc_call", __doc__)
     parser.add_argument(
         "--json",
         type=Path,
