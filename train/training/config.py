@@ -56,7 +56,8 @@ ACTIVATIONS: tuple[str, ...] = get_args(Activation)
 POSITIVE = number_rule(0, strict=True)  # "a finite number > 0", the library's wording
 
 
-def _at_least(name: str, value: float, minimum: float, maximum: float | None = None) -> None:
+def _within(name: str, value: float, minimum: float, maximum: float | None = None) -> None:
+    """Refuse ``value`` below ``minimum`` or above ``maximum`` (None: no upper bound), in the library's wording."""
     if value < minimum or (maximum is not None and value > maximum):
         whole = isinstance(value, int) and maximum is None
         fail(name, whole_rule(int(minimum)) if whole else number_rule(minimum, maximum=maximum), value)
@@ -123,9 +124,9 @@ class EnvConfig(Section):
     robot_model: str = "seed"  # "seed", "pumasim" or a model file of puma-identify
 
     def __post_init__(self) -> None:
-        _at_least("frame_skip", self.frame_skip, 1)
+        _within("frame_skip", self.frame_skip, 1)
         for name in ("friction_scale", "payload", "torque_noise_scale", *SCALE_MAXIMA):  # those with the env's bounds
-            _at_least(name, getattr(self, name), 0.0, SCALE_MAXIMA.get(name))
+            _within(name, getattr(self, name), 0.0, SCALE_MAXIMA.get(name))
         if self.max_position_error <= 0:
             fail("max_position_error", number_rule(0, strict=True, unit="m"), self.max_position_error)
         if self.error_observation_gain <= 0:  # non-finite numbers are refused when the config is read
@@ -212,16 +213,16 @@ class SACConfig(Section):
     def __post_init__(self) -> None:
         if self.learning_rate <= 0:
             fail("learning_rate", POSITIVE, self.learning_rate)
-        _at_least("buffer_size", self.buffer_size, 1)
-        _at_least("learning_starts", self.learning_starts, 0)
-        _at_least("batch_size", self.batch_size, 1)
+        _within("buffer_size", self.buffer_size, 1)
+        _within("learning_starts", self.learning_starts, 0)
+        _within("batch_size", self.batch_size, 1)
         if self.batch_size > self.buffer_size:
             fail("batch_size", f"at most buffer_size = {self.buffer_size}", self.batch_size)
         if not 0.0 < self.tau <= 1.0:
             fail("tau", "a finite number in (0, 1]", self.tau)
         if not 0.0 <= self.gamma < 1.0:
             fail("gamma", "a finite number in [0, 1)", self.gamma)
-        _at_least("train_freq", self.train_freq, 1)
+        _within("train_freq", self.train_freq, 1)
         if self.gradient_steps < 1 and self.gradient_steps != -1:
             fail("gradient_steps", f"{whole_rule(1)} or -1", self.gradient_steps)
         self._check_ent_coef()
@@ -274,9 +275,9 @@ class PPOConfig(Section):
     def __post_init__(self) -> None:
         if self.learning_rate <= 0:
             fail("learning_rate", POSITIVE, self.learning_rate)
-        _at_least("n_steps", self.n_steps, 1)
-        _at_least("batch_size", self.batch_size, 2)  # SB3 normalizes advantages over a minibatch
-        _at_least("n_epochs", self.n_epochs, 1)
+        _within("n_steps", self.n_steps, 1)
+        _within("batch_size", self.batch_size, 2)  # SB3 normalizes advantages over a minibatch
+        _within("n_epochs", self.n_epochs, 1)
         if not 0.0 <= self.gamma < 1.0:
             fail("gamma", "a finite number in [0, 1)", self.gamma)
         if not 0.0 <= self.gae_lambda <= 1.0:
@@ -285,7 +286,7 @@ class PPOConfig(Section):
             if getattr(self, name) <= 0:
                 fail(name, POSITIVE, getattr(self, name))
         for name in ("ent_coef", "vf_coef"):
-            _at_least(name, getattr(self, name), 0.0)
+            _within(name, getattr(self, name), 0.0)
         if self.target_kl is not None and self.target_kl <= 0:
             fail("target_kl", f"{POSITIVE} or null", self.target_kl)
 
@@ -344,7 +345,7 @@ class TrainConfig(Section):
         if self.max_minutes is not None and not self.max_minutes > 0:
             fail("max_minutes", f"{POSITIVE} or null", self.max_minutes)
         for name in ("total_steps", "n_envs", "eval_freq", "n_eval_episodes", "checkpoint_freq"):
-            _at_least(name, getattr(self, name), 1)
+            _within(name, getattr(self, name), 1)
         check_seed("seed", self.seed)
         if not self.out_dir.strip():
             fail("out_dir", "a non-empty folder name", self.out_dir)
