@@ -180,6 +180,17 @@ def test_a_heavier_payload_needs_more_torque():
     assert heavy.max_torque_ratio.value > light.max_torque_ratio.value
 
 
+def test_a_torque_that_overflows_is_named_as_such_not_as_a_singularity():
+    # A payload of 1e308 kg overflows the inverse dynamics to inf on a path J inverts everywhere.
+    report = tr.check_feasible(tr.preset("circle"), model=load_model(payload=1e308))
+    assert not report.ok
+    assert not any("singular" in p for p in report.problems)
+    assert report.problems == (
+        "torque is not finite at t=0.00 to 5.00 s (501 of 501 samples, every 0.01 s): the model's inverse "
+        "dynamics overflow (a mass or inertia too large for float64)",
+    )
+
+
 def test_rejects_leaving_a_joint_range():
     hi = joint_ranges()[2, 1]
     move = tr.min_duration_spline((0, 0, 0), (0, 0, hi + 0.2))

@@ -249,10 +249,17 @@ def check_feasible(
             f"the worst at t={joint_ext.time:.2f} s: q{j + 1} = {worst_q:.4f} rad, {-joint_ext.value:.4f} rad "
             f"{'below' if worst_q < lo else 'above'} the range"
         )
-    singular = reachable & ~np.all(np.isfinite(torque), axis=1)
+    moving = np.all(np.isfinite(ddq), axis=1)  # J inverted: the joint motion is known
+    singular = reachable & ~moving
     if np.any(singular):
         problems.append(
             f"singular at {_when(singular, times, dt)}: J cannot be inverted there, the joint velocities are unbounded"
+        )
+    overflow = moving & ~np.all(np.isfinite(torque), axis=1)
+    if np.any(overflow):
+        problems.append(
+            f"torque is not finite at {_when(overflow, times, dt)}: the model's inverse dynamics overflow "
+            "(a mass or inertia too large for float64)"
         )
     if ratio_ext.joint is not None and ratio_ext.value > 1.0:
         j = ratio_ext.joint
