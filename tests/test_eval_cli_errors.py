@@ -14,8 +14,11 @@ import pytest
 
 from puma_env.trajectories import preset
 from train.evaluation import cli as evaluate
+from train.evaluation import run_size
+from train.evaluation.episodes import evaluate as play_all
+from train.evaluation.run_size import STEP_BYTES, log_bytes
 from train.evaluation.scenarios import SCENARIOS
-from train.evaluation.specs import POLICIES_DIR, UsageError, sac_spec
+from train.evaluation.specs import POLICIES_DIR, ControllerSpec, UsageError, sac_spec
 from train.evaluation.user_controllers import user_spec
 
 QUICK = ["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--no-figures"]
@@ -285,3 +288,30 @@ def test_a_user_controllers_fallback_is_counted_and_checked(tmp_path, capsys, mo
     message = "controller fb_ctrl:WrongFallback: fallback of shape (5,), expected (1,) (bool)"
     with pytest.raises(UsageError, match=re.escape(message)):
         wrong(np.zeros(1), np.zeros((1, 3)), np.zeros((1, 3)))
+
+
+def test_log_bytes_are_the_bytes_of_the_logs_a_run_keeps():
+    osc = ControllerSpec("osc")
+    _, logs = play_all([osc], [SCENARIOS["circle"]], [0], progress=False)
+    log = logs[("osc", "circle", 0)]
+    arrays = [v for v in vars(log).values() if isinstance(v, np.ndarray)]
+    assert log.steps == 500 and sum(a.nbytes for a in arrays) == 500 * STEP_BYTES == log_bytes(
+        [osc], [SCENARIOS["circle"]], 1
+    )
+    # One batch: 2 controllers x 2 scenarios x 2 seeds, every env logged for the longest episode (C4's).
+    specs = [osc, ControllerSpec("osc_observer")]
+    assert log_bytes(specs, [SCENARIOS["circle"], SCENARIOS["nominal"]], 2) == 8 * 2000 * STEP_BYTES
+
+
+def test_a_run_whose_logs_do_not_fit_in_memory_is_one_line_before_anything_runs(capsys, monkeypatch):
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr(run_size, "available_memory", lambda: 2**30)
+    code, _, err = run([*QUICK, "--n-seeds", "100000000"], capsys)
+    assert code == 2 and not ran
+    assert err == (
+        "puma-eval: error: 100000000 seeds of 1 scenario(s) and 1 controller(s) log at least "
+        f"{500 * 100_000_000 * STEP_BYTES / 2**30:.3g} GiB of episode data, more than the 1 GiB of memory "
+        "available: use fewer seeds, scenarios or controllers\n"
+    )
+    assert run_size.size_problem([ControllerSpec("osc")], [SCENARIOS["circle"]], 10**8, None) is None  # not known

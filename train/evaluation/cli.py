@@ -30,6 +30,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from puma_env.validation import whole_rule
+from train.evaluation import run_size
 from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
@@ -103,7 +104,12 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     seeds.add_argument(
         "--seeds", nargs="+", action="extend", type=int, metavar="SEED", help="env reset seeds (default: 0)"
     )
-    seeds.add_argument("--n-seeds", type=int, metavar="N", help="seeds 0 .. N-1")
+    seeds.add_argument(
+        "--n-seeds",
+        type=int,
+        metavar="N",
+        help="seeds 0 .. N-1 (a run whose episode logs alone exceed the memory available is refused before it starts)",
+    )
     parser.add_argument(
         "--out",
         type=Path,
@@ -305,15 +311,21 @@ def _main(argv: Sequence[str] | None) -> int:
         scenarios = compose(named, args.trajectory, plant)
         if args.controllers is None:
             specs = playing(on_robot_models(specs, scenarios), scenarios)
-        if args.n_seeds is not None and args.n_seeds < 1:
-            raise UsageError(f"--n-seeds must be {whole_rule(1)}, got {args.n_seeds}")
-        seeds = list(range(args.n_seeds)) if args.n_seeds else list(dict.fromkeys(args.seeds or [0]))
-        if any(s < 0 for s in seeds):
-            raise UsageError(f"--seeds must each be {whole_rule(0)}, got {seeds}")
+        seeds: Sequence[int]
+        if args.n_seeds is not None:
+            if args.n_seeds < 1:
+                raise UsageError(f"--n-seeds must be {whole_rule(1)}, got {args.n_seeds}")
+            seeds = range(args.n_seeds)  # not a list: sized before it runs, however large
+        else:
+            seeds = list(dict.fromkeys(args.seeds or [0]))
+            if any(s < 0 for s in seeds):
+                raise UsageError(f"--seeds must each be {whole_rule(0)}, got {seeds}")
         if args.video is not None:
             check_video_path(args.video)
         if not specs:
             raise UsageError("no controller left to run")
+        if (problem := run_size.size_problem(specs, scenarios, len(seeds), run_size.available_memory())) is not None:
+            raise UsageError(problem)
         figures = not args.no_figures
         if figures and importlib.util.find_spec("matplotlib") is None:
             notes.append("matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures")
