@@ -19,9 +19,11 @@ import numpy as np
 
 from controllers import NominalModel
 from puma_env import kinematics
+from puma_env.model import joint_ranges
 
 KP = np.array([400.0, 400.0, 400.0])  # 1/s^2: a 20 rad/s loop per joint
 KV = np.array([40.0, 40.0, 40.0])  # 1/s: critically damped (2 sqrt(kp))
+MIDDLES = joint_ranges().mean(axis=1)  # rad: the middle of each joint's range
 
 
 class ComputedTorquePD:
@@ -42,6 +44,7 @@ class ComputedTorquePD:
         samples = [path.sample(float(ti)) for path, ti in zip(self.paths, t, strict=True)]
         x_d, dx_d, ddx_d = (np.array([s[k] for s in samples]) for k in range(3))
         q_d = kinematics.inverse(x_d, elbow="down")  # joint targets of the task path
+        q_d += 2 * np.pi * np.round((MIDDLES - q_d) / (2 * np.pi))  # whole turns into the joints' ranges
         jac = kinematics.jacobian(q_d)
         dq_d = np.linalg.solve(jac, dx_d[..., None])[..., 0]  # dx = J dq
         jdot_dq = (kinematics.jacobian_dot(q_d, dq_d) @ dq_d[..., None])[..., 0]
