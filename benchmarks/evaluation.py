@@ -26,7 +26,7 @@ import numpy as np
 
 from benchmarks.config import BenchConfig
 
-# name -> puma-eval arguments (the three runs; the quick mode runs the last one).
+# name -> puma-eval arguments (the three runs a user starts most; the quick mode runs the last one).
 COMMANDS: dict[str, tuple[str, ...]] = {
     "default": (),
     "no_figures": ("--no-figures",),

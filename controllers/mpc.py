@@ -106,8 +106,10 @@ class MPCController(ObserverOSC):
     @property
     def fallback(self) -> np.ndarray:
         """bool (N,) (or a bool for (3,) states) of the last call: where the solve failed or hit its
-        iteration cap and the command is the fallback's."""
-        return self._fallback[0] if self._single else self._fallback.copy()
+        iteration cap and the command is the fallback's; False before the first call."""
+        if self._single:
+            return self._fallback[0] if self._fallback.size else np.False_
+        return self._fallback.copy()
 
     def _reset_state(self, env_ids: np.ndarray) -> None:
         super()._reset_state(env_ids)

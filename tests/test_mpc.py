@@ -24,6 +24,7 @@ from controllers import (
 from controllers.qp import QPResult, QPSolver
 from puma_env import kinematics
 from train.evaluation.split import SplitController
+from train.evaluation.user_controllers import CheckedController
 
 SHIPPED = load_controller_config(CONFIG_DIR / "mpc.yaml")
 POSE = (0.6, 0.35, 0.0)
@@ -126,6 +127,13 @@ def test_a_failed_solve_falls_back_to_the_last_plan_then_the_osc_and_is_counted(
     osc(0.0, q, dq)
     np.testing.assert_allclose(ctrl(0.0, q, dq), osc(0.0, q, dq), rtol=1e-9, atol=1e-9)  # no plan step left
     assert ctrl.fallback_count[0] == ctrl.config.horizon
+
+
+def test_fallback_reads_false_before_the_first_call_as_saturated_does():
+    mpc = make_controller("mpc")
+    assert mpc.fallback == np.False_ and mpc.saturated.tolist() == [False, False, False]
+    # A user's factory may return the built-in MPC: its checks read the attribute before any reset.
+    assert CheckedController("mine:mpc", mpc).fallback.shape == (0,)
 
 
 def test_the_iteration_cap_falls_back_without_nan_and_puma_eval_counts_it():
