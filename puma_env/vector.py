@@ -187,6 +187,8 @@ class PumaTrackVectorEnv(VectorEnv):
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
         ids: np.ndarray | None = None
+        if unknown := sorted(set(options or ()) - {"reset_mask"}):  # silently dropped, a typo resets every env
+            raise ValueError(f"options: unknown key(s) {unknown}; valid: ['reset_mask']")
         if options is not None and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():

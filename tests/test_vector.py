@@ -226,6 +226,13 @@ def test_reset_mask_resets_only_the_masked_envs():
     np.testing.assert_allclose(new_obs[1], gym.make(puma_env.ENV_ID).reset(seed=7)[0], rtol=0, atol=1e-12)
 
 
+def test_a_reset_option_it_does_not_know_is_refused_not_ignored():
+    vec = make_vec(2)
+    vec.reset(seed=0, options={})  # no option: every env, as options=None
+    with pytest.raises(ValueError, match=exactly("options: unknown key(s) ['env_ids']; valid: ['reset_mask']")):
+        vec.reset(seed=0, options={"env_ids": [1]})
+
+
 def test_vector_env_takes_the_single_env_arguments():
     single = list(inspect.signature(PumaTrackEnv.__init__).parameters.items())[1:]
     vector = list(inspect.signature(PumaTrackVectorEnv.__init__).parameters.items())[2:]
