@@ -233,10 +233,13 @@ class NominalModelController:
         n = self.num_envs
         q, dq, t = check_real_array("q", q), check_real_array("dq", dq), check_real_array("t", t)
         single = q.shape == (3,) and n == 1
-        shape = "(3,)" if n == 1 else f"(N, 3) = ({n}, 3)"
+        shape = "(3,) or (1, 3)" if n == 1 else f"({n}, 3)"
         for name, value, unit in (("q", q, "rad"), ("dq", dq, "rad/s")):
             if value.shape != (n, 3) and not (single and value.shape == (3,)):
-                raise ValueError(f"{name} must have shape {shape} [{unit}], got shape {value.shape}")
+                raise ValueError(
+                    f"{name} must have shape {shape} [{unit}]: the controller was reset for {n} "
+                    f"env{'s' if n > 1 else ''}, got shape {value.shape}"
+                )
         if t.shape not in ((), (n,)) and not (n == 1 and t.shape == (1,)):
             raise ValueError(f"t must be a float or an array of shape ({n},) [s], got shape {t.shape}")
         t = t.reshape(n) if t.size == n else np.full(n, t)

@@ -70,8 +70,18 @@ def test_inputs_are_checked(circles):
     with pytest.raises(RuntimeError, match=re.escape("call OperationalSpaceController.reset(trajectory) first")):
         ctrl(0.0, np.zeros(3), np.zeros(3))
     ctrl.reset(circles)
-    with pytest.raises(ValueError, match=re.escape("q must have shape (3,) [rad], got shape (2,)")):
+    one_env = "(3,) or (1, 3) [rad]: the controller was reset for 1 env"
+    with pytest.raises(ValueError, match=re.escape(f"q must have shape {one_env}, got shape (2,)")):
         ctrl(0.0, np.zeros(2), np.zeros(3))
+    with pytest.raises(ValueError, match=re.escape(f"q must have shape {one_env}, got shape (2, 3)")):
+        ctrl(np.zeros(2), np.zeros((2, 3)), np.zeros((2, 3)))
+    ctrl.reset([circles, circles])
+    with pytest.raises(
+        ValueError,
+        match=re.escape("q must have shape (2, 3) [rad]: the controller was reset for 2 envs, got shape (3,)"),
+    ):
+        ctrl(0.0, np.zeros(3), np.zeros(3))
+    ctrl.reset(circles)
     with pytest.raises(ValueError, match=re.escape("dq must be finite [rad/s], got array([ 0., nan,  0.])")):
         ctrl(0.0, np.array([0.0, 1.1, -1.1]), np.array([0.0, np.nan, 0.0]))
     with pytest.raises(ValueError, match=re.escape("OperationalSpaceController tracks task-space trajectories")):
@@ -160,7 +170,8 @@ def test_batch_inputs_are_checked(circles):
     ctrl = OperationalSpaceController()
     ctrl.reset([circles] * 4)
     q = np.tile(kinematics.inverse(circles.sample(0.0)[0]), (4, 1))
-    with pytest.raises(ValueError, match=re.escape("q must have shape (N, 3) = (4, 3) [rad], got shape (3,)")):
+    four = "q must have shape (4, 3) [rad]: the controller was reset for 4 envs"
+    with pytest.raises(ValueError, match=re.escape(f"{four}, got shape (3,)")):
         ctrl(0.0, q[0], np.zeros(3))
     with pytest.raises(ValueError, match=re.escape("t must be a float or an array of shape (4,) [s], got shape (2,)")):
         ctrl(np.zeros(2), q, np.zeros((4, 3)))
