@@ -216,16 +216,14 @@ def test_the_sites_home_opens_with_the_readmes_first_paragraph():
     assert (DOCS / "index.md").read_text(encoding="utf-8").split("\n\n")[1] == readme
 
 
-def test_the_readmes_presets_table_is_the_environment_pages():
-    def presets(text):
-        lines = text.splitlines()
-        start = lines.index("| preset | what | duration |")
-        end = next(i for i in range(start, len(lines)) if not lines[i].startswith("|"))
-        return lines[start:end]
+def test_the_readme_names_every_preset_and_links_to_their_table():
+    from puma_env.trajectories import PRESET_NAMES
 
-    readme = presets(README.read_text(encoding="utf-8"))
-    assert len(readme) == 7  # the header, its delimiter and the five presets
-    assert readme == presets((DOCS / "environment.md").read_text(encoding="utf-8"))
+    readme = README.read_text(encoding="utf-8")
+    paragraph = next(p for p in readme.split("\n\n") if p.startswith("The presets are"))
+    assert all(f"`{name}`" in paragraph for name in PRESET_NAMES)
+    assert "(docs/environment.md#paths)" in paragraph
+    assert "| preset | what | duration |" in (DOCS / "environment.md").read_text(encoding="utf-8")
 
 
 def test_the_environment_page_states_the_reward_defaults():
