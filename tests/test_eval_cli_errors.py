@@ -301,6 +301,10 @@ def test_log_bytes_are_the_bytes_of_the_logs_a_run_keeps():
     # One batch: 2 controllers x 2 scenarios x 2 seeds, every env logged for the longest episode (C4's).
     specs = [osc, ControllerSpec("osc_observer")]
     assert log_bytes(specs, [SCENARIOS["circle"], SCENARIOS["nominal"]], 2) == 8 * 2000 * STEP_BYTES
+    # A tracker is a batch of its own (sensors differ; 2000 steps); a policy at 50 Hz logs half the steps.
+    assert log_bytes(specs, [SCENARIOS["circle"], SCENARIOS["pumasim_tracker"]], 1) == 2 * (500 + 2000) * STEP_BYTES
+    at_50_hz = ControllerSpec("slow", "sac", Path("model.zip"), {"control_dt": 0.02})
+    assert log_bytes([at_50_hz], [SCENARIOS["nominal"]], 3) == 3 * 1000 * STEP_BYTES
 
 
 def test_a_run_whose_logs_do_not_fit_in_memory_is_one_line_before_anything_runs(capsys, monkeypatch):

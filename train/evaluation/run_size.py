@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from puma_env.model import load_model
 from puma_env.options import make_trajectory
-from train.evaluation.episodes import controller_groups, scenario_runs
+from train.evaluation.episodes import Run, controller_groups, scenario_runs
 from train.evaluation.scenarios import Scenario
 from train.evaluation.specs import ControllerSpec
 
@@ -23,28 +24,36 @@ STEP_FLOATS = {
     "reward": 1,
 }  # fmt: skip
 STEP_BYTES = 8 * sum(STEP_FLOATS.values()) + 3
-_DEFAULT_CONTROL_DT = 0.01  # s: PumaTrack-v0's (10 physics steps of 1 ms)
+_DEFAULT_FRAME_SKIP = 10  # PumaTrack-v0's physics steps per control step
 
 
-def episode_steps(scenario: Scenario) -> int:
-    """Control steps of one episode of ``scenario`` (its trajectory's duration over the control step)."""
-    kwargs = scenario.env_kwargs
+def episode_steps(scenario: Scenario, spec: ControllerSpec, timestep: float) -> int:
+    """Control steps of one episode of ``scenario`` for ``spec``: the trajectory's duration over the
+    control step (a learned policy's own, from its training config, where it set one) of physics
+    steps of ``timestep`` [s]."""
+    kwargs = {**dict(spec.env_overrides), **scenario.env_kwargs}
     duration = float(make_trajectory(kwargs.get("trajectory", "blended_circles")).duration)
-    return round(duration / float(kwargs.get("control_dt") or _DEFAULT_CONTROL_DT))
+    dt = kwargs.get("control_dt") or (kwargs.get("frame_skip") or _DEFAULT_FRAME_SKIP) * timestep
+    return round(duration / float(dt))
 
 
 def log_bytes(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario], n_seeds: int) -> int:
     """The bytes of the logs a run of ``specs`` x ``scenarios`` x ``n_seeds`` seeds keeps: per batch
-    of controllers (``controller_groups``) its envs x its longest episode x ``STEP_BYTES``. Each
-    scenario's paths are counted once, not once per seed, so a run of a million seeds costs nothing
-    to size."""
-    runs = [run for _, _, run in scenario_runs(scenarios, [0])]
-    steps = [episode_steps(run.scenario) for run in runs]
+    (a group of controllers, ``controller_groups``, on the runs whose shared env arguments agree, as
+    ``evaluate`` plays them) its envs x its longest episode x ``STEP_BYTES``. Each scenario's paths
+    are counted once, not once per seed, so a run of a million seeds costs nothing to size."""
+    by_kwargs: dict[tuple[tuple[str, str], ...], list[Run]] = {}
+    for _, _, run in scenario_runs(scenarios, [0]):
+        by_kwargs.setdefault(run.shared_kwargs(), []).append(run)
+    timestep = float(load_model().opt.timestep)
     total = 0
     for group in controller_groups(specs):
-        played = [s for run, s in zip(runs, steps, strict=True) if group[0].plays(run.scenario.name)]
-        if played:
-            total += len(group) * len(played) * n_seeds * max(played) * STEP_BYTES
+        for runs in by_kwargs.values():
+            steps = [
+                episode_steps(run.scenario, group[0], timestep) for run in runs if group[0].plays(run.scenario.name)
+            ]
+            if steps:
+                total += len(group) * len(steps) * n_seeds * max(steps) * STEP_BYTES
     return total
 
 
