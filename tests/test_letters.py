@@ -13,7 +13,7 @@ from HersheyFonts import HersheyFonts
 from puma_env.trajectories import check_feasible, preset
 from puma_env.trajectories.letters import FONT, PRINTABLE, drawable, word_path, word_points
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+PRESETS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "environment.md"  # the presets' table
 
 
 def font_points(text: str, origin: tuple[float, float], height: float) -> list[tuple[float, float]]:
@@ -73,10 +73,10 @@ def test_unknown_characters_raise_with_what_the_font_draws():
         word_path("A", spacing=float("nan"))
 
 
-def test_the_word_preset_is_feasible_and_the_readme_states_its_duration():
+def test_the_word_preset_is_feasible_and_the_presets_table_states_its_duration():
     path = preset("word")
     report = check_feasible(path)
     assert report.ok, report.problems
-    (row,) = [line for line in README.read_text().splitlines() if line.startswith("| `word` |")]
+    (row,) = [line for line in PRESETS_PAGE.read_text(encoding="utf-8").splitlines() if line.startswith("| `word` |")]
     assert '"PUMA" in the Hershey stroke font' in row and row.endswith(f"| {path.duration:.1f} s |")
     assert word_path("Hello, World!").duration > path.duration
