@@ -38,3 +38,7 @@ def test_a_missing_row_and_a_file_that_is_no_scorecard(tmp_path, capsys):
         capsys.readouterr().err
         == f"compare_scorecards: error: {bad}: not a puma-eval scorecard.json (a list of records)\n"
     )
+    assert compare_scorecards.main([str(old), str(tmp_path / "nope.json")]) == 2
+    assert capsys.readouterr().err == (
+        f"compare_scorecards: error: {tmp_path / 'nope.json'}: cannot read it (No such file or directory)\n"
+    )

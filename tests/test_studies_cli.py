@@ -101,6 +101,11 @@ def test_results_table_names_a_file_that_is_no_scorecard(tmp_path, capsys):
     path.write_text("# not JSON\n", encoding="utf-8")
     line = usage_line(results_table.main, [str(path)], capsys)
     assert line.startswith(f"python -m train.studies.results_table: error: {path}: not a puma-eval scorecard.json (")
+    missing = tmp_path / "nope.json"
+    line = usage_line(results_table.main, [str(missing)], capsys)
+    assert (
+        line == f"python -m train.studies.results_table: error: {missing}: cannot read it (No such file or directory)"
+    )
 
 
 def test_reward_terms_refuses_an_unknown_controller_before_any_episode(capsys, monkeypatch):

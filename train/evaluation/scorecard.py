@@ -181,9 +181,11 @@ def _jsonable(value: Any) -> Any:
 
 def read_scorecard(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """The records of a ``scorecard.json`` (what ``to_json`` writes); ValueError naming the file
-    when it is not one."""
+    when it cannot be read or is not one."""
     try:
         records = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as error:
+        raise ValueError(f"{path}: cannot read it ({error.strerror or error})") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise ValueError(f"{path}: not a puma-eval scorecard.json ({error})") from None
     if not isinstance(records, list) or not all(isinstance(r, dict) and "controller" in r for r in records):
