@@ -175,6 +175,8 @@ def test_the_help_says_what_it_does(capsys):
     [
         (["--replay-seconds", "inf"], "need finite 0 < --fit-seconds < --replay-seconds, got 0.25, inf"),
         (["--fit-seconds", "0.001"], "too little excitation: joint 1 moves in 0 rows of the 0.001 s after the step"),
+        # 50 ms after the step fit a negative Coulomb friction: a file no loader takes is not written.
+        (["--fit-seconds", "0.05"], "the fitted model: joints.coulomb must be a list of 3 finite numbers >= 0, got ["),
     ],
 )
 def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):

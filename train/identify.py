@@ -25,7 +25,7 @@ from puma_env.identification.fit import SIGNIFICANT, Identified, identify
 from puma_env.identification.log import LogError, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
 from puma_env.puma560 import MotorInertia
-from puma_env.robot_model import model_file_mapping
+from puma_env.robot_model import model_file_mapping, model_from_mapping
 from train.help_format import HelpFormatter
 
 KEPT = "the links' masses, centres of mass and inertias, and the motor inertias (puma560.prm)"
@@ -133,9 +133,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         *report(result, args.fit_seconds, args.replay_seconds),
     ]
     print("\n".join(lines))
+    mapping = model_file(result, args.log, lines)
+    try:  # what every loader checks (robot_model=, model=, NAME@PATH): a file none takes is not written
+        model_from_mapping(mapping, "the fitted model")
+    except ValueError as error:
+        print(f"puma-identify: error: {error}: no loader takes it, so nothing was written", file=sys.stderr)
+        return 2
     try:
         # Through a temporary file: a failed write leaves no half-written model file under --out.
-        text = yaml.safe_dump(model_file(result, args.log, lines), sort_keys=False, allow_unicode=True)
+        text = yaml.safe_dump(mapping, sort_keys=False, allow_unicode=True)
         atomic_write_text(args.out, text)
     except OSError as error:
         print(f"puma-identify: error: --out {args.out}: cannot write it ({error.strerror or error})", file=sys.stderr)
