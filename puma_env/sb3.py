@@ -36,6 +36,15 @@ class PumaTrackSB3VecEnv(VecEnv):
         venv = getattr(vector_env, "unwrapped", vector_env)
         if not isinstance(venv, PumaTrackVectorEnv):
             raise ValueError(f"PumaTrackSB3VecEnv wraps a PumaTrackVectorEnv, got {type(vector_env).__name__}")
+        if venv is not vector_env:  # it steps venv.core: a Gymnasium wrapper's changes would be lost unseen
+            wrappers, env = [], vector_env
+            while env is not venv:
+                wrappers.append(type(env).__name__)
+                env = env.env
+            raise ValueError(
+                "PumaTrackSB3VecEnv steps the PumaTrackVectorEnv itself, so it would skip the wrappers around it "
+                f"({', '.join(wrappers)}): pass the bare vector env and wrap the SB3 face (SB3's VecEnvWrapper) instead"
+            )
         self.venv = venv
         self.core = venv.core
         self._actions: np.ndarray | None = None

@@ -226,6 +226,22 @@ def test_reset_mask_resets_only_the_masked_envs():
     np.testing.assert_allclose(new_obs[1], gym.make(puma_env.ENV_ID).reset(seed=7)[0], rtol=0, atol=1e-12)
 
 
+def test_the_sb3_face_refuses_a_wrapped_vector_env_whose_wrappers_it_would_skip():
+    from gymnasium.wrappers.vector import TransformReward
+
+    from puma_env.sb3 import PumaTrackSB3VecEnv
+
+    wrapped = TransformReward(make_vec(2), lambda r: 0 * r)
+    with pytest.raises(
+        ValueError,
+        match=exactly(
+            "PumaTrackSB3VecEnv steps the PumaTrackVectorEnv itself, so it would skip the wrappers around it "
+            "(TransformReward): pass the bare vector env and wrap the SB3 face (SB3's VecEnvWrapper) instead"
+        ),
+    ):
+        PumaTrackSB3VecEnv(wrapped)
+
+
 def test_a_reset_option_it_does_not_know_is_refused_not_ignored():
     vec = make_vec(2)
     vec.reset(seed=0, options={})  # no option: every env, as options=None
