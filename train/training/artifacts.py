@@ -24,6 +24,7 @@ of writing the same files; the lock goes with the process, so a crashed run leav
 from __future__ import annotations
 
 import csv
+import importlib.util
 import math
 import os
 import re
@@ -294,12 +295,25 @@ def write_eval_rows(path: Path, rows: list[EvalRow]) -> None:
 # --- learning curve --------------------------------------------------------------------------------
 
 
-def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Path:
-    """Tracking RMS [mm] (log scale), orientation RMS [mrad] (log scale, when recorded) and episode
-    length vs env steps, as a PNG written atomically."""
+def plotting_available() -> bool:
+    """Whether the learning curve can be drawn: matplotlib (the ``plot`` extra) is installed. It
+    imports the figure module too, so a training that calls this first never imports it during an
+    evaluation, where a Ctrl-C would leave it half-imported for the run's last drawing."""
+    if importlib.util.find_spec("matplotlib") is None:
+        return False
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.figure
+
+    return True
+
+
+def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Path | None:
+    """Tracking RMS [mm] (log scale), orientation RMS [mrad] (log scale, when recorded) and episode
+    length vs env steps, as a PNG written atomically; None, drawing nothing, without matplotlib."""
+    if not plotting_available():
+        return None
     from matplotlib.figure import Figure  # no pyplot: no global figure state
 
     # Fixed margins, wide enough for two-line labels beside log ticks such as 4 x 10^-2: a layout

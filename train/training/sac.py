@@ -60,6 +60,7 @@ from train.training.artifacts import (
     latest_checkpoint,
     parse_eval_rows,
     plot_learning_curve,
+    plotting_available,
     read_eval_rows,
     resumable_checkpoint,
     save_checkpoint,
@@ -201,6 +202,8 @@ class Trainer:
         config, verbose = self.config, self.verbose
         self.resumed_from = self._check_out_dir(resume)
         torch.set_num_threads(1)  # 2 cores shared with the env and other jobs; also deterministic
+        if not plotting_available() and verbose:
+            print("matplotlib is not installed (pip install 'puma-env[plot]'): no learning_curve.png")
         try:
             env = make_vec_env(config)
         except ValueError as error:
