@@ -18,7 +18,7 @@ import pytest
 from stable_baselines3 import SAC
 from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
-from train.training.artifacts import RunPaths, check_unlocked, read_eval_rows
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, check_unlocked, read_eval_rows
 from train.training.cli import main
 from train.training.config import load_config
 
@@ -244,3 +244,25 @@ def test_a_bad_evaluation_row_is_named_by_its_line_in_the_file(tmp_path: Path) -
     path.write_text(",".join(EVAL_COLUMNS) + "\n\n20,abc\n", encoding="utf-8")  # a blank line 2, the bad row on 3
     with pytest.raises(ValueError, match=r"eval\.csv: line 3 is not a whole evaluation row of 8 numbers: '20,abc'$"):
         read_eval_rows(path)
+
+
+def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_it_again(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "killed"
+    paths = RunPaths(out)
+    paths.root.mkdir()
+    paths.eval_csv.write_text(",".join(EVAL_COLUMNS) + "\n", encoding="utf-8")  # what a kill after an evaluation leaves
+    how = (
+        f"it ended before its first checkpoint, so there is nothing to continue: remove {str(out)!r} to start "
+        "it again there, or pass --out DIR for a new run"
+    )
+    from train.training.sac import Trainer
+
+    with pytest.raises(ValueError) as error:
+        Trainer(tiny_config(out))
+    assert str(error.value) == f"out_dir {str(out)!r} already holds a run (eval.csv): {how}"
+    with pytest.raises(SystemExit):
+        main([str(SMOKE), "--out", str(out), "--resume", "--check"])
+    line = _error_line(capsys)
+    assert line == f"puma-train: error: --resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}: {how}"

@@ -131,11 +131,24 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
     return Checkpoint(steps, model, buffer if buffer.is_file() else None, stats if stats.is_file() else None)
 
 
+def before_first_checkpoint(paths: RunPaths) -> str | None:
+    """What to do with a folder whose run left files (``eval.csv``, ``model.zip``) but no checkpoint,
+    as a kill after an evaluation and before the first checkpoint does; None for any other folder."""
+    if latest_checkpoint(paths) is not None or not (paths.eval_csv.exists() or paths.model.exists()):
+        return None
+    return (
+        f"it ended before its first checkpoint, so there is nothing to continue: remove {str(paths.root)!r} "
+        "to start it again there, or pass --out DIR for a new run"
+    )
+
+
 def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
     """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none."""
     checkpoint = latest_checkpoint(paths)
     if checkpoint is None:
-        raise ValueError(f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}")
+        advice = before_first_checkpoint(paths)
+        where = f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}"
+        raise ValueError(where if advice is None else f"{where}: {advice}")
     return checkpoint
 
 

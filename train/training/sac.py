@@ -57,6 +57,7 @@ from train.training.artifacts import (
     Checkpoint,
     RunLock,
     RunPaths,
+    before_first_checkpoint,
     latest_checkpoint,
     parse_eval_rows,
     plot_learning_curve,
@@ -247,9 +248,12 @@ class Trainer:
             if checkpoint is not None:
                 existing.append(f"checkpoints/{checkpoint.model.name}")
             if existing:
+                held = f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)})"
+                advice = before_first_checkpoint(paths)
                 raise ValueError(
-                    f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)}); "
-                    "pass --resume to continue it or --out DIR for a new one"
+                    f"{held}; pass --resume to continue it or --out DIR for a new one"
+                    if advice is None
+                    else f"{held}: {advice}"
                 )
             return None
         if checkpoint is None:
