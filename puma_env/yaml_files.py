@@ -6,6 +6,7 @@ read it (why)``, so the same mistake reads the same wherever a file is read, and
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +35,13 @@ class UniqueKeyLoader(yaml.SafeLoader):
                 )  # fmt: skip
             first[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep)
+
+
+# YAML 1.2's floats without a dot: PyYAML follows YAML 1.1, which reads 1e-4 and 2E3 as strings
+# (it wants 1.0e-4), where YAML 1.2 and every other reader see numbers.
+UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789")
+)
 
 
 class YAMLFileError(ValueError):

@@ -59,3 +59,31 @@ def test_the_other_file_problems_keep_their_wording(tmp_path: Path):
         load_controller_config(missing)
     with raises_exactly(f"{missing}: cannot read it (No such file or directory)"):
         tr.load_trajectory(missing)
+
+
+def test_numbers_in_exponent_notation_are_numbers_in_every_yaml_file_and_override(tmp_path: Path):
+    import yaml
+
+    from puma_env.yaml_files import UniqueKeyLoader
+    from train.training.cli import main
+
+    # YAML 1.1 (PyYAML) reads 1e-1 as a string; YAML 1.2, and every other reader, as a number.
+    text = "[1e-1, 2E3, -3.5e+2, 1.0e-4, .5, 7, 0x10, 1_000, 12e, e5, 1e5x, .inf]"
+    assert yaml.load(text, Loader=UniqueKeyLoader) == [
+        0.1,
+        2000.0,
+        -350.0,
+        1e-4,
+        0.5,
+        7,
+        16,
+        1000,
+        "12e",
+        "e5",
+        "1e5x",
+        float("inf"),
+    ]
+    path = tmp_path / "circle.yaml"
+    path.write_text("type: circle\nradius: 1e-1\nturns: 2e-1\n", encoding="utf-8")
+    assert tr.load_trajectory(path).radius == 0.1
+    assert main(["sac_smoke", "--check", "--set", "env.trajectory={type: circle, radius: 1e-1}"]) == 0

@@ -23,6 +23,7 @@ from puma_env.resources import configs_dir
 from puma_env.trajectories import Trajectory, trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
 from puma_env.validation import check_whole
+from puma_env.yaml_files import read_yaml_file
 from train.help_format import command_parser
 
 CONFIG_DIR = configs_dir() / "paths"
@@ -39,10 +40,7 @@ def draw_path_set(seed: int, count: int) -> list[dict[str, Any]]:
 def load_path_set(path: str | Path = TEST_SET) -> tuple[dict[str, Any], ...]:
     """The path configs of a path-set file, each checked by ``trajectory_from_config``."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise ValueError(f"cannot read path set {str(path)!r}: {error.strerror or error}") from None
+    data = read_yaml_file(path)  # the project's YAML: its errors name the file, 1e-1 is a number
     paths = data.get("paths") if isinstance(data, Mapping) else None
     if not isinstance(paths, list) or not paths:
         raise ValueError(f"{path}: a path set needs a non-empty list 'paths' of trajectory configs")

@@ -16,11 +16,12 @@ Every key not given takes the default of its dataclass field below. ``load_confi
 unknown key anywhere (``sac.learning_rat``) and a wrong value (wrong type, negative step count,
 unknown activation) with a ``ValueError`` that names the dotted path and lists what is valid,
 before anything is trained. Command-line overrides ``KEY.PATH=VALUE`` are parsed with
-``yaml.safe_load`` (so ``1e-4`` or ``[64, 64]`` work) and validated the same way. A resumed
-run starts from the run folder's own resolved config instead (``resumed_config``).
+the project's YAML loader (``puma_env.yaml_files``: so ``1e-4`` or ``[64, 64]`` work) and validated
+the same way. A resumed run starts from the run folder's own resolved config instead
+(``resumed_config``).
 
-Numbers written like ``3e-4`` are strings to YAML 1.1 (PyYAML wants ``3.0e-4``); float fields
-accept such numeric strings, integer fields accept only integers.
+That loader reads numbers written like ``3e-4`` as numbers, as YAML 1.2 does (PyYAML's YAML 1.1
+wants ``3.0e-4``); float fields also accept such numeric strings, integer fields only integers.
 """
 
 from __future__ import annotations
