@@ -143,6 +143,37 @@ def test_sigterm_reaches_the_seeds_and_the_command_that_continues_them_is_printe
     assert (args.overrides, args.jobs, args.resume) == (["total_steps=40"], 2, True)
 
 
+def test_a_second_ctrl_c_while_the_seeds_save_waits_for_them(
+    tmp_path: Path, fake_processes: type[FakeProcess], monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    fake_processes.exit_code = None  # the seeds train until stopped
+    sent: list[int] = []
+
+    def poll(self: FakeProcess) -> int | None:
+        if not sent:
+            sent.append(1)
+            os.kill(os.getpid(), signal.SIGINT)  # the first Ctrl-C: the seeds save their checkpoints
+        return self.code
+
+    def wait(self: FakeProcess) -> int:
+        if len(sent) == 1:
+            sent.append(2)
+            os.kill(os.getpid(), signal.SIGINT)  # a second one while the first seed is still saving
+        self.code = 130
+        return 130
+
+    monkeypatch.setattr(FakeProcess, "poll", poll)
+    monkeypatch.setattr(FakeProcess, "wait", wait)
+    runs = seed_runs(tmp_path / "multi", [0, 1])
+    check_seed_folders(runs)
+    assert run_seeds(str(SMOKE), runs, ["total_steps=40"], False, 2) == 130
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert "puma-train: seed 0 interrupted" in out[-3] and "puma-train: seed 1 interrupted" in out[-2]
+    assert out[-1].startswith("puma-train: continue with: ")
+    assert "waiting for the seeds to save their checkpoints" in captured.err
+
+
 def test_a_failing_seed_says_why(tmp_path: Path, fake_processes: type[FakeProcess], capsys) -> None:
     fake_processes.exit_code = 2
     runs = seed_runs(tmp_path / "multi", [0])

@@ -22,6 +22,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from puma_env.validation import whole_rule
 from train.training.artifacts import RunPaths, check_unlocked, latest_checkpoint, make_run_folder
@@ -98,6 +99,10 @@ def _raise_terminated(signum: int, frame: object) -> None:
     raise _Terminated(f"signal {signum}")
 
 
+def _note_waiting(signum: int, frame: Any) -> None:
+    print("puma-train: waiting for the seeds to save their checkpoints", file=sys.stderr, flush=True)
+
+
 def run_seeds(
     config: str,
     runs: Sequence[SeedRun],
@@ -146,10 +151,13 @@ def run_seeds(
             if isinstance(interrupt, _Terminated):  # Ctrl-C reaches each seed itself (the same process group)
                 for _, proc, _ in running:
                     proc.terminate()  # which a run takes as Ctrl-C
-            for run, proc, _ in running:  # let each one save its checkpoint
-                code = proc.wait()
-                state = {0: "done", 130: "interrupted"}.get(code, f"exited with status {code}")
-                print(f"puma-train: seed {run.seed} {state} ({run.out_dir})", flush=True)
+            # Let each one save its checkpoint: a second Ctrl-C (which each seed also gets and takes
+            # the same way) only prints a note here, not a traceback that leaves the seeds orphaned.
+            with handling({signal.SIGINT: _note_waiting, signal.SIGTERM: _note_waiting}):
+                for run, proc, _ in running:
+                    code = proc.wait()
+                    state = {0: "done", 130: "interrupted"}.get(code, f"exited with status {code}")
+                    print(f"puma-train: seed {run.seed} {state} ({run.out_dir})", flush=True)
             print(f"puma-train: continue with: {resume_command(config, runs, overrides, jobs)}", flush=True)
             return 130
     return status
