@@ -181,3 +181,27 @@ def test_the_training_profile_names_where_the_time_goes(capsys) -> None:
     out = capsys.readouterr().out
     assert out.startswith(f"{PPO_SMOKE}: 128 env steps in ")
     assert "collect_rollouts" in out and "(train)" in out  # the env side and the learner, each with its time
+
+
+def test_a_resumes_overrides_are_checked_against_the_runs_own_config_not_the_commands(tmp_path, capsys) -> None:
+    from train.training.config import dump_config
+
+    out = tmp_path / "short_rollouts"
+    run = set_args("ppo.n_steps=8", "total_steps=32", "eval_freq=32", "checkpoint_freq=32")  # rollouts of 8 x 4
+    paths = RunPaths(out)
+    paths.checkpoints.mkdir(parents=True)
+    paths.checkpoint(32).write_bytes(b"")  # only its name counts for the check
+    paths.config.write_text(dump_config(load_config(PPO_SMOKE, run[1::2], str(out))), encoding="utf-8")
+    # 48 steps are less than one rollout of the file's (16 x 4 env steps), more than one of the run's (8 x 4).
+    assert main([str(PPO_SMOKE), "--out", str(out), "--resume", "--check", "--set", "total_steps=48"]) == 0
+    printed = capsys.readouterr().out
+    assert "total_steps: 48" in printed and "n_steps: 8" in printed
+    seeds = ["--seeds", "0", "--resume", "--check", "--set", "total_steps=48"]
+    seed_run = RunPaths(tmp_path / "seeds" / "seed_0")
+    seed_run.checkpoints.mkdir(parents=True)
+    seed_run.checkpoint(32).write_bytes(b"")
+    seed_run.config.write_text(
+        dump_config(load_config(PPO_SMOKE, [*run[1::2], "seed=0"], str(seed_run.root))), encoding="utf-8"
+    )
+    assert main([str(PPO_SMOKE), "--out", str(tmp_path / "seeds"), *seeds]) == 0
+    assert "total_steps: 48" in capsys.readouterr().out

@@ -137,16 +137,27 @@ def config_path(arg: str) -> Path:
     raise ValueError(f"config {arg!r} is neither a file nor a shipped config ({', '.join(shipped_configs())})")
 
 
+def _command_config(args: argparse.Namespace, overrides: Sequence[str], out: str | None, resume: bool) -> TrainConfig:
+    """The config a run in ``out`` trains: the command's file with ``overrides``, or with ``resume``
+    and a ``config.yaml`` in the folder that run's own (``resumed_config``). The command's file then
+    only names the folder: the overrides are checked against the run's config, whose rollout, say,
+    may differ from the file's."""
+    path = config_path(args.config)
+    if resume:
+        named = load_config(path, [o for o in overrides if o.startswith(("out_dir=", "seed="))], out)
+        if RunPaths(Path(named.out_dir)).config.is_file():
+            return resumed_config(named, overrides)
+    return load_config(path, overrides, out)
+
+
 def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainConfig]:
     """The config each seed of ``--seeds`` trains, resolved as its own run resolves it."""
     from train.training.seeds import seed_runs
 
-    configs = []
-    for run in seed_runs(config.out_dir, args.seeds):
-        overrides = [*args.overrides, f"seed={run.seed}"]
-        seed_config = load_config(config_path(args.config), overrides, str(run.out_dir))
-        configs.append(resumed_config(seed_config, overrides) if args.resume else seed_config)
-    return configs
+    return [
+        _command_config(args, [*args.overrides, f"seed={run.seed}"], str(run.out_dir), args.resume)
+        for run in seed_runs(config.out_dir, args.seeds)
+    ]
 
 
 def _fail(error: Exception) -> NoReturn:
@@ -162,11 +173,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         _fail(ValueError(f"--jobs {args.jobs} needs --seeds: it is how many seeds train at once"))
     args.jobs = JOBS if args.jobs is None else args.jobs
     try:
-        config = load_config(config_path(args.config), args.overrides, args.out)
-        if args.resume and args.seeds is None:  # each seed's own run resolves its folder's config
-            config = resumed_config(config, args.overrides)
+        if args.seeds is not None and args.resume:  # each seed's folder holds its own config.yaml
+            folder = [o for o in args.overrides if o.startswith("out_dir=")]
+            config = load_config(config_path(args.config), folder, args.out)  # names the seeds' folder
+        else:
+            config = _command_config(args, args.overrides, args.out, args.resume)
+        if args.resume and args.seeds is None:
             resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
-        checked = _seed_configs(args, config) if args.check and args.seeds is not None else [config]
+        checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
     except ValueError as error:
         _fail(error)
     if args.check:
