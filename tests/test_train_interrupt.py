@@ -266,3 +266,31 @@ def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_it_again(
         main([str(SMOKE), "--out", str(out), "--resume", "--check"])
     line = _error_line(capsys)
     assert line == f"puma-train: error: --resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}: {how}"
+
+
+def test_a_checkpoint_interrupted_while_it_writes_keeps_the_last_whole_one(tmp_path: Path) -> None:
+    from train.training.artifacts import latest_checkpoint, save_checkpoint
+
+    class Model:  # the part of an SB3 model a checkpoint writes
+        num_timesteps, replay_buffer = 20, object()
+
+        def get_vec_normalize_env(self) -> None:
+            return None
+
+        def save(self, path: Path) -> None:
+            Path(path).write_bytes(b"model")
+
+        def save_replay_buffer(self, path: Path) -> None:
+            if self.num_timesteps == 40:
+                raise KeyboardInterrupt  # Ctrl-C as the second checkpoint writes its buffer
+            Path(path).write_bytes(b"buffer")
+
+    paths = RunPaths(tmp_path / "run")
+    paths.checkpoints.mkdir(parents=True)
+    model = Model()
+    save_checkpoint(model, paths, replay_buffer=True)
+    model.num_timesteps = 40
+    with pytest.raises(KeyboardInterrupt):
+        save_checkpoint(model, paths, replay_buffer=True)
+    checkpoint = latest_checkpoint(paths)  # the first checkpoint, whole: its model and its buffer
+    assert checkpoint is not None and checkpoint.steps == 20 and checkpoint.replay_buffer is not None

@@ -96,12 +96,14 @@ def save_model(model: Any, path: Path) -> Path:
 
 
 def save_checkpoint(model: Any, paths: RunPaths, replay_buffer: bool) -> Path:
-    """Checkpoint ``model`` at its step count; with ``replay_buffer`` also its buffer, dropping older ones."""
+    """Checkpoint ``model`` at its step count; with ``replay_buffer`` also its buffer, dropping older
+    ones. The buffer is written first and the older ones dropped last: a checkpoint's model file
+    implies its buffer, so a Ctrl-C between the two leaves the previous checkpoint whole."""
     steps = int(model.num_timesteps)
+    buffered = replay_buffer and getattr(model, "replay_buffer", None) is not None
+    kept = atomic_write(paths.replay_buffer(steps), lambda tmp: model.save_replay_buffer(tmp)) if buffered else None
     checkpoint = save_model(model, paths.checkpoint(steps))
-    if replay_buffer and getattr(model, "replay_buffer", None) is not None:
-        kept = atomic_write(paths.replay_buffer(steps), lambda tmp: model.save_replay_buffer(tmp))
-        # A buffer is as large as the run's memory (100s of MB): keep only the newest.
+    if kept is not None:  # a buffer is as large as the run's memory (100s of MB): keep only the newest
         for old in paths.checkpoints.glob(f"{CHECKPOINT_PREFIX}_replay_buffer_*_steps.pkl"):
             if old != kept:
                 old.unlink(missing_ok=True)
