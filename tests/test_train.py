@@ -389,3 +389,13 @@ def test_without_matplotlib_a_run_trains_and_says_it_draws_no_curve(tmp_path: Pa
     assert (
         "matplotlib is not installed (pip install 'puma-env[plot]'): no learning_curve.png" in capsys.readouterr().out
     )
+
+
+def test_a_training_that_diverges_is_one_line_and_writes_no_nan_model(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "diverged"
+    overrides = set_args(*TINY, "sac.learning_rate=1e6", "sac.ent_coef=1e6", "checkpoint_freq=100000")
+    assert main([str(SMOKE), "--out", str(out), *overrides, "-q"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith("puma-train: error: the training diverged at step ") and "not finite" in err
+    assert not RunPaths(out).model.exists()

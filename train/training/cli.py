@@ -208,8 +208,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"puma-train: interrupted before the training began; nothing was trained in {config.out_dir}",
               file=sys.stderr)  # fmt: skip
         return 130
+    from train.training.sac import TrainingDiverged
+
     try:
         result = trainer.run()
+    except TrainingDiverged as error:
+        print(f"puma-train: error: {error}", file=sys.stderr)
+        return 1
     finally:
         trainer.close()
     state = "interrupted" if result.interrupted else "done"

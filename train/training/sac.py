@@ -183,6 +183,10 @@ def _note_saving(signum: int, frame: Any) -> None:
     print("puma-train: saving the checkpoint and model.zip; the run stops once they are written", file=sys.stderr)
 
 
+class TrainingDiverged(RuntimeError):
+    """The policy's parameters became NaN or infinite while it learned; the message says what was kept."""
+
+
 class Trainer:
     """A prepared ``puma-train`` run; the constructor raises ``ValueError`` before any training."""
 
@@ -324,6 +328,16 @@ class Trainer:
                     )
             except KeyboardInterrupt:
                 interrupted = True
+            except ValueError as error:  # torch refuses a distribution of NaN: the training diverged
+                if all(torch.isfinite(p).all() for p in model.policy.parameters()):
+                    raise
+                latest = latest_checkpoint(paths)
+                kept = f"its last checkpoint is {latest.model}" if latest is not None else "it wrote no checkpoint"
+                raise TrainingDiverged(
+                    f"the training diverged at step {model.num_timesteps}: the policy's parameters are not finite "
+                    f"({' '.join(str(error).split())[:80]}...); no model.zip was written and {kept}; a lower "
+                    "learning rate or entropy coefficient may help"
+                ) from None
             seconds = time.perf_counter() - began
             # Ctrl-C and SIGTERM only print a note while the end of the run saves: a second Ctrl-C
             # waits for the checkpoint instead of losing it.
