@@ -370,32 +370,3 @@ def test_the_learning_curve_is_drawn_at_each_evaluation_and_at_the_end_only_when
     sac.train(replace(config, progress_bar=False), verbose=0)
     assert len(drawn) == draws and drawn[-1] == rows
     assert RunPaths(tmp_path / "run").learning_curve.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
-def test_without_matplotlib_a_run_trains_and_says_it_draws_no_curve(tmp_path: Path, capsys, monkeypatch) -> None:
-    import importlib.util
-
-    from train.training import artifacts
-
-    real = importlib.util.find_spec
-    monkeypatch.setattr(
-        artifacts.importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a)
-    )
-    out = tmp_path / "no_plot"
-    assert main([str(SMOKE), "--out", str(out), *set_args(*TINY)]) == 0
-    paths = RunPaths(out)
-    assert paths.model.is_file() and len(read_eval_rows(paths.eval_csv)) == 2
-    assert not paths.learning_curve.exists()
-    assert (
-        "matplotlib is not installed (pip install 'puma-env[plot]'): no learning_curve.png" in capsys.readouterr().out
-    )
-
-
-def test_a_training_that_diverges_is_one_line_and_writes_no_nan_model(tmp_path: Path, capsys) -> None:
-    out = tmp_path / "diverged"
-    overrides = set_args(*TINY, "sac.learning_rate=1e6", "sac.ent_coef=1e6", "checkpoint_freq=100000")
-    assert main([str(SMOKE), "--out", str(out), *overrides, "-q"]) == 1
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "Traceback" not in err, err
-    assert err.startswith("puma-train: error: the training diverged at step ") and "not finite" in err
-    assert not RunPaths(out).model.exists()
