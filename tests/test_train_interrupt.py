@@ -10,6 +10,7 @@ from __future__ import annotations
 import fcntl
 import os
 import shlex
+import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,7 +19,7 @@ import pytest
 from stable_baselines3 import SAC
 from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
-from train.training.artifacts import EVAL_COLUMNS, RunPaths, check_unlocked, read_eval_rows
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, check_unlocked, latest_checkpoint, read_eval_rows
 from train.training.cli import main
 from train.training.config import load_config
 
@@ -269,7 +270,7 @@ def test_a_run_killed_before_its_first_checkpoint_says_how_to_start_it_again(
 
 
 def test_a_checkpoint_interrupted_while_it_writes_keeps_the_last_whole_one(tmp_path: Path) -> None:
-    from train.training.artifacts import latest_checkpoint, save_checkpoint
+    from train.training.artifacts import save_checkpoint
 
     class Model:  # the part of an SB3 model a checkpoint writes
         num_timesteps, replay_buffer = 20, object()
@@ -294,3 +295,26 @@ def test_a_checkpoint_interrupted_while_it_writes_keeps_the_last_whole_one(tmp_p
         save_checkpoint(model, paths, replay_buffer=True)
     checkpoint = latest_checkpoint(paths)  # the first checkpoint, whole: its model and its buffer
     assert checkpoint is not None and checkpoint.steps == 20 and checkpoint.replay_buffer is not None
+
+
+def test_an_evaluation_that_ctrl_c_cut_short_is_played_when_the_run_resumes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from train.training.callbacks import TrackingEvalCallback
+
+    original = TrackingEvalCallback._log_success_callback
+    sent: list[int] = []
+
+    def during_evaluation(self: TrackingEvalCallback, locals_: dict, globals_: dict) -> None:
+        if self.num_timesteps == 20 and not sent:  # the checkpoint at 20 is saved, its evaluation plays
+            sent.append(1)
+            os.kill(os.getpid(), signal.SIGTERM)  # which a run takes as Ctrl-C
+        original(self, locals_, globals_)
+
+    monkeypatch.setattr(TrackingEvalCallback, "_log_success_callback", during_evaluation)
+    out = tmp_path / "cut"
+    assert main([str(SMOKE), "--out", str(out), *set_args(*TINY), "-q"]) == 130
+    paths = RunPaths(out)
+    assert read_eval_rows(paths.eval_csv) == [] and latest_checkpoint(paths).steps == 20
+    assert main([str(SMOKE), "--out", str(out), "--resume", "-q"]) == 0
+    assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [20, 40]  # as an uninterrupted run's

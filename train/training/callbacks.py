@@ -77,6 +77,15 @@ class TrackingEvalCallback(EvalCallback):
         if returns and self.paths.best_model.is_file():
             self.best_mean_reward = max(returns)
 
+    def _on_training_start(self) -> None:
+        # A resumed run whose checkpoint is at an evaluation step it has no row of was stopped
+        # during that evaluation (the checkpoint is saved first): play it now, as an uninterrupted
+        # run did there, rather than skip it for good.
+        steps = int(self.model.num_timesteps)
+        due = self.eval_freq > 0 and steps > 0 and self.n_calls % self.eval_freq == 0
+        if due and all(row.timesteps != steps for row in read_eval_rows(self.paths.eval_csv)):
+            self._on_step()
+
     def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
         super()._log_success_callback(locals_, globals_)
         info = locals_["info"]
