@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from puma_env.model import load_model
-from puma_env.options import make_trajectory
+from puma_env.options import make_trajectory, resolve_frame_skip
 from train.evaluation.episodes import Run, controller_groups, scenario_runs
 from train.evaluation.scenarios import Scenario
 from train.evaluation.specs import ControllerSpec
@@ -24,7 +24,6 @@ STEP_FLOATS = {
     "reward": 1,
 }  # fmt: skip
 STEP_BYTES = 8 * sum(STEP_FLOATS.values()) + 3
-_DEFAULT_FRAME_SKIP = 10  # PumaTrack-v0's physics steps per control step
 
 
 def episode_steps(scenario: Scenario, spec: ControllerSpec, timestep: float) -> int:
@@ -33,8 +32,8 @@ def episode_steps(scenario: Scenario, spec: ControllerSpec, timestep: float) -> 
     steps of ``timestep`` [s]."""
     kwargs = {**dict(spec.env_overrides), **scenario.env_kwargs}
     duration = float(make_trajectory(kwargs.get("trajectory", "blended_circles")).duration)
-    dt = kwargs.get("control_dt") or (kwargs.get("frame_skip") or _DEFAULT_FRAME_SKIP) * timestep
-    return round(duration / float(dt))
+    skip = resolve_frame_skip(kwargs.get("frame_skip"), kwargs.get("control_dt"), timestep)  # as the env does
+    return round(duration / (skip * timestep))
 
 
 def log_bytes(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario], n_seeds: int) -> int:
