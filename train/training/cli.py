@@ -137,6 +137,11 @@ def config_path(arg: str) -> Path:
     raise ValueError(f"config {arg!r} is neither a file nor a shipped config ({', '.join(shipped_configs())})")
 
 
+def _naming_the_folder(overrides: Sequence[str]) -> list[str]:
+    """The overrides that name a run's folder: all a resume takes from the command's file."""
+    return [o for o in overrides if o.startswith("out_dir=")]
+
+
 def _command_config(args: argparse.Namespace, overrides: Sequence[str], out: str | None, resume: bool) -> TrainConfig:
     """The config a run in ``out`` trains: the command's file with ``overrides``, or with ``resume``
     and a ``config.yaml`` in the folder that run's own (``resumed_config``). The command's file then
@@ -144,7 +149,7 @@ def _command_config(args: argparse.Namespace, overrides: Sequence[str], out: str
     may differ from the file's."""
     path = config_path(args.config)
     if resume:
-        named = load_config(path, [o for o in overrides if o.startswith(("out_dir=", "seed="))], out)
+        named = load_config(path, _naming_the_folder(overrides), out)
         if RunPaths(Path(named.out_dir)).config.is_file():
             return resumed_config(named, overrides)
     return load_config(path, overrides, out)
@@ -174,8 +179,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args.jobs = JOBS if args.jobs is None else args.jobs
     try:
         if args.seeds is not None and args.resume:  # each seed's folder holds its own config.yaml
-            folder = [o for o in args.overrides if o.startswith("out_dir=")]
-            config = load_config(config_path(args.config), folder, args.out)  # names the seeds' folder
+            config = load_config(config_path(args.config), _naming_the_folder(args.overrides), args.out)
         else:
             config = _command_config(args, args.overrides, args.out, args.resume)
         if args.resume and args.seeds is None:
