@@ -134,9 +134,10 @@ def latest_checkpoint(paths: RunPaths) -> Checkpoint | None:
 
 
 def before_first_checkpoint(paths: RunPaths) -> str | None:
-    """What to do with a folder whose run left files (``eval.csv``, ``model.zip``) but no checkpoint,
-    as a kill after an evaluation and before the first checkpoint does; None for any other folder."""
-    if latest_checkpoint(paths) is not None or not (paths.eval_csv.exists() or paths.model.exists()):
+    """What to do with a folder that holds no checkpoint but files of a run (``eval.csv``,
+    ``model.zip``), as a kill after an evaluation and before the first checkpoint leaves; None when
+    it holds neither."""
+    if not (paths.eval_csv.exists() or paths.model.exists()):
         return None
     return (
         f"it ended before its first checkpoint, so there is nothing to continue: remove {str(paths.root)!r} "

@@ -64,6 +64,7 @@ class TrackingEvalCallback(EvalCallback):
         self._episode_variation: list[float] = []
         self._began = time.perf_counter()
         self.drawn: list[EvalRow] | None = None  # the rows of the last learning curve drawn
+        self._rows_before: list[EvalRow] = []  # eval.csv when training (re)started
 
     def _init_callback(self) -> None:
         with warnings.catch_warnings():
@@ -73,9 +74,9 @@ class TrackingEvalCallback(EvalCallback):
         self.n_calls = self.model.num_timesteps // self.model.n_envs
         self._began = time.perf_counter()  # the wall time of eval rows counts from here
         # A resumed run keeps the best return evaluated before it.
-        returns = [row.mean_return for row in read_eval_rows(self.paths.eval_csv)]
-        if returns and self.paths.best_model.is_file():
-            self.best_mean_reward = max(returns)
+        self._rows_before = read_eval_rows(self.paths.eval_csv)
+        if self._rows_before and self.paths.best_model.is_file():
+            self.best_mean_reward = max(row.mean_return for row in self._rows_before)
 
     def _on_training_start(self) -> None:
         # A resumed run whose checkpoint is at an evaluation step it has no row of was stopped
@@ -83,7 +84,7 @@ class TrackingEvalCallback(EvalCallback):
         # run did there, rather than skip it for good.
         steps = int(self.model.num_timesteps)
         due = self.eval_freq > 0 and steps > 0 and self.n_calls % self.eval_freq == 0
-        if due and all(row.timesteps != steps for row in read_eval_rows(self.paths.eval_csv)):
+        if due and all(row.timesteps != steps for row in self._rows_before):
             self._on_step()
 
     def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:

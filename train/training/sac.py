@@ -253,7 +253,7 @@ class Trainer:
                 existing.append(f"checkpoints/{checkpoint.model.name}")
             if existing:
                 held = f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)})"
-                advice = before_first_checkpoint(paths)
+                advice = before_first_checkpoint(paths) if checkpoint is None else None
                 raise ValueError(
                     f"{held}; pass --resume to continue it or --out DIR for a new one"
                     if advice is None
