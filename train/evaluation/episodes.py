@@ -267,6 +267,14 @@ def scenario_runs(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> list[t
     return out
 
 
+def batch_groups(runs: Sequence[Run]) -> dict[tuple[tuple[str, str], ...], list[int]]:
+    """The indices of ``runs`` that step in one batch: those whose shared env arguments agree."""
+    groups: dict[tuple[tuple[str, str], ...], list[int]] = {}
+    for index, run in enumerate(runs):
+        groups.setdefault(run.shared_kwargs(), []).append(index)
+    return groups
+
+
 def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSpec]]:
     """The specs that step in one batch: every analytic and user controller acts on the same env
     (torque mode, the scenario's settings), so they share one; each learned policy has its own."""
@@ -358,9 +366,7 @@ def evaluate(
     set's: its worst path's)."""
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
     runs = scenario_runs(scenarios, seeds)
-    groups: dict[tuple[tuple[str, str], ...], list[int]] = {}
-    for index, (_, _, run) in enumerate(runs):
-        groups.setdefault(run.shared_kwargs(), []).append(index)
+    groups = batch_groups([run for _, _, run in runs])
     played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
     jobs = [
         (group, played_here, models.get(group[0].name))

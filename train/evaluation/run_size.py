@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from puma_env.model import load_model
 from puma_env.options import make_trajectory, resolve_frame_skip
-from train.evaluation.episodes import Run, controller_groups, scenario_runs
+from train.evaluation.episodes import PER_ENV_DEFAULTS, batch_groups, controller_groups, scenario_runs
 from train.evaluation.scenarios import Scenario
 from train.evaluation.specs import ControllerSpec
 
@@ -31,7 +31,7 @@ def episode_steps(scenario: Scenario, spec: ControllerSpec, timestep: float) -> 
     control step (a learned policy's own, from its training config, where it set one) of physics
     steps of ``timestep`` [s]."""
     kwargs = {**dict(spec.env_overrides), **scenario.env_kwargs}
-    duration = float(make_trajectory(kwargs.get("trajectory", "blended_circles")).duration)
+    duration = float(make_trajectory(kwargs.get("trajectory", PER_ENV_DEFAULTS["trajectory"])).duration)
     skip = resolve_frame_skip(kwargs.get("frame_skip"), kwargs.get("control_dt"), timestep)  # as the env does
     return round(duration / (skip * timestep))
 
@@ -41,13 +41,12 @@ def log_bytes(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario], n_
     (a group of controllers, ``controller_groups``, on the runs whose shared env arguments agree, as
     ``evaluate`` plays them) its envs x its longest episode x ``STEP_BYTES``. Each scenario's paths
     are counted once, not once per seed, so a run of a million seeds costs nothing to size."""
-    by_kwargs: dict[tuple[tuple[str, str], ...], list[Run]] = {}
-    for _, _, run in scenario_runs(scenarios, [0]):
-        by_kwargs.setdefault(run.shared_kwargs(), []).append(run)
+    runs_of_a_seed = [run for _, _, run in scenario_runs(scenarios, [0])]
+    batches = [[runs_of_a_seed[i] for i in indices] for indices in batch_groups(runs_of_a_seed).values()]
     timestep = float(load_model().opt.timestep)
     total = 0
     for group in controller_groups(specs):
-        for runs in by_kwargs.values():
+        for runs in batches:
             steps = [
                 episode_steps(run.scenario, group[0], timestep) for run in runs if group[0].plays(run.scenario.name)
             ]
