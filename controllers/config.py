@@ -72,9 +72,9 @@ class OSCConfig:
         kp: stiffness per task axis (x, y, alpha) [1/s^2] (an acceleration per unit error).
         kv: damping per task axis [1/s].
         friction_compensation: add the nominal viscous + smoothed Coulomb friction torque.
-        singularity_damping: eigenvalue floor eps of the task-space inverse inertia J M^-1 J^T
+        singularity_damping: eigenvalue threshold eps of the task-space inverse inertia J M^-1 J^T
             [1/kg; 1/(kg m^2) on the alpha axis, SI numbers compared as they are]. Eigenvalues >= eps
-            are inverted exactly; below, sigma is replaced by sigma / eps^2 (damping
+            are inverted exactly; below, 1 / sigma is replaced by sigma / eps^2 (damping
             lambda^2 = eps^2 - sigma^2), which is continuous at eps and bounds the task inertia by
             1/eps. Along C4 the smallest eigenvalue is 2.5e-3, so the default 1e-4 never damps the
             lab's tasks.

@@ -195,6 +195,7 @@ class MPCController(ObserverOSC):
         if self._tip is not None:  # a tracker's measurement: the prediction starts at the real tip
             x, v = self._tip
         tau = np.empty_like(q)
+        osc: np.ndarray | None = None  # the OSC's torque of the whole batch, once an env needs it
         for env in range(len(t)):
             planned = self._plan(env, float(t[env]), x[env], v[env], b[env], c[env])
             self._fallback[env] = planned is None
@@ -208,9 +209,9 @@ class MPCController(ObserverOSC):
                 tau[env] = b[env] @ self.plans[env, step] + c[env]
             else:
                 self._plan_step[env] = -1
-                one = slice(env, env + 1)
-                osc = self._osc_torque(q[one], dq[one], tuple(d[one] for d in desired), mass[one], bias[one])  # type: ignore[arg-type]
-                tau[env] = osc[0] - disturbance[env]
+                if osc is None:  # on the whole batch: per-env gains and a tracker's tips are rows of it
+                    osc = self._osc_torque(q, dq, desired, mass, bias)
+                tau[env] = osc[env] - disturbance[env]
         return tau
 
     def _commanded(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> None:

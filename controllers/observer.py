@@ -18,9 +18,10 @@ step: the momentum balance of the last step gives the mean disturbance over it,
 (trapezoidal in beta, exact in the held torque), and the estimate follows y with a first-order
 (``order = 1``: r_k = r_{k-1} + g (y_k - r_{k-1}), g = 1 - exp(-K_O dt), the exact sampled
 low-pass) or a second-order filter (``order = 2``: the estimate and its rate, a double pole at
--K_O, no lag on a ramp). y_k is the mean over the last step while the torque is held over the
-next one: ``lookahead`` [s] extrapolates the estimate by its rate (second order only; one step,
-0.01 s, spans the two).
+exp(-K_O dt), the sampled -K_O, no lag on a ramp; the gains 1 - z^2 and (1 - z)^2 / dt,
+z = exp(-K_O dt), place it there at any K_O). y_k is the mean over the last step while the
+torque is held over the next one: ``lookahead`` [s] extrapolates the estimate by its rate (second
+order only; one step, 0.01 s, spans the two).
 
 The control law is the OSC's with the estimate cancelled, tau = tau_osc - r. The observer's model
 is the controller's own: with ``friction_compensation`` the nominal friction f is in both, so the
@@ -83,11 +84,13 @@ class MomentumObserver:
             estimate, rate = self.estimate[step], self.rate[step]
             if self.order == 1:
                 estimate = estimate + (1.0 - np.exp(-self.gain * h)) * (mean - estimate)
-            else:  # a double pole at -K_O on (estimate, rate), sampled by forward Euler
+            else:  # a double pole at z = exp(-K_O h) on (estimate, rate), placed exactly
+                # (forward Euler's gains 2 K_O h and K_O^2 h leave the unit circle above K_O h = 0.83)
+                z = np.exp(-self.gain * h)
                 predicted = estimate + rate * h
                 innovation = mean - predicted
-                estimate = predicted + 2.0 * self.gain * h * innovation
-                rate = rate + self.gain**2 * h * innovation
+                estimate = predicted + (1.0 - z**2) * innovation
+                rate = rate + (1.0 - z) ** 2 / h * innovation
             self.estimate[step], self.rate[step] = estimate, rate
         self._time = np.where(np.isnan(self._time) | step, t, self._time)
         self._momentum[:] = momentum

@@ -148,6 +148,27 @@ def test_the_iteration_cap_falls_back_without_nan_and_puma_eval_counts_it():
     assert ctrl.fallback_count.tolist() == [3]
 
 
+def test_the_osc_fallback_of_one_env_uses_that_envs_gains_and_tip():
+    """Every solve capped at one iteration falls back to the OSC: env 1 of a batch with its own gains
+    and a tracker's tip gets the torque it gets alone."""
+    capped = dataclasses.replace(SHIPPED, solver="osqp", max_iterations=1, tolerance=1e-12)
+    paths = [Fixed(POSE), Fixed((POSE[0] + 0.02, POSE[1] - 0.01, POSE[2]))]
+    kp, kv = [[2500.0, 1500.0, 400.0], [100.0, 100.0, 100.0]], [[100.0, 100.0, 40.0], [20.0, 20.0, 20.0]]
+    q = np.array([kinematics.inverse(np.array(path.pose)) + 1e-3 for path in paths])
+    dq = np.array([[0.01, -0.02, 0.03], [-0.02, 0.01, 0.0]])
+    tip = kinematics.forward(q) + np.array([[0.0, 0.0, 0.0], [0.003, -0.002, 0.0]])
+    batch = MPCController(capped)
+    batch.reset(paths)
+    batch.set_env_gains(kp, kv)
+    together = batch(0.0, q, dq, tip_pose=tip, tip_velocity=np.zeros((2, 3)))
+    assert batch.fallback.tolist() == [True, True]
+    for env, path in enumerate(paths):
+        alone = MPCController(dataclasses.replace(capped, kp=kp[env], kv=kv[env]))
+        alone.reset(path)
+        torque = alone(0.0, q[env], dq[env], tip_pose=tip[env], tip_velocity=np.zeros(3))
+        np.testing.assert_allclose(together[env], torque, rtol=1e-9, atol=1e-9)
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [

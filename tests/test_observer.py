@@ -79,6 +79,23 @@ def test_second_order_estimate_follows_a_ramp_without_lag():
     assert lag > 0.5 * np.abs(a).max() / gain  # of the order of a / K for the first order
 
 
+@pytest.mark.parametrize("gain", [30.0, 100.0, 300.0])
+def test_second_order_estimate_has_a_double_pole_at_exp_minus_k_dt(gain):
+    """A constant disturbance d from the first step: the estimate's error e_k = d - r_k of a double
+    pole z = exp(-K dt) obeys e_(k+2) - 2 z e_(k+1) + z^2 e_k = 0, and decays, at any gain K."""
+    d, dt = np.array([[3.0, -1.5, 0.25]]), 0.01
+    z = math.exp(-gain * dt)
+    observer = MomentumObserver(1, gain, 2)
+    errors = []
+    for k in range(60):
+        estimate = observer.update(np.array([k * dt]), d * k * dt, np.zeros((1, 3)))
+        observer.record(np.zeros((1, 3)))
+        errors.append(d - estimate)
+    e = np.array(errors)
+    np.testing.assert_allclose(e[2:] - 2 * z * e[1:-1] + z**2 * e[:-2], 0.0, atol=1e-12)
+    assert np.abs(e[-1]).max() < 1e-6 * np.abs(d).max()
+
+
 def test_observer_checks_its_arguments():
     with pytest.raises(ValueError, match=re.escape("gain must be a finite number > 0 [1/s], got 0.0")):
         MomentumObserver(1, 0.0)

@@ -17,7 +17,7 @@ warm_start: true                         # from the last plan shifted by one ste
 kp: [2500.0, 1500.0, 400.0]    # [1/s^2] per task axis (fallback OSC)
 kv: [100.0, 100.0, 40.0]       # [1/s] (fallback OSC)
 friction_compensation: true    # nominal viscous + Coulomb, in the torque map and the observer's model
-singularity_damping: 1.0e-4    # [1/kg] eigenvalue floor of J M^-1 J^T
+singularity_damping: 1.0e-4    # [1/kg] eigenvalue threshold of J M^-1 J^T (exact inverse above, damped below)
 friction_smoothing: 0.01       # [rad/s] coulomb * tanh(dq / eps)
 observer_gain: 100.0           # [1/s] K_O
 observer_order: 1
