@@ -242,6 +242,21 @@ def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
     assert info["position_error"] < 0.01  # the OSC tracks, so the comparison covers real torques
 
 
+def test_a_residual_base_believes_the_robot_model_the_env_is_told() -> None:
+    """With ``robot_model: pumasim`` the base the policy trains on is the one puma-eval scores it on."""
+    import controllers
+    from train.training.sac import EnvFactory
+
+    env = EnvFactory(EnvConfig(action_mode="residual", residual_controller="osc", robot_model="pumasim"))()
+    reference = controllers.make_controller("osc", model="pumasim")
+    _, info = env.reset(seed=3)
+    reference.reset(env.unwrapped.trajectory)
+    for _ in range(5):
+        expected = reference(info["time"], info["q"], info["dq"])
+        _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+        np.testing.assert_array_equal(info["torque"], expected)
+
+
 @pytest.mark.parametrize("zero_mean", [True, False])
 def test_zero_initial_mean_starts_the_policy_at_action_zero(tmp_path: Path, zero_mean: bool) -> None:
     from train.training.sac import Trainer

@@ -115,7 +115,7 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
     if env.action_mode == "residual":
         from controllers import make_controller
 
-        kwargs["residual_controller"] = make_controller(env.residual_controller)
+        kwargs["residual_controller"] = make_controller(env.residual_controller, model=env.robot_model)
     return kwargs
 
 
