@@ -14,9 +14,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from puma_env.core import env_suffix
 from puma_env.trajectories.base import Space, Trajectory
-from puma_env.validation import check_number
+from puma_env.validation import check_number, env_suffix
 
 
 @runtime_checkable

@@ -11,10 +11,9 @@ import numpy as np
 
 from controllers.base import Space, Trajectory, check_trajectory, clip_torques, raise_non_finite
 from controllers.nominal import NominalModel
-from puma_env.core import env_suffix
 from puma_env.trajectories.base import Samples
 from puma_env.trajectories.tabulated import TabulatedTrajectory
-from puma_env.validation import check_real_array
+from puma_env.validation import check_real_array, env_suffix
 
 
 def _key(trajectory: Trajectory) -> Hashable:

@@ -30,7 +30,7 @@ from puma_env.rewards import REWARD_TERMS, reward_terms
 from puma_env.sensing import Sensing
 from puma_env.trajectories.sampler import PathSampler
 from puma_env.trajectories.tabulated import TabulatedTrajectory
-from puma_env.validation import check_real_array
+from puma_env.validation import check_actions, env_suffix
 
 Info = dict[str, np.ndarray]
 
@@ -46,26 +46,6 @@ class EpisodePlan:
     times: np.ndarray  # (K + 2,) the control instants [s], as the physics clock reaches them
     max_steps: int
     duration: float  # s
-
-
-def env_suffix(i: int, single: bool) -> str:
-    """`` (env i)`` for an error message of a batch face; nothing for the single env, which has no
-    env index."""
-    return "" if single else f" (env {i})"
-
-
-def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarray:
-    """The (N, 3) float64 action batch; ValueError naming the first bad env and its value. With
-    ``single`` (the single env's face, which has no env index) ``actions`` is its one action, (3,)."""
-    name, shape = ("action", (3,)) if single else ("actions", (num_envs, 3))
-    a = check_real_array(name, actions)
-    if a.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got shape {a.shape}")
-    a = a.reshape(num_envs, 3)
-    if not np.isfinite(a).all():
-        i = int(np.argmin(np.isfinite(a).all(axis=1)))
-        raise ValueError(f"action must be finite, got {a[i].tolist()}{env_suffix(i, single)}")
-    return a
 
 
 class TrackingCore:
@@ -177,6 +157,8 @@ class TrackingCore:
         zeros = np.zeros((k, 3))
         no_flags = np.zeros((k, 3), dtype=bool)
         obs, info, _ = self._observe(ids, zeros, zeros.copy(), no_flags, np.zeros(k, np.int64), np.ones(k, bool))
+        for name in REWARD_TERMS:  # no step taken, no reward earned
+            info[name][:] = 0.0
         info["termination_reason"] = np.full(k, None, dtype=object)
         self._remember(ids, obs, info)
         return obs, info
@@ -279,7 +261,7 @@ class TrackingCore:
             obs[unstable] = self._last_obs[unstable]
             reward[unstable] = 0.0
             for key, value in self._last_info.items():
-                if key not in ("torque", "saturated", "termination_reason"):
+                if key not in ("torque", "saturated", "termination_reason", *REWARD_TERMS):
                     info[key][unstable] = value[unstable]
         reason = np.full(n, None, dtype=object)
         reason[off_track] = "position_error"
@@ -290,6 +272,10 @@ class TrackingCore:
             terminated[still], truncated[still] = self._last_flags[0][still], self._last_flags[1][still]
             for key, value in self._last_info.items():
                 info[key][still] = value[still]
+        unearned = restarting | unstable | still  # reward 0 there, and so each of its terms
+        if unearned.any():
+            for name in REWARD_TERMS:
+                info[name][unearned] = 0.0
         self._last_obs, self._last_info = obs, info  # the faces hand out copies
         self._last_flags = (terminated.copy(), truncated.copy())
         return obs, reward, terminated, truncated, info

@@ -129,6 +129,8 @@ class PumaTrackEnv(gym.Env):
     | reward_smoothness | -smoothness sum((a - a_prev)²) | 1.0 |
 
     The terms are in ``info``. Each step the reward lies in ``RewardWeights().bounds`` ([-12.003, 2]).
+    Where nothing is earned, at a reset and on the step an episode ends as unstable, the reward
+    and each term are 0 (and on a vector env's autoreset step).
 
     ## Sensors
 

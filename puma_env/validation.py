@@ -87,3 +87,23 @@ def check_real_array(name: str, value: Any) -> np.ndarray:
     if array.dtype.kind not in "biuf":
         raise ValueError(f"{name} must be real numbers, got {value!r}")
     return array.astype(np.float64, copy=False)
+
+
+def env_suffix(i: int, single: bool) -> str:
+    """`` (env i)`` for an error message of a batch face; nothing for the single env, which has no
+    env index."""
+    return "" if single else f" (env {i})"
+
+
+def check_actions(actions: Any, num_envs: int, single: bool = False) -> np.ndarray:
+    """The (N, 3) float64 action batch; ValueError naming the first bad env and its value. With
+    ``single`` (the single env's face, which has no env index) ``actions`` is its one action, (3,)."""
+    name, shape = ("action", (3,)) if single else ("actions", (num_envs, 3))
+    a = check_real_array(name, actions)
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got shape {a.shape}")
+    a = a.reshape(num_envs, 3)
+    if not np.isfinite(a).all():
+        i = int(np.argmin(np.isfinite(a).all(axis=1)))
+        raise ValueError(f"action must be finite, got {a[i].tolist()}{env_suffix(i, single)}")
+    return a

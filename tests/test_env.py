@@ -116,8 +116,8 @@ def test_bad_action_raises_and_changes_nothing(action, message):
 
 def test_a_step_checks_its_action_once(monkeypatch):
     # Before: the single env checked the action's type and shape, and the core checked them again.
-    import puma_env.core
     import puma_env.env
+    import puma_env.validation
     from puma_env.validation import check_real_array
 
     checked = []
@@ -126,7 +126,7 @@ def test_a_step_checks_its_action_once(monkeypatch):
         checked.append(name)
         return check_real_array(name, value)
 
-    monkeypatch.setattr(puma_env.core, "check_real_array", counted)
+    monkeypatch.setattr(puma_env.validation, "check_real_array", counted)
     monkeypatch.setattr(puma_env.env, "check_real_array", counted, raising=False)  # wherever it is called
     env = make()
     env.reset(seed=0)

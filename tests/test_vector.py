@@ -189,6 +189,27 @@ def test_unstable_env_terminates_alone(tmp_path, monkeypatch):
     assert not terminated.any() and info["time"][1] == 0.0 and np.isfinite(obs).all()
 
 
+@pytest.mark.parametrize("mode", ["next_step", "disabled"])
+def test_the_reward_is_the_sum_of_its_terms_at_reset_unstable_autoreset_and_frozen_steps(tmp_path, monkeypatch, mode):
+    """Where no reward is earned (a reset, an unstable step, the autoreset step, an env held frozen)
+    the reward is 0 and so is each of its terms in ``info``."""
+    from puma_env.rewards import REWARD_TERMS
+
+    def assert_sums(reward, info):
+        np.testing.assert_allclose(reward, sum(info[name] for name in REWARD_TERMS), rtol=0, atol=1e-12)
+
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
+    vec = make_vec(3, autoreset_mode=mode)
+    _, info = vec.reset(seed=0)
+    assert_sums(np.zeros(3), info)
+    vec.step(np.zeros((3, 3), np.float32))
+    vec.core.plants.qvel[1] = 1e300
+    for _ in range(2):  # env 1: unstable, then its autoreset (next_step) or frozen (disabled)
+        _, reward, _, _, info = vec.step(np.zeros((3, 3), np.float32))
+        assert reward[1] == 0.0 and reward[0] != 0.0
+        assert_sums(reward, info)
+
+
 def test_gymnasium_vector_checks():
     from gymnasium.utils.env_checker import data_equivalence
     from gymnasium.wrappers.vector import RecordEpisodeStatistics
