@@ -111,6 +111,10 @@ class CheckedRenderer:
     context becomes ``RenderingUnavailable`` naming the backend, and the next call tries again."""
 
     def __init__(self, model: Any, data: Any, camera_name: str, width: int, height: int) -> None:
+        # The XML's offscreen buffer is 640 x 480: grow it to the frame (never shrink it), as
+        # Gymnasium's MuJoCo envs do, or a larger frame is drawn only in its lower-left corner.
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         self._args = (model, data)
         self._camera = {"camera_name": camera_name, "width": width, "height": height}
         self._renderer: Any = None

@@ -84,6 +84,21 @@ def test_a_rendering_env_copies_and_its_copy_renders_the_same_frame():
     env.close()
 
 
+@pytest.mark.needs_egl
+@pytest.mark.parametrize(
+    "make", [PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=1, **kw)], ids=["single", "vector"]
+)
+def test_a_frame_larger_than_the_xmls_offscreen_buffer_is_drawn_whole(make):
+    # The XML's offscreen buffer is 640 x 480; before, a 1280 x 960 frame drew only its lower-left
+    # quarter and left the rest black. The buffer grows to the frame, as Gymnasium's MuJoCo envs do.
+    env = make(render_mode="rgb_array", width=1280, height=960)
+    env.reset(seed=0)
+    frame = np.asarray(env.render()).reshape(960, 1280, 3)
+    env.close()
+    black = (frame == 0).all(axis=-1)
+    assert black.mean() < 0.05 and not black[:480].all(axis=1).any()  # no black band at the top
+
+
 @pytest.mark.parametrize("seed", [1.5, True, "7", np.float64(3.0)])
 def test_a_vector_seed_that_is_neither_an_int_nor_a_list_is_refused(seed):
     # Before: TypeError, 'float' object is not iterable (and the same for a bool).
