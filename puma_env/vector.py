@@ -14,13 +14,16 @@ observation with reward 0 and both flags False.
 Gymnasium's ``_key`` mask (all True in ``NEXT_STEP`` mode: every env reports every key every step;
 False for the envs that ``autoreset_mode="disabled"`` holds frozen).
 
-Arguments: ``num_envs``, ``autoreset_mode`` (``NEXT_STEP``, the default, or ``DISABLED``) and those
-of ``PumaTrackEnv``, with these extensions: ``trajectory``, ``plant``, ``payload``,
-``friction_scale`` and ``torque_noise_scale`` each take one value for every env or a list of
-``num_envs`` values (env i gets the i-th, ``puma_env.plants``), and ``residual_controller`` must
-work over the batch (``ctrl.reset(trajectories, env_ids)``, ``ctrl(t, q, dq)`` on (N,) and (N, 3)
-arrays). ``render_mode="rgb_array"``: ``render()`` returns one frame per env (the arm on its own
-plant and its target, as env i's single env draws them; the single env also draws a fixed path).
+Arguments: ``num_envs``, ``autoreset_mode`` (``NEXT_STEP``, the default, or ``DISABLED``),
+``max_episode_steps`` (None, the default: an episode is its path's duration; K: it is truncated
+after K steps at most, as ``gym.make(..., max_episode_steps=K)``'s ``TimeLimit`` truncates a single
+env, and ``gym.make_vec`` passes it here) and those of ``PumaTrackEnv``, with these extensions:
+``trajectory``, ``plant``, ``payload``, ``friction_scale`` and ``torque_noise_scale`` each take one
+value for every env or a list of ``num_envs`` values (env i gets the i-th, ``puma_env.plants``),
+and ``residual_controller`` must work over the batch (``ctrl.reset(trajectories, env_ids)``,
+``ctrl(t, q, dq)`` on (N,) and (N, 3) arrays). ``render_mode="rgb_array"``: ``render()`` returns
+one frame per env (the arm on its own plant and its target, as env i's single env draws them; the
+single env also draws a fixed path).
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_fra
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathSampler
+from puma_env.validation import check_whole
 
 
 def batched_info(info: Mapping[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
@@ -127,6 +131,7 @@ class PumaTrackVectorEnv(VectorEnv):
         sensors: Sensors = "encoders",
         robot_model: RobotModelName = "seed",
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        max_episode_steps: int | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
@@ -136,6 +141,9 @@ class PumaTrackVectorEnv(VectorEnv):
         self._size = render_size(width, height)
         self.num_envs = n = int(num_envs)
         self.autoreset_mode = _autoreset_mode(autoreset_mode)
+        self.max_episode_steps = (
+            None if max_episode_steps is None else check_whole("max_episode_steps", max_episode_steps, minimum=1)
+        )
         self.options = EnvOptions(
             observation_noise_scale=observation_noise_scale,
             reward_weights=reward_weights,  # type: ignore[arg-type]  (validated and converted)
@@ -218,6 +226,8 @@ class PumaTrackVectorEnv(VectorEnv):
         else:
             obs, reward, terminated, truncated, info = self.core.step(actions, frozen=self._autoreset)
             reported = ~self._autoreset
+        if self.max_episode_steps is not None:  # gym.make_vec's time limit, as TimeLimit's on a single env
+            truncated |= (self.core.steps >= self.max_episode_steps) & ~terminated
         self._autoreset = terminated | truncated
         return obs.copy(), reward, terminated, truncated, batched_info(info, reported)
 

@@ -270,11 +270,24 @@ def test_a_reset_option_it_does_not_know_is_refused_not_ignored():
         vec.reset(seed=0, options={"env_ids": [1]})
 
 
+def test_make_vec_max_episode_steps_truncates_as_timelimit_does_on_sync_envs():
+    # Before: TypeError, an unexpected keyword argument 'max_episode_steps' (make_vec passes it on).
+    native = gym.make_vec(puma_env.ENV_ID, num_envs=2, max_episode_steps=7)
+    sync = gym.make_vec(puma_env.ENV_ID, num_envs=2, vectorization_mode="sync", max_episode_steps=7)
+    native.reset(seed=0), sync.reset(seed=0)
+    for step in range(16):
+        a, b = native.step(np.zeros((2, 3))), sync.step(np.zeros((2, 3)))
+        np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-12)
+        assert a[3].tolist() == b[3].tolist() == [step in (6, 14)] * 2
+    with pytest.raises(ValueError, match=exactly("max_episode_steps must be a whole number >= 1, got 0")):
+        make_vec(2, max_episode_steps=0)
+
+
 def test_vector_env_takes_the_single_env_arguments():
     single = list(inspect.signature(PumaTrackEnv.__init__).parameters.items())[1:]
     vector = list(inspect.signature(PumaTrackVectorEnv.__init__).parameters.items())[2:]
-    assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector[:-1]]
-    assert vector[-1][0] == "autoreset_mode"  # the vector env's own argument
+    assert [(k, p.default) for k, p in single] == [(k, p.default) for k, p in vector[:-2]]
+    assert [k for k, _ in vector[-2:]] == ["autoreset_mode", "max_episode_steps"]  # the vector env's own
     with pytest.raises(ValueError, match=exactly("num_envs must be a whole number >= 1, got 0")):
         make_vec(0)
     with pytest.raises(
