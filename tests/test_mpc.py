@@ -328,3 +328,54 @@ def test_an_earlier_time_starts_the_env_afresh():
     ctrl(0.01, q + 1e-3, np.zeros(3))
     again = ctrl(0.0, q, np.zeros(3))
     np.testing.assert_allclose(again, first, rtol=1e-6, atol=1e-6)
+
+
+def _documented_cost(config, u, x0, v0, samples, b, c, last):
+    """The MPC module doc's cost, with the double integrator stepped one h at a time (not S_x)."""
+    h, horizon = config.step, config.horizon
+    p_d, v_d, a_d = samples
+    wp, wv, wa, wr = (
+        np.array(w)
+        for w in (config.position_weight, config.velocity_weight, config.acceleration_weight, config.torque_rate_weight)
+    )
+    x, v, cost = x0.copy(), v0.copy(), 0.0
+    previous = last
+    for k in range(horizon):
+        a = u[k]
+        cost += np.sum(wa * (a - a_d[k]) ** 2)
+        tau = b @ a + c
+        if previous is not None:
+            cost += np.sum(wr * (tau - previous) ** 2)
+        previous = tau
+        x, v = x + h * v + 0.5 * h * h * a, v + h * a
+        cost += np.sum(wp * (p_d[k + 1] - x) ** 2) + np.sum(wv * (v_d[k + 1] - v) ** 2)
+    return cost
+
+
+def test_the_mpc_qp_is_the_documented_cost_with_and_without_a_last_torque():
+    """1/2 u'Pu + g'u differs from the documented cost / 2 by a constant: compare differences
+    between random plans, on a moving path, on the first call (no tau_-1) and a later one."""
+    from controllers import make_controller
+    from puma_env.trajectories import preset
+
+    ctrl = make_controller("mpc")
+    path = preset("blended_circles")
+    ctrl.reset(path)
+    config, horizon = ctrl.config, ctrl.config.horizon
+    rng = np.random.default_rng(0)
+    t = 3.0
+    q = kinematics.inverse(path.sample(t)[0]) + rng.normal(0, 1e-3, 3)
+    x, jac = kinematics.forward(q), kinematics.jacobian(q)
+    v = jac @ rng.normal(0, 0.05, 3)
+    b, c = rng.normal(size=(3, 3)) * 10, rng.normal(size=3) * 5
+    samples = path.sample(t + config.step * np.arange(horizon + 1))
+    for last in (None, rng.normal(size=3) * 5):
+        if last is None:
+            ctrl._has_last[0] = False
+        else:
+            ctrl._has_last[0], ctrl._last_torque[0] = True, last
+        p, g, *_ = ctrl.problem(0, t, x, v, b, c)
+        u1, u2 = rng.normal(size=(2, horizon, 3))
+        qp = [0.5 * u.ravel() @ p @ u.ravel() + g @ u.ravel() for u in (u1, u2)]
+        cost = [_documented_cost(config, u, x, v, samples, b, c, last) for u in (u1, u2)]
+        np.testing.assert_allclose(qp[0] - qp[1], 0.5 * (cost[0] - cost[1]), rtol=1e-9)

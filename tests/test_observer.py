@@ -242,3 +242,44 @@ def test_the_variant_table_names_the_shipped_controllers():
     assert (
         first_try.observer_gain == 30.0 and not first_try.friction_compensation and first_try.kv == (20.0, 100.0, 40.0)
     )
+
+
+def test_first_order_observer_is_exact_for_a_linear_beta():
+    """No disturbance, tau = 0, beta(t) = b t and p = int beta dt = b t^2 / 2: the trapezoid over a
+    step is exact, so the estimate stays zero (a rectangle rule would read -b h / 2)."""
+    b = np.array([[4.0, -2.0, 1.0]])
+    dt = 0.01
+    observer = MomentumObserver(1, 30.0)
+    for k in range(20):
+        t = k * dt
+        estimate = observer.update(np.array([t]), 0.5 * b * t * t, b * t)
+        observer.record(np.zeros((1, 3)))
+        np.testing.assert_allclose(estimate, 0.0, atol=1e-12)
+
+
+def test_second_order_step_response_is_the_double_poles():
+    """A disturbance step d: the estimate follows d (1 - e^-Kt + K t e^-Kt), the step response of
+    (2 K s + K^2) / (s + K)^2 (a double pole at -K_O); at K h = 0.003 Euler is 6e-3 d off it."""
+    gain, dt = 30.0, 1e-4
+    observer = MomentumObserver(1, gain, 2)
+    d = np.array([[1.0, 2.0, -1.0]])
+    worst = 0.0
+    for k in range(2000):
+        t = k * dt
+        estimate = observer.update(np.array([t]), d * t, np.zeros((1, 3)))
+        observer.record(np.zeros((1, 3)))
+        if k:
+            s = gain * (t - dt)
+            worst = max(worst, np.abs(estimate - d * (1 - math.exp(-s) + s * math.exp(-s))).max())
+    assert worst < 0.06  # 10x the 6e-3 Euler error; a 3 K (1.5 K) first gain is 0.14 (0.09) off
+
+
+def test_a_one_step_lookahead_returns_the_ramps_mean_over_the_next_step():
+    """d(t) = a t: the second-order estimate is the last step's mean a (t - h/2); extrapolated by
+    h it is the mean over the step the torque is held for, a (t + h/2)."""
+    a, gain, dt = np.array([[2.0, -1.0, 0.5]]), 30.0, 0.01
+    observer = MomentumObserver(1, gain, 2, lookahead=dt)
+    for k in range(300):
+        t = k * dt
+        returned = observer.update(np.array([t]), 0.5 * a * t**2, np.zeros((1, 3)))
+    np.testing.assert_allclose(returned, a * (t + dt / 2), rtol=0, atol=1e-9)

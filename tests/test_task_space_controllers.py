@@ -144,3 +144,35 @@ def test_jacobian_transpose_law_and_loop(circles):
     osc_errors, _, _ = closed_loop(OperationalSpaceController(), circles, 2.0, q0, frame_skip=1)
     # No inertia model and no feedforward: a spring-damper dragged along the path.
     assert 10 * rms(osc_errors) < rms(jt_errors) < 0.05
+
+
+def test_osc_wraps_the_tool_angle_error_across_pi():
+    """Tool pointing down, alpha = -pi + 0.01, target alpha_d = pi - 0.01: the error is -0.02 rad
+    (wrapped), not 2 pi - 0.02."""
+    pose = np.array([0.6, 0.35, -math.pi + 0.01])
+    q = kinematics.inverse(pose)
+    target = Fixed((0.6, 0.35, math.pi - 0.01))
+    ctrl = OperationalSpaceController()
+    ctrl.reset(target)
+    tau = ctrl(0.0, q, np.zeros(3))
+    expected = osc_reference(0.0, q, np.zeros(3), target)
+    assert np.all(np.abs(expected) < torque_limits())
+    np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=5e-9)
+
+
+def test_damped_task_inertia_below_the_floor_has_eigenvalues_sigma_over_floor_squared():
+    """Independent of damped_inverse: Lambda's eigenvalues are sigma / max(sigma^2, floor^2) of
+    A = J M^-1 J^T; a zero eigenvalue of A (a singular J) gets no task inertia at all."""
+    rng = np.random.default_rng(8)
+    floor = 1e-4
+    spectra = np.array([(0.3, 0.2, 0.999 * floor), (0.2, 1e-6, 0.0)])
+    v, w = (np.linalg.qr(rng.normal(size=(2, 3, 3)))[0] for _ in range(2))
+    g = rng.normal(size=(2, 3, 3))
+    mass = g @ g.swapaxes(-1, -2) + np.eye(3)
+    chol = np.linalg.cholesky(mass)
+    jac = v @ (np.sqrt(spectra)[:, :, None] * w.swapaxes(-1, -2)) @ chol.swapaxes(-1, -2)
+    lam = damped_task_inertia(jac, mass, floor)
+    expected = np.sort(spectra / np.maximum(spectra**2, floor**2), axis=1)
+    np.testing.assert_allclose(np.linalg.eigvalsh(lam), expected, rtol=1e-6, atol=1e-6)
+    # The singular direction of row 1 (the eigenvector of A with eigenvalue 0) gets no force.
+    np.testing.assert_allclose(lam[1] @ v[1][:, 2], 0.0, atol=1e-6)

@@ -10,6 +10,7 @@ import pytest
 from messages import GYMNASIUM_CHECKER_WARNINGS, exactly, recorded_warnings
 
 import puma_env
+from puma_env import kinematics
 from puma_env.env import OBS_SIZE, PREVIOUS_ACTION_OBS_SIZE, PumaTrackEnv
 from puma_env.model import load_model
 from puma_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
@@ -241,3 +242,35 @@ def test_shipped_test_set_has_at_least_20_feasible_paths():
     paths = load_path_set(TEST_SET)
     assert len(paths) >= 20
     assert {p["type"] for p in paths} == set(PATH_KINDS)
+
+
+def test_the_envs_tool_angle_error_is_wrapped():
+    """A tool angle a turn away is the same pose: alpha = -pi + 0.01 against alpha_d = pi - 0.01
+    is an error of 0.02 rad, not 2 pi - 0.02."""
+    from puma_env.model import default_link_lengths
+    from puma_env.observation import track
+
+    pose = np.array([0.6, 0.35, -math.pi + 0.01])
+    q = kinematics.inverse(pose)[None]
+    desired = np.zeros((1, 9))
+    desired[0, :3] = (0.6, 0.35, math.pi - 0.01)
+    tracking = track(q, np.zeros((1, 3)), desired, default_link_lengths())
+    np.testing.assert_allclose(tracking.pose_error[0], (0.0, 0.0, 0.02), atol=1e-9)
+    np.testing.assert_allclose(tracking.orientation_error, [0.02], atol=1e-9)
+
+
+def test_the_envs_position_error_is_the_tips_distance_from_the_path():
+    """info's errors from q and the path, not from the env's own x and x_desired."""
+    from puma_env.env import PumaTrackEnv
+
+    env = PumaTrackEnv(trajectory="circle")
+    env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        _, _, _, _, info = env.step(rng.uniform(-0.3, 0.3, 3))
+        tip = kinematics.forward(info["q"])
+        desired = env.trajectory.sample(info["time"])[0]
+        assert info["position_error"] == pytest.approx(math.hypot(*(tip - desired)[:2]), rel=1e-9, abs=1e-12)
+        alpha = (tip[2] - desired[2] + math.pi) % (2 * math.pi) - math.pi
+        assert info["orientation_error"] == pytest.approx(abs(alpha), rel=1e-9, abs=1e-12)
+    assert info["position_error"] > 1e-3  # the random torques moved the tip off the path

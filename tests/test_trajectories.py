@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -287,6 +288,10 @@ def test_polyline_presets_stop_at_corners_within_limits(name):
     assert speed.max() <= 0.2 + 1e-9 and accel.max() <= 0.5 + 1e-9
     assert max(speed.max() / 0.2, accel.max() / 0.5) > 0.99  # some segment uses a limit
     np.testing.assert_array_equal(p[:, 2], 0.0)
+    for start, end in itertools.pairwise(starts):  # each segment as fast as its limits allow
+        _, dp, ddp = path.sample(np.linspace(start, end, 4001))
+        used = max(np.linalg.norm(dp[:, :2], axis=1).max() / 0.2, np.linalg.norm(ddp[:, :2], axis=1).max() / 0.5)
+        assert used > 1.0 - 1e-4, (start, end, used)
 
 
 def test_line_goes_back_and_forth():
