@@ -60,11 +60,11 @@ from puma_env.validation import check_whole
 
 
 def batched_info(info: Mapping[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
-    """Copies of the core's info with Gymnasium's ``_key`` masks (one shared mask: the envs
-    reported)."""
+    """Copies of the core's info with Gymnasium's ``_key`` masks (the envs reported), each its own
+    array, as ``SyncVectorEnv`` makes them: none is the caller's ``reset_mask`` or another key's."""
     out: dict[str, Any] = {key: value.copy() for key, value in info.items()}
     for key in info:
-        out[f"_{key}"] = mask
+        out[f"_{key}"] = np.array(mask, dtype=bool)
     return out
 
 

@@ -200,8 +200,7 @@ def test_the_reward_is_the_sum_of_its_terms_at_reset_unstable_autoreset_and_froz
 
     monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     vec = make_vec(3, autoreset_mode=mode)
-    _, info = vec.reset(seed=0)
-    assert_sums(np.zeros(3), info)
+    assert_sums(np.zeros(3), vec.reset(seed=0)[1])
     vec.step(np.zeros((3, 3), np.float32))
     vec.core.plants.qvel[1] = 1e300
     for _ in range(2):  # env 1: unstable, then its autoreset (next_step) or frozen (disabled)
@@ -241,9 +240,10 @@ def test_reset_mask_resets_only_the_masked_envs():
     vec.reset(seed=0)
     for _ in range(5):
         obs, *_ = vec.step(np.zeros((3, 3), np.float32))
-    new_obs, info = vec.reset(seed=[None, 7, None], options={"reset_mask": np.array([False, True, False])})
+    new_obs, info = vec.reset(seed=[None, 7, None], options={"reset_mask": (mask := np.array([False, True, False]))})
     np.testing.assert_array_equal(new_obs[[0, 2]], obs[[0, 2]])
     assert info["time"][1] == 0.0 and info["_time"].tolist() == [False, True, False]
+    assert not any(np.shares_memory(info["_time"], other) for other in (info["_q"], mask))  # own arrays
     np.testing.assert_allclose(new_obs[1], gym.make(puma_env.ENV_ID).reset(seed=7)[0], rtol=0, atol=1e-12)
 
 
