@@ -37,3 +37,25 @@ def test_a_training_that_diverges_is_one_line_and_writes_no_nan_model(tmp_path: 
     assert err.count("\n") == 1 and "Traceback" not in err, err
     assert err.startswith("puma-train: error: the training diverged at step ") and "not finite" in err
     assert not RunPaths(out).model.exists()
+
+
+def test_without_the_rl_extra_a_training_is_refused_in_one_line(tmp_path: Path, capsys, monkeypatch) -> None:
+    # Before: a traceback ending in ModuleNotFoundError: No module named 'torch'.
+    import importlib.util
+
+    import pytest
+
+    from train.training import cli
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(cli.importlib.util, "find_spec", lambda name, *a: None if name == "torch" else real(name, *a))
+    assert main([str(SMOKE), "--check"]) == 0  # the config is checked without torch
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_code:
+        main([str(SMOKE), "--out", str(tmp_path / "run")])
+    assert exit_code.value.code == 2 and not (tmp_path / "run").exists()
+    assert capsys.readouterr().err == (
+        "puma-train: error: training needs torch, not installed: pip install torch==2.13.0 && "
+        "pip install 'puma-env[rl]' (the rl extra)\n"
+    )
+

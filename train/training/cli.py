@@ -18,6 +18,7 @@ only names the folder (its ``out_dir``, unless ``--out`` is given).
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import shlex
 import sys
 from collections.abc import Sequence
@@ -30,6 +31,7 @@ from train.help_format import WrappedRawFormatter
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 
+RL_INSTALL = "pip install torch==2.13.0 && pip install 'puma-env[rl]' (the rl extra)"
 _OUTPUT_FOLDER = (
     "output folder: config.yaml (resolved config), model.zip (the model at the end, also after Ctrl-C), "
     "eval.csv (a row per evaluation; columns: {columns}), learning_curve.png, best/best_model.zip "
@@ -190,6 +192,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.check:
         print("---\n".join(dump_config(c) for c in checked), end="")
         return 0
+    missing = [name for name in ("torch", "stable_baselines3") if importlib.util.find_spec(name) is None]
+    if missing:  # the config is checked without them (--check); the training needs them
+        _fail(ValueError(f"training needs {' and '.join(missing)}, not installed: {RL_INSTALL}"))
     if args.seeds is not None:
         from train.training.seeds import check_seed_folders, run_seeds, seed_runs
 
