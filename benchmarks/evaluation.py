@@ -53,14 +53,15 @@ def run_seconds(args: Sequence[str]) -> float:
 def ceiling_seconds(args: Sequence[str]) -> float:
     """The physics of ``puma-eval ARGS`` alone (see the module doc) [s]."""
     from puma_env.batch import PlantBatch
-    from train.evaluation.cli import _names, build_parser, select_controllers, select_scenarios
+    from train.evaluation.cli import build_parser
     from train.evaluation.episodes import batch_env, scenario_runs
+    from train.evaluation.selection import names_of, select_controllers, select_scenarios
     from train.evaluation.specs import discover_policies, sb3_available
 
     shipped, _ = discover_policies()
     parsed = build_parser(shipped).parse_args(list(args))  # puma-eval's own reading of its arguments
-    specs = select_controllers(_names(parsed.controllers), shipped, [], sb3_available())[0]
-    runs = [run for _, _, run in scenario_runs(select_scenarios(_names(parsed.scenarios)), [0])]
+    specs = select_controllers(names_of(parsed.controllers), shipped, [], sb3_available())[0]
+    runs = [run for _, _, run in scenario_runs(select_scenarios(names_of(parsed.scenarios)), [0])]
     total = 0.0
     for spec in specs:
         venv = batch_env(spec, runs)

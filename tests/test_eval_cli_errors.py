@@ -319,3 +319,33 @@ def test_a_run_whose_logs_do_not_fit_in_memory_is_one_line_before_anything_runs(
         "available: use fewer seeds, scenarios or controllers\n"
     )
     assert run_size.size_problem([ControllerSpec("osc")], [SCENARIOS["circle"]], 10**8, None) is None  # not known
+
+
+def test_a_learned_policy_named_without_sb3_is_one_line_and_the_default_run_skips_it_saying_so():
+    # Before: a named policy was skipped, and alone it left only "no controller left to run".
+    from train.evaluation.selection import select_controllers
+    from train.evaluation.specs import discover_policies
+
+    shipped, _ = discover_policies()
+    message = (
+        "the learned policies sac_torque need stable_baselines3, which is not installed (pip install 'puma-env[rl]')"
+    )
+    with pytest.raises(UsageError, match=re.escape(message)):
+        select_controllers(["osc", "sac_torque"], shipped, [], has_sb3=False)
+    chosen, notes = select_controllers(None, shipped, [], has_sb3=False)
+    assert [s.kind for s in chosen] == ["analytic"] * 7 and len(shipped) == 4
+    assert notes == [
+        "stable_baselines3 is not installed (pip install 'puma-env[rl]'): skipping the learned policies "
+        + ", ".join(s.name for s in shipped)
+    ]
+
+
+def test_a_run_of_the_default_controllers_on_a_trajectory_says_which_it_leaves_out(tmp_path, capsys, monkeypatch):
+    # Before: the MPC (and the tracker's policy) left a --trajectory run without a word.
+    monkeypatch.setattr(evaluate, "evaluate", lambda *args, **kwargs: (_ for _ in ()).throw(KeyboardInterrupt))
+    code, out, _ = run(
+        ["--trajectory", "square", "--no-figures", "--no-progress", "--out", str(tmp_path / "o")], capsys
+    )
+    assert code == 130
+    assert "left out: mpc (plays only nominal, circle unless named: --controllers mpc ...)\n" in out
+    assert "left out: ppo_torque_tracker (plays only pumasim, pumasim_tracker unless named" in out

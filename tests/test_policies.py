@@ -76,8 +76,8 @@ def test_shipped_policy_runs_every_test_set_path_with_finite_outputs(name):
 
 
 def test_the_default_run_plays_the_tracker_policy_only_on_the_course_simulator():
-    from train.evaluation.cli import on_robot_models, playing, select_controllers
     from train.evaluation.scenarios import DEFAULT_SCENARIOS, get_scenarios
+    from train.evaluation.selection import on_robot_models, playing, select_controllers
 
     shipped, _ = controller_specs.discover_policies()
     default, _ = select_controllers(None, shipped, [], has_sb3=True)

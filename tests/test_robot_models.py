@@ -89,8 +89,8 @@ def test_an_unknown_model_is_named():
 
 
 def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones():
-    from train.evaluation.cli import on_robot_models, select_controllers
     from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.selection import on_robot_models, select_controllers
     from train.evaluation.specs import BASELINES, ControllerSpec, UsageError
 
     specs = [ControllerSpec(name) for name in BASELINES] + [ControllerSpec("sac_torque", "sac")]
@@ -107,9 +107,9 @@ def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones
 
 def test_a_learned_policy_on_a_robot_model_sees_its_tip_through_that_model():
     from puma_env.model import link_lengths, load_model
-    from train.evaluation.cli import select_controllers
     from train.evaluation.episodes import Run, batch_env
     from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.selection import select_controllers
     from train.evaluation.specs import discover_policies
 
     shipped, _ = discover_policies()

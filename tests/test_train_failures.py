@@ -58,4 +58,3 @@ def test_without_the_rl_extra_a_training_is_refused_in_one_line(tmp_path: Path, 
         "puma-train: error: training needs torch, not installed: pip install torch==2.13.0 && "
         "pip install 'puma-env[rl]' (the rl extra)\n"
     )
-

@@ -7,8 +7,9 @@ prints a summary (one line per controller, ``train.evaluation.summary``) and wri
 scorecard.json / .csv / .md and the lab's figures to a fresh folder
 ``runs/eval-YYYYmmdd-HHMMSS``. ``puma-eval --help`` lists the names.
 
-This module is the command line only. The parts, by concern: ``train.evaluation.specs``
-(controllers by name, learned policies and their configs), ``train.evaluation.user_controllers``
+This module is the command line only. The parts, by concern: ``train.evaluation.selection``
+(which controllers and scenarios a run plays), ``train.evaluation.specs`` (controllers by name,
+learned policies and their configs), ``train.evaluation.user_controllers``
 (``MODULE:ATTR``), ``train.evaluation.episodes`` (one batch per controller),
 ``train.evaluation.figure_runs`` (the runs behind the seed's figures), ``train.evaluation.video``
 (``--video``), ``train.evaluation.scenarios`` and ``train.evaluation.scorecard`` (what is run, how it
@@ -19,14 +20,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import difflib
 import importlib.util
 import os
 import sys
 import textwrap
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import replace
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from puma_env.validation import whole_rule
@@ -36,26 +35,29 @@ from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
 from train.evaluation.progress import Progress
 from train.evaluation.run_folder import output_folder, video_target
-from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIO_NAMES, SCENARIOS, Scenario
+from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIOS
 from train.evaluation.scorecard import to_json, write_scorecard
+from train.evaluation.selection import (
+    left_out_line,
+    names_of,
+    on_robot_models,
+    playing,
+    select_controllers,
+    select_scenarios,
+)
 from train.evaluation.specs import (
     BASELINES,
     DEFAULT_RUN_SCENARIOS,
-    MODEL_SEPARATOR,
     POLICIES_DIR,
-    SHIPPED_POLICIES,
     ControllerSpec,
     UsageError,
     discover_policies,
     load_sac,
     model_archive,
-    model_spec,
-    policy_name,
     sac_spec,
     sb3_available,
 )
 from train.evaluation.summary import WIDTH, format_summary
-from train.evaluation.user_controllers import is_user_controller, user_spec
 from train.evaluation.video import check_video_path, video_scenario, write_video
 from train.help_format import WrappedRawFormatter
 
@@ -167,104 +169,6 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     return parser
 
 
-def _names(values: Sequence[str] | None) -> list[str] | None:
-    if values is None:
-        return None
-    return [n.strip() for v in values for n in v.split(",") if n.strip()]
-
-
-def _hinted(unknown: Sequence[str], known: Iterable[str], other: Iterable[str], flag: str) -> str:
-    """The unknown names, each with the known name it is closest to (a typo), or, when it names the
-    other kind of thing, the flag that takes it."""
-    kind, known, other = flag.removeprefix("--").removesuffix("s"), list(known), list(other)
-
-    def hint(name: str) -> str:
-        if name in other:
-            return f"{name} (a {kind}: {flag} {name})"
-        close = difflib.get_close_matches(name, known, n=1) or difflib.get_close_matches(name.lower(), known, n=1)
-        return f"{name} (did you mean {close[0]}?)" if close else name
-
-    return ", ".join(hint(name) for name in unknown)
-
-
-def select_controllers(
-    names: Sequence[str] | None, shipped: Sequence[ControllerSpec], extra: Sequence[ControllerSpec], has_sb3: bool
-) -> tuple[list[ControllerSpec], list[str]]:
-    """The controller specs to run and notes to print (skipped learned policies)."""
-    available = {n: ControllerSpec(n) for n in BASELINES}
-    for spec in [*shipped, *extra]:
-        if spec.name in available and available[spec.name].path != spec.path:
-            first = available[spec.name].path or "a built-in controller"
-            rename = "a learned policy is named after its model's folder: give one a folder of another name"
-            if spec.path is not None and policy_name(spec.path) != spec.path.parent.name:  # RUN.best, RUN.sac_N_steps
-                rename = (
-                    "a run's best model and checkpoints are named after the run's folder: "
-                    "give one run a folder of another name"
-                )
-            raise UsageError(f"two controllers are named {spec.name!r} ({first}, {spec.path}); {rename}")
-        available[spec.name] = spec
-    if names is None:  # the default run: some controllers only on some scenarios
-        only = {n: s for n, s in DEFAULT_RUN_SCENARIOS.items() if n in available}
-        chosen = [replace(s, only_scenarios=only[s.name]) if s.name in only else s for s in available.values()]
-    else:
-        for name in names:
-            if is_user_controller(name) and name not in available:
-                available[name] = user_spec(name)
-            elif MODEL_SEPARATOR in name and name not in available:
-                available[name] = model_spec(name, available)
-        if not names:
-            raise UsageError("--controllers names no controller")
-        unknown = [n for n in names if n not in available]
-        if unknown:
-            listed = _hinted(unknown, available, SCENARIOS, "--scenarios")
-            raise UsageError(f"unknown controller(s) {listed}; valid: {', '.join(available)}")
-        chosen = [available[n] for n in dict.fromkeys(names)]
-        for spec in extra:  # --sac models are always run, each once
-            if spec not in chosen:
-                chosen.append(spec)
-    notes = []
-    if not has_sb3 and any(s.kind == "sac" for s in chosen):
-        skipped = ", ".join(s.name for s in chosen if s.kind == "sac")
-        notes.append(
-            f"stable_baselines3 is not installed (pip install 'puma-env[rl]'): skipping the learned policies {skipped}"
-        )
-        chosen = [s for s in chosen if s.kind != "sac"]
-    return chosen, notes
-
-
-def playing(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:
-    """The specs that play at least one of ``scenarios`` (``ControllerSpec.only_scenarios``)."""
-    return [s for s in specs if any(s.plays(scenario.name) for scenario in scenarios)]
-
-
-def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:
-    """The baselines of ``specs`` again on every robot model the scenarios name (``NAME@MODEL``),
-    after the last baseline: what a run of the default controllers adds."""
-    models = dict.fromkeys(model for scenario in scenarios for model in scenario.robot_models)
-    added = [
-        ControllerSpec(f"{s.name}{MODEL_SEPARATOR}{m}", only_scenarios=s.only_scenarios)
-        for m in models
-        for s in specs
-        if s.name in BASELINES
-    ]
-    last = max((k for k, s in enumerate(specs) if s.name in BASELINES), default=-1)
-    return [*specs[: last + 1], *added, *specs[last + 1 :]]
-
-
-def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
-    if names is None:
-        return [SCENARIOS[n] for n in DEFAULT_SCENARIOS]
-    if not names:
-        raise UsageError("--scenarios names no scenario")
-    if "all" in names:  # every scenario, whatever else is named
-        return list(SCENARIOS.values())
-    unknown = [n for n in names if n not in SCENARIOS]
-    if unknown:
-        listed = _hinted(unknown, SCENARIO_NAMES, [*BASELINES, *SHIPPED_POLICIES], "--controllers")
-        raise UsageError(f"unknown scenario(s) {listed}; valid: {', '.join(SCENARIO_NAMES)}, all")
-    return [SCENARIOS[n] for n in dict.fromkeys(names)]
-
-
 def policy_lines(spec: ControllerSpec) -> list[str]:
     """The line naming a learned policy, its path on a line of its own when the line would pass the
     summary's WIDTH (a path is there to be copied, so it is never cut)."""
@@ -305,12 +209,14 @@ def _main(argv: Sequence[str] | None) -> int:
     say: Callable[[str], None] = (lambda m: print(m, file=sys.stderr)) if args.json else print
     try:
         extra = [sac_spec(model_archive(p)) for p in args.sac]
-        specs, notes = select_controllers(_names(args.controllers), shipped, extra, sb3_available())
+        specs, notes = select_controllers(names_of(args.controllers), shipped, extra, sb3_available())
         plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
-        named = [] if args.trajectory and args.scenarios is None else select_scenarios(_names(args.scenarios))
+        named = [] if args.trajectory and args.scenarios is None else select_scenarios(names_of(args.scenarios))
         scenarios = compose(named, args.trajectory, plant)
         if args.controllers is None:
-            specs = playing(on_robot_models(specs, scenarios), scenarios)
+            every = on_robot_models(specs, scenarios)
+            specs = playing(every, scenarios)
+            notes += [left_out_line(s) for s in every if s not in specs]
         seeds: Sequence[int]
         if args.n_seeds is not None:
             if args.n_seeds < 1:
