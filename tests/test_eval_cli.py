@@ -14,7 +14,6 @@ from train.evaluation import cli as evaluate
 from train.evaluation import video as video_module
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import SCENARIOS
-from train.evaluation.summary import format_summary
 
 QUICK = ["--scenarios", "circle", "--no-progress"]
 WRAPPER = """
@@ -131,73 +130,6 @@ def test_a_controller_that_breaks_the_protocol_is_one_line(user_module, capsys, 
     assert code == 2
     assert err == f"puma-eval: error: {message}\n"
     assert not (user_module / "out" / "scorecard.json").exists()
-
-
-def test_the_summary_fits_100_columns_and_names_the_scorecard():
-    rows = [
-        {"controller": name, "scenario": scenario, "seed": 0, "rms_position_error_mm": rms,
-         "max_position_error_mm": 3 * rms, "saturated_fraction": 0.01, "terminated": False}
-        for name, rms in (("a_controller_with_a_very_long_name_indeed", 2.0), ("osc", 0.5))
-        for scenario in ("nominal", "circle")
-    ]  # fmt: skip
-    rows.append({**rows[-1], "scenario": "unseen_paths", "worst_max_position_error_mm": 9.0, "paths": 24,
-                 "terminated_paths": 2, "terminated": True})  # fmt: skip
-    text = format_summary(rows, "/a/folder/scorecard.md")
-    lines = text.splitlines()
-    assert max(len(line) for line in lines) <= 100
-    assert lines[2].split()[:2] == ["1", "osc"] and lines[3].split()[1].endswith("…")  # best first, cut
-    assert lines[2].split()[-1] == "2/26" and "9.00" in lines[2]  # 2 of 2 + 24 episodes; the worst path's max
-    assert lines[-3] == "ranked by mean RMS over 3 scenario(s), seed(s) 0"
-    assert lines[-2] == "  a_controller_with_a_very_long_name_indeed over 2 of them only: circle, nominal"
-    assert lines[-1] == "full scorecard: /a/folder/scorecard.md"
-    assert "only" not in format_summary([row for row in rows if row["scenario"] != "unseen_paths"])
-
-
-def _summary_rows(names: list[str], scenario: str) -> list[dict]:
-    return [
-        {"controller": name, "scenario": scenario, "seed": 0, "rms_position_error_mm": 1.0 + i,
-         "max_position_error_mm": 2.0, "saturated_fraction": 0.0, "terminated": False}
-        for i, name in enumerate(names)
-    ]  # fmt: skip
-
-
-def test_the_summary_gives_a_long_name_the_room_the_other_column_leaves():
-    # A model-named controller and a long scenario name, each whole where the other column has room.
-    lines = format_summary(_summary_rows(["jacobian_transpose@pumasim", "osc"], "pumasim")).splitlines()
-    assert lines[2].split()[1] == "jacobian_transpose@pumasim" and "  pumasim  " in lines[2]
-    lines = format_summary(_summary_rows(["osc_observer", "osc"], "pumasim_tracker")).splitlines()
-    assert lines[2].split()[4] == "pumasim_tracker"
-    both = format_summary(_summary_rows(["osc_observer@pumasim", "jacobian_transpose@pumasim"], "pumasim_tracker"))
-    lines = both.splitlines()  # too narrow for both: the one name is cut, not the scenario of every row
-    assert [line.split()[1] for line in lines[2:4]] == ["osc_observer@pumasim", "jacobian_transpose@pu…"]
-    assert lines[2].split()[4] == lines[3].split()[4] == "pumasim_tracker"
-    wide = format_summary(_summary_rows(["a" * 30, "b" * 20], "c" * 30)).splitlines()
-    assert max(map(len, wide)) <= 100
-    assert wide[2].split()[1] == "a" * 25 + "…" and wide[2].split()[4] == "c" * 10 + "…"  # both cut
-
-
-def test_the_summary_of_no_records_is_its_header():
-    # Before: the column widths took max() of an unpacked empty list, a TypeError for no rows.
-    lines = format_summary([], "/a/scorecard.md").splitlines()
-    assert lines[0].split()[:3] == ["#", "controller", "mean"] and max(map(len, lines)) <= 100
-    assert lines[2:] == ["ranked by mean RMS over 0 scenario(s), seed(s) ", "full scorecard: /a/scorecard.md"]
-
-
-def test_the_summary_gives_a_long_scenario_the_room_short_names_leave():
-    # Before: every split cut the scenario, so the tie went to the widest name column (26) for names
-    # of 12: the scenario was cut to 11 columns (figure_eig…) with 14 blank ones beside the names.
-    rows = _summary_rows(["osc", "osc_observer"], "figure_eight_slow_and_wide_variant")
-    lines = format_summary(rows).splitlines()
-    assert lines[0].startswith(" #  controller     mean RMS")  # the names' column as wide as osc_observer
-    assert [line.split()[4] for line in lines[2:4]] == ["figure_eight_slow_and_wi…"] * 2
-    assert max(map(len, lines)) <= 100
-
-
-def test_the_summary_cuts_a_model_file_keeping_the_controller_and_the_files_name():
-    names = ["osc_observer@docs/results/identified/model.yaml", "osc@docs/results/identified/model.yaml"]
-    lines = format_summary(_summary_rows(names, "pumasim")).splitlines()
-    assert [line.split()[1] for line in lines[2:4]] == ["osc_observer@…/model.yaml", "osc@…identified/model.yaml"]
-    assert max(map(len, lines)) <= 100
 
 
 def test_a_restricted_run_draws_only_its_comparison(tmp_path, capsys):
@@ -356,7 +288,8 @@ def test_the_documented_example_controller_is_scored(tmp_path, capsys):
     assert code == 0
     row = records(out)["my_controller:ComputedTorquePD"]
     assert row["steps"] == 500 and not row["terminated"] and 0.0 < row["rms_position_error_mm"] < 20.0
-    assert " my_controller:ComputedTor… " in stdout  # cut to the summary's column; whole in the scorecard
+    # Cut in the middle to the summary's column, keeping the class; whole under the table and in the scorecard.
+    assert " my_contr…:ComputedTorquePD " in stdout and "\n 1  my_controller:ComputedTorquePD\n" in stdout
 
 
 def test_a_shipped_policy_is_described_without_the_machines_path():

@@ -10,10 +10,12 @@ Per controller, over every scenario and seed it played (the scorecard's records)
 | saturated | the share of steps with a joint at its torque limit, mean over its scenarios [%] |
 | ended early | episodes that terminated before the path's end, out of all it played |
 
-Controllers are ranked by mean RMS; a controller that played only some of the run's scenarios
-(the MPC of the default run) is ranked by its mean over those, and a line under the table names
-them. The full table (every scenario, every metric) is in the run
-folder's ``scorecard.md`` (and ``.json``, ``.csv``).
+Controllers are ranked by mean RMS. A controller that played only some of the run's scenarios
+(the MPC of the default run) is ranked after those that played them all, by its mean over its
+own, with a ``*`` by its rank and a line under the table naming its scenarios. A name too long
+for its column is cut in the middle, keeping its end (``:ATTR``, ``@MODEL``), and is given whole
+under the table. The full table (every scenario, every metric) is in the run folder's
+``scorecard.md`` (and ``.json``, ``.csv``).
 """
 
 from __future__ import annotations
@@ -77,12 +79,20 @@ def summarize_controllers(records: Sequence[Mapping[str, Any]]) -> list[Controll
                 episodes=episodes,
             )
         )
-    return sorted(out, key=lambda s: s.mean_rms_mm)
+    played_all = max((s.scenarios for s in out), default=0)
+    return sorted(out, key=lambda s: (s.scenarios < played_all, s.mean_rms_mm))
 
 
 def _fit(text: str, width: int) -> str:
-    """``text`` cut to ``width`` with an ellipsis; the scorecard has it whole."""
-    return text if len(text) <= width else text[: width - 1] + "…"
+    """``text`` cut to ``width`` in the middle, with an ellipsis: its end is what tells two long
+    names apart (``file.py:TaskPD`` and ``file.py:TaskPD2``, a scenario's plant tag), so it keeps
+    the part from its last ``:`` or ``@`` whole where that leaves 4 characters before it."""
+    if len(text) <= width:
+        return text
+    end = text[max(text.rfind(":"), text.rfind("@")) :] if max(text.rfind(":"), text.rfind("@")) > 0 else ""
+    if not end or len(end) > width - 5:
+        end = text[-((width - 1) // 2) :] if width > 2 else ""
+    return text[: width - 1 - len(end)] + "…" + end
 
 
 def _fit_name(name: str, width: int) -> str:
@@ -127,9 +137,11 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     )
     units = f"{'':>2}  {'':<{name_width}}  {'[mm]':>9}  {'[mm]':>9}  {'':<{scenario_width}}  {'[mm]':>9}  {'[%]':>9}"
     lines = [head, units.rstrip()]
+    played_all = max((r.scenarios for r in rows), default=0)
     for rank, r in enumerate(rows, 1):
+        mark = "*" if r.scenarios < played_all else " "
         lines.append(
-            f"{rank:>2}  {_fit_name(r.controller, name_width):<{name_width}}  {r.mean_rms_mm:>9.3f}"
+            f"{rank:>2}{mark} {_fit_name(r.controller, name_width):<{name_width}}  {r.mean_rms_mm:>9.3f}"
             f"  {r.worst_rms_mm:>9.3f}  {_fit(r.worst_scenario, scenario_width):<{scenario_width}}"
             f"  {r.worst_max_mm:>9.2f}  {100 * r.saturated_fraction:>9.1f}  {f'{r.ended_early}/{r.episodes}':>11}"
         )
@@ -141,7 +153,10 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     for r in rows:
         if r.scenarios < len(scenarios):  # its mean is over fewer scenarios than the others'
             played = sorted({rec["scenario"] for rec in records if rec["controller"] == r.controller})
-            lines.append(_fit(f"  {r.controller} over {r.scenarios} of them only: {', '.join(played)}", WIDTH))
+            lines.append(_fit(f"  * {r.controller} over {r.scenarios} of them only: {', '.join(played)}", WIDTH))
+    cut = [(rank, r.controller) for rank, r in enumerate(rows, 1) if len(r.controller) > name_width]
+    if cut:  # whole, to be told apart and copied (a name longer than a line keeps its own line)
+        lines += ["names cut above, whole:", *(f"{rank:>2}  {name}" for rank, name in cut)]
     if scorecard is not None:
         where = f"full scorecard: {scorecard}"
         # A path too long for one line gets a line of its own, whole: it is there to be copied.

@@ -1,0 +1,87 @@
+"""puma-eval's terminal summary: one line per controller, best first, within 100 columns."""
+
+from __future__ import annotations
+
+from train.evaluation.summary import format_summary
+
+
+def test_the_summary_fits_100_columns_and_names_the_scorecard():
+    rows = [
+        {"controller": name, "scenario": scenario, "seed": 0, "rms_position_error_mm": rms,
+         "max_position_error_mm": 3 * rms, "saturated_fraction": 0.01, "terminated": False}
+        for name, rms in (("a_controller_with_a_very_long_name_indeed", 2.0), ("osc", 0.5))
+        for scenario in ("nominal", "circle")
+    ]  # fmt: skip
+    rows.append({**rows[-1], "scenario": "unseen_paths", "worst_max_position_error_mm": 9.0, "paths": 24,
+                 "terminated_paths": 2, "terminated": True})  # fmt: skip
+    text = format_summary(rows, "/a/folder/scorecard.md")
+    lines = text.splitlines()
+    assert max(len(line) for line in lines) <= 100
+    assert lines[2].split()[:2] == ["1", "osc"]  # best first
+    assert lines[3].split()[:2] == ["2*", "a_controller_…_name_indeed"]  # played fewer: *; cut in the middle
+    assert lines[2].split()[-1] == "2/26" and "9.00" in lines[2]  # 2 of 2 + 24 episodes; the worst path's max
+    assert lines[-5:] == [
+        "ranked by mean RMS over 3 scenario(s), seed(s) 0",
+        "  * a_controller_with_a_very_long_name_indeed over 2 of them only: circle, nominal",
+        "names cut above, whole:",
+        " 2  a_controller_with_a_very_long_name_indeed",
+        "full scorecard: /a/folder/scorecard.md",
+    ]
+    assert "only" not in format_summary([row for row in rows if row["scenario"] != "unseen_paths"])
+
+
+def _summary_rows(names: list[str], scenario: str) -> list[dict]:
+    return [
+        {"controller": name, "scenario": scenario, "seed": 0, "rms_position_error_mm": 1.0 + i,
+         "max_position_error_mm": 2.0, "saturated_fraction": 0.0, "terminated": False}
+        for i, name in enumerate(names)
+    ]  # fmt: skip
+
+
+def test_the_summary_gives_a_long_name_the_room_the_other_column_leaves():
+    # A model-named controller and a long scenario name, each whole where the other column has room.
+    lines = format_summary(_summary_rows(["jacobian_transpose@pumasim", "osc"], "pumasim")).splitlines()
+    assert lines[2].split()[1] == "jacobian_transpose@pumasim" and "  pumasim  " in lines[2]
+    lines = format_summary(_summary_rows(["osc_observer", "osc"], "pumasim_tracker")).splitlines()
+    assert lines[2].split()[4] == "pumasim_tracker"
+    both = format_summary(_summary_rows(["osc_observer@pumasim", "jacobian_transpose@pumasim"], "pumasim_tracker"))
+    lines = both.splitlines()  # too narrow for both: the one name is cut, not the scenario of every row
+    assert [line.split()[1] for line in lines[2:4]] == ["osc_observer@pumasim", "jacobian_tran…@pumasim"]
+    assert lines[2].split()[4] == lines[3].split()[4] == "pumasim_tracker"
+    wide = format_summary(_summary_rows(["a" * 30, "b" * 20], "c" * 30)).splitlines()
+    assert max(map(len, wide)) <= 100
+    assert wide[2].split()[1] == "a" * 13 + "…" + "a" * 12 and wide[2].split()[4] == "c" * 5 + "…" + "c" * 5
+
+
+def test_the_summary_of_no_records_is_its_header():
+    # Before: the column widths took max() of an unpacked empty list, a TypeError for no rows.
+    lines = format_summary([], "/a/scorecard.md").splitlines()
+    assert lines[0].split()[:3] == ["#", "controller", "mean"] and max(map(len, lines)) <= 100
+    assert lines[2:] == ["ranked by mean RMS over 0 scenario(s), seed(s) ", "full scorecard: /a/scorecard.md"]
+
+
+def test_the_summary_gives_a_long_scenario_the_room_short_names_leave():
+    # Before: every split cut the scenario, so the tie went to the widest name column (26) for names
+    # of 12: the scenario was cut to 11 columns (figure_eig…) with 14 blank ones beside the names.
+    rows = _summary_rows(["osc", "osc_observer"], "figure_eight_slow_and_wide_variant")
+    lines = format_summary(rows).splitlines()
+    assert lines[0].startswith(" #  controller     mean RMS")  # the names' column as wide as osc_observer
+    assert [line.split()[4] for line in lines[2:4]] == ["figure_eight…wide_variant"] * 2
+    assert max(map(len, lines)) <= 100
+
+
+def test_the_summary_cuts_a_model_file_keeping_the_controller_and_the_files_name():
+    names = ["osc_observer@docs/results/identified/model.yaml", "osc@docs/results/identified/model.yaml"]
+    lines = format_summary(_summary_rows(names, "pumasim")).splitlines()
+    assert [line.split()[1] for line in lines[2:4]] == ["osc_observer@…/model.yaml", "osc@…identified/model.yaml"]
+    assert max(map(len, lines)) <= 100
+
+
+def test_two_long_names_that_differ_at_their_end_stay_apart_and_are_given_whole():
+    # Before: both read my_experimental_controlle… (cut at the end).
+    names = ["my_experimental_controllers.py:TaskPD", "my_experimental_controllers.py:TaskPD2"]
+    lines = format_summary(_summary_rows(names, "configs/trajectories/word.yaml+0.5kg")).splitlines()
+    shown = [line.split()[1] for line in lines[2:4]]
+    assert shown[0] != shown[1] and [name.split(":")[-1] for name in shown] == ["TaskPD", "TaskPD2"]
+    assert lines[-3:] == ["names cut above, whole:", f" 1  {names[0]}", f" 2  {names[1]}"]
+    assert max(map(len, lines)) <= 100
