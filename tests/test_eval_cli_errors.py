@@ -349,3 +349,17 @@ def test_a_run_of_the_default_controllers_on_a_trajectory_says_which_it_leaves_o
     assert code == 130
     assert "left out: mpc (plays only nominal, circle unless named: --controllers mpc ...)\n" in out
     assert "left out: ppo_torque_tracker (plays only pumasim, pumasim_tracker unless named" in out
+
+
+def test_a_controllers_py_hidden_by_the_installed_package_says_to_name_the_file(tmp_path, monkeypatch):
+    # Before: "controllers has no attribute 'TaskPD'", not saying which controllers was imported.
+    from train.evaluation.user_controllers import load_factory
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "controllers.py").write_text("class TaskPD:\n    pass\n")
+    import controllers
+
+    hint = f"(the controllers imported is {controllers.__file__}, not ./controllers.py: name the file, "
+    with pytest.raises(UsageError, match=re.escape(f"controllers has no attribute 'TaskPD' {hint}")):
+        load_factory("controllers:TaskPD")
+    assert load_factory("./controllers.py:TaskPD").__name__ == "TaskPD"

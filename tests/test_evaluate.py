@@ -179,7 +179,8 @@ def test_path_set_row_is_the_mean_and_the_worst_path():
     assert record["worst_path"] == 1 and record["paths"] == 3
     assert record["terminated"] and record["terminated_paths"] == 1
     line = to_markdown([record]).splitlines()[2]
-    assert line.startswith("| osc | unseen_paths | 1 | 2.000 |") and line.endswith("| 1/1 | 4.000 |")
+    # terminated: 1 of its 3 paths' episodes, as the summary counts them (it read 1/1, one seed)
+    assert line.startswith("| osc | unseen_paths | 1 | 2.000 |") and line.endswith("| 1/3 | 4.000 |")
 
 
 def test_scenarios_are_frozen_env_configs():

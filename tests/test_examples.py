@@ -172,22 +172,23 @@ def _run(command: str, cwd: Path) -> str:
 
 def _check_puma_eval(argv: list[str]) -> None:
     from train.evaluation import cli
-    from train.evaluation.specs import discover_policies
+    from train.evaluation.selection import names_of, select_controllers, select_scenarios
+    from train.evaluation.specs import BASELINES, discover_policies
 
     shipped, _ = discover_policies()
     args = cli.build_parser(shipped).parse_args(argv)
-    names = cli._names(args.controllers)
+    names = names_of(args.controllers)
     builtin = [n for n in names or [] if ":" not in n and "@" not in n]
-    cli.select_controllers(builtin or None, shipped, [], True)
+    select_controllers(builtin or None, shipped, [], True)
     for name in names or []:
         if "@" in name:  # a baseline on a model: a built-in one, or a file an earlier line writes
             base, model = name.split("@")
-            assert base in cli.BASELINES and (model in ("seed", "pumasim") or model.endswith(".yaml")), name
+            assert base in BASELINES and (model in ("seed", "pumasim") or model.endswith(".yaml")), name
     for name in names or []:
         if ":" in name:
             assert (ROOT / name.split(":")[0]).is_file(), name
     if args.scenarios is not None:
-        cli.select_scenarios(cli._names(args.scenarios))
+        select_scenarios(names_of(args.scenarios))
     for path in args.trajectory:
         assert (ROOT / path).is_file() or "/" not in path, path
 

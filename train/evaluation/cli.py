@@ -154,7 +154,11 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         metavar="STD",
         help="Gaussian torque noise, std as a fraction of each joint's limit (the torque_noise scenario: 0.02)",
     )
-    parser.add_argument("--json", action="store_true", help="print the scorecard as JSON on stdout (only JSON)")
+    parser.add_argument(
+        "--json",
+        action="store_true",
+        help="print the scorecard as JSON on stdout (only JSON; the run folder is written as always)",
+    )
     drawn = parser.add_mutually_exclusive_group()
     drawn.add_argument(
         "--figures",

@@ -19,7 +19,7 @@ been applied yet):
 | return | sum_k r_k of the env's rewards |
 | terminated | True if the env terminated the episode early (``termination_reason`` says why) |
 | steps | n |
-| wall_s | wall-clock time of the episode (reset + steps, controller included), s |
+| wall_s | wall-clock time of the batch that played the episode (reset + steps, controller included) over its envs, s |
 | solver_fallbacks | steps whose torque was a solver's fallback (``MPCController``; only its records) |
 
 A path set (the ``unseen_paths`` scenario) is one record per controller and seed
@@ -228,8 +228,9 @@ _TABLE: tuple[tuple[str, str, float, str], ...] = (
 
 
 def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Mean over seeds per (controller, scenario), in first-seen order; ``terminated`` becomes a
-    count and ``seeds`` the number of seeds."""
+    """Mean over seeds per (controller, scenario), in first-seen order; ``terminated`` becomes the
+    count of episodes ended early out of ``episodes`` (one per seed; a path set's: one per path),
+    and ``seeds`` the number of seeds."""
     groups: dict[tuple[str, str], list[Mapping[str, Any]]] = {}
     for r in records:
         groups.setdefault((r["controller"], r["scenario"]), []).append(r)
@@ -238,7 +239,11 @@ def summarize(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         row: dict[str, Any] = {"controller": controller, "scenario": scenario, "seeds": len(group)}
         for _, key, _, _ in _TABLE:
             row[key] = float(np.mean([float(r[key]) for r in group]))
-        row["terminated"] = sum(bool(r["terminated"]) for r in group)
+        if all("paths" in r for r in group):  # a path set: its paths' episodes, as the summary counts them
+            row["terminated"] = sum(int(r["terminated_paths"]) for r in group)
+            row["episodes"] = sum(int(r["paths"]) for r in group)
+        else:
+            row["terminated"], row["episodes"] = sum(bool(r["terminated"]) for r in group), len(group)
         worst = [float(r["worst_rms_position_error_mm"]) for r in group if "worst_rms_position_error_mm" in r]
         row["worst_rms_position_error_mm"] = max(worst) if worst else None
         rows.append(row)
@@ -252,7 +257,7 @@ def to_markdown(records: Sequence[Mapping[str, Any]]) -> str:
     for row in summarize(records):
         cells = [row["controller"], row["scenario"], str(row["seeds"])]
         cells += [fmt.format(row[key] * scale) for _, key, scale, fmt in _TABLE]
-        cells.append(f"{row['terminated']}/{row['seeds']}")
+        cells.append(f"{row['terminated']}/{row['episodes']}")
         worst = row["worst_rms_position_error_mm"]
         cells.append("–" if worst is None else f"{worst:.3f}")
         lines.append("| " + " | ".join(cells) + " |")
@@ -264,9 +269,10 @@ Means over seeds per controller and scenario. Errors are measured after every en
 state is not counted): position = x-y distance of the tool tip from x_d, orientation = |alpha - alpha_d|.
 saturated = share of steps with a joint at its torque limit; RMS τ over steps and joints of the
 applied torque; Σ|Δτ| = sum over consecutive steps and joints of |τ_k - τ_(k-1)|; return = sum of the
-env's rewards; terminated = episodes ended early out of all seeds; wall = reset + steps per episode.
-A path set (unseen_paths) is one row per seed: means over its paths (terminated: any path ended
-early), and the worst path's RMS position error (the largest over seeds).
+env's rewards; terminated = episodes ended early out of all played (one per seed; a path set: one
+per path and seed); wall = the batch's reset + steps over its envs. A path set (unseen_paths) is
+one record per seed: means over its paths, and the worst path's RMS position error (the largest
+over seeds).
 """
 
 

@@ -77,6 +77,16 @@ def _import_module(where: str, name: str) -> Any:
         raise UsageError(f"controller {name}: importing {where} raised {type(error).__name__}: {error}") from None
 
 
+def _shadowed(module: Any, where: str) -> str:
+    """Where an installed module of that name hides the user's file of the current folder (a
+    ``controllers.py`` beside the package ``controllers``): the hint to name the file instead."""
+    own = Path.cwd() / (where.replace(".", os.sep) + ".py")
+    loaded = getattr(module, "__file__", None)
+    if where.endswith(".py") or not own.is_file() or loaded is None or Path(loaded).resolve() == own.resolve():
+        return ""
+    return f" (the {where} imported is {loaded}, not ./{own.name}: name the file, ./{own.name}:ATTR)"
+
+
 def load_factory(name: str) -> Callable[[], Any]:
     """The class or factory that ``MODULE:ATTR`` / ``file.py:ATTR`` names."""
     where, _, attr = name.rpartition(":")
@@ -85,7 +95,7 @@ def load_factory(name: str) -> Callable[[], Any]:
     module = _import_module(where, name)
     factory = getattr(module, attr, None)
     if factory is None:
-        raise UsageError(f"controller {name}: {where} has no attribute {attr!r}")
+        raise UsageError(f"controller {name}: {where} has no attribute {attr!r}{_shadowed(module, where)}")
     if not callable(factory):
         raise UsageError(f"controller {name}: {attr} is not a class or factory (type {type(factory).__name__})")
     return factory
