@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 import textwrap
 from pathlib import Path
 
@@ -79,6 +80,7 @@ def records(out: Path) -> dict[str, dict]:
 def user_module(tmp_path, monkeypatch) -> Path:
     (tmp_path / "my_ctrl.py").write_text(textwrap.dedent(WRAPPER))
     monkeypatch.chdir(tmp_path)
+    monkeypatch.delitem(sys.modules, "my_ctrl", raising=False)  # this test's file, not an earlier test's
     return tmp_path
 
 

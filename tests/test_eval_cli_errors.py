@@ -363,3 +363,17 @@ def test_a_controllers_py_hidden_by_the_installed_package_says_to_name_the_file(
     with pytest.raises(UsageError, match=re.escape(f"controllers has no attribute 'TaskPD' {hint}")):
         load_factory("controllers:TaskPD")
     assert load_factory("./controllers.py:TaskPD").__name__ == "TaskPD"
+
+
+def test_two_controllers_of_files_with_one_name_are_refused_not_merged_into_one_row(tmp_path, capsys):
+    # Before: both were scored as ctrl:C, the second's records overwriting the first's.
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "ctrl.py").write_text("from controllers import OperationalSpaceController as C\n")
+    first, second = str(tmp_path / "a" / "ctrl.py:C"), str(tmp_path / "b" / "ctrl.py:C")
+    code, _, err = run(["--controllers", first, second, *QUICK[2:], "--out", str(tmp_path / "out")], capsys)
+    assert code == 2 and not (tmp_path / "out").exists()
+    assert err == (
+        f"puma-eval: error: {first} and {second} are both scored as 'ctrl:C' (a file's controller is named "
+        "FILE:ATTR after the file's name): name it once, or give one file another name\n"
+    )

@@ -108,3 +108,22 @@ def test_a_shipped_trajectory_file_is_found_from_any_folder(tmp_path, monkeypatc
     (row,) = compose([], ["configs/trajectories/word.yaml"], PlantOptions())
     shipped = yaml.safe_load((configs_dir() / "trajectories" / "word.yaml").read_text())
     assert row.name == "configs/trajectories/word.yaml" and row.env_kwargs["trajectory"] == shipped
+
+
+def test_a_scenario_on_another_plant_is_played_by_the_controllers_of_its_base_scenario():
+    # Before: "nominal [payload 0.5 kg]" matched no controller's only_scenarios, so the default run
+    # with --payload left the MPC (and the tracker's policy) out.
+    from train.evaluation.custom_scenarios import PlantOptions, with_plant
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.selection import playing, select_controllers
+
+    default, _ = select_controllers(None, [], [], has_sb3=False)
+    heavier = with_plant(SCENARIOS["nominal"], PlantOptions(payload=0.5))
+    assert heavier.name == "nominal [payload 0.5 kg]" and heavier.base_name == "nominal"
+    assert "mpc" in [s.name for s in playing(default, [heavier])]
+    assert "mpc" not in [
+        s.name for s in playing(default, [with_plant(SCENARIOS["payload"], PlantOptions(payload=0.5))])
+    ]
+    assert {p.base_name for p in with_plant(SCENARIOS["unseen_paths"], PlantOptions(payload=0.5)).path_scenarios()} == {
+        "unseen_paths"
+    }

@@ -171,11 +171,13 @@ def test_path_set_row_is_the_mean_and_the_worst_path():
     base = {k: 0.0 for k in REQUIRED_KEYS[3:]}
     paths = [
         {**base, "controller": "osc", "scenario": "unseen_paths", "seed": 0, "rms_position_error_mm": v,
-         "terminated": t, "termination_reason": "position_error" if t else None}
-        for v, t in ((1.0, False), (4.0, True), (1.0, False))
+         "max_position_error_mm": m, "terminated": t, "termination_reason": "position_error" if t else None}
+        for v, m, t in ((1.0, 2.0, False), (4.0, 5.0, True), (1.0, 7.0, False))
     ]  # fmt: skip
     record = path_set_record(paths)
     assert record["rms_position_error_mm"] == 2.0 and record["worst_rms_position_error_mm"] == 4.0
+    assert record["worst_max_position_error_mm"] == 5.0  # the worst path's; the largest is another's
+    assert record["largest_max_position_error_mm"] == 7.0 and record["largest_max_path"] == 2
     assert record["worst_path"] == 1 and record["paths"] == 3
     assert record["terminated"] and record["terminated_paths"] == 1
     line = to_markdown([record]).splitlines()[2]

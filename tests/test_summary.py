@@ -12,7 +12,8 @@ def test_the_summary_fits_100_columns_and_names_the_scorecard():
         for name, rms in (("a_controller_with_a_very_long_name_indeed", 2.0), ("osc", 0.5))
         for scenario in ("nominal", "circle")
     ]  # fmt: skip
-    rows.append({**rows[-1], "scenario": "unseen_paths", "worst_max_position_error_mm": 9.0, "paths": 24,
+    rows.append({**rows[-1], "scenario": "unseen_paths", "worst_max_position_error_mm": 5.0,
+                 "largest_max_position_error_mm": 9.0, "paths": 24,
                  "terminated_paths": 2, "terminated": True})  # fmt: skip
     text = format_summary(rows, "/a/folder/scorecard.md")
     lines = text.splitlines()
@@ -85,3 +86,12 @@ def test_two_long_names_that_differ_at_their_end_stay_apart_and_are_given_whole(
     assert shown[0] != shown[1] and [name.split(":")[-1] for name in shown] == ["TaskPD", "TaskPD2"]
     assert lines[-3:] == ["names cut above, whole:", f" 1  {names[0]}", f" 2  {names[1]}"]
     assert max(map(len, lines)) <= 100
+
+
+def test_a_controller_whose_episode_ended_early_ranks_after_those_that_finished():
+    # Before: an arm that fell after 19 of 20 s ranked first on the RMS of the steps it ran.
+    rows = _summary_rows(["fell", "finished"], "nominal")
+    rows[0]["terminated"] = True  # and its RMS (1.0) is below the other's (2.0)
+    lines = format_summary(rows).splitlines()
+    assert [line.split()[1] for line in lines[2:4]] == ["finished", "fell"]
+    assert lines[3].split()[-1] == "1/1"

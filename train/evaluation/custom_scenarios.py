@@ -111,6 +111,7 @@ def with_plant(scenario: Scenario, plant: PlantOptions) -> Scenario:
         {**scenario.env_kwargs, **plant.env_kwargs()},
         path_set=scenario.path_set,
         robot_models=scenario.robot_models,
+        base_name=scenario.base_name,
     )
 
 

@@ -372,7 +372,7 @@ def evaluate(
         (group, played_here, models.get(group[0].name))
         for group in controller_groups(specs)
         for indices in groups.values()
-        if (played_here := [i for i in indices if group[0].plays(runs[i][2].scenario.name)])
+        if (played_here := [i for i in indices if group[0].plays(runs[i][2].scenario.base_name)])
     ]
     bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
     with contextlib.nullcontext() if isinstance(progress, Progress) else bar:

@@ -48,7 +48,9 @@ def log_bytes(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario], n_
     for group in controller_groups(specs):
         for runs in batches:
             steps = [
-                episode_steps(run.scenario, group[0], timestep) for run in runs if group[0].plays(run.scenario.name)
+                episode_steps(run.scenario, group[0], timestep)
+                for run in runs
+                if group[0].plays(run.scenario.base_name)
             ]
             if steps:
                 total += len(group) * len(steps) * n_seeds * max(steps) * STEP_BYTES

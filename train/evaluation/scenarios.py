@@ -56,9 +56,13 @@ class Scenario:
     env_kwargs: Mapping[str, Any] = field(default_factory=dict)
     path_set: Path | None = None  # a path-set file (``train.path_sets``): one episode per path
     robot_models: tuple[str, ...] = ()  # a default run adds each baseline on each of these models
+    # The scenario this one varies (``--payload`` & co. make "nominal [payload 0.5 kg]" of "nominal"):
+    # the name a controller's ``only_scenarios`` matches; "" is this scenario's own name.
+    base_name: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "env_kwargs", MappingProxyType(dict(self.env_kwargs)))
+        object.__setattr__(self, "base_name", self.base_name or self.name)
 
     def make_kwargs(self) -> dict[str, Any]:
         return dict(self.env_kwargs)
@@ -68,7 +72,7 @@ class Scenario:
         if self.path_set is None:
             return ()
         return tuple(
-            Scenario(self.name, self.description, {**self.env_kwargs, "trajectory": config})
+            Scenario(self.name, self.description, {**self.env_kwargs, "trajectory": config}, base_name=self.base_name)
             for config in load_path_set(self.path_set)
         )
 

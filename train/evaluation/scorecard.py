@@ -25,8 +25,9 @@ been applied yet):
 A path set (the ``unseen_paths`` scenario) is one record per controller and seed
 (``path_set_record``): the mean over its paths of every metric above (``steps``: the mean episode
 length), ``terminated`` when any path's episode was, ``terminated_paths`` their count, ``paths`` the
-number of paths, ``worst_path`` the index of the path with the largest RMS position error and
-``worst_`` + each error metric that path's value.
+number of paths, ``worst_path`` the index of the path with the largest RMS position error,
+``worst_`` + each error metric that path's value, and ``largest_max_position_error_mm`` the
+largest max position error of any of its paths (``largest_max_path`` that path's index).
 """
 
 from __future__ import annotations
@@ -153,6 +154,7 @@ def path_set_record(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         if key not in out and isinstance(value, (int, float)) and not isinstance(value, bool):
             out[key] = float(np.mean([float(r[key]) for r in records]))
     worst = int(np.argmax([float(r["rms_position_error_mm"]) for r in records]))
+    largest = int(np.argmax([float(r["max_position_error_mm"]) for r in records]))
     ended = [r for r in records if r["terminated"]]
     out.update(
         terminated=bool(ended),
@@ -161,6 +163,8 @@ def path_set_record(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         paths=len(records),
         worst_path=worst,
         **{f"worst_{k}": float(records[worst][k]) for k in _WORST_KEYS},
+        largest_max_position_error_mm=float(records[largest]["max_position_error_mm"]),
+        largest_max_path=largest,
     )
     return out
 

@@ -73,6 +73,13 @@ def select_controllers(
             listed = _hinted(unknown, available, SCENARIOS, "--scenarios")
             raise UsageError(f"unknown controller(s) {listed}; valid: {', '.join(available)}")
         chosen = [available[n] for n in dict.fromkeys(names)]
+        given: dict[str, str] = {}
+        for arg, spec in zip(dict.fromkeys(names), chosen, strict=True):
+            if given.setdefault(spec.name, arg) != arg:  # two files of one name: one row would hold both
+                raise UsageError(
+                    f"{given[spec.name]} and {arg} are both scored as {spec.name!r} (a file's controller is "
+                    "named FILE:ATTR after the file's name): name it once, or give one file another name"
+                )
         for spec in extra:  # --sac models are always run, each once
             if spec not in chosen:
                 chosen.append(spec)
@@ -93,7 +100,7 @@ def select_controllers(
 
 def playing(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:
     """The specs that play at least one of ``scenarios`` (``ControllerSpec.only_scenarios``)."""
-    return [s for s in specs if any(s.plays(scenario.name) for scenario in scenarios)]
+    return [s for s in specs if any(s.plays(scenario.base_name) for scenario in scenarios)]
 
 
 def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]) -> list[ControllerSpec]:

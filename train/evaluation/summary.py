@@ -6,13 +6,14 @@ Per controller, over every scenario and seed it played (the scorecard's records)
 |--------|---------|
 | mean RMS | mean over its scenarios of the RMS position error [mm] (seeds averaged; a path set: its paths) |
 | worst RMS | the largest of those, and the scenario it came from |
-| worst max | the largest max position error of any episode [mm] (a path set: its worst path's) |
+| worst max | the largest max position error of any episode [mm] (a path set: of any of its paths) |
 | saturated | the share of steps with a joint at its torque limit, mean over its scenarios [%] |
 | ended early | episodes that terminated before the path's end, out of all it played |
 
-Controllers are ranked by mean RMS. A controller that played only some of the run's scenarios
-(the MPC of the default run) is ranked after those that played them all, by its mean over its
-own, with a ``*`` by its rank and a line under the table naming its scenarios. A name too long
+Controllers are ranked by mean RMS, those with an episode that ended early after those without
+(an ended episode's RMS covers only the steps it ran). A controller that played only some of the
+run's scenarios (the MPC of the default run) is ranked after those that played them all, by its
+mean over its own, with a ``*`` by its rank and a line under the table naming its scenarios. A name too long
 for its column is cut in the middle, keeping its end (``:ATTR``, ``@MODEL``), and is given whole
 under the table. The full table (every scenario, every metric) is in the run folder's
 ``scorecard.md`` (and ``.json``, ``.csv``).
@@ -54,7 +55,7 @@ def _episodes(record: Mapping[str, Any]) -> tuple[int, int]:
 
 
 def summarize_controllers(records: Sequence[Mapping[str, Any]]) -> list[ControllerSummary]:
-    """One summary per controller, ranked by mean RMS (best first)."""
+    """One summary per controller, best first (the module doc's ranking)."""
     by_controller: dict[str, dict[str, list[Mapping[str, Any]]]] = {}
     for r in records:
         by_controller.setdefault(r["controller"], {}).setdefault(r["scenario"], []).append(r)
@@ -62,7 +63,7 @@ def summarize_controllers(records: Sequence[Mapping[str, Any]]) -> list[Controll
     for controller, scenarios in by_controller.items():
         rms = {name: float(np.mean([r["rms_position_error_mm"] for r in rows])) for name, rows in scenarios.items()}
         rows = [r for group in scenarios.values() for r in group]
-        worst_max = max(float(r.get("worst_max_position_error_mm", r["max_position_error_mm"])) for r in rows)
+        worst_max = max(float(r.get("largest_max_position_error_mm", r["max_position_error_mm"])) for r in rows)
         saturated = float(np.mean([np.mean([r["saturated_fraction"] for r in g]) for g in scenarios.values()]))
         ended, episodes = (sum(x) for x in zip(*(_episodes(r) for r in rows), strict=True))
         worst = max(rms, key=lambda name: rms[name])
@@ -80,7 +81,7 @@ def summarize_controllers(records: Sequence[Mapping[str, Any]]) -> list[Controll
             )
         )
     played_all = max((s.scenarios for s in out), default=0)
-    return sorted(out, key=lambda s: (s.scenarios < played_all, s.mean_rms_mm))
+    return sorted(out, key=lambda s: (s.scenarios < played_all, s.ended_early > 0, s.mean_rms_mm))
 
 
 def _fit(text: str, width: int) -> str:
