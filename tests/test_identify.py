@@ -56,6 +56,10 @@ def test_the_cli_prints_the_fit_and_writes_a_model_that_loads(model_file, short_
     out = capsys.readouterr().out
     for text in ("geometry", "residual RMS", "held back 0.25-0.8 s", "kept from the nominal model", "wrote"):
         assert text in out, text
+    widths = {line: len(line) for line in out.splitlines()}
+    assert max(widths.values()) <= 100, max(widths, key=widths.get)  # a terminal's 100 columns
+    joint_lines = [line for line in out.splitlines() if line.startswith("  joint ")]
+    assert len(joint_lines) == 3 and "extra inertia" in out and out.count("residual RMS") == 5
     data = yaml.safe_load(model_file.read_text())
     assert data["joints"]["placement"] == "link"
     identified = load_robot_model(model_file)

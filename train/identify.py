@@ -43,9 +43,12 @@ def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
         for name, value, se in zip(g.geometry._fields, g.geometry, g.stderr, strict=True)
     )
     lines = [
-        f"geometry (tip columns, every row) [m]: {lengths}; residual RMS {g.rms:.2g} m, worst {g.worst:.2g} m",
-        f"the log's law, tau = kp (q_d - q) - kv dq + G(q): kp {_triple(law.kp)} Nm/rad, kv {_triple(law.kv)} "
-        f"Nm s/rad; residual RMS {_triple(law.rms, 4)} Nm",
+        "geometry (tip columns, every row) [m]:",
+        f"  {lengths}",
+        f"  residual RMS {g.rms:.2g} m, worst {g.worst:.2g} m",
+        "the log's law, tau = kp (q_d - q) - kv dq + G(q):",
+        f"  kp {_triple(law.kp)} Nm/rad, kv {_triple(law.kv)} Nm s/rad",
+        f"  residual RMS {_triple(law.rms, 4)} Nm",
     ]
     other = {p: rms for p, rms in result.placement_rms.items() if p is not j.placement}
     lines.append(
@@ -57,21 +60,24 @@ def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
     lines.append(f"joints (equation error on the first {fit_s:g} s after the step):")
     for k in range(3):
         se = result.joint_stats["stderr"][k]
-        line = f"  joint {k + 1}: viscous {j.viscous[k]:.3f} ± {se[0]:.3f} Nm s/rad, "
-        line += f"Coulomb {j.coulomb[k]:.3f} ± {se[1]:.3f} Nm"
-        if k in result.extra_joints:
-            line += f", extra inertia {j.extra_inertia[k]:.3f} ± {se[2]:.3f} kg m^2"
-        lines.append(line + f"; residual RMS {result.joint_stats['rms'][k]:.3f} Nm")
+        lines.append(
+            f"  joint {k + 1}: viscous {j.viscous[k]:.3f} ± {se[0]:.3f} Nm s/rad, "
+            f"Coulomb {j.coulomb[k]:.3f} ± {se[1]:.3f} Nm"
+        )
+        extra = f"extra inertia {j.extra_inertia[k]:.3f} ± {se[2]:.3f} kg m^2; " if k in result.extra_joints else ""
+        lines.append(f"           {extra}residual RMS {result.joint_stats['rms'][k]:.3f} Nm")
     windows = result.replay.windows()
     fit, held = (result.replay.rms(windows[key]) * 1e3 for key in ("rise (fit)", "settling (held back)"))
     period, end = float(result.replay.time[0]), float(result.replay.time[-1])
     shown = f"{replay_s:g}" if end > replay_s - period else f"{end:.3g}"  # a log that ends sooner: its end
-    lines.append(
-        f"replay of the log's law on the identified plant, RMS q error per joint [mrad]: fitted 0-{fit_s:g} s "
-        f"{_triple(fit)}, held back {fit_s:g}-{shown} s {_triple(held)}"
-    )
+    lines += [
+        "replay of the log's law on the identified plant, RMS q error per joint [mrad]:",
+        f"  fitted 0-{fit_s:g} s {_triple(fit)}",
+        f"  held back {fit_s:g}-{shown} s {_triple(held)}",
+        "kept from the nominal model (the log does not determine them):",
+        f"  {KEPT}",
+    ]
     undetermined = [f"joint {k + 1}" for k in range(3) if k not in result.extra_joints]
-    lines.append(f"kept from the nominal model (the log does not determine them): {KEPT}")
     if undetermined:
         lines.append(
             f"  and no extra inertia on {', '.join(undetermined)} (its fit is below {SIGNIFICANT:g} standard errors)"
@@ -128,7 +134,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"puma-identify: error: {error}", file=sys.stderr)
         return 2
     lines = [
-        f"log: {args.log}, {len(log.time)} rows every {log.control_period * 1e3:.4f} ms, "
+        f"log: {args.log}",
+        f"  {len(log.time)} rows every {log.control_period * 1e3:.4f} ms, "
         f"the step at t = {log.time[log.step_index]:.4f} s",
         *report(result, args.fit_seconds, args.replay_seconds),
     ]
