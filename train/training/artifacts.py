@@ -346,7 +346,7 @@ def plot_learning_curve(rows: list[EvalRow], path: Path, title: str = "") -> Pat
         ax_rms.set_yscale("log")
     ax_rms.set_ylabel("tracking error [mm]")
     ax_rms.grid(True, which="both", alpha=0.3)
-    ax_rms.legend(loc="upper right")
+    ax_rms.legend(loc="best")  # where it covers the fewest points and lines: "upper right" hid the max error
     ax_rms.set_title(title or f"{path.parent.name}: evaluations (deterministic policy)")
     orientation = [r.orientation_rms_mrad for r in rows]
     ax_ori.plot(steps, orientation, "o-", color="C2")

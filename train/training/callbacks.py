@@ -135,14 +135,18 @@ class TrackingEvalCallback(EvalCallback):
         if best:
             save_model(self.model, self.paths.best_model)
         if self.print_summary:
-            print(
-                f"eval at {row.timesteps} steps: return {row.mean_return:.1f}, length {row.mean_length:.0f}, "
-                f"tracking RMS {row.tracking_rms_mm:.2f} mm, max {row.max_error_mm:.1f} mm, "
-                f"orientation {row.orientation_rms_mrad:.1f} mrad, Σ|Δτ| {row.torque_variation_nm:.0f} Nm, "
-                f"{row.wall_s:.0f} s" + (" (new best)" if best else ""),
-                flush=True,
-            )
+            print("\n".join(eval_lines(row, best)), flush=True)
         return continue_training
+
+
+def eval_lines(row: EvalRow, best: bool) -> list[str]:
+    """What an evaluation prints: two lines within 100 columns, the return first, then the errors."""
+    return [
+        f"eval at {row.timesteps} steps ({row.wall_s:.0f} s): return {row.mean_return:.1f}, "
+        f"length {row.mean_length:.0f}" + (" (new best)" if best else ""),
+        f"  tracking RMS {row.tracking_rms_mm:.2f} mm, max {row.max_error_mm:.1f} mm, "
+        f"orientation {row.orientation_rms_mrad:.1f} mrad, Σ|Δτ| {row.torque_variation_nm:.0f} Nm",
+    ]
 
 
 class AtomicCheckpointCallback(CheckpointCallback):

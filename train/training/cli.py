@@ -226,7 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         state += f" (max_minutes = {config.max_minutes:g} reached)"
     print(
         f"puma-train: {state} at {result.num_timesteps} steps ({result.steps_trained} in this run, "
-        f"{result.steps_per_second:.0f} steps/s); output in {result.out_dir}",
+        f"{result.steps_per_second:.0f} steps/s)\npuma-train: output in {result.out_dir}",
         flush=True,
     )
     if args.resume and result.steps_trained == 0 and not (result.interrupted or result.time_limited):
