@@ -26,7 +26,11 @@ import matplotlib
 matplotlib.use("Agg")
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_hex
 from matplotlib.figure import Figure
+from matplotlib.transforms import ScaledTranslation
 
 from puma_env.files import atomic_write_bytes
 from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, B1_TIMES, BlendProfile, via_point_spline
@@ -34,6 +38,8 @@ from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog
 
 JOINT_COLORS = ("tab:blue", "tab:orange", "tab:green")
+TAB20 = colormaps["tab20"].colors
+LINE_STYLES = ("-", "--", ":", "-.")
 DPI = 110
 
 
@@ -176,7 +182,7 @@ def c1_circle(log: EpisodeLog, path: str | Path) -> Path:
     ax_xy.set(title="Figs. 7-8: x and $x_d$ in the plane", xlabel="x [m]", ylabel="y [m]", aspect="equal")
     ax_xy.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 0.12))
     ax_xy.grid(alpha=0.3)
-    _zoom_start(ax_xy, [log], colors=["tab:red"])
+    _zoom_start(ax_xy, [log], styles=[("tab:red", "-")])
     rms = 1e3 * math.sqrt(float(np.mean(log.position_error**2)))
     fig.suptitle(
         f"Seed Figs. 3-8 (C3): one C1 circle with {log.controller} (seed gains, 100 Hz), scenario "
@@ -185,13 +191,52 @@ def c1_circle(log: EpisodeLog, path: str | Path) -> Path:
     return _save(fig, path)
 
 
-def _zoom_start(ax, logs: Sequence[EpisodeLog], colors: Sequence[str], half_width: float = 0.01) -> None:
+def line_styles(count: int) -> list[tuple[str, str | tuple[float, tuple[float, ...]]]]:
+    """A (colour, line style) per controller of a figure, no two alike: matplotlib's ten colours C0-C9
+    solid for the first ten, then the ten lighter ones of tab20 dashed, the ten again dotted, the
+    lighter ones dash-dotted, and beyond 40 a dash pattern of its own for each ten."""
+    light = TAB20[1::2]  # tab20's other ten are C0-C9 (tab10)
+    styles: list[tuple[str, str | tuple[float, tuple[float, ...]]]] = []
+    for k in range(count):
+        group, index = divmod(k, 10)
+        color = f"C{index}" if group % 2 == 0 else to_hex(light[index])
+        style = LINE_STYLES[group] if group < len(LINE_STYLES) else (0.0, (2.0 + group, 1.5, 1.0, 1.5))
+        styles.append((color, style))
+    return styles
+
+
+def _inset_place(ax) -> tuple[float, float, float, float]:
+    """Where the zoom goes, in axes fraction: inside the axes where it covers the fewest points of the
+    paths (the centre first: inside C1's circle), or above the axes where they are flat (a wide path
+    such as a word: an inset inside them would be small and on the letters)."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    height_per_width = (y1 - y0) / (x1 - x0)  # the axes' box, their aspect being equal
+    if height_per_width < 0.6:
+        side = 0.22  # of the axes' width; 0.08 of it between them for the inset's tick labels
+        return (0.39, 1.0 + 0.08 / height_per_width, side, side / height_per_width)
+    points = np.vstack([ax.transLimits.transform(line.get_xydata()) for line in ax.lines])  # [axes fraction]
+    places = ((0.3, 0.4, 0.4, 0.4), (0.04, 0.46, 0.4, 0.4), (0.56, 0.46, 0.4, 0.4), (0.04, 0.04, 0.4, 0.4),
+              (0.56, 0.04, 0.4, 0.4))  # fmt: skip
+
+    def covered(place: tuple[float, float, float, float]) -> int:
+        left, bottom, width, height = place
+        inside_x = (points[:, 0] >= left - 0.02) & (points[:, 0] <= left + width + 0.02)
+        inside_y = (points[:, 1] >= bottom - 0.05) & (points[:, 1] <= bottom + height + 0.1)  # + its title
+        return int(np.count_nonzero(inside_x & inside_y))
+
+    return min(places, key=covered)  # the first of the least covered
+
+
+def _zoom_start(ax, logs: Sequence[EpisodeLog], styles: Sequence[tuple[str, object]], half_width: float = 0.01) -> None:
     """An inset magnifying +-half_width [m] around the start point, where the errors are largest."""
     x0, y0 = logs[0].x_desired[0, :2]
-    inset = ax.inset_axes((0.3, 0.4, 0.4, 0.4))  # inside the circle, clear of the path
+    place = _inset_place(ax)
+    inset = ax.inset_axes(place)
+    if place[1] > 1.0:  # above the axes: their title above the inset's
+        ax.set_title(ax.get_title(), y=place[1] + place[3], pad=26)
     inset.plot(logs[0].x_desired[:, 0], logs[0].x_desired[:, 1], "--", color="k", lw=1.2)
-    for log, color in zip(logs, colors, strict=True):
-        inset.plot(log.x[:, 0], log.x[:, 1], color=color, lw=0.9)
+    for log, (color, style) in zip(logs, styles, strict=True):
+        inset.plot(log.x[:, 0], log.x[:, 1], color=color, ls=style, lw=0.9)
     inset.set_xlim(x0 - half_width, x0 + half_width)
     inset.set_ylim(y0 - half_width, y0 + half_width)
     inset.set_aspect("equal")
@@ -204,6 +249,19 @@ def _zoom_start(ax, logs: Sequence[EpisodeLog], colors: Sequence[str], half_widt
     title = f"zoom: the start, ±{1e3 * half_width:g} mm"
     inset.set_title(title, fontsize=7, pad=10, bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
     ax.indicate_inset_zoom(inset, edgecolor="0.4")
+
+
+def _drop_below_the_x_label(fig: Figure, ax, legend) -> float | None:
+    """How far [inch] below the axes a legend hung under them must go to clear their x label, drawing
+    the figure to measure it; None where it is clear (0.12 axes heights below short axes, a flat
+    path's, is not). A drop in inches stays clear when the layout makes room for the legend."""
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    label = ax.xaxis.get_tightbbox(renderer)  # the ticks, their labels and the x label [px]
+    if label is None or not legend.get_window_extent(renderer).overlaps(label):
+        return None
+    return (ax.get_window_extent(renderer).y0 - label.y0) / fig.dpi + 0.06
 
 
 def c4_beta(path: str | Path, profile: BlendProfile | None = None) -> Path:
@@ -284,25 +342,40 @@ def comparison(logs: Sequence[EpisodeLog], scenario: Scenario, path: str | Path)
     """All controllers on one scenario: x-y paths against the desired one, error over time (log)."""
     if not logs:
         raise ValueError("comparison needs at least one episode log")
+    # Measured on a draft: a figure drawn once is laid out anew, slightly otherwise, when saved.
+    drop = _drop_below_the_x_label(*_comparison_figure(logs, scenario))
+    return _save(_comparison_figure(logs, scenario, drop)[0], path)
+
+
+def _comparison_figure(logs: Sequence[EpisodeLog], scenario: Scenario, legend_drop: float | None = None):
+    """The comparison figure, its path axes and their legend, hung 0.12 axes heights below them or
+    ``legend_drop`` [inch] below them."""
     fig = Figure(figsize=(13, 5.5), layout="constrained")
     ax_xy, ax_e = fig.subplots(1, 2, width_ratios=(1, 1.4))
     desired = logs[0].x_desired
     ax_xy.plot(desired[:, 0], desired[:, 1], "--", color="k", lw=1.5, label="desired", zorder=5)
-    for k, log in enumerate(logs):
-        color = f"C{k}"
+    styles = line_styles(len(logs))
+    for log, (color, style) in zip(logs, styles, strict=True):
         rms = 1e3 * math.sqrt(float(np.mean(log.position_error**2)))
         label = f"{log.controller} (RMS {rms:.3g} mm)" + (" terminated" if log.terminated else "")
-        ax_xy.plot(log.x[:, 0], log.x[:, 1], color=color, lw=1, label=label)
-        ax_e.semilogy(log.t, np.maximum(1e3 * log.position_error, 1e-4), color=color, lw=0.9, label=log.controller)
+        ax_xy.plot(log.x[:, 0], log.x[:, 1], color=color, ls=style, lw=1, label=label)
+        error = np.maximum(1e3 * log.position_error, 1e-4)
+        ax_e.semilogy(log.t, error, color=color, ls=style, lw=0.9, label=log.controller)
     ax_xy.set(xlabel="x [m]", ylabel="y [m]", aspect="equal", title="tool-tip path in the x-y plane")
-    ax_xy.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)  # below: the path stays clear
+    # Below the axes: the path stays clear.
+    if legend_drop is None:
+        legend = ax_xy.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
+    else:
+        below = ax_xy.transAxes + ScaledTranslation(0.0, -legend_drop, fig.dpi_scale_trans)
+        legend = ax_xy.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=below, ncol=2)
     ax_xy.grid(alpha=0.3)
-    _zoom_start(ax_xy, logs, colors=[f"C{k}" for k in range(len(logs))])
+    _zoom_start(ax_xy, logs, styles)
+    lines = "colours" if all(style == "-" for _, style in styles) else "colours and line styles"
     ax_e.set(
         xlabel="time t [s]",
         ylabel="position error |x − $x_d$| [mm] (log)",
-        title="position error over time (colours as in the legend on the left)",
+        title=f"position error over time ({lines} as in the legend on the left)",
     )
     ax_e.grid(alpha=0.3, which="both")
     fig.suptitle(f"Controllers compared on '{scenario.name}': {scenario.description} (seed {logs[0].seed})")
-    return _save(fig, path)
+    return fig, ax_xy, legend
