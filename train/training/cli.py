@@ -113,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="train one run per seed, in seed_<S> of the output folder (overrides seed)",
     )
     parser.add_argument("--jobs", type=int, help=f"with --seeds: runs at once (default {JOBS}, one per core)")
-    parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no lines per evaluation on stdout")
     return parser
 
 
