@@ -115,7 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="train one run per seed, in seed_<S> of the output folder (overrides seed)",
     )
     parser.add_argument("--jobs", type=int, help=f"with --seeds: runs at once (default {JOBS}, one per core)")
-    parser.add_argument("-q", "--quiet", action="store_true", help="no line per evaluation on stdout")
+    parser.add_argument("-q", "--quiet", action="store_true", help="no lines per evaluation on stdout")
     return parser
 
 
@@ -231,7 +231,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         state += f" (max_minutes = {config.max_minutes:g} reached)"
     print(
         f"puma-train: {state} at {result.num_timesteps} steps ({result.steps_trained} in this run, "
-        f"{result.steps_per_second:.0f} steps/s); output in {result.out_dir}",
+        f"{result.steps_per_second:.0f} steps/s)\npuma-train: output in {result.out_dir}",
         flush=True,
     )
     if args.resume and result.steps_trained == 0 and not (result.interrupted or result.time_limited):
