@@ -259,3 +259,21 @@ def test_video_without_display_is_a_usage_error(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert "has no OpenGL backend" in err and "set MUJOCO_GL=egl (or osmesa)" in err and err.count("\n") == 1
     assert not (tmp_path / "never").exists()
+
+
+def test_every_controller_keeps_the_same_path_of_a_path_set_for_the_comparison(tmp_path):
+    # Before: each kept its worst path's log, so the comparison figure overlaid different paths.
+    import yaml
+
+    from train.evaluation.episodes import evaluate
+    from train.path_sets import TEST_SET, load_path_set
+
+    test_set = load_path_set(TEST_SET)
+    paths = tmp_path / "two.yaml"
+    paths.write_text(yaml.safe_dump({"paths": [test_set[8], test_set[18]]}))
+    scenario = Scenario("two", "two test-set paths", {}, path_set=paths)
+    names = ("computed_torque", "osc")
+    records, logs = evaluate([controller_specs.ControllerSpec(n) for n in names], [scenario], [0], False)
+    assert [r["worst_path"] for r in records] == [0, 1]  # each controller's worst is another path
+    first, second = (logs[(name, "two", 0)] for name in names)
+    np.testing.assert_array_equal(first.x_desired, second.x_desired)  # both on the set's first path

@@ -363,7 +363,7 @@ def evaluate(
     """Every (controller, scenario, seed) episode in as few batches as the controllers allow
     (``controller_groups``; and one per group of scenarios whose shared env arguments differ, when
     they do): the scorecard records, in the order controller, scenario, seed, and the logs (a path
-    set's: its worst path's)."""
+    set's: its first path's, the same path for every controller)."""
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
     runs = scenario_runs(scenarios, seeds)
     groups = batch_groups([run for _, _, run in runs])
@@ -388,9 +388,9 @@ def evaluate(
                 by_scenario.setdefault((k, run.seed), []).append(log)
         for (k, seed), episodes in by_scenario.items():
             scenario = scenarios[k]
-            if scenario.path_set is not None:  # one row per path set; the worst path's log kept
-                record = path_set_record([episode_record(log) for log in episodes])
-                log = episodes[record["worst_path"]]
+            if scenario.path_set is not None:  # one row per path set; its first path's log kept, the
+                record = path_set_record([episode_record(log) for log in episodes])  # same for all
+                log = episodes[0]
             else:
                 (log,) = episodes
                 record = episode_record(log)

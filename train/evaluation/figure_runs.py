@@ -13,6 +13,7 @@ import math
 import multiprocessing
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -151,6 +152,8 @@ def draw_figures(
             paths.append(figures.c4_beta(out / "c4_beta.png"))
             progress.update()
         compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
+        if compared.path_set is not None:  # every controller on the same path: the set's first
+            compared = replace(compared, description=f"{compared.description}; its first path")
         compared_logs = [logs[(s.name, compared.name, seed)] for s in specs if (s.name, compared.name, seed) in logs]
         paths.append(figures.comparison(compared_logs, compared, out / "comparison.png"))
         progress.update()

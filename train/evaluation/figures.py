@@ -170,7 +170,7 @@ def c1_circle(log: EpisodeLog, path: str | Path) -> Path:
     ax_e.set(title="Fig. 3: error $e = x - x_d$", ylabel="error [mm, mrad]")
     ax_alpha.plot(t, 1e3 * log.x[:, 2], color="tab:purple", label=r"$\alpha$")
     ax_alpha.plot(t, 1e3 * log.x_desired[:, 2], "--", color="k", lw=0.9, label=r"$\alpha_d$")
-    ax_alpha.set(title=r"Fig. 5: tool angle $\alpha$ (seed's $\theta$)", ylabel=r"$\alpha$ [mrad]")
+    ax_alpha.set(title=r"Fig. 5: tool angle $\alpha = \theta + \pi/2$ (seed's $\theta$)", ylabel=r"$\alpha$ [mrad]")
     for ax in (ax_tau, ax_q, ax_e, ax_alpha):
         ax.legend(fontsize=8, loc="best")
     for ax in (ax_tau, ax_q, ax_x, ax_e, ax_alpha):
