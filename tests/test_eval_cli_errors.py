@@ -347,8 +347,9 @@ def test_a_run_of_the_default_controllers_on_a_trajectory_says_which_it_leaves_o
         ["--trajectory", "square", "--no-figures", "--no-progress", "--out", str(tmp_path / "o")], capsys
     )
     assert code == 130
-    assert "left out: mpc (plays only nominal, circle unless named: --controllers mpc ...)\n" in out
-    assert "left out: ppo_torque_tracker (plays only pumasim, pumasim_tracker unless named" in out
+    assert "left out: mpc (it plays only nominal, circle unless named in --controllers)\n" in out
+    line = "left out: ppo_torque_tracker (it plays only pumasim, pumasim_tracker unless named in --controllers)"
+    assert f"{line}\n" in out and len(line) <= 100
 
 
 def test_a_controllers_py_hidden_by_the_installed_package_says_to_name_the_file(tmp_path, monkeypatch):

@@ -120,7 +120,7 @@ def on_robot_models(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenari
 def left_out_line(spec: ControllerSpec) -> str:
     """Why a controller of the default set is not in this run: it plays only some scenarios."""
     only = ", ".join(spec.only_scenarios or ())
-    return f"left out: {spec.name} (plays only {only} unless named: --controllers {spec.name} ...)"
+    return f"left out: {spec.name} (it plays only {only} unless named in --controllers)"
 
 
 def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
