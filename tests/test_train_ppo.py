@@ -94,6 +94,16 @@ def test_resume_continues_with_the_checkpoints_statistics(tmp_path: Path) -> Non
     assert read_vec_normalize(vec_normalize_file(paths.model)).obs_rms.count == pytest.approx(first + 4 + 64)
 
 
+def test_a_checkpoint_is_the_model_after_its_steps_update(ppo_run: Path) -> None:
+    # Before: the checkpoint of 64 steps was saved before the update of the rollout that ended
+    # there (0 updates, not 2), so a resume from it lost that update.
+    checkpoint = PPO.load(RunPaths(ppo_run).checkpoints / "sac_64_steps.zip", device="cpu")
+    assert (checkpoint.num_timesteps, checkpoint._n_updates) == (64, 2)  # one rollout, n_epochs 2
+    final = PPO.load(RunPaths(ppo_run).model, device="cpu")
+    assert (final.num_timesteps, final._n_updates) == (128, 4)
+    assert latest_checkpoint(RunPaths(ppo_run)).steps == 128
+
+
 def test_resume_of_a_normalized_run_needs_its_statistics(tmp_path: Path, capsys) -> None:
     out = tmp_path / "run"
     assert main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=64"), "-q"]) == 0

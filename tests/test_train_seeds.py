@@ -16,10 +16,10 @@ from typing import IO, ClassVar
 
 import pytest
 from messages import exactly
-from train_helpers import SMOKE
+from train_helpers import SMOKE, set_args, smoke_config
 
 from train.training import seeds as seeds_module
-from train.training.artifacts import RunPaths
+from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.cli import build_parser, main
 from train.training.seeding import check_seed
 from train.training.seeds import SeedRun, check_seed_folders, run_seeds, seed_runs
@@ -190,3 +190,45 @@ def test_jobs_without_seeds_is_refused(tmp_path: Path, capsys) -> None:
         main([str(SMOKE), "--out", str(tmp_path / "x"), "--jobs", "2", "--check"])
     assert exit_.value.code == 2
     assert capsys.readouterr().err == "puma-train: error: --jobs 2 needs --seeds: it is how many seeds train at once\n"
+
+
+def test_no_training_env_is_seeded_with_the_validation_or_the_test_paths_seed() -> None:
+    # Before: a resume reseeded with seed + steps, so seed 1 resumed at step 900000 trained env 0
+    # on the test set's seed (900001) and env 1 on the validation paths' (900002).
+    from train.training.seeding import RESERVED_SEEDS, training_env_seed
+
+    assert training_env_seed(0, 16) == 0 and training_env_seed(899_985, 16) == 899_985  # 899985..900000
+    assert training_env_seed(1 + 900_000, 16) == 900_003 and training_env_seed(900_000, 1) == 900_000
+    assert training_env_seed(900_001, 1) == 900_003 and training_env_seed(2**32 + 5, 4) == 5
+    for seed in range(899_900, 900_010):
+        base = training_env_seed(seed, 32)
+        assert not any(base <= r < base + 32 for r in RESERVED_SEEDS)
+
+
+def test_a_resume_that_would_reach_a_reserved_seed_trains_past_it(tmp_path: Path, monkeypatch) -> None:
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    from train.training.sac import Trainer
+
+    seeded: list[int] = []
+    real = BaseAlgorithm.set_random_seed
+    monkeypatch.setattr(
+        BaseAlgorithm, "set_random_seed", lambda self, seed=None: seeded.append(seed) or real(self, seed)
+    )
+    run = ("checkpoint_freq=20", "eval_freq=100000", "seed=899981")
+    first = Trainer(smoke_config(tmp_path / "run", "total_steps=20", *run), verbose=0)
+    first.run()
+    first.close()
+    Trainer(smoke_config(tmp_path / "run", "total_steps=40", *run), resume=True, verbose=0).close()
+    assert seeded[-1] == 900_003  # 899981 + 20 = 900001, the test set's seed: moved past it and 900002
+
+
+def test_every_evaluation_of_a_fixed_path_plays_the_same_episodes(tmp_path: Path) -> None:
+    # Before: on a fixed path the evaluation env was seeded once, so each evaluation played other
+    # starts and the best model was picked across different episodes. With learning_starts past
+    # the run the policy does not change, so its two evaluations must give one return.
+    out = tmp_path / "run"
+    overrides = set_args("total_steps=40", "eval_freq=20", "sac.learning_starts=1000")
+    assert main([str(SMOKE), "--out", str(out), *overrides, "-q"]) == 0
+    rows = read_eval_rows(RunPaths(out).eval_csv)
+    assert [r.timesteps for r in rows] == [20, 40] and rows[0].mean_return == rows[1].mean_return

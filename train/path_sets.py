@@ -5,7 +5,9 @@ mappings) drawn by ``puma_env.trajectories.sampler.sample_path`` from ``numpy.ra
 on the nominal plant. The files ship the drawn paths themselves, so a set stays the same when the
 sampler changes. Their seeds are never a training seed: a training env draws its paths from the env
 RNG seeded with ``seed + env index`` (seeds 0-99 in the shipped configs) and its evaluation env
-draws its validation paths from the env RNG seeded with ``train.training.sac.VALIDATION_SEED`` (900002).
+draws its validation paths from the env RNG seeded with ``train.training.seeding.VALIDATION_SEED``
+(900002); no training env is seeded with this set's seed or that one, also after a resume
+(``training_env_seed``).
 
     python -m train.path_sets configs/paths/test.yaml --seed 900001 --count 24
 """

@@ -150,7 +150,10 @@ def eval_lines(row: EvalRow, best: bool) -> list[str]:
 
 
 class AtomicCheckpointCallback(CheckpointCallback):
-    """SB3's ``CheckpointCallback`` with atomic saves, periods in env steps, one replay buffer kept."""
+    """SB3's ``CheckpointCallback`` with atomic saves, periods in env steps, one replay buffer kept.
+    A checkpoint due at a step is written when the next rollout starts: by then SB3 has stored that
+    step's transitions and trained on them (SAC's gradient steps, PPO's update of the rollout), so
+    the checkpoint of N steps is the model of N steps. The last one is written by the run's end."""
 
     def __init__(self, paths: RunPaths, checkpoint_freq: int, n_envs: int, save_replay_buffer: bool) -> None:
         super().__init__(
@@ -163,11 +166,16 @@ class AtomicCheckpointCallback(CheckpointCallback):
     def _init_callback(self) -> None:
         super()._init_callback()
         self.n_calls = self.model.num_timesteps // self.model.n_envs
+        self._due = False
 
     def _on_step(self) -> bool:
-        if self.n_calls % self.save_freq == 0:
-            save_checkpoint(self.model, self.paths, self.save_replay_buffer)
+        self._due = self._due or self.n_calls % self.save_freq == 0
         return True
+
+    def _on_rollout_start(self) -> None:
+        if self._due:
+            save_checkpoint(self.model, self.paths, self.save_replay_buffer)
+            self._due = False
 
 
 class WallTimeLimit(BaseCallback):

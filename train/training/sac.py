@@ -31,7 +31,10 @@ and library versions give bit-for-bit identical evaluation rows and weights, and
 ``torch.use_deterministic_algorithms`` is not needed for that on the CPU. Not covered: other
 torch/SB3/MuJoCo versions or CPUs (float kernels may round differently), ``device: cuda``, and a
 different ``n_envs``. A resumed run is reproducible given the same checkpoint (it reseeds with
-``seed + steps``) but differs from the uninterrupted run: checkpoints do not store RNG states.
+``seed + steps``, moved past the test and validation paths' seeds where it would reach them:
+``training_env_seed``) but differs from the uninterrupted run: checkpoints do not store RNG
+states, and the training envs start new episodes. Its weights, step count, learning-rate position
+and replay buffer are those of the checkpoint, which is the model after that step's update.
 """
 
 from __future__ import annotations
@@ -78,12 +81,11 @@ from train.training.config import (
     to_dict,
 )
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
-from train.training.seeding import MAX_SEED
+from train.training.seeding import VALIDATION_SEED, training_env_seed
 from train.training.signals import handling
 from train.training.validation_env import ValidationVecEnv
 
 EVAL_SEED_OFFSET = 10_000
-VALIDATION_SEED = 900_002  # the validation paths: a seed no training env and not the test set uses
 
 # Settings a resumed run must share with the run it continues (the rest may change, e.g. total_steps).
 _FIXED_ON_RESUME = ("algorithm", "env", "sac", "ppo", "normalize", "seed", "n_envs")
@@ -234,7 +236,7 @@ class Trainer:
             config.n_envs,
             config.n_eval_episodes,
             verbose,
-            reseed=eval_seed if sampled else None,
+            reseed=eval_seed,  # every evaluation plays the same episodes, so their rows compare
         )
         self.callbacks = CallbackList(
             [
@@ -293,6 +295,8 @@ class Trainer:
             )
             if policy_config(config).zero_initial_mean:
                 zero_action_mean(model)
+            if (base := training_env_seed(config.seed, config.n_envs)) != config.seed:
+                self.env.seed(base)  # seed + i would reach a reserved seed: the envs start past it
             return model
         try:
             model = algorithm.load(
@@ -305,8 +309,9 @@ class Trainer:
             ) from None
         if checkpoint.replay_buffer is not None:
             model.load_replay_buffer(checkpoint.replay_buffer)
-        # load() reseeded with the original seed; continue with a fresh, still reproducible stream.
-        model.set_random_seed((config.seed + checkpoint.steps) % (MAX_SEED + 1))
+        # load() reseeded with the original seed; continue with a fresh, still reproducible stream
+        # (seed + steps, moved past the validation and test paths' seeds where it would reach them).
+        model.set_random_seed(training_env_seed(config.seed + checkpoint.steps, config.n_envs))
         return model
 
     def run(self) -> TrainResult:
