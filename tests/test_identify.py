@@ -12,7 +12,7 @@ import yaml
 
 import puma_env
 from controllers import make_controller
-from puma_env.identification.fit import identify
+from puma_env.identification.fit import MOVING_SPEED, identify, move_rows
 from puma_env.identification.log import read_step_log
 from puma_env.model import load_model
 from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, MotorInertia
@@ -49,6 +49,10 @@ def test_the_shipped_log_gives_the_course_simulator(short_log):
     np.testing.assert_allclose(result.law.kp, 400.0, atol=0.05)
     held_back = result.replay.rms(result.replay.windows()["settling (held back)"])
     assert np.all(held_back < 1e-3)  # rad
+    log = read_step_log(short_log)
+    speeds = np.abs(log.dq[move_rows(log, 0.25)])
+    assert speeds[speeds > 0].min() == pytest.approx(8.19e-4)  # joint 1 breaking away: a moving row
+    assert speeds[speeds > 0].min() > MOVING_SPEED
 
 
 def test_the_cli_prints_the_fit_and_writes_a_model_that_loads(model_file, short_log, capsys):
@@ -153,7 +157,7 @@ def _huge_torque(rows):
         (_nan, "row 8, column 5 (dq2) is 'nan', not a finite number"),
         (_time_back, "time must increase from row to row, but row 21"),
         (_at_rest, "too little excitation: the set point q_d never changes"),
-        (_joint_3_still, "too little excitation: joint 3 moves in 0 rows"),
+        (_joint_3_still, "joint 3 moves too little: 0.17 rad, 0 moving rows; needs 0.001 rad, 20 rows"),
         (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
         (_saturated, "too little excitation: joint 1's torque is below its limit"),
         (_huge_torque, "the fits fail on this log"),
@@ -178,9 +182,7 @@ def test_the_help_says_what_it_does(capsys):
     ("args", "message"),
     [
         (["--replay-seconds", "inf"], "need finite 0 < --fit-seconds < --replay-seconds, got 0.25, inf"),
-        (["--fit-seconds", "0.001"], "too little excitation: joint 1 moves in 0 rows of the 0.001 s after the step"),
-        # 50 ms after the step fit a negative Coulomb friction: a file no loader takes is not written.
-        (["--fit-seconds", "0.05"], "the fitted model: joints.coulomb must be a list of 3 finite numbers >= 0, got ["),
+        (["--fit-seconds", "0.001"], "joint 1 moves too little: 0 rad, 0 moving rows; needs 0.001 rad, 20 rows"),
     ],
 )
 def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):
@@ -235,3 +237,12 @@ def test_a_bad_model_file_is_named(text, message, tmp_path):
     path.write_text(text)
     with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(").replace(")", r"\)")):
         make_controller("osc", model=path)
+
+
+def test_the_fit_window_and_the_replay_split_share_one_row_count(short_log):
+    """0.2511 s is 124.67 periods: the fit takes 125 rows after the step, so the replay's first 125
+    rows are the fitted ones (not the 124 whose time is within 0.2511 s)."""
+    log = read_step_log(short_log)
+    result = identify(log, fit_duration=0.2511)
+    assert move_rows(log, 0.2511).size == 125
+    assert result.replay.windows()["rise (fit)"] == slice(0, 125)

@@ -21,7 +21,7 @@ from pathlib import Path
 import yaml
 
 from puma_env.files import atomic_write_text
-from puma_env.identification.fit import SIGNIFICANT, Identified, identify
+from puma_env.identification.fit import GRAVITY_RESIDUAL, SIGNIFICANT, Identified, identify
 from puma_env.identification.log import LogError, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
 from puma_env.puma560 import MotorInertia
@@ -33,6 +33,10 @@ KEPT = "the links' masses, centres of mass and inertias, and the motor inertias 
 
 def _triple(values: Sequence[float], digits: int = 2) -> str:
     return " / ".join(f"{v:.{digits}f}" for v in values)
+
+
+def _value(value: float, se: float, at_bound: bool) -> str:
+    return "0 (at bound)" if at_bound else f"{value:.3f} ± {se:.3f}"
 
 
 def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
@@ -50,6 +54,11 @@ def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
         f"  kp {_triple(law.kp)} Nm/rad, kv {_triple(law.kv)} Nm s/rad",
         f"  residual RMS {_triple(law.rms, 4)} Nm",
     ]
+    if result.gravity_differs:
+        lines.append(
+            f"  warning: above {GRAVITY_RESIDUAL:g} Nm, the log's gravity is not the prm links': "
+            "Coulomb is not determined"
+        )
     other = {p: rms for p, rms in result.placement_rms.items() if p is not j.placement}
     lines.append(
         f"motor inertia: {'on the links' if j.placement is MotorInertia.LINK else 'as joint armature'} "
@@ -59,13 +68,13 @@ def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
     )
     lines.append(f"joints (equation error on the first {fit_s:g} s after the step):")
     for k in range(3):
-        se = result.joint_stats["stderr"][k]
-        lines.append(
-            f"  joint {k + 1}: viscous {j.viscous[k]:.3f} ± {se[0]:.3f} Nm s/rad, "
-            f"Coulomb {j.coulomb[k]:.3f} ± {se[1]:.3f} Nm"
-        )
+        se, bound = result.joint_stats["stderr"][k], result.joint_stats["at_bound"][k]
+        viscous, coulomb = (_value(v, s, b) for v, s, b in zip((j.viscous[k], j.coulomb[k]), se, bound, strict=False))
+        lines.append(f"  joint {k + 1}: viscous {viscous} Nm s/rad, Coulomb {coulomb} Nm")
         extra = f"extra inertia {j.extra_inertia[k]:.3f} ± {se[2]:.3f} kg m^2; " if k in result.extra_joints else ""
         lines.append(f"           {extra}residual RMS {result.joint_stats['rms'][k]:.3f} Nm")
+    if any(b for k in range(3) for b in result.joint_stats["at_bound"][k][:2]):
+        lines.append("  (at bound: the fit wants less than 0, the model has 0)")
     windows = result.replay.windows()
     fit, held = (result.replay.rms(windows[key]) * 1e3 for key in ("rise (fit)", "settling (held back)"))
     period, end = float(result.replay.time[0]), float(result.replay.time[-1])

@@ -4,14 +4,23 @@ joints' inertia and friction, and what it leaves to the nominal model.
 * Geometry: the logged tip x, y are linear in the PUMA's planar lengths (a2, a3, d4, l3) at the
   logged q (``kinematics.forward_puma``), so one linear least-squares problem over every row.
 * The log's law: tau = kp (q_d - q) - kv dq + G(q) per joint, kp and kv by least squares over the
-  unsaturated rows of the move, G of the fitted geometry (the replay runs it).
+  unsaturated rows of the move, G of the fitted geometry (the replay runs it). A residual far above
+  the log's printing (``GRAVITY_RESIDUAL``) says the log's G is not the prm links'.
 * Joints (equation error, the course simulator's in ``benchmarks/pumasim``): with the acceleration
-  the forward difference of the logged dq, every moving row of the first ``fit_duration`` s after
-  the step gives, per joint j, tau_j - [M ddq]_j - C_j dq - G_j = b_j dq_j + f_j sign(dq_j)
-  (+ I_j ddq_j), M, C, G of the fitted geometry with the prm's links and motor inertias: viscous b,
-  Coulomb f and an extra inertia I by linear least squares. The motor inertia's placement (on the
-  links or as joint armature, ``MotorInertia``) is the one whose fit leaves the smaller residual;
-  an extra inertia is kept only where it exceeds three standard errors.
+  the forward difference of the logged dq, every row of the first ``fit_duration`` s after the step
+  where joint j moves (|dq_j| >= ``MOVING_SPEED``; slower, it sticks or creeps and its friction is
+  anywhere below the Coulomb level) gives
+  tau_j - [M ddq]_j - C_j dq - G_j = b_j dq_j + f_j sign(dq_j) + sum_{i >= j} I_i (ddq_1 + ... + ddq_i),
+  M, C, G of the fitted geometry with the prm's links and motor inertias. I_i is an extra inertia on
+  link i's body, as the model file puts it (``puma560.set_joints``): the axes are parallel, so link i
+  turns at dq_1 + ... + dq_i and its inertia adds I_i to M_jk for every j, k <= i. The three joints'
+  equations make one linear least-squares problem in viscous b, Coulomb f and I, all >= 0 (a joint
+  whose fit wants less than 0 gets 0, at its bound). The standard errors allow for the residuals'
+  correlation in time (``lsq.hac_stderr``): the textbook ones, from the residual variance alone,
+  are about half as large on the shipped log, whose residuals stay correlated for ~15 rows. The
+  motor inertia's placement (on the links or as joint armature, ``MotorInertia``) is the one whose
+  fit leaves the smaller residual; an extra inertia is kept only where it exceeds three standard
+  errors.
 * Held back: the replay of the log's law on the identified plant after the fit window.
 """
 
@@ -24,7 +33,16 @@ import mujoco
 import numpy as np
 
 from puma_env.identification.log import LogError, StepLog
-from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION, Law, Replay, bias_torque, replay
+from puma_env.identification.lsq import hac_stderr, nonnegative_least_squares, residual_correlation_lags
+from puma_env.identification.replay import (
+    REPLAY_DURATION,
+    RISE_DURATION,
+    Law,
+    Replay,
+    bias_torque,
+    replay,
+    window_rows,
+)
 from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, JointModel, MotorInertia, PumaGeometry
 from puma_env.robot_model import compile_model
 
@@ -35,6 +53,12 @@ FRICTIONLESS = JointModel(
     coulomb=(0.0, 0.0, 0.0),
 )
 MIN_MOVING_ROWS = 20  # per joint in the fit window
+# rad/s: slower, a joint sticks or creeps. A stuck joint of MuJoCo's soft friction creeps at up to
+# 3.4e-4 rad/s; the shipped log's slowest moving row (joint 1 breaking away) is at 8.2e-4 rad/s
+# (tests/test_identify*.py measure both).
+MOVING_SPEED = 5e-4
+MIN_TRAVEL = 1e-3  # rad, per joint in the fit window: 1000 units of the log's printed q
+GRAVITY_RESIDUAL = 0.01  # Nm: the law's residual above which the log's G is not the prm links'
 MAX_CONDITION = 1e6  # of a least-squares regressor (columns scaled to unit norm)
 SIGNIFICANT = 3.0  # standard errors an extra inertia must exceed to be kept
 
@@ -96,7 +120,7 @@ def move_rows(log: StepLog, duration: float) -> np.ndarray:
     k = log.step_index
     if k == 0:
         raise LogError("too little excitation: the set point q_d never changes, so the log holds no move to fit")
-    return np.arange(k, min(k + round(duration / log.control_period), len(log.time) - 1))
+    return np.arange(k, min(k + window_rows(duration, log.control_period), len(log.time) - 1))
 
 
 @dataclass(frozen=True)
@@ -145,6 +169,32 @@ def equation_error(
     return out
 
 
+def joint_regressor(dq: np.ndarray, ddq: np.ndarray, j: int, extra_joints: tuple[int, ...]) -> np.ndarray:
+    """Joint j's regressor at rows of (dq, ddq) (n, 3): b_j (dq_j), f_j (sign dq_j), then one column
+    per link i of ``extra_joints``: where i >= j, link i's angular acceleration ddq_1 + ... + ddq_i
+    (the axes are parallel; its extra inertia acts on joint j), else 0. Laid out as
+    [b_1, f_1, b_2, f_2, b_3, f_3, I_i ...]."""
+    a = np.zeros((dq.shape[0], 6 + len(extra_joints)))
+    a[:, 2 * j] = dq[:, j]
+    a[:, 2 * j + 1] = np.sign(dq[:, j])
+    link_acceleration = np.cumsum(ddq, axis=1)
+    for column, i in enumerate(extra_joints):
+        if i >= j:
+            a[:, 6 + column] = link_acceleration[:, i]
+    return a
+
+
+def _check_moving(log: StepLog, rows: np.ndarray, moving: np.ndarray, j: int) -> None:
+    """``LogError`` unless joint j moves in ``MIN_MOVING_ROWS`` rows and by ``MIN_TRAVEL`` (one line
+    within 100 columns: the rows are those at |dq| >= ``MOVING_SPEED``)."""
+    travel = float(np.ptp(log.q[rows[0] : rows[-1] + 2, j])) if rows.size else 0.0
+    if moving.sum() < MIN_MOVING_ROWS or travel < MIN_TRAVEL:
+        raise LogError(
+            f"joint {j + 1} moves too little: {travel:.2g} rad, {int(moving.sum())} moving rows; "
+            f"needs {MIN_TRAVEL:g} rad, {MIN_MOVING_ROWS} rows"
+        )
+
+
 def fit_joints(
     log: StepLog,
     duration: float = RISE_DURATION,
@@ -152,39 +202,66 @@ def fit_joints(
     geometry: PumaGeometry = PUMA560,
     placement: MotorInertia = MotorInertia.LINK,
 ) -> tuple[JointModel, dict[str, np.ndarray]]:
-    """Viscous, Coulomb (and extra inertia on ``extra_joints``) per joint by linear least squares on
-    the first ``duration`` s; also returns each joint's residual RMS [Nm] and the coefficients'
-    standard errors. ``LogError`` when a joint moves too little to fit."""
+    """Viscous, Coulomb per joint and an extra inertia on each link of ``extra_joints``, all >= 0,
+    by one least-squares fit of the three joints' equations on the moving rows of the first
+    ``duration`` s (the module doc). Also returns each joint's residual RMS [Nm] ("rms"), the
+    coefficients' standard errors ("stderr": per joint viscous, Coulomb and, on ``extra_joints``,
+    its link's extra inertia; NaN at a bound), which of them sit at their bound 0 ("at_bound", same
+    layout) and the lags of the errors' correlation ("lags"). ``LogError`` when a joint moves too
+    little to fit."""
     rows = move_rows(log, duration)
     base = replace(FRICTIONLESS, placement=placement)
     residual = equation_error(log, rows, base, geometry)
     ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
-    viscous, coulomb, extra = np.zeros(3), np.zeros(3), np.zeros(3)
-    rms, stderr = np.zeros(3), []
+    blocks, targets, times = [], [], []
     for j in range(3):
-        dq = log.dq[rows, j]
-        moving = dq != 0.0
-        columns = [dq, np.sign(dq)] + ([ddq[:, j]] if j in extra_joints else [])
-        a = np.column_stack(columns)[moving]
-        if moving.sum() < MIN_MOVING_ROWS or _condition(a) > MAX_CONDITION:
+        moving = np.abs(log.dq[rows, j]) >= MOVING_SPEED
+        _check_moving(log, rows, moving, j)
+        a = joint_regressor(log.dq[rows], ddq, j, extra_joints)[moving]
+        own = a[:, [2 * j, 2 * j + 1, *(6 + c for c, i in enumerate(extra_joints) if i == j)]]
+        if _condition(own) > MAX_CONDITION:
             raise LogError(
-                f"too little excitation: joint {j + 1} moves in {int(moving.sum())} rows of the {duration:g} s "
-                f"after the step (t = {log.time[log.step_index]:.4f} s), too few or too alike to fit its friction "
-                f"(at least {MIN_MOVING_ROWS} rows of varied speed)"
+                f"too little excitation: joint {j + 1}'s speeds in the {duration:g} s after the step are too "
+                f"alike to tell its viscous from its Coulomb friction (regressor condition {_condition(own):.3g})"
             )
-        coef, se, r = _least_squares(a, residual[moving, j])
-        viscous[j], coulomb[j] = coef[0], coef[1]
-        if j in extra_joints:
-            extra[j] = coef[2]
-        rms[j] = np.sqrt(np.mean(r**2))
-        stderr.append(se)
+        blocks.append(a)
+        targets.append(residual[moving, j])
+        times.append(rows[moving])
+    a, y, time = np.vstack(blocks), np.concatenate(targets), np.concatenate(times)
+    if _condition(a) > MAX_CONDITION:
+        raise LogError(
+            f"too little excitation: the links' accelerations in the {duration:g} s after the step are too alike "
+            f"to tell their extra inertias apart (regressor condition {_condition(a):.3g})"
+        )
+    coef = nonnegative_least_squares(a, y)
+    r = y - a @ coef
+    joint_of = np.concatenate([np.full(len(t), j) for j, t in enumerate(targets)])
+    lags = residual_correlation_lags([r[joint_of == j] for j in range(3)], cap=rows.size // 4)
+    free = coef > 0.0
+    se = np.full(coef.size, np.nan)
+    if free.any():
+        se[free] = hac_stderr(a[:, free], r, time, lags)
+    extra = np.zeros(3)
+    extra[list(extra_joints)] = coef[6:]
+    stderr, at_bound = [], []
+    for j in range(3):
+        index = [2 * j, 2 * j + 1] + [6 + c for c, i in enumerate(extra_joints) if i == j]
+        stderr.append(se[index])
+        at_bound.append(~free[index])
     joints = replace(
         base,
-        viscous=tuple(float(v) for v in viscous),
-        coulomb=tuple(float(v) for v in coulomb),
+        viscous=tuple(float(v) for v in coef[0:6:2]),
+        coulomb=tuple(float(v) for v in coef[1:6:2]),
         extra_inertia=tuple(float(v) for v in extra),
     )
-    return joints, {"rms": rms, "stderr": np.array(stderr, dtype=object)}
+    rms = np.array([np.sqrt(np.mean(r[joint_of == j] ** 2)) for j in range(3)])
+    stats = {
+        "rms": rms,
+        "stderr": np.array(stderr, dtype=object),
+        "at_bound": np.array(at_bound, dtype=object),
+        "lags": np.array(lags),
+    }
+    return joints, stats
 
 
 @dataclass(frozen=True)
@@ -203,6 +280,13 @@ class Identified:
     @property
     def model(self) -> mujoco.MjModel:
         return compile_model(self.geometry.geometry, self.joints)
+
+    @property
+    def gravity_differs(self) -> bool:
+        """The log's law leaves more than ``GRAVITY_RESIDUAL`` on some joint with G of the prm links
+        at the fitted geometry: the log's gravity is another, and the friction fit (its Coulomb
+        level, a constant torque while a joint moves one way) takes up the difference."""
+        return bool(np.max(self.law.rms) > GRAVITY_RESIDUAL)
 
 
 def check_windows(log: StepLog, fit_duration: float, replay_duration: float) -> None:
@@ -239,7 +323,7 @@ def _identify(log: StepLog, fit_duration: float, replay_duration: float) -> Iden
     placement_rms = {p: float(np.mean(stats["rms"])) for p, (_, stats) in everywhere.items()}
     placement = min(placement_rms, key=placement_rms.__getitem__)
     joints, stats = everywhere[placement]
-    se = [stats["stderr"][j][2] for j in range(3)]
+    se = [stats["stderr"][j][2] for j in range(3)]  # NaN at the bound 0: not kept
     extra = tuple(j for j in range(3) if joints.extra_inertia[j] > SIGNIFICANT * se[j])
     if extra != (0, 1, 2):
         joints, stats = fit_joints(log, fit_duration, extra, g, placement)

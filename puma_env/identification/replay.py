@@ -20,6 +20,12 @@ REPLAY_DURATION = 0.8  # s after the step
 RISE_DURATION = 0.25  # s: the fit window; the rest of the replay is held back
 
 
+def window_rows(duration: float, period: float) -> int:
+    """The rows after the step that a window of ``duration`` s holds: the fit uses the step row and
+    the ones after it up to this count, the replay's rows 1 .. this count are the fitted ones."""
+    return round(duration / period)
+
+
 @dataclass(frozen=True)
 class Law:
     """tau = kp (q_d - q) - kv dq + G(q) [+ C(q, dq) dq], G and C from ``bias_model``; kp, kv one
@@ -37,7 +43,7 @@ class Replay:
     q: np.ndarray  # (n, 3) rad
     torque: np.ndarray  # (n, 3) Nm commanded at the rows 0..n-1
     log_q: np.ndarray  # (n, 3) rad, the log's q at the same rows
-    fit_duration: float = RISE_DURATION  # s: the rows up to it were fitted, the rest held back
+    fit_rows: int  # the first rows, those the fit window's torques drive; the rest are held back
 
     def rms(self, window: slice = slice(None)) -> np.ndarray:
         """RMS joint-angle error against the log [rad] per joint."""
@@ -45,8 +51,8 @@ class Replay:
         return np.sqrt(np.mean(error**2, axis=0))
 
     def windows(self) -> dict[str, slice]:
-        rise = int(np.searchsorted(self.time, self.fit_duration, side="right"))
-        return {"rise (fit)": slice(0, rise), "settling (held back)": slice(rise, None), "all": slice(None)}
+        rise = slice(0, self.fit_rows)
+        return {"rise (fit)": rise, "settling (held back)": slice(self.fit_rows, None), "all": slice(None)}
 
 
 def bias_torque(model: mujoco.MjModel, data: mujoco.MjData, q: np.ndarray, dq: np.ndarray | None) -> np.ndarray:
@@ -70,7 +76,7 @@ def replay(
     its step row, for ``duration`` seconds (at most to the log's end). ``delay`` holds each torque
     back by that many periods (the plant gets the pre-step torque meanwhile)."""
     k, h = log.step_index, log.control_period
-    n = min(round(duration / h), len(log.time) - k - 1)
+    n = min(window_rows(duration, h), len(log.time) - k - 1)
     model = plant.__copy__()
     model.opt.timestep = h / substeps
     data = mujoco.MjData(model)
@@ -90,4 +96,5 @@ def replay(
         mujoco.mj_step(model, data, nstep=substeps)
         q_out[i], tau_out[i] = data.qpos, tau
     time = np.arange(1, n + 1) * h
-    return Replay(time=time, q=q_out, torque=tau_out, log_q=log.q[k + 1 : k + n + 1].copy(), fit_duration=fit_duration)
+    log_q = log.q[k + 1 : k + n + 1].copy()
+    return Replay(time, q_out, tau_out, log_q, fit_rows=min(window_rows(fit_duration, h), n))
