@@ -44,7 +44,8 @@ def test_the_shipped_log_gives_the_course_simulator(short_log):
     assert result.placement_rms[MotorInertia.ARMATURE] > 5 * result.placement_rms[MotorInertia.LINK]
     np.testing.assert_allclose(result.joints.viscous, PUMASIM_JOINTS.viscous, rtol=0.01)
     np.testing.assert_allclose(result.joints.coulomb, PUMASIM_JOINTS.coulomb, rtol=0.03)
-    assert 0 in result.extra_joints and 2 not in result.extra_joints
+    assert result.extra_joints == (0,)
+    assert result.joint_stats["lags"] == 15  # rows of the residuals' correlation (the module doc)
     assert result.joints.extra_inertia[0] == pytest.approx(PUMASIM_JOINTS.extra_inertia[0], abs=0.02)
     np.testing.assert_allclose(result.law.kp, 400.0, atol=0.05)
     held_back = result.replay.rms(result.replay.windows()["settling (held back)"])

@@ -16,9 +16,8 @@ joints' inertia and friction, and what it leaves to the nominal model.
   turns at dq_1 + ... + dq_i and its inertia adds I_i to M_jk for every j, k <= i. The three joints'
   equations make one linear least-squares problem in viscous b, Coulomb f and I, all >= 0 (a joint
   whose fit wants less than 0 gets 0, at its bound). The standard errors allow for the residuals'
-  correlation in time (``lsq.hac_stderr``): the textbook ones, from the residual variance alone,
-  are about half as large on the shipped log, whose residuals stay correlated for ~15 rows. The
-  motor inertia's placement (on the links or as joint armature, ``MotorInertia``) is the one whose
+  correlation in time (``lsq.hac_stderr``; the shipped log's stay correlated for 15 rows), which
+  the textbook ones, from the residual variance alone, take as independent. The motor inertia's placement (on the links or as joint armature, ``MotorInertia``) is the one whose
   fit leaves the smaller residual; an extra inertia is kept only where it exceeds three standard
   errors.
 * Held back: the replay of the log's law on the identified plant after the fit window.
