@@ -17,9 +17,9 @@ joints' inertia and friction, and what it leaves to the nominal model.
   equations make one linear least-squares problem in viscous b, Coulomb f and I, all >= 0 (a joint
   whose fit wants less than 0 gets 0, at its bound). The standard errors allow for the residuals'
   correlation in time (``lsq.hac_stderr``; the shipped log's stay correlated for 15 rows), which
-  the textbook ones, from the residual variance alone, take as independent. The motor inertia's placement (on the links or as joint armature, ``MotorInertia``) is the one whose
-  fit leaves the smaller residual; an extra inertia is kept only where it exceeds three standard
-  errors.
+  the textbook ones, from the residual variance alone, take as independent. The motor inertia's
+  placement (on the links or as joint armature, ``MotorInertia``) is the one whose fit leaves the
+  smaller residual; an extra inertia is kept only where it exceeds three standard errors.
 * Held back: the replay of the log's law on the identified plant after the fit window.
 """
 
