@@ -158,7 +158,7 @@ def _huge_torque(rows):
         (_nan, "row 8, column 5 (dq2) is 'nan', not a finite number"),
         (_time_back, "time must increase from row to row, but row 21"),
         (_at_rest, "too little excitation: the set point q_d never changes"),
-        (_joint_3_still, "joint 3 moves too little: 0.17 rad, 0 moving rows; needs 0.001 rad, 20 rows"),
+        (_joint_3_still, "joint 3 moves too little: 0.17 rad, 0 moving rows; needs 0.01 rad, 20 rows"),
         (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
         (_saturated, "too little excitation: joint 1's torque is below its limit"),
         (_huge_torque, "the fits fail on this log"),
@@ -183,7 +183,7 @@ def test_the_help_says_what_it_does(capsys):
     ("args", "message"),
     [
         (["--replay-seconds", "inf"], "need finite 0 < --fit-seconds < --replay-seconds, got 0.25, inf"),
-        (["--fit-seconds", "0.001"], "joint 1 moves too little: 0 rad, 0 moving rows; needs 0.001 rad, 20 rows"),
+        (["--fit-seconds", "0.001"], "joint 1 moves too little: 0 rad, 0 moving rows; needs 0.01 rad, 20 rows"),
     ],
 )
 def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):

@@ -32,7 +32,11 @@ JOINTS = JointModel(
 
 
 def write_step_log(
-    path: Path, joints: JointModel = JOINTS, step: float = 0.1745, gravity: float = 9.81, seconds: float = 1.0
+    path: Path,
+    joints: JointModel = JOINTS,
+    step: float | tuple[float, float, float] = 0.1745,
+    gravity: float = 9.81,
+    seconds: float = 1.0,
 ) -> Path:
     """The course simulator's experiment on the plant of ``GEOMETRY`` and ``joints``: at rest for
     0.1 s, then the set point steps by ``step`` on every joint under tau = 400 (q_d - q) - 40 dq + G(q),
@@ -48,7 +52,7 @@ def write_step_log(
     lines = []
     for i in range(round(seconds / PERIOD)):
         q, dq = data.qpos.copy(), data.qvel.copy()
-        q_desired = np.full(3, step if i >= rest else 0.0)
+        q_desired = np.asarray(step, dtype=float) * np.ones(3) if i >= rest else np.zeros(3)
         bias_data.qpos[:] = q
         mujoco.mj_forward(bias, bias_data)
         tau = np.clip(400.0 * (q_desired - q) - 40.0 * dq + bias_data.qfrc_bias, -limits, limits)
@@ -123,7 +127,7 @@ def test_a_barely_moving_log_is_refused_in_one_line(step, joint, rows, tmp_path,
     assert main([str(path), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"error: joint {joint} moves too little: " in err, err
-    assert f" rad, {rows} moving rows; needs 0.001 rad, 20 rows" in err, err
+    assert f" rad, {rows} moving rows; needs 0.01 rad, 20 rows" in err, err
     assert len(err.rstrip("\n")) <= 100
     assert not out.exists()
 
@@ -137,8 +141,23 @@ def test_a_log_barely_travelling_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert (
         err.count("\n") == 1
-        and "joint 1 moves too little: 0.00034 rad, 100 moving rows; needs 0.001 rad, 20 rows\n" in err
+        and "joint 1 moves too little: 0.00034 rad, 100 moving rows; needs 0.01 rad, 20 rows\n" in err
     )
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("step", "message"),
+    [
+        ((0.1745, 0.1745, 0.0), "joint 3 moves too little: 0.0047 rad, 123 moving rows"),  # dragged by the others
+        (0.02, "joint 1 moves too little: 0.0038 rad, 110 moving rows"),  # its PD torque barely above Coulomb
+    ],
+)
+def test_a_joint_travelling_under_0_01_rad_is_refused(step, message, tmp_path, capsys):
+    out = tmp_path / "model.yaml"
+    assert main([str(write_step_log(tmp_path / "step.tsv", step=step)), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{message}; needs 0.01 rad, 20 rows" in err, err
     assert not out.exists()
 
 

@@ -56,7 +56,10 @@ MIN_MOVING_ROWS = 20  # per joint in the fit window
 # 3.4e-4 rad/s; the shipped log's slowest moving row (joint 1 breaking away) is at 8.2e-4 rad/s
 # (tests/test_identify*.py measure both).
 MOVING_SPEED = 5e-4
-MIN_TRAVEL = 1e-3  # rad, per joint in the fit window: 1000 units of the log's printed q
+# rad, per joint in the fit window. Less, and the fit is off by more than its errors say: joint 3
+# dragged 4.7e-3 rad by the others, or joint 1 moving 3.8e-3 rad on a 0.02 rad step, fit viscous
+# friction of 3.7 and 26 Nm s/rad for 0.7 and 15 (tests/test_identify_synthetic.py refuses both).
+MIN_TRAVEL = 0.01
 GRAVITY_RESIDUAL = 0.01  # Nm: the law's residual above which the log's G is not the prm links'
 MAX_CONDITION = 1e6  # of a least-squares regressor (columns scaled to unit norm)
 SIGNIFICANT = 3.0  # standard errors an extra inertia must exceed to be kept
