@@ -89,11 +89,15 @@ def cmd_fit(args: argparse.Namespace) -> None:
     joints, stats = fit_joints(extra_joints=extra)
     print(f"equation-error fit on the rise (extra inertia on joints {[j + 1 for j in extra]}):")
     for j in range(3):
-        se = stats["stderr"][j]
-        line = f"  joint {j + 1}: viscous {joints.viscous[j]:.3f} ± {se[0]:.3f} Nm s/rad, "
-        line += f"Coulomb {joints.coulomb[j]:.3f} ± {se[1]:.3f} Nm"
+        se, bound = stats["stderr"][j], stats["at_bound"][j]
+        # A coefficient the fit holds at 0 has no standard error.
+        v, c, i = (
+            ("0 (at bound)" if bound[k] else f"{x:.3f} ± {se[k]:.3f}")
+            for k, x in enumerate((joints.viscous[j], joints.coulomb[j], joints.extra_inertia[j]))
+        )
+        line = f"  joint {j + 1}: viscous {v} Nm s/rad, Coulomb {c} Nm"
         if j in extra:
-            line += f", extra inertia {joints.extra_inertia[j]:.3f} ± {se[2]:.3f} kg m^2"
+            line += f", extra inertia {i} kg m^2"
         print(line + f"; residual RMS {stats['rms'][j]:.3f} Nm")
     free = free_mass_fit()
     print("model-free: a constant M row, viscous, Coulomb per joint fitted to the first 0.6 s:")

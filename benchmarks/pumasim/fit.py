@@ -3,15 +3,18 @@
 With the log's q, dq and applied torque, and the acceleration as the forward difference of its dq
 (the simulator's step from row i to i + 1), every row of the move gives, per joint j,
 
-    tau_j - [M(q) ddq]_j - C_j(q, dq) dq - G_j(q) = b_j dq_j + f_j sign(dq_j) (+ I_j ddq_j)
+    tau_j - [M(q) ddq]_j - C_j(q, dq) dq - G_j(q)
+        = b_j dq_j + f_j sign(dq_j) + sum over links i >= j of I_i (ddq_1 + ... + ddq_i)
 
-with M, C, G of the PUMA chain with the motor inertias on their links (``MotorInertia.LINK``): a
-linear least-squares problem in viscous b, Coulomb f and an extra inertia I (on joint 1 only: joints
-2 and 3 need none, ``python -m benchmarks.pumasim fit --extra-all`` shows it). Rows where the joint
-is at rest (dq_j = 0: the joint sticks, its friction is anywhere below the Coulomb level) are left
-out. The fit uses the rise (the first ``RISE_DURATION`` s after the step) only; the replay of the
-settling that follows is the check. The fit itself is ``puma_env.identification.fit`` (what
-``puma-identify`` runs); this module adds the looks that one log allows beside it.
+with M, C, G of the PUMA chain with the motor inertias on their links (``MotorInertia.LINK``): one
+non-negative least-squares problem over the three joints in viscous b, Coulomb f and an extra
+inertia I on a link (on link 1 only: links 2 and 3 need none, ``python -m benchmarks.pumasim fit
+--extra-all`` shows it), which turns with the sum of the joint speeds up to it. Rows where a joint
+barely moves (below ``puma_env.identification.fit``'s moving speed: it sticks, its friction is
+anywhere below the Coulomb level) are left out. The fit uses the rise (the first
+``RISE_DURATION`` s after the step) only; the replay of the settling that follows is the check.
+The fit itself is ``puma_env.identification.fit`` (what ``puma-identify`` runs); this module adds
+the looks that one log allows beside it.
 """
 
 from __future__ import annotations
