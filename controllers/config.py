@@ -23,7 +23,7 @@ from puma_env.yaml_files import read_yaml_file
 
 Gains = tuple[float, float, float]
 
-# The seed's tuned task-space gains (C3, Table 3), per task axis (x, y, alpha).
+# The seed's tuned task-space gains (Table 3, tuned for its C2 law), per task axis (x, y, alpha).
 SEED_KP: Gains = (2500.0, 1500.0, 400.0)
 """The seed's Table 3 stiffness per task axis (x, y, alpha) [1/s^2 for OSC; N/m, N/m, Nm/rad for C2]."""
 SEED_KV: Gains = (20.0, 100.0, 40.0)
@@ -65,8 +65,8 @@ def _set(obj: object, name: str, value: object) -> None:
 
 @dataclass(frozen=True)
 class OSCConfig:
-    """Inertia-decoupled operational space control (the lab's C3: C2's task-space law with the full
-    inertia model).
+    """Inertia-decoupled operational space control (the law the C3 plots are drawn with here, on the
+    seed's Table 3 numbers read as accelerations).
 
     Attributes:
         kp: stiffness per task axis (x, y, alpha) [1/s^2] (an acceleration per unit error).

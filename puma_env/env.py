@@ -130,7 +130,8 @@ class PumaTrackEnv(gym.Env):
 
     The terms are in ``info``. Each step the reward lies in ``RewardWeights().bounds`` ([-12.003, 2]).
     Where nothing is earned, at a reset and on the step an episode ends as unstable, the reward
-    and each term are 0 (and on a vector env's autoreset step).
+    and each term are 0 (and on a vector env's autoreset step, and for an env that
+    ``autoreset_mode="disabled"`` holds frozen).
 
     ## Sensors
 

@@ -186,3 +186,15 @@ def test_pumasim_scenario_runs_the_course_simulator() -> None:
     env = gym.make("PumaTrack-v0", **kwargs).unwrapped
     assert env.plant is pm.Plant.PUMASIM
     np.testing.assert_allclose(env.model.dof_damping, PUMASIM_JOINTS.viscous)
+
+
+@pytest.mark.parametrize("extra_all", [False, True])
+def test_the_fit_command_prints_each_joints_coefficients(extra_all, capsys) -> None:
+    # Before: without --extra-all it stopped at joint 2 (IndexError); with it, link 3 read "± nan".
+    from benchmarks.pumasim.__main__ import main
+
+    main(["fit", *(["--extra-all"] if extra_all else [])])
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("  joint ")][:3]
+    assert [line.split(":")[0] for line in lines] == ["  joint 1", "  joint 2", "  joint 3"]
+    assert ("extra inertia 0 (at bound)" in lines[2]) is extra_all and "nan" not in "".join(lines)
+    assert ("extra inertia" in lines[1]) is extra_all

@@ -91,13 +91,11 @@ def cmd_fit(args: argparse.Namespace) -> None:
     for j in range(3):
         se, bound = stats["stderr"][j], stats["at_bound"][j]
         # A coefficient the fit holds at 0 has no standard error.
-        v, c, i = (
-            ("0 (at bound)" if bound[k] else f"{x:.3f} ± {se[k]:.3f}")
-            for k, x in enumerate((joints.viscous[j], joints.coulomb[j], joints.extra_inertia[j]))
-        )
-        line = f"  joint {j + 1}: viscous {v} Nm s/rad, Coulomb {c} Nm"
+        coefficients = (joints.viscous[j], joints.coulomb[j], joints.extra_inertia[j])[: len(se)]
+        shown = [("0 (at bound)" if bound[k] else f"{x:.3f} ± {se[k]:.3f}") for k, x in enumerate(coefficients)]
+        line = f"  joint {j + 1}: viscous {shown[0]} Nm s/rad, Coulomb {shown[1]} Nm"
         if j in extra:
-            line += f", extra inertia {i} kg m^2"
+            line += f", extra inertia {shown[2]} kg m^2"
         print(line + f"; residual RMS {stats['rms'][j]:.3f} Nm")
     free = free_mass_fit()
     print("model-free: a constant M row, viscous, Coulomb per joint fitted to the first 0.6 s:")

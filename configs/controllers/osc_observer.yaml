@@ -1,7 +1,7 @@
 # OSC with a generalized-momentum disturbance observer (De Luca & Mattone, ICRA 2005) on the
 # controllers' own nominal model, the nominal friction compensated in both law and observer.
 type: osc_observer
-kp: [2500.0, 1500.0, 400.0]    # [1/s^2] per task axis (x, y, alpha): the seed's (C3, Table 3)
+kp: [2500.0, 1500.0, 400.0]    # [1/s^2] per task axis (x, y, alpha): the seed's Table 3 numbers
 kv: [100.0, 100.0, 40.0]       # [1/s] critical damping on x (the seed's 20 is 0.2 of it), seed's y, alpha
 friction_compensation: true    # nominal viscous + Coulomb, in the law and in the observer's model
 singularity_damping: 1.0e-4    # [1/kg] eigenvalue threshold of J M^-1 J^T (exact inverse above, damped below)

@@ -19,6 +19,7 @@ been applied yet):
 | return | sum_k r_k of the env's rewards |
 | terminated | True if the env terminated the episode early (``termination_reason`` says why) |
 | steps | n |
+| duration_s | the time of the episode's last step, t_n, s |
 | wall_s | wall-clock time of the batch that played the episode (reset + steps, controller included) over its envs, s |
 | solver_fallbacks | steps whose torque was a solver's fallback (``MPCController``; only its records) |
 

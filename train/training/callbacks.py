@@ -153,7 +153,9 @@ class AtomicCheckpointCallback(CheckpointCallback):
     """SB3's ``CheckpointCallback`` with atomic saves, periods in env steps, one replay buffer kept.
     A checkpoint due at a step is written when the next rollout starts: by then SB3 has stored that
     step's transitions and trained on them (SAC's gradient steps, PPO's update of the rollout), so
-    the checkpoint of N steps is the model of N steps. The last one is written by the run's end."""
+    the checkpoint of N steps is the model of N steps. The last one is written by the run's end: the
+    model as it stopped (after Ctrl-C or ``max_minutes``, without the update of a step or rollout
+    SB3 had not trained on yet)."""
 
     def __init__(self, paths: RunPaths, checkpoint_freq: int, n_envs: int, save_replay_buffer: bool) -> None:
         super().__init__(

@@ -34,7 +34,8 @@ different ``n_envs``. A resumed run is reproducible given the same checkpoint (i
 ``seed + steps``, moved past the test and validation paths' seeds where it would reach them:
 ``training_env_seed``) but differs from the uninterrupted run: checkpoints do not store RNG
 states, and the training envs start new episodes. Its weights, step count, learning-rate position
-and replay buffer are those of the checkpoint, which is the model after that step's update.
+and replay buffer are those of the checkpoint: a periodic one is the model after that step's
+update, the one a stop writes the model as it stopped.
 """
 
 from __future__ import annotations
