@@ -3,10 +3,12 @@
 Each command runs in a fresh process (imports included, as a user waits for them), from an empty
 folder, with stdout and stderr to a file (so no progress bar); the commands run in turn, round
 after round. The figure is the median wall time over ``eval_repeats`` rounds [s], and its ratio to
-the physics ceiling of the same work: the controllers' batches of plants (every scenario, seed and
-path of the run, each on its plant) stepped by ``mujoco.rollout`` alone for their episodes'
-lengths, with ended envs left out, in one ``PlantBatch`` per controller. The ceiling leaves out
-the figures' own runs (the kp sweep, B2c).
+the physics ceiling of the same work: the controllers the run plays, each on the runs it plays
+(``puma-eval``'s own selection: a default run's MPC only on C4 and C1, no policy trained for a
+tracker) in the batches it plays them in (every scenario, seed and path, each on its plant),
+stepped by ``mujoco.rollout`` alone for their episodes' planned lengths, with ended envs left out,
+under each env's gravity torque at its start (a falling arm costs more per step). The ceiling
+leaves out the figures' own runs (the kp sweep, B2c).
 
     python -m benchmarks --only eval
 """
@@ -19,7 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -50,32 +52,61 @@ def run_seconds(args: Sequence[str]) -> float:
     return seconds
 
 
-def ceiling_seconds(args: Sequence[str]) -> float:
-    """The physics of ``puma-eval ARGS`` alone (see the module doc) [s]."""
-    from puma_env.batch import PlantBatch
+def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
+    """The vector envs of ``puma-eval ARGS``, one per batch it plays, each just reset: the
+    controllers the run plays, each on the runs it plays, in its batches (see the module doc)."""
     from train.evaluation.cli import build_parser
-    from train.evaluation.episodes import batch_env, scenario_runs
-    from train.evaluation.selection import names_of, select_controllers, select_scenarios
+    from train.evaluation.episodes import batch_env, batch_groups, scenario_runs
+    from train.evaluation.selection import names_of, on_robot_models, playing, select_controllers, select_scenarios
     from train.evaluation.specs import discover_policies, sb3_available
 
     shipped, _ = discover_policies()
     parsed = build_parser(shipped).parse_args(list(args))  # puma-eval's own reading of its arguments
-    specs = select_controllers(names_of(parsed.controllers), shipped, [], sb3_available())[0]
-    runs = [run for _, _, run in scenario_runs(select_scenarios(names_of(parsed.scenarios)), [0])]
-    total = 0.0
+    names = names_of(parsed.controllers)
+    specs = select_controllers(names, shipped, [], sb3_available())[0]
+    scenarios = select_scenarios(names_of(parsed.scenarios))
+    if names is None:  # as the command line does for the default controllers
+        specs = playing(on_robot_models(specs, scenarios), scenarios)
+    every_run = [run for _, _, run in scenario_runs(scenarios, [0])]
     for spec in specs:
-        venv = batch_env(spec, runs)
-        venv.reset(seed=[run.seed for run in runs])
+        played = [run for run in every_run if spec.plays(run.scenario.base_name)]
+        for indices in batch_groups(played).values():
+            runs = [played[i] for i in indices]
+            venv = batch_env(spec, runs)
+            venv.reset(seed=[run.seed for run in runs])
+            try:
+                yield venv
+            finally:
+                venv.close()
+
+
+def ceiling_steps(args: Sequence[str]) -> int:
+    """The env steps the ceiling of ``puma-eval ARGS`` steps: its episodes' planned lengths."""
+    return sum(int(venv.core.max_steps.sum()) for venv in ceiling_batches(args))
+
+
+def ceiling_seconds(args: Sequence[str]) -> float:
+    """The physics of ``puma-eval ARGS`` alone (see the module doc) [s]."""
+    import mujoco
+
+    from puma_env.batch import STATE_SPEC, PlantBatch
+
+    total = 0.0
+    for venv in ceiling_batches(args):
         lengths = venv.core.max_steps.copy()
         plants = PlantBatch(venv.core.models, venv.frame_skip)
         plants.state[:] = venv.core.plants.state
-        hold = np.zeros((len(runs), 3))  # the torque does not change the cost of a step
+        hold = np.zeros((venv.num_envs, 3))
+        for i, model in enumerate(venv.core.models):  # the gravity torque at the start, in the limits
+            data = mujoco.MjData(model)
+            mujoco.mj_setState(model, data, plants.state[i], STATE_SPEC)
+            mujoco.mj_forward(model, data)
+            hold[i] = data.qfrc_bias.clip(-venv.torque_limits, venv.torque_limits)
         start = time.perf_counter()
         for k in range(int(lengths.max())):
             plants.step(hold, active=None if (lengths > k).all() else lengths > k)
         total += time.perf_counter() - start
         plants.close()
-        venv.close()
     return total
 
 

@@ -162,3 +162,17 @@ def test_soak_steps_without_the_memory_section_is_refused(capsys, monkeypatch):
     line = usage_line(entry.main, ["--only", "vector", "eval", "--soak-steps", "100"], capsys)
     message = "--soak-steps sets the memory section's soak, which --only vector eval leaves out"
     assert line == f"python -m benchmarks: error: {message}"
+
+
+def test_the_eval_ceiling_steps_what_the_run_plays():
+    # Before: every controller on every run, the MPC and the tracker's policy included, 1.21 x the
+    # physics the default run plays. The committed default run's scorecard says what it played.
+    import json
+    from pathlib import Path
+
+    from benchmarks.evaluation import ceiling_steps
+
+    records = json.loads((Path(__file__).resolve().parents[1] / "docs" / "results" / "scorecard.json").read_text())
+    played = sum(r["steps"] for r in records if r["scenario"] in ("nominal", "circle"))
+    assert not any(r["terminated"] for r in records)  # so the planned lengths are the played ones
+    assert ceiling_steps(["--scenarios", "nominal", "circle"]) == played == 10 * 2000 + 10 * 500
