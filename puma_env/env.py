@@ -178,7 +178,9 @@ class PumaTrackEnv(gym.Env):
     (``puma_env.trajectories.sampler``: circles, blended circles, polylines of 3-6 points and words,
     5-20 s, tool angle in [-0.5, 0.5] rad); a ``PathDistribution`` instead of "random" draws from
     its own ranges. ``env.unwrapped.trajectory`` is the episode's path. Before the first reset it
-    is a fixed draw.
+    is a fixed draw. Feasible means on the env's plant before randomization: with
+    ``payload_range``, ``friction_scale_range`` or ``inertia_scale_range`` a drawn plant may need
+    more than the torque limits on part of a path, where the torque is clipped (``info["saturated"]``).
 
     ## Arguments
 
@@ -288,7 +290,10 @@ class PumaTrackEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         if fixed is not None:
             check_feasible_on(fixed, env_plant, model)
-        task = make_task(trajectory, model) if sampled else fixed
+        # A sampled path is checked on the env's plant before randomization, as the vector env's
+        # are: the env's own model is the episode's randomized copy, so checking on it would make
+        # the path depend on the last episode's draw.
+        task = make_task(trajectory, plants.shared_models[0]) if sampled else fixed
         self.core = TrackingCore(self.options, [task], plants, self.frame_skip, single=True)
         self.torque_limits = self.core.torque_limits
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)

@@ -116,3 +116,18 @@ def test_bad_per_env_plants_are_refused_naming_the_env(kwargs, message):
 
     with pytest.raises(ValueError, match=f"^{re.escape(message)}$"):
         PumaTrackVectorEnv(num_envs=2, **kwargs)
+
+
+def test_a_randomized_single_env_draws_the_paths_of_env_0_of_the_vector_env():
+    # Before: the single env checked each sampled path on the last episode's randomized plant, the
+    # vector env on the plant before randomization, so the two drew other paths from one seed.
+    kwargs = {"trajectory": "random", "payload_range": (0.0, 25.0), "reset_noise_scale": 0.0}
+    single = gym.make(puma_env.ENV_ID, **kwargs).unwrapped
+    vector = PumaTrackVectorEnv(num_envs=1, **kwargs)
+    single.reset(seed=3)
+    vector.reset(seed=3)
+    for _ in range(12):  # episodes: each draws a path and a payload from the env's generator
+        assert single.trajectory.duration == vector.trajectories[0].duration
+        np.testing.assert_array_equal(single.core.payload, vector.core.payload)
+        single.reset()
+        vector.reset()

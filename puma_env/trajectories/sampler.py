@@ -21,8 +21,10 @@ duration slows every segment by the same factor k (speed / k, acceleration / k^2
 shortest duration exceeds the drawn one is redrawn. Every path has a duration in ``duration``.
 
 Every returned path passes ``check_feasible`` on the given plant model (reach, singularity, joint
-ranges, torques by inverse dynamics). An infeasible draw is redrawn, at most ``max_tries`` times in
-all, then ``ValueError`` reports the last problems. The path depends on the generator's state alone:
+ranges, torques by inverse dynamics). An infeasible draw is redrawn, kind included, at most
+``max_tries`` times in all, then ``ValueError`` reports the last problems. The weights and ranges
+are those of the draw before that: words and polylines fail the region or the timing most, so
+they come out less often than their weights. The path depends on the generator's state alone:
 the same state gives the same path (and advances the generator the same way).
 """
 
