@@ -230,17 +230,24 @@ def bench_table(section: str) -> str:
     return "\n".join(lines)
 
 
+def _latest_eval() -> dict[str, Any] | None:
+    """The later of ``benchmarks/results-eval.json`` (``python -m benchmarks --only eval`` writes it
+    alone) and ``benchmarks/results.json`` (None when neither exists): ``eval_timing`` and the
+    targets table both read ``puma-eval``'s runs from it, so the page shows one measurement."""
+    found = [_json(path) for path in (EVAL_BENCH, BENCH) if path.exists()]
+    if not found:
+        return None
+    return max(found, key=lambda data: str(data.get("meta", {}).get("started", "")))
+
+
 def _latest_targets() -> list[dict[str, Any]]:
     """The targets of ``benchmarks/results.json``, those of ``puma-eval``'s runs (``eval.*``) taken
-    from ``benchmarks/results-eval.json`` instead when that file is the later measurement (``python -m
-    benchmarks --only eval`` writes it alone), so that the table agrees with ``eval_timing``'s."""
+    from ``_latest_eval``."""
     targets = list(_bench("targets"))
-    if not EVAL_BENCH.exists():
+    later = _latest_eval()
+    if later is None or later is _json(BENCH):
         return targets
-    later = _json(EVAL_BENCH)
-    if str(later.get("meta", {}).get("started", "")) <= str(_bench("meta").get("started", "")):
-        return targets
-    newer = {t["figure"]: t for t in later.get("targets", [])}
+    newer = {t["figure"]: t for t in later.get("targets", []) if t["figure"].startswith("eval.")}
     return [newer.get(t["figure"], t) for t in targets]
 
 
@@ -254,20 +261,21 @@ def bench_targets() -> str:
 
 
 def eval_timing() -> str:
-    if not EVAL_BENCH.exists():
+    latest = _latest_eval()
+    if latest is None or "eval" not in latest:
         return (
             '!!! note "Not measured in this checkout"\n    `benchmarks/results-eval.json` is not there yet: '
             "`python -m benchmarks --only eval` measures the three runs below on your machine and writes it; "
             "the next build of the site shows its table here."
         )
-    data = _json(EVAL_BENCH)["eval"]
+    data = latest["eval"]
     lines = ["| run | wall time [s] | its physics alone [s] | wall / physics |", "|---|---:|---:|---:|"]
     commands = {"default": "puma-eval", "no_figures": "puma-eval --no-figures"}
     commands["osc_nominal"] = "puma-eval --controllers osc --scenarios nominal"
     for name, row in data.items():
         label = commands.get(name, name)
         lines.append(f"| `{label}` | {row['seconds']:.1f} | {row['ceiling_s']:.2f} | {row['over_ceiling']:.1f} |")
-    meta = _json(EVAL_BENCH).get("meta", {})
+    meta = latest.get("meta", {})
     machine = meta.get("machine", {})
     when = (
         f"Measured {meta.get('started', '?')} on {machine.get('nproc', '?')} cores ({machine.get('cpu_model', '?')})."

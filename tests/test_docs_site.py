@@ -58,6 +58,7 @@ def test_a_directive_reads_the_scorecard(hooks):
 
 def test_the_eval_timing_is_shown_when_its_file_exists_and_how_to_make_it_when_not(hooks, tmp_path, monkeypatch):
     monkeypatch.setattr(hooks, "EVAL_BENCH", tmp_path / "results-eval.json")
+    monkeypatch.setattr(hooks, "BENCH", tmp_path / "results.json")
     assert "python -m benchmarks --only eval" in hooks.eval_timing()
     run = {"seconds": 2.5, "runs_s": [2.5], "ceiling_s": 0.5, "over_ceiling": 5.0}
     meta = {"started": "then", "machine": {"nproc": 2, "cpu_model": "a CPU"}}
@@ -65,6 +66,11 @@ def test_the_eval_timing_is_shown_when_its_file_exists_and_how_to_make_it_when_n
     hooks._json.cache_clear()
     table = hooks.eval_timing()
     assert "| `puma-eval --controllers osc --scenarios nominal` | 2.5 | 0.50 | 5.0 |" in table
+    # A later full run's own eval section is the one shown (and its targets'), not the older file's.
+    full = {"meta": {**meta, "started": "then, later"}, "eval": {"osc_nominal": {**run, "seconds": 3.5}}}
+    (tmp_path / "results.json").write_text(json.dumps(full))
+    hooks._json.cache_clear()
+    assert "| `puma-eval --controllers osc --scenarios nominal` | 3.5 | 0.50 | 5.0 |" in hooks.eval_timing()
 
 
 def test_the_targets_show_puma_evals_later_measurement(hooks, tmp_path, monkeypatch):
