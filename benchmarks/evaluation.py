@@ -56,8 +56,8 @@ def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
     """The vector envs of ``puma-eval ARGS``, one per batch it plays, each just reset: the
     controllers the run plays, each on the runs it plays, in its batches (see the module doc)."""
     from train.evaluation.cli import build_parser
-    from train.evaluation.episodes import batch_env, batch_groups, scenario_runs
-    from train.evaluation.selection import names_of, on_robot_models, playing, select_controllers, select_scenarios
+    from train.evaluation.episodes import batch_env, batch_jobs, scenario_runs
+    from train.evaluation.selection import default_run_controllers, names_of, select_controllers, select_scenarios
     from train.evaluation.specs import discover_policies, sb3_available
 
     shipped, _ = discover_policies()
@@ -66,12 +66,11 @@ def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
     specs = select_controllers(names, shipped, [], sb3_available())[0]
     scenarios = select_scenarios(names_of(parsed.scenarios))
     if names is None:  # as the command line does for the default controllers
-        specs = playing(on_robot_models(specs, scenarios), scenarios)
+        specs = default_run_controllers(specs, scenarios)[0]
     every_run = [run for _, _, run in scenario_runs(scenarios, [0])]
-    for spec in specs:
-        played = [run for run in every_run if spec.plays(run.scenario.base_name)]
-        for indices in batch_groups(played).values():
-            runs = [played[i] for i in indices]
+    for group, indices in batch_jobs(specs, every_run):  # a group plays as one batch of its controllers' envs
+        runs = [every_run[i] for i in indices]
+        for spec in group:
             venv = batch_env(spec, runs)
             venv.reset(seed=[run.seed for run in runs])
             try:

@@ -37,14 +37,7 @@ from train.evaluation.progress import Progress
 from train.evaluation.run_folder import output_folder, video_target
 from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIOS
 from train.evaluation.scorecard import to_json, write_scorecard
-from train.evaluation.selection import (
-    left_out_line,
-    names_of,
-    on_robot_models,
-    playing,
-    select_controllers,
-    select_scenarios,
-)
+from train.evaluation.selection import default_run_controllers, names_of, select_controllers, select_scenarios
 from train.evaluation.specs import (
     BASELINES,
     DEFAULT_RUN_SCENARIOS,
@@ -218,9 +211,8 @@ def _main(argv: Sequence[str] | None) -> int:
         named = [] if args.trajectory and args.scenarios is None else select_scenarios(names_of(args.scenarios))
         scenarios = compose(named, args.trajectory, plant)
         if args.controllers is None:
-            every = on_robot_models(specs, scenarios)
-            specs = playing(every, scenarios)
-            notes += [left_out_line(s) for s in every if s not in specs]
+            specs, left_out = default_run_controllers(specs, scenarios)
+            notes += left_out
         seeds: Sequence[int]
         if args.n_seeds is not None:
             if args.n_seeds < 1:

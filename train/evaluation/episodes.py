@@ -267,12 +267,19 @@ def scenario_runs(scenarios: Sequence[Scenario], seeds: Sequence[int]) -> list[t
     return out
 
 
-def batch_groups(runs: Sequence[Run]) -> dict[tuple[tuple[str, str], ...], list[int]]:
-    """The indices of ``runs`` that step in one batch: those whose shared env arguments agree."""
-    groups: dict[tuple[tuple[str, str], ...], list[int]] = {}
+def batch_jobs(specs: Sequence[ControllerSpec], runs: Sequence[Run]) -> list[tuple[list[ControllerSpec], list[int]]]:
+    """The batches ``evaluate`` plays: per group of controllers (``controller_groups``) and per group
+    of ``runs`` whose shared env arguments agree, the indices of those runs the group plays
+    (``ControllerSpec.plays``); a group that plays none of them has no batch there."""
+    by_kwargs: dict[tuple[tuple[str, str], ...], list[int]] = {}
     for index, run in enumerate(runs):
-        groups.setdefault(run.shared_kwargs(), []).append(index)
-    return groups
+        by_kwargs.setdefault(run.shared_kwargs(), []).append(index)
+    return [
+        (group, played)
+        for group in controller_groups(specs)
+        for indices in by_kwargs.values()
+        if (played := [i for i in indices if group[0].plays(runs[i].scenario.base_name)])
+    ]
 
 
 def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSpec]]:
@@ -366,13 +373,9 @@ def evaluate(
     set's: its first path's, the same path for every controller)."""
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
     runs = scenario_runs(scenarios, seeds)
-    groups = batch_groups([run for _, _, run in runs])
     played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
     jobs = [
-        (group, played_here, models.get(group[0].name))
-        for group in controller_groups(specs)
-        for indices in groups.values()
-        if (played_here := [i for i in indices if group[0].plays(runs[i][2].scenario.base_name)])
+        (group, indices, models.get(group[0].name)) for group, indices in batch_jobs(specs, [run for _, _, run in runs])
     ]
     bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
     with contextlib.nullcontext() if isinstance(progress, Progress) else bar:

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 from puma_env.model import load_model
 from puma_env.options import make_trajectory, resolve_frame_skip
-from train.evaluation.episodes import PER_ENV_DEFAULTS, batch_groups, controller_groups, scenario_runs
+from train.evaluation.episodes import PER_ENV_DEFAULTS, batch_jobs, scenario_runs
 from train.evaluation.scenarios import Scenario
 from train.evaluation.specs import ControllerSpec
 
@@ -38,22 +38,15 @@ def episode_steps(scenario: Scenario, spec: ControllerSpec, timestep: float) -> 
 
 def log_bytes(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario], n_seeds: int) -> int:
     """The bytes of the logs a run of ``specs`` x ``scenarios`` x ``n_seeds`` seeds keeps: per batch
-    (a group of controllers, ``controller_groups``, on the runs whose shared env arguments agree, as
+    (``batch_jobs``: a group of controllers on the runs whose shared env arguments agree, as
     ``evaluate`` plays them) its envs x its longest episode x ``STEP_BYTES``. Each scenario's paths
     are counted once, not once per seed, so a run of a million seeds costs nothing to size."""
-    runs_of_a_seed = [run for _, _, run in scenario_runs(scenarios, [0])]
-    batches = [[runs_of_a_seed[i] for i in indices] for indices in batch_groups(runs_of_a_seed).values()]
+    runs = [run for _, _, run in scenario_runs(scenarios, [0])]
     timestep = float(load_model().opt.timestep)
     total = 0
-    for group in controller_groups(specs):
-        for runs in batches:
-            steps = [
-                episode_steps(run.scenario, group[0], timestep)
-                for run in runs
-                if group[0].plays(run.scenario.base_name)
-            ]
-            if steps:
-                total += len(group) * len(steps) * n_seeds * max(steps) * STEP_BYTES
+    for group, indices in batch_jobs(specs, runs):
+        steps = [episode_steps(runs[i].scenario, group[0], timestep) for i in indices]
+        total += len(group) * len(steps) * n_seeds * max(steps) * STEP_BYTES
     return total
 
 

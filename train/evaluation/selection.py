@@ -123,6 +123,17 @@ def left_out_line(spec: ControllerSpec) -> str:
     return f"left out: {spec.name} (it plays only {only} unless named in --controllers)"
 
 
+def default_run_controllers(
+    specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario]
+) -> tuple[list[ControllerSpec], list[str]]:
+    """What a run of the default controllers plays on ``scenarios``: ``specs`` and the baselines on
+    the scenarios' robot models (``on_robot_models``), less those that play none of them
+    (``playing``), and the line that says so for each of those (``left_out_line``)."""
+    every = on_robot_models(specs, scenarios)
+    kept = playing(every, scenarios)
+    return kept, [left_out_line(s) for s in every if s not in kept]
+
+
 def select_scenarios(names: Sequence[str] | None) -> list[Scenario]:
     if names is None:
         return [SCENARIOS[n] for n in DEFAULT_SCENARIOS]
