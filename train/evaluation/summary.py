@@ -22,7 +22,7 @@ under the table. The full table (every scenario, every metric) is in the run fol
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,6 +45,7 @@ class ControllerSummary:
     saturated_fraction: float
     ended_early: int
     episodes: int
+    partial: bool = False  # it played fewer scenarios than another controller: ranked after, marked *
 
 
 def _episodes(record: Mapping[str, Any]) -> tuple[int, int]:
@@ -81,7 +82,8 @@ def summarize_controllers(records: Sequence[Mapping[str, Any]]) -> list[Controll
             )
         )
     played_all = max((s.scenarios for s in out), default=0)
-    return sorted(out, key=lambda s: (s.scenarios < played_all, s.ended_early > 0, s.mean_rms_mm))
+    out = [replace(s, partial=s.scenarios < played_all) for s in out]
+    return sorted(out, key=lambda s: (s.partial, s.ended_early > 0, s.mean_rms_mm))
 
 
 def _fit(text: str, width: int) -> str:
@@ -90,7 +92,8 @@ def _fit(text: str, width: int) -> str:
     the part from its last ``:`` or ``@`` whole where that leaves 4 characters before it."""
     if len(text) <= width:
         return text
-    end = text[max(text.rfind(":"), text.rfind("@")) :] if max(text.rfind(":"), text.rfind("@")) > 0 else ""
+    separator = max(text.rfind(":"), text.rfind("@"))
+    end = text[separator:] if separator > 0 else ""
     if not end or len(end) > width - 5:
         end = text[-((width - 1) // 2) :] if width > 2 else ""
     return text[: width - 1 - len(end)] + "…" + end
@@ -138,9 +141,8 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     )
     units = f"{'':>2}  {'':<{name_width}}  {'[mm]':>9}  {'[mm]':>9}  {'':<{scenario_width}}  {'[mm]':>9}  {'[%]':>9}"
     lines = [head, units.rstrip()]
-    played_all = max((r.scenarios for r in rows), default=0)
     for rank, r in enumerate(rows, 1):
-        mark = "*" if r.scenarios < played_all else " "
+        mark = "*" if r.partial else " "
         lines.append(
             f"{rank:>2}{mark} {_fit_name(r.controller, name_width):<{name_width}}  {r.mean_rms_mm:>9.3f}"
             f"  {r.worst_rms_mm:>9.3f}  {_fit(r.worst_scenario, scenario_width):<{scenario_width}}"
