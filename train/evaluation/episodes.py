@@ -374,9 +374,7 @@ def evaluate(
     models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
     runs = scenario_runs(scenarios, seeds)
     played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
-    jobs = [
-        (group, indices, models.get(group[0].name)) for group, indices in batch_jobs(specs, [run for _, _, run in runs])
-    ]
+    jobs = [(group, played, models.get(group[0].name)) for group, played in batch_jobs(specs, [r for _, _, r in runs])]
     bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
     with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
         for (_, indices, _), logs_of in zip(jobs, play_jobs(jobs, runs, bar), strict=True):
