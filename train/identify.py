@@ -35,7 +35,8 @@ def _triple(values: Sequence[float], digits: int = 2) -> str:
     return " / ".join(f"{v:.{digits}f}" for v in values)
 
 
-def _value(value: float, se: float, at_bound: bool) -> str:
+def coefficient_text(value: float, se: float, at_bound: bool) -> str:
+    """A fitted coefficient as printed: value ± standard error, or "0 (at bound)" (it has none)."""
     return "0 (at bound)" if at_bound else f"{value:.3f} ± {se:.3f}"
 
 
@@ -69,7 +70,8 @@ def report(result: Identified, fit_s: float, replay_s: float) -> list[str]:
     lines.append(f"joints (equation error on the first {fit_s:g} s after the step):")
     for k in range(3):
         se, bound = result.joint_stats["stderr"][k], result.joint_stats["at_bound"][k]
-        viscous, coulomb = (_value(v, s, b) for v, s, b in zip((j.viscous[k], j.coulomb[k]), se, bound, strict=False))
+        friction = zip((j.viscous[k], j.coulomb[k]), se[:2], bound[:2], strict=True)
+        viscous, coulomb = (coefficient_text(*values) for values in friction)
         lines.append(f"  joint {k + 1}: viscous {viscous} Nm s/rad, Coulomb {coulomb} Nm")
         extra = f"extra inertia {j.extra_inertia[k]:.3f} ± {se[2]:.3f} kg m^2; " if k in result.extra_joints else ""
         lines.append(f"           {extra}residual RMS {result.joint_stats['rms'][k]:.3f} Nm")

@@ -30,6 +30,7 @@ from puma_env.model import MODEL_XML, Plant, load_model
 from puma_env.provenance import COULOMB, MOTOR_INERTIA, VISCOUS
 from puma_env.puma560 import PUMASIM_JOINTS, MotorInertia, pumasim_spec
 from train.help_format import command_parser
+from train.identify import coefficient_text
 
 
 def _mrad(values: np.ndarray) -> str:
@@ -90,9 +91,8 @@ def cmd_fit(args: argparse.Namespace) -> None:
     print(f"equation-error fit on the rise (extra inertia on joints {[j + 1 for j in extra]}):")
     for j in range(3):
         se, bound = stats["stderr"][j], stats["at_bound"][j]
-        # A coefficient the fit holds at 0 has no standard error.
         coefficients = (joints.viscous[j], joints.coulomb[j], joints.extra_inertia[j])[: len(se)]
-        shown = [("0 (at bound)" if bound[k] else f"{x:.3f} ± {se[k]:.3f}") for k, x in enumerate(coefficients)]
+        shown = [coefficient_text(*values) for values in zip(coefficients, se, bound, strict=True)]
         line = f"  joint {j + 1}: viscous {shown[0]} Nm s/rad, Coulomb {shown[1]} Nm"
         if j in extra:
             line += f", extra inertia {shown[2]} kg m^2"

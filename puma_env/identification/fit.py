@@ -186,6 +186,12 @@ def joint_regressor(dq: np.ndarray, ddq: np.ndarray, j: int, extra_joints: tuple
     return a
 
 
+def _joint_columns(j: int, extra_joints: tuple[int, ...]) -> list[int]:
+    """Joint j's own columns of ``joint_regressor``'s layout: its viscous, its Coulomb and, where
+    link j has one, its link's extra inertia."""
+    return [2 * j, 2 * j + 1, *(6 + column for column, i in enumerate(extra_joints) if i == j)]
+
+
 def _check_moving(log: StepLog, rows: np.ndarray, moving: np.ndarray, j: int) -> None:
     """``LogError`` unless joint j moves in ``MIN_MOVING_ROWS`` rows and by ``MIN_TRAVEL`` (one line
     within 100 columns: the rows are those at |dq| >= ``MOVING_SPEED``)."""
@@ -220,7 +226,7 @@ def fit_joints(
         moving = np.abs(log.dq[rows, j]) >= MOVING_SPEED
         _check_moving(log, rows, moving, j)
         a = joint_regressor(log.dq[rows], ddq, j, extra_joints)[moving]
-        own = a[:, [2 * j, 2 * j + 1, *(6 + c for c, i in enumerate(extra_joints) if i == j)]]
+        own = a[:, _joint_columns(j, extra_joints)]
         if _condition(own) > MAX_CONDITION:
             raise LogError(
                 f"too little excitation: joint {j + 1}'s speeds in the {duration:g} s after the step are too "
@@ -247,7 +253,7 @@ def fit_joints(
     extra[list(extra_joints)] = coef[6:]
     stderr, at_bound = [], []
     for j in range(3):
-        index = [2 * j, 2 * j + 1] + [6 + c for c, i in enumerate(extra_joints) if i == j]
+        index = _joint_columns(j, extra_joints)
         stderr.append(se[index])
         at_bound.append(~free[index])
     joints = replace(
