@@ -254,26 +254,25 @@ class TrackingCore:
         if restarts:
             off_track &= ~restarting
             truncated &= ~restarting
-            reward[restarting] = 0.0
         terminated = off_track | unstable
         truncated &= ~terminated
         if unstable.any():  # end those episodes on their last finite observation
             obs[unstable] = self._last_obs[unstable]
-            reward[unstable] = 0.0
             for key, value in self._last_info.items():
-                if key not in ("torque", "saturated", "termination_reason", *REWARD_TERMS):
+                if key not in ("torque", "saturated", "termination_reason"):
                     info[key][unstable] = value[unstable]
         reason = np.full(n, None, dtype=object)
         reason[off_track] = "position_error"
         reason[unstable] = "unstable"
         info["termination_reason"] = reason
         if freezes:  # what they last reported
-            obs[still], reward[still] = self._last_obs[still], 0.0
+            obs[still] = self._last_obs[still]
             terminated[still], truncated[still] = self._last_flags[0][still], self._last_flags[1][still]
             for key, value in self._last_info.items():
                 info[key][still] = value[still]
-        unearned = restarting | unstable | still  # reward 0 there, and so each of its terms
+        unearned = restarting | unstable | still  # nothing earned there: reward 0, and each of its terms
         if unearned.any():
+            reward[unearned] = 0.0
             for name in REWARD_TERMS:
                 info[name][unearned] = 0.0
         self._last_obs, self._last_info = obs, info  # the faces hand out copies
