@@ -224,37 +224,42 @@ def test_the_validation_batch_plays_the_episodes_one_env_plays_in_turn(mode: str
 # --- residual mode -----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("base", ["osc", "osc_friction", "osc_observer"])
-def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
-    import controllers
+def step_with_zero_residual(env_config: EnvConfig, reference, steps: int) -> tuple[dict, bool]:
+    """Step the training env of ``env_config`` with residual 0 beside ``reference`` on its path,
+    asserting at each step that the env applied exactly the reference's torque; returns the last
+    info and whether an episode ended."""
     from train.training.sac import EnvFactory
 
-    env = EnvFactory(EnvConfig(action_mode="residual", residual_controller=base, payload_range=(0.0, 2.0)))()
-    reference = controllers.make_controller(base)  # an observer's state follows the same states
+    env = EnvFactory(env_config)()
     assert type(env.unwrapped.residual_controller) is type(reference)
     _, info = env.reset(seed=3)
     reference.reset(env.unwrapped.trajectory)
-    for _ in range(100):
+    ended = False
+    for _ in range(steps):
         expected = reference(info["time"], info["q"], info["dq"])
         _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
         np.testing.assert_array_equal(info["torque"], expected)
-        assert not (terminated or truncated)
+        ended = ended or terminated or truncated
+    return info, ended
+
+
+@pytest.mark.parametrize("base", ["osc", "osc_friction", "osc_observer"])
+def test_residual_zero_action_gives_exactly_the_base_torques(base: str) -> None:
+    import controllers
+
+    config = EnvConfig(action_mode="residual", residual_controller=base, payload_range=(0.0, 2.0))
+    # An observer's state follows the same states.
+    info, ended = step_with_zero_residual(config, controllers.make_controller(base), 100)
+    assert not ended
     assert info["position_error"] < 0.01  # the OSC tracks, so the comparison covers real torques
 
 
 def test_a_residual_base_believes_the_robot_model_the_env_is_told() -> None:
     """With ``robot_model: pumasim`` the base the policy trains on is the one puma-eval scores it on."""
     import controllers
-    from train.training.sac import EnvFactory
 
-    env = EnvFactory(EnvConfig(action_mode="residual", residual_controller="osc", robot_model="pumasim"))()
-    reference = controllers.make_controller("osc", model="pumasim")
-    _, info = env.reset(seed=3)
-    reference.reset(env.unwrapped.trajectory)
-    for _ in range(5):
-        expected = reference(info["time"], info["q"], info["dq"])
-        _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
-        np.testing.assert_array_equal(info["torque"], expected)
+    config = EnvConfig(action_mode="residual", residual_controller="osc", robot_model="pumasim")
+    step_with_zero_residual(config, controllers.make_controller("osc", model="pumasim"), 5)
 
 
 @pytest.mark.parametrize("zero_mean", [True, False])
