@@ -233,6 +233,8 @@ class NominalModelController:
         q, dq, t = check_real_array("q", q), check_real_array("dq", dq), check_real_array("t", t)
         single = q.shape == (3,) and n == 1
         shape = "(3,) or (1, 3)" if n == 1 else f"({n}, 3)"
+        if n == 1 and q.shape != dq.shape and {q.shape, dq.shape} <= {(3,), (1, 3)}:
+            raise ValueError(f"q and dq must have the same shape, (3,) or (1, 3), got {q.shape} and {dq.shape}")
         for name, value, unit in (("q", q, "rad"), ("dq", dq, "rad/s")):
             if value.shape != (n, 3) and not (single and value.shape == (3,)):
                 raise ValueError(

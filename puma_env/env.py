@@ -36,6 +36,7 @@ from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_fra
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathDistribution
+from puma_env.validation import check_reset_options
 
 PREVIOUS_ACTION_OBS_SIZE = OBS_SIZE + 3  # with observe_previous_action=True
 
@@ -195,8 +196,8 @@ class PumaTrackEnv(gym.Env):
     | argument | default | meaning |
     |----------|---------|---------|
     | trajectory | 'blended_circles' | preset name, 'random', PathDistribution, config mapping or trajectory object |
-    | frame_skip | None | physics steps (1 ms) per env step; None: control_dt's, else 10 (100 Hz) |
-    | control_dt | None | control step [s] instead of frame_skip (None, or agreeing with it); a whole multiple of 1 ms |
+    | frame_skip | None | physics steps (1 ms) per env step, 1-1000; None: control_dt's, else 10 (100 Hz) |
+    | control_dt | None | control step [s] instead of frame_skip (None, or agreeing with it); n x 1 ms, at most 1 s |
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
     | payload | 0.0 | point mass at the tool tip [kg] |
     | torque_noise_scale | 0.0 | std of Gaussian torque noise, fraction of each limit |
@@ -325,6 +326,7 @@ class PumaTrackEnv(gym.Env):
     # --- Gymnasium API ------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        check_reset_options(options, ())  # this env reads none; a key given is a mistake, not a no-op
         super().reset(seed=seed)
         self.core.rngs[0] = self.np_random
         obs, info = self.core.reset()

@@ -107,15 +107,26 @@ SCALE_MAXIMA: dict[str, float] = {
 
 
 FRAME_SKIP = 10  # the env's default: physics steps per env step when neither argument is given
+# [s] the longest control step: a controller slower than 1 Hz tracks nothing of a path of seconds,
+# and each step's physics is allocated at once (a step of hours would ask for gigabytes).
+MAX_CONTROL_DT = 1.0
 
 
 def resolve_frame_skip(frame_skip: int | None, control_dt: float | None, physics_dt: float) -> int:
     """Physics steps per env step: ``frame_skip``, or the steps of ``control_dt`` [s], or
     ``FRAME_SKIP`` when neither is given (None). Given both, they must agree, whatever value
-    ``frame_skip`` has (the default's value too)."""
+    ``frame_skip`` has (the default's value too). A control step is at most ``MAX_CONTROL_DT``."""
+    most = math.floor(MAX_CONTROL_DT / physics_dt + 1e-9)
     skip = FRAME_SKIP if frame_skip is None else check_whole("frame_skip", frame_skip)
+    if skip > most:
+        raise ValueError(
+            f"frame_skip must be a whole number in [1, {most}] (a control step of at most {MAX_CONTROL_DT:g} s "
+            f"of {physics_dt:g} s physics steps), got {frame_skip!r}"
+        )
     if control_dt is not None:
         control_dt = check_scalar("control_dt", control_dt, strict=True)
+        if control_dt > MAX_CONTROL_DT:
+            raise ValueError(f"control_dt must be a finite number in (0, {MAX_CONTROL_DT:g}] [s], got {control_dt!r}")
         ratio = control_dt / physics_dt
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(
@@ -220,6 +231,12 @@ class EnvOptions:
         if self.action_mode == "residual" and self.residual_controller is None:
             raise ValueError(
                 "action_mode='residual' needs residual_controller, e.g. controllers.OperationalSpaceController()"
+            )
+        base = self.residual_controller
+        if base is not None and not (callable(base) and callable(getattr(base, "reset", None))):
+            raise ValueError(
+                "residual_controller must have reset(trajectories, env_ids=None) and be called as "
+                f"controller(t, q, dq) -> tau (puma_env.options.ResidualBase), got {base!r}"
             )
         if self.action_mode != "residual" and self.residual_controller is not None:
             raise ValueError(

@@ -133,6 +133,13 @@ class CheckedRenderer:
             frame = self._renderer.render(render_mode)
         except Exception as error:  # GLFW, EGL, OSMesa, PyOpenGL and MuJoCo each raise their own type
             self.close()
+            if "framebuffer is not complete" in str(error):  # the backend works; the frame is too large for it
+                width, height = self._camera["width"], self._camera["height"]
+                raise RenderingUnavailable(
+                    f"render_mode={render_mode!r}: the OpenGL backend ({_backend_text()}) has no framebuffer of "
+                    f"width={width} x height={height} pixels ({type(error).__name__}: {error}); a smaller frame "
+                    "renders (16384 pixels a side is a common limit)"
+                ) from error
             raise RenderingUnavailable(
                 f"render_mode={render_mode!r}: the OpenGL backend failed ({_backend_text()}; "
                 f"{_display_names()}): {type(error).__name__}: {error}. Without a working display, "

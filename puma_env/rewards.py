@@ -49,10 +49,12 @@ class RewardWeights:
     smoothness: float = 1.0
 
     def __post_init__(self) -> None:
+        scales = {"position_scale": "m", "orientation_scale": "rad"}  # divisors: 0 is refused too
         for f in fields(self):
-            check_number(f"reward weight {f.name}", getattr(self, f.name), 0.0)
-        check_number("reward weight position_scale", self.position_scale, 0.0, strict=True, unit="m")
-        check_number("reward weight orientation_scale", self.orientation_scale, 0.0, strict=True, unit="rad")
+            unit = scales.get(f.name)
+            check_number(
+                f"reward weight {f.name}", getattr(self, f.name), 0.0, strict=unit is not None, unit=unit or ""
+            )
         low, high = self.bounds
         sides = (("the highest, position + orientation,", high), ("the lowest, -3 effort - 12 smoothness,", low))
         for side, value in sides:

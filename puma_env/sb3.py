@@ -24,6 +24,7 @@ from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from puma_env.env import env_infos
+from puma_env.validation import check_reset_options, check_whole
 from puma_env.vector import PumaTrackVectorEnv
 
 
@@ -50,7 +51,13 @@ class PumaTrackSB3VecEnv(VecEnv):
         self._actions: np.ndarray | None = None
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """SB3's ``VecEnv.seed``: env i gets ``seed + i`` at the next reset; refused here, not then."""
+        return super().seed(None if seed is None else check_whole("seed", seed, minimum=0))
+
     def reset(self) -> np.ndarray:
+        for options in self._options:  # as the single env: it reads none, and a key given is a mistake
+            check_reset_options(options, ())
         for i, seed in enumerate(self._seeds):
             if seed is not None:
                 self.core.rngs[i] = seeding.np_random(seed)[0]

@@ -13,7 +13,7 @@ The ``*_rule`` functions give the expectation alone, for messages raised as some
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from numbers import Integral
 from typing import Any
 
@@ -87,6 +87,19 @@ def check_real_array(name: str, value: Any) -> np.ndarray:
     if array.dtype.kind not in "biuf":
         raise ValueError(f"{name} must be real numbers, got {value!r}")
     return array.astype(np.float64, copy=False)
+
+
+def check_reset_options(options: Any, valid: Sequence[str]) -> Mapping[str, Any]:
+    """``reset``'s ``options``: None (as {}) or a mapping whose keys are all in ``valid``. A key
+    silently dropped would do what the caller did not ask (a typo of ``reset_mask`` resets every env)."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be None or a dict, got {options!r}")
+    if unknown := sorted(set(options) - set(valid), key=repr):
+        known = f"valid: {list(valid)}" if valid else "this env takes none"
+        raise ValueError(f"options: unknown key(s) {unknown}; {known}")
+    return options
 
 
 def env_suffix(i: int, single: bool) -> str:

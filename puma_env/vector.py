@@ -56,7 +56,7 @@ from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_fra
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
 from puma_env.trajectories.sampler import PathSampler
-from puma_env.validation import check_whole
+from puma_env.validation import check_reset_options, check_whole
 
 
 def batched_info(info: Mapping[str, np.ndarray], mask: np.ndarray) -> dict[str, Any]:
@@ -88,10 +88,13 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
         raise ValueError(
             f"seed must be None, a whole number >= 0 or a list of num_envs={num_envs} of them, got {seed!r}"
         )
-    seeds = [int(s) if isinstance(s, np.integer) else s for s in seed]
+    seeds = list(seed)
     if len(seeds) != num_envs:
         raise ValueError(f"seed: a list of seeds must have num_envs={num_envs} entries, got {len(seeds)}")
-    return seeds
+    for i, s in enumerate(seeds):
+        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
+            raise ValueError(f"seed[{i}] must be None or a whole number >= 0, got {s!r}")
+    return [None if s is None else int(s) for s in seeds]
 
 
 class PumaTrackVectorEnv(VectorEnv):
@@ -191,19 +194,19 @@ class PumaTrackVectorEnv(VectorEnv):
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None):
         """Reset all envs, or those of ``options["reset_mask"]`` (a bool array (N,))."""
         n = self.num_envs
+        # Every argument is checked before any state changes: a refused call leaves the env as it was.
         seeds = env_seeds(seed, n)
-        if seed is not None:
-            self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
+        options = check_reset_options(options, ("reset_mask",))
         ids: np.ndarray | None = None
-        if unknown := sorted(set(options or ()) - {"reset_mask"}):  # silently dropped, a typo resets every env
-            raise ValueError(f"options: unknown key(s) {unknown}; valid: ['reset_mask']")
-        if options is not None and "reset_mask" in options:
+        if "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError(
                     f"options['reset_mask'] must be a bool array of shape ({n},) with a True, got {mask!r}"
                 )
             ids = np.flatnonzero(mask)
+        if seed is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
         for i in range(n) if ids is None else ids.tolist():
             if seeds[i] is not None:
                 self.core.rngs[i] = seeding.np_random(seeds[i])[0]

@@ -168,3 +168,12 @@ def test_computed_torque_refuses_a_path_out_of_reach_at_reset_naming_the_time():
     ctrl = make_controller("computed_torque")
     with pytest.raises(ValueError, match=r"^the path leaves the arm's reach at t = 4\.\d{3} s: target \["):
         ctrl.reset(line((0.5, 0.3), (2.0, 0.3)))
+
+
+@pytest.mark.parametrize(("q_shape", "dq_shape"), [((1, 3), (3,)), ((3,), (1, 3))])
+def test_one_envs_q_and_dq_in_two_shapes_say_they_must_match(circle, q_shape, dq_shape):
+    ctrl = OperationalSpaceController()
+    ctrl.reset(circle)
+    message = f"q and dq must have the same shape, (3,) or (1, 3), got {q_shape} and {dq_shape}"
+    with pytest.raises(ValueError, match=exactly(message)):
+        ctrl(0.0, Q.reshape(q_shape), np.zeros(dq_shape))

@@ -108,6 +108,19 @@ def test_egl_renders_without_display():
     assert "frame: (48, 64, 3)" in proc.stdout
 
 
+@pytest.mark.needs_egl
+def test_a_frame_larger_than_the_framebuffer_names_its_size_not_the_display():
+    code = RENDER.replace("width=64, height=48", "width=100000, height=16")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env.update({"MUJOCO_GL": "egl", "PYTHONPATH": str(REPO)})
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code), "rgb_array"], env=env,
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    out = one_line(proc.stdout)
+    assert "the OpenGL backend (MUJOCO_GL=egl" in out and "has no framebuffer of width=100000 x height=16" in out
+    assert "a smaller frame renders" in out and "set MUJOCO_GL" not in out  # the backend is set and works
+
+
 @pytest.fixture
 def xvfb_display(tmp_path):
     """A display of an Xvfb of this test's own. Xvfb picks the free display number itself and writes

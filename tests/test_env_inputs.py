@@ -1,0 +1,127 @@
+"""The env faces' refusals of bad ``reset`` and constructor arguments: a ValueError naming the bad
+value and what was expected, raised before any state changes (a refused call leaves the env as it
+was), never an allocation of gigabytes or an error at a later call."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from messages import exactly
+
+import puma_env  # noqa: F401  (registers PumaTrack-v0)
+from puma_env.vector import PumaTrackVectorEnv
+
+
+def vector_env() -> PumaTrackVectorEnv:
+    return PumaTrackVectorEnv(num_envs=2, trajectory="circle", reset_noise_scale=0.1)
+
+
+@pytest.mark.parametrize(
+    ("seed", "message"),
+    [
+        ([0, -1], "seed[1] must be None or a whole number >= 0, got -1"),
+        ([0, True], "seed[1] must be None or a whole number >= 0, got True"),
+        ([0, 1.5], "seed[1] must be None or a whole number >= 0, got 1.5"),
+        ([0, "1"], "seed[1] must be None or a whole number >= 0, got '1'"),
+    ],
+)
+def test_a_bad_seed_in_the_list_is_refused_before_any_env_is_reseeded(seed, message):
+    env, twin = vector_env(), vector_env()
+    env.reset(seed=5)
+    twin.reset(seed=5)
+    with pytest.raises(ValueError, match=exactly(message)):
+        env.reset(seed=seed)
+    # The next unseeded reset draws what it would have drawn without the refused call.
+    np.testing.assert_array_equal(env.reset()[0], twin.reset()[0])
+    assert env.np_random.random() == twin.np_random.random()
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (3, "options must be None or a dict, got 3"),
+        ("reset_mask", "options must be None or a dict, got 'reset_mask'"),
+        ({"reset_masks": None}, "options: unknown key(s) ['reset_masks']; valid: ['reset_mask']"),
+    ],
+)
+def test_bad_vector_reset_options_name_the_argument_and_change_nothing(options, message):
+    env, twin = vector_env(), vector_env()
+    env.reset(seed=5)
+    twin.reset(seed=5)
+    with pytest.raises(ValueError, match=exactly(message)):
+        env.reset(seed=9, options=options)
+    np.testing.assert_array_equal(env.reset()[0], twin.reset()[0])
+
+
+def test_the_single_env_refuses_options_it_would_ignore():
+    env = gym.make("PumaTrack-v0")
+    with pytest.raises(ValueError, match=exactly("options: unknown key(s) ['bogus']; this env takes none")):
+        env.reset(seed=0, options={"bogus": 1})
+    with pytest.raises(ValueError, match=exactly("options must be None or a dict, got [1]")):
+        env.reset(seed=0, options=[1])
+    for options in (None, {}):  # what Gymnasium's and SB3's wrappers pass
+        env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (
+            {"frame_skip": 10**9},
+            "frame_skip must be a whole number in [1, 1000] (a control step of at most 1 s of 0.001 s physics "
+            "steps), got 1000000000",
+        ),
+        (
+            {"frame_skip": 1001},
+            "frame_skip must be a whole number in [1, 1000] (a control step of at most 1 s of 0.001 s physics "
+            "steps), got 1001",
+        ),
+        ({"control_dt": 1e9}, "control_dt must be a finite number in (0, 1] [s], got 1000000000.0"),
+        ({"control_dt": 1.001}, "control_dt must be a finite number in (0, 1] [s], got 1.001"),
+    ],
+)
+def test_a_control_step_over_a_second_is_refused_before_its_physics_is_allocated(kwargs, message):
+    with pytest.raises(ValueError, match=exactly(message)):
+        gym.make("PumaTrack-v0", **kwargs)
+    with pytest.raises(ValueError, match=exactly(message)):
+        PumaTrackVectorEnv(num_envs=2, **kwargs)
+
+
+def test_the_longest_control_step_renders_at_one_frame_a_second():
+    env = gym.make("PumaTrack-v0", control_dt=1.0)
+    assert env.unwrapped.frame_skip == 1000
+    assert env.unwrapped.metadata["render_fps"] == 1  # round(1 / dt) was 0 for a step of 2 s
+
+
+@pytest.mark.parametrize("base", [object(), len])
+def test_a_residual_base_without_the_protocol_is_refused_when_the_env_is_made(base):
+    message = (
+        "residual_controller must have reset(trajectories, env_ids=None) and be called as controller(t, q, dq) "
+        f"-> tau (puma_env.options.ResidualBase), got {base!r}"
+    )
+    with pytest.raises(ValueError, match=exactly(message)):
+        gym.make("PumaTrack-v0", action_mode="residual", residual_controller=base)
+
+
+@pytest.mark.parametrize("value", [-1, 0])
+def test_a_reward_scale_says_it_must_be_positive(value):
+    message = f"reward weight position_scale must be a finite number > 0 [m], got {value}"
+    with pytest.raises(ValueError, match=exactly(message)):
+        gym.make("PumaTrack-v0", reward_weights={"position_scale": value})
+
+
+def test_the_sb3_face_refuses_a_bad_seed_and_options_when_given():
+    pytest.importorskip("stable_baselines3")
+    from puma_env.sb3 import PumaTrackSB3VecEnv
+
+    venv = PumaTrackSB3VecEnv(PumaTrackVectorEnv(num_envs=2))
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match=exactly(f"seed must be a whole number >= 0, got {bad!r}")):
+            venv.seed(bad)
+    assert venv.seed(3) == [3, 4]
+    venv.set_options({"x": 1})
+    with pytest.raises(ValueError, match=exactly("options: unknown key(s) ['x']; this env takes none")):
+        venv.reset()
+    venv.set_options(None)
+    assert venv.reset().shape == (2, venv.observation_space.shape[0])
