@@ -247,3 +247,20 @@ def test_the_fit_window_and_the_replay_split_share_one_row_count(short_log):
     result = identify(log, fit_duration=0.2511)
     assert move_rows(log, 0.2511).size == 125
     assert result.replay.windows()["rise (fit)"] == slice(0, 125)
+
+
+@pytest.mark.parametrize(
+    ("out", "message"),
+    [
+        ("", "--out must be a non-empty file name, got ''"),
+        ("{tmp}/f/x.yaml", "--out {tmp}/f/x.yaml: {tmp}/f is a file, not a folder"),
+        ("{tmp}", "--out {tmp} is a folder; give a file path"),
+    ],
+)
+def test_an_out_path_it_cannot_write_is_one_line_before_the_fit(out, message, short_log, tmp_path, capsys):
+    (tmp_path / "f").write_text("a file")
+    assert main([str(short_log), "--out", out.format(tmp=tmp_path)]) == 2
+    printed = capsys.readouterr()
+    assert printed.out == ""  # refused before the fit, not after its report
+    assert printed.err == f"puma-identify: error: {message.format(tmp=tmp_path)}\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]

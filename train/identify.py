@@ -20,7 +20,7 @@ from pathlib import Path
 
 import yaml
 
-from puma_env.files import atomic_write_text
+from puma_env.files import atomic_write_text, file_path_problem
 from puma_env.identification.fit import GRAVITY_RESIDUAL, SIGNIFICANT, Identified, identify
 from puma_env.identification.log import LogError, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=HelpFormatter, prog="puma-identify", description=summary[:1].upper() + summary[1:]
     )
     parser.add_argument("log", type=Path, help="a log in the course simulator's TSV format (benchmarks/pumasim/)")
-    parser.add_argument("--out", type=Path, required=True, metavar="MODEL.yaml", help="the model file to write")
+    parser.add_argument("--out", required=True, metavar="MODEL.yaml", help="the model file to write")
     parser.add_argument(
         "--fit-seconds",
         type=float,
@@ -137,6 +137,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise LogError(
                 f"need finite 0 < --fit-seconds < --replay-seconds, got {args.fit_seconds}, {args.replay_seconds}"
             )
+        if not args.out.strip():  # Path("") is the current folder
+            raise LogError(f"--out must be a non-empty file name, got {args.out!r}")
+        args.out = Path(args.out)
+        if (problem := file_path_problem("--out", args.out)) is not None:  # before the work, not after it
+            raise LogError(problem)
         if args.out.exists() and args.log.exists() and args.out.samefile(args.log):
             raise LogError(f"--out {args.out} is the log itself: writing the model would overwrite it")
         log = read_step_log(args.log)
