@@ -79,7 +79,9 @@ def load_policy(algorithm: str, model_path: Path, stats: Path | None = None) -> 
     """The model of ``model_path`` on the CPU; with ``stats`` (``VecNormalize`` statistics, e.g.
     ``vec_normalize_file(model_path)``) that normalize observations, wrapped in ``NormalizedPolicy``."""
     model = algorithm_class(algorithm).load(str(model_path), device="cpu")
-    if stats is None:
-        return model
-    vec_normalize = read_vec_normalize(stats)
+    return model if stats is None else normalized_policy(model, read_vec_normalize(stats))
+
+
+def normalized_policy(model: Any, vec_normalize: Any) -> Any:
+    """``model`` acting on observations normalized with ``vec_normalize`` (when it normalizes them)."""
     return NormalizedPolicy(model, vec_normalize) if vec_normalize.norm_obs else model

@@ -37,7 +37,7 @@ from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
-from train.evaluation.specs import ControllerSpec, load_sac, on_model
+from train.evaluation.specs import ControllerSpec, load_sac, on_model, policy_env_kwargs
 from train.evaluation.split import SplitController
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
@@ -46,11 +46,7 @@ Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
 def env_kwargs(spec: ControllerSpec, scenario: Scenario) -> dict[str, Any]:
     """Scenario kwargs plus the policy's action mode and control rate; the plant is the scenario's."""
     kwargs = scenario.make_kwargs()
-    overrides = dict(spec.env_overrides)
-    base = overrides.pop("residual_controller", None)
-    if overrides.get("action_mode") == "residual":  # on the robot model the policy runs on, when named
-        overrides["residual_controller"] = make_controller(base or "osc", model=overrides.get("robot_model", "seed"))
-    for key, value in overrides.items():
+    for key, value in policy_env_kwargs(spec).items():
         kwargs.setdefault(key, value)
     return kwargs
 

@@ -26,7 +26,14 @@ from typing import Any, Literal
 from puma_env.resources import policies_dir
 from puma_env.robot_model import load_robot_model
 from puma_env.yaml_files import YAMLFileError, read_yaml_file
-from train.algorithms import ALGORITHM_NAMES, VEC_NORMALIZE_FILE, load_policy, vec_normalize_file
+from train.algorithms import (
+    ALGORITHM_NAMES,
+    VEC_NORMALIZE_FILE,
+    load_policy,
+    normalized_policy,
+    read_vec_normalize,
+    vec_normalize_file,
+)
 
 BASELINES: tuple[str, ...] = (
     "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
@@ -70,6 +77,7 @@ class ControllerSpec:
     algorithm: str = "sac"  # the SB3 class of a learned policy (``train.algorithms``)
     factory: Callable[[], Any] | None = field(default=None, compare=False)
     only_scenarios: tuple[str, ...] | None = None  # play only these scenarios (None: every one)
+    config: Path | None = None  # the training config the env overrides come from (None: none found)
 
     def plays(self, scenario: str) -> bool:
         """Whether this controller plays ``scenario`` (``only_scenarios``)."""
@@ -178,12 +186,12 @@ def _policy_config(model_path: Path) -> tuple[Path | None, Any]:
     return None, {}
 
 
-def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str]:
-    """The ``env`` overrides and the algorithm of a model's training config (``_policy_config``);
-    ({}, "sac") when there is none (torque mode)."""
+def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str, Path | None]:
+    """The ``env`` overrides, the algorithm and the file of a model's training config
+    (``_policy_config``); ({}, "sac", None) when there is none (torque mode)."""
     config_path, config = _policy_config(model_path)
     if config_path is None:
-        return {}, "sac"
+        return {}, "sac", None
     env = config.get("env", {}) if isinstance(config, Mapping) else {}
     if not isinstance(env, Mapping):
         raise UsageError(f"{config_path}: 'env' must be a mapping, got {type(env).__name__}")
@@ -202,7 +210,7 @@ def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str]:
     algorithm = config.get("algorithm", "sac") if isinstance(config, Mapping) else "sac"
     if algorithm not in ALGORITHM_NAMES:
         raise UsageError(f"{config_path}: algorithm must be one of {', '.join(ALGORITHM_NAMES)}, got {algorithm!r}")
-    return overrides, algorithm
+    return overrides, algorithm, config_path
 
 
 def model_file(model_path: str | os.PathLike[str]) -> Path:
@@ -253,8 +261,8 @@ def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> Con
     ``policy_name``: the model's folder name, ``RUN.best`` for a run's best model and
     ``RUN.sac_<N>_steps`` for a checkpoint."""
     path = model_file(model_path)
-    overrides, algorithm = _read_policy_config(path)
-    return ControllerSpec(name or policy_name(path), "sac", path, overrides, algorithm)
+    overrides, algorithm, config = _read_policy_config(path)
+    return ControllerSpec(name or policy_name(path), "sac", path, overrides, algorithm, config=config)
 
 
 def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec], list[str]]:
@@ -281,14 +289,68 @@ def normalization_file(model_path: Path) -> Path | None:
     return zoo[0] if zoo else None
 
 
+def policy_env_kwargs(spec: ControllerSpec) -> dict[str, Any]:
+    """The env arguments a controller's spec sets (a learned policy's action mode, control rate and
+    observation), a residual policy's base controller built on the robot model it runs on."""
+    kwargs = dict(spec.env_overrides)
+    base = kwargs.pop("residual_controller", None)
+    if kwargs.get("action_mode") == "residual":
+        from controllers import make_controller
+
+        kwargs["residual_controller"] = make_controller(base or "osc", model=kwargs.get("robot_model", "seed"))
+    return kwargs
+
+
+def _loaded(spec: ControllerSpec, path: Path, load: Callable[[], Any], what: str) -> Any:
+    """``load()``, or the one line of a file it cannot load: the file (``path``) and SB3's error."""
+    try:
+        return load()
+    except Exception as error:  # SB3 and pickle raise what the file's contents make them raise
+        reason = f"{type(error).__name__}: {' '.join(str(error).split())}"
+        raise UsageError(f"{spec.name} ({shown_path(path)}): cannot load it as {what} ({reason})") from None
+
+
+def _check_spaces(spec: ControllerSpec, model: Any) -> None:
+    """UsageError unless the model observes and acts with as many entries as the env its training
+    config gives (``policy_env_kwargs``): a model without its config.yaml, or beside another run's."""
+    import gymnasium as gym
+
+    import puma_env
+
+    source = f"the env built from {shown_path(spec.config)}" if spec.config else "the env without a training config"
+    try:
+        env = gym.make(puma_env.ENV_ID, **policy_env_kwargs(spec))
+    except ValueError as error:
+        raise UsageError(f"{spec.name} ({shown_path(spec.path)}): {source}: {error}") from None
+    mismatch = []
+    for space, verb, verb_env in (("observation_space", "observes", "gives"), ("action_space", "acts with", "takes")):
+        wanted, given = getattr(model, space).shape, getattr(env, space).shape
+        if wanted != given:
+            mismatch.append(f"the model {verb} {_entries(wanted)}, {source} {verb_env} {_entries(given)}")
+    env.close()
+    if mismatch:
+        fix = "put the config.yaml of its training beside it"
+        if spec.config is not None:
+            fix = f"replace {shown_path(spec.config)} with the config.yaml of its training"
+        raise UsageError(f"{spec.name} ({shown_path(spec.path)}): {'; '.join(mismatch)}: {fix}")
+
+
+def _entries(shape: tuple[int, ...]) -> str:
+    return f"{shape[0]} entries" if len(shape) == 1 else f"shape {shape}"
+
+
 def load_sac(spec: ControllerSpec) -> Any:
     """The loaded model of a learned policy's spec (any algorithm of ``train.algorithms``), acting
-    on observations normalized as in its training when it was (``normalization_file``)."""
-    if spec.path is None:
+    on observations normalized as in its training when it was (``normalization_file``); UsageError
+    naming the file that does not load, or when the model's observation or action differs in size
+    from the env its config gives (``_check_spaces``)."""
+    path = spec.path
+    if path is None:
         raise ValueError(f"controller {spec.name!r} has no model file")
-    try:
-        return load_policy(spec.algorithm, spec.path, normalization_file(spec.path))
-    except Exception as error:  # SB3 raises what the file's contents make it raise: one line for it
-        what = f"{type(error).__name__}: {' '.join(str(error).split())}"
-        loaded = f"cannot load it as a {spec.algorithm.upper()} model ({what})"
-        raise UsageError(f"{spec.name} ({shown_path(spec.path)}): {loaded}") from None
+    model = _loaded(spec, path, lambda: load_policy(spec.algorithm, path), f"a {spec.algorithm.upper()} model")
+    _check_spaces(spec, model)
+    stats = normalization_file(path)
+    if stats is None:
+        return model
+    vec_normalize = _loaded(spec, stats, lambda: read_vec_normalize(stats), "VecNormalize statistics")
+    return normalized_policy(model, vec_normalize)

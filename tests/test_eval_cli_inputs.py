@@ -1,0 +1,61 @@
+"""puma-eval's inputs that name nothing it can use, each one line on stderr and the run's folder left
+as it was: a model without the config it was trained with, a junk VecNormalize file beside a good
+model."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+
+from train.evaluation import cli as evaluate
+from train.evaluation.specs import POLICIES_DIR, shown_path
+
+QUICK = ["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--no-figures"]
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    code = evaluate.main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+@pytest.mark.parametrize(
+    ("config", "source", "fix"),
+    [
+        (None, "the env without a training config", "put the config.yaml of its training beside it"),
+        (
+            "env: {observe_previous_action: false}\n",
+            "the env built from {folder}/config.yaml",
+            "replace {folder}/config.yaml with the config.yaml of its training",
+        ),
+    ],
+)
+def test_a_model_that_observes_other_entries_than_its_env_is_one_line(config, source, fix, tmp_path, capsys):
+    # Before: a traceback from the batch, SB3's "Unexpected observation shape (1, 31) ... please use (37,)".
+    folder = tmp_path / "moved"
+    folder.mkdir()
+    shutil.copy(POLICIES_DIR / "sac_torque" / "model.zip", folder / "m.zip")  # observes 37 entries
+    if config is not None:
+        (folder / "config.yaml").write_text(config)
+    out = tmp_path / "out"
+    code, _, err = run(["--sac", str(folder / "m.zip"), *QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    shown = shown_path(folder)  # as the message shows the files: relative to the current folder
+    source, fix = source.format(folder=shown), fix.format(folder=shown)
+    observes = f"the model observes 37 entries, {source} gives 31 entries"
+    assert err == f"puma-eval: error: moved ({shown}/m.zip): {observes}: {fix}\n"
+    assert not out.exists()
+
+
+def test_a_junk_vecnormalize_file_beside_a_good_model_is_named(tmp_path, capsys):
+    folder = tmp_path / "policy"
+    shutil.copytree(POLICIES_DIR / "sac_torque", folder, ignore=shutil.ignore_patterns("seeds", "*.png", "*.csv"))
+    (folder / "vecnormalize.pkl").write_bytes(b"not a pickle")
+    out = tmp_path / "out"
+    code, _, err = run(["--sac", str(folder), *QUICK, "--out", str(out)], capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(
+        f"puma-eval: error: policy ({shown_path(folder)}/vecnormalize.pkl): cannot load it as VecNormalize statistics ("
+    )
+    assert not out.exists()
