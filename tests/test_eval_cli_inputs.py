@@ -1,6 +1,6 @@
 """puma-eval's inputs that name nothing it can use, each one line on stderr and the run's folder left
 as it was: a model without the config it was trained with, a junk VecNormalize file beside a good
-model."""
+model, an empty --out or --video."""
 
 from __future__ import annotations
 
@@ -59,3 +59,17 @@ def test_a_junk_vecnormalize_file_beside_a_good_model_is_named(tmp_path, capsys)
         f"puma-eval: error: policy ({shown_path(folder)}/vecnormalize.pkl): cannot load it as VecNormalize statistics ("
     )
     assert not out.exists()
+
+
+@pytest.mark.parametrize(("flag", "what"), [("--out", "folder"), ("--video", "file")])
+@pytest.mark.parametrize("value", ["", " "])
+def test_an_empty_out_or_video_is_refused(flag, what, value, tmp_path, capsys, monkeypatch):
+    # Before: Path("") is ".", and --out "" wrote the scorecard into the current folder.
+    monkeypatch.chdir(tmp_path)
+    ran = []
+    monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
+    code, _, err = run([*QUICK, flag, value], capsys)
+    assert code == 2 and not ran
+    assert err == f"puma-eval: error: {flag} must be a non-empty {what} name, got {value!r}\n"
+    assert list(tmp_path.iterdir()) == []

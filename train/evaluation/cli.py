@@ -34,7 +34,7 @@ from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
 from train.evaluation.progress import Progress
-from train.evaluation.run_folder import output_folder, video_target
+from train.evaluation.run_folder import given_path, output_folder, video_target
 from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIOS
 from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.selection import default_run_controllers, names_of, select_controllers, select_scenarios
@@ -107,7 +107,6 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     )
     parser.add_argument(
         "--out",
-        type=Path,
         metavar="DIR",
         help="output folder (default: a new runs/eval-YYYYmmdd-HHMMSS; an existing folder given here "
         "is written into, each file replaced atomically)",
@@ -124,7 +123,6 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     )
     parser.add_argument(
         "--video",
-        type=Path,
         metavar="PATH",
         help="also write a .gif (or .mp4 with an ffmpeg backend) of OSC (else the first controller) "
         "on the first scenario, 25 fps, 320x240; a relative PATH lies in the output folder (software "
@@ -222,8 +220,9 @@ def _main(argv: Sequence[str] | None) -> int:
             seeds = list(dict.fromkeys(args.seeds or [0]))
             if any(s < 0 for s in seeds):
                 raise UsageError(f"--seeds must each be {whole_rule(0)}, got {seeds}")
-        if args.video is not None:
-            check_video_path(args.video)
+        out_arg, video = given_path("--out", args.out, "folder"), given_path("--video", args.video, "file")
+        if video is not None:
+            check_video_path(video)
         if not specs:
             raise UsageError("no controller left to run")
         if (problem := run_size.size_problem(specs, scenarios, len(seeds), run_size.available_memory())) is not None:
@@ -232,9 +231,9 @@ def _main(argv: Sequence[str] | None) -> int:
         if figures and importlib.util.find_spec("matplotlib") is None:
             notes.append("matplotlib is not installed (pip install 'puma-env[plot]'): skipping the figures")
             figures = False
-        folder = output_folder(args.out)
-        if args.video is not None:
-            folder.check_writable(video_target(args.video, folder.path), "--video")
+        folder = output_folder(out_arg)
+        if video is not None:
+            folder.check_writable(video_target(video, folder.path), "--video")
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2
@@ -259,10 +258,10 @@ def _main(argv: Sequence[str] | None) -> int:
             written += write_scorecard(out, records).values()
             if figures:
                 written += draw_figures(out, specs, scenarios, seeds[0], logs, draws_lab_figures(args), progress)
-            if args.video is not None:
+            if video is not None:
                 video_spec = next((s for s in specs if s.name == "osc"), specs[0])
                 model = load_sac(video_spec) if video_spec.kind == "sac" else None
-                target = video_target(args.video, out)
+                target = video_target(video, out)
                 written.append(write_video(target, video_spec, video_scenario(scenarios[0]), seeds[0], model, progress))
     except (UsageError, OSError) as error:  # a user's controller that breaks the protocol; a write that fails
         folder.remove_if_empty()

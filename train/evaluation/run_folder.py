@@ -67,6 +67,14 @@ def fresh_out_dir(root: Path = Path("runs")) -> Path:
     raise RuntimeError(f"could not create a fresh folder {root / stem}-N")
 
 
+def given_path(flag: str, text: str | None, what: str) -> Path | None:
+    """The path a ``flag`` names (None: not given); UsageError for an empty one, which ``Path``
+    would read as the current folder."""
+    if text is not None and not text.strip():
+        raise UsageError(f"{flag} must be a non-empty {what} name, got {text!r}")
+    return None if text is None else Path(text)
+
+
 def output_folder(out: Path | None, root: Path = Path("runs")) -> RunFolder:
     """The run's folder: ``out`` (made when missing; an existing folder is written into) or a fresh
     ``root/eval-...``; a path that names a file, or lies under one, or a folder that cannot be
