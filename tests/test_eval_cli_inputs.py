@@ -1,6 +1,6 @@
 """puma-eval's inputs that name nothing it can use, each one line on stderr and the run's folder left
 as it was: a model without the config it was trained with, a junk VecNormalize file beside a good
-model, an empty --out or --video."""
+model, an empty --out or --video, and a scorecard set that cannot be written in full."""
 
 from __future__ import annotations
 
@@ -73,3 +73,15 @@ def test_an_empty_out_or_video_is_refused(flag, what, value, tmp_path, capsys, m
     assert code == 2 and not ran
     assert err == f"puma-eval: error: {flag} must be a non-empty {what} name, got {value!r}\n"
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_scorecard_set_that_cannot_be_written_leaves_the_old_one(tmp_path, capsys):
+    # Before: "cannot write into DIR (Is a directory)", scorecard.json and .csv already replaced.
+    out = tmp_path / "earlier"
+    (out / "scorecard.md").mkdir(parents=True)  # in the way of the run's scorecard.md
+    (out / "scorecard.json").write_text("OLD")
+    code, _, err = run([*QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    assert err == f"puma-eval: error: cannot write {out}/scorecard.md (Is a directory)\n"
+    assert sorted(p.name for p in out.iterdir()) == ["scorecard.json", "scorecard.md"]  # no temporary file left
+    assert (out / "scorecard.json").read_text() == "OLD"

@@ -34,6 +34,7 @@ largest max position error of any of its paths (``largest_max_path`` that path's
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import json
 import math
@@ -282,10 +283,23 @@ over seeds).
 
 
 def write_scorecard(out: str | os.PathLike[str], records: Sequence[Mapping[str, Any]]) -> dict[str, Path]:
-    """scorecard.json, scorecard.csv and scorecard.md in ``out``, each written atomically."""
+    """scorecard.json, scorecard.csv and scorecard.md in ``out``, written as one set: every target
+    checked, each file written to a temporary name, and only then all moved over the old ones, so
+    that a failed write leaves the folder's earlier scorecard as it was (and no temporary file)."""
     folder = Path(out)
-    return {
-        "json": atomic_write_text(folder / "scorecard.json", to_json(records)),
-        "csv": atomic_write_text(folder / "scorecard.csv", to_csv(records)),
-        "md": atomic_write_text(folder / "scorecard.md", to_markdown(records) + MARKDOWN_NOTE),
-    }
+    texts = {"json": to_json(records), "csv": to_csv(records), "md": to_markdown(records) + MARKDOWN_NOTE}
+    targets = {kind: folder / f"scorecard.{kind}" for kind in texts}
+    for target in targets.values():  # what would fail only at the replace, after another file was replaced
+        if target.is_dir():
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(target))
+    staged: list[Path] = []
+    try:
+        for kind, target in targets.items():
+            staged.append(atomic_write_text(target.with_name(f".{target.name}.{os.getpid()}.staged"), texts[kind]))
+        for temporary, target in zip(staged, targets.values(), strict=True):
+            os.replace(temporary, target)
+    except BaseException:
+        for temporary in staged:
+            temporary.unlink(missing_ok=True)
+        raise
+    return targets
