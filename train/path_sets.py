@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from puma_env.files import atomic_write_text, file_path_problem
 from puma_env.resources import configs_dir
 from puma_env.trajectories import Trajectory, trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
@@ -68,16 +69,28 @@ def _header(seed: int, count: int, out: Path) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = command_parser("python -m train.path_sets", __doc__)
-    parser.add_argument("out", type=Path, help="YAML file to write")
+    parser.add_argument("out", help="YAML file to write")
     parser.add_argument("--seed", type=int, required=True)
     parser.add_argument("--count", type=int, required=True)
     args = parser.parse_args(argv)
+    try:
+        check_whole("--seed", args.seed, 0)  # what default_rng takes
+        check_whole("--count", args.count)
+    except ValueError as error:
+        parser.error(str(error))
+    if not args.out.strip():  # Path("") is the current folder
+        parser.error(f"out must be a non-empty file name, got {args.out!r}")
+    out = Path(args.out)
+    if (problem := file_path_problem("out", out)) is not None:  # before the paths are drawn
+        parser.error(problem)
     paths = draw_path_set(args.seed, args.count)
     body = yaml.safe_dump({"seed": args.seed, "count": args.count, "paths": paths}, sort_keys=False,
                           default_flow_style=None)  # fmt: skip
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(_header(args.seed, args.count, args.out) + body, encoding="utf-8")
-    print(f"wrote {args.count} paths to {args.out}")
+    try:  # a failed write leaves no half-written file
+        atomic_write_text(out, _header(args.seed, args.count, out) + body)
+    except OSError as error:
+        parser.error(f"out {out}: cannot write it ({error.strerror or error})")
+    print(f"wrote {args.count} paths to {out}")
     return 0
 
 
