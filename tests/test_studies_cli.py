@@ -3,6 +3,7 @@ training; what they write goes through a temporary file, so a failed write leave
 
 from __future__ import annotations
 
+import json
 import pathlib
 from pathlib import Path
 
@@ -172,3 +173,17 @@ def test_seed_reports_help_names_every_file_it_writes(capsys):
     with pytest.raises(SystemExit):
         seed_report.main(["--help"])
     assert "folder for seed_report.json, seed_report.md and learned.md" in " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize(
+    ("record", "missing"),
+    [({"controller": "osc"}, "scenario"), ({"controller": "osc", "scenario": "circle"}, "max_position_error_mm")],
+)
+def test_the_results_table_names_a_record_that_lacks_a_key_it_reads(record, missing, tmp_path, capsys):
+    # Before: a KeyError traceback.
+    scorecard = tmp_path / "scorecard.json"
+    scorecard.write_text(json.dumps([{"controller": "pd", "scenario": "nominal", "rms_position_error_mm": 1.0,
+                                      "torque_variation_nm": 2.0}, record]))  # fmt: skip
+    line = usage_line(results_table.main, [str(scorecard)], capsys)
+    prog = "python -m train.studies.results_table"
+    assert line == f"{prog}: error: {scorecard}: record 1 (controller 'osc') has no {missing!r}"

@@ -46,6 +46,16 @@ def mean_value(records: Sequence[Mapping[str, Any]], controller: str, scenario: 
     return sum(values) / len(values) if values else math.nan
 
 
+def check_records(records: Sequence[Mapping[str, Any]], path: Path) -> None:
+    """ValueError naming the first record of ``path`` that lacks a key the table reads: its
+    scenario, or a column's key on a scenario the table shows."""
+    for k, record in enumerate(records):
+        keys = ["scenario", *(key for _, scenario, key, _ in COLUMNS if scenario == record.get("scenario"))]
+        missing = [key for key in dict.fromkeys(keys) if key not in record]
+        if missing:
+            raise ValueError(f"{path}: record {k} (controller {record['controller']!r}) has no {missing[0]!r}")
+
+
 def table(records: Sequence[Mapping[str, Any]]) -> str:
     """The Markdown table of the module doc, one row per controller, best C4 RMS first."""
     controllers = list(dict.fromkeys(r["controller"] for r in records))
@@ -64,6 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         records = read_records(args.scorecard)
+        check_records(records, args.scorecard)
     except (OSError, ValueError) as error:
         parser.error(str(error))
     print(table(records), end="")
