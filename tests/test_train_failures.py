@@ -1,10 +1,12 @@
-"""puma-train where something around the training fails: no matplotlib, a training that diverges."""
+"""puma-train where something around the training fails: no matplotlib, a training that diverges, an env
+its config cannot build, a config.yaml it cannot write."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from train_helpers import SMOKE, TINY, set_args
+import pytest
+from train_helpers import SMOKE, TINY, set_args, smoke_config
 
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.cli import main
@@ -43,8 +45,6 @@ def test_without_the_rl_extra_a_training_is_refused_in_one_line(tmp_path: Path, 
     # Before: a traceback ending in ModuleNotFoundError: No module named 'torch'.
     import importlib.util
 
-    import pytest
-
     from train.training import cli
 
     real = importlib.util.find_spec
@@ -58,3 +58,43 @@ def test_without_the_rl_extra_a_training_is_refused_in_one_line(tmp_path: Path, 
         "puma-train: error: training needs torch, not installed: pip install torch==2.13.0 && "
         "pip install 'puma-env[rl]' (the rl extra)\n"
     )
+
+
+INFEASIBLE = "env: infeasible trajectory: torque of joint 1 exceeds its limit of 156.4 Nm"
+
+
+def test_check_refuses_a_config_whose_env_the_run_refuses(tmp_path: Path, capsys) -> None:
+    # Before: --check printed the config and exited 0; the run then refused it, leaving its folder with a .lock.
+    for extra in ([], ["--check"]):
+        with pytest.raises(SystemExit) as exit_code:
+            main([str(SMOKE), "--set", "env.payload=1e9", "--out", str(tmp_path / "run"), *extra])
+        captured = capsys.readouterr()
+        assert exit_code.value.code == 2 and captured.out == ""
+        assert captured.err.startswith(f"puma-train: error: {INFEASIBLE}") and captured.err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_first_run_that_fails_to_start_removes_only_the_folders_it_made(tmp_path: Path) -> None:
+    from train.training.sac import Trainer
+
+    with pytest.raises(ValueError, match=f"^{INFEASIBLE}"):
+        Trainer(smoke_config(tmp_path / "new" / "run", "env.payload=1e9"))
+    assert list(tmp_path.iterdir()) == []  # the run's folder, its .lock and the parent made for it are gone
+    kept = tmp_path / "kept"
+    (kept / "notes").mkdir(parents=True)
+    with pytest.raises(ValueError, match=f"^{INFEASIBLE}"):
+        Trainer(smoke_config(kept, "env.payload=1e9"))
+    assert sorted(p.name for p in kept.iterdir()) == [".lock", "notes"]  # a folder that was there stays
+
+
+def test_a_config_yaml_it_cannot_write_is_one_line(tmp_path: Path, capsys) -> None:
+    # Before: a traceback (IsADirectoryError) from the config's write.
+    (tmp_path / "config.yaml").mkdir()
+    with pytest.raises(SystemExit) as exit_code:
+        main([str(SMOKE), "--out", str(tmp_path), "-q"])
+    assert exit_code.value.code == 2
+    assert (
+        capsys.readouterr().err
+        == f"puma-train: error: cannot write {str(tmp_path / 'config.yaml')!r} (Is a directory)\n"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".lock", "config.yaml"]

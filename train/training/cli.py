@@ -30,6 +30,7 @@ from puma_env.validation import whole_rule
 from train.help_format import WrappedRawFormatter
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
+from train.training.env_args import check_env
 
 RL_INSTALL = "pip install torch==2.13.0 && pip install 'puma-env[rl]' (the rl extra)"
 _OUTPUT_FOLDER = (
@@ -104,7 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="only validate the config, print it resolved (YAML) and exit (with --resume: the one it would continue; "
+        help="only validate the config (its env built as the run builds it), print it resolved (YAML) and exit "
+        "(with --resume: the one it would continue; "
         "with --seeds: each seed's, one YAML document each)",
     )
     parser.add_argument(
@@ -187,6 +189,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.resume and args.seeds is None:
             resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
         checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
+        for each in checked:  # the env as the run builds it: --check refuses what the run would
+            check_env(each)
     except ValueError as error:
         _fail(error)
     if args.check:

@@ -41,9 +41,11 @@ update, the one a stop writes the model as it stopped.
 from __future__ import annotations
 
 import contextlib
+import shutil
 import signal
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -81,6 +83,7 @@ from train.training.config import (
     load_config,
     to_dict,
 )
+from train.training.env_args import env_kwargs
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
 from train.training.seeding import VALIDATION_SEED, training_env_seed
 from train.training.signals import handling
@@ -90,36 +93,6 @@ EVAL_SEED_OFFSET = 10_000
 
 # Settings a resumed run must share with the run it continues (the rest may change, e.g. total_steps).
 _FIXED_ON_RESUME = ("algorithm", "env", "sac", "ppo", "normalize", "seed", "n_envs")
-
-
-def env_kwargs(env: EnvConfig) -> dict[str, Any]:
-    """``gym.make("PumaTrack-v0", **env_kwargs(cfg))`` arguments; residual mode gets a new controller."""
-    kwargs: dict[str, Any] = {
-        "trajectory": env_trajectory(env.trajectory),
-        "frame_skip": env.frame_skip,
-        "friction_scale": env.friction_scale,
-        "payload": env.payload,
-        "torque_noise_scale": env.torque_noise_scale,
-        "observation_noise_scale": env.observation_noise_scale,
-        "reward_weights": env.reward_weights,
-        "reset_noise_scale": env.reset_noise_scale,
-        "max_position_error": env.max_position_error,
-        "action_mode": env.action_mode,
-        "residual_scale": env.residual_scale,
-        "payload_range": env.payload_range,
-        "friction_scale_range": env.friction_scale_range,
-        "inertia_scale_range": env.inertia_scale_range,
-        "observe_previous_action": env.observe_previous_action,
-        "observe_error_integral": env.observe_error_integral,
-        "error_observation_gain": env.error_observation_gain,
-        "sensors": env.sensors,
-        "robot_model": env.robot_model,
-    }
-    if env.action_mode == "residual":
-        from controllers import make_controller
-
-        kwargs["residual_controller"] = make_controller(env.residual_controller, model=env.robot_model)
-    return kwargs
 
 
 @dataclass(frozen=True)
@@ -199,11 +172,13 @@ class Trainer:
         self.verbose = verbose
         if resume:  # before the lock makes the folder
             resumable_checkpoint(self.paths)
+        root = self.paths.root
+        made = [p for p in (root, *root.parents) if not p.exists()]  # deepest first; none for a resume
         self.lock = RunLock(self.paths)  # before anything in the folder is read or written
         try:
             self._prepare(resume)
-        except BaseException:
-            self.close()
+        except BaseException:  # a first run that fails leaves no folder it made (nor its .lock)
+            self.close(remove=made)
             raise
 
     def _prepare(self, resume: bool) -> None:
@@ -228,7 +203,10 @@ class Trainer:
         eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
         self.eval_env.seed(eval_seed)
         self.model = self._make_model()
-        atomic_write_text(self.paths.config, dump_config(config))
+        try:
+            atomic_write_text(self.paths.config, dump_config(config))
+        except OSError as error:
+            raise ValueError(f"cannot write {str(self.paths.config)!r} ({error.strerror or error})") from None
         self.time_limit = WallTimeLimit(config.max_minutes) if config.max_minutes is not None else None
         self.evaluation = TrackingEvalCallback(
             self.eval_env,
@@ -359,13 +337,19 @@ class Trainer:
         steps = int(model.num_timesteps)
         return TrainResult(paths.root, steps, steps - start, seconds, interrupted, limited)
 
-    def close(self) -> None:
-        """Close the envs and release the output folder's lock."""
+    def close(self, remove: Sequence[Path] = ()) -> None:
+        """Close the envs, remove the folders ``remove`` (the run's folder and the parents made for
+        it, deepest first: a parent only when empty) while the lock is held, and release it."""
         for env in (getattr(self, "env", None), getattr(self, "eval_env", None)):
             if env is None:
                 continue
             with contextlib.suppress(BrokenPipeError, EOFError, ConnectionError):  # workers gone after Ctrl-C
                 env.close()
+        if remove:
+            shutil.rmtree(remove[0], ignore_errors=True)
+            for parent in remove[1:]:
+                with contextlib.suppress(OSError):  # not empty: left as it is
+                    parent.rmdir()
         self.lock.release()
 
 
