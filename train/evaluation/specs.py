@@ -9,7 +9,9 @@ was trained at. Everything else comes from the scenario (trajectory, payload, fr
 reward), so that every controller is scored on the same plant; domain-randomization ranges of the
 training config are not used. A policy trained on normalized observations acts on them here too:
 ``load_sac`` applies the ``VecNormalize`` statistics saved beside the model (``vecnormalize.pkl``;
-an RL Zoo run's ``<env id>/vecnormalize.pkl``), as ``train.algorithms.load_policy`` describes.
+an RL Zoo run's ``<env id>/vecnormalize.pkl``), as ``train.algorithms.load_policy`` describes. A
+model whose observation or action differs in size from the env its config gives (a model.zip
+copied without its config.yaml) is refused when it loads, in one line.
 """
 
 from __future__ import annotations
