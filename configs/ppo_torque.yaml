@@ -11,7 +11,7 @@
 # 33 mm and 0.33 m/s): seed 0 with g = 3 and 10, side by side for 14 minutes, ended at validation
 # RMS 0.043 and 0.052 mm, where g = 1 had ended at 0.068 in its 14 (each run's eval.csv); with
 # g = 10 the velocity error clips at 0.1 m/s, below C1's jump to 0.25 m/s at its start, and its C1
-# max error was 4.47 mm against 3.70 with g = 3 (the docs' Training page: what helped PPO).
+# max error was 4.47 mm against 3.67 with g = 3 (the docs' Training page: what helped PPO).
 # A seed's budget is max_minutes of wall time: total_steps is more than a seed reached in that time
 # on the shared 2-core machine (the shipped seeds' eval.csv), so the learning rate decays linearly
 # over the budget but not to 0.

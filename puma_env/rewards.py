@@ -14,10 +14,11 @@ the path. The default ``orientation_scale`` is ``position_scale`` divided by the
 0.16 m: a tool-angle error then costs what the same displacement of the tool's far end would.
 The default ``smoothness`` makes the step-to-step torque change of a policy as rough as the first
 shipped torque-mode one (Sigma|delta tau| 30x OSC's) cost 0.09-0.14 per step, a tenth of the
-position term, and OSC's own change 4e-5-5e-5; that policy's 160-390 mrad tool-angle error costs
+position term, and OSC's own change 3.5e-5-5.6e-5; that policy's 160-390 mrad tool-angle error costs
 0.44-0.53 per step of the orientation term, OSC's 2-3 mrad 0.005-0.008. ``python -m
 train.studies.reward_terms`` measures these (every term per step, for OSC and the shipped policies, on C4
-and the test set; the figures above were measured at commit 78f7556, on the first shipped policies).
+and the test set; the policy's figures were measured at commit 78f7556, on the first shipped policies,
+OSC's smoothness term again with today's OSC).
 
 ``reward_terms`` works on floats and on arrays with a leading env axis alike.
 """
