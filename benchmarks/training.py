@@ -30,9 +30,20 @@ from benchmarks.timing import interleaved, median_rate, median_ratio
 ENVS = (("pumatrack", puma_env.ENV_ID), ("reacher", "Reacher-v5"))
 
 
+def _quiet_sac(env_id: str, cfg: BenchConfig) -> Any:
+    """SB3's SAC with its defaults (``learning_starts`` from ``cfg``) and a logger that writes
+    nothing: without one, every ``learn`` makes an empty folder ``SB3-<time>`` in the temp dir."""
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.logger import Logger
+
+    env = gym.make(env_id)
+    model = SAC("MlpPolicy", env, learning_starts=cfg.sac_learning_starts, seed=cfg.seed, device="cpu", verbose=0)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
+
+
 def _run(env_id: str, cfg: BenchConfig, total_steps: int) -> dict[str, float]:
     import torch
-    from stable_baselines3 import SAC
     from stable_baselines3.common.callbacks import BaseCallback
 
     class LearningStart(BaseCallback):
@@ -49,13 +60,12 @@ def _run(env_id: str, cfg: BenchConfig, total_steps: int) -> dict[str, float]:
             return True
 
     torch.set_num_threads(1)
-    env = gym.make(env_id)
-    model = SAC("MlpPolicy", env, learning_starts=cfg.sac_learning_starts, seed=cfg.seed, device="cpu", verbose=0)
+    model = _quiet_sac(env_id, cfg)
     callback = LearningStart(cfg.sac_learning_starts)
     t0 = time.perf_counter()
     model.learn(total_timesteps=total_steps, callback=callback)
     t1 = time.perf_counter()
-    env.close()
+    model.get_env().close()
     return {
         "steps_per_s": total_steps / (t1 - t0),
         "learning_steps_per_s": (total_steps - cfg.sac_learning_starts) / (t1 - callback.t_learn),
@@ -64,10 +74,9 @@ def _run(env_id: str, cfg: BenchConfig, total_steps: int) -> dict[str, float]:
 
 def _learner_block(env_id: str, cfg: BenchConfig, gradient_steps: int):
     import torch
-    from stable_baselines3 import SAC
 
     torch.set_num_threads(1)
-    model = SAC("MlpPolicy", gym.make(env_id), learning_starts=cfg.sac_learning_starts, seed=cfg.seed, device="cpu")
+    model = _quiet_sac(env_id, cfg)
     model.learn(total_timesteps=cfg.sac_learning_starts)  # fills the buffer, no gradient step yet
 
     def block() -> float:

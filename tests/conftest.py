@@ -43,6 +43,13 @@ def _in_its_own_folder(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _sb3_logs_in_the_sessions_folder(tmp_path_factory):
+    """SB3 makes a folder ``SB3-<time>`` in the system's temp dir at every ``learn`` of a model
+    without a logger of its own (``$SB3_LOGDIR`` if set): the tests' go into pytest's folder."""
+    os.environ.setdefault("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3_logs")))
+
+
 @pytest.fixture(scope="module")
 def circles():
     """The lab's C4 path: three circles with parabolic blends."""

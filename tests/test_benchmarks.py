@@ -11,6 +11,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -52,13 +53,17 @@ def quick_results(tmp_path_factory) -> tuple[dict, str]:
     import benchmarks.__main__ as entry
 
     path = tmp_path_factory.mktemp("bench") / "results.json"
+    temp_dir = tmp_path_factory.mktemp("temp_dir")
     stdout = io.StringIO()
     with pytest.MonkeyPatch.context() as patch, contextlib.redirect_stdout(stdout):
         patch.setattr(entry, "QUICK", TINY)
+        patch.setattr(tempfile, "tempdir", str(temp_dir))  # where SB3 puts a logger's folder
+        patch.delenv("SB3_LOGDIR", raising=False)
         on_the_short_path(patch)
         code = entry.main(["--quick", "--soak-steps", "500", "--json", str(path)])
     assert code == 0, stdout.getvalue()[-3000:]
     assert not list(path.parent.glob(".*.tmp")), "the atomic write left its temp file behind"
+    assert not list(temp_dir.glob("SB3-*")), "a SAC run left SB3's empty log folder in the temp dir"
     return json.loads(path.read_text()), stdout.getvalue()
 
 
