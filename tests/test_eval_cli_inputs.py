@@ -61,6 +61,24 @@ def test_a_junk_vecnormalize_file_beside_a_good_model_is_named(tmp_path, capsys)
     assert not out.exists()
 
 
+def test_vecnormalize_statistics_of_another_size_than_the_model_are_named(tmp_path, capsys):
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    folder = tmp_path / "policy"
+    shutil.copytree(POLICIES_DIR / "sac_torque", folder, ignore=shutil.ignore_patterns("seeds", "*.png", "*.csv"))
+    VecNormalize(DummyVecEnv([lambda: gym.make("PumaTrack-v0")])).save(str(folder / "vecnormalize.pkl"))  # 31
+    out = tmp_path / "out"
+    code, _, err = run(["--sac", str(folder), *QUICK, "--out", str(out)], capsys)
+    assert code == 2
+    assert err == (
+        f"puma-eval: error: policy ({shown_path(folder)}/vecnormalize.pkl): cannot load it as VecNormalize statistics "
+        "(ValueError: its statistics normalize observations of shape (31,), the model observes (37,): they are "
+        "another run's)\n"
+    )
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(("flag", "what"), [("--out", "folder"), ("--video", "file")])
 @pytest.mark.parametrize("value", ["", " "])
 def test_an_empty_out_or_video_is_refused(flag, what, value, tmp_path, capsys, monkeypatch):

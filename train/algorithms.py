@@ -83,5 +83,14 @@ def load_policy(algorithm: str, model_path: Path, stats: Path | None = None) -> 
 
 
 def normalized_policy(model: Any, vec_normalize: Any) -> Any:
-    """``model`` acting on observations normalized with ``vec_normalize`` (when it normalizes them)."""
-    return NormalizedPolicy(model, vec_normalize) if vec_normalize.norm_obs else model
+    """``model`` acting on observations normalized with ``vec_normalize`` (when it normalizes them);
+    ValueError when the statistics are of another size than the model's observation (another run's)."""
+    if not vec_normalize.norm_obs:
+        return model
+    stats_shape = tuple(getattr(getattr(vec_normalize, "obs_rms", None), "mean", np.zeros(0)).shape)
+    if stats_shape != tuple(model.observation_space.shape):
+        raise ValueError(
+            f"its statistics normalize observations of shape {stats_shape}, the model observes "
+            f"{tuple(model.observation_space.shape)}: they are another run's"
+        )
+    return NormalizedPolicy(model, vec_normalize)

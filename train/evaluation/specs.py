@@ -354,5 +354,4 @@ def load_sac(spec: ControllerSpec) -> Any:
     stats = normalization_file(path)
     if stats is None:
         return model
-    vec_normalize = _loaded(spec, stats, lambda: read_vec_normalize(stats), "VecNormalize statistics")
-    return normalized_policy(model, vec_normalize)
+    return _loaded(spec, stats, lambda: normalized_policy(model, read_vec_normalize(stats)), "VecNormalize statistics")
