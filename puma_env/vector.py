@@ -82,7 +82,7 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
     """Per-env seeds: ``seed + i`` for an int, the list itself (NumPy integers as ints), or None for all."""
     if seed is None:
         return [None] * num_envs
-    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
         return [int(seed) + i for i in range(num_envs)]
     if isinstance(seed, (bool, str, bytes)) or not isinstance(seed, Iterable):
         raise ValueError(

@@ -24,6 +24,7 @@ def vector_env() -> PumaTrackVectorEnv:
         ([0, True], "seed[1] must be None or a whole number >= 0, got True"),
         ([0, 1.5], "seed[1] must be None or a whole number >= 0, got 1.5"),
         ([0, "1"], "seed[1] must be None or a whole number >= 0, got '1'"),
+        (-1, "seed must be None, a whole number >= 0 or a list of num_envs=2 of them, got -1"),
     ],
 )
 def test_a_bad_seed_in_the_list_is_refused_before_any_env_is_reseeded(seed, message):
