@@ -32,8 +32,9 @@ from controllers.jacobian_transpose import JacobianTransposeController
 from controllers.mpc import MPCController
 from controllers.nominal import DEFAULT_FRICTION_SMOOTHING, NominalModel
 from controllers.observer import MomentumObserver, ObserverOSC
-from controllers.osc import OperationalSpaceController, damped_inverse, damped_task_inertia, wrap_angle
+from controllers.osc import OperationalSpaceController, damped_inverse, damped_task_inertia
 from controllers.spline_pd import JointSplineController, task_to_joint_spline
+from puma_env.kinematics import wrap_angle
 
 __all__ = [
     "CONFIG_DIR",

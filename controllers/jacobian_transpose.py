@@ -15,8 +15,8 @@ import numpy as np
 from controllers.common import NominalModelController
 from controllers.config import JTConfig
 from controllers.nominal import NominalModel
-from controllers.osc import wrap_angle
 from puma_env import kinematics
+from puma_env.kinematics import wrap_angle
 from puma_env.trajectories.base import Samples
 
 

@@ -37,9 +37,9 @@ import numpy as np
 from controllers.config import MPCConfig
 from controllers.nominal import NominalModel
 from controllers.observer import ObserverOSC
-from controllers.osc import wrap_angle
 from controllers.qp import QPSolver
 from puma_env import kinematics
+from puma_env.kinematics import wrap_angle
 from puma_env.trajectories.base import Samples
 from puma_env.trajectories.tabulated import TabulatedTrajectory
 

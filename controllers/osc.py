@@ -23,12 +23,8 @@ from controllers.common import NominalModelController
 from controllers.config import OSCConfig
 from controllers.nominal import NominalModel
 from puma_env import kinematics
+from puma_env.kinematics import wrap_angle
 from puma_env.trajectories.base import Samples
-
-
-def wrap_angle(angle: float | np.ndarray) -> np.ndarray:
-    """Angle wrapped to [-pi, pi) [rad]."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def damped_inverse(a: np.ndarray, floor: float) -> np.ndarray:

@@ -240,11 +240,12 @@ def _link_rates(dq, check: bool, chain: _Chain) -> np.ndarray:
     if check:
         dq = _as_vec3(dq, "dq")
         try:
-            np.broadcast_shapes(chain.phi.shape, dq.shape)
+            shape = np.broadcast_shapes(chain.phi.shape, dq.shape)
         except ValueError:
             raise ValueError(
                 f"q and dq must have shapes that broadcast, got {chain.phi.shape} and {dq.shape}"
             ) from None
+        return np.broadcast_to(_running_sum(dq), shape)  # the rates of every q of a batch
     return _running_sum(dq)
 
 
@@ -273,12 +274,25 @@ def forward_jacobian_and_jdot_dq(
     return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check, chain))
 
 
+def wrap_angle(angle: float | np.ndarray) -> np.ndarray:
+    """Angles wrapped to [-pi, pi) [rad]."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _within_a_turn(angle: np.ndarray) -> np.ndarray:
+    """``wrap_angle`` of the angles outside [-pi, pi) only: the others stay as they are, to the bit
+    (a wrap's two additions would round them)."""
+    return np.where((angle >= -np.pi) & (angle < np.pi), angle, wrap_angle(angle))
+
+
 def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
     """Closed-form inverse kinematics of a task pose (x, y, alpha) [m, m, rad].
 
     ``elbow="down"`` is the branch of the lab's approach configuration q = (0.096, 0.967, -1.061)
     (q2 < pi/2: the elbow lies below the line from shoulder to wrist); ``"up"`` the other one
-    (q2 > pi/2). Raises ``ValueError`` saying by how many millimetres a target is out of reach.
+    (q2 > pi/2). q1 and q3 are in [-pi, pi), where the joint ranges lie, so a reachable
+    configuration comes back as itself; the tool angle of ``forward`` of the result equals alpha up
+    to a whole turn. Raises ``ValueError`` saying by how many millimetres a target is out of reach.
     """
     check_choice("elbow", elbow, ELBOWS)
     pose = _as_vec3(x, "x")
@@ -305,9 +319,9 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
     # theta2 is the forearm's angle relative to the upper arm, counter-clockwise: pi/2 - q2.
     theta2 = np.arccos(cos_elbow) * (1.0 if elbow == "down" else -1.0)
     phi1 = np.arctan2(wy, wx) - np.arctan2(l2 * np.sin(theta2), l1 + l2 * np.cos(theta2))
-    q1 = -phi1
+    q1 = _within_a_turn(-phi1)  # a difference of two arctan2 spans two turns
     q2 = np.pi / 2 - theta2
-    q3 = alpha - q1 - q2
+    q3 = _within_a_turn(alpha - q1 - q2)
     return np.stack([q1, q2, q3], axis=-1)
 
 
@@ -326,10 +340,11 @@ def manipulability(q, lengths=None) -> np.ndarray | float:
 
 
 def condition_number(q, lengths=None) -> np.ndarray | float:
-    """sigma_max / sigma_min of the translational Jacobian (inf when singular)."""
+    """sigma_max / sigma_min of the translational Jacobian (inf when singular: sigma_min below
+    ``SINGULAR_SIGMA``, where ``classify`` says singular too)."""
     sv = _translational_singular_values(q, lengths)
-    with np.errstate(divide="ignore"):
-        out = np.where(sv[..., 1] > 0, sv[..., 0] / np.where(sv[..., 1] > 0, sv[..., 1], 1.0), np.inf)
+    regular = sv[..., 1] >= SINGULAR_SIGMA
+    out = np.where(regular, sv[..., 0] / np.where(regular, sv[..., 1], 1.0), np.inf)
     return float(out) if out.ndim == 0 else out
 
 

@@ -47,17 +47,12 @@ class Tracking(NamedTuple):
     orientation_error: np.ndarray  # (N,) |e_alpha| [rad]
 
 
-def wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to [-pi, pi) [rad]."""
-    return (angle + np.pi) % (2 * np.pi) - np.pi
-
-
 def track(q: np.ndarray, dq: np.ndarray, desired: np.ndarray, lengths: LinkLengths) -> Tracking:
     """Tip pose and velocity by the task-frame kinematics, and their errors against ``desired``
     (N, 9): x_d, dx_d, ddx_d."""
     x, dx = kinematics.forward_and_velocity(q, dq, lengths, check=False)  # the plant's finite states
     pose_error = x - desired[:, 0:3]
-    pose_error[:, 2] = wrap_angle(pose_error[:, 2])
+    pose_error[:, 2] = kinematics.wrap_angle(pose_error[:, 2])
     velocity_error = dx - desired[:, 3:6]
     return Tracking(
         x=x,

@@ -209,6 +209,14 @@ def test_rejects_leaving_a_joint_range():
     assert report.max_torque_ratio.value < 1.0
 
 
+def test_a_path_behind_the_shoulder_is_judged_on_its_joint_angles_within_a_turn():
+    # Its start q = (-1.7, -1.3, 0.7) is in every joint's range; inverse kinematics returned
+    # (4.58, -1.3, -5.58), a turn away, and the check rejected joint 3 at -5.70 rad.
+    circle = tr.Circle(center=(-0.40, -0.06), radius=0.03, orientation=-2.15, angular_velocity=0.5)
+    report = tr.check_feasible(circle)
+    assert report.ok, report.problems
+
+
 def test_rejects_a_path_near_a_singularity():
     # the tool pointing forward (alpha = pi/2) on the x axis, out to 0.1 mm short of the full
     # stretch L1 + L2 + L3: the whole arm becomes collinear, the translational sigma -> 0

@@ -173,12 +173,13 @@ def test_inverse_round_trip_on_both_branches() -> None:
         # "down" has the elbow angle q2 below pi/2, "up" above (mod 2 pi).
         q2 = _wrap(solutions[:, 1] - np.pi / 2)
         assert np.all(q2 <= 1e-9) if elbow == "down" else np.all(q2 >= -1e-9)
-    # Each original configuration comes back on its own branch.
+    # Each original configuration comes back on its own branch as itself, not a turn away: the
+    # joint ranges lie in [-pi, pi), and q1 + 2 pi (pushed into q3) would leave them.
     down = _wrap(qs[:, 1] - np.pi / 2) < 0
     for elbow, mask in (("down", down), ("up", ~down)):
         assert mask.any()
         back = kin.inverse(targets[mask], elbow=elbow)
-        np.testing.assert_allclose(_wrap(back - qs[mask]), 0.0, rtol=0, atol=1e-12)  # 6.2e-15 here
+        np.testing.assert_allclose(back - qs[mask], 0.0, rtol=0, atol=1e-12)  # 6.2e-15 here
 
 
 def test_inverse_of_the_lab_approach_configuration() -> None:

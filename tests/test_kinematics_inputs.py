@@ -32,3 +32,20 @@ def test_strings_are_refused_by_name():
         kin.forward("abc")
     with pytest.raises(ValueError, match=re.escape("lengths must be real numbers, got ['a', 'b', 'c']")):
         kin.forward(np.zeros(3), ["a", "b", "c"])
+
+
+def test_a_batch_of_q_with_one_dq_gives_a_velocity_for_every_q():
+    q = np.array([[0.1, 0.9, -1.0], [0.3, 0.5, 0.2], [-0.4, 1.1, 0.0], [0.0, 0.0, 0.0]])
+    dq = np.array([1.0, -0.5, 0.25])
+    pose, velocity = kin.forward_and_velocity(q, dq)
+    _, _, jdot_dq = kin.forward_jacobian_and_jdot_dq(q, dq)
+    assert pose.shape == velocity.shape == jdot_dq.shape == (4, 3)
+    np.testing.assert_allclose(velocity, kin.jacobian(q) @ dq, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(jdot_dq, kin.jacobian_dot(q, dq) @ dq, rtol=0, atol=1e-15)
+
+
+def test_the_condition_number_is_inf_where_classify_says_singular():
+    q = (np.pi / 2, -np.pi / 2, 0.0)  # the arm stretched out: sigma_min about 1e-17, not 0
+    assert kin.classify(q) is kin.Singularity.SINGULAR
+    assert kin.condition_number(q) == np.inf
+    assert np.isfinite(kin.condition_number((0.096, 0.967, -1.061)))

@@ -236,8 +236,8 @@ def test_computed_torque_takes_the_inverse_kinematics_turn_inside_each_joint_ran
     from puma_env.model import joint_ranges
 
     q_target = np.array([1.3, 0.9, -1.0])
-    pose = kinematics.forward(q_target) + np.array([0.0, 0.0, 2 * np.pi])  # alpha a turn on: the IK's q3 is 2 pi off
-    assert kinematics.inverse(pose)[2] == pytest.approx(q_target[2] + 2 * np.pi)
+    pose = kinematics.forward(q_target) + np.array([0.0, 0.0, 2 * np.pi])  # alpha a turn on
+    np.testing.assert_allclose(kinematics.inverse(pose), q_target, atol=1e-12)  # q3 within [-pi, pi), not 2 pi off
     ctrl = make_controller("computed_torque")
     ctrl.reset(Fixed(tuple(pose.tolist())))
     q_d = ctrl.joint_trajectory.sample(np.array([0.25, 0.5]))[0]

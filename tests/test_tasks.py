@@ -132,7 +132,8 @@ def test_previous_action_observation_is_opt_in():
 
 def test_error_integral_observation_sums_the_pose_error_and_restarts_at_zero():
     from controllers import OperationalSpaceController
-    from puma_env.observation import ERROR_INTEGRAL_OBS_SCALE, wrap_angle
+    from puma_env.kinematics import wrap_angle
+    from puma_env.observation import ERROR_INTEGRAL_OBS_SCALE
 
     kwargs = {"trajectory": "random", "action_mode": "residual", "payload": 1.0}
     env = PumaTrackEnv(residual_controller=OperationalSpaceController(), observe_error_integral=True, **kwargs)
@@ -165,7 +166,8 @@ def test_error_integral_observation_sums_the_pose_error_and_restarts_at_zero():
 @pytest.mark.parametrize("gain", [0.5, 10.0])
 def test_error_observation_gain_scales_only_the_error_entries_before_their_clip(gain):
     from controllers import OperationalSpaceController
-    from puma_env.observation import POSITION_ERROR_OBS_SCALE, wrap_angle
+    from puma_env.kinematics import wrap_angle
+    from puma_env.observation import POSITION_ERROR_OBS_SCALE
 
     kwargs = {"trajectory": "random", "action_mode": "residual"}
     plain = PumaTrackEnv(residual_controller=OperationalSpaceController(), **kwargs)

@@ -100,3 +100,23 @@ def test_check_feasible_and_load_trajectory_refuse_the_wrong_types_by_name(call,
 def test_joint_splines_refuse_strings_by_name(call, message):
     with pytest.raises(ValueError, match=exactly(message)):
         call()
+
+
+CIRCLE_CENTER = "trajectory type 'circle': center must be 2 finite numbers, got "
+BLEND_DIRECTION = "trajectory type 'blended_circle': direction must be 1 (ccw) or -1 (clockwise), got "
+
+
+@pytest.mark.parametrize(
+    ("config", "message"),
+    [
+        ({"type": "circle", "center": [0.6, "a"]}, CIRCLE_CENTER + "[0.6, 'a']"),
+        ({"type": "circle", "center": [0.6, [1, 2]]}, CIRCLE_CENTER + "[0.6, [1, 2]]"),
+        ({"type": "blended_circle", "direction": True}, BLEND_DIRECTION + "True"),
+        ({"type": "blended_circle", "direction": -1.0}, BLEND_DIRECTION + "-1.0"),
+    ],
+)
+def test_a_point_or_direction_of_the_wrong_kind_is_named(config, message):
+    from puma_env.trajectories import trajectory_from_config
+
+    with pytest.raises(ValueError, match=exactly(message)):
+        trajectory_from_config(config)

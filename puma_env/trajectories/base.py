@@ -83,7 +83,10 @@ def hold_outside(t: np.ndarray, duration: float, dp: np.ndarray, ddp: np.ndarray
 
 def as_point(value: object, size: int, name: str) -> tuple[float, ...]:
     """A finite point of ``size`` coordinates as a tuple of floats (hashable, comparable)."""
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # a string in it, or a ragged nesting: numpy's words name neither
+        arr = np.full(0, np.nan)
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be {size} finite numbers, got {value!r}")
     return tuple(float(v) for v in arr)

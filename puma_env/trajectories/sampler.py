@@ -13,7 +13,8 @@ uniform, in the ranges of the ``PathDistribution``):
 - `polyline`: 3 to 6 points in the region (consecutive points at least ``min_segment`` apart), rest
   to rest at each point (``PolylinePath``).
 - `word`: 1 to 4 random capitals (``LETTERS``, the Hershey font's), letter height drawn, width
-  0.5-0.8 of it, placed at random inside the region.
+  0.5-0.8 of it, placed at random with its letters' boxes inside the region (Q's tail reaches 2/21
+  of the letter height below its box, so a word with a Q can dip that far below the region).
 
 Polylines and words are timed to the drawn duration: the quintic segments at the speed and
 acceleration limits (``max_speed``, ``max_accel``) give the shortest duration; a longer drawn

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from numbers import Integral
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -124,7 +125,11 @@ class BlendedCircle:
 
     def __post_init__(self) -> None:
         _check_geometry(self)
-        if self.direction not in (1, -1):
+        if (
+            isinstance(self.direction, bool)
+            or not isinstance(self.direction, Integral)
+            or self.direction not in (1, -1)
+        ):
             raise ValueError(f"direction must be 1 (ccw) or -1 (clockwise), got {self.direction!r}")
         object.__setattr__(self, "direction", int(self.direction))
         object.__setattr__(self, "orientation", as_finite(self.orientation, "orientation", "rad"))
