@@ -14,10 +14,9 @@ the model's (``puma_env.model.default_link_lengths()``).
 Singularities (A4) are judged on the *translational* Jacobian (the x-y rows, as the sheet asks):
 ``classify`` says ``singular`` when its smallest singular value is below ``SINGULAR_SIGMA``
 (1e-9 m/rad, numerically zero) and ``near singular`` below ``NEAR_SINGULAR_SIGMA`` (0.01 m/rad: a
-joint speed of 1 rad/s moves the tip by less than 1 cm/s in the weakest direction). Note that the
-full 3x3 Jacobian (with alpha) is exactly singular at both the seed's singular
-(pi/2, -pi/2, 0) and near-singular (0, pi/2, 0.01) configurations: its determinant is
-L1 L2 cos(q2), which vanishes at q2 = +-pi/2 whatever q3 is.
+joint speed of 1 rad/s moves the tip by less than 1 cm/s in the weakest direction). The full 3x3
+Jacobian (with alpha) is exactly singular at both the seed's singular (pi/2, -pi/2, 0) and
+near-singular (0, pi/2, 0.01) configurations: det J = L1 L2 cos(q2), zero at q2 = +-pi/2.
 
 The ``*_puma`` functions are the same maps for the PUMA 560's own planar geometry (the course
 simulator's, ``puma_env.puma560.PUMA560``: upper arm a2, forearm offset a3 turning with the elbow,
@@ -43,7 +42,7 @@ Elbow = Literal["down", "up"]
 ELBOWS: tuple[str, ...] = ("down", "up")  # the two inverse-kinematics branches
 
 
-class Singularity(str, Enum):
+class Singularity(str, Enum):  # A4's verdicts
     REGULAR = "regular"
     NEAR_SINGULAR = "near singular"
     SINGULAR = "singular"
@@ -77,8 +76,7 @@ def _read_only_array(values: tuple[float, float, float]) -> np.ndarray:
 
 
 def _length_array(lengths: LinkLengths | tuple[float, float, float] | None) -> np.ndarray:
-    """(L1, L2, L3) [m] as a read-only array, made once per value."""
-    return _read_only_array(_lengths(lengths))
+    return _read_only_array(_lengths(lengths))  # (L1, L2, L3) [m], one read-only array per value
 
 
 def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
@@ -91,8 +89,7 @@ def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> 
 
 
 def _running_sum(a: np.ndarray) -> np.ndarray:
-    """out[..., k] = sum_{j <= k} a[..., j], the same digits as ``cumsum`` (whose method wrapper costs
-    more than the sum on a 3-vector)."""
+    """out[..., k] = sum_{j <= k} a[..., j], as ``cumsum`` (whose wrapper costs more on a 3-vector)."""
     return np.add.accumulate(a, axis=-1)
 
 
@@ -114,12 +111,7 @@ def dh_transforms(q, lengths=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     q = _as_vec3(q, "q")
     l1, l2, l3 = _lengths(lengths)
     zero = np.zeros(q.shape[:-1])
-    return (
-        _dh(q[..., 0], 0.0),
-        _dh(q[..., 1] - np.pi / 2, l1),
-        _dh(q[..., 2], l2),
-        _dh(zero, l3),
-    )
+    return _dh(q[..., 0], 0.0), _dh(q[..., 1] - np.pi / 2, l1), _dh(q[..., 2], l2), _dh(zero, l3)
 
 
 def base_to_tool(q, lengths=None) -> np.ndarray:
@@ -250,9 +242,8 @@ def _link_rates(dq, check: bool, chain: _Chain) -> np.ndarray:
 
 
 def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each of shape (..., 3), from one set
-    of sines and cosines (``forward`` and ``jacobian`` in one pass, for the env's every step).
-    ``check=False`` skips the input checks, for finite (..., 3) float arrays the caller checked."""
+    """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each (..., 3), from one set of sines and
+    cosines (the env's every step); ``check=False`` skips the input checks (finite float arrays)."""
     chain = _chain(q, lengths, check)
     return _pose(chain), _velocity(chain, _link_rates(dq, check, chain))
 
@@ -280,8 +271,7 @@ def wrap_angle(angle: float | np.ndarray) -> np.ndarray:
 
 
 def _within_a_turn(angle: np.ndarray) -> np.ndarray:
-    """``wrap_angle`` of the angles outside [-pi, pi) only: the others stay as they are, to the bit
-    (a wrap's two additions would round them)."""
+    """``wrap_angle`` of the angles outside [-pi, pi) only (its two additions would round the others)."""
     return np.where((angle >= -np.pi) & (angle < np.pi), angle, wrap_angle(angle))
 
 
@@ -340,8 +330,7 @@ def manipulability(q, lengths=None) -> np.ndarray | float:
 
 
 def condition_number(q, lengths=None) -> np.ndarray | float:
-    """sigma_max / sigma_min of the translational Jacobian (inf when singular: sigma_min below
-    ``SINGULAR_SIGMA``, where ``classify`` says singular too)."""
+    """sigma_max / sigma_min of the translational Jacobian (inf where ``classify`` says singular)."""
     sv = _translational_singular_values(q, lengths)
     regular = sv[..., 1] >= SINGULAR_SIGMA
     out = np.where(regular, sv[..., 0] / np.where(regular, sv[..., 1], 1.0), np.inf)
@@ -370,15 +359,13 @@ def classify(q, lengths=None) -> Singularity:
 # --- the PUMA 560's own planar geometry (the course simulator's) -------------------------------
 #
 # x = a2 c1 + a3 c12 + d4 s12 + l3 s123,  y = -a2 s1 - a3 s12 + d4 c12 + l3 c123,  alpha = q1 + q2 + q3.
-# The forearm offset a3 turns with the elbow, so the forearm is a link of length hypot(a3, d4) turned
-# by delta = atan2(a3, d4) from the elbow angle: this is the seed's chain with lengths
-# (a2, hypot(a3, d4), l3) at joint angles q + (0, delta, -delta). The seed's L1 = a2 + a3 folds the
-# offset into the upper arm, which is exact only at q2 = 0.
+# The offset a3 turns with the elbow: the forearm is a link hypot(a3, d4) turned by delta = atan2(a3, d4),
+# the seed's chain with lengths (a2, hypot(a3, d4), l3) at q + (0, delta, -delta). The seed's
+# L1 = a2 + a3 folds the offset into the upper arm, exact only at q2 = 0.
 
 
 def puma_chain(geometry: PumaGeometry = PUMA560) -> tuple[LinkLengths, np.ndarray]:
-    """(lengths, joint offset) of the seed-form chain equal to ``geometry``: forward_puma(q) is
-    forward(q + offset, lengths)."""
+    """(lengths, joint offset) of the seed-form chain equal to ``geometry``: forward(q + offset, lengths)."""
     values = np.asarray(geometry, dtype=float)
     if values.shape != (4,) or not np.all(np.isfinite(values)) or values[0] < 0 or values[2] <= 0 or values[3] < 0:
         raise ValueError(f"geometry must be finite (a2 >= 0, a3, d4 > 0, l3 >= 0) [m], got {geometry!r}")
