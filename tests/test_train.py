@@ -127,6 +127,14 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
     assert load_config(paths.config).total_steps == 100
 
 
+def test_a_resume_without_a_replay_buffer_says_it_learns_from_an_empty_one(tmp_path: Path, capsys) -> None:
+    out, tiny = tmp_path / "run", set_args(*TINY, "save_replay_buffer=false", NO_EVAL)
+    assert main([str(SMOKE), "--out", str(out), *tiny, "--set", "total_steps=60", "-q"]) == 0
+    capsys.readouterr()
+    assert main([str(SMOKE), "--out", str(out), *tiny, "--set", "total_steps=80", "--resume", "-q"]) == 0
+    assert "the checkpoint has no replay buffer (save_replay_buffer: false)" in capsys.readouterr().err
+
+
 def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(smoke_run: Path) -> None:
     from train.training.sac import Trainer
 

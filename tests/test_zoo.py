@@ -65,6 +65,34 @@ def test_zoo_file_is_rl_zoos_format_for_the_env(algo):
     assert hyperparams["PumaTrack-v0"]["policy"] == "MlpPolicy"
 
 
+SAME_AS_PUMA_TRAIN = {  # the keys each zoo file shares with its puma-train config's section
+    "sac": ("buffer_size", "learning_starts", "batch_size", "tau", "gamma", "train_freq", "gradient_steps", "ent_coef"),
+    "ppo": ("n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range", "ent_coef", "vf_coef",
+            "max_grad_norm"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(("algo", "config"), [("sac", "sac_torque"), ("tqc", "sac_torque"), ("ppo", "ppo_torque")])
+def test_a_zoo_file_has_the_hyperparameters_of_its_puma_train_config(algo, config):
+    from torch import nn
+
+    from train.training.config import load_config
+    from train.training.models import ACTIVATION_FUNCTIONS
+
+    zoo = yaml.safe_load((ZOO / f"{algo}.yml").read_text())["PumaTrack-v0"]
+    train = load_config(configs_dir() / f"{config}.yaml")
+    section = train.ppo if algo == "ppo" else train.sac
+    assert zoo.get("n_envs", 1) == train.n_envs  # RL Zoo's default is one env
+    for key in SAME_AS_PUMA_TRAIN["ppo" if algo == "ppo" else "sac"]:
+        assert zoo[key] == getattr(section, key), key
+    policy = eval(zoo["policy_kwargs"], {"nn": nn})  # as RL Zoo reads it
+    assert policy["net_arch"] == list(section.policy_kwargs.net_arch)
+    sb3_default = nn.Tanh if algo == "ppo" else nn.ReLU  # ActorCriticPolicy's; SAC's and TQC's actors'
+    assert policy.get("activation_fn", sb3_default) is ACTIVATION_FUNCTIONS[section.policy_kwargs.activation]
+    if algo == "ppo":
+        assert policy["log_std_init"] == section.log_std_init
+
+
 @pytest.mark.parametrize("algo", ["sac", "tqc"])
 def test_a_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsys, monkeypatch):
     logs = tmp_path / "logs"

@@ -5,6 +5,7 @@
 PumaTrack-v0:
   n_timesteps: !!float 1.5e5
   policy: MlpPolicy
+  n_envs: 16
   learning_rate: !!float 3e-4
   buffer_size: 300000
   learning_starts: 5000

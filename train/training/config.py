@@ -249,7 +249,8 @@ class SACConfig(Section):
 
 @dataclass(frozen=True)
 class PPOConfig(Section):
-    """SB3 ``PPO`` hyperparameters (defaults: SB3's). ``n_steps`` is the rollout length per env (a
+    """SB3 ``PPO`` hyperparameters (defaults: SB3's, but the policy's: ``PolicyConfig``'s 256 x 256
+    ReLU networks, where SB3's are 64 x 64 Tanh). ``n_steps`` is the rollout length per env (a
     rollout holds ``n_steps * n_envs`` env steps), cut into minibatches of ``batch_size`` for
     ``n_epochs`` passes; ``gae_lambda`` is GAE's lambda, ``clip_range`` the policy ratio's clip,
     ``ent_coef`` and ``vf_coef`` weigh the entropy bonus and the value loss, ``log_std_init`` is the

@@ -288,6 +288,12 @@ class Trainer:
             ) from None
         if checkpoint.replay_buffer is not None:
             model.load_replay_buffer(checkpoint.replay_buffer)
+        elif hasattr(model, "replay_buffer"):  # SB3 trains once num_timesteps > learning_starts: at once here
+            print(
+                "puma-train: the checkpoint has no replay buffer (save_replay_buffer: false): the resumed run learns "
+                "at once from the transitions it collects from now, a few at first",
+                file=sys.stderr,
+            )
         # load() reseeded with the original seed; continue with a fresh, still reproducible stream
         # (seed + steps, moved past the validation and test paths' seeds where it would reach them).
         model.set_random_seed(training_env_seed(config.seed + checkpoint.steps, config.n_envs))
