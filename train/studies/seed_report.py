@@ -188,7 +188,7 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
             steps = [r.timesteps for r in rows]
             top.plot(steps, [r.tracking_rms_mm for r in rows], "o-", ms=3, label=csv_path.parent.name)
             bottom.plot(steps, [r.orientation_rms_mrad for r in rows], "o-", ms=3)
-        top.set_title(f"{folder.name}: validation paths (deterministic policy)")
+        top.set_title(f"{folder.name}\nvalidation paths (deterministic policy)")
         top.set_ylabel("position RMS [mm]")
         bottom.set_ylabel("orientation RMS [mrad]")
         bottom.set_xlabel("env steps")
