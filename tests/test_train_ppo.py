@@ -215,3 +215,34 @@ def test_a_resumes_overrides_are_checked_against_the_runs_own_config_not_the_com
     )
     assert main([str(PPO_SMOKE), "--out", str(tmp_path / "seeds"), *seeds]) == 0
     assert "total_steps: 48" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("algorithm", ["ppo", "sac"])
+def test_a_stop_during_an_update_lets_it_finish_and_stops_before_the_next_rollout(
+    algorithm: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # SIGTERM (as Ctrl-C) arrives as the first update begins; before, it cut PPO's epochs short.
+    import os
+    import signal
+
+    from stable_baselines3 import SAC
+
+    cls = PPO if algorithm == "ppo" else SAC
+    original, sent, updates = cls.train, [], []
+
+    def train(self, *args, **kwargs):
+        if not sent:
+            sent.append(os.getpid())
+            os.kill(os.getpid(), signal.SIGTERM)
+        original(self, *args, **kwargs)
+        updates.append(self._n_updates)
+
+    monkeypatch.setattr(cls, "train", train)
+    out = tmp_path / "run"
+    config = PPO_SMOKE if algorithm == "ppo" else ROOT / "configs" / "sac_smoke.yaml"
+    small = set_args("total_steps=256", "sac.learning_starts=16", "eval_freq=100000")
+    assert main([str(config), "--out", str(out), *small, "-q"]) == 130  # interrupted
+    model = cls.load(RunPaths(out).model, device="cpu")
+    assert updates == [model._n_updates] and model._n_updates > 0  # one whole update, then the stop
+    if algorithm == "ppo":
+        assert model._n_updates == model.n_epochs and model.num_timesteps == model.n_steps * model.n_envs

@@ -25,6 +25,7 @@ from train.training.artifacts import (
     save_checkpoint,
     save_model,
 )
+from train.training.signals import HeldStops
 
 
 def _calls_per_period(steps: int, n_envs: int) -> int:
@@ -197,4 +198,27 @@ class WallTimeLimit(BaseCallback):
         if time.perf_counter() - self._began >= self.seconds:
             self.stopped = True
             return False
+        return True
+
+
+class WholeUpdates(BaseCallback):
+    """Ctrl-C and SIGTERM during a model's update (from a rollout's end to the next one's start:
+    PPO's epochs over the rollout, SAC's gradient steps) are held until it ends, then stop the run,
+    so that the model a stop saves holds every update it counts (a stop inside PPO's epochs left
+    some of them done). A stop while the rollout is collected, an evaluation included, stops at once."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.stops = HeldStops()
+
+    def _on_rollout_end(self) -> None:
+        self.stops.hold()
+
+    def _on_rollout_start(self) -> None:
+        self.stops.release()
+
+    def _on_training_end(self) -> None:
+        self.stops.release()
+
+    def _on_step(self) -> bool:
         return True

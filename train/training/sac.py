@@ -74,7 +74,7 @@ from train.training.artifacts import (
     save_model,
     write_eval_rows,
 )
-from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit
+from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit, WholeUpdates
 from train.training.config import (
     EnvConfig,
     TrainConfig,
@@ -217,8 +217,10 @@ class Trainer:
             verbose,
             reseed=eval_seed,  # every evaluation plays the same episodes, so their rows compare
         )
+        self.whole_updates = WholeUpdates()  # first: a held stop ends the run before a periodic checkpoint
         self.callbacks = CallbackList(
             [
+                self.whole_updates,
                 *([self.time_limit] if self.time_limit is not None else []),
                 AtomicCheckpointCallback(self.paths, config.checkpoint_freq, config.n_envs, config.save_replay_buffer),
                 self.evaluation,
@@ -328,6 +330,8 @@ class Trainer:
                     f"({' '.join(str(error).split())[:80]}...); no model.zip was written and {kept}; a lower "
                     "learning rate or entropy coefficient may help"
                 ) from None
+            finally:  # the handlers held during an update the run left (an error, its last update)
+                interrupted = self.whole_updates.stops.restore() or interrupted
             seconds = time.perf_counter() - began
             # Ctrl-C and SIGTERM only print a note while the end of the run saves: a second Ctrl-C
             # waits for the checkpoint instead of losing it.
