@@ -58,7 +58,7 @@ plugins:
             show_root_full_path: true
             heading_level: 2
             members_order: source
-            filters: ["!^_"]
+            filters: ["!^_", "^__call__$"]
             merge_init_into_class: true
             show_signature_annotations: false
             separate_signature: true

@@ -33,9 +33,18 @@ class TorqueController(Protocol):
 
     def reset(
         self, trajectories: Trajectory | Sequence[Trajectory], env_ids: Sequence[int] | np.ndarray | None = None
-    ) -> None: ...
+    ) -> None:
+        """(Re)start the batch on ``trajectories``, one per env (a single one is a batch of one), at
+        the start of an episode; with ``env_ids``, restart only those envs, ``trajectories[k]`` (or
+        the single one) being env ``env_ids[k]``'s. The batch size N is the number of trajectories
+        of the call without ``env_ids``."""
+        ...
 
-    def __call__(self, t: float | np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray: ...
+    def __call__(self, t: float | np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Joint torques [Nm], shape (N, 3) (or (3,) for a batch of one), clipped to the actuator
+        limits, at times ``t`` [s] (a float, or shape (N,)) and states ``q`` [rad] and ``dq``
+        [rad/s] of shape (N, 3) (or (3,)). Call ``reset`` first."""
+        ...
 
 
 def _real_array(value: object) -> np.ndarray | None:

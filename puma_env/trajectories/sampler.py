@@ -265,6 +265,7 @@ class PathSampler:
         self.last_config: dict[str, Any] | None = None
 
     def __call__(self, rng: np.random.Generator) -> Trajectory:
+        """A feasible path drawn with ``rng`` from ``dist``; its config is kept in ``last_config``."""
         trajectory, self.last_config = sample_path(rng, self.model, self.dist)
         return trajectory
 
