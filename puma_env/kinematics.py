@@ -42,7 +42,9 @@ Elbow = Literal["down", "up"]
 ELBOWS: tuple[str, ...] = ("down", "up")  # the two inverse-kinematics branches
 
 
-class Singularity(str, Enum):  # A4's verdicts
+class Singularity(str, Enum):
+    """A4's verdicts: SINGULAR (min_singular_value < SINGULAR_SIGMA), NEAR_SINGULAR (< NEAR_SINGULAR_SIGMA), REGULAR."""
+
     REGULAR = "regular"
     NEAR_SINGULAR = "near singular"
     SINGULAR = "singular"
@@ -357,7 +359,6 @@ def classify(q, lengths=None) -> Singularity:
 
 
 # --- the PUMA 560's own planar geometry (the course simulator's) -------------------------------
-#
 # x = a2 c1 + a3 c12 + d4 s12 + l3 s123,  y = -a2 s1 - a3 s12 + d4 c12 + l3 c123,  alpha = q1 + q2 + q3.
 # The offset a3 turns with the elbow: the forearm is a link hypot(a3, d4) turned by delta = atan2(a3, d4),
 # the seed's chain with lengths (a2, hypot(a3, d4), l3) at q + (0, delta, -delta). The seed's
