@@ -73,7 +73,7 @@ class PumaTrackEnv(gym.Env):
     The plant is ``puma_env.model.load_model(plant=plant)`` (1 ms physics); one env step holds the torque for
     ``frame_skip`` physics steps. The task frame is x forward, y up, alpha = q1 + q2 + q3.
 
-    ## Action space
+    # Action space
 
     ``Box(-1, 1, (3,), float32)``: joint torques as fractions of the model's torque limits
     (``actuator_ctrlrange``: 156.4, 89.4, 20.1 Nm; ``env.unwrapped.torque_limits``, what
@@ -87,7 +87,7 @@ class PumaTrackEnv(gym.Env):
     it when another live env already does (``gym.make_vec``'s "sync" mode and SB3's ``DummyVecEnv``
     pass every env the same arguments; the envs must not share one path and state).
 
-    ## Observation space
+    # Observation space
 
     ``Box(-inf, inf, (31,), float64)``, always finite; 3 entries more with each of
     ``observe_previous_action=True`` and ``observe_error_integral=True`` (in that order: 34 or 37):
@@ -117,10 +117,10 @@ class PumaTrackEnv(gym.Env):
     env=env)`` refuses an env whose observation space differs from the saved one, so bounding it
     would break every policy saved on this env (the shipped ones in ``policies/`` among them).
 
-    ## Rewards
+    # Rewards
 
     ``reward = reward_position + reward_orientation + reward_effort + reward_smoothness``
-    (``puma_env.rewards``; a the clipped action, a_prev the previous step's, zero after a reset):
+    (``puma_env.rewards``; a is the clipped action, a_prev the previous step's, zero after a reset):
 
     | term | formula | default weights |
     |------|---------|-----------------|
@@ -134,7 +134,7 @@ class PumaTrackEnv(gym.Env):
     and each term are 0 (and on a vector env's autoreset step, and for an env that
     ``autoreset_mode="disabled"`` holds frozen).
 
-    ## Sensors
+    # Sensors
 
     What the robot measures, ``sensors`` (``puma_env.options.SENSORS``); ``robot_model`` is the model
     it believes it is (``puma_env.robot_model``: ``"seed"``, ``"pumasim"`` or a model file):
@@ -151,12 +151,12 @@ class PumaTrackEnv(gym.Env):
     tracker, ``puma-eval`` hands analytic controllers the measured tip too (``ctrl(t, q, dq,
     tip_pose=..., tip_velocity=...)``), and a residual base controller gets it the same way.
 
-    ## Starting state
+    # Starting state
 
     The trajectory's first point by inverse kinematics on the lab's elbow-down branch, at rest,
     with q and dq perturbed by ``U(-reset_noise_scale, reset_noise_scale)``.
 
-    ## Episode end
+    # Episode end
 
     Truncation at the trajectory's end (2000 steps for ``blended_circles`` at 100 Hz; each sampled
     path's own duration with ``trajectory="random"``). Termination
@@ -164,7 +164,7 @@ class PumaTrackEnv(gym.Env):
     (a MuJoCo bad-qacc/qvel/qpos warning); ``info["termination_reason"]`` says which
     (``"position_error"``, ``"unstable"``). A NaN never leaves the env.
 
-    ## Info
+    # Info
 
     ``time`` [s], ``q``, ``dq``, ``x``, ``x_desired`` (x, y, alpha), ``position_error`` [m],
     ``orientation_error`` [rad] (all of the true tip), ``x_measured``, ``dx_measured`` (the tip pose
@@ -173,7 +173,7 @@ class PumaTrackEnv(gym.Env):
     ``reward_orientation``, ``reward_effort``, ``reward_smoothness``, ``payload`` [kg],
     ``friction_scale``, ``inertia_scale``, ``termination_reason``.
 
-    ## Tasks
+    # Tasks
 
     ``trajectory="random"`` draws a new feasible path at every ``reset`` from the env's seeded RNG
     (``puma_env.trajectories.sampler``: circles, blended circles, polylines of 3-6 points and words,
@@ -183,7 +183,7 @@ class PumaTrackEnv(gym.Env):
     ``payload_range``, ``friction_scale_range`` or ``inertia_scale_range`` a drawn plant may need
     more than the torque limits on part of a path, where the torque is clipped (``info["saturated"]``).
 
-    ## Arguments
+    # Arguments
 
     The scales have upper bounds (``puma_env.options.SCALE_MAXIMA``), each where a larger value
     means nothing more: ``observation_noise_scale`` <= 5, a std of 1 m on the observed tip position
@@ -326,6 +326,8 @@ class PumaTrackEnv(gym.Env):
     # --- Gymnasium API ------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode (its path, the plant's draws and the start state, see Starting state);
+        ``seed`` reseeds the env's generator. ``options`` takes no key. Returns ``(obs, info)``."""
         check_reset_options(options, ())  # this env reads none; a key given is a mistake, not a no-op
         super().reset(seed=seed)
         self.core.rngs[0] = self.np_random
@@ -335,6 +337,8 @@ class PumaTrackEnv(gym.Env):
         return obs[0].copy(), scalar_info(info)
 
     def step(self, action):
+        """Apply ``action`` (3,) for ``frame_skip`` physics steps. Returns ``(obs, reward, terminated,
+        truncated, info)``, the reward a float, the flags bools, ``info`` as listed under Info."""
         obs, reward, terminated, truncated, info = self.core.step(action)  # checks the action
         if self.render_mode == "human":
             self.render()
@@ -343,6 +347,9 @@ class PumaTrackEnv(gym.Env):
     # --- rendering ----------------------------------------------------------------------------
 
     def render(self):
+        """The current frame, a (height, width, 3) uint8 RGB array with ``render_mode="rgb_array"``;
+        with ``"human"`` it is drawn in a window and None returned; without a render mode, a warning
+        and None."""
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
@@ -353,6 +360,7 @@ class PumaTrackEnv(gym.Env):
         return self._renderer.render(self.render_mode)
 
     def close(self) -> None:
+        """Close the renderer (its window or GL context) and the env's simulation."""
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

@@ -311,7 +311,7 @@ def test_sb3_dummy_vec_env():
 
 
 def _doc_table(doc: str, heading: str) -> dict[str, str]:
-    section = doc.split(f"## {heading}")[1].split("## ")[0]
+    section = re.split(r"^\s*# ", doc.split(f"# {heading}\n")[1], flags=re.M)[0]
     rows = re.findall(r"^\s*\| (\w+) \| ([^|]+) \|", section, flags=re.M)
     return {name: default.strip() for name, default in rows if name != "argument"}
 
@@ -328,7 +328,7 @@ def test_docstring_reward_table_matches_code():
     from puma_env.rewards import REWARD_TERMS
 
     w = RewardWeights()
-    section = PumaTrackEnv.__doc__.split("## Rewards")[1].split("## ")[0]
+    section = re.split(r"^\s*# ", PumaTrackEnv.__doc__.split("# Rewards\n")[1], flags=re.M)[0]
     rows = dict(re.findall(r"^\s*\| (reward_\w+) \| [^|]+ \| ([^|]+) \|", section, flags=re.M))
     assert tuple(rows) == REWARD_TERMS
     assert rows["reward_position"].strip() == f"{w.position}, {w.position_scale} m"

@@ -175,7 +175,7 @@ def test_an_action_that_is_not_real_numbers_is_refused_by_name(action):
 
 
 def _doc_section(heading: str) -> str:
-    return PumaTrackEnv.__doc__.split(f"## {heading}")[1].split("## ")[0]
+    return re.split(r"^\s*# ", PumaTrackEnv.__doc__.split(f"# {heading}\n")[1], flags=re.M)[0]
 
 
 def test_the_docstring_info_list_is_what_reset_and_step_return():

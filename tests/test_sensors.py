@@ -151,6 +151,6 @@ def test_bad_sensor_arguments(kwargs, message):
 
 
 def test_docstring_sensor_table_matches_code():
-    section = PumaTrackEnv.__doc__.split("## Sensors")[1].split("## ")[0]
+    section = re.split(r"^\s*# ", PumaTrackEnv.__doc__.split("# Sensors\n")[1], flags=re.M)[0]
     rows = re.findall(r"^\s*\| ([\w+]+) \| [^|]+ \|", section, flags=re.M)
     assert tuple(r for r in rows if r != "sensors") == SENSORS
