@@ -33,7 +33,8 @@ from puma_env.model import TIP_SITE, LinkLengths, joint_offsets, load_model, nom
 from puma_env.model import link_lengths as model_link_lengths
 from puma_env.validation import check_number
 
-DEFAULT_FRICTION_SMOOTHING = 0.01  # rad/s: tanh(dq / eps) reaches 76 % of the Coulomb level at eps
+DEFAULT_FRICTION_SMOOTHING = 0.01
+"""Default speed eps [rad/s] of the model's Coulomb friction, coulomb * tanh(dq / eps): 76 % of the level at eps."""
 
 _HINGE_AXIS = np.array([0.0, 1.0, 0.0])  # every joint turns about world +y: the arm moves in x-z
 

@@ -23,8 +23,10 @@ if TYPE_CHECKING:
     from puma_env.vector import PumaTrackVectorEnv
 
 __version__ = "0.1.0"
+"""The package's version."""
 
 ENV_ID = "PumaTrack-v0"
+"""The id importing the package registers with Gymnasium: ``gym.make(ENV_ID)``, ``gym.make_vec(ENV_ID, n)``."""
 
 if ENV_ID not in registry:
     # The episode length comes from the trajectory (truncation inside the env), so no TimeLimit.

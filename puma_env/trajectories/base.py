@@ -21,7 +21,9 @@ import numpy as np
 from puma_env.validation import check_number, check_real_array
 
 Space = Literal["joint", "task"]
+"""A trajectory's space: "joint" (q1, q2, q3) [rad] or "task" (x, y, alpha) [m, m, rad]."""
 Samples = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""``sample(t)``'s (p, dp, ddp): position, velocity, acceleration; each (3,) for a scalar t, (len(t), 3) else."""
 
 
 @runtime_checkable

@@ -28,13 +28,17 @@ import numpy as np
 from puma_env.trajectories.base import Samples, Space, SplitSampling, hold_outside
 from puma_env.validation import check_real_array
 
-DEFAULT_DQ_MAX = (1.0, 1.0, 2.0)  # rad/s
-DEFAULT_DDQ_MAX = (2.0, 2.0, 4.0)  # rad/s^2
+DEFAULT_DQ_MAX = (1.0, 1.0, 2.0)
+"""``min_duration_spline``'s default joint speed limits [rad/s] (why these: the module doc)."""
+DEFAULT_DDQ_MAX = (2.0, 2.0, 4.0)
+"""``min_duration_spline``'s default joint acceleration limits [rad/s^2]."""
 
-# B1: the lab's via-point task; B2c: the move from zero to the approach configuration.
 B1_POINTS = ((0.0, 0.0, 0.0), (-math.pi / 4, math.pi / 2, 0.0), (-math.pi / 2, math.pi / 4, 0.0))
+"""B1, the lab's via-point task: its three joint configurations q [rad] (start, via point, end)."""
 B1_TIMES = (0.0, 2.5, 5.0)
-APPROACH_CONFIGURATION = (0.096, 0.967, -1.061)  # rad, the sheet's q_d of B2c
+"""B1's times [s] at ``B1_POINTS``."""
+APPROACH_CONFIGURATION = (0.096, 0.967, -1.061)
+"""B2c's goal, the sheet's q_d [rad]: ``approach_move`` goes there from q = 0."""
 
 _TIME_EPS = 1e-12
 

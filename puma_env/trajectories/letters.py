@@ -26,7 +26,8 @@ from puma_env.validation import check_number
 
 FONT = "futural"
 PRINTABLE = "".join(c for c in string.printable if c == " " or not c.isspace())
-LETTERS = string.ascii_uppercase  # the capitals: what random words are drawn from
+LETTERS = string.ascii_uppercase
+"""The capitals A-Z: what random words are drawn from."""
 Point = tuple[float, float]
 # A glyph: its strokes (u right, v up, in units of the capital height, from its box's left edge on
 # the baseline) and its advance width (same units).

@@ -32,8 +32,10 @@ from puma_env.trajectories.base import (
 )
 from puma_env.validation import check_whole
 
-DEFAULT_MAX_SPEED = 0.2  # m/s
-DEFAULT_MAX_ACCEL = 0.5  # m/s^2
+DEFAULT_MAX_SPEED = 0.2
+"""Default peak tip speed of a polyline's segment [m/s] (``max_speed``)."""
+DEFAULT_MAX_ACCEL = 0.5
+"""Default peak tip acceleration of a polyline's segment [m/s^2] (``max_accel``)."""
 _PEAK_RATE = 15.0 / 8.0  # max of s'(u)
 _PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # max of |s''(u)|
 

@@ -51,7 +51,9 @@ _JOINT_PRESETS: Mapping[str, Callable[[], Trajectory]] = MappingProxyType(
     {"via_points": lab_via_point_spline, "approach": approach_move}
 )
 PRESET_NAMES: tuple[str, ...] = tuple(_TASK_PRESETS)
+"""The task-space presets' names (the module doc's table): the paths the env's ``trajectory`` takes by name."""
 JOINT_PRESET_NAMES: tuple[str, ...] = tuple(_JOINT_PRESETS)
+"""The joint-space presets' names: ``via_points`` (B1) and ``approach`` (B2c)."""
 
 CONFIG_TYPES: Mapping[str, Callable[..., Trajectory]] = MappingProxyType(
     {
@@ -65,6 +67,7 @@ CONFIG_TYPES: Mapping[str, Callable[..., Trajectory]] = MappingProxyType(
         "min_duration": min_duration_spline,
     }
 )
+"""A config's ``type`` -> the builder its other keys are the keyword arguments of."""
 
 
 def preset(name: str) -> Trajectory:

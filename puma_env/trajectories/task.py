@@ -30,9 +30,12 @@ from puma_env.trajectories.base import (
 )
 from puma_env.trajectories.profile import BlendProfile
 
-LAB_CENTER = (0.6, 0.35)  # m
-LAB_RADIUS = 0.2  # m
-LAB_RATE = 2.0 * math.pi / 5.0  # rad/s, one turn in 5 s
+LAB_CENTER = (0.6, 0.35)
+"""The lab's circle's centre (x, y) [m] in the task frame."""
+LAB_RADIUS = 0.2
+"""The lab's circle's radius [m]."""
+LAB_RATE = 2.0 * math.pi / 5.0
+"""The lab's angular velocity on the circle [rad/s]: one turn in 5 s (C1's rate, C4's peak rate)."""
 
 
 def _scalar(cx: float, cy: float, r: float, alpha: float, beta: float, rate: float, accel: float) -> Samples:
