@@ -31,12 +31,20 @@ class Trajectory(Protocol):
     """A joint-space (q1, q2, q3) [rad] or task-space (x, y, alpha) [m, m, rad] trajectory."""
 
     @property
-    def duration(self) -> float: ...
+    def duration(self) -> float:
+        """Length of the trajectory [s], >= 0; it runs over t in [0, duration]."""
+        ...
 
     @property
-    def space(self) -> Space: ...
+    def space(self) -> Space:
+        """``"joint"``: samples are q (q1, q2, q3) [rad]; ``"task"``: the tip's (x, y, alpha) [m, m, rad]."""
+        ...
 
-    def sample(self, t: float | np.ndarray) -> Samples: ...
+    def sample(self, t: float | np.ndarray) -> Samples:
+        """Position, velocity and acceleration ``(p, dp, ddp)`` at time(s) ``t`` [s] (per second and per
+        second squared of p's units): each of shape (3,) for a scalar t, (len(t), 3) for an array of
+        times. Outside [0, duration] the start or end point at rest (dp = ddp = 0)."""
+        ...
 
 
 def scalar_time(t: float | np.ndarray) -> float | None:
