@@ -40,12 +40,21 @@ REWARD_TERMS: tuple[str, ...] = ("reward_position", "reward_orientation", "rewar
 @dataclass(frozen=True)
 class RewardWeights:
     """The weights and scales of the reward terms (the formulas: the module doc,
-    ``help(puma_env.rewards)``)."""
+    ``help(puma_env.rewards)``); every one >= 0, the scales > 0.
+
+    Attributes:
+        position: the position term's weight, its most per step.
+        position_scale: the position error [m] at which the position term has lost tanh(1) = 76 %.
+        orientation: the orientation term's weight, its most per step.
+        orientation_scale: the same for the tool angle's error [rad]; the default is position_scale / TOOL_LENGTH.
+        effort: the weight on |a|^2, a the clipped action.
+        smoothness: the weight on |a - a_prev|^2, a_prev the previous step's clipped action.
+    """
 
     position: float = 1.0
-    position_scale: float = 0.05  # m
+    position_scale: float = 0.05
     orientation: float = 1.0
-    orientation_scale: float = 0.3125  # rad, position_scale / TOOL_LENGTH
+    orientation_scale: float = 0.3125
     effort: float = 0.001
     smoothness: float = 1.0
 

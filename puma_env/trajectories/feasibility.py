@@ -41,11 +41,17 @@ _DET_TOL = 1e-12  # |det J| below this: J^-1 undefined, torques unknown
 
 @dataclass(frozen=True)
 class Extreme:
-    """The worst value of a quantity along the trajectory, when it occurs and for which joint."""
+    """The worst value of a quantity along the trajectory, when it occurs and for which joint.
+
+    Attributes:
+        value: the worst value, in the quantity's unit (NaN when no sample has one).
+        time: when it occurs [s].
+        joint: 0-based joint index (0 is q1) where the quantity is per joint, else None.
+    """
 
     value: float
-    time: float  # s
-    joint: int | None = None  # 0-based joint index (0 is q1), where the quantity is per joint
+    time: float
+    joint: int | None = None
 
 
 _NONE = Extreme(math.nan, math.nan)
@@ -53,23 +59,43 @@ _NONE = Extreme(math.nan, math.nan)
 
 @dataclass(frozen=True, eq=False)
 class FeasibilityReport:
-    """Result of ``check_feasible``; ``problems`` holds one message per violated criterion."""
+    """Result of ``check_feasible``; ``problems`` holds one message per violated criterion.
+
+    Attributes:
+        ok: no problem found.
+        problems: one message per violated criterion: when, the worst sample and by how much.
+        space: the trajectory's space, "joint" or "task".
+        min_reach_margin: the smallest ``reach_margin`` [m].
+        min_sigma: the smallest ``sigma`` [m/rad].
+        min_joint_margin: the smallest ``joint_margin`` [rad], with its joint.
+        max_torque_ratio: the largest |tau_i| / limit_i, with its joint.
+        max_abs_torque: |tau| [Nm] at the joint and time of ``max_torque_ratio``.
+        times: (n,) the sample times [s].
+        reach_margin: (n,) [m] how far the wrist centre's distance from the shoulder lies inside the
+            arm's reach [abs(L1 - L2), L1 + L2]; negative out of reach.
+        sigma: (n,) [m/rad] the smallest singular value of the translational Jacobian, NaN out of reach.
+        joint_margin: (n, 3) [rad] each joint's distance to the nearer end of its range (negative
+            outside), NaN out of reach.
+        torque: (n, 3) [Nm] the inverse dynamics' joint torques, NaN out of reach or singular.
+        torque_limits: (3,) [Nm] the model's limits.
+        sigma_threshold: [m/rad] below it a task trajectory counts as near a singularity.
+    """
 
     ok: bool
     problems: tuple[str, ...]
     space: Space
-    min_reach_margin: Extreme  # m
-    min_sigma: Extreme  # m/rad
-    min_joint_margin: Extreme  # rad
-    max_torque_ratio: Extreme  # |tau_i| / limit_i
-    max_abs_torque: Extreme  # Nm, the joint and time of max_torque_ratio
-    times: np.ndarray  # (n,) s
-    reach_margin: np.ndarray  # (n,) m
-    sigma: np.ndarray  # (n,) m/rad, NaN out of reach
-    joint_margin: np.ndarray  # (n, 3) rad, NaN out of reach
-    torque: np.ndarray  # (n, 3) Nm, NaN out of reach or singular
-    torque_limits: np.ndarray  # (3,) Nm
-    sigma_threshold: float  # m/rad
+    min_reach_margin: Extreme
+    min_sigma: Extreme
+    min_joint_margin: Extreme
+    max_torque_ratio: Extreme
+    max_abs_torque: Extreme
+    times: np.ndarray
+    reach_margin: np.ndarray
+    sigma: np.ndarray
+    joint_margin: np.ndarray
+    torque: np.ndarray
+    torque_limits: np.ndarray
+    sigma_threshold: float
 
     def raise_if_infeasible(self) -> None:
         """Raise ``ValueError`` listing every problem when not ``ok``: when it holds (the stretches of

@@ -69,24 +69,46 @@ def _check_range(name: str, value: object, positive: bool = False) -> Range:
 @dataclass(frozen=True)
 class PathDistribution:
     """The ranges paths are drawn from (uniform in each); the defaults keep paths inside the
-    lab's workspace around its circle, at speeds up to the C1 circle's 0.25 m/s."""
+    lab's workspace around its circle, at speeds up to the C1 circle's 0.25 m/s. A range is a pair
+    (low, high).
 
-    weights: tuple[float, float, float, float] = (0.15, 0.35, 0.3, 0.2)  # circle, blended, polyline, word
-    duration: Range = (5.0, 20.0)  # s
-    orientation: Range = (-0.5, 0.5)  # rad, the tool angle alpha_d, fixed along a path
-    center_x: Range = (0.45, 0.7)  # m, circle centres
-    center_y: Range = (0.2, 0.5)  # m
-    radius: Range = (0.05, 0.2)  # m
-    speed: Range = (0.05, 0.25)  # m/s, a circle's tip speed (at cruise for a blended one)
-    blend_time: Range = (1.0, 5.0)  # s, capped at half the duration
-    region_x: Range = (0.35, 0.8)  # m, where polyline points and words lie
-    region_y: Range = (0.1, 0.6)  # m
-    points: tuple[int, int] = (3, 6)  # polyline points, both included
-    min_segment: float = 0.05  # m
-    letters: tuple[int, int] = (1, 4)  # word length, both included
-    letter_height: Range = (0.05, 0.12)  # m
-    max_speed: float = 0.25  # m/s, polylines and words
-    max_accel: float = 0.6  # m/s^2, polylines and words
+    Attributes:
+        weights: relative frequencies of the kinds, in the order of ``PATH_KINDS``: circle,
+            blended_circle, polyline, word (>= 0, not all 0).
+        duration: a path's duration [s].
+        orientation: the tool angle alpha_d [rad], fixed along a path.
+        center_x: x of a circle's centre [m].
+        center_y: y of a circle's centre [m].
+        radius: a circle's radius [m].
+        speed: a circle's tip speed [m/s] (at cruise for a blended one).
+        blend_time: a blended circle's blend time [s], capped at half the duration.
+        region_x: x range where polyline points and words lie [m].
+        region_y: y range of that region [m].
+        points: the number of a polyline's points, both bounds included.
+        min_segment: the least distance between consecutive polyline points [m].
+        letters: a word's number of letters, both bounds included.
+        letter_height: a word's capital height [m].
+        max_speed: peak tip speed of polylines and words [m/s].
+        max_accel: peak tip acceleration of polylines and words [m/s^2].
+        max_tries: draws before ``sample_path`` gives up with ``ValueError``.
+    """
+
+    weights: tuple[float, float, float, float] = (0.15, 0.35, 0.3, 0.2)
+    duration: Range = (5.0, 20.0)
+    orientation: Range = (-0.5, 0.5)
+    center_x: Range = (0.45, 0.7)
+    center_y: Range = (0.2, 0.5)
+    radius: Range = (0.05, 0.2)
+    speed: Range = (0.05, 0.25)
+    blend_time: Range = (1.0, 5.0)
+    region_x: Range = (0.35, 0.8)
+    region_y: Range = (0.1, 0.6)
+    points: tuple[int, int] = (3, 6)
+    min_segment: float = 0.05
+    letters: tuple[int, int] = (1, 4)
+    letter_height: Range = (0.05, 0.12)
+    max_speed: float = 0.25
+    max_accel: float = 0.6
     max_tries: int = 100
 
     def __post_init__(self) -> None:

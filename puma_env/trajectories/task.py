@@ -73,16 +73,26 @@ def _check_geometry(circle: Circle | BlendedCircle) -> None:
 @dataclass(frozen=True)
 class Circle:
     """C1: beta = start_angle + angular_velocity t (the sign is the direction; + is counter-clockwise
-    with x right and y up), for ``turns`` turns; duration = turns 2 pi / |angular_velocity|."""
+    with x right and y up), for ``turns`` turns; duration = turns 2 pi / |angular_velocity|.
 
-    center: tuple[float, float] = LAB_CENTER  # m
-    radius: float = LAB_RADIUS  # m
-    start_angle: float = 0.0  # rad, 0 starts at center + (radius, 0)
-    angular_velocity: float = LAB_RATE  # rad/s
-    orientation: float = 0.0  # rad, alpha_d (0 = tool upright)
+    Attributes:
+        center: the centre (x, y) [m].
+        radius: the radius [m].
+        start_angle: beta at t = 0 [rad]; 0 starts at center + (radius, 0).
+        angular_velocity: beta's rate [rad/s], not 0; its sign is the direction.
+        orientation: the tool angle alpha_d [rad], fixed (0 = tool upright).
+        turns: the number of turns, > 0.
+        duration: turns 2 pi / |angular_velocity| [s], computed.
+    """
+
+    center: tuple[float, float] = LAB_CENTER
+    radius: float = LAB_RADIUS
+    start_angle: float = 0.0
+    angular_velocity: float = LAB_RATE
+    orientation: float = 0.0
     turns: float = 1.0
     space: ClassVar[Space] = "task"
-    duration: float = field(init=False, compare=False)  # s
+    duration: float = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
         _check_geometry(self)
@@ -115,16 +125,26 @@ class Circle:
 
 @dataclass(frozen=True)
 class BlendedCircle:
-    """C4: the circle's geometry with beta = start_angle + direction * profile.beta(t)."""
+    """C4: the circle's geometry with beta = start_angle + direction * profile.beta(t).
 
-    center: tuple[float, float] = LAB_CENTER  # m
-    radius: float = LAB_RADIUS  # m
-    start_angle: float = 0.0  # rad
-    direction: Literal[1, -1] = 1  # +1 counter-clockwise, -1 clockwise
-    orientation: float = 0.0  # rad
+    Attributes:
+        center: the centre (x, y) [m].
+        radius: the radius [m].
+        start_angle: beta at t = 0 [rad].
+        direction: +1 counter-clockwise, -1 clockwise.
+        orientation: the tool angle alpha_d [rad], fixed.
+        profile: beta's rate profile (its duration is the circle's).
+        duration: the profile's duration [s], computed.
+    """
+
+    center: tuple[float, float] = LAB_CENTER
+    radius: float = LAB_RADIUS
+    start_angle: float = 0.0
+    direction: Literal[1, -1] = 1
+    orientation: float = 0.0
     profile: BlendProfile = field(default_factory=BlendProfile)
     space: ClassVar[Space] = "task"
-    duration: float = field(init=False, compare=False)  # s
+    duration: float = field(init=False, compare=False)
 
     def __post_init__(self) -> None:
         _check_geometry(self)
