@@ -13,15 +13,16 @@ been applied yet):
 | saturated_fraction | fraction of steps in which any joint's commanded torque reached its limit |
 | rms_torque_nm | sqrt(mean over steps and joints of tau_kj^2), tau = ``info["torque"]`` (applied), Nm |
 | rms_torque_j1_nm .. j3_nm | the same per joint |
-| torque_variation_nm | sum_{k=1}^{n-1} sum_j abs(tau_kj - tau_(k-1)j): the total variation of the applied torque |
-|                     | between consecutive steps, summed over the joints (the jump from zero to the |
-|                     | first torque is not counted), Nm |
+| torque_variation_nm | sum_{k=1}^{n-1} sum_j abs(tau_kj - tau_(k-1)j), Nm: the applied torque's total variation |
 | return | sum_k r_k of the env's rewards |
 | terminated | True if the env terminated the episode early (``termination_reason`` says why) |
 | steps | n |
 | duration_s | the time of the episode's last step, t_n, s |
 | wall_s | wall-clock time of the batch that played the episode (reset + steps, controller included) over its envs, s |
 | solver_fallbacks | steps whose torque was a solver's fallback (``MPCController``; only its records) |
+
+``torque_variation_nm`` adds up the absolute changes of each joint's applied torque from one step to the
+next; the jump from zero to the first torque is not counted.
 
 A path set (the ``unseen_paths`` scenario) is one record per controller and seed
 (``path_set_record``): the mean over its paths of every metric above (``steps``: the mean episode
