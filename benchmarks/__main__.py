@@ -1,5 +1,9 @@
-"""``python -m benchmarks [--quick] [--only SECTION ...] [--soak-steps N] [--json PATH]``: run the
-benchmarks, print the table, write the JSON (atomically)."""
+"""Run the benchmarks, print the table, write the JSON (atomically).
+
+The command line (``--help`` says what each option does):
+
+    python -m benchmarks [--quick] [--only SECTION ...] [--soak-steps N] [--json PATH]
+"""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The compact results table of the README: ``python -m train.studies.results_table SCORECARD.json``.
+"""The compact results table of the README, from a scorecard that puma-eval wrote.
 
     python -m train.studies.results_table docs/results/scorecard.json
 

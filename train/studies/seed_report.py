@@ -1,4 +1,4 @@
-"""Every seed of the shipped learned policies against the targets: ``python -m train.studies.seed_report``.
+"""Every seed of the shipped learned policies against the targets.
 
     python -m train.studies.seed_report [POLICY_DIR ...] [--out DIR]
     python -m train.studies.seed_report [POLICY_DIR ...] --curves docs/sac_seeds.png
