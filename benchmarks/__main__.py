@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +49,7 @@ def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr, only: tuple[str, ...
     results: dict[str, Any] = {
         "meta": {
             "mode": mode,
-            "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "started": datetime.now(UTC).isoformat(timespec="seconds"),
             "load_average_start": load_average(),
             "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in vars(cfg).items()},
             "machine": machine(),
@@ -80,7 +80,7 @@ def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr, only: tuple[str, ...
                 training_results[f"{env}_learning_steps_per_s"] * step_us[f"{env}_us_per_step"] * 1e-6
             )
     results["meta"]["load_average_end"] = load_average()
-    results["meta"]["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    results["meta"]["finished"] = datetime.now(UTC).isoformat(timespec="seconds")
     results["targets"] = evaluate_targets(results)
     return results
 

@@ -18,7 +18,7 @@ import dataclasses
 import json
 import os
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +75,7 @@ def call_times(name: str, scenario_name: str, horizon: int | None = None) -> tup
 
 
 def measure(horizon: int | None = None) -> dict[str, Any]:
-    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    started = datetime.now(UTC).isoformat(timespec="seconds")
     results: dict[str, Any] = {"meta": {"started": started, "load_average_start": load_average(), "machine": machine()}}
     for name in CONTROLLERS:
         times, cpu, fallbacks = [], [], 0
