@@ -7,7 +7,6 @@ site_dir: build/site
 strict: true
 exclude_docs: |
   /hooks.py
-  /results/*.csv
   /results/**/*.md
   /results/*.md
 
