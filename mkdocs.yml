@@ -59,7 +59,8 @@ plugins:
             members_order: source
             filters: ["!^_", "^__call__$"]
             merge_init_into_class: true
-            show_signature_annotations: false
+            show_signature_annotations: true
+            signature_crossrefs: true
             separate_signature: true
             show_symbol_type_heading: true
 
