@@ -30,8 +30,15 @@ ENV_ID = "PumaTrack-v0"
 
 if ENV_ID not in registry:
     # The episode length comes from the trajectory (truncation inside the env), so no TimeLimit.
+    # No passive env checker by default: Gymnasium's (1.4) marks the first reset checked before it
+    # runs, so after a refused first reset (a bad seed or option) every later first step fails with a
+    # TypeError, however the env is reset again. The tests run Gymnasium's full check_env on the env;
+    # gym.make(ENV_ID, disable_env_checker=False) adds the passive checker.
     register(
-        id=ENV_ID, entry_point="puma_env.env:PumaTrackEnv", vector_entry_point="puma_env.vector:PumaTrackVectorEnv"
+        id=ENV_ID,
+        entry_point="puma_env.env:PumaTrackEnv",
+        vector_entry_point="puma_env.vector:PumaTrackVectorEnv",
+        disable_env_checker=True,
     )
 
 # Public name -> the module that defines it (the name itself for a submodule).

@@ -126,3 +126,13 @@ def test_the_sb3_face_refuses_a_bad_seed_and_options_when_given():
         venv.reset()
     venv.set_options(None)
     assert venv.reset().shape == (2, venv.observation_space.shape[0])
+
+
+def test_a_refused_first_reset_leaves_the_made_env_usable():
+    # Gymnasium's passive checker (on unless the spec disables it) broke the env after one.
+    env = gym.make("PumaTrack-v0")
+    with pytest.raises(ValueError, match="unknown key"):
+        env.reset(options={"typo": 1})
+    env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.zeros(3))
+    assert obs.shape == (31,) and np.isfinite(reward)
