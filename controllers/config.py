@@ -238,8 +238,8 @@ class MPCConfig(OSCObserverConfig):
     ``python -m benchmarks.mpc_variants``.
 
     Attributes:
-        horizon: prediction steps H [steps] of ``step`` each, 1 to ``MAX_HORIZON`` (100: a longer
-            plan's QP is not solved within a 10 ms control step).
+        horizon: prediction steps H [steps] of ``step`` each, 1 to ``MAX_HORIZON`` (100: there a
+            call's p99 reaches the 10 ms control step; ``python -m benchmarks.mpc_call --horizon 100``).
         step: the prediction step [s]: the env's control period (10 ms at the default frame_skip).
         position_weight: on the predicted pose error [1/s^4] (x, y, alpha).
         velocity_weight: on the predicted velocity error [1/s^2].
@@ -250,7 +250,8 @@ class MPCConfig(OSCObserverConfig):
             |tau| <= (1 - margin) limit.
         solver: "proxsuite" (the default) or "osqp" (``controllers.qp``).
         tolerance: the solver's absolute and relative residual tolerance.
-        max_iterations: the solver's iteration cap (a solve that reaches it falls back).
+        max_iterations: the solver's iteration cap (``controllers.qp.QPSolver``: OSQP's ADMM
+            iterations, ProxSuite's inner ones); a solve that needs more falls back.
         warm_start: start each solve from the last plan shifted by one step (else the solver's cold
             start).
     """

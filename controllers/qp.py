@@ -33,7 +33,10 @@ class QPSolver:
 
     Args:
         tolerance: the solver's absolute and relative residual tolerance.
-        max_iterations: the iteration cap; a solve that reaches it is not ``solved``.
+        max_iterations: the iteration cap, in the iterations ``QPResult.iterations`` counts
+            (OSQP's ADMM iterations, ProxSuite's inner ones): a solve that needs more is not
+            ``solved``. ProxSuite's outer (augmented-Lagrangian) iterations and the inner ones of
+            each are capped at the same number, so its solve stops too.
     """
 
     def __init__(
@@ -91,7 +94,8 @@ class QPSolver:
         solver = proxsuite.proxqp.dense.QP(self.n, 0, self.m)
         solver.settings.eps_abs = self.tolerance
         solver.settings.eps_rel = self.tolerance
-        solver.settings.max_iter = self.max_iterations
+        solver.settings.max_iter = self.max_iterations  # outer iterations
+        solver.settings.max_iter_in = self.max_iterations  # inner ones of each
         solver.settings.verbose = False
         solver.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
         self._backend = solver
@@ -109,8 +113,9 @@ class QPSolver:
             solver.update(H=p, g=g, C=a, l=lower, u=upper)  # type: ignore[attr-defined]
         solver.solve(self._start[0], None, self._start[1])  # type: ignore[attr-defined]
         results = solver.results  # type: ignore[attr-defined]
-        solved = results.info.status == self._solved_status
-        return np.array(results.x), np.array(results.z), solved, int(results.info.iter)
+        iterations = int(results.info.iter)  # the inner ones, over every outer iteration
+        solved = results.info.status == self._solved_status and iterations <= self.max_iterations
+        return np.array(results.x), np.array(results.z), solved, iterations
 
     def solve(
         self,

@@ -134,5 +134,5 @@ def test_a_refused_first_reset_leaves_the_made_env_usable():
     with pytest.raises(ValueError, match="unknown key"):
         env.reset(options={"typo": 1})
     env.reset(seed=0)
-    obs, reward, terminated, truncated, info = env.step(np.zeros(3))
+    obs, reward, *_ = env.step(np.zeros(3))
     assert obs.shape == (31,) and np.isfinite(reward)

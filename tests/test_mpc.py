@@ -148,6 +148,19 @@ def test_the_iteration_cap_falls_back_without_nan_and_puma_eval_counts_it():
     assert ctrl.fallback_count.tolist() == [3]
 
 
+@pytest.mark.parametrize("cap", [5, 10, 20, 200])
+def test_a_proxsuite_solve_counts_as_solved_only_within_the_cap_of_its_iterations(cap):
+    # A cold solve far from the path: it counted 34 inner iterations as solved under a cap of 10.
+    from puma_env.trajectories import preset
+
+    ctrl = MPCController(dataclasses.replace(SHIPPED, solver="proxsuite", max_iterations=cap))
+    ctrl.reset(preset("circle"))
+    ctrl(0.0, np.array([0.3, 0.9, -0.5]), np.zeros(3))
+    iterations = int(np.asarray(ctrl.iterations).reshape(-1)[0])  # 29-34 here
+    assert bool(np.asarray(ctrl.fallback).reshape(-1)[0]) == (iterations > cap), (cap, iterations)
+    assert (iterations > cap) == (cap < 30)  # the cases above and below the cap both occur
+
+
 def test_the_osc_fallback_of_one_env_uses_that_envs_gains_and_tip():
     """Every solve capped at one iteration falls back to the OSC: env 1 of a batch with its own gains
     and a tracker's tip gets the torque it gets alone."""

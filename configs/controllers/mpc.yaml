@@ -11,7 +11,7 @@ torque_rate_weight: [1.0e-3, 1.0e-3, 1.0e-3]  # [(m/s^2)^2/Nm^2] per joint, on t
 torque_margin: 0.002                     # the plan keeps |tau| <= 0.998 x the limits
 solver: proxsuite                        # or osqp
 tolerance: 1.0e-6                        # the solver's absolute and relative residual tolerance
-max_iterations: 200                      # a solve that reaches it falls back
+max_iterations: 200                      # a solve that needs more (ProxSuite: inner iterations) falls back
 warm_start: true                         # from the last plan shifted by one step
 # the observer OSC's settings: its model, observer, and the fallback OSC's gains
 kp: [2500.0, 1500.0, 400.0]    # [1/s^2] per task axis (fallback OSC)
