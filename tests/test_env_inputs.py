@@ -42,6 +42,9 @@ def test_a_bad_seed_in_the_list_is_refused_before_any_env_is_reseeded(seed, mess
     ("options", "message"),
     [
         (3, "options must be None or a dict, got 3"),
+        (0, "options must be None or a dict, got 0"),
+        ([], "options must be None or a dict, got []"),
+        ("", "options must be None or a dict, got ''"),
         ("reset_mask", "options must be None or a dict, got 'reset_mask'"),
         ({"reset_masks": None}, "options: unknown key(s) ['reset_masks']; valid: ['reset_mask']"),
     ],
@@ -52,15 +55,26 @@ def test_bad_vector_reset_options_name_the_argument_and_change_nothing(options, 
     twin.reset(seed=5)
     with pytest.raises(ValueError, match=exactly(message)):
         env.reset(seed=9, options=options)
+    assert env.np_random.random() == twin.np_random.random()  # not reseeded with 9 either
     np.testing.assert_array_equal(env.reset()[0], twin.reset()[0])
+
+
+def test_a_seeded_partial_reset_seeds_the_vector_envs_generator():
+    from gymnasium.utils import seeding
+
+    env = vector_env()
+    env.reset(seed=0)
+    env.reset(seed=3, options={"reset_mask": np.array([False, True])})
+    assert env.np_random.random() == seeding.np_random(3)[0].random()
 
 
 def test_the_single_env_refuses_options_it_would_ignore():
     env = gym.make("PumaTrack-v0")
     with pytest.raises(ValueError, match=exactly("options: unknown key(s) ['bogus']; this env takes none")):
         env.reset(seed=0, options={"bogus": 1})
-    with pytest.raises(ValueError, match=exactly("options must be None or a dict, got [1]")):
-        env.reset(seed=0, options=[1])
+    for bad in ([1], []):
+        with pytest.raises(ValueError, match=exactly(f"options must be None or a dict, got {bad!r}")):
+            env.reset(seed=0, options=bad)
     for options in (None, {}):  # what Gymnasium's and SB3's wrappers pass
         env.reset(seed=0, options=options)
 
@@ -90,12 +104,25 @@ def test_a_control_step_over_a_second_is_refused_before_its_physics_is_allocated
 
 
 def test_the_longest_control_step_renders_at_one_frame_a_second():
+    assert gym.make("PumaTrack-v0", frame_skip=1000).unwrapped.frame_skip == 1000  # the bound itself
     env = gym.make("PumaTrack-v0", control_dt=1.0)
     assert env.unwrapped.frame_skip == 1000
     assert env.unwrapped.metadata["render_fps"] == 1  # round(1 / dt) was 0 for a step of 2 s
 
 
-@pytest.mark.parametrize("base", [object(), len])
+class _ResetOnly:  # has reset, is not callable
+    def reset(self, trajectories, env_ids=None):
+        pass
+
+
+class _CallOnly:  # is callable, its reset is no method
+    reset = None
+
+    def __call__(self, t, q, dq):
+        return np.zeros_like(q)
+
+
+@pytest.mark.parametrize("base", [object(), len, _ResetOnly(), _CallOnly()])
 def test_a_residual_base_without_the_protocol_is_refused_when_the_env_is_made(base):
     message = (
         "residual_controller must have reset(trajectories, env_ids=None) and be called as controller(t, q, dq) "

@@ -103,3 +103,27 @@ def test_a_scorecard_set_that_cannot_be_written_leaves_the_old_one(tmp_path, cap
     assert err == f"puma-eval: error: cannot write {out}/scorecard.md (Is a directory)\n"
     assert sorted(p.name for p in out.iterdir()) == ["scorecard.json", "scorecard.md"]  # no temporary file left
     assert (out / "scorecard.json").read_text() == "OLD"
+
+
+def test_a_scorecard_file_that_fails_while_staged_leaves_the_set_as_it_was(tmp_path, monkeypatch):
+    from train.evaluation import scorecard
+
+    out = tmp_path / "earlier"
+    out.mkdir()
+    for kind in ("json", "csv", "md"):
+        (out / f"scorecard.{kind}").write_text(f"OLD {kind}")
+    written = scorecard.atomic_write_text
+    calls: list[str] = []
+
+    def third_fails(path, text):
+        calls.append(str(path))
+        if len(calls) == 3:  # scorecard.md's staged copy: the disk is full
+            raise OSError(28, "No space left on device")
+        return written(path, text)
+
+    monkeypatch.setattr(scorecard, "atomic_write_text", third_fails)
+    with pytest.raises(OSError, match="No space left"):
+        scorecard.write_scorecard(out, [])
+    assert {p.name: p.read_text() for p in out.iterdir()} == {
+        f"scorecard.{k}": f"OLD {k}" for k in ("json", "csv", "md")
+    }

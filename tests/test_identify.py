@@ -253,6 +253,7 @@ def test_the_fit_window_and_the_replay_split_share_one_row_count(short_log):
     ("out", "message"),
     [
         ("", "--out must be a non-empty file name, got ''"),
+        (" ", "--out must be a non-empty file name, got ' '"),
         ("{tmp}/f/x.yaml", "--out {tmp}/f/x.yaml: {tmp}/f is a file, not a folder"),
         ("{tmp}", "--out {tmp} is a folder; give a file path"),
     ],

@@ -49,3 +49,16 @@ def test_the_condition_number_is_inf_where_classify_says_singular():
     assert kin.classify(q) is kin.Singularity.SINGULAR
     assert kin.condition_number(q) == np.inf
     assert np.isfinite(kin.condition_number((0.096, 0.967, -1.061)))
+
+
+def test_inverse_puts_q3_within_a_turn_for_a_tool_angle_a_turn_away():
+    q = np.array([0.3, 0.9, -1.0])
+    for turns in (-2, 1, 3):
+        back = kin.inverse(kin.forward(q) + np.array([0.0, 0.0, 2 * np.pi * turns]))
+        np.testing.assert_allclose(back, q, rtol=0, atol=1e-12)
+
+
+def test_angles_within_a_turn_stay_to_the_bit_and_pi_wraps_to_minus_pi():
+    inside = np.array([1e-12, -3.0, 3.0, -np.pi, np.nextafter(np.pi, 0.0)])
+    assert np.array_equal(kin._within_a_turn(inside), inside)  # a wrap's additions would round 1e-12
+    np.testing.assert_array_equal(kin._within_a_turn(np.array([np.pi, 3 * np.pi])), [-np.pi, -np.pi])

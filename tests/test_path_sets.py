@@ -18,6 +18,7 @@ PROG = "python -m train.path_sets"
         ("set.yaml", ["--count", "0", "--seed", "1"], "--count must be a whole number >= 1, got 0"),
         ("set.yaml", ["--count", "1", "--seed", "-1"], "--seed must be a whole number >= 0, got -1"),
         ("", ["--count", "1", "--seed", "1"], "out must be a non-empty file name, got ''"),
+        (" ", ["--count", "1", "--seed", "1"], "out must be a non-empty file name, got ' '"),
         (
             "{tmp}/a-file/set.yaml",
             ["--count", "1", "--seed", "1"],

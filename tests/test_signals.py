@@ -1,11 +1,15 @@
-"""train.training.signals.handling: the handlers hold for the block, in the main thread only."""
+"""train.training.signals: ``handling``'s handlers hold for the block, in the main thread only; ``HeldStops``
+holds Ctrl-C and SIGTERM and raises a held stop once."""
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 
-from train.training.signals import handling
+import pytest
+
+from train.training.signals import HeldStops, handling
 
 
 def _mine(signum, frame):
@@ -31,3 +35,21 @@ def test_off_the_main_thread_the_handlers_stay_as_they_are():
     thread.start()
     thread.join()
     assert seen == [before]
+
+
+def test_held_stops_restore_the_handlers_after_two_holds_and_raise_a_stop_once():
+    before = {number: signal.getsignal(number) for number in HeldStops.SIGNALS}
+    stops = HeldStops()
+    stops.hold()
+    stops.hold()  # a second hold keeps the handlers of before the first
+    os.kill(os.getpid(), signal.SIGTERM)  # held: noted, not raised
+    assert stops.pending
+    with pytest.raises(KeyboardInterrupt):
+        stops.release()
+    assert {number: signal.getsignal(number) for number in HeldStops.SIGNALS} == before
+    try:
+        stops.release()  # the stop was raised once: nothing more
+    except KeyboardInterrupt:
+        pytest.fail("the held stop was raised a second time")
+    stops.hold()
+    assert stops.restore() is False  # nothing came while held

@@ -81,12 +81,14 @@ def test_a_run_without_normalization_loads_as_the_bare_model(tmp_path: Path) -> 
     assert isinstance(load_sac(sac_spec(out)), PPO)
 
 
-def test_resume_continues_with_the_checkpoints_statistics(tmp_path: Path) -> None:
+def test_resume_continues_with_the_checkpoints_statistics(tmp_path: Path, capsys) -> None:
     out = tmp_path / "run"
     assert main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=64"), "-q"]) == 0
     paths = RunPaths(out)
     first = read_vec_normalize(latest_checkpoint(paths).vec_normalize).obs_rms.count
+    capsys.readouterr()
     assert main([str(PPO_SMOKE), "--out", str(out), *set_args("total_steps=128"), "--resume", "-q"]) == 0
+    assert "replay buffer" not in capsys.readouterr().err  # PPO has none to miss
     assert PPO.load(paths.model, device="cpu").num_timesteps == 128
     assert [r.timesteps for r in read_eval_rows(paths.eval_csv)] == [64, 128]
     # the resumed run went on counting in the statistics it saved, not in fresh ones: its first
@@ -246,3 +248,16 @@ def test_a_stop_during_an_update_lets_it_finish_and_stops_before_the_next_rollou
     assert updates == [model._n_updates] and model._n_updates > 0  # one whole update, then the stop
     if algorithm == "ppo":
         assert model._n_updates == model.n_epochs and model.num_timesteps == model.n_steps * model.n_envs
+
+
+def test_an_update_that_fails_gives_ctrl_c_its_handler_back(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import signal
+
+    def broken(self, *args, **kwargs):
+        raise RuntimeError("the update failed")
+
+    monkeypatch.setattr(PPO, "train", broken)
+    before = signal.getsignal(signal.SIGINT)
+    with pytest.raises(RuntimeError, match="the update failed"):
+        main([str(PPO_SMOKE), "--out", str(tmp_path / "run"), "-q"])
+    assert signal.getsignal(signal.SIGINT) == before  # not the handler that held stops during the update

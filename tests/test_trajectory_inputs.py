@@ -111,6 +111,7 @@ BLEND_DIRECTION = "trajectory type 'blended_circle': direction must be 1 (ccw) o
     [
         ({"type": "circle", "center": [0.6, "a"]}, CIRCLE_CENTER + "[0.6, 'a']"),
         ({"type": "circle", "center": [0.6, [1, 2]]}, CIRCLE_CENTER + "[0.6, [1, 2]]"),
+        ({"type": "circle", "center": [[0.6], [0.35]]}, CIRCLE_CENTER + "[[0.6], [0.35]]"),
         ({"type": "blended_circle", "direction": True}, BLEND_DIRECTION + "True"),
         ({"type": "blended_circle", "direction": -1.0}, BLEND_DIRECTION + "-1.0"),
     ],
