@@ -319,17 +319,27 @@ def test_the_help_lists_the_columns_eval_csv_is_written_with(capsys, tmp_path: P
     assert "vecnormalize.pkl (with normalize" in out  # a normalized run's statistics, beside each model
 
 
-def test_a_shipped_configs_path_outside_a_checkout_names_the_config_to_pass(
+def test_a_shipped_configs_path_outside_a_checkout_is_the_shipped_config(
     capsys, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.chdir(tmp_path)  # an empty folder: no configs/ here
+    from puma_env.resources import configs_dir
+
+    monkeypatch.chdir(tmp_path)  # an empty folder: no configs/ here, as the README's lines run elsewhere
+    assert main(["configs/sac_torque.yaml", "--check"]) == 0
+    printed = capsys.readouterr()
+    assert (
+        printed.err
+        == f"puma-train: no configs/sac_torque.yaml here; the shipped one: {configs_dir() / 'sac_torque.yaml'}\n"
+    )
+    assert main(["sac_torque", "--check"]) == 0
+    assert capsys.readouterr().out == printed.out  # the same config
+    # Another path to a shipped config's name is not read as the shipped one: it names what to pass.
     with pytest.raises(SystemExit) as exit_:
-        main(["configs/sac_torque.yaml", "--check"])
+        main(["my/sac_torque.yaml", "--check"])
     assert exit_.value.code == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("puma-train: error: configs/sac_torque.yaml: no such file"), err
+    assert err.count("\n") == 1 and err.startswith("puma-train: error: my/sac_torque.yaml: no such file"), err
     assert "pass 'sac_torque' instead of the path" in err
-    assert main(["sac_torque", "--check"]) == 0
 
 
 def test_cli_check_prints_the_resolved_config(capsys) -> None:

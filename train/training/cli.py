@@ -127,8 +127,14 @@ def shipped_configs() -> list[str]:
 
 
 def config_path(arg: str) -> Path:
-    """``arg`` as a file when it is one, else the shipped config of that name (when there is one)."""
+    """``arg`` as a file when it is one, else the shipped config of that name (when there is one):
+    ``sac_torque``, or the repository's path ``configs/sac_torque.yaml`` from a folder without it, as
+    ``puma-eval --trajectory configs/...`` reads a shipped file (saying so, on stderr)."""
     path = Path(arg)
+    shipped = configs_dir() / path.name
+    if not path.exists() and path.parts == ("configs", path.name) and shipped.is_file():
+        print(f"puma-train: no {path} here; the shipped one: {shipped}", file=sys.stderr)
+        return shipped
     if not path.exists() and path.suffix in (".yaml", ".yml") and path.stem in shipped_configs():
         raise ValueError(
             f"{path}: no such file (here, in {str(Path.cwd())!r}); the package ships a config of that name: "
