@@ -48,6 +48,19 @@ def test_the_orientation_target_holds_back_a_run(tmp_path: Path) -> None:
     assert time_to_target.summarize(run, 0.5, 1.0)["minutes_to_target"] == 1.0
 
 
+def test_a_resumed_run_adds_the_clock_of_its_part_before(tmp_path: Path) -> None:
+    # eval.csv's wall_s starts again at 0 when a run resumes: 60, 120, then 30, 90 s after the resume.
+    run = tmp_path / "resumed"
+    run.mkdir()
+    write_yaml(run / "config.yaml", {"algorithm": "sac"})
+    for steps, rms, wall in ((1000, 3.0, 60.0), (2000, 1.0, 120.0), (3000, 0.6, 30.0), (4000, 0.4, 90.0)):
+        append_eval_row(run / "eval.csv", EvalRow(steps, -1.0, 100.0, rms, 2 * rms, 0.5, 300.0, wall))
+    summary = time_to_target.summarize(run, 0.5, None)
+    assert summary["minutes_to_target"] == pytest.approx((120.0 + 90.0) / 60.0)  # not 1.5
+    assert summary["evaluated_minutes"] == pytest.approx(3.5)
+    assert summary["steps_per_s"] == pytest.approx(4000 / 210.0)
+
+
 def test_sweep_rows_are_one_change_each_at_the_configs_pace(tmp_path: Path) -> None:
     config = ROOT / "configs" / "ppo_torque.yaml"
     base = load_config(config)

@@ -29,6 +29,18 @@ from train.studies import print_and_write
 from train.training.artifacts import RunPaths, read_eval_rows
 
 
+def _run_seconds(wall_s: Sequence[float]) -> list[float]:
+    """Each evaluation's wall time since the run began [s]: ``eval.csv``'s ``wall_s`` starts again at
+    0 in a resumed run, so each part adds the clock its part before ended at (at that part's last
+    evaluation: the time from it to the stop is not in the file)."""
+    offset, seconds = 0.0, []
+    for k, value in enumerate(wall_s):
+        if k and value < wall_s[k - 1]:  # a resume: its clock restarted
+            offset += wall_s[k - 1]
+        seconds.append(offset + value)
+    return seconds
+
+
 def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[str, Any]:
     if not RunPaths(run).eval_csv.is_file():
         raise ValueError(f"{run}: no eval.csv (a puma-train run folder or a shipped seed folder holds one)")
@@ -46,18 +58,20 @@ def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[st
         ),
         None,
     )
-    last = rows[-1]
-    rate = last.timesteps / last.wall_s if last.wall_s > 0 else math.nan
+    wall = _run_seconds([r.wall_s for r in rows])
+    hit_s = wall[rows.index(hit)] if hit else None
+    last, last_s = rows[-1], wall[-1]
+    rate = last.timesteps / last_s if last_s > 0 else math.nan
     return {
         "run": run.as_posix(),
         "algorithm": config.get("algorithm", "sac"),
         "steps_to_target": hit.timesteps if hit else None,
-        "minutes_to_target": hit.wall_s / 60.0 if hit else None,
+        "minutes_to_target": hit_s / 60.0 if hit_s is not None else None,
         "best_rms_mm": min(r.tracking_rms_mm for r in rows),
         "last_rms_mm": last.tracking_rms_mm,
         "last_orientation_mrad": last.orientation_rms_mrad,
         "evaluated_steps": last.timesteps,
-        "evaluated_minutes": last.wall_s / 60.0,
+        "evaluated_minutes": last_s / 60.0,
         "steps_per_s": rate,
     }
 
