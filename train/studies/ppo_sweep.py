@@ -28,7 +28,7 @@ from puma_env.files import file_path_problem
 from puma_env.resources import configs_dir
 from train.help_format import command_parser
 from train.studies import print_and_write
-from train.training.artifacts import RunPaths, read_eval_rows
+from train.training.artifacts import RunPaths, read_eval_rows, run_seconds
 from train.training.config import load_config
 
 # name -> the --set overrides of the row (the shipped config itself: "shipped")
@@ -96,9 +96,10 @@ def table(rows: Sequence[str], out: Path) -> str:
             continue
         last = evals[-1]
         best = min(evals, key=lambda r: r.tracking_rms_mm)
-        rate = last.timesteps / last.wall_s if last.wall_s > 0 else float("nan")
+        seconds = run_seconds(evals)[-1]
+        rate = last.timesteps / seconds if seconds > 0 else float("nan")
         lines.append(
-            f"| {row} | {last.timesteps} | {last.wall_s / 60:.1f} | {rate:.0f} | {last.tracking_rms_mm:.3f} | "
+            f"| {row} | {last.timesteps} | {seconds / 60:.1f} | {rate:.0f} | {last.tracking_rms_mm:.3f} | "
             f"{best.tracking_rms_mm:.3f} | {best.timesteps} |"
         )
     return "\n".join(lines) + "\n"

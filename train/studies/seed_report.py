@@ -146,11 +146,12 @@ SIDE_BY_SIDE: tuple[tuple[str, str], ...] = (
 
 
 def training_minutes(folder: Path) -> list[float]:
-    """Each seed's training wall time to its last evaluation [min] (``eval.csv``'s ``wall_s``)."""
-    from train.training.artifacts import read_eval_rows
+    """Each seed's training wall time to its last evaluation [min] (``eval.csv``'s ``wall_s``, the
+    parts of a resumed run added: ``train.training.artifacts.run_seconds``)."""
+    from train.training.artifacts import read_eval_rows, run_seconds
 
     rows = [read_eval_rows(p) for p in sorted((folder / "seeds").glob("seed_*/eval.csv"))]
-    return [r[-1].wall_s / 60.0 for r in rows if r]
+    return [run_seconds(r)[-1] / 60.0 for r in rows if r]
 
 
 def side_by_side(folders: Sequence[Path], records: Sequence[Mapping[str, Any]]) -> str:

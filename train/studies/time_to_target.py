@@ -26,19 +26,7 @@ import yaml
 from puma_env.files import file_path_problem
 from train.help_format import command_parser
 from train.studies import print_and_write
-from train.training.artifacts import RunPaths, read_eval_rows
-
-
-def _run_seconds(wall_s: Sequence[float]) -> list[float]:
-    """Each evaluation's wall time since the run began [s]: ``eval.csv``'s ``wall_s`` starts again at
-    0 in a resumed run, so each part adds the clock its part before ended at (at that part's last
-    evaluation: the time from it to the stop is not in the file)."""
-    offset, seconds = 0.0, []
-    for k, value in enumerate(wall_s):
-        if k and value < wall_s[k - 1]:  # a resume: its clock restarted
-            offset += wall_s[k - 1]
-        seconds.append(offset + value)
-    return seconds
+from train.training.artifacts import RunPaths, read_eval_rows, run_seconds
 
 
 def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[str, Any]:
@@ -58,7 +46,7 @@ def summarize(run: Path, target_mm: float, target_mrad: float | None) -> dict[st
         ),
         None,
     )
-    wall = _run_seconds([r.wall_s for r in rows])
+    wall = run_seconds(rows)
     hit_s = wall[rows.index(hit)] if hit else None
     last, last_s = rows[-1], wall[-1]
     rate = last.timesteps / last_s if last_s > 0 else math.nan

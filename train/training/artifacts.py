@@ -29,6 +29,7 @@ import math
 import os
 import re
 import sys
+from collections.abc import Sequence
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -260,6 +261,18 @@ def append_eval_row(path: Path, row: EvalRow) -> None:
         writer.writerow(_cells(row))
         stream.flush()
         os.fsync(stream.fileno())
+
+
+def run_seconds(rows: Sequence[EvalRow]) -> list[float]:
+    """Each evaluation's wall time since the run began [s]: ``eval.csv``'s ``wall_s`` starts again at
+    0 in a resumed run, so each part adds the clock its part before ended at (at that part's last
+    evaluation: the time from it to the stop is not in the file)."""
+    wall_s, offset, seconds = [r.wall_s for r in rows], 0.0, []
+    for k, value in enumerate(wall_s):
+        if k and value < wall_s[k - 1]:  # a resume: its clock restarted
+            offset += wall_s[k - 1]
+        seconds.append(offset + value)
+    return seconds
 
 
 def read_eval_rows(path: Path) -> list[EvalRow]:
