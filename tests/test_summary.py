@@ -84,7 +84,8 @@ def test_two_long_names_that_differ_at_their_end_stay_apart_and_are_given_whole(
     lines = format_summary(_summary_rows(names, "configs/trajectories/word.yaml+0.5kg")).splitlines()
     shown = [line.split()[1] for line in lines[2:4]]
     assert shown[0] != shown[1] and [name.split(":")[-1] for name in shown] == ["TaskPD", "TaskPD2"]
-    assert lines[-3:] == ["names cut above, whole:", f" 1  {names[0]}", f" 2  {names[1]}"]
+    assert lines[-5:-2] == ["names cut above, whole:", f" 1  {names[0]}", f" 2  {names[1]}"]
+    assert lines[-2:] == ["scenarios cut above, whole:", "    configs/trajectories/word.yaml+0.5kg"]
     assert max(map(len, lines)) <= 100
 
 
@@ -95,3 +96,12 @@ def test_a_controller_whose_episode_ended_early_ranks_after_those_that_finished(
     lines = format_summary(rows).splitlines()
     assert [line.split()[1] for line in lines[2:4]] == ["finished", "fell"]
     assert lines[3].split()[-1] == "1/1"
+
+
+def test_a_scenario_name_cut_in_the_table_is_given_whole_under_it():
+    long = "configs/trajectories/word.yaml [payload 0.5 kg]"
+    names = ["computed_torque", "jacobian_transpose", "osc_observer"]
+    lines = format_summary(_summary_rows(names, long)).splitlines()
+    assert all(len(line) <= 100 for line in lines)
+    assert long not in lines[2]  # cut in the table (the columns share the width)
+    assert lines[-2:] == ["scenarios cut above, whole:", f"    {long}"]

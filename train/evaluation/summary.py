@@ -160,6 +160,9 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     cut = [(rank, r.controller) for rank, r in enumerate(rows, 1) if len(r.controller) > name_width]
     if cut:  # whole, to be told apart and copied (a name longer than a line keeps its own line)
         lines += ["names cut above, whole:", *(f"{rank:>2}  {name}" for rank, name in cut)]
+    cut_scenarios = list(dict.fromkeys(r.worst_scenario for r in rows if len(r.worst_scenario) > scenario_width))
+    if cut_scenarios:  # the same for the scenarios named in the table
+        lines += ["scenarios cut above, whole:", *(f"    {name}" for name in cut_scenarios)]
     if scorecard is not None:
         where = f"full scorecard: {scorecard}"
         # A path too long for one line gets a line of its own, whole: it is there to be copied.
