@@ -91,6 +91,30 @@ def test_the_legend_clears_the_x_label_and_the_zoom_the_paths(drawn, path):
     assert not title.overlaps(inset.title.get_window_extent(renderer)), "the zoom's title is on the axes' title"
 
 
+def line() -> np.ndarray:
+    """A straight path along x, as the line preset's: no height at all."""
+    x = np.linspace(0.4, 0.8, 400)
+    return np.column_stack([x, np.full_like(x, 0.35), np.zeros_like(x)])
+
+
+def word_preset() -> np.ndarray:
+    """The word preset's path itself: its figure's two titles touched (0.6 px apart)."""
+    from puma_env.trajectories import preset
+
+    path = preset("word")
+    return path.sample(np.linspace(0.0, path.duration, 2000))[0]
+
+
+@pytest.mark.parametrize("path", [word_preset, line])
+def test_a_flat_path_keeps_a_readable_panel_and_its_title_clear_of_the_figures(drawn, path):
+    fig, renderer = drawn([episode(name, path(), 3e-4) for name in ("osc", "osc_observer", "spline_pd")])
+    ax_xy = fig.axes[0]
+    (x0, x1), (y0, y1) = ax_xy.get_xlim(), ax_xy.get_ylim()
+    assert y1 - y0 >= 0.15 * (x1 - x0) - 1e-12, "the line left the panel without height"
+    gap = fig._suptitle.get_window_extent(renderer).y0 - ax_xy.title.get_window_extent(renderer).y1
+    assert gap > 3, f"the panel's title touches the figure's ({gap:.1f} px apart)"
+
+
 def test_the_zoom_insets_tick_labels_are_drawn_clear_of_the_paths(drawn):
     logs = [episode(name, circle()) for name in controller_specs.BASELINES * 2][:10]  # the default run's ten
     centre = np.array([0.6, 0.37, 0.0])

@@ -227,13 +227,25 @@ def _inset_place(ax) -> tuple[float, float, float, float]:
     return min(places, key=covered)  # the first of the least covered
 
 
+def _keep_both_spans(ax, least: float = 0.15) -> None:
+    """Limits whose shorter side is at least ``least`` of the longer: a straight path (a line) left
+    the equal-aspect panel without height, its tick labels on one another."""
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    span = least * max(x1 - x0, y1 - y0)
+    if y1 - y0 < span:
+        ax.set_ylim((y0 + y1 - span) / 2, (y0 + y1 + span) / 2)
+    if x1 - x0 < span:
+        ax.set_xlim((x0 + x1 - span) / 2, (x0 + x1 + span) / 2)
+
+
 def _zoom_start(ax, logs: Sequence[EpisodeLog], styles: Sequence[tuple[str, object]], half_width: float = 0.01) -> None:
     """An inset magnifying +-half_width [m] around the start point, where the errors are largest."""
     x0, y0 = logs[0].x_desired[0, :2]
     place = _inset_place(ax)
     inset = ax.inset_axes(place)
-    if place[1] > 1.0:  # above the axes: their title above the inset's
+    if place[1] > 1.0:  # above the axes: their title above the inset's, a gap below the figure's
         ax.set_title(ax.get_title(), y=place[1] + place[3], pad=26)
+        ax.figure.get_layout_engine().set(h_pad=0.1)  # [inch]; the default left the two titles touching
     inset.plot(logs[0].x_desired[:, 0], logs[0].x_desired[:, 1], "--", color="k", lw=1.2)
     for log, (color, style) in zip(logs, styles, strict=True):
         inset.plot(log.x[:, 0], log.x[:, 1], color=color, ls=style, lw=0.9)
@@ -369,6 +381,7 @@ def _comparison_figure(logs: Sequence[EpisodeLog], scenario: Scenario, legend_dr
         below = ax_xy.transAxes + ScaledTranslation(0.0, -legend_drop, fig.dpi_scale_trans)
         legend = ax_xy.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, 0.0), bbox_transform=below, ncol=2)
     ax_xy.grid(alpha=0.3)
+    _keep_both_spans(ax_xy)
     _zoom_start(ax_xy, logs, styles)
     lines = "colours" if all(style == "-" for _, style in styles) else "colours and line styles"
     ax_e.set(
