@@ -17,7 +17,8 @@ False for the envs that ``autoreset_mode="disabled"`` holds frozen).
 Arguments: ``num_envs``, ``autoreset_mode`` (``NEXT_STEP``, the default, or ``DISABLED``),
 ``max_episode_steps`` (None, the default: an episode is its path's duration; K: it is truncated
 after K steps at most, as ``gym.make(..., max_episode_steps=K)``'s ``TimeLimit`` truncates a single
-env, and ``gym.make_vec`` passes it here) and those of ``PumaTrackEnv``, with these extensions:
+env, but a K-th step that terminates is not truncated too, as no step of this env is both; and
+``gym.make_vec`` passes it here) and those of ``PumaTrackEnv``, with these extensions:
 ``trajectory``, ``plant``, ``payload``, ``friction_scale`` and ``torque_noise_scale`` each take one
 value for every env or a list of ``num_envs`` values (env i gets the i-th, ``puma_env.plants``),
 and ``residual_controller`` must work over the batch (``ctrl.reset(trajectories, env_ids)``,

@@ -136,14 +136,14 @@ def test_atomic_write_replaces_and_leaves_no_temp_file(tmp_path, monkeypatch):
 
 
 def test_metrics_equal_a_hand_computation():
-    e = np.array([0.001, 0.002, 0.002])  # m
+    e = np.array([0.003, 0.002, 0.002])  # m: the largest at the first step, which counts
     a = np.array([0.0, 0.003, 0.004])  # rad
     tau = np.array([[1.0, -2.0, 0.5], [3.0, -2.0, 0.0], [0.0, 1.0, 0.5]])
     sat = np.array([[False, False, False], [True, False, True], [False, False, False]])
     r = np.array([0.5, 0.25, 1.0])
     m = compute_metrics(e, a, tau, sat, r)
-    assert m["rms_position_error_mm"] == pytest.approx(math.sqrt((1 + 4 + 4) / 3))
-    assert m["max_position_error_mm"] == pytest.approx(2.0)
+    assert m["rms_position_error_mm"] == pytest.approx(math.sqrt((9 + 4 + 4) / 3))
+    assert m["max_position_error_mm"] == pytest.approx(3.0)
     assert m["rms_orientation_error_mrad"] == pytest.approx(math.sqrt((0 + 9 + 16) / 3))
     assert m["saturated_fraction"] == pytest.approx(1 / 3)
     assert m["rms_torque_nm"] == pytest.approx(math.sqrt((1 + 4 + 0.25 + 9 + 4 + 0 + 0 + 1 + 0.25) / 9))
@@ -172,17 +172,19 @@ def test_path_set_row_is_the_mean_and_the_worst_path():
     paths = [
         {**base, "controller": "osc", "scenario": "unseen_paths", "seed": 0, "rms_position_error_mm": v,
          "max_position_error_mm": m, "terminated": t, "termination_reason": "position_error" if t else None}
-        for v, m, t in ((1.0, 2.0, False), (4.0, 5.0, True), (1.0, 7.0, False))
+        for v, m, t in ((1.0, 2.0, False), (4.0, 5.0, True), (1.0, 7.0, True))
     ]  # fmt: skip
+    paths[2]["termination_reason"] = "unstable"
     record = path_set_record(paths)
     assert record["rms_position_error_mm"] == 2.0 and record["worst_rms_position_error_mm"] == 4.0
     assert record["worst_max_position_error_mm"] == 5.0  # the worst path's; the largest is another's
     assert record["largest_max_position_error_mm"] == 7.0 and record["largest_max_path"] == 2
     assert record["worst_path"] == 1 and record["paths"] == 3
-    assert record["terminated"] and record["terminated_paths"] == 1
+    assert record["terminated"] and record["terminated_paths"] == 2
+    assert record["termination_reason"] == "position_error"  # the first path that ended
     line = to_markdown([record]).splitlines()[2]
-    # terminated: 1 of its 3 paths' episodes, as the summary counts them (it read 1/1, one seed)
-    assert line.startswith("| osc | unseen_paths | 1 | 2.000 |") and line.endswith("| 1/3 | 4.000 |")
+    # terminated: 2 of its 3 paths' episodes, as the summary counts them (it read 1/1, one seed)
+    assert line.startswith("| osc | unseen_paths | 1 | 2.000 |") and line.endswith("| 2/3 | 4.000 |")
 
 
 def test_scenarios_are_frozen_env_configs():
