@@ -61,9 +61,20 @@ def _place_problem(option: str, path: Path, places: tuple[Path, ...]) -> str | N
     return None if reason is None else f"{option} {path}: cannot write into {place} ({reason})"
 
 
-def file_path_problem(option: str, path: Path) -> str | None:
-    """Why ``OPTION PATH`` could not be written as a file, or None: it is a folder, it lies below a
-    file, or its nearest existing folder takes no file."""
+def name_problem(option: str, text: str, what: str = "file") -> str | None:
+    """Why ``OPTION TEXT`` names no path, or None: an empty or blank name, which ``Path`` would read
+    as the current folder."""
+    return None if text.strip() else f"{option} must be a non-empty {what} name, got {text!r}"
+
+
+def file_path_problem(option: str, path: str | Path) -> str | None:
+    """Why ``OPTION PATH`` could not be written as a file, or None: a name as given (a ``str``) that
+    is empty (``name_problem``), a folder, a path below a file, or one whose nearest existing folder
+    takes no file."""
+    if isinstance(path, str):
+        if (problem := name_problem(option, path)) is not None:
+            return problem
+        path = Path(path)
     if path.is_dir():
         return f"{option} {path} is a folder; give a file path"
     return _place_problem(option, path, tuple(path.parents))

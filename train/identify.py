@@ -137,11 +137,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise LogError(
                 f"need finite 0 < --fit-seconds < --replay-seconds, got {args.fit_seconds}, {args.replay_seconds}"
             )
-        if not args.out.strip():  # Path("") is the current folder
-            raise LogError(f"--out must be a non-empty file name, got {args.out!r}")
-        args.out = Path(args.out)
         if (problem := file_path_problem("--out", args.out)) is not None:  # before the work, not after it
             raise LogError(problem)
+        args.out = Path(args.out)
         if args.out.exists() and args.log.exists() and args.out.samefile(args.log):
             raise LogError(f"--out {args.out} is the log itself: writing the model would overwrite it")
         log = read_step_log(args.log)

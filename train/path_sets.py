@@ -78,11 +78,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_whole("--count", args.count)
     except ValueError as error:
         parser.error(str(error))
-    if not args.out.strip():  # Path("") is the current folder
-        parser.error(f"out must be a non-empty file name, got {args.out!r}")
-    out = Path(args.out)
-    if (problem := file_path_problem("out", out)) is not None:  # before the paths are drawn
+    if (problem := file_path_problem("out", args.out)) is not None:  # before the paths are drawn
         parser.error(problem)
+    out = Path(args.out)
     paths = draw_path_set(args.seed, args.count)
     body = yaml.safe_dump({"seed": args.seed, "count": args.count, "paths": paths}, sort_keys=False,
                           default_flow_style=None)  # fmt: skip

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
 
-from puma_env.files import file_path_problem, write_error
+from puma_env.files import file_path_problem, name_problem, write_error
 from train.evaluation.specs import UsageError
 
 
@@ -72,9 +72,11 @@ def fresh_out_dir(root: Path = Path("runs")) -> Path:
 def given_path(flag: str, text: str | None, what: str) -> Path | None:
     """The path a ``flag`` names (None: not given); UsageError for an empty one, which ``Path``
     would read as the current folder."""
-    if text is not None and not text.strip():
-        raise UsageError(f"{flag} must be a non-empty {what} name, got {text!r}")
-    return None if text is None else Path(text)
+    if text is None:
+        return None
+    if (problem := name_problem(flag, text, what)) is not None:
+        raise UsageError(problem)
+    return Path(text)
 
 
 def output_folder(out: Path | None, root: Path = Path("runs")) -> RunFolder:
