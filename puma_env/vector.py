@@ -79,11 +79,16 @@ def _autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
     raise ValueError(f"autoreset_mode must be one of {names} (or the AutoresetMode), got {mode!r}")
 
 
+def _is_seed(value: Any) -> bool:
+    """Whether ``value`` is a seed Gymnasium takes: a whole number >= 0 (Python's or NumPy's, not a bool)."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0
+
+
 def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[int | None]:
     """Per-env seeds: ``seed + i`` for an int, the list itself (NumPy integers as ints), or None for all."""
     if seed is None:
         return [None] * num_envs
-    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
+    if _is_seed(seed):
         return [int(seed) + i for i in range(num_envs)]
     if isinstance(seed, (bool, str, bytes)) or not isinstance(seed, Iterable):
         raise ValueError(
@@ -93,7 +98,7 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
     if len(seeds) != num_envs:
         raise ValueError(f"seed: a list of seeds must have num_envs={num_envs} entries, got {len(seeds)}")
     for i, s in enumerate(seeds):
-        if s is not None and (isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0):
+        if s is not None and not _is_seed(s):
             raise ValueError(f"seed[{i}] must be None or a whole number >= 0, got {s!r}")
     return [None if s is None else int(s) for s in seeds]
 
