@@ -21,7 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -37,10 +37,11 @@ COMMANDS: dict[str, tuple[str, ...]] = {
 QUICK_COMMANDS = ("osc_nominal",)
 
 
-def run_seconds(args: Sequence[str]) -> float:
-    """Wall time of ``puma-eval ARGS`` in a fresh process from an empty folder [s]."""
+def run_seconds(args: Sequence[str], environ: Mapping[str, str] | None = None) -> float:
+    """Wall time of ``puma-eval ARGS`` in a fresh process from an empty folder [s]; ``environ``:
+    variables to set for it beside this process's (e.g. ``PYTHONPATH``, another checkout's code)."""
     with tempfile.TemporaryDirectory() as folder:
-        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), **(environ or {})}
         cmd = [sys.executable, "-m", "train.evaluation", *args, "--out", os.path.join(folder, "out")]
         with open(os.path.join(folder, "log"), "w") as log:
             start = time.perf_counter()
@@ -52,11 +53,11 @@ def run_seconds(args: Sequence[str]) -> float:
     return seconds
 
 
-def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
-    """The vector envs of ``puma-eval ARGS``, one per batch it plays, each just reset: the
-    controllers the run plays, each on the runs it plays, in its batches (see the module doc)."""
+def run_batches(args: Sequence[str]) -> list[tuple[list[Any], list[Any]]]:
+    """The batches ``puma-eval ARGS`` plays, each as (its controllers' specs, its runs): the
+    controllers the run plays, each on the runs it plays (see the module doc)."""
     from train.evaluation.cli import build_parser
-    from train.evaluation.episodes import batch_env, batch_jobs, scenario_runs
+    from train.evaluation.episodes import batch_jobs, scenario_runs
     from train.evaluation.selection import default_run_controllers, names_of, select_controllers, select_scenarios
     from train.evaluation.specs import discover_policies, sb3_available
 
@@ -68,8 +69,15 @@ def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
     if names is None:  # as the command line does for the default controllers
         specs = default_run_controllers(specs, scenarios)[0]
     every_run = [run for _, _, run in scenario_runs(scenarios, [0])]
-    for group, indices in batch_jobs(specs, every_run):  # a group plays as one batch of its controllers' envs
-        runs = [every_run[i] for i in indices]
+    return [(group, [every_run[i] for i in indices]) for group, indices in batch_jobs(specs, every_run)]
+
+
+def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
+    """The vector envs of ``puma-eval ARGS``, one per controller of each batch it plays
+    (``run_batches``: a group plays as one batch of its controllers' envs), each just reset."""
+    from train.evaluation.episodes import batch_env
+
+    for group, runs in run_batches(args):
         for spec in group:
             venv = batch_env(spec, runs)
             venv.reset(seed=[run.seed for run in runs])

@@ -31,7 +31,6 @@ import os
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, fields
@@ -114,49 +113,24 @@ def _sb3_block(venv: Any, actions: Any, seed: int) -> Callable[[], float]:
     return block
 
 
-def _git(*args: str, cwd: Path) -> str:
-    return subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True, text=True).stdout.strip()
-
-
-def commits_of(revisions: list[str]) -> tuple[Path, list[str]]:
-    """The repository this file is in and the commit each revision names (ValueError for one that
-    names none)."""
-    repo = Path(_git("rev-parse", "--show-toplevel", cwd=Path(__file__).parent))
-    commits = []
-    for revision in revisions:
-        try:
-            commits.append(_git("rev-parse", "--verify", "--quiet", f"{revision}^{{commit}}", cwd=repo))
-        except subprocess.CalledProcessError:
-            raise ValueError(f"--revisions: {revision!r} names no commit of {repo}") from None
-    return repo, commits
-
-
 def compare(revisions: list[str], rounds: int, cfg: CostConfig) -> list[dict[str, Any]]:
     """Run ``measure`` against each revision's code in alternating processes, ``rounds`` times."""
     if rounds < 1:
         raise ValueError(f"--rounds must be {whole_rule(1)}, got {rounds}")
-    repo, commits = commits_of(revisions)
+    from benchmarks.revisions import worktrees  # not at the top: this file also runs on revisions without it
+
     runs: list[dict[str, Any]] = []
-    with tempfile.TemporaryDirectory(prefix="python-cost-") as tmp:
-        trees = []
-        for k, commit in enumerate(commits):
-            tree = Path(tmp) / f"rev{k}"
-            _git("worktree", "add", "--detach", "--quiet", str(tree), commit, cwd=repo)
-            trees.append(tree)
-        try:
-            for r in range(rounds):
-                for rev, tree in zip(revisions, trees, strict=True):
-                    env = {**os.environ, "PYTHONPATH": str(tree)}
-                    out = subprocess.run(
-                        [sys.executable, str(Path(__file__).resolve()), "--json", *cfg.as_args()],
-                        cwd=tmp, env=env, check=True, capture_output=True, text=True,
-                    )  # fmt: skip
-                    run = {"round": r, "revision": rev, **json.loads(out.stdout)}
-                    runs.append(run)
-                    print(json.dumps(run), flush=True)
-        finally:
-            for tree in trees:
-                _git("worktree", "remove", "--force", str(tree), cwd=repo)
+    with worktrees(revisions, "python-cost-") as (tmp, trees):
+        for r in range(rounds):
+            for rev, tree in zip(revisions, trees, strict=True):
+                env = {**os.environ, "PYTHONPATH": str(tree)}
+                out = subprocess.run(
+                    [sys.executable, str(Path(__file__).resolve()), "--json", *cfg.as_args()],
+                    cwd=tmp, env=env, check=True, capture_output=True, text=True,
+                )  # fmt: skip
+                run = {"round": r, "revision": rev, **json.loads(out.stdout)}
+                runs.append(run)
+                print(json.dumps(run), flush=True)
     return runs
 
 
@@ -199,14 +173,10 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--rounds counts the processes per revision: it needs --revisions")
     if args.revisions:
         args.rounds = 6 if args.rounds is None else args.rounds
-        if len(args.revisions) < 2:
-            parser.error(f"--revisions needs at least two revisions, got {args.revisions}")
-        if args.rounds < 1:
-            parser.error(f"--rounds must be {whole_rule(1)}, got {args.rounds}")
-        try:
-            commits_of(args.revisions)  # a revision that names no commit: refused before any worktree
-        except ValueError as error:
-            parser.error(str(error))
+        from benchmarks.revisions import comparison_problem
+
+        if (problem := comparison_problem(args.revisions, args.rounds)) is not None:
+            parser.error(problem)
         report(compare(args.revisions, args.rounds, cfg), args.revisions)
         return
     figures = measure(cfg)

@@ -7,6 +7,7 @@ import io
 import json
 import math
 import os
+import re
 import shutil
 import statistics
 import subprocess
@@ -258,6 +259,19 @@ def test_python_cost_compares_revisions_in_alternating_processes(scratch_repo):
     assert "HEAD~0 / HEAD: median" in out.stdout  # the paired ratios
     worktrees = subprocess.run(["git", "worktree", "list"], cwd=scratch_repo, capture_output=True, text=True).stdout
     assert worktrees.count("\n") == 1, worktrees  # the repository alone: both removed again
+
+
+def test_eval_revisions_times_puma_eval_at_each_revision_in_turn(scratch_repo):
+    cmd = [sys.executable, "-m", "benchmarks.eval_revisions", "--revisions", "HEAD", "HEAD~0", "--rounds", "1"]
+    cmd += ["--args=--controllers osc --scenarios nominal"]
+    env = {**os.environ, "PYTHONPATH": str(scratch_repo)}
+    out = subprocess.run(cmd, cwd=scratch_repo, env=env, capture_output=True, text=True, timeout=300, check=False)
+    assert out.returncode == 0, out.stderr[-3000:]
+    rounds = re.findall(r"^round 1/1 +(\S+) +([0-9.]+) s$", out.stdout, re.MULTILINE)
+    assert [rev for rev, _ in rounds] == ["HEAD", "HEAD~0"] and all(float(s) > 0 for _, s in rounds)
+    assert re.search(r"^HEAD~0 / HEAD: median [0-9.]+ \([0-9.]+-[0-9.]+\)$", out.stdout, re.MULTILINE)
+    worktrees = subprocess.run(["git", "worktree", "list"], cwd=scratch_repo, capture_output=True, text=True).stdout
+    assert worktrees.count("\n") == 1, worktrees  # both removed again
 
 
 @pytest.mark.parametrize(

@@ -4,6 +4,7 @@ measurement; the usage line names the command a user types."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 
@@ -87,11 +88,12 @@ def test_python_cost_refuses_rounds_without_revisions(capsys, monkeypatch):
 
 def test_python_cost_refuses_a_revision_that_names_no_commit(capsys, monkeypatch):
     import benchmarks.python_cost as python_cost
+    from benchmarks.revisions import commits_of
 
     if shutil.which("git") is None:
         pytest.skip("git is not installed")
     try:
-        python_cost.commits_of(["HEAD"])
+        commits_of(["HEAD"])
     except subprocess.CalledProcessError:  # a copy of the code outside a git checkout
         pytest.skip("not in a git checkout")
     monkeypatch.setattr(python_cost, "compare", never_measured)
@@ -176,3 +178,35 @@ def test_the_eval_ceiling_steps_what_the_run_plays():
     played = sum(r["steps"] for r in records if r["scenario"] in ("nominal", "circle"))
     assert not any(r["terminated"] for r in records)  # so the planned lengths are the played ones
     assert ceiling_steps(["--scenarios", "nominal", "circle"]) == played == 10 * 2000 + 10 * 500
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [(["--revisions", "HEAD"], "--revisions needs at least two revisions, got ['HEAD']"),
+     (["--revisions", "HEAD", "HEAD", "--rounds", "0"], "--rounds must be a whole number >= 1, got 0"),
+     (["--revisions", "HEAD", "no-such-revision"], "--revisions: 'no-such-revision' names no commit")],
+)  # fmt: skip
+def test_eval_revisions_usage_errors(args, message, capsys):
+    from benchmarks.eval_revisions import main
+    from benchmarks.revisions import commits_of
+
+    if "no-such-revision" in args:
+        try:
+            commits_of(["HEAD"])
+        except (OSError, subprocess.CalledProcessError):  # no git, or a copy outside a git checkout
+            pytest.skip("not in a git checkout")
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(args)
+    assert exit_info.value.code == 2 and message in capsys.readouterr().err  # before any worktree or run
+
+
+def test_eval_batches_times_each_batch_of_the_run_and_each_processs_share(capsys):
+    from benchmarks.eval_batches import main
+
+    assert main(["--args=--controllers osc spline_pd --scenarios nominal"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split() == ["episodes", "load", "[s]", "play", "[s]", "batch", "of"]
+    episodes, load, play, *names = lines[1].split()
+    assert (episodes, float(load), " ".join(names)) == ("2", 0.0, "osc, spline_pd") and float(play) > 0
+    assert re.fullmatch(r"this process's batches: [0-9.]+ s; the worker's \(loads included\): 0\.0 s", lines[2])

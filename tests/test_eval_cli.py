@@ -227,29 +227,6 @@ def test_the_help_keeps_each_scenario_name_apart_from_its_description(capsys, mo
         assert re.search(rf"^  {name} {{2,}}{re.escape(scenario.description)}$", text, re.MULTILINE), name
 
 
-def test_the_progress_names_the_policies_a_second_process_plays(monkeypatch):
-    from train.evaluation import episodes
-    from train.evaluation.specs import ControllerSpec
-
-    class Labels:
-        def __init__(self):
-            self.labels = []
-
-        def task(self, label, total=None, unit="step"):
-            self.labels.append(label)
-
-        def update(self, n=1):
-            pass
-
-    monkeypatch.setattr(episodes, "play", lambda group, runs, model=None, progress=None: {})
-    monkeypatch.setattr(episodes, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec("osc")], [0, 1], None), ([ControllerSpec("sac_torque", "sac")], [0, 1], None)]
-    runs = [(0, None, episodes.Run(SCENARIOS["circle"], seed)) for seed in (0, 1)]
-    progress = Labels()
-    episodes.play_jobs(jobs, runs, progress)  # type: ignore[arg-type]
-    assert progress.labels == ["batch 1/2 (osc): 2 episodes", "batch 2/2 (sac_torque, in a second process)"]
-
-
 def test_progress_is_off_when_stderr_is_not_a_terminal(tmp_path):
     with open(tmp_path / "log", "w") as stream:
         progress = Progress(enabled=True, stream=stream)

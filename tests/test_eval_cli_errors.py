@@ -15,7 +15,7 @@ import pytest
 from puma_env.trajectories import preset
 from train.evaluation import cli as evaluate
 from train.evaluation import run_size
-from train.evaluation.episodes import evaluate as play_all
+from train.evaluation.batches import evaluate as play_all
 from train.evaluation.run_size import STEP_BYTES, log_bytes
 from train.evaluation.scenarios import SCENARIOS
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, UsageError, sac_spec
@@ -206,28 +206,6 @@ def test_a_run_that_fails_leaves_no_empty_folder_behind(tmp_path, capsys, monkey
     assert run([*argv, "--out", str(kept / "new" / "deeper")], capsys)[0] == 2
     assert sorted(p.name for p in kept.iterdir()) == ["old"]
     assert run([*argv, "--out", str(kept)], capsys)[0] == 2 and kept.is_dir()
-
-
-def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
-    import time
-
-    from train.evaluation import episodes
-    from train.evaluation.progress import Progress
-    from train.evaluation.specs import ControllerSpec
-
-    def play(group, runs, model=None, progress=None):
-        if progress is not None:  # the first batch plays here: Ctrl-C while it does
-            raise KeyboardInterrupt
-        time.sleep(1.0)  # a learned policy's batch in the worker
-        (tmp_path / group[0].name).touch()
-        return {}
-
-    monkeypatch.setattr(episodes, "play", play)
-    monkeypatch.setattr(episodes, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec(f"policy_{k}", "sac")], [0], None) for k in range(4)]
-    with pytest.raises(KeyboardInterrupt):
-        episodes.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
-    assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed
 
 
 def test_an_interrupted_run_is_one_line_and_exit_130(tmp_path, capsys, monkeypatch):

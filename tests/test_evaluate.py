@@ -267,7 +267,7 @@ def test_every_controller_keeps_the_same_path_of_a_path_set_for_the_comparison(t
     # Before: each kept its worst path's log, so the comparison figure overlaid different paths.
     import yaml
 
-    from train.evaluation.episodes import evaluate
+    from train.evaluation.batches import evaluate
     from train.path_sets import TEST_SET, load_path_set
 
     test_set = load_path_set(TEST_SET)

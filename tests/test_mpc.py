@@ -289,7 +289,7 @@ def test_computed_torque_samples_a_tabulated_path_once_at_reset(monkeypatch):
 
 
 def test_the_default_run_plays_the_mpc_on_c4_and_c1_only_and_counts_its_fallbacks():
-    from train.evaluation.episodes import evaluate
+    from train.evaluation.batches import evaluate
     from train.evaluation.scenarios import Scenario, get_scenarios
     from train.evaluation.selection import select_controllers
     from train.evaluation.specs import ControllerSpec

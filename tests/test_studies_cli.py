@@ -152,8 +152,9 @@ def _parser_actions(module):
 
 
 COMMANDS = [
-    *(f"benchmarks.{m}" for m in ("__main__", "cores", "memory", "mpc_call", "mpc_variants", "nominal_model",
-                                  "observer_variants", "python_cost", "pumasim.__main__")),
+    *(f"benchmarks.{m}" for m in ("__main__", "cores", "eval_batches", "eval_revisions", "memory", "mpc_call",
+                                  "mpc_variants", "nominal_model", "observer_variants", "python_cost",
+                                  "pumasim.__main__")),
     *(f"train.studies.{m}" for m in ("compare_scorecards", "eval_speed", "observation_scales", "plant_ratios",
                                      "ppo_sweep", "results_table", "reward_terms", "seed_report", "time_to_target",
                                      "tracker_report", "training_profile")),

@@ -30,8 +30,8 @@ from pathlib import Path
 
 from puma_env.validation import whole_rule
 from train.evaluation import run_size
+from train.evaluation.batches import evaluate, load_policies
 from train.evaluation.custom_scenarios import PlantOptions, compose
-from train.evaluation.episodes import evaluate
 from train.evaluation.figure_runs import draw_figures
 from train.evaluation.progress import Progress
 from train.evaluation.run_folder import given_path, output_folder, video_target
@@ -45,7 +45,6 @@ from train.evaluation.specs import (
     ControllerSpec,
     UsageError,
     discover_policies,
-    load_sac,
     model_archive,
     sac_spec,
     sb3_available,
@@ -250,17 +249,13 @@ def _main(argv: Sequence[str] | None) -> int:
     written: list[Path] = []
     try:
         with _stdout_to_stderr(args.json), progress:
-            if specs and any(s.kind == "sac" for s in specs):
-                import torch
-
-                torch.set_num_threads(1)  # one small MLP per step: threads only add overhead here
             records, logs = evaluate(specs, scenarios, seeds, progress=progress)
             written += write_scorecard(out, records).values()
             if figures:
                 written += draw_figures(out, specs, scenarios, seeds[0], logs, draws_lab_figures(args), progress)
             if video is not None:
                 video_spec = next((s for s in specs if s.name == "osc"), specs[0])
-                model = load_sac(video_spec) if video_spec.kind == "sac" else None
+                model = load_policies([video_spec]).get(video_spec.name)
                 target = video_target(video, out)
                 written.append(write_video(target, video_spec, video_scenario(scenarios[0]), seeds[0], model, progress))
     except (UsageError, OSError) as error:  # a user's controller that breaks the protocol; a write that fails

@@ -5,24 +5,21 @@ step the controller's torque ``ctrl(info["time"], info["q"], info["dq"])`` as th
 (SAC: ``model.predict(obs, deterministic=True)``) until the env terminates or truncates. The
 metrics (``train.evaluation.scorecard``) use the info of every step, not the reset state.
 
-``evaluate`` plays every (scenario, seed, path) of a run that a controller plays as one batch
-(``run_batch``): a ``PumaTrackVectorEnv`` with one env per episode, each with its own plant
-(payload, friction, torque noise, ``pumasim``) and path, ending on its own (autoreset disabled: an
-ended env costs no physics); the controller or policy is called once per step on the whole batch.
-Env i of the batch is the single env reset with its seed, step for step, so each episode is the
-one ``run_episode`` runs. ``wall_s`` of an episode is the batch's wall time (reset and steps, not
-the env's construction) divided by the batch size.
+``train.evaluation.batches.evaluate`` plays every (scenario, seed, path) of a run that a
+controller plays as one batch (``run_batch``): a ``PumaTrackVectorEnv`` with one env per episode,
+each with its own plant (payload, friction, torque noise, ``pumasim``) and path, ending on its own
+(autoreset disabled: an ended env costs no physics); the controller or policy is called once per
+step on the whole batch. Env i of the batch is the single env reset with its seed, step for step,
+so each episode is the one ``run_episode`` runs. ``wall_s`` of an episode is the batch's wall time
+(reset and steps, not the env's construction) divided by the batch size.
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import inspect
-import multiprocessing
 import time
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,13 +28,12 @@ import numpy as np
 
 import puma_env
 from controllers import make_controller, torques_to_action
-from puma_env.batch import machine_cores
 from puma_env.sensing import takes_tip
 from puma_env.vector import PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
-from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
-from train.evaluation.specs import ControllerSpec, load_sac, on_model, policy_env_kwargs
+from train.evaluation.scorecard import EpisodeLog
+from train.evaluation.specs import ControllerSpec, on_model, policy_env_kwargs
 from train.evaluation.split import SplitController
 
 Policy = Callable[[np.ndarray, Mapping[str, Any]], np.ndarray]
@@ -307,90 +303,3 @@ def play(
         ]
         for k, spec in enumerate(group)
     }
-
-
-Job = tuple[list[ControllerSpec], list[int], Any]  # the controllers of one batch, their runs, the SAC model
-_FORKED_JOBS: list[tuple[list[ControllerSpec], list[Run], Any]] = []  # what a forked worker plays
-
-
-def _play_forked(k: int) -> dict[str, list[EpisodeLog]]:
-    group, runs, model = _FORKED_JOBS[k]
-    return play(group, runs, model)
-
-
-def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
-    """Every job's logs (``play``), in order. With two cores or more the first job (the analytic
-    controllers' shared batch, the largest) plays here while one forked worker plays the others (the
-    learned policies), so the one's Python runs while the other's physics does; the logs are the same."""
-    batches = [(group, [runs[i][2] for i in indices], model) for group, indices, model in jobs]
-
-    def here(k: int) -> dict[str, list[EpisodeLog]]:
-        group, batch_runs, model = batches[k]
-        names = ", ".join(spec.name for spec in group)
-        progress.task(f"batch {k + 1}/{len(batches)} ({names}): {len(batch_runs) * len(group)} episodes")
-        return play(group, batch_runs, model, progress)
-
-    forks = "fork" in multiprocessing.get_all_start_methods()
-    if len(batches) < 2 or machine_cores() < 2 or not forks:
-        return [here(k) for k in range(len(batches))]
-    global _FORKED_JOBS
-    _FORKED_JOBS = batches  # a forked worker inherits them: SAC models and specs need no pickling
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
-    try:
-        futures = [pool.submit(_play_forked, k) for k in range(1, len(batches))]
-        first = here(0)
-        which = "batch 2/2" if len(batches) == 2 else f"batches 2-{len(batches)}"
-        forked = ", ".join(spec.name for group, _, _ in batches[1:] for spec in group)
-        progress.task(f"{which} ({forked}, in a second process)", len(futures), "batch")
-        rest = []
-        for future in futures:
-            rest.append(future.result())
-            progress.update()
-    except BaseException:  # Ctrl-C, a user's controller that broke: the worker's batches end now
-        for worker in list((getattr(pool, "_processes", None) or {}).values()):
-            worker.terminate()
-        pool.shutdown(cancel_futures=True)
-        raise
-    finally:
-        pool.shutdown()
-        _FORKED_JOBS = []
-    return [first, *rest]
-
-
-def evaluate(
-    specs: Sequence[ControllerSpec],
-    scenarios: Sequence[Scenario],
-    seeds: Sequence[int],
-    progress: bool | Progress = True,
-) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], EpisodeLog]]:
-    """Every (controller, scenario, seed) episode in as few batches as the controllers allow
-    (``controller_groups``; and one per group of scenarios whose shared env arguments differ, when
-    they do): the scorecard records, in the order controller, scenario, seed, and the logs (a path
-    set's: its first path's, the same path for every controller)."""
-    models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
-    runs = scenario_runs(scenarios, seeds)
-    played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
-    jobs = [(group, played, models.get(group[0].name)) for group, played in batch_jobs(specs, [r for _, _, r in runs])]
-    bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
-    with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
-        for (_, indices, _), logs_of in zip(jobs, play_jobs(jobs, runs, bar), strict=True):
-            for name, batch_logs in logs_of.items():
-                for i, log in zip(indices, batch_logs, strict=True):
-                    played[name][i] = log
-    records, logs = [], {}
-    for spec in specs:
-        by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}
-        for (k, _, run), log in zip(runs, played[spec.name], strict=True):
-            if log is not None:  # None: a scenario this controller does not play
-                by_scenario.setdefault((k, run.seed), []).append(log)
-        for (k, seed), episodes in by_scenario.items():
-            scenario = scenarios[k]
-            if scenario.path_set is not None:  # one row per path set; its first path's log kept, the
-                record = path_set_record([episode_record(log) for log in episodes])  # same for all
-                log = episodes[0]
-            else:
-                (log,) = episodes
-                record = episode_record(log)
-            logs[(spec.name, scenario.name, seed)] = log
-            records.append(record)
-    return records, logs

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from collections.abc import Callable
 from typing import Any, TextIO
 
 
@@ -23,6 +24,12 @@ class Progress:
         self._tqdm = importlib.util.find_spec("tqdm") is not None
         self._bar: Any = None
         self._done = 0
+        self._watch: Callable[[], None] | None = None
+
+    def watch(self, check: Callable[[], None] | None) -> None:
+        """``check()`` at every step of a stage from now on (None: no longer): it may raise, e.g.
+        ``play_jobs`` raising a second process's error while this one plays a batch."""
+        self._watch = check
 
     def task(self, label: str, total: int | None = None, unit: str = "step") -> None:
         """Start the stage ``label`` of ``total`` units (None: set later by ``set_total``)."""
@@ -47,6 +54,8 @@ class Progress:
         self.update(done - self._done)
 
     def update(self, n: int = 1) -> None:
+        if self._watch is not None:
+            self._watch()
         self._done += n
         if self._bar is not None and n:
             self._bar.update(n)

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from puma_env.files import atomic_write_text, file_path_problem, folder_path_problem
-from train.evaluation.episodes import evaluate
+from train.evaluation.batches import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec

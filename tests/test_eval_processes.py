@@ -1,0 +1,113 @@
+"""Which process plays which batch of a ``puma-eval`` run (``train.evaluation.batches.play_jobs``):
+the learned policies in a forked worker that loads them, the rest here; a worker's error and a
+Ctrl-C end both at once."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from train.evaluation import batches, episodes
+from train.evaluation.progress import Progress
+from train.evaluation.scenarios import SCENARIOS
+from train.evaluation.specs import ControllerSpec, UsageError
+
+
+class Labels:
+    """A progress display that keeps its stages' labels."""
+
+    def __init__(self):
+        self.labels = []
+
+    def task(self, label, total=None, unit="step"):
+        self.labels.append(label)
+
+    def update(self, n=1):
+        pass
+
+    def watch(self, check):
+        pass
+
+
+def test_a_second_process_plays_the_learned_policies_and_the_progress_names_them(monkeypatch):
+    def play(group, runs, model=None, progress=None):  # who played it, and with which model
+        return {group[0].name: [(os.getpid(), model)]}
+
+    loaded = []
+
+    def load_policies(specs):  # in the process that plays them
+        loaded.extend((os.getpid(), s.name) for s in specs if s.kind == "sac")
+        return {s.name: f"model of {s.name}" for s in specs if s.kind == "sac"}
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_policies", load_policies)
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    names = [("osc", "analytic"), ("mpc", "analytic"), ("sac_torque", "sac"), ("ppo_torque", "sac")]
+    jobs = [([ControllerSpec(name, kind)], [0, 1]) for name, kind in names]
+    runs = [(0, None, episodes.Run(SCENARIOS["circle"], seed)) for seed in (0, 1)]
+    progress = Labels()
+    played = batches.play_jobs(jobs, runs, progress)  # type: ignore[arg-type]
+    assert progress.labels == [
+        "batch 1/4 (osc): 2 episodes",
+        "batch 2/4 (mpc): 2 episodes",
+        "batches 3-4 (sac_torque, ppo_torque, in a second process)",
+    ]
+    here = os.getpid()
+    assert [logs[name] for logs, (name, _) in zip(played, names, strict=True)][:2] == [[(here, None)]] * 2
+    (sac_pid, sac_model), (ppo_pid, ppo_model) = played[2]["sac_torque"][0], played[3]["ppo_torque"][0]
+    assert sac_pid == ppo_pid != here and (sac_model, ppo_model) == ("model of sac_torque", "model of ppo_torque")
+    assert [name for pid, name in loaded if pid == here] == []  # this process loads no policy
+
+
+def test_with_learned_policies_only_the_first_plays_here(monkeypatch):
+    monkeypatch.setattr(batches, "play", lambda group, runs, model=None, progress=None: {group[0].name: os.getpid()})
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec(name, "sac")], [0]) for name in ("sac_torque", "ppo_torque", "sac_residual")]
+    progress = Labels()
+    played = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], progress)
+    second = "batches 2-3 (ppo_torque, sac_residual, in a second process)"
+    assert progress.labels == ["batch 1/3 (sac_torque): 1 episode", second]
+    assert played[0]["sac_torque"] == os.getpid() != played[1]["ppo_torque"] == played[2]["sac_residual"]
+
+
+def test_a_policy_the_second_process_cannot_load_ends_the_run_at_once(monkeypatch):
+    played = []
+
+    def play(group, runs, model=None, progress=None):  # this process's batch: long, step by step
+        progress.task(group[0].name, 1000)
+        for k in range(1000):
+            progress.set(k)
+            played.append(k)
+            time.sleep(0.01)
+        return {}
+
+    def load_sac(spec):
+        raise UsageError(f"{spec.name} (policy.zip): cannot load it")
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_sac", load_sac)
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("broken", "sac")], [0])]
+    with pytest.raises(UsageError, match=r"^broken \(policy.zip\): cannot load it$"):
+        batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+    assert 0 < len(played) < 1000  # raised while this process's batch played, not after it
+
+
+def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
+    def play(group, runs, model=None, progress=None):
+        if progress is not None:  # the first batch plays here: Ctrl-C while it does
+            raise KeyboardInterrupt
+        time.sleep(1.0)  # a learned policy's batch in the worker
+        (tmp_path / group[0].name).touch()
+        return {}
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})  # no model files here
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec(f"policy_{k}", "sac")], [0]) for k in range(4)]
+    with pytest.raises(KeyboardInterrupt):
+        batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+    assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed

@@ -1,0 +1,142 @@
+"""Every episode of a ``puma-eval`` run, in as few batches as its controllers allow, on two cores:
+``evaluate``.
+
+The batches are ``train.evaluation.episodes.batch_jobs``'; each plays with ``play``. With two
+cores or more a forked worker loads the learned policies and plays their batches while this process
+plays the analytic, MPC and user controllers' (``play_jobs``): torch is imported and the policies
+loaded in the worker only, so the run does not wait for them before its first step.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from typing import Any
+
+from puma_env.batch import machine_cores
+from train.evaluation.episodes import Run, batch_jobs, play, scenario_runs
+from train.evaluation.progress import Progress
+from train.evaluation.scenarios import Scenario
+from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
+from train.evaluation.specs import ControllerSpec, load_sac
+
+Job = tuple[list[ControllerSpec], list[int]]  # the controllers of one batch, the indices of its runs
+_FORKED: list[tuple[list[ControllerSpec], list[Run]]] = []  # the batches a forked worker plays
+_FORKED_MODELS: dict[str, Any] = {}  # the worker's loaded policies
+
+
+def load_policies(specs: Sequence[ControllerSpec]) -> dict[str, Any]:
+    """The loaded model of every learned policy of ``specs`` by name (``load_sac``), torch on one
+    thread (a small MLP per step: more threads only add overhead here); UsageError for one that
+    does not load."""
+    learned = [spec for spec in specs if spec.kind == "sac"]
+    if learned:
+        import torch
+
+        torch.set_num_threads(1)
+    return {spec.name: load_sac(spec) for spec in learned}
+
+
+def _load_forked() -> None:
+    _FORKED_MODELS.update(load_policies([group[0] for group, _ in _FORKED]))
+
+
+def _play_forked(k: int) -> dict[str, list[EpisodeLog]]:
+    group, runs = _FORKED[k]
+    return play(group, runs, _FORKED_MODELS.get(group[0].name))
+
+
+def _raise_failed(futures: Sequence[Future]) -> None:
+    """The error of the first of ``futures`` that failed, raised here."""
+    for future in futures:
+        if future.done() and (error := future.exception()) is not None:
+            raise error
+
+
+def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
+    """Every job's logs (``play``), in order. With two cores or more a forked worker loads the
+    learned policies and plays their batches while this process plays the others (the analytic,
+    MPC and user controllers; the first batch when all are learned), so the one's Python and torch
+    run while the other's physics does; the logs are the same. The worker's error (a policy that
+    does not load) is raised here at the next step, not after this process's batches."""
+    batches = [(group, [runs[i][2] for i in indices]) for group, indices in jobs]
+    local = [k for k, (group, _) in enumerate(batches) if group[0].kind != "sac"] or [0]
+    away = [k for k in range(len(batches)) if k not in local]  # the learned policies' batches, last
+
+    def here(k: int, models: Mapping[str, Any]) -> dict[str, list[EpisodeLog]]:
+        group, batch_runs = batches[k]
+        names = ", ".join(spec.name for spec in group)
+        n = len(batch_runs) * len(group)
+        progress.task(f"batch {k + 1}/{len(batches)} ({names}): {n} episode{'' if n == 1 else 's'}")
+        return play(group, batch_runs, models.get(group[0].name), progress)
+
+    forks = "fork" in multiprocessing.get_all_start_methods()
+    if not away or machine_cores() < 2 or not forks:
+        models = load_policies([group[0] for group, _ in batches])  # each error before any episode
+        return [here(k, models) for k in range(len(batches))]
+    global _FORKED
+    _FORKED = [batches[k] for k in away]  # a forked worker inherits them: specs need no pickling
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    try:
+        futures = [pool.submit(_load_forked), *(pool.submit(_play_forked, j) for j in range(len(away)))]
+        progress.watch(lambda: _raise_failed(futures))
+        models = load_policies([batches[k][0][0] for k in local])
+        logs = {k: here(k, models) for k in local}
+        progress.watch(None)
+        which = f"batch {away[0] + 1}/{len(batches)}" if len(away) == 1 else f"batches {away[0] + 1}-{away[-1] + 1}"
+        forked = ", ".join(spec.name for k in away for spec in batches[k][0])
+        progress.task(f"{which} ({forked}, in a second process)", len(away), "batch")
+        futures[0].result()
+        for k, future in zip(away, futures[1:], strict=True):
+            logs[k] = future.result()
+            progress.update()
+    except BaseException:  # Ctrl-C, a user's controller that broke: the worker's batches end now
+        for worker in list((getattr(pool, "_processes", None) or {}).values()):
+            worker.terminate()
+        pool.shutdown(cancel_futures=True)
+        raise
+    finally:
+        progress.watch(None)
+        pool.shutdown()
+        _FORKED = []
+    return [logs[k] for k in range(len(batches))]
+
+
+def evaluate(
+    specs: Sequence[ControllerSpec],
+    scenarios: Sequence[Scenario],
+    seeds: Sequence[int],
+    progress: bool | Progress = True,
+) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], EpisodeLog]]:
+    """Every (controller, scenario, seed) episode in as few batches as the controllers allow
+    (``controller_groups``; and one per group of scenarios whose shared env arguments differ, when
+    they do): the scorecard records, in the order controller, scenario, seed, and the logs (a path
+    set's: its first path's, the same path for every controller)."""
+    runs = scenario_runs(scenarios, seeds)
+    played: dict[str, list[EpisodeLog | None]] = {spec.name: [None] * len(runs) for spec in specs}
+    jobs = batch_jobs(specs, [r for _, _, r in runs])
+    bar = progress if isinstance(progress, Progress) else Progress(enabled=progress)
+    with contextlib.nullcontext() if isinstance(progress, Progress) else bar:
+        for (_, indices), logs_of in zip(jobs, play_jobs(jobs, runs, bar), strict=True):
+            for name, batch_logs in logs_of.items():
+                for i, log in zip(indices, batch_logs, strict=True):
+                    played[name][i] = log
+    records, logs = [], {}
+    for spec in specs:
+        by_scenario: dict[tuple[int, int], list[EpisodeLog]] = {}
+        for (k, _, run), log in zip(runs, played[spec.name], strict=True):
+            if log is not None:  # None: a scenario this controller does not play
+                by_scenario.setdefault((k, run.seed), []).append(log)
+        for (k, seed), episodes in by_scenario.items():
+            scenario = scenarios[k]
+            if scenario.path_set is not None:  # one row per path set; its first path's log kept, the
+                record = path_set_record([episode_record(log) for log in episodes])  # same for all
+                log = episodes[0]
+            else:
+                (log,) = episodes
+                record = episode_record(log)
+            logs[(spec.name, scenario.name, seed)] = log
+            records.append(record)
+    return records, logs
