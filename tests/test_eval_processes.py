@@ -111,3 +111,24 @@ def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
     assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed
+
+
+def test_each_process_plays_on_its_half_of_the_cores(monkeypatch):
+    from puma_env.batch import machine_cores
+
+    halves = batches.core_halves()
+    if halves is None:
+        pytest.skip("one core, or a platform without an affinity mask")
+    before = os.sched_getaffinity(0)
+
+    def play(group, runs, model=None, progress=None):  # the cores it played on, and its rollouts' threads
+        return {group[0].name: (os.sched_getaffinity(0), machine_cores())}
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    played = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    mine, theirs = halves
+    assert played == [{"osc": (mine, len(mine))}, {"sac_torque": (theirs, len(theirs))}]
+    assert mine.isdisjoint(theirs) and mine | theirs == before
+    assert os.sched_getaffinity(0) == before  # this process on all its cores again

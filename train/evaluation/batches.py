@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
-from collections.abc import Mapping, Sequence
+import os
+from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
 
@@ -39,7 +40,32 @@ def load_policies(specs: Sequence[ControllerSpec]) -> dict[str, Any]:
     return {spec.name: load_sac(spec) for spec in learned}
 
 
-def _load_forked() -> None:
+def core_halves() -> tuple[set[int], set[int]] | None:
+    """This process's cores (its affinity mask) cut in two halves, one per process of
+    ``play_jobs``; None where the platform sets no affinity or the mask has one core."""
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    cores = sorted(os.sched_getaffinity(0))
+    return None if len(cores) < 2 else (set(cores[: len(cores) // 2]), set(cores[len(cores) // 2 :]))
+
+
+@contextlib.contextmanager
+def on_cores(cores: set[int] | None) -> Iterator[None]:
+    """This process on ``cores`` alone (None: as it is), on its own mask again after."""
+    if cores is None:
+        yield
+        return
+    mask = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, cores)
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, mask)
+
+
+def _load_forked(cores: set[int] | None) -> None:
+    if cores is not None:  # the worker's half for good: the worker ends with the run
+        os.sched_setaffinity(0, cores)
     _FORKED_MODELS.update(load_policies([group[0] for group, _ in _FORKED]))
 
 
@@ -60,7 +86,10 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
     learned policies and plays their batches while this process plays the others (the analytic,
     MPC and user controllers; the first batch when all are learned), so the one's Python and torch
     run while the other's physics does; the logs are the same. The worker's error (a policy that
-    does not load) is raised here at the next step, not after this process's batches."""
+    does not load) is raised here at the next step, not after this process's batches. Each process
+    runs on its half of the cores (``core_halves``), its rollouts with as many threads: with the
+    machine's count each, the two processes' rollout threads would take turns on the cores and each
+    rollout wait for its slowest thread."""
     batches = [(group, [runs[i][2] for i in indices]) for group, indices in jobs]
     local = [k for k, (group, _) in enumerate(batches) if group[0].kind != "sac"] or [0]
     away = [k for k in range(len(batches)) if k not in local]  # the learned policies' batches, last
@@ -79,11 +108,14 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
     global _FORKED
     _FORKED = [batches[k] for k in away]  # a forked worker inherits them: specs need no pickling
     pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    halves = core_halves()
+    mine, theirs = (None, None) if halves is None else halves
     try:
-        futures = [pool.submit(_load_forked), *(pool.submit(_play_forked, j) for j in range(len(away)))]
+        futures = [pool.submit(_load_forked, theirs), *(pool.submit(_play_forked, j) for j in range(len(away)))]
         progress.watch(lambda: _raise_failed(futures))
-        models = load_policies([batches[k][0][0] for k in local])
-        logs = {k: here(k, models) for k in local}
+        with on_cores(mine):
+            models = load_policies([batches[k][0][0] for k in local])
+            logs = {k: here(k, models) for k in local}
         progress.watch(None)
         which = f"batch {away[0] + 1}/{len(batches)}" if len(away) == 1 else f"batches {away[0] + 1}-{away[-1] + 1}"
         forked = ", ".join(spec.name for k in away for spec in batches[k][0])

@@ -9,11 +9,12 @@ scorecard.json / .csv / .md and the lab's figures to a fresh folder
 
 This module is the command line only. The parts, by concern: ``train.evaluation.selection``
 (which controllers and scenarios a run plays), ``train.evaluation.specs`` (controllers by name,
-learned policies and their configs), ``train.evaluation.user_controllers``
-(``MODULE:ATTR``), ``train.evaluation.episodes`` (one batch per controller),
-``train.evaluation.figure_runs`` (the runs behind the seed's figures), ``train.evaluation.video``
-(``--video``), ``train.evaluation.scenarios`` and ``train.evaluation.scorecard`` (what is run, how it
-is scored), ``train.evaluation.progress`` (stderr).
+learned policies and their configs), ``train.evaluation.user_controllers`` (``MODULE:ATTR``),
+``train.evaluation.episodes`` (one batch per controller), ``train.evaluation.batches`` (every
+batch of a run, on two cores), ``train.evaluation.figure_runs`` (the runs behind the seed's
+figures), ``train.evaluation.video`` (``--video``), ``train.evaluation.scenarios`` and
+``train.evaluation.scorecard`` (what is run, how it is scored), ``train.evaluation.progress``
+(stderr).
 """
 
 from __future__ import annotations
