@@ -263,7 +263,7 @@ def test_python_cost_compares_revisions_in_alternating_processes(scratch_repo):
 
 def test_eval_revisions_times_puma_eval_at_each_revision_in_turn(scratch_repo):
     cmd = [sys.executable, "-m", "benchmarks.eval_revisions", "--revisions", "HEAD", "HEAD~0", "--rounds", "1"]
-    cmd += ["--args=--controllers osc --scenarios nominal"]
+    cmd += ["--args=--controllers osc --scenarios nominal --no-figures"]
     env = {**os.environ, "PYTHONPATH": str(scratch_repo)}
     out = subprocess.run(cmd, cwd=scratch_repo, env=env, capture_output=True, text=True, timeout=300, check=False)
     assert out.returncode == 0, out.stderr[-3000:]
