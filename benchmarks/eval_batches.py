@@ -2,12 +2,13 @@
 
     python -m benchmarks.eval_batches [--args="ARGS"]    (puma-eval's arguments; default: --no-figures)
 
-Prints per batch its controllers, its episodes, its policy's load (the first load includes torch's
-import) and its play [s], one batch after the other; then the two processes' shares as
-``train.evaluation.batches.play_jobs`` splits the batches on two cores (this process: the
-analytic, MPC and user controllers; the forked worker: the learned policies, loaded there). Each
-share is its work alone on an idle core: side by side, two processes on two cores each run slower
-than alone (``python -m benchmarks.cores``). Seed 0, as ``puma-eval``'s default.
+The batches are those ``puma-eval ARGS`` plays (its controllers, ``--sac`` models, scenarios,
+plant options and seeds, read as it reads them). Prints per batch its controllers, its episodes,
+its policy's load (the first load includes torch's import) and its play [s], one batch after the
+other; then the two processes' shares as ``train.evaluation.batches.play_jobs`` splits the batches
+on two cores (``process_split``: this process the analytic, MPC and user controllers, the forked
+worker the learned policies, loaded there). Each share is its work alone: side by side, two
+processes on two cores each run slower than alone (``python -m benchmarks.cores``).
 """
 
 from __future__ import annotations
@@ -27,19 +28,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--args", default="--no-figures", help="puma-eval's arguments as one string, after '=' (default: %(default)s)"
     )
     args = shlex.split(parser.parse_args(argv).args)
-    from train.evaluation.batches import load_policies
+    from train.evaluation.batches import load_policies, process_split
     from train.evaluation.episodes import play
+    from train.evaluation.specs import UsageError
 
+    try:
+        batches = run_batches(args)
+    except UsageError as error:
+        parser.error(f"--args: {error}")
+    here, _ = process_split([group for group, _ in batches])
     shares = {"here": 0.0, "worker": 0.0}
     print(f"{'episodes':>8} {'load [s]':>9} {'play [s]':>9}  batch of")
-    for group, runs in run_batches(args):
+    for k, (group, runs) in enumerate(batches):
         start = time.perf_counter()
         model = load_policies(group[:1]).get(group[0].name)
         loaded = time.perf_counter()
         play(group, runs, model)
         played = time.perf_counter()
-        learned = group[0].kind == "sac"
-        shares["worker" if learned else "here"] += played - start
+        shares["here" if k in here else "worker"] += played - start
         names = ", ".join(spec.name for spec in group)
         print(f"{len(runs) * len(group):>8} {loaded - start:>9.2f} {played - loaded:>9.2f}  {names}", flush=True)
     print(f"this process's batches: {shares['here']:.1f} s; the worker's (loads included): {shares['worker']:.1f} s")

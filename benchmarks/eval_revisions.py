@@ -19,7 +19,7 @@ import statistics
 import sys
 from collections.abc import Sequence
 
-from benchmarks.evaluation import run_seconds
+from benchmarks.evaluation import run_batches, run_seconds
 from benchmarks.revisions import comparison_problem, worktrees
 from train.help_format import command_parser
 
@@ -45,9 +45,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--args", default="--no-figures", help="puma-eval's arguments as one string, after '=' (default: %(default)s)"
     )
     parsed = parser.parse_args(argv)
+    args = shlex.split(parsed.args)
+    from train.evaluation.specs import UsageError
+
+    try:
+        run_batches(args)  # this checkout's reading of them, before any worktree
+    except UsageError as error:
+        parser.error(f"--args: {error}")
     if (problem := comparison_problem(parsed.revisions, parsed.rounds)) is not None:
         parser.error(problem)
-    args = shlex.split(parsed.args)
     print(f"puma-eval {' '.join(args)} (MUJOCO_GL={os.environ.get('MUJOCO_GL', 'egl')})")
     times = compare(parsed.revisions, parsed.rounds, args)
     first = parsed.revisions[0]

@@ -22,7 +22,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -55,20 +55,21 @@ def run_seconds(args: Sequence[str], environ: Mapping[str, str] | None = None) -
 
 def run_batches(args: Sequence[str]) -> list[tuple[list[Any], list[Any]]]:
     """The batches ``puma-eval ARGS`` plays, each as (its controllers' specs, its runs): the
-    controllers the run plays, each on the runs it plays (see the module doc)."""
-    from train.evaluation.cli import build_parser
+    controllers the run plays, each on the runs it plays (see the module doc), read from ARGS as
+    ``puma-eval`` reads them (``train.evaluation.cli.run_plan``): UsageError for arguments it
+    refuses or cannot parse."""
+    from train.evaluation.cli import build_parser, run_plan
     from train.evaluation.episodes import batch_jobs, scenario_runs
-    from train.evaluation.selection import default_run_controllers, names_of, select_controllers, select_scenarios
-    from train.evaluation.specs import discover_policies, sb3_available
+    from train.evaluation.specs import UsageError, discover_policies
+
+    def refuse(message: str) -> NoReturn:  # the parser's error as one line, not puma-eval's usage and exit
+        raise UsageError(message)
 
     shipped, _ = discover_policies()
-    parsed = build_parser(shipped).parse_args(list(args))  # puma-eval's own reading of its arguments
-    names = names_of(parsed.controllers)
-    specs = select_controllers(names, shipped, [], sb3_available())[0]
-    scenarios = select_scenarios(names_of(parsed.scenarios))
-    if names is None:  # as the command line does for the default controllers
-        specs = default_run_controllers(specs, scenarios)[0]
-    every_run = [run for _, _, run in scenario_runs(scenarios, [0])]
+    parser = build_parser(shipped)
+    parser.error = refuse  # type: ignore[method-assign]
+    specs, scenarios, seeds, _ = run_plan(parser.parse_args(list(args)), shipped)
+    every_run = [run for _, _, run in scenario_runs(scenarios, seeds)]
     return [(group, [every_run[i] for i in indices]) for group, indices in batch_jobs(specs, every_run)]
 
 

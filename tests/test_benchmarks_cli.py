@@ -210,3 +210,30 @@ def test_eval_batches_times_each_batch_of_the_run_and_each_processs_share(capsys
     episodes, load, play, *names = lines[1].split()
     assert (episodes, float(load), " ".join(names)) == ("2", 0.0, "osc, spline_pd") and float(play) > 0
     assert re.fullmatch(r"this process's batches: [0-9.]+ s; the worker's \(loads included\): 0\.0 s", lines[2])
+
+
+def test_the_batches_of_a_run_are_read_from_its_arguments_as_puma_eval_reads_them():
+    from benchmarks.evaluation import run_batches
+
+    ((group, runs),) = run_batches(["--controllers", "osc", "--trajectory", "square", "--seeds", "0", "1"])
+    assert [spec.name for spec in group] == ["osc"]
+    assert [(run.scenario.name, run.seed) for run in runs] == [("square", 0), ("square", 1)]
+    ((_, runs),) = run_batches(["--controllers", "osc", "--scenarios", "nominal", "--payload", "2"])
+    assert runs[0].scenario.env_kwargs["payload"] == 2.0
+
+
+@pytest.mark.parametrize("module", ["eval_batches", "eval_revisions"])
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [("--controllers nope", "--args: unknown controller(s) nope; valid: osc"),
+     ("--bogus", "--args: unrecognized arguments: --bogus"),
+     ("--seeds -1", "--args: --seeds must each be a whole number >= 0, got [-1]")],
+)  # fmt: skip
+def test_eval_benchmarks_refuse_puma_eval_arguments_it_refuses_in_one_line(module, args, message, capsys):
+    import importlib
+
+    main = importlib.import_module(f"benchmarks.{module}").main
+    with pytest.raises(SystemExit) as exit_info:
+        main([*(["--revisions", "HEAD", "HEAD"] if module == "eval_revisions" else []), f"--args={args}"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and f"python -m benchmarks.{module}: error: {message}" in err

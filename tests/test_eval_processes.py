@@ -132,3 +132,46 @@ def test_each_process_plays_on_its_half_of_the_cores(monkeypatch):
     assert played == [{"osc": (mine, len(mine))}, {"sac_torque": (theirs, len(theirs))}]
     assert mine.isdisjoint(theirs) and mine | theirs == before
     assert os.sched_getaffinity(0) == before  # this process on all its cores again
+
+
+def test_the_worker_leaves_ctrl_c_to_this_process(monkeypatch):
+    import signal
+
+    def play(group, runs, model=None, progress=None):  # the SIGINT handler of the process that plays
+        return {group[0].name: (os.getpid(), signal.getsignal(signal.SIGINT))}
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    here, there = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    assert here["osc"] == (os.getpid(), signal.default_int_handler)  # this process gets the KeyboardInterrupt
+    assert there["sac_torque"][0] != os.getpid() and there["sac_torque"][1] == signal.SIG_IGN
+
+
+def test_a_policy_of_two_batches_is_loaded_once(monkeypatch):
+    loaded = []
+    monkeypatch.setattr(batches, "load_sac", lambda spec: loaded.append(spec.name) or f"model of {spec.name}")
+    specs = [ControllerSpec("osc"), ControllerSpec("sac_torque", "sac"), ControllerSpec("sac_torque", "sac")]
+    assert batches.load_policies(specs) == {"sac_torque": "model of sac_torque"} and loaded == ["sac_torque"]
+
+
+def test_the_batches_split_between_the_processes():
+    analytic, learned = [ControllerSpec("osc"), ControllerSpec("mpc")], ControllerSpec("sac_torque", "sac")
+    assert batches.process_split([analytic[:1], analytic[1:], [learned], [learned]]) == ([0, 1], [2, 3])
+    assert batches.process_split([[learned], [learned]]) == ([0], [1])  # learned only: the first plays here
+    assert batches.process_split([analytic]) == ([0], [])
+
+
+def test_an_odd_core_is_this_processs_and_the_mask_comes_back_after_an_error(monkeypatch):
+    if batches.core_halves() is None:
+        pytest.skip("one core, or a platform without an affinity mask")
+    before = os.sched_getaffinity(0)
+    with monkeypatch.context() as patch:
+        patch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2})
+        assert batches.core_halves() == ({0, 1}, {2})  # the analytic batch, the most physics, gets two
+    mine = batches.core_halves()[0]
+    with pytest.raises(KeyboardInterrupt), batches.on_cores(mine):
+        assert os.sched_getaffinity(0) == mine
+        raise KeyboardInterrupt
+    assert os.sched_getaffinity(0) == before

@@ -1,7 +1,7 @@
 """Every episode of a ``puma-eval`` run, in as few batches as its controllers allow, on two cores:
 ``evaluate``.
 
-The batches are ``train.evaluation.episodes.batch_jobs``'; each plays with ``play``. With two
+The batches are those of ``train.evaluation.episodes.batch_jobs``, each played by ``play``. With two
 cores or more a forked worker loads the learned policies and plays their batches while this process
 plays the analytic, MPC and user controllers' (``play_jobs``): torch is imported and the policies
 loaded in the worker only, so the run does not wait for them before its first step.
@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
 from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from typing import Any
@@ -32,12 +33,12 @@ def load_policies(specs: Sequence[ControllerSpec]) -> dict[str, Any]:
     """The loaded model of every learned policy of ``specs`` by name (``load_sac``), torch on one
     thread (a small MLP per step: more threads only add overhead here); UsageError for one that
     does not load."""
-    learned = [spec for spec in specs if spec.kind == "sac"]
+    learned = {spec.name: spec for spec in specs if spec.kind == "sac"}  # a policy of two batches: loaded once
     if learned:
         import torch
 
         torch.set_num_threads(1)
-    return {spec.name: load_sac(spec) for spec in learned}
+    return {name: load_sac(spec) for name, spec in learned.items()}
 
 
 def core_halves() -> tuple[set[int], set[int]] | None:
@@ -46,7 +47,8 @@ def core_halves() -> tuple[set[int], set[int]] | None:
     if not hasattr(os, "sched_setaffinity"):
         return None
     cores = sorted(os.sched_getaffinity(0))
-    return None if len(cores) < 2 else (set(cores[: len(cores) // 2]), set(cores[len(cores) // 2 :]))
+    mine = (len(cores) + 1) // 2  # an odd one here: the analytic batch is the most physics
+    return None if len(cores) < 2 else (set(cores[:mine]), set(cores[mine:]))
 
 
 @contextlib.contextmanager
@@ -61,6 +63,18 @@ def on_cores(cores: set[int] | None) -> Iterator[None]:
         yield
     finally:
         os.sched_setaffinity(0, mask)
+
+
+def _ignore_interrupts() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def worker_pool() -> ProcessPoolExecutor:
+    """One forked worker process that ignores Ctrl-C: the caller gets the KeyboardInterrupt and
+    ends the worker (a worker of its own would print a traceback of its wait for work)."""
+    return ProcessPoolExecutor(
+        max_workers=1, mp_context=multiprocessing.get_context("fork"), initializer=_ignore_interrupts
+    )
 
 
 def _load_forked(cores: set[int] | None) -> None:
@@ -81,6 +95,14 @@ def _raise_failed(futures: Sequence[Future]) -> None:
             raise error
 
 
+def process_split(groups: Sequence[Sequence[ControllerSpec]]) -> tuple[list[int], list[int]]:
+    """The indices of the batches (each given by its controllers, ``batch_jobs``' order) that this
+    process plays and those the worker plays, in ``play_jobs`` with two cores: the learned policies'
+    go to the worker (they come last), the others stay here; with only learned ones, the first stays."""
+    here = [k for k, group in enumerate(groups) if group[0].kind != "sac"] or [0]
+    return here, [k for k in range(len(groups)) if k not in here]
+
+
 def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
     """Every job's logs (``play``), in order. With two cores or more a forked worker loads the
     learned policies and plays their batches while this process plays the others (the analytic,
@@ -91,8 +113,7 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
     machine's count each, the two processes' rollout threads would take turns on the cores and each
     rollout wait for its slowest thread."""
     batches = [(group, [runs[i][2] for i in indices]) for group, indices in jobs]
-    local = [k for k, (group, _) in enumerate(batches) if group[0].kind != "sac"] or [0]
-    away = [k for k in range(len(batches)) if k not in local]  # the learned policies' batches, last
+    local, away = process_split([group for group, _ in batches])
 
     def here(k: int, models: Mapping[str, Any]) -> dict[str, list[EpisodeLog]]:
         group, batch_runs = batches[k]
@@ -107,14 +128,14 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         return [here(k, models) for k in range(len(batches))]
     global _FORKED
     _FORKED = [batches[k] for k in away]  # a forked worker inherits them: specs need no pickling
-    pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork"))
+    pool = worker_pool()
     halves = core_halves()
     mine, theirs = (None, None) if halves is None else halves
     try:
         futures = [pool.submit(_load_forked, theirs), *(pool.submit(_play_forked, j) for j in range(len(away)))]
         progress.watch(lambda: _raise_failed(futures))
         with on_cores(mine):
-            models = load_policies([batches[k][0][0] for k in local])
+            models = load_policies([spec for k in local for spec in batches[k][0]])
             logs = {k: here(k, models) for k in local}
         progress.watch(None)
         which = f"batch {away[0] + 1}/{len(batches)}" if len(away) == 1 else f"batches {away[0] + 1}-{away[-1] + 1}"

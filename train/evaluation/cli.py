@@ -36,7 +36,7 @@ from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.figure_runs import draw_figures
 from train.evaluation.progress import Progress
 from train.evaluation.run_folder import given_path, output_folder, video_target
-from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIOS
+from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIOS, Scenario
 from train.evaluation.scorecard import to_json, write_scorecard
 from train.evaluation.selection import default_run_controllers, names_of, select_controllers, select_scenarios
 from train.evaluation.specs import (
@@ -189,6 +189,31 @@ def draws_lab_figures(args: argparse.Namespace) -> bool:
     return args.figures or not restricted
 
 
+def run_plan(
+    args: argparse.Namespace, shipped: Sequence[ControllerSpec]
+) -> tuple[list[ControllerSpec], list[Scenario], Sequence[int], list[str]]:
+    """What ``puma-eval ARGS`` plays: its controllers, scenarios (on the plant options given) and
+    seeds, and the notes on what it leaves out; UsageError for arguments it cannot play."""
+    extra = [sac_spec(model_archive(p)) for p in args.sac]
+    specs, notes = select_controllers(names_of(args.controllers), shipped, extra, sb3_available())
+    plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
+    named = [] if args.trajectory and args.scenarios is None else select_scenarios(names_of(args.scenarios))
+    scenarios = compose(named, args.trajectory, plant)
+    if args.controllers is None:
+        specs, left_out = default_run_controllers(specs, scenarios)
+        notes += left_out
+    seeds: Sequence[int]
+    if args.n_seeds is not None:
+        if args.n_seeds < 1:
+            raise UsageError(f"--n-seeds must be {whole_rule(1)}, got {args.n_seeds}")
+        seeds = range(args.n_seeds)  # not a list: sized before it runs, however large
+    else:
+        seeds = list(dict.fromkeys(args.seeds or [0]))
+        if any(s < 0 for s in seeds):
+            raise UsageError(f"--seeds must each be {whole_rule(0)}, got {seeds}")
+    return specs, scenarios, seeds, notes
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; 0 when done, 2 on a bad command line (one line on stderr)."""
     try:
@@ -203,23 +228,7 @@ def _main(argv: Sequence[str] | None) -> int:
     args = build_parser(shipped).parse_args(argv)
     say: Callable[[str], None] = (lambda m: print(m, file=sys.stderr)) if args.json else print
     try:
-        extra = [sac_spec(model_archive(p)) for p in args.sac]
-        specs, notes = select_controllers(names_of(args.controllers), shipped, extra, sb3_available())
-        plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
-        named = [] if args.trajectory and args.scenarios is None else select_scenarios(names_of(args.scenarios))
-        scenarios = compose(named, args.trajectory, plant)
-        if args.controllers is None:
-            specs, left_out = default_run_controllers(specs, scenarios)
-            notes += left_out
-        seeds: Sequence[int]
-        if args.n_seeds is not None:
-            if args.n_seeds < 1:
-                raise UsageError(f"--n-seeds must be {whole_rule(1)}, got {args.n_seeds}")
-            seeds = range(args.n_seeds)  # not a list: sized before it runs, however large
-        else:
-            seeds = list(dict.fromkeys(args.seeds or [0]))
-            if any(s < 0 for s in seeds):
-                raise UsageError(f"--seeds must each be {whole_rule(0)}, got {seeds}")
+        specs, scenarios, seeds, notes = run_plan(args, shipped)
         out_arg, video = given_path("--out", args.out, "folder"), given_path("--video", args.video, "file")
         if video is not None:
             check_video_path(video)

@@ -12,7 +12,6 @@ import contextlib
 import math
 import multiprocessing
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,7 @@ import numpy as np
 from controllers import make_controller
 from puma_env.batch import machine_cores
 from puma_env.model import load_model
+from train.evaluation.batches import worker_pool
 from train.evaluation.episodes import Run, run_batch
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario, get_scenario
@@ -107,7 +107,7 @@ def beside(fn: Callable[..., Any], *args: Any) -> Iterator[Callable[[], Any]]:
     if machine_cores() < 2 or "fork" not in multiprocessing.get_all_start_methods():
         yield lambda: fn(*args)
         return
-    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("fork")) as pool:
+    with worker_pool() as pool:
         future = pool.submit(fn, *args)
         yield future.result
 

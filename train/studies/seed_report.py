@@ -233,11 +233,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         seeds = {folder: seed_specs(folder) for folder in args.policies}
     except ValueError as error:
         parser.error(str(error))
-    import torch
-
-    # As puma-eval: one small MLP per step, and the worker evaluate() forks for the policies' batches
-    # must not inherit a torch thread pool (a forked OpenMP pool can hang the worker's first step).
-    torch.set_num_threads(1)
     scenarios = get_scenarios(SCENARIOS)
     texts, all_records = [], []
     for folder, specs in seeds.items():

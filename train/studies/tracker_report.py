@@ -67,9 +67,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         seeds = {folder.name: seed_specs(folder) for folder in args.policies}
     except ValueError as error:
         parser.error(str(error))
-    import torch
-
-    torch.set_num_threads(1)  # as puma-eval: see train.studies.seed_report
     specs = [ControllerSpec(name) for name in BASELINES] + [spec for group in seeds.values() for spec in group]
     records, _ = evaluate(specs, get_scenarios(SCENARIOS), [0], progress=False)
     text = report(records, {policy: [spec.name for spec in group] for policy, group in seeds.items()})
