@@ -36,9 +36,11 @@ DEFAULT_JSON = Path(__file__).resolve().parent / "results.json"
 SECTIONS: tuple[str, ...] = ("ceiling", "env_step", "closed_loop", "vector", "training", "memory", "eval")
 
 
-def run(cfg: BenchConfig, mode: str, log: Any = sys.stderr, only: tuple[str, ...] = SECTIONS) -> dict[str, Any]:
+def run(cfg: BenchConfig, mode: str, log: Any = None, only: tuple[str, ...] = SECTIONS) -> dict[str, Any]:
     """The benchmarks of ``only`` in one process (the memory one and puma-eval's in children), in a
-    fixed order."""
+    fixed order; each section's start and end are logged to ``log`` (None: ``sys.stderr`` as it is
+    at the call)."""
+    log = sys.stderr if log is None else log
     from benchmarks.closed_loop import closed_loop
     from benchmarks.evaluation import evaluation
     from benchmarks.memory import memory

@@ -237,3 +237,18 @@ def test_eval_benchmarks_refuse_puma_eval_arguments_it_refuses_in_one_line(modul
         main([*(["--revisions", "HEAD", "HEAD"] if module == "eval_revisions" else []), f"--args={args}"])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and f"python -m benchmarks.{module}: error: {message}" in err
+
+
+def test_the_benchmarks_log_to_the_stderr_of_the_call(monkeypatch):
+    import io
+    import sys
+
+    import benchmarks.physics
+    from benchmarks.__main__ import run
+    from benchmarks.config import QUICK
+
+    monkeypatch.setattr(benchmarks.physics, "ceiling", lambda cfg: {})
+    stream = io.StringIO()
+    monkeypatch.setattr(sys, "stderr", stream)  # as pytest's capture does, after the module's import
+    run(QUICK, "quick", only=("ceiling",))
+    assert stream.getvalue().startswith("[benchmarks] ceiling ...\n[benchmarks] ceiling done in ")
