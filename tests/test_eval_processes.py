@@ -175,3 +175,53 @@ def test_an_odd_core_is_this_processs_and_the_mask_comes_back_after_an_error(mon
         assert os.sched_getaffinity(0) == mine
         raise KeyboardInterrupt
     assert os.sched_getaffinity(0) == before
+
+
+def test_a_worker_killed_midway_is_one_error_naming_it(monkeypatch):
+    import signal
+
+    def play(group, runs, model=None, progress=None):
+        if group[0].kind == "sac":  # in the worker: as the system's out-of-memory killer would
+            os.kill(os.getpid(), signal.SIGKILL)
+        progress.task(group[0].name, 300)
+        for k in range(300):
+            progress.set(k)
+            time.sleep(0.01)
+        return {}
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    with pytest.raises(batches.WorkerLost, match=r"^the second process, which plays the learned policies' batches"):
+        batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+
+
+def test_puma_eval_reports_a_lost_worker_in_one_line_and_exits_1(tmp_path, capsys, monkeypatch):
+    from train.evaluation import cli
+
+    def evaluate(*args, **kwargs):
+        raise batches.lost("plays the learned policies' batches")
+
+    monkeypatch.setattr(cli, "evaluate", evaluate)
+    out = tmp_path / "out"
+    code = cli.main(["--controllers", "osc", "--scenarios", "nominal", "--no-figures", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 1 and not out.exists()
+    assert err.endswith("puma-eval: error: the second process, which plays the learned policies' batches, ended "
+                        "abruptly (killed, e.g. for lack of memory, or crashed)\n")  # fmt: skip
+
+
+def _killed() -> None:
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_the_kp_sweeps_worker_killed_is_one_error_naming_it(monkeypatch):
+    from train.evaluation import figure_runs
+
+    monkeypatch.setattr(figure_runs, "machine_cores", lambda: 2)
+    with figure_runs.beside("runs C3's kp sweep", _killed) as result, pytest.raises(batches.WorkerLost) as error:
+        result()
+    assert str(error.value).startswith("the second process, which runs C3's kp sweep, ended abruptly")

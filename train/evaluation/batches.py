@@ -15,6 +15,7 @@ import os
 import signal
 from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from puma_env.batch import machine_cores
@@ -27,6 +28,16 @@ from train.evaluation.specs import ControllerSpec, load_sac
 Job = tuple[list[ControllerSpec], list[int]]  # the controllers of one batch, the indices of its runs
 _FORKED: list[tuple[list[ControllerSpec], list[Run]]] = []  # the batches a forked worker plays
 _FORKED_MODELS: dict[str, Any] = {}  # the worker's loaded policies
+
+
+class WorkerLost(RuntimeError):
+    """The forked worker ended without its results: killed (by the system for lack of memory, or by
+    a signal) or crashed."""
+
+
+def lost(what: str) -> WorkerLost:
+    """The error for a worker that was doing ``what`` and ended abruptly."""
+    return WorkerLost(f"the second process, which {what}, ended abruptly (killed, e.g. for lack of memory, or crashed)")
 
 
 def load_policies(specs: Sequence[ControllerSpec]) -> dict[str, Any]:
@@ -103,6 +114,12 @@ def process_split(groups: Sequence[Sequence[ControllerSpec]]) -> tuple[list[int]
     return here, [k for k in range(len(groups)) if k not in here]
 
 
+def _stop(pool: ProcessPoolExecutor) -> None:
+    for worker in list((getattr(pool, "_processes", None) or {}).values()):
+        worker.terminate()
+    pool.shutdown(cancel_futures=True)
+
+
 def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
     """Every job's logs (``play``), in order. With two cores or more a forked worker loads the
     learned policies and plays their batches while this process plays the others (the analytic,
@@ -145,10 +162,11 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         for k, future in zip(away, futures[1:], strict=True):
             logs[k] = future.result()
             progress.update()
+    except BrokenProcessPool:
+        _stop(pool)
+        raise lost("plays the learned policies' batches") from None
     except BaseException:  # Ctrl-C, a user's controller that broke: the worker's batches end now
-        for worker in list((getattr(pool, "_processes", None) or {}).values()):
-            worker.terminate()
-        pool.shutdown(cancel_futures=True)
+        _stop(pool)
         raise
     finally:
         progress.watch(None)

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from puma_env.validation import whole_rule
 from train.evaluation import run_size
-from train.evaluation.batches import evaluate, load_policies
+from train.evaluation.batches import WorkerLost, evaluate, load_policies
 from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.figure_runs import draw_figures
 from train.evaluation.progress import Progress
@@ -215,7 +215,8 @@ def run_plan(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; 0 when done, 2 on a bad command line (one line on stderr)."""
+    """Run the CLI; 0 when done, 2 on a bad command line or a write that fails, 1 when a second
+    process is lost (one line on stderr each), 130 when interrupted."""
     try:
         return _main(argv)
     except BrokenPipeError:  # the reader went away (`puma-eval | head`): the files are written
@@ -272,6 +273,10 @@ def _main(argv: Sequence[str] | None) -> int:
         folder.remove_if_empty()
         print(f"puma-eval: error: {folder.describe(error)}", file=sys.stderr)
         return 2
+    except WorkerLost as error:  # not the command line's fault: exit 1
+        folder.remove_if_empty()
+        print(f"puma-eval: error: {error}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         folder.remove_if_empty()
         kept = f"wrote {', '.join(p.name for p in written)} to {out} before" if written else "nothing written"

@@ -12,6 +12,7 @@ import contextlib
 import math
 import multiprocessing
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -22,7 +23,7 @@ import numpy as np
 from controllers import make_controller
 from puma_env.batch import machine_cores
 from puma_env.model import load_model
-from train.evaluation.batches import worker_pool
+from train.evaluation.batches import lost, worker_pool
 from train.evaluation.episodes import Run, run_batch
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario, get_scenario
@@ -101,15 +102,23 @@ def run_kp_sweep(
 
 
 @contextlib.contextmanager
-def beside(fn: Callable[..., Any], *args: Any) -> Iterator[Callable[[], Any]]:
+def beside(what: str, fn: Callable[..., Any], *args: Any) -> Iterator[Callable[[], Any]]:
     """``fn(*args)`` in a forked worker process while the caller goes on (with two cores or more;
-    else it runs when its result is asked for); yields the function that returns the result."""
+    else it runs when its result is asked for); yields the function that returns the result, which
+    raises ``WorkerLost`` (naming ``what`` the worker does) when the worker ends abruptly."""
     if machine_cores() < 2 or "fork" not in multiprocessing.get_all_start_methods():
         yield lambda: fn(*args)
         return
     with worker_pool() as pool:
         future = pool.submit(fn, *args)
-        yield future.result
+
+        def result() -> Any:
+            try:
+                return future.result()
+            except BrokenProcessPool:
+                raise lost(what) from None
+
+        yield result
 
 
 def draw_kp_sweep(out: Path, seed: int) -> Path:
@@ -138,7 +147,8 @@ def draw_figures(
     progress = Progress(enabled=False) if progress is None else progress
     progress.task("figures", (len(LAB_FIGURES) if lab else 0) + 1, unit="figure")
     paths = []
-    with beside(draw_kp_sweep, out, seed) if lab else contextlib.nullcontext(lambda: None) as kp_sweep:
+    sweep = beside("runs C3's kp sweep", draw_kp_sweep, out, seed) if lab else contextlib.nullcontext(lambda: None)
+    with sweep as kp_sweep:
         if lab:
             paths.append(figures.b1_joint_angles(out / "b1_joint_angles.png"))
             progress.update()
