@@ -225,3 +225,17 @@ def test_the_kp_sweeps_worker_killed_is_one_error_naming_it(monkeypatch):
     with figure_runs.beside("runs C3's kp sweep", _killed) as result, pytest.raises(batches.WorkerLost) as error:
         result()
     assert str(error.value).startswith("the second process, which runs C3's kp sweep, ended abruptly")
+
+
+def test_a_run_the_system_will_not_pin_goes_on_unpinned(monkeypatch):
+    def refused(pid, cores):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setaffinity", refused)  # in the worker too: it is forked after this
+    monkeypatch.setattr(batches, "play", lambda group, runs, model=None, progress=None: {group[0].name: os.getpid()})
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})
+    monkeypatch.setattr(batches, "machine_cores", lambda: 2)
+    monkeypatch.setattr(batches, "core_halves", lambda: ({0}, {1}))
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    here, there = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    assert here["osc"] == os.getpid() != there["sac_torque"]

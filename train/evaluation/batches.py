@@ -62,18 +62,29 @@ def core_halves() -> tuple[set[int], set[int]] | None:
     return None if len(cores) < 2 else (set(cores[:mine]), set(cores[mine:]))
 
 
+def pin(cores: set[int]) -> bool:
+    """This process on ``cores`` alone; False (and as it was) where the system refuses it (e.g. a
+    container's cpuset that changed under the run): the run then goes on unpinned, only slower."""
+    try:
+        os.sched_setaffinity(0, cores)
+    except OSError:
+        return False
+    return True
+
+
 @contextlib.contextmanager
 def on_cores(cores: set[int] | None) -> Iterator[None]:
-    """This process on ``cores`` alone (None: as it is), on its own mask again after."""
+    """This process on ``cores`` alone (None: as it is), on its own mask again after (``pin``)."""
     if cores is None:
         yield
         return
     mask = os.sched_getaffinity(0)
-    os.sched_setaffinity(0, cores)
+    pinned = pin(cores)
     try:
         yield
     finally:
-        os.sched_setaffinity(0, mask)
+        if pinned:
+            pin(mask)
 
 
 def _ignore_interrupts() -> None:
@@ -90,7 +101,7 @@ def worker_pool() -> ProcessPoolExecutor:
 
 def _load_forked(cores: set[int] | None) -> None:
     if cores is not None:  # the worker's half for good: the worker ends with the run
-        os.sched_setaffinity(0, cores)
+        pin(cores)
     _FORKED_MODELS.update(load_policies([group[0] for group, _ in _FORKED]))
 
 
