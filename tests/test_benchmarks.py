@@ -7,7 +7,6 @@ import io
 import json
 import math
 import os
-import re
 import shutil
 import statistics
 import subprocess
@@ -261,17 +260,41 @@ def test_python_cost_compares_revisions_in_alternating_processes(scratch_repo):
     assert worktrees.count("\n") == 1, worktrees  # the repository alone: both removed again
 
 
-def test_eval_revisions_times_puma_eval_at_each_revision_in_turn(scratch_repo):
-    cmd = [sys.executable, "-m", "benchmarks.eval_revisions", "--revisions", "HEAD", "HEAD~0", "--rounds", "1"]
-    cmd += ["--args=--controllers osc --scenarios nominal --no-figures"]
-    env = {**os.environ, "PYTHONPATH": str(scratch_repo)}
-    out = subprocess.run(cmd, cwd=scratch_repo, env=env, capture_output=True, text=True, timeout=300, check=False)
-    assert out.returncode == 0, out.stderr[-3000:]
-    rounds = re.findall(r"^round 1/1 +(\S+) +([0-9.]+) s$", out.stdout, re.MULTILINE)
-    assert [rev for rev, _ in rounds] == ["HEAD", "HEAD~0"] and all(float(s) > 0 for _, s in rounds)
-    assert re.search(r"^HEAD~0 / HEAD: median [0-9.]+ \([0-9.]+-[0-9.]+\)$", out.stdout, re.MULTILINE)
-    worktrees = subprocess.run(["git", "worktree", "list"], cwd=scratch_repo, capture_output=True, text=True).stdout
-    assert worktrees.count("\n") == 1, worktrees  # both removed again
+def test_eval_revisions_times_puma_eval_at_each_revision_in_turn(tmp_path, monkeypatch, capsys):
+    # The worktrees are benchmarks.revisions' (python_cost's test runs them on a scratch repository);
+    # here: which code each run gets, in which order, and what is printed of the times.
+    import contextlib
+
+    from benchmarks import eval_revisions
+
+    trees = [tmp_path / "rev0", tmp_path / "rev1"]
+
+    @contextlib.contextmanager
+    def worktrees(revisions, prefix):
+        assert list(revisions) == ["OLD", "NEW"]
+        yield tmp_path, trees
+
+    seconds = iter([10.0, 8.0, 12.0, 9.0, 11.0, 8.8])
+    calls = []
+
+    def run_seconds(args, environ=None):
+        calls.append((list(args), environ))
+        return next(seconds)
+
+    monkeypatch.setattr(eval_revisions, "worktrees", worktrees)
+    monkeypatch.setattr(eval_revisions, "run_seconds", run_seconds)
+    monkeypatch.setattr(eval_revisions, "comparison_problem", lambda revisions, rounds: None)
+    args = ["--controllers", "osc", "--scenarios", "nominal", "--no-figures"]
+    assert eval_revisions.main(["--revisions", "OLD", "NEW", "--rounds", "3", f"--args={' '.join(args)}"]) == 0
+    assert calls == [(args, {"PYTHONPATH": str(tree)}) for _ in range(3) for tree in trees]  # alternating
+    out = capsys.readouterr().out.splitlines()
+    rounds = [" ".join(line.split()) for line in out[1:4]]
+    assert rounds == ["round 1/3 OLD 10.0 s", "round 1/3 NEW 8.0 s", "round 2/3 OLD 12.0 s"]
+    assert out[-3:] == [
+        "         OLD: median   11.0 s  (10.0, 12.0, 11.0)",
+        "         NEW: median    8.8 s  (8.0, 9.0, 8.8)",
+        "NEW / OLD: median 0.800 (0.750-0.800)",
+    ]
 
 
 @pytest.mark.parametrize(
