@@ -163,7 +163,7 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         futures = [pool.submit(_load_forked, theirs), *(pool.submit(_play_forked, j) for j in range(len(away)))]
         progress.watch(lambda: _raise_failed(futures))
         with on_cores(mine):
-            models = load_policies([spec for k in local for spec in batches[k][0]])
+            models = load_policies([group[0] for group, _ in (batches[k] for k in local)])
             logs = {k: here(k, models) for k in local}
         progress.watch(None)
         which = f"batch {away[0] + 1}/{len(batches)}" if len(away) == 1 else f"batches {away[0] + 1}-{away[-1] + 1}"
