@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+import shlex
 from pathlib import Path
 
 import gymnasium as gym
@@ -13,13 +15,14 @@ import yaml
 import puma_env
 from controllers import make_controller
 from puma_env.identification.fit import MOVING_SPEED, identify, move_rows
-from puma_env.identification.log import read_step_log
+from puma_env.identification.log import COLUMNS, LogError, read_step_log
 from puma_env.model import load_model
 from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, MotorInertia
 from puma_env.robot_model import load_robot_model
 from train.identify import main
 
-LOG = Path(__file__).resolve().parents[1] / "benchmarks" / "pumasim" / "pumasim_step_log.tsv"
+ROOT = Path(__file__).resolve().parents[1]
+LOG = ROOT / "benchmarks" / "pumasim" / "pumasim_step_log.tsv"
 ROWS = slice(4400, 5000)  # the step (row 4551) and the 0.8 s after it: enough to identify, quick to read
 
 
@@ -88,6 +91,30 @@ def test_the_cli_prints_the_fit_and_writes_a_model_that_loads(model_file, short_
     env.close()
 
 
+def test_the_cli_prints_on_the_shipped_log_what_the_docs_show(tmp_path, monkeypatch, capsys):
+    """docs/results/identified/identify.txt is what docs/examples/regenerate.sh's puma-identify line
+    printed: that line's command, from the repository's root, prints it again (but for the file it
+    wrote): the geometry, the law's kp then kv, the placement and its residuals, the joints' ± (their
+    correlation-robust standard errors), the fitted then the held-back replay and the joints without
+    an extra inertia."""
+    (line,) = [
+        line for line in (ROOT / "docs/examples/regenerate.sh").read_text().splitlines() if "puma-identify" in line
+    ]
+    command, printed = line.split(" > ")
+    argv = shlex.split(command)[1:]
+    written, argv[argv.index("--out") + 1] = argv[argv.index("--out") + 1], str(tmp_path / "model.yaml")
+    monkeypatch.chdir(ROOT)
+    assert main(argv) == 0
+    expected = (ROOT / printed).read_text().replace(f"\nwrote {written}\n", f"\nwrote {tmp_path / 'model.yaml'}\n")
+    assert capsys.readouterr().out.splitlines() == expected.splitlines()
+
+
+@pytest.mark.parametrize(("fit", "replay"), [(0.25, float("inf")), (0.0, 0.8), (0.25, 0.25)])
+def test_identify_needs_a_finite_replay_window_beyond_a_positive_fit_window(fit, replay, short_log):
+    with pytest.raises(LogError, match=re.escape(f"need finite 0 < fit duration < replay duration, got {fit:g} s")):
+        identify(read_step_log(short_log), fit, replay)
+
+
 def test_observer_osc_on_the_identified_file_tracks_the_course_simulator(model_file):
     env = gym.make(puma_env.ENV_ID, plant="pumasim", trajectory="circle")
     _, info = env.reset(seed=0)
@@ -111,22 +138,48 @@ def _bad_log(tmp_path: Path, short_log: Path, edit) -> Path:
     return path
 
 
-def _drop_columns(rows):
-    rows[3] = rows[3][:12]
+def _drop_columns(count):
+    def edit(rows):
+        rows[3] = rows[3][:count]
+
+    return edit
 
 
-def _nan(rows):
-    rows[7][5] = "nan"
+def _cell(text):
+    def edit(rows):
+        rows[7][5] = text
+
+    return edit
 
 
-def _time_back(rows):
-    rows[20][0] = rows[10][0]
+def _time_from_row(row):
+    def edit(rows):
+        rows[20][0] = rows[row][0]
+
+    return edit
 
 
-def _at_rest(rows):
-    first = list(rows[0][7:10])
+def _five_rows(rows):
+    del rows[5:]
+
+
+def _tool_turned_back(rows):
+    """The tip columns of a tool pointing back through the wrist: the fit's l3 is -0.16 m, a2 and d4
+    are the PUMA's."""
     for row in rows:
-        row[7:10] = first
+        x, y, q123 = float(row[13]), float(row[14]), sum(float(v) for v in row[1:4])
+        row[13:15] = [f"{x - 0.32 * np.sin(q123):.6f}", f"{y - 0.32 * np.cos(q123):.6f}"]
+
+
+def _frozen(columns: slice):
+    """Every row's ``columns`` those of the first row: q_d (7-9) that never changes, q (1-3) that never moves."""
+
+    def edit(rows):
+        first = rows[0][columns]
+        for row in rows:
+            row[columns] = first
+
+    return edit
 
 
 def _joint_3_still(rows):
@@ -154,10 +207,22 @@ def _huge_torque(rows):
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (_drop_columns, "row 4 has 12 columns, the format needs at least 19"),
-        (_nan, "row 8, column 5 (dq2) is 'nan', not a finite number"),
-        (_time_back, "time must increase from row to row, but row 21"),
-        (_at_rest, "too little excitation: the set point q_d never changes"),
+        (_drop_columns(12), "row 4 has 12 columns, the format needs at least 19"),
+        (
+            _drop_columns(18),
+            f"row 4 has 18 columns, the format needs at least 19 ({', '.join(COLUMNS)}); missing from 'dalpha' on",
+        ),
+        (_cell("nan"), "row 8, column 5 (dq2) is 'nan', not a finite number"),
+        (_cell("inf"), "row 8, column 5 (dq2) is 'inf', not a finite number"),
+        (_time_from_row(10), "time must increase from row to row, but row 21"),
+        (_time_from_row(19), "time must increase from row to row, but row 21 has t = 496.644379 after t = 496.644379"),
+        (_five_rows, "bad.tsv: 5 rows; a log needs at least 10"),
+        (_frozen(slice(1, 4)), "too little excitation: the tip columns cannot tell the link lengths apart"),
+        (
+            _tool_turned_back,
+            "the tip columns give no PUMA geometry (a2, d4 > 0, l3 >= 0): fitted PumaGeometry(a2=0.43178",
+        ),
+        (_frozen(slice(7, 10)), "too little excitation: the set point q_d never changes"),
         (_joint_3_still, "joint 3 moves too little: 0.17 rad, 0 moving rows; needs 0.01 rad, 20 rows"),
         (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
         (_saturated, "too little excitation: joint 1's torque is below its limit"),
@@ -231,13 +296,54 @@ def test_the_log_is_never_overwritten_and_a_failed_write_leaves_no_file(short_lo
             "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {placement: rotor}\n",
             "joints.placement must be one of ['armature', 'link']",
         ),
+        (
+            "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {viscous: [-20, 0, 0]}\n",
+            "joints.viscous must be a list of 3 finite numbers >= 0, got [-20, 0, 0]",
+        ),
+        ("geometry: {a2: 0.43, a3: true, d4: 0.43, l3: 0.16}\njoints: {}\n", "geometry.a3 must be a finite number [m]"),
+        (
+            "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: -0.16}\njoints: {}\n",
+            "geometry needs a2 > 0, d4 > 0, l3 >= 0 [m], got {'a2': 0.43, 'a3': 0, 'd4': 0.43, 'l3': -0.16}",
+        ),
+        (
+            "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {viscuous: [1, 2, 3]}\n",
+            "joints must be a mapping with keys among motor_inertia, placement, viscous, coulomb, extra_inertia",
+        ),
     ],
 )
 def test_a_bad_model_file_is_named(text, message, tmp_path):
     path = tmp_path / "model.yaml"
     path.write_text(text)
-    with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         make_controller("osc", model=path)
+
+
+GOOD_MODEL = "geometry: {a2: 0.43, a3: -0.02, d4: 0.43, l3: 0.16}\njoints: {motor_inertia: [1.0, 0.5, 0.2]%s}\n"
+Q = np.array([0.2, 0.9, -1.0])
+
+
+def _mass_matrix(model: mujoco.MjModel) -> np.ndarray:
+    data, mass = mujoco.MjData(model), np.zeros((3, 3))
+    data.qpos[:] = Q
+    mujoco.mj_forward(model, data)
+    mujoco.mj_fullM(model, data, mass)
+    return mass
+
+
+def test_a_model_file_without_a_placement_has_the_motor_inertia_on_the_links(tmp_path):
+    masses = {}
+    for name, placement in (("none", ""), ("link", ", placement: link"), ("armature", ", placement: armature")):
+        (tmp_path / f"{name}.yaml").write_text(GOOD_MODEL % placement)
+        masses[name] = _mass_matrix(load_robot_model(tmp_path / f"{name}.yaml"))
+    np.testing.assert_array_equal(masses["none"], masses["link"])
+    assert not np.allclose(masses["link"], masses["armature"])  # the placement shows in M
+
+
+def test_a_model_file_path_may_start_at_home(tmp_path, monkeypatch):
+    monkeypatch.setenv("HOME", str(tmp_path))
+    (tmp_path / "m.yaml").write_text(GOOD_MODEL % "")
+    mass, _ = make_controller("osc", model="~/m.yaml").nominal.dynamics(Q, np.zeros(3))
+    np.testing.assert_allclose(mass, _mass_matrix(load_robot_model(tmp_path / "m.yaml")), atol=1e-12)
 
 
 def test_the_fit_window_and_the_replay_split_share_one_row_count(short_log):
