@@ -104,15 +104,29 @@ def test_a_synthetic_log_gives_back_its_plant(tmp_path):
     assert not result.gravity_differs
 
 
-def test_a_joint_without_friction_is_written_with_zero(tmp_path, capsys):
-    joints = replace(JOINTS, viscous=(15.0, 8.0, 0.0), coulomb=(6.0, 1.5, 0.0))
+@pytest.mark.parametrize(
+    ("viscous", "coulomb", "joint", "friction"),
+    [
+        ((15.0, 8.0, 0.0), (6.0, 1.5, 0.0), 3, "viscous 0 (at bound) Nm s/rad, Coulomb 0 (at bound) Nm"),
+        ((15.0, 8.0, 0.7), (0.0, 1.5, 0.3), 1, "viscous 15.0"),  # then its ± and "Coulomb 0 (at bound) Nm"
+    ],
+)
+def test_friction_at_its_bound_is_printed_with_the_footnote_and_written_as_zero(
+    viscous, coulomb, joint, friction, tmp_path, capsys
+):
+    """A coefficient at its bound is printed as such, with the footnote, a Coulomb one alone too."""
+    joints = replace(JOINTS, viscous=viscous, coulomb=coulomb)
     out = tmp_path / "model.yaml"
     assert main([str(write_step_log(tmp_path / "step.tsv", joints)), "--out", str(out)]) == 0
-    text = capsys.readouterr().out
-    assert "joint 3: viscous 0 (at bound) Nm s/rad, Coulomb 0 (at bound) Nm" in text, text
+    lines = capsys.readouterr().out.splitlines()
+    (printed,) = [line for line in lines if line.startswith(f"  joint {joint}: ")]
+    assert printed.startswith(f"  joint {joint}: {friction}") and printed.endswith(", Coulomb 0 (at bound) Nm")
+    assert lines.count("  (at bound: the fit wants less than 0, the model has 0)") == 1, lines
     fitted = yaml.safe_load(out.read_text())["joints"]
-    assert fitted["viscous"][2] == 0.0 and fitted["coulomb"][2] == 0.0
-    np.testing.assert_allclose(fitted["coulomb"][:2], joints.coulomb[:2], rtol=0.05)
+    for name, plant in (("viscous", viscous), ("coulomb", coulomb)):
+        assert [v == 0.0 for v in fitted[name]] == [v == 0.0 for v in plant], fitted
+    nonzero = [k for k in range(3) if coulomb[k] > 0]
+    np.testing.assert_allclose(np.array(fitted["coulomb"])[nonzero], np.array(coulomb)[nonzero], rtol=0.05)
 
 
 @pytest.mark.parametrize(("step", "joint", "rows"), [(1e-3, 1, 0), (3e-3, 1, 0)])
