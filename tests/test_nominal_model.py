@@ -60,6 +60,12 @@ def test_nominal_model_rejects_a_non_planar_chain():
         NominalModel(spec.compile())
 
 
+@pytest.mark.parametrize("smoothing", [0.0, -0.01, float("nan")])
+def test_friction_refuses_a_smoothing_that_is_not_a_positive_number(smoothing):
+    with pytest.raises(ValueError, match=re.escape(f"smoothing must be a finite number > 0 [rad/s], got {smoothing}")):
+        NominalModel().friction(np.array([0.1, -0.2, 0.0]), smoothing=smoothing)
+
+
 def test_jacobians_match_finite_differences():
     """J = dx/dq and J-dot of ``puma_env.kinematics`` (what the controllers use), and the nominal
     model's centre-of-mass Jacobians, against central differences over a batch."""

@@ -26,6 +26,13 @@ class Plain:
         return np.ones_like(q)
 
 
+class PoseOnly(Plain):
+    """A controller whose call takes the tip's pose but not its velocity: not the protocol's call."""
+
+    def __call__(self, t, q, dq, tip_pose=None):
+        return np.ones_like(q)
+
+
 @pytest.mark.parametrize("name", CONTROLLER_NAMES)
 def test_every_controller_takes_its_dynamics_and_kinematics_from_the_model(name):
     controller = make_controller(name, model="pumasim")
@@ -138,17 +145,18 @@ def test_split_controller_hands_the_tip_to_the_parts_that_take_it():
     split.reset([preset("circle")] * 2)
     own = kinematics.forward_and_velocity(Q, DQ)
     tau = split(np.zeros(2), Q, DQ, tip_pose=own[0] + 0.01, tip_velocity=own[1])
-    assert takes_tip(osc) and not takes_tip(Plain()) and takes_tip(split)
+    assert takes_tip(osc) and not takes_tip(Plain()) and not takes_tip(PoseOnly()) and takes_tip(split)
     np.testing.assert_array_equal(tau[1], 1.0)
     reference = make_controller("osc")
     reference.reset(preset("circle"))
     np.testing.assert_allclose(tau[0], reference(0.0, Q[0], DQ[0], tip_pose=own[0][0] + 0.01, tip_velocity=own[1][0]))
 
 
-def test_a_residual_base_that_takes_no_tip_runs_beside_a_tracker():
+@pytest.mark.parametrize("base", [Plain, PoseOnly])
+def test_a_residual_base_that_takes_no_tip_runs_beside_a_tracker(base):
     import gymnasium as gym
 
-    env = gym.make("PumaTrack-v0", action_mode="residual", residual_controller=Plain(), sensors="encoders+tracker")
+    env = gym.make("PumaTrack-v0", action_mode="residual", residual_controller=base(), sensors="encoders+tracker")
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(3))
     np.testing.assert_array_equal(info["torque"], 1.0)
