@@ -14,6 +14,32 @@ from train.evaluation.progress import Progress
 from train.evaluation.scenarios import SCENARIOS
 from train.evaluation.specs import ControllerSpec, UsageError
 
+MASK = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None  # this process's, at import
+NEEDS_TWO_CORES = pytest.mark.skipif(
+    MASK is None or len(MASK) < 2, reason="one core, or a platform without an affinity mask"
+)
+
+
+def mask() -> set[int] | None:
+    return None if MASK is None else os.sched_getaffinity(0)
+
+
+@pytest.fixture(autouse=True)
+def _on_the_cores_it_had_at_import():
+    """A test that leaves this process pinned fails (its own assert), not the tests after it."""
+    yield
+    if MASK is not None and os.sched_getaffinity(0) != MASK:
+        os.sched_setaffinity(0, MASK)
+
+
+def play_jobs(jobs, runs, progress):
+    """``batches.play_jobs``, this process on the cores it had before, after it (returned or raised)."""
+    before = mask()
+    try:
+        return batches.play_jobs(jobs, runs, progress)
+    finally:
+        assert mask() == before, "play_jobs left this process on other cores"
+
 
 class Labels:
     """A progress display that keeps its stages' labels."""
@@ -48,7 +74,7 @@ def test_a_second_process_plays_the_learned_policies_and_the_progress_names_them
     jobs = [([ControllerSpec(name, kind)], [0, 1]) for name, kind in names]
     runs = [(0, None, episodes.Run(SCENARIOS["circle"], seed)) for seed in (0, 1)]
     progress = Labels()
-    played = batches.play_jobs(jobs, runs, progress)  # type: ignore[arg-type]
+    played = play_jobs(jobs, runs, progress)  # type: ignore[arg-type]
     assert progress.labels == [
         "batch 1/4 (osc): 2 episodes",
         "batch 2/4 (mpc): 2 episodes",
@@ -67,7 +93,7 @@ def test_with_learned_policies_only_the_first_plays_here(monkeypatch):
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     jobs = [([ControllerSpec(name, "sac")], [0]) for name in ("sac_torque", "ppo_torque", "sac_residual")]
     progress = Labels()
-    played = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], progress)
+    played = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], progress)
     second = "batches 2-3 (ppo_torque, sac_residual, in a second process)"
     assert progress.labels == ["batch 1/3 (sac_torque): 1 episode", second]
     assert played[0]["sac_torque"] == os.getpid() != played[1]["ppo_torque"] == played[2]["sac_residual"]
@@ -92,7 +118,7 @@ def test_a_policy_the_second_process_cannot_load_ends_the_run_at_once(monkeypatc
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("broken", "sac")], [0])]
     with pytest.raises(UsageError, match=r"^broken \(policy.zip\): cannot load it$"):
-        batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+        play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
     assert 0 < len(played) < 1000  # raised while this process's batch played, not after it
 
 
@@ -109,16 +135,15 @@ def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     jobs = [([ControllerSpec(f"policy_{k}", "sac")], [0]) for k in range(4)]
     with pytest.raises(KeyboardInterrupt):
-        batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+        play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
     assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed
 
 
+@NEEDS_TWO_CORES
 def test_each_process_plays_on_its_half_of_the_cores(monkeypatch):
     from puma_env.batch import machine_cores
 
     halves = batches.core_halves()
-    if halves is None:
-        pytest.skip("one core, or a platform without an affinity mask")
     before = os.sched_getaffinity(0)
 
     def play(group, runs, model=None, progress=None):  # the cores it played on, and its rollouts' threads
@@ -127,7 +152,7 @@ def test_each_process_plays_on_its_half_of_the_cores(monkeypatch):
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
-    played = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    played = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     mine, theirs = halves
     assert played == [{"osc": (mine, len(mine))}, {"sac_torque": (theirs, len(theirs))}]
     assert mine.isdisjoint(theirs) and mine | theirs == before
@@ -144,7 +169,7 @@ def test_the_worker_leaves_ctrl_c_to_this_process(monkeypatch):
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
-    here, there = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    here, there = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     assert here["osc"] == (os.getpid(), signal.default_int_handler)  # this process gets the KeyboardInterrupt
     assert there["sac_torque"][0] != os.getpid() and there["sac_torque"][1] == signal.SIG_IGN
 
@@ -163,9 +188,8 @@ def test_the_batches_split_between_the_processes():
     assert batches.process_split([analytic]) == ([0], [])
 
 
+@NEEDS_TWO_CORES
 def test_an_odd_core_is_this_processs_and_the_mask_comes_back_after_an_error(monkeypatch):
-    if batches.core_halves() is None:
-        pytest.skip("one core, or a platform without an affinity mask")
     before = os.sched_getaffinity(0)
     with monkeypatch.context() as patch:
         patch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2})
@@ -194,7 +218,7 @@ def test_a_worker_killed_midway_is_one_error_naming_it(monkeypatch):
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
     with pytest.raises(batches.WorkerLost, match=r"^the second process, which plays the learned policies' batches"):
-        batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+        play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
 
 
 def test_puma_eval_reports_a_lost_worker_in_one_line_and_exits_1(tmp_path, capsys, monkeypatch):
@@ -237,5 +261,5 @@ def test_a_run_the_system_will_not_pin_goes_on_unpinned(monkeypatch):
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     monkeypatch.setattr(batches, "core_halves", lambda: ({0}, {1}))
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
-    here, there = batches.play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    here, there = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     assert here["osc"] == os.getpid() != there["sac_torque"]
