@@ -56,6 +56,7 @@ def test_tiny_run_writes_a_complete_scorecard(tiny_run):
     for r in records:
         assert set(REQUIRED_KEYS) <= set(r)
         assert r["steps"] == 500 and r["terminated"] is False  # C1: 5 s at 100 Hz
+        assert r["duration_s"] == pytest.approx(5.0)  # the episode's last time, not its first step's
         assert all(math.isfinite(r[k]) for k in REQUIRED_KEYS[3:] if k != "terminated")
     with (out / "scorecard.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -279,3 +280,4 @@ def test_every_controller_keeps_the_same_path_of_a_path_set_for_the_comparison(t
     assert [r["worst_path"] for r in records] == [0, 1]  # each controller's worst is another path
     first, second = (logs[(name, "two", 0)] for name in names)
     np.testing.assert_array_equal(first.x_desired, second.x_desired)  # both on the set's first path
+    np.testing.assert_allclose(first.x_desired[0, :2], test_set[8]["points"][0], atol=1e-3)  # (not the circle)
