@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from train.evaluation.summary import format_summary
+from train.evaluation.summary import _fit, format_summary
 
 
 def test_the_summary_fits_100_columns_and_names_the_scorecard():
@@ -105,3 +105,22 @@ def test_a_scenario_name_cut_in_the_table_is_given_whole_under_it():
     assert all(len(line) <= 100 for line in lines)
     assert long not in lines[2]  # cut in the table (the columns share the width)
     assert lines[-2:] == ["scenarios cut above, whole:", f"    {long}"]
+
+
+def test_the_summary_ranks_by_mean_rms_and_names_each_controllers_worst_scenario():
+    rows = [
+        {**row, "controller": name, "rms_position_error_mm": rms}
+        for name, by_scenario in (("a", {"circle": 1.0, "nominal": 3.0}), ("b", {"circle": 2.5, "nominal": 2.5}))
+        for scenario, rms in by_scenario.items()
+        for row in _summary_rows([name], scenario)
+    ]
+    lines = format_summary(rows).splitlines()
+    assert [line.split()[:6] for line in lines[2:4]] == [
+        ["1", "a", "2.000", "3.000", "nominal", "2.00"],  # a's mean (2.0) is below b's, its worst above
+        ["2", "b", "2.500", "2.500", "circle", "2.00"],
+    ]
+
+
+def test_a_cut_name_keeps_its_end_where_that_leaves_4_characters_before_it():
+    assert _fit("abcdefghij:WXYZ", 10) == "abcd…:WXYZ"
+    assert _fit("abcdefghij:VWXYZ", 10) == "abcde…WXYZ"  # 3 before ":VWXYZ": cut in the middle instead
