@@ -255,12 +255,15 @@ def test_all_with_other_scenario_names_is_every_scenario(tmp_path, capsys):
 def test_a_user_controllers_fallback_is_counted_and_checked(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "fb_ctrl.py").write_text(textwrap.dedent(FALLBACK))
-    argv = ["--scenarios", "circle", "--no-progress", "--no-figures", "--json", "--out", str(tmp_path / "out")]
-    for controllers in (["fb_ctrl:EveryStepAFallback"], ["osc", "fb_ctrl:EveryStepAFallback"]):  # alone, shared
-        code, stdout, _ = run(["--controllers", *controllers, *argv], capsys)
+    argv = ["--no-progress", "--no-figures", "--json", "--out", str(tmp_path / "out")]
+    user = "fb_ctrl:EveryStepAFallback"
+    for controllers, scenarios in (([user], ["circle", "nominal"]), (["osc", user], ["circle"])):  # alone, shared
+        code, stdout, _ = run(["--controllers", *controllers, "--scenarios", *scenarios, *argv], capsys)
         assert code == 0
-        counted = {r["controller"]: r.get("solver_fallbacks") for r in json.loads(stdout)}
-        assert counted["fb_ctrl:EveryStepAFallback"] == 500 and counted.get("osc") is None
+        rows = {(r["controller"], r["scenario"]): r for r in json.loads(stdout)}
+        assert rows[user, "circle"]["solver_fallbacks"] == 500  # counted while C1 ran, not C4's 2000 steps
+        assert all(r["solver_fallbacks"] == r["steps"] for (name, _), r in rows.items() if name == user)
+        assert all("solver_fallbacks" not in r for (name, _), r in rows.items() if name == "osc")
     wrong = user_spec("fb_ctrl:WrongFallback").build()
     wrong.reset([preset("circle")])
     message = "controller fb_ctrl:WrongFallback: fallback of shape (5,), expected (1,) (bool)"
