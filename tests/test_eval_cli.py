@@ -183,11 +183,12 @@ def test_a_relative_video_path_lies_in_the_output_folder(tmp_path, capsys, monke
     assert video_module.VIDEO_FPS == 25
 
 
-def test_the_video_of_a_path_set_films_its_first_path(tmp_path, capsys, monkeypatch):
-    filmed = []
+def filmed(argv: list[str], tmp_path, capsys, monkeypatch) -> list[tuple]:
+    """The (controller spec, scenario) of each video a run of ``argv`` films, its episodes not played."""
+    videos = []
 
     def fake_video(path, spec, scenario, seed, model=None, progress=None):
-        filmed.append(scenario)
+        videos.append((spec, scenario))
         return path
 
     monkeypatch.setattr(evaluate, "write_video", fake_video)
@@ -195,10 +196,20 @@ def test_the_video_of_a_path_set_films_its_first_path(tmp_path, capsys, monkeypa
     monkeypatch.setattr(evaluate, "evaluate", lambda *args, **kwargs: ([], {}))
     monkeypatch.setattr(evaluate, "write_scorecard", lambda out, records: {})
     monkeypatch.setattr(evaluate, "format_summary", lambda records, scorecard: "")
-    argv = ["--controllers", "osc", "--scenarios", "unseen_paths", "--no-figures", "--no-progress", "--video", "v.gif"]
-    assert run([*argv, "--out", str(tmp_path / "out")], capsys)[0] == 0
+    common = ["--no-figures", "--no-progress", "--video", "v.gif", "--out", str(tmp_path / "out")]
+    assert run([*argv, *common], capsys)[0] == 0
+    return videos
+
+
+def test_the_video_of_a_path_set_films_its_first_path(tmp_path, capsys, monkeypatch):
+    videos = filmed(["--controllers", "osc", "--scenarios", "unseen_paths"], tmp_path, capsys, monkeypatch)
     (first, *_) = SCENARIOS["unseen_paths"].path_scenarios()
-    assert [s.env_kwargs["trajectory"] for s in filmed] == [first.env_kwargs["trajectory"]]  # not C4
+    assert [s.env_kwargs["trajectory"] for _, s in videos] == [first.env_kwargs["trajectory"]]  # not C4
+
+
+def test_the_video_films_osc_where_the_run_has_it_after_another_controller(tmp_path, capsys, monkeypatch):
+    videos = filmed(["--controllers", "spline_pd", "osc", "--scenarios", "circle"], tmp_path, capsys, monkeypatch)
+    assert [spec.name for spec, _ in videos] == ["osc"]
 
 
 def test_a_broken_trajectory_file_names_the_file_and_line(tmp_path, capsys):
