@@ -1,0 +1,49 @@
+"""The checks on a user's controller (``train.evaluation.user_controllers``), called directly: the
+torques it returns and the module its name gives, each broken rule one line naming what is wrong."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+
+from train.evaluation.specs import UsageError
+from train.evaluation.user_controllers import checked, load_factory
+
+
+class Returns:
+    """A controller that returns ``tau`` whatever it is given."""
+
+    def __init__(self, tau):
+        self.tau = tau
+
+    def reset(self, trajectories, env_ids=None):
+        pass
+
+    def __call__(self, t, q, dq):
+        return self.tau
+
+
+@pytest.mark.parametrize(
+    ("tau", "n", "problem"),
+    [
+        ([1.0, 2.0, 3.0], 2, "returned torques of shape (3,), expected (2, 3) [Nm]"),
+        ([[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0]], 2, "returned non-finite torques [nan, 0.0, 0.0] (env 1)"),
+        ([[1.0, 2.0, np.nan]], 1, "returned non-finite torques [1.0, 2.0, nan] (env 0)"),
+    ],
+    ids=["one-row-for-two-envs", "nan-in-env-1-only", "nan-in-one-joint"],
+)
+def test_torques_that_break_the_protocol_are_one_line_naming_what_and_where(tau, n, problem):
+    ctrl = checked("my_ctrl:C", Returns(tau))
+    with pytest.raises(UsageError) as raised:
+        ctrl(np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)))
+    assert str(raised.value) == f"controller my_ctrl:C: {problem}"
+
+
+def test_a_missing_package_of_a_dotted_module_name_says_no_module(monkeypatch):
+    monkeypatch.setattr(sys, "path", list(sys.path))  # load_factory puts the current folder first
+    message = "controller no_such_package.mod:X: no module 'no_such_package.mod' in the current folder or on PYTHONPATH"
+    with pytest.raises(UsageError) as raised:
+        load_factory("no_such_package.mod:X")
+    assert str(raised.value) == message
