@@ -135,11 +135,16 @@ def test_a_resume_without_a_replay_buffer_says_it_learns_from_an_empty_one(tmp_p
     assert "the checkpoint has no replay buffer (save_replay_buffer: false)" in capsys.readouterr().err
 
 
-def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(smoke_run: Path) -> None:
+def test_resume_refuses_a_changed_config_and_a_fresh_run_refuses_an_old_folder(smoke_run: Path, capsys) -> None:
     from train.training.sac import Trainer
 
     with pytest.raises(ValueError, match=r"sac\.gamma \(0\.98 -> 0\.9\)"):
         Trainer(tiny_config(smoke_run, "sac.gamma=0.9"), resume=True)
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(smoke_run), "--resume", "--set", "n_envs=2", "-q"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "the config differs from the run in" in err and " in n_envs (1 -> 2); " in err and "Traceback" not in err
     with pytest.raises(ValueError, match=r"already holds a run .*pass --resume"):
         Trainer(tiny_config(smoke_run))
 

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+import yaml
 from stable_baselines3 import SAC
 from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
@@ -81,6 +82,24 @@ def test_check_with_resume_prints_the_config_it_would_continue(
     assert "total_steps: 1234" in printed and "eval_freq: 50" in printed
 
 
+@pytest.mark.parametrize("seeds", [[], ["--seeds", "0"]], ids=["run", "seeds"])
+def test_a_resume_of_the_folder_a_set_out_dir_names_continues_that_folders_config(
+    seeds: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from train.training.config import dump_config
+
+    out = tmp_path / "run"
+    run = out / "seed_0" if seeds else out
+    paths = RunPaths(run)
+    paths.checkpoints.mkdir(parents=True)
+    paths.checkpoint(20).write_bytes(b"")  # only its name counts for the check
+    paths.config.write_text(dump_config(smoke_config(run, "sac.learning_rate=0.000123", "seed=0")), encoding="utf-8")
+    # No --out: the folder is the out_dir of the --set, and its config.yaml is the one continued.
+    assert main([str(SMOKE), "--set", f"out_dir={out}", "--resume", "--check", *seeds]) == 0
+    printed = yaml.safe_load(capsys.readouterr().out)
+    assert (printed["out_dir"], printed["sac"]["learning_rate"]) == (str(run), 0.000123)
+
+
 # --- one run per folder ------------------------------------------------------------------------------
 
 
@@ -128,6 +147,19 @@ def test_a_live_run_holds_its_folder_until_it_is_closed(tmp_path: Path, capsys: 
     # Released (the lock file stays, and is harmless): the folder takes a new run.
     Trainer(smoke_config(tmp_path / "run"), verbose=0).close()
     assert RunPaths(out).lock.is_file()
+
+
+def test_a_lock_taken_over_a_longer_stale_pid_names_only_this_process(tmp_path: Path) -> None:
+    from train.training.artifacts import RunLock
+
+    paths = RunPaths(tmp_path / "run")
+    paths.root.mkdir()
+    paths.lock.write_text("1234567890123\n", encoding="ascii")  # left by a run that ended
+    lock = RunLock(paths)
+    try:
+        assert paths.lock.read_text(encoding="ascii") == f"{os.getpid()}\n"
+    finally:
+        lock.release()
 
 
 def test_seeds_refuse_a_seed_folder_in_use_before_any_seed_starts(
