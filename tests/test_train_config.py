@@ -78,6 +78,11 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
         ("total_steps=-5", "total_steps must be a whole number >= 1, got -5"),
         ("sac.learning_rate=fast", "sac.learning_rate must be a finite number, got 'fast'"),
         ("sac.gamma=1.5", "sac.gamma must be a finite number in [0, 1), got 1.5"),
+        ("sac.gamma=1", "sac.gamma must be a finite number in [0, 1), got 1.0"),
+        ("sac.gradient_steps=0", "sac.gradient_steps must be a whole number >= 1 or -1, got 0"),
+        ("max_minutes=0", "max_minutes must be a finite number > 0 or null, got 0.0"),
+        ("out_dir=' '", "out_dir must be a non-empty folder name, got ' '"),
+        ("total_steps=true", "total_steps must be a whole number, got True"),
         ("save_replay_buffer=1", "save_replay_buffer must be true or false, got 1"),
         ("vec_env=threads", "vec_env must be one of ['native', 'dummy', 'subproc'], got 'threads'"),
         (
@@ -127,6 +132,10 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
             "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_inf'",
         ),
         (
+            "sac.ent_coef=auto_0",
+            "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_0'",
+        ),
+        (
             "sac.ent_coef=auto_1_2",
             "sac.ent_coef must be a finite number > 0, 'auto' or 'auto_<initial value > 0>', got 'auto_1_2'",
         ),
@@ -169,6 +178,23 @@ def test_numeric_strings_and_overrides_are_parsed() -> None:
     assert config.sac.ent_coef == "auto_0.1"
     assert config.env.payload_range is None  # the later override wins
     assert config.sac.buffer_size == 1000  # untouched keys keep the file's value
+
+
+# The edges a rule takes in, and a --set with spaces around its "=".
+@pytest.mark.parametrize(
+    ("file", "overrides", "key", "value"),
+    [
+        ("sac_smoke", ["sac.batch_size=64", "sac.buffer_size=64"], "sac.buffer_size", 64),  # one batch fills it
+        ("ppo_smoke", ["ppo.gae_lambda=1"], "ppo.gae_lambda", 1.0),
+        ("sac_smoke", ["total_steps = 400"], "total_steps", 400),
+    ],
+    ids=["buffer_size=batch_size", "gae_lambda=1", "spaces around ="],
+)
+def test_values_on_the_edge_of_a_rule_are_taken(file: str, overrides: list[str], key: str, value: object) -> None:
+    node: object = load_config(ROOT / "configs" / f"{file}.yaml", overrides)
+    for name in key.split("."):
+        node = getattr(node, name)
+    assert node == value
 
 
 @pytest.mark.parametrize(
