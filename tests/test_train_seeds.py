@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, ClassVar
 
+import numpy as np
 import pytest
 from messages import exactly
 from train_helpers import SMOKE, set_args, smoke_config
@@ -31,10 +32,11 @@ class FakeProcess:
 
     started: ClassVar[list[list[str]]] = []  # the commands of the seeds started
     exit_code: ClassVar[int | None] = 0
+    exit_codes: ClassVar[list[int]] = []  # those of the next seeds started, in turn (then exit_code)
 
     def __init__(self, cmd: list[str], stdout: IO[bytes], **_kwargs: object) -> None:
         FakeProcess.started.append(cmd)
-        self.code: int | None = self.exit_code
+        self.code: int | None = FakeProcess.exit_codes.pop(0) if FakeProcess.exit_codes else self.exit_code
         if self.code not in (None, 0):  # as a run with a bad config ends its log
             stdout.write(b"puma-train: error: sac.gamma must be a finite number in [0, 1), got 1.0\n")
 
@@ -53,6 +55,7 @@ class FakeProcess:
 def fake_processes(monkeypatch: pytest.MonkeyPatch) -> Iterator[type[FakeProcess]]:
     FakeProcess.started = []
     FakeProcess.exit_code = 0
+    FakeProcess.exit_codes = []
     monkeypatch.setattr(seeds_module.subprocess, "Popen", FakeProcess)
     monkeypatch.setattr(seeds_module, "POLL_S", 0.0)
     yield FakeProcess
@@ -185,6 +188,15 @@ def test_a_failing_seed_says_why(tmp_path: Path, fake_processes: type[FakeProces
     )
 
 
+def test_of_two_failing_seeds_the_first_ones_status_is_the_commands(
+    tmp_path: Path, fake_processes: type[FakeProcess]
+) -> None:
+    fake_processes.exit_codes = [2, 1]  # seed 0 exits first, with 2 (one at a time)
+    runs = seed_runs(tmp_path / "multi", [0, 1])
+    check_seed_folders(runs)
+    assert run_seeds(str(SMOKE), runs, [], False, 1) == 2
+
+
 def test_jobs_without_seeds_is_refused(tmp_path: Path, capsys) -> None:
     with pytest.raises(SystemExit) as exit_:
         main([str(SMOKE), "--out", str(tmp_path / "x"), "--jobs", "2", "--check"])
@@ -232,3 +244,18 @@ def test_every_evaluation_of_a_fixed_path_plays_the_same_episodes(tmp_path: Path
     assert main([str(SMOKE), "--out", str(out), *overrides, "-q"]) == 0
     rows = read_eval_rows(RunPaths(out).eval_csv)
     assert [r.timesteps for r in rows] == [20, 40] and rows[0].mean_return == rows[1].mean_return
+
+
+def test_the_evaluation_on_a_fixed_path_plays_the_start_of_one_env_seeded_seed_plus_10000(tmp_path: Path) -> None:
+    from train.training.sac import EnvFactory, Trainer
+
+    trainer = Trainer(smoke_config(tmp_path / "run", "seed=7"), verbose=0)
+    one = EnvFactory(trainer.config.env)()
+    try:
+        trainer.eval_env.reset()
+        one.reset(seed=7 + 10_000)
+        evaluated = trainer.eval_env.venv.core.plants.state[0]  # VecMonitor over the validation batch
+        np.testing.assert_array_equal(evaluated, one.unwrapped.core.plants.state[0])
+    finally:
+        one.close()
+        trainer.close()
