@@ -15,6 +15,7 @@ from twins import NOISY, assert_same_outputs, assert_untouched
 
 import puma_env
 from puma_env.env import OBS_SIZE, PumaTrackEnv, RewardWeights
+from puma_env.trajectories import check_feasible
 
 
 def make(**kwargs) -> PumaTrackEnv:
@@ -279,6 +280,15 @@ def test_an_inertia_range_leaves_the_payload_and_friction_draws_unchanged():
         _, b = without.reset(seed=seed)
         assert (a["payload"], a["friction_scale"]) == (b["payload"], b["friction_scale"])
         assert b["inertia_scale"] == 1.0
+
+
+def test_every_sampled_path_is_feasible_on_the_envs_own_heavy_plant():
+    # 15 kg at the tip: about half the paths feasible on the bare arm need more than its torque limits.
+    env = make(trajectory="random", payload=15.0)
+    env.reset(seed=0)
+    for _ in range(6):
+        check_feasible(env.trajectory, env.model).raise_if_infeasible()
+        env.reset()
 
 
 @pytest.mark.needs_egl

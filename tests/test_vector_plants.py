@@ -10,6 +10,7 @@ from gymnasium.vector import AutoresetMode
 
 import puma_env
 from controllers import make_controller, torques_to_action
+from puma_env.trajectories import check_feasible
 from puma_env.vector import PumaTrackVectorEnv
 
 # Env i's plant and path: what one puma-eval batch holds.
@@ -131,3 +132,14 @@ def test_a_randomized_single_env_draws_the_paths_of_env_0_of_the_vector_env():
         np.testing.assert_array_equal(single.core.payload, vector.core.payload)
         single.reset()
         vector.reset()
+
+
+def test_each_env_draws_its_paths_feasible_on_its_own_plant():
+    # 20 kg at env 1's tip: nearly every path feasible on env 0's bare arm needs more than its torque limits.
+    vec = PumaTrackVectorEnv(num_envs=2, trajectory="random", payload=[0.0, 20.0])
+    vec.reset(seed=0)
+    for _ in range(10):
+        for path, model in zip(vec.trajectories, vec.core.models, strict=True):
+            check_feasible(path, model).raise_if_infeasible()
+        vec.reset()
+    vec.close()
