@@ -206,6 +206,14 @@ def test_bad_arguments(kwargs, message):
         PumaTrackEnv(**kwargs)
 
 
+@pytest.mark.parametrize(("name", "drawn"), [("payload_range", "payload"), ("friction_scale_range", "friction_scale"),
+                                             ("inertia_scale_range", "inertia_scale")])  # fmt: skip
+def test_a_range_with_equal_ends_is_taken_and_draws_that_value(name, drawn):
+    env = PumaTrackEnv(**{name: (1.5, 1.5)})
+    assert getattr(env, name) == (1.5, 1.5)
+    assert env.reset(seed=0)[1][drawn] == 1.5
+
+
 class ConstantController:
     def __init__(self, tau):
         self.tau = np.asarray(tau, float)
