@@ -77,6 +77,27 @@ def test_observations_finite_and_not_shared():
     assert np.isfinite(obs2).all() and np.abs(obs2 - kept).max() < 1.0
 
 
+@pytest.mark.parametrize("after", ["reset", "step"])
+def test_editing_what_the_env_returned_in_place_changes_nothing_it_returns_next(tmp_path, monkeypatch, after):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
+    env = make()
+    obs, info = env.reset(seed=0)
+    if after == "step":
+        obs, *_, info = env.step(np.zeros(3))
+    repeated = ("q", "dq", "x", "x_desired", "x_measured", "dx_measured")  # per joint, held on an unstable step
+    kept_obs, kept = obs.copy(), {key: info[key].copy() for key in repeated}
+    obs[:] = 1e9
+    for value in info.values():
+        if isinstance(value, np.ndarray):
+            value[:] = 7
+    env.core.plants.qvel[0] = 1e300  # the next step is unstable: it returns the last finite obs and info
+    obs, _, terminated, _, info = env.step(np.zeros(3))
+    assert terminated and info["termination_reason"] == "unstable"
+    np.testing.assert_array_equal(obs, kept_obs)
+    for key in repeated:
+        np.testing.assert_array_equal(info[key], kept[key], err_msg=key)
+
+
 def test_reward_is_sum_of_terms_and_info_keys():
     env = make()
     env.reset(seed=1)
