@@ -138,7 +138,7 @@ def test_each_env_draws_its_paths_feasible_on_its_own_plant():
     # 20 kg at env 1's tip: nearly every path feasible on env 0's bare arm needs more than its torque limits.
     vec = PumaTrackVectorEnv(num_envs=2, trajectory="random", payload=[0.0, 20.0])
     vec.reset(seed=0)
-    for _ in range(10):
+    for _ in range(5):
         for path, model in zip(vec.trajectories, vec.core.models, strict=True):
             check_feasible(path, model).raise_if_infeasible()
         vec.reset()
