@@ -1,7 +1,10 @@
-"""``python -m train.path_sets``: bad arguments are one usage line before any path is drawn, and the
-file is written whole or not at all."""
+"""``python -m train.path_sets``: bad arguments are one usage line before any path is drawn, the
+file is written whole or not at all, the paths of a set differ, the command in the shipped test set's
+header writes its paths again, and ``load_path_set`` checks every path."""
 
 from __future__ import annotations
+
+import re
 
 import pytest
 from messages import usage_line
@@ -49,3 +52,27 @@ def test_the_file_is_written_whole_or_not_at_all(tmp_path, capsys, monkeypatch):
     line = usage_line(path_sets.main, [str(out), "--seed", "900002", "--count", "1"], capsys)
     assert line == f"{PROG}: error: out {out}: cannot write it (No space left on device)"
     assert out.read_text() == written and [p.name for p in out.parent.iterdir()] == ["set.yaml"]
+
+
+def test_the_paths_of_a_drawn_set_differ_from_each_other():
+    paths = path_sets.draw_path_set(900001, 4)
+    assert all(a != b for k, a in enumerate(paths) for b in paths[k + 1 :])
+
+
+def test_the_command_in_the_test_sets_header_writes_the_shipped_paths(tmp_path, capsys, monkeypatch):
+    shipped = path_sets.TEST_SET
+    header = shipped.read_text(encoding="utf-8").splitlines()[2]
+    prefix = f"#   {PROG} "
+    assert header.startswith(prefix), header
+    out, *options = header.removeprefix(prefix).split()
+    assert out == "configs/paths/test.yaml" and shipped.as_posix().endswith(out)
+    monkeypatch.chdir(tmp_path)  # the same relative path, written below tmp_path
+    assert path_sets.main([out, *options]) == 0
+    assert read_yaml_file(tmp_path / out) == read_yaml_file(shipped)
+
+
+def test_a_path_out_of_reach_in_a_set_is_refused_naming_the_file_and_its_index(tmp_path):
+    path = tmp_path / "far.yaml"
+    path.write_text("paths:\n- {type: circle, center: [1.5, 0.35], radius: 0.1}\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=f"^{re.escape(f'{path}: paths[0]: ')}.*out of reach"):
+        path_sets.load_path_set(path)
