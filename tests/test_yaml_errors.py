@@ -1,5 +1,5 @@
-"""A config file that is not valid YAML: the error names the file, the line and column, not PyYAML's
-``<unicode string>``; the other problems of a config file keep their wording."""
+"""A config file that is not valid YAML (or not UTF-8 text): the error names the file, the line and
+column, not PyYAML's ``<unicode string>``; the other problems of a config file keep their wording."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import pytest
 
 from controllers import load_controller_config
 from puma_env import trajectories as tr
+from puma_env.yaml_files import YAMLFileError, read_yaml_file
 
 
 def test_a_broken_trajectory_config_names_its_file_and_line(tmp_path: Path):
@@ -59,6 +60,14 @@ def test_the_other_file_problems_keep_their_wording(tmp_path: Path):
         load_controller_config(missing)
     with raises_exactly(f"{missing}: cannot read it (No such file or directory)"):
         tr.load_trajectory(missing)
+
+
+def test_a_file_that_is_not_utf8_is_a_yaml_file_error_naming_it(tmp_path: Path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes("name: café\n".encode("latin-1"))  # é is one byte, 0xe9, in Latin-1
+    message = f"{path}: cannot read it (not UTF-8 text: invalid continuation byte)"
+    with pytest.raises(YAMLFileError, match=f"^{re.escape(message)}$"):
+        read_yaml_file(path)
 
 
 def test_numbers_in_exponent_notation_are_numbers_in_every_yaml_file_and_override(tmp_path: Path):
