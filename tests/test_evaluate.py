@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from puma_env.files import atomic_write_text
+from puma_env.files import atomic_write, atomic_write_text
 from train.evaluation import cli as evaluate
 from train.evaluation import episodes
 from train.evaluation import specs as controller_specs
@@ -134,6 +134,19 @@ def test_atomic_write_replaces_and_leaves_no_temp_file(tmp_path, monkeypatch):
     monkeypatch.undo()
     atomic_write_text(target, "new")
     assert target.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["scorecard.json"]
+
+
+def test_atomic_write_interrupted_by_ctrl_c_leaves_no_temp_file_and_the_target_as_it_was(tmp_path):
+    target = tmp_path / "scorecard.json"
+    atomic_write_text(target, "old")
+
+    def interrupted(tmp: Path) -> None:
+        tmp.write_text("half")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, interrupted)
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["scorecard.json"]
 
 
 def test_metrics_equal_a_hand_computation():
