@@ -1,4 +1,5 @@
-"""Rendering fails with a clear error, never with a process abort; ``human`` works under Xvfb.
+"""Rendering fails with a clear error, never with a process abort; ``human`` works under Xvfb; a
+frame puts the target marker on the desired point and the next frame reuses the renderer.
 
 Every case runs in a subprocess with its own environment variables: MuJoCo reads ``MUJOCO_GL``
 when it is imported, and a failure that aborts must not take pytest down with it. The viewer under
@@ -9,6 +10,7 @@ renders through EGL is marked ``needs_egl``: skipped, saying why, where libEGL i
 from __future__ import annotations
 
 import ctypes.util
+import json
 import os
 import select
 import shutil
@@ -154,6 +156,37 @@ def test_human_opens_the_viewer_under_xvfb(backend, xvfb_display):
     proc = run("human", {"MUJOCO_GL": backend, "DISPLAY": xvfb_display})
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "frame: None" in proc.stdout  # human mode draws into the window and returns nothing
+
+
+@pytest.mark.needs_egl
+def test_a_frame_puts_the_target_on_the_desired_point_and_the_next_frame_reuses_the_renderer():
+    code = """
+        import json, gymnasium as gym
+        import puma_env
+        env = gym.make("PumaTrack-v0", render_mode="rgb_array", width=32, height=24)
+        env.reset(seed=0)
+        for _ in range(5):
+            env.step(env.action_space.sample() * 0)
+        base = env.unwrapped
+        env.render()
+        x_d = base.trajectory.sample(float(base.data.time))[0]
+        target = base.data.mocap_pos[base._target_mocap]
+        first = base._renderer._renderer
+        env.render()
+        print(json.dumps({"time": base.data.time, "x_d": list(x_d[:2]), "target": list(target),
+                          "same renderer": base._renderer._renderer is first}))
+        env.close()
+    """
+    env = {**os.environ, "MUJOCO_GL": "egl", "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    seen = json.loads(proc.stdout.splitlines()[-1])
+    (x, y), target = seen["x_d"], seen["target"]
+    assert seen["time"] > 0 and abs(x - y) > 0.01  # a point of the path past its start, x and y apart
+    assert target == pytest.approx([x, -0.04, y], abs=1e-12)  # in front of the arm, in the x-z plane
+    assert seen["same renderer"]
 
 
 @pytest.mark.needs_egl
