@@ -76,7 +76,7 @@ def test_the_policies_side_by_side_are_medians_over_seeds_with_minutes_per_seed(
 
     folder = tmp_path / "ppo_torque"
     records = _records("osc", 0.5, 900.0)
-    for seed, (rms, minutes) in enumerate(((0.04, 10.0), (0.06, 12.0), (0.2, 14.0))):
+    for seed, (rms, minutes) in enumerate(((0.04, 10.0), (0.06, 12.0), (0.2, 20.0))):  # median 12, mean 14
         run = folder / "seeds" / f"seed_{seed}"
         run.mkdir(parents=True)
         (run / "model.zip").write_bytes(b"")
@@ -112,3 +112,43 @@ def test_the_tracker_report_has_every_seed_its_median_and_the_baselines():
     assert lines[4] == f"| `ppo_torque_tracker/seed_2` | 60.0 {early} | 120.0 {early} | 180.0 {early} |"
     assert lines[5] == "| `ppo_torque_tracker`, median | 0.400 | 0.800 | 1.200 |"
     assert [line.split(" | ")[0] for line in lines[6:]] == [f"| `{b}`" for b in BASELINES]
+
+
+def test_columns_take_c4_orientation_from_nominal_and_count_a_circle_that_ended_early():
+    by = {r["scenario"]: r for r in _records("a", 1.0, 900.0)}
+    by["unseen_paths"] = {**by["unseen_paths"], "rms_orientation_error_mrad": 9.0}
+    by["circle"] = {**by["circle"], "terminated": True}
+    values = columns(by, {r["scenario"]: r for r in _records("osc", 0.5, 900.0)})
+    assert values["C4 orientation [mrad]"] == 2.0 and values["test set orientation [mrad]"] == 9.0
+    assert values["terminated"] == 1.0
+
+
+def test_two_seeds_get_their_sample_std_and_cells_from_10_on_one_decimal():
+    from train.studies.seed_report import _cell
+
+    specs = [ControllerSpec(f"sac_torque/seed_{s}", "sac", Path("m.zip")) for s in (0, 1)]
+    records = _records("osc", 0.5, 900.0) + _records(specs[0].name, 1.0, 900.0) + _records(specs[1].name, 3.0, 900.0)
+    lines = report(Path("sac_torque"), records, specs).splitlines()
+    assert lines[7].startswith("| mean ± std | 2.000 ± 1.414 |")
+    assert (_cell(9.9994, "C4 RMS [mm]"), _cell(10.0, "C4 RMS [mm]")) == ("9.999", "10.0")
+
+
+def test_seeds_are_in_numeric_order(tmp_path):
+    from train.studies.seed_report import seed_specs
+
+    for seed in (10, 2):
+        (tmp_path / "sac_torque" / "seeds" / f"seed_{seed}").mkdir(parents=True)
+        (tmp_path / "sac_torque" / "seeds" / f"seed_{seed}" / "model.zip").write_bytes(b"")
+    assert [s.name for s in seed_specs(tmp_path / "sac_torque")] == ["sac_torque/seed_2", "sac_torque/seed_10"]
+
+
+def test_minutes_per_seed_are_the_median_and_a_resumed_seed_counts_both_parts(tmp_path):
+    from train.studies.seed_report import training_minutes
+    from train.training.artifacts import EvalRow, append_eval_row
+
+    walls = {0: (600.0,), 1: (600.0, 300.0), 2: (3000.0,)}  # seed_1 resumed: 10 + 5 min
+    for seed, wall in walls.items():
+        for k, w in enumerate(wall, start=1):
+            row = EvalRow(1000 * k, 1.0, 100.0, 1.0, 1.0, 1.0, 1.0, w)
+            append_eval_row(tmp_path / "seeds" / f"seed_{seed}" / "eval.csv", row)
+    assert training_minutes(tmp_path) == [10.0, 15.0, 50.0]
