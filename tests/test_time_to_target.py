@@ -85,3 +85,23 @@ def test_sweep_refuses_a_bad_budget(capsys) -> None:
     with pytest.raises(SystemExit):
         ppo_sweep.main(["--minutes", "0", "--table-only"])
     assert "--minutes must be > 0" in capsys.readouterr().err
+
+
+def test_a_run_exactly_at_the_targets_reaches_them_and_the_last_orientation_is_the_last_rows(tmp_path: Path) -> None:
+    run = tmp_path / "r"
+    run.mkdir()
+    write_yaml(run / "config.yaml", {"algorithm": "sac"})
+    for k, (rms, mrad) in enumerate(((3.0, 4.0), (0.5, 1.0)), start=1):
+        append_eval_row(run / "eval.csv", EvalRow(1000 * k, -1.0, 100.0, rms, 2 * rms, mrad, 300.0, 60.0 * k))
+    summary = time_to_target.summarize(run, 0.5, 1.0)
+    assert summary["steps_to_target"] == 2000 and summary["minutes_to_target"] == 2.0
+    assert summary["last_orientation_mrad"] == 1.0
+
+
+def test_the_algorithm_row_is_medians_not_means() -> None:
+    runs = [
+        {"algorithm": "ppo", "steps_to_target": steps, "minutes_to_target": minutes, "best_rms_mm": 0.1,
+         "evaluated_minutes": minutes}
+        for steps, minutes in ((1000, 1.0), (2000, 2.0), (9000, 9.0))
+    ]  # fmt: skip
+    assert time_to_target.algorithm_table(runs, "≤ 0.5 mm")[2] == "| ppo | 3 of 3 | 2.0 | 2000 | 0.100 | 2.0 |"
