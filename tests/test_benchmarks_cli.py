@@ -109,6 +109,24 @@ def test_plant_ratios_usage_names_the_command(capsys):
     assert capsys.readouterr().out.startswith("usage: python -m train.studies.plant_ratios ")
 
 
+def test_plant_ratios_are_pumasims_over_the_default_plants(capsys):
+    import numpy as np
+
+    from puma_env.model import joint_ranges, load_model, nominal_friction
+    from train.studies.plant_ratios import main, mass_diagonal, plant_ratios
+
+    default, pumasim = load_model(plant="default"), load_model(plant="pumasim")
+    ratios = plant_ratios(samples=1, seed=3)
+    q = np.random.default_rng(3).uniform(*joint_ranges(default).T, (1, 3))
+    mass = mass_diagonal(pumasim, q)[0] / mass_diagonal(default, q)[0]
+    assert np.array_equal(ratios["M_ii(q)"][0], mass) and np.array_equal(ratios["M_ii(q)"][1], mass)
+    for name, k in (("viscous friction", 0), ("Coulomb friction", 1)):
+        assert np.array_equal(ratios[name][0], nominal_friction(pumasim)[k] / nominal_friction(default)[k]), name
+    assert main(["--samples", "1"]) == 0
+    assert capsys.readouterr().out.splitlines()[0].split() == ["pumasim", "/", "default", "joint", "1", "joint", "2",
+                                                               "joint", "3"]  # fmt: skip
+
+
 def test_pumasim_help_says_what_each_command_does(capsys):
     from benchmarks.pumasim.__main__ import main
 

@@ -188,3 +188,21 @@ def test_the_results_table_names_a_record_that_lacks_a_key_it_reads(record, miss
     line = usage_line(results_table.main, [str(scorecard)], capsys)
     prog = "python -m train.studies.results_table"
     assert line == f"{prog}: error: {scorecard}: record 1 (controller 'osc') has no {missing!r}"
+
+
+def test_the_results_table_is_the_mean_over_seeds_best_c4_first(tmp_path, capsys):
+    def record(controller: str, seed: int, scenario: str, value: float) -> dict:
+        keys = ("rms_position_error_mm", "max_position_error_mm", "torque_variation_nm")
+        return {"controller": controller, "seed": seed, "scenario": scenario, **dict.fromkeys(keys, value)}
+
+    records = [record("pd", s, "nominal", v) for s, v in ((0, 1.0), (1, 5.0))]
+    records += [record("osc", s, "nominal", v) for s, v in ((0, 0.5), (1, 0.7), (2, 3.0))]
+    records += [record("mpc", 0, "payload", 0.2), record("osc", 0, "circle", 4.0)]
+    scorecard = tmp_path / "scorecard.json"
+    scorecard.write_text(json.dumps(records), encoding="utf-8")
+    assert results_table.main([str(scorecard)]) == 0
+    assert capsys.readouterr().out.splitlines()[2:] == [
+        "| `osc` | 1.400 | – | – | 4.00 | 1 |",
+        "| `pd` | 3.000 | – | – | – | 3 |",
+        "| `mpc` | – | 0.200 | – | – | – |",
+    ]
