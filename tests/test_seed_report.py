@@ -65,6 +65,7 @@ def test_a_residual_policy_on_another_base_gets_the_base_alone_as_a_row():
     assert lines[4].startswith("| target | ≤ 0.03 | ≤ 0.1 |")
     assert lines[-2].startswith("| OSC | 0.500 |")
     assert lines[-1].startswith("| osc_friction (the base alone) | 0.040 | 0.120 |")
+    assert lines[-1].endswith("| 1.444 | 1.444 | 0.080 | 0.060 | 0.280 | 0 |")  # its Σ|Δτ| over OSC's
     plain = [ControllerSpec("sac_residual/seed_0", "sac", Path("m.zip"), {"action_mode": "residual"})]
     assert report(Path("sac_residual"), _records("osc", 0.5, 900.0) + _records(plain[0].name, 0.1, 600.0),
                   plain).splitlines()[-1].startswith("| OSC |")  # fmt: skip
@@ -85,6 +86,7 @@ def test_the_policies_side_by_side_are_medians_over_seeds_with_minutes_per_seed(
         records += _records(f"ppo_torque/seed_{seed}", rms, 450.0)
     lines = side_by_side([folder], records).splitlines()
     assert lines[0].startswith("| policy | algorithm | C4 RMS [mm] | payload [mm] |")
+    assert lines[1].count("|") == lines[0].count("|") - lines[0].count("\\|")
     assert lines[2] == "| `ppo_torque` | PPO | 0.060 | 0.120 | 0.090 | 0.180 | 0.420 | 0.500 | 12.0 |"
 
 
@@ -129,7 +131,8 @@ def test_two_seeds_get_their_sample_std_and_cells_from_10_on_one_decimal():
     specs = [ControllerSpec(f"sac_torque/seed_{s}", "sac", Path("m.zip")) for s in (0, 1)]
     records = _records("osc", 0.5, 900.0) + _records(specs[0].name, 1.0, 900.0) + _records(specs[1].name, 3.0, 900.0)
     lines = report(Path("sac_torque"), records, specs).splitlines()
-    assert lines[7].startswith("| mean ± std | 2.000 ± 1.414 |")
+    assert lines[3].count("|") == lines[2].count("|") - lines[2].count("\\|")  # the separator: a cell a column
+    assert lines[5].endswith(" | 0 |") and lines[7].startswith("| mean ± std | 2.000 ± 1.414 |")
     assert (_cell(9.9994, "C4 RMS [mm]"), _cell(10.0, "C4 RMS [mm]")) == ("9.999", "10.0")
 
 

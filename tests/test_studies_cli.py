@@ -195,9 +195,10 @@ def test_the_results_table_is_the_mean_over_seeds_best_c4_first(tmp_path, capsys
         keys = ("rms_position_error_mm", "max_position_error_mm", "torque_variation_nm")
         return {"controller": controller, "seed": seed, "scenario": scenario, **dict.fromkeys(keys, value)}
 
-    records = [record("pd", s, "nominal", v) for s, v in ((0, 1.0), (1, 5.0))]
+    records = [record("mpc", 0, "payload", 0.2)]  # no C4 run: last
+    records += [record("pd", s, "nominal", v) for s, v in ((0, 1.0), (1, 5.0))]
     records += [record("osc", s, "nominal", v) for s, v in ((0, 0.5), (1, 0.7), (2, 3.0))]
-    records += [record("mpc", 0, "payload", 0.2), record("osc", 0, "circle", 4.0)]
+    records += [record("osc", 0, "circle", 4.0)]
     scorecard = tmp_path / "scorecard.json"
     scorecard.write_text(json.dumps(records), encoding="utf-8")
     assert results_table.main([str(scorecard)]) == 0
