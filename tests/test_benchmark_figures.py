@@ -48,6 +48,7 @@ def test_the_table_says_missing_for_a_figure_its_section_lacks_and_no_for_a_miss
     assert "| peak RSS, rollout | missing | MiB |" in lines
     assert "| soak RSS change | +2.50 | MiB |" in lines
     assert lines[-1] == "| soak RSS change <= 1 MiB | 2.5 | NO |"
+    assert not [line for line in lines if "mj_step" in line]  # the sections that did not run have no row
 
 
 def test_rates_and_ratios_are_medians_over_rounds():
@@ -112,3 +113,39 @@ def test_the_env_share_of_sac_is_its_learning_rate_times_the_envs_step_time(monk
     results = entry.run(FULL, "full", log=io.StringIO(), only=("env_step", "training"))
     shares = (results["training"]["pumatrack_env_share"], results["training"]["reacher_env_share"])
     assert shares == pytest.approx((0.2, 0.05))
+
+
+def test_missing_figures_are_those_of_the_sections_that_ran_and_the_full_runs_eval_commands():
+    from benchmarks.report import EVAL_FULL_FIGURES, missing_figures
+
+    eval_quick = {"osc_nominal": {"seconds": 4.0, "ceiling_s": 1.0, "over_ceiling": 4.0}}
+    assert missing_figures({"meta": {"mode": "quick"}, "eval": eval_quick}) == []
+    assert missing_figures({"meta": {"mode": "full"}, "eval": eval_quick}) == list(EVAL_FULL_FIGURES)
+    flag = {**eval_quick, "osc_nominal": {**eval_quick["osc_nominal"], "ceiling_s": True}}
+    assert missing_figures({"eval": flag}) == ["eval.osc_nominal.ceiling_s"]  # a flag is not a figure
+
+
+def test_the_cores_speedup_times_the_slowest_of_the_blocks_at_once(monkeypatch):
+    from benchmarks import cores
+
+    class InTurn:  # the pool's calls in this process, in order
+        def __init__(self, processes):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def map(self, fn, args, chunksize=None):
+            return [fn(a) for a in args]
+
+        def apply(self, fn, args):
+            return fn(*args)
+
+    seconds = iter([0.1, 0.1, 1.0, 1.0, 4.0])  # the warm-up; then alone 1 s, at once 1 s and 4 s
+    monkeypatch.setattr(cores.multiprocessing, "get_context", lambda method: type("Context", (), {"Pool": InTurn}))
+    monkeypatch.setattr(cores, "block", lambda work: next(seconds))
+    result = cores.measure(work=10, rounds=1, processes=2)
+    assert result["together_s"] == [4.0] and result["speedup"] == 0.5
