@@ -120,8 +120,8 @@ def test_a_failed_solve_falls_back_to_the_last_plan_then_the_osc_and_is_counted(
     assert ctrl.fallback and ctrl.fallback_count[0] == 1
     np.testing.assert_allclose(second, planned[1], rtol=1e-9, atol=1e-9)
     assert not np.allclose(second, first)
-    for _ in range(ctrl.config.horizon - 2):
-        ctrl(0.0, q, dq)
+    for k in range(2, ctrl.config.horizon):  # every later step of the plan, to its last
+        np.testing.assert_allclose(ctrl(0.0, q, dq), planned[k], rtol=1e-9, atol=1e-9)
     osc = make_controller("osc_observer")
     osc.reset(Fixed(POSE))
     osc(0.0, q, dq)
@@ -206,7 +206,10 @@ def test_the_osc_fallback_of_one_env_uses_that_envs_gains_and_tip():
             "negative weight -0.001 in [0.0, 0.0, -0.001]",
         ),
         ({"torque_margin": 0.7}, "torque_margin must be a number in [0, 0.5) (a fraction of the limits), got 0.7"),
+        ({"torque_margin": 0.5}, "torque_margin must be a number in [0, 0.5) (a fraction of the limits), got 0.5"),
         ({"solver": "cvxopt"}, "solver must be one of ['osqp', 'proxsuite'], got 'cvxopt'"),
+        ({"warm_start": "yes"}, "warm_start must be true or false, got 'yes'"),
+        ({"max_iterations": 0}, "max_iterations must be a whole number >= 1, got 0"),
         (
             {"position_weight": [0, 1, 1], "velocity_weight": [0, 1, 1], "acceleration_weight": [0, 1, 1]},
             "each task axis needs a position, velocity or acceleration weight > 0 (else the cost does not "
