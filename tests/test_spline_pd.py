@@ -83,3 +83,46 @@ def test_default_spline_pd_gains_are_stable_at_100_hz(circles):
     for q in configurations:
         phi, gamma = zoh_transition(nominal.mass_matrix(q), nominal.viscous, 0.01)
         assert np.abs(np.linalg.eigvals(phi - gamma @ gains)).max() < 0.9
+
+
+def test_knots_are_at_most_knot_spacing_apart_when_it_does_not_divide_the_duration():
+    from stubs import Fixed
+
+    for duration, segments in ((1.05, 11), (1.0, 10)):
+        spline = task_to_joint_spline(Fixed((0.6, 0.35, 0.0), duration=duration), knot_spacing=0.1)
+        assert len(spline.segments) == segments
+        assert max(s.tf - s.t0 for s in spline.segments) <= 0.1 + 1e-12
+
+
+class _TurningWrist:
+    """Joint 3 alone turning through pi (where the inverse kinematics' q3 jumps a turn), the tip on
+    a circle about the wrist."""
+
+    duration, space = 1.0, "task"
+
+    def sample(self, t):
+        t = np.asarray(t, dtype=float)
+        q = np.stack(np.broadcast_arrays(0.3, 0.9, math.pi - 0.1 + 0.2 * t), axis=-1)
+        velocity = (kinematics.jacobian(q) @ np.array([0.0, 0.0, 0.2])[:, None])[..., 0]
+        return kinematics.forward(q), velocity, np.zeros_like(velocity)
+
+
+def test_a_path_through_a_joint_angle_of_pi_becomes_a_continuous_joint_spline():
+    path, times = _TurningWrist(), np.linspace(0.0, 1.0, 101)
+    q = task_to_joint_spline(path, knot_spacing=0.1).sample(times)[0]
+    assert np.abs(np.diff(q, axis=0)).max() < 0.01  # no joint swings a turn between two knots
+    np.testing.assert_allclose(q[-1] - q[0], [0.0, 0.0, 0.2], atol=1e-9)
+
+
+def test_a_task_path_is_splined_through_the_nominal_models_joint_offsets():
+    from stubs import Fixed
+
+    from puma_env.robot_model import load_robot_model
+
+    nominal = NominalModel(load_robot_model("pumasim"))
+    assert np.abs(nominal.joint_offsets).max() > 0.01
+    pose = kinematics.forward(APPROACH_CONFIGURATION + nominal.joint_offsets, nominal.link_lengths)
+    ctrl = JointSplineController(nominal=nominal)
+    ctrl.reset(Fixed(tuple(pose.tolist())))
+    q_d = ctrl.joint_trajectory.sample(0.5)[0]
+    np.testing.assert_allclose(kinematics.forward(q_d + nominal.joint_offsets, nominal.link_lengths), pose, atol=1e-9)
