@@ -176,3 +176,14 @@ def test_damped_task_inertia_below_the_floor_has_eigenvalues_sigma_over_floor_sq
     np.testing.assert_allclose(np.linalg.eigvalsh(lam), expected, rtol=1e-6, atol=1e-6)
     # The singular direction of row 1 (the eigenvector of A with eigenvalue 0) gets no force.
     np.testing.assert_allclose(lam[1] @ v[1][:, 2], 0.0, atol=1e-6)
+
+
+def test_jacobian_transpose_wraps_the_tool_angle_error_a_tracker_measures_a_turn_off():
+    """A tip measured at alpha + 2 pi is the same tip: the torque is the one without the tracker."""
+    q = kinematics.inverse(np.array([0.6, 0.35, 0.3])) + 1e-3
+    dq = np.array([0.01, -0.02, 0.03])
+    ctrl = JacobianTransposeController()
+    ctrl.reset(Fixed((0.6, 0.35, 0.3)))
+    turned = kinematics.forward(q) + np.array([0.0, 0.0, 2 * math.pi])
+    tau = ctrl(0.0, q, dq, tip_pose=turned, tip_velocity=kinematics.jacobian(q) @ dq)
+    np.testing.assert_allclose(tau, ctrl(0.0, q, dq), rtol=1e-9, atol=1e-9)
