@@ -283,3 +283,34 @@ def test_a_one_step_lookahead_returns_the_ramps_mean_over_the_next_step():
         t = k * dt
         returned = observer.update(np.array([t]), 0.5 * a * t**2, np.zeros((1, 3)))
     np.testing.assert_allclose(returned, a * (t + dt / 2), rtol=0, atol=1e-9)
+
+
+def test_after_a_reset_the_next_sample_is_a_first_one_whatever_its_time():
+    """A new episode whose clock goes on (a later t): no step is measured from the forgotten sample."""
+    observer = MomentumObserver(1, gain=50.0)
+    for k, momentum in enumerate((0.0, 1.0)):
+        observer.update(np.array([0.01 * k]), np.full((1, 3), momentum), np.zeros((1, 3)))
+    assert np.abs(observer.estimate).max() > 0.0
+    observer.reset(np.array([0]))
+    np.testing.assert_array_equal(observer.update(np.array([0.02]), np.full((1, 3), 5.0), np.zeros((1, 3))), 0.0)
+
+
+def test_with_friction_compensation_the_observers_model_has_the_nominal_friction():
+    """Two samples: the estimate is g y of the module doc's momentum balance with
+    beta = C^T dq - G - f(dq), so friction the model has is not estimated as a disturbance."""
+    ctrl = make_controller("osc_observer")
+    assert ctrl.config.friction_compensation
+    q0 = kinematics.inverse(np.array([0.6, 0.35, 0.0]))
+    ctrl.reset(Fixed(tuple(kinematics.forward(q0))))
+    states = [(q0, np.array([0.5, -0.4, 0.6])), (q0 + 0.005, np.array([0.45, -0.35, 0.5]))]
+    nominal, h, smoothing = ctrl.nominal, 0.01, ctrl.config.friction_smoothing
+    tau0 = ctrl(0.0, *states[0])
+    ctrl(h, *states[1])
+    momentum, beta = [], []
+    for q, dq in states:
+        mass, bias = nominal.dynamics(q, dq)
+        momentum.append(mass @ dq)
+        beta.append(nominal.mass_matrix_rate(q, dq) @ dq - bias - nominal.friction(dq, smoothing))
+    mean = (momentum[1] - momentum[0]) / h - tau0 - 0.5 * (beta[0] + beta[1])
+    expected = (1.0 - np.exp(-ctrl.config.observer_gain * h)) * mean
+    np.testing.assert_allclose(ctrl.disturbance_estimate, expected, rtol=1e-9, atol=1e-9)
