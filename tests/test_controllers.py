@@ -304,3 +304,32 @@ def test_config_file_errors(tmp_path: Path):
     path.write_text("- 1\n- 2\n")
     with pytest.raises(ValueError, match=re.escape("must be a mapping with a 'type' key, got [1, 2]")):
         load_controller_config(path)
+
+
+def test_resetting_some_envs_clears_only_their_saturation_flags():
+    far = Fixed(tuple(kinematics.forward(np.array([0.8, -0.5, 1.2]))))
+    ctrl = OperationalSpaceController()
+    ctrl.reset([far, far])
+    ctrl(0.0, np.zeros((2, 3)), np.zeros((2, 3)))
+    before = ctrl.saturated.copy()
+    assert before.any(axis=1).all()
+    ctrl.reset(far, env_ids=[0])
+    np.testing.assert_array_equal(ctrl.saturated, [[False, False, False], before[1]])
+
+
+def test_a_torque_exactly_at_its_limit_is_not_saturated():
+    from controllers.base import clip_torques
+
+    tau, saturated = clip_torques(np.array([1.0, -2.0, 3.5]), np.array([1.0, 2.0, 3.0]))
+    assert tau.tolist() == [1.0, -2.0, 3.0] and saturated.tolist() == [False, False, True]
+
+
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+def test_make_controller_builds_each_controller_on_the_robot_model_asked_for(name):
+    from puma_env.robot_model import load_robot_model
+
+    expected = NominalModel(load_robot_model("pumasim"))
+    nominal = make_controller(name, model="pumasim").nominal
+    np.testing.assert_array_equal(np.asarray(nominal.link_lengths), np.asarray(expected.link_lengths))
+    np.testing.assert_array_equal(nominal.joint_offsets, expected.joint_offsets)
+    assert nominal.joint_offsets.any()  # a model apart from the seed's
