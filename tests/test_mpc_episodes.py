@@ -126,3 +126,13 @@ def test_a_qp_warm_started_at_its_solution_takes_fewer_iterations_than_cold(solv
     warm = QPSolver(solver, n, n, 1e-9, 20000).solve(*problem, (cold.u, cold.y))
     assert cold.solved and warm.solved
     assert warm.iterations < cold.iterations
+
+
+def test_the_torque_rate_term_holds_the_next_torque_near_the_one_last_commanded():
+    """A heavy torque-rate weight: the second call's torque stays by the first's (about 48 Nm on
+    joint 1 to hold the arm up), not by zero."""
+    ctrl = MPCController(dataclasses.replace(SHIPPED, torque_rate_weight=(1e4, 1e4, 1e4)))
+    ctrl.reset(Fixed(POSE))
+    first = ctrl(0.0, Q, np.zeros(3))
+    assert np.abs(first).max() > 40.0
+    np.testing.assert_allclose(ctrl(0.01, Q, np.zeros(3)), first, atol=1.0)
