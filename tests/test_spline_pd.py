@@ -126,3 +126,13 @@ def test_a_task_path_is_splined_through_the_nominal_models_joint_offsets():
     ctrl.reset(Fixed(tuple(pose.tolist())))
     q_d = ctrl.joint_trajectory.sample(0.5)[0]
     np.testing.assert_allclose(kinematics.forward(q_d + nominal.joint_offsets, nominal.link_lengths), pose, atol=1e-9)
+
+
+def test_for_move_builds_the_minimum_duration_spline_within_the_limits_given():
+    dq_max, ddq_max = np.array([1.0, 0.8, 1.5]), np.array([4.0, 3.0, 6.0])
+    ctrl = JointSplineController.for_move(np.zeros(3), APPROACH_CONFIGURATION, dq_max=dq_max, ddq_max=ddq_max)
+    expected = min_duration_spline(np.zeros(3), APPROACH_CONFIGURATION, dq_max, ddq_max)
+    times = np.linspace(0.0, expected.duration, 7)
+    assert ctrl.trajectory.duration == expected.duration
+    for got, want in zip(ctrl.trajectory.sample(times), expected.sample(times), strict=True):
+        np.testing.assert_array_equal(got, want)
