@@ -187,3 +187,15 @@ def test_jacobian_transpose_wraps_the_tool_angle_error_a_tracker_measures_a_turn
     turned = kinematics.forward(q) + np.array([0.0, 0.0, 2 * math.pi])
     tau = ctrl(0.0, q, dq, tip_pose=turned, tip_velocity=kinematics.jacobian(q) @ dq)
     np.testing.assert_allclose(tau, ctrl(0.0, q, dq), rtol=1e-9, atol=1e-9)
+
+
+def test_osc_closes_its_pose_loop_on_a_trackers_tip():
+    """A tip measured d off the model's: the torque of a target d nearer, without the tracker."""
+    target, offset = np.array([0.6, 0.35, 0.3]), np.array([0.002, -0.001, 0.004])
+    q, dq = kinematics.inverse(target) + 1e-3, np.array([0.01, -0.02, 0.03])
+    tracked, plain = OperationalSpaceController(), OperationalSpaceController()
+    tracked.reset(Fixed(tuple(target)))
+    plain.reset(Fixed(tuple(target - offset)))
+    tip = kinematics.forward(q) + offset
+    tau = tracked(0.0, q, dq, tip_pose=tip, tip_velocity=kinematics.jacobian(q) @ dq)
+    np.testing.assert_allclose(tau, plain(0.0, q, dq), rtol=1e-9, atol=1e-9)
