@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks import evaluation
+from benchmarks import evaluation, report
 from benchmarks.config import FULL, BenchConfig
 from benchmarks.report import TARGETS, Target, evaluate_targets, table
 from benchmarks.timing import interleaved, median_rate, median_ratio
@@ -49,6 +49,23 @@ def test_the_table_says_missing_for_a_figure_its_section_lacks_and_no_for_a_miss
     assert "| soak RSS change | +2.50 | MiB |" in lines
     assert lines[-1] == "| soak RSS change <= 1 MiB | 2.5 | NO |"
     assert not [line for line in lines if "mj_step" in line]  # the sections that did not run have no row
+
+
+def test_each_row_of_the_table_shows_its_own_figure():
+    """Every figure a value of its own (1.25, 2.25, ...; a range a pair): a row reading another
+    row's path shows the other's value."""
+    results: dict = {}
+    expected = []
+    for k, (label, path, unit, fmt) in enumerate(report._ROWS):
+        *sections, key = path.split(".")
+        node = results
+        for section in sections:
+            node = node.setdefault(section, {})
+        value = (k + 1.25, k + 1.5) if "[1]" in fmt else k + 1 if fmt == "{:d}" else k + 1.25  # a range is a pair
+        node[key] = value
+        expected.append(f"| {label} | {fmt.format(value)} | {unit} |")
+    lines = table(results).splitlines()
+    assert lines[2 : 2 + len(expected)] == expected
 
 
 def test_rates_and_ratios_are_medians_over_rounds():
