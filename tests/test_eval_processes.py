@@ -263,3 +263,19 @@ def test_a_run_the_system_will_not_pin_goes_on_unpinned(monkeypatch):
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
     here, there = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     assert here["osc"] == os.getpid() != there["sac_torque"]
+
+
+def _sleep_then_mark(path) -> None:
+    time.sleep(5.0)
+    path.write_text("the sweep ran to its end")
+
+
+def test_ctrl_c_beside_the_kp_sweep_ends_its_worker_without_waiting_for_it(tmp_path, monkeypatch):
+    from train.evaluation import figure_runs
+
+    monkeypatch.setattr(figure_runs, "machine_cores", lambda: 2)
+    mark = tmp_path / "mark"
+    with pytest.raises(KeyboardInterrupt), figure_runs.beside("runs C3's kp sweep", _sleep_then_mark, mark):
+        time.sleep(0.2)  # the worker has started
+        raise KeyboardInterrupt
+    assert not mark.exists()  # ended, not waited for (its worker ignores the Ctrl-C itself)

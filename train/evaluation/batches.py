@@ -91,12 +91,22 @@ def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def worker_pool() -> ProcessPoolExecutor:
-    """One forked worker process that ignores Ctrl-C: the caller gets the KeyboardInterrupt and
-    ends the worker (a worker of its own would print a traceback of its wait for work)."""
-    return ProcessPoolExecutor(
+@contextlib.contextmanager
+def forked_worker() -> Iterator[ProcessPoolExecutor]:
+    """One forked worker process that ignores Ctrl-C (a worker of its own would print a traceback of
+    its wait for work): this process gets the KeyboardInterrupt, and when the block raises (Ctrl-C,
+    an error) the worker is ended at once, its work not waited for."""
+    pool = ProcessPoolExecutor(
         max_workers=1, mp_context=multiprocessing.get_context("fork"), initializer=_ignore_interrupts
     )
+    try:
+        yield pool
+    except BaseException:
+        for worker in list((getattr(pool, "_processes", None) or {}).values()):
+            worker.terminate()
+        pool.shutdown(cancel_futures=True)
+        raise
+    pool.shutdown()
 
 
 def _load_forked(cores: set[int] | None) -> None:
@@ -125,12 +135,6 @@ def process_split(groups: Sequence[Sequence[ControllerSpec]]) -> tuple[list[int]
     return here, [k for k in range(len(groups)) if k not in here]
 
 
-def _stop(pool: ProcessPoolExecutor) -> None:
-    for worker in list((getattr(pool, "_processes", None) or {}).values()):
-        worker.terminate()
-    pool.shutdown(cancel_futures=True)
-
-
 def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], progress: Progress) -> list[dict]:
     """Every job's logs (``play``), in order. With two cores or more a forked worker loads the
     learned policies and plays their batches while this process plays the others (the analytic,
@@ -156,33 +160,28 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
         return [here(k, models) for k in range(len(batches))]
     global _FORKED
     _FORKED = [batches[k] for k in away]  # a forked worker inherits them: specs need no pickling
-    pool = worker_pool()
     halves = core_halves()
     mine, theirs = (None, None) if halves is None else halves
-    try:
-        futures = [pool.submit(_load_forked, theirs), *(pool.submit(_play_forked, j) for j in range(len(away)))]
-        progress.watch(lambda: _raise_failed(futures))
-        with on_cores(mine):
-            models = load_policies([group[0] for group, _ in (batches[k] for k in local)])
-            logs = {k: here(k, models) for k in local}
-        progress.watch(None)
-        which = f"batch {away[0] + 1}/{len(batches)}" if len(away) == 1 else f"batches {away[0] + 1}-{away[-1] + 1}"
-        forked = ", ".join(spec.name for k in away for spec in batches[k][0])
-        progress.task(f"{which} ({forked}, in a second process)", len(away), "batch")
-        futures[0].result()
-        for k, future in zip(away, futures[1:], strict=True):
-            logs[k] = future.result()
-            progress.update()
-    except BrokenProcessPool:
-        _stop(pool)
-        raise lost("plays the learned policies' batches") from None
-    except BaseException:  # Ctrl-C, a user's controller that broke: the worker's batches end now
-        _stop(pool)
-        raise
-    finally:
-        progress.watch(None)
-        pool.shutdown()
-        _FORKED = []
+    with forked_worker() as pool:  # a Ctrl-C or a user's controller that broke: the worker's batches end now
+        try:
+            futures = [pool.submit(_load_forked, theirs), *(pool.submit(_play_forked, j) for j in range(len(away)))]
+            progress.watch(lambda: _raise_failed(futures))
+            with on_cores(mine):
+                models = load_policies([group[0] for group, _ in (batches[k] for k in local)])
+                logs = {k: here(k, models) for k in local}
+            progress.watch(None)
+            which = f"batch {away[0] + 1}/{len(batches)}" if len(away) == 1 else f"batches {away[0] + 1}-{away[-1] + 1}"
+            forked = ", ".join(spec.name for k in away for spec in batches[k][0])
+            progress.task(f"{which} ({forked}, in a second process)", len(away), "batch")
+            futures[0].result()
+            for k, future in zip(away, futures[1:], strict=True):
+                logs[k] = future.result()
+                progress.update()
+        except BrokenProcessPool:
+            raise lost("plays the learned policies' batches") from None
+        finally:
+            progress.watch(None)
+            _FORKED = []
     return [logs[k] for k in range(len(batches))]
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from controllers import make_controller
 from puma_env.batch import machine_cores
 from puma_env.model import load_model
-from train.evaluation.batches import lost, worker_pool
+from train.evaluation.batches import forked_worker, lost
 from train.evaluation.episodes import Run, run_batch
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario, get_scenario
@@ -109,7 +109,7 @@ def beside(what: str, fn: Callable[..., Any], *args: Any) -> Iterator[Callable[[
     if machine_cores() < 2 or "fork" not in multiprocessing.get_all_start_methods():
         yield lambda: fn(*args)
         return
-    with worker_pool() as pool:
+    with forked_worker() as pool:  # the caller's Ctrl-C ends the sweep too
         future = pool.submit(fn, *args)
 
         def result() -> Any:
