@@ -18,24 +18,18 @@ import sys
 import time
 from collections.abc import Sequence
 
-from benchmarks.evaluation import run_batches
+from benchmarks.evaluation import add_args_option, parsed_batches
 from train.help_format import command_parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = command_parser("python -m benchmarks.eval_batches", __doc__)
-    parser.add_argument(
-        "--args", default="--no-figures", help="puma-eval's arguments as one string, after '=' (default: %(default)s)"
-    )
+    add_args_option(parser)
     args = shlex.split(parser.parse_args(argv).args)
     from train.evaluation.batches import load_policies, process_split
     from train.evaluation.episodes import play
-    from train.evaluation.specs import UsageError
 
-    try:
-        batches = run_batches(args)
-    except UsageError as error:
-        parser.error(f"--args: {error}")
+    batches = parsed_batches(parser, args)
     here, _ = process_split([group for group, _ in batches])
     shares = {"here": 0.0, "worker": 0.0}
     print(f"{'episodes':>8} {'load [s]':>9} {'play [s]':>9}  batch of")

@@ -19,7 +19,7 @@ import statistics
 import sys
 from collections.abc import Sequence
 
-from benchmarks.evaluation import run_batches, run_seconds
+from benchmarks.evaluation import add_args_option, parsed_batches, run_seconds
 from benchmarks.revisions import comparison_problem, worktrees
 from train.help_format import command_parser
 
@@ -41,17 +41,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     what = "git revisions to compare (two or more)"
     parser.add_argument("--revisions", nargs="+", required=True, metavar="REV", help=what)
     parser.add_argument("--rounds", type=int, default=4, help="runs per revision, alternating (default 4)")
-    parser.add_argument(
-        "--args", default="--no-figures", help="puma-eval's arguments as one string, after '=' (default: %(default)s)"
-    )
+    add_args_option(parser)
     parsed = parser.parse_args(argv)
     args = shlex.split(parsed.args)
-    from train.evaluation.specs import UsageError
-
-    try:
-        run_batches(args)  # this checkout's reading of them, before any worktree
-    except UsageError as error:
-        parser.error(f"--args: {error}")
+    parsed_batches(parser, args)  # this checkout's reading of them, before any worktree
     if (problem := comparison_problem(parsed.revisions, parsed.rounds)) is not None:
         parser.error(problem)
     print(f"puma-eval {' '.join(args)} (MUJOCO_GL={os.environ.get('MUJOCO_GL', 'egl')})")

@@ -15,6 +15,7 @@ leaves out the figures' own runs (the kp sweep, B2c).
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
 import subprocess
@@ -71,6 +72,23 @@ def run_batches(args: Sequence[str]) -> list[tuple[list[Any], list[Any]]]:
     specs, scenarios, seeds, _ = run_plan(parser.parse_args(list(args)), shipped)
     every_run = [run for _, _, run in scenario_runs(scenarios, seeds)]
     return [(group, [every_run[i] for i in indices]) for group, indices in batch_jobs(specs, every_run)]
+
+
+def add_args_option(parser: argparse.ArgumentParser) -> None:
+    """The ``--args`` option of a command that measures a ``puma-eval`` run: its arguments."""
+    parser.add_argument(
+        "--args", default="--no-figures", help="puma-eval's arguments as one string, after '=' (default: %(default)s)"
+    )
+
+
+def parsed_batches(parser: argparse.ArgumentParser, args: Sequence[str]) -> list[tuple[list[Any], list[Any]]]:
+    """``run_batches(args)``; arguments ``puma-eval`` refuses end as the parser's error on ``--args``."""
+    from train.evaluation.specs import UsageError
+
+    try:
+        return run_batches(args)
+    except UsageError as error:
+        parser.error(f"--args: {error}")
 
 
 def ceiling_batches(args: Sequence[str]) -> Iterator[Any]:
