@@ -11,26 +11,23 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
+from step_logs import STEP_ROW, edited_log, write_short_log
 
 import puma_env
 from controllers import make_controller
 from puma_env.identification.fit import MOVING_SPEED, identify, move_rows
-from puma_env.identification.log import COLUMNS, LogError, read_step_log
+from puma_env.identification.log import LogError, read_step_log
 from puma_env.model import load_model
 from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, MotorInertia
 from puma_env.robot_model import load_robot_model
 from train.identify import main
 
 ROOT = Path(__file__).resolve().parents[1]
-LOG = ROOT / "benchmarks" / "pumasim" / "pumasim_step_log.tsv"
-ROWS = slice(4400, 5000)  # the step (row 4551) and the 0.8 s after it: enough to identify, quick to read
 
 
 @pytest.fixture(scope="module")
 def short_log(tmp_path_factory) -> Path:
-    path = tmp_path_factory.mktemp("log") / "step.tsv"
-    path.write_text("\n".join(LOG.read_text().splitlines()[ROWS]) + "\n")
-    return path
+    return write_short_log(tmp_path_factory.mktemp("log") / "step.tsv")
 
 
 @pytest.fixture(scope="module")
@@ -130,114 +127,6 @@ def test_observer_osc_on_the_identified_file_tracks_the_course_simulator(model_f
     assert np.sqrt(np.mean(np.square(errors[50:]))) < 1e-4  # after the circle's start-up jump
 
 
-def _bad_log(tmp_path: Path, short_log: Path, edit) -> Path:
-    rows = [line.split("\t") for line in short_log.read_text().splitlines()]
-    edit(rows)
-    path = tmp_path / "bad.tsv"
-    path.write_text("\n".join("\t".join(row) for row in rows) + "\n")
-    return path
-
-
-def _drop_columns(count):
-    def edit(rows):
-        rows[3] = rows[3][:count]
-
-    return edit
-
-
-def _cell(text):
-    def edit(rows):
-        rows[7][5] = text
-
-    return edit
-
-
-def _time_from_row(row):
-    def edit(rows):
-        rows[20][0] = rows[row][0]
-
-    return edit
-
-
-def _five_rows(rows):
-    del rows[5:]
-
-
-def _tool_turned_back(rows):
-    """The tip columns of a tool pointing back through the wrist: the fit's l3 is -0.16 m, a2 and d4
-    are the PUMA's."""
-    for row in rows:
-        x, y, q123 = float(row[13]), float(row[14]), sum(float(v) for v in row[1:4])
-        row[13:15] = [f"{x - 0.32 * np.sin(q123):.6f}", f"{y - 0.32 * np.cos(q123):.6f}"]
-
-
-def _frozen(columns: slice):
-    """Every row's ``columns`` those of the first row: q_d (7-9) that never changes, q (1-3) that never moves."""
-
-    def edit(rows):
-        first = rows[0][columns]
-        for row in rows:
-            row[columns] = first
-
-    return edit
-
-
-def _joint_3_still(rows):
-    for row in rows:
-        row[6] = "0.000000"
-
-
-STEP_ROW = 151  # the step's row in the short log, 0-based
-
-
-def _ends_in_the_fit_window(rows):
-    del rows[STEP_ROW + 50 :]  # 0.1 s after the step
-
-
-def _saturated(rows):
-    for row in rows:
-        row[10:13] = ["500.0"] * 3  # beyond every joint's torque limit
-
-
-def _huge_torque(rows):
-    for row in rows:
-        row[10] = "1e300"
-
-
-@pytest.mark.parametrize(
-    ("edit", "message"),
-    [
-        (_drop_columns(12), "row 4 has 12 columns, the format needs at least 19"),
-        (
-            _drop_columns(18),
-            f"row 4 has 18 columns, the format needs at least 19 ({', '.join(COLUMNS)}); missing from 'dalpha' on",
-        ),
-        (_cell("nan"), "row 8, column 5 (dq2) is 'nan', not a finite number"),
-        (_cell("inf"), "row 8, column 5 (dq2) is 'inf', not a finite number"),
-        (_time_from_row(10), "time must increase from row to row, but row 21"),
-        (_time_from_row(19), "time must increase from row to row, but row 21 has t = 496.644379 after t = 496.644379"),
-        (_five_rows, "bad.tsv: 5 rows; a log needs at least 10"),
-        (_frozen(slice(1, 4)), "too little excitation: the tip columns cannot tell the link lengths apart"),
-        (
-            _tool_turned_back,
-            "the tip columns give no PUMA geometry (a2, d4 > 0, l3 >= 0): fitted PumaGeometry(a2=0.43178",
-        ),
-        (_frozen(slice(7, 10)), "too little excitation: the set point q_d never changes"),
-        (_joint_3_still, "joint 3 moves too little: 0.17 rad, 0 moving rows; needs 0.01 rad, 20 rows"),
-        (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
-        (_saturated, "too little excitation: joint 1's torque is below its limit"),
-        (_huge_torque, "the fits fail on this log"),
-    ],
-)
-def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, capsys):
-    path = _bad_log(tmp_path, short_log, edit)
-    assert main([str(path), "--out", str(tmp_path / "model.yaml")]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and err.startswith("puma-identify: error: ") and message in err, err
-    assert "np.float64" not in err
-    assert not (tmp_path / "model.yaml").exists()
-
-
 def test_the_help_says_what_it_does(capsys):
     with pytest.raises(SystemExit):
         main(["--help"])
@@ -259,7 +148,7 @@ def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):
 
 
 def test_a_log_ending_before_the_replay_window_is_replayed_to_its_end(short_log, tmp_path, capsys):
-    path = _bad_log(tmp_path, short_log, lambda rows: rows.__delitem__(slice(STEP_ROW + 160, None)))
+    path = edited_log(tmp_path, short_log, lambda rows: rows.__delitem__(slice(STEP_ROW + 160, None)))
     assert main([str(path), "--out", str(tmp_path / "model.yaml")]) == 0
     out, err = capsys.readouterr()
     assert err == "" and "nan" not in out

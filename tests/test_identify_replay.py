@@ -1,15 +1,14 @@
 """``puma-identify``'s replay of the log's law on the identified plant (its rows, its windows, a
 delayed torque, the log's period it steps at), the rows the law is fitted on and the joint fit's
-standard errors: on the shipped log's step (its rows 4400-5000, as ``tests/test_identify.py``
-slices it) and on cases small enough to work out by hand."""
+standard errors: on the shipped log's step (its rows 4400-5000, ``tests/step_logs.py``) and on
+cases small enough to work out by hand."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
+from step_logs import write_short_log
 
 from puma_env.identification.fit import Identified, fit_law, identify
 from puma_env.identification.log import StepLog, read_step_log
@@ -17,14 +16,10 @@ from puma_env.identification.lsq import hac_stderr
 from puma_env.identification.replay import Law, replay
 from puma_env.model import load_model
 
-LOG = Path(__file__).resolve().parents[1] / "benchmarks" / "pumasim" / "pumasim_step_log.tsv"
-
 
 @pytest.fixture(scope="module")
 def log(tmp_path_factory) -> StepLog:
-    path = tmp_path_factory.mktemp("log") / "step.tsv"
-    path.write_text("\n".join(LOG.read_text().splitlines()[4400:5000]) + "\n")
-    return read_step_log(path)
+    return read_step_log(write_short_log(tmp_path_factory.mktemp("log") / "step.tsv"))
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,8 @@
 | 19- | anything (the simulator writes zeros) | |
 
 ``read_step_log`` refuses a file it cannot use with one line naming the problem: a row with fewer
-columns, a value that is not a finite number, a time that does not increase.
+columns than the format or than the first row, a value that is not a finite number, a time that
+does not increase, a dq that is not q's rate (a missing or shifted column).
 """
 
 from __future__ import annotations
@@ -29,6 +30,13 @@ COLUMNS = (
     "x", "y", "alpha", "dx", "dy", "dalpha",
 )  # fmt: skip
 MIN_ROWS = 10
+# dq against q's difference quotient, RMS over the rows relative to the larger of the two rates: 0.007
+# on the shipped log (q sampled every 2 ms); a log missing any one of the columns q1 to dq3 is at
+# 0.43 or more (tests/test_identify.py).
+MAX_RATE_MISMATCH = 0.1
+# rad/s: a mismatch below it is not counted. q printed to 1e-6 rad every 2 ms puts up to 5e-4 rad/s of
+# rounding into its difference quotient, as large as the rate of a joint creeping at its Coulomb level.
+RATE_MISMATCH_FLOOR = 0.01
 
 
 class LogError(ValueError):
@@ -82,6 +90,22 @@ def _row_values(path: Path, number: int, line: str) -> list[float]:
     return values
 
 
+def _check_rates(path: Path, time: np.ndarray, q: np.ndarray, dq: np.ndarray) -> None:
+    """``LogError`` where a joint's dq is not the rate of its q (``MAX_RATE_MISMATCH``, above
+    ``RATE_MISMATCH_FLOOR``): the difference quotient of q between rows against the mean of their two dq."""
+    quotient = np.diff(q, axis=0) / np.diff(time)[:, None]
+    mean_rate = (dq[:-1] + dq[1:]) / 2
+    mismatch = np.sqrt(np.mean((quotient - mean_rate) ** 2, axis=0))
+    scale = np.maximum(np.sqrt(np.mean(quotient**2, axis=0)), np.sqrt(np.mean(mean_rate**2, axis=0)))
+    for j in range(3):
+        if mismatch[j] > max(MAX_RATE_MISMATCH * scale[j], RATE_MISMATCH_FLOOR):
+            rate = float(np.sqrt(np.mean(quotient[:, j] ** 2)))
+            raise LogError(
+                f"{path}: column {4 + j} ({COLUMNS[4 + j]}) is not the rate of column {1 + j} ({COLUMNS[1 + j]}): "
+                f"they differ by {mismatch[j]:.3g} rad/s RMS, q's rate is {rate:.3g} (a missing or shifted column?)"
+            )
+
+
 def read_step_log(path: str | os.PathLike[str]) -> StepLog:
     """The log at ``path`` (see the module doc); ``LogError`` naming the file and the problem."""
     path = Path(path)
@@ -93,6 +117,12 @@ def read_step_log(path: str | os.PathLike[str]) -> StepLog:
     if len(lines) < MIN_ROWS:
         raise LogError(f"{path}: {len(lines)} rows; a log needs at least {MIN_ROWS}")
     data = np.array([_row_values(path, n, line) for n, line in lines])
+    widths = [len(line.split()) for _, line in lines]
+    if (k := next((k for k, width in enumerate(widths) if width != widths[0]), None)) is not None:
+        raise LogError(
+            f"{path}: row {lines[k][0]} has {widths[k]} columns where row {lines[0][0]} has {widths[0]}: "
+            "every row must have the same columns"
+        )
     steps = np.diff(data[:, 0])
     if np.any(steps <= 0):
         k = int(np.argmax(steps <= 0)) + 1
@@ -100,6 +130,7 @@ def read_step_log(path: str | os.PathLike[str]) -> StepLog:
             f"{path}: time must increase from row to row, but row {lines[k][0]} has t = {float(data[k, 0])!r} "
             f"after t = {float(data[k - 1, 0])!r}"
         )
+    _check_rates(path, data[:, 0], data[:, 1:4], data[:, 4:7])
     data.setflags(write=False)
     return StepLog(
         time=data[:, 0],
