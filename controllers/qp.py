@@ -55,6 +55,12 @@ class QPSolver:
         self._pattern = np.ones((m, n), dtype=bool) if a_pattern is None else np.asarray(a_pattern, dtype=bool)
         self._backend: object | None = None  # built on the first solve (the first numbers)
 
+    def __getstate__(self) -> dict:
+        """Without the solver's own object: neither OSQP's nor ProxSuite's survives a copy or a
+        pickle (a copied ProxSuite QP crashes the process on its next update), so a copy builds
+        its own on its next solve."""
+        return {**self.__dict__, "_backend": None}
+
     # --- OSQP: P's upper triangle and A's pattern in CSC order, fixed; values updated ---
 
     def _osqp_setup(self, p: np.ndarray, g: np.ndarray, a: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> None:

@@ -3,7 +3,9 @@ warm start, the counted fallback, bad configs; and the computed-torque controlle
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -104,6 +106,25 @@ def test_warm_start_changes_the_solution_by_no_more_than_the_tolerance(solver):
     assert cold.solved and warm.solved
     scale = max(1.0, float(np.abs(cold.u).max()))
     assert np.abs(warm.u - cold.u).max() <= config.tolerance * scale * 10
+
+
+@pytest.mark.parametrize("solver", ["proxsuite", "osqp"])
+@pytest.mark.parametrize("copied", [copy.deepcopy, lambda c: pickle.loads(pickle.dumps(c))], ids=["deepcopy", "pickle"])
+def test_a_copy_of_a_used_mpc_plans_as_the_original(solver, copied):
+    """The solvers' own objects do not survive a copy (a copied ProxSuite QP crashed the process
+    on its next update): a copy builds its own, warm-started from the original's last plan, and
+    plans as the original does on the next states, to the solver's tolerance (as the warm start
+    changes a solution: ``test_warm_start_changes_the_solution_by_no_more_than_the_tolerance``)."""
+    ctrl = MPCController(dataclasses.replace(SHIPPED, solver=solver))
+    twin = None
+    for k, (info, tau) in enumerate(c1_states(ctrl, 6)):
+        if k == 2:
+            twin = copied(ctrl)
+        elif twin is not None:
+            limit = SHIPPED.tolerance * float(np.abs(tau).max()) * 10
+            np.testing.assert_allclose(twin(info["time"], info["q"], info["dq"]), tau, atol=limit)
+            assert not twin.fallback
+    assert twin is not None
 
 
 def test_a_failed_solve_falls_back_to_the_last_plan_then_the_osc_and_is_counted():
