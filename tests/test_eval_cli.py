@@ -41,6 +41,14 @@ class DelegatingWithTip(Delegating):
         return self.inner(t, q, dq, tip_pose=tip_pose, tip_velocity=tip_velocity)
 
 
+class ClaimsSaturated(Delegating):
+    '''Says every joint saturated, in a shape no batch has: puma-eval reads no such attribute.'''
+
+    def __call__(self, t, q, dq):
+        self.saturated = [[True, True]] * len(q)  # (N, 2), not (N, 3)
+        return self.inner(t, q, dq)
+
+
 class NoReset:
     def __call__(self, t, q, dq):
         return q * 0.0
@@ -99,6 +107,16 @@ def test_a_wrapper_of_osc_by_module_and_by_file_scores_exactly_osc(user_module, 
     assert set(rows) == {"osc", "my_ctrl:Delegating"} and set(records(by_file)) == {"my_ctrl:Delegating"}
     assert scores(rows["my_ctrl:Delegating"]) == scores(rows["osc"])
     assert scores(records(by_file)["my_ctrl:Delegating"]) == scores(rows["osc"])  # a file's row: file:ATTR
+
+
+def test_a_saturated_attribute_of_any_shape_changes_nothing_in_the_row(user_module, capsys):
+    out = user_module / "out"
+    code, _, _ = run(
+        ["--controllers", "osc", "my_ctrl:ClaimsSaturated", *QUICK, "--no-figures", "--out", str(out)], capsys
+    )
+    assert code == 0
+    rows = records(out)
+    assert scores(rows["my_ctrl:ClaimsSaturated"]) == scores(rows["osc"])
 
 
 def test_a_controller_that_takes_the_tip_gets_the_trackers_tip(user_module, capsys):

@@ -29,16 +29,70 @@ class Returns:
     ("tau", "n", "problem"),
     [
         ([1.0, 2.0, 3.0], 2, "returned torques of shape (3,), expected (2, 3) [Nm]"),
-        ([[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0]], 2, "returned non-finite torques [nan, 0.0, 0.0] (env 1)"),
-        ([[1.0, 2.0, np.nan]], 1, "returned non-finite torques [1.0, 2.0, nan] (env 0)"),
+        (
+            [[1.0, 2.0, 3.0], [np.nan, 0.0, 0.0]],
+            2,
+            "returned non-finite torques [nan, 0.0, 0.0] at t = 1.5 s, q = [0.1, 0.2, 0.3] rad "
+            "(env 1 of its batch of 2)",
+        ),
+        (
+            [[1.0, 2.0, np.nan]],
+            1,
+            "returned non-finite torques [1.0, 2.0, nan] at t = 1.5 s, q = [0.1, 0.2, 0.3] rad "
+            "(env 0 of its batch of 1)",
+        ),
     ],
     ids=["one-row-for-two-envs", "nan-in-env-1-only", "nan-in-one-joint"],
 )
 def test_torques_that_break_the_protocol_are_one_line_naming_what_and_where(tau, n, problem):
     ctrl = checked("my_ctrl:C", Returns(tau))
     with pytest.raises(UsageError) as raised:
-        ctrl(np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)))
+        ctrl(np.full(n, 1.5), np.tile([0.1, 0.2, 0.3], (n, 1)), np.zeros((n, 3)))
     assert str(raised.value) == f"controller my_ctrl:C: {problem}"
+
+
+class ResetWithoutIds(Returns):
+    def reset(self, trajectories):
+        pass
+
+
+class ResetIdsByKeyword(Returns):
+    def reset(self, trajectories, *, env_ids=None):
+        pass
+
+
+class CallWithoutDq(Returns):
+    def __call__(self, t, q):
+        return self.tau
+
+
+PROTOCOL = "the protocol is reset(trajectories, env_ids=None) and __call__(t, q, dq) -> (N, 3) torques [Nm]"
+
+
+@pytest.mark.parametrize(
+    ("controller", "problem"),
+    [
+        (ResetWithoutIds, "its reset(trajectories) cannot be called as reset(trajectories, env_ids)"),
+        (
+            ResetIdsByKeyword,
+            "its reset(trajectories, *, env_ids=None) cannot be called as reset(trajectories, env_ids)",
+        ),
+        (CallWithoutDq, "its __call__(t, q) cannot be called as __call__(t, q, dq)"),
+    ],
+)
+def test_a_method_that_cannot_take_the_protocols_arguments_is_refused_when_built(controller, problem):
+    with pytest.raises(UsageError) as raised:
+        checked("my_ctrl:C", controller(None))
+    assert str(raised.value) == f"controller my_ctrl:C: {problem}; {PROTOCOL}"
+
+
+def test_a_folder_named_as_the_controllers_file_says_it_is_a_folder(tmp_path):
+    with pytest.raises(UsageError) as raised:
+        load_factory(f"{tmp_path}:X")
+    assert (
+        str(raised.value)
+        == f"controller {tmp_path}:X: {tmp_path} is a folder; name a Python file in it, {tmp_path}/FILE.py:ATTR"
+    )
 
 
 def test_a_missing_package_of_a_dotted_module_name_says_no_module(monkeypatch):

@@ -6,7 +6,6 @@ The controller protocol, over a batch of N envs (one call for all of them):
 
     reset(trajectories, env_ids=None)   # the N envs' task-space paths (or those of env_ids)
     tau = ctrl(t, q, dq)                # t (N,) [s], q (N, 3) [rad], dq (N, 3) [rad/s] -> (N, 3) [Nm]
-    ctrl.saturated                      # optional: bool (N, 3)
 
 This one is a joint-space computed-torque PD on the elbow-down inverse kinematics of the path:
 tau = M(q) (ddq_d + Kv (dq_d - dq) + Kp (q_d - q)) + C(q, dq) dq + G(q), with the dynamics of the

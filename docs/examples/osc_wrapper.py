@@ -10,5 +10,3 @@ class MyController:  # a start for your own law: it hands every call on to OSC
 
     def __call__(self, t, q, dq):  # t (N,) [s], q and dq (N, 3) [rad, rad/s]
         return self.osc(t, q, dq)  # (N, 3) joint torques [Nm]; the env clips them
-
-    # optional: a `saturated` attribute, bool (N, 3)

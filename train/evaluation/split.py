@@ -26,7 +26,6 @@ class SplitController:
         if not np.array_equal(everyone, np.arange(everyone.size)):
             raise ValueError(f"each env must be in exactly one part, got {[ids.tolist() for ids in self.env_ids]}")
         self.num_envs = everyone.size
-        self.saturated = np.zeros((self.num_envs, 3), dtype=bool)
         self._takes_tip = [takes_tip(part) for part in self.parts]
         self.fallback = np.zeros(self.num_envs, dtype=bool)  # a part's solver fell back (``MPCController``)
 
@@ -48,8 +47,6 @@ class SplitController:
         for part, ids, handed in zip(self.parts, self.env_ids, self._takes_tip, strict=True):
             rows = {key: value[ids] for key, value in tip.items()} if handed else {}
             tau[ids] = part(t[ids], q[ids], dq[ids], **rows)
-            saturated = getattr(part, "saturated", None)  # optional in the protocol
-            self.saturated[ids] = False if saturated is None else saturated
             fallback = getattr(part, "fallback", None)  # only a controller that solves has it
             self.fallback[ids] = False if fallback is None else fallback
         return tau

@@ -7,7 +7,6 @@ arguments once per batch; what it returns follows the controller protocol
 
     ctrl.reset(trajectories, env_ids=None)  # at the start: the N envs' task-space paths
     tau = ctrl(t, q, dq)                    # t (N,) [s], q (N, 3) [rad], dq (N, 3) [rad/s] -> (N, 3) [Nm]
-    ctrl.saturated                          # optional: bool (N, 3), where the law wanted more than the limit
     ctrl.fallback                           # optional, from construction on: bool (N,), counted as solver_fallbacks
 
 A call that also takes the keywords ``tip_pose`` and ``tip_velocity`` (each (N, 3) or None) gets
@@ -20,14 +19,16 @@ derivatives. The env clips the torques to the limits (156.4, 89.4, 20.1 Nm). The
 scored on every scenario of the run, beside the built-in ones, its row named ``MODULE:ATTR`` (a
 file's ``file:ATTR``). ``docs/examples/my_controller.py`` is one.
 
-An object that breaks the protocol (no ``reset``, a call that raises, a torque array of the wrong
-shape or not finite) ends the run with one line naming the controller and what was wrong.
+An object that breaks the protocol (no ``reset``, a ``reset`` or call that cannot take the
+protocol's arguments or raises, a torque array of the wrong shape or not finite) ends the run with
+one line naming the controller and what was wrong.
 """
 
 from __future__ import annotations
 
 import importlib
 import importlib.util
+import inspect
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -50,6 +51,8 @@ def is_user_controller(name: str) -> bool:
 def _import_module(where: str, name: str) -> Any:
     if where.endswith(".py") or os.sep in where or "/" in where:
         path = Path(where).expanduser()
+        if path.is_dir():
+            raise UsageError(f"controller {name}: {where} is a folder; name a Python file in it, {where}/FILE.py:ATTR")
         if not path.is_file():
             raise UsageError(f"controller {name}: no such file {where}")
         module_name = f"puma_eval_user_{abs(hash(str(path.resolve())))}"
@@ -107,10 +110,16 @@ class CheckedController:
     def __init__(self, name: str, controller: Any) -> None:
         self.name = name
         self.controller = controller
-        for method in ("reset", "__call__"):
+        for method, arguments in (("reset", "trajectories, env_ids"), ("__call__", "t, q, dq")):
             if not callable(getattr(controller, method, None)):
                 kind = type(controller).__name__
                 raise UsageError(f"controller {name}: a {kind} has no {method}(); the protocol is {PROTOCOL}")
+            if (signature := _signature(getattr(controller, method))) is not None:
+                try:
+                    signature.bind(*arguments.split(", "))
+                except TypeError:
+                    message = f"its {method}{signature} cannot be called as {method}({arguments})"
+                    raise UsageError(f"controller {name}: {message}; the protocol is {PROTOCOL}") from None
         if hasattr(controller, "fallback"):  # optional: where the last call's torque was a fallback
             self.fallback = np.zeros(0, dtype=bool)
 
@@ -125,9 +134,9 @@ class CheckedController:
             tau = self.controller(t, q, dq)
         except Exception as error:
             raise UsageError(f"controller {self.name}: calling it with t, q, dq raised {_what(error)}") from None
-        return self._checked(tau, q)
+        return self._checked(tau, t, q)
 
-    def _checked(self, tau: Any, q: np.ndarray) -> np.ndarray:
+    def _checked(self, tau: Any, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         """``tau`` as an (N, 3) array of finite torques (and the ``fallback`` flags, when the
         controller has them, as (N,) bools), or one UsageError naming what is wrong."""
         if tau is None:
@@ -142,7 +151,11 @@ class CheckedController:
             raise UsageError(f"controller {self.name}: returned torques of shape {tau.shape}, expected {expected} [Nm]")
         if not np.isfinite(tau).all():
             row = int(np.argmin(np.isfinite(tau).all(axis=-1))) if tau.ndim == 2 else 0
-            raise UsageError(f"controller {self.name}: returned non-finite torques {tau[row].tolist()} (env {row})")
+            state = f"at t = {float(np.reshape(t, -1)[row]):g} s, q = {np.round(q[row], 4).tolist()} rad"
+            where = f"env {row} of its batch of {len(q)}"
+            raise UsageError(
+                f"controller {self.name}: returned non-finite torques {tau[row].tolist()} {state} ({where})"
+            )
         if hasattr(self, "fallback"):
             fallback = np.asarray(getattr(self.controller, "fallback", False), dtype=bool)
             if fallback.shape != expected[:1]:
@@ -150,10 +163,6 @@ class CheckedController:
                 raise UsageError(f"controller {self.name}: {shapes}")
             self.fallback = fallback
         return tau
-
-    @property
-    def saturated(self) -> Any:
-        return getattr(self.controller, "saturated", None)
 
 
 class CheckedTipController(CheckedController):
@@ -170,12 +179,20 @@ class CheckedTipController(CheckedController):
         except Exception as error:
             message = f"calling it with t, q, dq, tip_pose, tip_velocity raised {_what(error)}"
             raise UsageError(f"controller {self.name}: {message}") from None
-        return self._checked(tau, q)
+        return self._checked(tau, t, q)
 
 
 def checked(name: str, controller: Any) -> CheckedController:
     """``controller`` behind the protocol's checks, handed the tracker's tip when its call takes it."""
     return (CheckedTipController if takes_tip(controller) else CheckedController)(name, controller)
+
+
+def _signature(method: Callable[..., Any]) -> inspect.Signature | None:
+    """The method's signature, None where Python cannot tell it (a builtin's)."""
+    try:
+        return inspect.signature(method)
+    except (TypeError, ValueError):
+        return None
 
 
 def _what(error: Exception) -> str:
