@@ -127,3 +127,25 @@ def test_a_scorecard_file_that_fails_while_staged_leaves_the_set_as_it_was(tmp_p
     assert {p.name: p.read_text() for p in out.iterdir()} == {
         f"scorecard.{k}": f"OLD {k}" for k in ("json", "csv", "md")
     }
+
+
+@pytest.mark.parametrize("algorithm", ["sac", "ppo", "tqc", "crossq"])
+def test_a_model_without_a_config_is_loaded_as_the_algorithm_its_zip_records(algorithm, tmp_path, capsys):
+    """A model saved by SB3 itself (no puma-train config beside it) names its policy class in the
+    zip: a PPO model is loaded as PPO, not tried as SAC ("'ActorCriticPolicy' object has no
+    attribute 'actor'")."""
+    import gymnasium as gym
+
+    import puma_env
+    from train.algorithms import algorithm_class
+
+    env = gym.make(puma_env.ENV_ID, trajectory="circle")
+    extra = {"n_steps": 64, "batch_size": 64} if algorithm == "ppo" else {}
+    (tmp_path / "mine").mkdir()
+    algorithm_class(algorithm)("MlpPolicy", env, device="cpu", seed=0, **extra).save(tmp_path / "mine" / "model.zip")
+    env.close()
+    code, out, err = run(
+        ["--sac", str(tmp_path / "mine" / "model.zip"), *QUICK, "--out", str(tmp_path / "out")], capsys
+    )
+    assert (code, err) == (0, "")
+    assert f"learned policy mine ({algorithm.upper()}, torque" in out

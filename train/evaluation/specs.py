@@ -11,13 +11,16 @@ training config are not used. A policy trained on normalized observations acts o
 ``load_sac`` applies the ``VecNormalize`` statistics saved beside the model (``vecnormalize.pkl``;
 an RL Zoo run's ``<env id>/vecnormalize.pkl``), as ``train.algorithms.load_policy`` describes. A
 model whose observation or action differs in size from the env its config gives (a model.zip
-copied without its config.yaml) is refused when it loads, in one line.
+copied without its config.yaml) is refused when it loads, in one line. Without a config, the
+algorithm is the one whose policy class the zip records (``saved_algorithm``), in torque mode.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
+import re
 import zipfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -188,12 +191,34 @@ def _policy_config(model_path: Path) -> tuple[Path | None, Any]:
     return None, {}
 
 
+# SB3 saves a model's policy class in its zip: the class each algorithm trains (PPO's is SB3's
+# actor-critic policy; A2C's too, which puma-eval does not load).
+POLICY_CLASS_ALGORITHMS = {
+    "SACPolicy": "sac", "ActorCriticPolicy": "ppo", "TQCPolicy": "tqc", "CrossQPolicy": "crossq",
+}  # fmt: skip
+
+
+def saved_algorithm(model_path: Path) -> str | None:
+    """The algorithm whose policy class the SB3 zip at ``model_path`` records (its ``data``
+    entry's ``policy_class``), None where it records none of ``POLICY_CLASS_ALGORITHMS``."""
+    try:
+        with zipfile.ZipFile(model_path) as archive:
+            data = json.loads(archive.read("data"))
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return None
+    saved = data.get("policy_class") if isinstance(data, Mapping) else None
+    constructor = saved.get("__init__", "") if isinstance(saved, Mapping) else ""
+    match = re.match(r"<function (\w+)\.__init__", constructor if isinstance(constructor, str) else "")
+    return POLICY_CLASS_ALGORITHMS.get(match.group(1)) if match else None
+
+
 def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str, Path | None]:
     """The ``env`` overrides, the algorithm and the file of a model's training config
-    (``_policy_config``); ({}, "sac", None) when there is none (torque mode)."""
+    (``_policy_config``); without one, torque mode and the zip's algorithm (``saved_algorithm``,
+    else SAC), and None."""
     config_path, config = _policy_config(model_path)
     if config_path is None:
-        return {}, "sac", None
+        return {}, saved_algorithm(model_path) or "sac", None
     env = config.get("env", {}) if isinstance(config, Mapping) else {}
     if not isinstance(env, Mapping):
         raise UsageError(f"{config_path}: 'env' must be a mapping, got {type(env).__name__}")
