@@ -6,7 +6,8 @@
 
 SB3's conventions, as its ``DummyVecEnv`` keeps them: an env whose episode ends is reset in the
 same step; its last observation is ``infos[i]["terminal_observation"]`` and
-``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time; ``seed(s)`` seeds
+``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time (its path's end, or
+the vector env's ``max_episode_steps``); ``seed(s)`` seeds
 env i with s + i at the next ``reset()``. Env i then equals a ``DummyVecEnv`` of single
 ``PumaTrack-v0`` envs, step for step. With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``,
 ``render()`` tiles the envs' frames, as SB3's ``VecVideoRecorder`` expects. Requires
@@ -74,6 +75,7 @@ class PumaTrackSB3VecEnv(VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async(actions)")
         obs, reward, terminated, truncated, info = self.core.step(self._actions)
+        truncated = self.venv.time_limited(terminated, truncated)
         self._actions = None
         obs = obs.copy()
         dones = terminated | truncated

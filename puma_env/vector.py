@@ -235,10 +235,16 @@ class PumaTrackVectorEnv(VectorEnv):
         else:
             obs, reward, terminated, truncated, info = self.core.step(actions, frozen=self._autoreset)
             reported = ~self._autoreset
-        if self.max_episode_steps is not None:  # gym.make_vec's time limit, as TimeLimit's on a single env
-            truncated |= (self.core.steps >= self.max_episode_steps) & ~terminated
+        truncated = self.time_limited(terminated, truncated)
         self._autoreset = terminated | truncated
         return obs.copy(), reward, terminated, truncated, batched_info(info, reported)
+
+    def time_limited(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
+        """``truncated`` of a step of ``core`` with ``max_episode_steps`` applied (gym.make_vec's time
+        limit, as TimeLimit's on a single env: an episode not terminated by its K-th step is cut)."""
+        if self.max_episode_steps is None:
+            return truncated
+        return truncated | ((self.core.steps >= self.max_episode_steps) & ~terminated)
 
     @property
     def trajectories(self) -> list[Any]:

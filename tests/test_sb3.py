@@ -1,5 +1,6 @@
-"""The SB3 face (``puma_env.sb3``): an episode cut by time ends and is reset in the same step, as
-SB3's ``DummyVecEnv`` does, and ``seed(s)`` seeds only the next reset."""
+"""The SB3 face (``puma_env.sb3``): an episode cut by time (its path's end, or the vector env's
+``max_episode_steps``) ends and is reset in the same step, as SB3's ``DummyVecEnv`` does, and
+``seed(s)`` seeds only the next reset."""
 
 from __future__ import annotations
 
@@ -50,3 +51,29 @@ def test_a_seed_seeds_only_the_next_reset():
     venv.seed(5)
     np.testing.assert_array_equal(venv.reset(), first)
     venv.close()
+
+
+def test_the_vector_envs_max_episode_steps_cuts_episodes_as_a_dummy_vec_env_of_time_limited_envs():
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import puma_env
+
+    venv = PumaTrackSB3VecEnv(gym.make_vec(puma_env.ENV_ID, num_envs=2, max_episode_steps=5, **SHORT))
+    dummy = DummyVecEnv([lambda: gym.make(puma_env.ENV_ID, max_episode_steps=5, **SHORT) for _ in range(2)])
+    venv.seed(0)
+    dummy.seed(0)
+    np.testing.assert_array_equal(venv.reset(), dummy.reset())
+    zeros = np.zeros((2, 3), np.float32)
+    for step in range(1, 12):
+        obs, reward, dones, infos = venv.step(zeros)
+        expected = dummy.step(zeros)
+        np.testing.assert_array_equal(obs, expected[0])
+        np.testing.assert_array_equal(reward, expected[1])
+        assert dones.tolist() == expected[2].tolist() == [step % 5 == 0] * 2
+        for info, other in zip(infos, expected[3], strict=True):
+            assert info.get("TimeLimit.truncated") == other.get("TimeLimit.truncated") == (step % 5 == 0)
+            if step % 5 == 0:
+                np.testing.assert_array_equal(info["terminal_observation"], other["terminal_observation"])
+    venv.close()
+    dummy.close()
