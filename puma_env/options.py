@@ -14,7 +14,7 @@ import numpy as np
 from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
-from puma_env.trajectories import preset, trajectory_from_config
+from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset, trajectory_from_config
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
 from puma_env.validation import check_choice, check_number, check_whole
 
@@ -141,18 +141,23 @@ def resolve_frame_skip(frame_skip: int | None, control_dt: float | None, physics
     return skip
 
 
+# What the env's ``trajectory`` takes, as its messages say it (``preset`` alone also knows the joint presets).
+TRAJECTORY_RULE = (
+    f"a task-space preset ({', '.join(PRESET_NAMES)}), {RANDOM_TRAJECTORY!r}, a PathDistribution, a config "
+    "mapping or a trajectory object"
+)
+
+
 def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
     """A preset name, a config mapping or a trajectory object -> a task-space trajectory object."""
-    if isinstance(trajectory, str):
+    if isinstance(trajectory, str) and trajectory in PRESET_NAMES + JOINT_PRESET_NAMES:
         out = preset(trajectory)
     elif isinstance(trajectory, Mapping):
         out = trajectory_from_config(trajectory, check=False)  # checked on the plant by the env
     elif hasattr(trajectory, "sample") and hasattr(trajectory, "duration"):
         out = trajectory
     else:
-        raise ValueError(
-            f"trajectory must be a preset name, a config mapping or a trajectory object, got {trajectory!r}"
-        )
+        raise ValueError(f"trajectory must be {TRAJECTORY_RULE}, got {trajectory!r}")
     if out.space != "task":
         raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {out.space!r} one")
     return out

@@ -218,8 +218,11 @@ def test_control_rate_arguments():
      ({"inertia_scale_range": (0.0, 1.2)},
       "inertia_scale_range must be a pair 0 < low <= high of finite numbers, got (0.0, 1.2)"),
      ({"trajectory": "circel"},
-      "unknown trajectory preset 'circel'; valid names: circle, blended_circles, line, square, word, via_points, "
-      "approach"),
+      "trajectory must be a task-space preset (circle, blended_circles, line, square, word), 'random', a "
+      "PathDistribution, a config mapping or a trajectory object, got 'circel'"),
+     ({"trajectory": 3.0},
+      "trajectory must be a task-space preset (circle, blended_circles, line, square, word), 'random', a "
+      "PathDistribution, a config mapping or a trajectory object, got 3.0"),
      ({"render_mode": "video"}, "render_mode must be None or one of ['human', 'rgb_array'], got 'video'")],
 )  # fmt: skip
 def test_bad_arguments(kwargs, message):
