@@ -28,9 +28,29 @@ class RenderingUnavailable(RuntimeError):
     """The requested render mode cannot work in this process (no display, no OpenGL backend)."""
 
 
+# What Gymnasium's ``MujocoRenderer`` takes as ``MUJOCO_GL``, as set (no case folding, no strip),
+# or the variable unset; MuJoCo itself folds the case, strips spaces and knows more (glx, ...).
+GYMNASIUM_BACKENDS: tuple[str, ...] = ("glfw", "egl", "osmesa")
+
+
 def _backend() -> str:
-    """The backend ``MUJOCO_GL`` names ('' when unset: GLFW, the default)."""
+    """The backend ``MUJOCO_GL`` names as MuJoCo reads it ('' when unset: GLFW, the default)."""
     return os.environ.get("MUJOCO_GL", "").strip().lower()
+
+
+def _check_backend_name(render_mode: str) -> None:
+    """``MUJOCO_GL`` as Gymnasium's renderer reads it: else it fails at the first frame, on a value
+    MuJoCo took (``EGL``)."""
+    value = os.environ.get("MUJOCO_GL")
+    if value is None or value in GYMNASIUM_BACKENDS:
+        return
+    folded = value.strip().lower()
+    if folded in GYMNASIUM_BACKENDS:
+        how = [("in lower case", value.strip() != folded), ("without spaces", value != value.strip())]
+        why = f"Gymnasium's renderer takes it {' and '.join(what for what, bad in how if bad)}, {folded!r}"
+    else:
+        why = "Gymnasium's renderer takes 'glfw', 'egl' or 'osmesa', or the variable unset"
+    raise RenderingUnavailable(f"render_mode={render_mode!r} cannot render with MUJOCO_GL={value!r}: {why}")
 
 
 def _display_names() -> str:
@@ -48,13 +68,15 @@ def has_display() -> bool:
 
 
 def _backend_text() -> str:
-    backend = _backend()
-    return f"MUJOCO_GL={backend}" if backend else "MUJOCO_GL is not set (GLFW, the default)"
+    value = os.environ.get("MUJOCO_GL")
+    return "MUJOCO_GL is not set (GLFW, the default)" if value is None else f"MUJOCO_GL={value!r}"
 
 
 def check_render_mode(render_mode: str | None) -> None:
     """Raise ``RenderingUnavailable`` now for what would fail at the first frame; reads the
     environment only (no OpenGL or GLFW call)."""
+    if render_mode is not None:
+        _check_backend_name(render_mode)
     if render_mode == "human" and not has_display():
         raise RenderingUnavailable(
             "render_mode='human' opens a window and needs a display, but DISPLAY is not set "
@@ -142,7 +164,7 @@ class CheckedRenderer:
                 ) from error
             raise RenderingUnavailable(
                 f"render_mode={render_mode!r}: the OpenGL backend failed ({_backend_text()}; "
-                f"{_display_names()}): {type(error).__name__}: {error}. Without a working display, "
+                f"{_display_names()}): {type(error).__name__}: {str(error).rstrip('.')}. Without a working display, "
                 f"{HEADLESS_HINT}; osmesa needs the OSMesa library (Debian: libosmesa6)."
             ) from error
         self._ready = True

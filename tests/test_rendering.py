@@ -100,7 +100,25 @@ def test_osmesa_without_its_library_is_an_error_naming_the_backend():
     proc = run("rgb_array", {"MUJOCO_GL": "osmesa"})
     assert proc.returncode == 3, proc.stderr
     out = one_line(proc.stdout)
-    assert "the OpenGL backend failed (MUJOCO_GL=osmesa" in out and "libosmesa6" in out
+    assert "the OpenGL backend failed (MUJOCO_GL='osmesa'" in out and "libosmesa6" in out
+    assert ".." not in out  # the backend's own message ends in its full stop, not in two
+
+
+@pytest.mark.parametrize(
+    ("value", "why"),
+    [("EGL", "Gymnasium's renderer takes it in lower case, 'egl'"),
+     (" egl", "Gymnasium's renderer takes it without spaces, 'egl'"),
+     ("OSMesa ", "Gymnasium's renderer takes it in lower case and without spaces, 'osmesa'"),
+     ("glx", "Gymnasium's renderer takes 'glfw', 'egl' or 'osmesa', or the variable unset")],
+)  # fmt: skip
+def test_a_mujoco_gl_gymnasium_refuses_is_named_as_set_when_the_env_is_made(value, why):
+    # Before: MuJoCo took 'EGL', Gymnasium's renderer refused it at the first frame, and the message
+    # showed the value folded (MUJOCO_GL=egl) and advised setting MUJOCO_GL=egl.
+    proc = run("rgb_array", {"MUJOCO_GL": value})
+    assert proc.returncode == 3, proc.stderr
+    assert one_line(proc.stdout) == (
+        f"glfw.init calls: 0 render_mode='rgb_array' cannot render with MUJOCO_GL={value!r}: {why}"
+    )
 
 
 @pytest.mark.needs_egl
@@ -119,7 +137,7 @@ def test_a_frame_larger_than_the_framebuffer_names_its_size_not_the_display():
                           capture_output=True, text=True, timeout=120)  # fmt: skip
     assert proc.returncode == 3, proc.stdout + proc.stderr
     out = one_line(proc.stdout)
-    assert "the OpenGL backend (MUJOCO_GL=egl" in out and "has no framebuffer of width=100000 x height=16" in out
+    assert "the OpenGL backend (MUJOCO_GL='egl'" in out and "has no framebuffer of width=100000 x height=16" in out
     assert "a smaller frame renders" in out and "set MUJOCO_GL" not in out  # the backend is set and works
 
 
