@@ -93,9 +93,16 @@ def load_model(
     else:
         spec = mujoco.MjSpec.from_file(str(MODEL_XML))
     if link_lengths is not None:
-        lengths = np.asarray(link_lengths, dtype=float)
+        try:
+            lengths = np.asarray(link_lengths, dtype=float)
+        except (TypeError, ValueError):  # a string in it, or a ragged nesting: NumPy's words name neither
+            lengths = np.full(0, np.nan)
         if lengths.shape != (3,) or not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
-            raise ValueError(f"link_lengths must be three finite lengths > 0 [m], got {link_lengths!r}")
+            named = isinstance(link_lengths, str) and link_lengths in [p.value for p in Plant]
+            hint = f"; a plant by name is load_model(plant={link_lengths!r}) (PumaTrack-v0's plant={link_lengths!r})"
+            raise ValueError(
+                f"link_lengths must be three finite lengths > 0 [m], got {link_lengths!r}{hint if named else ''}"
+            )
         l1, l2, l3 = lengths
         spec.body("forearm").pos = [l1, 0.0, 0.0]
         spec.body("wrist").pos = [0.0, 0.0, l2]

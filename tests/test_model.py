@@ -293,6 +293,13 @@ def test_link_lengths_option_moves_the_tip() -> None:
             {"link_lengths": (0.4, float("nan"), 0.1)},
             "link_lengths must be three finite lengths > 0 [m], got (0.4, nan, 0.1)",
         ),
+        # Before: NumPy's "could not convert string to float: 'pumasim'", naming no argument.
+        (
+            {"link_lengths": "pumasim"},
+            "link_lengths must be three finite lengths > 0 [m], got 'pumasim'; a plant by name is "
+            "load_model(plant='pumasim') (PumaTrack-v0's plant='pumasim')",
+        ),
+        ({"link_lengths": (0.4, "x", 0.1)}, "link_lengths must be three finite lengths > 0 [m], got (0.4, 'x', 0.1)"),
         ({"path_points": np.zeros((4, 3))}, "path_points must be a finite (n, 2) array, got shape (4, 3)"),
     ],
 )
