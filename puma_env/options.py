@@ -15,8 +15,9 @@ from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset, trajectory_from_config
+from puma_env.trajectories.base import check_finite_samples
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
-from puma_env.validation import check_choice, check_number, check_whole
+from puma_env.validation import check_choice, check_number, check_whole, number_rule
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
@@ -158,9 +159,50 @@ def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
         out = trajectory
     else:
         raise ValueError(f"trajectory must be {TRAJECTORY_RULE}, got {trajectory!r}")
-    if out.space != "task":
-        raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {out.space!r} one")
+    check_trajectory(out)
     return out
+
+
+# [s] the longest trajectory the env takes: an episode's desired states are tabulated at every
+# control step ((K + 2) x 9 floats), 0.26 GB for an hour of 1 ms steps (frame_skip=1), 26 MB at the
+# default 10 ms; a duration of 1e9 s asked for 745 GiB. The sampler draws 5-20 s, the presets last <= 20 s.
+MAX_DURATION = 3600.0
+_DURATION_RULE = (
+    f"{number_rule(0.0, strict=True, unit='s', maximum=MAX_DURATION)}, the longest episode the env tabulates "
+    "(an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB)"
+)
+
+
+def check_trajectory(trajectory: Any) -> None:
+    """A trajectory as the env uses it: its space "task", its duration in (0, ``MAX_DURATION``] and
+    ``sample(t)`` three finite (len(t), 3) arrays at a few times ((3,) each for a float t); a user's
+    object that fails any of these would fail far from its cause (a NaN observation, an IndexError)."""
+    if not hasattr(trajectory, "space"):  # the wording of controllers.base.check_trajectory
+        raise ValueError(
+            f"PumaTrack-v0 needs a trajectory with duration, space and sample(t); {type(trajectory).__name__} "
+            "has no 'space'"
+        )
+    if trajectory.space != "task":
+        raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {trajectory.space!r} one")
+    try:
+        duration = check_number("trajectory.duration", trajectory.duration, 0.0, strict=True, maximum=MAX_DURATION)
+    except ValueError:
+        raise ValueError(f"trajectory.duration must be {_DURATION_RULE}, got {trajectory.duration!r}") from None
+    times = np.linspace(0.0, duration, 5)
+    for t, shape, what in ((times, (5, 3), "5 times t"), (duration / 2, (3,), "a float t")):
+        given = trajectory.sample(t)
+        try:
+            samples = tuple(np.asarray(s, dtype=np.float64) for s in given)
+        except (TypeError, ValueError):  # not arrays of numbers
+            samples = ()
+        if len(samples) != 3:
+            raise ValueError(f"trajectory.sample(t) must return three arrays of numbers (p, dp, ddp), got {given!r}")
+        if any(s.shape != shape for s in samples):
+            raise ValueError(
+                f"trajectory.sample(t) must return (p, dp, ddp), each of shape {shape} for {what}, "
+                f"got shapes {[s.shape for s in samples]}"
+            )
+        check_finite_samples(tuple(s.reshape(-1, 3) for s in samples), np.atleast_1d(t))  # type: ignore[arg-type]
 
 
 def is_sampled(trajectory: Any) -> bool:

@@ -10,6 +10,7 @@ import pytest
 from messages import exactly
 
 import puma_env  # noqa: F401  (registers PumaTrack-v0)
+from puma_env.trajectories import preset
 from puma_env.vector import PumaTrackVectorEnv
 
 
@@ -163,3 +164,71 @@ def test_a_refused_first_reset_leaves_the_made_env_usable():
     env.reset(seed=0)
     obs, reward, *_ = env.step(np.zeros(3))
     assert obs.shape == (31,) and np.isfinite(reward)
+
+
+class _Path:
+    """A trajectory object of the user's: the C1 circle's samples, its own duration and space."""
+
+    space = "task"
+
+    def __init__(self, duration, sample=None):
+        self.duration = duration
+        self.sample = sample or preset("circle").sample
+
+
+class _NoSpace:
+    duration = 5.0
+    sample = staticmethod(preset("circle").sample)
+
+
+def _columns(count):
+    circle = preset("circle")
+    return lambda t: tuple(np.asarray(s)[..., :count] for s in circle.sample(t))
+
+
+def _nan_velocity(t):
+    p, dp, ddp = preset("circle").sample(t)
+    return p, np.where(np.asarray(t)[..., None] >= 2.5, np.nan, dp), ddp
+
+
+DURATION_RULE = (
+    "trajectory.duration must be a finite number in (0, 3600] [s], the longest episode the env tabulates "
+    "(an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB), got "
+)
+
+
+@pytest.mark.parametrize(
+    ("trajectory", "message"),
+    [
+        # Before: a NaN time-left in reset's observation, an IndexError, "cannot convert float NaN to
+        # integer", an AttributeError, an IndexError, a MemoryError of 745 GiB; a NaN sample read as
+        # "infeasible ... the wrist centre nan m from the shoulder".
+        (_Path(0.0), DURATION_RULE + "0.0"),
+        (_Path(-1.0), DURATION_RULE + "-1.0"),
+        (_Path(float("nan")), DURATION_RULE + "nan"),
+        (_Path(1e9), DURATION_RULE + "1000000000.0"),
+        (_Path("5"), DURATION_RULE + "'5'"),
+        (_NoSpace(), "PumaTrack-v0 needs a trajectory with duration, space and sample(t); _NoSpace has no 'space'"),
+        (
+            _Path(5.0, _columns(2)),
+            "trajectory.sample(t) must return (p, dp, ddp), each of shape (5, 3) for 5 times t, got shapes "
+            "[(5, 2), (5, 2), (5, 2)]",
+        ),
+        (
+            _Path(5.0, lambda t: "abc"),
+            "trajectory.sample(t) must return three arrays of numbers (p, dp, ddp), got 'abc'",
+        ),
+        (_Path(5.0, _nan_velocity), "trajectory.sample(t) must be finite, got dp=[nan, nan, nan] at t=2.5 s"),
+    ],
+    ids=["zero", "negative", "nan", "1e9", "string", "no-space", "2-columns", "string-samples", "nan-sample"],
+)
+def test_a_trajectory_object_is_checked_when_the_env_is_made(trajectory, message):
+    with pytest.raises(ValueError, match=exactly(message)):
+        gym.make("PumaTrack-v0", trajectory=trajectory)
+    with pytest.raises(ValueError, match=exactly(message)):
+        PumaTrackVectorEnv(num_envs=2, trajectory=trajectory)
+
+
+def test_a_trajectory_object_of_the_bounds_is_taken():
+    obs, _ = gym.make("PumaTrack-v0", trajectory=_Path(5.0)).reset(seed=0)
+    assert obs[30] == 1.0  # the time left at the start

@@ -246,6 +246,24 @@ def test_report_arrays_are_read_only_and_inputs_validated():
     assert "ok" in report.summary()
 
 
+class _NaNBetween:
+    """The C1 circle, its position NaN over t in [1, 1.1] s (between the env's few checked times)."""
+
+    space, duration = "task", 5.0
+
+    def sample(self, t):
+        p, dp, ddp = tr.preset("circle").sample(t)
+        return np.where(((np.asarray(t) >= 1.0) & (np.asarray(t) <= 1.1))[..., None], np.nan, p), dp, ddp
+
+
+def test_a_non_finite_sample_is_named_not_read_as_out_of_reach():
+    # Before: "out of reach at t=1.00 to 1.10 s ..., the worst at t=nan s: the wrist centre nan m ...".
+    with pytest.raises(
+        ValueError, match=exactly("trajectory.sample(t) must be finite, got p=[nan, nan, nan] at t=1 s")
+    ):
+        tr.check_feasible(_NaNBetween())
+
+
 def test_sample_times_include_both_ends():
     np.testing.assert_allclose(tr.sample_times(0.25, 0.1), [0.0, 0.1, 0.2, 0.25])
     np.testing.assert_allclose(tr.sample_times(0.3, 0.1), [0.0, 0.1, 0.2, 0.3])

@@ -47,6 +47,18 @@ class Trajectory(Protocol):
         ...
 
 
+def check_finite_samples(samples: Samples, times: np.ndarray) -> None:
+    """Raise ValueError naming the first non-finite sample of ``sample(times)`` (p, dp or ddp, its
+    values and time): a NaN read as a pose puts it out of reach, "the wrist centre nan m" away."""
+    for name, values in zip(("p", "dp", "ddp"), samples, strict=True):
+        bad = ~np.isfinite(values).all(axis=1)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ValueError(
+                f"trajectory.sample(t) must be finite, got {name}={values[k].tolist()} at t={times[k]:g} s"
+            )
+
+
 def scalar_time(t: float | np.ndarray) -> float | None:
     """t as a float when it is a scalar (None for an array); raises on a non-finite time."""
     if isinstance(t, (float, int)):  # a tuple: faster than a union here

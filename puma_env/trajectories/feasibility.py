@@ -32,7 +32,7 @@ import numpy as np
 from puma_env import kinematics
 from puma_env.kinematics import ELBOWS, NEAR_SINGULAR_SIGMA, Elbow
 from puma_env.model import LinkLengths, joint_offsets, joint_ranges, link_lengths, load_model, torque_limits
-from puma_env.trajectories.base import Space, Trajectory, as_finite, as_positive
+from puma_env.trajectories.base import Space, Trajectory, as_finite, as_positive, check_finite_samples
 from puma_env.validation import check_choice
 
 _REACH_TOL = 1e-12  # m, the tolerance of kinematics.inverse
@@ -138,7 +138,8 @@ def _joint_motion(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(wrist distance, reachable mask, q, dq, ddq) with NaN rows where unreachable or singular; q
     are the chain's angles (the plant's q + ``offsets``)."""
-    p, dp, ddp = trajectory.sample(times)
+    p, dp, ddp = (np.asarray(s, dtype=np.float64) for s in trajectory.sample(times))
+    check_finite_samples((p, dp, ddp), times)
     n = times.shape[0]
     if trajectory.space == "joint":
         p = p + offsets
