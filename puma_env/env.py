@@ -120,7 +120,8 @@ class PumaTrackEnv(gym.Env):
     # Rewards
 
     ``reward = reward_position + reward_orientation + reward_effort + reward_smoothness``
-    (``puma_env.rewards``; a is the clipped action, a_prev the previous step's, zero after a reset):
+    (``puma_env.rewards``; a is the clipped action, a_prev the previous step's, zero after a reset; in
+    residual mode a is the residual as fractions of residual_scale x the limits, whatever the scale):
 
     | term | formula | default weights |
     |------|---------|-----------------|
