@@ -24,9 +24,11 @@ shortest duration exceeds the drawn one is redrawn. Every path has a duration in
 Every returned path passes ``check_feasible`` on the given plant model (reach, singularity, joint
 ranges, torques by inverse dynamics). An infeasible draw is redrawn, kind included, at most
 ``max_tries`` times in all, then ``ValueError`` reports the last problems. The weights and ranges
-are those of the draw before that: words and polylines fail the region or the timing most, so
-they come out less often than their weights. The path depends on the generator's state alone:
-the same state gives the same path (and advances the generator the same way).
+are those of the draw before that: words are redrawn most (most of them for not fitting the
+region or their duration), so they come out less often than their weight; circles and blended
+circles, redrawn least, come out a little more often than theirs, polylines about as often. The
+path depends on the generator's state alone: the same state gives the same path (and advances the
+generator the same way).
 """
 
 from __future__ import annotations
