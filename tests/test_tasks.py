@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -58,6 +59,28 @@ def test_unreachable_distribution_gives_a_clear_error_after_max_tries():
     far = PathDistribution(weights=(0, 1, 0, 0), center_x=(1.5, 1.6), max_tries=5)
     with pytest.raises(ValueError, match=r"no feasible path in 5 draws .*out of reach"):
         sample_path(np.random.default_rng(0), dist=far)
+
+
+def test_a_plant_that_cannot_hold_the_arm_at_the_starts_is_named_as_the_cause():
+    # Before: "... torque of joint 1 exceeds its limit ... Narrow the ranges (region, centre,
+    # radius, speed) or raise max_tries", while no range of speeds helps an arm it cannot hold still.
+    heavy = load_model(payload=30.0)
+    with pytest.raises(ValueError) as error:
+        sample_path(np.random.default_rng(0), heavy, PathDistribution(max_tries=8))
+    message = str(error.value)
+    assert message.startswith("no feasible path in 8 draws (max_tries) from this distribution; the last: ")
+    found = re.search(
+        r"\. The plant \(payload 30 kg\) cannot do the sampled paths: holding the arm still at the start already "
+        r"needs more than the torque limits in (\d) of the (\d) draws checked \(the last: joint 1, (\d+\.\d) Nm at "
+        r"rest, over its limit of 156\.4 Nm\)\. Lighten the plant, or draw the paths where it can hold the arm "
+        r"\(region, centre\)$",
+        message,
+    )
+    assert found, message
+    held, checked, torque = int(found[1]), int(found[2]), float(found[3])
+    assert checked >= held > checked / 2 and torque > 156.4
+    with pytest.raises(ValueError, match=r"Narrow the ranges \(region, centre, radius, speed\) or raise max_tries$"):
+        sample_path(np.random.default_rng(0), load_model(payload=10.0), PathDistribution(max_tries=1, speed=(2.0, 2.0)))
 
 
 @pytest.mark.parametrize(

@@ -42,6 +42,7 @@ from typing import Any, Literal
 import mujoco
 import numpy as np
 
+from puma_env.model import PAYLOAD_BODY, load_model, torque_limits
 from puma_env.trajectories.base import Trajectory
 from puma_env.trajectories.feasibility import check_feasible
 from puma_env.trajectories.letters import LETTERS, word_points
@@ -262,6 +263,7 @@ def sample_path(
     dist = PathDistribution() if dist is None else dist
     last = "no draw fit the region (a polyline's points min_segment apart, a word's span) and its duration range"
     lo, hi = dist.duration
+    starts: list[tuple[float, ...]] = []  # the start pose of each draw the check refused
     for _ in range(dist.max_tries):
         config = draw_path_config(rng, dist)
         if config is None:
@@ -274,9 +276,44 @@ def sample_path(
         if report.ok:
             return trajectory, config
         last = f"{config['type']}: " + "; ".join(report.problems)
+        starts.append(tuple(np.asarray(trajectory.sample(0.0)[0], dtype=float).tolist()))
     raise ValueError(
         f"no feasible path in {dist.max_tries} draws (max_tries) from this distribution; the last: {last}. "
-        "Narrow the ranges (region, centre, radius, speed) or raise max_tries"
+        + (_unheld(starts, model) or "Narrow the ranges (region, centre, radius, speed) or raise max_tries")
+    )
+
+
+@dataclass(frozen=True)
+class _Rest:
+    """The arm at rest at one pose for an instant: how an episode starts on its path's first point."""
+
+    pose: tuple[float, ...]
+    space: Literal["task"] = "task"
+    duration: float = 0.0
+
+    def sample(self, t: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        p = np.broadcast_to(np.asarray(self.pose), (*np.shape(t), 3)).copy()
+        return p, np.zeros_like(p), np.zeros_like(p)
+
+
+def _unheld(starts: list[tuple[float, ...]], model: mujoco.MjModel | None) -> str:
+    """When the plant cannot even hold the arm still (inverse dynamics at rest, over the torque
+    limits) at the start of most refused draws, a message naming the plant as the cause: no speed
+    or size of a path helps there, and every episode starts at rest on its path's first point."""
+    rests = [check_feasible(_Rest(pose), model) for pose in starts]
+    over = [report for report in rests if report.max_torque_ratio.value > 1.0]  # NaN (out of reach): not over
+    if len(over) <= len(starts) / 2:
+        return ""
+    model = load_model() if model is None else model
+    worst = over[-1].max_abs_torque
+    j = int(worst.joint)  # type: ignore[arg-type]  (a torque over its limit has its joint)
+    payload = float(model.body(PAYLOAD_BODY).mass[0])
+    return (
+        f"The plant{f' (payload {payload:g} kg)' if payload > 0 else ''} cannot do the sampled paths: holding the "
+        f"arm still at the start already needs more than the torque limits in {len(over)} of the {len(starts)} "
+        f"draws checked (the last: joint {j + 1}, {worst.value:.1f} Nm at rest, over its limit of "
+        f"{torque_limits(model)[j]:.1f} Nm). Lighten the plant, or draw the paths where it can hold the arm "
+        "(region, centre)"
     )
 
 
