@@ -128,17 +128,18 @@ def resolve_frame_skip(frame_skip: int | None, control_dt: float | None, physics
         control_dt = check_scalar("control_dt", control_dt, strict=True)
         if control_dt > MAX_CONTROL_DT:
             raise ValueError(f"control_dt must be a finite number in (0, {MAX_CONTROL_DT:g}] [s], got {control_dt!r}")
-        ratio = control_dt / physics_dt
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        steps = round(control_dt / physics_dt)
+        # Within a relative 1e-6 of the multiple: NumPy's float32 0.01 is 0.009999999776 (2e-8 off).
+        if steps < 1 or abs(control_dt - steps * physics_dt) > 1e-6 * control_dt:
             raise ValueError(
                 f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
             )
-        if frame_skip is not None and skip != round(ratio):
+        if frame_skip is not None and skip != steps:
             raise ValueError(
-                f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {round(ratio)} "
+                f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {steps} "
                 f"physics steps of {physics_dt:g} s); give one of them"
             )
-        return round(ratio)
+        return steps
     return skip
 
 
@@ -272,8 +273,9 @@ class EnvOptions:
             raise ValueError(f"reward_weights must be a RewardWeights, a mapping or None, got {weights!r}")
         set_(self, "reward_weights", weights)
         for name in ("observe_previous_action", "observe_error_integral"):
-            if not isinstance(getattr(self, name), bool):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):  # NumPy's too, as a Python bool
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+            set_(self, name, bool(getattr(self, name)))
         check_choice("action_mode", self.action_mode, ACTION_MODES)
         if self.action_mode == "residual" and self.residual_controller is None:
             raise ValueError(

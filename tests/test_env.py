@@ -198,6 +198,13 @@ def test_control_rate_arguments():
         ValueError, match=exactly("control_dt must be a whole multiple of the physics step 0.001 s, got 0.0105")
     ):
         make(control_dt=0.0105)
+    # NumPy scalars: float32's 0.01 is 0.009999999776 (before: refused as no whole multiple of 1 ms).
+    assert make(control_dt=np.float32(0.01)).frame_skip == 10 and make(control_dt=np.float64(0.02)).frame_skip == 20
+    near = float(np.float32(0.0105))
+    with pytest.raises(
+        ValueError, match=exactly(f"control_dt must be a whole multiple of the physics step 0.001 s, got {near!r}")
+    ):
+        make(control_dt=np.float32(0.0105))
     for bad in (0, -3, 2.5, True):
         with pytest.raises(ValueError, match=exactly(f"frame_skip must be a whole number >= 1, got {bad!r}")):
             make(frame_skip=bad)

@@ -153,6 +153,13 @@ def test_previous_action_observation_is_opt_in():
         PumaTrackEnv(observe_previous_action=1)  # type: ignore[arg-type]
 
 
+def test_the_observation_flags_take_numpy_bools():
+    # Before: "observe_previous_action must be True or False, got np.True_".
+    env = PumaTrackEnv(observe_previous_action=np.bool_(True), observe_error_integral=np.bool_(False))
+    assert env.observe_previous_action is True and env.observe_error_integral is False
+    assert env.observation_space.shape == (PREVIOUS_ACTION_OBS_SIZE,)
+
+
 def test_error_integral_observation_sums_the_pose_error_and_restarts_at_zero():
     from controllers import OperationalSpaceController
     from puma_env.kinematics import wrap_angle
