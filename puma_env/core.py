@@ -30,7 +30,7 @@ from puma_env.rewards import REWARD_TERMS, reward_terms
 from puma_env.sensing import Sensing
 from puma_env.trajectories.sampler import PathSampler
 from puma_env.trajectories.tabulated import TabulatedTrajectory
-from puma_env.validation import check_actions, env_suffix
+from puma_env.validation import check_actions, check_real_array, env_suffix
 
 Info = dict[str, np.ndarray]
 
@@ -285,18 +285,17 @@ class TrackingCore:
         assert controller is not None  # guaranteed by EnvOptions for residual mode
         tip = self.sensing.keywords(controller, plants.qpos, plants.qvel, self.single)  # a tracker's tip, else none
         if self.single:
-            tau = np.asarray(
-                controller(float(plants.time[0]), plants.qpos[0].copy(), plants.qvel[0].copy(), **tip), float
-            )
-            if tau.shape != (3,):
-                raise ValueError(f"residual_controller must return 3 joint torques [Nm], got shape {tau.shape}")
-            tau = tau[None]
+            raw = controller(float(plants.time[0]), plants.qpos[0].copy(), plants.qvel[0].copy(), **tip)
         else:
-            tau = np.asarray(controller(plants.time.copy(), plants.qpos.copy(), plants.qvel.copy(), **tip), float)
-            if tau.shape != (self.num_envs, 3):
-                raise ValueError(
-                    f"residual_controller must return ({self.num_envs}, 3) joint torques [Nm], got shape {tau.shape}"
-                )
+            raw = controller(plants.time.copy(), plants.qpos.copy(), plants.qvel.copy(), **tip)
+        shape, what = ((3,), "3") if self.single else ((self.num_envs, 3), f"({self.num_envs}, 3)")
+        try:
+            tau = check_real_array("torques", raw)  # not a string, an object or a complex number
+        except ValueError:
+            raise ValueError(f"residual_controller must return {what} joint torques [Nm], got {raw!r}") from None
+        if tau.shape != shape:
+            raise ValueError(f"residual_controller must return {what} joint torques [Nm], got shape {tau.shape}")
+        tau = tau.reshape(self.num_envs, 3)
         finite = np.isfinite(tau).all(axis=1)
         if not finite.all():
             i = int(np.argmin(finite))

@@ -1,12 +1,13 @@
 """The env core at its edges: the start perturbation's draw, an unstable step on the path's last
 step and in a batch of mixed plants, the randomized friction of every plant of a batch, and the
-robot model's joint offsets in what the encoders report."""
+robot model's joint offsets in what the encoders report, a residual base's torques that are none."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from messages import exactly
 
 from puma_env import kinematics
 from puma_env.vector import PumaTrackVectorEnv
@@ -69,3 +70,32 @@ def test_encoders_report_the_tip_through_the_robot_models_joint_offsets():
     lengths, offsets = kinematics.puma_chain()
     assert np.any(offsets != 0.0)  # the course simulator's geometry: the offsets matter here
     np.testing.assert_allclose(info["x_measured"], kinematics.forward(info["q"] + offsets, lengths), rtol=0, atol=1e-12)
+
+
+class _Gives:
+    """A residual base controller whose torques are ``value``, whatever it is."""
+
+    reset = staticmethod(lambda *args: None)
+
+    def __init__(self, value):
+        self.value = value
+
+    def __call__(self, t, q, dq):
+        return self.value
+
+
+@pytest.mark.parametrize(
+    ("value", "got"),
+    [("abc", "got 'abc'"),  # before: NumPy's "could not convert string to float: 'abc'"
+     ([1.0, 2.0], "got shape (2,)"),
+     ([1.0, 2.0j, 0.0], "got [1.0, 2j, 0.0]")],  # before: its imaginary part dropped, with a warning
+)  # fmt: skip
+def test_a_base_torque_that_is_no_torques_names_residual_controller(value, got):
+    env = gym.make("PumaTrack-v0", action_mode="residual", residual_controller=_Gives(value))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=exactly(f"residual_controller must return 3 joint torques [Nm], {got}")):
+        env.step(np.zeros(3))
+    vector = PumaTrackVectorEnv(num_envs=2, action_mode="residual", residual_controller=_Gives(value))
+    vector.reset(seed=0)
+    with pytest.raises(ValueError, match=exactly(f"residual_controller must return (2, 3) joint torques [Nm], {got}")):
+        vector.step(np.zeros((2, 3)))
