@@ -166,7 +166,8 @@ def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
 
 # [s] the longest trajectory the env takes: an episode's desired states are tabulated at every
 # control step ((K + 2) x 9 floats), 0.26 GB for an hour of 1 ms steps (frame_skip=1), 26 MB at the
-# default 10 ms; a duration of 1e9 s asked for 745 GiB. The sampler draws 5-20 s, the presets last <= 20 s.
+# default 10 ms; a duration of 1e9 s asked for 745 GiB. The sampler draws 5-20 s, the longest preset
+# (word) lasts 26.3 s.
 MAX_DURATION = 3600.0
 _DURATION_RULE = (
     f"{number_rule(0.0, strict=True, unit='s', maximum=MAX_DURATION)}, the longest episode the env tabulates "
