@@ -14,9 +14,10 @@ import numpy as np
 from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
-from puma_env.trajectories import preset, trajectory_from_config
+from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset, trajectory_from_config
+from puma_env.trajectories.base import check_finite_samples
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
-from puma_env.validation import check_choice, check_number, check_whole
+from puma_env.validation import check_choice, check_number, check_whole, number_rule
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
@@ -127,35 +128,83 @@ def resolve_frame_skip(frame_skip: int | None, control_dt: float | None, physics
         control_dt = check_scalar("control_dt", control_dt, strict=True)
         if control_dt > MAX_CONTROL_DT:
             raise ValueError(f"control_dt must be a finite number in (0, {MAX_CONTROL_DT:g}] [s], got {control_dt!r}")
-        ratio = control_dt / physics_dt
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        steps = round(control_dt / physics_dt)
+        # Within a relative 1e-6 of the multiple: NumPy's float32 0.01 is 0.009999999776 (2e-8 off).
+        if steps < 1 or abs(control_dt - steps * physics_dt) > 1e-6 * control_dt:
             raise ValueError(
                 f"control_dt must be a whole multiple of the physics step {physics_dt} s, got {control_dt!r}"
             )
-        if frame_skip is not None and skip != round(ratio):
+        if frame_skip is not None and skip != steps:
             raise ValueError(
-                f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {round(ratio)} "
+                f"frame_skip={skip} and control_dt={control_dt:g} s disagree ({control_dt:g} s is {steps} "
                 f"physics steps of {physics_dt:g} s); give one of them"
             )
-        return round(ratio)
+        return steps
     return skip
+
+
+# What the env's ``trajectory`` takes, as its messages say it (``preset`` alone also knows the joint presets).
+TRAJECTORY_RULE = (
+    f"a task-space preset ({', '.join(PRESET_NAMES)}), {RANDOM_TRAJECTORY!r}, a PathDistribution, a config "
+    "mapping or a trajectory object"
+)
 
 
 def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
     """A preset name, a config mapping or a trajectory object -> a task-space trajectory object."""
-    if isinstance(trajectory, str):
+    if isinstance(trajectory, str) and trajectory in PRESET_NAMES + JOINT_PRESET_NAMES:
         out = preset(trajectory)
     elif isinstance(trajectory, Mapping):
         out = trajectory_from_config(trajectory, check=False)  # checked on the plant by the env
     elif hasattr(trajectory, "sample") and hasattr(trajectory, "duration"):
         out = trajectory
     else:
-        raise ValueError(
-            f"trajectory must be a preset name, a config mapping or a trajectory object, got {trajectory!r}"
-        )
-    if out.space != "task":
-        raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {out.space!r} one")
+        raise ValueError(f"trajectory must be {TRAJECTORY_RULE}, got {trajectory!r}")
+    check_trajectory(out)
     return out
+
+
+# [s] the longest trajectory the env takes: an episode's desired states are tabulated at every
+# control step ((K + 2) x 9 floats), 0.26 GB for an hour of 1 ms steps (frame_skip=1), 26 MB at the
+# default 10 ms; a duration of 1e9 s asked for 745 GiB. The sampler draws 5-20 s, the longest preset
+# (word) lasts 26.3 s.
+MAX_DURATION = 3600.0
+_DURATION_RULE = (
+    f"{number_rule(0.0, strict=True, unit='s', maximum=MAX_DURATION)}, the longest episode the env tabulates "
+    "(an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB)"
+)
+
+
+def check_trajectory(trajectory: Any) -> None:
+    """A trajectory as the env uses it: its space "task", its duration in (0, ``MAX_DURATION``] and
+    ``sample(t)`` three finite (len(t), 3) arrays at a few times ((3,) each for a float t); a user's
+    object that fails any of these would fail far from its cause (a NaN observation, an IndexError)."""
+    if not hasattr(trajectory, "space"):  # the wording of controllers.base.check_trajectory
+        raise ValueError(
+            f"PumaTrack-v0 needs a trajectory with duration, space and sample(t); {type(trajectory).__name__} "
+            "has no 'space'"
+        )
+    if trajectory.space != "task":
+        raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {trajectory.space!r} one")
+    try:
+        duration = check_number("trajectory.duration", trajectory.duration, 0.0, strict=True, maximum=MAX_DURATION)
+    except ValueError:
+        raise ValueError(f"trajectory.duration must be {_DURATION_RULE}, got {trajectory.duration!r}") from None
+    times = np.linspace(0.0, duration, 5)
+    for t, shape, what in ((times, (5, 3), "5 times t"), (duration / 2, (3,), "a float t")):
+        given = trajectory.sample(t)
+        try:
+            samples = tuple(np.asarray(s, dtype=np.float64) for s in given)
+        except (TypeError, ValueError):  # not arrays of numbers
+            samples = ()
+        if len(samples) != 3:
+            raise ValueError(f"trajectory.sample(t) must return three arrays of numbers (p, dp, ddp), got {given!r}")
+        if any(s.shape != shape for s in samples):
+            raise ValueError(
+                f"trajectory.sample(t) must return (p, dp, ddp), each of shape {shape} for {what}, "
+                f"got shapes {[s.shape for s in samples]}"
+            )
+        check_finite_samples(tuple(s.reshape(-1, 3) for s in samples), np.atleast_1d(t))  # type: ignore[arg-type]
 
 
 def is_sampled(trajectory: Any) -> bool:
@@ -225,8 +274,9 @@ class EnvOptions:
             raise ValueError(f"reward_weights must be a RewardWeights, a mapping or None, got {weights!r}")
         set_(self, "reward_weights", weights)
         for name in ("observe_previous_action", "observe_error_integral"):
-            if not isinstance(getattr(self, name), bool):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):  # NumPy's too, as a Python bool
                 raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
+            set_(self, name, bool(getattr(self, name)))
         check_choice("action_mode", self.action_mode, ACTION_MODES)
         if self.action_mode == "residual" and self.residual_controller is None:
             raise ValueError(

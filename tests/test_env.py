@@ -198,6 +198,13 @@ def test_control_rate_arguments():
         ValueError, match=exactly("control_dt must be a whole multiple of the physics step 0.001 s, got 0.0105")
     ):
         make(control_dt=0.0105)
+    # NumPy scalars: float32's 0.01 is 0.009999999776 (before: refused as no whole multiple of 1 ms).
+    assert make(control_dt=np.float32(0.01)).frame_skip == 10 and make(control_dt=np.float64(0.02)).frame_skip == 20
+    near = float(np.float32(0.0105))
+    with pytest.raises(
+        ValueError, match=exactly(f"control_dt must be a whole multiple of the physics step 0.001 s, got {near!r}")
+    ):
+        make(control_dt=np.float32(0.0105))
     for bad in (0, -3, 2.5, True):
         with pytest.raises(ValueError, match=exactly(f"frame_skip must be a whole number >= 1, got {bad!r}")):
             make(frame_skip=bad)
@@ -218,8 +225,11 @@ def test_control_rate_arguments():
      ({"inertia_scale_range": (0.0, 1.2)},
       "inertia_scale_range must be a pair 0 < low <= high of finite numbers, got (0.0, 1.2)"),
      ({"trajectory": "circel"},
-      "unknown trajectory preset 'circel'; valid names: circle, blended_circles, line, square, word, via_points, "
-      "approach"),
+      "trajectory must be a task-space preset (circle, blended_circles, line, square, word), 'random', a "
+      "PathDistribution, a config mapping or a trajectory object, got 'circel'"),
+     ({"trajectory": 3.0},
+      "trajectory must be a task-space preset (circle, blended_circles, line, square, word), 'random', a "
+      "PathDistribution, a config mapping or a trajectory object, got 3.0"),
      ({"render_mode": "video"}, "render_mode must be None or one of ['human', 'rgb_array'], got 'video'")],
 )  # fmt: skip
 def test_bad_arguments(kwargs, message):
