@@ -110,6 +110,31 @@ def test_a_resume_with_no_checkpoint_in_any_seed_folder_is_refused(
     assert not (tmp_path / "typo").exists() and fake_processes.started == []
 
 
+def test_a_seed_folder_that_holds_a_run_is_refused_before_any_seed_starts(
+    tmp_path: Path, fake_processes: type[FakeProcess], capsys
+) -> None:
+    # Before: every seed started; those whose folder held a run exited 2 in their train.log, the others trained.
+    runs = seed_runs(tmp_path / "multi", [0, 1])
+    _checkpoint(runs[1])
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "multi"), "--seeds", "0", "1"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err == (
+        f"puma-train: error: out_dir {str(runs[1].out_dir)!r} already holds a run (checkpoints/sac_20_steps.zip); "
+        "pass --resume to continue it or --out DIR for a new one\n"
+    )
+    assert fake_processes.started == [] and not runs[0].out_dir.exists()
+    # A resume starts afresh a seed without a checkpoint: one whose folder holds a run is refused as well.
+    runs[0].out_dir.mkdir()
+    (runs[0].out_dir / "model.zip").write_bytes(b"")  # as a run killed before its first checkpoint leaves
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "multi"), "--seeds", "0", "1", "--resume"])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"puma-train: error: out_dir {str(runs[0].out_dir)!r} already holds a run (model.zip): "), err
+    assert err.count("\n") == 1 and fake_processes.started == []
+
+
 def test_sigterm_reaches_the_seeds_and_the_command_that_continues_them_is_printed(
     tmp_path: Path, fake_processes: type[FakeProcess], monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:

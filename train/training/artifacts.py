@@ -146,6 +146,20 @@ def before_first_checkpoint(paths: RunPaths) -> str | None:
     )
 
 
+def check_no_run(paths: RunPaths) -> None:
+    """``ValueError`` when the folder already holds a run (``model.zip``, ``eval.csv`` or a
+    checkpoint), which a new run there would overwrite; saying how to continue it or start again."""
+    checkpoint = latest_checkpoint(paths)
+    existing = [p.name for p in (paths.model, paths.eval_csv) if p.exists()]
+    if checkpoint is not None:
+        existing.append(f"checkpoints/{checkpoint.model.name}")
+    if existing:
+        held = f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)})"
+        if checkpoint is None:  # only model.zip or eval.csv: nothing to continue
+            raise ValueError(f"{held}: {before_first_checkpoint(paths)}")
+        raise ValueError(f"{held}; pass --resume to continue it or --out DIR for a new one")
+
+
 def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
     """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none."""
     checkpoint = latest_checkpoint(paths)

@@ -63,7 +63,7 @@ from train.training.artifacts import (
     Checkpoint,
     RunLock,
     RunPaths,
-    before_first_checkpoint,
+    check_no_run,
     latest_checkpoint,
     parse_eval_rows,
     plot_learning_curve,
@@ -229,22 +229,10 @@ class Trainer:
 
     def _check_out_dir(self, resume: bool) -> Checkpoint | None:
         paths = self.paths
-        checkpoint = latest_checkpoint(paths)
         if not resume:
-            existing = [p.name for p in (paths.model, paths.eval_csv) if p.exists()]
-            if checkpoint is not None:
-                existing.append(f"checkpoints/{checkpoint.model.name}")
-            if existing:
-                held = f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)})"
-                advice = before_first_checkpoint(paths) if checkpoint is None else None
-                raise ValueError(
-                    f"{held}; pass --resume to continue it or --out DIR for a new one"
-                    if advice is None
-                    else f"{held}: {advice}"
-                )
+            check_no_run(paths)
             return None
-        if checkpoint is None:
-            checkpoint = resumable_checkpoint(paths)
+        checkpoint = resumable_checkpoint(paths)
         if paths.config.is_file():
             saved = to_dict(load_config(paths.config))
             new = to_dict(self.config)
