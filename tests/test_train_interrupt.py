@@ -9,9 +9,12 @@ from __future__ import annotations
 
 import fcntl
 import os
+import runpy
 import shlex
 import signal
-from collections.abc import Iterator
+import sys
+import types
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -20,7 +23,7 @@ import yaml
 from stable_baselines3 import SAC
 from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
 
-from train.training.artifacts import EVAL_COLUMNS, RunPaths, check_unlocked, latest_checkpoint, read_eval_rows
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
 from train.training.cli import main
 from train.training.config import load_config
 
@@ -216,19 +219,59 @@ def test_a_second_interrupt_while_the_run_saves_waits_for_the_model(
     assert SAC.load(RunPaths(tmp_path / "run").model, device="cpu").num_timesteps == 20
 
 
-def test_ctrl_c_while_the_run_is_prepared_gets_one_line(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    from train.training import sac
+class _CtrlC(types.ModuleType):
+    """A module a Ctrl-C stops as it loads: a name imported from it raises KeyboardInterrupt."""
 
-    def interrupted(self):
+    def __getattr__(self, name: str) -> object:
+        if name.startswith("__"):  # what the import system and inspect look up
+            raise AttributeError(name)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sac.Trainer, "_make_model", interrupted)
+
+def _exit_status(call: Callable[[], object]) -> object:
+    """What ``call`` returns or exits with; a Ctrl-C it lets through (a traceback) fails the test, not the session."""
+    try:
+        return call()
+    except SystemExit as exit_:
+        return exit_.code
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C went through: a traceback")
+
+
+def _interrupted(*args: object) -> None:
+    raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize(
+    ("stage", "seeds"),
+    [("the model is built", []), ("torch loads", []), ("the env is checked", []),
+     ("the env is checked", ["--seeds", "0"])],
+    ids=["model", "torch", "env", "seeds-env"],
+)  # fmt: skip
+def test_ctrl_c_before_the_training_gets_one_line(
+    stage: str, seeds: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Before: a Ctrl-C as torch loaded (the first seconds) or while the env was checked printed a traceback.
+    from train.training import cli, sac
+
+    if stage == "the model is built":
+        monkeypatch.setattr(sac.Trainer, "_make_model", _interrupted)
+    elif stage == "torch loads":
+        monkeypatch.setitem(sys.modules, "train.training.sac", _CtrlC("train.training.sac"))
+    else:
+        monkeypatch.setattr(cli, "check_env", _interrupted)
     out = tmp_path / "run"
-    assert main([str(SMOKE), "--out", str(out), "-q"]) == 130
+    assert _exit_status(lambda: main([str(SMOKE), "--out", str(out), "-q", *seeds])) == 130
     assert _error_line(capsys) == f"puma-train: interrupted before the training began; nothing was trained in {out}"
-    check_unlocked(RunPaths(out))  # the folder was released
+    assert not out.exists()  # nothing written, the folder a first run made released and removed
+
+
+def test_ctrl_c_while_python_m_train_loads_gets_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "train.training.cli", _CtrlC("train.training.cli"))
+    assert _exit_status(lambda: runpy.run_module("train", run_name="__main__")) == 130
+    assert _error_line(capsys) == "puma-train: interrupted before the training began; nothing was trained"
 
 
 def test_a_resume_drops_the_row_a_killed_run_left_half_written(

@@ -9,7 +9,8 @@
 A bad config (unknown key, wrong value, bad ``--set``, a file that is not YAML), an output folder
 that already holds a run or one in use by another ``puma-train`` (its ``.lock``) is reported as one
 line on stderr with exit status 2, before anything is trained. Ctrl-C saves a checkpoint and
-``model.zip``, prints the command that continues the run and exits with status 130. ``--resume``
+``model.zip``, prints the command that continues the run and exits with status 130; one before
+the training begins (while torch loads, say) prints one line and writes nothing. ``--resume``
 continues the run in the output folder with its own ``config.yaml`` (the interrupted run's
 overrides included), the ``--set`` of the resume command applied on top; the config argument then
 only names the folder (its ``out_dir``, unless ``--out`` is given).
@@ -187,46 +188,52 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.jobs is not None and args.seeds is None:
         _fail(ValueError(f"--jobs {args.jobs} needs --seeds: it is how many seeds train at once"))
     args.jobs = JOBS if args.jobs is None else args.jobs
+    folder = args.out  # the output folder, once known
     try:
-        if args.seeds is not None and args.resume:  # each seed's folder holds its own config.yaml
-            config = load_config(config_path(args.config), _naming_the_folder(args.overrides), args.out)
-        else:
-            config = _command_config(args, args.overrides, args.out, args.resume)
-        if args.resume and args.seeds is None:
-            resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
-        checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
-        for each in checked:  # the env as the run builds it: --check refuses what the run would
-            check_env(each)
-    except ValueError as error:
-        _fail(error)
-    if args.check:
-        print("---\n".join(dump_config(c) for c in checked), end="")
-        return 0
-    missing = [name for name in ("torch", "stable_baselines3") if importlib.util.find_spec(name) is None]
-    if missing:  # the config is checked without them (--check); the training needs them
-        _fail(ValueError(f"training needs {' and '.join(missing)}, not installed: {RL_INSTALL}"))
-    if args.seeds is not None:
-        from train.training.seeds import check_seed_folders, run_seeds, seed_runs
-
         try:
-            runs = seed_runs(config.out_dir, args.seeds)
-            if args.jobs < 1:
-                raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
-            fresh = check_seed_folders(runs, args.resume)
+            if args.seeds is not None and args.resume:  # each seed's folder holds its own config.yaml
+                config = load_config(config_path(args.config), _naming_the_folder(args.overrides), args.out)
+            else:
+                config = _command_config(args, args.overrides, args.out, args.resume)
+            folder = config.out_dir
+            if args.resume and args.seeds is None:
+                resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
+            checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
+            for each in checked:  # the env as the run builds it: --check refuses what the run would
+                check_env(each)
         except ValueError as error:
             _fail(error)
-        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
+        if args.check:
+            print("---\n".join(dump_config(c) for c in checked), end="")
+            return 0
+        missing = [name for name in ("torch", "stable_baselines3") if importlib.util.find_spec(name) is None]
+        if missing:  # the config is checked without them (--check); the training needs them
+            _fail(ValueError(f"training needs {' and '.join(missing)}, not installed: {RL_INSTALL}"))
+        if args.seeds is not None:
+            from train.training.seeds import check_seed_folders, seed_runs
 
-    from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
+            try:
+                runs = seed_runs(config.out_dir, args.seeds)
+                if args.jobs < 1:
+                    raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
+                fresh = check_seed_folders(runs, args.resume)
+            except ValueError as error:
+                _fail(error)
+        else:
+            from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
 
-    try:
-        trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
-    except ValueError as error:
-        _fail(error)
-    except KeyboardInterrupt:  # Ctrl-C while the envs and the model are built: nothing trained, nothing to save
-        print(f"puma-train: interrupted before the training began; nothing was trained in {config.out_dir}",
-              file=sys.stderr)  # fmt: skip
+            try:
+                trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
+            except ValueError as error:
+                _fail(error)
+    except KeyboardInterrupt:  # Ctrl-C while the config is checked, torch loads or the model is built: nothing to save
+        where = f" in {folder}" if folder is not None else ""
+        print(f"puma-train: interrupted before the training began; nothing was trained{where}", file=sys.stderr)
         return 130
+    if args.seeds is not None:
+        from train.training.seeds import run_seeds
+
+        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
     from train.training.sac import TrainingDiverged
 
     try:
