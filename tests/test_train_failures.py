@@ -1,12 +1,12 @@
 """puma-train where something around the training fails: no matplotlib, a training that diverges, an env
-its config cannot build, a config.yaml it cannot write."""
+its config cannot build or an output folder it refuses (--check as the run), a config.yaml it cannot write."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
-from train_helpers import SMOKE, TINY, set_args, smoke_config
+from train_helpers import SMOKE, TINY, held_lock, set_args, smoke_config
 
 from train.training.artifacts import RunPaths, read_eval_rows
 from train.training.cli import main
@@ -72,6 +72,38 @@ def test_check_refuses_a_config_whose_env_the_run_refuses(tmp_path: Path, capsys
         assert exit_code.value.code == 2 and captured.out == ""
         assert captured.err.startswith(f"puma-train: error: {INFEASIBLE}") and captured.err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def _files(folder: Path) -> dict[str, tuple[int, bytes]]:
+    return {str(p): (p.stat().st_mtime_ns, p.read_bytes()) for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("seeds", [[], ["--seeds", "0", "1"]], ids=["run", "seeds"])
+def test_check_refuses_the_output_folder_the_run_refuses(seeds: list[str], tmp_path: Path, capsys) -> None:
+    # Before: --check exited 0 on a folder that held a run, was in use or was a file; the run then refused it.
+    done = RunPaths(tmp_path / "done" / "seed_0" if seeds else tmp_path / "done")
+    done.checkpoints.mkdir(parents=True)
+    done.checkpoint(300).write_bytes(b"")  # only the names count here
+    done.model.write_bytes(b"")
+    (tmp_path / "file").write_text("not a folder\n", encoding="utf-8")
+    refused = {  # how the line ends
+        "done": f"out_dir {str(done.root)!r} already holds a run (model.zip, checkpoints/sac_300_steps.zip); pass "
+        "--resume to continue it or --out DIR for a new one",
+        "busy": "is in use by another puma-train run (pid 4242); wait for it to end or pass --out DIR for a new run",
+        "file": "(Not a directory)" if seeds else "is a file, not a folder; pass --out DIR for a folder",
+        "file/run": ": cannot create the folder (Not a directory)",
+    }
+    with held_lock(tmp_path / "busy" / "seed_1" if seeds else tmp_path / "busy", 4242):
+        before = _files(tmp_path)
+        for out, message in refused.items():
+            for check in ([], ["--check"]):  # the same line
+                with pytest.raises(SystemExit) as exit_code:
+                    main([str(SMOKE), "--out", str(tmp_path / out), *seeds, *check])
+                captured = capsys.readouterr()
+                assert exit_code.value.code == 2 and captured.out == "" and captured.err.count("\n") == 1
+                assert captured.err.startswith("puma-train: error: ") and captured.err.endswith(f"{message}\n")
+        assert _files(tmp_path) == before  # nothing written
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["busy", "done", "file"]
 
 
 def test_a_first_run_that_fails_to_start_removes_only_the_folders_it_made(tmp_path: Path) -> None:

@@ -7,21 +7,19 @@ train_helpers.TINY (a few dozen env steps).
 
 from __future__ import annotations
 
-import fcntl
 import os
 import runpy
 import shlex
 import signal
 import sys
 import types
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 import yaml
 from stable_baselines3 import SAC
-from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
+from train_helpers import SMOKE, TINY, held_lock, interrupt_at, set_args, smoke_config, tiny_config
 
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
 from train.training.cli import main
@@ -106,17 +104,6 @@ def test_a_resume_of_the_folder_a_set_out_dir_names_continues_that_folders_confi
 # --- one run per folder ------------------------------------------------------------------------------
 
 
-@contextmanager
-def held_lock(folder: Path, pid: int) -> Iterator[None]:
-    """Hold ``folder``'s run lock as another puma-train would (its own open file, naming ``pid``)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    with (folder / ".lock").open("w", encoding="ascii") as stream:
-        fcntl.flock(stream.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        stream.write(f"{pid}\n")
-        stream.flush()
-        yield
-
-
 def _error_line(capsys: pytest.CaptureFixture[str]) -> str:
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Traceback" not in err, err
@@ -153,7 +140,7 @@ def test_a_live_run_holds_its_folder_until_it_is_closed(tmp_path: Path, capsys: 
 
 
 def test_a_lock_taken_over_a_longer_stale_pid_names_only_this_process(tmp_path: Path) -> None:
-    from train.training.artifacts import RunLock
+    from train.training.out_dir import RunLock
 
     paths = RunPaths(tmp_path / "run")
     paths.root.mkdir()

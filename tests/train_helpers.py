@@ -1,10 +1,13 @@
-"""What the puma-train tests share: the smoke config, a tiny run on top of it, a YAML writer and an
-interrupt at a step count."""
+"""What the puma-train tests share: the smoke config, a tiny run on top of it, a YAML writer, an
+interrupt at a step count and a run folder's lock held as another run holds it."""
 
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -57,3 +60,14 @@ def interrupt_at(monkeypatch: pytest.MonkeyPatch, steps: int) -> None:
         return original(self)
 
     monkeypatch.setattr(AtomicCheckpointCallback, "_on_step", on_step)
+
+
+@contextmanager
+def held_lock(folder: Path, pid: int) -> Iterator[None]:
+    """Hold ``folder``'s run lock as another puma-train would (its own open file, naming ``pid``)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with (folder / ".lock").open("w", encoding="ascii") as stream:
+        fcntl.flock(stream.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        stream.write(f"{pid}\n")
+        stream.flush()
+        yield

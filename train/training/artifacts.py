@@ -2,7 +2,7 @@
 
 Layout of an output folder::
 
-    .lock                            held by the run using the folder (``RunLock``)
+    .lock                            held by the run using the folder (``out_dir.RunLock``)
     config.yaml                      the resolved config
     model.zip                        the model at the end of the run, also after Ctrl-C (SB3 ``SAC.save``)
     eval.csv                         one row per evaluation (``EVAL_COLUMNS``)
@@ -16,9 +16,8 @@ Layout of an output folder::
 
 Every model, buffer, config and figure is written to a temporary name in its folder and then
 moved over the final name with ``os.replace``, so an interrupted run never leaves a partial file
-under a final name (only a stray ``.<name>.*.tmp*`` file at worst). A run holds an exclusive
-``fcntl.flock`` on ``.lock`` (``RunLock``), so a second run on the same folder is refused instead
-of writing the same files; the lock goes with the process, so a crashed run leaves none behind.
+under a final name (only a stray ``.<name>.*.tmp*`` file at worst). The lock and the checks a
+run makes of the folder before it trains are ``train.training.out_dir``'s.
 """
 
 from __future__ import annotations
@@ -28,7 +27,6 @@ import importlib.util
 import math
 import os
 import re
-import sys
 from collections.abc import Sequence
 from dataclasses import astuple, dataclass, fields
 from pathlib import Path
@@ -146,20 +144,6 @@ def before_first_checkpoint(paths: RunPaths) -> str | None:
     )
 
 
-def check_no_run(paths: RunPaths) -> None:
-    """``ValueError`` when the folder already holds a run (``model.zip``, ``eval.csv`` or a
-    checkpoint), which a new run there would overwrite; saying how to continue it or start again."""
-    checkpoint = latest_checkpoint(paths)
-    existing = [p.name for p in (paths.model, paths.eval_csv) if p.exists()]
-    if checkpoint is not None:
-        existing.append(f"checkpoints/{checkpoint.model.name}")
-    if existing:
-        held = f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)})"
-        if checkpoint is None:  # only model.zip or eval.csv: nothing to continue
-            raise ValueError(f"{held}: {before_first_checkpoint(paths)}")
-        raise ValueError(f"{held}; pass --resume to continue it or --out DIR for a new one")
-
-
 def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
     """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none."""
     checkpoint = latest_checkpoint(paths)
@@ -168,70 +152,6 @@ def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
         where = f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}"
         raise ValueError(where if advice is None else f"{where}: {advice}")
     return checkpoint
-
-
-# --- the run lock ----------------------------------------------------------------------------------
-
-
-def make_run_folder(paths: RunPaths) -> None:
-    """Create the run folder (and its parents); a ``ValueError`` naming it when it cannot be one."""
-    try:
-        paths.root.mkdir(parents=True, exist_ok=True)
-    except FileExistsError:
-        raise ValueError(f"out_dir {str(paths.root)!r} is a file, not a folder; pass --out DIR for a folder") from None
-    except OSError as error:
-        raise ValueError(f"out_dir {str(paths.root)!r}: cannot create the folder ({error.strerror or error})") from None
-
-
-def _lock(paths: RunPaths, create: bool) -> int | None:
-    """An open descriptor of ``paths.lock`` holding its ``flock`` (None: no lock file to take, or
-    no ``flock`` on this platform); a ``ValueError`` naming the folder when another process holds it."""
-    if sys.platform == "win32":
-        return None
-    import fcntl
-
-    try:
-        fd = os.open(paths.lock, os.O_RDWR | (os.O_CREAT if create else 0), 0o644)
-    except (FileNotFoundError, NotADirectoryError):  # no folder (yet), or a file in its place
-        return None
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
-        holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
-        os.close(fd)
-        raise ValueError(
-            f"out_dir {str(paths.root)!r} is in use by another puma-train run (pid {holder}); "
-            "wait for it to end or pass --out DIR for a new run"
-        ) from None
-    except BaseException:
-        os.close(fd)
-        raise
-    return fd
-
-
-class RunLock:
-    """Exclusive use of a run folder while this object holds it: an ``flock`` on ``DIR/.lock``,
-    which names this process's pid for the error of the run it keeps out. The lock file stays
-    (deleting it would let a run waiting on the old file and one on a new file both in)."""
-
-    def __init__(self, paths: RunPaths) -> None:
-        make_run_folder(paths)
-        self._fd = _lock(paths, create=True)
-        if self._fd is not None:
-            os.ftruncate(self._fd, 0)
-            os.write(self._fd, f"{os.getpid()}\n".encode("ascii"))
-
-    def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)  # closing the descriptor drops its flock
-            self._fd = None
-
-
-def check_unlocked(paths: RunPaths) -> None:
-    """Raise ``RunLock``'s ``ValueError`` when another process holds the folder's lock (creates nothing)."""
-    fd = _lock(paths, create=False)
-    if fd is not None:
-        os.close(fd)
 
 
 # --- evaluation CSV --------------------------------------------------------------------------------

@@ -32,6 +32,8 @@ from train.help_format import WrappedRawFormatter
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 from train.training.env_args import check_env
+from train.training.out_dir import check_out_dir, make_run_folder
+from train.training.seeds import check_seed_folders, run_seeds, seed_runs
 
 RL_INSTALL = "pip install torch==2.13.0 && pip install 'puma-env[rl]' (the rl extra)"
 _OUTPUT_FOLDER = (
@@ -106,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="only validate the config (its env built as the run builds it), print it resolved (YAML) and exit "
+        help="only validate the config (its env built as the run builds it) and the output folder (as the run "
+        "checks it: a run it holds, another run's lock), print the config resolved (YAML) and exit "
         "(with --resume: the one it would continue; "
         "with --seeds: each seed's, one YAML document each)",
     )
@@ -168,8 +171,6 @@ def _command_config(args: argparse.Namespace, overrides: Sequence[str], out: str
 
 def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainConfig]:
     """The config each seed of ``--seeds`` trains, resolved as its own run resolves it."""
-    from train.training.seeds import seed_runs
-
     return [
         _command_config(args, [*args.overrides, f"seed={run.seed}"], str(run.out_dir), args.resume)
         for run in seed_runs(config.out_dir, args.seeds)
@@ -201,6 +202,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
             for each in checked:  # the env as the run builds it: --check refuses what the run would
                 check_env(each)
+            if args.seeds is not None:  # and the output folder as the run checks it, writing nothing
+                runs = seed_runs(config.out_dir, args.seeds)
+                if args.jobs < 1:
+                    raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
+                fresh = check_seed_folders(runs, args.resume)
+            else:
+                check_out_dir(RunPaths(Path(config.out_dir)), args.resume)
         except ValueError as error:
             _fail(error)
         if args.check:
@@ -210,13 +218,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if missing:  # the config is checked without them (--check); the training needs them
             _fail(ValueError(f"training needs {' and '.join(missing)}, not installed: {RL_INSTALL}"))
         if args.seeds is not None:
-            from train.training.seeds import check_seed_folders, seed_runs
-
             try:
-                runs = seed_runs(config.out_dir, args.seeds)
-                if args.jobs < 1:
-                    raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
-                fresh = check_seed_folders(runs, args.resume)
+                for run in runs:
+                    make_run_folder(RunPaths(run.out_dir))
             except ValueError as error:
                 _fail(error)
         else:
@@ -231,8 +235,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"puma-train: interrupted before the training began; nothing was trained{where}", file=sys.stderr)
         return 130
     if args.seeds is not None:
-        from train.training.seeds import run_seeds
-
         return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
     from train.training.sac import TrainingDiverged
 

@@ -6,7 +6,7 @@ checkpoints, resume, interrupts, ``max_minutes``) is the same for every algorith
 ``ValueError`` for a bad config or output folder before any step is trained; ``Trainer.run()``
 trains up to ``config.total_steps`` env steps and writes the files of ``train.training.artifacts``.
 
-The run holds the output folder's lock (``artifacts.RunLock``) from the constructor to ``close``:
+The run holds the output folder's lock (``out_dir.RunLock``) from the constructor to ``close``:
 a second ``Trainer`` on the same folder, in any process, gets a ``ValueError`` naming it.
 
 Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the step count
@@ -61,9 +61,7 @@ from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
 from train.training.artifacts import (
     Checkpoint,
-    RunLock,
     RunPaths,
-    check_no_run,
     latest_checkpoint,
     parse_eval_rows,
     plot_learning_curve,
@@ -85,6 +83,7 @@ from train.training.config import (
 )
 from train.training.env_args import env_kwargs
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
+from train.training.out_dir import RunLock, check_no_run
 from train.training.seeding import VALIDATION_SEED, training_env_seed
 from train.training.signals import handling
 from train.training.validation_env import ValidationVecEnv

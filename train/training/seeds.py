@@ -8,7 +8,7 @@ trains with one torch thread); a seed's stdout and stderr go to ``OUT/seed_S/tra
 on to them), and the command that continues them all is printed: the same command with
 ``--resume``, which starts afresh a seed the interrupt stopped before it began. The exit status
 is 0 when every seed finished, else the first failing one's.
-Each seed's run takes its own folder's lock (``artifacts.RunLock``); a seed folder that another
+Each seed's run takes its own folder's lock (``out_dir.RunLock``); a seed folder that another
 ``puma-train`` holds, or one that already holds a run, stops the command before any seed starts
 (``check_seed_folders``).
 """
@@ -26,7 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from puma_env.validation import whole_rule
-from train.training.artifacts import RunPaths, check_no_run, check_unlocked, latest_checkpoint, make_run_folder
+from train.training.artifacts import RunPaths, latest_checkpoint
+from train.training.out_dir import check_out_dir
 from train.training.seeding import seed_rule
 from train.training.signals import handling
 
@@ -55,23 +56,18 @@ def seed_runs(out_dir: str | Path, seeds: Sequence[int]) -> list[SeedRun]:
 
 
 def check_seed_folders(runs: Sequence[SeedRun], resume: bool = False) -> list[SeedRun]:
-    """``ValueError`` naming the first seed folder in use by another run, that already holds a run
-    a seed would start afresh in (as a single run refuses it), or that cannot be a folder: each
-    run checks its own when it starts, this reports it up front instead of in that seed's
-    train.log. Then creates the folders. With ``resume``, returns the seeds without a checkpoint
-    (seeds an interrupt stopped before they started), which start afresh, and refuses a resume
-    where no seed has one."""
-    for run in runs:
-        check_unlocked(RunPaths(run.out_dir))
+    """``ValueError`` naming the first seed folder its run would refuse (``out_dir.check_out_dir``:
+    in use by another run, holding a run a seed would start afresh in, or a file in its place),
+    writing nothing: each run checks its own when it starts, this reports it up front instead of
+    in that seed's train.log. With ``resume``, returns the seeds without a checkpoint (seeds an
+    interrupt stopped before they started), which start afresh, and refuses a resume where no seed
+    has one."""
     fresh = [run for run in runs if latest_checkpoint(RunPaths(run.out_dir)) is None] if resume else []
     if resume and len(fresh) == len(runs):
         folders = ", ".join(repr(str(run.out_dir)) for run in runs)
         raise ValueError(f"--resume: no seed folder holds a checkpoint sac_<N>_steps.zip ({folders})")
     for run in runs:
-        if not resume or run in fresh:
-            check_no_run(RunPaths(run.out_dir))
-    for run in runs:
-        make_run_folder(RunPaths(run.out_dir))
+        check_out_dir(RunPaths(run.out_dir), resume and run not in fresh)
     return fresh
 
 
