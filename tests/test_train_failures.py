@@ -106,6 +106,25 @@ def test_check_refuses_the_output_folder_the_run_refuses(seeds: list[str], tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["busy", "done", "file"]
 
 
+def test_a_resume_to_fewer_steps_than_the_run_trained_is_refused_and_changes_nothing(tmp_path: Path, capsys) -> None:
+    # Before: it printed "done at 40 steps (0 in this run)" and rewrote config.yaml (total_steps 20, below the
+    # model's 40), model.zip and learning_curve.png.
+    out = tmp_path / "run"
+    assert main([str(SMOKE), "--out", str(out), *set_args(*TINY), "-q"]) == 0
+    capsys.readouterr()
+    before = _files(out)
+    for check in ([], ["--check"]):
+        with pytest.raises(SystemExit) as exit_code:
+            main([str(SMOKE), "--out", str(out), "--resume", "--set", "total_steps=20", *check])
+        captured = capsys.readouterr()
+        assert exit_code.value.code == 2 and captured.out == ""
+        assert captured.err == (
+            f"puma-train: error: --resume: total_steps 20 is below the 40 steps the run in {str(out)!r} has trained "
+            "(checkpoints/sac_40_steps.zip); set it to at least 40\n"
+        )
+    assert _files(out) == before
+
+
 def test_a_first_run_that_fails_to_start_removes_only_the_folders_it_made(tmp_path: Path) -> None:
     from train.training.sac import Trainer
 

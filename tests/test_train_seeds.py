@@ -135,6 +135,21 @@ def test_a_seed_folder_that_holds_a_run_is_refused_before_any_seed_starts(
     assert err.count("\n") == 1 and fake_processes.started == []
 
 
+def test_a_resume_of_seeds_to_fewer_steps_than_a_seed_trained_is_refused_before_any_seed_starts(
+    tmp_path: Path, fake_processes: type[FakeProcess], capsys
+) -> None:
+    runs = seed_runs(tmp_path / "multi", [0, 1])
+    _checkpoint(runs[1])  # seed 0 starts afresh
+    with pytest.raises(SystemExit) as exit_:
+        main([str(SMOKE), "--out", str(tmp_path / "multi"), "--seeds", "0", "1", "--resume", "--set", "total_steps=10"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err == (
+        f"puma-train: error: --resume: total_steps 10 is below the 20 steps the run in {str(runs[1].out_dir)!r} has "
+        "trained (checkpoints/sac_20_steps.zip); set it to at least 20\n"
+    )
+    assert fake_processes.started == [] and not runs[0].out_dir.exists()
+
+
 def test_sigterm_reaches_the_seeds_and_the_command_that_continues_them_is_printed(
     tmp_path: Path, fake_processes: type[FakeProcess], monkeypatch: pytest.MonkeyPatch, capsys
 ) -> None:

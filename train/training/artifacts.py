@@ -144,13 +144,20 @@ def before_first_checkpoint(paths: RunPaths) -> str | None:
     )
 
 
-def resumable_checkpoint(paths: RunPaths) -> Checkpoint:
-    """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none."""
+def resumable_checkpoint(paths: RunPaths, total_steps: int | None = None) -> Checkpoint:
+    """The checkpoint ``--resume`` continues, or a ``ValueError`` saying there is none, or that
+    ``total_steps`` (the resumed config's) is below its step count: the run has trained more."""
     checkpoint = latest_checkpoint(paths)
     if checkpoint is None:
         advice = before_first_checkpoint(paths)
         where = f"--resume: no checkpoint sac_<N>_steps.zip in {str(paths.checkpoints)!r}"
         raise ValueError(where if advice is None else f"{where}: {advice}")
+    if total_steps is not None and total_steps < checkpoint.steps:
+        raise ValueError(
+            f"--resume: total_steps {total_steps} is below the {checkpoint.steps} steps the run in "
+            f"{str(paths.root)!r} has trained (checkpoints/{checkpoint.model.name}); set it to at least "
+            f"{checkpoint.steps}"
+        )
     return checkpoint
 
 

@@ -197,8 +197,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             else:
                 config = _command_config(args, args.overrides, args.out, args.resume)
             folder = config.out_dir
-            if args.resume and args.seeds is None:
-                resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
+            if args.resume and args.seeds is None:  # --check too: is there a run to continue, to total_steps?
+                resumable_checkpoint(RunPaths(Path(config.out_dir)), config.total_steps)
             checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
             for each in checked:  # the env as the run builds it: --check refuses what the run would
                 check_env(each)
@@ -207,6 +207,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if args.jobs < 1:
                     raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
                 fresh = check_seed_folders(runs, args.resume)
+                for run, each in zip(runs, checked, strict=True):  # a seed it continues, to its total_steps
+                    if args.resume and run not in fresh:
+                        resumable_checkpoint(RunPaths(run.out_dir), each.total_steps)
             else:
                 check_out_dir(RunPaths(Path(config.out_dir)), args.resume)
         except ValueError as error:

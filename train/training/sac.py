@@ -170,7 +170,7 @@ class Trainer:
         self.paths = RunPaths(Path(config.out_dir))
         self.verbose = verbose
         if resume:  # before the lock makes the folder
-            resumable_checkpoint(self.paths)
+            resumable_checkpoint(self.paths, config.total_steps)
         root = self.paths.root
         made = [p for p in (root, *root.parents) if not p.exists()]  # deepest first; none for a resume
         self.lock = RunLock(self.paths)  # before anything in the folder is read or written
