@@ -128,7 +128,7 @@ def test_resume_continues_the_step_count(tmp_path: Path) -> None:
 
 
 def test_a_resume_without_a_replay_buffer_says_it_learns_from_an_empty_one(tmp_path: Path, capsys) -> None:
-    out, tiny = tmp_path / "run", set_args(*TINY, "save_replay_buffer=false", NO_EVAL)
+    out, tiny = tmp_path / "run", set_args(*TINY, "save_replay_buffer=false", "eval_freq=60")  # one evaluation
     assert main([str(SMOKE), "--out", str(out), *tiny, "--set", "total_steps=60", "-q"]) == 0
     capsys.readouterr()
     assert main([str(SMOKE), "--out", str(out), *tiny, "--set", "total_steps=80", "--resume", "-q"]) == 0

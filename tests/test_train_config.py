@@ -254,6 +254,13 @@ def test_frozen_configs_validate_when_built_directly() -> None:
         (["--set", "sac.learning_rat=1e-4"], "unknown config key 'sac.learning_rat'; valid keys at 'sac': "),
         (["--set", "total_steps=-1"], "total_steps must be a whole number >= 1, got -1"),
         (["--set", "nonsense"], "--set expects KEY.PATH=VALUE"),
+        # Before: the run trained and wrote no eval.csv nor best/, the files it is for.
+        (
+            ["--set", "eval_freq=1000"],
+            "eval_freq must be at most total_steps = 300 (a run that never evaluates "
+            "writes no eval.csv or best/best_model.zip), got 1000",
+        ),
+        (["--check", "--set", "eval_freq=301"], "eval_freq must be at most total_steps = 300"),
     ],
 )
 def test_cli_reports_a_bad_config_in_one_line(argv, needle, capsys, tmp_path: Path) -> None:
@@ -375,7 +382,8 @@ def test_cli_check_prints_the_resolved_config(capsys) -> None:
 
 
 def test_cli_check_with_seeds_prints_each_seeds_config(capsys, tmp_path: Path) -> None:
-    assert main([str(SMOKE), "--check", "--seeds", "3", "4", "--out", str(tmp_path), "--set", "total_steps=40"]) == 0
+    seeds = ["--seeds", "3", "4", "--out", str(tmp_path), "--set", "total_steps=40", "--set", "eval_freq=20"]
+    assert main([str(SMOKE), "--check", *seeds]) == 0
     printed = list(yaml.safe_load_all(capsys.readouterr().out))
     assert [(c["seed"], c["out_dir"], c["total_steps"]) for c in printed] == [
         (3, str(tmp_path / "seed_3"), 40),

@@ -78,9 +78,10 @@ def test_check_with_resume_prints_the_config_it_would_continue(
     paths.checkpoints.mkdir(parents=True)
     paths.checkpoint(20).write_bytes(b"")  # only its name counts for the check
     paths.config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
-    assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=50"]) == 0
+    # An eval_freq above the file's total_steps (300) but not the run's: it evaluates.
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=1000"]) == 0
     printed = capsys.readouterr().out
-    assert "total_steps: 1234" in printed and "eval_freq: 50" in printed
+    assert "total_steps: 1234" in printed and "eval_freq: 1000" in printed
 
 
 @pytest.mark.parametrize("seeds", [[], ["--seeds", "0"]], ids=["run", "seeds"])

@@ -242,7 +242,7 @@ def test_a_stop_during_an_update_lets_it_finish_and_stops_before_the_next_rollou
     monkeypatch.setattr(cls, "train", train)
     out = tmp_path / "run"
     config = PPO_SMOKE if algorithm == "ppo" else ROOT / "configs" / "sac_smoke.yaml"
-    small = set_args("total_steps=256", "sac.learning_starts=16", "eval_freq=100000")
+    small = set_args("total_steps=256", "sac.learning_starts=16", "eval_freq=256")  # none before the stop
     assert main([str(config), "--out", str(out), *small, "-q"]) == 130  # interrupted
     model = cls.load(RunPaths(out).model, device="cpu")
     assert updates == [model._n_updates] and model._n_updates > 0  # one whole update, then the stop

@@ -140,8 +140,9 @@ def test_a_resume_of_seeds_to_fewer_steps_than_a_seed_trained_is_refused_before_
 ) -> None:
     runs = seed_runs(tmp_path / "multi", [0, 1])
     _checkpoint(runs[1])  # seed 0 starts afresh
+    seeds = ["--seeds", "0", "1", "--resume", *set_args("total_steps=10", "eval_freq=10")]
     with pytest.raises(SystemExit) as exit_:
-        main([str(SMOKE), "--out", str(tmp_path / "multi"), "--seeds", "0", "1", "--resume", "--set", "total_steps=10"])
+        main([str(SMOKE), "--out", str(tmp_path / "multi"), *seeds])
     assert exit_.value.code == 2
     assert capsys.readouterr().err == (
         f"puma-train: error: --resume: total_steps 10 is below the 20 steps the run in {str(runs[1].out_dir)!r} has "

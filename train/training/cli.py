@@ -177,6 +177,19 @@ def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainCo
     ]
 
 
+def _check_evaluates(config: TrainConfig) -> None:
+    """``ValueError`` for a run that would never evaluate (``eval_freq`` above ``total_steps``): it
+    would write no ``eval.csv`` or ``best/``, which a run is for. A resumed run is checked with its
+    own config (its ``total_steps`` perhaps raised), not the command's file. ``TrainConfig`` itself
+    takes such an ``eval_freq``: a profile of the training alone (``train.studies.training_profile``)
+    leaves the evaluations out that way."""
+    if config.eval_freq > config.total_steps:
+        raise ValueError(
+            f"eval_freq must be at most total_steps = {config.total_steps} (a run that never evaluates writes no "
+            f"eval.csv or best/best_model.zip), got {config.eval_freq}"
+        )
+
+
 def _fail(error: Exception) -> NoReturn:
     message = " ".join(str(error).split())  # one line, whatever the message held
     print(f"puma-train: error: {message}", file=sys.stderr)
@@ -202,6 +215,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
             for each in checked:  # the env as the run builds it: --check refuses what the run would
                 check_env(each)
+                _check_evaluates(each)
             if args.seeds is not None:  # and the output folder as the run checks it, writing nothing
                 runs = seed_runs(config.out_dir, args.seeds)
                 if args.jobs < 1:
