@@ -7,20 +7,21 @@ train_helpers.TINY (a few dozen env steps).
 
 from __future__ import annotations
 
-import fcntl
 import os
+import runpy
 import shlex
 import signal
-from collections.abc import Iterator
-from contextlib import contextmanager
+import sys
+import types
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 import yaml
 from stable_baselines3 import SAC
-from train_helpers import SMOKE, TINY, interrupt_at, set_args, smoke_config, tiny_config
+from train_helpers import SMOKE, TINY, held_lock, interrupt_at, set_args, smoke_config, tiny_config
 
-from train.training.artifacts import EVAL_COLUMNS, RunPaths, check_unlocked, latest_checkpoint, read_eval_rows
+from train.training.artifacts import EVAL_COLUMNS, RunPaths, latest_checkpoint, read_eval_rows
 from train.training.cli import main
 from train.training.config import load_config
 
@@ -77,9 +78,10 @@ def test_check_with_resume_prints_the_config_it_would_continue(
     paths.checkpoints.mkdir(parents=True)
     paths.checkpoint(20).write_bytes(b"")  # only its name counts for the check
     paths.config.write_text(dump_config(smoke_config(out, "total_steps=1234")), encoding="utf-8")
-    assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=50"]) == 0
+    # An eval_freq above the file's total_steps (300) but not the run's: it evaluates.
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=1000"]) == 0
     printed = capsys.readouterr().out
-    assert "total_steps: 1234" in printed and "eval_freq: 50" in printed
+    assert "total_steps: 1234" in printed and "eval_freq: 1000" in printed
 
 
 @pytest.mark.parametrize("seeds", [[], ["--seeds", "0"]], ids=["run", "seeds"])
@@ -101,17 +103,6 @@ def test_a_resume_of_the_folder_a_set_out_dir_names_continues_that_folders_confi
 
 
 # --- one run per folder ------------------------------------------------------------------------------
-
-
-@contextmanager
-def held_lock(folder: Path, pid: int) -> Iterator[None]:
-    """Hold ``folder``'s run lock as another puma-train would (its own open file, naming ``pid``)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    with (folder / ".lock").open("w", encoding="ascii") as stream:
-        fcntl.flock(stream.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        stream.write(f"{pid}\n")
-        stream.flush()
-        yield
 
 
 def _error_line(capsys: pytest.CaptureFixture[str]) -> str:
@@ -150,7 +141,7 @@ def test_a_live_run_holds_its_folder_until_it_is_closed(tmp_path: Path, capsys: 
 
 
 def test_a_lock_taken_over_a_longer_stale_pid_names_only_this_process(tmp_path: Path) -> None:
-    from train.training.artifacts import RunLock
+    from train.training.out_dir import RunLock
 
     paths = RunPaths(tmp_path / "run")
     paths.root.mkdir()
@@ -216,19 +207,59 @@ def test_a_second_interrupt_while_the_run_saves_waits_for_the_model(
     assert SAC.load(RunPaths(tmp_path / "run").model, device="cpu").num_timesteps == 20
 
 
-def test_ctrl_c_while_the_run_is_prepared_gets_one_line(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    from train.training import sac
+class _CtrlC(types.ModuleType):
+    """A module a Ctrl-C stops as it loads: a name imported from it raises KeyboardInterrupt."""
 
-    def interrupted(self):
+    def __getattr__(self, name: str) -> object:
+        if name.startswith("__"):  # what the import system and inspect look up
+            raise AttributeError(name)
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(sac.Trainer, "_make_model", interrupted)
+
+def _exit_status(call: Callable[[], object]) -> object:
+    """What ``call`` returns or exits with; a Ctrl-C it lets through (a traceback) fails the test, not the session."""
+    try:
+        return call()
+    except SystemExit as exit_:
+        return exit_.code
+    except KeyboardInterrupt:
+        pytest.fail("the Ctrl-C went through: a traceback")
+
+
+def _interrupted(*args: object) -> None:
+    raise KeyboardInterrupt
+
+
+@pytest.mark.parametrize(
+    ("stage", "seeds"),
+    [("the model is built", []), ("torch loads", []), ("the env is checked", []),
+     ("the env is checked", ["--seeds", "0"])],
+    ids=["model", "torch", "env", "seeds-env"],
+)  # fmt: skip
+def test_ctrl_c_before_the_training_gets_one_line(
+    stage: str, seeds: list[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Before: a Ctrl-C as torch loaded (the first seconds) or while the env was checked printed a traceback.
+    from train.training import cli, sac
+
+    if stage == "the model is built":
+        monkeypatch.setattr(sac.Trainer, "_make_model", _interrupted)
+    elif stage == "torch loads":
+        monkeypatch.setitem(sys.modules, "train.training.sac", _CtrlC("train.training.sac"))
+    else:
+        monkeypatch.setattr(cli, "check_env", _interrupted)
     out = tmp_path / "run"
-    assert main([str(SMOKE), "--out", str(out), "-q"]) == 130
+    assert _exit_status(lambda: main([str(SMOKE), "--out", str(out), "-q", *seeds])) == 130
     assert _error_line(capsys) == f"puma-train: interrupted before the training began; nothing was trained in {out}"
-    check_unlocked(RunPaths(out))  # the folder was released
+    assert not out.exists()  # nothing written, the folder a first run made released and removed
+
+
+def test_ctrl_c_while_python_m_train_loads_gets_one_line(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "train.training.cli", _CtrlC("train.training.cli"))
+    assert _exit_status(lambda: runpy.run_module("train", run_name="__main__")) == 130
+    assert _error_line(capsys) == "puma-train: interrupted before the training began; nothing was trained"
 
 
 def test_a_resume_drops_the_row_a_killed_run_left_half_written(

@@ -9,7 +9,8 @@
 A bad config (unknown key, wrong value, bad ``--set``, a file that is not YAML), an output folder
 that already holds a run or one in use by another ``puma-train`` (its ``.lock``) is reported as one
 line on stderr with exit status 2, before anything is trained. Ctrl-C saves a checkpoint and
-``model.zip``, prints the command that continues the run and exits with status 130. ``--resume``
+``model.zip``, prints the command that continues the run and exits with status 130; one before
+the training begins (while torch loads, say) prints one line and writes nothing. ``--resume``
 continues the run in the output folder with its own ``config.yaml`` (the interrupted run's
 overrides included), the ``--set`` of the resume command applied on top; the config argument then
 only names the folder (its ``out_dir``, unless ``--out`` is given).
@@ -31,6 +32,8 @@ from train.help_format import WrappedRawFormatter
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 from train.training.env_args import check_env
+from train.training.out_dir import check_out_dir, make_run_folder
+from train.training.seeds import check_seed_folders, run_seeds, seed_runs
 
 RL_INSTALL = "pip install torch==2.13.0 && pip install 'puma-env[rl]' (the rl extra)"
 _OUTPUT_FOLDER = (
@@ -105,7 +108,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--check",
         action="store_true",
-        help="only validate the config (its env built as the run builds it), print it resolved (YAML) and exit "
+        help="only validate the config (its env built as the run builds it) and the output folder (as the run "
+        "checks it: a run it holds, another run's lock), print the config resolved (YAML) and exit "
         "(with --resume: the one it would continue; "
         "with --seeds: each seed's, one YAML document each)",
     )
@@ -167,12 +171,23 @@ def _command_config(args: argparse.Namespace, overrides: Sequence[str], out: str
 
 def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainConfig]:
     """The config each seed of ``--seeds`` trains, resolved as its own run resolves it."""
-    from train.training.seeds import seed_runs
-
     return [
         _command_config(args, [*args.overrides, f"seed={run.seed}"], str(run.out_dir), args.resume)
         for run in seed_runs(config.out_dir, args.seeds)
     ]
+
+
+def _check_evaluates(config: TrainConfig) -> None:
+    """``ValueError`` for a run that would never evaluate (``eval_freq`` above ``total_steps``): it
+    would write no ``eval.csv`` or ``best/``, which a run is for. A resumed run is checked with its
+    own config (its ``total_steps`` perhaps raised), not the command's file. ``TrainConfig`` itself
+    takes such an ``eval_freq``: a profile of the training alone (``train.studies.training_profile``)
+    leaves the evaluations out that way."""
+    if config.eval_freq > config.total_steps:
+        raise ValueError(
+            f"eval_freq must be at most total_steps = {config.total_steps} (a run that never evaluates writes no "
+            f"eval.csv or best/best_model.zip), got {config.eval_freq}"
+        )
 
 
 def _fail(error: Exception) -> NoReturn:
@@ -187,46 +202,57 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.jobs is not None and args.seeds is None:
         _fail(ValueError(f"--jobs {args.jobs} needs --seeds: it is how many seeds train at once"))
     args.jobs = JOBS if args.jobs is None else args.jobs
+    folder = args.out  # the output folder, once known
     try:
-        if args.seeds is not None and args.resume:  # each seed's folder holds its own config.yaml
-            config = load_config(config_path(args.config), _naming_the_folder(args.overrides), args.out)
-        else:
-            config = _command_config(args, args.overrides, args.out, args.resume)
-        if args.resume and args.seeds is None:
-            resumable_checkpoint(RunPaths(Path(config.out_dir)))  # --check too: is there a run to continue?
-        checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
-        for each in checked:  # the env as the run builds it: --check refuses what the run would
-            check_env(each)
-    except ValueError as error:
-        _fail(error)
-    if args.check:
-        print("---\n".join(dump_config(c) for c in checked), end="")
-        return 0
-    missing = [name for name in ("torch", "stable_baselines3") if importlib.util.find_spec(name) is None]
-    if missing:  # the config is checked without them (--check); the training needs them
-        _fail(ValueError(f"training needs {' and '.join(missing)}, not installed: {RL_INSTALL}"))
-    if args.seeds is not None:
-        from train.training.seeds import check_seed_folders, run_seeds, seed_runs
-
         try:
-            runs = seed_runs(config.out_dir, args.seeds)
-            if args.jobs < 1:
-                raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
-            fresh = check_seed_folders(runs, args.resume)
+            if args.seeds is not None and args.resume:  # each seed's folder holds its own config.yaml
+                config = load_config(config_path(args.config), _naming_the_folder(args.overrides), args.out)
+            else:
+                config = _command_config(args, args.overrides, args.out, args.resume)
+            folder = config.out_dir
+            if args.resume and args.seeds is None:  # --check too: is there a run to continue, to total_steps?
+                resumable_checkpoint(RunPaths(Path(config.out_dir)), config.total_steps)
+            checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
+            for each in checked:  # the env as the run builds it: --check refuses what the run would
+                check_env(each)
+                _check_evaluates(each)
+            if args.seeds is not None:  # and the output folder as the run checks it, writing nothing
+                runs = seed_runs(config.out_dir, args.seeds)
+                if args.jobs < 1:
+                    raise ValueError(f"--jobs must be {whole_rule(1)}, got {args.jobs}")
+                fresh = check_seed_folders(runs, args.resume)
+                for run, each in zip(runs, checked, strict=True):  # a seed it continues, to its total_steps
+                    if args.resume and run not in fresh:
+                        resumable_checkpoint(RunPaths(run.out_dir), each.total_steps)
+            else:
+                check_out_dir(RunPaths(Path(config.out_dir)), args.resume)
         except ValueError as error:
             _fail(error)
-        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
+        if args.check:
+            print("---\n".join(dump_config(c) for c in checked), end="")
+            return 0
+        missing = [name for name in ("torch", "stable_baselines3") if importlib.util.find_spec(name) is None]
+        if missing:  # the config is checked without them (--check); the training needs them
+            _fail(ValueError(f"training needs {' and '.join(missing)}, not installed: {RL_INSTALL}"))
+        if args.seeds is not None:
+            try:
+                for run in runs:
+                    make_run_folder(RunPaths(run.out_dir))
+            except ValueError as error:
+                _fail(error)
+        else:
+            from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
 
-    from train.training.sac import Trainer  # torch and SB3 load only once the config is valid
-
-    try:
-        trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
-    except ValueError as error:
-        _fail(error)
-    except KeyboardInterrupt:  # Ctrl-C while the envs and the model are built: nothing trained, nothing to save
-        print(f"puma-train: interrupted before the training began; nothing was trained in {config.out_dir}",
-              file=sys.stderr)  # fmt: skip
+            try:
+                trainer = Trainer(config, resume=args.resume, verbose=0 if args.quiet else 1)
+            except ValueError as error:
+                _fail(error)
+    except KeyboardInterrupt:  # Ctrl-C while the config is checked, torch loads or the model is built: nothing to save
+        where = f" in {folder}" if folder is not None else ""
+        print(f"puma-train: interrupted before the training began; nothing was trained{where}", file=sys.stderr)
         return 130
+    if args.seeds is not None:
+        return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
     from train.training.sac import TrainingDiverged
 
     try:

@@ -6,7 +6,7 @@ checkpoints, resume, interrupts, ``max_minutes``) is the same for every algorith
 ``ValueError`` for a bad config or output folder before any step is trained; ``Trainer.run()``
 trains up to ``config.total_steps`` env steps and writes the files of ``train.training.artifacts``.
 
-The run holds the output folder's lock (``artifacts.RunLock``) from the constructor to ``close``:
+The run holds the output folder's lock (``out_dir.RunLock``) from the constructor to ``close``:
 a second ``Trainer`` on the same folder, in any process, gets a ``ValueError`` naming it.
 
 Interrupts: Ctrl-C (or SIGTERM) during ``run`` saves a checkpoint named with the step count
@@ -61,9 +61,7 @@ from puma_env.options import is_sampled
 from train.algorithms import algorithm_class
 from train.training.artifacts import (
     Checkpoint,
-    RunLock,
     RunPaths,
-    before_first_checkpoint,
     latest_checkpoint,
     parse_eval_rows,
     plot_learning_curve,
@@ -85,6 +83,7 @@ from train.training.config import (
 )
 from train.training.env_args import env_kwargs
 from train.training.models import model_kwargs, normalized, policy_config, zero_action_mean
+from train.training.out_dir import RunLock, check_no_run
 from train.training.seeding import VALIDATION_SEED, training_env_seed
 from train.training.signals import handling
 from train.training.validation_env import ValidationVecEnv
@@ -171,7 +170,7 @@ class Trainer:
         self.paths = RunPaths(Path(config.out_dir))
         self.verbose = verbose
         if resume:  # before the lock makes the folder
-            resumable_checkpoint(self.paths)
+            resumable_checkpoint(self.paths, config.total_steps)
         root = self.paths.root
         made = [p for p in (root, *root.parents) if not p.exists()]  # deepest first; none for a resume
         self.lock = RunLock(self.paths)  # before anything in the folder is read or written
@@ -229,22 +228,10 @@ class Trainer:
 
     def _check_out_dir(self, resume: bool) -> Checkpoint | None:
         paths = self.paths
-        checkpoint = latest_checkpoint(paths)
         if not resume:
-            existing = [p.name for p in (paths.model, paths.eval_csv) if p.exists()]
-            if checkpoint is not None:
-                existing.append(f"checkpoints/{checkpoint.model.name}")
-            if existing:
-                held = f"out_dir {str(paths.root)!r} already holds a run ({', '.join(existing)})"
-                advice = before_first_checkpoint(paths) if checkpoint is None else None
-                raise ValueError(
-                    f"{held}; pass --resume to continue it or --out DIR for a new one"
-                    if advice is None
-                    else f"{held}: {advice}"
-                )
+            check_no_run(paths)
             return None
-        if checkpoint is None:
-            checkpoint = resumable_checkpoint(paths)
+        checkpoint = resumable_checkpoint(paths)
         if paths.config.is_file():
             saved = to_dict(load_config(paths.config))
             new = to_dict(self.config)
