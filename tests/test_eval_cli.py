@@ -10,6 +10,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from eval_runs import run
 
 from train.evaluation import cli as evaluate
 from train.evaluation import video as video_module
@@ -72,12 +73,6 @@ class Raises:
     def __call__(self, t, q, dq):
         raise KeyError("gain")
 """
-
-
-def run(argv: list[str], capsys) -> tuple[int, str, str]:
-    code = evaluate.main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def records(out: Path) -> dict[str, dict]:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from eval_runs import run
 
 from puma_env.trajectories import preset
 from train.evaluation import cli as evaluate
@@ -55,12 +56,6 @@ class ReturnsNone(EveryStepAFallback):
 """
 
 
-def run(argv: list[str], capsys) -> tuple[int, str, str]:
-    code = evaluate.main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
-
-
 def test_a_sac_file_that_is_no_model_is_one_line_before_anything_runs(tmp_path, capsys):
     not_a_model = tmp_path / "notes.txt"
     not_a_model.write_text("not a zip")
@@ -95,11 +90,11 @@ def test_a_learned_policy_named_as_another_controller_says_how_to_rename_it(tmp_
 
 def test_the_best_models_of_two_runs_are_named_after_their_runs(tmp_path):
     model = (POLICIES_DIR / "sac_torque" / "model.zip").read_bytes()
-    for run in ("run_a", "run_b"):
-        (tmp_path / run / "best").mkdir(parents=True)
-        (tmp_path / run / "best" / "best_model.zip").write_bytes(model)  # what puma-train writes
-        (tmp_path / run / "model.zip").write_bytes(model)
-    given = [sac_spec(tmp_path / run / "best" / "best_model.zip") for run in ("run_a", "run_b")]
+    for name in ("run_a", "run_b"):
+        (tmp_path / name / "best").mkdir(parents=True)
+        (tmp_path / name / "best" / "best_model.zip").write_bytes(model)  # what puma-train writes
+        (tmp_path / name / "model.zip").write_bytes(model)
+    given = [sac_spec(tmp_path / name / "best" / "best_model.zip") for name in ("run_a", "run_b")]
     given.append(sac_spec(tmp_path / "run_a"))  # the run's last model, beside its best
     assert [s.name for s in given] == ["run_a.best", "run_b.best", "run_a"]
     chosen, _ = evaluate.select_controllers(["run_b.best", "run_b.best@pumasim"], [], given, True)
@@ -126,9 +121,9 @@ def test_two_best_models_of_one_name_say_to_rename_a_run_not_the_best_folder(tmp
 
 def test_the_checkpoints_of_two_runs_are_named_after_their_runs_and_steps(tmp_path):
     model = (POLICIES_DIR / "sac_torque" / "model.zip").read_bytes()
-    for run, steps in (("run_a", 100), ("run_a", 200), ("run_b", 100)):
-        (tmp_path / run / "checkpoints").mkdir(parents=True, exist_ok=True)
-        (tmp_path / run / "checkpoints" / f"sac_{steps}_steps.zip").write_bytes(model)  # what puma-train writes
+    for name, steps in (("run_a", 100), ("run_a", 200), ("run_b", 100)):
+        (tmp_path / name / "checkpoints").mkdir(parents=True, exist_ok=True)
+        (tmp_path / name / "checkpoints" / f"sac_{steps}_steps.zip").write_bytes(model)  # what puma-train writes
     given = [sac_spec(path) for path in sorted(tmp_path.glob("*/checkpoints/*.zip"))]
     assert [s.name for s in given] == ["run_a.sac_100_steps", "run_a.sac_200_steps", "run_b.sac_100_steps"]
     chosen, _ = evaluate.select_controllers(["run_b.sac_100_steps"], [], given, True)

@@ -7,17 +7,12 @@ from __future__ import annotations
 import shutil
 
 import pytest
+from eval_runs import run
 
 from train.evaluation import cli as evaluate
 from train.evaluation.specs import POLICIES_DIR, shown_path
 
 QUICK = ["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--no-figures"]
-
-
-def run(argv: list[str], capsys) -> tuple[int, str, str]:
-    code = evaluate.main(argv)
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.mark.parametrize(

@@ -100,6 +100,7 @@ def test_json_stdout_is_only_json(tmp_path, capsys):
         ),
         (["--scenarios", "moon"], f"unknown scenario(s) moon; valid: {', '.join(SCENARIO_NAMES)}, all"),
         (["--video", "x.avi"], "the file must end in .gif or .mp4"),
+        (["--video", ".gif"], "--video .gif: the file needs a name before .gif, e.g. video.gif"),
         (["--seeds", "0", "-2"], "--seeds must each be a whole number >= 0, got [0, -2]"),
         (["--n-seeds", "0"], "--n-seeds must be a whole number >= 1, got 0"),
     ],

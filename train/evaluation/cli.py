@@ -33,7 +33,7 @@ from puma_env.validation import whole_rule
 from train.evaluation import run_size
 from train.evaluation.batches import WorkerLost, evaluate, load_policies
 from train.evaluation.custom_scenarios import PlantOptions, compose
-from train.evaluation.figure_runs import draw_figures
+from train.evaluation.figure_runs import draw_figures, remove_earlier_figures
 from train.evaluation.progress import Progress
 from train.evaluation.run_folder import given_path, output_folder, video_target
 from train.evaluation.scenarios import DEFAULT_SCENARIOS, SCENARIOS, Scenario
@@ -109,7 +109,8 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         "--out",
         metavar="DIR",
         help="output folder (default: a new runs/eval-YYYYmmdd-HHMMSS; an existing folder given here "
-        "is written into, each file replaced atomically)",
+        "is written into, each file replaced atomically, and an earlier run's figures this run does not "
+        "draw are removed)",
     )
     parser.add_argument(
         "--sac",
@@ -216,12 +217,26 @@ def run_plan(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; 0 when done, 2 on a bad command line or a write that fails, 1 when a second
-    process is lost (one line on stderr each), 130 when interrupted."""
+    process is lost or the output's reader went away before the run (one line on stderr each), 130
+    when interrupted."""
     try:
-        return _main(argv)
-    except BrokenPipeError:  # the reader went away (`puma-eval | head`): the files are written
+        code = _main(argv)
+        sys.stdout.flush()  # the summary, buffered: a reader gone away shows here, not at the exit
+        return code
+    except BrokenPipeError:  # the reader went away (`puma-eval | head`) after the run: the files are written
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no error at exit's flush
         return 0
+    except ReaderGone:  # before the run: nothing was run
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        print(
+            "puma-eval: error: the reader of its output went away before the run began; nothing was run",
+            file=sys.stderr,
+        )
+        return 1
+
+
+class ReaderGone(Exception):
+    """stdout's reader went away before the run began (``puma-eval | head -0``): nothing was run."""
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -247,13 +262,18 @@ def _main(argv: Sequence[str] | None) -> int:
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2
-    for note in [*discovery_notes, *notes]:
-        say(note)
     out = folder.path
-    for spec in specs:
-        if spec.kind == "sac":
-            for line in policy_lines(spec):
-                say(line)
+    try:
+        for note in [*discovery_notes, *notes]:
+            say(note)
+        for spec in specs:
+            if spec.kind == "sac":
+                for line in policy_lines(spec):
+                    say(line)
+        sys.stdout.flush()  # what a reader gets before the run: a reader gone away stops it here
+    except BrokenPipeError:
+        folder.remove_if_empty()
+        raise ReaderGone from None
 
     start = time.perf_counter()
     progress = Progress(enabled=not args.no_progress)
@@ -263,7 +283,8 @@ def _main(argv: Sequence[str] | None) -> int:
             records, logs = evaluate(specs, scenarios, seeds, progress=progress)
             written += write_scorecard(out, records).values()
             if figures:
-                written += draw_figures(out, specs, scenarios, seeds[0], logs, draws_lab_figures(args), progress)
+                for figure in draw_figures(out, specs, scenarios, seeds[0], logs, draws_lab_figures(args), progress):
+                    written.append(figure)
             if video is not None:
                 video_spec = next((s for s in specs if s.name == "osc"), specs[0])
                 model = load_policies([video_spec]).get(video_spec.name)
@@ -282,6 +303,11 @@ def _main(argv: Sequence[str] | None) -> int:
         kept = f"wrote {', '.join(p.name for p in written)} to {out} before" if written else "nothing written"
         print(f"puma-eval: interrupted; {kept}", file=sys.stderr)
         return 130
+    try:
+        removed = remove_earlier_figures(out, written)
+    except OSError as error:
+        print(f"puma-eval: error: {folder.describe(error)}", file=sys.stderr)
+        return 2
     elapsed = time.perf_counter() - start
     scorecard = out / "scorecard.md"
     if args.json:
@@ -295,6 +321,8 @@ def _main(argv: Sequence[str] | None) -> int:
     say(textwrap.fill(", ".join(inside), width=WIDTH, initial_indent="  ", subsequent_indent="  "))
     for path in elsewhere:
         say(f"  and {path}")
+    if removed:
+        say(textwrap.fill(f"removed an earlier run's {', '.join(removed)}: not drawn by this run", width=WIDTH))
     return 0
 
 

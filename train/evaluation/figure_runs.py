@@ -129,6 +129,17 @@ def draw_kp_sweep(out: Path, seed: int) -> Path:
 
 
 LAB_FIGURES: tuple[str, ...] = ("b1_joint_angles", "b2c_move", "c1_circle", "c4_beta", "c3_kp_sweep")
+FIGURE_FILES: tuple[str, ...] = tuple(f"{name}.png" for name in (*LAB_FIGURES, "comparison"))
+
+
+def remove_earlier_figures(out: Path, drawn: Sequence[Path]) -> list[str]:
+    """Remove the figures an earlier run drew into ``out`` that this run did not (``drawn``): the
+    folder's figures are then this run's, as its scorecard is. Returns the names removed."""
+    kept = {path.resolve() for path in drawn}
+    earlier = [out / name for name in FIGURE_FILES if (out / name).is_file() and (out / name).resolve() not in kept]
+    for path in earlier:
+        path.unlink()
+    return [path.name for path in earlier]
 
 
 def draw_figures(
@@ -139,35 +150,34 @@ def draw_figures(
     logs: Mapping[tuple[str, str, int], EpisodeLog],
     lab: bool = True,
     progress: Progress | None = None,
-) -> list[Path]:
-    """The seed's figures (``lab``) and the comparison of what was run, as PNGs in ``out``; reuses
-    the evaluation's episodes. The kp sweep runs in a second process while the others are drawn."""
+) -> Iterator[Path]:
+    """The seed's figures (``lab``) and the comparison of what was run, as PNGs in ``out``, each
+    path as soon as its file is written (a run cut short names those); reuses the evaluation's
+    episodes. The kp sweep runs in a second process while the others are drawn."""
     from train.evaluation import figures
 
     progress = Progress(enabled=False) if progress is None else progress
     progress.task("figures", (len(LAB_FIGURES) if lab else 0) + 1, unit="figure")
-    paths = []
     sweep = beside("runs C3's kp sweep", draw_kp_sweep, out, seed) if lab else contextlib.nullcontext(lambda: None)
     with sweep as kp_sweep:
         if lab:
-            paths.append(figures.b1_joint_angles(out / "b1_joint_angles.png"))
+            yield figures.b1_joint_angles(out / "b1_joint_angles.png")
             progress.update()
-            paths.append(figures.b2c_move(simulate_b2c(), out / "b2c_move.png"))
+            yield figures.b2c_move(simulate_b2c(), out / "b2c_move.png")
             progress.update()
             c1 = logs.get(("osc", "circle", seed))
             if c1 is None:  # OSC on C1 was not part of the evaluation
                 (c1,) = run_batch(ControllerSpec("osc"), [Run(get_scenario("circle"), seed)])
-            paths.append(figures.c1_circle(c1, out / "c1_circle.png"))
+            yield figures.c1_circle(c1, out / "c1_circle.png")
             progress.update()
-            paths.append(figures.c4_beta(out / "c4_beta.png"))
+            yield figures.c4_beta(out / "c4_beta.png")
             progress.update()
         compared = next((s for s in scenarios if s.name == "nominal"), scenarios[0])
         if compared.path_set is not None:  # every controller on the same path: the set's first
             compared = replace(compared, description=f"{compared.description}; its first path")
         compared_logs = [logs[(s.name, compared.name, seed)] for s in specs if (s.name, compared.name, seed) in logs]
-        paths.append(figures.comparison(compared_logs, compared, out / "comparison.png"))
+        yield figures.comparison(compared_logs, compared, out / "comparison.png")
         progress.update()
         if lab:
-            paths.append(kp_sweep())
+            yield kp_sweep()
             progress.update()
-    return paths

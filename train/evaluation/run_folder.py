@@ -45,7 +45,9 @@ class RunFolder:
         reason = error.strerror or str(error)
         where = Path(str(error.filename)).resolve() if error.filename else None
         if where is not None and self.path.resolve() in where.parents:
-            if where.name.startswith("."):  # a temporary file of an atomic write: its folder is the place
+            if where.name.startswith(".") and error.filename2:  # an atomic write's rename onto its file
+                where = Path(str(error.filename2)).resolve()
+            elif where.name.startswith("."):  # a temporary file of an atomic write: its folder is the place
                 return f"cannot write into {self.path} ({reason})"
             return f"cannot write {self.path / where.relative_to(self.path.resolve())} ({reason})"
         return f"{error.filename}: {reason}" if error.filename else reason

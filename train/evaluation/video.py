@@ -24,6 +24,8 @@ VIDEO_SIZE = (320, 240)
 def check_video_path(path: Path) -> str:
     """The video's suffix (.gif or .mp4), or UsageError when it cannot be written."""
     suffix = path.suffix.lower()
+    if path.name.lower() in (".gif", ".mp4"):  # a bare suffix is a hidden file's name, with no suffix
+        raise UsageError(f"--video {path}: the file needs a name before {path.name}, e.g. video{path.name}")
     if suffix not in (".gif", ".mp4"):
         raise UsageError(f"--video {path}: the file must end in .gif or .mp4")
     if importlib.util.find_spec("imageio") is None:
