@@ -208,7 +208,7 @@ def filmed(argv: list[str], tmp_path, capsys, monkeypatch) -> list[tuple]:
     monkeypatch.setattr(evaluate, "check_video_path", lambda path: ".gif")
     monkeypatch.setattr(evaluate, "evaluate", lambda *args, **kwargs: ([], {}))
     monkeypatch.setattr(evaluate, "write_scorecard", lambda out, records: {})
-    monkeypatch.setattr(evaluate, "format_summary", lambda records, scorecard: "")
+    monkeypatch.setattr(evaluate, "format_summary", lambda records, scorecard, width: "")
     common = ["--no-figures", "--no-progress", "--video", "v.gif", "--out", str(tmp_path / "out")]
     assert run([*argv, *common], capsys)[0] == 0
     return videos
@@ -306,10 +306,14 @@ def test_a_policy_line_too_long_for_the_summary_puts_its_path_below():
     from train.evaluation.cli import policy_lines
     from train.evaluation.specs import POLICIES_DIR, sac_spec
 
-    assert policy_lines(sac_spec(POLICIES_DIR / "sac_torque")) == [
+    assert policy_lines(sac_spec(POLICIES_DIR / "sac_torque"), 100) == [
         "learned policy sac_torque (SAC, torque, shipped: policies/sac_torque/model.zip)"
     ]
-    assert policy_lines(sac_spec(POLICIES_DIR / "sac_residual")) == [
+    assert policy_lines(sac_spec(POLICIES_DIR / "sac_torque"), 64) == [
+        "learned policy sac_torque (SAC, torque,",
+        "    shipped: policies/sac_torque/model.zip)",
+    ]
+    assert policy_lines(sac_spec(POLICIES_DIR / "sac_residual"), 100) == [
         "learned policy sac_residual (SAC, residual on osc_observer, scale 0.1,",
         "    shipped: policies/sac_residual/model.zip)",
     ]

@@ -2,6 +2,14 @@
 
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+
 from train.evaluation.summary import _fit, format_summary
 
 
@@ -124,3 +132,31 @@ def test_the_summary_ranks_by_mean_rms_and_names_each_controllers_worst_scenario
 def test_a_cut_name_keeps_its_end_where_that_leaves_4_characters_before_it():
     assert _fit("abcdefghij:WXYZ", 10) == "abcd…:WXYZ"
     assert _fit("abcdefghij:VWXYZ", 10) == "abcde…WXYZ"  # 3 before ":VWXYZ": cut in the middle instead
+
+
+def test_a_narrow_terminal_gets_the_same_rows_in_narrower_columns():
+    records = json.loads((Path(__file__).resolve().parents[1] / "docs/results/scorecard.json").read_text())
+    wide = format_summary(records, "runs/eval-1/scorecard.md").splitlines()
+    end = wide.index(next(line for line in wide if line.startswith("ranked by")))
+    for width in (80, 64):
+        narrow = format_summary(records, "runs/eval-1/scorecard.md", width).splitlines()
+        assert max(map(len, narrow)) <= width
+        assert narrow[0].split() == ["#", "controller", "mean", "worst", "in", "scenario", "worst", "sat.", "ended"]
+        assert narrow[1].split() == ["RMS", "RMS", "max", "early"] and narrow[2].split() == ["[mm]"] * 3 + ["[%]"]
+        rows = narrow[3 : 3 + end - 2]
+        numbers = [2, 3, 5, 6, 7]  # mean, worst, worst max, saturated, ended early: as in the wide table
+        assert [[line.split()[k] for k in numbers] for line in rows] == [
+            [line.split()[k] for k in numbers] for line in wide[2:end]
+        ]
+        assert narrow[3 + end - 2].startswith("ranked by") and narrow[-1] == "full scorecard: runs/eval-1/scorecard.md"
+
+
+@pytest.mark.parametrize(
+    ("tty", "columns", "width"), [(False, 80, 100), (True, 80, 80), (True, 200, 100), (True, 40, 64)]
+)
+def test_the_width_is_a_terminals_down_to_the_narrow_tables_least(tty, columns, width, monkeypatch):
+    from train.evaluation import summary
+
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: tty, raising=False)
+    monkeypatch.setattr(shutil, "get_terminal_size", lambda fallback=(80, 24): os.terminal_size((columns, 24)))
+    assert summary.terminal_width() == width

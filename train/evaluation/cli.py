@@ -50,7 +50,7 @@ from train.evaluation.specs import (
     sac_spec,
     sb3_available,
 )
-from train.evaluation.summary import WIDTH, format_summary
+from train.evaluation.summary import format_summary, terminal_width
 from train.evaluation.video import check_video_path, video_scenario, write_video
 from train.help_format import WrappedRawFormatter
 
@@ -165,12 +165,12 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
     return parser
 
 
-def policy_lines(spec: ControllerSpec) -> list[str]:
-    """The line naming a learned policy, its path on a line of its own when the line would pass the
-    summary's WIDTH (a path is there to be copied, so it is never cut)."""
+def policy_lines(spec: ControllerSpec, width: int) -> list[str]:
+    """The line naming a learned policy, its path on a line of its own when the line would pass
+    ``width`` (a path is there to be copied, so it is never cut)."""
     line = f"learned policy {spec.describe()}"
     head, _, path = line.rpartition(", ")
-    return [line] if len(line) <= WIDTH else [f"{head},", f"    {path}"]
+    return [line] if len(line) <= width else [f"{head},", f"    {path}"]
 
 
 @contextlib.contextmanager
@@ -262,13 +262,13 @@ def _main(argv: Sequence[str] | None) -> int:
     except UsageError as error:
         print(f"puma-eval: error: {error}", file=sys.stderr)
         return 2
-    out = folder.path
+    out, width = folder.path, terminal_width()
     try:
         for note in [*discovery_notes, *notes]:
             say(note)
         for spec in specs:
             if spec.kind == "sac":
-                for line in policy_lines(spec):
+                for line in policy_lines(spec, width):
                     say(line)
         sys.stdout.flush()  # what a reader gets before the run: a reader gone away stops it here
     except BrokenPipeError:
@@ -314,15 +314,15 @@ def _main(argv: Sequence[str] | None) -> int:
         sys.stdout.write(to_json(records))
         sys.stdout.flush()
     else:
-        print(format_summary(records, str(scorecard)), end="")
+        print(format_summary(records, str(scorecard), width), end="")
     inside = [p.name for p in written if p.parent.resolve() == out.resolve()]
     elsewhere = [str(p) for p in written if p.parent.resolve() != out.resolve()]
     say(f"wrote {len(written)} files in {elapsed:.1f} s to {out}:")
-    say(textwrap.fill(", ".join(inside), width=WIDTH, initial_indent="  ", subsequent_indent="  "))
+    say(textwrap.fill(", ".join(inside), width=width, initial_indent="  ", subsequent_indent="  "))
     for path in elsewhere:
         say(f"  and {path}")
     if removed:
-        say(textwrap.fill(f"removed an earlier run's {', '.join(removed)}: not drawn by this run", width=WIDTH))
+        say(textwrap.fill(f"removed an earlier run's {', '.join(removed)}: not drawn by this run", width=width))
     return 0
 
 

@@ -1,4 +1,6 @@
-"""The terminal summary of ``puma-eval``: one line per controller, best first, at most 100 columns.
+"""The terminal summary of ``puma-eval``: one line per controller, best first, at most 100 columns
+(or the terminal's width, down to ``NARROW_MIN``: the numbers' columns narrower, their headings on
+two lines).
 
 Per controller, over every scenario and seed it played (the scorecard's records):
 
@@ -21,6 +23,8 @@ under the table. The full table (every scenario, every metric) is in the run fol
 
 from __future__ import annotations
 
+import shutil
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -30,6 +34,17 @@ import numpy as np
 WIDTH = 100
 NAMES_WIDTH = 37  # the controller and scenario columns share what the other columns leave of WIDTH
 SCENARIO_WIDTH = 13  # the scenario column's width when the names leave room for it
+# Narrower than WIDTH, the other columns take 43: the names get width - 43, at least the two headings.
+NARROW_OTHERS = 43
+NARROW_MIN = NARROW_OTHERS + len("controller") + len("in scenario")
+
+
+def terminal_width() -> int:
+    """``WIDTH``, or a narrower terminal's width (down to ``NARROW_MIN``) when stdout is one: a
+    file or a pipe gets ``WIDTH``."""
+    if not sys.stdout.isatty():
+        return WIDTH
+    return max(NARROW_MIN, min(WIDTH, shutil.get_terminal_size((WIDTH, 24)).columns))
 
 
 @dataclass(frozen=True)
@@ -112,51 +127,88 @@ def _fit_name(name: str, width: int) -> str:
     return f"{head}@…{tail}"
 
 
-def _column_widths(names: Sequence[str], scenarios: Sequence[str]) -> tuple[int, int]:
-    """The widths of the controller and scenario columns, which share ``NAMES_WIDTH``: each as wide
-    as its longest entry where both fit (the scenario column at least ``SCENARIO_WIDTH`` where the
-    names leave room), else the split that cuts the fewest entries (a tie: the wider name column),
+def _column_widths(names: Sequence[str], scenarios: Sequence[str], room: int = NAMES_WIDTH) -> tuple[int, int]:
+    """The widths of the controller and scenario columns, which share ``room``: each as wide as its
+    longest entry where both fit (the scenario column at least ``SCENARIO_WIDTH`` where the names
+    leave room), else the split that cuts the fewest entries (a tie: the wider name column),
     neither column wider than its longest entry."""
     name, scenario = max([len("controller"), *map(len, names)]), max([len("in scenario"), *map(len, scenarios)])
-    if name + max(scenario, SCENARIO_WIDTH) <= NAMES_WIDTH:
+    if name + max(scenario, SCENARIO_WIDTH) <= room:
         return name, max(scenario, SCENARIO_WIDTH)
-    if name + scenario <= NAMES_WIDTH:
-        return name, NAMES_WIDTH - name
+    if name + scenario <= room:
+        return name, room - name
 
     def cut(width: int) -> int:
-        return sum(len(n) > width for n in names) + sum(len(s) > NAMES_WIDTH - width for s in scenarios)
+        return sum(len(n) > width for n in names) + sum(len(s) > room - width for s in scenarios)
 
-    widths = range(max(len("controller"), NAMES_WIDTH - scenario), min(name, NAMES_WIDTH - len("in scenario")) + 1)
+    widths = range(max(len("controller"), room - scenario), min(name, room - len("in scenario")) + 1)
     best = min(widths, key=lambda width: (cut(width), -width))
-    return best, NAMES_WIDTH - best
+    return best, room - best
 
 
-def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None = None) -> str:
-    """The summary table (and where the full scorecard is), every line at most ``WIDTH`` columns."""
-    rows = summarize_controllers(records)
-    name_width, scenario_width = _column_widths([r.controller for r in rows], [r.worst_scenario for r in rows])
-    head = (
-        f"{'#':>2}  {'controller':<{name_width}}  {'mean RMS':>9}  {'worst RMS':>9}  {'in scenario':<{scenario_width}}"
-        f"  {'worst max':>9}  {'saturated':>9}  {'ended early':>11}"
-    )
-    units = f"{'':>2}  {'':<{name_width}}  {'[mm]':>9}  {'[mm]':>9}  {'':<{scenario_width}}  {'[mm]':>9}  {'[%]':>9}"
-    lines = [head, units.rstrip()]
-    for rank, r in enumerate(rows, 1):
-        mark = "*" if r.partial else " "
-        lines.append(
-            f"{rank:>2}{mark} {_fit_name(r.controller, name_width):<{name_width}}  {r.mean_rms_mm:>9.3f}"
-            f"  {r.worst_rms_mm:>9.3f}  {_fit(r.worst_scenario, scenario_width):<{scenario_width}}"
-            f"  {r.worst_max_mm:>9.2f}  {100 * r.saturated_fraction:>9.1f}  {f'{r.ended_early}/{r.episodes}':>11}"
+def _table(rows: Sequence[ControllerSummary], widths: tuple[int, int], narrow: bool) -> list[str]:
+    """The table's headings and rows; ``narrow``: the numbers' columns as wide as their numbers,
+    one space apart, their headings on two lines."""
+    nw, sw = widths
+    if narrow:
+        head = [
+            f"{'#':>2}  {'controller':<{nw}} {'mean':>7} {'worst':>7} {'in scenario':<{sw}} {'worst':>7} {'sat.':>5}"
+            f" {'ended':>7}",
+            f"{'':>2}  {'':<{nw}} {'RMS':>7} {'RMS':>7} {'':<{sw}} {'max':>7} {'':>5} {'early':>7}",
+            f"{'':>2}  {'':<{nw}} {'[mm]':>7} {'[mm]':>7} {'':<{sw}} {'[mm]':>7} {'[%]':>5}",
+        ]
+        cells = (
+            "{rank:>2}{mark} {name:<{nw}} {mean:>7.3f} {worst:>7.3f} {scen:<{sw}} {max:>7.2f} {sat:>5.1f} {ended:>7}"
         )
+    else:
+        head = [
+            f"{'#':>2}  {'controller':<{nw}}  {'mean RMS':>9}  {'worst RMS':>9}  {'in scenario':<{sw}}"
+            f"  {'worst max':>9}  {'saturated':>9}  {'ended early':>11}",
+            f"{'':>2}  {'':<{nw}}  {'[mm]':>9}  {'[mm]':>9}  {'':<{sw}}  {'[mm]':>9}  {'[%]':>9}",
+        ]
+        cells = (
+            "{rank:>2}{mark} {name:<{nw}}  {mean:>9.3f}  {worst:>9.3f}  {scen:<{sw}}  {max:>9.2f}  {sat:>9.1f}"
+            "  {ended:>11}"
+        )
+    lines = [line.rstrip() for line in head]
+    for rank, r in enumerate(rows, 1):
+        lines.append(
+            cells.format(
+                rank=rank,
+                mark="*" if r.partial else " ",
+                name=_fit_name(r.controller, nw),
+                nw=nw,
+                mean=r.mean_rms_mm,
+                worst=r.worst_rms_mm,
+                scen=_fit(r.worst_scenario, sw),
+                sw=sw,
+                max=r.worst_max_mm,
+                sat=100 * r.saturated_fraction,
+                ended=f"{r.ended_early}/{r.episodes}",
+            )
+        )
+    return lines
+
+
+def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None = None, width: int = WIDTH) -> str:
+    """The summary table (and where the full scorecard is), every line at most ``width`` columns
+    (``WIDTH``, or narrower down to ``NARROW_MIN``: the narrow table)."""
+    if not NARROW_MIN <= width <= WIDTH:
+        raise ValueError(f"width must be a whole number in [{NARROW_MIN}, {WIDTH}], got {width!r}")
+    rows = summarize_controllers(records)
+    narrow = width < WIDTH
+    room = width - NARROW_OTHERS if narrow else NAMES_WIDTH
+    name_width, scenario_width = _column_widths([r.controller for r in rows], [r.worst_scenario for r in rows], room)
+    lines = _table(rows, (name_width, scenario_width), narrow)
     scenarios = sorted({r["scenario"] for r in records})
     seeds = sorted({int(r["seed"]) for r in records})
     lines.append(
-        _fit(f"ranked by mean RMS over {len(scenarios)} scenario(s), seed(s) {', '.join(map(str, seeds))}", WIDTH)
+        _fit(f"ranked by mean RMS over {len(scenarios)} scenario(s), seed(s) {', '.join(map(str, seeds))}", width)
     )
     for r in rows:
         if r.scenarios < len(scenarios):  # its mean is over fewer scenarios than the others'
             played = sorted({rec["scenario"] for rec in records if rec["controller"] == r.controller})
-            lines.append(_fit(f"  * {r.controller} over {r.scenarios} of them only: {', '.join(played)}", WIDTH))
+            lines.append(_fit(f"  * {r.controller} over {r.scenarios} of them only: {', '.join(played)}", width))
     cut = [(rank, r.controller) for rank, r in enumerate(rows, 1) if len(r.controller) > name_width]
     if cut:  # whole, to be told apart and copied (a name longer than a line keeps its own line)
         lines += ["names cut above, whole:", *(f"{rank:>2}  {name}" for rank, name in cut)]
@@ -166,5 +218,5 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     if scorecard is not None:
         where = f"full scorecard: {scorecard}"
         # A path too long for one line gets a line of its own, whole: it is there to be copied.
-        lines += [where] if len(where) <= WIDTH else ["full scorecard:", scorecard]
+        lines += [where] if len(where) <= width else ["full scorecard:", scorecard]
     return "\n".join(lines) + "\n"
