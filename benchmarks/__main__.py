@@ -108,10 +108,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--json",
         type=Path,
-        default=DEFAULT_JSON,
+        default=None,
         help="output file (default: benchmarks/results.json of the checkout; results-SECTION.json with --only; "
         "with --quick, results-quick.json or results-quick-SECTION.json, so a smoke run never replaces a "
-        "measured run's file)",
+        "measured run's file; a quick or partial run given benchmarks/results.json is refused)",
     )
     parser.add_argument(
         "--only", nargs="+", choices=SECTIONS, metavar="SECTION", help=f"run only these sections: {', '.join(SECTIONS)}"
@@ -125,12 +125,23 @@ def main(argv: list[str] | None = None) -> int:
         if args.soak_steps < 1:
             parser.error(f"--soak-steps must be a whole number >= 1, got {args.soak_steps}")
         cfg = cfg.with_soak_steps(args.soak_steps)
-    if args.json == DEFAULT_JSON:
+    partial = args.quick or set(only) != set(SECTIONS)
+    if args.json is None:
         args.json = default_json(only if args.only else (), args.quick)
+    elif partial and args.json.resolve() == DEFAULT_JSON.resolve():
+        what = "a quick run" if args.quick else f"a run of {', '.join(only)} alone"
+        parser.error(
+            f"--json {args.json}: that is the full run's file, which the docs read; {what} writes "
+            f"{default_json(only if args.only else (), args.quick).name} without --json"
+        )
     unwritable = json_path_problem(args.json)
     if unwritable:
         parser.error(unwritable)  # before minutes of measurement, not after them
-    results = run(cfg, "quick" if args.quick else "full", only=only)
+    try:
+        results = run(cfg, "quick" if args.quick else "full", only=only)
+    except KeyboardInterrupt:
+        print("python -m benchmarks: interrupted; nothing written", file=sys.stderr)
+        return 130
     write_json(args.json, results)
     print(table(results))
     print(f"\nwritten to {args.json}")

@@ -356,17 +356,25 @@ _ROWS: tuple[tuple[str, str, str, str], ...] = (
 
 
 def table(results: Mapping[str, Any]) -> str:
-    """Markdown table of every figure, then the targets."""
+    """Markdown table of every figure, then the targets. A quick run leaves out the figures it does
+    not measure (``EVAL_FULL_FIGURES``) and judges no target: its sizes are not the targets'."""
+    quick = results.get("meta", {}).get("mode") == "quick"
     lines = ["| figure | value | unit |", "|---|---:|---|"]
     for label, path, unit, fmt in _ROWS:
         if path.split(".")[0] not in results:  # a section left out with --only
+            continue
+        if quick and path in EVAL_FULL_FIGURES:
             continue
         try:
             value = fmt.format(lookup(results, path))
         except (KeyError, TypeError):
             value = "missing"
         lines.append(f"| {label} | {value} | {unit} |")
-    lines += ["", "| target | value | met |", "|---|---:|---|"]
+    if quick:
+        lines += ["", "| target | value at the quick sizes | met |", "|---|---:|---|"]
+    else:
+        lines += ["", "| target | value | met |", "|---|---:|---|"]
     for t in results.get("targets", []):
-        lines.append(f"| {t['target']} | {t['value']:.3g} | {'yes' if t['met'] else 'NO'} |")
+        verdict = "not judged (quick sizes)" if quick else "yes" if t["met"] else "NO"
+        lines.append(f"| {t['target']} | {t['value']:.3g} | {verdict} |")
     return "\n".join(lines)

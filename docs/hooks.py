@@ -181,7 +181,12 @@ BENCH_ROWS: dict[str, tuple[tuple[str, str, str, str], ...]] = {
         ),
     ),
     "memory": (
-        ("soak_rss_change_mb", "RSS change over the soak", "MiB after the 1e6-step soak of the single env", "+.2f"),
+        (
+            "soak_rss_change_mb",
+            "RSS change over the soak",
+            "MiB after the {soak_steps:,}-step soak of the single env",
+            "+.2f",
+        ),
     ),
 }
 
@@ -226,7 +231,7 @@ def bench_table(section: str) -> str:
         return 'EnvPool was not installed for the last run (`pip install ".[bench]"` adds it).'
     lines = ["| figure | last run | what it means |", "|---|---:|---|"]
     for key, label, meaning, fmt in BENCH_ROWS[section]:
-        lines.append(f"| {label} | {format(values[key], fmt)} | {meaning} |")
+        lines.append(f"| {label} | {format(values[key], fmt)} | {meaning.format(**values)} |")
     return "\n".join(lines)
 
 

@@ -51,6 +51,18 @@ def test_the_table_says_missing_for_a_figure_its_section_lacks_and_no_for_a_miss
     assert not [line for line in lines if "mj_step" in line]  # the sections that did not run have no row
 
 
+def test_a_quick_runs_table_leaves_out_what_it_does_not_time_and_judges_no_target():
+    results = {
+        "meta": {"mode": "quick"},
+        "eval": {"osc_nominal": {"seconds": 4.0, "ceiling_s": 1.0, "over_ceiling": 4.0}},
+    }
+    results["targets"] = evaluate_targets(results)
+    lines = table(results).splitlines()
+    assert not [line for line in lines if "missing" in line]  # before: the default run's rows, 'missing'
+    assert "| target | value at the quick sizes | met |" in lines
+    assert lines[-1] == "| puma-eval --controllers osc --scenarios nominal <= 5 s | 4 | not judged (quick sizes) |"
+
+
 def test_each_row_of_the_table_shows_its_own_figure():
     """Every figure a value of its own (1.25, 2.25, ...; a range a pair): a row reading another
     row's path shows the other's value."""

@@ -146,6 +146,43 @@ def test_pumasim_figure_refuses_a_folder_before_drawing(tmp_path, capsys, monkey
     assert line == f"python -m benchmarks.pumasim figure: error: PATH {tmp_path} is a folder; give a file path"
 
 
+def test_pumasim_figure_refuses_a_name_that_is_no_png(tmp_path, capsys, monkeypatch):
+    import benchmarks.pumasim.__main__ as pumasim
+
+    monkeypatch.setattr(pumasim, "cmd_figure", never_measured)
+    line = usage_line(pumasim.main, ["figure", str(tmp_path / "x.txt")], capsys)
+    message = f"PATH {tmp_path / 'x.txt'}: the figure is a PNG, so its name must end in .png"
+    assert line == f"python -m benchmarks.pumasim figure: error: {message}"
+
+
+@pytest.mark.parametrize(
+    ("argv", "what"),
+    [(["--quick"], "a quick run writes results-quick.json"),
+     (["--only", "memory"], "a run of memory alone writes results-memory.json")],
+)  # fmt: skip
+def test_a_quick_or_partial_run_refuses_the_full_runs_file_however_it_is_spelt(argv, what, capsys, monkeypatch):
+    import benchmarks.__main__ as entry
+
+    monkeypatch.setattr(entry, "run", never_measured)
+    monkeypatch.chdir(entry.DEFAULT_JSON.parents[1])
+    for spelt in ("benchmarks/results.json", str(entry.DEFAULT_JSON)):
+        line = usage_line(entry.main, [*argv, "--json", spelt], capsys)
+        reason = f"that is the full run's file, which the docs read; {what} without --json"
+        assert line == f"python -m benchmarks: error: --json {spelt}: {reason}"
+
+
+def test_ctrl_c_in_the_benchmarks_writes_nothing_and_says_so(tmp_path, capsys, monkeypatch):
+    import benchmarks.__main__ as entry
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(entry, "run", interrupted)
+    assert entry.main(["--quick", "--json", str(tmp_path / "r.json")]) == 130
+    assert capsys.readouterr().err == "python -m benchmarks: interrupted; nothing written\n"
+    assert not list(tmp_path.iterdir())
+
+
 @pytest.mark.parametrize(
     ("argv", "name"),
     [([], "results.json"), (["--only", "eval"], "results-eval.json"), (["--quick"], "results-quick.json"),

@@ -189,6 +189,8 @@ def main(argv: list[str] | None = None) -> None:
     figure.set_defaults(run=cmd_figure)
     args = parser.parse_args(argv)
     problem = file_path_problem("PATH", Path(args.path)) if args.command == "figure" else None
+    if problem is None and args.command == "figure" and Path(args.path).suffix.lower() != ".png":
+        problem = f"PATH {args.path}: the figure is a PNG, so its name must end in .png"
     if problem:
         figure.error(problem)  # before drawing, not after
     args.run(args)
