@@ -5,7 +5,7 @@ A page writes a directive ``{{ NAME ARG ... }}``; ``on_page_markdown`` replaces 
 
 | directive | replaced by |
 |-----------|-------------|
-| ``{{ results_table }}`` | ``train.studies.results_table`` of ``docs/results/scorecard.json`` |
+| ``{{ results_table [SOURCE] }}`` | ``train.studies.results_table`` of ``docs/results/scorecard.json`` (or SOURCE's) |
 | ``{{ scorecard CONTROLLER SCENARIO KEY [FORMAT] }}`` | a record's value in ``docs/results/scorecard.json`` |
 | ``{{ pumasim CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/pumasim/scorecard.json`` |
 | ``{{ tracker CONTROLLER SCENARIO KEY [FORMAT] }}`` | the same in ``docs/results/pumasim_tracker/scorecard.json`` |
@@ -334,7 +334,7 @@ def expand(name: str, args: list[str]) -> str:
     if name == "results_table":
         from train.studies.results_table import read_records, table
 
-        return table(read_records(SOURCES["scorecard"])).rstrip("\n")
+        return table(read_records(SOURCES[args[0] if args else "scorecard"])).rstrip("\n")
     if name in SOURCES:
         controller, scenario, key, *fmt = args
         return format(_value(name, controller, scenario, key), fmt[0] if fmt else ".3f")

@@ -1,6 +1,6 @@
 """The terminal summary of ``puma-eval``: one line per controller, best first, at most 100 columns
-(or the terminal's width, down to ``NARROW_MIN``: the numbers' columns narrower, their headings on
-two lines).
+(or the terminal's width, down to 64 columns: the numbers' columns narrower, their headings on two
+lines).
 
 Per controller, over every scenario and seed it played (the scorecard's records):
 
