@@ -39,8 +39,8 @@ def _backend() -> str:
 
 
 def _check_backend_name(render_mode: str) -> None:
-    """``MUJOCO_GL`` as Gymnasium's renderer reads it: else it fails at the first frame, on a value
-    MuJoCo took (``EGL``)."""
+    """``MUJOCO_GL`` as Gymnasium's offscreen renderer reads it (its human window does not): else it
+    fails at the first frame, on a value MuJoCo took (``EGL``)."""
     value = os.environ.get("MUJOCO_GL")
     if value is None or value in GYMNASIUM_BACKENDS:
         return
@@ -75,7 +75,7 @@ def _backend_text() -> str:
 def check_render_mode(render_mode: str | None) -> None:
     """Raise ``RenderingUnavailable`` now for what would fail at the first frame; reads the
     environment only (no OpenGL or GLFW call)."""
-    if render_mode is not None:
+    if render_mode is not None and render_mode != "human":  # the window is GLFW's, whatever MUJOCO_GL says
         _check_backend_name(render_mode)
     if render_mode == "human" and not has_display():
         raise RenderingUnavailable(

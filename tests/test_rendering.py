@@ -65,7 +65,7 @@ def one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-@pytest.mark.parametrize("backend", [None, "egl", "osmesa"])
+@pytest.mark.parametrize("backend", [None, "egl", "osmesa", "EGL"])  # the window reads no MUJOCO_GL: its case too
 def test_human_without_display_raises_before_any_glfw_call(backend):
     proc = run("human", {"MUJOCO_GL": backend})
     assert proc.returncode == 3, proc.stderr  # our error; an abort would be -6 (SIGABRT)
@@ -169,7 +169,7 @@ def xvfb_display(tmp_path):
 
 
 @pytest.mark.slow  # needs a display server
-@pytest.mark.parametrize("backend", [None, pytest.param("egl", marks=pytest.mark.needs_egl)])
+@pytest.mark.parametrize("backend", [None, "GLFW", pytest.param("egl", marks=pytest.mark.needs_egl)])
 def test_human_opens_the_viewer_under_xvfb(backend, xvfb_display):
     proc = run("human", {"MUJOCO_GL": backend, "DISPLAY": xvfb_display})
     assert proc.returncode == 0, proc.stdout + proc.stderr
