@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from step_logs import STEP_ROW, edited_log, write_short_log
 
-from puma_env.identification.log import COLUMNS
+from puma_env.identification.log import COLUMNS, MAX_RATE_DRIFT, rate_drift, read_step_log
 from train.identify import main
 
 
@@ -123,15 +123,12 @@ def _huge_torque(rows):
             "the tip columns give no PUMA geometry (a2, d4 > 0, l3 >= 0): fitted PumaGeometry(a2=0.43178",
         ),
         (_frozen(slice(7, 10)), "too little excitation: the set point q_d never changes"),
-        (
-            _dq3_zeroed,
-            "column 6 (dq3) is not the rate of column 3 (q3): they differ by 0.353 rad/s RMS, q's rate is 0.353 ",
-        ),
+        (_dq3_zeroed, "column 6 (dq3) is not the rate of column 3 (q3): its integral drifts from q by "),
         (_column_left_out(2), "column 4 (dq1) is not the rate of column 1 (q1): "),
         (_column_left_out(5), "column 5 (dq2) is not the rate of column 2 (q2): "),
         (_cell_left_out, "row 8 has 21 columns where row 1 has 22: every row must have the same columns"),
         (_torque_sign_flipped, "joint 2's torque fits the log's law with kp -4"),
-        (_no_torque, "joint 1's torque fits the log's law with kp 37.4 Nm/rad and kv -91.66 Nm s/rad, where a PD"),
+        (_no_torque, "joint 1's torque fits the log's law with kp "),
         (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
         (_saturated, "too little excitation: joint 1's torque is below its limit"),
         (_huge_torque, "the fits fail on this log"),
@@ -144,3 +141,63 @@ def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, c
     assert err.count("\n") == 1 and err.startswith("puma-identify: error: ") and message in err, err
     assert "np.float64" not in err
     assert not (tmp_path / "model.yaml").exists()
+
+
+def _printed_to(decimals: int):
+    def edit(rows):
+        for row in rows:
+            row[1:7] = [f"{float(v):.{decimals}f}" for v in row[1:7]]
+
+    return edit
+
+
+def _every(k: int):
+    def edit(rows):
+        rows[:] = rows[::k]
+
+    return edit
+
+
+def _dq_lagging(lag: float):
+    def edit(rows):
+        """dq through a first-order lag of ``lag`` seconds, as a filtered velocity reads."""
+        dt = float(rows[1][0]) - float(rows[0][0])
+        state = [float(v) for v in rows[0][4:7]]
+        for row in rows:
+            state = [s + dt / (lag + dt) * (float(v) - s) for s, v in zip(state, row[4:7], strict=True)]
+            row[4:7] = [f"{s:.6f}" for s in state]
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    ("edit", "most"),
+    [(lambda rows: None, 0.01), (_printed_to(3), 0.1), (_every(20), 0.1), (_dq_lagging(0.005), 0.1)],
+    ids=["as-shipped", "q-and-dq-to-1e-3", "every-40-ms", "dq-lagging-5-ms"],
+)
+def test_the_rate_check_takes_a_coarse_or_filtered_log_and_refuses_a_shifted_one(edit, most, short_log, tmp_path):
+    """What ``MAX_RATE_DRIFT`` rests on: dq's integral drifts from q by at most ``most`` of the
+    travel in a log printed coarser, logged slower or filtered, and by far more with a column left out."""
+    log = read_step_log(edited_log(tmp_path, short_log, edit))
+    assert np.all(rate_drift(log.time, log.q, log.dq) <= most)
+    assert most < MAX_RATE_DRIFT
+    for column in range(1, 7):
+        rows = [line.split("\t") for line in short_log.read_text().splitlines()]
+        for row in rows:
+            del row[column]
+        shifted = np.array([[float(v) for v in row[:7]] for row in rows])
+        drifts = rate_drift(shifted[:, 0], shifted[:, 1:4], shifted[:, 4:7])
+        assert drifts.max() > 1.5 * MAX_RATE_DRIFT, column
+
+
+def test_a_p_law_is_identified_though_its_kv_fits_a_little_below_zero(short_log, tmp_path, capsys):
+    """The log's torque less its law's damping (kv 40 Nm s/rad: ``identify.txt``): a P law, whose
+    kv fits to 0 within its errors, on either side."""
+
+    def p_law(rows):
+        for row in rows:
+            row[10:13] = [f"{float(tau) + 40.0 * float(dq):.6f}" for tau, dq in zip(row[10:13], row[4:7], strict=True)]
+
+    out = tmp_path / "model.yaml"
+    assert main([str(edited_log(tmp_path, short_log, p_law)), "--out", str(out)]) == 0, capsys.readouterr().err
+    assert out.is_file()

@@ -149,7 +149,9 @@ def fit_law(log: StepLog, plant: mujoco.MjModel, duration: float = REPLAY_DURATI
                 f"(at least {MIN_MOVING_ROWS} rows)"
             )
         (kp[j], kv[j]), _, r = _least_squares(a, (log.torque[rows, j] - gravity[:, j])[ok])
-        if kp[j] <= 0 or kv[j] < 0:  # a PD law pulls towards q_d and damps: the torque is not this law's
+        # A PD law pulls towards q_d and damps. A P law's kv fits to about 0, either side: a negative
+        # damping time kv / kp shorter than one control period is within what the rows tell.
+        if kp[j] <= 0 or kv[j] < -kp[j] * log.control_period:
             raise LogError(
                 f"joint {j + 1}'s torque fits the log's law with kp {kp[j]:.4g} Nm/rad and kv {kv[j]:.4g} Nm s/rad, "
                 "where a PD law has kp > 0 and kv >= 0 (a torque of the wrong sign, or not the commanded torque?)"

@@ -13,7 +13,7 @@
 
 ``read_step_log`` refuses a file it cannot use with one line naming the problem: a row with fewer
 columns than the format or than the first row, a value that is not a finite number, a time that
-does not increase, a dq that is not q's rate (a missing or shifted column).
+does not increase, a dq whose integral is not q's travel (a missing or shifted column).
 """
 
 from __future__ import annotations
@@ -30,13 +30,13 @@ COLUMNS = (
     "x", "y", "alpha", "dx", "dy", "dalpha",
 )  # fmt: skip
 MIN_ROWS = 10
-# dq against q's difference quotient, RMS over the rows relative to the larger of the two rates: 0.007
-# on the shipped log (q sampled every 2 ms); a log missing any one of the columns q1 to dq3 is at
-# 0.43 or more (tests/test_identify.py).
-MAX_RATE_MISMATCH = 0.1
-# rad/s: a mismatch below it is not counted. q printed to 1e-6 rad every 2 ms puts up to 5e-4 rad/s of
-# rounding into its difference quotient, as large as the rate of a joint creeping at its Coulomb level.
-RATE_MISMATCH_FLOOR = 0.01
+# dq integrated over the log (trapezoids) against q's own travel: the largest drift of q0 + integral
+# from q, over the larger of the two travels. 0.007 on the shipped log, up to 0.09 printed to 1e-3
+# rad, logged every 40 ms or dq lagging 5 ms; 0.23 or more with any one of the columns q1 to dq3
+# left out (tests/test_identify_bad_logs.py measures each). An integral, unlike a difference
+# quotient, does not amplify q's rounding.
+MAX_RATE_DRIFT = 0.15
+RATE_DRIFT_FLOOR = 0.01  # rad: a travel below it counts as this (a joint that barely moves)
 
 
 class LogError(ValueError):
@@ -90,19 +90,21 @@ def _row_values(path: Path, number: int, line: str) -> list[float]:
     return values
 
 
+def rate_drift(time: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """Per joint, the largest |q - (q_0 + integral of dq)| over the rows [rad], over the larger of
+    q's and the integral's travel (at least ``RATE_DRIFT_FLOOR``)."""
+    integral = np.vstack([np.zeros(3), np.cumsum((dq[:-1] + dq[1:]) / 2 * np.diff(time)[:, None], axis=0)])
+    drift = np.max(np.abs(q - q[0] - integral), axis=0)
+    return drift / np.maximum(np.maximum(np.ptp(q, axis=0), np.ptp(integral, axis=0)), RATE_DRIFT_FLOOR)
+
+
 def _check_rates(path: Path, time: np.ndarray, q: np.ndarray, dq: np.ndarray) -> None:
-    """``LogError`` where a joint's dq is not the rate of its q (``MAX_RATE_MISMATCH``, above
-    ``RATE_MISMATCH_FLOOR``): the difference quotient of q between rows against the mean of their two dq."""
-    quotient = np.diff(q, axis=0) / np.diff(time)[:, None]
-    mean_rate = (dq[:-1] + dq[1:]) / 2
-    mismatch = np.sqrt(np.mean((quotient - mean_rate) ** 2, axis=0))
-    scale = np.maximum(np.sqrt(np.mean(quotient**2, axis=0)), np.sqrt(np.mean(mean_rate**2, axis=0)))
-    for j in range(3):
-        if mismatch[j] > max(MAX_RATE_MISMATCH * scale[j], RATE_MISMATCH_FLOOR):
-            rate = float(np.sqrt(np.mean(quotient[:, j] ** 2)))
+    """``LogError`` where a joint's dq is not the rate of its q (``rate_drift`` over ``MAX_RATE_DRIFT``)."""
+    for j, drift in enumerate(rate_drift(time, q, dq)):
+        if drift > MAX_RATE_DRIFT:
             raise LogError(
                 f"{path}: column {4 + j} ({COLUMNS[4 + j]}) is not the rate of column {1 + j} ({COLUMNS[1 + j]}): "
-                f"they differ by {mismatch[j]:.3g} rad/s RMS, q's rate is {rate:.3g} (a missing or shifted column?)"
+                f"its integral drifts from q by {drift:.0%} of the joint's travel (a missing or shifted column?)"
             )
 
 
