@@ -41,8 +41,11 @@ class Returns:
             "returned non-finite torques [1.0, 2.0, nan] at t = 1.5 s, q = [0.1, 0.2, 0.3] rad "
             "(env 0 of its batch of 1)",
         ),
+        (np.full((1, 3), 5.0 + 1j), 1, "returned a ndarray of complex128, not an array of torques"),
+        (np.full((1, 3), "5.0"), 1, "returned a ndarray of <U3, not an array of torques"),
+        ({"tau": 1.0}, 1, "returned a dict, not an array of torques"),
     ],
-    ids=["one-row-for-two-envs", "nan-in-env-1-only", "nan-in-one-joint"],
+    ids=["one-row-for-two-envs", "nan-in-env-1-only", "nan-in-one-joint", "complex", "strings", "a-dict"],
 )
 def test_torques_that_break_the_protocol_are_one_line_naming_what_and_where(tau, n, problem):
     ctrl = checked("my_ctrl:C", Returns(tau))

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from puma_env.sensing import takes_tip
+from puma_env.validation import check_real_array
 from train.evaluation.specs import ControllerSpec, UsageError
 
 PROTOCOL = "reset(trajectories, env_ids=None) and __call__(t, q, dq) -> (N, 3) torques [Nm]"
@@ -142,9 +143,13 @@ class CheckedController:
         if tau is None:
             raise UsageError(f"controller {self.name}: returned None, not torques")
         try:
-            tau = np.asarray(tau, dtype=float)
-        except (TypeError, ValueError):
-            kind = type(tau).__name__
+            tau = check_real_array("torques", tau)  # a cast would drop a complex torque's imaginary part
+        except ValueError:
+            kind = (
+                f"{type(tau).__name__} of {np.asarray(tau).dtype}"
+                if isinstance(tau, np.ndarray)
+                else type(tau).__name__
+            )
             raise UsageError(f"controller {self.name}: returned a {kind}, not an array of torques") from None
         expected = q.shape
         if tau.shape != expected:
