@@ -160,3 +160,18 @@ def test_the_width_is_a_terminals_down_to_the_narrow_tables_least(tty, columns, 
     monkeypatch.setattr(sys.stdout, "isatty", lambda: tty, raising=False)
     monkeypatch.setattr(shutil, "get_terminal_size", lambda fallback=(80, 24): os.terminal_size((columns, 24)))
     assert summary.terminal_width() == width
+
+
+def test_the_narrow_table_widens_a_column_for_a_wide_number_at_the_names_cost():
+    # Before: fixed 7-column numbers; 1234.500 mm and 9999/10000 episodes pushed their rows past the width.
+    rows = [
+        {"controller": "jacobian_transpose", "scenario": "unseen_paths", "seed": 0, "rms_position_error_mm": 1234.5,
+         "max_position_error_mm": 3.0, "saturated_fraction": 0.0, "terminated": True, "paths": 10000,
+         "terminated_paths": 9999, "worst_max_position_error_mm": 5.0, "largest_max_position_error_mm": 9.0},
+        {**_summary_rows(["osc"], "unseen_paths")[0]},
+    ]  # fmt: skip
+    lines = format_summary(rows, "x/scorecard.md", 80).splitlines()
+    assert max(map(len, lines)) <= 80
+    table = lines[3:5]
+    assert [line.split()[2:4] for line in table] == [["1.000", "1.000"], ["1234.500", "1234.500"]]
+    assert table[0].endswith("0/1") and table[1].endswith("9999/10000") and len(table[0]) == len(table[1])

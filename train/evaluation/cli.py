@@ -217,8 +217,8 @@ def run_plan(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; 0 when done, 2 on a bad command line or a write that fails, 1 when a second
-    process is lost or the output's reader went away before the run (one line on stderr each), 130
-    when interrupted."""
+    process is lost or the lines printed before the run meet a reader gone away (``ReaderGone``;
+    one line on stderr each), 130 when interrupted."""
     try:
         code = _main(argv)
         sys.stdout.flush()  # the summary, buffered: a reader gone away shows here, not at the exit
@@ -236,7 +236,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 class ReaderGone(Exception):
-    """stdout's reader went away before the run began (``puma-eval | head -0``): nothing was run."""
+    """The lines printed before the run (notes, the learned policies) met a closed stdout
+    (``puma-eval | head -0``): nothing was run. A run that prints nothing before it finds a reader
+    gone only at its summary, after its files are written (exit 0)."""
 
 
 def _main(argv: Sequence[str] | None) -> int:

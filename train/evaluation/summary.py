@@ -146,19 +146,31 @@ def _column_widths(names: Sequence[str], scenarios: Sequence[str], room: int = N
     return best, room - best
 
 
+def _narrow_widths(rows: Sequence[ControllerSummary]) -> tuple[int, int]:
+    """The narrow table's widths of the millimetre columns and of the ended-early column: 7 each
+    (``NARROW_OTHERS`` counts them so), wider where a number needs it."""
+    numbers = [f"{v:.3f}" for r in rows for v in (r.mean_rms_mm, r.worst_rms_mm)] + [
+        f"{r.worst_max_mm:.2f}" for r in rows
+    ]
+    ended = [f"{r.ended_early}/{r.episodes}" for r in rows]
+    return max([7, *map(len, numbers)]), max([7, *map(len, ended)])
+
+
 def _table(rows: Sequence[ControllerSummary], widths: tuple[int, int], narrow: bool) -> list[str]:
-    """The table's headings and rows; ``narrow``: the numbers' columns as wide as their numbers,
-    one space apart, their headings on two lines."""
+    """The table's headings and rows; ``narrow``: the numbers' columns as wide as their numbers
+    (``_narrow_widths``), one space apart, their headings on two lines."""
     nw, sw = widths
     if narrow:
+        w, ew = _narrow_widths(rows)
         head = [
-            f"{'#':>2}  {'controller':<{nw}} {'mean':>7} {'worst':>7} {'in scenario':<{sw}} {'worst':>7} {'sat.':>5}"
-            f" {'ended':>7}",
-            f"{'':>2}  {'':<{nw}} {'RMS':>7} {'RMS':>7} {'':<{sw}} {'max':>7} {'':>5} {'early':>7}",
-            f"{'':>2}  {'':<{nw}} {'[mm]':>7} {'[mm]':>7} {'':<{sw}} {'[mm]':>7} {'[%]':>5}",
+            f"{'#':>2}  {'controller':<{nw}} {'mean':>{w}} {'worst':>{w}} {'in scenario':<{sw}} {'worst':>{w}}"
+            f" {'sat.':>5} {'ended':>{ew}}",
+            f"{'':>2}  {'':<{nw}} {'RMS':>{w}} {'RMS':>{w}} {'':<{sw}} {'max':>{w}} {'':>5} {'early':>{ew}}",
+            f"{'':>2}  {'':<{nw}} {'[mm]':>{w}} {'[mm]':>{w}} {'':<{sw}} {'[mm]':>{w}} {'[%]':>5}",
         ]
         cells = (
-            "{rank:>2}{mark} {name:<{nw}} {mean:>7.3f} {worst:>7.3f} {scen:<{sw}} {max:>7.2f} {sat:>5.1f} {ended:>7}"
+            f"{{rank:>2}}{{mark}} {{name:<{{nw}}}} {{mean:>{w}.3f}} {{worst:>{w}.3f}} {{scen:<{{sw}}}} {{max:>{w}.2f}}"
+            f" {{sat:>5.1f}} {{ended:>{ew}}}"
         )
     else:
         head = [
@@ -192,12 +204,17 @@ def _table(rows: Sequence[ControllerSummary], widths: tuple[int, int], narrow: b
 
 def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None = None, width: int = WIDTH) -> str:
     """The summary table (and where the full scorecard is), every line at most ``width`` columns
-    (``WIDTH``, or narrower down to ``NARROW_MIN``: the narrow table)."""
+    (``WIDTH``, or narrower down to ``NARROW_MIN``: the narrow table; there, numbers wider than its
+    columns widen them at the names' cost, and past what the names can give, the line)."""
     if not NARROW_MIN <= width <= WIDTH:
         raise ValueError(f"width must be a whole number in [{NARROW_MIN}, {WIDTH}], got {width!r}")
     rows = summarize_controllers(records)
     narrow = width < WIDTH
-    room = width - NARROW_OTHERS if narrow else NAMES_WIDTH
+    if narrow:
+        w, ew = _narrow_widths(rows)
+        room = max(width - NARROW_OTHERS - 3 * (w - 7) - (ew - 7), len("controller") + len("in scenario"))
+    else:
+        room = NAMES_WIDTH
     name_width, scenario_width = _column_widths([r.controller for r in rows], [r.worst_scenario for r in rows], room)
     lines = _table(rows, (name_width, scenario_width), narrow)
     scenarios = sorted({r["scenario"] for r in records})
