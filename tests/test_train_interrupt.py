@@ -82,6 +82,8 @@ def test_check_with_resume_prints_the_config_it_would_continue(
     assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=1000"]) == 0
     printed = capsys.readouterr().out
     assert "total_steps: 1234" in printed and "eval_freq: 1000" in printed
+    # Above the resumed total too: the run has evaluated before, so it is not refused as one that never does.
+    assert main([str(SMOKE), "--out", str(out), "--resume", "--check", "--set", "eval_freq=2000"]) == 0
 
 
 @pytest.mark.parametrize("seeds", [[], ["--seeds", "0"]], ids=["run", "seeds"])

@@ -178,11 +178,11 @@ def _seed_configs(args: argparse.Namespace, config: TrainConfig) -> list[TrainCo
 
 
 def _check_evaluates(config: TrainConfig) -> None:
-    """``ValueError`` for a run that would never evaluate (``eval_freq`` above ``total_steps``): it
-    would write no ``eval.csv`` or ``best/``, which a run is for. A resumed run is checked with its
-    own config (its ``total_steps`` perhaps raised), not the command's file. ``TrainConfig`` itself
-    takes such an ``eval_freq``: a profile of the training alone (``train.studies.training_profile``)
-    leaves the evaluations out that way."""
+    """``ValueError`` for a fresh run that would never evaluate (``eval_freq`` above ``total_steps``):
+    it would write no ``eval.csv`` or ``best/``, which a run is for. A resume is not checked: its run
+    has evaluated already, and its next evaluation may lie past the raised ``total_steps`` either way.
+    ``TrainConfig`` itself takes such an ``eval_freq``: a profile of the training alone
+    (``train.studies.training_profile``) leaves the evaluations out that way."""
     if config.eval_freq > config.total_steps:
         raise ValueError(
             f"eval_freq must be at most total_steps = {config.total_steps} (a run that never evaluates writes no "
@@ -215,7 +215,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
             for each in checked:  # the env as the run builds it: --check refuses what the run would
                 check_env(each)
-                _check_evaluates(each)
+                if not args.resume:
+                    _check_evaluates(each)
             if args.seeds is not None:  # and the output folder as the run checks it, writing nothing
                 runs = seed_runs(config.out_dir, args.seeds)
                 if args.jobs < 1:
