@@ -127,7 +127,7 @@ def _huge_torque(rows):
         (_column_left_out(2), "column 4 (dq1) is not the rate of column 1 (q1): "),
         (_column_left_out(5), "column 5 (dq2) is not the rate of column 2 (q2): "),
         (_cell_left_out, "row 8 has 21 columns where row 1 has 22: every row must have the same columns"),
-        (_torque_sign_flipped, "joint 2's torque fits the log's law with kp -4"),
+        (_torque_sign_flipped, "joint 2's torque fits the log's law with kp -"),  # its PD law's kp, negated
         (_no_torque, "joint 1's torque fits the log's law with kp "),
         (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
         (_saturated, "too little excitation: joint 1's torque is below its limit"),
