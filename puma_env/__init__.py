@@ -1,9 +1,12 @@
 """puma-env: a planar PUMA 560 in MuJoCo, the lab's kinematics, trajectories and tracking env.
 
-Importing the package registers ``PumaTrack-v0`` with Gymnasium. The public classes, functions and
-submodules are reachable from the top level (``puma_env.PumaTrackEnv``, ``puma_env.env.PumaTrackEnv``,
-``from puma_env import load_model``); they are imported on first use, so ``import puma_env`` loads
-neither MuJoCo nor the optional stable-baselines3 (``PumaTrackSB3VecEnv`` needs the ``rl`` extra).
+Importing the package registers ``PumaTrack-v0`` with Gymnasium. The public classes and functions,
+and the submodules of the API reference (``env``, ``vector``, ``sb3``, ``kinematics``, ``model``,
+``trajectories``, ``rewards``, ``plants``, ``robot_model``, ``identification``, ``rendering``,
+``resources``), are reachable from the top level (``puma_env.PumaTrackEnv``,
+``puma_env.model.joint_ranges``, ``from puma_env import load_model``); they are imported on first
+use, so ``import puma_env`` loads neither MuJoCo nor the optional stable-baselines3
+(``PumaTrackSB3VecEnv`` and ``sb3`` need the ``rl`` extra).
 """
 
 from __future__ import annotations
@@ -16,7 +19,19 @@ from typing import TYPE_CHECKING
 from gymnasium.envs.registration import register, registry
 
 if TYPE_CHECKING:
-    from puma_env import env, kinematics, trajectories, vector
+    from puma_env import (
+        env,
+        identification,
+        kinematics,
+        model,
+        plants,
+        rendering,
+        resources,
+        rewards,
+        robot_model,
+        trajectories,
+        vector,
+    )
     from puma_env.env import PumaTrackEnv
     from puma_env.model import load_model
     from puma_env.sb3 import PumaTrackSB3VecEnv
@@ -47,11 +62,11 @@ _LAZY: dict[str, str] = {
     "PumaTrackVectorEnv": "puma_env.vector",
     "PumaTrackSB3VecEnv": "puma_env.sb3",
     "load_model": "puma_env.model",
-    "env": "puma_env.env",
-    "kinematics": "puma_env.kinematics",
-    "trajectories": "puma_env.trajectories",
-    "vector": "puma_env.vector",
-}
+    **{name: f"puma_env.{name}" for name in (
+        "env", "vector", "sb3", "kinematics", "model", "trajectories", "rewards", "plants", "robot_model",
+        "identification", "rendering", "resources",
+    )},
+}  # fmt: skip
 
 # Only ``PumaTrackSB3VecEnv`` needs stable-baselines3; found (not imported) here, so that ``dir()``,
 # ``help(puma_env)`` and ``from puma_env import *`` list only names that resolve in this installation.
@@ -63,13 +78,20 @@ __all__ = [
     "PumaTrackVectorEnv",
     "__version__",
     "env",
+    "identification",
     "kinematics",
     "load_model",
+    "model",
+    "plants",
+    "rendering",
+    "resources",
+    "rewards",
+    "robot_model",
     "trajectories",
     "vector",
 ]
 if _HAS_SB3:
-    __all__ += ["PumaTrackSB3VecEnv"]
+    __all__ += ["PumaTrackSB3VecEnv", "sb3"]
 
 
 def __getattr__(name: str) -> object:
@@ -77,7 +99,7 @@ def __getattr__(name: str) -> object:
     module_name = _LAZY.get(name)
     if module_name is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    if name == "PumaTrackSB3VecEnv" and not _HAS_SB3:
+    if name in ("PumaTrackSB3VecEnv", "sb3") and not _HAS_SB3:
         raise ModuleNotFoundError(
             f"{__name__}.{name} needs stable-baselines3, which is not installed; "
             "install the 'rl' extra: pip install 'puma-env[rl]'",

@@ -57,6 +57,15 @@ def loaded_up_front():
 part("loaded_up_front", loaded_up_front)
 
 
+def reference_submodules():
+    # First, before any other name: a submodule another import loads would hide one left out of _LAZY.
+    names = ("model", "rewards", "plants", "robot_model", "identification", "rendering", "resources")
+    return [getattr(puma_env, name).__name__ for name in names]
+
+
+part("reference_submodules", reference_submodules)
+
+
 def env_class():
     cls = puma_env.env.PumaTrackEnv
     assert puma_env.PumaTrackEnv is cls
@@ -144,6 +153,12 @@ def test_every_public_name_resolves_and_is_listed(bare_import: dict):
     if not HAS_SB3:
         pytest.skip("stable-baselines3 is not installed (the SB3 vec env is an optional extra)")
     assert _out(bare_import, "public_names") >= 10
+
+
+def test_the_reference_pages_submodules_are_reached_from_the_top_level_in_any_order(bare_import: dict):
+    # Before: puma_env.model raised AttributeError until another import had loaded it.
+    names = ["model", "rewards", "plants", "robot_model", "identification", "rendering", "resources"]
+    assert _out(bare_import, "reference_submodules") == [f"puma_env.{name}" for name in names]
 
 
 def test_an_unknown_name_raises_attribute_error(bare_import: dict):
