@@ -124,7 +124,7 @@ class NominalModelController:
     spaces: tuple[Space, ...] = ("task",)
 
     def __init__(self, config: Any, config_type: type, nominal: NominalModel | None) -> None:
-        if not isinstance(config, config_type):
+        if type(config) is not config_type:  # a sibling's (a subclass) would have its settings ignored
             raise ValueError(f"config must be a {config_type.__name__}, got {type(config).__name__}")
         if nominal is not None and not isinstance(nominal, NominalModel):
             raise ValueError(f"nominal must be a NominalModel or None, got {nominal!r}")
@@ -167,18 +167,18 @@ class NominalModelController:
     @property
     def trajectory(self) -> Trajectory | None:
         """The trajectory of a batch of one (None before ``reset``)."""
-        return None if self._batch is None else self._one(self._batch.given)
+        return None if self._batch is None else self._one(self._batch.given, "trajectories")
 
-    def _one(self, items: list[Trajectory]) -> Trajectory:
+    def _one(self, items: list[Trajectory], batch_property: str) -> Trajectory:
         if len(items) != 1:
-            raise ValueError(f"{type(self).__name__} runs {len(items)} envs; use .trajectories")
+            raise ValueError(f"{type(self).__name__} runs {len(items)} envs; use .{batch_property}")
         return items[0]
 
     @property
     def saturated(self) -> np.ndarray:
         """bool (N, 3) (or (3,) after a call on (3,) states) of the last call: where the unclipped
-        torque exceeded the limit."""
-        return self._saturated[0] if self._single else self._saturated
+        torque exceeded the limit. A copy: a later reset of some envs leaves a logged one alone."""
+        return self._saturated[0].copy() if self._single else self._saturated.copy()
 
     def _track(self, trajectory: Trajectory) -> Trajectory:
         """The trajectory this controller follows for a given one (itself, here)."""
@@ -282,3 +282,18 @@ class NominalModelController:
         tau, self._saturated = clip_torques(raw, self.torque_limits)
         self._commanded(t, q, dq, tau)
         return tau[0] if self._single else tau
+
+
+class TracksJointTrajectories(NominalModelController):
+    """A controller that tracks a joint trajectory per env (its path's inverse kinematics, or the
+    given joint trajectory): ``joint_trajectories``, and ``joint_trajectory`` for a batch of one."""
+
+    @property
+    def joint_trajectories(self) -> tuple[Trajectory, ...]:
+        """What each env tracks (the given trajectory if joint-space)."""
+        return () if self._batch is None else tuple(self._batch.tracked)
+
+    @property
+    def joint_trajectory(self) -> Trajectory | None:
+        """What a batch of one tracks (None before ``reset``)."""
+        return None if self._batch is None else self._one(self._batch.tracked, "joint_trajectories")

@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from controllers.base import Trajectory
-from controllers.common import NominalModelController
+from controllers.common import TracksJointTrajectories
 from controllers.config import ComputedTorqueConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
@@ -80,7 +80,7 @@ class InverseKinematicsPath:
         return q + (2.0 * np.pi) * turns, dq, ddq
 
 
-class ComputedTorqueController(NominalModelController):
+class ComputedTorqueController(TracksJointTrajectories):
     """Computed-torque control along joint trajectories or the inverse kinematics of task paths
     (the module doc, ``help(controllers.computed_torque)``), over a batch of N envs.
 
@@ -122,11 +122,6 @@ class ComputedTorqueController(NominalModelController):
         if not tabulated.size:
             return path
         return TabulatedTrajectory(path, tabulated, tuple(s[grid.size :] for s in samples))  # type: ignore[arg-type]
-
-    @property
-    def joint_trajectory(self) -> Trajectory | None:
-        """What a batch of one tracks: its joint trajectory (None before ``reset``)."""
-        return None if self._batch is None else self._one(self._batch.tracked)
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
         q_d, dq_d, ddq_d = desired

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 from controllers.computed_torque import ComputedTorqueController
 from controllers.config import (
@@ -43,11 +45,15 @@ Controller = (
 
 
 def make_controller(
-    name: ControllerName, config_dir: str | Path | None = None, model: RobotModelName | None = None
+    name: ControllerName,
+    config_dir: str | Path | None = None,
+    model: RobotModelName | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> Controller:
     """The controller ``name`` built from ``<config_dir>/<name>.yaml`` (default: ``CONFIG_DIR``), on
     the robot model ``model`` (``puma_env.robot_model``: "seed", "pumasim" or a model file; None is
-    "seed"): its kinematics, M, C, G and friction.
+    "seed"): its kinematics, M, C, G and friction. ``overrides`` changes settings of the file's
+    config, checked as the file's are: ``make_controller("osc", overrides={"kp": (100, 100, 100)})``.
 
     ``name`` is one of ``CONTROLLER_NAMES``: "osc", "osc_friction", "osc_observer",
     "jacobian_transpose", "spline_pd", "computed_torque", "mpc"; another raises ``ValueError``."""
@@ -57,6 +63,8 @@ def make_controller(
         raise ValueError(f"config_dir must be a directory path or None, got {config_dir!r}")
     directory = CONFIG_DIR if config_dir is None else Path(config_dir)
     config = load_controller_config(directory / f"{name}.yaml")
+    if overrides is not None:
+        config = with_overrides(config, overrides, name)
     nominal = None if model is None else NominalModel(load_robot_model(model))
     if isinstance(config, MPCConfig):
         return MPCController(config, nominal)
@@ -69,3 +77,15 @@ def make_controller(
     if isinstance(config, JTConfig):
         return JacobianTransposeController(config, nominal)
     return JointSplineController(config, nominal)
+
+
+def with_overrides(config: Any, overrides: Mapping[str, Any], name: str) -> Any:
+    """``config`` with the settings of ``overrides`` replaced (``dataclasses.replace``: the config's
+    own checks run on the new values); ``ValueError`` naming a setting the config does not have."""
+    if not isinstance(overrides, Mapping):
+        raise ValueError(f"overrides must be a mapping of settings to values, got {overrides!r}")
+    settings = [f.name for f in dataclasses.fields(config)]
+    unknown = [key for key in overrides if key not in settings]
+    if unknown:
+        raise ValueError(f"{name} has no setting {', '.join(map(repr, unknown))}; its settings: {', '.join(settings)}")
+    return dataclasses.replace(config, **overrides)

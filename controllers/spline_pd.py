@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from controllers.base import Trajectory, check_trajectory
-from controllers.common import NominalModelController
+from controllers.common import TracksJointTrajectories
 from controllers.config import SplinePDConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian
@@ -70,7 +70,7 @@ def task_to_joint_spline(
     )
 
 
-class JointSplineController(NominalModelController):
+class JointSplineController(TracksJointTrajectories):
     """Joint PD + G(q) along joint-space cubic splines, over a batch of N envs (the module doc,
     ``help(controllers.spline_pd)``).
 
@@ -109,16 +109,6 @@ class JointSplineController(NominalModelController):
         return task_to_joint_spline(
             trajectory, self.config.knot_spacing, self.config.elbow, nominal.link_lengths, nominal.joint_offsets
         )
-
-    @property
-    def joint_trajectories(self) -> tuple[Trajectory, ...]:
-        """What each env tracks (the given trajectory if joint-space)."""
-        return () if self._batch is None else tuple(self._batch.tracked)
-
-    @property
-    def joint_trajectory(self) -> Trajectory | None:
-        """What a batch of one tracks (None before ``reset``)."""
-        return None if self._batch is None else self._one(self._batch.tracked)
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
         q_d, dq_d, _ = desired

@@ -110,3 +110,18 @@ def test_computed_torque_samples_a_tabulated_path_once_at_reset(monkeypatch):
     assert isinstance(tracked, TabulatedTrajectory)
     for column, alone in zip(tracked.table, sample(tracked.trajectory, times), strict=True):
         np.testing.assert_array_equal(column, alone)  # the digits of sampling the instants alone
+
+
+@pytest.mark.parametrize("name", ["computed_torque", "spline_pd"])
+def test_a_batch_tells_the_joint_trajectories_it_tracks(name):
+    # Before: computed torque had joint_trajectory alone, whose batch error pointed to .trajectories.
+    from puma_env.trajectories import preset
+
+    ctrl = make_controller(name)
+    ctrl.reset([preset("circle"), preset("blended_circles")])
+    tracked = ctrl.joint_trajectories
+    assert len(tracked) == 2 and all(t.space == "joint" for t in tracked)
+    q_d = tracked[1].sample(1.0)[0]
+    np.testing.assert_allclose(kinematics.forward(q_d), preset("blended_circles").sample(1.0)[0], atol=1e-6)
+    with pytest.raises(ValueError, match=r"runs 2 envs; use \.joint_trajectories$"):
+        _ = ctrl.joint_trajectory

@@ -311,10 +311,24 @@ def test_resetting_some_envs_clears_only_their_saturation_flags():
     ctrl = OperationalSpaceController()
     ctrl.reset([far, far])
     ctrl(0.0, np.zeros((2, 3)), np.zeros((2, 3)))
-    before = ctrl.saturated.copy()
+    logged = ctrl.saturated  # as a loop logs it, without a copy
+    before = logged.copy()
     assert before.any(axis=1).all()
     ctrl.reset(far, env_ids=[0])
     np.testing.assert_array_equal(ctrl.saturated, [[False, False, False], before[1]])
+    np.testing.assert_array_equal(logged, before)  # before: the reset cleared the logged row too
+    logged[:] = False
+    np.testing.assert_array_equal(ctrl.saturated[1], before[1])  # nor does writing to it change the controller
+
+
+def test_a_hand_built_controller_refuses_a_siblings_config():
+    # Before: OSC took the observer's config (a subclass of its own) and ignored the observer.
+    from controllers import MPCConfig, ObserverOSC, OSCObserverConfig
+
+    with pytest.raises(ValueError, match=r"^config must be a OSCConfig, got OSCObserverConfig$"):
+        OperationalSpaceController(OSCObserverConfig())
+    with pytest.raises(ValueError, match=r"^config must be a OSCObserverConfig, got MPCConfig$"):
+        ObserverOSC(MPCConfig())
 
 
 def test_a_torque_exactly_at_its_limit_is_not_saturated():
@@ -333,3 +347,13 @@ def test_make_controller_builds_each_controller_on_the_robot_model_asked_for(nam
     np.testing.assert_array_equal(np.asarray(nominal.link_lengths), np.asarray(expected.link_lengths))
     np.testing.assert_array_equal(nominal.joint_offsets, expected.joint_offsets)
     assert nominal.joint_offsets.any()  # a model apart from the seed's
+
+
+def test_make_controller_takes_overrides_checked_as_the_files_settings():
+    ctrl = make_controller("osc_friction", overrides={"kp": [100, 100, 100]})
+    assert ctrl.config == OSCConfig(kp=(100.0, 100.0, 100.0), friction_compensation=True)  # the rest from the file
+    np.testing.assert_array_equal(ctrl.kp, [100.0, 100.0, 100.0])
+    with pytest.raises(ValueError, match=r"^osc has no setting 'kpp'; its settings: kp, kv, friction_compensation"):
+        make_controller("osc", overrides={"kpp": 1.0})
+    with pytest.raises(ValueError, match=r"^kp must be a list of 3 finite numbers >= 0"):
+        make_controller("osc", overrides={"kp": (-1.0, 1.0, 1.0)})

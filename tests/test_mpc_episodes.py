@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 from stubs import Fixed
 
-from controllers import CONFIG_DIR, MPCController, ObserverOSC, load_controller_config, make_controller
+from controllers import (
+    CONFIG_DIR,
+    MPCController,
+    ObserverOSC,
+    OSCObserverConfig,
+    load_controller_config,
+    make_controller,
+)
 from controllers.qp import QPSolver
 from puma_env import kinematics
 
@@ -64,7 +71,8 @@ def test_without_warm_start_every_solve_starts_cold():
 def test_with_every_solve_failing_the_mpc_commands_the_observer_osc_torque():
     """No plan to fall back on: the OSC's torque less the observer's estimate, which grows here
     (the states do not follow the torques), as the observer OSC of the same config commands."""
-    mpc, osc = MPCController(CAPPED), ObserverOSC(CAPPED)
+    observer = OSCObserverConfig(**{f.name: getattr(CAPPED, f.name) for f in dataclasses.fields(OSCObserverConfig)})
+    mpc, osc = MPCController(CAPPED), ObserverOSC(observer)  # the MPC's own observer OSC settings
     for ctrl in (mpc, osc):
         ctrl.reset(Fixed(POSE))
     dq = np.array([0.02, -0.01, 0.03])
