@@ -47,6 +47,16 @@ def _batch3(value: np.ndarray, name: str, unit: str) -> np.ndarray:
     return arr.astype(float, copy=False)
 
 
+def _state(q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """q and dq checked (``_batch3``), and their batch shapes broadcast against each other."""
+    q, dq = _batch3(q, "q", "rad"), _batch3(dq, "dq", "rad/s")
+    try:
+        np.broadcast_shapes(q.shape, dq.shape)
+    except ValueError:
+        raise ValueError(f"q of shape {q.shape} and dq of shape {dq.shape} are not one batch of states") from None
+    return q, dq
+
+
 def _rotate(c: np.ndarray, s: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(x, z) of R(phi) d for a hinge about +y: x' = c x + s z, z' = -s x + c z."""
     return c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]
@@ -153,7 +163,8 @@ class NominalModel:
     def mass_matrix_rate(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """dM/dt = sum_b m_b (J-dot_b^T J_b + J_b^T J-dot_b) [kg m^2/s] at (q, dq), shape (..., 3, 3),
         with J-dot_b's column k = -sum_{j >= k} dphi_j e_j. A momentum observer needs it for
-        C(q, dq)^T dq = dM/dt dq - C(q, dq) dq."""
+        C(q, dq)^T dq = dM/dt dq - C(q, dq) dq. Inputs are trusted, as ``dynamics``' (the observer
+        calls it every step on the states its call checked)."""
         jac_x, jac_z, ex, ez = self.com_jacobians(q)
         omega = np.cumsum(dq, axis=-1)[..., None, :]
         jac = np.concatenate([jac_x, jac_z], axis=-2)
@@ -168,7 +179,7 @@ class NominalModel:
 
     def bias(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Coriolis, centrifugal and gravity torques C(q, dq) dq + G(q) [Nm], shape (..., 3)."""
-        return self.dynamics(_batch3(q, "q", "rad"), _batch3(dq, "dq", "rad/s"))[1]
+        return self.dynamics(*_state(q, dq))[1]
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torques G(q) [Nm] (the bias at zero velocity)."""

@@ -25,6 +25,7 @@ from controllers.nominal import NominalModel
 from puma_env import kinematics
 from puma_env.kinematics import wrap_angle
 from puma_env.trajectories.base import Samples
+from puma_env.validation import check_real_array
 
 
 def damped_inverse(a: np.ndarray, floor: float) -> np.ndarray:
@@ -84,7 +85,7 @@ class OperationalSpaceController(NominalModelController):
     def task_inertia(self, q: np.ndarray) -> np.ndarray:
         """The (damped) task-space inertia Lambda(q) this controller uses [kg; kg m^2 on alpha],
         shape (..., 3, 3) for q of shape (..., 3)."""
-        q = np.asarray(q, dtype=float)
+        q = check_real_array("q", q)
         if q.ndim == 0 or q.shape[-1] != 3 or not np.all(np.isfinite(q)):
             raise ValueError(f"q must be finite angles of shape (3,) or (N, 3) [rad], got {q!r}")
         jac = kinematics.jacobian(self.nominal.chain_angles(q), self.nominal.link_lengths)

@@ -101,3 +101,14 @@ def test_mass_matrix_rate_is_the_derivative_of_m_along_dq(plant):
     fd = (nominal.mass_matrix(q + h * dq) - nominal.mass_matrix(q - h * dq)) / (2 * h)
     rate = nominal.mass_matrix_rate(q, dq)
     np.testing.assert_allclose(rate, fd, rtol=0, atol=1e-7)
+
+
+def test_states_that_are_not_one_batch_or_not_numbers_are_named():
+    # Before: NumPy's broadcast error from inside the dynamics, and a float conversion error.
+    from controllers import OperationalSpaceController
+
+    with pytest.raises(ValueError, match=r"^q of shape \(2, 3\) and dq of shape \(4, 3\) are not one batch of states$"):
+        NominalModel().bias(np.zeros((2, 3)), np.zeros((4, 3)))
+    assert NominalModel().bias(np.zeros((2, 3)), np.zeros(3)).shape == (2, 3)  # one dq for every q: a batch
+    with pytest.raises(ValueError, match=r"^q must be real numbers, got 'abc'$"):
+        OperationalSpaceController().task_inertia("abc")
