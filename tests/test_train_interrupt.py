@@ -256,11 +256,20 @@ def test_ctrl_c_before_the_training_gets_one_line(
     assert not out.exists()  # nothing written, the folder a first run made released and removed
 
 
-def test_ctrl_c_while_python_m_train_loads_gets_one_line(
-    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+@pytest.mark.parametrize("entry", ["python -m train", "the puma-train script"])
+def test_ctrl_c_while_the_command_line_loads_gets_one_line(
+    entry: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    # Before, the installed script imported train.training.cli itself, outside any handler.
+    from importlib.metadata import entry_points
+
+    from train.training import launch
+
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "puma-train"]
+    assert script.value == "train.training.launch:main"
     monkeypatch.setitem(sys.modules, "train.training.cli", _CtrlC("train.training.cli"))
-    assert _exit_status(lambda: runpy.run_module("train", run_name="__main__")) == 130
+    start = (lambda: runpy.run_module("train", run_name="__main__")) if entry == "python -m train" else launch.main
+    assert _exit_status(start) == 130
     assert _error_line(capsys) == "puma-train: interrupted before the training began; nothing was trained"
 
 

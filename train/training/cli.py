@@ -32,6 +32,7 @@ from train.help_format import WrappedRawFormatter
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 from train.training.env_args import check_env
+from train.training.launch import INTERRUPTED
 from train.training.out_dir import check_out_dir, make_run_folder
 from train.training.seeds import check_seed_folders, run_seeds, seed_runs
 
@@ -250,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 _fail(error)
     except KeyboardInterrupt:  # Ctrl-C while the config is checked, torch loads or the model is built: nothing to save
         where = f" in {folder}" if folder is not None else ""
-        print(f"puma-train: interrupted before the training began; nothing was trained{where}", file=sys.stderr)
+        print(f"{INTERRUPTED}{where}", file=sys.stderr)
         return 130
     if args.seeds is not None:
         return run_seeds(args.config, runs, args.overrides, args.resume, args.jobs, fresh)
