@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from puma_env.trajectories.base import Space, Trajectory
+from puma_env.trajectories.base import Space, Trajectory, check_trajectory_protocol
 from puma_env.validation import check_number, env_suffix
 
 
@@ -71,14 +71,7 @@ def torques_to_action(tau: np.ndarray, torque_limits: np.ndarray) -> np.ndarray:
 
 def check_trajectory(trajectory: Trajectory, spaces: tuple[Space, ...], owner: str) -> float:
     """Check that ``trajectory`` looks like a ``Trajectory`` in one of ``spaces``; its duration [s]."""
-    for attribute in ("duration", "space", "sample"):
-        if not hasattr(trajectory, attribute):
-            raise ValueError(
-                f"{owner}.reset needs a trajectory with duration, space and sample(t); "
-                f"{type(trajectory).__name__} has no {attribute!r}"
-            )
-    if trajectory.space not in spaces:
-        raise ValueError(f"{owner} tracks {' or '.join(spaces)}-space trajectories, got space={trajectory.space!r}")
+    check_trajectory_protocol(trajectory, spaces, owner)
     return check_number("trajectory duration", trajectory.duration, 0.0, unit="s")
 
 

@@ -15,7 +15,7 @@ from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset, trajectory_from_config
-from puma_env.trajectories.base import check_finite_samples
+from puma_env.trajectories.base import check_finite_samples, check_trajectory_protocol
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
 from puma_env.validation import check_choice, check_number, check_whole, number_rule
 
@@ -179,13 +179,7 @@ def check_trajectory(trajectory: Any) -> None:
     """A trajectory as the env uses it: its space "task", its duration in (0, ``MAX_DURATION``] and
     ``sample(t)`` three finite (len(t), 3) arrays at a few times ((3,) each for a float t); a user's
     object that fails any of these would fail far from its cause (a NaN observation, an IndexError)."""
-    if not hasattr(trajectory, "space"):  # the wording of controllers.base.check_trajectory
-        raise ValueError(
-            f"PumaTrack-v0 needs a trajectory with duration, space and sample(t); {type(trajectory).__name__} "
-            "has no 'space'"
-        )
-    if trajectory.space != "task":
-        raise ValueError(f"PumaTrack-v0 tracks task-space trajectories, got a {trajectory.space!r} one")
+    check_trajectory_protocol(trajectory, ("task",), "PumaTrack-v0")  # as the controllers check it
     try:
         duration = check_number("trajectory.duration", trajectory.duration, 0.0, strict=True, maximum=MAX_DURATION)
     except ValueError:

@@ -219,8 +219,9 @@ DURATION_RULE = (
             "trajectory.sample(t) must return three arrays of numbers (p, dp, ddp), got 'abc'",
         ),
         (_Path(5.0, _nan_velocity), "trajectory.sample(t) must be finite, got dp=[nan, nan, nan] at t=2.5 s"),
+        ("approach", "PumaTrack-v0 tracks task-space trajectories, got space='joint'"),  # a joint preset
     ],
-    ids=["zero", "negative", "nan", "1e9", "string", "no-space", "2-columns", "string-samples", "nan-sample"],
+    ids=["zero", "negative", "nan", "1e9", "string", "no-space", "2-columns", "string-samples", "nan-sample", "joint"],
 )
 def test_a_trajectory_object_is_checked_when_the_env_is_made(trajectory, message):
     with pytest.raises(ValueError, match=exactly(message)):

@@ -14,7 +14,7 @@ control step), so each class implements it with ``math`` on floats and builds on
 from __future__ import annotations
 
 import math
-from typing import Literal, Protocol, runtime_checkable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -45,6 +45,19 @@ class Trajectory(Protocol):
         second squared of p's units): each of shape (3,) for a scalar t, (len(t), 3) for an array of
         times. Outside [0, duration] the start or end point at rest (dp = ddp = 0)."""
         ...
+
+
+def check_trajectory_protocol(trajectory: Any, spaces: tuple[str, ...], owner: str) -> None:
+    """``ValueError`` unless ``trajectory`` has a ``Trajectory``'s duration, space and sample and
+    its space is one of ``spaces``; ``owner`` (what takes it) names the rule broken."""
+    for attribute in ("duration", "space", "sample"):
+        if not hasattr(trajectory, attribute):
+            raise ValueError(
+                f"{owner} needs a trajectory with duration, space and sample(t); "
+                f"{type(trajectory).__name__} has no {attribute!r}"
+            )
+    if trajectory.space not in spaces:
+        raise ValueError(f"{owner} tracks {' or '.join(spaces)}-space trajectories, got space={trajectory.space!r}")
 
 
 def check_finite_samples(samples: Samples, times: np.ndarray) -> None:
