@@ -3,6 +3,7 @@ interval, and the YAML configs that build them."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,10 @@ def test_config_forms():
     [
         ({"type": "circle", "radius": 0.1, "raduis": 0.2}, r"unknown keys \['raduis'\].*valid keys: type, center"),
         ({"type": "spiral"}, "unknown trajectory type 'spiral'; valid types: circle, blended_circle"),
+        (
+            {"type": "blended_circles"},  # a preset's name, not a type's
+            re.escape("unknown trajectory type 'blended_circles' ('blended_circles' is a preset: {preset: "),
+        ),
         ({"radius": 0.1}, "needs 'preset' or 'type'"),
         ({"preset": "square", "radius": 0.1}, r"extra keys \['radius'\]"),
         ({"preset": "squares"}, "unknown trajectory preset 'squares'"),

@@ -111,7 +111,9 @@ def trajectory_from_config(config: Mapping[str, object], check: bool = True) -> 
     kind = config["type"]
     builder = CONFIG_TYPES.get(kind) if isinstance(kind, str) else None
     if builder is None:
-        raise ValueError(f"unknown trajectory type {kind!r}; valid types: {', '.join(CONFIG_TYPES)}")
+        # A preset's name as a type (blended_circles is the type blended_circle with the lab's numbers).
+        hint = f" ({kind!r} is a preset: {{preset: {kind}}})" if kind in PRESET_NAMES + JOINT_PRESET_NAMES else ""
+        raise ValueError(f"unknown trajectory type {kind!r}{hint}; valid types: {', '.join(CONFIG_TYPES)}")
     names, required = _parameters(builder)
     arguments = {k: v for k, v in config.items() if k != "type"}
     unknown = sorted(set(arguments) - set(names))
