@@ -156,12 +156,13 @@ def _narrow_widths(rows: Sequence[ControllerSummary]) -> tuple[int, int]:
     return max([7, *map(len, numbers)]), max([7, *map(len, ended)])
 
 
-def _table(rows: Sequence[ControllerSummary], widths: tuple[int, int], narrow: bool) -> list[str]:
-    """The table's headings and rows; ``narrow``: the numbers' columns as wide as their numbers
-    (``_narrow_widths``), one space apart, their headings on two lines."""
+def _table(rows: Sequence[ControllerSummary], widths: tuple[int, int], numbers: tuple[int, int] | None) -> list[str]:
+    """The table's headings and rows; ``numbers`` (the narrow table's, ``_narrow_widths``): its
+    millimetre and ended-early columns that wide, one space apart, their headings on two lines;
+    None: the wide table."""
     nw, sw = widths
-    if narrow:
-        w, ew = _narrow_widths(rows)
+    if numbers is not None:
+        w, ew = numbers
         head = [
             f"{'#':>2}  {'controller':<{nw}} {'mean':>{w}} {'worst':>{w}} {'in scenario':<{sw}} {'worst':>{w}}"
             f" {'sat.':>5} {'ended':>{ew}}",
@@ -209,14 +210,14 @@ def format_summary(records: Sequence[Mapping[str, Any]], scorecard: str | None =
     if not NARROW_MIN <= width <= WIDTH:
         raise ValueError(f"width must be a whole number in [{NARROW_MIN}, {WIDTH}], got {width!r}")
     rows = summarize_controllers(records)
-    narrow = width < WIDTH
-    if narrow:
-        w, ew = _narrow_widths(rows)
-        room = max(width - NARROW_OTHERS - 3 * (w - 7) - (ew - 7), len("controller") + len("in scenario"))
-    else:
+    numbers = _narrow_widths(rows) if width < WIDTH else None
+    if numbers is None:
         room = NAMES_WIDTH
+    else:
+        w, ew = numbers
+        room = max(width - NARROW_OTHERS - 3 * (w - 7) - (ew - 7), len("controller") + len("in scenario"))
     name_width, scenario_width = _column_widths([r.controller for r in rows], [r.worst_scenario for r in rows], room)
-    lines = _table(rows, (name_width, scenario_width), narrow)
+    lines = _table(rows, (name_width, scenario_width), numbers)
     scenarios = sorted({r["scenario"] for r in records})
     seeds = sorted({int(r["seed"]) for r in records})
     lines.append(
