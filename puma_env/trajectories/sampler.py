@@ -300,11 +300,11 @@ def _unheld(starts: list[tuple[float, ...]], model: mujoco.MjModel | None) -> st
     """When the plant cannot even hold the arm still (inverse dynamics at rest, over the torque
     limits) at the start of most refused draws, a message naming the plant as the cause: no speed
     or size of a path helps there, and every episode starts at rest on its path's first point."""
+    model = load_model() if model is None else model  # once, not in each check
     rests = [check_feasible(_Rest(pose), model) for pose in starts]
     over = [report for report in rests if report.max_torque_ratio.value > 1.0]  # NaN (out of reach): not over
     if len(over) <= len(starts) / 2:
         return ""
-    model = load_model() if model is None else model
     worst = over[-1].max_abs_torque
     j = int(worst.joint)  # type: ignore[arg-type]  (a torque over its limit has its joint)
     payload = float(model.body(PAYLOAD_BODY).mass[0])
