@@ -49,8 +49,13 @@ def is_user_controller(name: str) -> bool:
     return ":" in name
 
 
+def _names_a_file(where: str) -> bool:
+    """``path/to/file.py`` (or any path), not ``MODULE``: the part before ``:ATTR``."""
+    return where.endswith(".py") or os.sep in where or "/" in where
+
+
 def _import_module(where: str, name: str) -> Any:
-    if where.endswith(".py") or os.sep in where or "/" in where:
+    if _names_a_file(where):
         path = Path(where).expanduser()
         if path.is_dir():
             raise UsageError(f"controller {name}: {where} is a folder; name a Python file in it, {where}/FILE.py:ATTR")
@@ -208,7 +213,7 @@ def row_name(name: str) -> str:
     """The scorecard's name of a user's controller: ``MODULE:ATTR`` as given, a file's
     ``path/to/file.py:ATTR`` as ``file:ATTR``."""
     where, _, attr = name.rpartition(":")
-    if where.endswith(".py") or os.sep in where or "/" in where:
+    if _names_a_file(where):
         return f"{Path(where).stem}:{attr}"
     return name
 
