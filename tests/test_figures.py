@@ -88,7 +88,13 @@ def test_the_legend_clears_the_x_label_and_the_zoom_the_paths(drawn, path):
     inside = (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1) & (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)
     assert not inside.any(), "the zoom covers the path"
     title = ax_xy.title.get_window_extent(renderer)
-    assert not title.overlaps(inset.title.get_window_extent(renderer)), "the zoom's title is on the axes' title"
+    assert not title.overlaps(zoom_label(inset).get_window_extent(renderer)), "the zoom's title is on the axes' title"
+
+
+def zoom_label(inset):
+    """The text naming the zoom: its title above the axes, its x label inside them."""
+    (label,) = [text for text in (inset.title, inset.xaxis.label) if text.get_text()]
+    return label
 
 
 def line() -> np.ndarray:
@@ -115,7 +121,7 @@ def test_a_flat_path_keeps_a_readable_panel_and_its_title_clear_of_the_figures(d
     assert gap > 3, f"the panel's title touches the figure's ({gap:.1f} px apart)"
 
 
-def test_the_zoom_insets_tick_labels_are_drawn_clear_of_the_paths(drawn):
+def test_the_zoom_insets_tick_labels_and_name_are_drawn_clear_of_the_paths(drawn):
     logs = [episode(name, circle()) for name in controller_specs.BASELINES * 2][:10]  # the default run's ten
     centre = np.array([0.6, 0.37, 0.0])
     logs[3].x = centre + 1.15 * (circle() - centre)  # one far off, as the Jacobian transpose's: the limits widen
@@ -125,7 +131,7 @@ def test_the_zoom_insets_tick_labels_are_drawn_clear_of_the_paths(drawn):
     labels = [label for axis in (inset.xaxis, inset.yaxis) for label in axis.get_ticklabels() if label.get_text()]
     points = np.vstack([ax_xy.transData.transform(line.get_xydata()) for line in ax_xy.lines])  # [px]
     assert labels
-    for label in labels:  # the labels sit outside the inset's white face, over the outer plot
+    for label in [*labels, zoom_label(inset)]:  # they sit outside the inset's white face, over the outer plot
         box = label.get_window_extent(renderer)
         inside = (
             (points[:, 0] >= box.x0) & (points[:, 0] <= box.x1) & (points[:, 1] >= box.y0) & (points[:, 1] <= box.y1)

@@ -155,3 +155,21 @@ def test_minutes_per_seed_are_the_median_and_a_resumed_seed_counts_both_parts(tm
             row = EvalRow(1000 * k, 1.0, 100.0, 1.0, 1.0, 1.0, 1.0, w)
             append_eval_row(tmp_path / "seeds" / f"seed_{seed}" / "eval.csv", row)
     assert training_minutes(tmp_path) == [10.0, 15.0, 50.0]
+
+
+def test_the_learning_curves_legend_is_above_every_panel_and_a_seed_keeps_its_colour():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from train.evaluation.specs import POLICIES_DIR
+    from train.studies.seed_report import REPORTED_POLICIES, seed_curves_figure
+
+    fig = seed_curves_figure([POLICIES_DIR / name for name in REPORTED_POLICIES])
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.canvas.draw()
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    (legend,) = fig.legends
+    assert [text.get_text() for text in legend.get_texts()] == ["seed_0", "seed_1", "seed_2"]
+    box = legend.get_window_extent(renderer)
+    assert all(not box.overlaps(ax.get_tightbbox(renderer)) for ax in fig.axes), "the legend is on a panel"
+    for ax in fig.axes[: len(REPORTED_POLICIES)]:  # the position panels: seed k in colour Ck
+        assert [line.get_color() for line in ax.lines] == ["C0", "C1", "C2"]

@@ -221,7 +221,7 @@ def _inset_place(ax) -> tuple[float, float, float, float]:
     def covered(place: tuple[float, float, float, float]) -> int:
         left, bottom, width, height = place
         inside_x = (points[:, 0] >= left - 0.02) & (points[:, 0] <= left + width + 0.02)
-        inside_y = (points[:, 1] >= bottom - 0.05) & (points[:, 1] <= bottom + height + 0.1)  # + its title
+        inside_y = (points[:, 1] >= bottom - 0.13) & (points[:, 1] <= bottom + height + 0.02)  # + its labels
         return int(np.count_nonzero(inside_x & inside_y))
 
     return min(places, key=covered)  # the first of the least covered
@@ -257,9 +257,11 @@ def _zoom_start(ax, logs: Sequence[EpisodeLog], styles: Sequence[tuple[str, obje
     # the inset's edges put their labels on the paths around it.
     inset.set_xticks([round(round(float(x0) / half_width) * half_width, 6)])
     inset.set_yticks([round(round(float(y0) / half_width) * half_width, 6)])
-    # Raised clear of the inset's frame, on white over the path it sits on.
     title = f"zoom: the start, ±{1e3 * half_width:g} mm"
-    inset.set_title(title, fontsize=7, pad=10, bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
+    if place[1] > 1.0:  # above the axes: raised clear of the inset's frame
+        inset.set_title(title, fontsize=7, pad=10, bbox={"facecolor": "white", "edgecolor": "none", "pad": 1.0})
+    else:  # inside: below its tick label, where the place was chosen clear of the paths (above is a circle's top)
+        inset.set_xlabel(title, fontsize=7, labelpad=1)
     ax.indicate_inset_zoom(inset, edgecolor="0.4")
 
 

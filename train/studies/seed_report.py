@@ -23,7 +23,7 @@ import argparse
 import statistics
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from puma_env.files import atomic_write_text, file_path_problem, folder_path_problem
 from train.evaluation.batches import evaluate
@@ -31,6 +31,9 @@ from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
 from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
 from train.help_format import command_parser
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 SCENARIOS = ("nominal", "payload", "friction", "circle", "unseen_paths")
 REPORTED_POLICIES = ("sac_torque", "sac_residual", "ppo_torque")
@@ -170,25 +173,24 @@ def side_by_side(folders: Sequence[Path], records: Sequence[Mapping[str, Any]]) 
     return "\n".join(lines) + "\n"
 
 
-def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
-    """Every seed's validation position and orientation RMS against env steps, one column per policy."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+def seed_curves_figure(folders: Sequence[Path]) -> Figure:
+    """Every seed's validation position and orientation RMS against env steps, one column per policy,
+    one legend above them all (inside a panel it hid the ends of some policies' curves)."""
     from matplotlib.figure import Figure
 
-    from puma_env.files import atomic_write
     from train.training.artifacts import read_eval_rows
 
     fig = Figure(figsize=(5.0 * len(folders), 5.5), layout="constrained")
     axes = fig.subplots(2, len(folders), sharex="col", squeeze=False)
+    seeds = sorted({p.parent.name for folder in folders for p in (folder / "seeds").glob("seed_*/eval.csv")})
+    colors = {seed: f"C{k % 10}" for k, seed in enumerate(seeds)}  # a seed's colour in every panel
     for column, folder in enumerate(folders):
         top, bottom = axes[0][column], axes[1][column]
         for csv_path in sorted((folder / "seeds").glob("seed_*/eval.csv")):
-            rows = read_eval_rows(csv_path)
+            rows, seed = read_eval_rows(csv_path), csv_path.parent.name
             steps = [r.timesteps for r in rows]
-            top.plot(steps, [r.tracking_rms_mm for r in rows], "o-", ms=3, label=csv_path.parent.name)
-            bottom.plot(steps, [r.orientation_rms_mrad for r in rows], "o-", ms=3)
+            top.plot(steps, [r.tracking_rms_mm for r in rows], "o-", ms=3, color=colors[seed], label=seed)
+            bottom.plot(steps, [r.orientation_rms_mrad for r in rows], "o-", ms=3, color=colors[seed])
         top.set_title(f"{folder.name}\nvalidation paths (deterministic policy)")
         top.set_ylabel("position RMS [mm]")
         bottom.set_ylabel("orientation RMS [mrad]")
@@ -196,7 +198,19 @@ def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
         for ax in (top, bottom):
             ax.set_yscale("log")
             ax.grid(True, which="both", alpha=0.3)
-        top.legend(loc="upper right")
+    handles = {label: handle for ax in axes[0] for handle, label in zip(*ax.get_legend_handles_labels(), strict=True)}
+    fig.legend(list(handles.values()), list(handles), loc="outside upper center", ncols=max(1, len(handles)))
+    return fig
+
+
+def plot_seed_curves(folders: Sequence[Path], path: Path) -> Path:
+    """``seed_curves_figure(folders)`` written to the PNG ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from puma_env.files import atomic_write
+
+    fig = seed_curves_figure(folders)
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
 
 
