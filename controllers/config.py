@@ -165,9 +165,10 @@ class SplinePDConfig:
     """Joint-space PD with gravity compensation along a cubic spline (B2).
 
     The default gains are chosen for the 100 Hz loop with the torque held for 10 ms: the loop
-    linearized at the lab's configurations (M_ii = 6.6-8.4, 1.46, 0.19 kg m^2 with the armature;
-    plant viscous friction included) has discrete poles of modulus <= 0.83 and an equivalent damping
-    ratio >= 0.64; kv dt / M_ii <= 0.45, 0.75, 0.83 stays well below the stability bound 2, and the
+    linearized at the lab's configurations (B1's via points, B2c's ends, C4's path; M_ii = 6.6-8.5,
+    1.46, 0.19 kg m^2 with the armature; plant viscous friction included) has discrete poles of
+    modulus <= 0.84 and an equivalent damping ratio >= 0.63 (tests/test_spline_pd.py computes
+    them); kv dt / M_ii <= 0.45, 0.75, 0.83 stays well below the stability bound 2, and the
     Coulomb dead band coulomb / kp is 0.42, 0.40, 0.20 mrad.
 
     Attributes:

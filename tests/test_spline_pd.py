@@ -13,7 +13,7 @@ from messages import exactly
 from controllers import JointSplineController, NominalModel, SplinePDConfig, task_to_joint_spline
 from puma_env import kinematics
 from puma_env.model import torque_limits
-from puma_env.trajectories import APPROACH_CONFIGURATION, min_duration_spline, via_point_spline
+from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, min_duration_spline, via_point_spline
 
 
 def test_spline_pd_ends_the_b2c_move_on_the_goal():
@@ -76,13 +76,21 @@ def zoh_transition(mass: np.ndarray, viscous: np.ndarray, dt: float) -> tuple[np
 
 
 def test_default_spline_pd_gains_are_stable_at_100_hz(circles):
+    """SplinePDConfig's docstring: poles of modulus <= 0.84, damping ratio >= 0.63 at the lab's
+    configurations (B1's via points, B2c's ends, C4's path), the nominal M(q) and plant friction."""
     config, nominal = SplinePDConfig(), NominalModel()
     gains = np.hstack([np.diag(config.kp), np.diag(config.kv)])
-    configurations = [np.zeros(3), np.array(APPROACH_CONFIGURATION)]
-    configurations += [kinematics.inverse(circles.sample(t)[0]) for t in (0.0, 4.0, 8.0, 12.0)]
+    configurations = [np.array(q) for q in B1_POINTS] + [np.array(APPROACH_CONFIGURATION)]
+    configurations += [kinematics.inverse(circles.sample(t)[0]) for t in np.arange(0.0, 20.0, 0.5)]
+    moduli, damping = [], []
     for q in configurations:
         phi, gamma = zoh_transition(nominal.mass_matrix(q), nominal.viscous, 0.01)
-        assert np.abs(np.linalg.eigvals(phi - gamma @ gains)).max() < 0.9
+        poles = np.linalg.eigvals(phi - gamma @ gains).astype(complex)
+        s = np.log(poles) / 0.01  # the continuous poles they hold for 10 ms
+        moduli.append(np.abs(poles).max())
+        damping.append((-s.real / np.abs(s)).min())
+    assert max(moduli) <= 0.84 and min(damping) >= 0.63, (max(moduli), min(damping))
+    assert max(moduli) > 0.83 and min(damping) < 0.64  # the bounds are the worst case's, not loose
 
 
 def test_knots_are_at_most_knot_spacing_apart_when_it_does_not_divide_the_duration():
