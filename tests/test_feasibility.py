@@ -236,8 +236,10 @@ def test_rejects_a_path_near_a_singularity():
 
 def test_report_arrays_are_read_only_and_inputs_validated():
     report = tr.check_feasible(tr.preset("line"), dt=0.1)
-    with pytest.raises(ValueError):
-        report.torque[0, 0] = 1.0
+    for name in ("times", "reach_margin", "sigma", "joint_margin", "torque", "torque_limits"):
+        array = getattr(report, name)
+        with pytest.raises(ValueError, match="read-only"):
+            array[(0,) * array.ndim] = 1.0
     np.testing.assert_array_equal(report.times, tr.sample_times(tr.preset("line").duration, 0.1))
     with pytest.raises(ValueError, match=exactly("dt must be a finite number > 0 [s], got 0.0")):
         tr.check_feasible(tr.preset("line"), dt=0.0)

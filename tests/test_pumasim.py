@@ -82,6 +82,10 @@ def test_puma_inverse_round_trip(elbow) -> None:
     )
     if elbow == "down":
         np.testing.assert_allclose(kin.inverse_puma(kin.forward_puma(q), elbow="down"), q, atol=1e-12)
+    # The branch asked for: the forearm's angle from the upper arm's normal, q2 + delta, below pi/2 ("down").
+    _, offset = kin.puma_chain(kin.PUMA560)
+    forearm = kin.wrap_angle(kin.inverse_puma(kin.forward_puma(q), elbow=elbow)[:, 1] + offset[1] - np.pi / 2)
+    assert np.all(forearm < 0) if elbow == "down" else np.all(forearm > 0)
 
 
 def test_bad_geometry_names_the_value() -> None:

@@ -15,5 +15,7 @@ PACKAGES = ("puma_env", "controllers", "train", "benchmarks", "tests", "docs")  
 
 @pytest.mark.parametrize("command", [["check"], ["format", "--check"]], ids=["check", "format"])
 def test_ruff_is_clean(command):
-    done = subprocess.run([sys.executable, "-m", "ruff", *command, *PACKAGES], cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "ruff", *command, "--no-cache", *PACKAGES], cwd=ROOT, capture_output=True, text=True
+    )
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-1000:]

@@ -283,7 +283,10 @@ def test_the_envs_tool_angle_error_is_wrapped():
     from puma_env.observation import track
 
     pose = np.array([0.6, 0.35, -math.pi + 0.01])
-    q = kinematics.inverse(pose)[None]
+    q = kinematics.inverse(pose)
+    q[2] -= 2.0 * math.pi * round((kinematics.forward(q)[2] - pose[2]) / (2.0 * math.pi))  # alpha itself
+    np.testing.assert_allclose(kinematics.forward(q), pose, atol=1e-12)  # not a turn away: the wrap is needed
+    q = q[None]
     desired = np.zeros((1, 9))
     desired[0, :3] = (0.6, 0.35, math.pi - 0.01)
     tracking = track(q, np.zeros((1, 3)), desired, default_link_lengths())
