@@ -2,8 +2,9 @@
 # to 0.3 m/s and 0.25 m radius among the sampled paths, the same reward, the previous action and
 # the pose error's integral observed), on 32 native vector envs stepped as one batch, with the
 # plant drawn per episode: payload 0-1.5 kg, friction 1-1.5 x nominal. Seed 0 with and without
-# these ranges, 14 minutes each side by side (eval.csv): 1.94 mm against 117 mm on the validation
-# paths at 200k env steps (the one without still ended episodes early).
+# these ranges, trained side by side at the earlier error_observation_gain 1 (trial runs, not kept:
+# docs/training.md's note on trial numbers): 1.94 mm against 117 mm on the validation paths at 200k
+# env steps (the one without still ended episodes early).
 # Each rollout is 64 steps of the 32 envs (2048 env steps), learned from in 10 epochs of
 # minibatches of 512; the policy's initial standard deviation is exp(-2) = 0.14 of the action
 # range; gamma 0.98 and lambda 0.95; no observation normalization. The pose and velocity errors are

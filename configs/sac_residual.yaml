@@ -9,9 +9,9 @@
 # Evaluations walk 6 validation paths (never the test set).
 # The reward scales are ten times finer than the reward's defaults (0.005 m, and 0.005 m / L3 =
 # 0.03125 rad), so the residual gets a gradient at sub-millimetre errors. The smoothness weight is per
-# residual action (a change of 1 is 10 % of the limits): 0.1 here makes a residual as rough as
-# Sigma|delta tau| 30x OSC's cost about 0.2 per step (python -m train.studies.reward_terms measures the
-# torque-normalized terms; x 100 in residual units).
+# residual action (a change of 1 is 10 % of the limits, so a torque change costs 100 x as much in
+# residual units): 0.1 here weighs a change of torque 10 x as much as a torque policy's default weight
+# 1 does (python -m train.studies.reward_terms measures each term per step for a controller).
 # puma-train configs/sac_residual.yaml --seeds 0 1 2
 algorithm: sac
 env:
