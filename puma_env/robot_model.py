@@ -16,6 +16,7 @@ A robot model is a compiled ``MjModel`` the robot computes with, never the plant
 
 from __future__ import annotations
 
+import copy
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -112,12 +113,12 @@ def compile_model(geometry: PumaGeometry, joints: JointModel) -> mujoco.MjModel:
 
 @cache
 def _named(name: str) -> mujoco.MjModel:
+    """The compiled named model, parsed once and shared: read it only (``load_robot_model`` copies it)."""
     return load_model() if name == "seed" else load_model(plant=Plant.PUMASIM)
 
 
-def load_robot_model(model: RobotModelName) -> mujoco.MjModel:
-    """The compiled robot model ``model``: ``"seed"``, ``"pumasim"`` or the path of a model file.
-    Callers must not edit it in place (a named model is shared)."""
+def _shared(model: RobotModelName) -> mujoco.MjModel:
+    """``model`` compiled: the shared named model itself (not to be edited), or a file's own model."""
     if isinstance(model, str) and model in ROBOT_MODELS:
         return _named(model)
     if not isinstance(model, (str, os.PathLike)):
@@ -130,6 +131,15 @@ def load_robot_model(model: RobotModelName) -> mujoco.MjModel:
     return compile_model(*model_from_mapping(read_yaml_file(path), str(path)))
 
 
+def load_robot_model(model: RobotModelName) -> mujoco.MjModel:
+    """The compiled robot model ``model``: ``"seed"``, ``"pumasim"`` or the path of a model file.
+    Each call returns a model of its own, so a caller's edit (``set_payload``, ...) reaches no other
+    caller: a named model is parsed once and copied (a deep copy, far cheaper than the parse)."""
+    if isinstance(model, str) and model in ROBOT_MODELS:
+        return copy.copy(_named(model))  # MjModel's copy is a deep one: no array is shared
+    return _shared(model)  # a file's: compiled for this call
+
+
 def robot_kinematics(model: RobotModelName) -> RobotKinematics:
-    """The tip kinematics of the robot model ``model`` (see ``load_robot_model``)."""
-    return kinematics_of(load_robot_model(model))
+    """The tip kinematics of the robot model ``model`` (see ``load_robot_model``), read without a copy."""
+    return kinematics_of(_shared(model))

@@ -172,3 +172,20 @@ def test_c4_on_the_course_simulator_on_the_identified_model(name, bound_mm):
 
     log = run_episode(ControllerSpec(name), SCENARIOS["pumasim"], 0)
     assert np.sqrt(np.mean(log.position_error**2)) * 1e3 <= bound_mm
+
+
+@pytest.mark.parametrize("name", ["seed", "pumasim"])
+def test_an_edit_of_a_loaded_robot_model_reaches_no_other_caller(name):
+    from puma_env.model import set_payload
+    from puma_env.robot_model import load_robot_model
+
+    q = np.array([0.1, 1.0, -1.1])
+    before = make_controller("osc", model=name).nominal.gravity(q)
+    edited = load_robot_model(name)
+    set_payload(edited, 5.0)
+    edited.body_mass[1] *= 2.0
+    assert load_robot_model(name) is not edited
+    np.testing.assert_array_equal(
+        load_robot_model(name).body_mass, load_model(plant=name.replace("seed", "default")).body_mass
+    )
+    np.testing.assert_array_equal(make_controller("osc", model=name).nominal.gravity(q), before)
