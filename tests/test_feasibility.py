@@ -270,3 +270,28 @@ def test_sample_times_include_both_ends():
     np.testing.assert_allclose(tr.sample_times(0.25, 0.1), [0.0, 0.1, 0.2, 0.25])
     np.testing.assert_allclose(tr.sample_times(0.3, 0.1), [0.0, 0.1, 0.2, 0.3])
     np.testing.assert_array_equal(tr.sample_times(0.0, 0.01), [0.0])
+
+
+class _NoSpace:
+    """The C1 circle's duration and sample, without a space."""
+
+    duration = 5.0
+
+    def sample(self, t):
+        return tr.preset("circle").sample(t)
+
+
+class _Cartesian(_NoSpace):
+    space = "cartesian"
+
+
+def test_a_trajectory_without_the_protocol_is_told_what_it_lacks_as_the_env_tells_it():
+    with pytest.raises(
+        ValueError,
+        match=exactly("check_feasible needs a trajectory with duration, space and sample(t); _NoSpace has no 'space'"),
+    ):
+        tr.check_feasible(_NoSpace())
+    with pytest.raises(
+        ValueError, match=exactly("check_feasible tracks joint or task-space trajectories, got space='cartesian'")
+    ):
+        tr.check_feasible(_Cartesian())

@@ -77,7 +77,7 @@ def test_sample_refuses_complex_and_string_times(t):
     [
         (
             lambda: check_feasible("circle"),
-            "trajectory must be a Trajectory (duration, space and sample(t)), got 'circle'",
+            "check_feasible needs a trajectory with duration, space and sample(t); str has no 'duration'",
         ),
         (lambda: check_feasible(preset("circle"), "seed"), "model must be a mujoco.MjModel or None, got 'seed'"),
         (lambda: load_trajectory(5), "a trajectory file is a YAML file path, got 5"),

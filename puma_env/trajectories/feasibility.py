@@ -32,7 +32,14 @@ import numpy as np
 from puma_env import kinematics
 from puma_env.kinematics import ELBOWS, NEAR_SINGULAR_SIGMA, Elbow
 from puma_env.model import LinkLengths, joint_offsets, joint_ranges, link_lengths, load_model, torque_limits
-from puma_env.trajectories.base import Space, Trajectory, as_finite, as_positive, check_finite_samples
+from puma_env.trajectories.base import (
+    Space,
+    Trajectory,
+    as_finite,
+    as_positive,
+    check_finite_samples,
+    check_trajectory_protocol,
+)
 from puma_env.validation import check_choice
 
 _REACH_TOL = 1e-12  # m, the tolerance of kinematics.inverse
@@ -216,14 +223,12 @@ def check_feasible(
 ) -> FeasibilityReport:
     """Sample ``trajectory`` every ``dt`` [s] and check it on ``model`` (default
     ``puma_env.model.load_model()``), IK on the ``elbow`` branch (the lab's is "down")."""
-    if not isinstance(trajectory, Trajectory):  # the protocol: duration, space and sample(t)
-        raise ValueError(f"trajectory must be a Trajectory (duration, space and sample(t)), got {trajectory!r}")
+    check_trajectory_protocol(trajectory, ("joint", "task"), "check_feasible")  # as the env and controllers do
     if model is not None and not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel or None, got {model!r}")
     dt = as_positive(dt, "dt", "s")
     sigma_threshold = as_finite(sigma_threshold, "sigma_threshold", "m/rad")
     check_choice("elbow", elbow, ELBOWS)
-    check_choice("trajectory.space", trajectory.space, ("joint", "task"))
     model = load_model() if model is None else model
     lengths = link_lengths(model)
     ranges, limits = joint_ranges(model), torque_limits(model)
