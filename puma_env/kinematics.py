@@ -25,21 +25,20 @@ forearm d4, tool l3), which the seed's chain approximates with L1 = a2 + a3.
 
 from __future__ import annotations
 
-import functools
 from enum import Enum
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from puma_env.model import LinkLengths, default_link_lengths
+from puma_env.kinematics_inputs import ELBOWS, Elbow, Lengths, as_vec3, checked_lengths, length_array
+from puma_env.model import LinkLengths
 from puma_env.puma560 import PUMA560, PumaGeometry
 from puma_env.validation import check_choice, check_real_array
 
 SINGULAR_SIGMA = 1e-9  # m/rad
 NEAR_SINGULAR_SIGMA = 0.01  # m/rad
-
-Elbow = Literal["down", "up"]
-ELBOWS: tuple[str, ...] = ("down", "up")  # the two inverse-kinematics branches
+REACH_TOLERANCE = 1e-12  # m: how far out of reach (rounding) ``inverse`` still solves a pose, on the edge
 
 
 class Singularity(str, Enum):
@@ -48,46 +47,6 @@ class Singularity(str, Enum):
     REGULAR = "regular"
     NEAR_SINGULAR = "near singular"
     SINGULAR = "singular"
-
-
-def _check_lengths(lengths: LinkLengths | tuple[float, float, float]) -> tuple[float, float, float]:
-    values = check_real_array("lengths", lengths)
-    if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0):
-        raise ValueError(f"lengths must be three finite link lengths >= 0 [m] (L1, L2, L3), got {lengths!r}")
-    l1, l2, l3 = values.tolist()
-    return l1, l2, l3
-
-
-_check_lengths_once = functools.lru_cache(maxsize=64)(_check_lengths)  # per value of a hashable tuple
-
-
-def _lengths(lengths: LinkLengths | tuple[float, float, float] | None) -> tuple[float, float, float]:
-    if lengths is None:
-        lengths = default_link_lengths()
-    try:
-        return _check_lengths_once(lengths)  # the model's LinkLengths: checked on the first call only
-    except TypeError:  # unhashable (an array, a list)
-        return _check_lengths(lengths)
-
-
-@functools.lru_cache(maxsize=64)
-def _read_only_array(values: tuple[float, float, float]) -> np.ndarray:
-    array = np.array(values)
-    array.flags.writeable = False  # shared by every call with these lengths
-    return array
-
-
-def _length_array(lengths: LinkLengths | tuple[float, float, float] | None) -> np.ndarray:
-    return _read_only_array(_lengths(lengths))  # (L1, L2, L3) [m], one read-only array per value
-
-
-def _as_vec3(value: np.ndarray | list[float] | tuple[float, ...], name: str) -> np.ndarray:
-    arr = check_real_array(name, value)
-    if arr.ndim == 0 or arr.shape[-1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (..., 3), got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name} must be finite, got {arr!r}")
-    return arr
 
 
 def _running_sum(a: np.ndarray) -> np.ndarray:
@@ -108,31 +67,33 @@ def _dh(theta: np.ndarray, a: float) -> np.ndarray:
     return t
 
 
-def dh_transforms(q, lengths=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def dh_transforms(
+    q: ArrayLike, lengths: Lengths | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The seed's adjacent transforms 0->1, 1->2, 2->3, 3->E (A1), each of shape (..., 4, 4)."""
-    q = _as_vec3(q, "q")
-    l1, l2, l3 = _lengths(lengths)
+    q = as_vec3(q, "q")
+    l1, l2, l3 = checked_lengths(lengths)
     zero = np.zeros(q.shape[:-1])
     return _dh(q[..., 0], 0.0), _dh(q[..., 1] - np.pi / 2, l1), _dh(q[..., 2], l2), _dh(zero, l3)
 
 
-def base_to_tool(q, lengths=None) -> np.ndarray:
+def base_to_tool(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     """0->E, the product of the four A1 transforms, shape (..., 4, 4)."""
     t01, t12, t23, t3e = dh_transforms(q, lengths)
     return t01 @ t12 @ t23 @ t3e
 
 
-def forward_dh(q, lengths=None) -> np.ndarray:
+def forward_dh(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     """The seed's F(q) = (x, y, theta) in the DH frame (A2)."""
-    q = _as_vec3(q, "q")
-    l1, l2, l3 = _lengths(lengths)
+    q = as_vec3(q, "q")
+    l1, l2, l3 = checked_lengths(lengths)
     q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
     x = np.cos(q1) * l1 + np.sin(q12) * l2 + np.sin(q123) * l3
     y = np.sin(q1) * l1 - np.cos(q12) * l2 - np.cos(q123) * l3
     return np.stack((x, y, q123 - np.pi / 2), axis=-1)
 
 
-def jacobian_dh(q, lengths=None) -> np.ndarray:
+def jacobian_dh(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     """dF/dq of the seed's F (A3), shape (..., 3, 3)."""
     return _TASK_TO_DH[:, None] * jacobian(q, lengths)
 
@@ -164,11 +125,11 @@ class _Chain(NamedTuple):
     lengths: np.ndarray  # (3,) L1, L2, L3 [m]
 
 
-def _chain(q, lengths, check: bool = True) -> _Chain:
+def _chain(q: ArrayLike, lengths: Lengths | None, check: bool = True) -> _Chain:
     """The chain at q (checked unless ``check`` is False)."""
-    phi = _running_sum(_as_vec3(q, "q") if check else q)
+    phi = _running_sum(as_vec3(q, "q") if check else q)
     psi = phi + _UPPER_ARM_TURN
-    return _Chain(phi, np.sin(psi), np.cos(psi), _length_array(lengths))
+    return _Chain(phi, np.sin(psi), np.cos(psi), length_array(lengths))
 
 
 def _pose(chain: _Chain) -> np.ndarray:
@@ -218,21 +179,21 @@ def _jdot_dq(chain: _Chain, omega: np.ndarray) -> np.ndarray:
     return acceleration
 
 
-def forward(q, lengths=None) -> np.ndarray:
+def forward(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     """Tool-tip pose (x, y, alpha) in the task frame [m, m, rad]."""
     return _pose(_chain(q, lengths))
 
 
-def jacobian(q, lengths=None) -> np.ndarray:
+def jacobian(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     """d(x, y, alpha)/dq in the task frame, shape (..., 3, 3)."""
     return _jacobian(_chain(q, lengths))
 
 
-def _link_rates(dq, check: bool, chain: _Chain) -> np.ndarray:
+def _link_rates(dq: ArrayLike, check: bool, chain: _Chain) -> np.ndarray:
     """omega = (dq1, dq1 + dq2, dq1 + dq2 + dq3): the absolute link rates [rad/s] (dq checked to
     broadcast with the chain's q unless ``check`` is False)."""
     if check:
-        dq = _as_vec3(dq, "dq")
+        dq = as_vec3(dq, "dq")
         try:
             shape = np.broadcast_shapes(chain.phi.shape, dq.shape)
         except ValueError:
@@ -243,14 +204,16 @@ def _link_rates(dq, check: bool, chain: _Chain) -> np.ndarray:
     return _running_sum(dq)
 
 
-def forward_and_velocity(q, dq, lengths=None, *, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def forward_and_velocity(
+    q: ArrayLike, dq: ArrayLike, lengths: Lengths | None = None, *, check: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """Tool-tip pose (x, y, alpha) and its velocity J(q) dq, each (..., 3), from one set of sines and
     cosines (the env's every step); ``check=False`` skips the input checks (finite float arrays)."""
     chain = _chain(q, lengths, check)
     return _pose(chain), _velocity(chain, _link_rates(dq, check, chain))
 
 
-def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
+def jacobian_dot(q: ArrayLike, dq: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     """dJ/dt for joint velocities dq [rad/s], shape (..., 3, 3); J-dot times dq is the tip's
     velocity-product acceleration that operational space control cancels."""
     chain = _chain(q, lengths)
@@ -258,7 +221,7 @@ def jacobian_dot(q, dq, lengths=None) -> np.ndarray:
 
 
 def forward_jacobian_and_jdot_dq(
-    q, dq, lengths=None, *, check: bool = True
+    q: ArrayLike, dq: ArrayLike, lengths: Lengths | None = None, *, check: bool = True
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``forward(q)``, ``jacobian(q)`` and ``jacobian_dot(q, dq) @ dq`` (the velocity-product
     acceleration J-dot dq that operational space control cancels, without forming J-dot), from one
@@ -267,9 +230,9 @@ def forward_jacobian_and_jdot_dq(
     return _pose(chain), _jacobian(chain), _jdot_dq(chain, _link_rates(dq, check, chain))
 
 
-def wrap_angle(angle: float | np.ndarray) -> np.ndarray:
+def wrap_angle(angle: ArrayLike) -> np.ndarray:
     """Angles wrapped to [-pi, pi) [rad]."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+    return (check_real_array("angle", angle) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _within_a_turn(angle: np.ndarray) -> np.ndarray:
@@ -277,7 +240,32 @@ def _within_a_turn(angle: np.ndarray) -> np.ndarray:
     return np.where((angle >= -np.pi) & (angle < np.pi), angle, wrap_angle(angle))
 
 
-def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
+# --- the wrist centre and the arm's reach: where L1 and L2 must put the wrist for a pose ------------
+
+
+def _wrist(pose: np.ndarray, l3: float) -> tuple[np.ndarray, np.ndarray]:
+    alpha = pose[..., 2]
+    return pose[..., 0] - l3 * np.sin(alpha), pose[..., 1] - l3 * np.cos(alpha)
+
+
+def _margin(distance: np.ndarray, l1: float, l2: float) -> np.ndarray:
+    return np.minimum(l1 + l2 - distance, distance - abs(l1 - l2))
+
+
+def wrist_distance(x: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
+    """The distance r [m] from the shoulder of the wrist centre x - L3 (sin alpha, cos alpha) of task
+    poses (x, y, alpha), shape (...)."""
+    return np.hypot(*_wrist(as_vec3(x, "x"), checked_lengths(lengths)[2]))
+
+
+def reach_margin(distance: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
+    """min(L1 + L2 - r, r - |L1 - L2|) [m] of wrist distances r: how far inside the arm's reach they
+    lie, negative out of it (``inverse`` refuses a pose below -``REACH_TOLERANCE``)."""
+    l1, l2, _ = checked_lengths(lengths)
+    return _margin(check_real_array("distance", distance), l1, l2)
+
+
+def inverse(x: ArrayLike, elbow: Elbow = "down", lengths: Lengths | None = None) -> np.ndarray:
     """Closed-form inverse kinematics of a task pose (x, y, alpha) [m, m, rad].
 
     ``elbow="down"`` is the branch of the lab's approach configuration q = (0.096, 0.967, -1.061)
@@ -287,16 +275,15 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
     to a whole turn. Raises ``ValueError`` saying by how many millimetres a target is out of reach.
     """
     check_choice("elbow", elbow, ELBOWS)
-    pose = _as_vec3(x, "x")
-    l1, l2, l3 = _lengths(lengths)
+    pose = as_vec3(x, "x")
+    l1, l2, l3 = checked_lengths(lengths)
     if l1 <= 0.0 or l2 <= 0.0:  # the elbow's cosine divides by L1 L2
         raise ValueError(f"inverse kinematics needs L1 > 0 and L2 > 0 [m], got lengths {lengths!r}")
     alpha = pose[..., 2]
-    wx = pose[..., 0] - l3 * np.sin(alpha)
-    wy = pose[..., 1] - l3 * np.cos(alpha)
+    wx, wy = _wrist(pose, l3)
     r = np.hypot(wx, wy)
-    excess = np.maximum(r - (l1 + l2), abs(l1 - l2) - r)
-    if np.any(excess > 1e-12):
+    excess = -_margin(r, l1, l2)
+    if np.any(excess > REACH_TOLERANCE):
         # Name only the worst target: a whole path in the message would bury the number.
         flat = int(np.argmax(excess))
         worst = float(excess.flat[flat])
@@ -320,18 +307,18 @@ def inverse(x, elbow: Elbow = "down", lengths=None) -> np.ndarray:
 # --- singularities (A4) -----------------------------------------------------------------------
 
 
-def _translational_singular_values(q, lengths=None) -> np.ndarray:
+def _translational_singular_values(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray:
     return np.linalg.svd(jacobian(q, lengths)[..., :2, :], compute_uv=False)
 
 
-def manipulability(q, lengths=None) -> np.ndarray | float:
+def manipulability(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray | float:
     """Yoshikawa's measure sqrt(det(J_t J_t^T)) of the translational Jacobian [m^2/rad^2]."""
     sv = _translational_singular_values(q, lengths)
     out = sv[..., 0] * sv[..., 1]
     return float(out) if out.ndim == 0 else out
 
 
-def condition_number(q, lengths=None) -> np.ndarray | float:
+def condition_number(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray | float:
     """sigma_max / sigma_min of the translational Jacobian (inf where ``classify`` says singular)."""
     sv = _translational_singular_values(q, lengths)
     regular = sv[..., 1] >= SINGULAR_SIGMA
@@ -339,15 +326,15 @@ def condition_number(q, lengths=None) -> np.ndarray | float:
     return float(out) if out.ndim == 0 else out
 
 
-def min_singular_value(q, lengths=None) -> np.ndarray | float:
+def min_singular_value(q: ArrayLike, lengths: Lengths | None = None) -> np.ndarray | float:
     """Smallest singular value of the translational Jacobian [m/rad]."""
     out = _translational_singular_values(q, lengths)[..., 1]
     return float(out) if out.ndim == 0 else out
 
 
-def classify(q, lengths=None) -> Singularity:
+def classify(q: ArrayLike, lengths: Lengths | None = None) -> Singularity:
     """regular / near singular / singular for one configuration (thresholds in the module doc)."""
-    q = _as_vec3(q, "q")
+    q = as_vec3(q, "q")
     if q.shape != (3,):
         raise ValueError(f"classify takes one configuration of shape (3,), got shape {q.shape}")
     sigma = min_singular_value(q, lengths)
@@ -375,25 +362,35 @@ def puma_chain(geometry: PumaGeometry = PUMA560) -> tuple[LinkLengths, np.ndarra
     return LinkLengths(a2, float(np.hypot(a3, d4)), l3), np.array([0.0, delta, -delta])
 
 
-def forward_puma(q, geometry: PumaGeometry = PUMA560) -> np.ndarray:
+def forward_puma(q: ArrayLike, geometry: PumaGeometry = PUMA560) -> np.ndarray:
     """Tool-tip pose (x, y, alpha) in the task frame of the PUMA geometry [m, m, rad]."""
     lengths, offset = puma_chain(geometry)
-    return forward(_as_vec3(q, "q") + offset, lengths)
+    return forward(as_vec3(q, "q") + offset, lengths)
 
 
-def jacobian_puma(q, geometry: PumaGeometry = PUMA560) -> np.ndarray:
+def puma_tip_regressor(q: ArrayLike) -> np.ndarray:
+    """d(x, y)/d(a2, a3, d4, l3) of ``forward_puma`` at q, shape (..., 2, 4): the tip is linear in the
+    geometry, (x, y) = this @ (a2, a3, d4, l3) (the comment above), which a fit of the lengths regresses on."""
+    q = as_vec3(q, "q")
+    q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
+    x_row = np.stack((np.cos(q1), np.cos(q12), np.sin(q12), np.sin(q123)), axis=-1)
+    y_row = np.stack((-np.sin(q1), -np.sin(q12), np.cos(q12), np.cos(q123)), axis=-1)
+    return np.stack((x_row, y_row), axis=-2)
+
+
+def jacobian_puma(q: ArrayLike, geometry: PumaGeometry = PUMA560) -> np.ndarray:
     """d(x, y, alpha)/dq of ``forward_puma``, shape (..., 3, 3)."""
     lengths, offset = puma_chain(geometry)
-    return jacobian(_as_vec3(q, "q") + offset, lengths)
+    return jacobian(as_vec3(q, "q") + offset, lengths)
 
 
-def jacobian_dot_puma(q, dq, geometry: PumaGeometry = PUMA560) -> np.ndarray:
+def jacobian_dot_puma(q: ArrayLike, dq: ArrayLike, geometry: PumaGeometry = PUMA560) -> np.ndarray:
     """dJ/dt of ``jacobian_puma`` for joint velocities dq [rad/s], shape (..., 3, 3)."""
     lengths, offset = puma_chain(geometry)
-    return jacobian_dot(_as_vec3(q, "q") + offset, dq, lengths)
+    return jacobian_dot(as_vec3(q, "q") + offset, dq, lengths)
 
 
-def inverse_puma(x, elbow: Elbow = "down", geometry: PumaGeometry = PUMA560) -> np.ndarray:
+def inverse_puma(x: ArrayLike, elbow: Elbow = "down", geometry: PumaGeometry = PUMA560) -> np.ndarray:
     """Closed-form inverse of ``forward_puma``; the branches and errors are those of ``inverse``
     ("down": the forearm's angle from the upper arm's normal, q2 + delta, below pi/2)."""
     lengths, offset = puma_chain(geometry)
