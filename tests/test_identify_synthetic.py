@@ -12,11 +12,18 @@ import pytest
 import yaml
 from scipy.optimize import nnls
 
-from puma_env.identification.fit import FRICTIONLESS, MOVING_SPEED, identify, joint_regressor, move_rows
+from puma_env.identification.fit import (
+    FRICTIONLESS,
+    MOVING_SPEED,
+    geometry_basis,
+    identify,
+    joint_regressor,
+    move_rows,
+)
 from puma_env.identification.log import read_step_log
 from puma_env.identification.lsq import hac_stderr, nonnegative_least_squares
 from puma_env.kinematics import forward_puma, jacobian_puma
-from puma_env.puma560 import PUMASIM_JOINTS, JointModel, MotorInertia, PumaGeometry
+from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, JointModel, MotorInertia, PumaGeometry
 from puma_env.robot_model import compile_model
 from train.identify import main
 
@@ -63,6 +70,14 @@ def write_step_log(
         mujoco.mj_step(plant, data, nstep=2)
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def test_the_geometry_regressor_is_forward_puma_of_the_geometry():
+    """fit_geometry's (2n, 4) regressor times (a2, a3, d4, l3) is the tip's x then y of ``forward_puma``."""
+    q = np.random.default_rng(1).uniform(-np.pi, np.pi, (40, 3))
+    for geometry in (PUMA560, GEOMETRY):
+        tip = forward_puma(q, geometry)
+        np.testing.assert_allclose(geometry_basis(q) @ geometry, np.concatenate([tip[:, 0], tip[:, 1]]), atol=1e-15)
 
 
 def test_the_extra_inertia_columns_are_what_the_model_file_adds():

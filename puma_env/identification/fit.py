@@ -42,6 +42,7 @@ from puma_env.identification.replay import (
     replay,
     window_rows,
 )
+from puma_env.kinematics import puma_tip_regressor
 from puma_env.puma560 import PUMA560, PUMASIM_JOINTS, JointModel, MotorInertia, PumaGeometry
 from puma_env.robot_model import compile_model
 
@@ -90,15 +91,9 @@ class GeometryFit:
 
 
 def geometry_basis(q: np.ndarray) -> np.ndarray:
-    """The (2n, 4) regressor of x then y in (a2, a3, d4, l3) at the rows q (the module doc)."""
-    q1 = q[:, 0]
-    q12, q123 = q1 + q[:, 1], q.sum(axis=1)
-    return np.concatenate(
-        [
-            np.column_stack([np.cos(q1), np.cos(q12), np.sin(q12), np.sin(q123)]),
-            np.column_stack([-np.sin(q1), -np.sin(q12), np.cos(q12), np.cos(q123)]),
-        ]
-    )
+    """The (2n, 4) regressor of x then y in (a2, a3, d4, l3) at the rows q (``kinematics.puma_tip_regressor``)."""
+    regressor = puma_tip_regressor(q)
+    return np.concatenate([regressor[:, 0], regressor[:, 1]])
 
 
 def fit_geometry(log: StepLog) -> GeometryFit:

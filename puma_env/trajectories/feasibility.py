@@ -4,7 +4,8 @@ Sampled every ``dt`` from 0 to the duration (both included). Per sample:
 
 * reach margin [m]: with the orientation alpha fixed, the wrist centre x - L3 (sin alpha,
   cos alpha) must lie at a distance r from the shoulder in [|L1 - L2|, L1 + L2]; the margin is
-  min(L1 + L2 - r, r - |L1 - L2|), negative out of reach (such samples skip IK and count as
+  min(L1 + L2 - r, r - |L1 - L2|), negative out of reach (``kinematics.wrist_distance`` and
+  ``reach_margin``, the reach test of ``kinematics.inverse``; such samples skip IK and count as
   infeasible);
 * sigma [m/rad]: the smallest singular value of the translational Jacobian at the IK solution
   (``kinematics.min_singular_value``), infeasible below ``sigma_threshold`` (task trajectories
@@ -42,7 +43,6 @@ from puma_env.trajectories.base import (
 )
 from puma_env.validation import check_choice
 
-_REACH_TOL = 1e-12  # m, the tolerance of kinematics.inverse
 _DET_TOL = 1e-12  # |det J| below this: J^-1 undefined, torques unknown
 
 
@@ -129,17 +129,6 @@ def sample_times(duration: float, dt: float) -> np.ndarray:
     return np.minimum(times, duration)
 
 
-def _wrist_distance(poses: np.ndarray, lengths: LinkLengths) -> np.ndarray:
-    """Distance [m] of the wrist centre x - L3 (sin alpha, cos alpha) from the shoulder."""
-    l3, alpha = lengths[2], poses[:, 2]
-    return np.hypot(poses[:, 0] - l3 * np.sin(alpha), poses[:, 1] - l3 * np.cos(alpha))
-
-
-def _reach_margin(distance: np.ndarray, lengths: LinkLengths) -> np.ndarray:
-    l1, l2, _ = lengths
-    return np.minimum(l1 + l2 - distance, distance - abs(l1 - l2))
-
-
 def _joint_motion(
     trajectory: Trajectory, times: np.ndarray, elbow: Elbow, lengths: LinkLengths, offsets: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -150,9 +139,9 @@ def _joint_motion(
     n = times.shape[0]
     if trajectory.space == "joint":
         p = p + offsets
-        return _wrist_distance(kinematics.forward(p, lengths), lengths), np.ones(n, bool), p, dp, ddp
-    distance = _wrist_distance(p, lengths)
-    reachable = _reach_margin(distance, lengths) >= -_REACH_TOL
+        return kinematics.wrist_distance(kinematics.forward(p, lengths), lengths), np.ones(n, bool), p, dp, ddp
+    distance = kinematics.wrist_distance(p, lengths)
+    reachable = kinematics.reach_margin(distance, lengths) >= -kinematics.REACH_TOLERANCE
     q, dq, ddq = np.full((n, 3), np.nan), np.full((n, 3), np.nan), np.full((n, 3), np.nan)
     if np.any(reachable):
         q[reachable] = kinematics.inverse(p[reachable], elbow, lengths)
@@ -236,7 +225,7 @@ def check_feasible(
     # The chain's angles are the plant's q + offsets (the forearm offset: 0 unless pumasim).
     offsets = joint_offsets(model)
     distance, reachable, chain_q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths, offsets)
-    margin = _reach_margin(distance, lengths)
+    margin = kinematics.reach_margin(distance, lengths)
     q = chain_q - offsets
     sigma = np.full(times.shape, np.nan)
     sigma[reachable] = kinematics.min_singular_value(chain_q[reachable], lengths)
