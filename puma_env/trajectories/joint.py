@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from puma_env.trajectories.base import Samples, Space, SplitSampling, hold_outside
 from puma_env.validation import check_real_array
@@ -72,7 +73,9 @@ class CubicSegment:
         object.__setattr__(self, "tf", tf)
 
     @classmethod
-    def from_boundary(cls, q0, qf, dq0, dqf, t0: float, tf: float) -> CubicSegment:
+    def from_boundary(
+        cls, q0: ArrayLike, qf: ArrayLike, dq0: ArrayLike, dqf: ArrayLike, t0: float, tf: float
+    ) -> CubicSegment:
         """The cubic with q(t0) = q0, q(tf) = qf, dq(t0) = dq0, dq(tf) = dqf (the seed's B1 formulas)."""
         q0, qf, dq0, dqf = (_vec3(v, n) for v, n in ((q0, "q0"), (qf, "qf"), (dq0, "dq0"), (dqf, "dqf")))
         h = float(tf) - float(t0)
@@ -202,7 +205,9 @@ def min_duration(delta: np.ndarray, dq_max: np.ndarray, ddq_max: np.ndarray) -> 
     return float(np.max(np.maximum(1.5 * d / dq_max, np.sqrt(6.0 * d / ddq_max))))
 
 
-def min_duration_spline(q0, qf, dq_max=None, ddq_max=None) -> JointSpline:
+def min_duration_spline(
+    q0: ArrayLike, qf: ArrayLike, dq_max: ArrayLike | None = None, ddq_max: ArrayLike | None = None
+) -> JointSpline:
     """B2: one rest-to-rest cubic per joint from ``q0`` to ``qf`` [rad], all joints arriving together
     after the shortest common duration with |dq_i| <= dq_max_i [rad/s] and |ddq_i| <= ddq_max_i
     [rad/s^2] (defaults ``DEFAULT_DQ_MAX``, ``DEFAULT_DDQ_MAX``). q0 == qf gives a hold of duration 0."""
@@ -221,6 +226,6 @@ def lab_via_point_spline() -> JointSpline:
     return via_point_spline(B1_POINTS, B1_TIMES)
 
 
-def approach_move(dq_max=None, ddq_max=None) -> JointSpline:
+def approach_move(dq_max: ArrayLike | None = None, ddq_max: ArrayLike | None = None) -> JointSpline:
     """B2c: from q = 0 to the approach configuration (0.096, 0.967, -1.061) rad."""
     return min_duration_spline((0.0, 0.0, 0.0), APPROACH_CONFIGURATION, dq_max, ddq_max)
