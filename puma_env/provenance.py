@@ -28,10 +28,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from puma_env import puma560
+from puma_env.puma560 import GRIPPER, LINKS, PUMA560, LinkRow, physical_inertia
+
 
 @dataclass(frozen=True)
 class Part:
-    """One row of ``puma560.prm``, expressed along its planar link."""
+    """One row of ``puma560.prm`` (``puma_env.puma560.LINKS``, ``GRIPPER``), expressed along its planar link."""
 
     name: str
     mass: float  # kg
@@ -41,28 +44,30 @@ class Part:
     across: float  # kg m^2, about the in-plane axis perpendicular to the link
 
 
-# PUMA link 2: com (0.068, 0.006, -0.016) in its frame (x along the link, z the joint axis);
-# Ixx = 0.130 (along), Iyy = 0.524 (across), Izz = 0.539 (axis).
-UPPER_ARM = (Part("puma link 2", 17.40, 0.068, 0.130, 0.539, 0.524),)
-# PUMA link 3: com (0, -0.143, 0.014) (-y along the forearm); Iyy = 0.0154 (along), Izz = 0.212 (axis).
-# PUMA link 4: its z is the forearm axis, so Izz = 0.0013 is along it.
-FOREARM = (
-    Part("puma link 3", 6.04, 0.143, 0.0154, 0.212, 0.192),
-    Part("puma link 4", 0.82, 0.4331, 0.0013, 0.0018, 0.0018),
-)
-# PUMA link 5: at the wrist centre, its z is joint 5 (the planar axis). Link 6 and the gripper:
-# z along the tool. The gripper's com is 0.06 + 0.05 = 0.11 m beyond the wrist centre.
-WRIST_TOOL = (
-    Part("puma link 5", 0.34, 0.0, 0.0003, 0.0004, 0.0003),
-    Part("puma link 6", 0.09, 0.032, 0.00004, 0.00015, 0.00015),
-    Part("gripper", 0.20, 0.11, 0.02, 0.01, 0.01),
-)
+def _part(row: LinkRow, along: int, sign: float, axis: int, com: float | None = None) -> Part:
+    """``row`` (``puma_env.puma560``'s transcription) along its planar link: its DH axis ``along``
+    (0, 1, 2 for x, y, z) points along the link (``sign`` says which way), ``axis`` is the planar
+    joint's; the com is the row's along the link unless ``com`` is given."""
+    across = 3 - along - axis
+    name = row.name.replace("puma_link", "puma link ")
+    offset = sign * row.com[along] if com is None else com
+    return Part(name, row.mass, offset, row.inertia[along], row.inertia[axis], row.inertia[across])
+
+
+# PUMA link 2: x along the link, z the joint axis: com 0.068, Ixx along, Iyy across, Izz about the axis.
+UPPER_ARM = (_part(LINKS[2], 0, 1.0, 2),)
+# PUMA link 3: -y along the forearm (com 0.143), Iyy along, Izz about the axis. PUMA link 4: its z
+# is the forearm axis, so Izz is along it; its com is put at the wrist centre (d4 from the elbow).
+FOREARM = (_part(LINKS[3], 1, -1.0, 2), _part(LINKS[4], 2, 1.0, 1, com=PUMA560.d4))
+# PUMA link 5: at the wrist centre, its z is joint 5 (the planar axis), -y along the tool. Link 6
+# and the gripper: z along the tool; the gripper's com is 0.06 + 0.05 = 0.11 m beyond the wrist centre.
+WRIST_TOOL = (_part(LINKS[5], 1, -1.0, 2), _part(LINKS[6], 2, 1.0, 1), _part(GRIPPER, 2, 1.0, 1))
 LINK_PARTS = (UPPER_ARM, FOREARM, WRIST_TOOL)
 
-# Per planar joint (PUMA joints 2, 3, 5): motor inertia reflected to the joint [kg m^2],
-# viscous friction [Nm s/rad], dynamic Coulomb friction [Nm]. The static Coulomb values of the
-# table (5, 2.5, 0.2 Nm) are not modelled: MuJoCo's frictionloss has a single level.
-MOTOR_INERTIA = (4.710, 0.830, 0.179)
+# Per planar joint (PUMA joints 2, 3, 5): motor inertia reflected to the joint [kg m^2], viscous
+# friction [Nm s/rad], dynamic Coulomb friction [Nm]. The static Coulomb values of the table (5,
+# 2.5, 0.2 Nm) are not modelled: MuJoCo's frictionloss has a single level.
+MOTOR_INERTIA = puma560.MOTOR_INERTIA
 VISCOUS = (10.0, 5.0, 0.5)
 COULOMB = (2.5, 1.2, 0.1)
 # Seed Table 1, PUMA joints 2, 3, 5 [Nm].
@@ -87,8 +92,8 @@ def lump(parts: tuple[Part, ...]) -> LumpedLink:
     across = sum(p.across for p in parts) + sum(shift)
     # Offsets along the line add nothing about it. The table's link 3 breaks the triangle
     # inequality (0.192 + 0.0154 < 0.212), which MuJoCo rejects; only the inertia about the joint
-    # axis moves a planar arm, so the centre-line inertia is raised just enough to be physical.
-    along = max(sum(p.along for p in parts), axis - across)
+    # axis moves a planar arm, so the smaller of the others (the centre line's) is raised just enough.
+    along, across = physical_inertia((sum(p.along for p in parts), across, axis))[:2]
     return LumpedLink(mass=mass, com=com, along=along, axis=axis, across=across)
 
 

@@ -88,6 +88,8 @@ LINKS = {
 # The end effector (gripper) row, in frame 6: 0.05 m beyond a 0.06 m offset along the tool axis.
 GRIPPER = LinkRow("gripper", 0.20, (0.0, 0.0, 0.06 + 0.05), (0.01, 0.01, 0.02))
 TOOL_TIP = 0.06 + 0.1  # m along z6
+# The prm's Imotor of PUMA joints 2, 3, 5 (planar q1, q2, q3), already reflected to the joint [kg m^2].
+MOTOR_INERTIA = (4.710, 0.830, 0.179)
 PLANAR_JOINTS = (2, 3, 5)  # PUMA joints of planar q1, q2, q3; joints 1, 4, 6 are frozen at 0
 
 
@@ -123,7 +125,7 @@ class JointModel:
 # rise (equation error: tau - M(q) ddq - G(q) against dq and sign(dq)), checked on its settling:
 # ``python -m benchmarks.pumasim fit`` computes these numbers (a test keeps the two equal).
 PUMASIM_JOINTS = JointModel(
-    motor_inertia=(4.710, 0.830, 0.179),
+    motor_inertia=MOTOR_INERTIA,
     placement=MotorInertia.LINK,
     viscous=(20.63, 11.21, 0.898),
     coulomb=(8.21, 2.174, 0.238),
@@ -133,10 +135,14 @@ PLANAR_BODIES = ("upper_arm", "forearm", "wrist")
 PLANAR_JOINT_NAMES = ("q1", "q2", "q3")
 
 
-def _physical(inertia: tuple[float, float, float]) -> list[float]:
-    """Link 3's row breaks the triangle inequality of principal moments (0.192 + 0.0154 < 0.212),
-    which MuJoCo rejects. Joints 2, 3, 5 are parallel to every link's z, so only Izz moves the planar
-    arm: raise the smallest of Ixx, Iyy just enough to make the body physical (Izz untouched)."""
+def physical_inertia(inertia: tuple[float, float, float]) -> list[float]:
+    """Principal moments (I1, I2, I3) with I3 the one about the planar joint axis, made physical.
+
+    Link 3's row breaks the triangle inequality of principal moments (0.192 + 0.0154 < 0.212), which
+    MuJoCo rejects. Only the moment about the joint axis moves the planar arm (joints 2, 3, 5 are
+    parallel to every link's z): raise the smaller of I1, I2 just enough to make the body physical
+    (I3 untouched). The one fix of the prm's rows: here per PUMA link (z last), in
+    ``puma_env.provenance`` on the lumped forearm (along, across, axis)."""
     ixx, iyy, izz = inertia
     if ixx + iyy < izz:
         if ixx < iyy:
@@ -171,7 +177,7 @@ def full_chain_spec() -> mujoco.MjSpec:
         link = LINKS[joint]
         body = parent.add_body(name=link.name, pos=pos, quat=quat)
         body.add_joint(name=f"j{joint}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0])
-        body.mass, body.ipos, body.inertia = link.mass, list(link.com), _physical(link.inertia)
+        body.mass, body.ipos, body.inertia = link.mass, list(link.com), physical_inertia(link.inertia)
         body.explicitinertial = True
         parent = body
     gripper = parent.add_body(name=GRIPPER.name)
@@ -218,10 +224,15 @@ def pumasim_spec(
     spec.site("tip").pos = [0.0, 0.0, g.l3]
     spec.body("payload").pos = [0.0, 0.0, g.l3]
 
-    def place(body: mujoco.MjsBody, link: LinkRow, frame_to_body: np.ndarray, origin=(0.0, 0.0, 0.0)) -> None:
+    def place(
+        body: mujoco.MjsBody,
+        link: LinkRow,
+        frame_to_body: np.ndarray,
+        origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None:
         body.mass = link.mass
         body.ipos = list(np.asarray(origin) + frame_to_body @ np.asarray(link.com))
-        body.inertia = list(np.abs(frame_to_body) @ np.asarray(_physical(link.inertia)))
+        body.inertia = list(np.abs(frame_to_body) @ np.asarray(physical_inertia(link.inertia)))
         body.iquat = [1.0, 0.0, 0.0, 0.0]
         body.explicitinertial = True
 

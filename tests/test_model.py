@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -9,7 +12,7 @@ from messages import exactly
 
 from puma_env import kinematics as kin
 from puma_env import model as pm
-from puma_env import provenance
+from puma_env import provenance, puma560
 
 G = 9.81
 Q_APPROACH = np.array([0.096, 0.967, -1.061])  # B2c's goal q_d
@@ -220,6 +223,28 @@ def test_joint_friction_and_armature_are_the_tables() -> None:
     np.testing.assert_array_equal(viscous, provenance.VISCOUS)
     np.testing.assert_array_equal(coulomb, provenance.COULOMB)
     np.testing.assert_array_equal(pm.torque_limits(model), provenance.TORQUE_LIMITS)
+
+
+def test_the_parts_are_the_puma560_rows_laid_along_their_links_as_the_docs_table_shows() -> None:
+    """provenance builds its parts from puma560's one transcription of the prm rows, and
+    docs/provenance.md's table of the parts shows the same numbers."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "provenance.md").read_text(encoding="utf-8")
+    table = {}
+    for line in text.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) == 7 and (cells[0].startswith("PUMA link") or cells[0] == "gripper"):
+            table[cells[0].lower()] = [float(re.match(r"[0-9.]+", cell).group()) for cell in cells[1:6]]
+    parts = [part for link in provenance.LINK_PARTS for part in link]
+    assert table == {p.name: [p.mass, p.com, p.along, p.axis, p.across] for p in parts}
+    for part, row in zip(parts, [*(puma560.LINKS[j] for j in range(2, 7)), puma560.GRIPPER], strict=True):
+        assert part.mass == row.mass and sorted((part.along, part.axis, part.across)) == sorted(row.inertia)
+
+
+def test_the_lumped_forearm_has_the_one_inertia_fix_of_puma560() -> None:
+    forearm = provenance.lumped_links()[1]
+    raw = (sum(p.along for p in provenance.FOREARM), forearm.across, forearm.axis)
+    assert [forearm.along, forearm.across, forearm.axis] == puma560.physical_inertia(raw)
+    assert puma560.physical_inertia(puma560.LINKS[3].inertia) == [0.192, 0.212 - 0.192, 0.212]  # per link: Iyy
 
 
 # --- load_model's options -----------------------------------------------------------------------
