@@ -10,8 +10,9 @@ clipped action and a_prev the clipped action of the previous step (zero after a 
 
 Position and orientation share one bounded, sloped form: positive (so ending an episode early
 never pays), steepest at zero error (a gradient at sub-millimetre errors) and still sloped far from
-the path. The default ``orientation_scale`` is ``position_scale`` divided by the tool length L3 =
-0.16 m: a tool-angle error then costs what the same displacement of the tool's far end would.
+the path. The default ``orientation_scale`` is ``position_scale`` divided by the model's tool length
+L3 (``puma_env.model.default_link_lengths().l3``): a tool-angle error then costs what the same
+displacement of the tool's far end would (a dataclass default is a number: a test holds the two equal).
 The default ``smoothness`` makes the step-to-step torque change of a policy as rough as the first
 shipped torque-mode one (Sigma|delta tau| 30x OSC's) cost 0.09-0.14 per step, a tenth of the
 position term, and OSC's own change 3.5e-5-5.6e-5; that policy's 160-390 mrad tool-angle error costs
@@ -33,7 +34,6 @@ import numpy as np
 
 from puma_env.validation import check_number
 
-TOOL_LENGTH = 0.16  # m, L3 of puma560.prm (the plant's tool link)
 REWARD_TERMS: tuple[str, ...] = ("reward_position", "reward_orientation", "reward_effort", "reward_smoothness")
 
 
@@ -46,7 +46,7 @@ class RewardWeights:
         position: the position term's weight, its most per step.
         position_scale: the position error [m] at which the position term has lost tanh(1) = 76 %.
         orientation: the orientation term's weight, its most per step.
-        orientation_scale: the same for the tool angle's error [rad]; the default is position_scale / TOOL_LENGTH.
+        orientation_scale: the same for the tool angle's error [rad]; the default is position_scale / L3.
         effort: the weight on |a|^2, a the clipped action.
         smoothness: the weight on |a - a_prev|^2, a_prev the previous step's clipped action.
     """
@@ -54,7 +54,7 @@ class RewardWeights:
     position: float = 1.0
     position_scale: float = 0.05
     orientation: float = 1.0
-    orientation_scale: float = 0.3125
+    orientation_scale: float = 0.3125  # position_scale / the model's L3 (tests/test_rewards.py)
     effort: float = 0.001
     smoothness: float = 1.0
 
