@@ -11,10 +11,8 @@ from benchmarks.pumasim.log import StepLog, load_log
 from benchmarks.pumasim.replay import KP, KV, REPLAY_DURATION, bias_torque
 from puma_env import kinematics
 from puma_env.identification.fit import geometry_basis
-from puma_env.model import MODEL_XML, load_model, torque_limits
+from puma_env.model import MODEL_XML, default_link_lengths, load_model, torque_limits
 from puma_env.puma560 import LINKS, PUMASIM_JOINTS, LinkRow, full_chain_spec, planar_mass_and_gravity, pumasim_spec
-
-SEED_LENGTHS = (0.4115, 0.4331, 0.16)
 
 
 def geometry_residuals(log: StepLog | None = None) -> dict[str, float]:
@@ -26,7 +24,7 @@ def geometry_residuals(log: StepLog | None = None) -> dict[str, float]:
     best, *_ = np.linalg.lstsq(basis, target, rcond=None)
     return {
         "puma560.prm geometry": float(np.max(np.abs(kinematics.forward_puma(log.q)[:, :2] - log.pose[:, :2]))),
-        "seed chain": float(np.max(np.abs(kinematics.forward(log.q, SEED_LENGTHS)[:, :2] - log.pose[:, :2]))),
+        "seed chain": float(np.max(np.abs(kinematics.forward(log.q, default_link_lengths())[:, :2] - log.pose[:, :2]))),
         "least-squares geometry": float(np.max(np.abs(basis @ best - target))),
         "seed chain vs PUMA, along C4": seed_chain_gap_on_c4(),
         **{f"  fitted {name}": float(v) for name, v in zip(("a2", "a3", "d4", "l3"), best, strict=True)},
@@ -41,7 +39,7 @@ def seed_chain_gap_on_c4() -> float:
     trajectory = preset("blended_circles")
     poses = trajectory.sample(np.linspace(0.0, trajectory.duration, 2001))[0]
     q = kinematics.inverse_puma(poses)
-    gap = kinematics.forward(q, SEED_LENGTHS)[:, :2] - kinematics.forward_puma(q)[:, :2]
+    gap = kinematics.forward(q, default_link_lengths())[:, :2] - kinematics.forward_puma(q)[:, :2]
     return float(np.max(np.hypot(gap[:, 0], gap[:, 1])))
 
 
