@@ -126,6 +126,25 @@ def test_step_replay_on_the_pumasim_plant_within_2_mrad() -> None:
     assert replay(default, Law(default, coriolis=True)).rms()[0] > 0.02
 
 
+def test_the_benchmark_replay_names_the_parameters_it_forwards_with_their_defaults() -> None:
+    import inspect
+
+    from puma_env.identification import replay as replays
+
+    ours = inspect.signature(replay).parameters
+    theirs = inspect.signature(replays.replay).parameters
+    assert all(p.kind is not p.VAR_KEYWORD for p in ours.values()), list(ours)  # no **options to mistype
+    assert {n: p.default for n, p in ours.items() if n != "log"} == {
+        n: p.default for n, p in theirs.items() if n != "log"
+    }
+    plant = pm.load_model(plant="pumasim")
+    short = replay(plant, Law(plant), duration=0.02, substeps=1, delay=1, fit_duration=0.01)
+    log = load_log()
+    same = replays.replay(plant, Law(plant), log, 0.02, substeps=1, delay=1, fit_duration=0.01)
+    np.testing.assert_array_equal(short.q, same.q)
+    assert short.fit_rows == same.fit_rows == 5
+
+
 def test_plant_joints_are_the_fit_on_the_rise() -> None:
     joints, _ = fit_joints()
     for fitted, stored in (

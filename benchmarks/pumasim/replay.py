@@ -9,8 +9,6 @@ full PUMA chain) reproduces the logged torques.
 
 from __future__ import annotations
 
-from typing import Any
-
 import mujoco
 
 from benchmarks.pumasim.log import StepLog, load_log
@@ -20,6 +18,17 @@ from puma_env.identification.replay import KP, KV, REPLAY_DURATION, RISE_DURATIO
 __all__ = ["KP", "KV", "REPLAY_DURATION", "RISE_DURATION", "Law", "Replay", "bias_torque", "replay"]
 
 
-def replay(plant: mujoco.MjModel, law: Law, log: StepLog | None = None, **options: Any) -> Replay:
-    """``puma_env.identification.replay.replay`` on ``log`` (the sample log by default)."""
-    return replays.replay(plant, law, load_log() if log is None else log, **options)
+def replay(
+    plant: mujoco.MjModel,
+    law: Law,
+    log: StepLog | None = None,
+    duration: float = REPLAY_DURATION,
+    substeps: int = 2,
+    delay: int = 0,
+    fit_duration: float = RISE_DURATION,
+) -> Replay:
+    """``puma_env.identification.replay.replay`` on ``log`` (the sample log by default): ``duration``
+    s after the step, ``substeps`` physics steps per log period, each torque ``delay`` periods late,
+    the first ``fit_duration`` s the fit window."""
+    log = load_log() if log is None else log
+    return replays.replay(plant, law, log, duration, substeps=substeps, delay=delay, fit_duration=fit_duration)
