@@ -7,8 +7,11 @@ sees the robot's start). Inside the interval the values are the trajectory's own
 where some of them (the C1 circle) already move.
 
 ``sample`` takes a scalar (returns three arrays of shape (3,)) or an array of times (returns
-three arrays of shape (len(t), 3)). The scalar path is the hot one (the env calls it once per
-control step), so each class implements it with ``math`` on floats and builds one small array.
+three arrays of shape (len(t), 3)). The env samples a whole episode in one array call when it
+plans it; the scalar path is the per-step one: the controllers call it once per control step
+when their envs track one path at one time (a single env included, ``controllers/common.py``),
+and rendering once per frame. So each class implements it with ``math`` on floats and builds one
+small array.
 """
 
 from __future__ import annotations
