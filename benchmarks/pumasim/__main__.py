@@ -53,7 +53,7 @@ def _replay_header() -> str:
 
 def cmd_geometry(_: argparse.Namespace) -> None:
     for name, value in checks.geometry_residuals().items():
-        print(f"{name:28s} {value:.3g}" + (" m" if not name.startswith("  ") else ""))
+        print(f"{name:28s} {value:.3g}" + (" m" if not name.startswith("  fitted") else ""))
 
 
 def cmd_torques(_: argparse.Namespace) -> None:

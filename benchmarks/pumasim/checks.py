@@ -26,19 +26,22 @@ def geometry_residuals(log: StepLog | None = None) -> dict[str, float]:
         "puma560.prm geometry": float(np.max(np.abs(kinematics.forward_puma(log.q)[:, :2] - log.pose[:, :2]))),
         "seed chain": float(np.max(np.abs(kinematics.forward(log.q, default_link_lengths())[:, :2] - log.pose[:, :2]))),
         "least-squares geometry": float(np.max(np.abs(basis @ best - target))),
-        "seed chain vs PUMA, along C4": seed_chain_gap_on_c4(),
+        "seed chain vs PUMA, along C4": seed_chain_gap_on_c4("puma"),  # at the q putting the tip on it
+        "  at the seed chain's q for C4": seed_chain_gap_on_c4("seed"),
         **{f"  fitted {name}": float(v) for name, v in zip(("a2", "a3", "d4", "l3"), best, strict=True)},
     }
 
 
-def seed_chain_gap_on_c4() -> float:
+def seed_chain_gap_on_c4(solved_by: str) -> float:
     """Worst tip distance [m] between the seed chain and the PUMA geometry at the same q, along the
-    lab's C4 path (three blended circles) solved on the PUMA geometry's elbow-down branch."""
+    lab's C4 path (three blended circles) solved on the elbow-down branch of the PUMA geometry
+    (``"puma"``: where the plant's tip is on the path) or of the seed chain (``"seed"``: the joint
+    angles a controller on the seed's model steers to)."""
     from puma_env.trajectories import preset
 
     trajectory = preset("blended_circles")
     poses = trajectory.sample(np.linspace(0.0, trajectory.duration, 2001))[0]
-    q = kinematics.inverse_puma(poses)
+    q = kinematics.inverse_puma(poses) if solved_by == "puma" else kinematics.inverse(poses)
     gap = kinematics.forward(q, default_link_lengths())[:, :2] - kinematics.forward_puma(q)[:, :2]
     return float(np.max(np.hypot(gap[:, 0], gap[:, 1])))
 
