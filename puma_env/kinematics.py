@@ -370,7 +370,7 @@ def forward_puma(q: ArrayLike, geometry: PumaGeometry = PUMA560) -> np.ndarray:
 
 def puma_tip_regressor(q: ArrayLike) -> np.ndarray:
     """d(x, y)/d(a2, a3, d4, l3) of ``forward_puma`` at q, shape (..., 2, 4): the tip is linear in the
-    geometry, (x, y) = this @ (a2, a3, d4, l3) (the comment above), which a fit of the lengths regresses on."""
+    geometry, (x, y) = this @ (a2, a3, d4, l3), which a fit of the lengths regresses on."""
     q = as_vec3(q, "q")
     q1, q12, q123 = q[..., 0], q[..., 0] + q[..., 1], q.sum(axis=-1)
     x_row = np.stack((np.cos(q1), np.cos(q12), np.sin(q12), np.sin(q123)), axis=-1)
