@@ -9,45 +9,62 @@ The controller protocol, over a batch of N envs (one call for all of them):
 
 This one is a joint-space computed-torque PD on the elbow-down inverse kinematics of the path:
 tau = M(q) (ddq_d + Kv (dq_d - dq) + Kp (q_d - q)) + C(q, dq) dq + G(q), with the dynamics of the
-controllers' own nominal model.
+controllers' own nominal model, clipped to the torque limits. Near a singular pose (the elbow
+straight) the path's joint rates come from a damped inverse of the Jacobian, not an exact solve.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from controllers import NominalModel
+from controllers import NominalModel, damped_inverse
+from controllers.base import clip_torques
+from controllers.common import TrajectoryBatch
 from puma_env import kinematics
 from puma_env.model import joint_ranges
+from puma_env.trajectories import Trajectory
 
-KP = np.array([400.0, 400.0, 400.0])  # 1/s^2: a 20 rad/s loop per joint
-KV = np.array([40.0, 40.0, 40.0])  # 1/s: critically damped (2 sqrt(kp))
-MIDDLES = joint_ranges().mean(axis=1)  # rad: the middle of each joint's range
+Gains = tuple[float, float, float]
 
 
 class ComputedTorquePD:
-    """tau = M (ddq_d + Kv de + Kp e) + C dq + G, e = q_d - q, on the path's inverse kinematics."""
+    """tau = M (ddq_d + Kv de + Kp e) + C dq + G, e = q_d - q, on the path's inverse kinematics.
 
-    def __init__(self) -> None:
+    Args:
+        kp: stiffness per joint [1/s^2] (400: a 20 rad/s loop).
+        kv: damping per joint [1/s] (40: critically damped, 2 sqrt(kp)).
+        singular_floor: the eigenvalue of J J^T [m^2/rad^2] below which J's inverse is damped
+            (1e-4: a singular value of J under 0.01 m/rad, what A4 calls near-singular; the
+            lab's paths and the test set stay above it, so they get the exact inverse).
+    """
+
+    def __init__(
+        self, kp: Gains = (400.0, 400.0, 400.0), kv: Gains = (40.0, 40.0, 40.0), singular_floor: float = 1e-4
+    ) -> None:
+        self.kp, self.kv, self.singular_floor = np.array(kp), np.array(kv), singular_floor
         self.model = NominalModel()
-        self.paths: list = []
+        self.middles = joint_ranges().mean(axis=1)  # rad: the middle of each joint's range
+        self.paths: TrajectoryBatch | None = None
+        self.saturated = np.zeros((1, 3), dtype=bool)  # where the last call's law exceeded a limit
 
-    def reset(self, trajectories, env_ids=None) -> None:
-        if env_ids is None:
-            self.paths = list(trajectories)
+    def reset(self, trajectories: Sequence[Trajectory], env_ids: Sequence[int] | None = None) -> None:
+        if env_ids is None or self.paths is None:
+            self.paths = TrajectoryBatch(trajectories, track=lambda path: path)  # sampled in one call a step
         else:
-            for i, path in zip(env_ids, trajectories, strict=True):
-                self.paths[int(i)] = path
+            self.paths.replace(np.asarray(env_ids), trajectories)
 
     def __call__(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        samples = [path.sample(float(ti)) for path, ti in zip(self.paths, t, strict=True)]
-        x_d, dx_d, ddx_d = (np.array([s[k] for s in samples]) for k in range(3))
+        x_d, dx_d, ddx_d = self.paths.sample(np.asarray(t, dtype=float))  # each (N, 3)
         q_d = kinematics.inverse(x_d, elbow="down")  # joint targets of the task path
-        q_d += 2 * np.pi * np.round((MIDDLES - q_d) / (2 * np.pi))  # whole turns into the joints' ranges
+        q_d += 2 * np.pi * np.round((self.middles - q_d) / (2 * np.pi))  # whole turns into the joints' ranges
         jac = kinematics.jacobian(q_d)
-        dq_d = np.linalg.solve(jac, dx_d[..., None])[..., 0]  # dx = J dq
+        jac_inv = jac.swapaxes(-1, -2) @ damped_inverse(jac @ jac.swapaxes(-1, -2), self.singular_floor)
+        dq_d = (jac_inv @ dx_d[..., None])[..., 0]  # dx = J dq
         jdot_dq = (kinematics.jacobian_dot(q_d, dq_d) @ dq_d[..., None])[..., 0]
-        ddq_d = np.linalg.solve(jac, (ddx_d - jdot_dq)[..., None])[..., 0]  # ddx = J ddq + J-dot dq
+        ddq_d = (jac_inv @ (ddx_d - jdot_dq)[..., None])[..., 0]  # ddx = J ddq + J-dot dq
         mass, bias = self.model.dynamics(q, dq)  # M (N, 3, 3); C dq + G (N, 3)
-        accel = ddq_d + KV * (dq_d - dq) + KP * (q_d - q)
-        return (mass @ accel[..., None])[..., 0] + bias
+        accel = ddq_d + self.kv * (dq_d - dq) + self.kp * (q_d - q)
+        tau, self.saturated = clip_torques((mass @ accel[..., None])[..., 0] + bias, self.model.torque_limits)
+        return tau
