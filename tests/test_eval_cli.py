@@ -1,5 +1,5 @@
 """puma-eval as a new user meets it: the summary, the figures asked for, the output folder, a run
-folder as --sac, the video's place, YAML errors naming the file, and your own controller."""
+folder as --policy, the video's place, YAML errors naming the file, and your own controller."""
 
 from __future__ import annotations
 
@@ -164,16 +164,16 @@ def test_out_naming_a_file_or_a_path_under_one_is_one_line(tmp_path, capsys, bad
     assert (tmp_path / "a_file").read_text() == "keep me"
 
 
-def test_sac_takes_a_run_folder_and_says_what_a_folder_lacks(tmp_path, capsys):
+def test_policy_takes_a_run_folder_and_says_what_a_folder_lacks(tmp_path, capsys):
     empty = tmp_path / "runs" / "sac_smoke"
     (empty / "seed_0").mkdir(parents=True)
     (empty / "seed_0" / "model.zip").write_bytes(b"")
-    code, _, err = run(["--sac", str(empty), *QUICK, "--out", str(tmp_path / "out")], capsys)
+    code, _, err = run(["--policy", str(empty), *QUICK, "--out", str(tmp_path / "out")], capsys)
     assert code == 2
-    assert err == f"puma-eval: error: --sac {empty}: the folder holds no model.zip; its seed runs have one: seed_0\n"
-    from train.evaluation.specs import POLICIES_DIR, sac_spec
+    assert err == f"puma-eval: error: --policy {empty}: the folder holds no model.zip; its seed runs have one: seed_0\n"
+    from train.evaluation.specs import POLICIES_DIR, policy_spec
 
-    spec = sac_spec(POLICIES_DIR / "sac_torque")  # a policy folder: its model.zip, with its config.yaml
+    spec = policy_spec(POLICIES_DIR / "sac_torque")  # a policy folder: its model.zip, with its config.yaml
     assert spec.name == "sac_torque" and spec.path == (POLICIES_DIR / "sac_torque" / "model.zip").resolve()
     assert spec.env_overrides.get("observe_error_integral") is True
 
@@ -296,24 +296,24 @@ def test_the_documented_example_controller_is_scored(tmp_path, capsys):
 
 
 def test_a_shipped_policy_is_described_without_the_machines_path():
-    from train.evaluation.specs import POLICIES_DIR, sac_spec
+    from train.evaluation.specs import POLICIES_DIR, policy_spec
 
-    described = sac_spec(POLICIES_DIR / "sac_torque").describe()
+    described = policy_spec(POLICIES_DIR / "sac_torque").describe()
     assert described == "sac_torque (SAC, torque, shipped: policies/sac_torque/model.zip)"
 
 
 def test_a_policy_line_too_long_for_the_summary_puts_its_path_below():
     from train.evaluation.cli import policy_lines
-    from train.evaluation.specs import POLICIES_DIR, sac_spec
+    from train.evaluation.specs import POLICIES_DIR, policy_spec
 
-    assert policy_lines(sac_spec(POLICIES_DIR / "sac_torque"), 100) == [
+    assert policy_lines(policy_spec(POLICIES_DIR / "sac_torque"), 100) == [
         "learned policy sac_torque (SAC, torque, shipped: policies/sac_torque/model.zip)"
     ]
-    assert policy_lines(sac_spec(POLICIES_DIR / "sac_torque"), 64) == [
+    assert policy_lines(policy_spec(POLICIES_DIR / "sac_torque"), 64) == [
         "learned policy sac_torque (SAC, torque,",
         "    shipped: policies/sac_torque/model.zip)",
     ]
-    assert policy_lines(sac_spec(POLICIES_DIR / "sac_residual"), 100) == [
+    assert policy_lines(policy_spec(POLICIES_DIR / "sac_residual"), 100) == [
         "learned policy sac_residual (SAC, residual on osc_observer, scale 0.1,",
         "    shipped: policies/sac_residual/model.zip)",
     ]

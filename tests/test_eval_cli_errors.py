@@ -19,7 +19,7 @@ from train.evaluation import run_size
 from train.evaluation.batches import evaluate as play_all
 from train.evaluation.run_size import STEP_BYTES, log_bytes
 from train.evaluation.scenarios import SCENARIOS
-from train.evaluation.specs import POLICIES_DIR, ControllerSpec, UsageError, sac_spec
+from train.evaluation.specs import POLICIES_DIR, ControllerSpec, UsageError, policy_spec
 from train.evaluation.user_controllers import user_spec
 
 QUICK = ["--controllers", "osc", "--scenarios", "circle", "--no-progress", "--no-figures"]
@@ -60,9 +60,9 @@ def test_a_sac_file_that_is_no_model_is_one_line_before_anything_runs(tmp_path, 
     not_a_model = tmp_path / "notes.txt"
     not_a_model.write_text("not a zip")
     out = tmp_path / "out"
-    code, _, err = run(["--sac", str(not_a_model), *QUICK, "--out", str(out)], capsys)
+    code, _, err = run(["--policy", str(not_a_model), *QUICK, "--out", str(out)], capsys)
     assert code == 2
-    assert err == f"puma-eval: error: --sac {not_a_model}: not a SB3 model.zip (not a zip archive)\n"
+    assert err == f"puma-eval: error: --policy {not_a_model}: not a SB3 model.zip (not a zip archive)\n"
     assert not out.exists()
 
 
@@ -70,10 +70,10 @@ def test_a_folder_of_models_not_named_model_zip_names_them(tmp_path, capsys):
     best = tmp_path / "runs" / "smoke" / "best"  # what puma-train writes beside its model.zip
     best.mkdir(parents=True)
     (best / "best_model.zip").write_bytes(b"")
-    code, _, err = run(["--sac", str(best), *QUICK, "--out", str(tmp_path / "out")], capsys)
+    code, _, err = run(["--policy", str(best), *QUICK, "--out", str(tmp_path / "out")], capsys)
     assert code == 2
     hint = "give one of its models as the file: best_model.zip"
-    assert err == f"puma-eval: error: --sac {best}: the folder holds no model.zip; {hint}\n"
+    assert err == f"puma-eval: error: --policy {best}: the folder holds no model.zip; {hint}\n"
 
 
 def test_a_learned_policy_named_as_another_controller_says_how_to_rename_it(tmp_path):
@@ -82,7 +82,7 @@ def test_a_learned_policy_named_as_another_controller_says_how_to_rename_it(tmp_
     (tmp_path / "osc" / "model.zip").write_bytes(model.read_bytes())
     rename = "a learned policy is named after its model's folder: give one a folder of another name"
     with pytest.raises(UsageError) as raised:
-        evaluate.select_controllers(["osc"], [], [sac_spec(tmp_path / "osc")], True)
+        evaluate.select_controllers(["osc"], [], [policy_spec(tmp_path / "osc")], True)
     assert str(raised.value) == (
         f"two controllers are named 'osc' (a built-in controller, {tmp_path / 'osc' / 'model.zip'}); {rename}"
     )
@@ -94,8 +94,8 @@ def test_the_best_models_of_two_runs_are_named_after_their_runs(tmp_path):
         (tmp_path / name / "best").mkdir(parents=True)
         (tmp_path / name / "best" / "best_model.zip").write_bytes(model)  # what puma-train writes
         (tmp_path / name / "model.zip").write_bytes(model)
-    given = [sac_spec(tmp_path / name / "best" / "best_model.zip") for name in ("run_a", "run_b")]
-    given.append(sac_spec(tmp_path / "run_a"))  # the run's last model, beside its best
+    given = [policy_spec(tmp_path / name / "best" / "best_model.zip") for name in ("run_a", "run_b")]
+    given.append(policy_spec(tmp_path / "run_a"))  # the run's last model, beside its best
     assert [s.name for s in given] == ["run_a.best", "run_b.best", "run_a"]
     chosen, _ = evaluate.select_controllers(["run_b.best", "run_b.best@pumasim"], [], given, True)
     assert [s.name for s in chosen] == ["run_b.best", "run_b.best@pumasim", "run_a.best", "run_a"]
@@ -109,7 +109,7 @@ def test_two_best_models_of_one_name_say_to_rename_a_run_not_the_best_folder(tmp
     for group in ("a", "b"):
         (tmp_path / group / "seed_0" / "best").mkdir(parents=True)
         (tmp_path / group / "seed_0" / "best" / "best_model.zip").write_bytes(model)
-    given = [sac_spec(tmp_path / group / "seed_0" / "best" / "best_model.zip") for group in ("a", "b")]
+    given = [policy_spec(tmp_path / group / "seed_0" / "best" / "best_model.zip") for group in ("a", "b")]
     with pytest.raises(UsageError) as raised:
         evaluate.select_controllers(None, [], given, True)
     first, second = (spec.path for spec in given)
@@ -124,7 +124,7 @@ def test_the_checkpoints_of_two_runs_are_named_after_their_runs_and_steps(tmp_pa
     for name, steps in (("run_a", 100), ("run_a", 200), ("run_b", 100)):
         (tmp_path / name / "checkpoints").mkdir(parents=True, exist_ok=True)
         (tmp_path / name / "checkpoints" / f"sac_{steps}_steps.zip").write_bytes(model)  # what puma-train writes
-    given = [sac_spec(path) for path in sorted(tmp_path.glob("*/checkpoints/*.zip"))]
+    given = [policy_spec(path) for path in sorted(tmp_path.glob("*/checkpoints/*.zip"))]
     assert [s.name for s in given] == ["run_a.sac_100_steps", "run_a.sac_200_steps", "run_b.sac_100_steps"]
     chosen, _ = evaluate.select_controllers(["run_b.sac_100_steps"], [], given, True)
     assert chosen[0].path == (tmp_path / "run_b" / "checkpoints" / "sac_100_steps.zip").resolve()
@@ -132,7 +132,7 @@ def test_the_checkpoints_of_two_runs_are_named_after_their_runs_and_steps(tmp_pa
 
 def test_the_same_model_given_twice_is_scored_once():
     policy = POLICIES_DIR / "sac_torque"
-    twice = [sac_spec(policy), sac_spec(policy / "model.zip")]  # its folder, and its file
+    twice = [policy_spec(policy), policy_spec(policy / "model.zip")]  # its folder, and its file
     chosen, _ = evaluate.select_controllers(["osc"], [], twice, True)
     assert [s.name for s in chosen] == ["osc", "sac_torque"]
 
@@ -279,7 +279,7 @@ def test_log_bytes_are_the_bytes_of_the_logs_a_run_keeps():
     assert log_bytes(specs, [SCENARIOS["circle"], SCENARIOS["nominal"]], 2) == 8 * 2000 * STEP_BYTES
     # A tracker is a batch of its own (sensors differ; 2000 steps); a policy at 50 Hz logs half the steps.
     assert log_bytes(specs, [SCENARIOS["circle"], SCENARIOS["pumasim_tracker"]], 1) == 2 * (500 + 2000) * STEP_BYTES
-    at_50_hz = ControllerSpec("slow", "sac", Path("model.zip"), {"control_dt": 0.02})
+    at_50_hz = ControllerSpec("slow", "learned", Path("model.zip"), {"control_dt": 0.02})
     assert log_bytes([at_50_hz], [SCENARIOS["nominal"]], 3) == 3 * 1000 * STEP_BYTES
 
 

@@ -34,7 +34,7 @@ def test_a_model_that_observes_other_entries_than_its_env_is_one_line(config, so
     if config is not None:
         (folder / "config.yaml").write_text(config)
     out = tmp_path / "out"
-    code, _, err = run(["--sac", str(folder / "m.zip"), *QUICK, "--out", str(out)], capsys)
+    code, _, err = run(["--policy", str(folder / "m.zip"), *QUICK, "--out", str(out)], capsys)
     assert code == 2
     shown = shown_path(folder)  # as the message shows the files: relative to the current folder
     source, fix = source.format(folder=shown), fix.format(folder=shown)
@@ -48,7 +48,7 @@ def test_a_junk_vecnormalize_file_beside_a_good_model_is_named(tmp_path, capsys)
     shutil.copytree(POLICIES_DIR / "sac_torque", folder, ignore=shutil.ignore_patterns("seeds", "*.png", "*.csv"))
     (folder / "vecnormalize.pkl").write_bytes(b"not a pickle")
     out = tmp_path / "out"
-    code, _, err = run(["--sac", str(folder), *QUICK, "--out", str(out)], capsys)
+    code, _, err = run(["--policy", str(folder), *QUICK, "--out", str(out)], capsys)
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith(
         f"puma-eval: error: policy ({shown_path(folder)}/vecnormalize.pkl): cannot load it as VecNormalize statistics ("
@@ -64,7 +64,7 @@ def test_vecnormalize_statistics_of_another_size_than_the_model_are_named(tmp_pa
     shutil.copytree(POLICIES_DIR / "sac_torque", folder, ignore=shutil.ignore_patterns("seeds", "*.png", "*.csv"))
     VecNormalize(DummyVecEnv([lambda: gym.make("PumaTrack-v0")])).save(str(folder / "vecnormalize.pkl"))  # 31
     out = tmp_path / "out"
-    code, _, err = run(["--sac", str(folder), *QUICK, "--out", str(out)], capsys)
+    code, _, err = run(["--policy", str(folder), *QUICK, "--out", str(out)], capsys)
     assert code == 2
     assert err == (
         f"puma-eval: error: policy ({shown_path(folder)}/vecnormalize.pkl): cannot load it as VecNormalize statistics "
@@ -140,7 +140,7 @@ def test_a_model_without_a_config_is_loaded_as_the_algorithm_its_zip_records(alg
     algorithm_class(algorithm)("MlpPolicy", env, device="cpu", seed=0, **extra).save(tmp_path / "mine" / "model.zip")
     env.close()
     code, out, err = run(
-        ["--sac", str(tmp_path / "mine" / "model.zip"), *QUICK, "--out", str(tmp_path / "out")], capsys
+        ["--policy", str(tmp_path / "mine" / "model.zip"), *QUICK, "--out", str(tmp_path / "out")], capsys
     )
     assert (code, err) == (0, "")
     assert f"learned policy mine ({algorithm.upper()}, torque" in out

@@ -64,13 +64,13 @@ def test_a_second_process_plays_the_learned_policies_and_the_progress_names_them
     loaded = []
 
     def load_policies(specs):  # in the process that plays them
-        loaded.extend((os.getpid(), s.name) for s in specs if s.kind == "sac")
-        return {s.name: f"model of {s.name}" for s in specs if s.kind == "sac"}
+        loaded.extend((os.getpid(), s.name) for s in specs if s.kind == "learned")
+        return {s.name: f"model of {s.name}" for s in specs if s.kind == "learned"}
 
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", load_policies)
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
-    names = [("osc", "analytic"), ("mpc", "analytic"), ("sac_torque", "sac"), ("ppo_torque", "sac")]
+    names = [("osc", "analytic"), ("mpc", "analytic"), ("sac_torque", "learned"), ("ppo_torque", "learned")]
     jobs = [([ControllerSpec(name, kind)], [0, 1]) for name, kind in names]
     runs = [(0, None, episodes.Run(SCENARIOS["circle"], seed)) for seed in (0, 1)]
     progress = Labels()
@@ -91,7 +91,7 @@ def test_with_learned_policies_only_the_first_plays_here(monkeypatch):
     monkeypatch.setattr(batches, "play", lambda group, runs, model=None, progress=None: {group[0].name: os.getpid()})
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec(name, "sac")], [0]) for name in ("sac_torque", "ppo_torque", "sac_residual")]
+    jobs = [([ControllerSpec(name, "learned")], [0]) for name in ("sac_torque", "ppo_torque", "sac_residual")]
     progress = Labels()
     played = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], progress)
     second = "batches 2-3 (ppo_torque, sac_residual, in a second process)"
@@ -110,13 +110,13 @@ def test_a_policy_the_second_process_cannot_load_ends_the_run_at_once(monkeypatc
             time.sleep(0.01)
         return {}
 
-    def load_sac(spec):
+    def load_policy(spec):
         raise UsageError(f"{spec.name} (policy.zip): cannot load it")
 
     monkeypatch.setattr(batches, "play", play)
-    monkeypatch.setattr(batches, "load_sac", load_sac)
+    monkeypatch.setattr(batches, "load_policy", load_policy)
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("broken", "sac")], [0])]
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("broken", "learned")], [0])]
     with pytest.raises(UsageError, match=r"^broken \(policy.zip\): cannot load it$"):
         play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
     assert 0 < len(played) < 1000  # raised while this process's batch played, not after it
@@ -133,7 +133,7 @@ def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})  # no model files here
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec(f"policy_{k}", "sac")], [0]) for k in range(4)]
+    jobs = [([ControllerSpec(f"policy_{k}", "learned")], [0]) for k in range(4)]
     with pytest.raises(KeyboardInterrupt):
         play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
     assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed
@@ -151,7 +151,7 @@ def test_each_process_plays_on_its_half_of_the_cores(monkeypatch):
 
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
-    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "learned")], [0])]
     played = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     mine, theirs = halves
     assert played == [{"osc": (mine, len(mine))}, {"sac_torque": (theirs, len(theirs))}]
@@ -168,7 +168,7 @@ def test_the_worker_leaves_ctrl_c_to_this_process(monkeypatch):
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "learned")], [0])]
     here, there = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     assert here["osc"] == (os.getpid(), signal.default_int_handler)  # this process gets the KeyboardInterrupt
     assert there["sac_torque"][0] != os.getpid() and there["sac_torque"][1] == signal.SIG_IGN
@@ -176,13 +176,13 @@ def test_the_worker_leaves_ctrl_c_to_this_process(monkeypatch):
 
 def test_a_policy_of_two_batches_is_loaded_once(monkeypatch):
     loaded = []
-    monkeypatch.setattr(batches, "load_sac", lambda spec: loaded.append(spec.name) or f"model of {spec.name}")
-    specs = [ControllerSpec("osc"), ControllerSpec("sac_torque", "sac"), ControllerSpec("sac_torque", "sac")]
+    monkeypatch.setattr(batches, "load_policy", lambda spec: loaded.append(spec.name) or f"model of {spec.name}")
+    specs = [ControllerSpec("osc"), ControllerSpec("sac_torque", "learned"), ControllerSpec("sac_torque", "learned")]
     assert batches.load_policies(specs) == {"sac_torque": "model of sac_torque"} and loaded == ["sac_torque"]
 
 
 def test_the_batches_split_between_the_processes():
-    analytic, learned = [ControllerSpec("osc"), ControllerSpec("mpc")], ControllerSpec("sac_torque", "sac")
+    analytic, learned = [ControllerSpec("osc"), ControllerSpec("mpc")], ControllerSpec("sac_torque", "learned")
     assert batches.process_split([analytic[:1], analytic[1:], [learned], [learned]]) == ([0, 1], [2, 3])
     assert batches.process_split([[learned], [learned]]) == ([0], [1])  # learned only: the first plays here
     assert batches.process_split([analytic]) == ([0], [])
@@ -205,7 +205,7 @@ def test_a_worker_killed_midway_is_one_error_naming_it(monkeypatch):
     import signal
 
     def play(group, runs, model=None, progress=None):
-        if group[0].kind == "sac":  # in the worker: as the system's out-of-memory killer would
+        if group[0].kind == "learned":  # in the worker: as the system's out-of-memory killer would
             os.kill(os.getpid(), signal.SIGKILL)
         progress.task(group[0].name, 300)
         for k in range(300):
@@ -216,7 +216,7 @@ def test_a_worker_killed_midway_is_one_error_naming_it(monkeypatch):
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
-    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "learned")], [0])]
     with pytest.raises(batches.WorkerLost, match=r"^the second process, which plays the learned policies' batches"):
         play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
 
@@ -260,7 +260,7 @@ def test_a_run_the_system_will_not_pin_goes_on_unpinned(monkeypatch):
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     monkeypatch.setattr(batches, "core_halves", lambda: ({0}, {1}))
-    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "sac")], [0])]
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "learned")], [0])]
     here, there = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
     assert here["osc"] == os.getpid() != there["sac_torque"]
 

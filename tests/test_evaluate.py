@@ -117,7 +117,7 @@ def test_help_lists_the_names(capsys):
         evaluate.main(["--help"])
     assert exit_info.value.code == 0
     text = capsys.readouterr().out
-    for name in (*controller_specs.BASELINES, *SCENARIO_NAMES, "--controllers", "--video", "--json", "--sac"):
+    for name in (*controller_specs.BASELINES, *SCENARIO_NAMES, "--controllers", "--video", "--json", "--policy"):
         assert name in text
 
 
@@ -219,8 +219,8 @@ def test_residual_policy_config_is_merged_under_the_scenario(tmp_path):
     (folder / "config.yaml").write_text(
         "env:\n  action_mode: residual\n  residual_controller: osc\n  residual_scale: 0.2\n  payload_range: [0, 2]\n"
     )
-    spec = controller_specs.sac_spec(folder / "model.zip")
-    assert spec.name == "sac_residual" and spec.kind == "sac" and spec.action_mode == "residual"
+    spec = controller_specs.policy_spec(folder / "model.zip")
+    assert spec.name == "sac_residual" and spec.kind == "learned" and spec.action_mode == "residual"
     kwargs = episodes.env_kwargs(spec, SCENARIOS["payload"])
     assert kwargs["payload"] == 1.0 and kwargs["residual_scale"] == 0.2 and "payload_range" not in kwargs
     assert type(kwargs["residual_controller"]).__name__ == "OperationalSpaceController"
@@ -245,7 +245,7 @@ def test_payload_is_a_real_mismatch_for_osc():
 
 
 def test_a_sac_model_runs_in_its_action_mode(tmp_path, capsys):
-    """--sac PATH: a (tiny, untrained) residual policy is run with OSC underneath, scored like the rest."""
+    """--policy PATH: a (tiny, untrained) residual policy is run with OSC underneath, scored like the rest."""
     sb3 = pytest.importorskip("stable_baselines3")
     import gymnasium as gym
 
@@ -258,7 +258,7 @@ def test_a_sac_model_runs_in_its_action_mode(tmp_path, capsys):
     (folder / "config.yaml").write_text(
         "env:\n  action_mode: residual\n  residual_controller: osc\n  residual_scale: 0.05\n"
     )
-    argv = ["--controllers", "osc", "--sac", str(folder / "model.zip"), "--scenarios", "circle", "--json"]
+    argv = ["--controllers", "osc", "--policy", str(folder / "model.zip"), "--scenarios", "circle", "--json"]
     assert evaluate.main([*argv, "--no-figures", "--no-progress", "--out", str(tmp_path / "out")]) == 0
     records = {r["controller"]: r for r in json.loads(capsys.readouterr().out)}
     assert set(records) == {"osc", "sac_tiny"}

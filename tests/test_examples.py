@@ -50,7 +50,7 @@ QUICK = {
     "puma-eval --controllers osc --scenarios nominal --friction-scale 2 --torque-noise 0.01",
     "puma-eval --controllers osc docs/examples/osc_wrapper.py:MyController --scenarios nominal",
     "puma-train sac_smoke --out runs/smoke",
-    "puma-eval --sac runs/smoke --controllers osc --scenarios nominal",
+    "puma-eval --policy runs/smoke --controllers osc --scenarios nominal",
     "python -m benchmarks.pumasim replay",
     "python -m benchmarks.pumasim geometry",
     "python -m train.studies.results_table docs/results/scorecard.json",

@@ -32,8 +32,8 @@ def test_shipped_policy_runs_a_full_episode(name):
     import torch
 
     torch.set_num_threads(1)
-    spec = controller_specs.sac_spec(controller_specs.POLICIES_DIR / name / "model.zip")
-    model = controller_specs.load_sac(spec)
+    spec = controller_specs.policy_spec(controller_specs.POLICIES_DIR / name / "model.zip")
+    model = controller_specs.load_policy(spec)
     # Saved with the env's unbounded observation space (why it stays so: PumaTrackEnv's docstring).
     assert np.all(model.observation_space.low == -np.inf) and np.all(model.observation_space.high == np.inf)
     log = episodes.run_episode(spec, get_scenario("nominal"), seed=0, model=model)
@@ -52,8 +52,8 @@ def test_shipped_policy_runs_every_test_set_path_with_finite_outputs(name):
     from puma_env.vector import PumaTrackVectorEnv
 
     torch.set_num_threads(1)
-    spec = controller_specs.sac_spec(controller_specs.POLICIES_DIR / name / "model.zip")
-    model = controller_specs.load_sac(spec)
+    spec = controller_specs.policy_spec(controller_specs.POLICIES_DIR / name / "model.zip")
+    model = controller_specs.load_policy(spec)
     paths = get_scenario("unseen_paths").path_scenarios()
     assert len(paths) >= 20
     kwargs = episodes.env_kwargs(spec, paths[0])

@@ -100,7 +100,7 @@ def test_puma_eval_adds_each_baseline_on_the_scenarios_models_and_names_bad_ones
     from train.evaluation.selection import on_robot_models, select_controllers
     from train.evaluation.specs import BASELINES, ControllerSpec, UsageError
 
-    specs = [ControllerSpec(name) for name in BASELINES] + [ControllerSpec("sac_torque", "sac")]
+    specs = [ControllerSpec(name) for name in BASELINES] + [ControllerSpec("sac_torque", "learned")]
     names = [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"], SCENARIOS["pumasim"]])]
     assert names == [*BASELINES, *(f"{b}@pumasim" for b in BASELINES), "sac_torque"]
     assert [s.name for s in on_robot_models(specs, [SCENARIOS["nominal"]])] == [s.name for s in specs]

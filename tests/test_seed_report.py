@@ -34,7 +34,7 @@ def test_columns_are_ratios_to_osc_and_count_terminated_paths():
 
 
 def test_report_has_every_seed_the_mean_std_median_and_osc():
-    specs = [ControllerSpec(f"sac_torque/seed_{s}", "sac", Path("m.zip")) for s in (0, 1, 2)]
+    specs = [ControllerSpec(f"sac_torque/seed_{s}", "learned", Path("m.zip")) for s in (0, 1, 2)]
     records = _records("osc", 0.5, 900.0)
     for spec, rms in zip(specs, (1.0, 2.0, 6.0), strict=True):
         records += _records(spec.name, rms, 900.0)
@@ -47,7 +47,7 @@ def test_report_has_every_seed_the_mean_std_median_and_osc():
 
 
 def test_ppo_policies_get_their_own_targets():
-    specs = [ControllerSpec("ppo_torque/seed_0", "sac", Path("m.zip"), algorithm="ppo")]
+    specs = [ControllerSpec("ppo_torque/seed_0", "learned", Path("m.zip"), algorithm="ppo")]
     records = _records("osc", 0.5, 900.0) + _records(specs[0].name, 0.04, 800.0)
     lines = report(Path("ppo_torque"), records, specs).splitlines()
     assert lines[2].endswith("| payload RMS [mm] | friction RMS [mm] | C1 max [mm] | terminated |")
@@ -57,7 +57,7 @@ def test_ppo_policies_get_their_own_targets():
 
 def test_a_residual_policy_on_another_base_gets_the_base_alone_as_a_row():
     overrides = {"action_mode": "residual", "residual_controller": "osc_friction"}
-    specs = [ControllerSpec(f"sac_residual/seed_{s}", "sac", Path("m.zip"), overrides) for s in (0, 1, 2)]
+    specs = [ControllerSpec(f"sac_residual/seed_{s}", "learned", Path("m.zip"), overrides) for s in (0, 1, 2)]
     records = _records("osc", 0.5, 900.0) + _records("osc_friction", 0.04, 1300.0)
     for spec in specs:
         records += _records(spec.name, 0.1, 600.0)
@@ -66,7 +66,7 @@ def test_a_residual_policy_on_another_base_gets_the_base_alone_as_a_row():
     assert lines[-2].startswith("| OSC | 0.500 |")
     assert lines[-1].startswith("| osc_friction (the base alone) | 0.040 | 0.120 |")
     assert lines[-1].endswith("| 1.444 | 1.444 | 0.080 | 0.060 | 0.280 | 0 |")  # its Σ|Δτ| over OSC's
-    plain = [ControllerSpec("sac_residual/seed_0", "sac", Path("m.zip"), {"action_mode": "residual"})]
+    plain = [ControllerSpec("sac_residual/seed_0", "learned", Path("m.zip"), {"action_mode": "residual"})]
     assert report(Path("sac_residual"), _records("osc", 0.5, 900.0) + _records(plain[0].name, 0.1, 600.0),
                   plain).splitlines()[-1].startswith("| OSC |")  # fmt: skip
 
@@ -128,7 +128,7 @@ def test_columns_take_c4_orientation_from_nominal_and_count_a_circle_that_ended_
 def test_two_seeds_get_their_sample_std_and_cells_from_10_on_one_decimal():
     from train.studies.seed_report import _cell
 
-    specs = [ControllerSpec(f"sac_torque/seed_{s}", "sac", Path("m.zip")) for s in (0, 1)]
+    specs = [ControllerSpec(f"sac_torque/seed_{s}", "learned", Path("m.zip")) for s in (0, 1)]
     records = _records("osc", 0.5, 900.0) + _records(specs[0].name, 1.0, 900.0) + _records(specs[1].name, 3.0, 900.0)
     lines = report(Path("sac_torque"), records, specs).splitlines()
     assert lines[3].count("|") == lines[2].count("|") - lines[2].count("\\|")  # the separator: a cell a column

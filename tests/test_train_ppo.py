@@ -16,7 +16,7 @@ from stable_baselines3 import PPO
 from train_helpers import ROOT, set_args
 
 from train.algorithms import NormalizedPolicy, read_vec_normalize, vec_normalize_file
-from train.evaluation.specs import load_sac, sac_spec
+from train.evaluation.specs import load_policy, policy_spec
 from train.training.artifacts import RunPaths, latest_checkpoint, read_eval_rows
 from train.training.cli import main
 from train.training.config import NormalizeConfig, load_config
@@ -56,9 +56,9 @@ def test_puma_eval_applies_the_statistics_the_policy_was_trained_with(ppo_run: P
 
     import puma_env
 
-    spec = sac_spec(ppo_run)
+    spec = policy_spec(ppo_run)
     assert spec.algorithm == "ppo" and spec.describe().startswith("run (PPO, torque, ")
-    policy = load_sac(spec)
+    policy = load_policy(spec)
     assert isinstance(policy, NormalizedPolicy)
     env = gym.make(puma_env.ENV_ID, trajectory={"type": "circle", "turns": 0.2})
     obs, _ = env.reset(seed=1)
@@ -78,7 +78,7 @@ def test_a_run_without_normalization_loads_as_the_bare_model(tmp_path: Path) -> 
     overrides = set_args("normalize.observation=false", "normalize.reward=false", "total_steps=64", "eval_freq=64")
     assert main([str(PPO_SMOKE), "--out", str(out), *overrides, "-q"]) == 0
     assert not list(out.rglob("*vecnormalize*"))
-    assert isinstance(load_sac(sac_spec(out)), PPO)
+    assert isinstance(load_policy(policy_spec(out)), PPO)
 
 
 def test_resume_continues_with_the_checkpoints_statistics(tmp_path: Path, capsys) -> None:

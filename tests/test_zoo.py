@@ -1,5 +1,5 @@
 """RL Zoo: PumaTrack-v0 trains through rl_zoo3 with the hyperparameter files of configs/zoo/, the
-result is scored by puma-eval --sac, and tuning workers share one Optuna study.
+result is scored by puma-eval --policy, and tuning workers share one Optuna study.
 
 Tiny budgets (a hundred or two steps, 50 of them learning, small nets): these check the plumbing,
 not what is learned.
@@ -101,7 +101,7 @@ def test_a_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsys, m
     model = logs / algo / "PumaTrack-v0_1" / "PumaTrack-v0.zip"
     assert model.is_file(), capsys.readouterr().out[-2000:]
     capsys.readouterr()  # rl_zoo3's log, before puma-eval's JSON
-    argv = ["--controllers", "osc", "--sac", str(model), "--scenarios", "circle", "--json", "--no-figures"]
+    argv = ["--controllers", "osc", "--policy", str(model), "--scenarios", "circle", "--json", "--no-figures"]
     assert evaluate.main([*argv, "--no-progress", "--out", str(tmp_path / "eval")]) == 0
     records = json.loads(capsys.readouterr().out)
     assert [r["controller"] for r in records] == ["osc", "PumaTrack-v0_1"]
@@ -109,10 +109,10 @@ def test_a_hundred_steps_through_rl_zoo_then_puma_eval(algo, tmp_path, capsys, m
 
 
 def test_ppo_through_rl_zoo_with_normalization_is_scored_on_normalized_observations(tmp_path, capsys, monkeypatch):
-    """RL Zoo saves a normalized PPO's statistics in PumaTrack-v0/vecnormalize.pkl; puma-eval --sac
+    """RL Zoo saves a normalized PPO's statistics in PumaTrack-v0/vecnormalize.pkl; puma-eval --policy
     finds them there and the policy acts on normalized observations."""
     from train.algorithms import NormalizedPolicy
-    from train.evaluation.specs import load_sac, sac_spec
+    from train.evaluation.specs import load_policy, policy_spec
 
     logs = tmp_path / "logs"
     small = [
@@ -127,10 +127,10 @@ def test_ppo_through_rl_zoo_with_normalization_is_scored_on_normalized_observati
     zoo_here(*train, *small, "-f", str(logs), monkeypatch=monkeypatch)
     run = logs / "ppo" / "PumaTrack-v0_1"
     assert (run / "PumaTrack-v0" / "vecnormalize.pkl").is_file(), capsys.readouterr().out[-2000:]
-    spec = sac_spec(run / "PumaTrack-v0.zip")
-    assert spec.algorithm == "ppo" and isinstance(load_sac(spec), NormalizedPolicy)
+    spec = policy_spec(run / "PumaTrack-v0.zip")
+    assert spec.algorithm == "ppo" and isinstance(load_policy(spec), NormalizedPolicy)
     capsys.readouterr()
-    argv = ["--controllers", "osc", "--sac", str(run / "PumaTrack-v0.zip"), "--scenarios", "circle", "--json"]
+    argv = ["--controllers", "osc", "--policy", str(run / "PumaTrack-v0.zip"), "--scenarios", "circle", "--json"]
     assert evaluate.main([*argv, "--no-figures", "--no-progress", "--out", str(tmp_path / "eval")]) == 0
     records = json.loads(capsys.readouterr().out)
     assert [r["controller"] for r in records] == ["osc", "PumaTrack-v0_1"]

@@ -5,4 +5,4 @@ python -m rl_zoo3.train --algo sac --env PumaTrack-v0 --gym-packages puma_env -c
 optuna create-study --storage sqlite:///puma.db --study-name puma --direction maximize
 python -m rl_zoo3.train --algo sac --env PumaTrack-v0 --gym-packages puma_env -conf configs/zoo/sac.yml -optimize --storage sqlite:///puma.db --study-name puma --n-trials 20 -n 50000 --no-optim-plots
 # score the result beside the baselines
-puma-eval --sac logs/sac/PumaTrack-v0_1/PumaTrack-v0.zip
+puma-eval --policy logs/sac/PumaTrack-v0_1/PumaTrack-v0.zip

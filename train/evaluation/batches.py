@@ -23,7 +23,7 @@ from train.evaluation.episodes import Run, batch_jobs, play, scenario_runs
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_record
-from train.evaluation.specs import ControllerSpec, load_sac
+from train.evaluation.specs import ControllerSpec, load_policy
 
 Job = tuple[list[ControllerSpec], list[int]]  # the controllers of one batch, the indices of its runs
 _FORKED: list[tuple[list[ControllerSpec], list[Run]]] = []  # the batches a forked worker plays
@@ -41,15 +41,15 @@ def lost(what: str) -> WorkerLost:
 
 
 def load_policies(specs: Sequence[ControllerSpec]) -> dict[str, Any]:
-    """The loaded model of every learned policy of ``specs`` by name (``load_sac``), torch on one
+    """The loaded model of every learned policy of ``specs`` by name (``load_policy``), torch on one
     thread (a small MLP per step: more threads only add overhead here); UsageError for one that
     does not load."""
-    learned = {spec.name: spec for spec in specs if spec.kind == "sac"}  # a policy of two batches: loaded once
+    learned = {spec.name: spec for spec in specs if spec.kind == "learned"}  # a policy of two batches: loaded once
     if learned:
         import torch
 
         torch.set_num_threads(1)
-    return {name: load_sac(spec) for name, spec in learned.items()}
+    return {name: load_policy(spec) for name, spec in learned.items()}
 
 
 def core_halves() -> tuple[set[int], set[int]] | None:
@@ -131,7 +131,7 @@ def process_split(groups: Sequence[Sequence[ControllerSpec]]) -> tuple[list[int]
     """The indices of the batches (each given by its controllers, ``batch_jobs``' order) that this
     process plays and those the worker plays, in ``play_jobs`` with two cores: the learned policies'
     go to the worker (they come last), the others stay here; with only learned ones, the first stays."""
-    here = [k for k, group in enumerate(groups) if group[0].kind != "sac"] or [0]
+    here = [k for k, group in enumerate(groups) if group[0].kind != "learned"] or [0]
     return here, [k for k in range(len(groups)) if k not in here]
 
 

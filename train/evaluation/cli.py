@@ -47,7 +47,7 @@ from train.evaluation.specs import (
     UsageError,
     discover_policies,
     model_archive,
-    sac_spec,
+    policy_spec,
     sb3_available,
 )
 from train.evaluation.summary import format_summary, terminal_width
@@ -113,14 +113,16 @@ def build_parser(shipped: Sequence[ControllerSpec] = ()) -> argparse.ArgumentPar
         "draw are removed)",
     )
     parser.add_argument(
+        "--policy",
         "--sac",
+        dest="policy",
         action="append",
         default=[],
         metavar="PATH",
         help="a SB3 model.zip (SAC, PPO, TQC, CrossQ), or the puma-train run or policy folder holding one, to "
-        "add (repeatable); named after its folder (a run's best/best_model.zip: RUN.best, a checkpoint "
-        "checkpoints/sac_N_steps.zip: RUN.sac_N_steps); config.yaml beside it gives the algorithm and the action mode, "
-        "vecnormalize.pkl beside it the observation normalization",
+        "add (repeatable; --sac is an older name of it); named after its folder (a run's best/best_model.zip: "
+        "RUN.best, a checkpoint checkpoints/sac_N_steps.zip: RUN.sac_N_steps); config.yaml beside it gives the "
+        "algorithm and the action mode, vecnormalize.pkl beside it the observation normalization",
     )
     parser.add_argument(
         "--video",
@@ -195,7 +197,7 @@ def run_plan(
 ) -> tuple[list[ControllerSpec], list[Scenario], Sequence[int], list[str]]:
     """What ``puma-eval ARGS`` plays: its controllers, scenarios (on the plant options given) and
     seeds, and the notes on what it leaves out; UsageError for arguments it cannot play."""
-    extra = [sac_spec(model_archive(p)) for p in args.sac]
+    extra = [policy_spec(model_archive(p)) for p in args.policy]
     specs, notes = select_controllers(names_of(args.controllers), shipped, extra, sb3_available())
     plant = PlantOptions(args.payload, args.friction_scale, args.torque_noise)
     named = [] if args.trajectory and args.scenarios is None else select_scenarios(names_of(args.scenarios))
@@ -269,7 +271,7 @@ def _main(argv: Sequence[str] | None) -> int:
         for note in [*discovery_notes, *notes]:
             say(note)
         for spec in specs:
-            if spec.kind == "sac":
+            if spec.kind == "learned":
                 for line in policy_lines(spec, width):
                     say(line)
         sys.stdout.flush()  # what a reader gets before the run: a reader gone away stops it here

@@ -64,7 +64,7 @@ def _analytic_policy(ctrl: Any, limits: np.ndarray, tracker: bool = False) -> Po
     return act
 
 
-def _sac_policy(model: Any) -> Policy:
+def _policy_of(model: Any) -> Policy:
     def act(obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
         return model.predict(obs, deterministic=True)[0]
 
@@ -100,13 +100,13 @@ def run_episode(
         # No multisampling: 3x faster with software OpenGL (EGL on llvmpipe), before the first render.
         env.unwrapped.model.vis.quality.offsamples = 0
     try:
-        if spec.kind == "sac" and model is None:
+        if spec.kind == "learned" and model is None:
             raise ValueError(f"controller {spec.name!r} is a learned policy: pass its loaded model")
         ctrl = build_controller(spec, controller)
         start = time.perf_counter()  # the episode: reset, controller reset, steps
         obs, info = env.reset(seed=int(seed))
         if ctrl is None:
-            act = _sac_policy(model)
+            act = _policy_of(model)
         else:
             ctrl.reset(env.unwrapped.trajectory)
             act = _analytic_policy(ctrl, env.unwrapped.torque_limits, env.unwrapped.options.tracker)
@@ -193,7 +193,7 @@ def run_batch(
     their logs in order. Each env has its own plant and path and ends on its own: an ended env is
     frozen (no physics) until the last one ends. The controller (or the SAC ``model``) is called
     once per step for the whole batch. The runs' scenarios may differ only in ``PER_ENV_KEYS``."""
-    if spec.kind == "sac" and model is None:
+    if spec.kind == "learned" and model is None:
         raise ValueError(f"controller {spec.name!r} is a learned policy: pass its loaded model")
     venv = batch_env(spec, runs)
     n = venv.num_envs
@@ -203,7 +203,7 @@ def run_batch(
         obs, info = venv.reset(seed=[run.seed for run in runs])
         if ctrl is not None:
             ctrl.reset([venv.core.followed(i) for i in range(n)])  # looked up, not sampled, each step
-        act = _sac_policy(model) if ctrl is None else _analytic_policy(ctrl, venv.torque_limits, venv.options.tracker)
+        act = _policy_of(model) if ctrl is None else _analytic_policy(ctrl, venv.torque_limits, venv.options.tracker)
         horizon = int(venv.core.max_steps.max())  # no episode runs longer than its path
         steps = {k: np.zeros((horizon, n, *np.shape(info[k])[1:]), dtype=info[k].dtype) for k in LOGGED}
         rewards = np.zeros((horizon, n))
@@ -279,9 +279,9 @@ def controller_groups(specs: Sequence[ControllerSpec]) -> list[list[ControllerSp
     (torque mode, the scenario's settings), so they share one; each learned policy has its own."""
     groups: dict[tuple[str, ...] | None, list[ControllerSpec]] = {}
     for spec in specs:  # those that play only some scenarios step apart
-        if spec.kind != "sac":
+        if spec.kind != "learned":
             groups.setdefault(spec.only_scenarios, []).append(spec)
-    return list(groups.values()) + [[s] for s in specs if s.kind == "sac"]
+    return list(groups.values()) + [[s] for s in specs if s.kind == "learned"]
 
 
 def play(

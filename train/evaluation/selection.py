@@ -80,12 +80,12 @@ def select_controllers(
                     f"{given[spec.name]} and {arg} are both scored as {spec.name!r} (a file's controller is "
                     "named FILE:ATTR after the file's name): name it once, or give one file another name"
                 )
-        for spec in extra:  # --sac models are always run, each once
+        for spec in extra:  # --policy models are always run, each once
             if spec not in chosen:
                 chosen.append(spec)
     notes = []
-    if not has_sb3 and any(s.kind == "sac" for s in chosen):
-        skipped = ", ".join(s.name for s in chosen if s.kind == "sac")
+    if not has_sb3 and any(s.kind == "learned" for s in chosen):
+        skipped = ", ".join(s.name for s in chosen if s.kind == "learned")
         if names is not None or extra:  # asked for by name: not a run without them
             raise UsageError(
                 f"the learned policies {skipped} need stable_baselines3, which is not installed "
@@ -94,7 +94,7 @@ def select_controllers(
         notes.append(
             f"stable_baselines3 is not installed (pip install 'puma-env[rl]'): skipping the learned policies {skipped}"
         )
-        chosen = [s for s in chosen if s.kind != "sac"]
+        chosen = [s for s in chosen if s.kind != "learned"]
     return chosen, notes
 
 

@@ -1,14 +1,14 @@
 """The controllers ``puma-eval`` runs, by name: the analytic baselines and learned policies (SAC, PPO ...).
 
 Learned policies: ``policies/<name>/model.zip`` (shipped with the package, ``puma_env.resources``)
-and any ``--sac PATH`` (named after the model's folder, ``policy_name``). A ``config.yaml`` beside the model (the
+and any ``--policy PATH`` (named after the model's folder, ``policy_name``). A ``config.yaml`` beside the model (the
 resolved training config) gives the algorithm and the action mode: ``env.action_mode``, and for
 ``residual`` ``env.residual_controller`` and ``env.residual_scale``; also the control rate
 (``env.frame_skip`` / ``env.control_dt``) and the observation (``env.observe_*``) the policy
 was trained at. Everything else comes from the scenario (trajectory, payload, friction, noise,
 reward), so that every controller is scored on the same plant; domain-randomization ranges of the
 training config are not used. A policy trained on normalized observations acts on them here too:
-``load_sac`` applies the ``VecNormalize`` statistics saved beside the model (``vecnormalize.pkl``;
+``load_policy`` applies the ``VecNormalize`` statistics saved beside the model (``vecnormalize.pkl``;
 an RL Zoo run's ``<env id>/vecnormalize.pkl``), as ``train.algorithms.load_policy`` describes. A
 model whose observation or action differs in size from the env its config gives (a model.zip
 copied without its config.yaml) is refused when it loads, in one line. Without a config, the
@@ -34,11 +34,11 @@ from puma_env.yaml_files import YAMLFileError, read_yaml_file
 from train.algorithms import (
     ALGORITHM_NAMES,
     VEC_NORMALIZE_FILE,
-    load_policy,
     normalized_policy,
     read_vec_normalize,
     vec_normalize_file,
 )
+from train.algorithms import load_policy as load_sb3_model
 
 BASELINES: tuple[str, ...] = (
     "osc", "osc_friction", "osc_observer", "jacobian_transpose", "spline_pd", "computed_torque", "mpc"
@@ -56,7 +56,7 @@ MODEL_SEPARATOR = "@"
 POLICIES_DIR = policies_dir()
 SHIPPED_POLICIES: tuple[str, ...] = ("sac_torque", "sac_residual", "ppo_torque", "ppo_torque_tracker")
 ActionMode = Literal["torque", "residual"]
-Kind = Literal["analytic", "sac", "user"]
+Kind = Literal["analytic", "learned", "user"]  # learned: a SB3 model (SAC, PPO, TQC, CrossQ)
 # Keys of a policy's training config (``env`` section) that define how the policy acts; the
 # scenario defines everything else.
 _POLICY_ENV_KEYS = (
@@ -71,9 +71,10 @@ class UsageError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """A controller by name: an analytic baseline (``controllers.make_controller(name)``), a SAC
-    model with the env settings it acts under (``env_overrides``: action mode, control rate), or a
-    user's controller (``factory``: builds a fresh one per batch, ``train.evaluation.user_controllers``)."""
+    """A controller by name: an analytic baseline (``controllers.make_controller(name)``), a learned
+    policy's model (SAC, PPO, TQC, CrossQ) with the env settings it acts under (``env_overrides``:
+    action mode, control rate), or a user's controller (``factory``: builds a fresh one per batch,
+    ``train.evaluation.user_controllers``)."""
 
     name: str
     kind: Kind = "analytic"
@@ -102,7 +103,7 @@ class ControllerSpec:
         return self.env_overrides.get("action_mode", "torque")
 
     def describe(self) -> str:
-        if self.kind != "sac":
+        if self.kind != "learned":
             return self.name
         mode = self.action_mode
         if mode == "residual":
@@ -124,8 +125,8 @@ def model_spec(name: str, learned: Mapping[str, ControllerSpec] = MappingProxyTy
     or model."""
     base, model = on_model(name)
     policy = learned.get(base)
-    if base not in BASELINES and (policy is None or policy.kind != "sac"):
-        names = ", ".join([*BASELINES, *(n for n, s in learned.items() if s.kind == "sac")])
+    if base not in BASELINES and (policy is None or policy.kind != "learned"):
+        names = ", ".join([*BASELINES, *(n for n, s in learned.items() if s.kind == "learned")])
         what = f"NAME {base} is no baseline or learned policy" if base else "no NAME before '@'"
         raise UsageError(f"controller {name}: {what}; NAME@MODEL takes one of {names}")
     if not model:
@@ -241,7 +242,7 @@ def _read_policy_config(model_path: Path) -> tuple[dict[str, Any], str, Path | N
 
 
 def model_file(model_path: str | os.PathLike[str]) -> Path:
-    """The model.zip that ``--sac PATH`` names: the file itself, or the ``model.zip`` of a run or
+    """The model.zip that ``--policy PATH`` names: the file itself, or the ``model.zip`` of a run or
     policy folder (what ``puma-train`` writes, with its ``config.yaml``)."""
     path = Path(model_path).expanduser().resolve()
     if path.is_dir():
@@ -251,18 +252,18 @@ def model_file(model_path: str | os.PathLike[str]) -> Path:
         zips = sorted(p.name for p in path.glob("*.zip"))  # best/best_model.zip, checkpoints/sac_<N>_steps.zip
         hint = f"; its seed runs have one: {', '.join(seeds)}" if seeds else ""
         hint += f"; give one of its models as the file: {', '.join(zips)}" if zips else ""
-        raise UsageError(f"--sac {model_path}: the folder holds no model.zip{hint}")
+        raise UsageError(f"--policy {model_path}: the folder holds no model.zip{hint}")
     if not path.is_file():
-        raise UsageError(f"--sac {model_path}: no such model file or run folder (expected a SB3 model.zip)")
+        raise UsageError(f"--policy {model_path}: no such model file or run folder (expected a SB3 model.zip)")
     return path
 
 
 def model_archive(model_path: str | os.PathLike[str]) -> Path:
-    """``model_file``, refused unless it is a zip archive (what SB3 saves): ``--sac`` on another
+    """``model_file``, refused unless it is a zip archive (what SB3 saves): ``--policy`` on another
     file is one line before anything runs, not SB3's error once the run has started."""
     path = model_file(model_path)
     if not zipfile.is_zipfile(path):
-        raise UsageError(f"--sac {model_path}: not a SB3 model.zip (not a zip archive)")
+        raise UsageError(f"--policy {model_path}: not a SB3 model.zip (not a zip archive)")
     return path
 
 
@@ -283,13 +284,13 @@ def policy_name(model_path: Path) -> str:
     return folder.name
 
 
-def sac_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
-    """A SAC model.zip (or a run folder, ``model_file``) as a controller; its name defaults to
-    ``policy_name``: the model's folder name, ``RUN.best`` for a run's best model and
-    ``RUN.sac_<N>_steps`` for a checkpoint."""
+def policy_spec(model_path: str | os.PathLike[str], name: str | None = None) -> ControllerSpec:
+    """A learned policy's model.zip (any algorithm of ``train.algorithms``; or a run folder,
+    ``model_file``) as a controller; its name defaults to ``policy_name``: the model's folder name,
+    ``RUN.best`` for a run's best model and ``RUN.sac_<N>_steps`` for a checkpoint."""
     path = model_file(model_path)
     overrides, algorithm, config = _read_policy_config(path)
-    return ControllerSpec(name or policy_name(path), "sac", path, overrides, algorithm, config=config)
+    return ControllerSpec(name or policy_name(path), "learned", path, overrides, algorithm, config=config)
 
 
 def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec], list[str]]:
@@ -299,7 +300,7 @@ def discover_policies(folder: Path = POLICIES_DIR) -> tuple[list[ControllerSpec]
     if folder.is_dir():
         for path in sorted(folder.glob("*/model.zip")):
             try:
-                specs.append(sac_spec(path))
+                specs.append(policy_spec(path))
             except (UsageError, OSError) as error:
                 notes.append(f"skipping policy {path.parent.name}: {error}")
     return specs, notes
@@ -366,7 +367,7 @@ def _entries(shape: tuple[int, ...]) -> str:
     return f"{shape[0]} entries" if len(shape) == 1 else f"shape {shape}"
 
 
-def load_sac(spec: ControllerSpec) -> Any:
+def load_policy(spec: ControllerSpec) -> Any:
     """The loaded model of a learned policy's spec (any algorithm of ``train.algorithms``), acting
     on observations normalized as in its training when it was (``normalization_file``); UsageError
     naming the file that does not load, or when the model's observation or action differs in size
@@ -374,7 +375,7 @@ def load_sac(spec: ControllerSpec) -> Any:
     path = spec.path
     if path is None:
         raise ValueError(f"controller {spec.name!r} has no model file")
-    model = _loaded(spec, path, lambda: load_policy(spec.algorithm, path), f"a {spec.algorithm.upper()} model")
+    model = _loaded(spec, path, lambda: load_sb3_model(spec.algorithm, path), f"a {spec.algorithm.upper()} model")
     _check_spaces(spec, model)
     stats = normalization_file(path)
     if stats is None:

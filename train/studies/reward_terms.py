@@ -21,7 +21,7 @@ from puma_env.rewards import REWARD_TERMS, RewardWeights, reward_terms
 from train.evaluation.episodes import run_episode
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import EpisodeLog
-from train.evaluation.specs import ControllerSpec, discover_policies, load_sac
+from train.evaluation.specs import ControllerSpec, discover_policies, load_policy
 from train.help_format import command_parser
 
 
@@ -53,7 +53,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"mean per step under {weights}")
     print("| controller | scenario | " + " | ".join(REWARD_TERMS) + " | Σ\\|Δτ\\| per step [Nm] |")
     print("|---|---|" + "---:|" * (len(REWARD_TERMS) + 1))
-    models = {s.name: load_sac(s) for s in specs if s.kind == "sac"}
+    models = {s.name: load_policy(s) for s in specs if s.kind == "learned"}
     for scenario in get_scenarios(["nominal", "unseen_paths"]):
         runs = scenario.path_scenarios() or (scenario,)
         for spec in specs:

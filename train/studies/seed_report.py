@@ -29,7 +29,7 @@ from puma_env.files import atomic_write_text, file_path_problem, folder_path_pro
 from train.evaluation.batches import evaluate
 from train.evaluation.scenarios import get_scenarios
 from train.evaluation.scorecard import to_json
-from train.evaluation.specs import POLICIES_DIR, ControllerSpec, sac_spec
+from train.evaluation.specs import POLICIES_DIR, ControllerSpec, policy_spec
 from train.help_format import command_parser
 
 if TYPE_CHECKING:
@@ -65,7 +65,7 @@ def seed_specs(folder: Path) -> list[ControllerSpec]:
     models = sorted((folder / "seeds").glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
     if not models:
         raise ValueError(f"{folder}: no seeds/seed_<S>/model.zip")
-    return [sac_spec(m, f"{folder.name}/{m.parent.name}") for m in models]
+    return [policy_spec(m, f"{folder.name}/{m.parent.name}") for m in models]
 
 
 def _by_scenario(records: Sequence[Mapping[str, Any]], name: str) -> dict[str, Mapping[str, Any]]:
