@@ -279,3 +279,53 @@ def test_ctrl_c_beside_the_kp_sweep_ends_its_worker_without_waiting_for_it(tmp_p
         time.sleep(0.2)  # the worker has started
         raise KeyboardInterrupt
     assert not mark.exists()  # ended, not waited for (its worker ignores the Ctrl-C itself)
+
+
+@pytest.fixture
+def two_torch_threads():
+    """Torch on 2 threads in the test (a caller's own setting), as it was after."""
+    torch = pytest.importorskip("torch")
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    yield torch
+    torch.set_num_threads(before)
+
+
+def test_loading_the_policies_leaves_torchs_thread_count_as_it_was(two_torch_threads):
+    from train.evaluation.specs import POLICIES_DIR, policy_spec
+
+    loaded = batches.load_policies([policy_spec(POLICIES_DIR / "sac_torque")])
+    assert list(loaded) == ["sac_torque"] and two_torch_threads.get_num_threads() == 2
+
+
+@pytest.mark.parametrize("cores", [1, 2])
+def test_the_learned_batches_play_on_one_torch_thread_and_the_callers_count_comes_back(
+    cores, two_torch_threads, monkeypatch
+):
+    def play(group, runs, model=None, progress=None):  # the process and torch thread count it played with
+        return {group[0].name: (os.getpid(), two_torch_threads.get_num_threads())}
+
+    monkeypatch.setattr(batches, "play", play)
+    monkeypatch.setattr(batches, "load_policies", lambda specs: {})
+    monkeypatch.setattr(batches, "machine_cores", lambda: cores)
+    jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("sac_torque", "learned")], [0])]
+    _, there = play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Labels())
+    assert there["sac_torque"][1] == 1 and (there["sac_torque"][0] != os.getpid()) == (cores == 2)
+    assert two_torch_threads.get_num_threads() == 2  # this process's count, as the caller set it
+
+
+_HANDED: list = []  # what a worker's start was given, in the worker
+
+
+def _keep(*args):
+    _HANDED.extend(args)
+
+
+def _handed():
+    return [value() for value in _HANDED]
+
+
+def test_a_forked_worker_starts_with_what_it_is_handed_unpickled():
+    with batches.forked_worker(_keep, lambda: "a lambda", lambda: "no pickle takes") as pool:
+        assert pool.submit(_handed).result() == ["a lambda", "no pickle takes"]
+    assert _HANDED == []  # set in the worker only

@@ -13,9 +13,10 @@ import contextlib
 import multiprocessing
 import os
 import signal
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+from types import MappingProxyType
 from typing import Any
 
 from puma_env.batch import machine_cores
@@ -26,8 +27,7 @@ from train.evaluation.scorecard import EpisodeLog, episode_record, path_set_reco
 from train.evaluation.specs import ControllerSpec, load_policy
 
 Job = tuple[list[ControllerSpec], list[int]]  # the controllers of one batch, the indices of its runs
-_FORKED: list[tuple[list[ControllerSpec], list[Run]]] = []  # the batches a forked worker plays
-_FORKED_MODELS: dict[str, Any] = {}  # the worker's loaded policies
+Batch = tuple[list[ControllerSpec], list[Run]]  # the controllers of one batch and its runs
 
 
 class WorkerLost(RuntimeError):
@@ -41,15 +41,27 @@ def lost(what: str) -> WorkerLost:
 
 
 def load_policies(specs: Sequence[ControllerSpec]) -> dict[str, Any]:
-    """The loaded model of every learned policy of ``specs`` by name (``load_policy``), torch on one
-    thread (a small MLP per step: more threads only add overhead here); UsageError for one that
-    does not load."""
+    """The loaded model of every learned policy of ``specs`` by name (``load_policy``); UsageError
+    for one that does not load. Torch's thread count is left as it is (``one_torch_thread``)."""
     learned = {spec.name: spec for spec in specs if spec.kind == "learned"}  # a policy of two batches: loaded once
-    if learned:
-        import torch
-
-        torch.set_num_threads(1)
     return {name: load_policy(spec) for name, spec in learned.items()}
+
+
+@contextlib.contextmanager
+def one_torch_thread(needed: bool = True) -> Iterator[None]:
+    """Torch on one thread in the block (a small MLP per step: more threads only add overhead), on
+    the caller's count again after; ``needed`` False: nothing (torch is not even imported)."""
+    if not needed:
+        yield
+        return
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def core_halves() -> tuple[set[int], set[int]] | None:
@@ -87,17 +99,23 @@ def on_cores(cores: set[int] | None) -> Iterator[None]:
             pin(mask)
 
 
-def _ignore_interrupts() -> None:
+def _start_worker(start: Callable[..., None] | None, args: tuple[Any, ...]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if start is not None:
+        start(*args)
 
 
 @contextlib.contextmanager
-def forked_worker() -> Iterator[ProcessPoolExecutor]:
+def forked_worker(start: Callable[..., None] | None = None, *args: Any) -> Iterator[ProcessPoolExecutor]:
     """One forked worker process that ignores Ctrl-C (a worker of its own would print a traceback of
-    its wait for work): this process gets the KeyboardInterrupt, and when the block raises (Ctrl-C,
-    an error) the worker is ended at once, its work not waited for."""
+    its wait for work) and first runs ``start(*args)`` (the fork hands ``args`` over as they are, not
+    pickled): this process gets the KeyboardInterrupt, and when the block raises (Ctrl-C, an error)
+    the worker is ended at once, its work not waited for."""
     pool = ProcessPoolExecutor(
-        max_workers=1, mp_context=multiprocessing.get_context("fork"), initializer=_ignore_interrupts
+        max_workers=1,
+        mp_context=multiprocessing.get_context("fork"),
+        initializer=_start_worker,
+        initargs=(start, args),
     )
     try:
         yield pool
@@ -109,15 +127,30 @@ def forked_worker() -> Iterator[ProcessPoolExecutor]:
     pool.shutdown()
 
 
-def _load_forked(cores: set[int] | None) -> None:
-    if cores is not None:  # the worker's half for good: the worker ends with the run
-        pin(cores)
-    _FORKED_MODELS.update(load_policies([group[0] for group, _ in _FORKED]))
+class _Worker:
+    """What the forked worker of ``play_jobs`` plays: its batches, handed over by the fork when it
+    starts (``start``), and the policies it loads (``load``). Set in the worker process only."""
 
+    batches: Sequence[Batch] = ()
+    models: Mapping[str, Any] = MappingProxyType({})
 
-def _play_forked(k: int) -> dict[str, list[EpisodeLog]]:
-    group, runs = _FORKED[k]
-    return play(group, runs, _FORKED_MODELS.get(group[0].name))
+    @classmethod
+    def start(cls, batches: Sequence[Batch], cores: set[int] | None) -> None:
+        if cores is not None:  # the worker's half for good: the worker ends with the run
+            pin(cores)
+        cls.batches = batches
+
+    @classmethod
+    def load(cls) -> None:
+        import torch
+
+        torch.set_num_threads(1)  # the worker's own process, for good (``one_torch_thread``)
+        cls.models = load_policies([group[0] for group, _ in cls.batches])
+
+    @classmethod
+    def play_batch(cls, k: int) -> dict[str, list[EpisodeLog]]:
+        group, runs = cls.batches[k]
+        return play(group, runs, cls.models.get(group[0].name))
 
 
 def _raise_failed(futures: Sequence[Future]) -> None:
@@ -156,17 +189,18 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
 
     forks = "fork" in multiprocessing.get_all_start_methods()
     if not away or machine_cores() < 2 or not forks:
-        models = load_policies([group[0] for group, _ in batches])  # each error before any episode
-        return [here(k, models) for k in range(len(batches))]
-    global _FORKED
-    _FORKED = [batches[k] for k in away]  # a forked worker inherits them: specs need no pickling
+        with one_torch_thread(any(group[0].kind == "learned" for group, _ in batches)):
+            models = load_policies([group[0] for group, _ in batches])  # each error before any episode
+            return [here(k, models) for k in range(len(batches))]
     halves = core_halves()
     mine, theirs = (None, None) if halves is None else halves
-    with forked_worker() as pool:  # a Ctrl-C or a user's controller that broke: the worker's batches end now
+    # A Ctrl-C or a user's controller that broke: the worker's batches end now. The fork hands the
+    # worker its batches: the specs need no pickling.
+    with forked_worker(_Worker.start, [batches[k] for k in away], theirs) as pool:
         try:
-            futures = [pool.submit(_load_forked, theirs), *(pool.submit(_play_forked, j) for j in range(len(away)))]
+            futures = [pool.submit(_Worker.load), *(pool.submit(_Worker.play_batch, j) for j in range(len(away)))]
             progress.watch(lambda: _raise_failed(futures))
-            with on_cores(mine):
+            with on_cores(mine), one_torch_thread(any(batches[k][0][0].kind == "learned" for k in local)):
                 models = load_policies([group[0] for group, _ in (batches[k] for k in local)])
                 logs = {k: here(k, models) for k in local}
             progress.watch(None)
@@ -181,7 +215,6 @@ def play_jobs(jobs: Sequence[Job], runs: Sequence[tuple[int, int | None, Run]], 
             raise lost("plays the learned policies' batches") from None
         finally:
             progress.watch(None)
-            _FORKED = []
     return [logs[k] for k in range(len(batches))]
 
 

@@ -31,7 +31,7 @@ from pathlib import Path
 
 from puma_env.validation import whole_rule
 from train.evaluation import run_size
-from train.evaluation.batches import WorkerLost, evaluate, load_policies
+from train.evaluation.batches import WorkerLost, evaluate, load_policies, one_torch_thread
 from train.evaluation.custom_scenarios import PlantOptions, compose
 from train.evaluation.figure_runs import draw_figures, remove_earlier_figures
 from train.evaluation.progress import Progress
@@ -291,9 +291,11 @@ def _main(argv: Sequence[str] | None) -> int:
                     written.append(figure)
             if video is not None:
                 video_spec = next((s for s in specs if s.name == "osc"), specs[0])
-                model = load_policies([video_spec]).get(video_spec.name)
                 target = video_target(video, out)
-                written.append(write_video(target, video_spec, video_scenario(scenarios[0]), seeds[0], model, progress))
+                with one_torch_thread(video_spec.kind == "learned"):
+                    model = load_policies([video_spec]).get(video_spec.name)
+                    scenario = video_scenario(scenarios[0])
+                    written.append(write_video(target, video_spec, scenario, seeds[0], model, progress))
     except (UsageError, OSError) as error:  # a user's controller that breaks the protocol; a write that fails
         folder.remove_if_empty()
         print(f"puma-eval: error: {folder.describe(error)}", file=sys.stderr)
