@@ -26,7 +26,6 @@ wants ``3.0e-4``); float fields also accept such numeric strings, integer fields
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,7 +41,7 @@ from train.algorithms import AlgorithmName
 from train.training import typed_data
 from train.training.artifacts import RunPaths
 from train.training.seeding import check_seed
-from train.training.typed_data import Section, fail, from_mapping, to_dict
+from train.training.typed_data import Section, fail, from_mapping, frozen, to_dict
 from train.training.yaml_overrides import apply_overrides, read_yaml
 
 ActionMode = Literal["torque", "residual"]
@@ -85,10 +84,11 @@ def path_distribution(trajectory: Mapping[str, Any]) -> Any:
 
 def env_trajectory(trajectory: str | Mapping[str, Any]) -> Any:
     """The env's ``trajectory`` argument for a config's: a ``PathDistribution`` for a distribution
-    config, the name or mapping itself otherwise."""
-    if isinstance(trajectory, Mapping) and DISTRIBUTION_KEY in trajectory:
-        return path_distribution(trajectory)
-    return trajectory
+    config, the name itself, or a plain copy of the mapping (the env's own, to change at will)."""
+    if not isinstance(trajectory, Mapping):
+        return trajectory
+    plain = to_dict(trajectory)
+    return path_distribution(plain) if DISTRIBUTION_KEY in plain else plain
 
 
 @dataclass(frozen=True)
@@ -103,7 +103,7 @@ class EnvConfig(Section):
     a mapping for ``trajectory_from_config``.
     """
 
-    trajectory: str | dict[str, Any] = "blended_circles"
+    trajectory: str | Mapping[str, Any] = "blended_circles"  # a mapping is stored frozen (``FrozenMapping``)
     frame_skip: int = 10
     friction_scale: float = 1.0
     payload: float = 0.0  # kg
@@ -154,16 +154,18 @@ class EnvConfig(Section):
                 names = [*PRESET_NAMES, RANDOM_TRAJECTORY]
                 fail("trajectory", f"a preset name, one of {names}, or a mapping", self.trajectory)
             return
-        # A frozen config must not share a mutable mapping with its caller.
-        object.__setattr__(self, "trajectory", copy.deepcopy(self.trajectory))
-        if DISTRIBUTION_KEY in self.trajectory:
+        # A frozen config holds a mapping that cannot change (so nothing bypasses this check), not
+        # the caller's: checked as the plain data the env gets (``env_trajectory``).
+        object.__setattr__(self, "trajectory", frozen(self.trajectory))
+        plain = to_dict(self.trajectory)
+        if DISTRIBUTION_KEY in plain:
             try:
-                path_distribution(self.trajectory)
+                path_distribution(plain)
             except (ValueError, TypeError) as error:
                 raise ValueError(f"trajectory: {error}") from None
             return
         try:
-            trajectory_from_config(self.trajectory)
+            trajectory_from_config(plain)
         except (ValueError, TypeError, KeyError) as error:
             raise ValueError(f"trajectory: {error}") from None
 

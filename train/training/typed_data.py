@@ -1,9 +1,10 @@
 """Plain YAML data to typed, frozen dataclasses and back, with errors that name the dotted path.
 
 ``from_mapping(cls, data)`` builds ``cls`` field by field from its type hints (bool, int, float,
-str, None, ``Literal``, unions, tuples, dicts with string keys and nested dataclasses), rejecting an
-unknown key or a wrong value with a ``ValueError`` that names the key's dotted path and what it
-takes; ``to_dict`` is its inverse and ``reference`` lists every key with its type and default.
+str, None, ``Literal``, unions, tuples, dicts or frozen ``Mapping``s with string keys and nested
+dataclasses), rejecting an unknown key or a wrong value with a ``ValueError`` that names the key's
+dotted path and what it takes; ``to_dict`` is its inverse and ``reference`` lists every key with its
+type and default.
 """
 
 from __future__ import annotations
@@ -32,6 +33,50 @@ def fail(name: str, expected: str, value: object) -> typing.NoReturn:
     raise ValueError(f"{name} must be {expected}, got {value!r}")
 
 
+class FrozenMapping(Mapping[str, Any]):
+    """A mapping that cannot change, nor can anything in it: nested mappings are ``FrozenMapping``s
+    too and lists tuples (a copy: the caller's data is not shared). Equal to a plain mapping of the
+    same items, hashable, and picklable (a ``SubprocVecEnv`` worker gets its config pickled)."""
+
+    __slots__ = ("_items",)
+
+    def __init__(self, data: Mapping[str, Any]) -> None:
+        object.__setattr__(self, "_items", {key: frozen(value) for key, value in data.items()})
+
+    def __getitem__(self, key: str) -> Any:
+        return self._items[key]
+
+    def __iter__(self) -> typing.Iterator[str]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __eq__(self, other: object) -> bool:  # a plain mapping's lists equal the tuples here
+        return isinstance(other, Mapping) and to_dict(self) == to_dict(other)
+
+    def __hash__(self) -> int:
+        return hash(frozenset(self._items.items()))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"a FrozenMapping cannot change (setting {name!r})")
+
+    def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
+        return FrozenMapping, (self._items,)
+
+    def __repr__(self) -> str:
+        return repr(to_dict(self))
+
+
+def frozen(value: Any) -> Any:
+    """``value`` with every mapping in it a ``FrozenMapping`` and every list a tuple."""
+    if isinstance(value, Mapping):
+        return value if isinstance(value, FrozenMapping) else FrozenMapping(value)
+    if isinstance(value, (list, tuple)):
+        return tuple(frozen(v) for v in value)
+    return value
+
+
 _PLURAL = {int: "whole numbers", float: "numbers", str: "strings"}
 
 
@@ -53,7 +98,7 @@ def type_name(tp: Any) -> str:
         if len(set(args)) == 1:
             return f"a list of {len(args)} {_PLURAL.get(args[0], type_name(args[0]))}"
         return f"a list of {len(args)} ({', '.join(type_name(a) for a in args)})"
-    if origin is dict:
+    if origin in (dict, Mapping):
         return "a mapping"
     return {bool: "true or false", int: "a whole number", float: number_rule(), str: "a string"}.get(tp, str(tp))
 
@@ -95,9 +140,9 @@ def _convert(tp: Any, value: Any, path: str) -> Any:
         fail(path, "a string", value)
     if origin is tuple:
         return _to_tuple(tp, value, path)
-    if origin is dict:
+    if origin in (dict, Mapping):
         if isinstance(value, Mapping) and all(isinstance(k, str) for k in value):
-            return dict(value)
+            return dict(value) if origin is dict else frozen(value)
         fail(path, "a mapping with string keys", value)
     raise TypeError(f"{path}: config field type {tp!r} is not supported")  # a bug in this module
 
@@ -159,7 +204,7 @@ def to_dict(config: Any) -> Any:
         return {f.name: to_dict(getattr(config, f.name)) for f in fields(config)}
     if isinstance(config, (list, tuple)):
         return [to_dict(v) for v in config]
-    if isinstance(config, dict):
+    if isinstance(config, Mapping):
         return {k: to_dict(v) for k, v in config.items()}
     return config
 
