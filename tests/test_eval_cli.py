@@ -75,6 +75,9 @@ class Raises:
 """
 
 
+RAISES_AT = textwrap.dedent(WRAPPER).splitlines().index('        raise KeyError("gain")') + 1  # in my_ctrl.py
+
+
 def records(out: Path) -> dict[str, dict]:
     return {r["controller"]: r for r in json.loads((out / "scorecard.json").read_text())}
 
@@ -132,7 +135,8 @@ def test_a_controller_that_takes_the_tip_gets_the_trackers_tip(user_module, caps
         ("my_ctrl:NoReset", "controller my_ctrl:NoReset: a NoReset has no reset(); the protocol is "
          "reset(trajectories, env_ids=None) and __call__(t, q, dq) -> (N, 3) torques [Nm]"),
         ("my_ctrl:WrongShape", "controller my_ctrl:WrongShape: returned torques of shape (1, 2), expected (1, 3) [Nm]"),
-        ("my_ctrl:Raises", "controller my_ctrl:Raises: calling it with t, q, dq raised KeyError: 'gain'"),
+        ("my_ctrl:Raises", "controller my_ctrl:Raises: calling it with t, q, dq raised KeyError: 'gain' "
+         f"(at my_ctrl.py:{RAISES_AT}, in __call__)"),
         ("my_ctrl:Absent", "controller my_ctrl:Absent: my_ctrl has no attribute 'Absent'"),
         ("my_ctrl:GAIN", "controller my_ctrl:GAIN: GAIN is not a class or factory (type int)"),
         ("no_such_module:X", "controller no_such_module:X: no module 'no_such_module' in the current folder or on "

@@ -4,6 +4,7 @@ torques it returns and the module its name gives, each broken rule one line nami
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -104,3 +105,48 @@ def test_a_missing_package_of_a_dotted_module_name_says_no_module(monkeypatch):
     with pytest.raises(UsageError) as raised:
         load_factory("no_such_package.mod:X")
     assert str(raised.value) == message
+
+
+def gain(text):
+    return int(text)  # raises for a text that is no number
+
+
+class RaisesInAHelper(Returns):
+    def __call__(self, t, q, dq):
+        return q * gain("x")
+
+
+class RaisesInNumpy(Returns):
+    def __call__(self, t, q, dq):
+        return np.linalg.solve(np.zeros((len(q), 3, 3)), dq)  # numpy raises: the line here is named
+
+
+class RaisesInReset(Returns):
+    def reset(self, trajectories, env_ids=None):
+        raise KeyError("path")
+
+
+def line_of(function, text: str) -> int:
+    """The number of the line of ``function`` that holds ``text``."""
+    import inspect
+
+    lines, first = inspect.getsourcelines(function)
+    return first + next(k for k, line in enumerate(lines) if text in line)
+
+
+def test_an_error_in_the_users_code_names_its_innermost_line_on_one_line(monkeypatch):
+    monkeypatch.chdir(Path(__file__).parent)  # the file's path is then shown as its name
+    q, dq, t = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2)
+    here = "test_user_controllers.py"
+    cases = [
+        (lambda: checked("c:C", RaisesInAHelper(None))(t, q, dq), gain, "int(text)", "gain"),
+        (lambda: checked("c:C", RaisesInNumpy(None))(t, q, dq), RaisesInNumpy.__call__, "solve", "__call__"),
+        (lambda: checked("c:C", RaisesInReset(None)).reset([], None), RaisesInReset.reset, "raise", "reset"),
+    ]
+    for call, function, text, name in cases:
+        with pytest.raises(UsageError) as raised:
+            call()
+        message = str(raised.value)
+        assert "\n" not in message and message.endswith(f" (at {here}:{line_of(function, text)}, in {name})")
+    where = f"{here}:{line_of(RaisesInReset.reset, 'raise')}"
+    assert message == f"controller c:C: reset(trajectories, env_ids) raised KeyError: 'path' (at {where}, in reset)"

@@ -21,7 +21,8 @@ file's ``file:ATTR``). ``docs/examples/my_controller.py`` is one.
 
 An object that breaks the protocol (no ``reset``, a ``reset`` or call that cannot take the
 protocol's arguments or raises, a torque array of the wrong shape or not finite) ends the run with
-one line naming the controller and what was wrong.
+one line naming the controller and what was wrong (an exception: its type, its message and the
+innermost line of the user's code it came from).
 """
 
 from __future__ import annotations
@@ -31,12 +32,17 @@ import importlib.util
 import inspect
 import os
 import sys
+import sysconfig
+import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+import controllers
+import puma_env
+import train
 from puma_env.sensing import takes_tip
 from puma_env.validation import check_real_array
 from train.evaluation.specs import ControllerSpec, UsageError
@@ -71,7 +77,7 @@ def _import_module(where: str, name: str) -> Any:
             spec.loader.exec_module(module)
         except Exception as error:
             sys.modules.pop(module_name, None)
-            raise UsageError(f"controller {name}: importing {where} raised {type(error).__name__}: {error}") from None
+            raise UsageError(f"controller {name}: importing {where} raised {_what(error)}") from None
         return module
     cwd = os.getcwd()
     if cwd not in sys.path:  # 'importable from the current folder', as `python -m` would do
@@ -83,7 +89,7 @@ def _import_module(where: str, name: str) -> Any:
             raise UsageError(f"controller {name}: no module {where!r} in the current folder or on PYTHONPATH") from None
         raise UsageError(f"controller {name}: importing {where} raised ModuleNotFoundError: {error}") from None
     except Exception as error:
-        raise UsageError(f"controller {name}: importing {where} raised {type(error).__name__}: {error}") from None
+        raise UsageError(f"controller {name}: importing {where} raised {_what(error)}") from None
 
 
 def _shadowed(module: Any, where: str) -> str:
@@ -205,8 +211,33 @@ def _signature(method: Callable[..., Any]) -> inspect.Signature | None:
         return None
 
 
+# Where code that is not the user's lies: the standard library, the installed packages, this project's.
+_LIBRARY = tuple(
+    os.path.join(folder, "")
+    for folder in {
+        *(sysconfig.get_paths()[key] for key in ("stdlib", "platstdlib", "purelib", "platlib")),
+        *(str(Path(package.__file__).resolve().parent) for package in (controllers, puma_env, train)),
+    }
+)
+
+
+def _user_line(error: Exception) -> str:
+    """`` (at FILE:LINE, in FUNCTION)``: the innermost frame of the user's code in the error's
+    traceback (when every frame is a library's, the first after this module's call into it), FILE
+    relative to the current folder when it lies in it; empty without a frame."""
+    frames = [f for f in traceback.extract_tb(error.__traceback__)[1:] if not f.filename.startswith("<")]
+    own = [f for f in frames if not os.path.abspath(f.filename).startswith(_LIBRARY)]
+    frame = own[-1] if own else frames[0] if frames else None
+    if frame is None:
+        return ""
+    path = os.path.abspath(frame.filename)
+    shown = os.path.relpath(path) if path.startswith(os.path.join(os.getcwd(), "")) else path
+    return f" (at {shown}:{frame.lineno}, in {frame.name})"
+
+
 def _what(error: Exception) -> str:
-    return f"{type(error).__name__}: {' '.join(str(error).split())}"
+    """The error's type and message on one line, and where in the user's code it came from."""
+    return f"{type(error).__name__}: {' '.join(str(error).split())}{_user_line(error)}"
 
 
 def row_name(name: str) -> str:
