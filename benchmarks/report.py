@@ -116,16 +116,6 @@ class Target:
         return value >= self.threshold if self.op == ">=" else value <= self.threshold
 
 
-# EnvPool's figures, reported beside ours when envpool is installed (an optional extra).
-OPTIONAL_FIGURES: tuple[str, ...] = (
-    "vector.envpool_steps_per_s",
-    "vector.envpool_ceiling_steps_per_s",
-    "vector.envpool_over_ceiling",
-    "vector.envpool_ceiling_thread_speedup",
-    "vector.envpool_over_cores_mj_step",
-    "vector.envpool_cores_mj_step_steps_per_s",
-)
-
 TARGETS: tuple[Target, ...] = (
     Target("vector env N=64 / rollout ceiling >= 0.8", "vector.vector_over_ceiling", ">=", 0.8),
     Target("vector env N=64 / single env >= 2.0", "vector.vector_over_single", ">=", 2.0),

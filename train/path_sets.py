@@ -23,7 +23,7 @@ import yaml
 
 from puma_env.files import atomic_write_text, file_path_problem
 from puma_env.resources import configs_dir
-from puma_env.trajectories import Trajectory, trajectory_from_config
+from puma_env.trajectories import trajectory_from_config
 from puma_env.trajectories.sampler import sample_path
 from puma_env.validation import check_whole
 from puma_env.yaml_files import read_yaml_file
@@ -53,10 +53,6 @@ def load_path_set(path: str | Path = TEST_SET) -> tuple[dict[str, Any], ...]:
         except ValueError as error:
             raise ValueError(f"{path}: paths[{k}]: {error}") from None
     return tuple(paths)
-
-
-def load_trajectories(path: str | Path = TEST_SET) -> tuple[Trajectory, ...]:
-    return tuple(trajectory_from_config(c, check=False) for c in load_path_set(path))
 
 
 def _header(seed: int, count: int, out: Path) -> str:
