@@ -114,6 +114,13 @@ def test_the_tracker_report_has_every_seed_its_median_and_the_baselines():
     assert lines[4] == f"| `ppo_torque_tracker/seed_2` | 60.0 {early} | 120.0 {early} | 180.0 {early} |"
     assert lines[5] == "| `ppo_torque_tracker`, median | 0.400 | 0.800 | 1.200 |"
     assert [line.split(" | ")[0] for line in lines[6:]] == [f"| `{b}`" for b in BASELINES]
+    for record in records:  # a median above 10 mm as its seeds' cells show theirs, to 0.1 mm
+        record["rms_position_error_mm"] *= 30.0
+    assert (
+        tracker_report(records, {"ppo_torque_tracker": seeds})
+        .splitlines()[5]
+        .startswith("| `ppo_torque_tracker`, median | 12.0 | 24.0 |")
+    )
 
 
 def test_columns_take_c4_orientation_from_nominal_and_count_a_circle_that_ended_early():

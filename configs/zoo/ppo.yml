@@ -6,7 +6,7 @@
 # rate decayed linearly.
 #   python -m rl_zoo3.train --algo ppo --env PumaTrack-v0 --gym-packages puma_env -conf configs/zoo/ppo.yml
 # With normalize: true RL Zoo saves the statistics as PumaTrack-v0/vecnormalize.pkl beside the model,
-# and puma-eval --sac applies them.
+# and puma-eval --policy applies them.
 PumaTrack-v0:
   n_timesteps: !!float 1.5e6
   policy: MlpPolicy

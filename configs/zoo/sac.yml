@@ -4,7 +4,7 @@
 # single envs, not the native batch; with one env the same steps made the result worse), gamma 0.98,
 # 5000 random steps before learning, the buffer bounded to 300k transitions, SB3's defaults otherwise.
 #   python -m rl_zoo3.train --algo sac --env PumaTrack-v0 --gym-packages puma_env -conf configs/zoo/sac.yml
-# The policy is saved unnormalized (no VecNormalize), so puma-eval --sac scores it as it is.
+# The policy is saved unnormalized (no VecNormalize), so puma-eval --policy scores it as it is.
 PumaTrack-v0:
   n_timesteps: !!float 1.5e5
   policy: MlpPolicy

@@ -39,8 +39,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--controllers",
         nargs="+",
         metavar="NAME",
-        default=["osc", "sac_torque", "sac_residual"],
-        help="built-in controllers and shipped policies (default: osc sac_torque sac_residual)",
+        default=["osc", "sac_torque", "sac_residual", "ppo_torque"],
+        help="built-in controllers and shipped policies (default: osc sac_torque sac_residual ppo_torque)",
     )
     args = parser.parse_args(argv)
     policies = {s.name: s for s in discover_policies()[0]}

@@ -31,10 +31,13 @@ TRACKER_POLICIES = ("ppo_torque_tracker", "ppo_torque", "sac_torque")
 BASELINES = ("osc_observer", "osc", "osc_observer@pumasim", "osc@pumasim")
 
 
+def _rms(rms: float) -> str:
+    """An RMS [mm] as every cell of the table shows it: three decimals below 10 mm, one above."""
+    return f"{rms:.3f}" if rms < 10 else f"{rms:.1f}"
+
+
 def _cell(record: Mapping[str, Any]) -> str:
-    rms = record["rms_position_error_mm"]
-    text = f"{rms:.3f}" if rms < 10 else f"{rms:.1f}"
-    return text + (" (ended early)" if record["terminated"] else "")
+    return _rms(record["rms_position_error_mm"]) + (" (ended early)" if record["terminated"] else "")
 
 
 def report(records: Sequence[Mapping[str, Any]], seeds: Mapping[str, Sequence[str]]) -> str:
@@ -49,7 +52,7 @@ def report(records: Sequence[Mapping[str, Any]], seeds: Mapping[str, Sequence[st
         for name in names:
             lines.append(f"| `{name}` | " + " | ".join(_cell(by[name, s]) for s in SCENARIOS) + " |")
         medians = [statistics.median(by[n, s]["rms_position_error_mm"] for n in names) for s in SCENARIOS]
-        lines.append(f"| `{policy}`, median | " + " | ".join(f"{m:.3f}" for m in medians) + " |")
+        lines.append(f"| `{policy}`, median | " + " | ".join(_rms(m) for m in medians) + " |")
     for name in BASELINES:
         lines.append(f"| `{name}` | " + " | ".join(_cell(by[name, s]) for s in SCENARIOS) + " |")
     return "\n".join(lines) + "\n"
