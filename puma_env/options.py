@@ -297,11 +297,3 @@ class EnvOptions:
         """True when each episode draws its own plant (each env then needs its own model)."""
         ranges = (self.payload_range, self.friction_scale_range, self.inertia_scale_range)
         return any(r is not None for r in ranges)
-
-
-def env_ids_array(env_ids: Sequence[int] | np.ndarray, num_envs: int) -> np.ndarray:
-    """Env indices as an int array, each in [0, num_envs)."""
-    ids = np.asarray(env_ids, dtype=np.intp).reshape(-1)
-    if ids.size and (ids.min() < 0 or ids.max() >= num_envs):
-        raise ValueError(f"env_ids must lie in [0, {num_envs}), got {ids.tolist()}")
-    return ids
