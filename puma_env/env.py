@@ -23,12 +23,11 @@ from puma_env.options import (
     ACTION_MODES,
     RANDOM_TRAJECTORY,
     ActionMode,
-    EnvOptions,
     ResidualBase,
     Sensors,
+    env_options,
     is_sampled,
     make_task,
-    own_controller,
     resolve_frame_skip,
 )
 from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
@@ -256,23 +255,7 @@ class PumaTrackEnv(gym.Env):
         env_plant = EnvPlant(plant, payload, friction_scale, torque_noise_scale)  # checks each value
         sampled = is_sampled(trajectory)
         fixed = None if sampled else make_task(trajectory, None)
-        self.options = EnvOptions(
-            observation_noise_scale=observation_noise_scale,
-            reward_weights=reward_weights,  # type: ignore[arg-type]  (validated and converted)
-            reset_noise_scale=reset_noise_scale,
-            max_position_error=max_position_error,
-            action_mode=action_mode,
-            residual_controller=own_controller(residual_controller, self),
-            residual_scale=residual_scale,
-            payload_range=payload_range,
-            friction_scale_range=friction_scale_range,
-            inertia_scale_range=inertia_scale_range,
-            observe_previous_action=observe_previous_action,
-            observe_error_integral=observe_error_integral,
-            error_observation_gain=error_observation_gain,
-            sensors=sensors,
-            robot_model=robot_model,
-        )
+        self.options = env_options(locals(), self)
         for source in (env_plant, self.options):  # the validated arguments as attributes (env.payload, ...)
             for field in fields(source):
                 setattr(self, field.name, getattr(source, field.name))

@@ -6,7 +6,7 @@ import copy
 import math
 import weakref
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -230,23 +230,24 @@ def make_tasks(trajectory: Any, num_envs: int, models: Sequence[Any]) -> list[An
 @dataclass(frozen=True)
 class EnvOptions:
     """The validated task arguments of ``PumaTrack-v0`` that every env of a batch shares (see its
-    docstring table); each env's plant is a ``puma_env.plants.EnvPlant``."""
+    docstring table); each env's plant is a ``puma_env.plants.EnvPlant``. Made by ``env_options``
+    from an env's arguments: their defaults are the env's signature's, not repeated here."""
 
-    observation_noise_scale: float = 0.0
-    reward_weights: RewardWeights = RewardWeights()  # noqa: RUF009 (frozen, so shared safely)
-    reset_noise_scale: float = 1e-3
-    max_position_error: float = 0.3
-    action_mode: ActionMode = "torque"
-    residual_controller: ResidualBase | None = None
-    residual_scale: float = 0.1
-    payload_range: tuple[float, float] | None = None
-    friction_scale_range: tuple[float, float] | None = None
-    inertia_scale_range: tuple[float, float] | None = None
-    observe_previous_action: bool = False
-    observe_error_integral: bool = False
-    error_observation_gain: float = 1.0
-    sensors: Sensors = "encoders"
-    robot_model: RobotModelName = "seed"
+    observation_noise_scale: float
+    reward_weights: RewardWeights  # given as a RewardWeights, a mapping or None (the defaults)
+    reset_noise_scale: float
+    max_position_error: float
+    action_mode: ActionMode
+    residual_controller: ResidualBase | None
+    residual_scale: float
+    payload_range: tuple[float, float] | None
+    friction_scale_range: tuple[float, float] | None
+    inertia_scale_range: tuple[float, float] | None
+    observe_previous_action: bool
+    observe_error_integral: bool
+    error_observation_gain: float
+    sensors: Sensors
+    robot_model: RobotModelName
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -297,3 +298,12 @@ class EnvOptions:
         """True when each episode draws its own plant (each env then needs its own model)."""
         ranges = (self.payload_range, self.friction_scale_range, self.inertia_scale_range)
         return any(r is not None for r in ranges)
+
+
+def env_options(arguments: Mapping[str, Any], owner: object) -> EnvOptions:
+    """The ``EnvOptions`` of an env's arguments (``locals()`` of its ``__init__``, whose signature
+    holds the defaults: the single env's and the vector env's, kept equal by a test), the residual
+    controller the one ``owner`` steps with (``own_controller``)."""
+    values = {field.name: arguments[field.name] for field in fields(EnvOptions)}
+    values["residual_controller"] = own_controller(values["residual_controller"], owner)
+    return EnvOptions(**values)

@@ -45,11 +45,10 @@ from puma_env.core import TrackingCore
 from puma_env.model import TARGET_BODY, Plant, PlantName
 from puma_env.options import (
     ActionMode,
-    EnvOptions,
     ResidualBase,
     Sensors,
+    env_options,
     make_tasks,
-    own_controller,
     resolve_frame_skip,
 )
 from puma_env.plants import PlantSet, check_feasible_on, env_plants
@@ -153,23 +152,7 @@ class PumaTrackVectorEnv(VectorEnv):
         self.max_episode_steps = (
             None if max_episode_steps is None else check_whole("max_episode_steps", max_episode_steps, minimum=1)
         )
-        self.options = EnvOptions(
-            observation_noise_scale=observation_noise_scale,
-            reward_weights=reward_weights,  # type: ignore[arg-type]  (validated and converted)
-            reset_noise_scale=reset_noise_scale,
-            max_position_error=max_position_error,
-            action_mode=action_mode,
-            residual_controller=own_controller(residual_controller, self),
-            residual_scale=residual_scale,
-            payload_range=payload_range,
-            friction_scale_range=friction_scale_range,
-            inertia_scale_range=inertia_scale_range,
-            observe_previous_action=observe_previous_action,
-            observe_error_integral=observe_error_integral,
-            error_observation_gain=error_observation_gain,
-            sensors=sensors,
-            robot_model=robot_model,
-        )
+        self.options = env_options(locals(), self)
         self.env_plants = env_plants(n, plant, payload, friction_scale, torque_noise_scale)
         plants = PlantSet(self.env_plants, self.options.randomized)
         model = plants.model

@@ -299,3 +299,16 @@ def test_envs_made_with_one_residual_controller_each_follow_their_own_path():
     for env in singles:
         assert env.residual_controller.trajectory.trajectory is env.trajectory
     envs.close()
+
+
+def test_the_defaults_of_the_env_options_are_the_signatures_alone():
+    # Before: EnvOptions repeated every default of the two signatures, and neither face used them.
+    import inspect
+    from dataclasses import MISSING, fields
+
+    from puma_env.options import EnvOptions
+
+    assert all(field.default is MISSING and field.default_factory is MISSING for field in fields(EnvOptions))
+    defaults = inspect.signature(PumaTrackEnv).parameters
+    expected = EnvOptions(**{field.name: defaults[field.name].default for field in fields(EnvOptions)})
+    assert PumaTrackEnv().options == PumaTrackVectorEnv(num_envs=2).options == expected
