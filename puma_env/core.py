@@ -2,7 +2,8 @@
 
 Everything is an array with a leading env axis. ``PumaTrackEnv`` is this core with N = 1,
 ``PumaTrackVectorEnv`` and ``PumaTrackSB3VecEnv`` are its batch faces; each face owns the
-autoreset rule its API prescribes and hands the core one NumPy generator per env.
+autoreset rule its API prescribes and hands the core one NumPy generator per env; an env steps
+only after its first reset.
 
 Per episode and env, in this order, from the env's generator: the path (a sampled task), the
 payload draw, the friction draw (each when its range is set), the start perturbation (six
@@ -20,6 +21,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from gymnasium.error import ResetNeeded
 
 from puma_env import kinematics
 from puma_env.batch import PlantBatch
@@ -96,6 +98,7 @@ class TrackingCore:
         self._slot = np.zeros(n, dtype=np.intp)  # env i's table
         self._followed: dict[int, tuple[EpisodePlan, TabulatedTrajectory]] = {}  # slot -> its plan, tabulated
         self.rngs = [np.random.default_rng() for _ in range(n)]  # the faces seed them
+        self.started = np.zeros(n, dtype=bool)  # env i has been reset
         self.steps = np.zeros(n, dtype=np.int64)
         self.max_steps = np.zeros(n, dtype=np.int64)
         self.duration = np.ones(n)
@@ -153,6 +156,7 @@ class TrackingCore:
         """Start new episodes in ``env_ids`` (None: all); returns their observations and info."""
         ids = self._all if env_ids is None else np.asarray(env_ids, dtype=np.intp)
         self._start_episodes(ids, whole_batch=env_ids is None)
+        self.started[ids] = True
         k = len(ids)
         zeros = np.zeros((k, 3))
         no_flags = np.zeros((k, 3), dtype=bool)
@@ -221,6 +225,7 @@ class TrackingCore:
 
         Returns (obs (N, 31), reward (N,), terminated (N,), truncated (N,), info)."""
         n, opts, limits = self.num_envs, self.options, self.torque_limits
+        self.check_started()
         given = check_actions(actions, n, self.single)
         action = given.clip(-1.0, 1.0)
         n_clipped = (action != given).sum(axis=1)
@@ -278,6 +283,13 @@ class TrackingCore:
         self._last_obs, self._last_info = obs, info  # the faces hand out copies
         self._last_flags = (terminated.copy(), truncated.copy())
         return obs, reward, terminated, truncated, info
+
+    def check_started(self, call: str = "env.step()") -> None:
+        """Gymnasium's ``ResetNeeded`` (as its ``OrderEnforcing`` words it) unless every env has been reset."""
+        if not self.started.all():
+            never = ", ".join(map(str, np.flatnonzero(~self.started).tolist()))
+            which = "" if self.single or not self.started.any() else f" (never reset: env {never})"
+            raise ResetNeeded(f"Cannot call {call} before calling env.reset(){which}")
 
     def _base_torque(self) -> np.ndarray:
         """The residual controller's torque (N, 3) [Nm] at the current states."""

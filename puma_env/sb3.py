@@ -8,10 +8,10 @@ SB3's conventions, as its ``DummyVecEnv`` keeps them: an env whose episode ends 
 same step; its last observation is ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time (its path's end, or
 the vector env's ``max_episode_steps``); ``seed(s)`` seeds
-env i with s + i at the next ``reset()``. Env i then equals a ``DummyVecEnv`` of single
-``PumaTrack-v0`` envs, step for step. With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``,
-``render()`` tiles the envs' frames, as SB3's ``VecVideoRecorder`` expects. Requires
-stable-baselines3 (the ``rl`` extra).
+env i with s + i at the next ``reset()``; ``step`` before a ``reset()`` raises Gymnasium's
+``ResetNeeded``. Env i then equals a ``DummyVecEnv`` of single ``PumaTrack-v0`` envs, step for step.
+With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``, ``render()`` tiles the envs' frames, as
+SB3's ``VecVideoRecorder`` expects. Requires stable-baselines3 (the ``rl`` extra).
 """
 
 from __future__ import annotations

@@ -25,6 +25,9 @@ and ``residual_controller`` must work over the batch (``ctrl.reset(trajectories,
 ``ctrl(t, q, dq)`` on (N,) and (N, 3) arrays). ``render_mode="rgb_array"``: ``render()`` returns
 one frame per env (the arm on its own plant and its target, as env i's single env draws them; the
 single env also draws a fixed path).
+
+As ``SyncVectorEnv`` over ``gym.make``'d envs: ``step`` and ``render`` before an env's first reset
+raise ``gymnasium.error.ResetNeeded``.
 """
 
 from __future__ import annotations
@@ -236,6 +239,7 @@ class PumaTrackVectorEnv(VectorEnv):
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """One rgb_array frame per env (None without ``render_mode``)."""
+        self.core.check_started("env.render()")
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
             return None
