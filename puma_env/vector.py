@@ -15,10 +15,9 @@ Gymnasium's ``_key`` mask (all True in ``NEXT_STEP`` mode: every env reports eve
 False for the envs that ``autoreset_mode="disabled"`` holds frozen).
 
 Arguments: ``num_envs``, ``autoreset_mode`` (``NEXT_STEP``, the default, or ``DISABLED``),
-``max_episode_steps`` (None, the default: an episode is its path's duration; K: it is truncated
-after K steps at most, as ``gym.make(..., max_episode_steps=K)``'s ``TimeLimit`` truncates a single
-env, but a K-th step that terminates is not truncated too, as no step of this env is both; and
-``gym.make_vec`` passes it here) and those of ``PumaTrackEnv``, with these extensions:
+``max_episode_steps`` (None, the default: an episode is its path's duration; K: its K-th step is
+truncated, terminated or not, as ``gym.make(..., max_episode_steps=K)``'s ``TimeLimit`` truncates a
+single env; ``gym.make_vec`` passes it here) and those of ``PumaTrackEnv``, with these extensions:
 ``trajectory``, ``plant``, ``payload``, ``friction_scale`` and ``torque_noise_scale`` each take one
 value for every env or a list of ``num_envs`` values (env i gets the i-th, ``puma_env.plants``),
 and ``residual_controller`` must work over the batch (``ctrl.reset(trajectories, env_ids)``,
@@ -227,10 +226,10 @@ class PumaTrackVectorEnv(VectorEnv):
 
     def time_limited(self, terminated: np.ndarray, truncated: np.ndarray) -> np.ndarray:
         """``truncated`` of a step of ``core`` with ``max_episode_steps`` applied (gym.make_vec's time
-        limit, as TimeLimit's on a single env: an episode not terminated by its K-th step is cut)."""
+        limit, as TimeLimit's on a single env: the K-th step is truncated, terminated or not)."""
         if self.max_episode_steps is None:
             return truncated
-        return truncated | ((self.core.steps >= self.max_episode_steps) & ~terminated)
+        return truncated | (self.core.steps >= self.max_episode_steps)
 
     @property
     def trajectories(self) -> list[Any]:

@@ -53,14 +53,23 @@ def test_a_seed_seeds_only_the_next_reset():
     venv.close()
 
 
-def test_the_vector_envs_max_episode_steps_cuts_episodes_as_a_dummy_vec_env_of_time_limited_envs():
+@pytest.mark.parametrize(
+    ("kwargs", "limit", "timed_out"),
+    [(SHORT, 5, True), ({"frame_skip": 100}, 4, False)],
+    ids=["cut", "terminated_on_the_k_th_step"],
+)
+def test_the_vector_envs_max_episode_steps_cuts_episodes_as_a_dummy_vec_env_of_time_limited_envs(
+    kwargs, limit, timed_out
+):
+    # With 0.1 s steps and zero torques the arm falls off the path (0.3 m) on its 4th step: with a
+    # limit of 4 that step is terminated and truncated, so it is done but not "TimeLimit.truncated".
     import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     import puma_env
 
-    venv = PumaTrackSB3VecEnv(gym.make_vec(puma_env.ENV_ID, num_envs=2, max_episode_steps=5, **SHORT))
-    dummy = DummyVecEnv([lambda: gym.make(puma_env.ENV_ID, max_episode_steps=5, **SHORT) for _ in range(2)])
+    venv = PumaTrackSB3VecEnv(gym.make_vec(puma_env.ENV_ID, num_envs=2, max_episode_steps=limit, **kwargs))
+    dummy = DummyVecEnv([lambda: gym.make(puma_env.ENV_ID, max_episode_steps=limit, **kwargs) for _ in range(2)])
     venv.seed(0)
     dummy.seed(0)
     np.testing.assert_array_equal(venv.reset(), dummy.reset())
@@ -70,10 +79,11 @@ def test_the_vector_envs_max_episode_steps_cuts_episodes_as_a_dummy_vec_env_of_t
         expected = dummy.step(zeros)
         np.testing.assert_array_equal(obs, expected[0])
         np.testing.assert_array_equal(reward, expected[1])
-        assert dones.tolist() == expected[2].tolist() == [step % 5 == 0] * 2
+        assert dones.tolist() == expected[2].tolist() == [step % limit == 0] * 2
         for info, other in zip(infos, expected[3], strict=True):
-            assert info.get("TimeLimit.truncated") == other.get("TimeLimit.truncated") == (step % 5 == 0)
-            if step % 5 == 0:
+            assert info["TimeLimit.truncated"] == other["TimeLimit.truncated"] == (step % limit == 0 and timed_out)
+            assert info["termination_reason"] == other["termination_reason"]
+            if step % limit == 0:
                 np.testing.assert_array_equal(info["terminal_observation"], other["terminal_observation"])
     venv.close()
     dummy.close()
