@@ -2,8 +2,8 @@
 
 Everything is an array with a leading env axis. ``PumaTrackEnv`` is this core with N = 1,
 ``PumaTrackVectorEnv`` and ``PumaTrackSB3VecEnv`` are its batch faces; each face owns the
-autoreset rule its API prescribes and hands the core one NumPy generator per env; an env steps
-only after its first reset.
+autoreset rule its API prescribes and hands the core one NumPy generator per env (``rngs``, None
+until then), drawn from the face's own; an env steps only after its first reset.
 
 Per episode and env, in this order, from the env's generator: the path (a sampled task), the
 payload draw, the friction draw (each when its range is set), the start perturbation (six
@@ -97,7 +97,7 @@ class TrackingCore:
             self._write_table(k, plan.desired)  # type: ignore[union-attr]
         self._slot = np.zeros(n, dtype=np.intp)  # env i's table
         self._followed: dict[int, tuple[EpisodePlan, TabulatedTrajectory]] = {}  # slot -> its plan, tabulated
-        self.rngs = [np.random.default_rng() for _ in range(n)]  # the faces seed them
+        self.rngs: list[np.random.Generator | None] = [None] * n  # each face hands in env i's before its reset
         self.started = np.zeros(n, dtype=bool)  # env i has been reset
         self.steps = np.zeros(n, dtype=np.int64)
         self.max_steps = np.zeros(n, dtype=np.int64)
@@ -155,6 +155,8 @@ class TrackingCore:
     def reset(self, env_ids: np.ndarray | None = None) -> tuple[np.ndarray, Info]:
         """Start new episodes in ``env_ids`` (None: all); returns their observations and info."""
         ids = self._all if env_ids is None else np.asarray(env_ids, dtype=np.intp)
+        if any(self.rngs[i] is None for i in ids.tolist()):  # a sampler would draw unseeded paths from None
+            raise ValueError("the core resets an env only with a generator its face handed in (rngs)")
         self._start_episodes(ids, whole_batch=env_ids is None)
         self.started[ids] = True
         k = len(ids)

@@ -307,6 +307,17 @@ class PumaTrackEnv(gym.Env):
         mujoco.mj_forward(self.model, self._data)
         return self._data
 
+    @property
+    def np_random(self) -> np.random.Generator:
+        """Gymnasium's generator of the env, the source of each of its random numbers (see Tasks and
+        Arguments): one assigned here is drawn from at the next step, not at the next reset only."""
+        return gym.Env.np_random.fget(self)
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        gym.Env.np_random.fset(self, value)
+        self.core.rngs[0] = value
+
     # --- Gymnasium API ------------------------------------------------------------------------
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):

@@ -8,7 +8,8 @@ SB3's conventions, as its ``DummyVecEnv`` keeps them: an env whose episode ends 
 same step; its last observation is ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time (its path's end, or
 the vector env's ``max_episode_steps``); ``seed(s)`` seeds
-env i with s + i at the next ``reset()``; ``step`` before a ``reset()`` raises Gymnasium's
+env i with s + i at the next ``reset()`` (without it, env i's generator is drawn from the vector
+env's ``np_random``); ``step`` before a ``reset()`` raises Gymnasium's
 ``ResetNeeded``. Env i then equals a ``DummyVecEnv`` of single ``PumaTrack-v0`` envs, step for step.
 With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``, ``render()`` tiles the envs' frames, as
 SB3's ``VecVideoRecorder`` expects. Requires stable-baselines3 (the ``rl`` extra).
@@ -21,7 +22,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from puma_env.env import env_infos
@@ -59,9 +59,7 @@ class PumaTrackSB3VecEnv(VecEnv):
     def reset(self) -> np.ndarray:
         for options in self._options:  # as the single env: it reads none, and a key given is a mistake
             check_reset_options(options, ())
-        for i, seed in enumerate(self._seeds):
-            if seed is not None:
-                self.core.rngs[i] = seeding.np_random(seed)[0]
+        self.venv.seed_envs(self._seeds)
         obs, info = self.core.reset()
         self.reset_infos = env_infos(info)
         self._reset_seeds()

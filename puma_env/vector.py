@@ -26,7 +26,9 @@ one frame per env (the arm on its own plant and its target, as env i's single en
 single env also draws a fixed path).
 
 As ``SyncVectorEnv`` over ``gym.make``'d envs: ``step`` and ``render`` before an env's first reset
-raise ``gymnasium.error.ResetNeeded``.
+raise ``gymnasium.error.ResetNeeded``; every random number comes from the env's ``np_random`` (env
+i's generator is seeded with ``seed + i`` by ``reset(seed=seed)``, else drawn from ``np_random`` at
+its first reset, and anew for every env when ``np_random`` is assigned).
 """
 
 from __future__ import annotations
@@ -198,9 +200,7 @@ class PumaTrackVectorEnv(VectorEnv):
             ids = np.flatnonzero(mask)
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
-        for i in range(n) if ids is None else ids.tolist():
-            if seeds[i] is not None:
-                self.core.rngs[i] = seeding.np_random(seeds[i])[0]
+        self.seed_envs(seeds, None if ids is None else ids.tolist())
         obs, info = self.core.reset(ids)
         if ids is None:
             self._autoreset[:] = False
@@ -249,6 +249,30 @@ class PumaTrackVectorEnv(VectorEnv):
             place_for_frame(model, data, target, trajectory)
             frames.append(renderer.render("rgb_array"))
         return tuple(frames)
+
+    # --- each env's generator -----------------------------------------------------------------
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The env's generator (Gymnasium's ``VectorEnv.np_random``), the source of every env's own:
+        assigning one draws each env's generator anew from it (the module doc)."""
+        return VectorEnv.np_random.fget(self)
+
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        VectorEnv.np_random.fset(self, value)
+        self.seed_envs([None] * self.num_envs, redraw=True)
+
+    def seed_envs(self, seeds: Sequence[int | None], ids: Iterable[int] | None = None, redraw: bool = False) -> None:
+        """Hand the core the generator of each env i of ``ids`` (None: all): seeded with ``seeds[i]``,
+        or, for a None, with a number drawn from ``np_random`` when env i has none yet (or ``redraw``)."""
+        for i in range(self.num_envs) if ids is None else ids:
+            seed = seeds[i]
+            if seed is None:
+                if self.core.rngs[i] is not None and not redraw:
+                    continue
+                seed = int(self.np_random.integers(2**63))
+            self.core.rngs[i] = seeding.np_random(seed)[0]
 
     def _drawing(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData, int, CheckedRenderer]:
         """What draws env i: one renderer per plant (``default``, ``pumasim``), made at the plant's

@@ -1,6 +1,7 @@
 """The native vector env and its SB3 face keep the contracts of Gymnasium's ``SyncVectorEnv`` and
-SB3's ``DummyVecEnv`` of ``gym.make``'d envs: no step or frame before a reset, and a time limit
-that cuts the K-th step even when it terminates."""
+SB3's ``DummyVecEnv`` of ``gym.make``'d envs: no step or frame before a reset, a time limit that
+cuts the K-th step even when it terminates, and every random number drawn from the env's own
+generator."""
 
 from __future__ import annotations
 
@@ -66,3 +67,41 @@ def test_a_k_th_step_that_terminates_is_truncated_too_as_timelimit_makes_it():
     assert both == 4  # steps 4 and 9 of each env
     native.close()
     sync.close()
+
+
+def test_a_reset_without_a_seed_draws_every_envs_generator_from_the_envs_np_random():
+    # Before: two envs with the same np_random started in different states (unseeded generators).
+    starts = []
+    for _ in range(2):
+        vec = PumaTrackVectorEnv(num_envs=2, trajectory="circle")
+        vec.np_random = np.random.default_rng(5)
+        starts.append(vec.reset()[0])
+    np.testing.assert_array_equal(starts[0], starts[1])
+    assert not np.array_equal(starts[0][0], starts[0][1])  # each env its own draw
+    faces = [PumaTrackSB3VecEnv(PumaTrackVectorEnv(num_envs=2, trajectory="random")) for _ in range(2)]
+    for face in faces:
+        face.venv.np_random = np.random.default_rng(6)
+    np.testing.assert_array_equal(faces[0].reset(), faces[1].reset())
+    # An assignment in mid-episode: the noise comes from the new generator from then on.
+    noisy = [PumaTrackVectorEnv(num_envs=2, observation_noise_scale=0.01) for _ in range(3)]
+    for vec, seed in zip(noisy, (7, 7, 8), strict=True):
+        vec.reset(seed=0)
+        vec.np_random = np.random.default_rng(seed)
+    a, b, c = (vec.step(np.zeros((2, 3)))[0] for vec in noisy)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_an_assigned_np_random_is_the_single_envs_source_from_the_next_step_on():
+    # Before: the core kept drawing from the generator of the last reset until the next reset.
+    envs = [gym.make(puma_env.ENV_ID, torque_noise_scale=0.01, observation_noise_scale=0.01) for _ in range(3)]
+    old = []
+    for env, seed in zip(envs, (7, 7, 8), strict=True):
+        env.reset(seed=0)
+        env.step(np.zeros(3))
+        old.append((env.unwrapped.np_random, env.unwrapped.np_random.bit_generator.state))
+        env.unwrapped.np_random = np.random.default_rng(seed)
+    a, b, c = (env.step(np.zeros(3))[0] for env in envs)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+    assert all(rng.bit_generator.state == state for rng, state in old)  # the old generators draw no more
