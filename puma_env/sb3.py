@@ -12,7 +12,8 @@ env i with s + i at the next ``reset()`` (without it, env i's generator is drawn
 env's ``np_random``); ``step`` before a ``reset()`` raises Gymnasium's
 ``ResetNeeded``. Env i then equals a ``DummyVecEnv`` of single ``PumaTrack-v0`` envs, step for step.
 With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``, ``render()`` tiles the envs' frames, as
-SB3's ``VecVideoRecorder`` expects. Requires stable-baselines3 (the ``rl`` extra).
+SB3's ``VecVideoRecorder`` expects, at the vector env's ``metadata["render_fps"]``. Requires
+stable-baselines3 (the ``rl`` extra).
 """
 
 from __future__ import annotations
@@ -27,6 +28,11 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 from puma_env.env import env_infos
 from puma_env.validation import check_reset_options, check_whole
 from puma_env.vector import PumaTrackVectorEnv
+
+
+def face_metadata(venv: PumaTrackVectorEnv) -> dict[str, Any]:
+    """The SB3 face's metadata: the vector env's render modes and rate (its autoreset is not used)."""
+    return {key: venv.metadata[key] for key in ("render_modes", "render_fps")}
 
 
 class PumaTrackSB3VecEnv(VecEnv):
@@ -51,6 +57,7 @@ class PumaTrackSB3VecEnv(VecEnv):
         self.core = venv.core
         self._actions: np.ndarray | None = None
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self.metadata = face_metadata(venv)  # as DummyVecEnv copies its env's
 
     def seed(self, seed: int | None = None) -> Sequence[int | None]:
         """SB3's ``VecEnv.seed``: env i gets ``seed + i`` at the next reset; refused here, not then."""

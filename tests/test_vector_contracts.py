@@ -52,6 +52,19 @@ def test_no_step_or_frame_before_a_reset(render_mode):
         env.close()
 
 
+def test_the_sb3_face_has_the_vector_envs_metadata_so_videos_play_at_its_rate():
+    from stable_baselines3.common.vec_env import VecVideoRecorder
+
+    # Before: {"render_modes": [...]} alone, and VecVideoRecorder filmed at its default 30 fps.
+    for frame_skip, fps in ((10, 100), (20, 50)):
+        vec = PumaTrackVectorEnv(num_envs=2, frame_skip=frame_skip, render_mode="rgb_array", width=64, height=48)
+        sb3 = PumaTrackSB3VecEnv(vec)
+        assert sb3.metadata == {"render_modes": ["rgb_array"], "render_fps": fps}
+        recorder = VecVideoRecorder(sb3, "videos", record_video_trigger=lambda step: False)
+        assert recorder.frames_per_sec == fps
+        sb3.close()
+
+
 def test_a_k_th_step_that_terminates_is_truncated_too_as_timelimit_makes_it():
     # Before: the native env's K-th step terminated but was not truncated; SyncVectorEnv's TimeLimit
     # truncates every K-th step.
