@@ -9,16 +9,18 @@ same step; its last observation is ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` says whether the episode was cut by time (its path's end, or
 the vector env's ``max_episode_steps``); ``seed(s)`` seeds
 env i with s + i at the next ``reset()`` (without it, env i's generator is drawn from the vector
-env's ``np_random``); ``step`` before a ``reset()`` raises Gymnasium's
-``ResetNeeded``. Env i then equals a ``DummyVecEnv`` of single ``PumaTrack-v0`` envs, step for step.
-With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``, ``render()`` tiles the envs' frames, as
-SB3's ``VecVideoRecorder`` expects, at the vector env's ``metadata["render_fps"]``. Requires
+env's ``np_random``); ``step`` before a ``reset()`` raises Gymnasium's ``ResetNeeded``. Env i then
+equals a ``DummyVecEnv`` of single ``PumaTrack-v0`` envs, step for step, and ``get_attr`` gives
+env i's value of an attribute as such an env has it (``ENV_ATTRIBUTES``).
+With ``PumaTrackVectorEnv(..., render_mode="rgb_array")``, ``render()`` tiles the envs' frames,
+as SB3's ``VecVideoRecorder`` expects, at the vector env's ``metadata["render_fps"]``. Requires
 stable-baselines3 (the ``rl`` extra).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import fields
 from typing import Any
 
 import gymnasium as gym
@@ -26,6 +28,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from puma_env.env import env_infos
+from puma_env.options import EnvOptions
 from puma_env.validation import check_reset_options, check_whole
 from puma_env.vector import PumaTrackVectorEnv
 
@@ -33,6 +36,38 @@ from puma_env.vector import PumaTrackVectorEnv
 def face_metadata(venv: PumaTrackVectorEnv) -> dict[str, Any]:
     """The SB3 face's metadata: the vector env's render modes and rate (its autoreset is not used)."""
     return {key: venv.metadata[key] for key in ("render_modes", "render_fps")}
+
+
+EnvAttribute = Callable[[PumaTrackVectorEnv, int], Any]  # (vector env, i) -> env i's value
+
+
+def _of_plant(name: str) -> EnvAttribute:
+    return lambda venv, i: getattr(venv.env_plants[i], name)
+
+
+def _of_batch(name: str) -> EnvAttribute:
+    return lambda venv, i: getattr(venv, name)
+
+
+def _of_options(name: str) -> EnvAttribute:
+    return lambda venv, i: getattr(venv.options, name)
+
+
+# Env i's value of each attribute a single env of the batch has, as ``get_attr`` gives it: its own
+# (its generator, spec, path, plant) or the batch's (spaces, render mode and rate, arguments).
+ENV_ATTRIBUTES: dict[str, EnvAttribute] = {
+    "np_random": PumaTrackVectorEnv.env_np_random,
+    "np_random_seed": PumaTrackVectorEnv.env_np_random_seed,
+    "spec": PumaTrackVectorEnv.env_spec,
+    "trajectory": lambda venv, i: venv.core.trajectories[i],
+    "model": lambda venv, i: venv.core.models[i],
+    **{name: _of_plant(name) for name in ("plant", "payload", "friction_scale", "torque_noise_scale")},
+    "observation_space": lambda venv, i: venv.single_observation_space,
+    "action_space": lambda venv, i: venv.single_action_space,
+    "metadata": lambda venv, i: face_metadata(venv),
+    **{name: _of_batch(name) for name in ("render_mode", "dt", "frame_skip", "torque_limits", "options")},
+    **{field.name: _of_options(field.name) for field in fields(EnvOptions)},
+}
 
 
 class PumaTrackSB3VecEnv(VecEnv):
@@ -99,11 +134,15 @@ class PumaTrackSB3VecEnv(VecEnv):
     def close(self) -> None:
         self.venv.close()
 
-    # --- attributes: every env shares the vector env's arguments --------------------------------
+    # --- attributes: each env's own, or the vector env's shared arguments -----------------------
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        value = getattr(self.venv, attr_name)
-        return [value for _ in self._get_indices(indices)]
+        """Env i's value of ``attr_name`` for each env i of ``indices``, as a ``DummyVecEnv`` of single
+        envs gives it (``ENV_ATTRIBUTES``); an attribute not there raises ``AttributeError``."""
+        if attr_name not in ENV_ATTRIBUTES:
+            names = ", ".join(ENV_ATTRIBUTES)
+            raise AttributeError(f"the envs of a PumaTrackSB3VecEnv have no attribute {attr_name!r}; per env: {names}")
+        return [ENV_ATTRIBUTES[attr_name](self.venv, i) for i in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         raise AttributeError(f"the envs of a PumaTrackSB3VecEnv share their arguments; cannot set {attr_name!r}")

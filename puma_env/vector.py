@@ -33,6 +33,7 @@ its first reset, and anew for every env when ``np_random`` is assigned).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any, ClassVar
 
@@ -40,6 +41,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -104,6 +106,11 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
         if s is not None and not _is_seed(s):
             raise ValueError(f"seed[{i}] must be None or a whole number >= 0, got {s!r}")
     return [None if s is None else int(s) for s in seeds]
+
+
+# The arguments that may take one value per env, and those of the vector env (and ``gym.make_vec``) alone.
+_PER_ENV_ARGUMENTS = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
+_VECTOR_ARGUMENTS = ("num_envs", "vectorization_mode", "vector_kwargs", "wrappers", "autoreset_mode")
 
 
 class PumaTrackVectorEnv(VectorEnv):
@@ -183,6 +190,7 @@ class PumaTrackVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
         self._autoreset = np.zeros(n, dtype=bool)
+        self._env_seeds: list[tuple[np.random.Generator, int] | None] = [None] * n  # env i's generator, its seed
 
     def reset(self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None):
         """Reset all envs, or those of ``options["reset_mask"]`` (a bool array (N,))."""
@@ -250,7 +258,7 @@ class PumaTrackVectorEnv(VectorEnv):
             frames.append(renderer.render("rgb_array"))
         return tuple(frames)
 
-    # --- each env's generator -----------------------------------------------------------------
+    # --- each env's generator and spec ----------------------------------------------------------
 
     @property
     def np_random(self) -> np.random.Generator:
@@ -272,7 +280,32 @@ class PumaTrackVectorEnv(VectorEnv):
                 if self.core.rngs[i] is not None and not redraw:
                     continue
                 seed = int(self.np_random.integers(2**63))
-            self.core.rngs[i] = seeding.np_random(seed)[0]
+            rng = self.core.rngs[i] = seeding.np_random(seed)[0]
+            self._env_seeds[i] = (rng, seed)
+
+    def env_np_random(self, i: int) -> np.random.Generator:
+        """Env i's generator (drawn from ``np_random`` now if it has none yet, as a single env's
+        ``np_random`` is made when first asked for)."""
+        self.seed_envs([None] * self.num_envs, [i])
+        return self.core.rngs[i]  # type: ignore[return-value]
+
+    def env_np_random_seed(self, i: int) -> int:
+        """Env i's ``np_random_seed`` as a single env reports it: its generator's seed, -1 for a
+        generator handed to the core from elsewhere."""
+        rng, record = self.env_np_random(i), self._env_seeds[i]
+        return record[1] if record is not None and record[0] is rng else -1
+
+    def env_spec(self, i: int) -> EnvSpec | None:
+        """Env i's spec as ``gym.make`` gives a single env of env i's arguments (its value of each
+        per-env argument, ``max_episode_steps`` as its time limit); None when not made by ``gym.make_vec``."""
+        if self.spec is None:
+            return None
+        vector_only = (*_VECTOR_ARGUMENTS, "max_episode_steps")  # the time limit: a field of the spec, as gym.make's
+        kwargs = {key: value for key, value in self.spec.kwargs.items() if key not in vector_only}
+        for key in _PER_ENV_ARGUMENTS:
+            if isinstance(kwargs.get(key), (list, tuple, np.ndarray)):
+                kwargs[key] = kwargs[key][i]
+        return dataclasses.replace(self.spec, kwargs=kwargs, max_episode_steps=self.max_episode_steps)
 
     def _drawing(self, i: int) -> tuple[mujoco.MjModel, mujoco.MjData, int, CheckedRenderer]:
         """What draws env i: one renderer per plant (``default``, ``pumasim``), made at the plant's

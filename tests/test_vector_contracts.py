@@ -1,7 +1,7 @@
 """The native vector env and its SB3 face keep the contracts of Gymnasium's ``SyncVectorEnv`` and
 SB3's ``DummyVecEnv`` of ``gym.make``'d envs: no step or frame before a reset, a time limit that
-cuts the K-th step even when it terminates, and every random number drawn from the env's own
-generator."""
+cuts the K-th step even when it terminates, each env's own attributes, and every random number
+drawn from the env's own generator."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from gymnasium.error import ResetNeeded
 from messages import exactly
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 import puma_env
 from puma_env.sb3 import PumaTrackSB3VecEnv
@@ -60,6 +61,7 @@ def test_the_sb3_face_has_the_vector_envs_metadata_so_videos_play_at_its_rate():
         vec = PumaTrackVectorEnv(num_envs=2, frame_skip=frame_skip, render_mode="rgb_array", width=64, height=48)
         sb3 = PumaTrackSB3VecEnv(vec)
         assert sb3.metadata == {"render_modes": ["rgb_array"], "render_fps": fps}
+        assert sb3.get_attr("metadata") == [sb3.metadata] * 2
         recorder = VecVideoRecorder(sb3, "videos", record_video_trigger=lambda step: False)
         assert recorder.frames_per_sec == fps
         sb3.close()
@@ -80,6 +82,40 @@ def test_a_k_th_step_that_terminates_is_truncated_too_as_timelimit_makes_it():
     assert both == 4  # steps 4 and 9 of each env
     native.close()
     sync.close()
+
+
+def dummy(num_envs: int, **kwargs) -> DummyVecEnv:
+    return DummyVecEnv([lambda: gym.make(puma_env.ENV_ID, **kwargs) for _ in range(num_envs)])
+
+
+def test_get_attr_gives_each_envs_own_value_as_a_dummy_vec_env_does():
+    # Before: the vector env's attribute, repeated (one seed twice, spec None, no trajectory).
+    kwargs = {"frame_skip": 20, "payload": 0.5}
+    sb3 = PumaTrackSB3VecEnv(gym.make_vec(puma_env.ENV_ID, num_envs=2, max_episode_steps=9, **kwargs))
+    singles = dummy(2, max_episode_steps=9, **kwargs)
+    for venv in (sb3, singles):
+        venv.seed(0)
+        venv.reset()
+    for name in ("np_random_seed", "spec", "render_mode", "observation_space", "action_space", "payload", "dt",
+                 "torque_limits", "reset_noise_scale", "options"):  # fmt: skip
+        got, expected = sb3.get_attr(name), singles.get_attr(name)
+        assert len(got) == 2 and all(np.array_equal(g, e) for g, e in zip(got, expected, strict=True)), name
+    assert sb3.get_attr("np_random_seed") == [0, 1]
+    assert sb3.get_attr("spec", indices=[1]) == singles.get_attr("spec", indices=[1])
+    states = [rng.bit_generator.state for rng in sb3.get_attr("np_random")]
+    assert states == [rng.bit_generator.state for rng in singles.get_attr("np_random")]
+    listed = {"trajectory": ["circle", "line"], "payload": [0.0, 1.0]}  # one value per env
+    each = PumaTrackSB3VecEnv(gym.make_vec(puma_env.ENV_ID, num_envs=2, **listed))
+    assert [type(t).__name__ for t in each.get_attr("trajectory")] == ["Circle", "PolylinePath"]
+    assert each.get_attr("payload") == [0.0, 1.0]
+    assert each.get_attr("spec", indices=1) == [gym.make(puma_env.ENV_ID, trajectory="line", payload=1.0).spec]
+    assert PumaTrackSB3VecEnv(PumaTrackVectorEnv(num_envs=2)).get_attr("spec") == [None, None]  # not gym.make'd
+    with pytest.raises(AttributeError) as refused:
+        each.get_attr("core")
+    refusal, names = str(refused.value).split("; per env: ")
+    assert refusal == "the envs of a PumaTrackSB3VecEnv have no attribute 'core'"
+    assert {"np_random_seed", "spec", "trajectory", "payload", "reset_noise_scale"} <= set(names.split(", "))
+    assert not each.has_attr("core") and each.has_attr("trajectory")
 
 
 def test_a_reset_without_a_seed_draws_every_envs_generator_from_the_envs_np_random():
