@@ -68,17 +68,21 @@ def test_the_sb3_face_has_the_vector_envs_metadata_so_videos_play_at_its_rate():
 
 
 def test_a_k_th_step_that_terminates_is_truncated_too_as_timelimit_makes_it():
-    # Before: the native env's K-th step terminated but was not truncated; SyncVectorEnv's TimeLimit
-    # truncates every K-th step.
+    # Before: the native env's K-th step terminated but was not truncated; Gymnasium's TimeLimit
+    # truncates every K-th step (gymnasium/wrappers/common.py). The sync envs give the episodes; the
+    # K-th steps are counted here, not read from their TimeLimit: importing rl_zoo3 replaces
+    # Gymnasium's TimeLimit in the whole process with one that leaves a terminated K-th step untruncated.
     native = gym.make_vec(puma_env.ENV_ID, num_envs=2, max_episode_steps=4, **FALLING)
     sync = gym.make_vec(puma_env.ENV_ID, num_envs=2, vectorization_mode="sync", max_episode_steps=4, **FALLING)
     np.testing.assert_allclose(native.reset(seed=0)[0], sync.reset(seed=0)[0], rtol=0, atol=1e-12)
-    both = 0
+    both, steps = 0, np.zeros(2, dtype=int)  # each env's steps in its episode (the autoreset step: 0)
     for _ in range(10):
         a, b = native.step(np.zeros((2, 3))), sync.step(np.zeros((2, 3)))
         np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-12)
-        assert a[2].tolist() == b[2].tolist() and a[3].tolist() == b[3].tolist()
+        steps += 1
+        assert a[2].tolist() == b[2].tolist() and a[3].tolist() == (steps == 4).tolist()
         both += int((a[2] & a[3]).sum())
+        steps[a[2] | a[3]] = -1  # the next step is the autoreset's
     assert both == 4  # steps 4 and 9 of each env
     native.close()
     sync.close()
