@@ -8,7 +8,6 @@ train_helpers.TINY (a few dozen env steps).
 from __future__ import annotations
 
 import os
-import runpy
 import shlex
 import signal
 import sys
@@ -256,21 +255,7 @@ def test_ctrl_c_before_the_training_gets_one_line(
     assert not out.exists()  # nothing written, the folder a first run made released and removed
 
 
-@pytest.mark.parametrize("entry", ["python -m train", "the puma-train script"])
-def test_ctrl_c_while_the_command_line_loads_gets_one_line(
-    entry: str, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
-) -> None:
-    # Before, the installed script imported train.training.cli itself, outside any handler.
-    from importlib.metadata import entry_points
-
-    from train.training import launch
-
-    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "puma-train"]
-    assert script.value == "train.training.launch:main"
-    monkeypatch.setitem(sys.modules, "train.training.cli", _CtrlC("train.training.cli"))
-    start = (lambda: runpy.run_module("train", run_name="__main__")) if entry == "python -m train" else launch.main
-    assert _exit_status(start) == 130
-    assert _error_line(capsys) == "puma-train: interrupted before the training began; nothing was trained"
+# A Ctrl-C while the command line itself loads: tests/test_cli_interrupt.py.
 
 
 def test_a_resume_drops_the_row_a_killed_run_left_half_written(

@@ -1,5 +1,5 @@
 """``python -m train``: the ``puma-train`` CLI."""
 
-from train.training.launch import main
+from train.launch import puma_train
 
-raise SystemExit(main())
+raise SystemExit(puma_train())

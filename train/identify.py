@@ -12,6 +12,11 @@ problem (exit code 2).
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # python -m train.identify: through the launcher, which loads this module's imports
+    from train.launch import puma_identify  # inside its Ctrl-C handler (as train.identify)
+
+    raise SystemExit(puma_identify())
+
 import argparse
 import math
 import sys
@@ -169,7 +174,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(f"wrote {args.out}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,5 +1,5 @@
 """``python -m train.evaluation``: the ``puma-eval`` CLI."""
 
-from train.evaluation.cli import main
+from train.launch import puma_eval
 
-raise SystemExit(main())
+raise SystemExit(puma_eval())

@@ -29,10 +29,10 @@ from typing import NoReturn
 from puma_env.resources import configs_dir
 from puma_env.validation import whole_rule
 from train.help_format import WrappedRawFormatter
+from train.launch import TRAIN_INTERRUPTED as INTERRUPTED
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 from train.training.env_args import check_env
-from train.training.launch import INTERRUPTED
 from train.training.out_dir import check_out_dir, make_run_folder
 from train.training.seeds import check_seed_folders, run_seeds, seed_runs
 
