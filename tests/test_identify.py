@@ -137,7 +137,7 @@ def test_the_help_says_what_it_does(capsys):
     ("args", "message"),
     [
         (["--replay-seconds", "inf"], "need finite 0 < --fit-seconds < --replay-seconds, got 0.25, inf"),
-        (["--fit-seconds", "0.001"], "joint 1 moves too little: 0 rad, 0 moving rows; needs 0.01 rad, 20 rows"),
+        (["--fit-seconds", "0.001"], "--fit-seconds 0.001 is too short: the fit window holds 0 rows after the step"),
     ],
 )
 def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):
@@ -145,6 +145,43 @@ def test_bad_windows_get_one_line(args, message, short_log, tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("puma-identify: error: ") and message in err, err
     assert not (tmp_path / "model.yaml").exists()
+
+
+@pytest.mark.parametrize("during", ["the fit", "the write"])
+def test_ctrl_c_during_the_fit_or_the_write_gets_one_line_and_keeps_the_model_file(
+    during, short_log, tmp_path, capsys, monkeypatch
+):
+    # Before: a traceback (puma-identify had no Ctrl-C handler).
+    import os
+    import signal
+
+    from puma_env.files import atomic_write
+    from train import identify as cli
+
+    def ctrl_c() -> None:  # a real SIGINT: the KeyboardInterrupt comes as Python takes it, in this frame
+        os.kill(os.getpid(), signal.SIGINT)
+
+    if during == "the fit":
+        fit = cli.identify
+        monkeypatch.setattr(cli, "identify", lambda *args: (ctrl_c(), fit(*args))[1])
+    else:  # half of the model file in the temporary file when the Ctrl-C comes
+
+        def half_then_ctrl_c(path, text):
+            return atomic_write(path, lambda tmp: (tmp.write_text(text[: len(text) // 2]), ctrl_c()))
+
+        monkeypatch.setattr(cli, "atomic_write_text", half_then_ctrl_c)
+    out = tmp_path / "model.yaml"
+    out.write_text("the model from before\n")
+    try:
+        code = main([str(short_log), "--out", str(out)])
+    except KeyboardInterrupt:  # fails the test, not the session
+        pytest.fail("the Ctrl-C went through: a traceback")
+    assert code == 130
+    printed, err = capsys.readouterr()
+    assert err == "puma-identify: interrupted; nothing was written\n"
+    assert "wrote" not in printed
+    assert out.read_text() == "the model from before\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["model.yaml"]  # no temporary file left
 
 
 def test_a_log_ending_before_the_replay_window_is_replayed_to_its_end(short_log, tmp_path, capsys):

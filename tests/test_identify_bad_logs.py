@@ -99,6 +99,14 @@ def _saturated(rows):
         row[10:13] = ["500.0"] * 3  # beyond every joint's torque limit
 
 
+def _comment_first(rows):
+    rows.insert(0, ["# a comment"])
+
+
+def _comment_inside(rows):
+    rows.insert(20, ["% the set point steps below"])
+
+
 def _huge_torque(rows):
     for row in rows:
         row[10] = "1e300"
@@ -132,6 +140,8 @@ def _huge_torque(rows):
         (_ends_in_the_fit_window, "the log ends 0.0987 s after the step (t = 496.9102 s), within the 0.25 s fit"),
         (_saturated, "too little excitation: joint 1's torque is below its limit"),
         (_huge_torque, "the fits fail on this log"),
+        (_comment_first, "bad.tsv: line 1 is a comment ('# a comment'); the course simulator's format has no comment"),
+        (_comment_inside, "bad.tsv: line 21 is a comment ('% the set point steps below'); the course simulator's"),
     ],
 )
 def test_a_log_it_cannot_use_gets_one_line(edit, message, short_log, tmp_path, capsys):
@@ -200,4 +210,30 @@ def test_a_p_law_is_identified_though_its_kv_fits_a_little_below_zero(short_log,
 
     out = tmp_path / "model.yaml"
     assert main([str(edited_log(tmp_path, short_log, p_law)), "--out", str(out)]) == 0, capsys.readouterr().err
+    assert out.is_file()
+
+
+@pytest.mark.parametrize(
+    ("seconds", "held"),
+    [
+        ("0.001", "0 rows after the step (one every 2.0142 ms)"),
+        ("0.05", "25 rows after the step (one every 2.0142 ms), in which joint 1 moves 0.0027 rad in 23 moving rows"),
+    ],
+)
+def test_a_fit_window_too_short_is_named_with_the_shortest_that_holds_enough(
+    seconds, held, short_log, tmp_path, capsys
+):
+    # Before: "joint 1 moves too little: 0 rad, 0 moving rows", as if the log were what is short.
+    out = tmp_path / "model.yaml"
+    assert main([str(short_log), "--out", str(out), "--fit-seconds", seconds]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        f"puma-identify: error: --fit-seconds {seconds} is too short: the fit window holds {held}; the fit needs "
+        "0.01 rad and 20 moving rows per joint, which the shortest window holds: --fit-seconds 0.0826\n"
+    )
+    assert not out.exists()
+    # The shortest it names is the shortest: a row less (41 rows of 2.0142 ms: 0.0826 s) is refused.
+    assert main([str(short_log), "--out", str(out), "--fit-seconds", "0.0806"]) == 2
+    assert "holds 40 rows after the step" in capsys.readouterr().err
+    assert main([str(short_log), "--out", str(out), "--fit-seconds", "0.0826"]) == 0
     assert out.is_file()

@@ -23,12 +23,21 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from puma_env.files import atomic_write_text, file_path_problem
-from puma_env.identification.fit import GRAVITY_RESIDUAL, SIGNIFICANT, Identified, identify
-from puma_env.identification.log import LogError, read_step_log
-from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION
+from puma_env.identification.fit import (
+    GRAVITY_RESIDUAL,
+    MIN_MOVING_ROWS,
+    MIN_TRAVEL,
+    MOVING_SPEED,
+    SIGNIFICANT,
+    Identified,
+    identify,
+)
+from puma_env.identification.log import COLUMNS, LogError, StepLog, read_step_log
+from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION, window_rows
 from puma_env.puma560 import MotorInertia
 from puma_env.robot_model import model_file_mapping, model_from_mapping
 from train.help_format import HelpFormatter
@@ -135,8 +144,67 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def comment_problem(path: Path) -> str | None:
+    """Why the log at ``path`` is refused for a comment line (one starting with ``#`` or ``%``), or
+    None: the course simulator's format has none, and ``read_step_log`` would name the line's columns."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):  # read_step_log names it
+        return None
+    for number, line in enumerate(text.splitlines(), start=1):
+        if line.lstrip().startswith(("#", "%")):
+            return (
+                f"{path}: line {number} is a comment ({line.strip()[:40]!r}); the course simulator's format has no "
+                f"comment lines, only rows of {len(COLUMNS)} or more tab-separated numbers: remove it"
+            )
+    return None
+
+
+def fit_window_problem(log: StepLog, fit_seconds: float) -> str | None:
+    """Why the ``--fit-seconds`` window is too short for every joint to move enough to fit (as the
+    fit checks it: ``MIN_MOVING_ROWS`` rows at |dq| >= ``MOVING_SPEED``, ``MIN_TRAVEL``) where a longer
+    window of the log is not, naming the shortest that is; None otherwise (a log that moves too
+    little in any window is the fit's own error)."""
+    k, period = log.step_index, log.control_period
+    if k == 0 or k >= len(log.time) - 1:
+        return None
+    after = log.q[k:]  # the fit's rows are k .. k + n - 1; a joint's travel is over q's rows k .. k + n
+    moving = np.cumsum(np.abs(log.dq[k:-1]) >= MOVING_SPEED, axis=0)  # row i: in a window of i + 1 rows
+    travel = (np.maximum.accumulate(after) - np.minimum.accumulate(after))[1:]
+    enough = (moving >= MIN_MOVING_ROWS) & (travel >= MIN_TRAVEL)
+    n = min(window_rows(fit_seconds, period), len(enough))
+    if not enough.all(axis=1).any() or (n > 0 and enough[n - 1].all()):
+        return None
+    held = f"{n} rows after the step (one every {period * 1e3:.4f} ms)"
+    if n > 0:
+        j = int(np.argmin(enough[n - 1]))
+        held += (
+            f", in which joint {j + 1} moves {float(travel[n - 1, j]):.2g} rad in {int(moving[n - 1, j])} moving rows"
+        )
+    shortest = (int(np.argmax(enough.all(axis=1))) + 1) * period
+    scale = 10.0 ** (math.floor(math.log10(shortest)) - 2)  # 3 digits, rounded up: a window that holds them
+    return (
+        f"--fit-seconds {fit_seconds:g} is too short: the fit window holds {held}; the fit needs {MIN_TRAVEL:g} rad "
+        f"and {MIN_MOVING_ROWS} moving rows per joint, which the shortest window holds: "
+        f"--fit-seconds {math.ceil(shortest / scale) * scale:.3g}"
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI: 0 when the model file is written, 2 for a log or command line it cannot use,
+    130 when interrupted (one line on stderr each, and no model file written)."""
     args = build_parser().parse_args(argv)
+    try:
+        code = _fit_and_write(args)
+    except KeyboardInterrupt:  # the model file is written atomically: the one from before, if any, is kept
+        print("puma-identify: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    if code == 0:
+        print(f"wrote {args.out}")
+    return code
+
+
+def _fit_and_write(args: argparse.Namespace) -> int:
     try:
         if not (math.isfinite(args.replay_seconds) and 0 < args.fit_seconds < args.replay_seconds):
             raise LogError(
@@ -147,7 +215,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         args.out = Path(args.out)
         if args.out.exists() and args.log.exists() and args.out.samefile(args.log):
             raise LogError(f"--out {args.out} is the log itself: writing the model would overwrite it")
+        if (problem := comment_problem(args.log)) is not None:
+            raise LogError(problem)
         log = read_step_log(args.log)
+        if (problem := fit_window_problem(log, args.fit_seconds)) is not None:
+            raise LogError(problem)
         result = identify(log, args.fit_seconds, args.replay_seconds)
     except LogError as error:
         print(f"puma-identify: error: {error}", file=sys.stderr)
@@ -172,5 +244,4 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as error:
         print(f"puma-identify: error: --out {args.out}: cannot write it ({error.strerror or error})", file=sys.stderr)
         return 2
-    print(f"wrote {args.out}")
     return 0
