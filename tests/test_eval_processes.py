@@ -4,8 +4,12 @@ Ctrl-C end both at once."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import time
+from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -18,6 +22,37 @@ MASK = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None  # 
 NEEDS_TWO_CORES = pytest.mark.skipif(
     MASK is None or len(MASK) < 2, reason="one core, or a platform without an affinity mask"
 )
+
+
+def gone(pid: int) -> bool:
+    """Whether the process ``pid`` has ended: none such, or a zombie (ended, not yet reaped)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except FileNotFoundError:
+        return True
+    return stat.rpartition(")")[2].split()[0] == "Z"
+
+
+def started(pid_file: Path) -> int:
+    """The pid a worker wrote into ``pid_file`` as it started, once it has (a minute at most)."""
+    for _ in range(6000):
+        if pid_file.is_file() and (text := pid_file.read_text()).endswith("\n"):
+            return int(text)
+        time.sleep(0.01)
+    pytest.fail(f"no worker started: no pid in {pid_file}")
+
+
+@contextlib.contextmanager
+def ended_afterwards(pid_file: Path) -> Iterator[None]:
+    """A worker that outlives its test (the code under test failed to end it) is killed after it."""
+    try:
+        yield
+    finally:
+        if pid_file.is_file() and pid_file.read_text().endswith("\n") and not gone(pid := int(pid_file.read_text())):
+            os.kill(pid, signal.SIGKILL)
+
+
+NEEDS_PROC = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="no /proc to see a process end in")
 
 
 def mask() -> set[int] | None:
@@ -99,18 +134,27 @@ def test_with_learned_policies_only_the_first_plays_here(monkeypatch):
     assert played[0]["sac_torque"] == os.getpid() != played[1]["ppo_torque"] == played[2]["sac_residual"]
 
 
-def test_a_policy_the_second_process_cannot_load_ends_the_run_at_once(monkeypatch):
-    played = []
+def test_a_policy_the_second_process_cannot_load_ends_the_run_at_once(tmp_path, monkeypatch):
+    # Each step of this process's batch asks for the worker's error (progress.watch); once the worker
+    # has failed, the run raises at the next steps, long before this batch's end, however long the
+    # load took. Before, a 10 s budget from the start: a load slower than that failed the test.
+    failed, after = tmp_path / "failed", []
 
-    def play(group, runs, model=None, progress=None):  # this process's batch: long, step by step
-        progress.task(group[0].name, 1000)
-        for k in range(1000):
+    def play(group, runs, model=None, progress=None):  # this process's batch: until the load failed, then 1000 steps
+        progress.task(group[0].name)
+        for k in range(6000):  # a minute at most
             progress.set(k)
-            played.append(k)
+            if failed.exists():
+                break
+            time.sleep(0.01)
+        for k in range(1000):
+            progress.update()
+            after.append(k)
             time.sleep(0.01)
         return {}
 
     def load_policy(spec):
+        failed.touch()
         raise UsageError(f"{spec.name} (policy.zip): cannot load it")
 
     monkeypatch.setattr(batches, "play", play)
@@ -119,24 +163,29 @@ def test_a_policy_the_second_process_cannot_load_ends_the_run_at_once(monkeypatc
     jobs = [([ControllerSpec("osc")], [0]), ([ControllerSpec("broken", "learned")], [0])]
     with pytest.raises(UsageError, match=r"^broken \(policy.zip\): cannot load it$"):
         play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
-    assert 0 < len(played) < 1000  # raised while this process's batch played, not after it
+    assert failed.exists() and len(after) < 1000  # raised while this process's batch played, not after it
 
 
+@NEEDS_PROC
 def test_an_interrupted_run_stops_the_second_process(tmp_path, monkeypatch):
+    pid_file = tmp_path / "worker.pid"
+
     def play(group, runs, model=None, progress=None):
-        if progress is not None:  # the first batch plays here: Ctrl-C while it does
+        if progress is not None:  # the first batch plays here: Ctrl-C while the worker plays
+            started(pid_file)
             raise KeyboardInterrupt
-        time.sleep(1.0)  # a learned policy's batch in the worker
-        (tmp_path / group[0].name).touch()
+        pid_file.write_text(f"{os.getpid()}\n")  # a learned policy's batch in the worker: a long one
+        time.sleep(60.0)
         return {}
 
     monkeypatch.setattr(batches, "play", play)
     monkeypatch.setattr(batches, "load_policies", lambda specs: {})  # no model files here
     monkeypatch.setattr(batches, "machine_cores", lambda: 2)
     jobs = [([ControllerSpec(f"policy_{k}", "learned")], [0]) for k in range(4)]
-    with pytest.raises(KeyboardInterrupt):
-        play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
-    assert list(tmp_path.iterdir()) == []  # the worker stopped with the run, its batches unplayed
+    with ended_afterwards(pid_file):
+        with pytest.raises(KeyboardInterrupt):
+            play_jobs(jobs, [(0, None, episodes.Run(SCENARIOS["circle"], 0))], Progress(enabled=False))
+        assert gone(started(pid_file))  # the worker ended with the run, its batch not waited for
 
 
 @NEEDS_TWO_CORES
@@ -265,20 +314,25 @@ def test_a_run_the_system_will_not_pin_goes_on_unpinned(monkeypatch):
     assert here["osc"] == os.getpid() != there["sac_torque"]
 
 
-def _sleep_then_mark(path) -> None:
-    time.sleep(5.0)
-    path.write_text("the sweep ran to its end")
+def _write_pid_then_sleep(pid_file: Path) -> None:
+    pid_file.write_text(f"{os.getpid()}\n")
+    time.sleep(60.0)
 
 
+@NEEDS_PROC
 def test_ctrl_c_beside_the_kp_sweep_ends_its_worker_without_waiting_for_it(tmp_path, monkeypatch):
     from train.evaluation import figure_runs
 
     monkeypatch.setattr(figure_runs, "machine_cores", lambda: 2)
-    mark = tmp_path / "mark"
-    with pytest.raises(KeyboardInterrupt), figure_runs.beside("runs C3's kp sweep", _sleep_then_mark, mark):
-        time.sleep(0.2)  # the worker has started
-        raise KeyboardInterrupt
-    assert not mark.exists()  # ended, not waited for (its worker ignores the Ctrl-C itself)
+    pid_file = tmp_path / "worker.pid"
+    with ended_afterwards(pid_file):
+        with (
+            pytest.raises(KeyboardInterrupt),
+            figure_runs.beside("runs C3's kp sweep", _write_pid_then_sleep, pid_file),
+        ):
+            started(pid_file)
+            raise KeyboardInterrupt
+        assert gone(started(pid_file))  # ended, not waited for (its worker ignores the Ctrl-C itself)
 
 
 @pytest.fixture
