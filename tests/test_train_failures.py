@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from train_helpers import SMOKE, TINY, held_lock, set_args, smoke_config
 
@@ -149,3 +150,88 @@ def test_a_config_yaml_it_cannot_write_is_one_line(tmp_path: Path, capsys) -> No
         == f"puma-train: error: cannot write {str(tmp_path / 'config.yaml')!r} (Is a directory)\n"
     )
     assert sorted(p.name for p in tmp_path.iterdir()) == [".lock", "config.yaml"]
+
+
+GIB = 2**30
+PPO_SMOKE = Path(__file__).resolve().parents[1] / "configs" / "ppo_smoke.yaml"
+
+
+@pytest.mark.parametrize("check", [["--check"], []], ids=["check", "run"])
+@pytest.mark.parametrize(
+    ("config", "overrides", "message"),
+    [
+        (
+            SMOKE,
+            ["sac.buffer_size=10000000000"],
+            "sac.buffer_size = 10000000000: the replay buffer would take 4.73 TiB (520 bytes a row: observation, "
+            "next one, action, reward, done, timeout), more than this machine's memory (16 GiB: 33,038,209 rows "
+            "at most)",
+        ),
+        (
+            PPO_SMOKE,
+            ["ppo.n_steps=100000000", "n_envs=4", "total_steps=400000000"],
+            "ppo.n_steps * n_envs = 100000000 * 4 = 400000000: the rollout buffer would take 106 GiB (284 bytes a "
+            "row: observation, action, reward, return, episode start, value, log-prob, advantage), more than this "
+            "machine's memory (16 GiB: 60,492,497 rows at most)",
+        ),
+    ],
+    ids=["sac", "ppo"],
+)
+def test_a_buffer_larger_than_the_memory_is_one_line_naming_its_setting(
+    config: Path, overrides: list[str], message: str, check: list[str], tmp_path: Path, capsys, monkeypatch
+) -> None:
+    # Before: --check took it, and the run was a traceback (NumPy: Unable to allocate 2.26 TiB).
+    from train.training import buffer_memory
+
+    monkeypatch.setattr(buffer_memory, "physical_memory", lambda: 16 * GIB)  # the message's numbers, on any machine
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_code:
+        main([str(config), "--out", str(out), *set_args(*overrides), *check])
+    assert exit_code.value.code == 2
+    assert capsys.readouterr().err == f"puma-train: error: {message}\n"
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("algorithm", ["sac", "ppo"])
+def test_the_buffer_bytes_checked_are_those_sb3_allocates(algorithm: str, tmp_path: Path) -> None:
+    from stable_baselines3.common.buffers import ReplayBuffer, RolloutBuffer
+
+    from train.training.buffer_memory import buffer_need
+    from train.training.env_args import check_env
+
+    config = smoke_config(tmp_path, f"algorithm={algorithm}", "n_envs=3", "sac.buffer_size=1000", "ppo.n_steps=50")
+    observation, action = check_env(config)  # one env's spaces: 31 float64 entries, 3 float32 torques
+    _, rows, per_row, _ = buffer_need(config, observation, action)
+    if algorithm == "sac":
+        buffer = ReplayBuffer(1000, observation, action, n_envs=3)
+    else:
+        buffer = RolloutBuffer(50, observation, action, n_envs=3)
+    arrays = [value for value in vars(buffer).values() if isinstance(value, np.ndarray)]
+    assert rows * per_row == sum(array.nbytes for array in arrays)  # every array SB3's buffer holds
+    assert rows == (999 if algorithm == "sac" else 150)  # SAC: 333 rows of the 3 envs' transitions
+
+
+def test_a_buffer_beyond_this_machines_memory_is_refused_at_check(tmp_path: Path, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_code:  # 4.73 TiB: more than any machine this runs on
+        main([str(SMOKE), "--out", str(tmp_path / "run"), "--set", "sac.buffer_size=10000000000", "--check"])
+    assert exit_code.value.code == 2
+    assert "error: sac.buffer_size = 10000000000: the replay buffer would take 4.73 TiB" in capsys.readouterr().err
+
+
+def test_a_buffer_the_system_will_not_allocate_is_one_line_and_writes_nothing(tmp_path: Path, capsys, monkeypatch):
+    from train.training import buffer_memory
+
+    monkeypatch.setattr(buffer_memory, "physical_memory", lambda: 2**62)  # the check lets it through to SB3
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_code:  # 10**15 transitions: beyond any address space, overcommitted or not
+        main([str(SMOKE), "--out", str(out), "--set", "sac.buffer_size=1000000000000000", "-q"])
+    assert exit_code.value.code == 2
+    err = capsys.readouterr().err
+    assert (
+        err.startswith(
+            "puma-train: error: sac.buffer_size = 1000000000000000: the model's buffer cannot be allocated (Unable to "
+            "allocate "
+        )
+        and err.count("\n") == 1
+    ), err
+    assert not out.exists()

@@ -31,6 +31,7 @@ from puma_env.validation import whole_rule
 from train.help_format import WrappedRawFormatter
 from train.launch import TRAIN_INTERRUPTED as INTERRUPTED
 from train.training.artifacts import EVAL_COLUMNS, RunPaths, resumable_checkpoint
+from train.training.buffer_memory import check_buffer_memory
 from train.training.config import TrainConfig, dump_config, load_config, reference, resumed_config
 from train.training.env_args import check_env
 from train.training.out_dir import check_out_dir, make_run_folder
@@ -215,7 +216,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 resumable_checkpoint(RunPaths(Path(config.out_dir)), config.total_steps)
             checked = _seed_configs(args, config) if args.seeds is not None else [config]  # every seed's, checked
             for each in checked:  # the env as the run builds it: --check refuses what the run would
-                check_env(each)
+                check_buffer_memory(each, *check_env(each))  # torch and SB3 not loaded: the buffers' sizes
                 if not args.resume:
                     _check_evaluates(each)
             if args.seeds is not None:  # and the output folder as the run checks it, writing nothing

@@ -40,9 +40,10 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
     return kwargs
 
 
-def check_env(config: TrainConfig) -> None:
+def check_env(config: TrainConfig) -> tuple[Any, Any]:
     """``ValueError`` (``env: ...``, as the run says it) when ``config``'s envs cannot be built: one
-    env, made as the training envs are (``native``: a batch, else ``gym.make``), then closed."""
+    env, made as the training envs are (``native``: a batch, else ``gym.make``), then closed. Returns
+    its observation and action spaces (one env's)."""
     import gymnasium as gym
 
     import puma_env
@@ -55,4 +56,7 @@ def check_env(config: TrainConfig) -> None:
             env = gym.make(puma_env.ENV_ID, **env_kwargs(config.env))
     except ValueError as error:
         raise ValueError(f"env: {error}") from None
+    spaces = (env.single_observation_space, env.single_action_space) if config.vec_env == "native" else None
+    spaces = spaces or (env.observation_space, env.action_space)
     env.close()
+    return spaces

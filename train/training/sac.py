@@ -72,6 +72,7 @@ from train.training.artifacts import (
     save_model,
     write_eval_rows,
 )
+from train.training.buffer_memory import allocation_failed, check_buffer_memory
 from train.training.callbacks import AtomicCheckpointCallback, TrackingEvalCallback, WallTimeLimit, WholeUpdates
 from train.training.config import (
     EnvConfig,
@@ -201,7 +202,11 @@ class Trainer:
         sampled = is_sampled(env_trajectory(config.env.trajectory))
         eval_seed = VALIDATION_SEED if sampled else config.seed + EVAL_SEED_OFFSET
         self.eval_env.seed(eval_seed)
-        self.model = self._make_model()
+        check_buffer_memory(config, self.env.observation_space, self.env.action_space)
+        try:
+            self.model = self._make_model()
+        except MemoryError as error:  # the check's fallback: a system that allots less than its memory
+            raise allocation_failed(config, error) from None
         try:
             atomic_write_text(self.paths.config, dump_config(config))
         except OSError as error:
