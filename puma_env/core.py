@@ -88,8 +88,9 @@ class TrackingCore:
         first = {id(s): s(np.random.default_rng(0)) for s in self.samplers if s is not None}
         self.trajectories = [task if s is None else first[id(s)] for task, s in zip(tasks, self.samplers, strict=True)]
         # Desired states: one table per fixed path (planned once), plus one per env with a sampled task.
-        fixed = list({id(t): t for t, s in zip(self.trajectories, self.samplers, strict=True) if s is None}.values())
-        self._fixed_slot = {id(t): k for k, t in enumerate(fixed)}
+        fixed = list({id(t): t for t, s in zip(tasks, self.samplers, strict=True) if s is None}.values())
+        slot_of = {id(t): k for k, t in enumerate(fixed)}  # by env index below: a copy's paths have new ids
+        self._fixed_of = [slot_of[id(t)] if s is None else None for t, s in zip(tasks, self.samplers, strict=True)]
         self._plans: list[EpisodePlan | None] = [self.plan(t) for t in fixed]
         self._plans += [None] * (n if any(s is not None for s in self.samplers) else 0)
         self._tables = np.zeros((len(self._plans), 2, 9))
@@ -134,11 +135,10 @@ class TrackingCore:
 
     def _episode_plan(self, i: int) -> EpisodePlan:
         """Env i's plan for the episode starting now; points env i at its table."""
-        trajectory = self.trajectories[i]
-        slot = self._fixed_slot.get(id(trajectory)) if self.samplers[i] is None else None
-        if slot is None:  # a sampled path: plan it into env i's own table
-            slot = len(self._fixed_slot) + i
-            self._plans[slot] = self.plan(trajectory)
+        slot = self._fixed_of[i]
+        if slot is None:  # a sampled path: plan it into env i's own table, after the fixed ones
+            slot = len(self._plans) - self.num_envs + i
+            self._plans[slot] = self.plan(self.trajectories[i])
             self._write_table(slot, self._plans[slot].desired)  # type: ignore[union-attr]
         self._slot[i] = slot
         return self._plans[slot]  # type: ignore[return-value]

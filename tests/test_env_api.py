@@ -60,6 +60,41 @@ def test_a_copy_or_pickle_continues_the_episode_on_its_own(make, copy_of):
     env.close()
 
 
+def _run(env, steps=7):
+    """Every output of ``reset(seed=0)`` and ``steps`` steps after it (across the episode ends of
+    ``max_episode_steps=3``: the vector env's autoreset, the single env's own reset)."""
+    outputs = [env.reset(seed=0)]
+    for k in range(steps):
+        out = env.step(np.full(env.action_space.shape, 0.05 * k - 0.1, np.float32))
+        outputs.append(out)
+        if np.ndim(out[2]) == 0 and (out[2] or out[3]):
+            outputs.append(env.reset())
+    return outputs
+
+
+@pytest.mark.parametrize(
+    "copy_of", [copy.deepcopy, lambda env: pickle.loads(pickle.dumps(env))], ids=["copy", "pickle"]
+)
+@pytest.mark.parametrize("trajectory", ["circle", "random"])
+@pytest.mark.parametrize(
+    "make",
+    [lambda **kw: gym.make("PumaTrack-v0", **kw), lambda **kw: gym.make_vec("PumaTrack-v0", num_envs=2, **kw)],
+    ids=["single", "vector"],
+)
+def test_a_copy_or_pickle_resets_and_steps_as_the_original(make, trajectory, copy_of):
+    # Before: IndexError, list assignment index out of range, at the copy's reset (or its autoreset):
+    # the core found a fixed path's table by the path's id, which a copy's path does not keep.
+    env = make(trajectory=trajectory, max_episode_steps=3, **NOISY)
+    env.reset(seed=0)
+    clone = copy_of(env)
+    for out, twin_out in zip(_run(clone), _run(env), strict=True):
+        if len(out) == 2:  # a reset: (obs, info)
+            out, twin_out = (out[0], 0, 0, 0, out[1]), (twin_out[0], 0, 0, 0, twin_out[1])
+        assert_same_outputs(out, twin_out)
+    clone.close()
+    env.close()
+
+
 @pytest.mark.parametrize("make", [PumaTrackEnv, lambda: PumaTrackVectorEnv(num_envs=2)], ids=["single", "vector"])
 def test_an_env_steps_after_close_as_before(make):
     # close() frees the physics' thread pool; a later step makes a new one (as Gymnasium's MuJoCo
