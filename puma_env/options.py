@@ -15,9 +15,9 @@ from puma_env.observation import POSITION_OBS_SCALE
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName, load_robot_model
 from puma_env.trajectories import JOINT_PRESET_NAMES, PRESET_NAMES, preset, trajectory_from_config
-from puma_env.trajectories.base import check_finite_samples, check_trajectory_protocol
+from puma_env.trajectories.base import check_duration, check_finite_samples, check_trajectory_protocol
 from puma_env.trajectories.sampler import PathDistribution, PathSampler
-from puma_env.validation import check_choice, check_number, check_whole, number_rule
+from puma_env.validation import check_choice, check_number, check_whole
 
 ActionMode = Literal["torque", "residual"]
 ACTION_MODES: tuple[str, ...] = ("torque", "residual")
@@ -164,26 +164,12 @@ def make_trajectory(trajectory: str | Mapping[str, Any] | Any) -> Any:
     return out
 
 
-# [s] the longest trajectory the env takes: an episode's desired states are tabulated at every
-# control step ((K + 2) x 9 floats), 0.26 GB for an hour of 1 ms steps (frame_skip=1), 26 MB at the
-# default 10 ms; a duration of 1e9 s asked for 745 GiB. The sampler draws 5-20 s, the longest preset
-# (word) lasts 26.3 s.
-MAX_DURATION = 3600.0
-_DURATION_RULE = (
-    f"{number_rule(0.0, strict=True, unit='s', maximum=MAX_DURATION)}, the longest episode the env tabulates "
-    "(an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB)"
-)
-
-
 def check_trajectory(trajectory: Any) -> None:
     """A trajectory as the env uses it: its space "task", its duration in (0, ``MAX_DURATION``] and
     ``sample(t)`` three finite (len(t), 3) arrays at a few times ((3,) each for a float t); a user's
     object that fails any of these would fail far from its cause (a NaN observation, an IndexError)."""
     check_trajectory_protocol(trajectory, ("task",), "PumaTrack-v0")  # as the controllers check it
-    try:
-        duration = check_number("trajectory.duration", trajectory.duration, 0.0, strict=True, maximum=MAX_DURATION)
-    except ValueError:
-        raise ValueError(f"trajectory.duration must be {_DURATION_RULE}, got {trajectory.duration!r}") from None
+    duration = check_duration(trajectory)
     times = np.linspace(0.0, duration, 5)
     for t, shape, what in ((times, (5, 3), "5 times t"), (duration / 2, (3,), "a float t")):
         given = trajectory.sample(t)

@@ -86,7 +86,10 @@ def test_a_plant_that_cannot_hold_the_arm_at_the_starts_is_named_as_the_cause():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"duration": (0.0, 5.0)}, "duration must be a pair of finite numbers with 0 < low <= high, got (0.0, 5.0)"),
+        (
+            {"duration": (0.0, 5.0)},
+            "duration must be a pair of finite numbers with 0 < low <= high <= 3600, got (0.0, 5.0)",
+        ),
         (
             {"weights": (0, 0, 0, 0)},
             "weights must be 4 numbers >= 0, not all 0 (for ('circle', 'blended_circle', 'polyline', 'word')), "

@@ -8,11 +8,13 @@ import pytest
 from messages import exactly
 
 from puma_env.trajectories import (
+    Circle,
     TabulatedTrajectory,
     check_feasible,
     load_trajectory,
     min_duration_spline,
     preset,
+    trajectory_from_config,
     via_point_spline,
 )
 from puma_env.trajectories.sampler import PathDistribution, sample_path
@@ -121,3 +123,53 @@ def test_a_point_or_direction_of_the_wrong_kind_is_named(config, message):
 
     with pytest.raises(ValueError, match=exactly(message)):
         trajectory_from_config(config)
+
+
+# The env's rule for a trajectory's duration, with 0 allowed (a hold of duration 0 is one sample).
+DURATION_RULE = (
+    "trajectory.duration must be a finite number in [0, 3600] [s], the longest episode the env tabulates "
+    "(an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB), got "
+)
+
+
+class _Lasting:
+    """The C1 circle's samples, over any duration."""
+
+    space = "task"
+    sample = staticmethod(preset("circle").sample)
+
+    def __init__(self, duration):
+        self.duration = duration
+
+
+@pytest.mark.parametrize(
+    ("duration", "got"),
+    [(1e12, "1000000000000.0"), (3600.5, "3600.5"), (-1.0, "-1.0"), (float("nan"), "nan"), (float("inf"), "inf"),
+     ("5", "'5'")],
+)  # fmt: skip
+def test_check_feasible_refuses_a_duration_the_env_refuses_before_sampling_it(duration, got):
+    # Before: a MemoryError asking for 728 TiB of sample times (1e12 s), an IndexError (-1), math's
+    # errors (nan, inf), and 3600.5 s and '5' (as 5 s) sampled and passed.
+    with pytest.raises(ValueError, match=exactly(DURATION_RULE + got)):
+        check_feasible(_Lasting(duration))
+
+
+def test_a_config_lasting_past_the_envs_longest_is_refused_before_it_is_sampled(tmp_path):
+    # Before: check_feasible's sample times of a billion turns, a MemoryError of 3.64 TiB (1e5 turns
+    # took 24 GB); unchecked (check=False), the circle was built.
+    message = "trajectory type 'circle': " + DURATION_RULE + repr(Circle(turns=1.0e9).duration)
+    for check in (True, False):
+        with pytest.raises(ValueError, match=exactly(message)):
+            trajectory_from_config({"type": "circle", "turns": 1.0e9}, check=check)
+    (tmp_path / "long.yaml").write_text("type: circle\nturns: 1.0e+9\n")
+    with pytest.raises(ValueError, match=exactly(f"{tmp_path / 'long.yaml'}: {message}")):
+        load_trajectory(tmp_path / "long.yaml")
+    assert trajectory_from_config({"type": "min_duration", "q0": [0, 0, 0], "qf": [0, 0, 0]}).duration == 0.0
+
+
+def test_a_duration_range_past_the_envs_longest_is_refused_when_the_distribution_is_made():
+    # Before: accepted; the env's every reset then checked paths of a day, for minutes.
+    message = "duration must be a pair of finite numbers with 0 < low <= high <= 3600, got (100000.0, 100001.0)"
+    with pytest.raises(ValueError, match=exactly(message)):
+        PathDistribution(duration=(1e5, 1e5 + 1))
+    assert PathDistribution(duration=(5.0, 3600.0)).duration == (5.0, 3600.0)

@@ -21,7 +21,17 @@ from typing import Any, Literal, Protocol, runtime_checkable
 
 import numpy as np
 
-from puma_env.validation import check_number, check_real_array
+from puma_env.validation import check_number, check_real_array, number_rule
+
+# [s] the longest trajectory the env takes: an episode's desired states are tabulated at every
+# control step ((K + 2) x 9 floats), 0.26 GB for an hour of 1 ms steps (frame_skip=1), 26 MB at the
+# default 10 ms; a duration of 1e9 s asked for 745 GiB. The sampler draws 5-20 s, the longest preset
+# (word) lasts 26.3 s. ``check_feasible`` and ``trajectory_from_config`` hold every trajectory to it
+# before sampling one (a circle of 1e9 turns asked ``check_feasible`` for 3.6 TiB of sample times).
+MAX_DURATION = 3600.0
+_DURATION_WHY = (
+    "the longest episode the env tabulates (an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB)"
+)
 
 Space = Literal["joint", "task"]
 """A trajectory's space: "joint" (q1, q2, q3) [rad] or "task" (x, y, alpha) [m, m, rad]."""
@@ -61,6 +71,22 @@ def check_trajectory_protocol(trajectory: Any, spaces: tuple[str, ...], owner: s
             )
     if trajectory.space not in spaces:
         raise ValueError(f"{owner} tracks {' or '.join(spaces)}-space trajectories, got space={trajectory.space!r}")
+
+
+def duration_rule(strict: bool = True) -> str:
+    """What a trajectory's duration must be, as the messages say it: in (0, ``MAX_DURATION``] [s] for
+    the env (``strict``), in [0, ``MAX_DURATION``] for ``check_feasible`` (a hold of duration 0 is one
+    sample)."""
+    return f"{number_rule(0.0, strict=strict, unit='s', maximum=MAX_DURATION)}, {_DURATION_WHY}"
+
+
+def check_duration(trajectory: Any, strict: bool = True) -> float:
+    """``trajectory.duration`` as a float when it follows ``duration_rule(strict)``, else a ValueError
+    naming it, before anything samples the trajectory over it."""
+    try:
+        return check_number("trajectory.duration", trajectory.duration, 0.0, strict=strict, maximum=MAX_DURATION)
+    except ValueError:
+        raise ValueError(f"trajectory.duration must be {duration_rule(strict)}, got {trajectory.duration!r}") from None
 
 
 def check_finite_samples(samples: Samples, times: np.ndarray) -> None:

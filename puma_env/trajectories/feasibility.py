@@ -38,6 +38,7 @@ from puma_env.trajectories.base import (
     Trajectory,
     as_finite,
     as_positive,
+    check_duration,
     check_finite_samples,
     check_trajectory_protocol,
 )
@@ -213,6 +214,7 @@ def check_feasible(
     """Sample ``trajectory`` every ``dt`` [s] and check it on ``model`` (default
     ``puma_env.model.load_model()``), IK on the ``elbow`` branch (the lab's is "down")."""
     check_trajectory_protocol(trajectory, ("joint", "task"), "check_feasible")  # as the env and controllers do
+    duration = check_duration(trajectory, strict=False)  # before sampling it: 1e9 turns asked for 3.6 TiB
     if model is not None and not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel or None, got {model!r}")
     dt = as_positive(dt, "dt", "s")
@@ -221,7 +223,7 @@ def check_feasible(
     model = load_model() if model is None else model
     lengths = link_lengths(model)
     ranges, limits = joint_ranges(model), torque_limits(model)
-    times = sample_times(float(trajectory.duration), dt)
+    times = sample_times(duration, dt)
     # The chain's angles are the plant's q + offsets (the forearm offset: 0 unless pumasim).
     offsets = joint_offsets(model)
     distance, reachable, chain_q, dq, ddq = _joint_motion(trajectory, times, elbow, lengths, offsets)

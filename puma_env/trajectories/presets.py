@@ -25,7 +25,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from types import MappingProxyType
 
-from puma_env.trajectories.base import Trajectory
+from puma_env.trajectories.base import Trajectory, check_duration
 from puma_env.trajectories.feasibility import check_feasible
 from puma_env.trajectories.joint import (
     approach_move,
@@ -124,6 +124,7 @@ def trajectory_from_config(config: Mapping[str, object], check: bool = True) -> 
         raise ValueError(f"trajectory type {kind!r} needs the keys {missing}")
     try:
         trajectory = builder(**arguments)
+        check_duration(trajectory, strict=False)  # before anything samples it over its duration
     except (TypeError, ValueError) as err:
         raise ValueError(f"trajectory type {kind!r}: {err}") from err
     if check:

@@ -43,7 +43,7 @@ import mujoco
 import numpy as np
 
 from puma_env.model import PAYLOAD_BODY, load_model, torque_limits
-from puma_env.trajectories.base import Trajectory
+from puma_env.trajectories.base import MAX_DURATION, Trajectory
 from puma_env.trajectories.feasibility import check_feasible
 from puma_env.trajectories.letters import LETTERS, word_points
 from puma_env.trajectories.paths import segment_duration
@@ -58,13 +58,14 @@ _LETTER_CHOICES = "".join(sorted(LETTERS))
 _POINT_DRAWS = 1000  # draws per polyline point before a region too tight for min_segment gives up
 
 
-def _check_range(name: str, value: object, positive: bool = False) -> Range:
+def _check_range(name: str, value: object, positive: bool = False, maximum: float | None = None) -> Range:
     try:
         lo, hi = (float(v) for v in value)  # type: ignore[attr-defined]
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo <= 0.0):
-        bound = "0 < low <= high" if positive else "low <= high"
+    finite = math.isfinite(lo) and math.isfinite(hi) and lo <= hi
+    if not finite or (positive and lo <= 0.0) or (maximum is not None and hi > maximum):
+        bound = ("0 < low <= high" if positive else "low <= high") + ("" if maximum is None else f" <= {maximum:g}")
         raise ValueError(f"{name} must be a pair of finite numbers with {bound}, got {value!r}")
     return lo, hi
 
@@ -78,7 +79,7 @@ class PathDistribution:
     Attributes:
         weights: relative frequencies of the kinds, in the order of ``PATH_KINDS``: circle,
             blended_circle, polyline, word (>= 0, not all 0).
-        duration: a path's duration [s].
+        duration: a path's duration [s], at most ``MAX_DURATION`` (3600 s), the longest the env takes.
         orientation: the tool angle alpha_d [rad], fixed along a path.
         center_x: x of a circle's centre [m].
         center_y: y of a circle's centre [m].
@@ -125,7 +126,9 @@ class PathDistribution:
                 f"weights must be {len(PATH_KINDS)} numbers >= 0, not all 0 (for {PATH_KINDS}), got {self.weights!r}"
             )
         object.__setattr__(self, "weights", weights)
-        for name in ("duration", "radius", "speed", "blend_time", "letter_height"):
+        # A path of at most MAX_DURATION [s], as the env takes (a day-long draw ground its reset for minutes).
+        object.__setattr__(self, "duration", _check_range("duration", self.duration, True, MAX_DURATION))
+        for name in ("radius", "speed", "blend_time", "letter_height"):
             object.__setattr__(self, name, _check_range(name, getattr(self, name), positive=True))
         for name in ("orientation", "center_x", "center_y", "region_x", "region_y"):
             object.__setattr__(self, name, _check_range(name, getattr(self, name)))
