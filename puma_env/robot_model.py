@@ -8,8 +8,9 @@ A robot model is a compiled ``MjModel`` the robot computes with, never the plant
   the PUMA 560's geometry with its forearm offset, the unlumped ``puma560.prm`` links, the motor
   inertia on the links, the fitted friction.
 * a model file (YAML, what ``puma-identify`` writes): the PUMA's planar geometry (a2, a3, d4, l3
-  [m]) and per joint the motor inertia, its placement, viscous and Coulomb friction and an extra
-  inertia; the links' masses and inertias are the prm's (``puma_env.puma560.LINKS``).
+  [m]; a2, d4 and l3 in [0.001, 10], a3 in [-10, 10]: ``MAX_LENGTH``) and per joint the motor
+  inertia, its placement, viscous and Coulomb friction and an extra inertia (each >= 0); the links'
+  masses and inertias are the prm's (``puma_env.puma560.LINKS``).
 
 ``robot_model=`` of the env and ``model=`` of ``controllers.make_controller`` take the same values.
 """
@@ -29,6 +30,7 @@ import numpy as np
 
 from puma_env.model import MODEL_XML, LinkLengths, Plant, joint_offsets, link_lengths, load_model
 from puma_env.puma560 import JointModel, MotorInertia, PumaGeometry, pumasim_spec
+from puma_env.validation import check_number
 from puma_env.yaml_files import read_yaml_file
 
 ROBOT_MODELS: tuple[str, ...] = ("seed", "pumasim")
@@ -54,17 +56,33 @@ def kinematics_of(model: mujoco.MjModel) -> RobotKinematics:
     return RobotKinematics(link_lengths(model), joint_offsets(model))
 
 
+# [m] each length of a model file's geometry at most: ten times the PUMA 560's whole reach (1.03 m),
+# so a length given in mm (a2: 431.8) is refused, and the chain's sums and squares stay finite (a2:
+# 1e300 gave inf link lengths deep inside a run). a2, d4 and l3 at least 1 mm: each is a link's
+# geom, which MuJoCo refuses below about 1e-9 m ("fromto points too close", naming neither file nor key).
+MAX_LENGTH = 10.0
+MIN_LINK_LENGTH = 1e-3
+
+
 def _triple(where: str, name: str, value: Any) -> tuple[float, float, float]:
-    array = np.asarray(value, dtype=float) if isinstance(value, (list, tuple)) else None
+    items = value if isinstance(value, (list, tuple)) else None
+    if items is None or len(items) != 3 or any(isinstance(v, (bool, str, bytes)) for v in items):
+        array = None  # true is no inertia, though NumPy reads it as 1
+    else:
+        try:
+            array = np.asarray(items, dtype=float)
+        except (TypeError, ValueError):
+            array = None
     if array is None or array.shape != (3,) or not np.isfinite(array).all() or (array < 0).any():
         raise ValueError(f"{where}: joints.{name} must be a list of 3 finite numbers >= 0, got {value!r}")
     return (float(array[0]), float(array[1]), float(array[2]))
 
 
-def _number(where: str, name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise ValueError(f"{where}: geometry.{name} must be a finite number [m], got {value!r}")
-    return float(value)
+def _length(where: str, name: str, value: Any) -> float:
+    """A geometry length [m]: a3 (an offset, of either sign) within +-MAX_LENGTH, the others links
+    of MIN_LINK_LENGTH to MAX_LENGTH."""
+    minimum = -MAX_LENGTH if name == "a3" else MIN_LINK_LENGTH
+    return check_number(f"{where}: geometry.{name}", value, minimum, unit="m", maximum=MAX_LENGTH)
 
 
 def model_from_mapping(data: Any, where: str = "model file") -> tuple[PumaGeometry, JointModel]:
@@ -78,9 +96,7 @@ def model_from_mapping(data: Any, where: str = "model file") -> tuple[PumaGeomet
     if not isinstance(geometry, Mapping) or set(geometry) != set(PumaGeometry._fields):
         keys = ", ".join(PumaGeometry._fields)
         raise ValueError(f"{where}: geometry must have exactly the keys {keys}, got {geometry!r}")
-    values = PumaGeometry(*(_number(where, name, geometry[name]) for name in PumaGeometry._fields))
-    if values.a2 <= 0 or values.d4 <= 0 or values.l3 < 0:
-        raise ValueError(f"{where}: geometry needs a2 > 0, d4 > 0, l3 >= 0 [m], got {dict(geometry)!r}")
+    values = PumaGeometry(*(_length(where, name, geometry[name]) for name in PumaGeometry._fields))
     if not isinstance(joints, Mapping) or set(joints) - set(_JOINT_KEYS):
         raise ValueError(f"{where}: joints must be a mapping with keys among {', '.join(_JOINT_KEYS)}, got {joints!r}")
     placements = [p.value for p in MotorInertia]

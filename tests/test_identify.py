@@ -226,10 +226,13 @@ def test_the_log_is_never_overwritten_and_a_failed_write_leaves_no_file(short_lo
             "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {viscous: [-20, 0, 0]}\n",
             "joints.viscous must be a list of 3 finite numbers >= 0, got [-20, 0, 0]",
         ),
-        ("geometry: {a2: 0.43, a3: true, d4: 0.43, l3: 0.16}\njoints: {}\n", "geometry.a3 must be a finite number [m]"),
+        (
+            "geometry: {a2: 0.43, a3: true, d4: 0.43, l3: 0.16}\njoints: {}\n",
+            "geometry.a3 must be a finite number in [-10, 10] [m], got True",
+        ),
         (
             "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: -0.16}\njoints: {}\n",
-            "geometry needs a2 > 0, d4 > 0, l3 >= 0 [m], got {'a2': 0.43, 'a3': 0, 'd4': 0.43, 'l3': -0.16}",
+            "geometry.l3 must be a finite number in [0.001, 10] [m], got -0.16",
         ),
         (
             "geometry: {a2: 0.43, a3: 0, d4: 0.43, l3: 0.16}\njoints: {viscuous: [1, 2, 3]}\n",

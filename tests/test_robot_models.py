@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from messages import exactly
 
 from controllers import CONTROLLER_NAMES, make_controller
 from puma_env import kinematics
 from puma_env.model import load_model
 from puma_env.puma560 import PUMA560
+from puma_env.robot_model import kinematics_of, load_robot_model
 from puma_env.trajectories import preset
 
 Q = np.array([[0.1, 1.0, -1.1], [0.3, 0.8, -0.9]])
@@ -189,3 +192,40 @@ def test_an_edit_of_a_loaded_robot_model_reaches_no_other_caller(name):
         load_robot_model(name).body_mass, load_model(plant=name.replace("seed", "default")).body_mass
     )
     np.testing.assert_array_equal(make_controller("osc", model=name).nominal.gravity(q), before)
+
+
+_MODEL_FILE = "geometry: {a2: %s, a3: %s, d4: 0.4331, l3: %s}\njoints: {extra_inertia: %s}\n"
+_LINK = "must be a finite number in [0.001, 10] [m], got "
+_OFFSET = "geometry.a3 must be a finite number in [-10, 10] [m], got "
+_INERTIA = "joints.extra_inertia must be a list of 3 finite numbers >= 0, got "
+
+
+@pytest.mark.parametrize(
+    ("values", "message"),
+    [
+        # Before: accepted, then inf link lengths deep inside a run (a traceback from kinematics).
+        (("1.0e+300", "-0.0203", "0.16", "[0, 0, 0]"), "geometry.a2 " + _LINK + "1e+300"),
+        # Before: MuJoCo's "fromto points too close in geom", naming neither the file nor the key.
+        (("0.4318", "-0.0203", "0", "[0, 0, 0]"), "geometry.l3 " + _LINK + "0"),
+        (("0.4318", "-0.0203", "1.0e-12", "[0, 0, 0]"), "geometry.l3 " + _LINK + "1e-12"),
+        (("431.8", "-0.0203", "0.16", "[0, 0, 0]"), "geometry.a2 " + _LINK + "431.8"),  # in mm
+        (("0.4318", "-20.3", "0.16", "[0, 0, 0]"), _OFFSET + "-20.3"),
+        (("0.4318", "true", "0.16", "[0, 0, 0]"), _OFFSET + "True"),
+        # Before: accepted as an inertia of 1 kg m^2 (NumPy reads true as 1), while geometry refused true.
+        (("0.4318", "-0.0203", "0.16", "[true, 0, 0]"), _INERTIA + "[True, 0, 0]"),
+        (("0.4318", "-0.0203", "0.16", "['1', 0, 0]"), _INERTIA + "['1', 0, 0]"),
+    ],
+)
+def test_a_model_file_out_of_a_robots_bounds_is_refused_naming_the_file_and_the_key(values, message, tmp_path):
+    path = tmp_path / "model.yaml"
+    path.write_text(_MODEL_FILE % values)
+    with pytest.raises(ValueError, match=exactly(f"{path}: {message}")):
+        load_robot_model(path)
+    with pytest.raises(ValueError, match=exactly(f"{path}: {message}")):
+        gym.make("PumaTrack-v0", robot_model=path)
+
+
+def test_a_model_file_at_the_bounds_of_its_lengths_loads(tmp_path):
+    path = tmp_path / "model.yaml"
+    path.write_text(_MODEL_FILE % ("10", "-10", "0.001", "[0.5, 0, 0]"))
+    assert kinematics_of(load_robot_model(path)).lengths[2] == pytest.approx(0.001)
