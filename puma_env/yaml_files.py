@@ -37,10 +37,15 @@ class UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
-# YAML 1.2's floats without a dot: PyYAML follows YAML 1.1, which reads 1e-4 and 2E3 as strings
-# (it wants 1.0e-4), where YAML 1.2 and every other reader see numbers.
+# YAML 1.2's core-schema floats, [-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?, where PyYAML
+# follows YAML 1.1: an exponent needs a dot and a signed power there (1.0e+9), so 1e-4, 6.0e7 and
+# .5e3 read as strings where YAML 1.2 and every other reader see numbers. Only the forms with a dot
+# or an exponent: a whole number (7) stays an int, and 1.2.3 matches neither. PyYAML's own resolvers
+# come first (its .inf and .nan are YAML 1.2's, its 1_000.5 it keeps reading as a float).
 UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"), list("-+0123456789")
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:(?:\.[0-9]+|[0-9]+\.[0-9]*)(?:[eE][-+]?[0-9]+)?|[0-9]+[eE][-+]?[0-9]+)$"),
+    list("-+.0123456789"),
 )
 
 

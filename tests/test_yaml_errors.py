@@ -3,14 +3,18 @@ column, not PyYAML's ``<unicode string>``; the other problems of a config file k
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
 import pytest
+import yaml
 
 from controllers import load_controller_config
 from puma_env import trajectories as tr
-from puma_env.yaml_files import YAMLFileError, read_yaml_file
+from puma_env.yaml_files import UniqueKeyLoader, YAMLFileError, read_yaml_file
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_a_broken_trajectory_config_names_its_file_and_line(tmp_path: Path):
@@ -96,3 +100,34 @@ def test_numbers_in_exponent_notation_are_numbers_in_every_yaml_file_and_overrid
     path.write_text("type: circle\nradius: 1e-1\nturns: 2e-1\n", encoding="utf-8")
     assert tr.load_trajectory(path).radius == 0.1
     assert main(["sac_smoke", "--check", "--set", "env.trajectory={type: circle, radius: 1e-1}"]) == 0
+
+
+# Every form of YAML 1.2's core-schema float, [-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?,
+# and its .inf and .nan; the whole numbers and the strings that look like numbers stay what they were.
+YAML_12_FLOATS = {
+    "1e9": 1e9, "1.0e9": 1e9, "6.0e7": 6e7, ".5e3": 500.0, "1.e5": 1e5, "-.5": -0.5, "+.5e-3": 5e-4,
+    "1E+9": 1e9, "-2.5E-3": -2.5e-3, "1.": 1.0, "0.5": 0.5, "+12.25": 12.25, "1.0e+9": 1e9, ".inf": math.inf,
+    "-.Inf": -math.inf, "+.INF": math.inf,
+}  # fmt: skip
+NOT_FLOATS = {
+    "7": 7, "-7": -7, "0x10": 16, "1_000": 1000, "1.2.3": "1.2.3", "1e": "1e", "1.2e": "1.2e", "e5": "e5",
+    ".e5": ".e5", "1e9.5": "1e9.5", "'1e9'": "1e9", "v1.0e9": "v1.0e9", "1.0e9s": "1.0e9s",
+}  # fmt: skip
+
+
+@pytest.mark.parametrize(("text", "value"), [*YAML_12_FLOATS.items(), *NOT_FLOATS.items()])
+def test_every_yaml_12_float_is_a_float_and_nothing_else_becomes_one(text, value):
+    # Before: 1.0e9, 6.0e7, .5e3, 1.e5, -.5 and +.5e-3 read as strings (YAML 1.1's float wants a
+    # signed exponent after a dot, and a digit before the dot after a sign).
+    read = yaml.load(f"v: {text}", Loader=UniqueKeyLoader)["v"]
+    assert read == value and type(read) is type(value)
+    assert math.isnan(yaml.load("[.nan, .NaN, .NAN]", Loader=UniqueKeyLoader)[2])
+
+
+def test_the_mpc_config_takes_its_weights_in_any_float_form(tmp_path: Path):
+    # Before: "position_weight must be a list of 3 finite numbers >= 0 ..., got ['6.0e7', '6.0e7', '6.0e6']".
+    text = (ROOT / "configs" / "controllers" / "mpc.yaml").read_text(encoding="utf-8")
+    path = tmp_path / "mpc.yaml"
+    path.write_text(text.replace("[6.0e+7, 6.0e+7, 6.0e+6]", "[6.0e7, 6.0e7, 6.0e6]"), encoding="utf-8")
+    assert "[6.0e7, 6.0e7, 6.0e6]" in path.read_text(encoding="utf-8")
+    assert load_controller_config(path) == load_controller_config(ROOT / "configs" / "controllers" / "mpc.yaml")
