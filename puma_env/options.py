@@ -172,7 +172,15 @@ def check_trajectory(trajectory: Any) -> None:
     duration = check_duration(trajectory)
     times = np.linspace(0.0, duration, 5)
     for t, shape, what in ((times, (5, 3), "5 times t"), (duration / 2, (3,), "a float t")):
-        given = trajectory.sample(t)
+        try:
+            given = trajectory.sample(t)
+        except Exception as error:  # the object's own, of any kind: it names neither the env nor the call
+            called = f"an array of {what}" if np.ndim(t) else f"t={t!r}"
+            raised = " ".join(f"{type(error).__name__}: {error}".split())
+            raise ValueError(
+                f"the env calls trajectory.sample(t) with a float t and with arrays of times t; with {called} "
+                f"it raised {raised}"
+            ) from error
         try:
             samples = tuple(np.asarray(s, dtype=np.float64) for s in given)
         except (TypeError, ValueError):  # not arrays of numbers

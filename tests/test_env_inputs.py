@@ -191,6 +191,18 @@ def _nan_velocity(t):
     return p, np.where(np.asarray(t)[..., None] >= 2.5, np.nan, dp), ddp
 
 
+def _arrays_only(t):
+    count = len(np.asarray(t))  # a float t: TypeError, len() of unsized object
+    return tuple(np.asarray(s).reshape(count, 3) for s in preset("circle").sample(t))
+
+
+def _floats_only(t):
+    if np.ndim(t):
+        raise IndexError("floats only,\nplease")
+    return preset("circle").sample(t)
+
+
+SAMPLE_CALLS = "the env calls trajectory.sample(t) with a float t and with arrays of times t; with "
 DURATION_RULE = (
     "trajectory.duration must be a finite number in (0, 3600] [s], the longest episode the env tabulates "
     "(an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB), got "
@@ -220,8 +232,27 @@ DURATION_RULE = (
         ),
         (_Path(5.0, _nan_velocity), "trajectory.sample(t) must be finite, got dp=[nan, nan, nan] at t=2.5 s"),
         ("approach", "PumaTrack-v0 tracks task-space trajectories, got space='joint'"),  # a joint preset
+        # Before: the object's own TypeError, "len() of unsized object", naming neither the env nor the call.
+        (_Path(5.0, _arrays_only), SAMPLE_CALLS + "t=2.5 it raised TypeError: len() of unsized object"),
+        (
+            _Path(5.0, _floats_only),
+            SAMPLE_CALLS + "an array of 5 times t it raised IndexError: floats only, please",
+        ),
     ],
-    ids=["zero", "negative", "nan", "1e9", "string", "no-space", "2-columns", "string-samples", "nan-sample", "joint"],
+    ids=[
+        "zero",
+        "negative",
+        "nan",
+        "1e9",
+        "string",
+        "no-space",
+        "2-columns",
+        "string-samples",
+        "nan-sample",
+        "joint",
+        "arrays-only",
+        "floats-only",
+    ],
 )
 def test_a_trajectory_object_is_checked_when_the_env_is_made(trajectory, message):
     with pytest.raises(ValueError, match=exactly(message)):
