@@ -30,7 +30,7 @@ from puma_env.options import (
     make_task,
     resolve_frame_skip,
 )
-from puma_env.plants import EnvPlant, PlantSet, check_feasible_on
+from puma_env.plants import EnvPlant, PlantSet, check_feasible_at_ranges, check_feasible_on
 from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_frame, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
@@ -182,6 +182,8 @@ class PumaTrackEnv(gym.Env):
     is a fixed draw. Feasible means on the env's plant before randomization: with
     ``payload_range``, ``friction_scale_range`` or ``inertia_scale_range`` a drawn plant may need
     more than the torque limits on part of a path, where the torque is clipped (``info["saturated"]``).
+    Each end of a range is checked as the single value is (``payload=``, ``friction_scale=``): a
+    number, not a bool or a string, and a fixed path feasible on the plant drawn at that end alone.
 
     # Arguments
 
@@ -210,7 +212,7 @@ class PumaTrackEnv(gym.Env):
     | residual_scale | 0.1 | residual action range, fraction of the limits, <= 2 |
     | payload_range | None | (low, high) kg drawn per episode, overrides payload |
     | friction_scale_range | None | (low, high) drawn per episode, overrides friction_scale |
-    | inertia_scale_range | None | (low, high) drawn per episode: a factor on the links' and motors' inertia |
+    | inertia_scale_range | None | (low, high) drawn per episode: a factor on the links' and motors' inertia, 0.1-10 |
     | observe_previous_action | False | append the previous clipped action to the observation |
     | observe_error_integral | False | append the pose error's integral over the episode to the observation |
     | error_observation_gain | 1.0 | g, the factor on the scales of the observed errors (24-29), before their clip |
@@ -275,6 +277,7 @@ class PumaTrackEnv(gym.Env):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         if fixed is not None:
             check_feasible_on(fixed, env_plant, model)
+            check_feasible_at_ranges(fixed, plants, 0, self.options)
         # A sampled path is checked on the env's plant before randomization, as the vector env's
         # are: the env's own model is the episode's randomized copy, so checking on it would make
         # the path depend on the last episode's draw.

@@ -63,26 +63,43 @@ def own_controller(controller: ResidualBase | None, owner: object) -> ResidualBa
     return controller
 
 
-def range_rule(strict: bool = False) -> str:
-    """What a (low, high) range must be, as the messages say it (the training config's too)."""
+def range_rule(strict: bool = False, bounds: tuple[float, float] | None = None) -> str:
+    """What a (low, high) range must be, as the messages say it (the training config's too); with
+    ``bounds`` (the least low, the largest high) both ends within them."""
+    if bounds is not None:
+        return f"a pair {bounds[0]:g} <= low <= high <= {bounds[1]:g} of finite numbers"
     return f"a pair {'0 < low' if strict else '0 <= low'} <= high of finite numbers"
 
 
-def range_holds(lo: float, hi: float, strict: bool = False) -> bool:
-    """Whether (lo, hi) follows ``range_rule(strict)``."""
-    return math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo <= hi
+def range_holds(lo: float, hi: float, strict: bool = False, bounds: tuple[float, float] | None = None) -> bool:
+    """Whether (lo, hi) follows ``range_rule(strict, bounds)``."""
+    within = bounds is None or (bounds[0] <= lo and hi <= bounds[1])
+    return math.isfinite(lo) and math.isfinite(hi) and (lo > 0 if strict else lo >= 0) and lo <= hi and within
 
 
-def check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> tuple[float, float] | None:
-    """A (low, high) range with 0 <= low <= high (0 < low when ``strict``), as floats; None passes."""
+# [1] the links' and motors' inertia a plant may be drawn with, a tenth to ten times the PUMA's (the
+# shipped configs draw 0.8-1.3): a lighter or heavier arm is no PUMA 560, and at 1e-30 MuJoCo finds
+# the mass matrix singular, at 1e300 the torques overflow, each episode ending "unstable" at step 0.
+INERTIA_SCALE_BOUNDS = (0.1, 10.0)
+
+
+def check_range(
+    name: str, value: tuple[float, float] | None, strict: bool = False, bounds: tuple[float, float] | None = None
+) -> tuple[float, float] | None:
+    """A (low, high) range with 0 <= low <= high (0 < low when ``strict``; within ``bounds`` when
+    given), as floats; None passes. Each end is a number as the single value is (``check_number``:
+    no bool, no string), and the range a list, tuple or array of two (a string is none)."""
     if value is None:
         return None
+    pair = list(value) if isinstance(value, (list, tuple, np.ndarray)) else []
+    if len(pair) != 2:
+        raise ValueError(f"{name} must be a pair (low, high), got {value!r}")
     try:
-        lo, hi = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
-    if not range_holds(lo, hi, strict):
-        raise ValueError(f"{name} must be {range_rule(strict)}, got {value!r}")
+        lo, hi = (check_number(name, v) for v in pair)
+    except ValueError:
+        lo = hi = math.nan  # a bool, a string or no number: refused below
+    if not range_holds(lo, hi, strict, bounds):
+        raise ValueError(f"{name} must be {range_rule(strict, bounds)}, got {value!r}")
     return lo, hi
 
 
@@ -253,7 +270,8 @@ class EnvOptions:
             set_(self, name, check_scalar(name, getattr(self, name), strict=True))
         set_(self, "payload_range", check_range("payload_range", self.payload_range))
         set_(self, "friction_scale_range", check_range("friction_scale_range", self.friction_scale_range))
-        set_(self, "inertia_scale_range", check_range("inertia_scale_range", self.inertia_scale_range, strict=True))
+        inertia = check_range("inertia_scale_range", self.inertia_scale_range, bounds=INERTIA_SCALE_BOUNDS)
+        set_(self, "inertia_scale_range", inertia)
         weights = self.reward_weights
         if weights is None:
             weights = RewardWeights()

@@ -127,20 +127,46 @@ _FEASIBLE: set[tuple[Any, tuple[Plant, float, float]]] = set()
 _FEASIBLE_MAX = 4096
 
 
-def check_feasible_on(trajectory: Any, plant: EnvPlant, model: mujoco.MjModel) -> None:
-    """``check_feasible(trajectory, model).raise_if_infeasible()`` for ``model``, the compiled
-    ``plant``; remembered for hashable (frozen) trajectories."""
-    key = (trajectory, plant.model_key)
+def _remembered(key: Any, check: Callable[[], None]) -> None:
+    """``check()`` unless ``key`` passed it before in this process (``key`` None: not hashable, always)."""
     try:
         if key in _FEASIBLE:
             return
     except TypeError:  # an unhashable trajectory object: always checked
         key = None
-    check_feasible(trajectory, model).raise_if_infeasible()
+    check()
     if key is not None:
         if len(_FEASIBLE) >= _FEASIBLE_MAX:
             _FEASIBLE.clear()
         _FEASIBLE.add(key)
+
+
+def check_feasible_on(trajectory: Any, plant: EnvPlant, model: mujoco.MjModel) -> None:
+    """``check_feasible(trajectory, model).raise_if_infeasible()`` for ``model``, the compiled
+    ``plant``; remembered for hashable (frozen) trajectories."""
+    _remembered((trajectory, plant.model_key), lambda: check_feasible(trajectory, model).raise_if_infeasible())
+
+
+RANGE_DRAWS = {
+    "payload_range": "payload",
+    "friction_scale_range": "friction_scale",
+    "inertia_scale_range": "inertia_scale",
+}
+
+
+def check_feasible_at_ranges(trajectory: Any, plants: PlantSet, i: int, options: Any) -> None:
+    """``check_feasible_on`` for env ``i``'s plant drawn at each end of each range ``options`` sets
+    (the others at the plant's own values), as the single value ``payload=`` is checked: an end no
+    path can be followed on (payload_range=(1e30, 1e30)) is refused when the env is made."""
+    for name, drawn in RANGE_DRAWS.items():
+        bounds = getattr(options, name)
+        for value in dict.fromkeys(bounds or ()):  # each end once
+            model = plants.drawn_model(i, **{drawn: value})
+            key = (trajectory, plants.plants[i].model_key, drawn, value)
+            try:
+                _remembered(key, lambda model=model: check_feasible(trajectory, model).raise_if_infeasible())
+            except ValueError as error:
+                raise ValueError(f"{name}={bounds!r}: with {drawn} {value:g}: {error}") from None
 
 
 @dataclass(frozen=True)
@@ -207,18 +233,37 @@ class PlantSet:
         friction's scale and the links' inertia scale, each from its range when one is set. The draws
         come in that order from ``rng``, so a range left unset changes none of the others' values.
         Returns the drawn values by name (``payload``, ``friction_scale``, ``inertia_scale``)."""
-        model, drawn = self.models[i], {}
-        if payload_range is not None:
-            drawn["payload"] = payload = float(rng.uniform(*payload_range))
-            set_payload(model, payload)
-        if friction_scale_range is not None:
-            drawn["friction_scale"] = scale = float(rng.uniform(*friction_scale_range))
-            viscous, coulomb = self.nominal_friction[i]
-            set_friction(model, viscous * scale, coulomb * scale)
-        if inertia_scale_range is not None:
-            drawn["inertia_scale"] = scale = float(rng.uniform(*inertia_scale_range))
-            set_inertia_scale(model, self.nominal_inertia[i], scale)
+        drawn = {}
+        ranges = (payload_range, friction_scale_range, inertia_scale_range)
+        for name, bounds in zip(RANGE_DRAWS.values(), ranges, strict=True):
+            if bounds is not None:
+                drawn[name] = float(rng.uniform(*bounds))
+        self._draw_into(self.models[i], i, **drawn)
         return drawn
+
+    def _draw_into(
+        self,
+        model: mujoco.MjModel,
+        i: int,
+        payload: float | None = None,
+        friction_scale: float | None = None,
+        inertia_scale: float | None = None,
+    ) -> None:
+        """Env ``i``'s plant with the values given (None: left as they are) into ``model``, in place."""
+        if payload is not None:
+            set_payload(model, payload)
+        if friction_scale is not None:
+            viscous, coulomb = self.nominal_friction[i]
+            set_friction(model, viscous * friction_scale, coulomb * friction_scale)
+        if inertia_scale is not None:
+            set_inertia_scale(model, self.nominal_inertia[i], inertia_scale)
+
+    def drawn_model(self, i: int, **values: float) -> mujoco.MjModel:
+        """A copy of env ``i``'s plant before randomization with the draws ``values`` (``payload``,
+        ``friction_scale``, ``inertia_scale``)."""
+        model = copy.copy(self.shared_models[i])
+        self._draw_into(model, i, **values)
+        return model
 
     @property
     def model(self) -> mujoco.MjModel:

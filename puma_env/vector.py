@@ -57,7 +57,7 @@ from puma_env.options import (
     make_tasks,
     resolve_frame_skip,
 )
-from puma_env.plants import PlantSet, check_feasible_on, env_plants
+from puma_env.plants import PlantSet, check_feasible_at_ranges, check_feasible_on, env_plants
 from puma_env.rendering import CheckedRenderer, check_render_mode, place_for_frame, render_size
 from puma_env.rewards import RewardWeights
 from puma_env.robot_model import RobotModelName
@@ -177,6 +177,7 @@ class PumaTrackVectorEnv(VectorEnv):
                 checked.add(key)
                 try:
                     check_feasible_on(task, self.env_plants[i], plants.shared_models[i])
+                    check_feasible_at_ranges(task, plants, i, self.options)
                 except ValueError as error:
                     raise ValueError(f"{error}{'' if len(set(self.env_plants)) == 1 else f' (env {i})'}") from None
         self.core = TrackingCore(self.options, tasks, plants, self.frame_skip)

@@ -223,7 +223,7 @@ def test_control_rate_arguments():
       "'orientation_scale', 'effort', 'smoothness']"),
      ({"payload_range": (2.0, 1.0)}, "payload_range must be a pair 0 <= low <= high of finite numbers, got (2.0, 1.0)"),
      ({"inertia_scale_range": (0.0, 1.2)},
-      "inertia_scale_range must be a pair 0 < low <= high of finite numbers, got (0.0, 1.2)"),
+      "inertia_scale_range must be a pair 0.1 <= low <= high <= 10 of finite numbers, got (0.0, 1.2)"),
      ({"trajectory": "circel"},
       "trajectory must be a task-space preset (circle, blended_circles, line, square, word), 'random', a "
       "PathDistribution, a config mapping or a trajectory object, got 'circel'"),

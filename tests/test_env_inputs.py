@@ -4,12 +4,15 @@ was), never an allocation of gigabytes or an error at a later call."""
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from messages import exactly
 
 import puma_env  # noqa: F401  (registers PumaTrack-v0)
+from puma_env.env import PumaTrackEnv
 from puma_env.trajectories import preset
 from puma_env.vector import PumaTrackVectorEnv
 
@@ -264,3 +267,58 @@ def test_a_trajectory_object_is_checked_when_the_env_is_made(trajectory, message
 def test_a_trajectory_object_of_the_bounds_is_taken():
     obs, _ = gym.make("PumaTrack-v0", trajectory=_Path(5.0)).reset(seed=0)
     assert obs[30] == 1.0  # the time left at the start
+
+
+PAIR = " must be a pair 0 <= low <= high of finite numbers, got "
+INERTIA = "inertia_scale_range must be a pair 0.1 <= low <= high <= 10 of finite numbers, got "
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        # Before: each accepted; a string drew 0.637 kg, a bool stood for 1 (payload=True is refused).
+        ({"payload_range": "01"}, "payload_range must be a pair (low, high), got '01'"),
+        ({"payload_range": (True, 2)}, "payload_range" + PAIR + "(True, 2)"),
+        ({"friction_scale_range": (1, "2")}, "friction_scale_range" + PAIR + "(1, '2')"),
+        ({"payload_range": (0, 1, 2)}, "payload_range must be a pair (low, high), got (0, 1, 2)"),
+        # Before: every episode ended "unstable" at step 0, with MuJoCo's warnings.
+        ({"inertia_scale_range": (1e-30, 1e-30)}, INERTIA + "(1e-30, 1e-30)"),
+        ({"inertia_scale_range": (1, 1e300)}, INERTIA + "(1, 1e+300)"),
+        ({"inertia_scale_range": (1, True)}, INERTIA + "(1, True)"),
+    ],
+)
+def test_each_end_of_a_range_is_checked_as_the_single_value_is(kwargs, message):
+    with pytest.raises(ValueError, match=exactly(message)):
+        gym.make("PumaTrack-v0", trajectory="circle", **kwargs)
+    with pytest.raises(ValueError, match=exactly(message)):
+        PumaTrackVectorEnv(num_envs=2, trajectory="circle", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "single", "start"),
+    [
+        ({"payload_range": (1e30, 1e30)}, {"payload": 1e30}, "payload_range=(1e+30, 1e+30): with payload 1e+30: "),
+        ({"payload_range": (0.0, 20.0)}, {"payload": 20.0}, "payload_range=(0.0, 20.0): with payload 20: "),
+        (
+            {"friction_scale_range": (1e300, 1e300)},
+            {"friction_scale": 1e300},
+            "friction_scale_range=(1e+300, 1e+300): with friction_scale 1e+300: ",
+        ),
+        ({"inertia_scale_range": (1.0, 10.0)}, None, "inertia_scale_range=(1.0, 10.0): with inertia_scale 10: "),
+    ],
+)
+def test_an_end_of_a_range_the_path_is_infeasible_on_is_refused_as_the_single_value(kwargs, single, start):
+    # Before: accepted, every episode "unstable" at step 0 (1e30 kg, 1e300 x friction) while payload=1e30
+    # and friction_scale=1e300 are refused as infeasible.
+    if single is not None:
+        with pytest.raises(ValueError, match=r"^infeasible trajectory: "):
+            gym.make("PumaTrack-v0", trajectory="circle", **single)
+    for make in (PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=2, **kw)):
+        with pytest.raises(ValueError, match=f"^{re.escape(start)}infeasible trajectory: torque of joint "):
+            make(trajectory="circle", **kwargs)
+
+
+def test_ranges_whose_ends_are_feasible_are_taken():
+    ranges = {"payload_range": (0.0, 2.0), "friction_scale_range": (0.0, 1.5), "inertia_scale_range": (0.1, 1.3)}
+    env = gym.make("PumaTrack-v0", trajectory="circle", **ranges)
+    assert 0.1 <= env.reset(seed=0)[1]["inertia_scale"] <= 1.3
