@@ -193,7 +193,9 @@ class PumaTrackEnv(gym.Env):
     ``reset_noise_scale`` <= pi, as U(-pi, pi) on a joint angle already reaches every angle of a
     turn (on a joint velocity, half a turn a second: a start far off any path); ``residual_scale``
     <= 2, with which the residual reaches every torque within the limits from any base torque
-    within them (far larger scales would overflow into inf or NaN output).
+    within them (far larger scales would overflow into inf or NaN output); ``torque_noise_scale``
+    <= 1, a std of the whole limit, whose 2 sigma reaches every torque within the limits from any
+    command within them (the clip makes a larger noise a coin flip between the limits).
 
     | argument | default | meaning |
     |----------|---------|---------|
@@ -202,7 +204,7 @@ class PumaTrackEnv(gym.Env):
     | control_dt | None | control step [s] instead of frame_skip (None, or agreeing with it); n x 1 ms, at most 1 s |
     | friction_scale | 1.0 | plant friction relative to nominal (0 = off) |
     | payload | 0.0 | point mass at the tool tip [kg] |
-    | torque_noise_scale | 0.0 | std of Gaussian torque noise, fraction of each limit |
+    | torque_noise_scale | 0.0 | std of Gaussian torque noise, fraction of each limit, <= 1 |
     | observation_noise_scale | 0.0 | std of Gaussian noise on the scaled observation, <= 5 (1 m of tip position) |
     | reward_weights | None | RewardWeights or mapping; None = defaults |
     | reset_noise_scale | 0.001 | half-width of the uniform start perturbation [rad, rad/s], <= pi |

@@ -121,6 +121,10 @@ SCALE_MAXIMA: dict[str, float] = {
     "reset_noise_scale": math.pi,
     # The residual then reaches every torque in [-limit, limit] from any base torque within the limits.
     "residual_scale": 2.0,
+    # A std of the whole limit: the noise's 2 sigma (2 limits, the residual's 2) already reaches every
+    # torque within the limits from any command within them, and the clip makes a larger noise a coin
+    # flip between -limit and +limit (1e10 was accepted). Checked per env (``puma_env.plants.EnvPlant``).
+    "torque_noise_scale": 1.0,
 }
 
 
@@ -265,7 +269,8 @@ class EnvOptions:
         check_choice("sensors", self.sensors, SENSORS)
         load_robot_model(self.robot_model)  # a clear error for a bad name or file now
         for name, maximum in SCALE_MAXIMA.items():
-            set_(self, name, check_scalar(name, getattr(self, name), maximum=maximum))
+            if name != "torque_noise_scale":  # a plant's (each env may have its own)
+                set_(self, name, check_scalar(name, getattr(self, name), maximum=maximum))
         for name in ("max_position_error", "error_observation_gain"):
             set_(self, name, check_scalar(name, getattr(self, name), strict=True))
         set_(self, "payload_range", check_range("payload_range", self.payload_range))

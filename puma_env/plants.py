@@ -34,7 +34,7 @@ from puma_env.model import (
     torque_limits,
 )
 from puma_env.observation import Tracking, track
-from puma_env.options import check_scalar
+from puma_env.options import SCALE_MAXIMA, check_scalar
 from puma_env.trajectories import check_feasible
 
 T = TypeVar("T")
@@ -66,6 +66,12 @@ def env_model(
     return model
 
 
+def check_plant_scalar(name: str, value: Any) -> float:
+    """A plant's number (``payload``, ``friction_scale``, ``torque_noise_scale``): finite, >= 0 and
+    at most its ``SCALE_MAXIMA`` entry when it has one."""
+    return check_scalar(name, value, maximum=SCALE_MAXIMA.get(name))
+
+
 @dataclass(frozen=True)
 class EnvPlant:
     """One env's plant (validated): the model, a point mass at the tool tip [kg], a factor on the
@@ -79,7 +85,7 @@ class EnvPlant:
     def __post_init__(self) -> None:
         object.__setattr__(self, "plant", as_plant(self.plant))
         for name in ("payload", "friction_scale", "torque_noise_scale"):
-            object.__setattr__(self, name, check_scalar(name, getattr(self, name)))
+            object.__setattr__(self, name, check_plant_scalar(name, getattr(self, name)))
 
     @property
     def model_key(self) -> tuple[Plant, float, float]:
@@ -114,9 +120,9 @@ def env_plants(
     """Each env's ``EnvPlant`` from per-env or shared arguments (see the module doc)."""
     columns = (
         _per_env("plant", plant, num_envs, lambda _, value: as_plant(value)),
-        _per_env("payload", payload, num_envs, check_scalar),
-        _per_env("friction_scale", friction_scale, num_envs, check_scalar),
-        _per_env("torque_noise_scale", torque_noise_scale, num_envs, check_scalar),
+        _per_env("payload", payload, num_envs, check_plant_scalar),
+        _per_env("friction_scale", friction_scale, num_envs, check_plant_scalar),
+        _per_env("torque_noise_scale", torque_noise_scale, num_envs, check_plant_scalar),
     )
     return tuple(EnvPlant(*row) for row in zip(*columns, strict=True))
 

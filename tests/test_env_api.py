@@ -170,21 +170,34 @@ def _residual(**kwargs):
      ({"reset_noise_scale": 1e308}, "reset_noise_scale must be a finite number in [0, 3.14159], got 1e+308"),
      ({"reset_noise_scale": 3.2}, "reset_noise_scale must be a finite number in [0, 3.14159], got 3.2"),
      ({"reset_noise_scale": -0.1}, "reset_noise_scale must be a finite number in [0, 3.14159], got -0.1"),
-     (_residual(residual_scale=1e307), "residual_scale must be a finite number in [0, 2], got 1e+307")],
+     (_residual(residual_scale=1e307), "residual_scale must be a finite number in [0, 2], got 1e+307"),
+     ({"torque_noise_scale": 1e10}, "torque_noise_scale must be a finite number in [0, 1], got 10000000000.0"),
+     ({"torque_noise_scale": 1.5}, "torque_noise_scale must be a finite number in [0, 1], got 1.5")],
 )  # fmt: skip
 def test_a_scale_too_large_for_finite_output_is_refused(make, kwargs, message):
     # Before: observation_noise_scale=1e308 put inf in the observation, reset_noise_scale=1e308 raised
     # NumPy's OverflowError at reset (1e300 started the arm 1e300 rad off), and residual_scale=1e307
-    # made NaN torques (0 x inf) that info handed out.
+    # made NaN torques (0 x inf) that info handed out; torque_noise_scale had no bound (1e10 was taken).
     with pytest.raises(ValueError, match=exactly(message)):
         make(**kwargs)
+
+
+def test_a_torque_noise_too_large_for_one_env_of_a_batch_names_it():
+    message = "torque_noise_scale must be a finite number in [0, 1], got 2.0 (env 1)"
+    with pytest.raises(ValueError, match=exactly(message)):
+        PumaTrackVectorEnv(num_envs=2, torque_noise_scale=[0.5, 2.0])
 
 
 @pytest.mark.parametrize("make", [PumaTrackEnv, lambda **kw: PumaTrackVectorEnv(num_envs=2, **kw)])
 @pytest.mark.parametrize(
     "kwargs",
-    [{"observation_noise_scale": 5.0}, {"reset_noise_scale": np.pi}, _residual(residual_scale=2.0)],
-    ids=["observation_noise", "reset_noise", "residual"],
+    [
+        {"observation_noise_scale": 5.0},
+        {"reset_noise_scale": np.pi},
+        _residual(residual_scale=2.0),
+        {"torque_noise_scale": 1.0},
+    ],
+    ids=["observation_noise", "reset_noise", "residual", "torque_noise"],
 )
 def test_the_largest_accepted_scales_keep_the_output_finite(make, kwargs):
     env = make(**kwargs)
