@@ -173,3 +173,13 @@ def test_a_duration_range_past_the_envs_longest_is_refused_when_the_distribution
     with pytest.raises(ValueError, match=exactly(message)):
         PathDistribution(duration=(1e5, 1e5 + 1))
     assert PathDistribution(duration=(5.0, 3600.0)).duration == (5.0, 3600.0)
+
+
+def test_a_dt_too_fine_for_the_duration_is_refused_before_sampling():
+    # Before: a MemoryError asking for 36.4 TiB of sample times (5 s every 1e-12 s).
+    message = (
+        "dt must be a finite number >= 1.38889e-06 [s] for a duration of 5 s, at most 3.6 million samples (an hour "
+        "every 1 ms), got 1e-12"
+    )
+    with pytest.raises(ValueError, match=exactly(message)):
+        check_feasible(preset("circle"), dt=1e-12)

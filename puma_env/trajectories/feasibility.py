@@ -45,6 +45,9 @@ from puma_env.trajectories.base import (
 from puma_env.validation import check_choice
 
 _DET_TOL = 1e-12  # |det J| below this: J^-1 undefined, torques unknown
+# The most sample intervals ``check_feasible`` takes: MAX_DURATION every 1 ms, as the env tabulates
+# at most (a dt of 1e-12 s asked for terabytes).
+MAX_SAMPLES = 3.6e6
 
 
 @dataclass(frozen=True)
@@ -218,6 +221,11 @@ def check_feasible(
     if model is not None and not isinstance(model, mujoco.MjModel):
         raise ValueError(f"model must be a mujoco.MjModel or None, got {model!r}")
     dt = as_positive(dt, "dt", "s")
+    if duration / dt > MAX_SAMPLES:  # the samples' arrays would be allocated at once
+        raise ValueError(
+            f"dt must be a finite number >= {duration / MAX_SAMPLES:g} [s] for a duration of {duration:g} s, at most "
+            f"{MAX_SAMPLES / 1e6:g} million samples (an hour every 1 ms), got {dt!r}"
+        )
     sigma_threshold = as_finite(sigma_threshold, "sigma_threshold", "m/rad")
     check_choice("elbow", elbow, ELBOWS)
     model = load_model() if model is None else model
