@@ -93,3 +93,17 @@ def test_a_reset_of_some_envs_changes_only_their_paths(template):
     alone = template()
     alone.reset([circle, blended])
     np.testing.assert_allclose(ctrl(t, q, dq), alone(t, q, dq))
+
+
+def test_the_template_plays_the_single_env_episode_a_video_films():
+    """puma-eval films a user's controller in one env: before, it handed ``reset`` the path itself
+    and the call one env's t and q, not the protocol's batch of one, and the template raised."""
+    from train.evaluation.episodes import Run, play, run_episode
+    from train.evaluation.scenarios import SCENARIOS
+    from train.evaluation.user_controllers import user_spec
+
+    spec = user_spec(f"{EXAMPLE}:ComputedTorquePD")
+    log = run_episode(spec, SCENARIOS["circle"], 0)
+    (scored,) = play([spec], [Run(SCENARIOS["circle"], 0)])[spec.name]  # the scorecard's batch
+    assert not log.terminated
+    np.testing.assert_allclose(log.position_error, scored.position_error, rtol=0, atol=1e-12)

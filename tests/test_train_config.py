@@ -104,7 +104,7 @@ TRAJECTORY_NAMES = [*PRESET_NAMES, "random"]
         ),
         (
             "env.inertia_scale_range=[0,1.2]",
-            "env.inertia_scale_range must be a pair 0 < low <= high of finite numbers, got [0.0, 1.2]",
+            "env.inertia_scale_range must be a pair 0.1 <= low <= high <= 10 of finite numbers, got [0.0, 1.2]",
         ),
         ("env.sensors=camera", "env.sensors must be one of ['encoders', 'encoders+tracker'], got 'camera'"),
         (

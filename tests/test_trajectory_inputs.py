@@ -175,6 +175,18 @@ def test_a_duration_range_past_the_envs_longest_is_refused_when_the_distribution
     assert PathDistribution(duration=(5.0, 3600.0)).duration == (5.0, 3600.0)
 
 
+def test_a_path_drawn_at_the_longest_duration_is_taken_with_its_rounding():
+    """A blended circle drawn at duration (3600, 3600) comes out 3600.0000000000005 s; refusing it
+    made the env's reset fail on a distribution it had accepted."""
+    from types import SimpleNamespace
+
+    from puma_env.trajectories.base import check_duration
+
+    assert check_duration(SimpleNamespace(duration=3600.0000000000005)) == 3600.0000000000005
+    with pytest.raises(ValueError, match=r"got 3600\.001$"):
+        check_duration(SimpleNamespace(duration=3600.001))
+
+
 def test_a_dt_too_fine_for_the_duration_is_refused_before_sampling():
     # Before: a MemoryError asking for 36.4 TiB of sample times (5 s every 1e-12 s).
     message = (

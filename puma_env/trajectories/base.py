@@ -29,6 +29,7 @@ from puma_env.validation import check_number, check_real_array, number_rule
 # (word) lasts 26.3 s. ``check_feasible`` and ``trajectory_from_config`` hold every trajectory to it
 # before sampling one (a circle of 1e9 turns asked ``check_feasible`` for 3.6 TiB of sample times).
 MAX_DURATION = 3600.0
+_ROUNDED_MAX = MAX_DURATION * (1.0 + 1e-12)
 _DURATION_WHY = (
     "the longest episode the env tabulates (an hour of 1 ms control steps: 3.6 million desired states, 0.26 GB)"
 )
@@ -83,8 +84,8 @@ def duration_rule(strict: bool = True) -> str:
 def check_duration(trajectory: Any, strict: bool = True) -> float:
     """``trajectory.duration`` as a float when it follows ``duration_rule(strict)``, else a ValueError
     naming it, before anything samples the trajectory over it."""
-    try:
-        return check_number("trajectory.duration", trajectory.duration, 0.0, strict=strict, maximum=MAX_DURATION)
+    try:  # a path drawn at the bound may come out a rounding above it (3600.0000000000005)
+        return check_number("trajectory.duration", trajectory.duration, 0.0, strict=strict, maximum=_ROUNDED_MAX)
     except ValueError:
         raise ValueError(f"trajectory.duration must be {duration_rule(strict)}, got {trajectory.duration!r}") from None
 

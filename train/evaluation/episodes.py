@@ -55,11 +55,17 @@ def tip_keywords(ctrl: Any, tracker: bool) -> Callable[[Mapping[str, Any]], dict
     return lambda info: {"tip_pose": info["x_measured"], "tip_velocity": info["dx_measured"]}
 
 
-def _analytic_policy(ctrl: Any, limits: np.ndarray, tracker: bool = False) -> Policy:
+def _analytic_policy(ctrl: Any, limits: np.ndarray, tracker: bool = False, batch_of_one: bool = False) -> Policy:
+    """The single env's action from ``ctrl``'s torque; ``batch_of_one``: ``ctrl`` is handed the
+    protocol's batch, t (1,), q (1, 3), ... (a user's controller need take no single env's values)."""
     tip = tip_keywords(ctrl, tracker)
 
     def act(obs: np.ndarray, info: Mapping[str, Any]) -> np.ndarray:
-        return torques_to_action(ctrl(info["time"], info["q"], info["dq"], **tip(info)), limits)
+        given = {"t": info["time"], "q": info["q"], "dq": info["dq"], **tip(info)}
+        if batch_of_one:
+            given = {key: np.asarray(value)[None] for key, value in given.items()}
+        tau = ctrl(given.pop("t"), given.pop("q"), given.pop("dq"), **given)
+        return torques_to_action(np.asarray(tau)[0] if batch_of_one else tau, limits)
 
     return act
 
@@ -108,8 +114,9 @@ def run_episode(
         if ctrl is None:
             act = _policy_of(model)
         else:
-            ctrl.reset(env.unwrapped.trajectory)
-            act = _analytic_policy(ctrl, env.unwrapped.torque_limits, env.unwrapped.options.tracker)
+            user = spec.kind == "user"  # the protocol's batch of one, its list of paths
+            ctrl.reset([env.unwrapped.trajectory] if user else env.unwrapped.trajectory)
+            act = _analytic_policy(ctrl, env.unwrapped.torque_limits, env.unwrapped.options.tracker, batch_of_one=user)
         if frames is not None:
             frames.append(env.render())
         if progress is not None:

@@ -34,7 +34,7 @@ from typing import Any, Literal, get_args
 import yaml
 
 from puma_env.env import RANDOM_TRAJECTORY
-from puma_env.options import SCALE_MAXIMA, range_holds, range_rule
+from puma_env.options import INERTIA_SCALE_BOUNDS, SCALE_MAXIMA, range_holds, range_rule
 from puma_env.rewards import RewardWeights
 from puma_env.validation import number_rule, whole_rule
 from train.algorithms import AlgorithmName
@@ -63,9 +63,11 @@ def _within(name: str, value: float, minimum: float, maximum: float | None = Non
         fail(name, whole_rule(int(minimum)) if whole else number_rule(minimum, maximum=maximum), value)
 
 
-def _check_range(name: str, value: tuple[float, float] | None, strict: bool = False) -> None:
-    if value is not None and not range_holds(value[0], value[1], strict):
-        fail(name, range_rule(strict), list(value))
+def _check_range(
+    name: str, value: tuple[float, float] | None, strict: bool = False, bounds: tuple[float, float] | None = None
+) -> None:
+    if value is not None and not range_holds(value[0], value[1], strict, bounds):
+        fail(name, range_rule(strict, bounds), list(value))
 
 
 DISTRIBUTION_KEY = "distribution"  # env.trajectory: {distribution: {<PathDistribution field>: value}}
@@ -134,7 +136,7 @@ class EnvConfig(Section):
             fail("error_observation_gain", POSITIVE, self.error_observation_gain)
         _check_range("payload_range", self.payload_range)
         _check_range("friction_scale_range", self.friction_scale_range)
-        _check_range("inertia_scale_range", self.inertia_scale_range, strict=True)
+        _check_range("inertia_scale_range", self.inertia_scale_range, bounds=INERTIA_SCALE_BOUNDS)
         self._check_robot_model()
         self._check_trajectory()
 
