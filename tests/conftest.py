@@ -8,6 +8,7 @@ Every test starts in its own empty folder, so nothing it writes (puma-eval's ``r
 
 import ctypes.util
 import os
+import signal
 
 import pytest
 
@@ -15,6 +16,12 @@ pytest_plugins = ["pytester"]  # tests of the suite's own plugins (test_cpu_repo
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("OMP_NUM_THREADS", "1")  # read by torch and OpenBLAS when they load, and by subprocesses
+
+# A suite started with Ctrl-C ignored (a background job of a non-interactive shell, nohup; its
+# workers inherit it) left the tests of the CLIs' Ctrl-C handling waiting a minute each for a
+# SIGINT that never came: they test Python's own handling, which each worker gets back here.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 EGL_MISSING = "libEGL is not installed: rendering offscreen with MUJOCO_GL=egl needs it (Debian: apt install libegl1)"
