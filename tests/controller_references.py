@@ -52,6 +52,15 @@ def wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
+def reaching_the_angle_itself(pose: np.ndarray) -> np.ndarray:
+    """Joint angles reaching ``pose`` whose summed tool angle is ``pose``'s itself, not a turn away
+    (``inverse`` may return either): an error against a target near +pi then needs the wrap."""
+    q = kinematics.inverse(pose)
+    q[2] -= 2.0 * math.pi * round((kinematics.forward(q)[2] - pose[2]) / (2.0 * math.pi))
+    np.testing.assert_allclose(kinematics.forward(q), pose, atol=1e-12)
+    return q
+
+
 def osc_reference(t, q, dq, trajectory, kp=SEED_KP, kv=SEED_KV, friction=False):
     model = load_model()
     mass, bias, x, jac = mujoco_terms(q, dq, model)

@@ -7,7 +7,17 @@ import math
 
 import numpy as np
 import pytest
-from controller_references import SEED_KP, SEED_KV, closed_loop, mujoco_terms, osc_reference, rms, states_near, wrap
+from controller_references import (
+    SEED_KP,
+    SEED_KV,
+    closed_loop,
+    mujoco_terms,
+    osc_reference,
+    reaching_the_angle_itself,
+    rms,
+    states_near,
+    wrap,
+)
 from stubs import Fixed
 
 from controllers import (
@@ -149,7 +159,7 @@ def test_jacobian_transpose_law_and_loop(circles):
 def test_osc_wraps_the_tool_angle_error_across_pi():
     """Tool pointing down, alpha = -pi + 0.01, target alpha_d = pi - 0.01: the error is -0.02 rad
     (wrapped), not 2 pi - 0.02."""
-    q = angle_a_turn_below(np.array([0.6, 0.35, -math.pi + 0.01]))
+    q = reaching_the_angle_itself(np.array([0.6, 0.35, -math.pi + 0.01]))
     target = Fixed((0.6, 0.35, math.pi - 0.01))
     ctrl = OperationalSpaceController()
     ctrl.reset(target)
@@ -158,15 +168,6 @@ def test_osc_wraps_the_tool_angle_error_across_pi():
     for turns in (0, 1, -1):  # the same pose with joint 3 a turn round: the same torque
         tau = ctrl(0.0, q + np.array([0.0, 0.0, 2.0 * math.pi * turns]), np.zeros(3))
         np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=5e-9)
-
-
-def angle_a_turn_below(pose: np.ndarray) -> np.ndarray:
-    """Joint angles reaching ``pose`` whose summed tool angle is ``pose``'s itself, not a turn away
-    (``inverse`` may return either): an error against a target near +pi then needs the wrap."""
-    q = kinematics.inverse(pose)
-    q[2] -= 2.0 * math.pi * round((kinematics.forward(q)[2] - pose[2]) / (2.0 * math.pi))
-    np.testing.assert_allclose(kinematics.forward(q), pose, atol=1e-12)
-    return q
 
 
 def test_damped_task_inertia_below_the_floor_has_eigenvalues_sigma_over_floor_squared():

@@ -282,14 +282,12 @@ def test_shipped_test_set_has_at_least_20_feasible_paths():
 def test_the_envs_tool_angle_error_is_wrapped():
     """A tool angle a turn away is the same pose: alpha = -pi + 0.01 against alpha_d = pi - 0.01
     is an error of 0.02 rad, not 2 pi - 0.02."""
+    from controller_references import reaching_the_angle_itself
+
     from puma_env.model import default_link_lengths
     from puma_env.observation import track
 
-    pose = np.array([0.6, 0.35, -math.pi + 0.01])
-    q = kinematics.inverse(pose)
-    q[2] -= 2.0 * math.pi * round((kinematics.forward(q)[2] - pose[2]) / (2.0 * math.pi))  # alpha itself
-    np.testing.assert_allclose(kinematics.forward(q), pose, atol=1e-12)  # not a turn away: the wrap is needed
-    q = q[None]
+    q = reaching_the_angle_itself(np.array([0.6, 0.35, -math.pi + 0.01]))[None]  # the wrap is needed
     desired = np.zeros((1, 9))
     desired[0, :3] = (0.6, 0.35, math.pi - 0.01)
     tracking = track(q, np.zeros((1, 3)), desired, default_link_lengths())
