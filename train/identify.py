@@ -36,7 +36,7 @@ from puma_env.identification.fit import (
     Identified,
     identify,
 )
-from puma_env.identification.log import COLUMNS, LogError, StepLog, read_step_log
+from puma_env.identification.log import LogError, StepLog, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION, window_rows
 from puma_env.puma560 import MotorInertia
 from puma_env.robot_model import model_file_mapping, model_from_mapping
@@ -144,22 +144,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def comment_problem(path: Path) -> str | None:
-    """Why the log at ``path`` is refused for a comment line (one starting with ``#`` or ``%``), or
-    None: the course simulator's format has none, and ``read_step_log`` would name the line's columns."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):  # read_step_log names it
-        return None
-    for number, line in enumerate(text.splitlines(), start=1):
-        if line.lstrip().startswith(("#", "%")):
-            return (
-                f"{path}: line {number} is a comment ({line.strip()[:40]!r}); the course simulator's format has no "
-                f"comment lines, only rows of {len(COLUMNS)} or more tab-separated numbers: remove it"
-            )
-    return None
-
-
 def fit_window_problem(log: StepLog, fit_seconds: float) -> str | None:
     """Why the ``--fit-seconds`` window is too short for every joint to move enough to fit (as the
     fit checks it: ``MIN_MOVING_ROWS`` rows at |dq| >= ``MOVING_SPEED``, ``MIN_TRAVEL``) where a longer
@@ -215,8 +199,6 @@ def _fit_and_write(args: argparse.Namespace) -> int:
         args.out = Path(args.out)
         if args.out.exists() and args.log.exists() and args.out.samefile(args.log):
             raise LogError(f"--out {args.out} is the log itself: writing the model would overwrite it")
-        if (problem := comment_problem(args.log)) is not None:
-            raise LogError(problem)
         log = read_step_log(args.log)
         if (problem := fit_window_problem(log, args.fit_seconds)) is not None:
             raise LogError(problem)

@@ -116,6 +116,12 @@ def read_step_log(path: str | os.PathLike[str]) -> StepLog:
     except (OSError, UnicodeDecodeError) as error:
         raise LogError(f"{path}: cannot read it ({getattr(error, 'strerror', None) or error})") from None
     lines = [(n, line) for n, line in enumerate(text.splitlines(), start=1) if line.strip()]
+    for number, line in lines:  # before the rows' count: a commented log would get its columns named
+        if line.lstrip().startswith(("#", "%")):
+            raise LogError(
+                f"{path}: line {number} is a comment ({line.strip()[:40]!r}); the course simulator's format has no "
+                f"comment lines, only rows of {len(COLUMNS)} or more tab-separated numbers: remove it"
+            )
     if len(lines) < MIN_ROWS:
         raise LogError(f"{path}: {len(lines)} rows; a log needs at least {MIN_ROWS}")
     data = np.array([_row_values(path, n, line) for n, line in lines])
