@@ -31,10 +31,11 @@ from puma_env.identification.fit import (
     GRAVITY_RESIDUAL,
     MIN_MOVING_ROWS,
     MIN_TRAVEL,
-    MOVING_SPEED,
     SIGNIFICANT,
     Identified,
     identify,
+    moves_enough,
+    window_motion,
 )
 from puma_env.identification.log import LogError, StepLog, read_step_log
 from puma_env.identification.replay import REPLAY_DURATION, RISE_DURATION, window_rows
@@ -145,17 +146,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def fit_window_problem(log: StepLog, fit_seconds: float) -> str | None:
-    """Why the ``--fit-seconds`` window is too short for every joint to move enough to fit (as the
-    fit checks it: ``MIN_MOVING_ROWS`` rows at |dq| >= ``MOVING_SPEED``, ``MIN_TRAVEL``) where a longer
-    window of the log is not, naming the shortest that is; None otherwise (a log that moves too
-    little in any window is the fit's own error)."""
+    """Why the ``--fit-seconds`` window is too short for every joint to move enough to fit (the
+    fit's own test, ``moves_enough``) where a longer window of the log is not, naming the shortest
+    that is; None otherwise (a log that moves too little in any window is the fit's own error)."""
     k, period = log.step_index, log.control_period
     if k == 0 or k >= len(log.time) - 1:
         return None
-    after = log.q[k:]  # the fit's rows are k .. k + n - 1; a joint's travel is over q's rows k .. k + n
-    moving = np.cumsum(np.abs(log.dq[k:-1]) >= MOVING_SPEED, axis=0)  # row i: in a window of i + 1 rows
-    travel = (np.maximum.accumulate(after) - np.minimum.accumulate(after))[1:]
-    enough = (moving >= MIN_MOVING_ROWS) & (travel >= MIN_TRAVEL)
+    moving, travel = window_motion(log)  # row i: the window of i + 1 rows
+    enough = moves_enough(moving, travel)
     n = min(window_rows(fit_seconds, period), len(enough))
     if not enough.all(axis=1).any() or (n > 0 and enough[n - 1].all()):
         return None

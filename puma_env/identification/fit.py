@@ -194,13 +194,34 @@ def _joint_columns(j: int, extra_joints: tuple[int, ...]) -> list[int]:
     return [2 * j, 2 * j + 1, *(6 + column for column, i in enumerate(extra_joints) if i == j)]
 
 
-def _check_moving(log: StepLog, rows: np.ndarray, moving: np.ndarray, j: int) -> None:
-    """``LogError`` unless joint j moves in ``MIN_MOVING_ROWS`` rows and by ``MIN_TRAVEL`` (one line
-    within 100 columns: the rows are those at |dq| >= ``MOVING_SPEED``)."""
-    travel = float(np.ptp(log.q[rows[0] : rows[-1] + 2, j])) if rows.size else 0.0
-    if moving.sum() < MIN_MOVING_ROWS or travel < MIN_TRAVEL:
+def window_motion(log: StepLog) -> tuple[np.ndarray, np.ndarray]:
+    """Per joint, how much it moves in each fit window the log holds: row i of each (n, 3) array is
+    the window of the first i + 1 rows from the step (``move_rows``), its rows at |dq| >=
+    ``MOVING_SPEED`` and its travel [rad], the range of q over those rows and the one after (whose q
+    the last row's dq reaches)."""
+    k = log.step_index
+    after = log.q[k:]
+    moving = np.cumsum(np.abs(log.dq[k:-1]) >= MOVING_SPEED, axis=0)
+    travel = (np.maximum.accumulate(after) - np.minimum.accumulate(after))[1:]
+    return moving, travel
+
+
+def moves_enough(moving: np.ndarray, travel: np.ndarray) -> np.ndarray:
+    """Where a joint moves enough to fit: ``MIN_MOVING_ROWS`` moving rows and ``MIN_TRAVEL``."""
+    return (moving >= MIN_MOVING_ROWS) & (travel >= MIN_TRAVEL)
+
+
+def _check_moving(log: StepLog, rows: np.ndarray) -> None:
+    """``LogError`` for the first joint that does not move enough in ``rows`` (``moves_enough``; one
+    line within 100 columns)."""
+    moving, travel = np.zeros(3), np.zeros(3)
+    if rows.size:
+        moving, travel = (window[rows.size - 1] for window in window_motion(log))
+    short = np.flatnonzero(~moves_enough(moving, travel))
+    if short.size:
+        j = int(short[0])
         raise LogError(
-            f"joint {j + 1} moves too little: {travel:.2g} rad, {int(moving.sum())} moving rows; "
+            f"joint {j + 1} moves too little: {travel[j]:.2g} rad, {int(moving[j])} moving rows; "
             f"needs {MIN_TRAVEL:g} rad, {MIN_MOVING_ROWS} rows"
         )
 
@@ -224,9 +245,9 @@ def fit_joints(
     residual = equation_error(log, rows, base, geometry)
     ddq = (log.dq[rows + 1] - log.dq[rows]) / log.control_period
     blocks, targets, times = [], [], []
+    _check_moving(log, rows)
     for j in range(3):
         moving = np.abs(log.dq[rows, j]) >= MOVING_SPEED
-        _check_moving(log, rows, moving, j)
         a = joint_regressor(log.dq[rows], ddq, j, extra_joints)[moving]
         own = a[:, _joint_columns(j, extra_joints)]
         if _condition(own) > MAX_CONDITION:
