@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from eval_runs import run
 
+from puma_env import memory
 from puma_env.trajectories import preset
 from train.evaluation import cli as evaluate
 from train.evaluation import run_size
@@ -286,7 +287,7 @@ def test_log_bytes_are_the_bytes_of_the_logs_a_run_keeps():
 def test_a_run_whose_logs_do_not_fit_in_memory_is_one_line_before_anything_runs(capsys, monkeypatch):
     ran = []
     monkeypatch.setattr(evaluate, "evaluate", lambda *a, **k: ran.append(1))
-    monkeypatch.setattr(run_size, "available_memory", lambda: 2**30)
+    monkeypatch.setattr(memory, "available_memory", lambda: 2**30)
     code, _, err = run([*QUICK, "--n-seeds", "100000000"], capsys)
     assert code == 2 and not ran
     assert err == (

@@ -1,5 +1,5 @@
 """The folder a puma-eval run writes into (``train.evaluation.run_folder``) and the memory its
-size check counts on (``train.evaluation.run_size.available_memory``)."""
+size check counts on (``puma_env.memory.available_memory``, the vector env's too)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ from datetime import datetime
 
 import pytest
 
-from train.evaluation import run_folder, run_size
+from puma_env import memory
+from train.evaluation import run_folder
 from train.evaluation.specs import UsageError
 
 
@@ -35,5 +36,5 @@ def test_two_fresh_run_folders_made_in_one_second_are_two_folders(tmp_path, monk
 def test_the_memory_available_is_meminfos_memavailable_in_bytes(monkeypatch):
     meminfo = "MemTotal:       16000000 kB\nMemFree:          100000 kB\nMemAvailable:    2048000 kB\n"
     opened = []
-    monkeypatch.setattr(run_size, "open", lambda path, **kw: opened.append(path) or io.StringIO(meminfo), raising=False)
-    assert run_size.available_memory() == 2048000 * 1024 and opened == ["/proc/meminfo"]
+    monkeypatch.setattr(memory, "open", lambda path, **kw: opened.append(path) or io.StringIO(meminfo), raising=False)
+    assert memory.available_memory() == 2048000 * 1024 and opened == ["/proc/meminfo"]

@@ -29,6 +29,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
+from puma_env import memory
 from puma_env.validation import whole_rule
 from train.evaluation import run_size
 from train.evaluation.batches import WorkerLost, evaluate, load_policies, one_torch_thread
@@ -254,7 +255,7 @@ def _main(argv: Sequence[str] | None) -> int:
             check_video_path(video)
         if not specs:
             raise UsageError("no controller left to run")
-        if (problem := run_size.size_problem(specs, scenarios, len(seeds), run_size.available_memory())) is not None:
+        if (problem := run_size.size_problem(specs, scenarios, len(seeds), memory.available_memory())) is not None:
             raise UsageError(problem)
         figures = not args.no_figures
         if figures and importlib.util.find_spec("matplotlib") is None:

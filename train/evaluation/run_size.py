@@ -4,8 +4,8 @@ Every episode of a batch logs each step's ``LOGGED`` info and its reward (``run_
 of the batch's longest episode, and the scorecard reads them after the last batch: a run keeps
 ``sum over batches of envs x longest episode x STEP_BYTES`` bytes. That is a lower bound of what the
 run needs (the envs, the controllers and the libraries come on top), so a run whose logs alone do
-not fit in the memory the machine has available is refused before it starts, where it would
-otherwise grow until the system killed it (``--n-seeds 100000``).
+not fit in the memory the machine has available (``puma_env.memory.available_memory``) is refused
+before it starts, where it would otherwise grow until the system killed it (``--n-seeds 100000``).
 """
 
 from __future__ import annotations
@@ -48,19 +48,6 @@ def log_bytes(specs: Sequence[ControllerSpec], scenarios: Sequence[Scenario], n_
         steps = [episode_steps(runs[i].scenario, group[0], timestep) for i in indices]
         total += len(group) * len(steps) * n_seeds * max(steps) * STEP_BYTES
     return total
-
-
-def available_memory() -> int | None:
-    """Bytes the system can give a new process without swapping (``MemAvailable`` of
-    ``/proc/meminfo``); None where that is not known (not Linux)."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        return None
-    return None
 
 
 def size_problem(

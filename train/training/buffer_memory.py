@@ -12,6 +12,7 @@ import os
 import numpy as np
 from gymnasium import spaces
 
+from puma_env.memory import size_text
 from train.training.config import TrainConfig
 
 FLOAT32 = 4  # bytes: the buffers' rewards, flags and values, and SAC's actions (SB3 casts float64 ones)
@@ -23,15 +24,6 @@ def physical_memory() -> int | None:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (AttributeError, ValueError, OSError):
         return None
-
-
-def size_text(count: float) -> str:
-    """Bytes in binary units, as NumPy's allocation errors give them: "2.26 TiB"."""
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
-        if count < 1024 or unit == "TiB":
-            return f"{count:.3g} {unit}" if unit != "B" else f"{int(count)} B"
-        count /= 1024
-    raise AssertionError("unreachable")
 
 
 def buffer_need(config: TrainConfig, observation: spaces.Space, action: spaces.Space) -> tuple[str, int, int, str]:
