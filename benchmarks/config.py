@@ -27,6 +27,8 @@ class BenchConfig:
     rollout_steps: int = 100_000  # the peak-RSS rollout
     soak_steps: int = 1_000_000  # the RSS-drift soak
     soak_samples: int = 11  # RSS readings spread over the soak (the first after the warm-up)
+    memory_small_num_envs: int = 1000  # the two vector envs whose RSS gives the bytes an env takes
+    memory_large_num_envs: int = 4000
     eval_repeats: int = 3  # runs of each puma-eval command (the median is the figure)
     seed: int = 0
 
@@ -39,6 +41,11 @@ class BenchConfig:
             raise ValueError(
                 f"sac_learning_starts must be below sac_total_steps ({self.sac_total_steps}), "
                 f"got {self.sac_learning_starts}"
+            )
+        if self.memory_large_num_envs <= self.memory_small_num_envs:
+            raise ValueError(
+                f"memory_large_num_envs must be above memory_small_num_envs ({self.memory_small_num_envs}), "
+                f"got {self.memory_large_num_envs}"
             )
         if self.soak_samples < 2:
             raise ValueError(f"soak_samples must be {whole_rule(2)} (start and end), got {self.soak_samples}")
@@ -64,5 +71,7 @@ QUICK = BenchConfig(
     rollout_steps=2000,
     soak_steps=3000,
     soak_samples=3,
+    memory_small_num_envs=50,
+    memory_large_num_envs=200,
     eval_repeats=1,
 )

@@ -8,6 +8,13 @@ and reads the peak (``VmHWM`` of ``/proc/self/status``: the peak of this process
 shows the benchmark parent's peak when that was larger). Then it runs the soak and reads the RSS at
 evenly spaced points. Run the child directly with ``python -m benchmarks.memory --rollout-steps N
 --soak-steps M``; it prints JSON.
+
+The memory one env of the vector env takes: a child builds ``PumaTrackVectorEnv(num_envs=N)``,
+resets it and steps it once, reading its RSS before and after each; two children, at a small N and
+a large one, give the bytes per env (the growth's difference over the envs' difference: the fixed
+part, the model and the libraries, cancels). ``python -m benchmarks.memory --per-env 1000 4000``
+runs both and prints JSON (``--vector-env N`` is one child); ``PumaTrackVectorEnv``'s ``ENV_BYTES``
+is this figure, rounded up.
 """
 
 from __future__ import annotations
@@ -109,30 +116,91 @@ def measure(rollout_steps: int, soak_steps: int, samples: int, warmup_steps: int
     }
 
 
-def memory(cfg: BenchConfig) -> dict[str, Any]:
-    """Run ``measure`` in a fresh interpreter and return its figures."""
-    cmd = [
-        sys.executable, "-m", "benchmarks.memory",
-        "--rollout-steps", str(cfg.rollout_steps),
-        "--soak-steps", str(cfg.soak_steps),
-        "--samples", str(cfg.soak_samples),
-        "--warmup-steps", str(cfg.warmup_steps),
-        "--seed", str(cfg.seed),
-    ]  # fmt: skip
-    out = subprocess.run(cmd, capture_output=True, text=True, check=False)
+VECTOR_STAGES = ("built", "reset", "stepped")  # the vector env's RSS readings after each
+
+
+def vector_env_rss(num_envs: int, seed: int) -> dict[str, Any]:
+    """Run in the child: its RSS [MiB] with the vector env's modules loaded, then after building
+    ``PumaTrackVectorEnv(num_envs)``, its ``reset(seed=seed)`` and one step of zero actions."""
+    import numpy as np
+
+    from puma_env.vector import PumaTrackVectorEnv
+
+    readings = {"num_envs": num_envs, "before_mb": rss_mb()}
+    env = PumaTrackVectorEnv(num_envs=num_envs)
+    readings["built_mb"] = rss_mb()
+    env.reset(seed=seed)
+    readings["reset_mb"] = rss_mb()
+    env.step(np.zeros((num_envs, 3)))
+    readings["stepped_mb"] = rss_mb()
+    return readings
+
+
+def _child(args: list[str]) -> dict[str, Any]:
+    """The JSON a fresh ``python -m benchmarks.memory ARGS`` prints."""
+    out = subprocess.run(
+        [sys.executable, "-m", "benchmarks.memory", *args], capture_output=True, text=True, check=False
+    )
     if out.returncode != 0:
         raise RuntimeError(f"the memory benchmark's child failed ({out.returncode}):\n{out.stderr}")
     return json.loads(out.stdout)
 
 
+def per_env_memory(small: int, large: int, seed: int) -> dict[str, Any]:
+    """The bytes one env of the vector env takes after each stage (``VECTOR_STAGES``): the RSS
+    growth of a child of ``large`` envs less that of one of ``small`` envs, over ``large - small``."""
+    children = [_child(["--vector-env", str(n), "--seed", str(seed)]) for n in (small, large)]
+    growth = [{stage: c[f"{stage}_mb"] - c["before_mb"] for stage in VECTOR_STAGES} for c in children]
+    return {
+        "vector_num_envs": [small, large],
+        **{f"vector_rss_growth_{stage}_mb": [g[stage] for g in growth] for stage in VECTOR_STAGES},
+        **{
+            f"vector_bytes_per_env_{stage}": (growth[1][stage] - growth[0][stage]) * _MB / (large - small)
+            for stage in VECTOR_STAGES
+        },
+    }
+
+
+def memory(cfg: BenchConfig) -> dict[str, Any]:
+    """Run ``measure`` in a fresh interpreter, then ``per_env_memory``, and return their figures."""
+    figures = _child([
+        "--rollout-steps", str(cfg.rollout_steps),
+        "--soak-steps", str(cfg.soak_steps),
+        "--samples", str(cfg.soak_samples),
+        "--warmup-steps", str(cfg.warmup_steps),
+        "--seed", str(cfg.seed),
+    ])  # fmt: skip
+    return {**figures, **per_env_memory(cfg.memory_small_num_envs, cfg.memory_large_num_envs, cfg.seed)}
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = command_parser("python -m benchmarks.memory", __doc__)
-    parser.add_argument("--rollout-steps", type=int, required=True, help="env steps of the peak-RSS rollout")
-    parser.add_argument("--soak-steps", type=int, required=True, help="env steps of the RSS-drift soak")
+    parser.add_argument("--rollout-steps", type=int, help="env steps of the peak-RSS rollout")
+    parser.add_argument("--soak-steps", type=int, help="env steps of the RSS-drift soak")
     parser.add_argument("--samples", type=int, default=11, help="RSS readings over the soak (default 11)")
     parser.add_argument("--warmup-steps", type=int, default=2000, help="untimed steps first (default 2000)")
     parser.add_argument("--seed", type=int, default=0, help="the env's reset seed (default 0)")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument(
+        "--per-env", type=int, nargs=2, metavar=("SMALL", "LARGE"),
+        help="instead: the bytes one env of the vector env takes, from a child of SMALL envs and one of LARGE",
+    )  # fmt: skip
+    mode.add_argument("--vector-env", type=int, metavar="N", help="instead: the RSS of a vector env of N envs")
     args = parser.parse_args(argv)
+    if args.vector_env is not None:
+        if args.vector_env < 1:
+            parser.error(f"--vector-env must be {whole_rule(1)}, got {args.vector_env}")
+        print(json.dumps(vector_env_rss(args.vector_env, args.seed)))
+        return
+    if args.per_env is not None:
+        small, large = args.per_env
+        if small < 1 or large <= small:
+            parser.error(f"--per-env SMALL LARGE must be whole numbers >= 1, LARGE above SMALL, got {small} {large}")
+        print(json.dumps(per_env_memory(small, large, args.seed)))
+        return
+    for name in ("rollout_steps", "soak_steps"):
+        if getattr(args, name) is None:
+            parser.error(f"--{name.replace('_', '-')} is required (without --per-env or --vector-env)")
     for name in ("rollout_steps", "soak_steps", "warmup_steps"):
         if getattr(args, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be {whole_rule(1)}, got {getattr(args, name)}")

@@ -98,6 +98,8 @@ FIGURES: tuple[str, ...] = (
     "memory.soak_rss_start_mb",
     "memory.soak_rss_end_mb",
     "memory.soak_rss_change_mb",
+    "memory.vector_bytes_per_env_reset",
+    "memory.vector_bytes_per_env_stepped",
 )
 
 SOAK_NOISE_MB = 1.0  # RSS changes below this are allocator noise (a few pages of arena slack)

@@ -75,6 +75,9 @@ def test_quick_mode_produces_every_figure(quick_results):
         assert isinstance(value, (int, float)) and math.isfinite(value), figure
     assert results["meta"]["mode"] == "quick"
     assert results["memory"]["soak_steps"] == 500
+    memory = results["memory"]  # the vector env's bytes an env, from a child of each size
+    assert memory["vector_num_envs"] == [TINY.memory_small_num_envs, TINY.memory_large_num_envs]
+    assert 0 < memory["vector_bytes_per_env_built"] < memory["vector_bytes_per_env_stepped"]
     assert "| PumaTrack / Reacher |" in stdout
 
 
