@@ -14,10 +14,13 @@ observation with reward 0 and both flags False.
 Gymnasium's ``_key`` mask (all True in ``NEXT_STEP`` mode: every env reports every key every step;
 False for the envs that ``autoreset_mode="disabled"`` holds frozen).
 
-Arguments: ``num_envs``, ``autoreset_mode`` (``NEXT_STEP``, the default, or ``DISABLED``),
-``max_episode_steps`` (None, the default: an episode is its path's duration; K: its K-th step is
-truncated, terminated or not, as ``gym.make(..., max_episode_steps=K)``'s ``TimeLimit`` truncates a
-single env; ``gym.make_vec`` passes it here) and those of ``PumaTrackEnv``, with these extensions:
+Arguments: ``num_envs`` (at most as many envs as the memory available holds, ``ENV_BYTES`` an env:
+a larger one is refused with a ``ValueError`` naming the largest that fits, before any env is built;
+not checked where the memory available is not known, off Linux), ``autoreset_mode`` (``NEXT_STEP``,
+the default, or ``DISABLED``), ``max_episode_steps`` (None, the default: an episode is its path's
+duration; K: its K-th step is truncated, terminated or not, as ``gym.make(...,
+max_episode_steps=K)``'s ``TimeLimit`` truncates a single env; ``gym.make_vec`` passes it here) and
+those of ``PumaTrackEnv``, with these extensions:
 ``trajectory``, ``plant``, ``payload``, ``friction_scale`` and ``torque_noise_scale`` each take one
 value for every env or a list of ``num_envs`` values (env i gets the i-th, ``puma_env.plants``),
 and ``residual_controller`` must work over the batch (``ctrl.reset(trajectories, env_ids)``,
@@ -46,8 +49,10 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from puma_env import memory
 from puma_env.batch import STATE_SPEC
 from puma_env.core import TrackingCore
+from puma_env.memory import size_text
 from puma_env.model import TARGET_BODY, Plant, PlantName
 from puma_env.options import (
     ActionMode,
@@ -108,6 +113,24 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
     return [None if s is None else int(s) for s in seeds]
 
 
+# The RSS one env of the batch takes, built, reset and stepped once, rounded up: 5,418-5,792 bytes
+# in the runs of ``python -m benchmarks.memory --per-env 1000 4000`` in benchmarks/RESULTS.md.
+ENV_BYTES = 6 * 1024
+
+
+def check_fits(num_envs: int) -> None:
+    """``ValueError`` when ``num_envs`` envs alone (``ENV_BYTES`` each) would take more than the
+    memory available (``puma_env.memory.available_memory``; not known: not checked), rather than
+    building them until the system kills the process."""
+    available = memory.available_memory()
+    if available is not None and num_envs * ENV_BYTES > available:
+        raise ValueError(
+            f"num_envs must be at most {available // ENV_BYTES} with {size_text(available)} of memory available "
+            f"({size_text(ENV_BYTES)} an env), got {num_envs}: its envs alone would take "
+            f"{size_text(num_envs * ENV_BYTES)}"
+        )
+
+
 # The arguments that may take one value per env, and those of the vector env (and ``gym.make_vec``) alone.
 _PER_ENV_ARGUMENTS = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
 _VECTOR_ARGUMENTS = ("num_envs", "vectorization_mode", "vector_kwargs", "wrappers", "autoreset_mode")
@@ -154,6 +177,7 @@ class PumaTrackVectorEnv(VectorEnv):
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
+        check_fits(int(num_envs))  # before anything per env is allocated
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
         check_render_mode(render_mode)  # no GL backend: a clear error now, not a crash later

@@ -1,7 +1,8 @@
 """The native vector env and its SB3 face keep the contracts of Gymnasium's ``SyncVectorEnv`` and
 SB3's ``DummyVecEnv`` of ``gym.make``'d envs: no step or frame before a reset, a time limit that
 cuts the K-th step even when it terminates, each env's own attributes, and every random number
-drawn from the env's own generator."""
+drawn from the env's own generator; and, beyond them, a ``num_envs`` whose envs would not fit in the
+memory available is refused before any env is built."""
 
 from __future__ import annotations
 
@@ -13,8 +14,10 @@ from messages import exactly
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import puma_env
+from puma_env import memory, vector
+from puma_env.memory import size_text
 from puma_env.sb3 import PumaTrackSB3VecEnv
-from puma_env.vector import PumaTrackVectorEnv
+from puma_env.vector import ENV_BYTES, PumaTrackVectorEnv
 
 # 0.1 s steps: with zero torques the arm falls off the path (0.3 m) on the 4th step of each episode.
 FALLING = {"frame_skip": 100}
@@ -158,3 +161,42 @@ def test_an_assigned_np_random_is_the_single_envs_source_from_the_next_step_on()
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, c)
     assert all(rng.bit_generator.state == state for rng, state in old)  # the old generators draw no more
+
+
+@pytest.mark.skipif(memory.available_memory() is None, reason="the memory available is known on Linux")
+def test_a_batch_far_past_the_memory_available_is_refused_at_once_by_every_way_of_building_it():
+    # Before: each env was built, about 6 KB of RSS apiece, until the kernel killed the process. A
+    # billion envs would take terabytes, so the test finishing at all shows that nothing was built.
+    for build in (
+        lambda: PumaTrackVectorEnv(num_envs=10**9),
+        lambda: gym.make_vec(puma_env.ENV_ID, num_envs=10**9, vectorization_mode="vector_entry_point"),
+        lambda: gym.make_vec(puma_env.ENV_ID, num_envs=10**9),  # the registered default: the same
+        lambda: PumaTrackSB3VecEnv(PumaTrackVectorEnv(np.int64(10**9))),
+    ):
+        with pytest.raises(ValueError, match=r"^num_envs must be at most \d+ with .* got 1000000000: .* TiB$"):
+            build()
+
+
+def test_a_batch_just_past_the_memory_available_is_refused_before_any_env_is_built(monkeypatch):
+    available = 3 * ENV_BYTES + 100  # three envs fit, not four
+    monkeypatch.setattr(memory, "available_memory", lambda: available)
+    message = (
+        f"num_envs must be at most 3 with {size_text(available)} of memory available ({size_text(ENV_BYTES)} an env), "
+        f"got 4: its envs alone would take {size_text(4 * ENV_BYTES)}"
+    )
+    built = []
+    with monkeypatch.context() as patch:
+        patch.setattr(vector, "env_plants", lambda *args: built.append(args))  # the first thing built per env
+        for build in (
+            lambda: PumaTrackVectorEnv(num_envs=4),
+            lambda: gym.make_vec(puma_env.ENV_ID, num_envs=4, vectorization_mode="vector_entry_point"),
+        ):
+            with pytest.raises(ValueError, match=exactly(message)):
+                build()
+    assert not built
+    # Three envs fit, and build; where the memory available is not known (not Linux), nothing is refused.
+    for available_now in (available, None):
+        monkeypatch.setattr(memory, "available_memory", lambda value=available_now: value)
+        envs = gym.make_vec(puma_env.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+        assert envs.num_envs == 3 and envs.reset(seed=0)[0].shape == (3, 31)
+        envs.close()
