@@ -235,3 +235,18 @@ def test_a_buffer_the_system_will_not_allocate_is_one_line_and_writes_nothing(tm
         and err.count("\n") == 1
     ), err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("vec_env", ["native", "dummy"])
+def test_more_envs_than_the_memory_holds_are_refused_at_check(vec_env: str, tmp_path: Path, capsys, monkeypatch):
+    # Before: --check built one env and passed it; the run then built envs until the system killed it.
+    from puma_env import memory
+    from puma_env.vector import ENV_BYTES
+
+    monkeypatch.setattr(memory, "available_memory", lambda: 3 * ENV_BYTES)  # three envs at most
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as exit_code:
+        main([str(SMOKE), "--out", str(out), *set_args("n_envs=4", f"vec_env={vec_env}"), "--check"])
+    assert exit_code.value.code == 2
+    assert capsys.readouterr().err.startswith("puma-train: error: n_envs: num_envs must be at most 3 with ")
+    assert not out.exists()

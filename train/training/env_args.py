@@ -42,13 +42,19 @@ def env_kwargs(env: EnvConfig) -> dict[str, Any]:
 
 def check_env(config: TrainConfig) -> tuple[Any, Any]:
     """``ValueError`` (``env: ...``, as the run says it) when ``config``'s envs cannot be built: one
-    env, made as the training envs are (``native``: a batch, else ``gym.make``), then closed. Returns
-    its observation and action spaces (one env's)."""
+    env, made as the training envs are (``native``: a batch, else ``gym.make``), then closed; and
+    (``n_envs: ...``) when ``n_envs`` of them would not fit in the memory available, at the native
+    batch's bytes an env (``dummy`` and ``subproc`` envs take more). Returns its observation and
+    action spaces (one env's)."""
     import gymnasium as gym
 
     import puma_env
-    from puma_env.vector import PumaTrackVectorEnv
+    from puma_env.vector import PumaTrackVectorEnv, check_fits
 
+    try:
+        check_fits(config.n_envs)
+    except ValueError as error:
+        raise ValueError(f"n_envs: {error}") from None
     try:
         if config.vec_env == "native":
             env: Any = PumaTrackVectorEnv(1, **env_kwargs(config.env))
