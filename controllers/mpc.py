@@ -182,7 +182,9 @@ class MPCController(ObserverOSC):
         return self.plan_torques[env, 0].clip(-limit, limit)  # within the solver's tolerance of it already
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:
-        self._forget(np.flatnonzero(t < self._last_time))  # a vector env's unreported autoreset, as the observer
+        restarted = np.flatnonzero(t < self._last_time)  # a vector env's unreported autoreset, as the observer
+        self._forget(restarted)
+        self.fallback_count[restarted] = 0  # each episode's own count, as after a reset
         mass, bias = self.nominal.dynamics(q, dq)
         disturbance = self._disturbance(t, q, dq, mass, bias)
         angles = self.nominal.chain_angles(q)

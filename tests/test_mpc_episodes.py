@@ -112,6 +112,17 @@ def test_resetting_one_env_zeroes_its_fallback_count_and_flag_only():
     assert ctrl.fallback_count.tolist() == [0, 2] and ctrl.fallback.tolist() == [False, True]
 
 
+def test_a_vector_envs_unreported_autoreset_restarts_the_fallback_count():
+    # Before: the plan was dropped at the new episode's t = 0, but the count went on from the last one.
+    ctrl = MPCController(CAPPED)  # every solve hits its iteration cap: every call is a fallback
+    ctrl.reset(Fixed(POSE))
+    for k in range(3):
+        ctrl(0.01 * k, Q, np.zeros(3))
+    assert ctrl.fallback_count.tolist() == [3]
+    ctrl(0.0, Q, np.zeros(3))  # t back at 0: the env started a new episode without a reset here
+    assert ctrl.fallback_count.tolist() == [1] and ctrl.fallback
+
+
 def test_a_trackers_tip_is_where_the_plan_starts():
     ctrl = make_controller("mpc")
     ctrl.reset(Fixed(POSE))
