@@ -116,6 +116,19 @@ def measured_tip(
     return out[0], out[1]
 
 
+def check_joint_ranges(times: np.ndarray, q: np.ndarray, ranges: np.ndarray, elbow: str) -> None:
+    """``ValueError`` naming the first of ``times`` [s] where the joint path ``q`` (n, 3) [rad] leaves
+    a joint's range (``ranges`` (3, 2) [rad]): the arm cannot follow it there on the ``elbow`` branch."""
+    outside = (q < ranges[:, 0]) | (q > ranges[:, 1])
+    if outside.any():
+        k = int(np.argmax(outside.any(axis=1)))
+        j = int(np.argmax(outside[k]))
+        raise ValueError(
+            f"the path leaves joint {j + 1}'s range [{ranges[j, 0]:g}, {ranges[j, 1]:g}] rad at t = {times[k]:.3f} s "
+            f"on the elbow-{elbow} branch (q{j + 1} = {q[k, j]:.3f} rad there)"
+        )
+
+
 class NominalModelController:
     """Base of the analytic controllers over a batch of N envs: ``config`` of type ``config_type``
     (with ``kp``, ``kv``), dynamics from ``nominal`` (None builds ``NominalModel()``, the nominal
@@ -204,6 +217,7 @@ class NominalModelController:
                 raise ValueError(f"{owner}.reset needs at least one trajectory")
             self._batch = TrajectoryBatch(given, self._track)
             self._saturated = np.zeros((len(given), 3), dtype=bool)
+            self._single = False  # the flags' shape is the batch's, (N, 3), until a call on one (3,) state
             self._reset_state(np.arange(len(given)))
             return
         if self._batch is None:

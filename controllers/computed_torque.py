@@ -13,7 +13,8 @@ its range (joint 1 +-120 deg, ``puma_env.model.joint_ranges``), an interval narr
 the way from q to q_d is the one inside it, and an error over pi (a start far off the path) wrapped
 would drive the joint the other way, into its limit. The inverse kinematics' angles (from arctan2,
 a turn off at will) are moved by whole turns into each joint's range, so q_d lies in it wherever
-the path can be reached within it.
+the path can be reached within it; a path whose q_d leaves a range on the configured elbow branch
+(every preset on the elbow-up branch: q2 beyond 2.4 rad) is refused at ``reset``, naming the instant.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import math
 import numpy as np
 
 from controllers.base import Trajectory
-from controllers.common import TracksJointTrajectories
+from controllers.common import TracksJointTrajectories, check_joint_ranges
 from controllers.config import ComputedTorqueConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
@@ -111,14 +112,17 @@ class ComputedTorqueController(TracksJointTrajectories):
         # Out of reach or singular anywhere on a 10 ms grid: refused now, not at that step of the episode.
         grid = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / _CHECK_SPACING) + 1))
         tabulated = trajectory.times if isinstance(trajectory, TabulatedTrajectory) else grid[:0]
+        times = np.concatenate((grid, tabulated))
         try:
-            samples = path.sample(np.concatenate((grid, tabulated)))
+            samples = path.sample(times)
         except ValueError:
             for t in grid.tolist():
                 path.sample(t)  # raises at the first instant that fails, naming it
             if tabulated.size:
                 path.sample(tabulated)  # else at the instants, as tabulating them alone did
             raise
+        order = np.argsort(times, kind="stable")  # the first instant out of range, grid and table together
+        check_joint_ranges(times[order], samples[0][order], joint_ranges(nominal.model), self.config.elbow)
         if not tabulated.size:
             return path
         return TabulatedTrajectory(path, tabulated, tuple(s[grid.size :] for s in samples))  # type: ignore[arg-type]

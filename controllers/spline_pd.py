@@ -7,7 +7,9 @@ After the spline's duration it holds the goal (the trajectory then gives q_d = q
 A task-space trajectory is first converted to joint space: inverse kinematics (elbow "down", the
 lab's branch) at knots at most ``SplinePDConfig.knot_spacing`` apart, joint velocities
 dq = J^-1 dx_d at the knots, and a Hermite cubic per interval (``CubicSegment.from_boundary``, the
-seed's B1 formulas), which matches position and velocity at every knot exactly.
+seed's B1 formulas), which matches position and velocity at every knot exactly. The controller
+refuses, at ``reset``, a path whose spline leaves a joint's range on its elbow branch (every preset
+on the elbow-up branch: q2 beyond 2.4 rad).
 """
 
 from __future__ import annotations
@@ -17,11 +19,11 @@ import math
 import numpy as np
 
 from controllers.base import Trajectory, check_trajectory
-from controllers.common import TracksJointTrajectories
+from controllers.common import TracksJointTrajectories, check_joint_ranges
 from controllers.config import SplinePDConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian
-from puma_env.model import LinkLengths
+from puma_env.model import LinkLengths, joint_ranges
 from puma_env.trajectories import CubicSegment, JointSpline, min_duration_spline
 from puma_env.trajectories.base import Samples
 from puma_env.validation import check_number
@@ -29,6 +31,7 @@ from puma_env.validation import check_number
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
 _SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
+_CHECK_SPACING = 0.01  # s: the grid the spline is checked on against the joint ranges (the control period)
 
 
 def task_to_joint_spline(
@@ -37,12 +40,16 @@ def task_to_joint_spline(
     elbow: Elbow = "down",
     lengths: LinkLengths | tuple[float, float, float] | None = None,
     offsets: np.ndarray | None = None,
+    ranges: np.ndarray | None = None,
 ) -> JointSpline:
     """A joint-space spline through the inverse kinematics of a task-space trajectory.
 
     Knots are evenly spaced over [0, duration], at most ``knot_spacing`` [s] apart. ``lengths`` and
-    ``offsets`` [rad] are the chain's: its tip is ``forward(q + offsets, lengths)`` (None: 0). Raises
-    ``ValueError`` if a knot is out of reach or at a singular configuration.
+    ``offsets`` [rad] are the chain's: its tip is ``forward(q + offsets, lengths)`` (None: 0). With
+    ``ranges`` (3, 2) [rad], the joints' ranges, the knots are moved by whole turns (the same for
+    all) to start nearest each range's middle, and the spline must stay within them (on a 10 ms
+    grid). Raises ``ValueError`` if a knot is out of reach or at a singular configuration, or the
+    spline leaves a range.
     """
     duration = check_trajectory(trajectory, ("task",), "task_to_joint_spline")
     knot_spacing = check_number("knot_spacing", knot_spacing, 0.0, strict=True, unit="s")
@@ -51,6 +58,9 @@ def task_to_joint_spline(
     poses, velocities, _ = trajectory.sample(times)
     offset = np.zeros(3) if offsets is None else np.asarray(offsets, dtype=float)
     q = np.unwrap(inverse(poses, elbow=elbow, lengths=lengths), axis=0) - offset  # arctan2 may jump by 2 pi
+    if ranges is not None:
+        ranges = np.asarray(ranges, dtype=float)
+        q = q + (2.0 * np.pi) * np.round((ranges.mean(axis=1) - q[0]) / (2.0 * np.pi))  # 0 when q[0] is in range
     jac = jacobian(q + offset, lengths)
     det = np.linalg.det(jac)
     if np.any(np.abs(det) < _SINGULAR_DET):
@@ -61,13 +71,18 @@ def task_to_joint_spline(
         )
     dq = np.linalg.solve(jac, velocities[..., None])[..., 0]
     if duration == 0.0:
-        return JointSpline((CubicSegment(q[0], _ZERO3, _ZERO3, _ZERO3, 0.0, 0.0),))
-    return JointSpline(
-        tuple(
-            CubicSegment.from_boundary(q[k], q[k + 1], dq[k], dq[k + 1], times[k], times[k + 1])
-            for k in range(intervals)
+        spline = JointSpline((CubicSegment(q[0], _ZERO3, _ZERO3, _ZERO3, 0.0, 0.0),))
+    else:
+        spline = JointSpline(
+            tuple(
+                CubicSegment.from_boundary(q[k], q[k + 1], dq[k], dq[k + 1], times[k], times[k + 1])
+                for k in range(intervals)
+            )
         )
-    )
+    if ranges is not None:
+        grid = np.linspace(0.0, duration, max(2, math.ceil(duration / _CHECK_SPACING) + 1))
+        check_joint_ranges(grid, spline.sample(grid)[0], ranges, elbow)
+    return spline
 
 
 class JointSplineController(TracksJointTrajectories):
@@ -107,7 +122,12 @@ class JointSplineController(TracksJointTrajectories):
             return trajectory
         nominal = self.nominal
         return task_to_joint_spline(
-            trajectory, self.config.knot_spacing, self.config.elbow, nominal.link_lengths, nominal.joint_offsets
+            trajectory,
+            self.config.knot_spacing,
+            self.config.elbow,
+            nominal.link_lengths,
+            nominal.joint_offsets,
+            joint_ranges(nominal.model),
         )
 
     def _law(self, t: np.ndarray, q: np.ndarray, dq: np.ndarray, desired: Samples) -> np.ndarray:

@@ -125,3 +125,14 @@ def test_a_batch_tells_the_joint_trajectories_it_tracks(name):
     np.testing.assert_allclose(kinematics.forward(q_d), preset("blended_circles").sample(1.0)[0], atol=1e-6)
     with pytest.raises(ValueError, match=r"runs 2 envs; use \.joint_trajectories$"):
         _ = ctrl.joint_trajectory
+
+
+@pytest.mark.parametrize("name", ["computed_torque", "spline_pd"])
+def test_a_path_whose_joint_angles_leave_a_range_on_the_chosen_branch_is_refused_at_reset(name):
+    # Before: accepted; on the elbow-up branch the circle's q2 runs to 3.64 rad (range [-1.4, 2.4]),
+    # and the arm ran into its joint limit until the episode ended on its position error.
+    ctrl = make_controller(name, overrides={"elbow": "up"})
+    with pytest.raises(ValueError, match=r"^the path leaves joint 2's range \[-1.4, 2.4\] rad at t = 0\.9[0-9]{2} s "):
+        ctrl.reset(puma_env.trajectories.preset("circle"))
+    assert ctrl.num_envs == 0  # nothing of the refused path kept
+    make_controller(name).reset(puma_env.trajectories.preset("circle"))  # the lab's branch, elbow down: in range

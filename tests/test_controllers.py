@@ -321,6 +321,23 @@ def test_resetting_some_envs_clears_only_their_saturation_flags():
     np.testing.assert_array_equal(ctrl.saturated[1], before[1])  # nor does writing to it change the controller
 
 
+@pytest.mark.parametrize("name", CONTROLLER_NAMES)
+def test_the_last_calls_flags_have_the_batchs_shape_before_its_first_call(name):
+    # Before: (3,) for a batch of 4, from the single-env shape set at construction.
+    ctrl = make_controller(name)
+    flags = {"saturated": (4, 3), "fallback": (4,), "disturbance_estimate": (4, 3)}
+    ctrl.reset([preset("circle")] * 4)
+    for attribute, shape in flags.items():
+        if hasattr(ctrl, attribute):
+            value = getattr(ctrl, attribute)
+            assert value.shape == shape and not value.any(), attribute
+    ctrl.reset(preset("circle"))
+    q = kinematics.inverse(np.asarray(preset("circle").sample(0.0)[0]))
+    ctrl(0.0, q, np.zeros(3))  # a call on one (3,) state, then a new batch of 4
+    ctrl.reset([preset("circle")] * 4)
+    assert all(getattr(ctrl, a).shape == shape for a, shape in flags.items() if hasattr(ctrl, a))
+
+
 def test_a_hand_built_controller_refuses_a_siblings_config():
     # Before: OSC took the observer's config (a subclass of its own) and ignored the observer.
     from controllers import MPCConfig, ObserverOSC, OSCObserverConfig
