@@ -12,6 +12,7 @@ import numpy as np
 from controllers.base import Space, Trajectory, check_trajectory, clip_torques, raise_non_finite
 from controllers.nominal import NominalModel
 from puma_env.trajectories.base import Samples
+from puma_env.trajectories.feasibility import joint_range_problem
 from puma_env.trajectories.tabulated import TabulatedTrajectory
 from puma_env.validation import check_real_array, env_suffix
 
@@ -116,17 +117,23 @@ def measured_tip(
     return out[0], out[1]
 
 
+CHECK_DT = 0.01  # s: the grid a path is checked on at reset (the env's control period)
+
+
 def check_joint_ranges(times: np.ndarray, q: np.ndarray, ranges: np.ndarray, elbow: str) -> None:
-    """``ValueError`` naming the first of ``times`` [s] where the joint path ``q`` (n, 3) [rad] leaves
-    a joint's range (``ranges`` (3, 2) [rad]): the arm cannot follow it there on the ``elbow`` branch."""
-    outside = (q < ranges[:, 0]) | (q > ranges[:, 1])
-    if outside.any():
-        k = int(np.argmax(outside.any(axis=1)))
-        j = int(np.argmax(outside[k]))
-        raise ValueError(
-            f"the path leaves joint {j + 1}'s range [{ranges[j, 0]:g}, {ranges[j, 1]:g}] rad at t = {times[k]:.3f} s "
-            f"on the elbow-{elbow} branch (q{j + 1} = {q[k, j]:.3f} rad there)"
-        )
+    """``ValueError`` when the joint path ``q`` (n, 3) [rad], sampled on the evenly spaced grid
+    ``times`` [s], leaves a joint's range (``ranges`` (3, 2) [rad]), in ``check_feasible``'s words:
+    the arm cannot follow it there on the ``elbow`` branch."""
+    dt = float(times[1] - times[0]) if times.size > 1 else CHECK_DT
+    problem = joint_range_problem(q, ranges, times, dt)
+    if problem is not None:
+        raise ValueError(f"the path on the elbow-{elbow} branch: {problem}")
+
+
+def turned_into_ranges(q: np.ndarray, middles: np.ndarray) -> np.ndarray:
+    """``q`` [rad] moved by whole turns, per joint, to the angle nearest each range's middle
+    (``middles`` (3,) [rad]): within the range when any turn of it is, for a range narrower than a turn."""
+    return q + (2.0 * np.pi) * np.round((middles - q) / (2.0 * np.pi))
 
 
 class NominalModelController:
@@ -217,7 +224,7 @@ class NominalModelController:
                 raise ValueError(f"{owner}.reset needs at least one trajectory")
             self._batch = TrajectoryBatch(given, self._track)
             self._saturated = np.zeros((len(given), 3), dtype=bool)
-            self._single = False  # the flags' shape is the batch's, (N, 3), until a call on one (3,) state
+            self._single = one  # the flags' shape: (3,) for one trajectory, (N, 3) for a sequence, until a call
             self._reset_state(np.arange(len(given)))
             return
         if self._batch is None:

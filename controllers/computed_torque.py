@@ -14,7 +14,7 @@ the way from q to q_d is the one inside it, and an error over pi (a start far of
 would drive the joint the other way, into its limit. The inverse kinematics' angles (from arctan2,
 a turn off at will) are moved by whole turns into each joint's range, so q_d lies in it wherever
 the path can be reached within it; a path whose q_d leaves a range on the configured elbow branch
-(every preset on the elbow-up branch: q2 beyond 2.4 rad) is refused at ``reset``, naming the instant.
+(every task preset on the elbow-up branch: q2 beyond 2.4 rad) is refused at ``reset``, naming the instant.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from controllers.base import Trajectory
-from controllers.common import TracksJointTrajectories, check_joint_ranges
+from controllers.common import CHECK_DT, TracksJointTrajectories, check_joint_ranges, turned_into_ranges
 from controllers.config import ComputedTorqueConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian, jacobian_dot
@@ -33,7 +33,6 @@ from puma_env.trajectories.base import Samples
 from puma_env.trajectories.tabulated import TabulatedTrajectory
 
 _SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
-_CHECK_SPACING = 0.01  # s: the grid ``reset`` checks a task path's reach on (the env's control period)
 
 
 class InverseKinematicsPath:
@@ -76,9 +75,7 @@ class InverseKinematicsPath:
         dq = np.linalg.solve(jac, velocity[..., None])[..., 0]
         jdot_dq = (jacobian_dot(q_chain, dq, self.lengths) @ dq[..., None])[..., 0]
         ddq = np.linalg.solve(jac, (acceleration - jdot_dq)[..., None])[..., 0]
-        q = q_chain - self.offsets
-        turns = np.round((self.middles - q) / (2.0 * np.pi))  # 0 inside the range: q as it is
-        return q + (2.0 * np.pi) * turns, dq, ddq
+        return turned_into_ranges(q_chain - self.offsets, self.middles), dq, ddq
 
 
 class ComputedTorqueController(TracksJointTrajectories):
@@ -110,19 +107,17 @@ class ComputedTorqueController(TracksJointTrajectories):
             trajectory, self.config.elbow, nominal.link_lengths, nominal.joint_offsets, joint_ranges(nominal.model)
         )
         # Out of reach or singular anywhere on a 10 ms grid: refused now, not at that step of the episode.
-        grid = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / _CHECK_SPACING) + 1))
+        grid = np.linspace(0.0, path.duration, max(2, math.ceil(path.duration / CHECK_DT) + 1))
         tabulated = trajectory.times if isinstance(trajectory, TabulatedTrajectory) else grid[:0]
-        times = np.concatenate((grid, tabulated))
         try:
-            samples = path.sample(times)
+            samples = path.sample(np.concatenate((grid, tabulated)))
         except ValueError:
             for t in grid.tolist():
                 path.sample(t)  # raises at the first instant that fails, naming it
             if tabulated.size:
                 path.sample(tabulated)  # else at the instants, as tabulating them alone did
             raise
-        order = np.argsort(times, kind="stable")  # the first instant out of range, grid and table together
-        check_joint_ranges(times[order], samples[0][order], joint_ranges(nominal.model), self.config.elbow)
+        check_joint_ranges(grid, samples[0][: grid.size], joint_ranges(nominal.model), self.config.elbow)
         if not tabulated.size:
             return path
         return TabulatedTrajectory(path, tabulated, tuple(s[grid.size :] for s in samples))  # type: ignore[arg-type]

@@ -8,8 +8,8 @@ A task-space trajectory is first converted to joint space: inverse kinematics (e
 lab's branch) at knots at most ``SplinePDConfig.knot_spacing`` apart, joint velocities
 dq = J^-1 dx_d at the knots, and a Hermite cubic per interval (``CubicSegment.from_boundary``, the
 seed's B1 formulas), which matches position and velocity at every knot exactly. The controller
-refuses, at ``reset``, a path whose spline leaves a joint's range on its elbow branch (every preset
-on the elbow-up branch: q2 beyond 2.4 rad).
+refuses, at ``reset``, a path whose spline leaves a joint's range on its elbow branch (every task
+preset on the elbow-up branch: q2 beyond 2.4 rad).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from controllers.base import Trajectory, check_trajectory
-from controllers.common import TracksJointTrajectories, check_joint_ranges
+from controllers.common import CHECK_DT, TracksJointTrajectories, check_joint_ranges, turned_into_ranges
 from controllers.config import SplinePDConfig
 from controllers.nominal import NominalModel
 from puma_env.kinematics import Elbow, inverse, jacobian
@@ -31,7 +31,6 @@ from puma_env.validation import check_number
 _ZERO3 = np.zeros(3)
 _ZERO3.setflags(write=False)
 _SINGULAR_DET = 1e-9  # m^2/rad^2: |det J| below this has no joint velocity for a task velocity
-_CHECK_SPACING = 0.01  # s: the grid the spline is checked on against the joint ranges (the control period)
 
 
 def task_to_joint_spline(
@@ -46,10 +45,10 @@ def task_to_joint_spline(
 
     Knots are evenly spaced over [0, duration], at most ``knot_spacing`` [s] apart. ``lengths`` and
     ``offsets`` [rad] are the chain's: its tip is ``forward(q + offsets, lengths)`` (None: 0). With
-    ``ranges`` (3, 2) [rad], the joints' ranges, the knots are moved by whole turns (the same for
-    all) to start nearest each range's middle, and the spline must stay within them (on a 10 ms
-    grid). Raises ``ValueError`` if a knot is out of reach or at a singular configuration, or the
-    spline leaves a range.
+    ``ranges`` (3, 2) [rad], the joints' ranges, each narrower than a turn, the knots are moved by
+    whole turns (the same for all) to start nearest each range's middle, and the spline must stay
+    within the ranges (``check_joint_ranges``, for the ``elbow`` branch). Raises ``ValueError`` if a
+    knot is out of reach or at a singular configuration, or the spline leaves a range.
     """
     duration = check_trajectory(trajectory, ("task",), "task_to_joint_spline")
     knot_spacing = check_number("knot_spacing", knot_spacing, 0.0, strict=True, unit="s")
@@ -60,7 +59,7 @@ def task_to_joint_spline(
     q = np.unwrap(inverse(poses, elbow=elbow, lengths=lengths), axis=0) - offset  # arctan2 may jump by 2 pi
     if ranges is not None:
         ranges = np.asarray(ranges, dtype=float)
-        q = q + (2.0 * np.pi) * np.round((ranges.mean(axis=1) - q[0]) / (2.0 * np.pi))  # 0 when q[0] is in range
+        q = q + (turned_into_ranges(q[0], ranges.mean(axis=1)) - q[0])  # 0 when q[0] is in range
     jac = jacobian(q + offset, lengths)
     det = np.linalg.det(jac)
     if np.any(np.abs(det) < _SINGULAR_DET):
@@ -80,7 +79,7 @@ def task_to_joint_spline(
             )
         )
     if ranges is not None:
-        grid = np.linspace(0.0, duration, max(2, math.ceil(duration / _CHECK_SPACING) + 1))
+        grid = np.linspace(0.0, duration, max(2, math.ceil(duration / CHECK_DT) + 1))  # as computed torque's
         check_joint_ranges(grid, spline.sample(grid)[0], ranges, elbow)
     return spline
 

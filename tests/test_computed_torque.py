@@ -4,6 +4,8 @@ configuration refused at reset; the law against the inverse dynamics of the path
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -132,7 +134,15 @@ def test_a_path_whose_joint_angles_leave_a_range_on_the_chosen_branch_is_refused
     # Before: accepted; on the elbow-up branch the circle's q2 runs to 3.64 rad (range [-1.4, 2.4]),
     # and the arm ran into its joint limit until the episode ended on its position error.
     ctrl = make_controller(name, overrides={"elbow": "up"})
-    with pytest.raises(ValueError, match=r"^the path leaves joint 2's range \[-1.4, 2.4\] rad at t = 0\.9[0-9]{2} s "):
+    held = Fixed(tuple(kinematics.forward(np.array([0.3, 2.0, -1.0])).tolist()))  # q2 = 2.0: elbow up, in range
+    ctrl.reset(held)
+    with pytest.raises(ValueError) as refused:
         ctrl.reset(puma_env.trajectories.preset("circle"))
-    assert ctrl.num_envs == 0  # nothing of the refused path kept
+    assert re.fullmatch(
+        r"the path on the elbow-up branch: joint 2 leaves its range \[-1\.4000, 2\.4000\] rad at t=0\.94 to 4\.54 s "
+        r"\(36\d of 50\d samples, every 0\.01 s\), the worst at t=2\.[67]\d s: "
+        r"q2 = 3\.64\d\d rad, 1\.24\d\d rad above the range",
+        str(refused.value),
+    ), refused.value
+    assert ctrl.trajectory is held  # the refused path left the batch as it was
     make_controller(name).reset(puma_env.trajectories.preset("circle"))  # the lab's branch, elbow down: in range

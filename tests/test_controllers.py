@@ -331,7 +331,8 @@ def test_the_last_calls_flags_have_the_batchs_shape_before_its_first_call(name):
         if hasattr(ctrl, attribute):
             value = getattr(ctrl, attribute)
             assert value.shape == shape and not value.any(), attribute
-    ctrl.reset(preset("circle"))
+    ctrl.reset(preset("circle"))  # one trajectory, not a sequence of one: the single env's shapes
+    assert all(getattr(ctrl, a).shape == shape[1:] for a, shape in flags.items() if hasattr(ctrl, a))
     q = kinematics.inverse(np.asarray(preset("circle").sample(0.0)[0]))
     ctrl(0.0, q, np.zeros(3))  # a call on one (3,) state, then a new batch of 4
     ctrl.reset([preset("circle")] * 4)

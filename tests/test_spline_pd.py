@@ -13,7 +13,7 @@ from messages import exactly
 from controllers import JointSplineController, NominalModel, SplinePDConfig, task_to_joint_spline
 from puma_env import kinematics
 from puma_env.model import torque_limits
-from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, min_duration_spline, via_point_spline
+from puma_env.trajectories import APPROACH_CONFIGURATION, B1_POINTS, min_duration_spline, preset, via_point_spline
 
 
 def test_spline_pd_ends_the_b2c_move_on_the_goal():
@@ -144,3 +144,16 @@ def test_for_move_builds_the_minimum_duration_spline_within_the_limits_given():
     assert ctrl.trajectory.duration == expected.duration
     for got, want in zip(ctrl.trajectory.sample(times), expected.sample(times), strict=True):
         np.testing.assert_array_equal(got, want)
+
+
+def test_with_ranges_the_spline_starts_at_the_turn_of_its_first_knot_nearest_each_ranges_middle():
+    from puma_env.model import joint_ranges
+
+    path = preset("circle")
+    ranges = joint_ranges()
+    ranges[0] += 2.0 * np.pi  # joint 1's range a turn up: the IK's angle lies in it a turn up
+    times = np.linspace(0.0, path.duration, 51)
+    plain = task_to_joint_spline(path, 0.1).sample(times)[0]
+    turned = task_to_joint_spline(path, 0.1, ranges=ranges).sample(times)[0]
+    np.testing.assert_allclose(turned - plain, np.tile([2.0 * np.pi, 0.0, 0.0], (51, 1)), atol=1e-12)
+    np.testing.assert_array_equal(task_to_joint_spline(path, 0.1, ranges=joint_ranges()).sample(times)[0], plain)

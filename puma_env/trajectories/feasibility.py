@@ -207,6 +207,24 @@ def _when(mask: np.ndarray, times: np.ndarray, dt: float) -> str:
     return f"{listed} ({flagged.size} of {times.size} samples, every {dt:g} s)"
 
 
+def joint_range_problem(q: np.ndarray, ranges: np.ndarray, times: np.ndarray, dt: float) -> str | None:
+    """Where the joint path ``q`` (n, 3) [rad], sampled at ``times`` [s] every ``dt``, leaves the
+    joints' ``ranges`` (3, 2) [rad]: the joint farthest out, when it is out (every stretch) and its
+    worst sample; None when every joint stays within its range (its ends included)."""
+    joint_margin = np.minimum(q - ranges[:, 0], ranges[:, 1] - q)
+    worst = _argmin(joint_margin, times)
+    if worst.joint is None or worst.value >= 0.0:
+        return None
+    j = worst.joint
+    lo, hi = ranges[j]
+    worst_q = q[_argmin_flat(joint_margin[:, j]), j]
+    return (
+        f"joint {j + 1} leaves its range [{lo:.4f}, {hi:.4f}] rad at {_when(joint_margin[:, j] < 0, times, dt)}, "
+        f"the worst at t={worst.time:.2f} s: q{j + 1} = {worst_q:.4f} rad, {-worst.value:.4f} rad "
+        f"{'below' if worst_q < lo else 'above'} the range"
+    )
+
+
 def check_feasible(
     trajectory: Trajectory,
     model: mujoco.MjModel | None = None,
@@ -271,15 +289,8 @@ def check_feasible(
             f"t={sigma_ext.time:.2f} s: the smallest singular value of J is {sigma_ext.value:.4g} m/rad, "
             f"below the threshold {sigma_threshold:g} m/rad"
         )
-    if joint_ext.joint is not None and joint_ext.value < 0.0:
-        j = joint_ext.joint
-        lo, hi = ranges[j]
-        worst_q = q[_argmin_flat(joint_margin[:, j]), j]
-        problems.append(
-            f"joint {j + 1} leaves its range [{lo:.4f}, {hi:.4f}] rad at {_when(joint_margin[:, j] < 0, times, dt)}, "
-            f"the worst at t={joint_ext.time:.2f} s: q{j + 1} = {worst_q:.4f} rad, {-joint_ext.value:.4f} rad "
-            f"{'below' if worst_q < lo else 'above'} the range"
-        )
+    if (problem := joint_range_problem(q, ranges, times, dt)) is not None:
+        problems.append(problem)
     moving = np.all(np.isfinite(ddq), axis=1)  # J inverted: the joint motion is known
     singular = reachable & ~moving
     if np.any(singular):
