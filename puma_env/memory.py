@@ -1,7 +1,17 @@
-"""The memory this machine has available, and sizes in bytes as the messages that refuse a run too
+"""The memory this machine has (in all, and available), and sizes in bytes as the messages that refuse a run too
 large for it give them (the vector env's ``num_envs``, puma-eval's episode logs, puma-train's buffers)."""
 
 from __future__ import annotations
+
+import os
+
+
+def physical_memory() -> int | None:
+    """This machine's memory [bytes], or None where the system does not say."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
 
 
 def available_memory() -> int | None:

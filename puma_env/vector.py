@@ -118,16 +118,16 @@ def env_seeds(seed: int | Sequence[int | None] | None, num_envs: int) -> list[in
 ENV_BYTES = 6 * 1024
 
 
-def check_fits(num_envs: int) -> None:
-    """``ValueError`` when ``num_envs`` envs alone (``ENV_BYTES`` each) would take more than the
-    memory available (``puma_env.memory.available_memory``; not known: not checked), rather than
-    building them until the system kills the process."""
+def check_fits(num_envs: int, name: str = "num_envs") -> None:
+    """``ValueError`` (naming the setting ``name``) when ``num_envs`` envs alone (``ENV_BYTES`` each)
+    would take more than the memory available (``puma_env.memory.available_memory``; not known: not
+    checked), rather than building them until the system kills the process."""
     available = memory.available_memory()
-    if available is not None and num_envs * ENV_BYTES > available:
+    need = int(num_envs) * ENV_BYTES  # a Python int: a NumPy one would wrap round
+    if available is not None and need > available:
         raise ValueError(
-            f"num_envs must be at most {available // ENV_BYTES} with {size_text(available)} of memory available "
-            f"({size_text(ENV_BYTES)} an env), got {num_envs}: its envs alone would take "
-            f"{size_text(num_envs * ENV_BYTES)}"
+            f"{name} must be at most {available // ENV_BYTES} with {size_text(available)} of memory available "
+            f"({size_text(ENV_BYTES)} an env), got {num_envs}: its envs alone would take {size_text(need)}"
         )
 
 

@@ -248,5 +248,5 @@ def test_more_envs_than_the_memory_holds_are_refused_at_check(vec_env: str, tmp_
     with pytest.raises(SystemExit) as exit_code:
         main([str(SMOKE), "--out", str(out), *set_args("n_envs=4", f"vec_env={vec_env}"), "--check"])
     assert exit_code.value.code == 2
-    assert capsys.readouterr().err.startswith("puma-train: error: n_envs: num_envs must be at most 3 with ")
+    assert capsys.readouterr().err.startswith("puma-train: error: n_envs must be at most 3 with ")
     assert not out.exists()

@@ -164,9 +164,13 @@ def test_an_assigned_np_random_is_the_single_envs_source_from_the_next_step_on()
 
 
 @pytest.mark.skipif(memory.available_memory() is None, reason="the memory available is known on Linux")
-def test_a_batch_far_past_the_memory_available_is_refused_at_once_by_every_way_of_building_it():
-    # Before: each env was built, about 6 KB of RSS apiece, until the kernel killed the process. A
-    # billion envs would take terabytes, so the test finishing at all shows that nothing was built.
+def test_a_batch_far_past_the_memory_available_is_refused_at_once_by_every_way_of_building_it(monkeypatch):
+    # Before: each env was built, about 6 KB of RSS apiece, until the kernel killed the process. The
+    # first thing built per env raises here, so that a missing check fails the test, not the machine.
+    def built(*args):
+        raise AssertionError("the envs were being built")
+
+    monkeypatch.setattr(vector, "env_plants", built)
     for build in (
         lambda: PumaTrackVectorEnv(num_envs=10**9),
         lambda: gym.make_vec(puma_env.ENV_ID, num_envs=10**9, vectorization_mode="vector_entry_point"),

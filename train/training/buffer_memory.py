@@ -7,23 +7,13 @@ hours into the run."""
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 from gymnasium import spaces
 
-from puma_env.memory import size_text
+from puma_env.memory import physical_memory, size_text
 from train.training.config import TrainConfig
 
 FLOAT32 = 4  # bytes: the buffers' rewards, flags and values, and SAC's actions (SB3 casts float64 ones)
-
-
-def physical_memory() -> int | None:
-    """This machine's memory [bytes], or None where the system does not say."""
-    try:
-        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):
-        return None
 
 
 def buffer_need(config: TrainConfig, observation: spaces.Space, action: spaces.Space) -> tuple[str, int, int, str]:

@@ -51,10 +51,7 @@ def check_env(config: TrainConfig) -> tuple[Any, Any]:
     import puma_env
     from puma_env.vector import PumaTrackVectorEnv, check_fits
 
-    try:
-        check_fits(config.n_envs)
-    except ValueError as error:
-        raise ValueError(f"n_envs: {error}") from None
+    check_fits(config.n_envs, "n_envs")
     try:
         if config.vec_env == "native":
             env: Any = PumaTrackVectorEnv(1, **env_kwargs(config.env))
