@@ -204,3 +204,11 @@ def test_a_batch_just_past_the_memory_available_is_refused_before_any_env_is_bui
         envs = gym.make_vec(puma_env.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
         assert envs.num_envs == 3 and envs.reset(seed=0)[0].shape == (3, 31)
         envs.close()
+
+
+def test_a_numpy_count_too_large_is_refused_not_wrapped_round(monkeypatch):
+    # Before: np.int64(2 * 10**15) * ENV_BYTES overflowed to a negative number and passed the check.
+    monkeypatch.setattr(memory, "available_memory", lambda: 2**30)
+    for count in (np.int64(2 * 10**15), np.uint64(2**62)):
+        with pytest.raises(ValueError, match=rf"^num_envs must be at most 174762 with 1 GiB .* got {count}: "):
+            vector.check_fits(count)
