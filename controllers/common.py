@@ -196,8 +196,9 @@ class NominalModelController:
 
     @property
     def saturated(self) -> np.ndarray:
-        """bool (N, 3) (or (3,) after a call on (3,) states) of the last call: where the unclipped
-        torque exceeded the limit. A copy: a later reset of some envs leaves a logged one alone."""
+        """bool (N, 3) of the last call: where the unclipped torque exceeded the limit; (3,) after a
+        call on (3,) states, or after a reset with one trajectory until the next call. All False
+        before the first call. A copy: a later reset of some envs leaves a logged one alone."""
         return self._saturated[0].copy() if self._single else self._saturated.copy()
 
     def _track(self, trajectory: Trajectory) -> Trajectory:

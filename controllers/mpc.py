@@ -105,8 +105,8 @@ class MPCController(ObserverOSC):
 
     @property
     def fallback(self) -> np.ndarray:
-        """bool (N,) (or a bool for (3,) states) of the last call: where the solve failed or hit its
-        iteration cap and the command is the fallback's; False before the first call."""
+        """bool (N,) of the last call (a bool where ``saturated`` is (3,)): where the solve failed or
+        hit its iteration cap and the command is the fallback's; False before the first call."""
         if self._single:
             return self._fallback[0] if self._fallback.size else np.False_
         return self._fallback.copy()

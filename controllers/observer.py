@@ -119,7 +119,8 @@ class ObserverOSC(OperationalSpaceController):
 
     @property
     def disturbance_estimate(self) -> np.ndarray:
-        """The observer's estimate of the unmodelled joint torque [Nm], (N, 3) (or (3,))."""
+        """The observer's estimate of the unmodelled joint torque [Nm], (N, 3) (or (3,) where
+        ``saturated`` is)."""
         return self.observer.estimate[0].copy() if self._single else self.observer.estimate.copy()
 
     def _reset_state(self, env_ids: np.ndarray) -> None:
