@@ -355,3 +355,32 @@ def test_two_controllers_of_files_with_one_name_are_refused_not_merged_into_one_
         f"puma-eval: error: {first} and {second} are both scored as 'ctrl:C' (a file's controller is named "
         "FILE:ATTR after the file's name): name it once, or give one file another name\n"
     )
+
+
+@pytest.mark.parametrize(
+    ("stage", "argv"),
+    [("run_plan", QUICK), ("policy_lines", ["--controllers", "osc", "sac_torque", "--scenarios", "circle"])],
+    ids=["checking the command line", "printing the policies, its folder made"],
+)
+def test_a_ctrl_c_before_the_run_is_one_line_and_leaves_no_folder(stage, argv, tmp_path, capsys, monkeypatch):
+    # Before: a traceback. The 0.3 s between the imports and the run (the policies found, the command
+    # line checked, the folder made) had no handler; the launcher's covers only the imports.
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(evaluate, stage, interrupted)
+    out = tmp_path / "out"
+    code, _, err = run([*argv, "--no-progress", "--out", str(out)], capsys)
+    assert code == 130 and err == "puma-eval: interrupted before the run began; nothing was run\n"
+    assert not out.exists()
+
+
+def test_a_ctrl_c_after_the_run_says_its_files_are_written(tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(evaluate, "format_summary", interrupted)  # as the summary is printed
+    out = tmp_path / "out"
+    code, _, err = run([*QUICK, "--out", str(out)], capsys)
+    assert code == 130 and err == f"puma-eval: interrupted after the run; its 3 files are written to {out}\n"
+    assert sorted(p.name for p in out.iterdir()) == ["scorecard.csv", "scorecard.json", "scorecard.md"]

@@ -26,8 +26,9 @@ import os
 import sys
 import textwrap
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from puma_env import memory
 from puma_env.validation import whole_rule
@@ -54,6 +55,7 @@ from train.evaluation.specs import (
 from train.evaluation.summary import format_summary, terminal_width
 from train.evaluation.video import check_video_path, video_scenario, write_video
 from train.help_format import WrappedRawFormatter
+from train.launch import EVAL_INTERRUPTED
 
 
 def _epilog(shipped: Sequence[ControllerSpec]) -> str:
@@ -236,6 +238,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+    except KeyboardInterrupt:  # the run and what follows it handle their own: this one came before
+        print(EVAL_INTERRUPTED, file=sys.stderr)
+        return 130
 
 
 class ReaderGone(Exception):
@@ -279,6 +284,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except BrokenPipeError:
         folder.remove_if_empty()
         raise ReaderGone from None
+    except KeyboardInterrupt:
+        folder.remove_if_empty()
+        raise
 
     start = time.perf_counter()
     progress = Progress(enabled=not args.no_progress)
@@ -315,9 +323,29 @@ def _main(argv: Sequence[str] | None) -> int:
     except OSError as error:
         print(f"puma-eval: error: {folder.describe(error)}", file=sys.stderr)
         return 2
-    elapsed = time.perf_counter() - start
+    except KeyboardInterrupt:
+        removed = []  # an earlier run's figures may be left: this run's files are all written
+    try:
+        _report(records, written, out, time.perf_counter() - start, removed, args.json, width, say)
+    except KeyboardInterrupt:
+        print(f"puma-eval: interrupted after the run; its {len(written)} files are written to {out}", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _report(
+    records: Sequence[Mapping[str, Any]],
+    written: list[Path],
+    out: Path,
+    elapsed: float,
+    removed: list[str],
+    as_json: bool,
+    width: int,
+    say: Callable[[str], None],
+) -> None:
+    """The run's summary (or its JSON) on stdout, and where its files are."""
     scorecard = out / "scorecard.md"
-    if args.json:
+    if as_json:
         sys.stdout.write(to_json(records))
         sys.stdout.flush()
     else:
@@ -330,7 +358,6 @@ def _main(argv: Sequence[str] | None) -> int:
         say(f"  and {path}")
     if removed:
         say(textwrap.fill(f"removed an earlier run's {', '.join(removed)}: not drawn by this run", width=width))
-    return 0
 
 
 if __name__ == "__main__":
