@@ -95,6 +95,12 @@ def default_json(only: tuple[str, ...], quick: bool) -> Path:
     return DEFAULT_JSON.with_name("-".join(parts) + ".json")
 
 
+def run_sections_alone(sections: tuple[str, ...]) -> int:
+    """``python -m benchmarks.MODULE [OPTION ...]``, a section module run alone: its sections, as
+    ``python -m benchmarks --only SECTION ... [OPTION ...]`` runs them."""
+    return main(["--only", *sections, *sys.argv[1:]])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = command_parser("python -m benchmarks", __doc__)
     parser.add_argument(

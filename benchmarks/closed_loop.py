@@ -151,3 +151,9 @@ def closed_loop(cfg: BenchConfig) -> dict[str, Any]:
         }
         env.close()
     return results
+
+
+if __name__ == "__main__":  # its sections alone, as python -m benchmarks --only closed_loop
+    from benchmarks.__main__ import run_sections_alone
+
+    raise SystemExit(run_sections_alone(("closed_loop",)))

@@ -153,3 +153,9 @@ def evaluation(cfg: BenchConfig) -> dict[str, Any]:
         median = statistics.median(seconds)
         out[name] = {"seconds": median, "runs_s": seconds, "ceiling_s": ceiling, "over_ceiling": median / ceiling}
     return out
+
+
+if __name__ == "__main__":  # its sections alone, as python -m benchmarks --only eval
+    from benchmarks.__main__ import run_sections_alone
+
+    raise SystemExit(run_sections_alone(("eval",)))

@@ -264,3 +264,9 @@ def env_step(cfg: BenchConfig) -> dict[str, Any]:
         "replay_exact": bool(puma_exact[0] and reacher_exact[0] and rollout_exact[0] and python_only.exact),
         "env_flags_exact": bool(plant_exact[0]),
     }
+
+
+if __name__ == "__main__":  # its sections alone, as python -m benchmarks --only ceiling env_step
+    from benchmarks.__main__ import run_sections_alone
+
+    raise SystemExit(run_sections_alone(("ceiling", "env_step")))

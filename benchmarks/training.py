@@ -125,3 +125,9 @@ def training(cfg: BenchConfig) -> dict[str, Any]:
         out[f"{name}_gradient_steps_per_s"] = median_rate(gradient_steps, seconds[name])
     out["gradient_ratio_pumatrack_over_reacher"] = median_ratio(seconds["reacher"], seconds["pumatrack"])
     return out
+
+
+if __name__ == "__main__":  # its sections alone, as python -m benchmarks --only training
+    from benchmarks.__main__ import run_sections_alone
+
+    raise SystemExit(run_sections_alone(("training",)))

@@ -381,3 +381,9 @@ def vector(cfg: BenchConfig) -> dict[str, Any]:
         out["envpool_ceiling_thread_speedup"] = ratio("envpool_ceiling", "envpool_cores_mj_step") * machine_cores()
         out["envpool_over_cores_mj_step"] = ratio("envpool", "envpool_cores_mj_step")
     return out
+
+
+if __name__ == "__main__":  # its sections alone, as python -m benchmarks --only vector
+    from benchmarks.__main__ import run_sections_alone
+
+    raise SystemExit(run_sections_alone(("vector",)))

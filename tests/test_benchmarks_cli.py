@@ -307,3 +307,31 @@ def test_the_benchmarks_log_to_the_stderr_of_the_call(monkeypatch):
     monkeypatch.setattr(sys, "stderr", stream)  # as pytest's capture does, after the module's import
     run(QUICK, "quick", only=("ceiling",))
     assert stream.getvalue().startswith("[benchmarks] ceiling ...\n[benchmarks] ceiling done in ")
+
+
+@pytest.mark.parametrize(
+    ("module", "sections"),
+    [
+        ("physics", ["ceiling", "env_step"]),
+        ("closed_loop", ["closed_loop"]),
+        ("vector", ["vector"]),
+        ("training", ["training"]),
+        ("evaluation", ["eval"]),
+    ],
+)
+def test_a_section_module_run_alone_runs_its_sections(module, sections, monkeypatch):
+    # Before: python -m benchmarks.vector ran nothing and exited 0.
+    import runpy
+    import sys
+    import warnings
+
+    import benchmarks.__main__ as entry
+
+    calls = []
+    monkeypatch.setattr(entry, "main", lambda argv: calls.append(argv) or 0)
+    monkeypatch.setattr(sys, "argv", [f"{module}.py", "--quick"])
+    with pytest.raises(SystemExit) as exit_code, warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)  # imported in this process
+        runpy.run_module(f"benchmarks.{module}", run_name="__main__")
+    assert exit_code.value.code == 0
+    assert calls == [["--only", *sections, "--quick"]]  # as python -m benchmarks --only ... --quick
