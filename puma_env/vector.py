@@ -132,7 +132,7 @@ def check_fits(num_envs: int, name: str = "num_envs") -> None:
 
 
 # The arguments that may take one value per env, and those of the vector env (and ``gym.make_vec``) alone.
-_PER_ENV_ARGUMENTS = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
+PER_ENV_ARGUMENTS: tuple[str, ...] = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
 _VECTOR_ARGUMENTS = ("num_envs", "vectorization_mode", "vector_kwargs", "wrappers", "autoreset_mode")
 
 
@@ -177,7 +177,7 @@ class PumaTrackVectorEnv(VectorEnv):
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
-        check_fits(int(num_envs))  # before anything per env is allocated
+        check_fits(num_envs)  # before anything per env is allocated
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array' for the vector env, got {render_mode!r}")
         check_render_mode(render_mode)  # no GL backend: a clear error now, not a crash later
@@ -327,7 +327,7 @@ class PumaTrackVectorEnv(VectorEnv):
             return None
         vector_only = (*_VECTOR_ARGUMENTS, "max_episode_steps")  # the time limit: a field of the spec, as gym.make's
         kwargs = {key: value for key, value in self.spec.kwargs.items() if key not in vector_only}
-        for key in _PER_ENV_ARGUMENTS:
+        for key in PER_ENV_ARGUMENTS:
             if isinstance(kwargs.get(key), (list, tuple, np.ndarray)):
                 kwargs[key] = kwargs[key][i]
         return dataclasses.replace(self.spec, kwargs=kwargs, max_episode_steps=self.max_episode_steps)

@@ -29,7 +29,7 @@ import numpy as np
 import puma_env
 from controllers import make_controller, torques_to_action
 from puma_env.sensing import takes_tip
-from puma_env.vector import PumaTrackVectorEnv
+from puma_env.vector import PER_ENV_ARGUMENTS, PumaTrackVectorEnv
 from train.evaluation.progress import Progress
 from train.evaluation.scenarios import Scenario
 from train.evaluation.scorecard import EpisodeLog
@@ -149,7 +149,7 @@ def run_episode(
 
 
 # The env arguments that may differ from env to env of one batch (``PumaTrackVectorEnv``).
-PER_ENV_KEYS: tuple[str, ...] = ("trajectory", "plant", "payload", "friction_scale", "torque_noise_scale")
+PER_ENV_KEYS = PER_ENV_ARGUMENTS  # the vector env's arguments that take one value per env
 PER_ENV_DEFAULTS = {k: inspect.signature(PumaTrackVectorEnv).parameters[k].default for k in PER_ENV_KEYS}
 
 
