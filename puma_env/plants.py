@@ -167,10 +167,13 @@ def check_feasible_at_ranges(trajectory: Any, plants: PlantSet, i: int, options:
     for name, drawn in RANGE_DRAWS.items():
         bounds = getattr(options, name)
         for value in dict.fromkeys(bounds or ()):  # each end once
-            model = plants.drawn_model(i, **{drawn: value})
             key = (trajectory, plants.plants[i].model_key, drawn, value)
+
+            def check(drawn: str = drawn, value: float = value) -> None:  # the model drawn only when checked
+                check_feasible(trajectory, plants.drawn_model(i, **{drawn: value})).raise_if_infeasible()
+
             try:
-                _remembered(key, lambda model=model: check_feasible(trajectory, model).raise_if_infeasible())
+                _remembered(key, check)
             except ValueError as error:
                 raise ValueError(f"{name}={bounds!r}: with {drawn} {value:g}: {error}") from None
 

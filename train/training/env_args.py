@@ -59,7 +59,9 @@ def check_env(config: TrainConfig) -> tuple[Any, Any]:
             env = gym.make(puma_env.ENV_ID, **env_kwargs(config.env))
     except ValueError as error:
         raise ValueError(f"env: {error}") from None
-    spaces = (env.single_observation_space, env.single_action_space) if config.vec_env == "native" else None
-    spaces = spaces or (env.observation_space, env.action_space)
+    native = config.vec_env == "native"
+    spaces = (
+        (env.single_observation_space, env.single_action_space) if native else (env.observation_space, env.action_space)
+    )
     env.close()
     return spaces
